@@ -1,0 +1,216 @@
+//! Grid geometry (SPEC §2): origin = lower-left corner, square cells, row-major storage.
+
+use crate::MapError;
+
+/// Geometry of a map grid. Cell (i, j) has its centre at
+/// origin + ((i + 0.5)·res, (j + 0.5)·res); index = j·width + i.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridGeometry {
+    /// x of the lower-left corner, m.
+    pub origin_x_m: f64,
+    /// y of the lower-left corner, m.
+    pub origin_y_m: f64,
+    /// Cell edge, m.
+    pub resolution_m: f32,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+}
+
+/// Largest grid accepted (cells), so untrusted headers cannot demand unbounded memory.
+pub const MAX_CELLS: usize = 64 * 1024 * 1024;
+
+/// Bilinear interpolation of a point given relative to a cell centre: the lower-left
+/// of the four surrounding centres is (i + di, j + dj); tx, ty ∈ [0, 1) are the
+/// fractions towards the next centre. Constant for a fixed offset, so it can be
+/// precomputed once per heading and sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BilinearStencil {
+    /// Column offset of the lower-left centre.
+    pub di: i32,
+    /// Row offset of the lower-left centre.
+    pub dj: i32,
+    /// Fraction along x.
+    pub tx: f32,
+    /// Fraction along y.
+    pub ty: f32,
+}
+
+impl BilinearStencil {
+    /// The stencil of a point at (dx_m, dy_m) from any cell centre of a grid of `resolution_m`.
+    pub fn from_offset(dx_m: f64, dy_m: f64, resolution_m: f32) -> Self {
+        let fx = dx_m / f64::from(resolution_m);
+        let fy = dy_m / f64::from(resolution_m);
+        // Snap values within 1e-6 cells of a centre line, so that e.g. 0.96/0.2 = 4.8
+        // does not become 4.79999 → floor 4 with tx≈1 in one heading and 5 with
+        // tx≈0 in another: either is correct, the snapped one is deterministic.
+        let snap = |f: f64| {
+            let r = f.round();
+            if (f - r).abs() < 1e-6 {
+                r
+            } else {
+                f
+            }
+        };
+        let (fx, fy) = (snap(fx), snap(fy));
+        let (ix, iy) = (fx.floor(), fy.floor());
+        Self {
+            di: ix as i32,
+            dj: iy as i32,
+            tx: (fx - ix) as f32,
+            ty: (fy - iy) as f32,
+        }
+    }
+
+    /// Bilinear blend of the four corner values (z00 at (di,dj), z10 at (di+1,dj), …).
+    #[inline]
+    pub fn blend(&self, z00: f32, z10: f32, z01: f32, z11: f32) -> f32 {
+        let (tx, ty) = (self.tx, self.ty);
+        let a = z00 + tx * (z10 - z00);
+        let b = z01 + tx * (z11 - z01);
+        a + ty * (b - a)
+    }
+}
+
+impl GridGeometry {
+    /// A validated geometry.
+    pub fn new(
+        origin_x_m: f64,
+        origin_y_m: f64,
+        resolution_m: f32,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, MapError> {
+        let g = Self {
+            origin_x_m,
+            origin_y_m,
+            resolution_m,
+            width,
+            height,
+        };
+        g.validate()?;
+        Ok(g)
+    }
+
+    /// Checks finiteness, a positive resolution and a bounded, non-empty size.
+    pub fn validate(&self) -> Result<(), MapError> {
+        if !self.origin_x_m.is_finite() || !self.origin_y_m.is_finite() {
+            return Err(MapError::InvalidGeometry(format!(
+                "origin ({}, {}) is not finite",
+                self.origin_x_m, self.origin_y_m
+            )));
+        }
+        if !(self.resolution_m.is_finite() && self.resolution_m > 0.0) {
+            return Err(MapError::InvalidGeometry(format!(
+                "resolution_m {} must be finite and > 0",
+                self.resolution_m
+            )));
+        }
+        if self.width == 0 || self.height == 0 {
+            return Err(MapError::InvalidGeometry(format!(
+                "grid {}×{} is empty",
+                self.width, self.height
+            )));
+        }
+        if (self.width as usize).saturating_mul(self.height as usize) > MAX_CELLS {
+            return Err(MapError::InvalidGeometry(format!(
+                "grid {}×{} exceeds the {MAX_CELLS}-cell limit",
+                self.width, self.height
+            )));
+        }
+        Ok(())
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// Whether the grid has no cells (never true for a validated geometry).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Row-major index of cell (i, j); callers ensure it is inside.
+    #[inline]
+    pub fn index(&self, i: u32, j: u32) -> usize {
+        j as usize * self.width as usize + i as usize
+    }
+
+    /// (i, j) of a row-major index.
+    #[inline]
+    pub fn cell_of(&self, index: usize) -> (u32, u32) {
+        let w = self.width as usize;
+        ((index % w) as u32, (index / w) as u32)
+    }
+
+    /// Whether signed cell coordinates are inside the grid.
+    #[inline]
+    pub fn contains(&self, i: i64, j: i64) -> bool {
+        i >= 0 && j >= 0 && i < i64::from(self.width) && j < i64::from(self.height)
+    }
+
+    /// Centre of cell (i, j) in map coordinates, m.
+    pub fn cell_center(&self, i: u32, j: u32) -> (f64, f64) {
+        let r = f64::from(self.resolution_m);
+        (
+            self.origin_x_m + (f64::from(i) + 0.5) * r,
+            self.origin_y_m + (f64::from(j) + 0.5) * r,
+        )
+    }
+
+    /// The cell containing a map point, or `None` outside the grid.
+    pub fn cell_at(&self, x_m: f64, y_m: f64) -> Option<(u32, u32)> {
+        let r = f64::from(self.resolution_m);
+        let i = ((x_m - self.origin_x_m) / r).floor();
+        let j = ((y_m - self.origin_y_m) / r).floor();
+        if !(i.is_finite() && j.is_finite()) {
+            return None;
+        }
+        let (i, j) = (i as i64, j as i64);
+        self.contains(i, j).then_some((i as u32, j as u32))
+    }
+
+    /// Extent of the grid, m: (width·res, height·res).
+    pub fn extent_m(&self) -> (f64, f64) {
+        let r = f64::from(self.resolution_m);
+        (f64::from(self.width) * r, f64::from(self.height) * r)
+    }
+
+    /// A short human description, used in error messages.
+    pub fn describe(&self) -> String {
+        format!(
+            "{}×{} @ {} m, origin ({}, {})",
+            self.width, self.height, self.resolution_m, self.origin_x_m, self.origin_y_m
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centres_and_indices() {
+        let g = GridGeometry::new(-1.0, 2.0, 0.2, 10, 5).unwrap();
+        assert_eq!(g.index(3, 2), 23);
+        assert_eq!(g.cell_of(23), (3, 2));
+        let (x, y) = g.cell_center(0, 0);
+        assert!((x + 0.9).abs() < 1e-6 && (y - 2.1).abs() < 1e-6);
+        assert_eq!(g.cell_at(x, y), Some((0, 0)));
+        assert_eq!(g.cell_at(-1.01, 2.1), None);
+        assert!(GridGeometry::new(0.0, 0.0, 0.0, 1, 1).is_err());
+        assert!(GridGeometry::new(0.0, 0.0, 0.2, 0, 1).is_err());
+        assert!(GridGeometry::new(f64::NAN, 0.0, 0.2, 1, 1).is_err());
+    }
+
+    #[test]
+    fn stencil_snaps_to_centres() {
+        let s = BilinearStencil::from_offset(0.96, -0.6, 0.2);
+        assert_eq!((s.di, s.dj), (4, -3));
+        assert!((s.tx - 0.8).abs() < 1e-6 && s.ty == 0.0);
+        let s = BilinearStencil::from_offset(0.4, 0.0, 0.2);
+        assert_eq!((s.di, s.tx), (2, 0.0));
+    }
+}

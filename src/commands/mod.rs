@@ -1,0 +1,1 @@
+//! Subcommands of the `vctp` command, one module each.
