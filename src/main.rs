@@ -30,7 +30,7 @@ fn main() -> ExitCode {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .init();
-    let result = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {};
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
