@@ -1,1 +1,5 @@
-//! placeholder
+//! costd: the eight-heading vehicle query field (SPEC §4–5).
+
+pub mod field;
+
+pub use field::{CellRect, QueryField};
