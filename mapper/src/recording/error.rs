@@ -1,0 +1,145 @@
+//! Typed errors of MCAP recordings. Every variant names what was wrong and where.
+
+use std::path::PathBuf;
+
+/// Why a recording could not be written, read or validated.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    /// An error while reading or writing a named file (wraps the cause).
+    #[error("recording {}: {source}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        #[source]
+        source: Box<RecordingError>,
+    },
+    /// The operating system refused an I/O operation.
+    #[error("{op}: {source}")]
+    Io {
+        /// What was being done (`open`, `read`, `write`, …).
+        op: &'static str,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The mcap writer failed.
+    #[error("writing MCAP: {0}")]
+    Write(#[source] mcap::McapError),
+    /// The MCAP container is malformed (bad magic, CRC, truncated, record too long, …).
+    #[error("MCAP record {record} (at or before input byte {offset}): {source}")]
+    Container {
+        /// Index of the record being read (0-based, counting records inside chunks).
+        record: usize,
+        /// Input bytes consumed so far.
+        offset: usize,
+        /// The mcap reader's error.
+        #[source]
+        source: mcap::McapError,
+    },
+    /// A record's body is malformed.
+    #[error("MCAP record {record} ({kind}): {problem}")]
+    Record {
+        /// Index of the record.
+        record: usize,
+        /// Record kind (`schema`, `channel`, `message`, `metadata`).
+        kind: &'static str,
+        /// What is wrong.
+        problem: String,
+    },
+    /// A size limit of [`super::ReadLimits`] was exceeded.
+    #[error("{what} is {size} bytes/items, over the limit of {limit}")]
+    TooLarge {
+        /// What was too large.
+        what: &'static str,
+        /// Its size.
+        size: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The increment channel or its schema does not follow the recording format.
+    #[error("channel {channel_id} on {topic}: {problem}")]
+    Channel {
+        /// MCAP channel ID.
+        channel_id: u16,
+        /// Channel topic.
+        topic: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// A message refers to a channel that was never defined.
+    #[error("increment message {index}: unknown channel ID {channel_id}")]
+    UnknownChannel {
+        /// Message index (0-based, increments only).
+        index: usize,
+        /// The channel ID.
+        channel_id: u16,
+    },
+    /// An increment message does not decode (short, wrong version, wrong payload length).
+    #[error("increment message {index} (log_time {log_time_ns} ns): {source}")]
+    Message {
+        /// Message index (0-based).
+        index: usize,
+        /// MCAP log time, ns.
+        log_time_ns: u64,
+        /// The decoding error.
+        #[source]
+        source: ipc_types::DecodeError,
+    },
+    /// A message's MCAP log time differs from its header `stamp_ns`.
+    #[error("increment message {index}: MCAP log_time {log_time_ns} ns differs from header stamp_ns {stamp_ns}")]
+    LogTime {
+        /// Message index.
+        index: usize,
+        /// MCAP log time, ns.
+        log_time_ns: u64,
+        /// Header stamp, ns.
+        stamp_ns: u64,
+    },
+    /// The `vctp.scenario` metadata record is malformed.
+    #[error("metadata vctp.scenario key {key}: {problem}")]
+    Scenario {
+        /// The key.
+        key: &'static str,
+        /// What is wrong.
+        problem: String,
+    },
+    /// More than one `vctp.scenario` metadata record.
+    #[error("more than one vctp.scenario metadata record")]
+    DuplicateScenario,
+    /// Validation: the recording has no increments.
+    #[error("the recording has no increments")]
+    Empty,
+    /// Validation: the first increment does not start a new map.
+    #[error("increment message 0 does not carry the NEW_MAP flag")]
+    FirstNotNewMap,
+    /// Validation: stamps must not decrease.
+    #[error("increment message {index}: stamp_ns {stamp_ns} is before the previous {previous_ns}")]
+    StampDecreases {
+        /// Message index.
+        index: usize,
+        /// This stamp, ns.
+        stamp_ns: u64,
+        /// Previous stamp, ns.
+        previous_ns: u64,
+    },
+    /// Validation: the map refused an increment.
+    #[error("increment message {index}: {source}")]
+    Increment {
+        /// Message index.
+        index: usize,
+        /// The map's refusal.
+        #[source]
+        source: crate::MapError,
+    },
+}
+
+impl RecordingError {
+    /// Wraps `self` with the file it concerns.
+    pub fn in_file(self, path: &std::path::Path) -> Self {
+        RecordingError::File {
+            path: path.to_path_buf(),
+            source: Box::new(self),
+        }
+    }
+}
