@@ -11,6 +11,8 @@ pub mod grid;
 pub mod heading;
 pub mod increment;
 pub mod map;
+pub mod recording;
+pub mod scenario;
 pub mod stamping;
 pub mod vehicle;
 
@@ -20,4 +22,5 @@ pub use grid::{BilinearStencil, GridGeometry};
 pub use heading::Heading;
 pub use increment::{Increment, ScenarioInfo};
 pub use map::{ChangeSet, MapParams, Sample, TerrainMap};
+pub use recording::{Recording, RecordingError};
 pub use vehicle::{ConfigError, Policy, VehicleParams};

@@ -1,4 +1,7 @@
 //! Typed errors of MCAP recordings. Every variant names what was wrong and where.
+//!
+//! Each message is self-contained (it includes its cause's text), so causes are
+//! fields named `cause` rather than error sources: `{e}` and `{e:#}` print the same.
 
 use std::path::PathBuf;
 
@@ -6,36 +9,33 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
     /// An error while reading or writing a named file (wraps the cause).
-    #[error("recording {}: {source}", path.display())]
+    #[error("recording {}: {cause}", path.display())]
     File {
         /// The file.
         path: PathBuf,
         /// What went wrong.
-        #[source]
-        source: Box<RecordingError>,
+        cause: Box<RecordingError>,
     },
     /// The operating system refused an I/O operation.
-    #[error("{op}: {source}")]
+    #[error("{op}: {cause}")]
     Io {
         /// What was being done (`open`, `read`, `write`, …).
         op: &'static str,
         /// The OS error.
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The mcap writer failed.
     #[error("writing MCAP: {0}")]
-    Write(#[source] mcap::McapError),
+    Write(mcap::McapError),
     /// The MCAP container is malformed (bad magic, CRC, truncated, record too long, …).
-    #[error("MCAP record {record} (at or before input byte {offset}): {source}")]
+    #[error("MCAP record {record} (at or before input byte {offset}): {cause}")]
     Container {
         /// Index of the record being read (0-based, counting records inside chunks).
         record: usize,
         /// Input bytes consumed so far.
         offset: usize,
         /// The mcap reader's error.
-        #[source]
-        source: mcap::McapError,
+        cause: mcap::McapError,
     },
     /// A record's body is malformed.
     #[error("MCAP record {record} ({kind}): {problem}")]
@@ -76,15 +76,14 @@ pub enum RecordingError {
         channel_id: u16,
     },
     /// An increment message does not decode (short, wrong version, wrong payload length).
-    #[error("increment message {index} (log_time {log_time_ns} ns): {source}")]
+    #[error("increment message {index} (log_time {log_time_ns} ns): {cause}")]
     Message {
         /// Message index (0-based).
         index: usize,
         /// MCAP log time, ns.
         log_time_ns: u64,
         /// The decoding error.
-        #[source]
-        source: ipc_types::DecodeError,
+        cause: ipc_types::DecodeError,
     },
     /// A message's MCAP log time differs from its header `stamp_ns`.
     #[error("increment message {index}: MCAP log_time {log_time_ns} ns differs from header stamp_ns {stamp_ns}")]
@@ -108,7 +107,7 @@ pub enum RecordingError {
     #[error("more than one vctp.scenario metadata record")]
     DuplicateScenario,
     /// Validation: the recording has no increments.
-    #[error("the recording has no increments")]
+    #[error("the recording has no increment messages (channel /vctp/map/increments)")]
     Empty,
     /// Validation: the first increment does not start a new map.
     #[error("increment message 0 does not carry the NEW_MAP flag")]
@@ -124,13 +123,12 @@ pub enum RecordingError {
         previous_ns: u64,
     },
     /// Validation: the map refused an increment.
-    #[error("increment message {index}: {source}")]
+    #[error("increment message {index}: {cause}")]
     Increment {
         /// Message index.
         index: usize,
         /// The map's refusal.
-        #[source]
-        source: crate::MapError,
+        cause: crate::MapError,
     },
 }
 
@@ -139,7 +137,7 @@ impl RecordingError {
     pub fn in_file(self, path: &std::path::Path) -> Self {
         RecordingError::File {
             path: path.to_path_buf(),
-            source: Box::new(self),
+            cause: Box::new(self),
         }
     }
 }

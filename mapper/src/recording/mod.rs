@@ -12,6 +12,11 @@
 //! kinds we use, and caps on total message bytes and message count ([`ReadLimits`]).
 //! [`validate`] additionally replays the increments into a [`crate::TerrainMap`].
 //!
+//! API: [`encode_recording`] / [`write_recording`] write; [`decode_recording`] /
+//! [`read_recording`] read and decode; [`read_raw`] / [`read_raw_recording`] /
+//! [`read_messages`] read the message bytes unchanged for a replayer (each checked
+//! to decode); [`validate`] replays into a map and names the first bad increment.
+//!
 //! This is the only module of the crate that does file I/O.
 
 mod error;
@@ -23,7 +28,10 @@ mod validate;
 mod writer;
 
 pub use error::RecordingError;
-pub use reader::{decode_recording, decode_recording_with, read_messages, read_raw, read_recording};
+pub use reader::{
+    decode_recording, decode_recording_with, read_messages, read_raw, read_raw_recording,
+    read_recording,
+};
 pub use schema::SCHEMA_DATA_JSON;
 pub use validate::{validate, validate_with};
 pub use writer::{encode_recording, encode_recording_with, write_recording};

@@ -65,5 +65,6 @@ pub fn encode_recording_with(
 /// Writes a recording (default [`WriteParams`]) to `path`; errors name the file.
 pub fn write_recording(path: &Path, rec: &Recording) -> Result<(), RecordingError> {
     let bytes = encode_recording(rec).map_err(|e| e.in_file(path))?;
-    std::fs::write(path, bytes).map_err(|source| RecordingError::Io { op: "write", source }.in_file(path))
+    std::fs::write(path, bytes)
+        .map_err(|cause| RecordingError::Io { op: "write", cause }.in_file(path))
 }

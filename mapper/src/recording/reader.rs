@@ -1,0 +1,314 @@
+//! Hardened reading of recordings from untrusted bytes (sans-io `LinearReader`).
+
+use super::{
+    records, scenario, RawMessage, RawRecording, ReadLimits, Recording, RecordingError,
+    MESSAGE_ENCODING, SCENARIO_METADATA, SCHEMA_NAME, TOPIC,
+};
+use crate::{Increment, ScenarioInfo};
+use ipc_types::codec::decode_increment;
+use mcap::records::op;
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Decodes a recording from MCAP bytes with default [`ReadLimits`].
+pub fn decode_recording(bytes: &[u8]) -> Result<Recording, RecordingError> {
+    decode_recording_with(bytes, &ReadLimits::default())
+}
+
+/// Decodes a recording from untrusted MCAP bytes. Every increment is checked to
+/// decode (schema version, payload length, `log_time = stamp_ns`); value checks
+/// against a map are [`super::validate`]'s job.
+pub fn decode_recording_with(
+    bytes: &[u8],
+    limits: &ReadLimits,
+) -> Result<Recording, RecordingError> {
+    let mut increments = Vec::new();
+    let scenario = read_inner(bytes, limits, |index, log_time_ns, data| {
+        let (header, cells) = decode_increment(data).map_err(|cause| RecordingError::Message {
+            index,
+            log_time_ns,
+            cause,
+        })?;
+        increments.push(Increment { header, cells });
+        Ok(())
+    })?;
+    Ok(Recording {
+        increments,
+        scenario,
+    })
+}
+
+/// Reads and decodes the recording in `path` (default [`ReadLimits`]); every error
+/// names the file.
+pub fn read_recording(path: &Path) -> Result<Recording, RecordingError> {
+    let limits = ReadLimits::default();
+    let bytes = read_file(path, &limits)?;
+    decode_recording_with(&bytes, &limits).map_err(|e| e.in_file(path))
+}
+
+/// Reads the increment messages of untrusted MCAP bytes without decoding the cells
+/// (each is still checked to decode), plus the scenario. For replayers: each
+/// [`RawMessage::bytes`] is exactly the shared-memory header + payload.
+pub fn read_raw(bytes: &[u8], limits: &ReadLimits) -> Result<RawRecording, RecordingError> {
+    let mut messages = Vec::new();
+    let scenario = read_inner(bytes, limits, |index, log_time_ns, data| {
+        messages.push(RawMessage {
+            index,
+            log_time_ns,
+            bytes: data.to_vec(),
+        });
+        Ok(())
+    })?;
+    Ok(RawRecording { messages, scenario })
+}
+
+/// Reads the file `path` with [`read_raw`] and default [`ReadLimits`]; every error
+/// names the file.
+pub fn read_raw_recording(path: &Path) -> Result<RawRecording, RecordingError> {
+    let limits = ReadLimits::default();
+    let bytes = read_file(path, &limits)?;
+    read_raw(&bytes, &limits).map_err(|e| e.in_file(path))
+}
+
+/// The increment messages of untrusted MCAP bytes (default [`ReadLimits`]); see
+/// [`read_raw`].
+pub fn read_messages(bytes: &[u8]) -> Result<Vec<RawMessage>, RecordingError> {
+    read_raw(bytes, &ReadLimits::default()).map(|r| r.messages)
+}
+
+/// Reads a whole file after checking its size against the limits; errors name it.
+pub(crate) fn read_file(path: &Path, limits: &ReadLimits) -> Result<Vec<u8>, RecordingError> {
+    let io = |op: &'static str| {
+        move |cause: std::io::Error| RecordingError::Io { op, cause }.in_file(path)
+    };
+    let len = std::fs::metadata(path).map_err(io("stat"))?.len();
+    if len > limits.max_file_bytes {
+        return Err(RecordingError::TooLarge {
+            what: "file",
+            size: len,
+            limit: limits.max_file_bytes,
+        }
+        .in_file(path));
+    }
+    std::fs::read(path).map_err(io("read"))
+}
+
+struct ChannelInfo {
+    topic: String,
+    is_increments: bool,
+}
+
+/// Runs the hardened linear reader over `bytes`, checks the increment channel and
+/// hands every increment message (index, log time, bytes) to `on_message`, after
+/// checking that it decodes and that its log time equals its stamp.
+fn read_inner(
+    bytes: &[u8],
+    limits: &ReadLimits,
+    mut on_message: impl FnMut(usize, u64, &[u8]) -> Result<(), RecordingError>,
+) -> Result<Option<ScenarioInfo>, RecordingError> {
+    if bytes.len() as u64 > limits.max_file_bytes {
+        return Err(RecordingError::TooLarge {
+            what: "file",
+            size: bytes.len() as u64,
+            limit: limits.max_file_bytes,
+        });
+    }
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_record_length_limit(limits.max_record_bytes)
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true),
+    );
+    let mut fed = 0usize;
+    let mut record = 0usize;
+    let mut schemas: BTreeMap<u16, (String, String)> = BTreeMap::new();
+    let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
+    let mut scenario: Option<ScenarioInfo> = None;
+    let mut count = 0usize;
+    let mut total_bytes = 0u64;
+    while let Some(event) = reader.next_event() {
+        let event = event.map_err(|cause| RecordingError::Container {
+            record,
+            offset: fed,
+            cause,
+        })?;
+        let (opcode, body) = match event {
+            LinearReadEvent::ReadRequest(want) => {
+                let rest = bytes.get(fed..).unwrap_or(&[]);
+                let n = want.min(rest.len());
+                let buf = reader.insert(n);
+                let n = n.min(buf.len());
+                buf[..n].copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                fed += n;
+                continue;
+            }
+            LinearReadEvent::Record { opcode, data } => (opcode, data),
+        };
+        let bad = |kind: &'static str| {
+            move |problem: String| RecordingError::Record {
+                record,
+                kind,
+                problem,
+            }
+        };
+        match opcode {
+            op::SCHEMA => {
+                let s = records::schema(body).map_err(bad("schema"))?;
+                let value = (s.name, s.encoding);
+                if let Some(prev) = schemas.get(&s.id) {
+                    if *prev != value {
+                        return Err(bad("schema")(format!(
+                            "schema ID {} redefined differently",
+                            s.id
+                        )));
+                    }
+                }
+                schemas.insert(s.id, value);
+            }
+            op::CHANNEL => {
+                let c = records::channel(body).map_err(bad("channel"))?;
+                let is_increments = c.topic == TOPIC;
+                if is_increments {
+                    check_increment_channel(&c, &schemas)?;
+                }
+                if let Some(prev) = channels.get(&c.id) {
+                    if prev.topic != c.topic {
+                        return Err(bad("channel")(format!(
+                            "channel ID {} redefined with topic {:?} (was {:?})",
+                            c.id, c.topic, prev.topic
+                        )));
+                    }
+                }
+                channels.insert(
+                    c.id,
+                    ChannelInfo {
+                        topic: c.topic,
+                        is_increments,
+                    },
+                );
+            }
+            op::MESSAGE => {
+                let m = records::message(body).map_err(bad("message"))?;
+                let channel =
+                    channels
+                        .get(&m.channel_id)
+                        .ok_or(RecordingError::UnknownChannel {
+                            index: count,
+                            channel_id: m.channel_id,
+                        })?;
+                if !channel.is_increments {
+                    record += 1;
+                    continue;
+                }
+                let index = count;
+                count += 1;
+                if count > limits.max_messages {
+                    return Err(RecordingError::TooLarge {
+                        what: "increment message count",
+                        size: count as u64,
+                        limit: limits.max_messages as u64,
+                    });
+                }
+                total_bytes += m.data.len() as u64;
+                if total_bytes > limits.max_total_message_bytes {
+                    return Err(RecordingError::TooLarge {
+                        what: "total increment message size",
+                        size: total_bytes,
+                        limit: limits.max_total_message_bytes,
+                    });
+                }
+                check_message(index, m.log_time_ns, m.data)?;
+                on_message(index, m.log_time_ns, m.data)?;
+            }
+            op::METADATA => {
+                let md = records::metadata(body).map_err(bad("metadata"))?;
+                if md.name == SCENARIO_METADATA {
+                    if scenario.is_some() {
+                        return Err(RecordingError::DuplicateScenario);
+                    }
+                    scenario = Some(scenario::from_metadata(&md.entries)?);
+                }
+            }
+            // Header, footer, indexes, statistics, attachments, data end: not used
+            // (their integrity is covered by the section CRCs).
+            _ => {}
+        }
+        record += 1;
+    }
+    Ok(scenario)
+}
+
+fn check_increment_channel(
+    c: &records::ChannelRecord,
+    schemas: &BTreeMap<u16, (String, String)>,
+) -> Result<(), RecordingError> {
+    let bad = |problem: String| RecordingError::Channel {
+        channel_id: c.id,
+        topic: c.topic.clone(),
+        problem,
+    };
+    if c.message_encoding != MESSAGE_ENCODING {
+        return Err(bad(format!(
+            "message_encoding is {:?}, expected {MESSAGE_ENCODING:?}",
+            c.message_encoding
+        )));
+    }
+    match schemas.get(&c.schema_id) {
+        None => Err(bad(format!(
+            "schema ID {} is not defined before the channel",
+            c.schema_id
+        ))),
+        Some((name, _)) if name != SCHEMA_NAME => Err(bad(format!(
+            "schema name is {name:?}, expected {SCHEMA_NAME:?}"
+        ))),
+        Some(_) => Ok(()),
+    }
+}
+
+/// Checks that a message decodes as a v1 increment and that its log time is its stamp.
+fn check_message(index: usize, log_time_ns: u64, data: &[u8]) -> Result<(), RecordingError> {
+    let header =
+        ipc_types::MapIncrementHeader::decode(data).map_err(|cause| RecordingError::Message {
+            index,
+            log_time_ns,
+            cause,
+        })?;
+    // Version and payload length: decode_increment's checks, without building cells.
+    if header.schema_version != ipc_types::PROTOCOL_VERSION {
+        return Err(RecordingError::Message {
+            index,
+            log_time_ns,
+            cause: ipc_types::DecodeError::SchemaVersion {
+                found: header.schema_version,
+                expected: ipc_types::PROTOCOL_VERSION,
+            },
+        });
+    }
+    let payload = data.len() - ipc_types::MapIncrementHeader::SIZE;
+    let need = header
+        .cell_count()
+        .and_then(|n| n.checked_mul(ipc_types::MapCell::SIZE));
+    if need != Some(payload) {
+        return Err(RecordingError::Message {
+            index,
+            log_time_ns,
+            cause: ipc_types::DecodeError::PayloadLength {
+                len: payload,
+                need: need.unwrap_or(usize::MAX),
+                patch_w: header.patch_w,
+                patch_h: header.patch_h,
+            },
+        });
+    }
+    if header.stamp_ns != log_time_ns {
+        return Err(RecordingError::LogTime {
+            index,
+            log_time_ns,
+            stamp_ns: header.stamp_ns,
+        });
+    }
+    Ok(())
+}
