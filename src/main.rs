@@ -4,6 +4,7 @@
 //! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches.
 
 mod commands;
+mod launcher;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,7 +21,34 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Run replayer, costd and plannerd as separate processes on a recording, with a
+    /// live timeline and a final summary.
+    Run(commands::run::Args),
+    /// Demo: the hidden-object scenario planned, withdrawn when the obstruction
+    /// appears, and repaired (exit 0 only if that happened).
+    Demo(commands::demo::Args),
+    /// Stress the pipeline with synthetic increments and print the end-to-end
+    /// latency distribution per stage.
+    Stress(commands::stress::Args),
+    /// Inspect map recordings.
+    Map {
+        #[command(subcommand)]
+        command: commands::map_info::MapCommand,
+    },
+    /// Generate a simulation scenario (paper Sec. IV-B) as an MCAP recording.
+    Scenario(commands::scenario::Args),
+    /// Compile a recording's eight-heading query field (JSON), or check selective
+    /// updates against full rebuilds (`--check-selective`).
+    Field(commands::field::Args),
+    /// Plan on the final map of a recording: one-screen summary, optional JSON.
+    Plan(commands::plan::Args),
+    /// Performance benchmarks (SPEC §10).
+    Bench {
+        #[command(subcommand)]
+        command: commands::bench::BenchCmd,
+    },
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -30,7 +58,16 @@ fn main() -> ExitCode {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .init();
-    let result: anyhow::Result<()> = match cli.command {};
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Run(args) => commands::run::run(args),
+        Command::Demo(args) => commands::demo::run(args),
+        Command::Stress(args) => commands::stress::run(args),
+        Command::Map { command } => commands::map_info::run(command),
+        Command::Scenario(args) => commands::scenario::run(args),
+        Command::Field(args) => commands::field::run(args),
+        Command::Plan(args) => commands::plan::run(args),
+        Command::Bench { command } => commands::bench::run(command),
+    };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

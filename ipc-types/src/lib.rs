@@ -7,14 +7,30 @@
 //! versioned iceoryx2 `type_name` so that a stage written in another language
 //! (see `tests/python/`) can open the same services.
 
+pub mod check;
 pub mod codec;
 pub mod cost;
+pub mod cost_update;
+pub mod goal;
 pub mod increment;
+pub mod route;
+pub mod seq;
 pub mod services;
+pub mod snapshot;
+pub mod time;
+pub mod transport;
 
+pub use check::HeaderError;
 pub use codec::DecodeError;
 pub use cost::{reasons, CellCost, HeadingCost};
+pub use cost_update::{cost_flags, CostUpdateHeader};
+pub use goal::{goal_flags, GoalRequest};
 pub use increment::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
+pub use route::{route_flags, RouteEvent, RouteHeader, RouteOutcome, RouteSample};
+pub use seq::{SeqCounter, SeqEvent, SeqTracker};
+pub use snapshot::SnapshotRequest;
+pub use time::monotonic_ns;
+pub use transport::TransportError;
 
 /// Version of the IPC contract; carried as `schema_version` in every user header.
 pub const PROTOCOL_VERSION: u32 = 1;

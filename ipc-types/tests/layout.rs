@@ -1,4 +1,5 @@
 //! Pins every offset and size of the increment layout against `docs/ipc.md`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 use core::mem::{align_of, offset_of, size_of};
 use ipc_types::codec::{decode_increment, encode_increment};
 use ipc_types::{MapCell, MapIncrementHeader, PROTOCOL_VERSION};
@@ -125,4 +126,189 @@ fn cost_layout() {
     assert_eq!(offset_of!(HeadingCost, unknown), 33);
     assert_eq!(offset_of!(HeadingCost, reserved), 34);
     assert_eq!(size_of::<CellCost>(), 288);
+}
+
+#[test]
+fn cost_update_header_layout() {
+    use ipc_types::CostUpdateHeader as H;
+    assert_eq!(size_of::<H>(), 120);
+    assert_eq!(size_of::<H>(), H::SIZE);
+    assert_eq!(align_of::<H>(), 8);
+    assert_eq!(offset_of!(H, schema_version), 0);
+    assert_eq!(offset_of!(H, flags), 4);
+    assert_eq!(offset_of!(H, seq), 8);
+    assert_eq!(offset_of!(H, stamp_ns), 16);
+    assert_eq!(offset_of!(H, sent_ns), 24);
+    assert_eq!(offset_of!(H, map_id), 32);
+    assert_eq!(offset_of!(H, origin_x_m), 40);
+    assert_eq!(offset_of!(H, origin_y_m), 48);
+    assert_eq!(offset_of!(H, resolution_m), 56);
+    assert_eq!(offset_of!(H, width), 60);
+    assert_eq!(offset_of!(H, height), 64);
+    assert_eq!(offset_of!(H, rect_i0), 68);
+    assert_eq!(offset_of!(H, rect_j0), 72);
+    assert_eq!(offset_of!(H, rect_w), 76);
+    assert_eq!(offset_of!(H, rect_h), 80);
+    assert_eq!(offset_of!(H, reserved), 84);
+    assert_eq!(offset_of!(H, map_seq), 88);
+    assert_eq!(offset_of!(H, recomputed_pairs), 96);
+    assert_eq!(offset_of!(H, source_sent_ns), 104);
+    assert_eq!(offset_of!(H, compute_ns), 112);
+}
+
+#[test]
+fn route_header_layout() {
+    use ipc_types::RouteHeader as H;
+    assert_eq!(size_of::<H>(), 216);
+    assert_eq!(size_of::<H>(), H::SIZE);
+    assert_eq!(align_of::<H>(), 8);
+    assert_eq!(offset_of!(H, schema_version), 0);
+    assert_eq!(offset_of!(H, flags), 4);
+    assert_eq!(offset_of!(H, seq), 8);
+    assert_eq!(offset_of!(H, stamp_ns), 16);
+    assert_eq!(offset_of!(H, sent_ns), 24);
+    assert_eq!(offset_of!(H, map_id), 32);
+    assert_eq!(offset_of!(H, origin_x_m), 40);
+    assert_eq!(offset_of!(H, origin_y_m), 48);
+    assert_eq!(offset_of!(H, resolution_m), 56);
+    assert_eq!(offset_of!(H, width), 60);
+    assert_eq!(offset_of!(H, height), 64);
+    assert_eq!(offset_of!(H, event), 68);
+    assert_eq!(offset_of!(H, outcome), 72);
+    assert_eq!(offset_of!(H, gear_changes), 76);
+    assert_eq!(offset_of!(H, goal_id), 80);
+    assert_eq!(offset_of!(H, map_seq), 88);
+    assert_eq!(offset_of!(H, cost_seq), 96);
+    assert_eq!(offset_of!(H, source_sent_ns), 104);
+    assert_eq!(offset_of!(H, plan_ns), 112);
+    assert_eq!(offset_of!(H, expansions_grid), 120);
+    assert_eq!(offset_of!(H, expansions_lattice), 128);
+    assert_eq!(offset_of!(H, length_m), 136);
+    assert_eq!(offset_of!(H, t_known), 144);
+    assert_eq!(offset_of!(H, f_bar), 152);
+    assert_eq!(offset_of!(H, c_s), 160);
+    assert_eq!(offset_of!(H, c_z), 168);
+    assert_eq!(offset_of!(H, u_bar), 176);
+    assert_eq!(offset_of!(H, g_bar), 184);
+    assert_eq!(offset_of!(H, q), 192);
+    assert_eq!(offset_of!(H, j), 200);
+    assert_eq!(offset_of!(H, violations), 208);
+    assert_eq!(offset_of!(H, sample_count), 212);
+}
+
+#[test]
+fn route_sample_layout() {
+    use ipc_types::RouteSample as S;
+    assert_eq!(size_of::<S>(), 40);
+    assert_eq!(size_of::<S>(), S::SIZE);
+    assert_eq!(align_of::<S>(), 8);
+    assert_eq!(offset_of!(S, x_m), 0);
+    assert_eq!(offset_of!(S, y_m), 8);
+    assert_eq!(offset_of!(S, s_m), 16);
+    assert_eq!(offset_of!(S, psi_rad), 24);
+    assert_eq!(offset_of!(S, v_mps), 28);
+    assert_eq!(offset_of!(S, kappa_1pm), 32);
+    assert_eq!(offset_of!(S, dir), 36);
+    assert_eq!(offset_of!(S, reserved), 37);
+}
+
+#[test]
+fn goal_request_layout() {
+    use ipc_types::GoalRequest as G;
+    assert_eq!(size_of::<G>(), 88);
+    assert_eq!(size_of::<G>(), G::SIZE);
+    assert_eq!(align_of::<G>(), 8);
+    assert_eq!(offset_of!(G, schema_version), 0);
+    assert_eq!(offset_of!(G, flags), 4);
+    assert_eq!(offset_of!(G, seq), 8);
+    assert_eq!(offset_of!(G, stamp_ns), 16);
+    assert_eq!(offset_of!(G, sent_ns), 24);
+    assert_eq!(offset_of!(G, map_id), 32);
+    assert_eq!(offset_of!(G, goal_id), 40);
+    assert_eq!(offset_of!(G, start_x_m), 48);
+    assert_eq!(offset_of!(G, start_y_m), 56);
+    assert_eq!(offset_of!(G, start_psi_rad), 64);
+    assert_eq!(offset_of!(G, goal_x_m), 72);
+    assert_eq!(offset_of!(G, goal_y_m), 80);
+}
+
+#[test]
+fn snapshot_request_layout() {
+    use ipc_types::SnapshotRequest as R;
+    assert_eq!(size_of::<R>(), 24);
+    assert_eq!(size_of::<R>(), R::SIZE);
+    assert_eq!(align_of::<R>(), 8);
+    assert_eq!(offset_of!(R, schema_version), 0);
+    assert_eq!(offset_of!(R, flags), 4);
+    assert_eq!(offset_of!(R, seq), 8);
+    assert_eq!(offset_of!(R, sent_ns), 16);
+}
+
+#[test]
+fn common_header_prefix_is_shared() {
+    use ipc_types::{CostUpdateHeader, RouteHeader};
+    // The first 68 bytes (schema_version .. height) mean the same in every header.
+    assert_eq!(
+        offset_of!(MapIncrementHeader, height),
+        offset_of!(CostUpdateHeader, height)
+    );
+    assert_eq!(
+        offset_of!(MapIncrementHeader, height),
+        offset_of!(RouteHeader, height)
+    );
+    assert_eq!(
+        offset_of!(MapIncrementHeader, map_id),
+        offset_of!(RouteHeader, map_id)
+    );
+}
+
+#[test]
+fn enum_codes_are_stable() {
+    use ipc_types::{RouteEvent as E, RouteOutcome as O};
+    let events = [
+        (E::Planned, 1),
+        (E::Retained, 2),
+        (E::Withdrawn, 3),
+        (E::Repaired, 4),
+        (E::NoContinuation, 5),
+        (E::Failed, 6),
+    ];
+    for (e, code) in events {
+        assert_eq!(e.code(), code);
+        assert_eq!(E::from_code(code), Some(e));
+    }
+    assert_eq!(E::from_code(0), None);
+    assert_eq!(E::from_code(7), None);
+    let outcomes = [
+        (O::Reached, 1),
+        (O::Partial, 2),
+        (O::NoRoute, 3),
+        (O::StartInadmissible, 4),
+        (O::GoalOutsideMap, 5),
+        (O::BudgetExhausted, 6),
+        (O::Cancelled, 7),
+    ];
+    for (o, code) in outcomes {
+        assert_eq!(o.code(), code);
+        assert_eq!(O::from_code(code), Some(o));
+    }
+    assert_eq!(O::from_code(0), None);
+    assert_eq!(O::from_code(8), None);
+}
+
+#[test]
+fn flag_bits_are_stable() {
+    use ipc_types::{cost_flags, goal_flags, route_flags};
+    assert_eq!(cost_flags::FULL, 1);
+    assert_eq!(cost_flags::RESET, 2);
+    assert_eq!(cost_flags::RESYNC, 4);
+    assert_eq!(cost_flags::SNAPSHOT, 8);
+    assert_eq!(route_flags::UNKNOWN_SUPPORT, 1);
+    assert_eq!(goal_flags::CANCEL, 1);
+    use ipc_types::transport::event_ids;
+    assert_eq!(event_ids::SAMPLE, 1);
+    assert_eq!(event_ids::RESPONSE, 2);
+    assert_eq!(event_ids::NOTIFIER_DEAD, 3);
+    assert_eq!(event_ids::NOTIFIER_CREATED, 4);
+    assert_eq!(event_ids::NOTIFIER_DROPPED, 5);
 }

@@ -1,1 +1,56 @@
-//! placeholder
+//! plannerd core (SPEC §6–7): D* Lite grid guidance, the forward/reverse Ackermann
+//! lattice search, the speed profile, route assessment with an independent fine
+//! checker, and retained-route repair. Pure library: no IPC, no file I/O (the
+//! `daemon` module is the IPC layer on top).
+//!
+//! Entry point: [`Planner`] — `plan(field, obstacles, start, goal, cancel)`, then per
+//! field update `on_field_update(field, obstacles, recomputed_cells)` →
+//! [`RetainDecision`], and on `Withdraw` publish the withdrawal and call
+//! `repair(field, obstacles, current_pose, cancel)`. [`check::Obstacles`] wraps the
+//! map's stamped obstruction layer; [`assess::assess`] computes the §7 metrics and
+//! runs the independent fine checker.
+//!
+//! Decisions (beyond SPEC §6–7):
+//! - D* Lite searches from a goal *region* (every cell centre within the goal
+//!   tolerance has cost-to-go 0), matching the lattice's 1 m tolerance. Its
+//!   heuristic is octile distance × 1 (K ≥ 1 and m ≥ 1, so it is consistent).
+//!   After a field update, rhs of every vertex with an edge touching a changed cell
+//!   is re-derived from its successors (no old edge costs needed).
+//! - The lattice search is A* with the settled D* Lite cost-to-go as heuristic. That
+//!   heuristic prices edges by mean endpoint K at the cheapest direction; it is close
+//!   to, not a proven lower bound on, the lattice cost, so the search does not claim
+//!   optimality; it keeps a closed set without re-opening. Ties are broken by state
+//!   index, so equal inputs give bit-identical routes (retained vs fresh graphs).
+//! - The lattice start is the start cell's centre at the nearest heading bin (up to
+//!   0.14 m and 22.5° from the requested pose); the route begins there.
+//! - Swept check: the rectangle (body + d_safe) at every K sample, grown by the
+//!   largest displacement of any rectangle point between adjacent samples
+//!   (ds + ρ·Δψ, ρ = the rectangle's half-diagonal), so the continuous sweep lies in
+//!   the union checked. Obstructions are cell centres, as in costd's clearance.
+//! - Outcomes: `Partial` when the open list runs empty and a state closer to the goal
+//!   than the start was reached; `BudgetExhausted` for expansion or wall-time budgets
+//!   (the route to the best state is attached but not retained); a start within the
+//!   goal tolerance is `Reached` with a one-sample route.
+
+pub mod assess;
+pub mod baseline;
+pub mod check;
+pub mod daemon;
+pub mod dstar;
+pub mod edt;
+pub mod error;
+pub mod guidance;
+pub mod lattice;
+pub mod outcome;
+pub mod params;
+pub mod planner;
+pub mod route;
+pub mod speed;
+
+pub use dstar::{DStarLite, EdgeCosts};
+pub use error::PlanError;
+pub use guidance::{EdgeTable, FieldEdges};
+pub use outcome::Outcome;
+pub use params::PlannerParams;
+pub use planner::{PlanResult, Planner, Pose, RetainDecision};
+pub use route::{Route, RouteSample, RouteStep};

@@ -1,1 +1,24 @@
-//! placeholder
+//! Test support for the cross-process tests of VCTP: locating the stage binaries,
+//! unique iceoryx2 prefixes, child processes that are always killed and reaped, a
+//! watchdog against hung tests, and scratch directories.
+//!
+//! The test command is `cargo build --workspace --bins && cargo test --workspace`,
+//! so the binaries `vctp`, `replayer`, `costd` and `plannerd` exist next to the
+//! test executables' profile directory (`target/<profile>/`).
+
+// This crate only runs inside tests: a failed precondition should abort the test
+// with a clear message, which is what panics are for here.
+#![allow(clippy::panic, clippy::expect_used, clippy::unwrap_used)]
+
+pub mod bins;
+pub mod child;
+pub mod pipeline;
+pub mod prefix;
+pub mod scratch;
+pub mod watchdog;
+
+pub use bins::{bin, bin_dir};
+pub use child::{Proc, ProcBuilder};
+pub use prefix::unique_prefix;
+pub use scratch::ScratchDir;
+pub use watchdog::Watchdog;

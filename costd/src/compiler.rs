@@ -1,0 +1,332 @@
+//! The query-field compiler: full rebuilds and selective updates (SPEC §4–5).
+
+use crate::clearance::ObstructionTable;
+use crate::kernel::{Kernel, View};
+use crate::params::CompilerParams;
+use crate::{CellRect, CostError, Method, QueryField};
+use ipc_types::CellCost;
+use mapper::{ChangeSet, Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use rayon::prelude::*;
+
+/// Fewer cells than this are evaluated on the calling thread.
+const PARALLEL_MIN_CELLS: usize = 64;
+
+/// What an update recomputed.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct UpdateStats {
+    /// (cell, heading) pairs evaluated.
+    pub recomputed_pairs: u64,
+    /// All pairs of the field (cells × 8).
+    pub total_pairs: u64,
+    /// Sorted indices of the cells with at least one recomputed heading.
+    pub recomputed_cells: Vec<u32>,
+    /// Bounding rectangle of `recomputed_cells` (`None` when nothing was recomputed).
+    pub rect: Option<CellRect>,
+    /// The update was done as a full rebuild (new map, new geometry or a large change).
+    pub full_rebuild: bool,
+}
+
+impl UpdateStats {
+    /// Fraction of all pairs recomputed, in [0, 1].
+    pub fn fraction(&self) -> f64 {
+        if self.total_pairs == 0 {
+            0.0
+        } else {
+            self.recomputed_pairs as f64 / self.total_pairs as f64
+        }
+    }
+}
+
+/// One touched cell of an update.
+#[derive(Debug, Clone, Copy)]
+struct Slot {
+    cell: u32,
+    mask: u8,
+    out: CellCost,
+}
+
+/// Reusable buffers of the update path (no allocation per update once warm).
+#[derive(Debug, Default)]
+struct Scratch {
+    obstructions: ObstructionTable,
+    /// Per cell: headings to recompute (all zero between updates).
+    mask: Vec<u8>,
+    /// Cells with a non-zero mask.
+    touched: Vec<u32>,
+    /// The touched cells with their masks and results, in `touched` order.
+    results: Vec<Slot>,
+}
+
+/// Compiles the eight-heading query field of one vehicle, policy and method.
+#[derive(Debug)]
+pub struct Compiler {
+    kernel: Kernel,
+    resolution_m: f32,
+    params: CompilerParams,
+    scratch: Scratch,
+}
+
+impl Compiler {
+    /// A compiler with default [`CompilerParams`].
+    pub fn new(
+        vehicle: &VehicleParams,
+        policy: &Policy,
+        method: Method,
+        catalogue: &SurfaceCatalogue,
+        resolution_m: f32,
+    ) -> Result<Self, CostError> {
+        Self::with_params(
+            vehicle,
+            policy,
+            method,
+            catalogue,
+            resolution_m,
+            CompilerParams::default(),
+        )
+    }
+
+    /// A compiler with explicit parameters (e.g. body-cost weight and priority).
+    pub fn with_params(
+        vehicle: &VehicleParams,
+        policy: &Policy,
+        method: Method,
+        catalogue: &SurfaceCatalogue,
+        resolution_m: f32,
+        params: CompilerParams,
+    ) -> Result<Self, CostError> {
+        Ok(Self {
+            kernel: Kernel::new(vehicle, policy, method, catalogue, resolution_m, &params)?,
+            resolution_m,
+            params,
+            scratch: Scratch::default(),
+        })
+    }
+
+    /// The method compiled.
+    pub fn method(&self) -> Method {
+        self.kernel.method
+    }
+
+    /// The grid resolution the stencils were built for, m.
+    pub fn resolution_m(&self) -> f32 {
+        self.resolution_m
+    }
+
+    /// The compiler's parameters.
+    pub fn params(&self) -> &CompilerParams {
+        &self.params
+    }
+
+    fn check(&self, map: &TerrainMap) -> Result<(), CostError> {
+        let r = map.geometry().resolution_m;
+        if r.to_bits() != self.resolution_m.to_bits() {
+            return Err(CostError::ResolutionMismatch {
+                map_m: r,
+                compiler_m: self.resolution_m,
+            });
+        }
+        Ok(())
+    }
+
+    /// The full query field of `map`.
+    pub fn full(&self, map: &TerrainMap) -> Result<QueryField, CostError> {
+        self.check(map)?;
+        let mut table = ObstructionTable::default();
+        let mut field = QueryField::new(*map.geometry());
+        compile_all(&self.kernel, map, &mut table, &mut field);
+        Ok(field)
+    }
+
+    /// Rebuilds `field` fully from `map` (reusing its storage when the geometry fits).
+    pub fn rebuild(
+        &mut self,
+        map: &TerrainMap,
+        field: &mut QueryField,
+    ) -> Result<UpdateStats, CostError> {
+        self.check(map)?;
+        if field.geometry() != map.geometry() {
+            *field = QueryField::new(*map.geometry());
+        }
+        compile_all(&self.kernel, map, &mut self.scratch.obstructions, field);
+        let g = map.geometry();
+        let n = g.len();
+        Ok(UpdateStats {
+            recomputed_pairs: (n * Heading::COUNT) as u64,
+            total_pairs: (n * Heading::COUNT) as u64,
+            recomputed_cells: (0..n as u32).collect(),
+            rect: Some(CellRect {
+                i0: 0,
+                j0: 0,
+                w: g.width,
+                h: g.height,
+            }),
+            full_rebuild: true,
+        })
+    }
+
+    /// Brings `field` (the field of the map before the increment) up to date with
+    /// `map` after the increment described by `changes`, recomputing exactly the
+    /// pairs whose dependency footprint meets a changed cell. The result is
+    /// bit-identical to [`Compiler::full`] of `map`.
+    pub fn update(
+        &mut self,
+        map: &TerrainMap,
+        changes: &ChangeSet,
+        field: &mut QueryField,
+    ) -> Result<UpdateStats, CostError> {
+        self.check(map)?;
+        let g = *map.geometry();
+        let n = g.len();
+        let large = (changes.cells.len() + changes.obstruction.len()) as f64
+            > self.params.full_rebuild_fraction * n as f64;
+        if changes.reset || field.geometry() != map.geometry() || large {
+            return self.rebuild(map, field);
+        }
+        let total_pairs = (n * Heading::COUNT) as u64;
+        if changes.is_empty() {
+            return Ok(UpdateStats {
+                total_pairs,
+                ..UpdateStats::default()
+            });
+        }
+        let _span = tracing::debug_span!("costd.update", cells = changes.cells.len()).entered();
+        let kernel = &self.kernel;
+        let s = &mut self.scratch;
+        if s.mask.len() != n {
+            s.mask.clear();
+            s.mask.resize(n, 0);
+        }
+        s.touched.clear();
+        {
+            let _m = tracing::trace_span!("mark").entered();
+            mark(kernel, &g, changes, &mut s.mask, &mut s.touched);
+            s.touched.sort_unstable();
+        }
+        s.obstructions.rebuild(map);
+        let view = View::new(kernel, map, &s.obstructions);
+        s.results.clear();
+        s.results.extend(s.touched.iter().map(|&c| Slot {
+            cell: c,
+            mask: s.mask[c as usize],
+            out: field.cells()[c as usize],
+        }));
+        let width = g.width;
+        // Runs of consecutive cells within one row.
+        let same_run = |a: &Slot, b: &Slot| b.cell == a.cell + 1 && b.cell % width != 0;
+        let eval = |run: &mut [Slot]| -> u64 {
+            let (i0, j) = (run[0].cell % width, run[0].cell / width);
+            kernel.eval_run(&view, i0, j, run, |s| s.mask, |s| &mut s.out)
+        };
+        let recomputed_pairs: u64 = {
+            let _e = tracing::trace_span!("fit", cells = s.touched.len()).entered();
+            if s.touched.len() < PARALLEL_MIN_CELLS {
+                s.results.chunk_by_mut(same_run).map(eval).sum()
+            } else {
+                s.results.par_chunk_by_mut(same_run).map(eval).sum()
+            }
+        };
+        let cells = field.cells_mut();
+        let (mut i0, mut j0, mut i1, mut j1) = (u32::MAX, u32::MAX, 0u32, 0u32);
+        for slot in &s.results {
+            let c = slot.cell as usize;
+            cells[c] = slot.out;
+            s.mask[c] = 0;
+            let (i, j) = g.cell_of(c);
+            i0 = i0.min(i);
+            j0 = j0.min(j);
+            i1 = i1.max(i);
+            j1 = j1.max(j);
+        }
+        let rect = (!s.touched.is_empty()).then(|| CellRect {
+            i0,
+            j0,
+            w: i1 - i0 + 1,
+            h: j1 - j0 + 1,
+        });
+        Ok(UpdateStats {
+            recomputed_pairs,
+            total_pairs,
+            recomputed_cells: s.touched.clone(),
+            rect,
+            full_rebuild: false,
+        })
+    }
+}
+
+/// Evaluates every pair of `map` into `field` (geometry already matching).
+fn compile_all(
+    kernel: &Kernel,
+    map: &TerrainMap,
+    table: &mut ObstructionTable,
+    field: &mut QueryField,
+) {
+    let _span = tracing::debug_span!("costd.full", cells = map.geometry().len()).entered();
+    table.rebuild(map);
+    let view = View::new(kernel, map, table);
+    let w = view.width();
+    let _fit = tracing::trace_span!("fit").entered();
+    field
+        .cells_mut()
+        .par_chunks_mut(w)
+        .enumerate()
+        .for_each(|(j, row)| {
+            kernel.eval_run(&view, 0, j as u32, row, |_| 0xFF, |c| c);
+        });
+}
+
+/// Sets, for every pair whose footprint meets a changed cell, the heading bit of
+/// its cell, and lists the cells whose mask became non-zero.
+fn mark(
+    kernel: &Kernel,
+    g: &mapper::GridGeometry,
+    changes: &ChangeSet,
+    mask: &mut [u8],
+    touched: &mut Vec<u32>,
+) {
+    let (w, h) = (i64::from(g.width), i64::from(g.height));
+    let coupled = kernel.method.couples_headings();
+    let mut set = |ti: i64, tj: i64, bits: u8, mask: &mut [u8]| {
+        if ti >= 0 && tj >= 0 && ti < w && tj < h {
+            let idx = (tj * w + ti) as usize;
+            if mask[idx] == 0 {
+                touched.push(idx as u32);
+            }
+            mask[idx] |= bits;
+        }
+    };
+    // Layer changes reach a pair through its samples, contact cells and centre.
+    for &c in &changes.cells {
+        let (ci, cj) = g.cell_of(c as usize);
+        let (ci, cj) = (i64::from(ci), i64::from(cj));
+        if coupled {
+            for &(di, dj) in &kernel.fit_union {
+                set(ci - i64::from(di), cj - i64::from(dj), 0xFF, mask);
+            }
+        } else {
+            for (hb, hs) in kernel.stencils.headings.iter().enumerate() {
+                for &(di, dj) in &hs.fit_footprint {
+                    set(ci - i64::from(di), cj - i64::from(dj), 1 << hb, mask);
+                }
+            }
+        }
+    }
+    // Obstruction flips reach a pair through its clearance rectangle.
+    for &c in &changes.obstruction {
+        let (ci, cj) = g.cell_of(c as usize);
+        let (ci, cj) = (i64::from(ci), i64::from(cj));
+        for (hb, hs) in kernel.stencils.headings.iter().enumerate() {
+            let bits = if coupled { 0xFF } else { 1u8 << hb };
+            for r in &hs.clearance_rows {
+                let tj = cj - i64::from(r.dj);
+                if tj < 0 || tj >= h {
+                    continue;
+                }
+                let lo = (ci - i64::from(r.hi)).max(0);
+                let hi = (ci - i64::from(r.lo)).min(w - 1);
+                for ti in lo..=hi {
+                    set(ti, tj, bits, mask);
+                }
+            }
+        }
+    }
+}

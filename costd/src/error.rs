@@ -1,0 +1,36 @@
+//! Typed errors of the query-field compiler.
+
+use mapper::ConfigError;
+
+/// Why a compiler could not be built or run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CostError {
+    /// The grid resolution is not a positive finite length.
+    #[error("grid resolution_m {0} must be finite and > 0")]
+    InvalidResolution(f32),
+    /// The vehicle parameters are impossible.
+    #[error(transparent)]
+    Vehicle(#[from] ConfigError),
+    /// The policy is impossible (named field).
+    #[error("policy: {0}")]
+    Policy(String),
+    /// The body-cost parameters are impossible.
+    #[error("body cost: field `{field}` {problem}")]
+    BodyCost {
+        /// The offending field.
+        field: &'static str,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The map's resolution differs from the one the compiler was built for.
+    #[error("map resolution {map_m} m differs from the compiler's {compiler_m} m")]
+    ResolutionMismatch {
+        /// The map's resolution, m.
+        map_m: f32,
+        /// The compiler's resolution, m.
+        compiler_m: f32,
+    },
+    /// An unknown method name.
+    #[error("unknown method `{0}` (one of: baseline, no-surface, slope-magnitude, heading-average, center-cell, center-surface, body-center, body-contacts, vctp)")]
+    UnknownMethod(String),
+}

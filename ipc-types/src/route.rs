@@ -1,0 +1,202 @@
+//! Routes and route events: plannerd → any client on `vctp/plan/routes`.
+//! A 216-byte user header [`RouteHeader`] followed by `sample_count`
+//! [`RouteSample`]s (40 bytes each) ordered along the route from the start.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Bits of [`RouteHeader::flags`].
+pub mod route_flags {
+    /// The route enters cell-heading pairs with unknown support (provisional).
+    pub const UNKNOWN_SUPPORT: u32 = 1 << 0;
+    /// All bits defined by protocol v1.
+    pub const ALL: u32 = UNKNOWN_SUPPORT;
+}
+
+/// What happened to the route ([`RouteHeader::event`]). Codes are stable (u32).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum RouteEvent {
+    /// A fresh plan for a new goal; payload = the route.
+    Planned = 1,
+    /// After a cost update the current route is still feasible; payload = the route.
+    Retained = 2,
+    /// The current route now crosses an inadmissible pair or obstruction; empty payload.
+    Withdrawn = 3,
+    /// A replan from the current pose after a withdrawal; payload = the new route.
+    Repaired = 4,
+    /// A repair failed: there is no continuation; empty payload.
+    NoContinuation = 5,
+    /// Planning for a new goal failed (see the outcome); empty payload.
+    Failed = 6,
+}
+
+impl RouteEvent {
+    /// All events, in code order.
+    pub const ALL: [RouteEvent; 6] = [
+        RouteEvent::Planned,
+        RouteEvent::Retained,
+        RouteEvent::Withdrawn,
+        RouteEvent::Repaired,
+        RouteEvent::NoContinuation,
+        RouteEvent::Failed,
+    ];
+
+    /// The wire code.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// Decodes a wire code; `None` for unknown codes.
+    pub fn from_code(code: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|e| e.code() == code)
+    }
+}
+
+/// Outcome of the planning run behind a route message ([`RouteHeader::outcome`]),
+/// the closed set of SPEC §6. Codes are stable (u32).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum RouteOutcome {
+    /// The goal tolerance was reached.
+    Reached = 1,
+    /// Best state found, outside the goal tolerance.
+    Partial = 2,
+    /// The search space was exhausted without reaching the goal.
+    NoRoute = 3,
+    /// The start pose is inadmissible.
+    StartInadmissible = 4,
+    /// The goal lies outside the map.
+    GoalOutsideMap = 5,
+    /// An expansion or wall-time budget ran out.
+    BudgetExhausted = 6,
+    /// The goal was cancelled or superseded.
+    Cancelled = 7,
+}
+
+impl RouteOutcome {
+    /// All outcomes, in code order.
+    pub const ALL: [RouteOutcome; 7] = [
+        RouteOutcome::Reached,
+        RouteOutcome::Partial,
+        RouteOutcome::NoRoute,
+        RouteOutcome::StartInadmissible,
+        RouteOutcome::GoalOutsideMap,
+        RouteOutcome::BudgetExhausted,
+        RouteOutcome::Cancelled,
+    ];
+
+    /// The wire code.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// Decodes a wire code; `None` for unknown codes.
+    pub fn from_code(code: u32) -> Option<Self> {
+        Self::ALL.into_iter().find(|o| o.code() == code)
+    }
+}
+
+/// User header of `vctp/plan/routes` (216 bytes, little-endian). The first 68 bytes
+/// are the common header prefix; metrics follow SPEC §7.
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vctp.RouteHeader.v1")]
+#[repr(C)]
+pub struct RouteHeader {
+    /// Contract version, = [`crate::PROTOCOL_VERSION`]. Offset 0.
+    pub schema_version: u32,
+    /// [`route_flags`]. Offset 4.
+    pub flags: u32,
+    /// Per publisher, +1 per sample, from 1. Offset 8.
+    pub seq: u64,
+    /// Map time of the newest increment reflected, ns. Offset 16.
+    pub stamp_ns: u64,
+    /// CLOCK_MONOTONIC at send, ns. Offset 24.
+    pub sent_ns: u64,
+    /// Identity of the map planned on. Offset 32.
+    pub map_id: u64,
+    /// x of the grid's lower-left corner, m. Offset 40.
+    pub origin_x_m: f64,
+    /// y of the grid's lower-left corner, m. Offset 48.
+    pub origin_y_m: f64,
+    /// Cell edge length, m. Offset 56.
+    pub resolution_m: f32,
+    /// Grid width in cells. Offset 60.
+    pub width: u32,
+    /// Grid height in cells. Offset 64.
+    pub height: u32,
+    /// [`RouteEvent`] code. Offset 68.
+    pub event: u32,
+    /// [`RouteOutcome`] code. Offset 72.
+    pub outcome: u32,
+    /// Number of gear changes along the route. Offset 76.
+    pub gear_changes: u32,
+    /// The goal this message answers ([`crate::GoalRequest::goal_id`]). Offset 80.
+    pub goal_id: u64,
+    /// `seq` of the newest map increment reflected. Offset 88.
+    pub map_seq: u64,
+    /// `seq` of the newest cost update reflected. Offset 96.
+    pub cost_seq: u64,
+    /// `sent_ns` of the increment that triggered this message (0 if none). Offset 104.
+    pub source_sent_ns: u64,
+    /// Planning (or check/repair) wall time, ns. Offset 112.
+    pub plan_ns: u64,
+    /// Grid-guidance (D* Lite) expansions. Offset 120.
+    pub expansions_grid: u64,
+    /// Vehicle-state lattice expansions. Offset 128.
+    pub expansions_lattice: u64,
+    /// Route length L, m. Offset 136.
+    pub length_m: f64,
+    /// T̄_known: mean sinkage term over identified contacts. Offset 144.
+    pub t_known: f64,
+    /// F̄: mean attitude term over observed support. Offset 152.
+    pub f_bar: f64,
+    /// C_S: load-weighted fraction of tire travel on accepted surface IDs ∈ [0, 1]. Offset 160.
+    pub c_s: f64,
+    /// C_Z: route fraction with observed body and support heights ∈ [0, 1]. Offset 168.
+    pub c_z: f64,
+    /// Ū: mean unknown-evidence term. Offset 176.
+    pub u_bar: f64,
+    /// Ḡ: mean turning-demand term. Offset 184.
+    pub g_bar: f64,
+    /// Q_Θ (paper Eq. 6). Offset 192.
+    pub q: f64,
+    /// J: the route's search cost (paper Eq. 4). Offset 200.
+    pub j: f64,
+    /// Violations reported by the independent checker. Offset 208.
+    pub violations: u32,
+    /// Number of [`RouteSample`]s in the payload. Offset 212.
+    pub sample_count: u32,
+}
+
+impl RouteHeader {
+    /// Encoded size in bytes.
+    pub const SIZE: usize = 216;
+}
+
+/// One sample of a route (40 bytes, little-endian).
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+#[type_name("vctp.RouteSample.v1")]
+#[repr(C)]
+pub struct RouteSample {
+    /// x, m (map frame, east). Offset 0.
+    pub x_m: f64,
+    /// y, m (map frame, north). Offset 8.
+    pub y_m: f64,
+    /// Arc length from the route start, m. Offset 16.
+    pub s_m: f64,
+    /// Body heading ψ, rad (0 = +x, counter-clockwise). Offset 24.
+    pub psi_rad: f32,
+    /// Planned speed, m/s (≥ 0). Offset 28.
+    pub v_mps: f32,
+    /// Signed path curvature κ, 1/m (left positive). Offset 32.
+    pub kappa_1pm: f32,
+    /// Direction of travel: +1 forward, −1 reverse. Offset 36.
+    pub dir: i8,
+    /// Reserved, 0. Offset 37.
+    pub reserved: [u8; 3],
+}
+
+impl RouteSample {
+    /// Encoded size in bytes.
+    pub const SIZE: usize = 40;
+}

@@ -1,0 +1,85 @@
+//! The typed error of the shared iceoryx2 plumbing.
+
+use crate::check::HeaderError;
+
+/// What went wrong talking to iceoryx2. iceoryx2's own error values are kept as
+/// their debug text (`reason`), together with the service and the step.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TransportError {
+    /// The prefix or a node/service name is not acceptable to iceoryx2.
+    #[error("invalid iceoryx2 name {name:?}: {reason}")]
+    InvalidName {
+        /// The offending name.
+        name: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// The node could not be created.
+    #[error("cannot create iceoryx2 node {name:?}: {reason}")]
+    Node {
+        /// Node name.
+        name: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// A service could not be opened or created (e.g. incompatible types or settings).
+    #[error("cannot open service {service:?} ({pattern}): {reason}")]
+    Service {
+        /// Service name.
+        service: String,
+        /// Messaging pattern (publish-subscribe, event, request-response).
+        pattern: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// A port (publisher, subscriber, notifier, listener, server, client) could not be created.
+    #[error("cannot create {port} on {service:?}: {reason}")]
+    Port {
+        /// Service name.
+        service: String,
+        /// Port kind.
+        port: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// Loaning, sending, receiving or notifying failed.
+    #[error("{op} on {service:?} failed: {reason}")]
+    Io {
+        /// Service name.
+        service: String,
+        /// The operation.
+        op: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// The WaitSet could not be created, attached or run.
+    #[error("waitset {op} failed: {reason}")]
+    WaitSet {
+        /// The operation.
+        op: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// A received header is invalid.
+    #[error("invalid message on {service:?}: {source}")]
+    BadMessage {
+        /// Service name.
+        service: String,
+        /// What is wrong.
+        #[source]
+        source: HeaderError,
+    },
+    /// No answer arrived in time.
+    #[error("no response from {service:?} within {timeout_ms} ms")]
+    Timeout {
+        /// Service name.
+        service: String,
+        /// The timeout, ms.
+        timeout_ms: u64,
+    },
+}
+
+/// Formats an iceoryx2 error value for [`TransportError`].
+pub(crate) fn reason<E: core::fmt::Debug>(e: E) -> String {
+    format!("{e:?}")
+}

@@ -1,0 +1,41 @@
+//! Shared iceoryx2 plumbing of the pipeline: node creation under a prefix, the
+//! contract's service settings, stream publishers/subscribers that stamp and notify,
+//! snapshot servers/clients, and a typed error. `docs/ipc.md` describes the protocol.
+
+pub mod error;
+pub mod node;
+pub mod settings;
+pub mod snapshot;
+pub mod stream;
+pub mod waiting;
+
+pub use error::TransportError;
+pub use node::{config_with_prefix, create_node, service_name, unique_prefix, DEFAULT_PREFIX};
+pub use settings::{event_ids, SnapshotSettings, StreamSettings};
+pub use snapshot::{open_snapshot_service, SnapshotClient, SnapshotServer, SnapshotService};
+pub use stream::{
+    drain_listener, open_event, open_stream, EventSummary, Stamped, StreamPublisher,
+    StreamSubscriber,
+};
+pub use waiting::{attach_error, create_waitset, wait_once, Wake};
+
+/// Increments stream: `[MapCell]` + [`crate::MapIncrementHeader`].
+pub type IncrementPublisher = StreamPublisher<crate::MapCell, crate::MapIncrementHeader>;
+/// Increments subscriber.
+pub type IncrementSubscriber = StreamSubscriber<crate::MapCell, crate::MapIncrementHeader>;
+/// Cost updates stream: `[CellCost]` + [`crate::CostUpdateHeader`].
+pub type CostPublisher = StreamPublisher<crate::CellCost, crate::CostUpdateHeader>;
+/// Cost updates subscriber.
+pub type CostSubscriber = StreamSubscriber<crate::CellCost, crate::CostUpdateHeader>;
+/// Routes stream: `[RouteSample]` + [`crate::RouteHeader`].
+pub type RoutePublisher = StreamPublisher<crate::RouteSample, crate::RouteHeader>;
+/// Routes subscriber.
+pub type RouteSubscriber = StreamSubscriber<crate::RouteSample, crate::RouteHeader>;
+/// Map snapshot server (`[MapCell]` + [`crate::MapIncrementHeader`]).
+pub type MapSnapshotServer = SnapshotServer<crate::MapCell, crate::MapIncrementHeader>;
+/// Map snapshot client.
+pub type MapSnapshotClient = SnapshotClient<crate::MapCell, crate::MapIncrementHeader>;
+/// Cost snapshot server (`[CellCost]` + [`crate::CostUpdateHeader`]).
+pub type CostSnapshotServer = SnapshotServer<crate::CellCost, crate::CostUpdateHeader>;
+/// Cost snapshot client.
+pub type CostSnapshotClient = SnapshotClient<crate::CellCost, crate::CostUpdateHeader>;

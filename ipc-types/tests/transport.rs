@@ -1,0 +1,156 @@
+//! In-process round trips over real iceoryx2 shared memory (unique prefix per test).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use ipc_types::transport::{
+    create_node, settings, unique_prefix, CostSnapshotClient, CostSnapshotServer,
+    IncrementPublisher, IncrementSubscriber,
+};
+use ipc_types::{CellCost, CostUpdateHeader, MapCell, MapIncrementHeader, SeqEvent, SeqTracker};
+
+#[test]
+fn services_carry_the_versioned_type_names() {
+    use iceoryx2::prelude::PortFactory;
+    let prefix = unique_prefix("names");
+    let node = create_node("t_names", Some(&prefix)).unwrap();
+    let inc = ipc_types::transport::open_stream::<MapCell, MapIncrementHeader>(
+        &node,
+        &settings::MAP_INCREMENTS,
+    )
+    .unwrap();
+    let d = inc.static_config().message_type_details();
+    assert_eq!(
+        d.user_header.type_name().to_string(),
+        "vctp.MapIncrementHeader.v1"
+    );
+    assert_eq!(d.user_header.size(), 88);
+    assert_eq!(d.payload.type_name().to_string(), "vctp.MapCell.v1");
+    assert_eq!(d.payload.size(), 16);
+    let cost = ipc_types::transport::open_stream::<CellCost, CostUpdateHeader>(
+        &node,
+        &settings::COST_UPDATES,
+    )
+    .unwrap();
+    let d = cost.static_config().message_type_details();
+    assert_eq!(
+        d.user_header.type_name().to_string(),
+        "vctp.CostUpdateHeader.v1"
+    );
+    assert_eq!(d.payload.type_name().to_string(), "vctp.CellCost.v1");
+    assert_eq!(d.payload.size(), 288);
+    let routes =
+        ipc_types::transport::open_stream::<ipc_types::RouteSample, ipc_types::RouteHeader>(
+            &node,
+            &settings::PLAN_ROUTES,
+        )
+        .unwrap();
+    let d = routes.static_config().message_type_details();
+    assert_eq!(d.user_header.type_name().to_string(), "vctp.RouteHeader.v1");
+    assert_eq!(d.payload.type_name().to_string(), "vctp.RouteSample.v1");
+    // A mismatching payload type on an existing service is refused.
+    assert!(
+        ipc_types::transport::open_stream::<CellCost, MapIncrementHeader>(
+            &node,
+            &settings::MAP_INCREMENTS
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn stream_stamps_seq_and_sent_ns_and_notifies() {
+    let prefix = unique_prefix("stream");
+    let node = create_node("t_stream", Some(&prefix)).unwrap();
+    let mut publisher = IncrementPublisher::create(&node, &settings::MAP_INCREMENTS).unwrap();
+    let subscriber = IncrementSubscriber::create(&node, &settings::MAP_INCREMENTS).unwrap();
+    let header = MapIncrementHeader {
+        schema_version: 1,
+        resolution_m: 0.2,
+        width: 4,
+        height: 4,
+        patch_w: 2,
+        patch_h: 1,
+        ..Default::default()
+    };
+    let cells = [
+        MapCell::UNOBSERVED,
+        MapCell {
+            z_support_m: 1.0,
+            flags: 1,
+            ..MapCell::UNOBSERVED
+        },
+    ];
+    let mut tracker = SeqTracker::new();
+    for expected in 1..=3u64 {
+        let before = ipc_types::monotonic_ns();
+        assert_eq!(publisher.publish_slice(header, &cells).unwrap(), expected);
+        let events = subscriber.drain_events().unwrap();
+        assert_eq!(events.samples, 1);
+        let sample = subscriber.receive().unwrap().unwrap();
+        let h = sample.user_header();
+        assert_eq!(h.seq, expected);
+        assert!(h.sent_ns >= before);
+        assert_eq!(sample.payload().len(), 2);
+        assert_eq!(sample.payload()[1].z_support_m, 1.0);
+        assert_eq!(
+            tracker.observe(sample.origin().value(), h.seq),
+            SeqEvent::InOrder
+        );
+        assert!(ipc_types::check::check_increment(h, sample.payload().len()).is_ok());
+    }
+    assert_eq!(publisher.last_seq(), 3);
+    assert_eq!(subscriber.publisher_count(), 1);
+}
+
+#[test]
+fn cost_snapshot_round_trip() {
+    let prefix = unique_prefix("snap");
+    let stop = Arc::new(AtomicBool::new(false));
+    let server_prefix = prefix.clone();
+    let server_stop = stop.clone();
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let server = std::thread::spawn(move || {
+        let node = create_node("t_server", Some(&server_prefix)).unwrap();
+        let server = CostSnapshotServer::create(&node, &settings::COST_SNAPSHOT).unwrap();
+        ready_tx.send(()).unwrap();
+        let header = CostUpdateHeader {
+            schema_version: 1,
+            flags: ipc_types::cost_flags::FULL | ipc_types::cost_flags::SNAPSHOT,
+            seq: 5,
+            map_seq: 9,
+            resolution_m: 0.2,
+            width: 3,
+            height: 2,
+            rect_w: 3,
+            rect_h: 2,
+            ..Default::default()
+        };
+        let mut answered = 0;
+        while !server_stop.load(Ordering::Relaxed) {
+            let _ = server
+                .listener()
+                .timed_wait(|_| {}, Duration::from_millis(20));
+            answered += server
+                .serve_with(&header, 6, |k| {
+                    let mut c = CellCost::default();
+                    c.headings[k % 8].k = k as f32;
+                    c
+                })
+                .unwrap();
+        }
+        answered
+    });
+    ready_rx.recv().unwrap();
+    let node = create_node("t_client", Some(&prefix)).unwrap();
+    let mut client = CostSnapshotClient::create(&node, &settings::COST_SNAPSHOT).unwrap();
+    let (h, cells) = client.request(Duration::from_secs(10)).unwrap();
+    assert_eq!(h.seq, 5);
+    assert_eq!(h.map_seq, 9);
+    assert_eq!(cells.len(), 6);
+    assert_eq!(cells[4].headings[4].k, 4.0);
+    assert!(ipc_types::check::check_cost_update(&h, cells.len()).is_ok());
+    stop.store(true, Ordering::Relaxed);
+    assert_eq!(server.join().unwrap(), 1);
+}

@@ -1,0 +1,31 @@
+//! Errors of the planner daemon.
+
+use ipc_types::{HeaderError, TransportError};
+
+/// Why the daemon could not start or had to stop.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// An iceoryx2 node, service or port could not be set up or failed.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The WaitSet could not be created or failed.
+    #[error("waitset: {0}")]
+    WaitSet(String),
+    /// A configuration value is unusable.
+    #[error("configuration: {0}")]
+    Config(String),
+}
+
+/// Why one received message was rejected (logged and skipped; never fatal).
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// The header does not match the payload or the contract.
+    #[error(transparent)]
+    Header(#[from] HeaderError),
+    /// The message does not fit the current map or field.
+    #[error("{0}")]
+    Mismatch(String),
+    /// The map rejected an increment.
+    #[error(transparent)]
+    Map(#[from] mapper::MapError),
+}

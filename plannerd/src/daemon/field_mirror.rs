@@ -1,0 +1,199 @@
+//! The daemon's copy of costd's query field, kept equal to costd's by applying
+//! cost updates in `seq` order and resynchronising from `vctp/cost/snapshot` on a
+//! gap, a late join or a publisher restart.
+
+use super::error::InputError;
+use costd::QueryField;
+use ipc_types::check::check_cost_update;
+use ipc_types::{cost_flags, CellCost, CostUpdateHeader, SeqEvent, SeqTracker};
+use mapper::GridGeometry;
+
+/// What applying a cost update (or snapshot) changed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum FieldChange {
+    /// The field was replaced (first field, new map or geometry): planners restart.
+    Reset,
+    /// These cells (sorted) now hold different values; possibly empty.
+    Cells(Vec<u32>),
+}
+
+/// The mirrored field and its stream position.
+#[derive(Debug, Default)]
+pub struct FieldMirror {
+    field: Option<QueryField>,
+    map_id: u64,
+    tracker: SeqTracker,
+    cost_seq: u64,
+    map_seq: u64,
+    stamp_ns: u64,
+    resyncs: u64,
+}
+
+fn geometry_of(h: &CostUpdateHeader) -> GridGeometry {
+    GridGeometry {
+        origin_x_m: h.origin_x_m,
+        origin_y_m: h.origin_y_m,
+        resolution_m: h.resolution_m,
+        width: h.width,
+        height: h.height,
+    }
+}
+
+fn bit_equal(a: &CellCost, b: &CellCost) -> bool {
+    a.headings.iter().zip(&b.headings).all(|(x, y)| {
+        x.k.to_bits() == y.k.to_bits()
+            && x.f.to_bits() == y.f.to_bits()
+            && x.t.to_bits() == y.t.to_bits()
+            && x.u.to_bits() == y.u.to_bits()
+            && x.pitch_rad.to_bits() == y.pitch_rad.to_bits()
+            && x.roll_rad.to_bits() == y.roll_rad.to_bits()
+            && x.rho_m.to_bits() == y.rho_m.to_bits()
+            && x.delta_m.to_bits() == y.delta_m.to_bits()
+            && x.reasons == y.reasons
+            && x.unknown == y.unknown
+    })
+}
+
+impl FieldMirror {
+    /// An empty mirror (no field yet).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The field, once one has been received.
+    pub fn field(&self) -> Option<&QueryField> {
+        self.field.as_ref()
+    }
+
+    /// Map identity of the field.
+    pub fn map_id(&self) -> u64 {
+        self.map_id
+    }
+
+    /// `seq` of the newest cost update reflected.
+    pub fn cost_seq(&self) -> u64 {
+        self.cost_seq
+    }
+
+    /// `map_seq` of the newest cost update reflected.
+    pub fn map_seq(&self) -> u64 {
+        self.map_seq
+    }
+
+    /// Map time of the newest increment reflected, ns.
+    pub fn stamp_ns(&self) -> u64 {
+        self.stamp_ns
+    }
+
+    /// Snapshots applied so far.
+    pub fn resyncs(&self) -> u64 {
+        self.resyncs
+    }
+
+    /// Sequence gaps seen so far.
+    pub fn gaps(&self) -> u64 {
+        self.tracker.gaps()
+    }
+
+    /// Classifies a received update's `seq` (see [`SeqTracker::observe`]).
+    pub fn observe(&mut self, origin: u128, seq: u64) -> SeqEvent {
+        self.tracker.observe(origin, seq)
+    }
+
+    /// Forgets the stream position, so the next update is judged as a first one.
+    pub fn forget_position(&mut self) {
+        self.tracker.reset();
+    }
+
+    /// Applies an in-order update (validated here).
+    pub fn apply_update(
+        &mut self,
+        h: &CostUpdateHeader,
+        cells: &[CellCost],
+    ) -> Result<FieldChange, InputError> {
+        check_cost_update(h, cells.len())?;
+        let change = self.write(h, cells)?;
+        self.cost_seq = h.seq;
+        self.map_seq = h.map_seq;
+        self.stamp_ns = h.stamp_ns;
+        Ok(change)
+    }
+
+    /// Applies a snapshot response (a full field); `Ok(None)` when costd has no
+    /// field yet. The stream position moves to the snapshot's `seq`.
+    pub fn apply_snapshot(
+        &mut self,
+        h: &CostUpdateHeader,
+        cells: &[CellCost],
+    ) -> Result<Option<FieldChange>, InputError> {
+        if h.map_seq == 0 && cells.is_empty() {
+            return Ok(None);
+        }
+        check_cost_update(h, cells.len())?;
+        if h.flags & cost_flags::FULL == 0 {
+            return Err(InputError::Mismatch(
+                "cost snapshot response is not a FULL field".into(),
+            ));
+        }
+        let change = self.write(h, cells)?;
+        self.cost_seq = h.seq;
+        self.map_seq = h.map_seq;
+        self.stamp_ns = h.stamp_ns;
+        self.tracker.resync_to(h.seq);
+        self.resyncs += 1;
+        Ok(Some(change))
+    }
+
+    fn write(
+        &mut self,
+        h: &CostUpdateHeader,
+        cells: &[CellCost],
+    ) -> Result<FieldChange, InputError> {
+        let geometry = geometry_of(h);
+        let full = h.flags & cost_flags::FULL != 0;
+        let same_map = self
+            .field
+            .as_ref()
+            .is_some_and(|f| *f.geometry() == geometry && self.map_id == h.map_id);
+        if h.flags & cost_flags::RESET != 0 || !same_map {
+            if !full {
+                return Err(InputError::Mismatch(format!(
+                    "partial cost update for map {} {}×{} while the mirror holds {}",
+                    h.map_id,
+                    h.width,
+                    h.height,
+                    match &self.field {
+                        Some(f) => format!("map {} {}", self.map_id, f.geometry().describe()),
+                        None => "no field".into(),
+                    }
+                )));
+            }
+            let field = QueryField::from_cells(geometry, cells.to_vec()).ok_or_else(|| {
+                InputError::Mismatch("full field does not match its geometry".into())
+            })?;
+            self.field = Some(field);
+            self.map_id = h.map_id;
+            return Ok(FieldChange::Reset);
+        }
+        let Some(field) = self.field.as_mut() else {
+            return Err(InputError::Mismatch("no field to update".into()));
+        };
+        let width = geometry.width as usize;
+        let rw = h.rect_w as usize;
+        let mut changed = Vec::new();
+        let dst = field.cells_mut();
+        for (k, c) in cells.iter().enumerate() {
+            let i = h.rect_i0 as usize + k % rw.max(1);
+            let j = h.rect_j0 as usize + k / rw.max(1);
+            let idx = j * width + i;
+            if let Some(slot) = dst.get_mut(idx) {
+                if !bit_equal(slot, c) {
+                    *slot = *c;
+                    changed.push(idx as u32);
+                }
+            }
+        }
+        changed.sort_unstable();
+        Ok(FieldChange::Cells(changed))
+    }
+}

@@ -1,0 +1,56 @@
+//! The plannerd daemon: the IPC wiring around the pure planner (SPEC §6, §8).
+//!
+//! It takes goals from `vctp/plan/goals`, mirrors costd's field (cost updates, with
+//! a `vctp/cost/snapshot` resync at start and after any gap) and the map's stamped
+//! obstruction layer (increments, with a `vctp/map/snapshot` resync), and after every
+//! cost update runs the retained-route logic, publishing route events on
+//! `vctp/plan/routes`. It waits on a WaitSet (no polling), notices dead peers on its
+//! liveness interval, keeps running when they die and resyncs when they return.
+
+pub mod engine;
+pub mod error;
+pub mod field_mirror;
+pub mod goals;
+pub mod map_mirror;
+pub mod observer;
+pub mod publish;
+mod run;
+
+pub use engine::{Emission, Engine};
+pub use error::{DaemonError, InputError};
+pub use field_mirror::{FieldChange, FieldMirror};
+pub use goals::{GoalPublisher, GoalSubscriber};
+pub use map_mirror::MapMirror;
+pub use observer::{CostSeen, Observed, Observer, RouteSeen};
+pub use run::{run, DaemonStats};
+
+use crate::PlannerParams;
+use mapper::{Policy, VehicleParams};
+use std::time::Duration;
+
+/// Configuration of the daemon.
+#[derive(Debug, Clone)]
+pub struct DaemonConfig {
+    /// iceoryx2 prefix (`None`: the contract default).
+    pub prefix: Option<String>,
+    /// Vehicle parameters.
+    pub vehicle: VehicleParams,
+    /// Policy (attitude limits for the checks).
+    pub policy: Policy,
+    /// Planner parameters.
+    pub planner: PlannerParams,
+    /// How long one snapshot request may take before it is retried later.
+    pub snapshot_timeout: Duration,
+}
+
+impl Default for DaemonConfig {
+    fn default() -> Self {
+        Self {
+            prefix: None,
+            vehicle: VehicleParams::default(),
+            policy: Policy::default(),
+            planner: PlannerParams::default(),
+            snapshot_timeout: Duration::from_secs(1),
+        }
+    }
+}

@@ -1,0 +1,328 @@
+//! D* Lite (Koenig & Likhachev 2002, optimised version with k_m) on the
+//! 8-connected grid, searching backwards from the goal (SPEC §6).
+//!
+//! The search is generic over [`EdgeCosts`] so that it can be tested against random
+//! edge costs; [`crate::guidance::FieldEdges`] prices edges from a query field.
+//! g(s) is the cost-to-go from s to the goal. Cells are settled lazily:
+//! [`DStarLite::cost_to_go`] continues the backward search until the asked cell is
+//! locally consistent and its key is not above the queue's top key (then, with a
+//! consistent heuristic, g(s) is the true cost-to-go: LPA* invariant).
+//!
+//! After edge-cost changes, [`DStarLite::update_cells`] re-derives rhs of every
+//! vertex with an edge touching a changed cell from its successors (the robust form
+//! of the paper's edge-update rule: it needs no old edge costs).
+
+use mapper::{GridGeometry, Heading};
+use std::cmp::{Ordering, Reverse};
+use std::collections::BinaryHeap;
+
+/// Costs of directed grid edges: `cost(u, h)` is the cost of moving from cell `u`
+/// to its neighbour in grid direction `h`; `f64::INFINITY` when impassable.
+/// Costs must be ≥ `length × min_multiplier()` (for the heuristic to be consistent).
+pub trait EdgeCosts {
+    /// Cost of the edge from cell index `u` in direction `h` (the neighbour exists).
+    fn cost(&self, u: usize, h: Heading) -> f64;
+    /// A lower bound on cost per metre (≥ 0), used to scale the octile heuristic.
+    fn min_multiplier(&self) -> f64 {
+        1.0
+    }
+}
+
+/// Priority key (k1, k2), ordered lexicographically, then by vertex for determinism.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Key(f64, f64);
+
+impl Key {
+    fn cmp_total(&self, o: &Key) -> Ordering {
+        self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
+    }
+    fn lt(&self, o: &Key) -> bool {
+        self.cmp_total(o) == Ordering::Less
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry(Key, u32);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.0.cmp_total(&o.0).then(self.1.cmp(&o.1))
+    }
+}
+
+/// Why a lazy query could not be answered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DStarStop {
+    /// The expansion budget ran out before the cell was settled.
+    Budget,
+}
+
+/// Incremental D* Lite state over one grid and one goal.
+#[derive(Debug, Clone)]
+pub struct DStarLite {
+    width: i64,
+    height: i64,
+    resolution_m: f64,
+    goal: usize,
+    is_goal: Vec<bool>,
+    start: usize,
+    k_m: f64,
+    g: Vec<f64>,
+    rhs: Vec<f64>,
+    /// Key of the vertex's current queue entry, if it is in the queue.
+    open: Vec<Option<Key>>,
+    heap: BinaryHeap<Reverse<Entry>>,
+    h_scale: f64,
+    expansions: u64,
+}
+
+impl DStarLite {
+    /// A search towards the goal region `goals` (cell indices, cost-to-go 0; the first
+    /// is the primary goal) from `start`, nothing expanded yet.
+    pub fn new<E: EdgeCosts>(
+        geometry: &GridGeometry,
+        goals: &[usize],
+        start: usize,
+        edges: &E,
+    ) -> Self {
+        let n = geometry.len();
+        let goal = goals.first().copied().unwrap_or(start);
+        let mut s = Self {
+            width: i64::from(geometry.width),
+            height: i64::from(geometry.height),
+            resolution_m: f64::from(geometry.resolution_m),
+            goal,
+            is_goal: vec![false; n],
+            start,
+            k_m: 0.0,
+            g: vec![f64::INFINITY; n],
+            rhs: vec![f64::INFINITY; n],
+            open: vec![None; n],
+            heap: BinaryHeap::new(),
+            h_scale: edges.min_multiplier().max(0.0),
+            expansions: 0,
+        };
+        for &gc in goals.iter().chain(std::iter::once(&goal)) {
+            if gc < n && !s.is_goal[gc] {
+                s.is_goal[gc] = true;
+                s.rhs[gc] = 0.0;
+                let k = s.key(gc);
+                s.push(gc, k);
+            }
+        }
+        s
+    }
+
+    /// The primary goal cell index.
+    pub fn goal(&self) -> usize {
+        self.goal
+    }
+
+    /// Whether `cell` belongs to the goal region.
+    pub fn is_goal(&self, cell: usize) -> bool {
+        self.is_goal[cell]
+    }
+
+    /// The current start cell index.
+    pub fn start(&self) -> usize {
+        self.start
+    }
+
+    /// Vertex expansions performed so far (cumulative).
+    pub fn expansions(&self) -> u64 {
+        self.expansions
+    }
+
+    /// Current g of a cell (may be unsettled; use [`Self::cost_to_go`] for a settled value).
+    pub fn g_raw(&self, cell: usize) -> f64 {
+        self.g[cell]
+    }
+
+    /// Octile distance × scale between two cells (consistent heuristic), cost units.
+    fn heuristic(&self, a: usize, b: usize) -> f64 {
+        let (ai, aj) = (a as i64 % self.width, a as i64 / self.width);
+        let (bi, bj) = (b as i64 % self.width, b as i64 / self.width);
+        let dx = (ai - bi).abs() as f64;
+        let dy = (aj - bj).abs() as f64;
+        let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
+        (hi - lo + lo * std::f64::consts::SQRT_2) * self.resolution_m * self.h_scale
+    }
+
+    fn key(&self, s: usize) -> Key {
+        let m = self.g[s].min(self.rhs[s]);
+        Key(m + self.heuristic(self.start, s) + self.k_m, m)
+    }
+
+    fn push(&mut self, s: usize, k: Key) {
+        self.open[s] = Some(k);
+        self.heap.push(Reverse(Entry(k, s as u32)));
+    }
+
+    /// Top of the queue, dropping stale entries.
+    fn top(&mut self) -> Option<(Key, usize)> {
+        while let Some(Reverse(Entry(k, s))) = self.heap.peek().copied() {
+            let s = s as usize;
+            if self.open[s] == Some(k) {
+                return Some((k, s));
+            }
+            self.heap.pop();
+        }
+        None
+    }
+
+    fn update_vertex(&mut self, s: usize) {
+        if self.g[s] != self.rhs[s] {
+            let k = self.key(s);
+            if self.open[s] != Some(k) {
+                self.push(s, k);
+            }
+        } else {
+            self.open[s] = None;
+        }
+    }
+
+    /// Neighbour of `u` in direction `h`, if inside the grid.
+    #[inline]
+    pub fn neighbour(&self, u: usize, h: Heading) -> Option<usize> {
+        let (di, dj) = h.grid_step();
+        let i = u as i64 % self.width + i64::from(di);
+        let j = u as i64 / self.width + i64::from(dj);
+        (i >= 0 && j >= 0 && i < self.width && j < self.height)
+            .then(|| (j * self.width + i) as usize)
+    }
+
+    /// rhs(u) = min over successors s′ of c(u, s′) + g(s′).
+    fn best_rhs<E: EdgeCosts>(&self, u: usize, edges: &E) -> f64 {
+        let mut best = f64::INFINITY;
+        for h in Heading::ALL {
+            if let Some(v) = self.neighbour(u, h) {
+                let c = edges.cost(u, h);
+                if c.is_finite() {
+                    best = best.min(c + self.g[v]);
+                }
+            }
+        }
+        best
+    }
+
+    /// Moves the start to `cell` (k_m += h(old start, new start)).
+    pub fn set_start(&mut self, cell: usize) {
+        if cell != self.start {
+            self.k_m += self.heuristic(self.start, cell);
+            self.start = cell;
+        }
+    }
+
+    /// Notifies changed edge costs: every edge with an endpoint in `cells` may have
+    /// changed (the field changed at those cells).
+    pub fn update_cells<E: EdgeCosts>(&mut self, cells: &[u32], edges: &E) {
+        let mut touched: Vec<usize> = Vec::with_capacity(cells.len() * 9);
+        for &c in cells {
+            let c = c as usize;
+            if c >= self.g.len() {
+                continue;
+            }
+            touched.push(c);
+            for h in Heading::ALL {
+                if let Some(v) = self.neighbour(c, h) {
+                    touched.push(v);
+                }
+            }
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        for u in touched {
+            if !self.is_goal[u] {
+                self.rhs[u] = self.best_rhs(u, edges);
+            }
+            self.update_vertex(u);
+        }
+    }
+
+    /// Continues the backward search until `target` is settled; returns its g
+    /// (∞ when unreachable). `budget` bounds the total expansions counter.
+    pub fn cost_to_go<E: EdgeCosts>(
+        &mut self,
+        target: usize,
+        edges: &E,
+        budget: u64,
+    ) -> Result<f64, DStarStop> {
+        while let Some((k_old, u)) = self.top() {
+            let k_target = self.key(target);
+            if !(k_old.lt(&k_target) || self.rhs[target] != self.g[target]) {
+                break;
+            }
+            if self.expansions >= budget {
+                return Err(DStarStop::Budget);
+            }
+            self.expansions += 1;
+            let k_new = self.key(u);
+            if k_old.lt(&k_new) {
+                self.push(u, k_new);
+            } else if self.g[u] > self.rhs[u] {
+                self.g[u] = self.rhs[u];
+                self.open[u] = None;
+                let gu = self.g[u];
+                for h in Heading::ALL {
+                    if let Some(s) = self.neighbour(u, h) {
+                        if self.is_goal[s] {
+                            continue;
+                        }
+                        let c = edges.cost(s, h.opposite());
+                        if c.is_finite() && c + gu < self.rhs[s] {
+                            self.rhs[s] = c + gu;
+                            self.update_vertex(s);
+                        }
+                    }
+                }
+            } else {
+                let g_old = self.g[u];
+                self.g[u] = f64::INFINITY;
+                for h in Heading::ALL {
+                    if let Some(s) = self.neighbour(u, h) {
+                        if !self.is_goal[s] && self.rhs[s] == edges.cost(s, h.opposite()) + g_old {
+                            self.rhs[s] = self.best_rhs(s, edges);
+                        }
+                        self.update_vertex(s);
+                    }
+                }
+                if !self.is_goal[u] {
+                    self.rhs[u] = self.best_rhs(u, edges);
+                }
+                self.update_vertex(u);
+            }
+        }
+        // An empty queue means every vertex is locally consistent.
+        Ok(self.g[target])
+    }
+
+    /// The next cell from `u` along the guidance (argmin c(u, s′) + g(s′), ties by
+    /// heading order); settles the neighbours first. `None` at a dead end.
+    pub fn next_on_path<E: EdgeCosts>(
+        &mut self,
+        u: usize,
+        edges: &E,
+        budget: u64,
+    ) -> Result<Option<usize>, DStarStop> {
+        let mut best: Option<(f64, usize)> = None;
+        for h in Heading::ALL {
+            if let Some(v) = self.neighbour(u, h) {
+                let c = edges.cost(u, h);
+                if !c.is_finite() {
+                    continue;
+                }
+                let gv = self.cost_to_go(v, edges, budget)?;
+                let t = c + gv;
+                if t.is_finite() && best.is_none_or(|(b, _)| t < b) {
+                    best = Some((t, v));
+                }
+            }
+        }
+        Ok(best.map(|(_, v)| v))
+    }
+}

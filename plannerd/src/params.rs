@@ -1,0 +1,51 @@
+//! Planner parameters (SPEC §6) with the paper's defaults and units.
+
+use std::time::Duration;
+
+/// Parameters of guidance, lattice search and speed profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerParams {
+    /// Reverse travel multiplier m(reverse) (1.25).
+    pub reverse_multiplier: f64,
+    /// Gear change penalty L_g, cost metres (2 m).
+    pub gear_change_penalty_m: f64,
+    /// Guidance weight w_g per metre of endpoint distance from Π_g (0.25).
+    pub guidance_weight: f64,
+    /// Goal tolerance on position, m (1 m).
+    pub goal_tolerance_m: f64,
+    /// K sample spacing on straights, m (0.10).
+    pub straight_spacing_m: f64,
+    /// K sample spacing on arcs, m (0.05).
+    pub arc_spacing_m: f64,
+    /// Fine checker spacing, m (0.0125).
+    pub check_spacing_m: f64,
+    /// Fine checker angular spacing, rad (0.5°).
+    pub check_angle_rad: f64,
+    /// Coarse (D* Lite) expansion budget per plan (2,000,000).
+    pub coarse_expansions: u64,
+    /// Vehicle-state expansion budget per plan (750,000).
+    pub lattice_expansions: u64,
+    /// Wall-time budget per plan (45 s).
+    pub time_budget: Duration,
+    /// Heuristic weight ε on the D* Lite cost-to-go (1.0 = plain A*).
+    pub heuristic_weight: f64,
+}
+
+impl Default for PlannerParams {
+    fn default() -> Self {
+        Self {
+            reverse_multiplier: 1.25,
+            gear_change_penalty_m: 2.0,
+            guidance_weight: 0.25,
+            goal_tolerance_m: 1.0,
+            straight_spacing_m: 0.10,
+            arc_spacing_m: 0.05,
+            check_spacing_m: 0.0125,
+            check_angle_rad: 0.5_f64.to_radians(),
+            coarse_expansions: 2_000_000,
+            lattice_expansions: 750_000,
+            time_budget: Duration::from_secs(45),
+            heuristic_weight: 1.0,
+        }
+    }
+}

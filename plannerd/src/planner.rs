@@ -1,0 +1,366 @@
+//! The planner: D* Lite guidance + lattice search + speed profile, with a retained
+//! route and repair after field updates (SPEC §6).
+
+use crate::check::{self, Obstacles};
+use crate::dstar::{DStarLite, DStarStop};
+use crate::error::PlanError;
+use crate::guidance::{self, EdgeTable};
+use crate::lattice::{self, PrimitiveParams, PrimitiveSet, SearchInputs, SearchStop, Workspace};
+use crate::outcome::Outcome;
+use crate::params::PlannerParams;
+use crate::route::Route;
+use crate::speed::{self, SpeedLimits};
+use costd::QueryField;
+use mapper::{GridGeometry, Heading, Policy, VehicleParams};
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+/// A vehicle pose in the map frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// East, m.
+    pub x_m: f64,
+    /// North, m.
+    pub y_m: f64,
+    /// Body heading, rad (0 = +x).
+    pub psi_rad: f64,
+}
+
+/// The result of one planning query.
+#[derive(Debug, Clone)]
+pub struct PlanResult {
+    /// Outcome.
+    pub outcome: Outcome,
+    /// The checked route (reached, or partial/budget: to the best state), with speeds.
+    pub route: Option<Route>,
+    /// D* Lite expansions spent by this query.
+    pub grid_expansions: u64,
+    /// Lattice expansions.
+    pub lattice_expansions: u64,
+    /// Candidates rejected by the whole-route check.
+    pub rejected_candidates: u32,
+    /// Guidance path Π_g (cell indices), empty when there is none.
+    pub guidance: Vec<usize>,
+    /// Wall time of the query.
+    pub elapsed: Duration,
+}
+
+/// What to do with the retained route after a field update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RetainDecision {
+    /// No route is held.
+    Idle,
+    /// The route is still feasible (soft-cost changes only): keep it.
+    Retain,
+    /// The route now crosses an inadmissible pair or an obstruction: publish it as
+    /// withdrawn, then call [`Planner::repair`].
+    Withdraw,
+}
+
+/// Planner state kept across queries: primitives, the D* Lite graph towards the
+/// current goal, the lattice workspace and the retained route.
+#[derive(Debug, Clone)]
+pub struct Planner {
+    vehicle: VehicleParams,
+    policy: Policy,
+    params: PlannerParams,
+    prims: PrimitiveSet,
+    geometry: Option<GridGeometry>,
+    dstar: Option<DStarLite>,
+    edges: Option<EdgeTable>,
+    goal_xy_m: Option<(f64, f64)>,
+    ws: Workspace,
+    route: Option<Route>,
+}
+
+impl Planner {
+    /// A planner for a vehicle, policy and grid resolution.
+    pub fn new(
+        vehicle: VehicleParams,
+        policy: Policy,
+        params: PlannerParams,
+        resolution_m: f64,
+    ) -> Result<Self, PlanError> {
+        let prims = Self::primitives(&vehicle, &params, resolution_m)?;
+        Ok(Self {
+            vehicle,
+            policy,
+            params,
+            prims,
+            geometry: None,
+            dstar: None,
+            edges: None,
+            goal_xy_m: None,
+            ws: Workspace::default(),
+            route: None,
+        })
+    }
+
+    fn primitives(
+        vehicle: &VehicleParams,
+        params: &PlannerParams,
+        resolution_m: f64,
+    ) -> Result<PrimitiveSet, PlanError> {
+        if !(resolution_m.is_finite() && resolution_m > 0.0) {
+            return Err(PlanError::Primitives(format!(
+                "resolution_m {resolution_m}"
+            )));
+        }
+        if !(vehicle.turning_radius_m.is_finite() && vehicle.turning_radius_m > 0.0) {
+            return Err(PlanError::Primitives(format!(
+                "turning_radius_m {}",
+                vehicle.turning_radius_m
+            )));
+        }
+        PrimitiveSet::new(PrimitiveParams {
+            resolution_m,
+            turning_radius_m: vehicle.turning_radius_m,
+            straight_spacing_m: params.straight_spacing_m,
+            arc_spacing_m: params.arc_spacing_m,
+            half_length_m: 0.5 * vehicle.body_length_m + vehicle.d_safe_m,
+            half_width_m: 0.5 * vehicle.body_width_m + vehicle.d_safe_m,
+        })
+        .ok_or_else(|| PlanError::Primitives("no lattice connection for a turn".into()))
+    }
+
+    /// The precomputed primitives.
+    pub fn primitive_set(&self) -> &PrimitiveSet {
+        &self.prims
+    }
+    /// Parameters.
+    pub fn params(&self) -> &PlannerParams {
+        &self.params
+    }
+    /// Vehicle.
+    pub fn vehicle(&self) -> &VehicleParams {
+        &self.vehicle
+    }
+    /// Policy.
+    pub fn policy(&self) -> &Policy {
+        &self.policy
+    }
+    /// The retained route, if any.
+    pub fn route(&self) -> Option<&Route> {
+        self.route.as_ref()
+    }
+    /// The current goal, if any.
+    pub fn goal(&self) -> Option<(f64, f64)> {
+        self.goal_xy_m
+    }
+    /// Drops the retained route (e.g. when the goal is cancelled).
+    pub fn clear_route(&mut self) {
+        self.route = None;
+    }
+
+    fn check_grids(field: &QueryField, obstacles: &Obstacles) -> Result<(), PlanError> {
+        if field.geometry() != obstacles.geometry() {
+            return Err(PlanError::GeometryMismatch {
+                field: field.geometry().describe(),
+                obstacles: obstacles.geometry().describe(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Plans from `start` to `goal_xy_m` (replacing the goal and the retained route).
+    /// The D* Lite graph is reused when the goal cell and grid are unchanged.
+    pub fn plan(
+        &mut self,
+        field: &QueryField,
+        obstacles: &Obstacles,
+        start: Pose,
+        goal_xy_m: (f64, f64),
+        cancel: &AtomicBool,
+    ) -> Result<PlanResult, PlanError> {
+        Self::check_grids(field, obstacles)?;
+        let started = Instant::now();
+        let geo = *field.geometry();
+        if self
+            .geometry
+            .is_some_and(|g| g.resolution_m != geo.resolution_m)
+        {
+            self.prims =
+                Self::primitives(&self.vehicle, &self.params, f64::from(geo.resolution_m))?;
+        }
+        if self.geometry != Some(geo) {
+            self.dstar = None;
+            self.edges = None;
+            self.geometry = Some(geo);
+        }
+        let same_goal = self.goal_xy_m == Some(goal_xy_m);
+        self.goal_xy_m = Some(goal_xy_m);
+        self.route = None;
+        let mut res = PlanResult {
+            outcome: Outcome::NoRoute,
+            route: None,
+            grid_expansions: 0,
+            lattice_expansions: 0,
+            rejected_candidates: 0,
+            guidance: Vec::new(),
+            elapsed: Duration::ZERO,
+        };
+        let done = |mut r: PlanResult, o: Outcome| {
+            r.outcome = o;
+            r.elapsed = started.elapsed();
+            Ok(r)
+        };
+        let Some((gi, gj)) = geo.cell_at(goal_xy_m.0, goal_xy_m.1) else {
+            self.dstar = None;
+            self.edges = None;
+            return done(res, Outcome::GoalOutsideMap);
+        };
+        let goal_cell = geo.index(gi, gj);
+        let Some((si, sj)) = geo.cell_at(start.x_m, start.y_m) else {
+            return done(res, Outcome::StartInadmissible);
+        };
+        let start_cell = geo.index(si, sj);
+        let start_heading = Heading::nearest(start.psi_rad);
+        if field.k(start_cell, start_heading).is_none() {
+            return done(res, Outcome::StartInadmissible);
+        }
+        // The graph is reused only with its edge table (both kept current by
+        // `on_field_update`); otherwise both are rebuilt from `field`.
+        let (mut dstar, edges) = match (self.dstar.take(), self.edges.take()) {
+            (Some(mut d), Some(e)) if same_goal && d.goal() == goal_cell && e.fits(field) => {
+                d.set_start(start_cell);
+                (d, e)
+            }
+            _ => {
+                let e = EdgeTable::from_field(field, self.params.reverse_multiplier);
+                let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
+                (DStarLite::new(&geo, &goals, start_cell, &e), e)
+            }
+        };
+        let e0 = dstar.expansions();
+        let budget = e0.saturating_add(self.params.coarse_expansions);
+        let guide = guidance::guidance_path(&mut dstar, &edges, budget, geo.len());
+        let path = match guide {
+            Err(DStarStop::Budget) => {
+                res.grid_expansions = dstar.expansions() - e0;
+                self.dstar = Some(dstar);
+                self.edges = Some(edges);
+                return done(res, Outcome::BudgetExhausted);
+            }
+            Ok(None) => {
+                res.grid_expansions = dstar.expansions() - e0;
+                self.dstar = Some(dstar);
+                self.edges = Some(edges);
+                return done(res, Outcome::NoRoute);
+            }
+            Ok(Some(p)) => p,
+        };
+        let dist = guidance::path_distance_m(&geo, &path);
+        let inputs = SearchInputs {
+            field,
+            obstacles,
+            prims: &self.prims,
+            edges: &edges,
+            guidance_distance_m: &dist,
+            vehicle: &self.vehicle,
+            policy: &self.policy,
+            params: &self.params,
+            cancel,
+            started,
+        };
+        let sr = lattice::search(
+            &inputs,
+            &mut dstar,
+            &mut self.ws,
+            start_cell,
+            start_heading,
+            goal_xy_m,
+            budget,
+        );
+        res.grid_expansions = dstar.expansions() - e0;
+        res.lattice_expansions = sr.expansions;
+        res.rejected_candidates = sr.rejected_candidates;
+        res.guidance = path;
+        self.dstar = Some(dstar);
+        self.edges = Some(edges);
+        let mut route = sr.route;
+        if let Some(r) = route.as_mut() {
+            speed::apply(r, &SpeedLimits::from_vehicle(&self.vehicle));
+        }
+        let outcome = match sr.stop {
+            SearchStop::Reached => Outcome::Reached,
+            SearchStop::Exhausted if route.is_some() => Outcome::Partial,
+            SearchStop::Exhausted => Outcome::NoRoute,
+            SearchStop::Budget | SearchStop::Time => Outcome::BudgetExhausted,
+            SearchStop::Cancelled => Outcome::Cancelled,
+        };
+        if matches!(outcome, Outcome::Reached | Outcome::Partial) {
+            self.route = route.clone();
+        }
+        res.route = route;
+        done(res, outcome)
+    }
+
+    /// Whether `route` is still feasible on `field`: every primitive admissible and
+    /// clear of obstructions (soft-cost changes do not matter).
+    pub fn route_feasible(&self, route: &Route, field: &QueryField, obstacles: &Obstacles) -> bool {
+        let geo = field.geometry();
+        route.steps.iter().all(|st| {
+            let p = &self.prims.from_heading(st.start)[st.prim as usize];
+            let (i, j) = geo.cell_of(st.cell as usize);
+            let (i, j) = (i64::from(i), i64::from(j));
+            check::primitive_k_integral(field, p, i, j).is_some()
+                && check::primitive_clear(obstacles, p, i, j)
+        })
+    }
+
+    /// Applies a field update: the D* Lite graph updates the edges touching
+    /// `changed_cells` (costd's recomputed cells), and the retained route is judged.
+    pub fn on_field_update(
+        &mut self,
+        field: &QueryField,
+        obstacles: &Obstacles,
+        changed_cells: &[u32],
+    ) -> Result<RetainDecision, PlanError> {
+        Self::check_grids(field, obstacles)?;
+        if self.geometry != Some(*field.geometry()) {
+            self.dstar = None;
+            self.edges = None;
+            self.route = None;
+            return Ok(RetainDecision::Idle);
+        }
+        match (self.dstar.as_mut(), self.edges.as_mut()) {
+            (Some(d), Some(e)) if e.fits(field) => {
+                e.update(field, changed_cells);
+                d.update_cells(changed_cells, &*e);
+            }
+            _ => {
+                self.dstar = None;
+                self.edges = None;
+            }
+        }
+        let Some(route) = self.route.as_ref() else {
+            return Ok(RetainDecision::Idle);
+        };
+        if self.route_feasible(route, field, obstacles) {
+            Ok(RetainDecision::Retain)
+        } else {
+            self.route = None;
+            Ok(RetainDecision::Withdraw)
+        }
+    }
+
+    /// Replans from the current pose towards the held goal with the updated D* Lite
+    /// graph. The result's outcome is `Reached` for a continuation; anything else
+    /// means no continuation is issued (the retained route stays withdrawn).
+    pub fn repair(
+        &mut self,
+        field: &QueryField,
+        obstacles: &Obstacles,
+        current: Pose,
+        cancel: &AtomicBool,
+    ) -> Result<Option<PlanResult>, PlanError> {
+        let Some(goal) = self.goal_xy_m else {
+            return Ok(None);
+        };
+        let r = self.plan(field, obstacles, current, goal, cancel)?;
+        if r.outcome != Outcome::Reached {
+            self.route = None;
+        }
+        Ok(Some(r))
+    }
+}

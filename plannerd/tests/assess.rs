@@ -1,0 +1,140 @@
+//! Assessment metrics on a synthetic flat map compiled by costd.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use costd::{Compiler, Method};
+use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
+use mapper::catalogue::sinkage_cost;
+use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use plannerd::assess::{assess, AssessInputs};
+use plannerd::check::Obstacles;
+use plannerd::{Outcome, Planner, PlannerParams, Pose};
+use std::sync::atomic::AtomicBool;
+
+/// Flat dirt (ID 3, γ = 1); cells with x < `inferred_below_m` carry the INFERRED
+/// flag; cells with x > `unlabelled_above_m` have no surface label.
+fn map(inferred_below_m: f64, unlabelled_above_m: f64) -> TerrainMap {
+    let g = GridGeometry::new(0.0, 0.0, 0.2, 200, 120).unwrap();
+    let mut m = TerrainMap::new(g, 7, MapParams::default()).unwrap();
+    let cells: Vec<MapCell> = (0..g.len())
+        .map(|c| {
+            let (i, j) = g.cell_of(c);
+            let (x, _) = g.cell_center(i, j);
+            let mut flags = cell_flags::GEOMETRY_OBSERVED | cell_flags::SURFACE_OBSERVED;
+            if x < inferred_below_m {
+                flags |= cell_flags::INFERRED;
+            }
+            let labelled = x <= unlabelled_above_m;
+            if !labelled {
+                flags &= !cell_flags::SURFACE_OBSERVED;
+            }
+            MapCell {
+                z_support_m: 0.0,
+                z_upper_m: 0.0,
+                confidence: if labelled { 1.0 } else { 0.0 },
+                surface: if labelled { 3 } else { 0 },
+                flags,
+                reserved: 0,
+            }
+        })
+        .collect();
+    let h = MapIncrementHeader {
+        flags: increment_flags::NEW_MAP,
+        patch_w: g.width,
+        patch_h: g.height,
+        ..m.header_template()
+    };
+    m.apply(&h, &cells).unwrap();
+    m
+}
+
+fn run(m: &TerrainMap, start: Pose, goal: (f64, f64)) -> plannerd::assess::Assessment {
+    let v = VehicleParams::default();
+    let policy = Policy::builtin("A").unwrap();
+    let cat = SurfaceCatalogue::builtin();
+    let f = Compiler::new(&v, &policy, Method::Vctp, &cat, 0.2)
+        .unwrap()
+        .full(m)
+        .unwrap();
+    let o = Obstacles::from_map(m);
+    let mut p = Planner::new(v, policy, PlannerParams::default(), 0.2).unwrap();
+    let r = p
+        .plan(&f, &o, start, goal, &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    let route = r.route.unwrap();
+    assess(
+        &route,
+        &AssessInputs {
+            map: m,
+            field: &f,
+            obstacles: &o,
+            prims: p.primitive_set(),
+            vehicle: p.vehicle(),
+            policy: p.policy(),
+            catalogue: &cat,
+            goal_xy_m: goal,
+            goal_tolerance_m: 1.0,
+            check_spacing_m: 0.0125,
+            check_angle_rad: 0.5f64.to_radians(),
+        },
+    )
+}
+
+#[test]
+fn straight_route_on_flat_dirt() {
+    let m = map(-1.0, 100.0);
+    let a = run(
+        &m,
+        Pose {
+            x_m: 5.1,
+            y_m: 12.1,
+            psi_rad: 0.0,
+        },
+        (30.0, 12.1),
+    );
+    let x = &a.metrics;
+    let v = VehicleParams::default();
+    let dirt = SurfaceCatalogue::builtin().get(3).cloned().unwrap();
+    let c = sinkage_cost(
+        &dirt,
+        v.wheel_loads_kn()[0],
+        v.wheel_radius_m,
+        v.wheel_width_m,
+    );
+    assert!(x.reached);
+    assert!((x.length_m - 24.2).abs() < 0.2 + 1e-9, "{}", x.length_m);
+    assert_eq!(x.gear_changes, 0);
+    assert!((x.c_z - 1.0).abs() < 1e-12 && (x.c_s - 1.0).abs() < 1e-12);
+    assert!((x.t_known.unwrap() - c).abs() < 1e-9);
+    assert!(x.f_bar.unwrap().abs() < 1e-6);
+    assert!(x.u_bar.abs() < 1e-12);
+    assert!(x.g_bar.abs() < 1e-12, "straight: no turning demand");
+    let w: f64 = 4.0 + 4.0 + 0.5 + 1.0;
+    assert!((x.q.unwrap() - 4.0 * c / w).abs() < 1e-6);
+    assert!((x.t_bounds.0 - c).abs() < 1e-9 && (x.t_bounds.1 - c).abs() < 1e-9);
+    assert_eq!(a.violations.count(), 0);
+}
+
+#[test]
+fn coverage_excludes_inferred_and_unlabelled_ground_and_turns_cost() {
+    // Inferred start patch x < 10 m; no labels beyond x = 25 m; goal off-axis.
+    let m = map(10.0, 25.0);
+    let a = run(
+        &m,
+        Pose {
+            x_m: 5.1,
+            y_m: 6.1,
+            psi_rad: 0.0,
+        },
+        (34.0, 16.0),
+    );
+    let x = &a.metrics;
+    assert!(x.c_z > 0.5 && x.c_z < 0.95, "C_Z {}", x.c_z);
+    assert!(x.c_s > 0.4 && x.c_s < 0.95, "C_S {}", x.c_s);
+    // Unlabelled contacts are unknown evidence: Ū = 1 − C_S here (γ = 1 elsewhere).
+    assert!((x.u_bar - (1.0 - x.c_s)).abs() < 1e-9);
+    assert!(x.g_bar > 0.0, "the route turns");
+    let (lo, hi) = x.t_bounds;
+    assert!((hi - lo - (1.0 - x.c_s)).abs() < 1e-12);
+    assert_eq!(a.violations.count(), 0);
+}

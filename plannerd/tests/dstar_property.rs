@@ -1,0 +1,155 @@
+//! D* Lite equals a fresh Dijkstra after random edge-cost changes and start moves.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use mapper::{GridGeometry, Heading};
+use plannerd::{DStarLite, EdgeCosts};
+use proptest::prelude::*;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+struct Table {
+    w: i64,
+    h: i64,
+    cost: Vec<[f64; 8]>,
+}
+
+impl EdgeCosts for Table {
+    fn cost(&self, u: usize, h: Heading) -> f64 {
+        self.cost[u][h.index()]
+    }
+}
+
+impl Table {
+    fn neighbour(&self, u: usize, h: Heading) -> Option<usize> {
+        let (di, dj) = h.grid_step();
+        let i = u as i64 % self.w + i64::from(di);
+        let j = u as i64 / self.w + i64::from(dj);
+        (i >= 0 && j >= 0 && i < self.w && j < self.h).then(|| (j * self.w + i) as usize)
+    }
+
+    fn set(&mut self, u: usize, h: Heading, value: Option<f64>) {
+        let len = if h.index() % 2 == 1 {
+            std::f64::consts::SQRT_2
+        } else {
+            1.0
+        };
+        self.cost[u][h.index()] = match (self.neighbour(u, h), value) {
+            (None, _) | (_, None) => f64::INFINITY,
+            (Some(_), Some(m)) => len * m,
+        };
+    }
+
+    /// Cost-to-go of every cell (Dijkstra from the goal over reversed edges).
+    fn dijkstra(&self, goal: usize) -> Vec<f64> {
+        let n = self.cost.len();
+        let mut d = vec![f64::INFINITY; n];
+        d[goal] = 0.0;
+        let mut heap = BinaryHeap::new();
+        heap.push(Reverse((0u64, goal)));
+        let mut done = vec![false; n];
+        while let Some(Reverse((_, v))) = heap.pop() {
+            if done[v] {
+                continue;
+            }
+            done[v] = true;
+            for h in Heading::ALL {
+                // Edge u → v where u = v + step(h), direction h.opposite().
+                if let Some(u) = self.neighbour(v, h) {
+                    let c = self.cost[u][h.opposite().index()];
+                    if c.is_finite() && d[v] + c < d[u] {
+                        d[u] = d[v] + c;
+                        heap.push(Reverse((d[u].to_bits(), u)));
+                    }
+                }
+            }
+        }
+        d
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Op {
+    /// Set every edge touching cell `cell` (out and in) to a new multiplier / ∞.
+    Cell(usize, Vec<Option<f64>>),
+    /// One directed edge.
+    Edge(usize, u8, Option<f64>),
+    /// Move the start.
+    Start(usize),
+}
+
+fn mult() -> impl Strategy<Value = Option<f64>> {
+    prop_oneof![3 => (1.0f64..5.0).prop_map(Some), 1 => Just(None)]
+}
+
+fn op(n: usize) -> impl Strategy<Value = Op> {
+    prop_oneof![
+        (0..n, proptest::collection::vec(mult(), 16)).prop_map(|(c, v)| Op::Cell(c, v)),
+        (0..n, 0u8..8, mult()).prop_map(|(c, h, m)| Op::Edge(c, h, m)),
+        (0..n).prop_map(Op::Start),
+    ]
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a.is_infinite() && b.is_infinite() && a.signum() == b.signum())
+        || (a - b).abs() <= 1e-9 * (1.0 + a.abs())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+    #[test]
+    fn dstar_matches_fresh_dijkstra(
+        w in 3usize..10,
+        h in 3usize..10,
+        seed_mults in proptest::collection::vec(mult(), 800),
+        goal_frac in 0.0f64..1.0,
+        start_frac in 0.0f64..1.0,
+        ops in proptest::collection::vec(op(81), 1..25),
+        probes in proptest::collection::vec(0usize..81, 3),
+    ) {
+        let n = w * h;
+        let geometry = GridGeometry::new(0.0, 0.0, 1.0, w as u32, h as u32).unwrap();
+        let mut t = Table { w: w as i64, h: h as i64, cost: vec![[f64::INFINITY; 8]; n] };
+        for u in 0..n {
+            for hh in Heading::ALL {
+                t.set(u, hh, seed_mults[(u * 8 + hh.index()) % seed_mults.len()]);
+            }
+        }
+        let goal = ((goal_frac * n as f64) as usize).min(n - 1);
+        let mut start = ((start_frac * n as f64) as usize).min(n - 1);
+        let mut d = DStarLite::new(&geometry, &[goal], start, &t);
+        let first = d.cost_to_go(start, &t, u64::MAX).unwrap();
+        prop_assert!(close(first, t.dijkstra(goal)[start]));
+        for o in ops {
+            match o {
+                Op::Cell(c, v) => {
+                    let c = c % n;
+                    for hh in Heading::ALL {
+                        t.set(c, hh, v[hh.index()]);
+                        if let Some(u) = t.neighbour(c, hh) {
+                            t.set(u, hh.opposite(), v[8 + hh.index()]);
+                        }
+                    }
+                    d.update_cells(&[c as u32], &t);
+                }
+                Op::Edge(c, hh, m) => {
+                    let c = c % n;
+                    t.set(c, Heading::new(hh), m);
+                    d.update_cells(&[c as u32], &t);
+                }
+                Op::Start(s) => {
+                    start = s % n;
+                    d.set_start(start);
+                }
+            }
+            let truth = t.dijkstra(goal);
+            let g = d.cost_to_go(start, &t, u64::MAX).unwrap();
+            prop_assert!(close(g, truth[start]), "start {start}: d* {g} vs dijkstra {}", truth[start]);
+            // Lazy settlement: any other asked cell is exact too.
+            for &p in &probes {
+                let p = p % n;
+                let gp = d.cost_to_go(p, &t, u64::MAX).unwrap();
+                prop_assert!(close(gp, truth[p]), "probe {p}: d* {gp} vs dijkstra {}", truth[p]);
+            }
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! Golden runs on the paper's scenario families: every variant reaches the goal under
+//! policy A or B with zero fine-checker violations; hidden-object repair.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use costd::{Compiler, Method, QueryField};
+use mapper::scenario::{self, Family, VARIANTS};
+use mapper::{MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use plannerd::assess::{assess, AssessInputs};
+use plannerd::check::Obstacles;
+use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
+use std::sync::atomic::AtomicBool;
+
+fn build(incs: &[mapper::Increment]) -> TerrainMap {
+    let mut map = TerrainMap::new(
+        scenario::geometry(),
+        incs[0].header.map_id,
+        MapParams::default(),
+    )
+    .unwrap();
+    for inc in incs {
+        map.apply(&inc.header, &inc.cells).unwrap();
+    }
+    map
+}
+
+fn compile(map: &TerrainMap, policy: &Policy) -> (Compiler, QueryField) {
+    let c = Compiler::new(
+        &VehicleParams::default(),
+        policy,
+        Method::Vctp,
+        &SurfaceCatalogue::builtin(),
+        0.2,
+    )
+    .unwrap();
+    let f = c.full(map).unwrap();
+    (c, f)
+}
+
+fn inputs<'a>(
+    map: &'a TerrainMap,
+    f: &'a QueryField,
+    o: &'a Obstacles,
+    p: &'a Planner,
+    cat: &'a SurfaceCatalogue,
+    goal: (f64, f64),
+) -> AssessInputs<'a> {
+    AssessInputs {
+        map,
+        field: f,
+        obstacles: o,
+        prims: p.primitive_set(),
+        vehicle: p.vehicle(),
+        policy: p.policy(),
+        catalogue: cat,
+        goal_xy_m: goal,
+        goal_tolerance_m: 1.0,
+        check_spacing_m: 0.0125,
+        check_angle_rad: 0.5f64.to_radians(),
+    }
+}
+
+#[test]
+fn every_variant_of_every_family_reaches_the_goal_without_violations() {
+    let cat = SurfaceCatalogue::builtin();
+    let mut failures = Vec::new();
+    for family in Family::ALL {
+        for variant in 0..VARIANTS {
+            let sc = scenario::generate(family, variant).unwrap();
+            let map = build(&sc.increments);
+            let o = Obstacles::from_map(&map);
+            let info = &sc.info;
+            let start = Pose {
+                x_m: info.start_x_m,
+                y_m: info.start_y_m,
+                psi_rad: info.start_psi_deg.to_radians(),
+            };
+            let goal = (info.goal_x_m, info.goal_y_m);
+            let mut ok = false;
+            for name in ["A", "B"] {
+                let policy = Policy::builtin(name).unwrap();
+                let (_, f) = compile(&map, &policy);
+                let mut p = Planner::new(
+                    VehicleParams::default(),
+                    policy,
+                    PlannerParams::default(),
+                    0.2,
+                )
+                .unwrap();
+                let r = p
+                    .plan(&f, &o, start, goal, &AtomicBool::new(false))
+                    .unwrap();
+                if r.outcome != Outcome::Reached {
+                    continue;
+                }
+                let route = r.route.unwrap();
+                let a = assess(&route, &inputs(&map, &f, &o, &p, &cat, goal));
+                assert!(a.metrics.reached);
+                assert!((a.metrics.length_m - route.length_m).abs() < 1e-6);
+                assert_eq!(
+                    a.violations.count(),
+                    0,
+                    "{family:?} {variant} {name}: {:?}",
+                    a.violations
+                );
+                ok = true;
+                break;
+            }
+            if !ok {
+                failures.push((family, variant));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "not reached: {failures:?}");
+}
+
+#[test]
+fn hidden_object_route_is_withdrawn_and_repaired_identically() {
+    let policy = Policy::builtin("A").unwrap();
+    for variant in 0..VARIANTS {
+        let sc = scenario::generate(Family::HiddenObject, variant).unwrap();
+        let n = sc.increments.len();
+        let mut map = build(&sc.increments[..n - 1]);
+        let (mut comp, mut f) = compile(&map, &policy);
+        let o = Obstacles::from_map(&map);
+        let info = &sc.info;
+        let start = Pose {
+            x_m: info.start_x_m,
+            y_m: info.start_y_m,
+            psi_rad: info.start_psi_deg.to_radians(),
+        };
+        let goal = (info.goal_x_m, info.goal_y_m);
+        let c = AtomicBool::new(false);
+        let mut p = Planner::new(
+            VehicleParams::default(),
+            policy.clone(),
+            PlannerParams::default(),
+            0.2,
+        )
+        .unwrap();
+        let r = p.plan(&f, &o, start, goal, &c).unwrap();
+        assert_eq!(r.outcome, Outcome::Reached, "variant {variant}");
+        // Drive a little along the route, then the object is revealed.
+        let here = r.route.as_ref().unwrap().samples[20];
+        let here = Pose {
+            x_m: here.x_m,
+            y_m: here.y_m,
+            psi_rad: here.psi_rad,
+        };
+        let last = &sc.increments[n - 1];
+        let changes = map.apply(&last.header, &last.cells).unwrap();
+        let stats = comp.update(&map, &changes, &mut f).unwrap();
+        let o2 = Obstacles::from_map(&map);
+        let d = p.on_field_update(&f, &o2, &stats.recomputed_cells).unwrap();
+        assert_eq!(d, RetainDecision::Withdraw, "variant {variant}");
+        let rep = p.repair(&f, &o2, here, &c).unwrap().unwrap();
+        assert_eq!(rep.outcome, Outcome::Reached, "variant {variant}");
+        let rr = rep.route.unwrap();
+        let cat = SurfaceCatalogue::builtin();
+        let a = assess(&rr, &inputs(&map, &f, &o2, &p, &cat, goal));
+        assert_eq!(a.violations.count(), 0);
+        let mut fresh = Planner::new(
+            VehicleParams::default(),
+            policy.clone(),
+            PlannerParams::default(),
+            0.2,
+        )
+        .unwrap();
+        let rf = fresh.plan(&f, &o2, here, goal, &c).unwrap();
+        assert_eq!(rf.outcome, Outcome::Reached);
+        let rf = rf.route.unwrap();
+        assert_eq!(
+            rr.steps, rf.steps,
+            "variant {variant}: retained and fresh graphs differ"
+        );
+    }
+}

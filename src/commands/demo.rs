@@ -1,0 +1,114 @@
+//! `vctp demo`: generates the built-in hidden-object scenario (variant 0), runs the
+//! whole pipeline on it, and shows the route planned, withdrawn when the obstruction
+//! appears, and repaired, with the latency of each step. Exits 0 only if that
+//! sequence happened.
+
+use crate::launcher::summary::{repair_sequence, summarize};
+use crate::launcher::timeline::span_ms;
+use crate::launcher::{run_pipeline, run_prefix, PipelineOptions, Timeline};
+use anyhow::{bail, Context, Result};
+use clap::Args as ClapArgs;
+use mapper::recording::{write_recording, Recording};
+use mapper::scenario::{self, Family};
+use std::time::Duration;
+
+/// Arguments of `vctp demo`.
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// Replay rate (1 = the recording's 10 increments per second).
+    #[arg(long, default_value_t = 1.0)]
+    pub rate: f64,
+    /// Print JSON lines instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Removes the demo's temporary recording on drop.
+struct TempFile(std::path::PathBuf);
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+fn ms(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".into(), |v| format!("{v:.2} ms"))
+}
+
+/// Runs the demo.
+pub fn run(args: Args) -> Result<()> {
+    if !(args.rate.is_finite() && args.rate >= 0.0) {
+        bail!("--rate {} must be finite and >= 0", args.rate);
+    }
+    let s = scenario::generate(Family::HiddenObject, 0)
+        .context("cannot generate the hidden-object scenario")?;
+    let prefix = run_prefix();
+    let file = TempFile(std::env::temp_dir().join(format!("{prefix}hidden-object-0.mcap")));
+    write_recording(
+        &file.0,
+        &Recording {
+            increments: s.increments,
+            scenario: Some(s.info),
+        },
+    )
+    .with_context(|| format!("cannot write {}", file.0.display()))?;
+    if !args.json {
+        println!(
+            "vctp demo: hidden-object scenario, variant 0 — a parked vehicle is revealed on the planned route\n"
+        );
+    }
+    let opts = PipelineOptions {
+        map: file.0.clone(),
+        start: None,
+        goal: None,
+        rate: args.rate,
+        policy: "A".into(),
+        method: "vctp".into(),
+        prefix,
+        timeout: Duration::from_secs(180),
+        settle: Duration::from_millis(500),
+        json: args.json,
+        max_restarts: 3,
+    };
+    let timeline = Timeline::new(ipc_types::monotonic_ns(), args.json);
+    let report = run_pipeline(&opts, &timeline)?;
+    println!();
+    summarize(&report).print(args.json);
+    if report.interrupted {
+        bail!("interrupted");
+    }
+    let Some(seq) = repair_sequence(&report.routes) else {
+        bail!(
+            "the demo did not show planned → withdrawn → repaired (route events: {:?})",
+            report
+                .routes
+                .iter()
+                .map(|r| crate::launcher::timeline::event_name(r.header.event))
+                .collect::<Vec<_>>()
+        );
+    };
+    if !args.json {
+        println!("\ndemo sequence");
+        println!(
+            "  planned    L {:.1} m, planning {:.2} ms",
+            seq.planned.header.length_m,
+            seq.planned.header.plan_ns as f64 / 1e6
+        );
+        println!(
+            "  withdrawn  increment {} → withdrawn in {}",
+            seq.withdrawn.header.map_seq,
+            ms(span_ms(
+                seq.withdrawn.header.source_sent_ns,
+                seq.withdrawn.header.sent_ns
+            ))
+        );
+        println!(
+            "  repaired   L {:.1} m, withdrawn → repaired {} (replanning {:.2} ms)",
+            seq.repaired.header.length_m,
+            ms(seq.repair_ms()),
+            seq.repaired.header.plan_ns as f64 / 1e6
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,346 @@
+//! `vctp field`: compile the eight-heading query field of a recording's final map
+//! (`--json OUT.json`), or check selective updates against full rebuilds increment
+//! by increment (`--check-selective`).
+
+use anyhow::{bail, Context, Result};
+use clap::Args as ClapArgs;
+use costd::{BodyCostParams, Compiler, CompilerParams, Method, QueryField};
+use mapper::recording::{read_recording, Recording};
+use mapper::{
+    GridGeometry, Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams,
+};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `vctp field`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The MCAP recording of map increments.
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Policy: a built-in name (A, B, D, E, F) or a path to a single-policy TOML.
+    #[arg(long, default_value = "A")]
+    pub policy: String,
+    /// Method (Table IV): baseline, no-surface, slope-magnitude, heading-average,
+    /// center-cell, center-surface, body-center, body-contacts, vctp.
+    #[arg(long, default_value = "vctp")]
+    pub method: Method,
+    /// Vehicle TOML (default: the shipped Table III vehicle).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Surface catalogue TOML (default: the shipped catalogue).
+    #[arg(long)]
+    pub surfaces: Option<PathBuf>,
+    /// Body-cost weight (body-cost methods only).
+    #[arg(long, default_value_t = 1.0)]
+    pub body_weight: f64,
+    /// Body-cost lateral priority (body-cost methods only).
+    #[arg(long, default_value_t = 1.0)]
+    pub lateral_priority: f64,
+    /// Write the final field as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Replay increment by increment and compare selective updates with full
+    /// rebuilds; exits non-zero if any differ.
+    #[arg(long)]
+    pub check_selective: bool,
+}
+
+/// A policy by built-in name, or from a TOML file (errors name the file).
+pub fn load_policy(spec: &str) -> Result<Policy> {
+    if let Ok(p) = Policy::builtin(spec) {
+        return Ok(p);
+    }
+    let path = Path::new(spec);
+    if !path.exists() {
+        bail!("unknown policy `{spec}` (built-in: A, B, D, E, F; or a path to a TOML file)");
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading policy file {}", path.display()))?;
+    Policy::from_toml(&text, &path.display().to_string())
+        .with_context(|| format!("policy file {}", path.display()))
+}
+
+/// The shipped vehicle, or one from a TOML file (errors name the file).
+pub fn load_vehicle(path: Option<&Path>) -> Result<VehicleParams> {
+    let Some(path) = path else {
+        return Ok(VehicleParams::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading vehicle file {}", path.display()))?;
+    VehicleParams::from_toml(&text).with_context(|| format!("vehicle file {}", path.display()))
+}
+
+/// The shipped surface catalogue, or one from a TOML file (errors name the file).
+pub fn load_catalogue(path: Option<&Path>) -> Result<SurfaceCatalogue> {
+    let Some(path) = path else {
+        return Ok(SurfaceCatalogue::builtin());
+    };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading surface catalogue {}", path.display()))?;
+    SurfaceCatalogue::from_toml(&text)
+        .with_context(|| format!("surface catalogue {}", path.display()))
+}
+
+/// Runs `vctp field`.
+pub fn run(args: Args) -> Result<()> {
+    if args.json.is_none() && !args.check_selective {
+        bail!("nothing to do: give --json OUT.json and/or --check-selective");
+    }
+    let policy = load_policy(&args.policy)?;
+    let vehicle = load_vehicle(args.vehicle.as_deref())?;
+    let catalogue = load_catalogue(args.surfaces.as_deref())?;
+    let rec = read_recording(&args.map)
+        .with_context(|| format!("reading recording {}", args.map.display()))?;
+    let first = rec
+        .increments
+        .first()
+        .with_context(|| format!("{}: the recording has no increments", args.map.display()))?;
+    let params = CompilerParams {
+        body: BodyCostParams {
+            weight: args.body_weight,
+            lateral_priority: args.lateral_priority,
+            ..BodyCostParams::default()
+        },
+        ..CompilerParams::default()
+    };
+    let mut compiler = Compiler::with_params(
+        &vehicle,
+        &policy,
+        args.method,
+        &catalogue,
+        first.header.resolution_m,
+        params,
+    )?;
+    let (map, field) = if args.check_selective {
+        let (map, field, report) = check_selective(&mut compiler, &rec, &args.map)?;
+        println!(
+            "{}/{} equal; mean recomputed fraction {:.4} ({} increments, method {}, policy {})",
+            report.equal,
+            report.increments,
+            report.mean_fraction,
+            report.increments,
+            args.method,
+            policy.name
+        );
+        if report.equal != report.increments {
+            bail!(
+                "selective update differs from the full rebuild at increment(s) {:?}",
+                report.differing
+            );
+        }
+        (map, field)
+    } else {
+        let map = replay(&rec, &args.map, |_, _| Ok(()))?;
+        let field = compiler.full(&map)?;
+        (map, field)
+    };
+    if let Some(out) = &args.json {
+        write_json(out, &field, args.method, &policy.name)
+            .with_context(|| format!("writing {}", out.display()))?;
+        eprintln!(
+            "wrote {} ({}×{} cells × 8 headings)",
+            out.display(),
+            map.geometry().width,
+            map.geometry().height
+        );
+    }
+    Ok(())
+}
+
+/// Applies every increment to a fresh map, calling `each(map, changes)` after each.
+fn replay(
+    rec: &Recording,
+    path: &Path,
+    mut each: impl FnMut(&TerrainMap, &mapper::ChangeSet) -> Result<()>,
+) -> Result<TerrainMap> {
+    let first = rec
+        .increments
+        .first()
+        .with_context(|| format!("{}: the recording has no increments", path.display()))?;
+    let h = &first.header;
+    let geometry = GridGeometry {
+        origin_x_m: h.origin_x_m,
+        origin_y_m: h.origin_y_m,
+        resolution_m: h.resolution_m,
+        width: h.width,
+        height: h.height,
+    };
+    let mut map = TerrainMap::new(geometry, h.map_id, MapParams::default())
+        .with_context(|| format!("{}: increment 0", path.display()))?;
+    for (index, inc) in rec.increments.iter().enumerate() {
+        let changes = map
+            .apply(&inc.header, &inc.cells)
+            .with_context(|| format!("{}: increment {index}", path.display()))?;
+        each(&map, &changes)?;
+    }
+    Ok(map)
+}
+
+/// Outcome of `--check-selective`.
+struct SelectiveReport {
+    increments: usize,
+    equal: usize,
+    differing: Vec<usize>,
+    mean_fraction: f64,
+}
+
+fn check_selective(
+    compiler: &mut Compiler,
+    rec: &Recording,
+    path: &Path,
+) -> Result<(TerrainMap, QueryField, SelectiveReport)> {
+    let mut field: Option<QueryField> = None;
+    let mut report = SelectiveReport {
+        increments: 0,
+        equal: 0,
+        differing: Vec::new(),
+        mean_fraction: 0.0,
+    };
+    let mut fraction_sum = 0.0;
+    let map = replay(rec, path, |map, changes| {
+        let index = report.increments;
+        report.increments += 1;
+        let stats = match field.as_mut() {
+            Some(f) => compiler.update(map, changes, f)?,
+            None => compiler.rebuild(map, field.insert(QueryField::new(*map.geometry())))?,
+        };
+        let Some(f) = field.as_mut() else {
+            bail!("internal: no field after the first increment");
+        };
+        fraction_sum += stats.fraction();
+        let full = compiler.full(map)?;
+        if f.bit_equal(&full) {
+            report.equal += 1;
+        } else {
+            report.differing.push(index);
+            *f = full;
+        }
+        Ok(())
+    })?;
+    if report.increments > 0 {
+        report.mean_fraction = fraction_sum / report.increments as f64;
+    }
+    let field = match field {
+        Some(f) => f,
+        None => compiler.full(&map)?,
+    };
+    Ok((map, field, report))
+}
+
+#[derive(Serialize)]
+struct GridJson {
+    origin: [f64; 2],
+    resolution: f32,
+    width: u32,
+    height: u32,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct PairJson {
+    reasons: u8,
+    unknown: bool,
+    pitch_rad: f32,
+    roll_rad: f32,
+    F: f32,
+    T: f32,
+    U: f32,
+    K: Option<f32>,
+}
+
+#[derive(Serialize)]
+struct FieldJson<'a> {
+    grid: GridJson,
+    method: &'a str,
+    policy: &'a str,
+    cells: Vec<[PairJson; Heading::COUNT]>,
+}
+
+/// Writes the field in the `vctp field --json` format (K null when inadmissible).
+pub fn write_json(path: &Path, field: &QueryField, method: Method, policy: &str) -> Result<()> {
+    let g = field.geometry();
+    let doc = FieldJson {
+        grid: GridJson {
+            origin: [g.origin_x_m, g.origin_y_m],
+            resolution: g.resolution_m,
+            width: g.width,
+            height: g.height,
+        },
+        method: method.name(),
+        policy,
+        cells: field
+            .cells()
+            .iter()
+            .map(|c| {
+                c.headings.map(|q| PairJson {
+                    reasons: q.reasons,
+                    unknown: q.unknown != 0,
+                    pitch_rad: q.pitch_rad,
+                    roll_rad: q.roll_rad,
+                    F: q.f,
+                    T: q.t,
+                    U: q.u,
+                    K: q.admissible().then_some(q.k),
+                })
+            })
+            .collect(),
+    };
+    let file = std::fs::File::create(path)?;
+    let mut w = std::io::BufWriter::new(file);
+    serde_json::to_writer(&mut w, &doc)?;
+    w.write_all(b"\n")?;
+    w.flush()?;
+    Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use ipc_types::{reasons, CellCost, HeadingCost};
+
+    #[test]
+    fn json_layout_and_null_k() {
+        let g = GridGeometry::new(1.0, 2.0, 0.2, 2, 1).unwrap();
+        let mut field = QueryField::new(g);
+        let ok = HeadingCost {
+            k: 1.5,
+            f: 0.25,
+            t: 0.0,
+            u: 1.0,
+            unknown: 1,
+            ..HeadingCost::default()
+        };
+        let bad = HeadingCost {
+            k: f32::INFINITY,
+            reasons: reasons::CLEARANCE,
+            ..HeadingCost::default()
+        };
+        field.cells_mut()[1] = CellCost { headings: [ok; 8] };
+        field.cells_mut()[0] = CellCost { headings: [bad; 8] };
+        let path = std::env::temp_dir().join(format!("vctp-field-{}.json", std::process::id()));
+        write_json(&path, &field, Method::Vctp, "A").unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        std::fs::remove_file(&path).ok();
+        assert_eq!(v["grid"]["origin"][0], 1.0);
+        assert_eq!(v["grid"]["width"], 2);
+        assert_eq!(v["method"], "vctp");
+        assert_eq!(v["cells"].as_array().unwrap().len(), 2);
+        assert_eq!(v["cells"][0].as_array().unwrap().len(), 8);
+        assert!(v["cells"][0][3]["K"].is_null());
+        assert_eq!(v["cells"][0][3]["reasons"], 16);
+        assert_eq!(v["cells"][1][7]["K"], 1.5);
+        assert_eq!(v["cells"][1][7]["F"], 0.25);
+        assert_eq!(v["cells"][1][7]["unknown"], true);
+    }
+
+    #[test]
+    fn policy_errors_name_the_input() {
+        assert_eq!(load_policy("F").unwrap().pitch_max_deg, 5.0);
+        let e = load_policy("/nonexistent/p.toml").unwrap_err().to_string();
+        assert!(e.contains("p.toml"), "{e}");
+    }
+}

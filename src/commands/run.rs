@@ -1,0 +1,122 @@
+//! `vctp run --map FILE.mcap`: runs replayer, costd and plannerd as separate
+//! processes on a recording, sends the goal, prints a live timeline (increments
+//! applied, pairs recomputed, route events, latencies) and a final summary. Exits
+//! when the replay is done and the route stream has settled.
+
+use crate::launcher::summary::summarize;
+use crate::launcher::{run_pipeline, run_prefix, PipelineOptions, Timeline};
+use anyhow::{bail, Result};
+use clap::Args as ClapArgs;
+use std::path::PathBuf;
+use std::time::Duration;
+
+fn numbers<const N: usize>(s: &str, what: &str) -> Result<[f64; N], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{what} `{s}`: {e}"))?;
+    let arr: [f64; N] = v
+        .try_into()
+        .map_err(|_| format!("{what} `{s}` needs {N} comma-separated numbers"))?;
+    if arr.iter().any(|x| !x.is_finite()) {
+        return Err(format!("{what} `{s}` must be finite"));
+    }
+    Ok(arr)
+}
+
+/// Parses `X,Y` (metres).
+pub fn parse_xy(s: &str) -> Result<(f64, f64), String> {
+    numbers::<2>(s, "point").map(|[x, y]| (x, y))
+}
+
+/// Parses `X,Y,PSI` (metres, degrees).
+pub fn parse_pose(s: &str) -> Result<(f64, f64, f64), String> {
+    numbers::<3>(s, "pose").map(|[x, y, p]| (x, y, p))
+}
+
+/// Arguments of `vctp run`.
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// The MCAP recording to replay.
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Goal `X,Y` in metres (default: the recording's scenario goal).
+    #[arg(long, value_parser = parse_xy)]
+    pub goal: Option<(f64, f64)>,
+    /// Start pose `X,Y,PSI` (metres, degrees; default: the scenario start).
+    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+    pub start: Option<(f64, f64, f64)>,
+    /// Replay rate: 1 = recorded speed, 2 = twice as fast, 0 = as fast as possible.
+    #[arg(long, default_value_t = 1.0)]
+    pub rate: f64,
+    /// Policy (A, B, D, E, F).
+    #[arg(long, default_value = "A")]
+    pub policy: String,
+    /// Cost method of costd.
+    #[arg(long, default_value = "vctp")]
+    pub method: String,
+    /// iceoryx2 prefix (default: unique for this run).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 300.0)]
+    pub timeout_s: f64,
+    /// Print JSON lines (one per event, then a summary object).
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl Args {
+    /// The pipeline options these arguments describe.
+    pub fn options(&self) -> Result<PipelineOptions> {
+        if !(self.rate.is_finite() && self.rate >= 0.0) {
+            bail!("--rate {} must be finite and >= 0", self.rate);
+        }
+        if !(self.timeout_s.is_finite() && self.timeout_s > 0.0) {
+            bail!("--timeout-s {} must be a positive number", self.timeout_s);
+        }
+        Ok(PipelineOptions {
+            map: self.map.clone(),
+            start: self.start,
+            goal: self.goal,
+            rate: self.rate,
+            policy: self.policy.clone(),
+            method: self.method.clone(),
+            prefix: self.prefix.clone().unwrap_or_else(run_prefix),
+            timeout: Duration::from_secs_f64(self.timeout_s),
+            settle: Duration::from_millis(500),
+            json: self.json,
+            max_restarts: 3,
+        })
+    }
+}
+
+/// Runs the pipeline and prints the summary.
+pub fn run(args: Args) -> Result<()> {
+    let opts = args.options()?;
+    let timeline = Timeline::new(ipc_types::monotonic_ns(), opts.json);
+    let report = run_pipeline(&opts, &timeline)?;
+    summarize(&report).print(opts.json);
+    if report.interrupted {
+        bail!("interrupted");
+    }
+    if report.timed_out {
+        bail!("the replay did not finish within {:?}", opts.timeout);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_and_poses_parse() {
+        assert_eq!(parse_xy("35,12"), Ok((35.0, 12.0)));
+        assert_eq!(parse_pose("5, 12, -90"), Ok((5.0, 12.0, -90.0)));
+        assert!(parse_xy("1").is_err());
+        assert!(parse_xy("1,x").is_err());
+        assert!(parse_pose("1,2,inf").is_err());
+    }
+}

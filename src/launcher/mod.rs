@@ -1,0 +1,24 @@
+//! Process supervision for the pipeline: locating the stage binaries next to the
+//! `vctp` executable (building them when run inside the workspace), starting each
+//! stage as its own OS process under a unique iceoryx2 prefix, restarting a crashed
+//! stage, forwarding termination and always reaping children; plus the live
+//! timeline and summary of `vctp run` / `vctp demo`.
+
+pub mod bumps;
+pub mod locate;
+pub mod pipeline;
+pub mod summary;
+pub mod supervisor;
+pub mod timeline;
+
+pub use pipeline::{run_pipeline, PipelineOptions};
+pub use timeline::Timeline;
+
+/// An iceoryx2 prefix unique to this launcher run: `vctp<pid>_<µs>_`.
+pub fn run_prefix() -> String {
+    let us = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_micros() % 1_000_000_000_000)
+        .unwrap_or(0);
+    format!("vctp{}_{us}_", std::process::id())
+}

@@ -1,0 +1,254 @@
+//! Runs the three stages as separate processes on one recording, sends the goal,
+//! follows the output streams until the replay is done and the route stream has
+//! settled, and returns everything observed.
+
+use super::locate::stage_binaries;
+use super::supervisor::{StageEvent, StageSpec, Supervisor};
+use super::timeline::Timeline;
+use anyhow::{bail, Context, Result};
+use ipc_types::transport::create_node;
+use ipc_types::{monotonic_ns, GoalRequest};
+use plannerd::daemon::{CostSeen, GoalPublisher, Observer, RouteSeen};
+use std::ffi::OsString;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct PipelineOptions {
+    /// The MCAP recording.
+    pub map: PathBuf,
+    /// Start (x_m, y_m, psi_deg); default: the recording's scenario start.
+    pub start: Option<(f64, f64, f64)>,
+    /// Goal (x_m, y_m); default: the recording's scenario goal.
+    pub goal: Option<(f64, f64)>,
+    /// Replay rate (1 = recorded speed, 0 = as fast as possible).
+    pub rate: f64,
+    /// Policy name for costd and plannerd.
+    pub policy: String,
+    /// Cost method for costd.
+    pub method: String,
+    /// iceoryx2 prefix (default: unique per run).
+    pub prefix: String,
+    /// Give up after this long.
+    pub timeout: Duration,
+    /// The route stream counts as settled after this long without messages.
+    pub settle: Duration,
+    /// Print JSON lines instead of text.
+    pub json: bool,
+    /// Restarts allowed per stage.
+    pub max_restarts: u32,
+}
+
+/// What a run observed.
+#[derive(Debug, Default)]
+pub struct RunReport {
+    /// Increments in the recording.
+    pub increments: usize,
+    /// Cost updates, in arrival order.
+    pub costs: Vec<CostSeen>,
+    /// Route messages, in arrival order.
+    pub routes: Vec<RouteSeen>,
+    /// Stage crashes and restarts.
+    pub stage_events: Vec<StageEvent>,
+    /// Whether the run was interrupted (Ctrl-C / SIGTERM).
+    pub interrupted: bool,
+    /// Whether the run ended by its timeout.
+    pub timed_out: bool,
+}
+
+/// The stages' log filter: `VCTP_LOG` if set, else `warn` (keeps the timeline readable).
+pub fn stage_log() -> String {
+    std::env::var("VCTP_LOG").unwrap_or_else(|_| "warn".into())
+}
+
+/// The goal id `vctp run` uses.
+pub const GOAL_ID: u64 = 1;
+
+fn s(v: impl Into<OsString>) -> OsString {
+    v.into()
+}
+
+/// Runs the pipeline, printing the timeline as events arrive.
+pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunReport> {
+    let bytes = std::fs::read(&opts.map)
+        .with_context(|| format!("cannot read recording {}", opts.map.display()))?;
+    let raw = mapper::recording::read_raw(&bytes, &mapper::recording::ReadLimits::default())
+        .with_context(|| format!("invalid recording {}", opts.map.display()))?;
+    let scenario = raw.scenario.clone();
+    let start = match (opts.start, &scenario) {
+        (Some(s), _) => s,
+        (None, Some(sc)) => (sc.start_x_m, sc.start_y_m, sc.start_psi_deg),
+        (None, None) => bail!(
+            "{} has no vctp.scenario metadata: give --start X,Y,PSI_DEG and --goal X,Y",
+            opts.map.display()
+        ),
+    };
+    let goal = match (opts.goal, &scenario) {
+        (Some(g), _) => g,
+        (None, Some(sc)) => (sc.goal_x_m, sc.goal_y_m),
+        (None, None) => bail!(
+            "{} has no vctp.scenario metadata: give --goal X,Y",
+            opts.map.display()
+        ),
+    };
+    let n = raw.messages.len();
+    let bins = stage_binaries()?;
+    let prefix = opts.prefix.clone();
+    let node = create_node("vctp-run", Some(&prefix))?;
+    let observer = Observer::create(&node)?;
+    let mut goals = GoalPublisher::create(&node)?;
+    let mut sup = Supervisor::new(opts.max_restarts);
+    let t0 = monotonic_ns();
+    timeline.set_origin(t0);
+    timeline.note(
+        t0,
+        "run",
+        &format!(
+            "{} ({} increments), prefix {prefix}, policy {}, method {}",
+            opts.map.display(),
+            n,
+            opts.policy,
+            opts.method
+        ),
+    );
+    let common = |name: &str, program: PathBuf, extra: Vec<OsString>, may_finish: bool| {
+        let mut args = vec![s("--prefix"), s(&prefix)];
+        args.extend(extra);
+        StageSpec {
+            name: name.into(),
+            program,
+            args,
+            may_finish,
+            log: stage_log(),
+        }
+    };
+    sup.start(common(
+        "costd",
+        bins.costd.clone(),
+        vec![
+            s("--policy"),
+            s(&opts.policy),
+            s("--method"),
+            s(&opts.method),
+        ],
+        false,
+    ))?;
+    sup.start(common(
+        "plannerd",
+        bins.plannerd.clone(),
+        vec![s("--policy"), s(&opts.policy)],
+        false,
+    ))?;
+    // The goal goes out before the replay starts, so the route stream depends only
+    // on the recording (determinism): wait until plannerd has subscribed.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while goals.subscriber_count() == 0 {
+        if Instant::now() > deadline {
+            bail!("plannerd did not subscribe to vctp/plan/goals within 20 s");
+        }
+        if let Some(e) = sup.poll().into_iter().next() {
+            bail!("a stage failed while starting: {e:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    goals.send(GoalRequest {
+        goal_id: GOAL_ID,
+        start_x_m: start.0,
+        start_y_m: start.1,
+        start_psi_rad: start.2.to_radians(),
+        goal_x_m: goal.0,
+        goal_y_m: goal.1,
+        ..GoalRequest::default()
+    })?;
+    timeline.note(
+        monotonic_ns(),
+        "goal",
+        &format!(
+            "start ({:.2}, {:.2}, {:.1}°) → goal ({:.2}, {:.2})",
+            start.0, start.1, start.2, goal.0, goal.1
+        ),
+    );
+    sup.start(common(
+        "replayer",
+        bins.replayer.clone(),
+        vec![
+            s("--map"),
+            s(opts.map.as_os_str()),
+            s("--rate"),
+            s(opts.rate.to_string()),
+            s("--wait-subscribers"),
+            s("2"),
+        ],
+        true,
+    ))?;
+    let mut report = RunReport {
+        increments: n,
+        ..RunReport::default()
+    };
+    let started = Instant::now();
+    let mut last_msg = Instant::now();
+    let mut final_cost_seq: Option<u64> = None;
+    let mut answered = false;
+    loop {
+        let obs = observer.wait(Duration::from_millis(100))?;
+        let got = !obs.costs.is_empty() || !obs.routes.is_empty();
+        for c in obs.costs {
+            timeline.cost(&c);
+            if c.header.map_seq >= n as u64 {
+                final_cost_seq = Some(c.header.seq);
+                answered = false;
+            }
+            report.costs.push(c);
+        }
+        for r in obs.routes {
+            timeline.route(&r);
+            if final_cost_seq.is_some_and(|f| r.header.cost_seq >= f) {
+                answered = true;
+            }
+            report.routes.push(r);
+        }
+        if got {
+            last_msg = Instant::now();
+        }
+        for e in sup.poll() {
+            let text = match &e {
+                StageEvent::Finished { name } => format!("{name} finished"),
+                StageEvent::Crashed {
+                    name,
+                    how,
+                    restarted,
+                    restarts,
+                } => format!(
+                    "{name} died ({how}){}",
+                    if *restarted {
+                        format!("; restarted (restart {restarts})")
+                    } else {
+                        "; not restarted".into()
+                    }
+                ),
+            };
+            timeline.note(monotonic_ns(), "stage", &text);
+            report.stage_events.push(e);
+        }
+        if let Err(e) = goals.update_connections() {
+            tracing::debug!("{e}");
+        }
+        observer.cleanup_dead();
+        if obs.terminate {
+            report.interrupted = true;
+            timeline.note(monotonic_ns(), "run", "interrupted: stopping the stages");
+            break;
+        }
+        if final_cost_seq.is_some() && answered && last_msg.elapsed() >= opts.settle {
+            break;
+        }
+        if started.elapsed() > opts.timeout {
+            report.timed_out = true;
+            timeline.note(monotonic_ns(), "run", "timeout: stopping the stages");
+            break;
+        }
+    }
+    sup.shutdown(Duration::from_secs(3));
+    Ok(report)
+}

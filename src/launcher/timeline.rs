@@ -1,0 +1,154 @@
+//! The live timeline and the final summary printed by `vctp run` / `vctp demo`.
+
+use ipc_types::{RouteEvent, RouteOutcome};
+use plannerd::daemon::{CostSeen, RouteSeen};
+use serde_json::json;
+
+/// Milliseconds between two CLOCK_MONOTONIC stamps (`None` if either is 0 or
+/// they are out of order).
+pub fn span_ms(from_ns: u64, to_ns: u64) -> Option<f64> {
+    (from_ns > 0 && to_ns >= from_ns).then(|| (to_ns - from_ns) as f64 / 1e6)
+}
+
+fn fmt_ms(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".into(), |v| format!("{v:.2} ms"))
+}
+
+/// Lower-case event name.
+pub fn event_name(code: u32) -> &'static str {
+    match RouteEvent::from_code(code) {
+        Some(RouteEvent::Planned) => "planned",
+        Some(RouteEvent::Retained) => "retained",
+        Some(RouteEvent::Withdrawn) => "withdrawn",
+        Some(RouteEvent::Repaired) => "repaired",
+        Some(RouteEvent::NoContinuation) => "no_continuation",
+        Some(RouteEvent::Failed) => "failed",
+        None => "unknown",
+    }
+}
+
+/// Lower-case outcome name.
+pub fn outcome_name(code: u32) -> &'static str {
+    match RouteOutcome::from_code(code) {
+        Some(RouteOutcome::Reached) => "reached",
+        Some(RouteOutcome::Partial) => "partial",
+        Some(RouteOutcome::NoRoute) => "no_route",
+        Some(RouteOutcome::StartInadmissible) => "start_inadmissible",
+        Some(RouteOutcome::GoalOutsideMap) => "goal_outside_map",
+        Some(RouteOutcome::BudgetExhausted) => "budget_exhausted",
+        Some(RouteOutcome::Cancelled) => "cancelled",
+        None => "unknown",
+    }
+}
+
+/// Prints events as they arrive, either as text or as JSON lines.
+#[derive(Debug)]
+pub struct Timeline {
+    t0_ns: std::cell::Cell<u64>,
+    json: bool,
+}
+
+impl Timeline {
+    /// A timeline whose times are relative to `t0_ns` (CLOCK_MONOTONIC).
+    pub fn new(t0_ns: u64, json: bool) -> Self {
+        Self {
+            t0_ns: std::cell::Cell::new(t0_ns),
+            json,
+        }
+    }
+
+    /// Moves the time origin (e.g. after building the stage binaries).
+    pub fn set_origin(&self, t0_ns: u64) {
+        self.t0_ns.set(t0_ns);
+    }
+
+    fn t(&self, ns: u64) -> f64 {
+        ns.saturating_sub(self.t0_ns.get()) as f64 / 1e6
+    }
+
+    /// A line about the pipeline itself (stage started, crashed, ...).
+    pub fn note(&self, now_ns: u64, kind: &str, text: &str) {
+        if self.json {
+            println!(
+                "{}",
+                json!({"type": "note", "t_ms": self.t(now_ns), "kind": kind, "text": text})
+            );
+        } else {
+            println!("{:>9.1} ms  {kind:<8} {text}", self.t(now_ns));
+        }
+    }
+
+    /// A cost update ("increment applied, pairs recomputed").
+    pub fn cost(&self, c: &CostSeen) {
+        let h = &c.header;
+        let lat = span_ms(h.source_sent_ns, h.sent_ns);
+        if self.json {
+            println!(
+                "{}",
+                json!({
+                    "type": "cost", "t_ms": self.t(h.sent_ns), "cost_seq": h.seq,
+                    "map_seq": h.map_seq, "flags": h.flags,
+                    "rect": [h.rect_i0, h.rect_j0, h.rect_w, h.rect_h],
+                    "recomputed_pairs": h.recomputed_pairs,
+                    "compute_ms": h.compute_ns as f64 / 1e6,
+                    "increment_to_cost_ms": lat,
+                })
+            );
+        } else {
+            println!(
+                "{:>9.1} ms  cost     #{:<4} increment {:<4} rect {}×{} at ({},{})  {} pairs recomputed  compute {:.2} ms  increment→cost {}",
+                self.t(h.sent_ns),
+                h.seq,
+                h.map_seq,
+                h.rect_w,
+                h.rect_h,
+                h.rect_i0,
+                h.rect_j0,
+                h.recomputed_pairs,
+                h.compute_ns as f64 / 1e6,
+                fmt_ms(lat)
+            );
+        }
+    }
+
+    /// A route event.
+    pub fn route(&self, r: &RouteSeen) {
+        let h = &r.header;
+        let lat = span_ms(h.source_sent_ns, h.sent_ns);
+        if self.json {
+            println!(
+                "{}",
+                json!({
+                    "type": "route", "t_ms": self.t(h.sent_ns), "route_seq": h.seq,
+                    "event": event_name(h.event), "outcome": outcome_name(h.outcome),
+                    "goal_id": h.goal_id, "map_seq": h.map_seq, "cost_seq": h.cost_seq,
+                    "length_m": h.length_m, "samples": r.samples.len(),
+                    "gear_changes": h.gear_changes, "j": h.j,
+                    "plan_ms": h.plan_ns as f64 / 1e6,
+                    "increment_to_route_ms": lat,
+                })
+            );
+        } else {
+            let route = if r.samples.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "  L {:.1} m  {} samples  {} gear changes",
+                    h.length_m,
+                    r.samples.len(),
+                    h.gear_changes
+                )
+            };
+            println!(
+                "{:>9.1} ms  route    #{:<4} {:<15} {:<12} cost #{}{route}  plan {:.2} ms  increment→route {}",
+                self.t(h.sent_ns),
+                h.seq,
+                event_name(h.event).to_uppercase(),
+                outcome_name(h.outcome),
+                h.cost_seq,
+                h.plan_ns as f64 / 1e6,
+                fmt_ms(lat)
+            );
+        }
+    }
+}

@@ -1,0 +1,40 @@
+//! Unique iceoryx2 prefixes, so that parallel tests and stale resources of earlier
+//! runs never share services.
+
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+static COUNTER: AtomicU32 = AtomicU32::new(0);
+
+/// A prefix unique to this process, call and moment: `vt<tag>_<pid>_<n>_<µs>_`.
+///
+/// `tag` names the test for debugging leftovers; non-alphanumeric characters are
+/// dropped and it is truncated to 12 characters, so the prefix stays a short
+/// valid file name component.
+pub fn unique_prefix(tag: &str) -> String {
+    let tag: String = tag
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric())
+        .take(12)
+        .collect();
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let us = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_micros() % 1_000_000_000)
+        .unwrap_or(0);
+    format!("vt{tag}_{}_{n}_{us}_", std::process::id())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prefixes_differ_and_are_file_name_safe() {
+        let a = unique_prefix("pipeline run/1");
+        let b = unique_prefix("pipeline run/1");
+        assert_ne!(a, b);
+        assert!(a.starts_with("vtpipelinerun1_"));
+        assert!(a.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
+    }
+}

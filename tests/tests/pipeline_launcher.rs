@@ -1,0 +1,93 @@
+//! The user-facing launcher commands end to end: `vctp demo`, `vctp run` and
+//! `vctp stress` start the stage processes themselves (siblings of `vctp`).
+
+use mapper::scenario::Family;
+use serde_json::Value;
+use std::time::Duration;
+use vctp_tests::pipeline::write_scenario;
+use vctp_tests::{bin, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
+
+fn json_lines(lines: &[String]) -> Vec<Value> {
+    lines
+        .iter()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .collect()
+}
+
+#[test]
+fn demo_shows_planned_withdrawn_repaired() {
+    let _wd = Watchdog::new("demo", Duration::from_secs(180));
+    let mut p = ProcBuilder::new("vctp demo", bin("vctp"))
+        .args(["demo", "--rate", "4", "--json"])
+        .spawn();
+    p.expect_success(Duration::from_secs(150));
+    let v = json_lines(&p.all_lines(Duration::from_secs(5)));
+    let events: Vec<&str> = v
+        .iter()
+        .filter(|x| x["type"] == "route")
+        .filter_map(|x| x["event"].as_str())
+        .collect();
+    let pos = |e: &str| events.iter().position(|x| *x == e);
+    let (Some(a), Some(b), Some(c)) = (pos("planned"), pos("withdrawn"), pos("repaired")) else {
+        panic!("events {events:?}");
+    };
+    assert!(a < b && b < c, "events out of order: {events:?}");
+    let summary = v.iter().find(|x| x["type"] == "summary").expect("summary");
+    assert_eq!(summary["route_events"]["repaired"], 1);
+    assert_eq!(summary["stage_crashes"], 0);
+}
+
+#[test]
+fn run_replays_a_recording_to_the_end() {
+    let _wd = Watchdog::new("run", Duration::from_secs(180));
+    let dir = ScratchDir::new(&unique_prefix("run"));
+    let path = dir.join("surface-avoidance-0.mcap");
+    write_scenario(Family::SurfaceAvoidance, 0, &path);
+    let n = mapper::recording::read_recording(&path)
+        .expect("recording")
+        .increments
+        .len();
+    let mut p = ProcBuilder::new("vctp run", bin("vctp"))
+        .arg("run")
+        .arg("--map")
+        .arg(path.as_os_str())
+        .args(["--rate", "0", "--json"])
+        .spawn();
+    p.expect_success(Duration::from_secs(150));
+    let v = json_lines(&p.all_lines(Duration::from_secs(5)));
+    let summary = v.iter().find(|x| x["type"] == "summary").expect("summary");
+    assert_eq!(summary["increments"], n);
+    // The last cost update reflects the whole recording and a route answered it.
+    let last_cost = v
+        .iter()
+        .filter(|x| x["type"] == "cost")
+        .filter_map(|x| x["map_seq"].as_u64())
+        .max();
+    assert_eq!(last_cost, Some(n as u64));
+    assert!(v
+        .iter()
+        .any(|x| x["type"] == "route" && x["map_seq"] == n && x["outcome"] == "reached"));
+}
+
+#[test]
+fn stress_reports_latencies_for_every_increment() {
+    let _wd = Watchdog::new("stress", Duration::from_secs(180));
+    let mut p = ProcBuilder::new("vctp stress", bin("vctp"))
+        .args(["stress", "--rate", "50", "--duration", "1", "--json"])
+        .spawn();
+    p.expect_success(Duration::from_secs(150));
+    let v = json_lines(&p.all_lines(Duration::from_secs(5)));
+    let r = v.first().expect("a JSON report");
+    assert_eq!(r["increments_published"], 50);
+    let costs = r["cost_updates"].as_u64().unwrap_or(0);
+    let reflected = 50 - r["increments_not_reflected"].as_u64().unwrap_or(50);
+    assert!(costs >= reflected && reflected > 0, "{r}");
+    for stage in ["increment_to_cost", "cost_to_route", "end_to_end"] {
+        assert!(
+            r[stage]["n"].as_u64().unwrap_or(0) > 0,
+            "no samples for {stage}: {r}"
+        );
+        let (p50, p99) = (r[stage]["p50_ms"].as_f64(), r[stage]["p99_ms"].as_f64());
+        assert!(p50 <= p99, "{stage}: p50 {p50:?} > p99 {p99:?}");
+    }
+}

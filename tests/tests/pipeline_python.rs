@@ -1,0 +1,83 @@
+//! Interop: a Python client using PyPI `iceoryx2==0.10.0`, written from
+//! docs/ipc.md (`tests/python/iceoryx2_client.py`), sends a goal to the real
+//! pipeline and receives the route events for it.
+
+use mapper::scenario::Family;
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Duration;
+use vctp_tests::pipeline::{replayer, start_daemons, write_scenario};
+use vctp_tests::{unique_prefix, ProcBuilder, ScratchDir, Watchdog};
+
+fn python() -> String {
+    std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+fn require_iceoryx2() {
+    let out = Command::new(python())
+        .args(["-c", "import iceoryx2, sys; print(sys.version)"])
+        .output();
+    match out {
+        Ok(o) if o.status.success() => {}
+        Ok(o) => panic!(
+            "the Python package iceoryx2 is missing: pip install -r tests/python/requirements.txt\n{}",
+            String::from_utf8_lossy(&o.stderr)
+        ),
+        Err(e) => panic!(
+            "cannot run {} ({e}); install Python 3 and then: pip install -r tests/python/requirements.txt",
+            python()
+        ),
+    }
+}
+
+#[test]
+fn python_client_gets_its_goal_planned() {
+    require_iceoryx2();
+    let _wd = Watchdog::new("python_client", Duration::from_secs(180));
+    let dir = ScratchDir::new(&unique_prefix("py"));
+    let path = dir.join("hidden-object-0.mcap");
+    let info = write_scenario(Family::HiddenObject, 0, &path);
+    let prefix = unique_prefix("py");
+    let (_costd, _plannerd) = start_daemons(&prefix, &[]);
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/iceoryx2_client.py");
+    let mut client = ProcBuilder::new("iceoryx2_client.py", python())
+        .arg(script.as_os_str())
+        .args(["--prefix", &prefix, "--goal-id", "7", "--timeout", "90"])
+        .arg("--start")
+        .arg(format!(
+            "{},{},{}",
+            info.start_x_m, info.start_y_m, info.start_psi_deg
+        ))
+        .arg("--goal")
+        .arg(format!("{},{}", info.goal_x_m, info.goal_y_m))
+        .spawn();
+    let (first, sent) = client.lines_until(Duration::from_secs(30), |l| l.contains("goal_sent"));
+    assert!(
+        sent,
+        "the client did not send its goal: {first:?}\n{}",
+        client.stderr_text()
+    );
+    let _replay = replayer(&prefix, &path, 4.0).spawn();
+    client.expect_success(Duration::from_secs(120));
+    let lines = client.all_lines(Duration::from_secs(5));
+    let routes: Vec<serde_json::Value> = lines
+        .iter()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|v| v["type"] == "route")
+        .collect();
+    let planned = routes
+        .iter()
+        .find(|v| v["goal_id"] == 7 && v["event"] == "planned")
+        .unwrap_or_else(|| panic!("no planned route for goal 7 in {lines:?}"));
+    assert_eq!(planned["outcome"], "reached");
+    // The element count comes from the iceoryx2 header (issue #1533), and equals
+    // the header's sample_count.
+    assert_eq!(planned["elements"], planned["sample_count"]);
+    assert!(planned["sample_count"].as_u64().unwrap_or(0) > 10);
+    let last = planned["last"].as_array().expect("route end point");
+    let (x, y) = (last[0].as_f64().unwrap(), last[1].as_f64().unwrap());
+    assert!(
+        (x - info.goal_x_m).hypot(y - info.goal_y_m) <= 1.0 + 1e-9,
+        "route ends at ({x}, {y}), not within 1 m of the goal"
+    );
+}
