@@ -3,6 +3,7 @@
 use crate::clearance::ObstructionTable;
 use crate::kernel::{Kernel, View};
 use crate::params::CompilerParams;
+use crate::stencil::ClearRow;
 use crate::{CellRect, CostError, Method, QueryField};
 use ipc_types::CellCost;
 use mapper::{ChangeSet, Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
@@ -200,7 +201,6 @@ impl Compiler {
         {
             let _m = tracing::trace_span!("mark").entered();
             mark(kernel, &g, changes, &mut s.mask, &mut s.touched);
-            s.touched.sort_unstable();
         }
         s.obstructions.rebuild(map);
         let view = View::new(kernel, map, &s.obstructions);
@@ -275,7 +275,10 @@ fn compile_all(
 }
 
 /// Sets, for every pair whose footprint meets a changed cell, the heading bit of
-/// its cell, and lists the cells whose mask became non-zero.
+/// its cell, and lists the cells whose mask became non-zero (sorted).
+///
+/// Changed cells are taken as row runs and footprints as row runs, so each
+/// (changed run, footprint run) pair marks one contiguous interval.
 fn mark(
     kernel: &Kernel,
     g: &mapper::GridGeometry,
@@ -283,50 +286,98 @@ fn mark(
     mask: &mut [u8],
     touched: &mut Vec<u32>,
 ) {
-    let (w, h) = (i64::from(g.width), i64::from(g.height));
+    let w = i64::from(g.width);
     let coupled = kernel.method.couples_headings();
-    let mut set = |ti: i64, tj: i64, bits: u8, mask: &mut [u8]| {
-        if ti >= 0 && tj >= 0 && ti < w && tj < h {
-            let idx = (tj * w + ti) as usize;
-            if mask[idx] == 0 {
-                touched.push(idx as u32);
-            }
-            mask[idx] |= bits;
-        }
-    };
+    // Bounding box of everything marked, to collect the touched cells in order.
+    let mut bbox = [i64::MAX, i64::MAX, i64::MIN, i64::MIN];
+    let headings = &kernel.stencils.headings;
     // Layer changes reach a pair through its samples, contact cells and centre.
-    for &c in &changes.cells {
-        let (ci, cj) = g.cell_of(c as usize);
-        let (ci, cj) = (i64::from(ci), i64::from(cj));
-        if coupled {
-            for &(di, dj) in &kernel.fit_union {
-                set(ci - i64::from(di), cj - i64::from(dj), 0xFF, mask);
-            }
-        } else {
-            for (hb, hs) in kernel.stencils.headings.iter().enumerate() {
-                for &(di, dj) in &hs.fit_footprint {
-                    set(ci - i64::from(di), cj - i64::from(dj), 1 << hb, mask);
-                }
+    if coupled {
+        mark_runs(g, &changes.cells, mask, &mut bbox, 1, |_| {
+            (&kernel.fit_union, 0xFF)
+        });
+    } else {
+        mark_runs(g, &changes.cells, mask, &mut bbox, Heading::COUNT, |hb| {
+            (&headings[hb].fit_runs, 1 << hb)
+        });
+    }
+    // Obstruction flips reach a pair through its clearance rectangle.
+    mark_runs(
+        g,
+        &changes.obstruction,
+        mask,
+        &mut bbox,
+        Heading::COUNT,
+        |hb| {
+            (
+                &headings[hb].clearance_rows,
+                if coupled { 0xFF } else { 1 << hb },
+            )
+        },
+    );
+    let [bi0, bj0, bi1, bj1] = bbox;
+    if bi0 > bi1 {
+        return;
+    }
+    for j in bj0..=bj1 {
+        let row = (j * w) as usize;
+        for i in bi0..=bi1 {
+            if mask[row + i as usize] != 0 {
+                touched.push((row + i as usize) as u32);
             }
         }
     }
-    // Obstruction flips reach a pair through its clearance rectangle.
-    for &c in &changes.obstruction {
-        let (ci, cj) = g.cell_of(c as usize);
-        let (ci, cj) = (i64::from(ci), i64::from(cj));
-        for (hb, hs) in kernel.stencils.headings.iter().enumerate() {
-            let bits = if coupled { 0xFF } else { 1u8 << hb };
-            for r in &hs.clearance_rows {
-                let tj = cj - i64::from(r.dj);
+}
+
+/// ORs `bits` into the mask of every cell whose footprint (row runs, per heading
+/// `0..n` from `runs_of`) meets one of `cells`; grows `bbox` = [i0, j0, i1, j1].
+fn mark_runs<'a>(
+    g: &mapper::GridGeometry,
+    cells: &[u32],
+    mask: &mut [u8],
+    bbox: &mut [i64; 4],
+    n: usize,
+    runs_of: impl Fn(usize) -> (&'a [ClearRow], u8),
+) {
+    let (w, h) = (i64::from(g.width), i64::from(g.height));
+    for_each_run(cells, g.width, |cj, a, b| {
+        for hb in 0..n {
+            let (runs, bits) = runs_of(hb);
+            for r in runs {
+                let tj = i64::from(cj) - i64::from(r.dj);
                 if tj < 0 || tj >= h {
                     continue;
                 }
-                let lo = (ci - i64::from(r.hi)).max(0);
-                let hi = (ci - i64::from(r.lo)).min(w - 1);
-                for ti in lo..=hi {
-                    set(ti, tj, bits, mask);
+                let lo = (i64::from(a) - i64::from(r.hi)).max(0);
+                let hi = (i64::from(b) - i64::from(r.lo)).min(w - 1);
+                if lo > hi {
+                    continue;
                 }
+                let row = (tj * w) as usize;
+                for m in &mut mask[row + lo as usize..=row + hi as usize] {
+                    *m |= bits;
+                }
+                bbox[0] = bbox[0].min(lo);
+                bbox[1] = bbox[1].min(tj);
+                bbox[2] = bbox[2].max(hi);
+                bbox[3] = bbox[3].max(tj);
             }
         }
+    });
+}
+
+/// Calls `f(j, i_first, i_last)` for each run of consecutive cells of one row in
+/// the sorted cell list.
+fn for_each_run(cells: &[u32], width: u32, mut f: impl FnMut(u32, u32, u32)) {
+    let mut k = 0;
+    while k < cells.len() {
+        let start = cells[k];
+        let mut end = start;
+        while k + 1 < cells.len() && cells[k + 1] == end + 1 && (end + 1) % width != 0 {
+            end += 1;
+            k += 1;
+        }
+        f(start / width, start % width, end % width);
+        k += 1;
     }
 }

@@ -8,7 +8,9 @@
 use crate::clearance::ObstructionTable;
 use crate::method::{AttitudeTerm, SurfaceQuery};
 use crate::params::CompilerParams;
-use crate::stencil::{Stencils, BODY_CENTRE, CONTACTS, CONTACT_SAMPLES, PATCH, SAMPLES};
+use crate::stencil::{
+    runs_of, ClearRow, Stencils, BODY_CENTRE, CONTACTS, CONTACT_SAMPLES, PATCH, SAMPLES,
+};
 use crate::{CostError, Method};
 use ipc_types::{reasons, CellCost, HeadingCost};
 use mapper::{Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
@@ -73,7 +75,7 @@ pub(crate) struct Kernel {
     pub stencils: Stencils,
     pub method: Method,
     /// Union over headings of the fit footprints (for methods coupling headings).
-    pub fit_union: Vec<(i32, i32)>,
+    pub fit_union: Vec<ClearRow>,
     limits: Limits,
     weights: Weights,
     body: BodyNorm,
@@ -194,13 +196,12 @@ impl Kernel {
             .map_err(|e| CostError::Policy(e.to_string()))?;
         params.body.validate()?;
         let stencils = Stencils::new(vehicle, catalogue, resolution_m, params)?;
-        let mut fit_union: Vec<(i32, i32)> = stencils
+        let fit_union: Vec<(i32, i32)> = stencils
             .headings
             .iter()
             .flat_map(|h| h.fit_footprint.iter().copied())
             .collect();
-        fit_union.sort_unstable();
-        fit_union.dedup();
+        let fit_union = runs_of(&fit_union);
         let (w_s, w_u) = match method.surface() {
             SurfaceQuery::None => (0.0, 0.0),
             _ => (policy.w_s as f32, policy.w_u as f32),

@@ -35,6 +35,21 @@ pub(crate) struct ClearRow {
     pub hi: i32,
 }
 
+/// The offsets as maximal runs of consecutive columns per row.
+pub(crate) fn runs_of(points: &[(i32, i32)]) -> Vec<ClearRow> {
+    let mut p: Vec<(i32, i32)> = points.iter().map(|&(di, dj)| (dj, di)).collect();
+    p.sort_unstable();
+    p.dedup();
+    let mut runs: Vec<ClearRow> = Vec::new();
+    for (dj, di) in p {
+        match runs.last_mut() {
+            Some(r) if r.dj == dj && r.hi + 1 == di => r.hi = di,
+            _ => runs.push(ClearRow { dj, lo: di, hi: di }),
+        }
+    }
+    runs
+}
+
 /// An inclusive rectangle of cell offsets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct OffsetBox {
@@ -87,6 +102,8 @@ pub(crate) struct HeadingStencil {
     /// Offsets of every cell whose layers the fit or surface term reads (bilinear
     /// corners of all samples, contact cells, the centre cell), duplicate-free.
     pub fit_footprint: Vec<(i32, i32)>,
+    /// `fit_footprint` as row runs.
+    pub fit_runs: Vec<ClearRow>,
 }
 
 /// Everything about the vehicle that does not depend on the map.
@@ -301,6 +318,7 @@ fn heading_stencil(
         sample_box,
         clearance_rows,
         clearance_box,
+        fit_runs: runs_of(&fit_footprint),
         fit_footprint,
     }
 }
@@ -347,5 +365,15 @@ mod tests {
         // Dry sand sinkage cost per wheel.
         assert!((s.sinkage[0][5] - 0.17).abs() < 0.005);
         assert!(!s.known[0] && s.known[5] && !s.known[8]);
+        // Row runs cover exactly the footprint.
+        for hs in &s.headings {
+            let mut from_runs: Vec<(i32, i32)> = hs
+                .fit_runs
+                .iter()
+                .flat_map(|r| (r.lo..=r.hi).map(move |di| (di, r.dj)))
+                .collect();
+            from_runs.sort_unstable();
+            assert_eq!(from_runs, hs.fit_footprint);
+        }
     }
 }

@@ -210,10 +210,7 @@ pub fn run(args: &Args) -> Result<()> {
             let e0 = d.expansions();
             let clock = Instant::now();
             t.update(&f2, &stats.recomputed_cells);
-            let a1 = clock.elapsed().as_secs_f64() * 1e3;
             d.update_cells(&stats.recomputed_cells, &t);
-            let a2 = clock.elapsed().as_secs_f64() * 1e3;
-            eprintln!("table {a1:.3} update_cells {:.3}", a2 - a1);
             repair_cost = d.cost_to_go(start_cell, &t, u64::MAX).unwrap_or(f64::NAN);
             repair.push(clock.elapsed().as_secs_f64() * 1e3);
             repair_exp = d.expansions() - e0;
