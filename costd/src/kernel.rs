@@ -639,22 +639,23 @@ impl Kernel {
                 }
             }
             for (l, item) in chunk.iter_mut().enumerate() {
-                let cell: [Probe; Heading::COUNT] = std::array::from_fn(|h| probes[h][l]);
-                n +=
-                    u64::from(self.finish_cell(v, bi + l as u32, j, &cell, masks[l], out_of(item)));
+                let out = out_of(item);
+                n += u64::from(self.finish_cell(v, bi + l as u32, j, &probes, l, masks[l], out));
             }
         }
         n
     }
 
-    /// The method's costs of the probed headings of `mask` (all eight for methods
-    /// coupling headings, whose probes must then all be present).
+    /// The method's costs of the probed headings of `mask` of lane `lane` (all
+    /// eight for methods coupling headings, whose probes must then all be present).
+    #[allow(clippy::too_many_arguments)]
     fn finish_cell(
         &self,
         v: &View<'_>,
         i: u32,
         j: u32,
-        probes: &[Probe; Heading::COUNT],
+        probes: &[[Probe; LANES]; Heading::COUNT],
+        lane: usize,
         mask: u8,
         out: &mut CellCost,
     ) -> u32 {
@@ -663,13 +664,19 @@ impl Kernel {
         let f_cell = match self.method.attitude() {
             AttitudeTerm::None | AttitudeTerm::Directional => None,
             // Heading 0's plane; if it is not fitted, the first fitted heading's.
-            AttitudeTerm::Slope => Some(probes.iter().find(|p| p.fitted).map_or(0.0, |p| {
-                let theta = (p.a * p.a + p.b * p.b).sqrt().atan();
-                attitude_f((theta / l.alpha_max_rad).max(theta / l.beta_max_rad))
-            })),
+            AttitudeTerm::Slope => Some(
+                probes
+                    .iter()
+                    .map(|ph| &ph[lane])
+                    .find(|p| p.fitted)
+                    .map_or(0.0, |p| {
+                        let theta = (p.a * p.a + p.b * p.b).sqrt().atan();
+                        attitude_f((theta / l.alpha_max_rad).max(theta / l.beta_max_rad))
+                    }),
+            ),
             AttitudeTerm::Mean => {
                 let (mut s, mut n) = (0.0f32, 0.0f32);
-                for p in probes.iter().filter(|p| p.fitted) {
+                for p in probes.iter().map(|ph| &ph[lane]).filter(|p| p.fitted) {
                     s += p.f_dir;
                     n += 1.0;
                 }
@@ -678,7 +685,8 @@ impl Kernel {
         };
         let directional = self.method.attitude() == AttitudeTerm::Directional;
         let mut n = 0;
-        for (h, p) in probes.iter().enumerate() {
+        for (h, ph) in probes.iter().enumerate() {
+            let p = &ph[lane];
             if mask & (1 << h) == 0 {
                 continue;
             }

@@ -384,3 +384,24 @@ fn bad_configuration_is_an_error() {
     let comp = Compiler::new(&v, &p, Method::Vctp, &c, 0.25).unwrap();
     assert!(comp.full(&map).is_err(), "resolution mismatch");
 }
+
+#[test]
+fn missing_or_uncatalogued_labels_count_as_unknown_evidence() {
+    for sid in [0u8, 9] {
+        // ID 0: surface not observed; ID 9: observed but not in the catalogue.
+        let map = map_from(W, H, |_, _| {
+            let mut c = cell(0.0, sid, 1.0);
+            if sid != 0 {
+                c.flags |= cell_flags::SURFACE_OBSERVED;
+            }
+            c
+        });
+        let q = at(&compile(&map, Method::Vctp, "A"), CI, CJ, 0);
+        assert_eq!((q.t, q.u, q.unknown), (0.0, 1.0, 0), "ID {sid}");
+        assert_eq!(q.k, 1.0 + 0.5, "K = 1 + w_u·1");
+    }
+    // Confidence 0.5 on snow under every wheel: T = 0.5·c_snow, U = 0.5.
+    let map = map_from(W, H, |_, _| cell(0.0, 7, 0.5));
+    let q = at(&compile(&map, Method::Vctp, "A"), CI, CJ, 5);
+    assert!((q.t - 0.5 * 0.90).abs() < 0.006 && q.u == 0.5, "{q:?}");
+}

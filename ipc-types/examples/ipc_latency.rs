@@ -83,8 +83,9 @@ fn child(o: &Options) -> Result<()> {
     let mut seen = [0usize; SIZES.len()];
     let mut lat: Vec<Vec<u64>> = vec![Vec::with_capacity(o.messages); SIZES.len()];
     let mut received = 0usize;
+    let mut tracker = ipc_types::SeqTracker::new();
     let end = Instant::now() + Duration::from_secs(120);
-    while received < total && Instant::now() < end {
+    while received + (tracker.lost() as usize) < total && Instant::now() < end {
         if wait_once(&ws, Duration::from_millis(100))? == Wake::Terminate {
             break;
         }
@@ -93,6 +94,7 @@ fn child(o: &Options) -> Result<()> {
             let now = ipc_types::monotonic_ns();
             let h = s.user_header();
             let cells = s.payload().len();
+            tracker.observe(s.origin().value(), h.seq);
             if let Some(k) = SIZES.iter().position(|&(w, hh)| (w * hh) as usize == cells) {
                 seen[k] += 1;
                 if seen[k] > 1 {
@@ -117,7 +119,8 @@ fn child(o: &Options) -> Result<()> {
         ));
     }
     println!(
-        "{{\"bench\":\"ipc_overhead_per_message\",\"service\":\"vctp/map/increments\",\"sizes\":[{}]}}",
+        "{{\"bench\":\"ipc_overhead_per_message\",\"service\":\"vctp/map/increments\",\"received\":{received},\"lost\":{},\"sizes\":[{}]}}",
+        tracker.lost(),
         parts.join(",")
     );
     Ok(())

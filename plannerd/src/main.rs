@@ -5,7 +5,7 @@
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use mapper::{Policy, VehicleParams};
+use mapper::{Policy, SurfaceCatalogue, VehicleParams};
 use plannerd::daemon::{self, DaemonConfig};
 use plannerd::PlannerParams;
 use std::path::PathBuf;
@@ -29,6 +29,9 @@ struct Args {
     /// A vehicle TOML file (default: the built-in Table III vehicle).
     #[arg(long)]
     vehicle: Option<PathBuf>,
+    /// A surface catalogue TOML (default: the built-in catalogue) for the assessment.
+    #[arg(long)]
+    surfaces: Option<PathBuf>,
     /// Wall-time budget per planning query, s.
     #[arg(long, default_value_t = 45.0)]
     time_budget_s: f64,
@@ -54,6 +57,14 @@ fn config(args: &Args) -> Result<DaemonConfig> {
         }
         None => Policy::builtin(&args.policy)?,
     };
+    let catalogue = match &args.surfaces {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read surface catalogue {}", p.display()))?;
+            SurfaceCatalogue::from_toml(&text).with_context(|| format!("in {}", p.display()))?
+        }
+        None => SurfaceCatalogue::builtin(),
+    };
     if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
         anyhow::bail!("--time-budget-s must be a positive number of seconds");
     }
@@ -66,6 +77,7 @@ fn config(args: &Args) -> Result<DaemonConfig> {
         vehicle,
         policy,
         planner,
+        catalogue,
         ..DaemonConfig::default()
     })
 }

@@ -338,6 +338,28 @@ mod tests {
     }
 
     #[test]
+    fn check_selective_replays_a_scenario() {
+        let sc = mapper::scenario::generate(mapper::scenario::Family::CrossSlope, 1).unwrap();
+        let rec = Recording {
+            increments: sc.increments,
+            scenario: Some(sc.info),
+        };
+        let mut c = Compiler::new(
+            &VehicleParams::default(),
+            &Policy::builtin("A").unwrap(),
+            Method::HeadingAverage,
+            &SurfaceCatalogue::builtin(),
+            mapper::scenario::RESOLUTION_M,
+        )
+        .unwrap();
+        let (map, field, report) = check_selective(&mut c, &rec, Path::new("x.mcap")).unwrap();
+        assert_eq!(report.equal, report.increments);
+        assert_eq!(report.increments, rec.increments.len());
+        assert!(report.mean_fraction > 0.0 && report.mean_fraction <= 1.0);
+        assert!(field.bit_equal(&c.full(&map).unwrap()));
+    }
+
+    #[test]
     fn policy_errors_name_the_input() {
         assert_eq!(load_policy("F").unwrap().pitch_max_deg, 5.0);
         let e = load_policy("/nonexistent/p.toml").unwrap_err().to_string();

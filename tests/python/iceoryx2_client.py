@@ -156,8 +156,8 @@ def main():
 
     routes_svc = (node.service_builder(iox2.ServiceName.new("vctp/plan/routes"))
                   .publish_subscribe(iox2.Slice[RouteSample]).user_header(RouteHeader)
-                  .enable_safe_overflow(True).history_size(1).subscriber_max_buffer_size(64)
-                  .max_publishers(1).max_subscribers(16)
+                  .enable_safe_overflow(True).history_size(1).subscriber_max_buffer_size(32)
+                  .max_publishers(1).max_subscribers(8)
                   .open_or_create())
     subscriber = routes_svc.subscriber_builder().buffer_size(32).create()
     listener = open_event(node, "vctp/plan/routes").listener_builder().create()

@@ -1,5 +1,6 @@
 //! Cross-process: SIGKILL of one stage mid-stream, then a restart. The final field
 //! and route still equal the offline results, and the other daemons kept running.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::RouteEvent;
 use mapper::scenario::Family;

@@ -1,5 +1,6 @@
 //! The user-facing launcher commands end to end: `vctp demo`, `vctp run` and
 //! `vctp stress` start the stage processes themselves (siblings of `vctp`).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use mapper::scenario::Family;
 use serde_json::Value;

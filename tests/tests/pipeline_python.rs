@@ -1,6 +1,7 @@
 //! Interop: a Python client using PyPI `iceoryx2==0.10.0`, written from
 //! docs/ipc.md (`tests/python/iceoryx2_client.py`), sends a goal to the real
 //! pipeline and receives the route events for it.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use mapper::scenario::Family;
 use std::path::PathBuf;

@@ -1,6 +1,7 @@
 //! Cross-process: a recording replayed through replayer → costd → plannerd (real
 //! binaries, unique prefix) yields the offline field (`costd::Compiler::full`) and
 //! the offline route, and a second run gives the same route stream.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use mapper::scenario::Family;
 use plannerd::daemon::RouteSeen;

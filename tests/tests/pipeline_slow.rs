@@ -2,6 +2,7 @@
 //! as fast as possible. Increments overflow costd's buffer; the gaps are detected
 //! and repaired from `vctp/map/snapshot`, and the final field and route still
 //! equal the offline results.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::{cost_flags, RouteEvent};
 use mapper::recording::{write_recording, Recording};

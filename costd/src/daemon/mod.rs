@@ -15,6 +15,8 @@ mod config;
 mod error;
 mod run;
 mod state;
+#[cfg(test)]
+mod tests;
 
 pub use config::CostdConfig;
 pub use error::{DaemonError, StateError};

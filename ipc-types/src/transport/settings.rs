@@ -21,10 +21,10 @@ pub mod event_ids {
 
 /// Settings of one publish-subscribe service and its ports.
 ///
-/// Shared memory: a publisher preallocates `max_subscribers × (buffer + 2 borrowed)
-/// + history + 2 loans` samples of its current maximum slice length (sparse files
-/// under `/dev/shm`; only written samples take memory). Keep these small for the
-/// cost stream, whose full updates are 288 B × cells each.
+/// Shared memory: a publisher preallocates (max_subscribers × (buffer + 2 borrowed))
+/// plus history plus 2 loans samples of its current maximum slice length (sparse
+/// files under `/dev/shm`; only written samples take memory). Keep these small for
+/// the cost stream, whose full updates are 288 B × cells each.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StreamSettings {
     /// Service name.

@@ -97,6 +97,36 @@ impl Engine {
         }
     }
 
+    /// Assesses a route (SPEC §7) on the current field and map, with the independent
+    /// fine checker. `None` before the planner exists.
+    pub fn assess(
+        &self,
+        route: &Route,
+        field: &QueryField,
+        map: &mapper::TerrainMap,
+        obstacles: &Obstacles,
+        catalogue: &mapper::SurfaceCatalogue,
+    ) -> Option<crate::assess::Assessment> {
+        let planner = self.planner.as_ref()?;
+        let goal = self.goal?;
+        Some(crate::assess::assess(
+            route,
+            &crate::assess::AssessInputs {
+                map,
+                field,
+                obstacles,
+                prims: planner.primitive_set(),
+                vehicle: planner.vehicle(),
+                policy: planner.policy(),
+                catalogue,
+                goal_xy_m: goal.goal_xy_m,
+                goal_tolerance_m: self.params.goal_tolerance_m,
+                check_spacing_m: self.params.check_spacing_m,
+                check_angle_rad: self.params.check_angle_rad,
+            },
+        ))
+    }
+
     /// The active goal's id (0 = none).
     pub fn goal_id(&self) -> u64 {
         self.goal.map_or(0, |g| g.id)
@@ -301,5 +331,132 @@ impl Engine {
                 })
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use costd::{Compiler, Method};
+    use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
+    use mapper::{GridGeometry, MapParams, SurfaceCatalogue, TerrainMap};
+
+    fn flat_map() -> TerrainMap {
+        let g = GridGeometry::new(0.0, 0.0, 0.2, 120, 60).unwrap();
+        let mut m = TerrainMap::new(g, 1, MapParams::default()).unwrap();
+        let cell = MapCell {
+            z_support_m: 0.0,
+            z_upper_m: 0.0,
+            confidence: 1.0,
+            surface: 1,
+            flags: cell_flags::GEOMETRY_OBSERVED | cell_flags::SURFACE_OBSERVED,
+            reserved: 0,
+        };
+        let h = MapIncrementHeader {
+            flags: increment_flags::NEW_MAP,
+            patch_w: g.width,
+            patch_h: g.height,
+            ..m.header_template()
+        };
+        m.apply(&h, &vec![cell; g.len()]).unwrap();
+        m
+    }
+
+    fn compiler() -> Compiler {
+        Compiler::new(
+            &VehicleParams::default(),
+            &Policy::default(),
+            Method::Vctp,
+            &SurfaceCatalogue::builtin(),
+            0.2,
+        )
+        .unwrap()
+    }
+
+    fn goal(id: u64) -> GoalRequest {
+        GoalRequest {
+            schema_version: ipc_types::PROTOCOL_VERSION,
+            goal_id: id,
+            start_x_m: 4.0,
+            start_y_m: 6.0,
+            goal_x_m: 20.0,
+            goal_y_m: 6.0,
+            ..GoalRequest::default()
+        }
+    }
+
+    #[test]
+    fn planned_retained_withdrawn_repaired() {
+        let mut map = flat_map();
+        let mut c = compiler();
+        let mut field = c.full(&map).unwrap();
+        let mut e = Engine::new(
+            VehicleParams::default(),
+            Policy::default(),
+            PlannerParams::default(),
+        );
+        assert!(e.step(&field, &Obstacles::from_map(&map), &[]).unwrap().is_empty());
+        assert!(e.set_goal(&goal(1)).is_none());
+        let out = e.step(&field, &Obstacles::from_map(&map), &[]).unwrap();
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].event, RouteEvent::Planned);
+        assert_eq!(out[0].outcome, RouteOutcome::Reached);
+        // No change: retained.
+        let out = e.step(&field, &Obstacles::from_map(&map), &[]).unwrap();
+        assert_eq!(out[0].event, RouteEvent::Retained);
+        assert!(e.repair_due(&field, &Obstacles::from_map(&map)).unwrap().is_none());
+        // A 1 m block on the straight line: withdrawn, then repaired around it.
+        let block = MapCell {
+            z_support_m: 0.0,
+            z_upper_m: 1.5,
+            confidence: 1.0,
+            surface: 1,
+            flags: cell_flags::GEOMETRY_OBSERVED
+                | cell_flags::SURFACE_OBSERVED
+                | cell_flags::OBSTRUCTION,
+            reserved: 0,
+        };
+        let h = MapIncrementHeader {
+            patch_i0: 60,
+            patch_j0: 27,
+            patch_w: 5,
+            patch_h: 5,
+            ..map.header_template()
+        };
+        let changes = map.apply(&h, &[block; 25]).unwrap();
+        let stats = c.update(&map, &changes, &mut field).unwrap();
+        let obstacles = Obstacles::from_map(&map);
+        let out = e.step(&field, &obstacles, &stats.recomputed_cells).unwrap();
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].event, RouteEvent::Withdrawn);
+        assert!(out[0].route.is_none());
+        let repaired = e.repair_due(&field, &obstacles).unwrap().unwrap();
+        assert_eq!(repaired.event, RouteEvent::Repaired);
+        assert!(repaired.route.is_some());
+        // A new goal id cancels the old one.
+        let (old, cancelled) = e.set_goal(&goal(2)).unwrap();
+        assert_eq!((old, cancelled.outcome), (1, RouteOutcome::Cancelled));
+        assert_eq!(e.goal_id(), 2);
+    }
+
+    #[test]
+    fn bad_goals_are_ignored_and_cancel_clears() {
+        let mut e = Engine::new(
+            VehicleParams::default(),
+            Policy::default(),
+            PlannerParams::default(),
+        );
+        let mut g = goal(3);
+        g.goal_x_m = f64::NAN;
+        assert!(e.set_goal(&g).is_none());
+        assert!(!e.has_goal());
+        e.set_goal(&goal(3));
+        let cancel = GoalRequest {
+            flags: ipc_types::goal_flags::CANCEL,
+            ..goal(3)
+        };
+        let (id, em) = e.set_goal(&cancel).unwrap();
+        assert_eq!((id, em.outcome), (3, RouteOutcome::Cancelled));
+        assert!(!e.has_goal());
     }
 }

@@ -95,9 +95,16 @@ impl MapMirror {
             if h.seq <= self.map_seq && h.flags & ipc_types::increment_flags::NEW_MAP == 0 {
                 continue;
             }
-            if let Err(e) = self.apply(&h, &cells) {
-                tracing::warn!("increment seq {} rejected: {e}", h.seq);
-                self.needs_resync = true;
+            match self.apply(&h, &cells) {
+                // A new map replaces everything: earlier losses no longer matter.
+                Ok(()) if h.flags & ipc_types::increment_flags::NEW_MAP != 0 => {
+                    self.needs_resync = false;
+                }
+                Ok(()) => {}
+                Err(e) => {
+                    tracing::warn!("increment seq {} rejected: {e}", h.seq);
+                    self.needs_resync = true;
+                }
             }
         }
         self.map_seq >= upto && self.map.is_some()
@@ -154,5 +161,79 @@ impl MapMirror {
         self.needs_resync = false;
         self.resyncs += 1;
         Ok(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ipc_types::cell_flags;
+
+    fn inc(seq: u64, flags: u32, i0: u32, z: f32) -> (MapIncrementHeader, Vec<MapCell>) {
+        let h = MapIncrementHeader {
+            schema_version: ipc_types::PROTOCOL_VERSION,
+            flags,
+            seq,
+            map_id: 3,
+            resolution_m: 0.2,
+            width: 4,
+            height: 2,
+            patch_i0: i0,
+            patch_w: if flags != 0 { 4 } else { 1 },
+            patch_h: if flags != 0 { 2 } else { 1 },
+            ..MapIncrementHeader::default()
+        };
+        let n = (h.patch_w * h.patch_h) as usize;
+        let cell = MapCell {
+            z_support_m: z,
+            z_upper_m: z,
+            confidence: 1.0,
+            surface: 3,
+            flags: cell_flags::GEOMETRY_OBSERVED | cell_flags::SURFACE_OBSERVED,
+            reserved: 0,
+        };
+        (h, vec![cell; n])
+    }
+
+    #[test]
+    fn increments_wait_for_the_field_and_then_apply_in_order() {
+        let mut m = MapMirror::new();
+        for (h, c) in [
+            inc(1, ipc_types::increment_flags::NEW_MAP, 0, 0.0),
+            inc(2, 0, 1, 0.5),
+            inc(3, 0, 2, 0.0),
+        ] {
+            m.receive(7, &h, &c);
+        }
+        assert!(m.advance_to(1));
+        assert_eq!(m.map_seq(), 1);
+        let v = m.obstruction_version();
+        assert!(m.advance_to(2));
+        // A 0.5 m step to the neighbours is an obstruction: the layer changed.
+        assert!(m.obstruction_version() > v);
+        assert!(!m.advance_to(4), "increment 4 has not arrived");
+        assert_eq!(m.map_seq(), 3);
+        assert!(!m.needs_resync());
+    }
+
+    #[test]
+    fn a_gap_needs_a_snapshot_which_drops_contained_increments() {
+        let mut m = MapMirror::new();
+        let (h1, c1) = inc(1, ipc_types::increment_flags::NEW_MAP, 0, 0.0);
+        m.receive(7, &h1, &c1);
+        let (h3, c3) = inc(3, 0, 2, 0.1);
+        m.receive(7, &h3, &c3);
+        assert!(m.needs_resync());
+        let (h4, c4) = inc(4, 0, 3, 0.1);
+        m.receive(7, &h4, &c4);
+        let mut snap = inc(3, ipc_types::increment_flags::NEW_MAP, 0, 0.1);
+        snap.0.seq = 3;
+        assert!(m.apply_snapshot(&snap.0, &snap.1).unwrap());
+        assert!(!m.needs_resync());
+        assert!(m.advance_to(4));
+        assert_eq!(m.map_seq(), 4);
+        // A snapshot that does not cover the grid is refused.
+        let (bad, c) = inc(5, 0, 0, 0.0);
+        assert!(m.apply_snapshot(&bad, &c).is_err());
     }
 }

@@ -25,7 +25,7 @@ pub use observer::{CostSeen, Observed, Observer, RouteSeen};
 pub use run::{run, DaemonStats};
 
 use crate::PlannerParams;
-use mapper::{Policy, VehicleParams};
+use mapper::{Policy, SurfaceCatalogue, VehicleParams};
 use std::time::Duration;
 
 /// Configuration of the daemon.
@@ -41,6 +41,8 @@ pub struct DaemonConfig {
     pub planner: PlannerParams,
     /// How long one snapshot request may take before it is retried later.
     pub snapshot_timeout: Duration,
+    /// Surface catalogue for the route assessment.
+    pub catalogue: SurfaceCatalogue,
 }
 
 impl Default for DaemonConfig {
@@ -51,6 +53,7 @@ impl Default for DaemonConfig {
             policy: Policy::default(),
             planner: PlannerParams::default(),
             snapshot_timeout: Duration::from_secs(1),
+            catalogue: SurfaceCatalogue::builtin(),
         }
     }
 }

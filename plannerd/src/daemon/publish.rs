@@ -19,6 +19,57 @@ pub struct StreamPosition {
     pub source_sent_ns: u64,
 }
 
+/// Route metrics as carried in the header (SPEC §7); NaN where a metric is
+/// unavailable (e.g. F̄ without observed support).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WireMetrics {
+    /// T̄_known.
+    pub t_known: f64,
+    /// F̄.
+    pub f_bar: f64,
+    /// C_S.
+    pub c_s: f64,
+    /// C_Z.
+    pub c_z: f64,
+    /// Ū.
+    pub u_bar: f64,
+    /// Ḡ.
+    pub g_bar: f64,
+    /// Q_Θ.
+    pub q: f64,
+    /// Violations found by the independent checker.
+    pub violations: u32,
+}
+
+impl WireMetrics {
+    /// From an assessment.
+    pub fn from_assessment(a: &crate::assess::Assessment) -> Self {
+        let m = &a.metrics;
+        Self {
+            t_known: m.t_known.unwrap_or(f64::NAN),
+            f_bar: m.f_bar.unwrap_or(f64::NAN),
+            c_s: m.c_s,
+            c_z: m.c_z,
+            u_bar: m.u_bar,
+            g_bar: m.g_bar,
+            q: m.q.unwrap_or(f64::NAN),
+            violations: a.violations.count(),
+        }
+    }
+
+    /// Writes the metrics into a header.
+    pub fn write(&self, h: &mut RouteHeader) {
+        h.t_known = self.t_known;
+        h.f_bar = self.f_bar;
+        h.c_s = self.c_s;
+        h.c_z = self.c_z;
+        h.u_bar = self.u_bar;
+        h.g_bar = self.g_bar;
+        h.q = self.q;
+        h.violations = self.violations;
+    }
+}
+
 /// The header of one route message (`seq` and `sent_ns` are set when sending).
 pub fn route_header(
     e: &Emission,

@@ -5,7 +5,7 @@ use super::error::DaemonError;
 use super::field_mirror::{FieldChange, FieldMirror};
 use super::goals::GoalSubscriber;
 use super::map_mirror::MapMirror;
-use super::publish::{route_header, route_samples, StreamPosition};
+use super::publish::{route_header, route_samples, StreamPosition, WireMetrics};
 use super::DaemonConfig;
 use crate::check::Obstacles;
 use iceoryx2::prelude::*;
@@ -17,8 +17,9 @@ use ipc_types::transport::{
     create_node, CostSnapshotClient, CostSubscriber, IncrementSubscriber, MapSnapshotClient,
     RoutePublisher,
 };
-use ipc_types::{cost_flags, SeqEvent};
+use ipc_types::{cost_flags, RouteEvent, SeqEvent};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 /// Counters reported when the daemon stops.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -51,6 +52,23 @@ struct Daemon<'c> {
     stats: DaemonStats,
     /// `source_sent_ns` of the cost update being processed.
     source_sent_ns: u64,
+    /// Metrics of the held route, assessed when it was planned or repaired
+    /// (retained messages repeat them: re-assessing on every update would cost
+    /// the fine check each time).
+    metrics: Option<WireMetrics>,
+    /// When each snapshot was last requested (requests are rate-limited, so a
+    /// missing server costs at most one timeout per liveness interval).
+    last_map_request: Option<Instant>,
+    last_cost_request: Option<Instant>,
+}
+
+/// Whether a request last made at `last` may be repeated now.
+fn may_request(last: &mut Option<Instant>) -> bool {
+    if last.is_some_and(|t| t.elapsed() < LIVENESS_INTERVAL) {
+        return false;
+    }
+    *last = Some(Instant::now());
+    true
 }
 
 impl Daemon<'_> {
@@ -65,6 +83,9 @@ impl Daemon<'_> {
     }
 
     fn resync_map(&mut self) {
+        if !may_request(&mut self.last_map_request) {
+            return;
+        }
         match self.map_snap.request(self.config.snapshot_timeout) {
             Ok((h, cells)) => match self.map.apply_snapshot(&h, &cells) {
                 Ok(true) => {
@@ -101,6 +122,9 @@ impl Daemon<'_> {
     }
 
     fn resync_cost(&mut self) {
+        if !may_request(&mut self.last_cost_request) {
+            return;
+        }
         match self.cost_snap.request(self.config.snapshot_timeout) {
             Ok((h, cells)) => match self.field.apply_snapshot(&h, &cells) {
                 Ok(Some(change)) => {
@@ -190,7 +214,21 @@ impl Daemon<'_> {
             stamp_ns: self.field.stamp_ns(),
             source_sent_ns: self.source_sent_ns,
         };
-        let header = route_header(e, field, &pos, goal_id);
+        let mut header = route_header(e, field, &pos, goal_id);
+        let fresh = e.event == RouteEvent::Planned || e.event == RouteEvent::Repaired;
+        if let (true, Some(route), Some(map), Some((_, obstacles))) =
+            (fresh, &e.route, self.map.map(), self.obstacles.as_ref())
+        {
+            self.metrics = self
+                .engine
+                .assess(route, field, map, obstacles, &self.config.catalogue)
+                .map(|a| WireMetrics::from_assessment(&a));
+        }
+        if e.route.is_none() {
+            self.metrics = None;
+        } else if let Some(m) = &self.metrics {
+            m.write(&mut header);
+        }
         let samples = route_samples(e);
         match self.routes.publish_slice(header, &samples) {
             Ok(_) => self.stats.routes_published += 1,
@@ -280,6 +318,10 @@ impl Daemon<'_> {
             match self.field.apply_update(&h, sample.payload()) {
                 Ok(change) => {
                     drop(sample);
+                    if h.flags & cost_flags::FULL != 0 {
+                        // A whole field: nothing of the past is missing any more.
+                        self.want_cost_resync = false;
+                    }
                     self.stats.cost_updates += 1;
                     self.source_sent_ns = h.source_sent_ns;
                     self.after_change(change);
@@ -322,6 +364,9 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         map_snap: MapSnapshotClient::create(&node, &MAP_SNAPSHOT)?,
         stats: DaemonStats::default(),
         source_sent_ns: 0,
+        metrics: None,
+        last_map_request: None,
+        last_cost_request: None,
     };
     let ws = WaitSetBuilder::new()
         .create::<ipc::Service>()
