@@ -74,6 +74,17 @@ impl BilinearStencil {
 }
 
 impl GridGeometry {
+    /// The geometry an increment header describes (not validated).
+    pub fn of_increment(h: &ipc_types::MapIncrementHeader) -> Self {
+        Self {
+            origin_x_m: h.origin_x_m,
+            origin_y_m: h.origin_y_m,
+            resolution_m: h.resolution_m,
+            width: h.width,
+            height: h.height,
+        }
+    }
+
     /// A validated geometry.
     pub fn new(
         origin_x_m: f64,

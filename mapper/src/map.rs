@@ -222,13 +222,7 @@ impl TerrainMap {
         if header.flags & !increment_flags::ALL != 0 {
             return Err(MapError::UnknownFlags(header.flags));
         }
-        let geometry = GridGeometry {
-            origin_x_m: header.origin_x_m,
-            origin_y_m: header.origin_y_m,
-            resolution_m: header.resolution_m,
-            width: header.width,
-            height: header.height,
-        };
+        let geometry = GridGeometry::of_increment(header);
         let reset = header.flags & increment_flags::NEW_MAP != 0;
         if reset {
             geometry.validate()?;

@@ -134,7 +134,7 @@ fn field(args: &FieldArgs) -> Result<()> {
     for inc in &sc.increments {
         map.apply(&inc.header, &inc.cells)?;
     }
-    let policy = super::field::load_policy(&args.policy)?;
+    let policy = super::common::load_policy(&args.policy)?;
     let mut compiler = Compiler::new(
         &VehicleParams::default(),
         &policy,

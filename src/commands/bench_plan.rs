@@ -75,7 +75,7 @@ pub fn run(args: &Args) -> Result<()> {
     for inc in &sc.increments {
         map.apply(&inc.header, &inc.cells)?;
     }
-    let policy = super::field::load_policy(&args.policy)?;
+    let policy = super::common::load_policy(&args.policy)?;
     let vehicle = VehicleParams::default();
     let compiler = Compiler::new(
         &vehicle,

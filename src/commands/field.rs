@@ -2,13 +2,12 @@
 //! (`--json OUT.json`), or check selective updates against full rebuilds increment
 //! by increment (`--check-selective`).
 
+use crate::commands::common::{load_catalogue, load_policy, load_vehicle, replay};
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method, QueryField};
 use mapper::recording::{read_recording, Recording};
-use mapper::{
-    GridGeometry, Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams,
-};
+use mapper::{Heading, TerrainMap};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -47,42 +46,6 @@ pub struct Args {
     pub check_selective: bool,
 }
 
-/// A policy by built-in name, or from a TOML file (errors name the file).
-pub fn load_policy(spec: &str) -> Result<Policy> {
-    if let Ok(p) = Policy::builtin(spec) {
-        return Ok(p);
-    }
-    let path = Path::new(spec);
-    if !path.exists() {
-        bail!("unknown policy `{spec}` (built-in: A, B, D, E, F; or a path to a TOML file)");
-    }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading policy file {}", path.display()))?;
-    Policy::from_toml(&text, &path.display().to_string())
-        .with_context(|| format!("policy file {}", path.display()))
-}
-
-/// The shipped vehicle, or one from a TOML file (errors name the file).
-pub fn load_vehicle(path: Option<&Path>) -> Result<VehicleParams> {
-    let Some(path) = path else {
-        return Ok(VehicleParams::default());
-    };
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading vehicle file {}", path.display()))?;
-    VehicleParams::from_toml(&text).with_context(|| format!("vehicle file {}", path.display()))
-}
-
-/// The shipped surface catalogue, or one from a TOML file (errors name the file).
-pub fn load_catalogue(path: Option<&Path>) -> Result<SurfaceCatalogue> {
-    let Some(path) = path else {
-        return Ok(SurfaceCatalogue::builtin());
-    };
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading surface catalogue {}", path.display()))?;
-    SurfaceCatalogue::from_toml(&text)
-        .with_context(|| format!("surface catalogue {}", path.display()))
-}
-
 /// Runs `vctp field`.
 pub fn run(args: Args) -> Result<()> {
     if args.json.is_none() && !args.check_selective {
@@ -91,8 +54,8 @@ pub fn run(args: Args) -> Result<()> {
     let policy = load_policy(&args.policy)?;
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
     let catalogue = load_catalogue(args.surfaces.as_deref())?;
-    let rec = read_recording(&args.map)
-        .with_context(|| format!("reading recording {}", args.map.display()))?;
+    let rec = read_recording(&args.map)?; // the error names the file
+
     let first = rec
         .increments
         .first()
@@ -147,35 +110,6 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// Applies every increment to a fresh map, calling `each(map, changes)` after each.
-fn replay(
-    rec: &Recording,
-    path: &Path,
-    mut each: impl FnMut(&TerrainMap, &mapper::ChangeSet) -> Result<()>,
-) -> Result<TerrainMap> {
-    let first = rec
-        .increments
-        .first()
-        .with_context(|| format!("{}: the recording has no increments", path.display()))?;
-    let h = &first.header;
-    let geometry = GridGeometry {
-        origin_x_m: h.origin_x_m,
-        origin_y_m: h.origin_y_m,
-        resolution_m: h.resolution_m,
-        width: h.width,
-        height: h.height,
-    };
-    let mut map = TerrainMap::new(geometry, h.map_id, MapParams::default())
-        .with_context(|| format!("{}: increment 0", path.display()))?;
-    for (index, inc) in rec.increments.iter().enumerate() {
-        let changes = map
-            .apply(&inc.header, &inc.cells)
-            .with_context(|| format!("{}: increment {index}", path.display()))?;
-        each(&map, &changes)?;
-    }
-    Ok(map)
 }
 
 /// Outcome of `--check-selective`.
@@ -300,6 +234,7 @@ pub fn write_json(path: &Path, field: &QueryField, method: Method, policy: &str)
 mod tests {
     use super::*;
     use ipc_types::{reasons, CellCost, HeadingCost};
+    use mapper::{GridGeometry, Policy, SurfaceCatalogue, VehicleParams};
 
     #[test]
     fn json_layout_and_null_k() {

@@ -1,18 +1,17 @@
 //! `vctp plan`: plan on the final map of a recording and print a one-screen summary
 //! (optionally the route and metrics as JSON).
 
-use crate::commands::field::{load_catalogue, load_policy, load_vehicle};
+use crate::commands::common::{final_map, load_catalogue, load_policy, load_vehicle};
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{Compiler, Method};
-use mapper::recording::read_recording;
-use mapper::{GridGeometry, MapParams, TerrainMap};
+
 use plannerd::assess::{assess, AssessInputs, Assessment};
 use plannerd::check::Obstacles;
 use plannerd::lattice::Direction;
 use plannerd::{PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -58,31 +57,6 @@ fn parse_list(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
         bail!("--{what} `{s}`: expected {n} finite comma-separated numbers");
     }
     Ok(v)
-}
-
-/// Applies every increment of a recording to a fresh map.
-pub fn final_map(path: &Path) -> Result<(TerrainMap, Option<mapper::ScenarioInfo>)> {
-    let rec =
-        read_recording(path).with_context(|| format!("reading recording {}", path.display()))?;
-    let first = rec
-        .increments
-        .first()
-        .with_context(|| format!("{}: the recording has no increments", path.display()))?;
-    let h = &first.header;
-    let geometry = GridGeometry {
-        origin_x_m: h.origin_x_m,
-        origin_y_m: h.origin_y_m,
-        resolution_m: h.resolution_m,
-        width: h.width,
-        height: h.height,
-    };
-    let mut map = TerrainMap::new(geometry, h.map_id, MapParams::default())
-        .with_context(|| format!("{}: increment 0", path.display()))?;
-    for (index, inc) in rec.increments.iter().enumerate() {
-        map.apply(&inc.header, &inc.cells)
-            .with_context(|| format!("{}: increment {index}", path.display()))?;
-    }
-    Ok((map, rec.scenario))
 }
 
 #[derive(Serialize)]

@@ -33,7 +33,7 @@ pub use reader::{
     read_recording,
 };
 pub use schema::SCHEMA_DATA_JSON;
-pub use validate::{validate, validate_with};
+pub use validate::{replay, validate, validate_with};
 pub use writer::{encode_recording, encode_recording_with, write_recording};
 
 use crate::{Increment, ScenarioInfo};
