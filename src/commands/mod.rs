@@ -1,4 +1,6 @@
 //! Subcommands of the `vctp` command, one module each.
+
+pub mod common;
 pub mod map_info;
 pub mod scenario;
 pub mod bench;
