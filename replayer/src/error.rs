@@ -7,7 +7,7 @@ use mapper::recording::RecordingError;
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayerError {
     /// The recording cannot be read or is invalid (names the file and record).
-    #[error("{0}")]
+    #[error(transparent)]
     Recording(#[from] RecordingError),
     /// A configuration value is out of range.
     #[error("invalid replayer configuration: {0}")]

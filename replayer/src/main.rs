@@ -19,7 +19,7 @@ struct Args {
     #[arg(long)]
     prefix: Option<String>,
     /// Playback speed (1 = recorded, 2 = twice as fast, 0 = as fast as possible).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     rate: f64,
     /// As fast as possible (same as `--rate 0`).
     #[arg(long)]

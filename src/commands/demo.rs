@@ -72,8 +72,12 @@ pub fn run(args: Args) -> Result<()> {
         max_restarts: 3,
     };
     let timeline = Timeline::new(ipc_types::monotonic_ns(), args.json);
-    let report = run_pipeline(&opts, &timeline)?;
-    println!();
+    let report = run_pipeline(&opts, &timeline);
+    crate::launcher::cleanup::remove_prefix_files(&opts.prefix);
+    let report = report?;
+    if !args.json {
+        println!();
+    }
     summarize(&report).print(args.json);
     if report.interrupted {
         bail!("interrupted");

@@ -96,7 +96,11 @@ impl Args {
 pub fn run(args: Args) -> Result<()> {
     let opts = args.options()?;
     let timeline = Timeline::new(ipc_types::monotonic_ns(), opts.json);
-    let report = run_pipeline(&opts, &timeline)?;
+    let report = run_pipeline(&opts, &timeline);
+    if args.prefix.is_none() {
+        crate::launcher::cleanup::remove_prefix_files(&opts.prefix);
+    }
+    let report = report?;
     summarize(&report).print(opts.json);
     if report.interrupted {
         bail!("interrupted");

@@ -127,8 +127,17 @@ fn s(v: impl Into<OsString>) -> OsString {
     v.into()
 }
 
-/// Runs the stress test.
+/// Runs the stress test (and removes its generated prefix's files afterwards).
 pub fn run(args: Args) -> Result<()> {
+    let prefix = args.prefix.clone().unwrap_or_else(run_prefix);
+    let result = run_with_prefix(&args, &prefix);
+    if args.prefix.is_none() {
+        crate::launcher::cleanup::remove_prefix_files(&prefix);
+    }
+    result
+}
+
+fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
     if !(args.rate.is_finite() && args.rate > 0.0 && args.rate <= 10_000.0) {
         bail!("--rate {} must be in (0, 10000] increments/s", args.rate);
     }
@@ -144,8 +153,7 @@ pub fn run(args: Args) -> Result<()> {
         ..BumpParams::default()
     })?;
     let bins = stage_binaries()?;
-    let prefix = args.prefix.clone().unwrap_or_else(run_prefix);
-    let node = create_node("vctp-stress", Some(&prefix))?;
+    let node = create_node("vctp-stress", Some(prefix))?;
     let mut publisher = Publisher {
         increments: IncrementPublisher::create(&node, &MAP_INCREMENTS)?,
         snapshots: MapSnapshotServer::create(&node, &MAP_SNAPSHOT)?,
@@ -157,7 +165,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut goals = GoalPublisher::create(&node)?;
     let mut sup = Supervisor::new(0);
     let stage = |name: &str, program, extra: Vec<OsString>| {
-        let mut a = vec![s("--prefix"), s(&prefix)];
+        let mut a = vec![s("--prefix"), s(prefix)];
         a.extend(extra);
         StageSpec {
             name: name.into(),
@@ -273,7 +281,7 @@ pub fn run(args: Args) -> Result<()> {
     let crashed: Vec<String> = sup.poll().into_iter().map(|e| format!("{e:?}")).collect();
     sup.shutdown(Duration::from_secs(3));
     report(
-        &args,
+        args,
         &seen,
         warm_costs,
         warm_routes,

@@ -5,6 +5,7 @@
 //! timeline and summary of `vctp run` / `vctp demo`.
 
 pub mod bumps;
+pub mod cleanup;
 pub mod locate;
 pub mod pipeline;
 pub mod summary;

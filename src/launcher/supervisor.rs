@@ -123,9 +123,10 @@ impl Supervisor {
                 events.push(StageEvent::Finished { name });
                 continue;
             }
-            // A stage ended by SIGINT/SIGTERM was asked to stop (e.g. Ctrl-C reached
-            // the whole process group): do not restart it.
-            let asked = matches!(status.signal(), Some(2 | 15));
+            // A stage ended by SIGINT/SIGTERM, or a daemon's clean exit (it only exits
+            // 0 when asked to), was asked to stop, e.g. by a Ctrl-C that reached the
+            // whole process group: do not restart it.
+            let asked = matches!(status.signal(), Some(2 | 15)) || status.success();
             let restart = !asked && stage.restarts < self.max_restarts;
             if restart {
                 match spawn(&stage.spec) {

@@ -258,7 +258,8 @@ impl Proc {
 impl Drop for Proc {
     fn drop(&mut self) {
         let was_running = self.try_status().is_none();
-        self.kill9();
+        // A clean stop lets the stage remove its iceoryx2 resources.
+        self.terminate(Duration::from_secs(3));
         if std::thread::panicking() {
             let err = self.stderr_text();
             let tail: String = {

@@ -19,6 +19,6 @@ pub mod watchdog;
 
 pub use bins::{bin, bin_dir};
 pub use child::{Proc, ProcBuilder};
-pub use prefix::unique_prefix;
+pub use prefix::{unique_prefix, IpcCleanup};
 pub use scratch::ScratchDir;
 pub use watchdog::Watchdog;

@@ -38,3 +38,54 @@ mod tests {
         assert!(a.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
     }
 }
+
+/// Removes the iceoryx2 files of one prefix (`/dev/shm/<prefix>*` and the files
+/// named with it under `/tmp/iceoryx2`) on drop. Declare it right after creating
+/// the prefix, so that it drops after every process and port using it: killed
+/// processes cannot remove their own resources, and a CI machine's `/dev/shm` is
+/// small.
+#[derive(Debug)]
+pub struct IpcCleanup {
+    prefix: String,
+}
+
+impl IpcCleanup {
+    /// A guard for `prefix` (must be a unique test prefix).
+    pub fn new(prefix: &str) -> Self {
+        Self {
+            prefix: prefix.to_string(),
+        }
+    }
+}
+
+fn remove_named(dir: &std::path::Path, prefix: &str, depth: u32) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        let named = e.file_name().to_string_lossy().contains(prefix);
+        match e.file_type() {
+            Ok(t) if t.is_dir() && depth > 0 => {
+                remove_named(&path, prefix, depth - 1);
+                // Node directories hold only files of one node: drop them when empty.
+                let _ = std::fs::remove_dir(&path);
+            }
+            Ok(t) if !t.is_dir() && named => {
+                let _ = std::fs::remove_file(&path);
+            }
+            _ => {}
+        }
+    }
+}
+
+impl Drop for IpcCleanup {
+    fn drop(&mut self) {
+        // Never touch anything but this unique prefix's files.
+        if self.prefix.len() < 8 {
+            return;
+        }
+        remove_named(std::path::Path::new("/dev/shm"), &self.prefix, 0);
+        remove_named(std::path::Path::new("/tmp/iceoryx2"), &self.prefix, 2);
+    }
+}

@@ -13,12 +13,13 @@ use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, Vehi
 use plannerd::daemon::{GoalPublisher, Observer};
 use std::time::{Duration, Instant};
 use vctp_tests::pipeline::plannerd;
-use vctp_tests::{unique_prefix, Watchdog};
+use vctp_tests::{unique_prefix, IpcCleanup, Watchdog};
 
 #[test]
 fn plannerd_survives_bad_messages_and_still_plans() {
     let _wd = Watchdog::new("bad_input", Duration::from_secs(120));
     let prefix = unique_prefix("bad");
+    let _ipc = IpcCleanup::new(&prefix);
     let mut daemon = plannerd(&prefix).spawn();
     let node = create_node("vctp-test-bad", Some(&prefix)).unwrap();
     let mut incs = IncrementPublisher::create(&node, &MAP_INCREMENTS).unwrap();
@@ -91,7 +92,9 @@ fn plannerd_survives_bad_messages_and_still_plans() {
         rect_h: 1,
         ..full
     };
-    costs.publish_slice(bad_rect, &[CellCost::default(); 4]).unwrap();
+    costs
+        .publish_slice(bad_rect, &[CellCost::default(); 4])
+        .unwrap();
     costs
         .publish_slice(full, &[CellCost::default(); 10])
         .unwrap();
@@ -106,7 +109,11 @@ fn plannerd_survives_bad_messages_and_still_plans() {
         .unwrap();
     incs.publish_slice(ih, &cells[..100]).unwrap();
     std::thread::sleep(Duration::from_millis(300));
-    assert!(daemon.is_running(), "plannerd died on bad input:\n{}", daemon.stderr_text());
+    assert!(
+        daemon.is_running(),
+        "plannerd died on bad input:\n{}",
+        daemon.stderr_text()
+    );
 
     // Then valid input: the map, the field and a goal.
     incs.publish_slice(ih, &cells).unwrap();

@@ -251,7 +251,9 @@ fn costd_field_equals_a_full_rebuild_of_the_final_map() {
         s["increments"].as_u64().unwrap() + s["resyncs"].as_u64().unwrap() >= 1,
         "{s}"
     );
-    replayer.terminate(Duration::from_secs(10));
+    // SIGTERM: the replayer (idle, serving snapshots) shuts down cleanly.
+    let status = replayer.terminate(Duration::from_secs(10)).unwrap();
+    assert!(status.success(), "replayer exited with {status} on SIGTERM");
 }
 
 #[test]

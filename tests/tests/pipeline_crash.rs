@@ -6,7 +6,7 @@ use ipc_types::RouteEvent;
 use mapper::scenario::Family;
 use std::time::Duration;
 use vctp_tests::pipeline::{offline, replayer, same_route, start_daemons, write_scenario, Client};
-use vctp_tests::{unique_prefix, ScratchDir, Watchdog};
+use vctp_tests::{unique_prefix, IpcCleanup, ScratchDir, Watchdog};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Victim {
@@ -25,6 +25,7 @@ fn kill_and_restart(victim: Victim) {
     let n = off.increments as u64;
 
     let prefix = unique_prefix(&name);
+    let _ipc = IpcCleanup::new(&prefix);
     let (mut costd, mut plannerd) = start_daemons(&prefix, &[]);
     let mut client = Client::new(&prefix);
     client.send_goal(1, &info);
@@ -134,4 +135,50 @@ fn plannerd_killed_and_restarted() {
 #[test]
 fn replayer_killed_and_restarted() {
     kill_and_restart(Victim::Replayer);
+}
+
+#[test]
+fn plannerd_joining_after_the_replay_starts_from_snapshots() {
+    let _wd = Watchdog::new("late_plannerd", Duration::from_secs(180));
+    let dir = ScratchDir::new(&unique_prefix("late"));
+    let path = dir.join("hidden-object-3.mcap");
+    let info = write_scenario(Family::HiddenObject, 3, &path);
+    let off = offline(&path);
+    let n = off.increments as u64;
+    let prefix = unique_prefix("late");
+    let _ipc = IpcCleanup::new(&prefix);
+    let _costd = vctp_tests::pipeline::costd(&prefix, &[]).spawn();
+    let mut client = Client::new(&prefix);
+    // Only costd subscribes to increments now.
+    let _replay = vctp_tests::ProcBuilder::new("replayer", vctp_tests::bin("replayer"))
+        .arg("--map")
+        .arg(path.as_os_str())
+        .args([
+            "--prefix",
+            &prefix,
+            "--rate",
+            "0",
+            "--wait-subscribers",
+            "1",
+        ])
+        .spawn();
+    client.pump_until("the whole replay compiled", Duration::from_secs(60), |c| {
+        c.saw_map_seq(n)
+    });
+    // The pipeline is idle now; plannerd joins late and gets the goal.
+    let mut plannerd = vctp_tests::pipeline::plannerd(&prefix).spawn();
+    client.send_goal(4, &info);
+    client.pump_until(
+        "a route from the late plannerd",
+        Duration::from_secs(60),
+        |c| c.routes.iter().any(|r| !r.samples.is_empty()),
+    );
+    let r = client.final_route().expect("route");
+    assert_eq!(r.header.event, RouteEvent::Planned.code());
+    assert_eq!((r.header.goal_id, r.header.map_seq), (4, n));
+    assert!(
+        same_route(&r.samples, &off.plan),
+        "the late joiner's route differs from the offline plan"
+    );
+    assert!(plannerd.is_running());
 }

@@ -6,7 +6,7 @@ use mapper::scenario::Family;
 use serde_json::Value;
 use std::time::Duration;
 use vctp_tests::pipeline::write_scenario;
-use vctp_tests::{bin, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
+use vctp_tests::{bin, unique_prefix, IpcCleanup, ProcBuilder, ScratchDir, Watchdog};
 
 fn json_lines(lines: &[String]) -> Vec<Value> {
     lines
@@ -91,4 +91,60 @@ fn stress_reports_latencies_for_every_increment() {
         let (p50, p99) = (r[stage]["p50_ms"].as_f64(), r[stage]["p99_ms"].as_f64());
         assert!(p50 <= p99, "{stage}: p50 {p50:?} > p99 {p99:?}");
     }
+}
+
+/// Processes whose command line mentions `needle`.
+fn processes_mentioning(needle: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return out;
+    };
+    for e in dir.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        if pid == std::process::id() {
+            continue;
+        }
+        if let Ok(cmd) = std::fs::read(e.path().join("cmdline")) {
+            if String::from_utf8_lossy(&cmd).contains(needle) {
+                // Zombies have an empty cmdline; a listed process is alive.
+                out.push(pid);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn sigterm_stops_run_and_its_stages() {
+    let _wd = Watchdog::new("sigterm_run", Duration::from_secs(120));
+    let dir = ScratchDir::new(&unique_prefix("term"));
+    let path = dir.join("hidden-object-0.mcap");
+    write_scenario(Family::HiddenObject, 0, &path);
+    let prefix = unique_prefix("term");
+    let _ipc = IpcCleanup::new(&prefix);
+    let mut p = ProcBuilder::new("vctp run", bin("vctp"))
+        .arg("run")
+        .arg("--map")
+        .arg(path.as_os_str())
+        .args(["--rate", "0.1", "--prefix", &prefix])
+        .spawn();
+    // Wait until the first cost update is on the timeline: all stages are up.
+    let (lines, ok) = p.lines_until(Duration::from_secs(60), |l| l.contains(" cost "));
+    assert!(ok, "no cost update: {lines:?}\n{}", p.stderr_text());
+    assert_eq!(
+        processes_mentioning(&prefix).len(),
+        4,
+        "vctp and its three stage processes"
+    );
+    let status = p.terminate(Duration::from_secs(20)).expect("exit status");
+    assert!(!status.success(), "an interrupted run reports failure");
+    assert!(
+        p.stderr_text().contains("interrupted"),
+        "{}",
+        p.stderr_text()
+    );
+    let left = processes_mentioning(&prefix);
+    assert!(left.is_empty(), "stage processes left behind: {left:?}");
 }

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
 use vctp_tests::pipeline::{replayer, start_daemons, write_scenario};
-use vctp_tests::{unique_prefix, ProcBuilder, ScratchDir, Watchdog};
+use vctp_tests::{unique_prefix, IpcCleanup, ProcBuilder, ScratchDir, Watchdog};
 
 fn python() -> String {
     std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
@@ -39,6 +39,7 @@ fn python_client_gets_its_goal_planned() {
     let path = dir.join("hidden-object-0.mcap");
     let info = write_scenario(Family::HiddenObject, 0, &path);
     let prefix = unique_prefix("py");
+    let _ipc = IpcCleanup::new(&prefix);
     let (_costd, _plannerd) = start_daemons(&prefix, &[]);
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/iceoryx2_client.py");
     let mut client = ProcBuilder::new("iceoryx2_client.py", python())

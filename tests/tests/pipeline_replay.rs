@@ -9,7 +9,7 @@ use std::time::Duration;
 use vctp_tests::pipeline::{
     offline, replayer, route_stream_bytes, same_route, start_daemons, write_scenario, Client,
 };
-use vctp_tests::{unique_prefix, ScratchDir, Watchdog};
+use vctp_tests::{unique_prefix, IpcCleanup, ScratchDir, Watchdog};
 
 /// Runs the pipeline once; returns the route stream and costd's final field.
 fn run_once(
@@ -18,6 +18,7 @@ fn run_once(
     n: u64,
 ) -> (Vec<RouteSeen>, costd::QueryField) {
     let prefix = unique_prefix("replay");
+    let _ipc = IpcCleanup::new(&prefix);
     let (_costd, mut plannerd) = start_daemons(&prefix, &[]);
     let mut client = Client::new(&prefix);
     client.send_goal(1, info);

@@ -10,7 +10,7 @@ use mapper::scenario::{self, Family};
 use mapper::Increment;
 use std::time::Duration;
 use vctp_tests::pipeline::{costd, offline, plannerd, replayer, same_route, Client};
-use vctp_tests::{unique_prefix, ScratchDir, Watchdog};
+use vctp_tests::{unique_prefix, IpcCleanup, ScratchDir, Watchdog};
 
 /// The hidden-object scenario with `extra` small soft-cost patches (1 cm bumps on
 /// already revealed ground) inserted before the final, obstruction-revealing increment.
@@ -76,6 +76,7 @@ fn slow_costd_resyncs_and_ends_equal_to_offline() {
     let n = off.increments as u64;
 
     let prefix = unique_prefix("slow");
+    let _ipc = IpcCleanup::new(&prefix);
     let mut costd = costd(&prefix, &["--slow-ms", "25"]).spawn();
     let mut plannerd = plannerd(&prefix).spawn();
     let mut client = Client::new(&prefix);

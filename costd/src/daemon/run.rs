@@ -37,6 +37,8 @@ pub struct CostdSummary {
     pub stale: u64,
     /// Samples refused (invalid header or payload, unrelated map).
     pub invalid: u64,
+    /// In-order samples skipped because a resync was pending (not yet answered).
+    pub unsynced: u64,
     /// Cost snapshot requests answered.
     pub snapshots_served: u64,
     /// Dead increments publishers cleaned up.
@@ -60,7 +62,7 @@ impl CostdSummary {
     pub fn to_json(&self) -> String {
         format!(
             "{{\"increments\":{},\"updates\":{},\"resyncs\":{},\"failed_resyncs\":{},\
-             \"gaps\":{},\"late_joins\":{},\"restarts\":{},\"stale\":{},\"invalid\":{},\
+             \"gaps\":{},\"late_joins\":{},\"restarts\":{},\"stale\":{},\"invalid\":{},\"unsynced\":{},\
              \"snapshots_served\":{},\"publisher_deaths\":{},\"verified\":{},\
              \"verify_mismatches\":{},\"recomputed_pairs\":{},\"apply_ns\":{},\
              \"update_ns\":{},\"publish_ns\":{}}}",
@@ -73,6 +75,7 @@ impl CostdSummary {
             self.restarts,
             self.stale,
             self.invalid,
+            self.unsynced,
             self.snapshots_served,
             self.publisher_deaths,
             self.verified,
@@ -85,14 +88,19 @@ impl CostdSummary {
     }
 }
 
+/// Minimum time between two resync attempts.
+const RESYNC_MIN_INTERVAL: std::time::Duration = std::time::Duration::from_millis(250);
+
 fn ns_since(t: Instant) -> u64 {
     u64::try_from(t.elapsed().as_nanos()).unwrap_or(u64::MAX)
 }
 
 /// Runs the daemon until `shutdown` is set or SIGINT/SIGTERM arrives.
 pub fn run(config: CostdConfig, shutdown: &AtomicBool) -> Result<CostdSummary, DaemonError> {
-    if config.tick.is_zero() {
-        return Err(DaemonError::Config("tick must be > 0".into()));
+    if config.tick.is_zero() || config.silence_warning.is_zero() {
+        return Err(DaemonError::Config(
+            "tick and silence_warning must be > 0".into(),
+        ));
     }
     config
         .vehicle
@@ -116,8 +124,10 @@ pub fn run(config: CostdConfig, shutdown: &AtomicBool) -> Result<CostdSummary, D
     let publisher = CostPublisher::create(&node, &settings::COST_UPDATES)?;
     let server = CostSnapshotServer::create(&node, &settings::COST_SNAPSHOT)?;
     let waitset = create_waitset()?;
+    // Increment events wake the loop; the deadline also wakes it when the publisher
+    // stays silent (then `liveness` logs it once).
     let _inc_guard = waitset
-        .attach_notification(increments.listener())
+        .attach_deadline(increments.listener(), config.silence_warning)
         .map_err(attach_error)?;
     let _req_guard = waitset
         .attach_notification(server.listener())
@@ -219,7 +229,7 @@ impl Daemon<'_> {
                 self.summary.invalid += 1;
                 warn!(error = %e, seq = header.seq, "invalid increment; resyncing");
                 drop(sample);
-                self.resync("invalid increment")?;
+                self.request_resync("invalid increment")?;
                 continue;
             }
             let event = self.tracker.observe(sample.origin().value(), header.seq);
@@ -247,7 +257,13 @@ impl Daemon<'_> {
             // after lost samples; anything else out of order needs a snapshot.
             if event.needs_resync() && !new_map {
                 drop(sample);
-                self.resync("sequence")?;
+                self.request_resync("sequence")?;
+                continue;
+            }
+            // Until a pending resync succeeds, the map may lack lost increments:
+            // applying later ones would silently diverge from the producer's map.
+            if self.needs_resync && !new_map {
+                self.summary.unsynced += 1;
                 continue;
             }
             let source_sent_ns = header.sent_ns;
@@ -269,7 +285,7 @@ impl Daemon<'_> {
                 Err(e) => {
                     self.summary.invalid += 1;
                     warn!(error = %e, seq = header.seq, "increment refused; resyncing");
-                    self.resync("refused increment")?;
+                    self.request_resync("refused increment")?;
                 }
             }
         }
@@ -379,11 +395,24 @@ impl Daemon<'_> {
         Ok(())
     }
 
+    /// Whether the last resync attempt is long enough ago for another one.
+    fn resync_due(&self) -> bool {
+        self.last_resync_attempt
+            .is_none_or(|t| t.elapsed() >= RESYNC_MIN_INTERVAL)
+    }
+
+    /// Marks a resync as needed and does it now unless one was just attempted
+    /// (then the interval retries it): bounded work under a flood of bad input.
+    fn request_resync(&mut self, why: &'static str) -> Result<(), DaemonError> {
+        self.needs_resync = true;
+        if self.resync_due() {
+            self.resync(why)?;
+        }
+        Ok(())
+    }
+
     fn retry_resync(&mut self) -> Result<(), DaemonError> {
-        let due = self
-            .last_resync_attempt
-            .is_none_or(|t| t.elapsed() >= std::time::Duration::from_secs(1));
-        if due && self.increments.publisher_count() > 0 {
+        if self.resync_due() && self.increments.publisher_count() > 0 {
             self.resync("retry")?;
         }
         Ok(())

@@ -395,7 +395,10 @@ mod tests {
             Policy::default(),
             PlannerParams::default(),
         );
-        assert!(e.step(&field, &Obstacles::from_map(&map), &[]).unwrap().is_empty());
+        assert!(e
+            .step(&field, &Obstacles::from_map(&map), &[])
+            .unwrap()
+            .is_empty());
         assert!(e.set_goal(&goal(1)).is_none());
         let out = e.step(&field, &Obstacles::from_map(&map), &[]).unwrap();
         assert_eq!(out.len(), 1);
@@ -404,7 +407,10 @@ mod tests {
         // No change: retained.
         let out = e.step(&field, &Obstacles::from_map(&map), &[]).unwrap();
         assert_eq!(out[0].event, RouteEvent::Retained);
-        assert!(e.repair_due(&field, &Obstacles::from_map(&map)).unwrap().is_none());
+        assert!(e
+            .repair_due(&field, &Obstacles::from_map(&map))
+            .unwrap()
+            .is_none());
         // A 1 m block on the straight line: withdrawn, then repaired around it.
         let block = MapCell {
             z_support_m: 0.0,

@@ -234,7 +234,10 @@ mod tests {
     fn full_then_partial_updates_report_exactly_the_changed_cells() {
         let mut m = FieldMirror::new();
         let full = header(1, cost_flags::FULL | cost_flags::RESET, (0, 0, 4, 3));
-        assert_eq!(m.apply_update(&full, &[cell(1.0); 12]).unwrap(), FieldChange::Reset);
+        assert_eq!(
+            m.apply_update(&full, &[cell(1.0); 12]).unwrap(),
+            FieldChange::Reset
+        );
         // A 2×2 rectangle at (1, 1) where only its upper-right cell changes.
         let part = header(2, 0, (1, 1, 2, 2));
         let cells = [cell(1.0), cell(1.0), cell(1.0), cell(5.0)];
@@ -250,16 +253,27 @@ mod tests {
     fn bad_updates_are_rejected_without_changing_the_field() {
         let mut m = FieldMirror::new();
         // Partial update without a field.
-        assert!(m.apply_update(&header(1, 0, (0, 0, 1, 1)), &[cell(1.0)]).is_err());
+        assert!(m
+            .apply_update(&header(1, 0, (0, 0, 1, 1)), &[cell(1.0)])
+            .is_err());
         let full = header(1, cost_flags::FULL | cost_flags::RESET, (0, 0, 4, 3));
         m.apply_update(&full, &[cell(1.0); 12]).unwrap();
         // Rectangle outside the grid, wrong payload length, another map.
-        assert!(m.apply_update(&header(2, 0, (3, 2, 2, 2)), &[cell(2.0); 4]).is_err());
-        assert!(m.apply_update(&header(2, 0, (0, 0, 2, 2)), &[cell(2.0); 3]).is_err());
+        assert!(m
+            .apply_update(&header(2, 0, (3, 2, 2, 2)), &[cell(2.0); 4])
+            .is_err());
+        assert!(m
+            .apply_update(&header(2, 0, (0, 0, 2, 2)), &[cell(2.0); 3])
+            .is_err());
         let mut other = header(2, 0, (0, 0, 1, 1));
         other.map_id = 10;
         assert!(m.apply_update(&other, &[cell(2.0)]).is_err());
-        assert!(m.field().unwrap().cells().iter().all(|c| c.headings[0].k == 1.0));
+        assert!(m
+            .field()
+            .unwrap()
+            .cells()
+            .iter()
+            .all(|c| c.headings[0].k == 1.0));
     }
 
     #[test]
@@ -267,7 +281,10 @@ mod tests {
         let mut m = FieldMirror::new();
         let mut snap = header(7, cost_flags::FULL | cost_flags::SNAPSHOT, (0, 0, 4, 3));
         snap.map_seq = 7;
-        assert_eq!(m.apply_snapshot(&snap, &[cell(1.0); 12]).unwrap(), Some(FieldChange::Reset));
+        assert_eq!(
+            m.apply_snapshot(&snap, &[cell(1.0); 12]).unwrap(),
+            Some(FieldChange::Reset)
+        );
         assert!(matches!(m.observe(1, 6), SeqEvent::Stale { .. }));
         assert_eq!(m.observe(1, 8), SeqEvent::InOrder);
         // "No field yet".

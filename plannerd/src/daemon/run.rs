@@ -301,8 +301,11 @@ impl Daemon<'_> {
             let h = *sample.user_header();
             let event = self.field.observe(sample.origin().value(), h.seq);
             let full_reset = h.flags & cost_flags::FULL != 0 && h.flags & cost_flags::RESET != 0;
+            let full = h.flags & cost_flags::FULL != 0;
             let apply = match event {
                 SeqEvent::Stale { .. } => false,
+                // After a loss only a whole field may be applied until the resync.
+                SeqEvent::InOrder if self.want_cost_resync => full,
                 SeqEvent::InOrder => true,
                 // A FULL|RESET update carries the whole field: no snapshot needed.
                 _ if full_reset => true,
@@ -318,7 +321,7 @@ impl Daemon<'_> {
             match self.field.apply_update(&h, sample.payload()) {
                 Ok(change) => {
                     drop(sample);
-                    if h.flags & cost_flags::FULL != 0 {
+                    if full {
                         // A whole field: nothing of the past is missing any more.
                         self.want_cost_resync = false;
                     }

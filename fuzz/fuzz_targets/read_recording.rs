@@ -1,0 +1,47 @@
+//! Fuzz target: `mapper::recording::decode_recording` on arbitrary bytes (the MCAP
+//! reader with default limits). A decoded recording must survive an encode/decode
+//! round trip unchanged, and `mapper::recording::validate` must never panic on it.
+#![no_main]
+
+use ipc_types::codec::encode_increment;
+use libfuzzer_sys::fuzz_target;
+use mapper::recording::{decode_recording, encode_recording, validate};
+use mapper::Recording;
+use vctp_fuzz::too_big;
+
+/// Wire bytes of every increment, for a NaN-safe comparison.
+fn wire(rec: &Recording) -> Vec<Vec<u8>> {
+    rec.increments
+        .iter()
+        .map(|i| encode_increment(&i.header, &i.cells))
+        .collect()
+}
+
+fuzz_target!(|data: &[u8]| {
+    let Ok(rec) = decode_recording(data) else {
+        return;
+    };
+    if let Ok(bytes) = encode_recording(&rec) {
+        let again = decode_recording(&bytes);
+        assert!(
+            again.is_ok(),
+            "a written recording does not read back: {again:?}"
+        );
+        if let Ok(again) = again {
+            assert_eq!(
+                wire(&again),
+                wire(&rec),
+                "increments changed in a round trip"
+            );
+            assert_eq!(
+                format!("{:?}", again.scenario),
+                format!("{:?}", rec.scenario),
+                "scenario changed in a round trip"
+            );
+        }
+    }
+    if rec.increments.iter().any(|i| too_big(&i.header)) {
+        return;
+    }
+    let _ = validate(&rec);
+});
