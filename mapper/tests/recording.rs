@@ -620,3 +620,30 @@ fn huge_length_fields_are_refused() {
         }
     }
 }
+
+/// Fuzz regression (`fuzz/` target `read_recording`, docs/fuzzing.md): an
+/// uncompressed chunk without CRC whose records section (4 bytes) is shorter than
+/// one record header (9 bytes). mcap 0.26's LinearReader subtracts the record size
+/// from the chunk's remaining bytes unchecked (a panic with overflow checks, which
+/// the workspace therefore turns off for mcap); the read must fail cleanly.
+#[test]
+fn chunk_shorter_than_its_first_record_is_an_error() {
+    let mut chunk = Vec::new();
+    chunk.extend_from_slice(&48_378_511_622_144u64.to_le_bytes()); // message_start_time
+    chunk.extend_from_slice(&0u64.to_le_bytes()); // message_end_time
+    chunk.extend_from_slice(&0u64.to_le_bytes()); // uncompressed_size
+    chunk.extend_from_slice(&0u32.to_le_bytes()); // uncompressed_crc: not computed
+    chunk.extend_from_slice(&0u32.to_le_bytes()); // compression: "" (none)
+    chunk.extend_from_slice(&4u64.to_le_bytes()); // records length
+    chunk.extend_from_slice(&[0; 9]); // opcode 0, length 0: 9 bytes > 4
+    for record_len in [1051, chunk.len() as u64] {
+        let mut file = b"\x89MCAP0\r\n".to_vec();
+        file.push(0x06);
+        file.extend_from_slice(&record_len.to_le_bytes());
+        file.extend_from_slice(&chunk);
+        assert!(
+            decode_recording(&file).is_err(),
+            "chunk record length {record_len}"
+        );
+    }
+}

@@ -1,12 +1,12 @@
 //! Subcommands of the `vctp` command, one module each.
 
-pub mod common;
-pub mod map_info;
-pub mod scenario;
 pub mod bench;
-pub mod field;
-pub mod demo;
-pub mod run;
-pub mod stress;
-pub mod plan;
 pub mod bench_plan;
+pub mod common;
+pub mod demo;
+pub mod field;
+pub mod map_info;
+pub mod plan;
+pub mod run;
+pub mod scenario;
+pub mod stress;

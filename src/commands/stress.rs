@@ -203,7 +203,10 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
             bail!("costd and plannerd did not subscribe within 20 s");
         }
         if let Some(e) = sup.poll().into_iter().next() {
-            bail!("a stage failed while starting: {e:?}");
+            bail!(
+                "a stage failed while starting: {e:?} (see its error above; if the stage \
+                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
+            );
         }
         std::thread::sleep(Duration::from_millis(10));
     }

@@ -148,7 +148,10 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             bail!("plannerd did not subscribe to vctp/plan/goals within 20 s");
         }
         if let Some(e) = sup.poll().into_iter().next() {
-            bail!("a stage failed while starting: {e:?}");
+            bail!(
+                "a stage failed while starting: {e:?} (see its error above; if the stage \
+                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
+            );
         }
         std::thread::sleep(Duration::from_millis(10));
     }
