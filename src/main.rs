@@ -58,6 +58,9 @@ fn main() -> ExitCode {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .init();
+    // The launcher passes the filter on to the stages it starts through `VCTP_LOG`,
+    // so `vctp --log info run ...` reaches replayer, costd and plannerd too.
+    std::env::set_var("VCTP_LOG", &cli.log);
     let result: anyhow::Result<()> = match cli.command {
         Command::Run(args) => commands::run::run(args),
         Command::Demo(args) => commands::demo::run(args),
