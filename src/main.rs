@@ -50,7 +50,19 @@ enum Command {
     },
 }
 
+/// Restores the default SIGPIPE action, so that `vctp ... | head` ends quietly
+/// like any Unix tool instead of panicking in `println!` on a closed pipe.
+#[allow(unsafe_code)]
+fn default_sigpipe() {
+    // SAFETY: called first thing in main, before any thread exists; `signal` with
+    // SIG_DFL installs no handler code and touches no Rust state.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = Cli::parse();
     let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));

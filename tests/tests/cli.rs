@@ -607,3 +607,31 @@ fn bad_policy_and_vehicle_name_the_problem() {
     );
     assert!(!dir.join("f.json").exists());
 }
+
+/// Fuzz regression (docs/fuzzing.md): a 66-byte file whose uncompressed chunk is
+/// shorter than its first record header. mcap 0.26 underflows on it; with the
+/// workspace's `overflow-checks = false` for mcap the debug binary must fail
+/// cleanly like the release one instead of panicking.
+#[test]
+fn fuzzed_short_chunk_recording_is_rejected() {
+    let dir = ScratchDir::new(&unique_prefix("cli_fuzzchunk"));
+    let mut file = b"\x89MCAP0\r\n\x06".to_vec();
+    file.extend_from_slice(&1051u64.to_le_bytes()); // chunk record length
+    file.extend_from_slice(&48_378_511_622_144u64.to_le_bytes()); // message_start_time
+    file.extend_from_slice(&[0; 16]); // message_end_time, uncompressed_size
+    file.extend_from_slice(&[0; 8]); // uncompressed_crc (none), compression ""
+    file.extend_from_slice(&4u64.to_le_bytes()); // records length: 4 bytes
+    file.extend_from_slice(&[0; 9]); // a 9-byte record header
+    assert_eq!(file.len(), 66);
+    std::fs::write(dir.join("short-chunk.mcap"), &file).unwrap();
+    run_fails(
+        &dir,
+        &["map", "info", "short-chunk.mcap"],
+        &["short-chunk.mcap"],
+    );
+    run_fails(
+        &dir,
+        &["plan", "--map", "short-chunk.mcap"],
+        &["short-chunk.mcap"],
+    );
+}
