@@ -5,8 +5,8 @@ use mapper::ConfigError;
 /// Why a compiler could not be built or run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CostError {
-    /// The grid resolution is not a positive finite length.
-    #[error("grid resolution_m {0} must be finite and > 0")]
+    /// The grid resolution is outside the contract's range (0.01 m to 10 m).
+    #[error("grid resolution_m {0} must be finite and within 0.01..=10 m")]
     InvalidResolution(f32),
     /// The vehicle parameters are impossible.
     #[error(transparent)]

@@ -141,7 +141,10 @@ impl Stencils {
         resolution_m: f32,
         params: &CompilerParams,
     ) -> Result<Self, CostError> {
-        if !(resolution_m.is_finite() && resolution_m > 0.0) {
+        // The contract's range: stencil size grows with (body / resolution)², so a
+        // tiny resolution from untrusted input must not reach the stencil builder.
+        let range = ipc_types::check::MIN_RESOLUTION_M..=ipc_types::check::MAX_RESOLUTION_M;
+        if !(resolution_m.is_finite() && range.contains(&resolution_m)) {
             return Err(CostError::InvalidResolution(resolution_m));
         }
         vehicle.validate()?;

@@ -6,8 +6,8 @@ use mapper::{GridGeometry, Increment, MapParams, TerrainMap};
 
 /// Largest grid, cells, that the harness lets a `NEW_MAP` increment allocate.
 ///
-/// The library itself accepts up to `mapper::grid::MAX_CELLS` (64 Mi cells, about
-/// 1 GiB of map): bounded, but too slow and too close to libFuzzer's RSS limit to
+/// The library itself accepts up to `mapper::grid::MAX_CELLS` (4 Mi cells, about
+/// 70 MB of map and 1.2 GB of cost field): bounded, but too slow and too close to libFuzzer's RSS limit to
 /// allocate on every input. Larger `NEW_MAP` grids are still decoded, just not
 /// applied.
 pub const FUZZ_MAX_CELLS: u64 = 1 << 16;

@@ -7,8 +7,17 @@ use crate::route::{route_flags, RouteEvent, RouteHeader, RouteOutcome};
 use crate::PROTOCOL_VERSION;
 
 /// Largest grid (cells) a header may describe, so untrusted input cannot demand
-/// unbounded memory (equal to `mapper::grid::MAX_CELLS`).
-pub const MAX_GRID_CELLS: usize = 64 * 1024 * 1024;
+/// unbounded memory: 4 Mi cells (e.g. 2048 × 2048, 410 × 410 m at 0.2 m) keep the
+/// map at ~70 MB and costd's eight-heading field at ~1.2 GB. `mapper::grid::MAX_CELLS`
+/// is this value.
+pub const MAX_GRID_CELLS: usize = 4 * 1024 * 1024;
+
+/// Smallest accepted cell size, m. Vehicle stencils scale with (body / resolution)²,
+/// so a hostile tiny resolution would stall costd.
+pub const MIN_RESOLUTION_M: f32 = 0.01;
+
+/// Largest accepted cell size, m.
+pub const MAX_RESOLUTION_M: f32 = 10.0;
 
 /// Why a received header (with its payload length) is not valid protocol v1.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -99,9 +108,11 @@ pub fn check_geometry(
             "origin ({origin_x_m}, {origin_y_m}) is not finite"
         )));
     }
-    if !(resolution_m.is_finite() && resolution_m > 0.0) {
+    if !(resolution_m.is_finite()
+        && (MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&resolution_m))
+    {
         return Err(HeaderError::Geometry(format!(
-            "resolution_m {resolution_m} must be finite and > 0"
+            "resolution_m {resolution_m} must be in [{MIN_RESOLUTION_M}, {MAX_RESOLUTION_M}] m"
         )));
     }
     let cells = (width as usize).saturating_mul(height as usize);

@@ -18,8 +18,9 @@ pub struct GridGeometry {
     pub height: u32,
 }
 
-/// Largest grid accepted (cells), so untrusted headers cannot demand unbounded memory.
-pub const MAX_CELLS: usize = 64 * 1024 * 1024;
+/// Largest grid accepted (cells), so untrusted headers cannot demand unbounded memory
+/// (the contract's limit, `ipc_types::check::MAX_GRID_CELLS`).
+pub const MAX_CELLS: usize = ipc_types::check::MAX_GRID_CELLS;
 
 /// Bilinear interpolation of a point given relative to a cell centre: the lower-left
 /// of the four surrounding centres is (i + di, j + dj); tx, ty ∈ [0, 1) are the
@@ -112,9 +113,13 @@ impl GridGeometry {
                 self.origin_x_m, self.origin_y_m
             )));
         }
-        if !(self.resolution_m.is_finite() && self.resolution_m > 0.0) {
+        let (lo, hi) = (
+            ipc_types::check::MIN_RESOLUTION_M,
+            ipc_types::check::MAX_RESOLUTION_M,
+        );
+        if !(self.resolution_m.is_finite() && (lo..=hi).contains(&self.resolution_m)) {
             return Err(MapError::InvalidGeometry(format!(
-                "resolution_m {} must be finite and > 0",
+                "resolution_m {} must be in [{lo}, {hi}] m",
                 self.resolution_m
             )));
         }
@@ -214,6 +219,11 @@ mod tests {
         assert!(GridGeometry::new(0.0, 0.0, 0.0, 1, 1).is_err());
         assert!(GridGeometry::new(0.0, 0.0, 0.2, 0, 1).is_err());
         assert!(GridGeometry::new(f64::NAN, 0.0, 0.2, 1, 1).is_err());
+        // Hostile resolutions and sizes (they would stall or exhaust costd).
+        assert!(GridGeometry::new(0.0, 0.0, 1e-5, 1, 1).is_err());
+        assert!(GridGeometry::new(0.0, 0.0, 11.0, 1, 1).is_err());
+        assert!(GridGeometry::new(0.0, 0.0, 0.2, 8192, 8192).is_err());
+        assert!(GridGeometry::new(0.0, 0.0, 0.01, 2048, 2048).is_ok());
     }
 
     #[test]
