@@ -108,8 +108,7 @@ pub fn check_geometry(
             "origin ({origin_x_m}, {origin_y_m}) is not finite"
         )));
     }
-    if !(resolution_m.is_finite()
-        && (MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&resolution_m))
+    if !(resolution_m.is_finite() && (MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&resolution_m))
     {
         return Err(HeaderError::Geometry(format!(
             "resolution_m {resolution_m} must be in [{MIN_RESOLUTION_M}, {MAX_RESOLUTION_M}] m"

@@ -8,6 +8,7 @@
 //! curvature and direction (the primitive segment).
 
 use crate::check::{self, Obstacles, Violations};
+use crate::error::AssessError;
 use crate::lattice::PrimitiveSet;
 use crate::route::Route;
 use costd::QueryField;
@@ -85,10 +86,18 @@ pub struct Assessment {
     pub violations: Violations,
 }
 
-/// Assesses `route`.
-pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Assessment {
+/// Assesses `route`. The map, the field and the obstruction layer must share one grid
+/// (map cell indices are read in the field): otherwise [`AssessError::GeometryMismatch`].
+pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Result<Assessment, AssessError> {
     let map = inp.map;
     let g = *map.geometry();
+    if g != *inp.field.geometry() || g != *inp.obstacles.geometry() {
+        return Err(AssessError::GeometryMismatch {
+            map: g.describe(),
+            field: inp.field.geometry().describe(),
+            obstacles: inp.obstacles.geometry().describe(),
+        });
+    }
     let v = inp.vehicle;
     let eta = v.load_shares();
     let loads = v.wheel_loads_kn();
@@ -128,7 +137,10 @@ pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Assessment {
         let support = hc.is_some_and(|h| h.unknown == 0) && contacts_ok;
         if support {
             cf += l;
-            fsum += l * hc.map_or(0.0, |h| f64::from(h.f));
+            // F̄ is the directional attitude use of Eq. 2 from the fitted pitch/roll,
+            // whatever finite cost the planning method used (Baseline's field has
+            // F = 0), so every method is assessed on the same scale (Sec. IV-A).
+            fsum += l * hc.map_or(0.0, |h| attitude_use(&h, inp.policy));
         }
         let (hl, hw) = (0.5 * v.body_length_m, 0.5 * v.body_width_m);
         let body_ok = [-hl, 0.0, hl].iter().all(|&bx| {
@@ -223,8 +235,15 @@ pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Assessment {
         inp.check_spacing_m,
         inp.check_angle_rad,
     );
-    Assessment {
+    Ok(Assessment {
         metrics,
         violations,
-    }
+    })
+}
+
+/// F = clip(max(|α|/α_max, |β|/β_max), 0, 1)² of a fitted pair (paper Eq. 2).
+fn attitude_use(h: &ipc_types::HeadingCost, policy: &Policy) -> f64 {
+    let use_ = (f64::from(h.pitch_rad).abs() / policy.pitch_max_rad())
+        .max(f64::from(h.roll_rad).abs() / policy.roll_max_rad());
+    use_.clamp(0.0, 1.0).powi(2)
 }

@@ -1,11 +1,21 @@
 //! Feasibility checks shared by search, retention and assessment: admissibility and
 //! ∫K ds of a primitive, the conservative swept-rectangle obstruction check, and the
 //! independent fine checker (≤ 1.25 cm or 0.5°, endpoints included).
+//!
+//! The fine checker does not trust the search's bookkeeping: it re-samples every
+//! step's exact geometry, verifies that the steps form one chain (each starts where
+//! and at the body heading the previous one ended, the first at the requested start
+//! within the lattice snapping tolerance), and derives curvature from consecutive
+//! fine samples (Δψ / chord) rather than reading the primitive's nominal κ. What it
+//! shares with the search is the field lookup: attitude and admissibility are read
+//! from the query field at the cell nearest each fine sample and the heading bin
+//! nearest its body heading (the field has no finer resolution), so a fine sample
+//! is judged by the same (cell, heading) pairs the field defines.
 
 use crate::edt;
 use crate::lattice::primitives::in_rect;
 use crate::lattice::{Primitive, PrimitiveSet};
-use crate::route::Route;
+use crate::route::{Route, RouteSample};
 use costd::QueryField;
 use mapper::{GridGeometry, Heading, Policy, TerrainMap, VehicleParams};
 
@@ -120,6 +130,15 @@ pub fn primitive_clear(obstacles: &Obstacles, prim: &Primitive, i: i64, j: i64) 
         .any(|&(di, dj)| obstacles.at(i + i64::from(di), j + i64::from(dj)))
 }
 
+/// Tolerance of a join between consecutive steps, m (numerical: lattice ends are
+/// exact up to rounding of the resolution; a real gap is at least one cell).
+pub const JOIN_TOLERANCE_M: f64 = 1e-4;
+/// Tolerance of a join between consecutive steps on body heading, rad.
+pub const JOIN_TOLERANCE_RAD: f64 = 1e-6;
+/// Relative tolerance of the turning checks: R_turn·|κ| and v²|κ|/a_safe may exceed 1
+/// by this much (a chord is shorter than its arc by ~Δψ²/24, and rounding).
+pub const TURN_TOLERANCE: f64 = 1e-3;
+
 /// Violations found by the fine checker, as route lengths and sample counts.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Violations {
@@ -129,10 +148,18 @@ pub struct Violations {
     pub clearance: u32,
     /// Samples with observed pitch or roll beyond the policy limits.
     pub attitude: u32,
-    /// Samples with |κ| > 1/R_turn.
+    /// Fine intervals (counted at their end sample) with u_i > 1: |κ| > 1/R_turn or
+    /// v²|κ|/a_safe > 1, κ = Δψ / chord of consecutive fine samples, v = the larger
+    /// route reference speed at the interval's ends.
     pub turning: u32,
     /// Samples on an inadmissible pair (any reason) or outside the grid.
     pub inadmissible: u32,
+    /// Breaks of the step chain: a step that does not start where (position within
+    /// [`JOIN_TOLERANCE_M`], body heading within [`JOIN_TOLERANCE_RAD`]) the previous
+    /// one ended, a route whose first pose is farther from its requested start than
+    /// the lattice snap (half a cell diagonal, half a heading bin), or a step naming
+    /// no primitive or no cell of the grid.
+    pub discontinuities: u32,
     /// Route length with a clearance violation, m.
     pub clearance_m: f64,
     /// Route length with an attitude violation, m.
@@ -142,9 +169,10 @@ pub struct Violations {
 }
 
 impl Violations {
-    /// Number of violating samples of the safety checks (clearance, attitude, turning).
+    /// Number of violations of the safety checks (clearance, attitude and turning
+    /// samples, and breaks of the step chain).
     pub fn count(&self) -> u32 {
-        self.clearance + self.attitude + self.turning
+        self.clearance + self.attitude + self.turning + self.discontinuities
     }
     /// Whether the route passes every check (including admissibility).
     pub fn is_clear(&self) -> bool {
@@ -152,10 +180,38 @@ impl Violations {
     }
 }
 
+fn wrap(psi: f64) -> f64 {
+    psi.sin().atan2(psi.cos())
+}
+
+/// Whether two poses (x, y, ψ) differ by more than (`tol_m`, `tol_rad`).
+fn apart(a: (f64, f64, f64), b: (f64, f64, f64), tol_m: f64, tol_rad: f64) -> bool {
+    let d = (a.0 - b.0).hypot(a.1 - b.1);
+    let dpsi = wrap(a.2 - b.2).abs();
+    d.is_nan() || dpsi.is_nan() || d > tol_m || dpsi > tol_rad
+}
+
+/// Route reference speed at arc length `s_m`, linear between samples, m/s.
+fn speed_at(samples: &[RouteSample], s_m: f64) -> f64 {
+    let i = samples.partition_point(|x| x.s_m < s_m);
+    let before = i.checked_sub(1).and_then(|k| samples.get(k));
+    match (before, samples.get(i)) {
+        (Some(a), Some(b)) if b.s_m > a.s_m => {
+            let t = ((s_m - a.s_m) / (b.s_m - a.s_m)).clamp(0.0, 1.0);
+            a.v_mps + (b.v_mps - a.v_mps) * t
+        }
+        (Some(a), Some(b)) => a.v_mps.max(b.v_mps),
+        (Some(x), None) | (None, Some(x)) => x.v_mps,
+        (None, None) => 0.0,
+    }
+}
+
 /// The independent fine checker: re-samples the true primitive geometry of `route`
-/// at ≤ `spacing_m` and ≤ `angle_rad` (endpoints included) and checks clearance
-/// (body + d_safe rectangle against obstruction centres), observed pitch/roll from the
-/// field at the nearest cell and heading, and turning (|κ| > 1/R_turn).
+/// at ≤ `spacing_m` and ≤ `angle_rad` (endpoints included) and checks the step chain
+/// (joins and start, see [`Violations::discontinuities`]), clearance (body + d_safe
+/// rectangle against obstruction centres), observed pitch/roll and admissibility
+/// from the field at the nearest cell and heading bin, and turning (u_i > 1 from the
+/// sampled curvature and the route's reference speeds, see [`Violations::turning`]).
 #[allow(clippy::too_many_arguments)]
 pub fn fine_check(
     route: &Route,
@@ -172,10 +228,39 @@ pub fn fine_check(
     let hl = 0.5 * vehicle.body_length_m + vehicle.d_safe_m;
     let hw = 0.5 * vehicle.body_width_m + vehicle.d_safe_m;
     let (pmax, rmax) = (policy.pitch_max_rad(), policy.roll_max_rad());
-    let kmax = 1.0 / vehicle.turning_radius_m;
+    let umax = 1.0 + TURN_TOLERANCE;
     let mut v = Violations::default();
-    for st in &route.steps {
-        let p = &prims.from_heading(st.start)[st.prim as usize];
+    // The start: the lattice snap of the requested pose is its cell centre at the
+    // nearest heading bin.
+    let snap = (
+        r * std::f64::consts::FRAC_1_SQRT_2 + JOIN_TOLERANCE_M,
+        std::f64::consts::PI / 8.0 + JOIN_TOLERANCE_RAD,
+    );
+    let requested = route.requested_start.map(|p| (p.x_m, p.y_m, p.psi_rad));
+    if route.steps.is_empty() {
+        let first = route.samples.first().map(|s| (s.x_m, s.y_m, s.psi_rad));
+        if let (Some(a), Some(b)) = (first, requested) {
+            if apart(a, b, snap.0, snap.1) {
+                v.discontinuities += 1;
+            }
+        }
+        return v;
+    }
+    // End pose of the previous step; `None` after a step that could not be sampled.
+    let mut prev: Option<(f64, f64, f64)> = None;
+    let mut s_base = 0.0;
+    for (n_step, st) in route.steps.iter().enumerate() {
+        let Some(p) = prims.from_heading(st.start).get(usize::from(st.prim)) else {
+            v.discontinuities += 1;
+            prev = None;
+            continue;
+        };
+        if st.cell as usize >= g.len() {
+            v.discontinuities += 1;
+            prev = None;
+            s_base += p.length_m;
+            continue;
+        }
         let geo = prims.geometry(p);
         let (ci, cj) = g.cell_of(st.cell as usize);
         let (cx, cy) = g.cell_center(ci, cj);
@@ -184,14 +269,26 @@ pub fn fine_check(
         } else {
             0.0
         };
+        let pose = |s: f64| {
+            let q = geo.pose_at(s);
+            (cx + q.x_m, cy + q.y_m, q.tangent_rad + flip)
+        };
+        let begin = pose(0.0);
+        if n_step == 0 {
+            if requested.is_some_and(|b| apart(begin, b, snap.0, snap.1)) {
+                v.discontinuities += 1;
+            }
+        } else if prev.is_some_and(|e| apart(e, begin, JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD)) {
+            v.discontinuities += 1;
+        }
         let len = geo.length_m();
         let step = spacing_m.min(angle_rad * geo.radius_m).max(1e-4);
         let n = (len / step).ceil().max(1.0) as usize;
         let ds = len / n as f64;
+        let mut last: Option<(f64, f64, f64, f64)> = None;
         for k in 0..=n {
             let s = len * k as f64 / n as f64;
-            let q = geo.pose_at(s);
-            let (x, y, psi) = (cx + q.x_m, cy + q.y_m, q.tangent_rad + flip);
+            let (x, y, psi) = pose(s);
             // Each sample stands for ds of route (endpoints for half).
             let wlen = if k == 0 || k == n { 0.5 * ds } else { ds };
             v.samples += 1;
@@ -199,10 +296,22 @@ pub fn fine_check(
                 v.clearance += 1;
                 v.clearance_m += wlen;
             }
-            if q.kappa.abs() > kmax * (1.0 + 1e-9) {
-                v.turning += 1;
-                v.turning_m += wlen;
+            if let Some((x0, y0, psi0, s0)) = last {
+                let chord = (x - x0).hypot(y - y0);
+                let dpsi = wrap(psi - psi0).abs();
+                if dpsi > 0.0 {
+                    let kappa = dpsi / chord;
+                    let vmax = speed_at(&route.samples, s_base + s0)
+                        .max(speed_at(&route.samples, s_base + s));
+                    let u = (vehicle.turning_radius_m * kappa)
+                        .max(vmax * vmax * kappa / vehicle.a_safe_mps2);
+                    if u.is_nan() || u > umax {
+                        v.turning += 1;
+                        v.turning_m += chord;
+                    }
+                }
             }
+            last = Some((x, y, psi, s));
             let fi = ((x - g.origin_x_m) / r - 0.5).round() as i64;
             let fj = ((y - g.origin_y_m) / r - 0.5).round() as i64;
             if !g.contains(fi, fj) {
@@ -221,6 +330,8 @@ pub fn fine_check(
                 v.attitude_m += wlen;
             }
         }
+        prev = Some(pose(len));
+        s_base += p.length_m;
     }
     v
 }

@@ -15,3 +15,19 @@ pub enum PlanError {
         obstacles: String,
     },
 }
+
+/// Why a route could not be assessed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AssessError {
+    /// The map, the query field and the obstruction layer do not share one grid
+    /// (cell indices of one would be read in another).
+    #[error("grids differ: map {map}, field {field}, obstructions {obstacles}")]
+    GeometryMismatch {
+        /// The terrain map's grid.
+        map: String,
+        /// The query field's grid.
+        field: String,
+        /// The obstruction layer's grid.
+        obstacles: String,
+    },
+}

@@ -27,6 +27,13 @@
 //!   largest displacement of any rectangle point between adjacent samples
 //!   (ds + ρ·Δψ, ρ = the rectangle's half-diagonal), so the continuous sweep lies in
 //!   the union checked. Obstructions are cell centres, as in costd's clearance.
+//! - After a field update the retained route is kept only if it passes the plan-time
+//!   acceptance again: the search's K-sample and swept checks and the fine checker.
+//!   The fine checker also verifies the step chain (joins, start at the requested
+//!   pose within the snap) and u_i ≤ 1 from sampled curvature and route speeds.
+//! - Primitives are rebuilt whenever a field's resolution differs from theirs; a
+//!   non-finite start (position or heading) is `StartInadmissible`, a non-finite goal
+//!   `GoalOutsideMap`.
 //! - Outcomes: `Partial` when the open list runs empty and a state closer to the goal
 //!   than the start was reached; `BudgetExhausted` for expansion or wall-time budgets
 //!   (the route to the best state is attached but not retained); a start within the
@@ -48,7 +55,7 @@ pub mod route;
 pub mod speed;
 
 pub use dstar::{DStarLite, EdgeCosts};
-pub use error::PlanError;
+pub use error::{AssessError, PlanError};
 pub use guidance::{EdgeTable, FieldEdges};
 pub use outcome::Outcome;
 pub use params::PlannerParams;

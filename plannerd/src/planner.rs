@@ -74,7 +74,9 @@ pub struct Planner {
 }
 
 impl Planner {
-    /// A planner for a vehicle, policy and grid resolution.
+    /// A planner for a vehicle, policy and grid resolution (the primitives are built
+    /// for `resolution_m` and rebuilt by [`Planner::plan`] for a field of another
+    /// resolution).
     pub fn new(
         vehicle: VehicleParams,
         policy: Policy,
@@ -175,12 +177,10 @@ impl Planner {
         Self::check_grids(field, obstacles)?;
         let started = Instant::now();
         let geo = *field.geometry();
-        if self
-            .geometry
-            .is_some_and(|g| g.resolution_m != geo.resolution_m)
-        {
-            self.prims =
-                Self::primitives(&self.vehicle, &self.params, f64::from(geo.resolution_m))?;
+        let resolution_m = f64::from(geo.resolution_m);
+        if self.prims.params().resolution_m != resolution_m {
+            // Primitives end on lattice poses of the resolution they were built for.
+            self.prims = Self::primitives(&self.vehicle, &self.params, resolution_m)?;
         }
         if self.geometry != Some(geo) {
             self.dstar = None;
@@ -210,7 +210,12 @@ impl Planner {
             return done(res, Outcome::GoalOutsideMap);
         };
         let goal_cell = geo.index(gi, gj);
-        let Some((si, sj)) = geo.cell_at(start.x_m, start.y_m) else {
+        // Non-finite coordinates fall outside the map in `cell_at`; a non-finite
+        // heading has no heading bin: both are an inadmissible start.
+        let Some((si, sj)) = geo
+            .cell_at(start.x_m, start.y_m)
+            .filter(|_| start.psi_rad.is_finite())
+        else {
             return done(res, Outcome::StartInadmissible);
         };
         let start_cell = geo.index(si, sj);
@@ -261,6 +266,7 @@ impl Planner {
             params: &self.params,
             cancel,
             started,
+            start,
         };
         let sr = lattice::search(
             &inputs,
@@ -295,17 +301,33 @@ impl Planner {
         done(res, outcome)
     }
 
-    /// Whether `route` is still feasible on `field`: every primitive admissible and
-    /// clear of obstructions (soft-cost changes do not matter).
+    /// Whether `route` is still feasible on `field` by the same acceptance as at plan
+    /// time: every primitive passes the search's checks (K samples admissible, swept
+    /// rectangle clear) and the independent fine checker finds no violation (soft-cost
+    /// changes do not matter).
     pub fn route_feasible(&self, route: &Route, field: &QueryField, obstacles: &Obstacles) -> bool {
         let geo = field.geometry();
-        route.steps.iter().all(|st| {
-            let p = &self.prims.from_heading(st.start)[st.prim as usize];
+        let coarse = route.steps.iter().all(|st| {
+            let Some(p) = self.prims.from_heading(st.start).get(usize::from(st.prim)) else {
+                return false;
+            };
             let (i, j) = geo.cell_of(st.cell as usize);
             let (i, j) = (i64::from(i), i64::from(j));
             check::primitive_k_integral(field, p, i, j).is_some()
                 && check::primitive_clear(obstacles, p, i, j)
-        })
+        });
+        coarse
+            && check::fine_check(
+                route,
+                &self.prims,
+                field,
+                obstacles,
+                &self.vehicle,
+                &self.policy,
+                self.params.check_spacing_m,
+                self.params.check_angle_rad,
+            )
+            .is_clear()
     }
 
     /// Applies a field update: the D* Lite graph updates the edges touching

@@ -1,6 +1,7 @@
 //! Routes: the primitive sequence found by the lattice search and its samples.
 
 use crate::lattice::{Direction, PrimitiveSet};
+use crate::planner::Pose;
 use mapper::{GridGeometry, Heading};
 
 /// One primitive of a route, applied at a start cell.
@@ -46,6 +47,10 @@ pub struct Route {
     pub gear_changes: u32,
     /// Length, m.
     pub length_m: f64,
+    /// The requested start pose of the query that produced the route (the route
+    /// begins at its lattice snap: the start cell's centre at the nearest heading
+    /// bin). The fine checker verifies the route starts there; `None`: not checked.
+    pub requested_start: Option<Pose>,
 }
 
 impl Route {
@@ -91,6 +96,7 @@ impl Route {
             cost_j,
             gear_changes,
             length_m: s_base,
+            requested_start: None,
         }
     }
 
@@ -111,7 +117,14 @@ impl Route {
             cost_j: 0.0,
             gear_changes: 0,
             length_m: 0.0,
+            requested_start: None,
         }
+    }
+
+    /// The same route, recording the requested start pose of its query.
+    pub fn with_requested_start(mut self, start: Pose) -> Self {
+        self.requested_start = Some(start);
+        self
     }
 
     /// The final pose (x, y, ψ), if any.

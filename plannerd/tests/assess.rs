@@ -1,13 +1,13 @@
 //! Assessment metrics on a synthetic flat map compiled by costd.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use costd::{Compiler, Method};
+use costd::{Compiler, Method, QueryField};
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
 use mapper::catalogue::sinkage_cost;
 use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
-use plannerd::{Outcome, Planner, PlannerParams, Pose};
+use plannerd::{AssessError, Outcome, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
 
 /// Flat dirt (ID 3, γ = 1); cells with x < `inferred_below_m` carry the INFERRED
@@ -47,7 +47,7 @@ fn map(inferred_below_m: f64, unlabelled_above_m: f64) -> TerrainMap {
     m
 }
 
-fn run(m: &TerrainMap, start: Pose, goal: (f64, f64)) -> plannerd::assess::Assessment {
+fn plan(m: &TerrainMap, start: Pose, goal: (f64, f64)) -> (Planner, QueryField, Obstacles, Route) {
     let v = VehicleParams::default();
     let policy = Policy::builtin("A").unwrap();
     let cat = SurfaceCatalogue::builtin();
@@ -61,23 +61,36 @@ fn run(m: &TerrainMap, start: Pose, goal: (f64, f64)) -> plannerd::assess::Asses
         .plan(&f, &o, start, goal, &AtomicBool::new(false))
         .unwrap();
     assert_eq!(r.outcome, Outcome::Reached);
-    let route = r.route.unwrap();
-    assess(
-        &route,
-        &AssessInputs {
-            map: m,
-            field: &f,
-            obstacles: &o,
-            prims: p.primitive_set(),
-            vehicle: p.vehicle(),
-            policy: p.policy(),
-            catalogue: &cat,
-            goal_xy_m: goal,
-            goal_tolerance_m: 1.0,
-            check_spacing_m: 0.0125,
-            check_angle_rad: 0.5f64.to_radians(),
-        },
-    )
+    (p, f, o, r.route.unwrap())
+}
+
+fn inputs<'a>(
+    m: &'a TerrainMap,
+    f: &'a QueryField,
+    o: &'a Obstacles,
+    p: &'a Planner,
+    cat: &'a SurfaceCatalogue,
+    goal: (f64, f64),
+) -> AssessInputs<'a> {
+    AssessInputs {
+        map: m,
+        field: f,
+        obstacles: o,
+        prims: p.primitive_set(),
+        vehicle: p.vehicle(),
+        policy: p.policy(),
+        catalogue: cat,
+        goal_xy_m: goal,
+        goal_tolerance_m: 1.0,
+        check_spacing_m: 0.0125,
+        check_angle_rad: 0.5f64.to_radians(),
+    }
+}
+
+fn run(m: &TerrainMap, start: Pose, goal: (f64, f64)) -> plannerd::assess::Assessment {
+    let (p, f, o, route) = plan(m, start, goal);
+    let cat = SurfaceCatalogue::builtin();
+    assess(&route, &inputs(m, &f, &o, &p, &cat, goal)).unwrap()
 }
 
 #[test]
@@ -137,4 +150,79 @@ fn coverage_excludes_inferred_and_unlabelled_ground_and_turns_cost() {
     let (lo, hi) = x.t_bounds;
     assert!((hi - lo - (1.0 - x.c_s)).abs() < 1e-12);
     assert_eq!(a.violations.count(), 0);
+}
+
+#[test]
+fn grids_that_differ_are_an_error_not_a_panic() {
+    let m = map(-1.0, 100.0);
+    let goal = (30.0, 12.1);
+    let start = Pose {
+        x_m: 5.1,
+        y_m: 12.1,
+        psi_rad: 0.0,
+    };
+    let (p, f, o, route) = plan(&m, start, goal);
+    let cat = SurfaceCatalogue::builtin();
+    // A field and an obstruction layer of a smaller grid than the map's.
+    let small = GridGeometry::new(0.0, 0.0, 0.2, 50, 50).unwrap();
+    let f_small = QueryField::from_cells(small, vec![Default::default(); small.len()]).unwrap();
+    let o_small = Obstacles::new(small, vec![false; small.len()]);
+    for (field, obstacles) in [(&f_small, &o_small), (&f_small, &o), (&f, &o_small)] {
+        let r = assess(&route, &inputs(&m, field, obstacles, &p, &cat, goal));
+        assert!(
+            matches!(r, Err(AssessError::GeometryMismatch { .. })),
+            "{r:?}"
+        );
+    }
+    assert!(assess(&route, &inputs(&m, &f, &o, &p, &cat, goal)).is_ok());
+}
+
+/// F̄ is the directional attitude use of the fitted pitch/roll, the same for every
+/// method: a route assessed on the Baseline field (whose finite F is 0) must get the
+/// F̄ it gets on the VCTP field.
+#[test]
+fn f_bar_does_not_depend_on_the_planning_method() {
+    use mapper::scenario::{generate, Family};
+    let sc = generate(Family::CrossSlope, 0).unwrap();
+    let rec = mapper::recording::Recording {
+        increments: sc.increments,
+        scenario: None,
+    };
+    let m = mapper::recording::validate(&rec).unwrap();
+    let v = VehicleParams::default();
+    let policy = Policy::builtin("B").unwrap();
+    let cat = SurfaceCatalogue::builtin();
+    let field = |method| {
+        Compiler::new(&v, &policy, method, &cat, 0.2)
+            .unwrap()
+            .full(&m)
+            .unwrap()
+    };
+    let (base, vctp) = (field(Method::Baseline), field(Method::Vctp));
+    let o = Obstacles::from_map(&m);
+    let mut p = Planner::new(v.clone(), policy.clone(), PlannerParams::default(), 0.2).unwrap();
+    let start = Pose {
+        x_m: sc.info.start_x_m,
+        y_m: sc.info.start_y_m,
+        psi_rad: sc.info.start_psi_deg.to_radians(),
+    };
+    let goal = (sc.info.goal_x_m, sc.info.goal_y_m);
+    let r = p
+        .plan(&base, &o, start, goal, &AtomicBool::new(false))
+        .unwrap();
+    let route = r.route.unwrap();
+    let on_base = assess(&route, &inputs(&m, &base, &o, &p, &cat, goal)).unwrap();
+    let on_vctp = assess(&route, &inputs(&m, &vctp, &o, &p, &cat, goal)).unwrap();
+    let (fb, fv) = (
+        on_base.metrics.f_bar.unwrap(),
+        on_vctp.metrics.f_bar.unwrap(),
+    );
+    assert!(
+        fv > 0.05,
+        "the direct off-camber route uses attitude: F̄ = {fv}"
+    );
+    assert!(
+        (fb - fv).abs() < 1e-12,
+        "baseline field F̄ {fb} vs vctp field {fv}"
+    );
 }

@@ -93,7 +93,7 @@ fn every_variant_of_every_family_reaches_the_goal_without_violations() {
                     continue;
                 }
                 let route = r.route.unwrap();
-                let a = assess(&route, &inputs(&map, &f, &o, &p, &cat, goal));
+                let a = assess(&route, &inputs(&map, &f, &o, &p, &cat, goal)).unwrap();
                 assert!(a.metrics.reached);
                 assert!((a.metrics.length_m - route.length_m).abs() < 1e-6);
                 assert_eq!(
@@ -156,7 +156,7 @@ fn hidden_object_route_is_withdrawn_and_repaired_identically() {
         assert_eq!(rep.outcome, Outcome::Reached, "variant {variant}");
         let rr = rep.route.unwrap();
         let cat = SurfaceCatalogue::builtin();
-        let a = assess(&rr, &inputs(&map, &f, &o2, &p, &cat, goal));
+        let a = assess(&rr, &inputs(&map, &f, &o2, &p, &cat, goal)).unwrap();
         assert_eq!(a.violations.count(), 0);
         let mut fresh = Planner::new(
             VehicleParams::default(),

@@ -243,3 +243,76 @@ fn hidden_object_withdraws_and_repairs_identically_on_retained_and_fresh_graphs(
         assert!(!o2.rect_hits(s.x_m, s.y_m, s.psi_rad, 2.2, 1.7));
     }
 }
+
+#[test]
+fn primitives_follow_the_field_resolution_not_the_constructor_guess() {
+    let g = geometry(40.0, 24.0);
+    let o = Obstacles::new(g, vec![false; g.len()]);
+    let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
+    let c = AtomicBool::new(false);
+    let start = Pose {
+        x_m: 4.1,
+        y_m: 4.1,
+        psi_rad: 0.0,
+    };
+    let goal = (35.0, 19.0);
+    // Built for 0.5 m; the first field is 0.2 m.
+    let mut p = Planner::new(
+        VehicleParams::default(),
+        Policy::default(),
+        PlannerParams::default(),
+        0.5,
+    )
+    .unwrap();
+    let r = p.plan(&f, &o, start, goal, &c).unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    assert_eq!(
+        p.primitive_set().params().resolution_m,
+        f64::from(g.resolution_m)
+    );
+    let route = r.route.unwrap();
+    for w in route.samples.windows(2) {
+        let d = (w[1].x_m - w[0].x_m).hypot(w[1].y_m - w[0].y_m);
+        assert!(d <= 0.1 + 1e-6, "sample gap {d} m");
+    }
+    no_violations(&p, &route, &f, &o);
+    let fresh = planner().plan(&f, &o, start, goal, &c).unwrap();
+    assert_eq!(fresh.route.unwrap().steps, route.steps);
+}
+
+#[test]
+fn non_finite_start_or_goal_is_a_closed_outcome() {
+    let g = geometry(20.0, 12.0);
+    let o = Obstacles::new(g, vec![false; g.len()]);
+    let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
+    let mut p = planner();
+    let c = AtomicBool::new(false);
+    let start = Pose {
+        x_m: 4.1,
+        y_m: 6.1,
+        psi_rad: 0.0,
+    };
+    let goal = (16.0, 6.0);
+    assert_eq!(
+        p.plan(&f, &o, start, goal, &c).unwrap().outcome,
+        Outcome::Reached
+    );
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for s in [
+            Pose {
+                psi_rad: bad,
+                ..start
+            },
+            Pose { x_m: bad, ..start },
+            Pose { y_m: bad, ..start },
+        ] {
+            let r = p.plan(&f, &o, s, goal, &c).unwrap();
+            assert_eq!(r.outcome, Outcome::StartInadmissible, "{s:?}");
+            assert!(r.route.is_none() && p.route().is_none());
+        }
+        for gl in [(bad, 6.0), (16.0, bad)] {
+            let r = p.plan(&f, &o, start, gl, &c).unwrap();
+            assert_eq!(r.outcome, Outcome::GoalOutsideMap, "{gl:?}");
+        }
+    }
+}

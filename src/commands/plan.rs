@@ -160,24 +160,28 @@ pub fn run(args: Args) -> Result<()> {
     };
     let mut planner = Planner::new(vehicle, policy, params, res)?;
     let result = planner.plan(&field, &obstacles, start, goal, &AtomicBool::new(false))?;
-    let assessment = result.route.as_ref().map(|r| {
-        assess(
-            r,
-            &AssessInputs {
-                map: &map,
-                field: &field,
-                obstacles: &obstacles,
-                prims: planner.primitive_set(),
-                vehicle: planner.vehicle(),
-                policy: planner.policy(),
-                catalogue: &catalogue,
-                goal_xy_m: goal,
-                goal_tolerance_m: params.goal_tolerance_m,
-                check_spacing_m: params.check_spacing_m,
-                check_angle_rad: params.check_angle_rad,
-            },
-        )
-    });
+    let assessment = result
+        .route
+        .as_ref()
+        .map(|r| {
+            assess(
+                r,
+                &AssessInputs {
+                    map: &map,
+                    field: &field,
+                    obstacles: &obstacles,
+                    prims: planner.primitive_set(),
+                    vehicle: planner.vehicle(),
+                    policy: planner.policy(),
+                    catalogue: &catalogue,
+                    goal_xy_m: goal,
+                    goal_tolerance_m: params.goal_tolerance_m,
+                    check_spacing_m: params.check_spacing_m,
+                    check_angle_rad: params.check_angle_rad,
+                },
+            )
+        })
+        .transpose()?;
     print_summary(
         &args,
         &planner,

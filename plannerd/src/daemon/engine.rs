@@ -98,7 +98,7 @@ impl Engine {
     }
 
     /// Assesses a route (SPEC §7) on the current field and map, with the independent
-    /// fine checker. `None` before the planner exists.
+    /// fine checker. `None` before the planner exists or when the grids differ.
     pub fn assess(
         &self,
         route: &Route,
@@ -109,7 +109,7 @@ impl Engine {
     ) -> Option<crate::assess::Assessment> {
         let planner = self.planner.as_ref()?;
         let goal = self.goal?;
-        Some(crate::assess::assess(
+        let assessed = crate::assess::assess(
             route,
             &crate::assess::AssessInputs {
                 map,
@@ -124,7 +124,14 @@ impl Engine {
                 check_spacing_m: self.params.check_spacing_m,
                 check_angle_rad: self.params.check_angle_rad,
             },
-        ))
+        );
+        match assessed {
+            Ok(a) => Some(a),
+            Err(e) => {
+                tracing::warn!("route not assessed: {e}");
+                None
+            }
+        }
     }
 
     /// The active goal's id (0 = none).

@@ -20,6 +20,7 @@ use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::lattice::{Direction, PrimitiveSet};
 use crate::params::PlannerParams;
+use crate::planner::Pose;
 use crate::route::{Route, RouteStep};
 use costd::QueryField;
 use mapper::{Heading, Policy, VehicleParams};
@@ -78,6 +79,9 @@ pub struct SearchInputs<'a, E: EdgeCosts> {
     pub cancel: &'a AtomicBool,
     /// Wall-clock start of the query (the time budget counts from here).
     pub started: Instant,
+    /// The requested start pose (recorded in candidate routes, whose first pose the
+    /// fine checker compares with it).
+    pub start: Pose,
 }
 
 const NONE: u32 = u32::MAX;
@@ -237,7 +241,8 @@ pub fn search<E: EdgeCosts>(
                 Route::stationary(x, y, h.psi_rad())
             } else {
                 Route::from_steps(steps, inp.prims, &geo, ws.g[s])
-            };
+            }
+            .with_requested_start(inp.start);
             let v = check::fine_check(
                 &route,
                 inp.prims,
@@ -339,7 +344,8 @@ fn finish<E: EdgeCosts>(
     let (cell, ..) = unpack(best.1);
     if cell != start_cell {
         let steps = reconstruct(ws, best.1);
-        let route = Route::from_steps(steps, inp.prims, geo, ws.g[best.1]);
+        let route =
+            Route::from_steps(steps, inp.prims, geo, ws.g[best.1]).with_requested_start(inp.start);
         let v = check::fine_check(
             &route,
             inp.prims,

@@ -1,0 +1,153 @@
+//! Retention after a field update judges the route by the plan-time acceptance: the
+//! search's coarse checks and the independent fine checker (SPEC §6).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use common::*;
+use costd::QueryField;
+use ipc_types::reasons;
+use mapper::{GridGeometry, Heading, Policy, VehicleParams};
+use plannerd::check::{fine_check, primitive_clear, primitive_k_integral, Obstacles};
+use plannerd::lattice::{Direction, PrimitiveSet};
+use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision, Route};
+use std::collections::BTreeSet;
+use std::sync::atomic::AtomicBool;
+
+/// (cell, heading bin) pairs of the search's K samples.
+fn coarse_pairs(route: &Route, prims: &PrimitiveSet, g: &GridGeometry) -> BTreeSet<(usize, u8)> {
+    let mut out = BTreeSet::new();
+    for st in &route.steps {
+        let p = &prims.from_heading(st.start)[st.prim as usize];
+        let (ci, cj) = g.cell_of(st.cell as usize);
+        for q in &p.samples {
+            let i = (i64::from(ci) + i64::from(q.di)) as u32;
+            let j = (i64::from(cj) + i64::from(q.dj)) as u32;
+            out.insert((g.index(i, j), q.heading.index() as u8));
+        }
+    }
+    out
+}
+
+/// (cell, heading bin) pairs at the nearest cell of poses along the exact geometry
+/// every `spacing_m`.
+fn fine_pairs(
+    route: &Route,
+    prims: &PrimitiveSet,
+    g: &GridGeometry,
+    spacing_m: f64,
+) -> BTreeSet<(usize, u8)> {
+    let r = f64::from(g.resolution_m);
+    let mut out = BTreeSet::new();
+    for st in &route.steps {
+        let p = &prims.from_heading(st.start)[st.prim as usize];
+        let geo = prims.geometry(p);
+        let (ci, cj) = g.cell_of(st.cell as usize);
+        let (cx, cy) = g.cell_center(ci, cj);
+        let flip = if p.dir == Direction::Reverse {
+            std::f64::consts::PI
+        } else {
+            0.0
+        };
+        let len = geo.length_m();
+        let n = (len / spacing_m).ceil() as usize;
+        for k in 0..=n {
+            let q = geo.pose_at(len * k as f64 / n as f64);
+            let (x, y) = (cx + q.x_m, cy + q.y_m);
+            let i = ((x - g.origin_x_m) / r - 0.5).round() as u32;
+            let j = ((y - g.origin_y_m) / r - 0.5).round() as u32;
+            let h = Heading::nearest(q.tangent_rad + flip);
+            out.insert((g.index(i, j), h.index() as u8));
+        }
+    }
+    out
+}
+
+fn forbid(f: &QueryField, cell: usize, h: u8) -> QueryField {
+    let mut f2 = f.clone();
+    let hc = &mut f2.cells_mut()[cell].headings[usize::from(h)];
+    hc.reasons = reasons::PITCH;
+    hc.k = f32::INFINITY;
+    f2
+}
+
+#[test]
+fn a_pair_only_the_fine_checker_sees_withdraws_the_route() {
+    let g = geometry(40.0, 24.0);
+    let v = VehicleParams::default();
+    let o = Obstacles::new(g, vec![false; g.len()]);
+    let f = field(&g, &o, &v, |_, _, _| 1.0);
+    let mut p = Planner::new(v.clone(), Policy::default(), PlannerParams::default(), 0.2).unwrap();
+    let start = Pose {
+        x_m: 4.1,
+        y_m: 4.1,
+        psi_rad: 0.0,
+    };
+    let r = p
+        .plan(&f, &o, start, (35.0, 19.0), &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    let route = r.route.unwrap();
+    let prims = p.primitive_set().clone();
+    let params = *p.params();
+    let coarse = coarse_pairs(&route, &prims, &g);
+    let fine = fine_pairs(&route, &prims, &g, params.check_spacing_m);
+    // A pair the fine checker flags once inadmissible but no K sample touches.
+    let (cell, h, f2) = fine
+        .difference(&coarse)
+        .map(|&(cell, h)| (cell, h, forbid(&f, cell, h)))
+        .find(|(_, _, f2)| {
+            fine_check(
+                &route,
+                &prims,
+                f2,
+                &o,
+                &v,
+                p.policy(),
+                params.check_spacing_m,
+                params.check_angle_rad,
+            )
+            .inadmissible
+                > 0
+        })
+        .expect("the route crosses a pair between its 10 cm K samples");
+    // The search's own checks still pass on the updated field.
+    assert!(route.steps.iter().all(|st| {
+        let prim = &prims.from_heading(st.start)[st.prim as usize];
+        let (i, j) = g.cell_of(st.cell as usize);
+        primitive_k_integral(&f2, prim, i64::from(i), i64::from(j)).is_some()
+            && primitive_clear(&o, prim, i64::from(i), i64::from(j))
+    }));
+    assert!(!p.route_feasible(&route, &f2, &o));
+    assert_eq!(
+        p.on_field_update(&f2, &o, &[cell as u32]).unwrap(),
+        RetainDecision::Withdraw,
+        "cell {cell} h{h}"
+    );
+    assert!(p.route().is_none());
+}
+
+#[test]
+fn a_soft_cost_change_on_the_route_keeps_it() {
+    let g = geometry(40.0, 24.0);
+    let v = VehicleParams::default();
+    let o = Obstacles::new(g, vec![false; g.len()]);
+    let f = field(&g, &o, &v, |_, _, _| 1.0);
+    let mut p = Planner::new(v.clone(), Policy::default(), PlannerParams::default(), 0.2).unwrap();
+    let start = Pose {
+        x_m: 4.1,
+        y_m: 4.1,
+        psi_rad: 0.0,
+    };
+    let r = p
+        .plan(&f, &o, start, (35.0, 19.0), &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    let f2 = field(&g, &o, &v, |_, _, _| 1.7);
+    let changed = changed_cells(&f, &f2);
+    assert_eq!(
+        p.on_field_update(&f2, &o, &changed).unwrap(),
+        RetainDecision::Retain
+    );
+    assert_eq!(p.route(), r.route.as_ref());
+}
