@@ -256,8 +256,8 @@ fn print_summary(
         );
         let v = &a.violations;
         println!(
-            "checker    {} fine samples: {} clearance, {} attitude, {} turning violations",
-            v.samples, v.clearance, v.attitude, v.turning
+            "checker    {} fine samples: {} clearance, {} attitude, {} turning, {} inadmissible, {} discontinuity violations",
+            v.samples, v.clearance, v.attitude, v.turning, v.inadmissible, v.discontinuities
         );
     } else {
         println!("route      none");
