@@ -1,15 +1,14 @@
 //! `costd`: the cost daemon (see `costd::daemon` and `docs/ipc.md`).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use anyhow::Context;
 use clap::Parser;
 use costd::daemon::CostdConfig;
 use costd::Method;
-use mapper::{Policy, SurfaceCatalogue, VehicleParams};
+use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
 
 /// Keeps the vehicle query field up to date from map increments and publishes
 /// cost updates over iceoryx2.
@@ -63,27 +62,10 @@ fn main() -> ExitCode {
     }
 }
 
-fn read(path: &Path) -> anyhow::Result<String> {
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
-}
-
 fn run(args: Args) -> anyhow::Result<()> {
-    let vehicle = match &args.vehicle {
-        Some(p) => VehicleParams::from_toml(&read(p)?)
-            .with_context(|| format!("vehicle {}", p.display()))?,
-        None => VehicleParams::default(),
-    };
-    let policy_path = Path::new(&args.policy);
-    let policy = if policy_path.is_file() {
-        Policy::from_toml(&read(policy_path)?, &args.policy)?
-    } else {
-        Policy::builtin(&args.policy)?
-    };
-    let catalogue = match &args.surfaces {
-        Some(p) => SurfaceCatalogue::from_toml(&read(p)?)
-            .with_context(|| format!("surfaces {}", p.display()))?,
-        None => SurfaceCatalogue::builtin(),
-    };
+    let vehicle = load_vehicle(args.vehicle.as_deref())?;
+    let policy = load_policy(&args.policy)?;
+    let catalogue = load_catalogue(args.surfaces.as_deref())?;
     let method: Method = args.method.parse()?;
     let config = CostdConfig {
         prefix: args.prefix,

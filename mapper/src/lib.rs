@@ -6,6 +6,7 @@
 //! Everything except [`recording`] is pure: no IPC, no file I/O.
 
 pub mod catalogue;
+pub mod config_files;
 pub mod error;
 pub mod grid;
 pub mod heading;

@@ -3,9 +3,9 @@
 //! Subscribes to goals, cost updates and map increments under an iceoryx2 prefix
 //! and publishes route events. Stops cleanly on SIGINT/SIGTERM.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Parser;
-use mapper::{Policy, SurfaceCatalogue, VehicleParams};
+use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
 use plannerd::daemon::{self, DaemonConfig};
 use plannerd::PlannerParams;
 use std::path::PathBuf;
@@ -41,30 +41,12 @@ struct Args {
 }
 
 fn config(args: &Args) -> Result<DaemonConfig> {
-    let vehicle = match &args.vehicle {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read vehicle config {}", p.display()))?;
-            VehicleParams::from_toml(&text).with_context(|| format!("in {}", p.display()))?
-        }
-        None => VehicleParams::default(),
-    };
+    let vehicle = load_vehicle(args.vehicle.as_deref())?;
     let policy = match &args.policy_file {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read policy {}", p.display()))?;
-            Policy::from_toml(&text, &p.display().to_string())?
-        }
-        None => Policy::builtin(&args.policy)?,
+        Some(p) => load_policy(&p.display().to_string())?,
+        None => load_policy(&args.policy)?,
     };
-    let catalogue = match &args.surfaces {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read surface catalogue {}", p.display()))?;
-            SurfaceCatalogue::from_toml(&text).with_context(|| format!("in {}", p.display()))?
-        }
-        None => SurfaceCatalogue::builtin(),
-    };
+    let catalogue = load_catalogue(args.surfaces.as_deref())?;
     if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
         anyhow::bail!("--time-budget-s must be a positive number of seconds");
     }
