@@ -5,6 +5,7 @@
 
 mod commands;
 mod launcher;
+mod plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -43,6 +44,9 @@ enum Command {
     Field(commands::field::Args),
     /// Plan on the final map of a recording: one-screen summary, optional JSON.
     Plan(commands::plan::Args),
+    /// Reproduce the paper's simulation studies (sim, joint, body, updates, width)
+    /// with our numbers beside the paper's, verdicts, CSV/JSON and figures.
+    Experiments(commands::experiments::Args),
     /// Performance benchmarks (SPEC §10).
     Bench {
         #[command(subcommand)]
@@ -81,6 +85,7 @@ fn main() -> ExitCode {
         Command::Scenario(args) => commands::scenario::run(args),
         Command::Field(args) => commands::field::run(args),
         Command::Plan(args) => commands::plan::run(args),
+        Command::Experiments(args) => commands::experiments::run(args),
         Command::Bench { command } => commands::bench::run(command),
     };
     match result {

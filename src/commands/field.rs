@@ -112,15 +112,33 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Outcome of `--check-selective`.
-struct SelectiveReport {
-    increments: usize,
-    equal: usize,
-    differing: Vec<usize>,
-    mean_fraction: f64,
+/// One increment of `--check-selective`.
+pub(crate) struct IncrementCheck {
+    /// The selective field equals the full rebuild bit for bit (reasons, flags, values).
+    pub(crate) equal: bool,
+    /// Fraction of (cell, heading) pairs the selective path recomputed.
+    pub(crate) fraction: f64,
+    /// The selective path itself chose a full rebuild (new map, large change).
+    pub(crate) full_rebuild: bool,
+    /// Wall time of the selective update, s.
+    pub(crate) selective_s: f64,
+    /// Wall time of the full rebuild, s.
+    pub(crate) full_s: f64,
 }
 
-fn check_selective(
+/// Outcome of `--check-selective`.
+pub(crate) struct SelectiveReport {
+    pub(crate) increments: usize,
+    pub(crate) equal: usize,
+    pub(crate) differing: Vec<usize>,
+    pub(crate) mean_fraction: f64,
+    /// Per increment, in order.
+    pub(crate) per_increment: Vec<IncrementCheck>,
+}
+
+/// Replays `rec` increment by increment, updating one field selectively and
+/// comparing it with a full rebuild after every increment.
+pub(crate) fn check_selective(
     compiler: &mut Compiler,
     rec: &Recording,
     path: &Path,
@@ -131,11 +149,13 @@ fn check_selective(
         equal: 0,
         differing: Vec::new(),
         mean_fraction: 0.0,
+        per_increment: Vec::new(),
     };
     let mut fraction_sum = 0.0;
     let map = replay(rec, path, |map, changes| {
         let index = report.increments;
         report.increments += 1;
+        let t0 = std::time::Instant::now();
         let stats = match field.as_mut() {
             Some(f) => compiler.update(map, changes, f)?,
             None => compiler.rebuild(map, field.insert(QueryField::new(*map.geometry())))?,
@@ -143,9 +163,20 @@ fn check_selective(
         let Some(f) = field.as_mut() else {
             bail!("internal: no field after the first increment");
         };
+        let selective_s = t0.elapsed().as_secs_f64();
         fraction_sum += stats.fraction();
+        let t1 = std::time::Instant::now();
         let full = compiler.full(map)?;
-        if f.bit_equal(&full) {
+        let full_s = t1.elapsed().as_secs_f64();
+        let equal = f.bit_equal(&full);
+        report.per_increment.push(IncrementCheck {
+            equal,
+            fraction: stats.fraction(),
+            full_rebuild: stats.full_rebuild,
+            selective_s,
+            full_s,
+        });
+        if equal {
             report.equal += 1;
         } else {
             report.differing.push(index);

@@ -4,6 +4,7 @@ pub mod bench;
 pub mod bench_plan;
 pub mod common;
 pub mod demo;
+pub mod experiments;
 pub mod field;
 pub mod map_info;
 pub mod plan;

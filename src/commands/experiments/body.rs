@@ -1,0 +1,356 @@
+//! `vctp experiments body`: the body-aware comparison — surface weight 4, the three
+//! allowances, the joint-bank maps; VCTP at attitude weights {0.25 … 64} and the
+//! body-cost formulation at weights {1, 4, 16} × lateral priorities {1, 2, 4}, with
+//! contacts and with its center-sampling control: (9 + 9 + 9) × 3 × 8 = 648 queries.
+
+use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
+use super::query::{run_plans, PlanRecord, QuerySpec};
+use super::report::{common_reached, f, paired, summarise, verdict, CostKind, Table};
+use super::runner::RunOptions;
+use super::Args;
+use anyhow::Result;
+use costd::{BodyCostParams, CompilerParams, Method};
+use mapper::{SurfaceCatalogue, VehicleParams};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// VCTP attitude weights.
+const ATTITUDE_WEIGHTS: [f64; 9] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0];
+/// Body-cost weights × lateral priorities.
+const BODY_WEIGHTS: [f64; 3] = [1.0, 4.0, 16.0];
+const PRIORITIES: [f64; 3] = [1.0, 2.0, 4.0];
+
+/// One formulation setting.
+#[derive(Debug, Clone)]
+struct Setting {
+    method: Method,
+    label: String,
+    w_a: f64,
+    body: BodyCostParams,
+}
+
+fn settings() -> Vec<Setting> {
+    let mut out: Vec<Setting> = ATTITUDE_WEIGHTS
+        .iter()
+        .map(|&w| Setting {
+            method: Method::Vctp,
+            label: format!("w_a {w}"),
+            w_a: w,
+            body: BodyCostParams::default(),
+        })
+        .collect();
+    for m in [Method::BodyContacts, Method::BodyCenter] {
+        for &w in &BODY_WEIGHTS {
+            for &p in &PRIORITIES {
+                out.push(Setting {
+                    method: m,
+                    label: format!("body {w}, lateral {p}"),
+                    w_a: 4.0,
+                    body: BodyCostParams {
+                        weight: w,
+                        lateral_priority: p,
+                        ..BodyCostParams::default()
+                    },
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Runs the study and returns the report's Markdown.
+pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+    let cat = SurfaceCatalogue::builtin();
+    let scen = bank_maps(args.variants)?;
+    let budget = super::budget(args, 15.0);
+    let sets = settings();
+    let mut specs = Vec::new();
+    for (mi, sm) in scen.iter().enumerate() {
+        for &a in &ALLOWANCES {
+            for s in &sets {
+                let mut policy = bank_policy(a, 4.0)?;
+                policy.w_a = s.w_a;
+                let keys = BTreeMap::from([
+                    ("variant".to_string(), sm.variant.to_string()),
+                    ("allowance".to_string(), allowance_key(a)),
+                    ("method".to_string(), s.method.name().to_string()),
+                    ("setting".to_string(), s.label.clone()),
+                ]);
+                specs.push((
+                    mi,
+                    QuerySpec {
+                        id: format!(
+                            "body-v{}-{:.0}_{:.0}-{}-{}",
+                            sm.variant,
+                            a.0,
+                            a.1,
+                            s.method.name(),
+                            s.label.replace([' ', ','], "")
+                        ),
+                        keys,
+                        method: s.method,
+                        policy,
+                        vehicle: VehicleParams::default(),
+                        compiler: CompilerParams {
+                            body: s.body,
+                            ..CompilerParams::default()
+                        },
+                        start: sm.start(),
+                        goal_xy_m: sm.goal(),
+                        budget,
+                    },
+                ));
+            }
+        }
+    }
+    let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
+    let ran = run_plans(opts, "body", &specs, &mlist, &cat)?;
+    let select = |a: (f64, f64), m: Method, label: &str| -> Vec<&PlanRecord> {
+        let mut v: Vec<&PlanRecord> = ran
+            .records
+            .iter()
+            .filter(|r| {
+                r.row.keys.get("allowance") == Some(&allowance_key(a))
+                    && r.row.keys.get("method").map(String::as_str) == Some(m.name())
+                    && r.row.keys.get("setting").map(String::as_str) == Some(label)
+            })
+            .collect();
+        v.sort_by_key(|r| {
+            r.row
+                .keys
+                .get("variant")
+                .and_then(|s| s.parse::<u32>().ok())
+        });
+        v
+    };
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Body-aware comparison (`vctp experiments body`)\n\n{} queries ({} loaded by --resume): joint-bank maps 0..{}, surface weight 4, allowances 20°/15°, 20°/6°, 6°/6°; VCTP at w_a ∈ {{0.25, …, 64}}; body cost (weights {{1, 4, 16}} × lateral priorities {{1, 2, 4}}) with contacts and with center sampling; budget {:.0} s. Means per setting over all goal-reaching maps of that setting.\n",
+        ran.records.len(),
+        ran.resumed,
+        args.variants,
+        budget.as_secs_f64()
+    );
+    let mut t = Table::new(&[
+        "allowance",
+        "method",
+        "setting",
+        "Goal %",
+        "L (m)",
+        "T̄_known",
+        "F̄",
+        "Ḡ",
+        "viol.",
+    ]);
+    for &a in &ALLOWANCES {
+        for s in &sets {
+            let l = select(a, s.method, &s.label);
+            let common: Vec<usize> = (0..l.len()).filter(|&i| l[i].row.reached).collect();
+            let sum = summarise(&l, &common, CostKind::Surface);
+            t.row(vec![
+                allowance_key(a),
+                s.method.name().into(),
+                s.label.clone(),
+                f(sum.goal_pct, 1),
+                f(sum.length_m, 2),
+                f(sum.t_known, 4),
+                f(sum.f_bar, 5),
+                f(sum.g_bar, 4),
+                sum.violations.to_string(),
+            ]);
+        }
+    }
+    let _ = writeln!(md, "{}", t.render());
+
+    let reached = ran.records.iter().filter(|r| r.row.reached).count();
+    let viol: u32 = ran.records.iter().map(|r| r.row.violations).sum();
+    let tight = (6.0, 6.0);
+    let nominal = (20.0, 15.0);
+    let both = |a, m1, l1: &str, m2, l2: &str| {
+        let x = select(a, m1, l1);
+        let y = select(a, m2, l2);
+        let c = common_reached(&[x.clone(), y.clone()]);
+        (
+            summarise(&x, &c, CostKind::Surface),
+            summarise(&y, &c, CostKind::Surface),
+            paired(&x, &y, &c, CostKind::Surface),
+        )
+    };
+    let b11 = "body 1, lateral 1";
+    let (bc, vc, _) = both(tight, Method::BodyContacts, b11, Method::Vctp, "w_a 4");
+    let mut pt = Table::new(&[
+        "6°/6°",
+        "T̄_known (ours)",
+        "(paper)",
+        "F̄ (ours)",
+        "(paper)",
+        "L (ours)",
+        "(paper)",
+    ]);
+    pt.row(vec![
+        "body-contacts (1, 1)".into(),
+        f(bc.t_known, 4),
+        "0.0591".into(),
+        f(bc.f_bar, 5),
+        "0.00146".into(),
+        f(bc.length_m, 2),
+        "27.68".into(),
+    ]);
+    pt.row(vec![
+        "vctp w_a 4".into(),
+        f(vc.t_known, 4),
+        "0.0576".into(),
+        f(vc.f_bar, 5),
+        "0.01294".into(),
+        f(vc.length_m, 2),
+        "27.60".into(),
+    ]);
+    let (bct, bce, pce) = both(tight, Method::BodyContacts, b11, Method::BodyCenter, b11);
+    pt.row(vec![
+        "body-center (1, 1)".into(),
+        f(bce.t_known, 4),
+        "0.0830".into(),
+        f(bce.f_bar, 5),
+        "—".into(),
+        f(bce.length_m, 2),
+        "24.00".into(),
+    ]);
+    let _ = writeln!(md, "{}", pt.render());
+
+    // Contacts vs center, per allowance: settings where the mean surface cost falls.
+    let mut falls = Vec::new();
+    for &a in &ALLOWANCES {
+        let (mut fall, mut tie, mut rise) = (0usize, 0usize, 0usize);
+        for &w in &BODY_WEIGHTS {
+            for &p in &PRIORITIES {
+                let l = format!("body {w}, lateral {p}");
+                let (x, y, _) = both(a, Method::BodyContacts, &l, Method::BodyCenter, &l);
+                if x.t_known < y.t_known - 1e-4 {
+                    fall += 1;
+                } else if x.t_known > y.t_known + 1e-4 {
+                    rise += 1;
+                } else {
+                    tie += 1;
+                }
+            }
+        }
+        falls.push((a, fall, tie, rise));
+    }
+    // Dominance: the best mean per metric over each formulation's settings.
+    let best = |m: Method, labels: &[String], a| {
+        let sums: Vec<_> = labels
+            .iter()
+            .map(|l| {
+                let x = select(a, m, l);
+                let c: Vec<usize> = (0..x.len()).filter(|&i| x[i].row.reached).collect();
+                summarise(&x, &c, CostKind::Surface)
+            })
+            .collect();
+        (
+            sums.iter()
+                .map(|s| s.length_m)
+                .fold(f64::INFINITY, f64::min),
+            sums.iter().map(|s| s.t_known).fold(f64::INFINITY, f64::min),
+            sums.iter().map(|s| s.f_bar).fold(f64::INFINITY, f64::min),
+        )
+    };
+    let vl: Vec<String> = ATTITUDE_WEIGHTS
+        .iter()
+        .map(|w| format!("w_a {w}"))
+        .collect();
+    let bl: Vec<String> = BODY_WEIGHTS
+        .iter()
+        .flat_map(|w| {
+            PRIORITIES
+                .iter()
+                .map(move |p| format!("body {w}, lateral {p}"))
+        })
+        .collect();
+    let mut dominated = Vec::new();
+    for &a in &ALLOWANCES {
+        let v = best(Method::Vctp, &vl, a);
+        let b = best(Method::BodyContacts, &bl, a);
+        let v_all = v.0 <= b.0 && v.1 <= b.1 && v.2 <= b.2;
+        let b_all = b.0 <= v.0 && b.1 <= v.1 && b.2 <= v.2;
+        dominated.push((a, v_all || b_all, v, b));
+    }
+    let (_, _, pnom) = both(nominal, Method::BodyContacts, b11, Method::BodyCenter, b11);
+    let _ = writeln!(md, "Verdicts:\n");
+    let fall_text = falls
+        .iter()
+        .map(|(a, fa, ti, ri)| format!("{}: {fa} fall / {ti} tie / {ri} rise", allowance_key(*a)))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let lines = [
+        verdict(
+            reached == ran.records.len(),
+            &format!("all {} body-aware queries reach exact goals", ran.records.len()),
+            &format!("{reached}/{} reached; {viol} fine-check violations", ran.records.len()),
+        ),
+        verdict(
+            (bc.t_known > vc.t_known) && (bc.f_bar < vc.f_bar),
+            "tight angles, body (1, 1) vs VCTP w_a 4: body-contacts has slightly higher surface cost (0.0591 vs 0.0576) and much lower attitude cost (0.00146 vs 0.01294)",
+            &format!(
+                "T̄_known {} vs {}, F̄ {} vs {}, L {} vs {} m",
+                f(bc.t_known, 4),
+                f(vc.t_known, 4),
+                f(bc.f_bar, 5),
+                f(vc.f_bar, 5),
+                f(bc.length_m, 2),
+                f(vc.length_m, 2)
+            ),
+        ),
+        verdict(
+            dominated.iter().all(|d| !d.1),
+            "across the settings neither formulation dominates mean length, surface cost and attitude cost",
+            &dominated
+                .iter()
+                .map(|(a, d, v, b)| {
+                    format!(
+                        "{}: best (L, T̄, F̄) vctp ({}, {}, {}) vs body-contacts ({}, {}, {}){}",
+                        allowance_key(*a),
+                        f(v.0, 2),
+                        f(v.1, 4),
+                        f(v.2, 5),
+                        f(b.0, 2),
+                        f(b.1, 4),
+                        f(b.2, 5),
+                        if *d { " — one dominates" } else { "" }
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+        ),
+        verdict(
+            falls[0].1.abs_diff(6) <= 1
+                && falls[1].1.abs_diff(4) <= 1
+                && falls[2].1.abs_diff(4) <= 1
+                && falls.iter().all(|x| x.3 == 0),
+            "contact sampling lowers the body-cost formulation's mean surface cost at 6/9 settings (nominal) and 4/9 (each tighter policy); the rest tie",
+            &fall_text,
+        ),
+        verdict(
+            pce.improved + 1 >= 7 && pce.worsened == 0 && bct.length_m > bce.length_m,
+            "tight angles, body (1, 1): contacts improve seven maps and tie one vs center sampling (0.0830 over 24 m), adding 3.68 m",
+            &format!(
+                "{} improve / {} tie / {} worsen; center {} over {} m; contacts add {} m",
+                pce.improved,
+                pce.tied,
+                pce.worsened,
+                f(bce.t_known, 4),
+                f(bce.length_m, 2),
+                f(bct.length_m - bce.length_m, 2)
+            ),
+        ),
+        verdict(
+            pnom.improved.abs_diff(3) <= 1 && pnom.worsened.abs_diff(5) <= 1,
+            "nominal angles, body (1, 1): three maps improve and five worsen with contacts",
+            &format!("{} improve / {} tie / {} worsen", pnom.improved, pnom.tied, pnom.worsened),
+        ),
+    ];
+    for l in lines {
+        let _ = writeln!(md, "{l}");
+    }
+    Ok(md)
+}

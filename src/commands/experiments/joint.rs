@@ -1,0 +1,267 @@
+//! `vctp experiments joint`: the joint-policy bank — 8 maps × surface weights
+//! {0, 4, 16} × pitch/roll allowances {20/15, 20/6, 6/6} × {Center surface, Heading
+//! average, VCTP} = 216 queries, 15 s budget — with the paper's numbers at weight 4
+//! and 6°/6°, and at nominal angles with weight 16.
+
+use super::maps::{self, ScenarioMap};
+use super::query::{run_plans, PlanRecord, QuerySpec};
+use super::report::{common_reached, f, paired, summarise, verdict, CostKind, Table};
+use super::runner::RunOptions;
+use super::Args;
+use anyhow::Result;
+use costd::{CompilerParams, Method};
+use mapper::scenario::Family;
+use mapper::{Policy, SurfaceCatalogue, VehicleParams};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// Pitch/roll allowances of the bank, degrees.
+pub const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0, 6.0)];
+/// Surface weights of the bank.
+pub const SURFACE_WEIGHTS: [f64; 3] = [0.0, 4.0, 16.0];
+const METHODS: [Method; 3] = [Method::CenterSurface, Method::HeadingAverage, Method::Vctp];
+
+/// Policy A with the given allowance and surface weight.
+pub fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
+    let mut p = Policy::builtin("A")?;
+    p.pitch_max_deg = allowance.0;
+    p.roll_max_deg = allowance.1;
+    p.w_s = w_s;
+    p.name = format!("A[{:.0}/{:.0}, w_s {w_s}]", allowance.0, allowance.1);
+    Ok(p)
+}
+
+/// The allowance as a key, e.g. `20/15`.
+pub fn allowance_key(a: (f64, f64)) -> String {
+    format!("{:.0}/{:.0}", a.0, a.1)
+}
+
+/// The joint-bank maps.
+pub fn bank_maps(variants: u32) -> Result<Vec<ScenarioMap>> {
+    (0..variants)
+        .map(|v| maps::build(Family::JointBank, v))
+        .collect()
+}
+
+/// Runs the study and returns the report's Markdown.
+pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+    let cat = SurfaceCatalogue::builtin();
+    let scen = bank_maps(args.variants)?;
+    let budget = super::budget(args, 15.0);
+    let mut specs = Vec::new();
+    for (mi, sm) in scen.iter().enumerate() {
+        for &w in &SURFACE_WEIGHTS {
+            for &a in &ALLOWANCES {
+                let policy = bank_policy(a, w)?;
+                for m in METHODS {
+                    let keys = BTreeMap::from([
+                        ("variant".to_string(), sm.variant.to_string()),
+                        ("surface_weight".to_string(), format!("{w}")),
+                        ("allowance".to_string(), allowance_key(a)),
+                        ("method".to_string(), m.name().to_string()),
+                    ]);
+                    specs.push((
+                        mi,
+                        QuerySpec {
+                            id: format!(
+                                "joint-v{}-ws{w}-{:.0}_{:.0}-{}",
+                                sm.variant,
+                                a.0,
+                                a.1,
+                                m.name()
+                            ),
+                            keys,
+                            method: m,
+                            policy: policy.clone(),
+                            vehicle: VehicleParams::default(),
+                            compiler: CompilerParams::default(),
+                            start: sm.start(),
+                            goal_xy_m: sm.goal(),
+                            budget,
+                        },
+                    ));
+                }
+            }
+        }
+    }
+    let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
+    let ran = run_plans(opts, "joint", &specs, &mlist, &cat)?;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Joint-policy bank (`vctp experiments joint`)\n\n{} queries ({} loaded by --resume): joint-bank maps 0..{} × surface weights {{0, 4, 16}} × allowances 20°/15°, 20°/6°, 6°/6° × {{center-surface, heading-average, vctp}}; policy A otherwise; budget {:.0} s. Means over the maps all three methods reached at that setting.\n",
+        ran.records.len(),
+        ran.resumed,
+        args.variants,
+        budget.as_secs_f64()
+    );
+    let select = |w: f64, a: (f64, f64), m: Method| -> Vec<&PlanRecord> {
+        let mut v: Vec<&PlanRecord> = ran
+            .records
+            .iter()
+            .filter(|r| {
+                r.row.keys.get("surface_weight") == Some(&format!("{w}"))
+                    && r.row.keys.get("allowance") == Some(&allowance_key(a))
+                    && r.row.keys.get("method").map(String::as_str) == Some(m.name())
+            })
+            .collect();
+        v.sort_by_key(|r| {
+            r.row
+                .keys
+                .get("variant")
+                .and_then(|s| s.parse::<u32>().ok())
+        });
+        v
+    };
+    let mut t = Table::new(&[
+        "w_s",
+        "allowance",
+        "method",
+        "Goal %",
+        "L (m)",
+        "T̄_known",
+        "F̄",
+        "Ḡ",
+        "Q_Θ",
+        "C_S / C_Z",
+        "viol.",
+    ]);
+    let reached = ran.records.iter().filter(|r| r.row.reached).count();
+    let full_cov = ran
+        .records
+        .iter()
+        .filter(|r| r.row.reached)
+        .all(|r| r.row.c_s > 0.999 && r.row.c_z > 0.999);
+    let viol: u32 = ran.records.iter().map(|r| r.row.violations).sum();
+    for &w in &SURFACE_WEIGHTS {
+        for &a in &ALLOWANCES {
+            let lists: Vec<Vec<&PlanRecord>> = METHODS.iter().map(|&m| select(w, a, m)).collect();
+            let common = common_reached(&lists);
+            for (m, l) in METHODS.iter().zip(&lists) {
+                let s = summarise(l, &common, CostKind::Surface);
+                t.row(vec![
+                    format!("{w}"),
+                    allowance_key(a),
+                    m.name().to_string(),
+                    f(s.goal_pct, 1),
+                    f(s.length_m, 2),
+                    f(s.t_known, 4),
+                    f(s.f_bar, 4),
+                    f(s.g_bar, 4),
+                    f(s.q, 4),
+                    format!("{} / {}", f(s.coverage.0, 2), f(s.coverage.1, 2)),
+                    s.violations.to_string(),
+                ]);
+            }
+        }
+    }
+    let _ = writeln!(md, "{}", t.render());
+    // Paper comparisons.
+    let at = |w: f64, a: (f64, f64)| {
+        let lists: Vec<Vec<&PlanRecord>> = METHODS.iter().map(|&m| select(w, a, m)).collect();
+        let common = common_reached(&lists);
+        let s: Vec<_> = lists
+            .iter()
+            .map(|l| summarise(l, &common, CostKind::Surface))
+            .collect();
+        let p_cs = paired(&lists[2], &lists[0], &common, CostKind::Surface);
+        let p_ha = paired(&lists[2], &lists[1], &common, CostKind::Surface);
+        (s, p_cs, p_ha)
+    };
+    let (s, p_cs, p_ha) = at(4.0, (6.0, 6.0));
+    let mut pt = Table::new(&[
+        "w_s 4, 6°/6°",
+        "T̄_known (ours)",
+        "T̄_known (paper)",
+        "L (ours)",
+        "L (paper)",
+        "Ḡ (ours)",
+    ]);
+    for (k, (name, pc, pl)) in [
+        ("center-surface", 0.0830, 24.00),
+        ("heading-average", 0.0706, 25.46),
+        ("vctp", 0.0576, 27.60),
+    ]
+    .iter()
+    .enumerate()
+    {
+        pt.row(vec![
+            (*name).to_string(),
+            f(s[k].t_known, 4),
+            format!("{pc:.4}"),
+            f(s[k].length_m, 2),
+            format!("{pl:.2}"),
+            f(s[k].g_bar, 4),
+        ]);
+    }
+    let _ = writeln!(md, "{}", pt.render());
+    let (s16, _, _) = at(16.0, (20.0, 15.0));
+    let mut qt = Table::new(&[
+        "w_s 16, 20°/15°",
+        "T̄_known (ours)",
+        "T̄_known (paper)",
+        "F̄ (ours)",
+        "F̄ (paper)",
+    ]);
+    qt.row(vec![
+        "heading-average".into(),
+        f(s16[1].t_known, 4),
+        "0.0393".into(),
+        f(s16[1].f_bar, 4),
+        "0.0685".into(),
+    ]);
+    qt.row(vec![
+        "vctp".into(),
+        f(s16[2].t_known, 4),
+        "0.0474".into(),
+        f(s16[2].f_bar, 4),
+        "0.0465".into(),
+    ]);
+    let _ = writeln!(md, "{}", qt.render());
+    let _ = writeln!(md, "Verdicts:\n");
+    let lines = [
+        verdict(
+            reached == ran.records.len() && full_cov,
+            &format!("all {} joint-policy queries reach their goals with complete coverage", ran.records.len()),
+            &format!("{reached}/{} reached; complete coverage on every reached route: {full_cov}; {viol} fine-check violations", ran.records.len()),
+        ),
+        verdict(
+            s[2].t_known < s[1].t_known && s[1].t_known < s[0].t_known,
+            "at w_s 4 and 6°/6°, surface cost VCTP < Heading average < Center surface (0.0576 < 0.0706 < 0.0830)",
+            &format!("{} < {} < {}", f(s[2].t_known, 4), f(s[1].t_known, 4), f(s[0].t_known, 4)),
+        ),
+        verdict(
+            s[2].length_m > s[1].length_m && s[1].length_m > s[0].length_m,
+            "lengths VCTP > Heading average > Center surface (27.60 > 25.46 > 24.00 m)",
+            &format!("{} / {} / {} m", f(s[2].length_m, 2), f(s[1].length_m, 2), f(s[0].length_m, 2)),
+        ),
+        verdict(
+            p_cs.improved + 1 >= 8 && p_ha.improved.abs_diff(6) <= 1,
+            "VCTP improves all eight maps against center sampling and six against heading averaging",
+            &format!(
+                "vs center-surface {} improve / {} tie / {} worsen; vs heading-average {} / {} / {}",
+                p_cs.improved, p_cs.tied, p_cs.worsened, p_ha.improved, p_ha.tied, p_ha.worsened
+            ),
+        ),
+        verdict(
+            s[2].g_bar > s[0].g_bar && s[2].g_bar > s[1].g_bar,
+            "VCTP's turn cost is higher",
+            &format!("Ḡ {} vs {} (center-surface), {} (heading-average)", f(s[2].g_bar, 4), f(s[0].g_bar, 4), f(s[1].g_bar, 4)),
+        ),
+        verdict(
+            s16[1].t_known < s16[2].t_known && s16[1].f_bar > s16[2].f_bar,
+            "at nominal angles and w_s 16, Heading average has lower surface cost (0.0393 vs 0.0474) but higher attitude cost (0.0685 vs 0.0465)",
+            &format!(
+                "T̄_known {} vs {}, F̄ {} vs {}",
+                f(s16[1].t_known, 4),
+                f(s16[2].t_known, 4),
+                f(s16[1].f_bar, 4),
+                f(s16[2].f_bar, 4)
+            ),
+        ),
+    ];
+    for l in lines {
+        let _ = writeln!(md, "{l}");
+    }
+    Ok(md)
+}

@@ -1,0 +1,82 @@
+//! Scenario maps for the studies, built in memory from `mapper::scenario`.
+
+use anyhow::{Context, Result};
+use mapper::recording::Recording;
+use mapper::scenario::{self, Family};
+use mapper::{MapParams, ScenarioInfo, TerrainMap};
+use plannerd::check::Obstacles;
+use plannerd::Pose;
+
+/// One scenario variant's final map with its obstacles and endpoints.
+pub struct ScenarioMap {
+    /// Family.
+    pub family: Family,
+    /// Variant.
+    pub variant: u32,
+    /// Start, goal.
+    pub info: ScenarioInfo,
+    /// The map after every increment.
+    pub map: TerrainMap,
+    /// Its obstruction layer.
+    pub obstacles: Obstacles,
+}
+
+impl ScenarioMap {
+    /// The start pose.
+    pub fn start(&self) -> Pose {
+        start_pose(&self.info)
+    }
+
+    /// The goal, m.
+    pub fn goal(&self) -> (f64, f64) {
+        (self.info.goal_x_m, self.info.goal_y_m)
+    }
+}
+
+/// The start pose of a scenario.
+pub fn start_pose(info: &ScenarioInfo) -> Pose {
+    Pose {
+        x_m: info.start_x_m,
+        y_m: info.start_y_m,
+        psi_rad: info.start_psi_deg.to_radians(),
+    }
+}
+
+/// The scenario as a recording (increments + metadata).
+pub fn recording(family: Family, variant: u32) -> Result<Recording> {
+    let s = scenario::generate(family, variant)
+        .with_context(|| format!("generating {family} variant {variant}"))?;
+    Ok(Recording {
+        increments: s.increments,
+        scenario: Some(s.info),
+    })
+}
+
+/// The map after the first `upto` increments of a recording (all when `None`).
+pub fn replay_prefix(rec: &Recording, upto: Option<usize>) -> Result<TerrainMap> {
+    let n = upto.unwrap_or(rec.increments.len());
+    let prefix = Recording {
+        increments: rec.increments[..n.min(rec.increments.len())].to_vec(),
+        scenario: rec.scenario.clone(),
+    };
+    mapper::recording::replay(&prefix, MapParams::default(), |_, _, _| {
+        Ok::<(), mapper::recording::RecordingError>(())
+    })
+    .context("replaying a scenario")
+}
+
+/// Builds a variant's final map.
+pub fn build(family: Family, variant: u32) -> Result<ScenarioMap> {
+    let rec = recording(family, variant)?;
+    let map = replay_prefix(&rec, None)?;
+    let info = rec
+        .scenario
+        .context("internal: a generated scenario has no metadata")?;
+    Ok(ScenarioMap {
+        family,
+        variant,
+        info,
+        obstacles: Obstacles::from_map(&map),
+        map,
+    })
+}
