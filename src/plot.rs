@@ -28,6 +28,8 @@ pub struct RouteLayer<'a> {
     pub label: String,
     /// Poses `(x_m, y_m, psi_rad)` along the route.
     pub poses: &'a [[f64; 3]],
+    /// Footprint (length, width) of this route's vehicle, m (None: the figure's).
+    pub body_m: Option<(f64, f64)>,
 }
 
 /// Spacing of the drawn vehicle footprints along a route, m.
@@ -230,10 +232,13 @@ pub fn draw_routes(
     // Routes, footprints.
     for (k, route) in routes.iter().enumerate() {
         let colour = ROUTE_COLOURS[k % ROUTE_COLOURS.len()];
+        let (bl, bw) = route
+            .body_m
+            .unwrap_or((vehicle.body_length_m, vehicle.body_width_m));
         for p in footprint_poses(route.poses, FOOTPRINT_SPACING_M) {
             chart
                 .draw_series(std::iter::once(PathElement::new(
-                    footprint(p, vehicle.body_length_m, vehicle.body_width_m),
+                    footprint(p, bl, bw),
                     colour.stroke_width(1),
                 )))
                 .map_err(pe)?;
@@ -315,7 +320,9 @@ pub fn draw_routes(
                 let t = 1.0 - k as f64 / steps as f64;
                 side.draw(&Rectangle::new([(10, y), (30, y + 16)], ramp(t).filled()))
                     .map_err(pe)?;
-                text(&format!("{:.2}", zmin + t * zspan), 38, y)?;
+                // + 0.0 turns a rounded −0.00 into 0.00.
+                let v = ((zmin + t * zspan) * 100.0).round() / 100.0 + 0.0;
+                text(&format!("{v:.2}"), 38, y)?;
                 y += 18;
             }
         }

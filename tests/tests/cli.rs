@@ -635,3 +635,76 @@ fn fuzzed_short_chunk_recording_is_rejected() {
         &["short-chunk.mcap"],
     );
 }
+
+/// `vctp experiments sim` on one variant and two methods: per-query JSON, the CSV,
+/// the report and the PNG figures exist and parse; `--resume` loads finished
+/// queries instead of re-running them.
+#[test]
+fn experiments_sim_writes_results_and_resumes() {
+    let dir = ScratchDir::new(&unique_prefix("cli_experiments"));
+    let args = [
+        "experiments",
+        "sim",
+        "--variants",
+        "1",
+        "--methods",
+        "baseline,vctp",
+        "--budget-s",
+        "20",
+        "--out",
+        "exp",
+    ];
+    let stdout = run_ok(&dir, &args);
+    assert!(stdout.contains("Simulation policy comparisons"), "{stdout}");
+    let exp = dir.path().join("exp");
+    let report = std::fs::read_to_string(exp.join("report.md")).unwrap();
+    assert!(report.contains("| baseline |"), "{report}");
+    assert!(report.contains("holds") || report.contains("does not hold"));
+    // One JSON per query (3 families × 2 methods), each with its row and route.
+    let mut jsons: Vec<_> = std::fs::read_dir(exp.join("queries"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    jsons.sort();
+    assert_eq!(jsons.len(), 6, "{jsons:?}");
+    for p in &jsons {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        assert!(v["row"]["id"].is_string(), "{}", p.display());
+        assert!(v["row"]["length_m"].is_number());
+        assert!(v["route"].is_array());
+    }
+    // The CSV: a header and six rows with the same number of fields.
+    let csv = std::fs::read_to_string(exp.join("results.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 7, "{csv}");
+    let cols = lines[0].split(',').count();
+    assert!(lines[0].split(',').any(|c| c == "t_known"), "{}", lines[0]);
+    for l in &lines[1..] {
+        assert_eq!(l.split(',').count(), cols, "{l}");
+    }
+    for fam in ["surface-avoidance", "cross-slope", "contact-placement"] {
+        let png = std::fs::read(exp.join(format!("fig-{fam}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{fam}");
+        assert!(png.len() > 10_000, "{fam}: {} bytes", png.len());
+    }
+    // Resume: mark one stored row; a resumed run must load it, not recompute it.
+    let marked = &jsons[0];
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(marked).unwrap()).unwrap();
+    v["row"]["plan_ms"] = Value::from(-1.0);
+    std::fs::write(marked, v.to_string()).unwrap();
+    let mut resumed = args.to_vec();
+    resumed.push("--resume");
+    let stdout = run_ok(&dir, &resumed);
+    assert!(stdout.contains("6 loaded by --resume"), "{stdout}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(marked).unwrap()).unwrap();
+    assert_eq!(v["row"]["plan_ms"], -1.0);
+    let csv = std::fs::read_to_string(exp.join("results.csv")).unwrap();
+    assert!(csv.contains(",-1.0") || csv.contains(",-1,"), "{csv}");
+    // Bad arguments fail cleanly, naming the flag.
+    run_fails(
+        &dir,
+        &["experiments", "sim", "--variants", "0", "--out", "x"],
+        &["--variants"],
+    );
+}

@@ -101,7 +101,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let secs = t0.elapsed().as_secs_f64();
     let text = format!(
-        "{report}\n---\nWall time of this run: {secs:.1} s ({} worker threads{}).\n",
+        "{report}\n{VERDICT_RULE}\n\n---\nWall time of this run: {secs:.1} s ({} worker threads{}).\n",
         if args.jobs == 0 {
             rayon::current_num_threads()
         } else {
@@ -119,6 +119,9 @@ pub fn run(args: Args) -> Result<()> {
     eprintln!("wrote {}", path.display());
     Ok(())
 }
+
+/// How the verdict lines are decided (printed under every report).
+const VERDICT_RULE: &str = "Verdict rule: a finding *holds* when our measurement has the paper's sign, ordering or identity (the lower cost, the longer route, the same path); map counts hold within one map of the paper's; calibration checks (Baseline L, cost) within 0.05 m and 10 %. Magnitudes are printed beside the paper's and are not part of the rule.";
 
 /// The per-plan budget of a study.
 fn budget(args: &Args, default_s: f64) -> std::time::Duration {

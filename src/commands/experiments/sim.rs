@@ -509,6 +509,7 @@ fn figure(
         .map(|(m, l)| RouteLayer {
             label: m.name().to_string(),
             poses: &l[i].route,
+            body_m: None,
         })
         .collect();
     let name = format!("fig-{}.png", fc.family.name());

@@ -355,7 +355,7 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         verdict(
             e_frac < 100.0,
             "selective evaluation recomputes fewer cells (paper: 66.1 % fewer under E, i.e. 33.9 %)",
-            &format!("{} % of pairs recomputed (VCTP, E): {} fewer", f(e_frac, 1), super::report::sp(e_frac - 100.0))
+            &format!("{} % of pairs recomputed (VCTP, E), i.e. {} % fewer", f(e_frac, 1), f(100.0 - e_frac, 1))
         ),
         verdict(
             e_times.0 < e_times.1,

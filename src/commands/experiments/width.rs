@@ -174,6 +174,7 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                     .map(|r| RouteLayer {
                         label: format!("width {w:.1} m"),
                         poses: &r.route,
+                        body_m: Some((VehicleParams::default().body_length_m, w)),
                     })
             })
             .collect();
@@ -188,7 +189,7 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                 (info.goal_x_m, info.goal_y_m),
                 &VehicleParams::default(),
             )?;
-            let _ = writeln!(md, "\n![width](fig-width.png)\n\n*After the reveal, nominal pitch: one route per vehicle width; footprints drawn at 1.4 m width.*");
+            let _ = writeln!(md, "\n![width](fig-width.png)\n\n*After the reveal, nominal pitch: one route per vehicle width; each footprint drawn at its vehicle's width.*");
         }
     }
     Ok(md)
