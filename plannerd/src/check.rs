@@ -3,9 +3,11 @@
 //! independent fine checker (≤ 1.25 cm or 0.5°, endpoints included).
 //!
 //! The fine checker does not trust the search's bookkeeping: it re-samples every
-//! step's exact geometry, verifies that the steps form one chain (each starts where
-//! and at the body heading the previous one ended, the first at the requested start
-//! within the lattice snapping tolerance), and derives curvature from consecutive
+//! segment's exact geometry (start connection, primitive steps, final connection),
+//! verifies that the segments form one chain (each starts where and at the body
+//! heading the previous one ended; the first at the requested start: exactly when it
+//! is a connection, within the lattice snapping tolerance when it is a primitive),
+//! and derives curvature from consecutive
 //! fine samples (Δψ / chord) rather than reading the primitive's nominal κ. What it
 //! shares with the search is the field lookup: attitude and admissibility are read
 //! from the query field at the cell nearest each fine sample and the heading bin
@@ -14,7 +16,7 @@
 
 use crate::edt;
 use crate::lattice::primitives::in_rect;
-use crate::lattice::{Primitive, PrimitiveSet};
+use crate::lattice::{ConnSample, Connector, Direction, Primitive, PrimitiveSet};
 use crate::route::{Route, RouteSample};
 use costd::QueryField;
 use mapper::{GridGeometry, Heading, Policy, TerrainMap, VehicleParams};
@@ -130,6 +132,53 @@ pub fn primitive_clear(obstacles: &Obstacles, prim: &Primitive, i: i64, j: i64) 
         .any(|&(di, dj)| obstacles.at(i + i64::from(di), j + i64::from(dj)))
 }
 
+/// m(d)-free ∫K ds over connector samples; `None` when a sample leaves the grid or
+/// enters an inadmissible pair (cell containing the sample, nearest heading bin).
+pub fn connector_k_integral(field: &QueryField, samples: &[ConnSample]) -> Option<f64> {
+    let g = field.geometry();
+    let mut sum = 0.0;
+    for q in samples {
+        let (i, j) = g.cell_at(q.pose.x_m, q.pose.y_m)?;
+        let k = field.k(g.index(i, j), Heading::nearest(q.pose.psi_rad))?;
+        sum += f64::from(k) * q.weight_m;
+    }
+    Some(sum)
+}
+
+/// Conservative swept-rectangle check of connector samples (rectangle of half
+/// extents (`half_length_m`, `half_width_m`) grown by the largest displacement of
+/// any rectangle point between adjacent samples, as for primitives): true when clear.
+pub fn connector_clear(
+    obstacles: &Obstacles,
+    samples: &[ConnSample],
+    half_length_m: f64,
+    half_width_m: f64,
+) -> bool {
+    let rho = half_length_m.hypot(half_width_m);
+    let margin = samples
+        .windows(2)
+        .map(|w| (w[1].s_m - w[0].s_m) + rho * wrap(w[1].pose.psi_rad - w[0].pose.psi_rad).abs())
+        .fold(0.0, f64::max);
+    let (hl, hw) = (half_length_m + margin, half_width_m + margin);
+    !samples
+        .iter()
+        .any(|q| obstacles.rect_hits(q.pose.x_m, q.pose.y_m, q.pose.psi_rad, hl, hw))
+}
+
+/// The search's acceptance of a connection: every sample admissible and the swept
+/// rectangle clear. Returns the m(d)-free ∫K ds when accepted.
+pub fn connector_accepted(
+    field: &QueryField,
+    obstacles: &Obstacles,
+    prims: &PrimitiveSet,
+    c: &Connector,
+) -> Option<f64> {
+    let pp = prims.params();
+    let samples = c.samples(pp.straight_spacing_m, pp.arc_spacing_m);
+    let k = connector_k_integral(field, &samples)?;
+    connector_clear(obstacles, &samples, pp.half_length_m, pp.half_width_m).then_some(k)
+}
+
 /// Tolerance of a join between consecutive steps, m (numerical: lattice ends are
 /// exact up to rounding of the resolution; a real gap is at least one cell).
 pub const JOIN_TOLERANCE_M: f64 = 1e-4;
@@ -154,11 +203,12 @@ pub struct Violations {
     pub turning: u32,
     /// Samples on an inadmissible pair (any reason) or outside the grid.
     pub inadmissible: u32,
-    /// Breaks of the step chain: a step that does not start where (position within
-    /// [`JOIN_TOLERANCE_M`], body heading within [`JOIN_TOLERANCE_RAD`]) the previous
-    /// one ended, a route whose first pose is farther from its requested start than
-    /// the lattice snap (half a cell diagonal, half a heading bin), or a step naming
-    /// no primitive or no cell of the grid.
+    /// Breaks of the segment chain: a segment that does not start where (position
+    /// within [`JOIN_TOLERANCE_M`], body heading within [`JOIN_TOLERANCE_RAD`]) the
+    /// previous one ended, a route whose first pose is farther from its requested
+    /// start than those tolerances (first segment a connection, or no segment) or
+    /// than the lattice snap (first segment a primitive: half a cell diagonal, half a
+    /// heading bin), or a step naming no primitive or no cell of the grid.
     pub discontinuities: u32,
     /// Route length with a clearance violation, m.
     pub clearance_m: f64,
@@ -206,12 +256,19 @@ fn speed_at(samples: &[RouteSample], s_m: f64) -> f64 {
     }
 }
 
-/// The independent fine checker: re-samples the true primitive geometry of `route`
-/// at ≤ `spacing_m` and ≤ `angle_rad` (endpoints included) and checks the step chain
-/// (joins and start, see [`Violations::discontinuities`]), clearance (body + d_safe
-/// rectangle against obstruction centres), observed pitch/roll and admissibility
-/// from the field at the nearest cell and heading bin, and turning (u_i > 1 from the
-/// sampled curvature and the route's reference speeds, see [`Violations::turning`]).
+/// One segment of a route as the fine checker walks it.
+enum Segment<'a> {
+    Connection(&'a Connector),
+    Step(&'a crate::route::RouteStep),
+}
+
+/// The independent fine checker: re-samples the true geometry of every segment of
+/// `route` (start connection, primitives, final connection) at ≤ `spacing_m` and
+/// ≤ `angle_rad` (endpoints included) and checks the segment chain (joins and start,
+/// see [`Violations::discontinuities`]), clearance (body + d_safe rectangle against
+/// obstruction centres), observed pitch/roll and admissibility from the field at the
+/// nearest cell and heading bin, and turning (u_i > 1 from the sampled curvature and
+/// the route's reference speeds, see [`Violations::turning`]).
 #[allow(clippy::too_many_arguments)]
 pub fn fine_check(
     route: &Route,
@@ -230,59 +287,89 @@ pub fn fine_check(
     let (pmax, rmax) = (policy.pitch_max_rad(), policy.roll_max_rad());
     let umax = 1.0 + TURN_TOLERANCE;
     let mut v = Violations::default();
-    // The start: the lattice snap of the requested pose is its cell centre at the
-    // nearest heading bin.
+    // A route whose first segment is a primitive begins at the lattice snap of the
+    // requested pose: its cell centre at the nearest heading bin.
     let snap = (
         r * std::f64::consts::FRAC_1_SQRT_2 + JOIN_TOLERANCE_M,
         std::f64::consts::PI / 8.0 + JOIN_TOLERANCE_RAD,
     );
     let requested = route.requested_start.map(|p| (p.x_m, p.y_m, p.psi_rad));
-    if route.steps.is_empty() {
+    let segments: Vec<Segment<'_>> = route
+        .head
+        .iter()
+        .map(Segment::Connection)
+        .chain(route.steps.iter().map(Segment::Step))
+        .chain(route.tail.iter().map(Segment::Connection))
+        .collect();
+    if segments.is_empty() {
         let first = route.samples.first().map(|s| (s.x_m, s.y_m, s.psi_rad));
         if let (Some(a), Some(b)) = (first, requested) {
-            if apart(a, b, snap.0, snap.1) {
+            if apart(a, b, JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD) {
                 v.discontinuities += 1;
             }
         }
         return v;
     }
-    // End pose of the previous step; `None` after a step that could not be sampled.
+    // End pose of the previous segment; `None` after one that could not be sampled.
     let mut prev: Option<(f64, f64, f64)> = None;
     let mut s_base = 0.0;
-    for (n_step, st) in route.steps.iter().enumerate() {
-        let Some(p) = prims.from_heading(st.start).get(usize::from(st.prim)) else {
-            v.discontinuities += 1;
-            prev = None;
-            continue;
-        };
-        if st.cell as usize >= g.len() {
-            v.discontinuities += 1;
-            prev = None;
-            s_base += p.length_m;
-            continue;
-        }
-        let geo = prims.geometry(p);
-        let (ci, cj) = g.cell_of(st.cell as usize);
-        let (cx, cy) = g.cell_center(ci, cj);
-        let flip = if p.dir == crate::lattice::Direction::Reverse {
-            std::f64::consts::PI
-        } else {
-            0.0
-        };
-        let pose = |s: f64| {
-            let q = geo.pose_at(s);
-            (cx + q.x_m, cy + q.y_m, q.tangent_rad + flip)
+    for (n_seg, seg) in segments.iter().enumerate() {
+        // (pose at s, length, smallest radius, start tolerance)
+        type PoseFn<'b> = Box<dyn Fn(f64) -> (f64, f64, f64) + 'b>;
+        let (pose, len, radius, tol): (PoseFn<'_>, f64, f64, (f64, f64)) = match seg {
+            Segment::Connection(c) => {
+                let pose: PoseFn<'_> = Box::new(move |s: f64| {
+                    let q = c.pose_at(s);
+                    (q.x_m, q.y_m, q.psi_rad)
+                });
+                (
+                    pose,
+                    c.length_m(),
+                    c.min_radius_m(),
+                    (JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD),
+                )
+            }
+            Segment::Step(st) => {
+                let Some(p) = prims.from_heading(st.start).get(usize::from(st.prim)) else {
+                    v.discontinuities += 1;
+                    prev = None;
+                    continue;
+                };
+                if st.cell as usize >= g.len() {
+                    v.discontinuities += 1;
+                    prev = None;
+                    s_base += p.length_m;
+                    continue;
+                }
+                let geo = prims.geometry(p);
+                let (ci, cj) = g.cell_of(st.cell as usize);
+                let (cx, cy) = g.cell_center(ci, cj);
+                let flip = if p.dir == Direction::Reverse {
+                    std::f64::consts::PI
+                } else {
+                    0.0
+                };
+                let pose: PoseFn<'_> = Box::new(move |s: f64| {
+                    let q = geo.pose_at(s);
+                    (cx + q.x_m, cy + q.y_m, q.tangent_rad + flip)
+                });
+                let radius = if geo.sigma == 0.0 {
+                    f64::INFINITY
+                } else {
+                    geo.radius_m
+                };
+                (pose, geo.length_m(), radius, snap)
+            }
         };
         let begin = pose(0.0);
-        if n_step == 0 {
-            if requested.is_some_and(|b| apart(begin, b, snap.0, snap.1)) {
+        if n_seg == 0 {
+            if requested.is_some_and(|b| apart(begin, b, tol.0, tol.1)) {
                 v.discontinuities += 1;
             }
         } else if prev.is_some_and(|e| apart(e, begin, JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD)) {
             v.discontinuities += 1;
         }
-        let len = geo.length_m();
-        let step = spacing_m.min(angle_rad * geo.radius_m).max(1e-4);
+        let step = spacing_m.min(angle_rad * radius).max(1e-4);
         let n = (len / step).ceil().max(1.0) as usize;
         let ds = len / n as f64;
         let mut last: Option<(f64, f64, f64, f64)> = None;
@@ -331,7 +418,7 @@ pub fn fine_check(
             }
         }
         prev = Some(pose(len));
-        s_base += p.length_m;
+        s_base += len;
     }
     v
 }

@@ -11,8 +11,22 @@ pub struct PlannerParams {
     pub gear_change_penalty_m: f64,
     /// Guidance weight w_g per metre of endpoint distance from Π_g (0.25).
     pub guidance_weight: f64,
-    /// Goal tolerance on position, m (1 m).
+    /// Goal tolerance on position, m (1 m): the fallback when no exact final
+    /// connection to the goal is admissible (the paper's evaluation tolerance).
     pub goal_tolerance_m: f64,
+    /// Distance from the goal within which the search tries an exact final
+    /// connection (arc + straight to the goal position) from each expanded state, m
+    /// (4 m).
+    pub analytic_radius_m: f64,
+    /// Largest turn of the final connection's arc, rad (90°).
+    pub analytic_max_turn_rad: f64,
+    /// Longest reach of a start connection (exact start pose → lattice state along
+    /// the start heading), m (4 m).
+    pub start_connect_m: f64,
+    /// Once a route within the goal tolerance is found, further vehicle-state
+    /// expansions spent looking for an exact final connection before the tolerance
+    /// route is returned (20,000).
+    pub exact_goal_expansions: u64,
     /// K sample spacing on straights, m (0.10).
     pub straight_spacing_m: f64,
     /// K sample spacing on arcs, m (0.05).
@@ -38,6 +52,10 @@ impl Default for PlannerParams {
             gear_change_penalty_m: 2.0,
             guidance_weight: 0.25,
             goal_tolerance_m: 1.0,
+            analytic_radius_m: 4.0,
+            analytic_max_turn_rad: std::f64::consts::FRAC_PI_2,
+            start_connect_m: 4.0,
+            exact_goal_expansions: 20_000,
             straight_spacing_m: 0.10,
             arc_spacing_m: 0.05,
             check_spacing_m: 0.0125,

@@ -43,6 +43,15 @@ pub struct PlanResult {
     pub guidance: Vec<usize>,
     /// Wall time of the query.
     pub elapsed: Duration,
+    /// Distance from the requested start to the route's first sample, m (0 when the
+    /// route begins at the exact start; up to half a cell diagonal when no admissible
+    /// start connection existed and the route begins at the lattice snap); `None`
+    /// without a route.
+    pub start_offset_m: Option<f64>,
+    /// Distance from the route's last sample to the goal position, m (≤ 0.05 m with
+    /// an exact final connection, up to the goal tolerance for the fallback, more for
+    /// a partial route); `None` without a route.
+    pub goal_distance_m: Option<f64>,
 }
 
 /// What to do with the retained route after a field update.
@@ -198,6 +207,8 @@ impl Planner {
             rejected_candidates: 0,
             guidance: Vec::new(),
             elapsed: Duration::ZERO,
+            start_offset_m: None,
+            goal_distance_m: None,
         };
         let done = |mut r: PlanResult, o: Outcome| {
             r.outcome = o;
@@ -297,12 +308,20 @@ impl Planner {
         if matches!(outcome, Outcome::Reached | Outcome::Partial) {
             self.route = route.clone();
         }
+        res.start_offset_m = route
+            .as_ref()
+            .and_then(Route::start_pose)
+            .map(|(x, y, _)| (x - start.x_m).hypot(y - start.y_m));
+        res.goal_distance_m = route
+            .as_ref()
+            .and_then(Route::end_pose)
+            .map(|(x, y, _)| (x - goal_xy_m.0).hypot(y - goal_xy_m.1));
         res.route = route;
         done(res, outcome)
     }
 
     /// Whether `route` is still feasible on `field` by the same acceptance as at plan
-    /// time: every primitive passes the search's checks (K samples admissible, swept
+    /// time: every primitive and connection passes the search's checks (K samples admissible, swept
     /// rectangle clear) and the independent fine checker finds no violation (soft-cost
     /// changes do not matter).
     pub fn route_feasible(&self, route: &Route, field: &QueryField, obstacles: &Obstacles) -> bool {
@@ -315,7 +334,11 @@ impl Planner {
             let (i, j) = (i64::from(i), i64::from(j));
             check::primitive_k_integral(field, p, i, j).is_some()
                 && check::primitive_clear(obstacles, p, i, j)
-        });
+        }) && route
+            .head
+            .iter()
+            .chain(route.tail.iter())
+            .all(|c| check::connector_accepted(field, obstacles, &self.prims, c).is_some());
         coarse
             && check::fine_check(
                 route,

@@ -115,7 +115,8 @@ fn straight_route_on_flat_dirt() {
         v.wheel_width_m,
     );
     assert!(x.reached);
-    assert!((x.length_m - 24.2).abs() < 0.2 + 1e-9, "{}", x.length_m);
+    // The route ends at the goal itself (exact final connection): 30.0 − 5.1 m.
+    assert!((x.length_m - 24.9).abs() < 1e-6, "{}", x.length_m);
     assert_eq!(x.gear_changes, 0);
     assert!((x.c_z - 1.0).abs() < 1e-12 && (x.c_s - 1.0).abs() < 1e-12);
     assert!((x.t_known.unwrap() - c).abs() < 1e-9);

@@ -58,9 +58,13 @@ fn the_planned_route_is_clear_and_records_its_start() {
 #[test]
 fn a_gap_between_steps_is_a_discontinuity() {
     let (p, f, o, mut r) = setup();
-    // Shift every step from the third on by one cell east: one join breaks.
+    // Shift every step from the third on (and the final connection) by one cell
+    // east: one join breaks.
     for st in &mut r.steps[2..] {
         st.cell += 1;
+    }
+    if let Some(t) = r.tail.as_mut() {
+        t.x_m += 0.2;
     }
     let v = check(&p, &r, &f, &o);
     assert!(!v.is_clear(), "{v:?}");
@@ -140,11 +144,20 @@ fn speeds_beyond_the_lateral_bound_on_arcs_are_turning_violations() {
     // The profile caps arcs at √(a_safe·R_turn) < v_nom: going faster violates u ≤ 1.
     let cap = (veh.a_safe_mps2 * veh.turning_radius_m).sqrt();
     assert!(cap < veh.v_nom_mps);
+    let conn_arc_m: f64 = r
+        .head
+        .iter()
+        .chain(r.tail.iter())
+        .flat_map(|c| c.pieces.iter())
+        .filter(|pc| pc.kappa != 0.0)
+        .map(|pc| pc.length_m)
+        .sum();
     let arc_m: f64 = r
         .steps
         .iter()
         .map(|st| p.primitive_set().from_heading(st.start)[st.prim as usize].arc_m)
-        .sum();
+        .sum::<f64>()
+        + conn_arc_m;
     assert!(arc_m > 0.0, "the route turns");
     for s in &mut r.samples {
         s.v_mps = veh.v_nom_mps;

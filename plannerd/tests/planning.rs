@@ -86,9 +86,20 @@ fn goal_behind_in_a_dead_end_corridor_is_reached_in_reverse() {
     let route = r.route.unwrap();
     assert_eq!(route.gear_changes, 0);
     assert!(route.samples.iter().all(|s| s.dir == Direction::Reverse));
+    // The body keeps facing east on the lattice; the final connection to the goal
+    // (6.0, 6.0), half a cell off the lattice row, turns it by a degree or two.
+    assert!(route.steps.iter().all(|st| st.start.index() == 0));
     assert!(
-        route.samples.iter().all(|s| s.psi_rad.abs() < 1e-9),
+        route
+            .samples
+            .iter()
+            .all(|s| s.psi_rad.abs() < 3f64.to_radians()),
         "body keeps facing east"
+    );
+    let end = route.end_pose().unwrap();
+    assert!(
+        (end.0 - 6.0).hypot(end.1 - 6.0) < 1e-6,
+        "exact goal: {end:?}"
     );
     no_violations(&p, &route, &f, &o);
 }
@@ -155,8 +166,14 @@ fn outcomes_for_bad_queries() {
         p.plan(&f, &o, start, (16.0, 6.0), &c).unwrap().outcome,
         Outcome::NoRoute
     );
-    // Already within the goal tolerance: reached, a one-sample route.
+    // Already within the goal tolerance (but inside the turning circle): reached
+    // exactly all the same.
     let r = p.plan(&f, &o, start, (4.5, 6.5), &c).unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    assert!(r.goal_distance_m.unwrap() < 1e-6);
+    assert!(r.start_offset_m.unwrap() < 1e-6);
+    // At the goal (within 5 cm): reached, a one-sample route at the start pose.
+    let r = p.plan(&f, &o, start, (4.13, 6.12), &c).unwrap();
     assert_eq!(r.outcome, Outcome::Reached);
     assert_eq!(r.route.unwrap().samples.len(), 1);
     let cancelled = AtomicBool::new(true);

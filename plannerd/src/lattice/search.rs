@@ -12,17 +12,41 @@
 //! Successors: the six primitives of the state's body heading; a primitive whose
 //! direction differs from the state's adds the gear change penalty L_g. A primitive
 //! is rejected if any K sample leaves the grid or enters an inadmissible pair, or if
-//! the conservative swept-rectangle check finds an obstruction. A candidate route
-//! reaching the goal tolerance is checked again as a whole by the fine checker; if it
-//! fails, that goal state is discarded and the search resumes within its budget.
+//! the conservative swept-rectangle check finds an obstruction.
+//!
+//! Exact endpoints (docs/design.md §6; decision recorded in docs/decisions.md):
+//! - **Start**: the search is seeded, not at the snapped start cell, but at the
+//!   lattice states reached by a start connection from the exact requested pose: a
+//!   shortest Dubins CSC curve of the turning radius, forward or reverse, to the
+//!   start cell's neighbours along the nearest heading bin (up to
+//!   `start_connect_m`, at the nearest bin's heading). Each connection is sampled
+//!   and checked like a primitive (admissible cell–heading pairs, swept rectangle)
+//!   and its m(d)·∫K ds is the seed's g. A start that is already a lattice pose is
+//!   seeded directly. Only when no connection is admissible does the search start
+//!   from the snap (cell centre, nearest bin; the route then begins up to 0.14 m
+//!   and 22.5° away, reported as the start offset).
+//! - **Goal** (Hybrid-A*-style analytic expansion): every expanded state within
+//!   `analytic_radius_m` of the goal tries a final connection to the goal
+//!   *position* (any heading): an arc of the turning radius of at most
+//!   `analytic_max_turn_rad` then a straight, in the state's direction and then the
+//!   other (gear change). The first that passes the primitive checks and whose whole
+//!   route passes the fine checker is returned (`Reached`, exact). States within the
+//!   goal tolerance are expanded like any other; the first one whose route passes the
+//!   fine checker becomes the fallback (replaced by a later one at least a cell
+//!   closer to the goal), returned as `Reached` when no exact connection is found
+//!   within `exact_goal_expansions` further expansions or the search ends.
+//!
+//! A candidate route is checked as a whole by the fine checker; if it fails, it is
+//! discarded and the search resumes within its budget.
 
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
-use crate::lattice::{Direction, PrimitiveSet};
+use crate::lattice::{connect_point, connect_pose, Connector, Direction, PrimitiveSet};
 use crate::params::PlannerParams;
 use crate::planner::Pose;
 use crate::route::{Route, RouteStep};
 use costd::QueryField;
+use mapper::GridGeometry;
 use mapper::{Heading, Policy, VehicleParams};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -98,6 +122,8 @@ pub struct Workspace {
     h_stamp: Vec<u32>,
     h: Vec<f64>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
+    /// Seed states with their start connection (`None`: the state is the start).
+    seeds: Vec<(u32, Option<Connector>)>,
 }
 
 impl Workspace {
@@ -120,6 +146,7 @@ impl Workspace {
             self.gen = 1;
         }
         self.heap.clear();
+        self.seeds.clear();
     }
 
     #[inline]
@@ -162,7 +189,8 @@ fn heuristic<E: EdgeCosts>(
     Ok(ws.h[cell])
 }
 
-fn reconstruct(ws: &Workspace, mut s: usize) -> Vec<RouteStep> {
+/// The primitive steps from the seed state to `s`, and that seed state.
+fn reconstruct(ws: &Workspace, mut s: usize) -> (usize, Vec<RouteStep>) {
     let mut steps = Vec::new();
     while ws.parent[s] != NONE {
         let p = ws.parent[s] as usize;
@@ -175,10 +203,178 @@ fn reconstruct(ws: &Workspace, mut s: usize) -> Vec<RouteStep> {
         s = p;
     }
     steps.reverse();
-    steps
+    (s, steps)
 }
 
-/// Runs the search from (start cell, body heading) towards `goal_xy_m`.
+/// Distance below which a route end counts as the goal position itself, m.
+pub const EXACT_GOAL_M: f64 = 0.05;
+
+fn travel_m(p: &PlannerParams, d: Direction) -> f64 {
+    match d {
+        Direction::Forward => 1.0,
+        Direction::Reverse => p.reverse_multiplier,
+    }
+}
+
+/// Search-wide read-only context for building and checking candidate routes.
+struct Ctx<'a, 'b, E: EdgeCosts> {
+    inp: &'a SearchInputs<'b, E>,
+    geo: GridGeometry,
+    goal: (f64, f64),
+}
+
+impl<E: EdgeCosts> Ctx<'_, '_, E> {
+    /// The route to state `s` (from its seed's start connection), with `tail`.
+    fn route_to(&self, ws: &Workspace, s: usize, tail: Option<Connector>, extra: f64) -> Route {
+        let (root, steps) = reconstruct(ws, s);
+        let head = ws
+            .seeds
+            .iter()
+            .find(|(st, _)| *st as usize == root)
+            .and_then(|(_, c)| c.clone());
+        Route::assemble(
+            head,
+            steps,
+            tail,
+            self.inp.prims,
+            &self.geo,
+            ws.g[s] + extra,
+        )
+        .with_requested_start(self.inp.start)
+    }
+
+    fn clear(&self, route: &Route) -> bool {
+        let i = self.inp;
+        check::fine_check(
+            route,
+            i.prims,
+            i.field,
+            i.obstacles,
+            i.vehicle,
+            i.policy,
+            i.params.check_spacing_m,
+            i.params.check_angle_rad,
+        )
+        .is_clear()
+    }
+
+    /// Final connections from body pose `from` (driven last in `dir`, if any) to the
+    /// goal that pass the primitive checks, own direction first: (connector, cost).
+    fn finals(&self, from: (f64, f64, f64), dir: Option<Direction>) -> Vec<(Connector, f64)> {
+        let p = self.inp.params;
+        let mut dirs = vec![Direction::Forward, Direction::Reverse];
+        if dir == Some(Direction::Reverse) {
+            dirs.reverse();
+        }
+        dirs.into_iter()
+            .filter_map(|d| {
+                let c = connect_point(
+                    from,
+                    self.goal,
+                    d,
+                    self.inp.vehicle.turning_radius_m,
+                    p.analytic_max_turn_rad,
+                )?;
+                let k = check::connector_accepted(
+                    self.inp.field,
+                    self.inp.obstacles,
+                    self.inp.prims,
+                    &c,
+                )?;
+                let gear = if dir.is_some_and(|x| x != d) {
+                    p.gear_change_penalty_m
+                } else {
+                    0.0
+                };
+                Some((c, travel_m(p, d) * k + gear))
+            })
+            .collect()
+    }
+}
+
+/// Seeds the open list: start connections from the exact start pose to lattice
+/// states along the nearest heading bin, or the start state itself when the pose is
+/// a lattice pose or no connection is admissible.
+fn seed<E: EdgeCosts>(
+    ctx: &Ctx<'_, '_, E>,
+    ws: &mut Workspace,
+    start_cell: usize,
+    start_heading: Heading,
+) {
+    let inp = ctx.inp;
+    let p = inp.params;
+    let geo = &ctx.geo;
+    let st = inp.start;
+    let (i0, j0) = geo.cell_of(start_cell);
+    let (cx, cy) = geo.cell_center(i0, j0);
+    // Within 1e-6 m (cell centres carry the f32 resolution's rounding) and 1e-9 rad.
+    let on_lattice = (st.x_m - cx).hypot(st.y_m - cy) <= 1e-6
+        && (st.psi_rad - start_heading.psi_rad()).sin().abs() <= 1e-9
+        && (st.psi_rad - start_heading.psi_rad()).cos() > 0.0;
+    let mut seeds: Vec<(usize, f64, Option<Connector>)> = Vec::new();
+    if !on_lattice {
+        let res = f64::from(geo.resolution_m);
+        let from = (st.x_m, st.y_m, st.psi_rad);
+        for d in [Direction::Forward, Direction::Reverse] {
+            let travel = match d {
+                Direction::Forward => start_heading,
+                Direction::Reverse => start_heading.opposite(),
+            };
+            let (di, dj) = travel.grid_step();
+            let step_m = res * f64::from(di * di + dj * dj).sqrt();
+            let kmax = (p.start_connect_m / step_m).floor().max(1.0) as i64;
+            for k in 1..=kmax {
+                let (ti, tj) = (
+                    i64::from(i0) + k * i64::from(di),
+                    i64::from(j0) + k * i64::from(dj),
+                );
+                if !geo.contains(ti, tj) {
+                    break;
+                }
+                let cell = geo.index(ti as u32, tj as u32);
+                let (tx, ty) = geo.cell_center(ti as u32, tj as u32);
+                let chord = (tx - st.x_m).hypot(ty - st.y_m);
+                let Some(c) = connect_pose(
+                    from,
+                    (tx, ty, start_heading.psi_rad()),
+                    d,
+                    inp.vehicle.turning_radius_m,
+                ) else {
+                    continue;
+                };
+                // No loops: a connection much longer than its chord is not a start
+                // manoeuvre.
+                if c.length_m() > chord + 0.5 * step_m + 0.25 {
+                    continue;
+                }
+                let Some(kint) = check::connector_accepted(inp.field, inp.obstacles, inp.prims, &c)
+                else {
+                    continue;
+                };
+                let guide = p.guidance_weight * f64::from(inp.guidance_distance_m[cell]);
+                let g = travel_m(p, d) * kint + if guide.is_finite() { guide } else { 0.0 };
+                seeds.push((state(cell, start_heading, d), g, Some(c)));
+            }
+        }
+    }
+    if seeds.is_empty() {
+        for d in [Direction::Forward, Direction::Reverse] {
+            seeds.push((state(start_cell, start_heading, d), 0.0, None));
+        }
+    }
+    for (s, g, c) in seeds {
+        ws.touch(s);
+        if g < ws.g[s] {
+            ws.g[s] = g;
+            ws.parent[s] = NONE;
+            ws.seeds.retain(|(x, _)| *x as usize != s);
+            ws.seeds.push((s as u32, c));
+        }
+    }
+}
+
+/// Runs the search from the exact start pose `inp.start` (whose cell and nearest
+/// heading bin are `start_cell`, `start_heading`) towards `goal_xy_m`.
 pub fn search<E: EdgeCosts>(
     inp: &SearchInputs<'_, E>,
     dstar: &mut DStarLite,
@@ -193,11 +389,15 @@ pub fn search<E: EdgeCosts>(
     ws.reset(geo.len());
     let p = inp.params;
     let eps = p.heuristic_weight;
-    let tol2 = p.goal_tolerance_m * p.goal_tolerance_m;
-    let goal_d2 = |cell: usize| {
+    let ctx = Ctx {
+        inp,
+        geo,
+        goal: goal_xy_m,
+    };
+    let goal_d = |x: f64, y: f64| (x - goal_xy_m.0).hypot(y - goal_xy_m.1);
+    let centre = |cell: usize| {
         let (i, j) = geo.cell_of(cell);
-        let (x, y) = geo.cell_center(i, j);
-        (x - goal_xy_m.0).powi(2) + (y - goal_xy_m.1).powi(2)
+        geo.cell_center(i, j)
     };
     let mut result = SearchResult {
         stop: SearchStop::Exhausted,
@@ -205,6 +405,38 @@ pub fn search<E: EdgeCosts>(
         expansions: 0,
         rejected_candidates: 0,
     };
+    // An exact final connection needs an admissible pair at the goal's cell.
+    let exact_possible = geo.cell_at(goal_xy_m.0, goal_xy_m.1).is_some_and(|(i, j)| {
+        let c = geo.index(i, j);
+        Heading::ALL.iter().any(|&h| inp.field.k(c, h).is_some())
+    });
+    let st = inp.start;
+    let d_start = goal_d(st.x_m, st.y_m);
+    // The fallback: the best checked route within the goal tolerance (end distance).
+    let mut fallback: Option<(f64, Route)> = None;
+    let mut deadline = u64::MAX;
+    if d_start <= p.goal_tolerance_m {
+        let still = Route::stationary(st.x_m, st.y_m, st.psi_rad).with_requested_start(inp.start);
+        if d_start <= EXACT_GOAL_M {
+            result.stop = SearchStop::Reached;
+            result.route = Some(still);
+            return result;
+        }
+        fallback = Some((d_start, still));
+        deadline = p.exact_goal_expansions;
+    }
+    if exact_possible && d_start <= p.analytic_radius_m {
+        for (c, cost) in ctx.finals((st.x_m, st.y_m, st.psi_rad), None) {
+            let route = Route::assemble(None, Vec::new(), Some(c), inp.prims, &geo, cost)
+                .with_requested_start(inp.start);
+            if ctx.clear(&route) {
+                result.stop = SearchStop::Reached;
+                result.route = Some(route);
+                return result;
+            }
+            result.rejected_candidates += 1;
+        }
+    }
     let h0 = match heuristic(ws, dstar, inp.edges, start_cell, coarse_budget) {
         Ok(h) => h,
         Err(DStarStop::Budget) => {
@@ -213,18 +445,29 @@ pub fn search<E: EdgeCosts>(
         }
     };
     if !h0.is_finite() {
+        result.route = fallback.map(|(_, r)| r);
+        if result.route.is_some() {
+            result.stop = SearchStop::Reached;
+        }
         return result;
     }
-    for d in [Direction::Forward, Direction::Reverse] {
-        let s = state(start_cell, start_heading, d);
-        ws.touch(s);
-        ws.g[s] = 0.0;
-        ws.heap.push(Reverse(((eps * h0).to_bits(), s as u32)));
+    seed(&ctx, ws, start_cell, start_heading);
+    for k in 0..ws.seeds.len() {
+        let s = ws.seeds[k].0 as usize;
+        let (cell, ..) = unpack(s);
+        let h = match heuristic(ws, dstar, inp.edges, cell, coarse_budget) {
+            Ok(h) => h,
+            Err(DStarStop::Budget) => {
+                result.stop = SearchStop::Budget;
+                return result;
+            }
+        };
+        if h.is_finite() {
+            ws.heap
+                .push(Reverse(((ws.g[s] + eps * h).to_bits(), s as u32)));
+        }
     }
-    let mut best = (
-        goal_d2(start_cell),
-        state(start_cell, start_heading, Direction::Forward),
-    );
+    let mut best = (d_start, NONE as usize);
     while let Some(Reverse((_, s32))) = ws.heap.pop() {
         let s = s32 as usize;
         if ws.closed[s] {
@@ -232,37 +475,48 @@ pub fn search<E: EdgeCosts>(
         }
         ws.closed[s] = true;
         let (cell, h, d) = unpack(s);
-        let d2 = goal_d2(cell);
-        if d2 <= tol2 {
-            let steps = reconstruct(ws, s);
-            let route = if steps.is_empty() {
-                let (i, j) = geo.cell_of(cell);
-                let (x, y) = geo.cell_center(i, j);
-                Route::stationary(x, y, h.psi_rad())
+        let (x, y) = centre(cell);
+        let dg = goal_d(x, y);
+        if exact_possible && dg <= p.analytic_radius_m {
+            let tails = if dg <= 1e-9 {
+                vec![None]
             } else {
-                Route::from_steps(steps, inp.prims, &geo, ws.g[s])
+                ctx.finals((x, y, h.psi_rad()), Some(d))
+                    .into_iter()
+                    .map(Some)
+                    .collect()
+            };
+            for t in tails {
+                let (tail, cost) = t.map_or((None, 0.0), |(c, k)| (Some(c), k));
+                let route = ctx.route_to(ws, s, tail, cost);
+                if ctx.clear(&route) {
+                    result.stop = SearchStop::Reached;
+                    result.route = Some(route);
+                    return result;
+                }
+                result.rejected_candidates += 1;
             }
-            .with_requested_start(inp.start);
-            let v = check::fine_check(
-                &route,
-                inp.prims,
-                inp.field,
-                inp.obstacles,
-                inp.vehicle,
-                inp.policy,
-                p.check_spacing_m,
-                p.check_angle_rad,
-            );
-            if v.is_clear() {
-                result.stop = SearchStop::Reached;
-                result.route = Some(route);
-                return result;
-            }
-            result.rejected_candidates += 1;
-            continue;
         }
-        if d2 < best.0 {
-            best = (d2, s);
+        if dg <= p.goal_tolerance_m
+            && fallback
+                .as_ref()
+                .is_none_or(|(fd, _)| dg <= fd - f64::from(geo.resolution_m))
+        {
+            let route = ctx.route_to(ws, s, None, 0.0);
+            if ctx.clear(&route) {
+                if fallback.is_none() {
+                    deadline = result.expansions.saturating_add(p.exact_goal_expansions);
+                }
+                fallback = Some((dg, route));
+            } else {
+                result.rejected_candidates += 1;
+            }
+        }
+        if fallback.is_some() && result.expansions >= deadline {
+            break;
+        }
+        if dg < best.0 {
+            best = (dg, s);
         }
         if result.expansions >= p.lattice_expansions {
             result.stop = SearchStop::Budget;
@@ -295,17 +549,14 @@ pub fn search<E: EdgeCosts>(
             let Some(kint) = check::primitive_k_integral(inp.field, prim, ci, cj) else {
                 continue;
             };
-            let m = match prim.dir {
-                Direction::Forward => 1.0,
-                Direction::Reverse => p.reverse_multiplier,
-            };
             let gear = if prim.dir != d {
                 p.gear_change_penalty_m
             } else {
                 0.0
             };
             let guide = p.guidance_weight * f64::from(inp.guidance_distance_m[end_cell]);
-            let cost = m * kint + gear + if guide.is_finite() { guide } else { 0.0 };
+            let cost =
+                travel_m(p, prim.dir) * kint + gear + if guide.is_finite() { guide } else { 0.0 };
             let g_new = gs + cost;
             if g_new >= ws.g[t] {
                 continue;
@@ -317,7 +568,7 @@ pub fn search<E: EdgeCosts>(
                 Ok(x) => x,
                 Err(DStarStop::Budget) => {
                     result.stop = SearchStop::Budget;
-                    return finish(result, ws, best, inp, &geo, start_cell);
+                    return finish(result, ws, best, fallback, &ctx);
                 }
             };
             if !ht.is_finite() {
@@ -330,33 +581,28 @@ pub fn search<E: EdgeCosts>(
                 .push(Reverse(((g_new + eps * ht).to_bits(), t as u32)));
         }
     }
-    finish(result, ws, best, inp, &geo, start_cell)
+    finish(result, ws, best, fallback, &ctx)
 }
 
+/// Ends a search that found no exact route: the tolerance fallback (unless
+/// cancelled) is `Reached`; otherwise the checked route to the best state, if any.
 fn finish<E: EdgeCosts>(
     mut result: SearchResult,
     ws: &Workspace,
     best: (f64, usize),
-    inp: &SearchInputs<'_, E>,
-    geo: &mapper::GridGeometry,
-    start_cell: usize,
+    fallback: Option<(f64, Route)>,
+    ctx: &Ctx<'_, '_, E>,
 ) -> SearchResult {
-    let (cell, ..) = unpack(best.1);
-    if cell != start_cell {
-        let steps = reconstruct(ws, best.1);
-        let route =
-            Route::from_steps(steps, inp.prims, geo, ws.g[best.1]).with_requested_start(inp.start);
-        let v = check::fine_check(
-            &route,
-            inp.prims,
-            inp.field,
-            inp.obstacles,
-            inp.vehicle,
-            inp.policy,
-            inp.params.check_spacing_m,
-            inp.params.check_angle_rad,
-        );
-        if v.is_clear() {
+    if result.stop != SearchStop::Cancelled {
+        if let Some((_, route)) = fallback {
+            result.stop = SearchStop::Reached;
+            result.route = Some(route);
+            return result;
+        }
+    }
+    if best.1 != NONE as usize {
+        let route = ctx.route_to(ws, best.1, None, 0.0);
+        if ctx.clear(&route) {
             result.route = Some(route);
         }
     }
