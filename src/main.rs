@@ -41,7 +41,8 @@ enum Command {
     /// Compile a recording's eight-heading query field (JSON), or check selective
     /// updates against full rebuilds (`--check-selective`).
     Field(commands::field::Args),
-    /// Plan on the final map of a recording: one-screen summary, optional JSON.
+    /// Plan on the final map of a recording: one-screen summary, optional JSON (exit
+    /// code per outcome class, see `vctp plan --help`).
     Plan(commands::plan::Args),
     /// Performance benchmarks (SPEC §10).
     Bench {
@@ -80,7 +81,8 @@ fn main() -> ExitCode {
         Command::Map { command } => commands::map_info::run(command),
         Command::Scenario(args) => commands::scenario::run(args),
         Command::Field(args) => commands::field::run(args),
-        Command::Plan(args) => commands::plan::run(args),
+        // `vctp plan` has its own exit codes per outcome class.
+        Command::Plan(args) => return commands::plan::main(args),
         Command::Bench { command } => commands::bench::run(command),
     };
     match result {

@@ -43,6 +43,7 @@ pub mod assess;
 pub mod baseline;
 pub mod check;
 pub mod daemon;
+pub mod diagnose;
 pub mod dstar;
 pub mod edt;
 pub mod error;

@@ -1,10 +1,15 @@
 //! `vctp plan`: plan on the final map of a recording and print a one-screen summary
-//! (optionally the route and metrics as JSON).
+//! (optionally the route and metrics as JSON). The exit code says how planning
+//! ended (see [`EXIT_CODES`]); an inadmissible start is explained in words with the
+//! nearest admissible start poses.
 
 use crate::commands::common::{final_map, load_catalogue, load_policy, load_vehicle};
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
-use costd::{Compiler, Method};
+use costd::{BodyCostParams, Compiler, CompilerParams, Method};
+use plannerd::diagnose::{diagnose_start, StartDiagnosis};
+use plannerd::Outcome;
+use std::process::ExitCode;
 
 use plannerd::assess::{assess, AssessInputs, Assessment};
 use plannerd::check::Obstacles;
@@ -15,8 +20,19 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+/// Exit codes of `vctp plan` (also in its `--help` and the README).
+pub const EXIT_CODES: &str = "Exit codes: 0 reached (exactly or within --goal-tolerance); \
+1 internal error while planning or writing output; 2 usage or input error (bad \
+arguments, unreadable map or configuration); 3 no route: no_route, \
+start_inadmissible, goal_outside_map; 4 incomplete: partial, budget_exhausted; \
+5 cancelled.";
+
+/// Radius searched for the nearest admissible start pose, m.
+const NEAREST_START_RADIUS_M: f64 = 5.0;
+
 /// Arguments of `vctp plan`.
 #[derive(ClapArgs)]
+#[command(after_help = EXIT_CODES)]
 pub struct Args {
     /// The MCAP recording of map increments.
     #[arg(long)]
@@ -30,9 +46,23 @@ pub struct Args {
     /// Policy: a built-in name (A, B, D, E, F) or a path to a single-policy TOML.
     #[arg(long, default_value = "A")]
     pub policy: String,
-    /// Method (Table IV).
+    /// Method (paper Table IV): baseline, no-surface, slope-magnitude,
+    /// heading-average, center-cell, center-surface, body-center, body-contacts,
+    /// vctp.
     #[arg(long, default_value = "vctp")]
     pub method: Method,
+    /// Body-cost weight of the body-center / body-contacts methods (≥ 0; the paper
+    /// sweeps 1, 4, 16). Default 1.
+    #[arg(long)]
+    pub body_weight: Option<f64>,
+    /// Lateral priority of the body-center / body-contacts methods (> 0; the paper
+    /// sweeps 1, 2, 4). Default 1.
+    #[arg(long)]
+    pub lateral_priority: Option<f64>,
+    /// Goal tolerance, m: the fallback when no exact final connection to the goal
+    /// position is admissible (routes otherwise end at the goal itself).
+    #[arg(long, default_value_t = 1.0)]
+    pub goal_tolerance: f64,
     /// Vehicle TOML (default: the shipped Table III vehicle).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
@@ -92,10 +122,27 @@ struct JsonExpansions {
 }
 
 #[derive(Serialize)]
+struct JsonStartDiagnosis {
+    reasons: Vec<String>,
+    unknown_support: bool,
+    /// Nearest admissible start pose at the requested heading bin: [x, y, psi_rad].
+    nearest_same_heading: Option<[f64; 3]>,
+    /// Nearest admissible start pose at any heading bin: [x, y, psi_rad].
+    nearest_any_heading: Option<[f64; 3]>,
+}
+
+#[derive(Serialize)]
 struct JsonPlan {
     outcome: &'static str,
+    exit_code: u8,
     start: [f64; 3],
     goal: [f64; 2],
+    goal_tolerance_m: f64,
+    /// Distance from the requested start to the route's first sample, m.
+    start_offset_m: Option<f64>,
+    /// Distance from the route's last sample to the goal, m.
+    goal_distance_m: Option<f64>,
+    start_diagnosis: Option<JsonStartDiagnosis>,
     samples: Vec<JsonSample>,
     metrics: Option<JsonMetrics>,
     expansions: JsonExpansions,
@@ -103,8 +150,46 @@ struct JsonPlan {
     violations: u32,
 }
 
-/// Runs `vctp plan`.
-pub fn run(args: Args) -> Result<()> {
+/// The exit code of an outcome (see [`EXIT_CODES`]).
+pub fn exit_code(o: Outcome) -> u8 {
+    match o {
+        Outcome::Reached => 0,
+        Outcome::NoRoute | Outcome::StartInadmissible | Outcome::GoalOutsideMap => 3,
+        Outcome::Partial | Outcome::BudgetExhausted => 4,
+        Outcome::Cancelled => 5,
+    }
+}
+
+/// Runs `vctp plan`, returning its exit code (errors are printed here).
+pub fn main(args: Args) -> ExitCode {
+    let prepared = match prepare(&args) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(&args, prepared) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Everything read and validated before planning.
+struct Prepared {
+    policy: mapper::Policy,
+    vehicle: mapper::VehicleParams,
+    catalogue: mapper::SurfaceCatalogue,
+    map: mapper::TerrainMap,
+    start: Pose,
+    goal: (f64, f64),
+    compiler: Compiler,
+}
+
+fn prepare(args: &Args) -> Result<Prepared> {
     let policy = load_policy(&args.policy)?;
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
     let catalogue = load_catalogue(args.surfaces.as_deref())?;
@@ -142,20 +227,69 @@ pub fn run(args: Args) -> Result<()> {
     if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
         bail!("--time-budget-s must be > 0, got {}", args.time_budget_s);
     }
-    let res = f64::from(map.geometry().resolution_m);
-    let compiler = Compiler::new(
+    if !(args.goal_tolerance.is_finite() && args.goal_tolerance > 0.0) {
+        bail!(
+            "--goal-tolerance must be a positive number of metres, got {}",
+            args.goal_tolerance
+        );
+    }
+    if (args.body_weight.is_some() || args.lateral_priority.is_some())
+        && !args.method.body_cost()
+    {
+        bail!(
+            "--body-weight and --lateral-priority apply to the body-center and body-contacts \
+             methods only, not to --method {}",
+            args.method
+        );
+    }
+    let defaults = BodyCostParams::default();
+    let body = BodyCostParams {
+        weight: args.body_weight.unwrap_or(defaults.weight),
+        lateral_priority: args.lateral_priority.unwrap_or(defaults.lateral_priority),
+        ..defaults
+    };
+    body.validate()
+        .context("--body-weight must be finite and >= 0, --lateral-priority finite and > 0")?;
+    let compiler = Compiler::with_params(
         &vehicle,
         &policy,
         args.method,
         &catalogue,
         map.geometry().resolution_m,
+        CompilerParams {
+            body,
+            ..CompilerParams::default()
+        },
     )?;
+    Ok(Prepared {
+        policy,
+        vehicle,
+        catalogue,
+        map,
+        start,
+        goal,
+        compiler,
+    })
+}
+
+fn run(args: &Args, p: Prepared) -> Result<u8> {
+    let Prepared {
+        policy,
+        vehicle,
+        catalogue,
+        map,
+        start,
+        goal,
+        compiler,
+    } = p;
+    let res = f64::from(map.geometry().resolution_m);
     let t0 = Instant::now();
     let field = compiler.full(&map)?;
     let field_ms = t0.elapsed().as_secs_f64() * 1e3;
     let obstacles = Obstacles::from_map(&map);
     let params = PlannerParams {
         time_budget: std::time::Duration::from_secs_f64(args.time_budget_s),
+        goal_tolerance_m: args.goal_tolerance,
         ..PlannerParams::default()
     };
     let mut planner = Planner::new(vehicle, policy, params, res)?;
@@ -182,8 +316,17 @@ pub fn run(args: Args) -> Result<()> {
             )
         })
         .transpose()?;
+    let diagnosis = (result.outcome == Outcome::StartInadmissible).then(|| {
+        diagnose_start(
+            &field,
+            start,
+            planner.vehicle(),
+            planner.policy(),
+            NEAREST_START_RADIUS_M,
+        )
+    });
     print_summary(
-        &args,
+        args,
         &planner,
         &result,
         assessment.as_ref(),
@@ -191,13 +334,49 @@ pub fn run(args: Args) -> Result<()> {
         goal,
         field_ms,
     );
+    if let Some(d) = &diagnosis {
+        print_diagnosis(d);
+    }
+    let code = exit_code(result.outcome);
     if let Some(out) = &args.json {
-        let j = to_json(&result, assessment.as_ref(), start, goal);
+        let j = to_json(
+            &result,
+            assessment.as_ref(),
+            diagnosis.as_ref(),
+            start,
+            goal,
+            args.goal_tolerance,
+            code,
+        );
         let text = serde_json::to_string_pretty(&j)?;
         std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
         eprintln!("wrote {}", out.display());
     }
-    Ok(())
+    Ok(code)
+}
+
+fn print_diagnosis(d: &StartDiagnosis) {
+    let mut why = d.reasons.join("; ");
+    if d.unknown_support {
+        why.push_str(if why.is_empty() {
+            "support unknown (not fitted)"
+        } else {
+            "; support unknown (not fitted)"
+        });
+    }
+    println!("why        start pair inadmissible: {why}");
+    let show = |what: &str, n: Option<plannerd::diagnose::NearbyStart>| match n {
+        Some(n) => println!(
+            "{what} --start {:.2},{:.2},{:.1}  ({:.2} m away)",
+            n.pose.x_m,
+            n.pose.y_m,
+            n.pose.psi_rad.to_degrees(),
+            n.distance_m
+        ),
+        None => println!("{what} none within {NEAREST_START_RADIUS_M} m"),
+    };
+    show("nearest    same heading:", d.nearest_same_heading);
+    show("nearest    any heading: ", d.nearest_any_heading);
 }
 
 fn opt(x: Option<f64>) -> String {
@@ -225,6 +404,19 @@ fn print_summary(
         args.method
     );
     println!("outcome    {}", r.outcome.as_str());
+    if let (Some(so), Some(gd)) = (r.start_offset_m, r.goal_distance_m) {
+        let end = if gd <= plannerd::lattice::search::EXACT_GOAL_M {
+            "at the goal"
+        } else if gd <= planner.params().goal_tolerance_m {
+            "within the goal tolerance (no exact final connection)"
+        } else {
+            "short of the goal"
+        };
+        println!(
+            "endpoints  start offset {so:.3} m; goal distance {gd:.3} m ({end}, tolerance {:.2} m)",
+            planner.params().goal_tolerance_m
+        );
+    }
     println!(
         "work       {} grid + {} lattice expansions, {} rejected candidates; plan {:.1} ms (field {:.1} ms)",
         r.grid_expansions,
@@ -264,7 +456,16 @@ fn print_summary(
     }
 }
 
-fn to_json(r: &PlanResult, a: Option<&Assessment>, start: Pose, goal: (f64, f64)) -> JsonPlan {
+fn to_json(
+    r: &PlanResult,
+    a: Option<&Assessment>,
+    d: Option<&StartDiagnosis>,
+    start: Pose,
+    goal: (f64, f64),
+    goal_tolerance_m: f64,
+    exit_code: u8,
+) -> JsonPlan {
+    let pose = |n: plannerd::diagnose::NearbyStart| [n.pose.x_m, n.pose.y_m, n.pose.psi_rad];
     let samples = r
         .route
         .as_ref()
@@ -286,8 +487,18 @@ fn to_json(r: &PlanResult, a: Option<&Assessment>, start: Pose, goal: (f64, f64)
         .unwrap_or_default();
     JsonPlan {
         outcome: r.outcome.as_str(),
+        exit_code,
         start: [start.x_m, start.y_m, start.psi_rad],
         goal: [goal.0, goal.1],
+        goal_tolerance_m,
+        start_offset_m: r.start_offset_m,
+        goal_distance_m: r.goal_distance_m,
+        start_diagnosis: d.map(|d| JsonStartDiagnosis {
+            reasons: d.reasons.clone(),
+            unknown_support: d.unknown_support,
+            nearest_same_heading: d.nearest_same_heading.map(pose),
+            nearest_any_heading: d.nearest_any_heading.map(pose),
+        }),
         samples,
         metrics: a.map(|a| {
             let m = &a.metrics;

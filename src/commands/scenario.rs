@@ -14,7 +14,7 @@ pub struct Args {
     /// Family: surface-avoidance, cross-slope, contact-placement, joint-bank or
     /// hidden-object.
     pub family: Family,
-    /// Variant, 0..8.
+    /// Variant, 0 to 7 (eight per family).
     #[arg(long, default_value_t = 0)]
     pub variant: u32,
     /// The MCAP file to write.

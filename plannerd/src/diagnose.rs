@@ -1,0 +1,174 @@
+//! Why a start pose is inadmissible, in words, and the nearest admissible start
+//! poses (for `vctp plan` and any other front end). Pure: reads the query field only.
+//!
+//! The planner's start test is the pair (cell containing the start, heading bin
+//! nearest its heading); the same pair is described here, and candidate start poses
+//! are lattice poses (cell centre, heading bin) within a search radius.
+
+use crate::planner::Pose;
+use costd::QueryField;
+use ipc_types::{reasons, HeadingCost};
+use mapper::{Heading, Policy, VehicleParams};
+
+/// An admissible start pose near a requested one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearbyStart {
+    /// The pose: a cell centre at a heading bin.
+    pub pose: Pose,
+    /// Distance from the requested start position, m.
+    pub distance_m: f64,
+}
+
+/// The diagnosis of a start pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartDiagnosis {
+    /// Whether the planner accepts the start (its pair is admissible).
+    pub admissible: bool,
+    /// Why not, one phrase per reason (empty when admissible).
+    pub reasons: Vec<String>,
+    /// The start pair's support could not be fitted (unknown support).
+    pub unknown_support: bool,
+    /// The nearest admissible pose at the requested pose's heading bin.
+    pub nearest_same_heading: Option<NearbyStart>,
+    /// The nearest admissible pose at any heading bin (ties: the closest bin).
+    pub nearest_any_heading: Option<NearbyStart>,
+}
+
+/// The reasons of a (cell, heading) pair in words, with the values that violate.
+pub fn reason_phrases(h: &HeadingCost, vehicle: &VehicleParams, policy: &Policy) -> Vec<String> {
+    let mut out = Vec::new();
+    let deg = |r: f32| f64::from(r).to_degrees();
+    if h.reasons & reasons::PITCH != 0 {
+        out.push(format!(
+            "pitch {:.1}° beyond the policy limit {:.1}°",
+            deg(h.pitch_rad).abs(),
+            policy.pitch_max_rad().to_degrees()
+        ));
+    }
+    if h.reasons & reasons::ROLL != 0 {
+        out.push(format!(
+            "roll {:.1}° beyond the policy limit {:.1}°",
+            deg(h.roll_rad).abs(),
+            policy.roll_max_rad().to_degrees()
+        ));
+    }
+    if h.reasons & reasons::RESIDUAL != 0 {
+        out.push(format!(
+            "support residual {:.2} m beyond ρ_max {:.2} m (uneven support)",
+            h.rho_m, vehicle.rho_max_m
+        ));
+    }
+    if h.reasons & reasons::DEPARTURE != 0 {
+        out.push(format!(
+            "height departure under the body {:.2} m beyond δ_max {:.2} m",
+            h.delta_m, vehicle.delta_max_m
+        ));
+    }
+    if h.reasons & reasons::CLEARANCE != 0 {
+        out.push(format!(
+            "an obstruction within d_safe = {:.2} m of the body (clearance)",
+            vehicle.d_safe_m
+        ));
+    }
+    if h.reasons & reasons::OUTSIDE != 0 {
+        out.push("the vehicle's footprint leaves the map (outside the map)".to_string());
+    }
+    let unknown = h.reasons & !reasons::ALL;
+    if unknown != 0 {
+        out.push(format!("reason bits {unknown:#04x} of a newer protocol"));
+    }
+    out
+}
+
+/// Diagnoses `start` on `field`, searching admissible lattice poses within
+/// `radius_m` of the start position.
+pub fn diagnose_start(
+    field: &QueryField,
+    start: Pose,
+    vehicle: &VehicleParams,
+    policy: &Policy,
+    radius_m: f64,
+) -> StartDiagnosis {
+    let g = field.geometry();
+    let heading = start
+        .psi_rad
+        .is_finite()
+        .then(|| Heading::nearest(start.psi_rad));
+    let mut d = StartDiagnosis {
+        admissible: false,
+        reasons: Vec::new(),
+        unknown_support: false,
+        nearest_same_heading: None,
+        nearest_any_heading: None,
+    };
+    let cell = g
+        .cell_at(start.x_m, start.y_m)
+        .map(|(i, j)| g.index(i, j));
+    match (cell, heading) {
+        (None, _) => d
+            .reasons
+            .push("the start position lies outside the map".to_string()),
+        (_, None) => d
+            .reasons
+            .push(format!("the start heading {} is not a number", start.psi_rad)),
+        (Some(c), Some(h)) => {
+            let hc = field.get(c, h);
+            d.admissible = hc.admissible();
+            d.unknown_support = hc.unknown != 0;
+            d.reasons = reason_phrases(hc, vehicle, policy);
+        }
+    }
+    if d.admissible || !(start.x_m.is_finite() && start.y_m.is_finite()) {
+        return d;
+    }
+    let r = f64::from(g.resolution_m);
+    let reach = (radius_m / r).ceil() as i64 + 1;
+    let fi = ((start.x_m - g.origin_x_m) / r - 0.5).round() as i64;
+    let fj = ((start.y_m - g.origin_y_m) / r - 0.5).round() as i64;
+    // (distance, bin distance) keys of the best candidates.
+    let mut best_any: Option<((f64, usize), NearbyStart)> = None;
+    for j in fj - reach..=fj + reach {
+        for i in fi - reach..=fi + reach {
+            if !g.contains(i, j) {
+                continue;
+            }
+            let (x, y) = g.cell_center(i as u32, j as u32);
+            let dist = (x - start.x_m).hypot(y - start.y_m);
+            if dist > radius_m {
+                continue;
+            }
+            let c = g.index(i as u32, j as u32);
+            for hb in Heading::ALL {
+                if field.k(c, hb).is_none() {
+                    continue;
+                }
+                let cand = NearbyStart {
+                    pose: Pose {
+                        x_m: x,
+                        y_m: y,
+                        psi_rad: hb.psi_rad(),
+                    },
+                    distance_m: dist,
+                };
+                let bins = heading.map_or(0, |h| {
+                    let k = (hb.index() + 8 - h.index()) % 8;
+                    k.min(8 - k)
+                });
+                if heading == Some(hb)
+                    && d
+                        .nearest_same_heading
+                        .is_none_or(|b| dist < b.distance_m)
+                {
+                    d.nearest_same_heading = Some(cand);
+                }
+                if best_any.is_none_or(|(key, _)| {
+                    dist < key.0 - 1e-9 || ((dist - key.0).abs() <= 1e-9 && bins < key.1)
+                }) {
+                    best_any = Some(((dist, bins), cand));
+                }
+            }
+        }
+    }
+    d.nearest_any_heading = best_any.map(|(_, c)| c);
+    d
+}
