@@ -101,16 +101,15 @@ pub fn diagnose_start(
         nearest_same_heading: None,
         nearest_any_heading: None,
     };
-    let cell = g
-        .cell_at(start.x_m, start.y_m)
-        .map(|(i, j)| g.index(i, j));
+    let cell = g.cell_at(start.x_m, start.y_m).map(|(i, j)| g.index(i, j));
     match (cell, heading) {
         (None, _) => d
             .reasons
             .push("the start position lies outside the map".to_string()),
-        (_, None) => d
-            .reasons
-            .push(format!("the start heading {} is not a number", start.psi_rad)),
+        (_, None) => d.reasons.push(format!(
+            "the start heading {} is not a number",
+            start.psi_rad
+        )),
         (Some(c), Some(h)) => {
             let hc = field.get(c, h);
             d.admissible = hc.admissible();
@@ -154,10 +153,7 @@ pub fn diagnose_start(
                     let k = (hb.index() + 8 - h.index()) % 8;
                     k.min(8 - k)
                 });
-                if heading == Some(hb)
-                    && d
-                        .nearest_same_heading
-                        .is_none_or(|b| dist < b.distance_m)
+                if heading == Some(hb) && d.nearest_same_heading.is_none_or(|b| dist < b.distance_m)
                 {
                     d.nearest_same_heading = Some(cand);
                 }

@@ -233,9 +233,7 @@ fn prepare(args: &Args) -> Result<Prepared> {
             args.goal_tolerance
         );
     }
-    if (args.body_weight.is_some() || args.lateral_priority.is_some())
-        && !args.method.body_cost()
-    {
+    if (args.body_weight.is_some() || args.lateral_priority.is_some()) && !args.method.body_cost() {
         bail!(
             "--body-weight and --lateral-priority apply to the body-center and body-contacts \
              methods only, not to --method {}",
