@@ -16,7 +16,7 @@
 
 use crate::edt;
 use crate::lattice::primitives::in_rect;
-use crate::lattice::{ConnSample, Connector, Direction, Primitive, PrimitiveSet};
+use crate::lattice::{ConnSample, Connector, Primitive, PrimitiveSet};
 use crate::route::{Route, RouteSample};
 use costd::QueryField;
 use mapper::{GridGeometry, Heading, Policy, TerrainMap, VehicleParams};
@@ -344,15 +344,7 @@ pub fn fine_check(
                 let geo = prims.geometry(p);
                 let (ci, cj) = g.cell_of(st.cell as usize);
                 let (cx, cy) = g.cell_center(ci, cj);
-                let flip = if p.dir == Direction::Reverse {
-                    std::f64::consts::PI
-                } else {
-                    0.0
-                };
-                let pose: PoseFn<'_> = Box::new(move |s: f64| {
-                    let q = geo.pose_at(s);
-                    (cx + q.x_m, cy + q.y_m, q.tangent_rad + flip)
-                });
+                let pose: PoseFn<'_> = Box::new(move |s: f64| prims.body_pose_at(p, cx, cy, s));
                 let radius = if geo.sigma == 0.0 {
                     f64::INFINITY
                 } else {

@@ -12,7 +12,7 @@
 //!
 //! Decisions (beyond SPEC §6–7):
 //! - D* Lite searches from a goal *region* (every cell centre within the goal
-//!   tolerance has cost-to-go 0), matching the lattice's 1 m tolerance. Its
+//!   tolerance has cost-to-go 0; guidance only). Its
 //!   heuristic is octile distance × 1 (K ≥ 1 and m ≥ 1, so it is consistent).
 //!   After a field update, rhs of every vertex with an edge touching a changed cell
 //!   is re-derived from its successors (no old edge costs needed).
@@ -21,23 +21,27 @@
 //!   to, not a proven lower bound on, the lattice cost, so the search does not claim
 //!   optimality; it keeps a closed set without re-opening. Ties are broken by state
 //!   index, so equal inputs give bit-identical routes (retained vs fresh graphs).
-//! - The lattice start is the start cell's centre at the nearest heading bin (up to
-//!   0.14 m and 22.5° from the requested pose); the route begins there.
+//! - Exact endpoints ([`lattice::connect`], [`lattice::search`]): the route begins
+//!   at the requested start pose (a checked Dubins start connection into the lattice;
+//!   the snapped cell centre only when none is admissible) and ends at the goal
+//!   position (a checked arc + straight final connection); the goal tolerance is the
+//!   fallback. [`PlanResult`] reports `start_offset_m` and `goal_distance_m`.
 //! - Swept check: the rectangle (body + d_safe) at every K sample, grown by the
 //!   largest displacement of any rectangle point between adjacent samples
 //!   (ds + ρ·Δψ, ρ = the rectangle's half-diagonal), so the continuous sweep lies in
 //!   the union checked. Obstructions are cell centres, as in costd's clearance.
 //! - After a field update the retained route is kept only if it passes the plan-time
 //!   acceptance again: the search's K-sample and swept checks and the fine checker.
-//!   The fine checker also verifies the step chain (joins, start at the requested
-//!   pose within the snap) and u_i ≤ 1 from sampled curvature and route speeds.
+//!   The fine checker also verifies the segment chain (joins; start at the requested
+//!   pose, exactly after a start connection, within the snap otherwise) and u_i ≤ 1
+//!   from sampled curvature and route speeds.
 //! - Primitives are rebuilt whenever a field's resolution differs from theirs; a
 //!   non-finite start (position or heading) is `StartInadmissible`, a non-finite goal
 //!   `GoalOutsideMap`.
 //! - Outcomes: `Partial` when the open list runs empty and a state closer to the goal
 //!   than the start was reached; `BudgetExhausted` for expansion or wall-time budgets
-//!   (the route to the best state is attached but not retained); a start within the
-//!   goal tolerance is `Reached` with a one-sample route.
+//!   (the route to the best state is attached but not retained); a start within
+//!   5 cm of the goal is `Reached` with a one-sample route.
 
 pub mod assess;
 pub mod baseline;

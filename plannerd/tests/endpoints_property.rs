@@ -4,9 +4,11 @@
 //! `goal_distance_m` saying so truthfully; the fine checker finds no violation.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod common;
+
 use costd::{Compiler, Method, QueryField};
 use mapper::scenario::{self, Family};
-use mapper::{Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use mapper::{Heading, Policy, SurfaceCatalogue, VehicleParams};
 use plannerd::check::{fine_check, Obstacles};
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
@@ -19,17 +21,7 @@ struct Case {
 }
 
 fn case(family: Family) -> Case {
-    let s = scenario::generate(family, 0).unwrap();
-    let incs = &s.increments;
-    let mut map = TerrainMap::new(
-        scenario::geometry(),
-        incs[0].header.map_id,
-        MapParams::default(),
-    )
-    .unwrap();
-    for inc in incs {
-        map.apply(&inc.header, &inc.cells).unwrap();
-    }
+    let map = common::scenario_map(&scenario::generate(family, 0).unwrap().increments);
     let c = Compiler::new(
         &VehicleParams::default(),
         &Policy::default(),
@@ -59,7 +51,7 @@ proptest! {
     #[test]
     fn reached_routes_begin_at_the_start_and_end_at_the_goal(
         which in 0usize..2,
-        sx in 0.05f64..0.95, sy in 0.1f64..0.9, psi in -3.14f64..3.14,
+        sx in 0.05f64..0.95, sy in 0.1f64..0.9, psi in -std::f64::consts::PI..std::f64::consts::PI,
         gx in 0.05f64..0.95, gy in 0.1f64..0.9,
     ) {
         let c = &cases()[which];

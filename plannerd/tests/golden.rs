@@ -4,23 +4,16 @@
 
 use costd::{Compiler, Method, QueryField};
 use mapper::scenario::{self, Family, VARIANTS};
-use mapper::{MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use mapper::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
 use std::sync::atomic::AtomicBool;
 
+mod common;
+
 fn build(incs: &[mapper::Increment]) -> TerrainMap {
-    let mut map = TerrainMap::new(
-        scenario::geometry(),
-        incs[0].header.map_id,
-        MapParams::default(),
-    )
-    .unwrap();
-    for inc in incs {
-        map.apply(&inc.header, &inc.cells).unwrap();
-    }
-    map
+    common::scenario_map(incs)
 }
 
 fn compile(map: &TerrainMap, policy: &Policy) -> (Compiler, QueryField) {

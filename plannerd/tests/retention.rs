@@ -9,7 +9,7 @@ use costd::QueryField;
 use ipc_types::reasons;
 use mapper::{GridGeometry, Heading, Policy, VehicleParams};
 use plannerd::check::{fine_check, primitive_clear, primitive_k_integral, Obstacles};
-use plannerd::lattice::{Direction, PrimitiveSet};
+use plannerd::lattice::PrimitiveSet;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision, Route};
 use std::collections::BTreeSet;
 use std::sync::atomic::AtomicBool;
@@ -41,22 +41,15 @@ fn fine_pairs(
     let mut out = BTreeSet::new();
     for st in &route.steps {
         let p = &prims.from_heading(st.start)[st.prim as usize];
-        let geo = prims.geometry(p);
         let (ci, cj) = g.cell_of(st.cell as usize);
         let (cx, cy) = g.cell_center(ci, cj);
-        let flip = if p.dir == Direction::Reverse {
-            std::f64::consts::PI
-        } else {
-            0.0
-        };
-        let len = geo.length_m();
+        let len = p.length_m;
         let n = (len / spacing_m).ceil() as usize;
         for k in 0..=n {
-            let q = geo.pose_at(len * k as f64 / n as f64);
-            let (x, y) = (cx + q.x_m, cy + q.y_m);
+            let (x, y, psi) = prims.body_pose_at(p, cx, cy, len * k as f64 / n as f64);
             let i = ((x - g.origin_x_m) / r - 0.5).round() as u32;
             let j = ((y - g.origin_y_m) / r - 0.5).round() as u32;
-            let h = Heading::nearest(q.tangent_rad + flip);
+            let h = Heading::nearest(psi);
             out.insert((g.index(i, j), h.index() as u8));
         }
     }

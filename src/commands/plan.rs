@@ -406,12 +406,12 @@ fn print_summary(
         let end = if gd <= plannerd::lattice::search::EXACT_GOAL_M {
             "at the goal"
         } else if gd <= planner.params().goal_tolerance_m {
-            "within the goal tolerance (no exact final connection)"
+            "within the goal tolerance: no exact final connection"
         } else {
             "short of the goal"
         };
         println!(
-            "endpoints  start offset {so:.3} m; goal distance {gd:.3} m ({end}, tolerance {:.2} m)",
+            "endpoints  start offset {so:.3} m; goal distance {gd:.3} m ({end}; tolerance {:.2} m)",
             planner.params().goal_tolerance_m
         );
     }

@@ -389,12 +389,14 @@ fn plan_reaches_the_scenario_goal() {
     assert!((start[2] - info.start_psi_deg.to_radians()).abs() < 1e-9);
     let goal = (num(&v["goal"][0], "goal"), num(&v["goal"][1], "goal"));
     assert_eq!(goal, (info.goal_x_m, info.goal_y_m));
-    let tolerance_m = plannerd::PlannerParams::default().goal_tolerance_m;
+    // Exact endpoints: the route ends at the goal and begins at the start.
     let miss = (end.0 - goal.0).hypot(end.1 - goal.1);
-    assert!(
-        miss <= tolerance_m + 1e-6,
-        "route ends {miss} m from the goal"
-    );
+    assert!(miss <= 0.05, "route ends {miss} m from the goal");
+    assert!(num(&v["goal_distance_m"], "goal_distance_m") <= 0.05);
+    assert!(num(&v["start_offset_m"], "start_offset_m") <= 1e-6);
+    let first = &v["samples"][0];
+    let d0 = (num(&first["x"], "x") - start[0]).hypot(num(&first["y"], "y") - start[1]);
+    assert!(d0 <= 1e-6, "route starts {d0} m from the start");
 }
 
 #[test]
@@ -448,8 +450,9 @@ fn plan_start_and_goal_overrides_are_used() {
     );
 }
 
-/// A goal outside the grid is a planning outcome, not an error: `vctp plan` exits 0
-/// and reports `goal_outside_map` with no route (src/commands/plan.rs).
+/// A goal outside the grid is a planning outcome, not an error: `vctp plan` reports
+/// `goal_outside_map` with no route and exits 3 (the no-route class, see
+/// `vctp plan --help`).
 #[test]
 fn plan_goal_outside_the_map_is_reported() {
     let dir = ScratchDir::new(&unique_prefix("cli_outside"));
@@ -463,7 +466,9 @@ fn plan_goal_outside_the_map_is_reported() {
         "--json",
         "plan.json",
     ];
-    let stdout = run_ok(&dir, &args);
+    let out = vctp(&dir, &args);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
+    let stdout = text(&out.stdout);
     assert!(stdout.contains("outcome    goal_outside_map"), "{stdout}");
     assert!(stdout.contains("route      none"), "{stdout}");
     let v = json_file(&dir.join("plan.json"));
@@ -634,4 +639,195 @@ fn fuzzed_short_chunk_recording_is_rejected() {
         &["plan", "--map", "short-chunk.mcap"],
         &["short-chunk.mcap"],
     );
+}
+
+/// Runs `vctp ARGS` in `dir` and returns (exit code, stdout, stderr), asserting it
+/// neither panicked nor died by a signal.
+fn run_code(dir: &ScratchDir, args: &[&str]) -> (i32, String, String) {
+    let out = vctp(dir, args);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(
+        !stderr.contains("panicked"),
+        "vctp {args:?} panicked:\n{stderr}"
+    );
+    let code = out
+        .status
+        .code()
+        .unwrap_or_else(|| panic!("vctp {args:?} died by a signal:\n{stderr}"));
+    (code, stdout, stderr)
+}
+
+#[test]
+fn plan_exit_codes_follow_the_outcome_class() {
+    let dir = ScratchDir::new(&unique_prefix("cli_exit"));
+    scenario(&dir, "hidden-object", 0, "ho.mcap");
+    let (code, out, _) = run_code(&dir, &["plan", "--map", "ho.mcap"]);
+    assert_eq!(code, 0, "reached: {out}");
+    // Start inadmissible (next to the obstruction): 3.
+    let (code, out, _) = run_code(&dir, &["plan", "--map", "ho.mcap", "--start", "20,12,0"]);
+    assert_eq!(code, 3, "{out}");
+    assert!(out.contains("outcome    start_inadmissible"), "{out}");
+    // Usage / input errors: 2 (bad numbers, an unknown option, a missing file, a
+    // non-positive tolerance, body-cost flags for a method without body cost).
+    for args in [
+        &["plan", "--map", "ho.mcap", "--start", "1,2"][..],
+        &["plan", "--map", "ho.mcap", "--no-such-flag"][..],
+        &["plan", "--map", "missing.mcap"][..],
+        &["plan", "--map", "ho.mcap", "--goal-tolerance", "0"][..],
+        &[
+            "plan",
+            "--map",
+            "ho.mcap",
+            "--method",
+            "vctp",
+            "--body-weight",
+            "4",
+        ][..],
+        &[
+            "plan",
+            "--map",
+            "ho.mcap",
+            "--method",
+            "body-center",
+            "--lateral-priority",
+            "0",
+        ][..],
+    ] {
+        let (code, _, err) = run_code(&dir, args);
+        assert_eq!(code, 2, "vctp {args:?}: {err}");
+        assert!(!err.is_empty(), "vctp {args:?} printed no error");
+    }
+    // Partial or budget exhausted: 4 (a budget far too small for any plan).
+    let (code, out, _) = run_code(
+        &dir,
+        &["plan", "--map", "ho.mcap", "--time-budget-s", "0.000000001"],
+    );
+    assert_eq!(code, 4, "{out}");
+    assert!(out.contains("outcome    budget_exhausted"), "{out}");
+    // The codes are documented in --help, which also lists every method.
+    let help = run_ok(&dir, &["plan", "--help"]);
+    for needle in [
+        "Exit codes",
+        "0 reached",
+        "2 usage",
+        "3 no route",
+        "4 incomplete",
+        "5 cancelled",
+    ] {
+        assert!(
+            help.contains(needle),
+            "--help does not say `{needle}`:\n{help}"
+        );
+    }
+    for m in costd::Method::ALL {
+        assert!(
+            help.contains(&m.to_string()),
+            "--help does not list method {m}:\n{help}"
+        );
+    }
+}
+
+#[test]
+fn plan_explains_an_inadmissible_start_and_suggests_the_nearest_admissible_one() {
+    let dir = ScratchDir::new(&unique_prefix("cli_why"));
+    scenario(&dir, "hidden-object", 0, "ho.mcap");
+    let args = [
+        "plan", "--map", "ho.mcap", "--start", "20,12,0", "--json", "p.json",
+    ];
+    let (code, out, _) = run_code(&dir, &args);
+    assert_eq!(code, 3, "{out}");
+    assert!(out.contains("why        start pair inadmissible:"), "{out}");
+    assert!(
+        out.contains("clearance"),
+        "the obstruction is the reason: {out}"
+    );
+    assert!(out.contains("nearest    same heading: --start"), "{out}");
+    let v = json_file(&dir.join("p.json"));
+    assert_eq!(v["outcome"], "start_inadmissible");
+    assert_eq!(v["exit_code"], 3);
+    let d = &v["start_diagnosis"];
+    assert!(
+        d["reasons"].as_array().is_some_and(|r| !r.is_empty()),
+        "{d}"
+    );
+    // The suggested start is admissible: planning from it is accepted.
+    let near = d["nearest_same_heading"]
+        .as_array()
+        .expect("a nearby start");
+    let (x, y, psi) = (
+        num(&near[0], "x"),
+        num(&near[1], "y"),
+        num(&near[2], "psi").to_degrees(),
+    );
+    assert!((x - 20.0).hypot(y - 12.0) <= 5.0);
+    let s = format!("{x},{y},{psi}");
+    let (code, out, _) = run_code(&dir, &["plan", "--map", "ho.mcap", "--start", &s]);
+    assert!(!out.contains("start_inadmissible"), "suggested {s}: {out}");
+    assert!(code == 0 || code == 4, "suggested {s}: {out}");
+    // Outside the map: said in words, nothing suggested far away.
+    let (code, out, _) = run_code(&dir, &["plan", "--map", "ho.mcap", "--start", "500,12,0"]);
+    assert_eq!(code, 3);
+    assert!(out.contains("outside the map"), "{out}");
+}
+
+#[test]
+fn plan_body_cost_flags_change_the_body_methods_field() {
+    let dir = ScratchDir::new(&unique_prefix("cli_body"));
+    scenario(&dir, "cross-slope", 0, "cs.mcap");
+    let j = |name: &str, extra: &[&str]| {
+        let mut args = vec![
+            "plan",
+            "--map",
+            "cs.mcap",
+            "--method",
+            "body-contacts",
+            "--json",
+            name,
+        ];
+        args.extend_from_slice(extra);
+        run_ok(&dir, &args);
+        let v = json_file(&dir.join(name));
+        num(&v["metrics"]["J"], "J")
+    };
+    let base = j("b1.json", &[]);
+    let heavy = j(
+        "b16.json",
+        &["--body-weight", "16", "--lateral-priority", "4"],
+    );
+    assert!(
+        heavy > base,
+        "a 16× body weight must raise J on a slope: {heavy} vs {base}"
+    );
+}
+
+#[test]
+fn plan_goal_tolerance_is_the_fallback_and_is_reported() {
+    let dir = ScratchDir::new(&unique_prefix("cli_tol"));
+    scenario(&dir, "hidden-object", 0, "ho.mcap");
+    // The goal on the obstruction: no exact final connection can exist, so the route
+    // ends within the (widened) tolerance and says how far from the goal.
+    let args = [
+        "plan",
+        "--map",
+        "ho.mcap",
+        "--goal",
+        "20,12",
+        "--goal-tolerance",
+        "3.5",
+        "--json",
+        "t.json",
+    ];
+    let (code, out, _) = run_code(&dir, &args);
+    let v = json_file(&dir.join("t.json"));
+    if v["outcome"] == "reached" {
+        assert_eq!(code, 0);
+        let gd = num(&v["goal_distance_m"], "goal_distance_m");
+        assert!(gd > 0.05 && gd <= 3.5 + 1e-9, "goal distance {gd}: {out}");
+        assert!(out.contains("within the goal tolerance"), "{out}");
+        let last = v["samples"].as_array().unwrap().last().unwrap().clone();
+        let d = (num(&last["x"], "x") - 20.0).hypot(num(&last["y"], "y") - 12.0);
+        assert!((d - gd).abs() < 1e-9, "reported {gd}, actual {d}");
+    } else {
+        assert_ne!(code, 0, "{out}");
+    }
 }

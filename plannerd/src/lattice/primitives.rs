@@ -427,6 +427,24 @@ impl PrimitiveSet {
         self.by_heading.iter().flatten()
     }
 
+    /// Body pose (x, y, ψ) at arc length `s_m` along `prim` applied at the cell
+    /// centre (`cx_m`, `cy_m`), from its exact geometry (ψ unwrapped: travel + π in
+    /// reverse).
+    pub fn body_pose_at(
+        &self,
+        prim: &Primitive,
+        cx_m: f64,
+        cy_m: f64,
+        s_m: f64,
+    ) -> (f64, f64, f64) {
+        let q = self.geometry(prim).pose_at(s_m);
+        let flip = match prim.dir {
+            Direction::Forward => 0.0,
+            Direction::Reverse => std::f64::consts::PI,
+        };
+        (cx_m + q.x_m, cy_m + q.y_m, q.tangent_rad + flip)
+    }
+
     /// The exact travel geometry of a primitive (for fine re-sampling).
     pub fn geometry(&self, prim: &Primitive) -> Geometry {
         let travel = match prim.dir {

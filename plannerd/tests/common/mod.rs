@@ -101,3 +101,18 @@ pub fn changed_cells(a: &QueryField, b: &QueryField) -> Vec<u32> {
         .map(|(c, _)| c as u32)
         .collect()
 }
+
+/// A terrain map on the scenario grid built from `incs` (a scenario's increments or
+/// a prefix of them).
+pub fn scenario_map(incs: &[mapper::Increment]) -> mapper::TerrainMap {
+    let mut map = mapper::TerrainMap::new(
+        mapper::scenario::geometry(),
+        incs[0].header.map_id,
+        mapper::MapParams::default(),
+    )
+    .unwrap();
+    for inc in incs {
+        map.apply(&inc.header, &inc.cells).unwrap();
+    }
+    map
+}
