@@ -89,6 +89,9 @@ proptest! {
         } else {
             prop_assert!(gd <= params.goal_tolerance_m + 1e-9, "fallback ends {gd} m away");
         }
+        // Eq. 5: the vehicle stands at both ends.
+        prop_assert_eq!(first.v_mps, 0.0);
+        prop_assert_eq!(last.v_mps, 0.0);
         let v = fine_check(route, p.primitive_set(), &c.field, &c.obstacles, p.vehicle(),
             p.policy(), params.check_spacing_m, params.check_angle_rad);
         prop_assert!(v.is_clear(), "{v:?}");

@@ -333,3 +333,33 @@ fn non_finite_start_or_goal_is_a_closed_outcome() {
         }
     }
 }
+
+#[test]
+fn an_off_lattice_start_is_left_exactly_in_reverse_when_forward_is_blocked() {
+    let g = geometry(40.0, 12.0);
+    let obst = free_regions(&g, &[(0.0, 4.0, 30.0, 8.0)]);
+    let o = Obstacles::new(g, obst);
+    let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
+    let mut p = planner();
+    // Half a cell off the lattice and 3° off the bin, facing the corridor's end wall.
+    let start = Pose {
+        x_m: 26.0,
+        y_m: 6.05,
+        psi_rad: 3f64.to_radians(),
+    };
+    let r = p
+        .plan(&f, &o, start, (8.0, 6.0), &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    let route = r.route.unwrap();
+    let head = route.head.as_ref().expect("a start connection");
+    assert_eq!(head.dir, Direction::Reverse);
+    let s0 = route.samples[0];
+    assert!((s0.x_m - start.x_m).hypot(s0.y_m - start.y_m) < 1e-9);
+    assert!((s0.psi_rad - start.psi_rad).abs() < 1e-9);
+    assert!(r.start_offset_m.unwrap() < 1e-9);
+    assert!(r.goal_distance_m.unwrap() < 1e-6);
+    assert_eq!(s0.v_mps, 0.0);
+    assert_eq!(route.samples.last().unwrap().v_mps, 0.0);
+    no_violations(&p, &route, &f, &o);
+}
