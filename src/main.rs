@@ -42,7 +42,8 @@ enum Command {
     /// Compile a recording's eight-heading query field (JSON), or check selective
     /// updates against full rebuilds (`--check-selective`).
     Field(commands::field::Args),
-    /// Plan on the final map of a recording: one-screen summary, optional JSON.
+    /// Plan on the final map of a recording: one-screen summary, optional JSON (exit
+    /// code per outcome class, see `vctp plan --help`).
     Plan(commands::plan::Args),
     /// Reproduce the paper's simulation studies (sim, joint, body, updates, width)
     /// with our numbers beside the paper's, verdicts, CSV/JSON and figures.
@@ -84,7 +85,8 @@ fn main() -> ExitCode {
         Command::Map { command } => commands::map_info::run(command),
         Command::Scenario(args) => commands::scenario::run(args),
         Command::Field(args) => commands::field::run(args),
-        Command::Plan(args) => commands::plan::run(args),
+        // `vctp plan` has its own exit codes per outcome class.
+        Command::Plan(args) => return commands::plan::main(args),
         Command::Experiments(args) => commands::experiments::run(args),
         Command::Bench { command } => commands::bench::run(command),
     };
