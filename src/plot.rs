@@ -379,3 +379,44 @@ pub fn draw_routes(
     root.present().map_err(pe)?;
     Ok(())
 }
+
+/// Draws one planned route (or none) over the surface map: `vctp plan --png`.
+#[allow(clippy::too_many_arguments)]
+pub fn draw_plan(
+    path: &Path,
+    map: &TerrainMap,
+    route: Option<&plannerd::Route>,
+    title: &str,
+    label: &str,
+    start: Pose,
+    goal: (f64, f64),
+    vehicle: &VehicleParams,
+) -> Result<()> {
+    let poses: Vec<[f64; 3]> = route
+        .map(|r| {
+            r.samples
+                .iter()
+                .map(|s| [s.x_m, s.y_m, s.psi_rad])
+                .collect()
+        })
+        .unwrap_or_default();
+    let layers = [RouteLayer {
+        label: if poses.is_empty() {
+            format!("{label}: no route")
+        } else {
+            label.to_string()
+        },
+        poses: &poses,
+        body_m: None,
+    }];
+    draw_routes(
+        path,
+        map,
+        Background::Surface,
+        title,
+        &layers,
+        start,
+        goal,
+        vehicle,
+    )
+}

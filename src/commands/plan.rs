@@ -75,6 +75,10 @@ pub struct Args {
     /// Write route, metrics and counters as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Draw the route over the surface map (start circle, goal star, footprints) as
+    /// a PNG to this file.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
 }
 
 fn parse_list(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
@@ -348,6 +352,25 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         );
         let text = serde_json::to_string_pretty(&j)?;
         std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
+        eprintln!("wrote {}", out.display());
+    }
+    if let Some(out) = &args.png {
+        let title = format!(
+            "{} — {}, policy {}",
+            args.map.display(),
+            args.method,
+            planner.policy().name
+        );
+        crate::plot::draw_plan(
+            out,
+            &map,
+            result.route.as_ref(),
+            &title,
+            args.method.name(),
+            start,
+            goal,
+            planner.vehicle(),
+        )?;
         eprintln!("wrote {}", out.display());
     }
     Ok(code)

@@ -902,4 +902,9 @@ fn experiments_sim_writes_results_and_resumes() {
         &["experiments", "sim", "--variants", "0", "--out", "x"],
         &["--variants"],
     );
+    // `vctp plan --png` draws one route the same way.
+    run_ok(&dir, &["scenario", "cross-slope", "--out", "cs.mcap"]);
+    run_ok(&dir, &["plan", "--map", "cs.mcap", "--png", "cs.png"]);
+    let png = std::fs::read(dir.path().join("cs.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
