@@ -5,7 +5,7 @@
 
 use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
 use super::query::{run_plans, PlanRecord, QuerySpec};
-use super::report::{common_reached, f, paired, summarise, verdict, CostKind, Table};
+use super::report::{common_reached, f, lower, paired, summarise, verdict, CostKind, Table};
 use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
@@ -226,9 +226,9 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             for &p in &PRIORITIES {
                 let l = format!("body {w}, lateral {p}");
                 let (x, y, _) = both(a, Method::BodyContacts, &l, Method::BodyCenter, &l);
-                if x.t_known < y.t_known - 1e-4 {
+                if lower(x.t_known, y.t_known) {
                     fall += 1;
-                } else if x.t_known > y.t_known + 1e-4 {
+                } else if lower(y.t_known, x.t_known) {
                     rise += 1;
                 } else {
                     tie += 1;
@@ -289,7 +289,7 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             &format!("{reached}/{} reached; {viol} fine-check violations", ran.records.len()),
         ),
         verdict(
-            (bc.t_known > vc.t_known) && (bc.f_bar < vc.f_bar),
+            lower(vc.t_known, bc.t_known) && lower(bc.f_bar, vc.f_bar),
             "tight angles, body (1, 1) vs VCTP w_a 4: body-contacts has slightly higher surface cost (0.0591 vs 0.0576) and much lower attitude cost (0.00146 vs 0.01294)",
             &format!(
                 "T̄_known {} vs {}, F̄ {} vs {}, L {} vs {} m",

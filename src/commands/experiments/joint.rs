@@ -5,7 +5,9 @@
 
 use super::maps::{self, ScenarioMap};
 use super::query::{run_plans, PlanRecord, QuerySpec};
-use super::report::{common_reached, f, paired, summarise, verdict, CostKind, Table};
+use super::report::{
+    common_reached, f, lower, paired, shorter, summarise, verdict, CostKind, Table,
+};
 use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
@@ -226,12 +228,12 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             &format!("{reached}/{} reached; complete coverage on every reached route: {full_cov}; {viol} fine-check violations", ran.records.len()),
         ),
         verdict(
-            s[2].t_known < s[1].t_known && s[1].t_known < s[0].t_known,
+            lower(s[2].t_known, s[1].t_known) && lower(s[1].t_known, s[0].t_known),
             "at w_s 4 and 6°/6°, surface cost VCTP < Heading average < Center surface (0.0576 < 0.0706 < 0.0830)",
             &format!("{} < {} < {}", f(s[2].t_known, 4), f(s[1].t_known, 4), f(s[0].t_known, 4)),
         ),
         verdict(
-            s[2].length_m > s[1].length_m && s[1].length_m > s[0].length_m,
+            shorter(s[1].length_m, s[2].length_m) && shorter(s[0].length_m, s[1].length_m),
             "lengths VCTP > Heading average > Center surface (27.60 > 25.46 > 24.00 m)",
             &format!("{} / {} / {} m", f(s[2].length_m, 2), f(s[1].length_m, 2), f(s[0].length_m, 2)),
         ),
@@ -244,12 +246,12 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             ),
         ),
         verdict(
-            s[2].g_bar > s[0].g_bar && s[2].g_bar > s[1].g_bar,
+            lower(s[0].g_bar, s[2].g_bar) && lower(s[1].g_bar, s[2].g_bar),
             "VCTP's turn cost is higher",
             &format!("Ḡ {} vs {} (center-surface), {} (heading-average)", f(s[2].g_bar, 4), f(s[0].g_bar, 4), f(s[1].g_bar, 4)),
         ),
         verdict(
-            s16[1].t_known < s16[2].t_known && s16[1].f_bar > s16[2].f_bar,
+            lower(s16[1].t_known, s16[2].t_known) && lower(s16[2].f_bar, s16[1].f_bar),
             "at nominal angles and w_s 16, Heading average has lower surface cost (0.0393 vs 0.0474) but higher attitude cost (0.0685 vs 0.0465)",
             &format!(
                 "T̄_known {} vs {}, F̄ {} vs {}",

@@ -163,6 +163,19 @@ pub struct Paired {
 /// Costs within this are a tie.
 pub const TIE_TOLERANCE: f64 = 1e-4;
 
+/// Lengths within this are equal, m.
+pub const LENGTH_TOLERANCE_M: f64 = 0.01;
+
+/// `a` is lower than `b` by more than the cost tie tolerance.
+pub fn lower(a: f64, b: f64) -> bool {
+    a < b - TIE_TOLERANCE
+}
+
+/// `a` is shorter than `b` by more than the length tolerance.
+pub fn shorter(a: f64, b: f64) -> bool {
+    a < b - LENGTH_TOLERANCE_M
+}
+
 /// Compares a against b trial by trial over `common`.
 pub fn paired(a: &[&PlanRecord], b: &[&PlanRecord], common: &[usize], kind: CostKind) -> Paired {
     let mut p = Paired::default();

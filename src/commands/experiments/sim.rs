@@ -7,7 +7,9 @@
 use super::maps::{self, ScenarioMap};
 use super::paper;
 use super::query::{run_plans, PlanRecord, QuerySpec};
-use super::report::{common_reached, f, paired, pct, sm, sp, summarise, verdict, CostKind, Table};
+use super::report::{
+    common_reached, f, lower, paired, pct, shorter, sm, sp, summarise, verdict, CostKind, Table,
+};
 use super::runner::RunOptions;
 use super::Args;
 use crate::plot::{self, Background, RouteLayer};
@@ -294,7 +296,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                 Some(v) => {
                     let d = pct(v.a.cost, v.b.cost);
                     out.push(verdict(
-                        d < 0.0,
+                        lower(v.a.cost, v.b.cost),
                         "VCTP lowers T̄_known vs Center-cell cost by 39.3 %",
                         &format!(
                             "{} vs −39.3 % ({} vs {})",
@@ -305,7 +307,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                     ));
                     let dl = v.a.length_m - v.b.length_m;
                     out.push(verdict(
-                        dl < 0.0,
+                        shorter(v.a.length_m, v.b.length_m),
                         "VCTP's routes are 0.88 m shorter than Center-cell cost's",
                         &format!("{} vs −0.88 m", sm(dl, "m")),
                     ));
@@ -318,7 +320,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                         ),
                     ));
                     out.push(verdict(
-                        v.a.acc < v.b.acc,
+                        lower(v.a.acc, v.b.acc),
                         "accumulated surface cost falls from 2.764 to 1.634 cost-metres",
                         &format!("{} → {}", f(v.b.acc, 3), f(v.a.acc, 3)),
                     ));
@@ -327,7 +329,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
             }
             if let Some(v) = versus(methods, lists, Method::Vctp, Method::Baseline, k) {
                 out.push(verdict(
-                    v.a.q > v.b.q && v.a.cost < v.b.cost,
+                    lower(v.b.q, v.a.q) && lower(v.a.cost, v.b.cost),
                     "against Baseline, turning raises Q_Θ from 0.0670 to 0.0808 despite lower surface exposure",
                     &format!(
                         "Q_Θ {} → {}, T̄_known {} → {}",
@@ -338,7 +340,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                     ),
                 ));
                 out.push(verdict(
-                    (v.b.length_m - 30.0).abs() < 0.05,
+                    (v.b.length_m - 30.0).abs() < 0.05 && (v.b.cost - 0.137).abs() <= 0.0137,
                     "Baseline drives the 30.00 m straight crossing (T̄_known 0.137)",
                     &format!("L {} m, T̄_known {}", f(v.b.length_m, 2), f(v.b.cost, 3)),
                 ));
@@ -350,7 +352,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                     Some(v) => {
                         let d = pct(v.a.cost, v.b.cost);
                         out.push(verdict(
-                            d < 0.0,
+                            lower(v.a.cost, v.b.cost),
                             &format!("VCTP lowers F̄ vs {c} by 31.9 %"),
                             &format!(
                                 "{} vs −31.9 % ({} vs {})",
@@ -369,7 +371,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                         ));
                         let dl = v.a.length_m - v.b.length_m;
                         out.push(verdict(
-                            dl > 0.0,
+                            shorter(v.b.length_m, v.a.length_m),
                             &format!("VCTP adds 14.31 m vs {c}"),
                             &format!("{} vs +14.31 m", sm(dl, "m")),
                         ));
@@ -418,7 +420,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                 Some(v) => {
                     let d = pct(v.a.cost, v.b.cost);
                     out.push(verdict(
-                        d < 0.0,
+                        lower(v.a.cost, v.b.cost),
                         "VCTP reduces surface cost by 28.3 % vs Baseline",
                         &format!(
                             "{} vs −28.3 % ({} vs {})",
@@ -429,7 +431,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                     ));
                     let dl = v.a.length_m - v.b.length_m;
                     out.push(verdict(
-                        dl > 0.0,
+                        shorter(v.b.length_m, v.a.length_m),
                         "for 0.58 m of additional travel",
                         &format!("{} vs +0.58 m", sm(dl, "m")),
                     ));
