@@ -336,7 +336,12 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             f(frac, 1),
             f(ms, 4),
             f(mf, 4),
-            "6 recordings, 158 updates, 158/158 equal, local 33.9 % vs full 100 %, 0.118 vs 0.194 s (E)".into(),
+            if m == Method::Vctp && p == "E" {
+                "6 recordings, 158 updates, 158/158 equal; local 33.9 % vs full 100.0 % of cells; 0.118 vs 0.194 s"
+            } else {
+                "(paper: E only; 474 comparisons in all, all equal)"
+            }
+            .into(),
         ]);
     }
     let _ = writeln!(md, "{}", t.render());
