@@ -117,6 +117,36 @@ pub fn planner_params(budget: Duration) -> PlannerParams {
     }
 }
 
+/// Assesses `route` with the planner's own primitives, vehicle, policy and checker
+/// settings (the §7 metrics and the independent fine checker).
+pub fn assess_route(
+    route: &plannerd::Route,
+    map: &TerrainMap,
+    field: &QueryField,
+    obstacles: &Obstacles,
+    planner: &Planner,
+    cat: &SurfaceCatalogue,
+    goal_xy_m: (f64, f64),
+) -> Result<plannerd::assess::Assessment> {
+    let params = planner.params();
+    Ok(assess(
+        route,
+        &AssessInputs {
+            map,
+            field,
+            obstacles,
+            prims: planner.primitive_set(),
+            vehicle: planner.vehicle(),
+            policy: planner.policy(),
+            catalogue: cat,
+            goal_xy_m,
+            goal_tolerance_m: params.goal_tolerance_m,
+            check_spacing_m: params.check_spacing_m,
+            check_angle_rad: params.check_angle_rad,
+        },
+    )?)
+}
+
 /// Plans and assesses one query on `map` with an already compiled `field`.
 pub fn plan_on(
     map: &TerrainMap,
@@ -164,22 +194,7 @@ pub fn plan_on(
     };
     let mut poses = Vec::new();
     if let Some(route) = &result.route {
-        let a = assess(
-            route,
-            &AssessInputs {
-                map,
-                field,
-                obstacles,
-                prims: planner.primitive_set(),
-                vehicle: planner.vehicle(),
-                policy: planner.policy(),
-                catalogue: cat,
-                goal_xy_m: spec.goal_xy_m,
-                goal_tolerance_m: params.goal_tolerance_m,
-                check_spacing_m: params.check_spacing_m,
-                check_angle_rad: params.check_angle_rad,
-            },
-        )?;
+        let a = assess_route(route, map, field, obstacles, &planner, cat, spec.goal_xy_m)?;
         let m = &a.metrics;
         row.reached = m.reached && result.outcome == Outcome::Reached;
         row.length_m = m.length_m;

@@ -15,7 +15,6 @@ use anyhow::{Context, Result};
 use costd::{Compiler, Method, QueryField};
 use mapper::scenario::Family;
 use mapper::{Policy, SurfaceCatalogue, VehicleParams};
-use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::{Outcome, Planner, Pose, RetainDecision};
 use serde::{Deserialize, Serialize};
@@ -222,22 +221,7 @@ fn reveal_case(
             _ => false,
         });
         if let Some(r) = &rep.route {
-            let a = assess(
-                r,
-                &AssessInputs {
-                    map: &map,
-                    field: &field,
-                    obstacles: &o2,
-                    prims: planner.primitive_set(),
-                    vehicle: planner.vehicle(),
-                    policy: planner.policy(),
-                    catalogue: cat,
-                    goal_xy_m: goal,
-                    goal_tolerance_m: params.goal_tolerance_m,
-                    check_spacing_m: params.check_spacing_m,
-                    check_angle_rad: params.check_angle_rad,
-                },
-            )?;
+            let a = super::query::assess_route(r, &map, &field, &o2, &planner, cat, goal)?;
             out.repair_violations = Some(a.violations.count());
             out.repair_length_m = Some(a.metrics.length_m);
             out.repair_goal_distance_m = r
