@@ -14,6 +14,7 @@ pub mod bins;
 pub mod child;
 pub mod pipeline;
 pub mod prefix;
+pub mod python_env;
 pub mod scratch;
 pub mod watchdog;
 

@@ -10,8 +10,9 @@ use std::time::Duration;
 use vctp_tests::pipeline::{replayer, start_daemons, write_scenario};
 use vctp_tests::{unique_prefix, IpcCleanup, ProcBuilder, ScratchDir, Watchdog};
 
-fn python() -> String {
-    std::env::var("PYTHON").unwrap_or_else(|_| "python3".into())
+/// The interpreter of the test venv (created on first use, see `vctp_tests::python_env`).
+fn python() -> PathBuf {
+    vctp_tests::python_env::python()
 }
 
 fn require_iceoryx2() {
@@ -21,13 +22,11 @@ fn require_iceoryx2() {
     match out {
         Ok(o) if o.status.success() => {}
         Ok(o) => panic!(
-            "the Python package iceoryx2 is missing: pip install -r tests/python/requirements.txt\n{}",
+            "the Python package iceoryx2 is missing from {} (see tests/python/requirements.txt)\n{}",
+            python().display(),
             String::from_utf8_lossy(&o.stderr)
         ),
-        Err(e) => panic!(
-            "cannot run {} ({e}); install Python 3 and then: pip install -r tests/python/requirements.txt",
-            python()
-        ),
+        Err(e) => panic!("cannot run {} ({e})", python().display()),
     }
 }
 

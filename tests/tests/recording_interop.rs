@@ -3,7 +3,8 @@
 //! (a) Python writes a recording, Rust's `read_recording` must yield exactly the
 //! cells, geometry and scenario; (b) Rust writes one, Python must find the channel
 //! and schema and decode the first message to exactly the same values.
-//! Needs `pip install -r tests/python/requirements.txt`; fails (does not skip) without.
+//! The packages of tests/python/requirements.txt come from the test venv
+//! (`vctp_tests::python_env`); fails (does not skip) without them.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::codec::encode_increment;
@@ -17,7 +18,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const INSTALL_HINT: &str = "run pip install -r tests/python/requirements.txt";
+const INSTALL_HINT: &str = "see tests/python/requirements.txt and vctp_tests::python_env";
 
 fn python_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("python")
@@ -29,19 +30,21 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-/// Runs a script of tests/python with python3; fails clearly if python3 or the
-/// packages are missing.
+/// Runs a script of tests/python with the test venv's interpreter; fails clearly if
+/// it or the packages are missing.
 fn python(script: &str, args: &[&str]) -> String {
-    let probe = Command::new("python3")
+    let interpreter = vctp_tests::python_env::python();
+    let probe = Command::new(&interpreter)
         .args(["-c", "import mcap, zstandard, lz4"])
         .output()
-        .unwrap_or_else(|e| panic!("python3 is required ({e}): {INSTALL_HINT}"));
+        .unwrap_or_else(|e| panic!("{} cannot run ({e}): {INSTALL_HINT}", interpreter.display()));
     assert!(
         probe.status.success(),
-        "python3 lacks the mcap/zstandard/lz4 packages ({}): {INSTALL_HINT}",
+        "{} lacks the mcap/zstandard/lz4 packages ({}): {INSTALL_HINT}",
+        interpreter.display(),
         String::from_utf8_lossy(&probe.stderr).trim()
     );
-    let out = Command::new("python3")
+    let out = Command::new(&interpreter)
         .arg(python_dir().join(script))
         .args(args)
         .output()
