@@ -15,11 +15,16 @@ pub mod timeline;
 pub use pipeline::{run_pipeline, PipelineOptions};
 pub use timeline::Timeline;
 
-/// An iceoryx2 prefix unique to this launcher run: `vctp<pid>_<µs>_`.
+/// An iceoryx2 prefix unique to this launcher run: `<VCTP_PREFIX_TAG>vctp<pid>_<µs>_`
+/// (see [`ipc_types::transport::prefix_tag`]).
 pub fn run_prefix() -> String {
     let us = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_micros() % 1_000_000_000_000)
         .unwrap_or(0);
-    format!("vctp{}_{us}_", std::process::id())
+    format!(
+        "{}vctp{}_{us}_",
+        ipc_types::transport::prefix_tag(),
+        std::process::id()
+    )
 }

@@ -6,7 +6,8 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 static COUNTER: AtomicU32 = AtomicU32::new(0);
 
-/// A prefix unique to this process, call and moment: `vt<tag>_<pid>_<n>_<µs>_`.
+/// A prefix unique to this process, call and moment:
+/// `<VCTP_PREFIX_TAG>vt<tag>_<pid>_<n>_<µs>_` (see [`ipc_types::transport::prefix_tag`]).
 ///
 /// `tag` names the test for debugging leftovers; non-alphanumeric characters are
 /// dropped and it is truncated to 12 characters, so the prefix stays a short
@@ -22,7 +23,11 @@ pub fn unique_prefix(tag: &str) -> String {
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_micros() % 1_000_000_000)
         .unwrap_or(0);
-    format!("vt{tag}_{}_{n}_{us}_", std::process::id())
+    format!(
+        "{}vt{tag}_{}_{n}_{us}_",
+        ipc_types::transport::prefix_tag(),
+        std::process::id()
+    )
 }
 
 #[cfg(test)]
@@ -34,7 +39,8 @@ mod tests {
         let a = unique_prefix("pipeline run/1");
         let b = unique_prefix("pipeline run/1");
         assert_ne!(a, b);
-        assert!(a.starts_with("vtpipelinerun1_"));
+        let ci = ipc_types::transport::prefix_tag();
+        assert!(a.starts_with(&format!("{ci}vtpipelinerun1_")));
         assert!(a.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
     }
 }

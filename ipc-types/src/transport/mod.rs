@@ -10,7 +10,10 @@ pub mod stream;
 pub mod waiting;
 
 pub use error::TransportError;
-pub use node::{config_with_prefix, create_node, service_name, unique_prefix, DEFAULT_PREFIX};
+pub use node::{
+    config_with_prefix, create_node, prefix_tag, service_name, unique_prefix, DEFAULT_PREFIX,
+    PREFIX_TAG_ENV,
+};
 pub use settings::{event_ids, SnapshotSettings, StreamSettings};
 pub use snapshot::{open_snapshot_service, SnapshotClient, SnapshotServer, SnapshotService};
 pub use stream::{

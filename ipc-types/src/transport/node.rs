@@ -24,9 +24,24 @@ pub fn config_with_prefix(prefix: Option<&str>) -> Result<Config, TransportError
     Ok(config)
 }
 
+/// Environment variable whose value starts every generated unique prefix
+/// ([`unique_prefix`], the test harness's and the launcher's), so that a CI run can
+/// find and remove exactly the iceoryx2 files of its own processes (`.ci/run` sets it).
+pub const PREFIX_TAG_ENV: &str = "VCTP_PREFIX_TAG";
+
+/// The value of [`PREFIX_TAG_ENV`]: its ASCII letters and digits, at most 16; empty
+/// when unset.
+pub fn prefix_tag() -> String {
+    std::env::var(PREFIX_TAG_ENV)
+        .unwrap_or_default()
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric())
+        .take(16)
+        .collect()
+}
+
 /// A prefix unique to this process and moment, for tests:
-/// `iox2_vctp<tag>_<pid>_<n>_<ns>_` (it starts with `iox2_` so that the usual
-/// `rm /dev/shm/iox2_*` cleanup also removes leftovers).
+/// `<VCTP_PREFIX_TAG>iox2_vctp<tag>_<pid>_<n>_<ns>_`.
 pub fn unique_prefix(tag: &str) -> String {
     let tag: String = tag
         .chars()
@@ -36,7 +51,8 @@ pub fn unique_prefix(tag: &str) -> String {
     static COUNTER: AtomicU32 = AtomicU32::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
     format!(
-        "iox2_vctp{tag}_{}_{n}_{}_",
+        "{}iox2_vctp{tag}_{}_{n}_{}_",
+        prefix_tag(),
         std::process::id(),
         crate::time::monotonic_ns() % 1_000_000_000_000
     )
