@@ -145,6 +145,45 @@ pub fn sinkage_cost(
     (sinkage_m(surface, load_kn, wheel_radius_m, wheel_width_m) / wheel_radius_m).clamp(0.0, 1.0)
 }
 
+/// What one surface means for one vehicle: the load-share-weighted sinkage and cost
+/// of its contacts, i.e. the T of Eq. 3 when every contact stands on this surface
+/// (fully confident label), and the heaviest-loaded contact's values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleSinkage {
+    /// Σ_j η_j z_j, m.
+    pub z_m: f64,
+    /// Σ_j η_j c_j (dimensionless, in [0, 1]).
+    pub c: f64,
+    /// z of the most heavily loaded contact, m.
+    pub z_max_m: f64,
+    /// c of the most heavily loaded contact.
+    pub c_max: f64,
+}
+
+/// The sinkage of `surface` under every contact of `vehicle` (see [`VehicleSinkage`]).
+pub fn vehicle_sinkage(surface: &Surface, vehicle: &crate::VehicleParams) -> VehicleSinkage {
+    let (r, b) = (vehicle.wheel_radius_m, vehicle.wheel_width_m);
+    let mut out = VehicleSinkage {
+        z_m: 0.0,
+        c: 0.0,
+        z_max_m: 0.0,
+        c_max: 0.0,
+    };
+    for (eta, load) in vehicle
+        .load_shares()
+        .into_iter()
+        .zip(vehicle.wheel_loads_kn())
+    {
+        let z = sinkage_m(surface, load, r, b);
+        let c = sinkage_cost(surface, load, r, b);
+        out.z_m += eta * z;
+        out.c += eta * c;
+        out.z_max_m = out.z_max_m.max(z);
+        out.c_max = out.c_max.max(c);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,10 +191,12 @@ mod tests {
     const FZ_KN: f64 = 700.0 * 9.81 / 4.0 / 1000.0;
 
     #[test]
-    fn builtin_parses_with_all_seven_surfaces() {
+    fn builtin_parses_with_all_eight_surfaces() {
         let c = SurfaceCatalogue::from_toml(DEFAULT_CATALOGUE_TOML).unwrap();
-        assert_eq!(c.iter().count(), 7);
-        assert!(c.get(2).unwrap().placeholder && c.get(4).unwrap().placeholder);
+        assert_eq!(c.iter().count(), 8);
+        for id in [2, 4, 8] {
+            assert!(c.get(id).unwrap().placeholder, "id {id}");
+        }
         assert!(!c.get(5).unwrap().placeholder);
         assert!(c.get(0).is_none());
     }
@@ -171,9 +212,32 @@ mod tests {
         let snow = sinkage_cost(c.get(7).unwrap(), FZ_KN, 0.275, 0.20);
         assert!((snow - 0.90).abs() < 0.01, "snow c = {snow}");
         assert_eq!(sinkage_cost(c.get(1).unwrap(), FZ_KN, 0.275, 0.20), 0.0);
-        // Softer soils sink more; gravel barely at all.
-        let gravel = sinkage_cost(c.get(2).unwrap(), FZ_KN, 0.275, 0.20);
-        assert!(gravel < 0.02, "gravel c = {gravel}");
+        // Literature values kept: dirt (sandy loam, 11 %) and mud (clayey soil, 55 %).
+        let dirt = sinkage_cost(c.get(3).unwrap(), FZ_KN, 0.275, 0.20);
+        assert!((dirt - 0.119).abs() < 0.001, "dirt c = {dirt}");
+        let mud = sinkage_cost(c.get(6).unwrap(), FZ_KN, 0.275, 0.20);
+        assert!((mud - 0.069).abs() < 0.001, "mud c = {mud}");
+    }
+
+    /// The calibrated placeholders (config/surfaces.toml, docs/scenarios.md): gravel
+    /// against the contact-placement Baseline row (0.137), grass against the
+    /// joint-bank Center surface row (0.0830); the compacted two-track keeps the old
+    /// stiff placeholder's values.
+    #[test]
+    fn calibrated_placeholders_give_the_paper_scale() {
+        let c = SurfaceCatalogue::builtin();
+        let cost = |id| sinkage_cost(c.get(id).unwrap(), FZ_KN, 0.275, 0.20);
+        assert!((cost(2) - 0.140).abs() < 0.001, "gravel c = {}", cost(2));
+        assert!((cost(4) - 0.083).abs() < 0.001, "grass c = {}", cost(4));
+        assert!((cost(8) - 0.012).abs() < 0.001, "two-track c = {}", cost(8));
+        // The unfavourable strip of surface avoidance (snow) costs more than its field
+        // (dirt); the two-track less than the gravel around it.
+        assert!(cost(7) > 5.0 * cost(3) && cost(8) < 0.1 * cost(2));
+        let v = crate::VehicleParams::default();
+        let s = vehicle_sinkage(c.get(2).unwrap(), &v);
+        assert!((s.c - cost(2)).abs() < 1e-12 && (s.c_max - s.c).abs() < 1e-12);
+        assert!((s.z_m - 0.0385).abs() < 0.0005, "gravel z = {}", s.z_m);
+        assert_eq!(vehicle_sinkage(c.get(1).unwrap(), &v).c, 0.0);
     }
 
     #[test]

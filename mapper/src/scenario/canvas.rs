@@ -24,6 +24,8 @@ pub mod surface_ids {
     pub const MUD: u8 = 6;
     /// Snow.
     pub const SNOW: u8 = 7;
+    /// Compacted two-track (the wheel strips of the contact-placement family).
+    pub const COMPACTED: u8 = 8;
 }
 
 /// A fully observed simulated ground cell (confidence 1, span 0).

@@ -1,52 +1,54 @@
-//! Cross-slope routing (paper Sec. IV-B): a grass hillside whose contour lines run
-//! along x. Start (5, 12) m heading +x, goal (35, 12) m.
+//! Cross-slope routing (paper Sec. IV-B): a direct off-camber crossing of a uniform
+//! side slope with no flat way around. Start (5, 12) m heading +x, goal (35, 12) m.
 //!
 //! ```text
-//!  y=24 ┌──────────────────────────────────────────┐  plateau (flat), edge 6–7.5 m above the line
-//!       │ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─  │
-//!  y=12 │ S ──────── off-camber direct line ───── G│  hillside at θ = 8.5–12.5° (roll ≈ θ)
-//!       │  ╲                                    ╱  │
-//!       │ ─ ╲─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─╱─ ─ │  floor edge 5–6.5 m below the line
-//!  y=0  └────╲────── longer, flat bend ──────╱─────┘  valley floor (flat)
+//!  y=24 ┌──────────────────────────────────────────┐  z = z₀ + tan θ · u,
+//!       │ ─ ─ ─ ─ ─ ─ ─ contour lines along x ─ ─ ─│  u = ±(y − 12) (uphill +y or −y)
+//!  y=12 │ S ──────── off-camber direct line ───── G│  θ = 11.5–12.5° everywhere
+//!       │ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─ ─│
+//!  y=0  └──────────────────────────────────────────┘  (the whole 40 × 24 m map)
 //! ```
 //!
-//! Between the floor edge and the plateau edge the ground rises at θ (towards +y, or
-//! towards −y when the variant is mirrored), joined to the flat floor and plateau by
-//! 1.5 m C¹ blends, so every cell-to-cell step stays ≤ 0.2 m · tan θ ≈ 0.04 m and
-//! nothing is stamped as an obstruction. The direct line is admissible (roll < 15°)
-//! but costly; the bend drops to the floor (pitch ≈ θ < 20°, roll ≈ 0), runs flat
-//! and climbs back, trading roll for ~14 m of extra length. Fully observed, four row
-//! bands.
+//! Parameters and why (docs/scenarios.md has the calibration):
+//! - **One plane over the whole map, contours along the direct line.** Driving the
+//!   line at ψ = 0 gives pitch 0 and roll θ; heading up or down the slope trades roll
+//!   for pitch (at 45°: pitch ≈ roll ≈ 8.5° for θ = 12°). Pitch is allowed 20° but
+//!   roll only 15°, so the directional attitude term F (Eq. 2) falls from (θ/15°)² on
+//!   the line to ≈ (8.5°/15°)² on an oblique heading. There is no flat ground to
+//!   escape to: the gradient magnitude, and the mean of the eight directional F, are
+//!   the same everywhere, so the heading-independent attitude costs (Slope
+//!   magnitude, Heading average) see no reason to leave the line, and heading choice
+//!   is the only relief (paper: both take Baseline's direct path).
+//! - **θ = 11.5–12.5° (seeded per variant).** The calibrated input: the straight
+//!   Baseline crossing uses F = (θ/15°)² = 0.59–0.69, mean ≈ 0.64 (paper: 0.637, i.e.
+//!   a 12° side slope). It stays inside the 15° roll limit, so the direct line is
+//!   admissible.
+//! - **Uphill towards +y or −y (seeded)**, so routes bend to either side.
+//! - **Grass** (policy B prices attitude only, w_s = 0, so the surface is inert).
+//! - Cell-to-cell height steps are 0.2 m · tan θ ≤ 0.045 m, far below the
+//!   obstruction step, and the plane fit has zero residual.
+//!
+//! Fully observed, sent as four row bands.
 
-use super::canvas::{ground_cell, soft_ramp, surface_ids as sid, Canvas, Sequencer};
+use super::canvas::{ground_cell, surface_ids as sid, Canvas, Sequencer};
 use super::rng::SplitMix64;
-use super::Layout;
+use super::{Layout, GOAL, START};
 use crate::grid::GridGeometry;
 
-/// Width of the C¹ blends at the floor and plateau edges, m.
-const BLEND_M: f64 = 1.5;
+/// Side-slope angle range, degrees.
+const THETA_DEG: (f64, f64) = (11.5, 12.5);
 
 pub(crate) fn build(g: &GridGeometry, map_id: u64, _variant: u32, rng: &mut SplitMix64) -> Layout {
-    let (start, goal) = ((5.0, 12.0, 0.0), (35.0, 12.0));
-    let line_y = start.1;
-    let theta_rad = rng.uniform(8.5, 12.5).to_radians();
-    let floor_edge = line_y - rng.uniform(5.0, 6.5);
-    let plateau_edge = line_y + rng.uniform(6.0, 7.5);
-    let mirror = rng.sign();
-    let tan = theta_rad.tan();
+    let line_y = START.1;
+    let tan = rng.uniform(THETA_DEG.0, THETA_DEG.1).to_radians().tan();
+    let uphill = rng.sign();
     let mut canvas = Canvas::new(*g);
-    canvas.paint(|_x, y| {
-        // Uphill coordinate: y itself, or y mirrored about the line.
-        let u = line_y + mirror * (y - line_y);
-        let z = tan
-            * (soft_ramp(u, floor_edge, BLEND_M) - soft_ramp(u, plateau_edge - BLEND_M, BLEND_M));
-        ground_cell(z, sid::GRASS)
-    });
+    canvas.paint(|_x, y| ground_cell(tan * uphill * (y - line_y), sid::GRASS));
     let mut seq = Sequencer::new(g, map_id);
     seq.push_row_bands(&canvas, 4);
     Layout {
-        start,
-        goal,
+        start: START,
+        goal: GOAL,
         increments: seq.finish(),
     }
 }

@@ -13,6 +13,7 @@ mod hidden_object;
 mod joint_bank;
 mod rng;
 mod surface_avoidance;
+mod track;
 
 pub use canvas::surface_ids;
 
@@ -21,6 +22,13 @@ use crate::increment::{Increment, ScenarioInfo};
 use rng::SplitMix64;
 use std::fmt;
 use std::str::FromStr;
+
+/// Start pose (x_m, y_m, ψ_deg) of the straight-crossing families (surface avoidance,
+/// cross-slope, contact placement, hidden object): the direct route to [`GOAL`] is a
+/// straight 30.00 m along +x.
+pub const START: (f64, f64, f64) = (5.0, 12.0, 0.0);
+/// Goal (x_m, y_m) of the straight-crossing families.
+pub const GOAL: (f64, f64) = (35.0, 12.0);
 
 /// Number of variants per family (`0..VARIANTS`).
 pub const VARIANTS: u32 = 8;
@@ -45,9 +53,10 @@ pub fn geometry() -> GridGeometry {
 /// A scenario family: each isolates one route-choice mechanism.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Family {
-    /// A short unfavourable surface strip across the direct line and a paved bypass.
+    /// A short unfavourable surface strip and a broad bypass around its end; in half
+    /// the variants the strip does not reach the direct line.
     SurfaceAvoidance,
-    /// A direct off-camber crossing of a hillside versus a longer, flatter bend.
+    /// A uniform side slope crossed off-camber, with no flat way around.
     CrossSlope,
     /// Curved compacted wheel strips on gravel and a paved bypass.
     ContactPlacement,
