@@ -36,6 +36,9 @@ enum Command {
         #[command(subcommand)]
         command: commands::map_info::MapCommand,
     },
+    /// Print the surface catalogue with each surface's sinkage z and cost c for the
+    /// configured vehicle.
+    Catalogue(commands::catalogue::Args),
     /// Generate a simulation scenario (paper Sec. IV-B) as an MCAP recording.
     Scenario(commands::scenario::Args),
     /// Compile a recording's eight-heading query field (JSON), or check selective
@@ -78,6 +81,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => commands::demo::run(args),
         Command::Stress(args) => commands::stress::run(args),
         Command::Map { command } => commands::map_info::run(command),
+        Command::Catalogue(args) => commands::catalogue::run(args),
         Command::Scenario(args) => commands::scenario::run(args),
         Command::Field(args) => commands::field::run(args),
         Command::Plan(args) => commands::plan::run(args),

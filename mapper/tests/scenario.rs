@@ -266,120 +266,225 @@ fn simulated_maps_are_fully_observed_and_unobstructed() {
     }
 }
 
+/// The wheel contacts of a pose, (x, y) in map metres.
+fn contacts(x: f64, y: f64, psi_rad: f64) -> [(f64, f64); 4] {
+    let (c, s) = (psi_rad.cos(), psi_rad.sin());
+    let (a, b) = CONTACT_M;
+    [(a, b), (a, -b), (-a, b), (-a, -b)].map(|(bx, by)| (x + c * bx - s * by, y + s * bx + c * by))
+}
+
+fn surface_at(map: &TerrainMap, (x, y): (f64, f64)) -> u8 {
+    let g = map.geometry();
+    let (i, j) = g.cell_at(x, y).unwrap();
+    map.surface()[g.index(i, j)]
+}
+
 #[test]
-fn surface_avoidance_strip_crosses_the_line_with_a_paved_bypass() {
+fn surface_avoidance_has_a_short_snow_strip_that_crosses_the_line_in_half_the_variants() {
+    let mut crossing = 0;
     for variant in 0..scenario::VARIANTS {
         let s = generate(Family::SurfaceAvoidance, variant).unwrap();
         let map = build(&s);
-        let bad = [sid::DRY_SAND, sid::MUD, sid::SNOW];
-        let crossed = line_cells(&map, &s)
-            .into_iter()
-            .filter(|&k| bad.contains(&map.surface()[k]))
-            .count();
-        // 3–5 m of strip on the line: 15–25 cells.
         assert!(
-            (14..=26).contains(&crossed),
-            "v{variant}: {crossed} strip cells on the line"
+            map.surface()
+                .iter()
+                .all(|&id| id == sid::SNOW || id == sid::DIRT),
+            "v{variant}: only dirt and snow"
         );
-        let strip: Vec<usize> = (0..map.geometry().len())
-            .filter(|&k| bad.contains(&map.surface()[k]))
-            .collect();
-        let paved = (0..map.geometry().len())
-            .filter(|&k| map.surface()[k] == sid::PAVEMENT)
-            .count();
-        assert!(paved > 100, "v{variant}: no paved bypass");
-        // The strip reaches one edge and ends 2–3 m past the line: a bypass exists.
-        let (lo, hi) = strip.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &k| {
-            let y = cell_y(&map, k);
-            (lo.min(y), hi.max(y))
-        });
-        let past = if lo < 0.2 { hi - 12.0 } else { 12.0 - lo };
-        assert!(
-            (1.8..=3.2).contains(&past),
-            "v{variant}: strip ends {past} m past the line"
-        );
-        assert!(lo < 0.2 || hi > 23.8, "v{variant}: strip reaches no edge");
         assert!(
             map.z_support().iter().all(|&z| z == 0.0),
             "v{variant}: not flat"
         );
+        let strip: Vec<usize> = (0..map.geometry().len())
+            .filter(|&k| map.surface()[k] == sid::SNOW)
+            .collect();
+        let (lo, hi) = strip.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &k| {
+            let y = cell_y(&map, k);
+            (lo.min(y), hi.max(y))
+        });
+        assert!(lo < 0.2 || hi > 23.8, "v{variant}: strip reaches no edge");
+        let from_bottom = lo < 0.2;
+        // Signed distance of the strip's end past the line (negative: short of it).
+        let past = if from_bottom { hi + 0.1 - 12.0 } else { 12.0 - (lo - 0.1) };
+        // The bypass beyond the end is open dirt at least 10 m wide.
+        let bypass = if from_bottom { 24.0 - (hi + 0.1) } else { lo - 0.1 };
+        assert!(bypass >= 10.0, "v{variant}: bypass only {bypass} m");
+        let on_line = line_cells(&map, &s)
+            .into_iter()
+            .filter(|&k| map.surface()[k] == sid::SNOW)
+            .count();
+        // Straight along the line, where do the four contacts stand?
+        let snow_contacts = |x: f64| {
+            contacts(x, 12.0, 0.0)
+                .into_iter()
+                .filter(|&p| surface_at(&map, p) == sid::SNOW)
+                .count()
+        };
+        let xs: Vec<f64> = (0..=600).map(|k| 5.0 + 0.05 * f64::from(k)).collect();
+        if variant % 2 == 0 {
+            crossing += 1;
+            assert!(
+                (0.7..=1.2).contains(&past),
+                "v{variant}: strip ends {past} m past the line"
+            );
+            // 3.5–5 m of strip along the line: 17–25 cells.
+            assert!(
+                (17..=26).contains(&on_line),
+                "v{variant}: {on_line} strip cells on the line"
+            );
+            // Both wheel pairs of the straight route cross the snow.
+            assert!(xs.iter().any(|&x| snow_contacts(x) == 4), "v{variant}");
+            // The smallest lattice detour (a 2.0 m shift) clears it with every contact.
+            let shifted = 12.0 + if from_bottom { 2.0 } else { -2.0 };
+            assert!(
+                xs.iter().all(|&x| contacts(x, shifted, 0.0)
+                    .into_iter()
+                    .all(|p| surface_at(&map, p) == sid::DIRT)),
+                "v{variant}: a 2 m shift does not clear the strip"
+            );
+        } else {
+            assert!(
+                (-3.1..=-1.4).contains(&past),
+                "v{variant}: strip stops {} m short of the line",
+                -past
+            );
+            assert_eq!(on_line, 0, "v{variant}: strip on the line");
+            // The body (2.4 × 1.4 m) of the straight route, with 0.5 m to spare
+            // laterally, stays on dirt.
+            for &x in xs.iter().step_by(10) {
+                for bx in [-1.2, 0.0, 1.2] {
+                    for by in [-1.2, -0.7, 0.0, 0.7, 1.2] {
+                        let p = (x + bx, 12.0 + by);
+                        assert_eq!(surface_at(&map, p), sid::DIRT, "v{variant} at {p:?}");
+                    }
+                }
+            }
+        }
     }
+    assert_eq!(crossing, 4);
 }
 
 #[test]
-fn cross_slope_direct_line_is_off_camber_and_a_flat_bend_exists() {
+fn cross_slope_is_a_uniform_side_slope_with_no_flat_way_around() {
     for variant in 0..scenario::VARIANTS {
         let s = generate(Family::CrossSlope, variant).unwrap();
         let map = build(&s);
-        let psi = 0.0;
+        let (_, theta) = attitude_deg(&map, 20.0, 12.0, 0.0);
+        let theta = theta.abs();
+        assert!((11.4..=12.6).contains(&theta), "v{variant}: θ {theta}");
+        // Along the direct line: pure roll θ, no pitch.
         let mut x = s.info.start_x_m;
         while x <= s.info.goal_x_m {
-            let (pitch, roll) = attitude_deg(&map, x, s.info.start_y_m, psi);
-            assert!(pitch.abs() < 0.5, "v{variant}: pitch {pitch} at x {x}");
-            assert!(
-                (8.0..=13.0).contains(&roll.abs()),
-                "v{variant}: roll {roll} at x {x}"
-            );
+            let (pitch, roll) = attitude_deg(&map, x, s.info.start_y_m, 0.0);
+            assert!(pitch.abs() < 0.01, "v{variant}: pitch {pitch} at x {x}");
+            assert!((roll.abs() - theta).abs() < 0.01, "v{variant}: roll {roll}");
             x += 0.5;
         }
-        // Going straight down (or up) the hillside pitches within 20° and barely rolls.
+        // Up or down the slope: pitch θ, no roll; obliquely (45°) both ≈ 8.5°, so the
+        // binding roll/15° term falls below the line's.
         for psi in [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] {
-            let (pitch, roll) = attitude_deg(&map, 20.0, s.info.start_y_m, psi);
-            assert!(
-                (8.0..=13.0).contains(&pitch.abs()) && roll.abs() < 0.5,
-                "v{variant}: {pitch} {roll}"
-            );
+            let (pitch, roll) = attitude_deg(&map, 20.0, 12.0, psi);
+            assert!((pitch.abs() - theta).abs() < 0.01 && roll.abs() < 0.01);
         }
-        // A flat corridor (roll < 1°) runs along x at ≥ 4 m from the line.
-        let flat_row = (0..map.geometry().height).any(|j| {
+        let (p45, r45) = attitude_deg(&map, 20.0, 12.0, std::f64::consts::FRAC_PI_4);
+        assert!(
+            (p45.abs() / 20.0).max(r45.abs() / 15.0) < 0.75 * theta / 15.0,
+            "v{variant}: 45° gives pitch {p45}, roll {r45}"
+        );
+        // No flat way around: every row the vehicle can use has the same side slope.
+        for j in (15..105).step_by(5) {
             let y = map.geometry().cell_center(0, j).1;
-            (y - 12.0).abs() >= 4.0
-                && (2.5..=21.5).contains(&y)
-                && (5..=35).all(|x| attitude_deg(&map, f64::from(x), y, 0.0).1.abs() < 1.0)
-        });
-        assert!(flat_row, "v{variant}: no flat bypass corridor");
+            for x in [3.0, 12.0, 20.0, 28.0, 37.0] {
+                let roll = attitude_deg(&map, x, y, 0.0).1.abs();
+                assert!(
+                    (roll - theta).abs() < 0.01,
+                    "v{variant}: roll {roll} at ({x}, {y})"
+                );
+            }
+        }
     }
 }
 
+/// The y of the two-track's top run (its centreline), from the strip cells of the
+/// column at x = 20.1 m.
+fn top_run_y(map: &TerrainMap) -> f64 {
+    let g = map.geometry();
+    let i = g.cell_at(20.1, 12.0).unwrap().0;
+    let ys: Vec<f64> = (0..g.height)
+        .filter(|&j| map.surface()[g.index(i, j)] == sid::COMPACTED)
+        .map(|j| g.cell_center(i, j).1)
+        .collect();
+    assert_eq!(ys.len(), 6, "two strips of three cells at x = 20.1: {ys:?}");
+    ys.iter().sum::<f64>() / ys.len() as f64
+}
+
 #[test]
-fn contact_placement_has_wheel_strips_at_the_track_width() {
+fn contact_placement_two_track_runs_along_heading_bins_with_a_road_beyond() {
     for variant in 0..scenario::VARIANTS {
         let s = generate(Family::ContactPlacement, variant).unwrap();
         let map = build(&s);
         let g = *map.geometry();
-        let surfaces: Vec<u8> = map.surface().to_vec();
-        assert!(surfaces
+        assert!(map.surface().iter().all(|&id| [
+            sid::GRAVEL,
+            sid::PAVEMENT,
+            sid::COMPACTED
+        ]
+        .contains(&id)));
+        assert!(map.z_support().iter().all(|&z| z == 0.0));
+        let top = top_run_y(&map);
+        let side = (top - 12.0).signum();
+        let row = 12.0 + 0.1 * side;
+        let bulge = (top - row).abs();
+        let steps = (bulge - 2.0) / 0.2;
+        assert!(
+            (steps - steps.round()).abs() < 1e-3 && (3.0..=10.0).contains(&steps.round()),
+            "v{variant}: bulge {bulge}"
+        );
+        // On every run, the contacts placed at the run's heading bin stand on the strips,
+        // and the body centre between them on gravel.
+        let on_strips = |x: f64, y: f64, psi: f64| {
+            contacts(x, y, psi)
+                .into_iter()
+                .all(|p| surface_at(&map, p) == sid::COMPACTED)
+        };
+        let (x1, x4) = (6.5, 33.5);
+        // At the start the front wheels stand on the strips (the track begins at x = 5 m).
+        for p in &contacts(5.1, row, 0.0)[..2] {
+            assert_eq!(surface_at(&map, *p), sid::COMPACTED, "v{variant}: start");
+        }
+        let t = 3.0 * (std::f64::consts::FRAC_PI_8).tan();
+        let mut x = x1 + bulge + t + 0.96;
+        while x <= x4 - bulge - t - 0.96 {
+            assert!(on_strips(x, top, 0.0), "v{variant}: top run at {x}");
+            assert_eq!(surface_at(&map, (x, top)), sid::GRAVEL);
+            x += 0.1;
+        }
+        // The diagonal runs at ±45°: up from V1, down to V4.
+        let diag = bulge * std::f64::consts::SQRT_2 - 2.0 * t;
+        if diag > 2.0 * 0.96 {
+            let mid = bulge * 0.5;
+            let up = std::f64::consts::FRAC_PI_4 * side;
+            assert!(on_strips(x1 + mid, row + side * mid, up), "v{variant}");
+            assert!(on_strips(x4 - mid, row + side * mid, -up), "v{variant}");
+        }
+        // The straight Baseline line: mostly gravel (strips only near the ends).
+        let line = line_cells(&map, &s);
+        let strip_share = line
             .iter()
-            .all(|&id| id == sid::GRAVEL || id == sid::PAVEMENT));
-        for i in (40..160).step_by(10) {
-            // Paved runs of this column as (first y, last y).
-            let mut runs: Vec<(f64, f64)> = Vec::new();
-            let mut open: Option<f64> = None;
-            for j in 0..=g.height {
-                let paved = j < g.height && surfaces[g.index(i, j)] == sid::PAVEMENT;
-                let y = f64::from(j) * 0.2 + 0.1;
-                match (paved, open) {
-                    (true, None) => open = Some(y),
-                    (false, Some(y0)) => {
-                        runs.push((y0, y - 0.2));
-                        open = None;
-                    }
-                    _ => {}
-                }
-            }
-            let narrow: Vec<f64> = runs
-                .iter()
-                .filter(|r| r.1 - r.0 <= 0.45)
-                .map(|r| 0.5 * (r.0 + r.1))
+            .filter(|&&k| map.surface()[k] != sid::GRAVEL)
+            .count() as f64
+            / line.len() as f64;
+        assert!(strip_share < 0.08, "v{variant}: {strip_share}");
+        // The road: 4 m of pavement on the other side, 4–5 m from the line, full length.
+        for x in [1.0, 20.0, 39.0] {
+            let i = g.cell_at(x, 12.0).unwrap().0;
+            let paved: Vec<f64> = (0..g.height)
+                .filter(|&j| map.surface()[g.index(i, j)] == sid::PAVEMENT)
+                .map(|j| (g.cell_center(i, j).1 - 12.0) * -side)
                 .collect();
-            let pair = narrow
-                .windows(2)
-                .any(|w| ((w[1] - w[0]) - 1.2).abs() <= 0.25);
-            assert!(pair, "v{variant} column {i}: no two-track in {runs:?}");
-            assert!(
-                runs.iter().any(|r| r.1 - r.0 >= 2.0),
-                "v{variant} column {i}: no paved lane"
-            );
+            assert_eq!(paved.len(), 20, "v{variant}: road at x {x}");
+            let near = paved.iter().copied().fold(f64::MAX, f64::min);
+            assert!((3.9..=5.1).contains(&near), "v{variant}: road edge {near}");
         }
     }
 }

@@ -4,8 +4,10 @@
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use ipc_types::cell_flags;
+use mapper::catalogue::vehicle_sinkage;
+use mapper::config_files::{load_catalogue, load_vehicle};
 use mapper::recording::{read_recording, validate, Recording};
-use mapper::{SurfaceCatalogue, TerrainMap};
+use mapper::{SurfaceCatalogue, TerrainMap, VehicleParams};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -25,6 +27,13 @@ pub struct InfoArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Vehicle TOML file for the sinkage cost c per surface (default: the built-in
+    /// Table III vehicle).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Surface catalogue TOML file (default: the built-in catalogue).
+    #[arg(long)]
+    pub surfaces: Option<PathBuf>,
 }
 
 /// Runs a `vctp map` subcommand.
@@ -35,7 +44,9 @@ pub fn run(cmd: MapCommand) -> Result<()> {
 }
 
 fn info(args: &InfoArgs) -> Result<()> {
-    let summary = summarize_file(&args.file)?;
+    let vehicle = load_vehicle(args.vehicle.as_deref())?;
+    let cat = load_catalogue(args.surfaces.as_deref())?;
+    let summary = summarize_file(&args.file, &cat, &vehicle)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
@@ -68,6 +79,9 @@ pub struct SurfaceBin {
     pub name: String,
     /// Cells with this observed surface (inferred cells excluded).
     pub cells: usize,
+    /// Sinkage cost c of the surface for the vehicle (load-share-weighted over its
+    /// contacts, Eq. 3); `None` if not catalogued.
+    pub c: Option<f64>,
 }
 
 /// What `vctp map info` reports.
@@ -112,14 +126,19 @@ pub struct MapSummary {
 }
 
 /// Reads, validates and summarises a recording; errors name the file and increment.
-pub fn summarize_file(path: &Path) -> Result<MapSummary> {
+pub fn summarize_file(
+    path: &Path,
+    cat: &SurfaceCatalogue,
+    vehicle: &VehicleParams,
+) -> Result<MapSummary> {
     let rec = read_recording(path)?;
     let map = validate(&rec).map_err(|e| e.in_file(path))?;
     Ok(summarize(
         &path.display().to_string(),
         &rec,
         &map,
-        &SurfaceCatalogue::builtin(),
+        cat,
+        vehicle,
     ))
 }
 
@@ -129,6 +148,7 @@ pub fn summarize(
     rec: &Recording,
     map: &TerrainMap,
     cat: &SurfaceCatalogue,
+    vehicle: &VehicleParams,
 ) -> MapSummary {
     let g = *map.geometry();
     let total_cells = g.len();
@@ -160,12 +180,14 @@ pub fn summarize(
         .iter()
         .enumerate()
         .filter(|(_, &n)| n > 0)
-        .map(|(id, &cells)| SurfaceBin {
-            id: id as u8,
-            name: cat
-                .get(id as u8)
-                .map_or_else(|| "unknown".to_string(), |s| s.name.clone()),
-            cells,
+        .map(|(id, &cells)| {
+            let surface = cat.get(id as u8);
+            SurfaceBin {
+                id: id as u8,
+                name: surface.map_or_else(|| "unknown".to_string(), |s| s.name.clone()),
+                cells,
+                c: surface.map(|s| vehicle_sinkage(s, vehicle).c),
+            }
         })
         .collect();
     let fraction = |n: usize| n as f64 / total_cells.max(1) as f64;
@@ -259,19 +281,24 @@ impl MapSummary {
             "obstructions: {} cells stamped ({} flagged by the source)",
             self.obstruction_cells, self.flagged_obstruction_cells
         );
-        let _ = writeln!(s, "surfaces (observed, inferred excluded):");
+        let _ = writeln!(
+            s,
+            "surfaces (observed, inferred excluded; c = sinkage cost for the vehicle):"
+        );
         if self.surfaces.is_empty() {
             let _ = writeln!(s, "  none");
         }
         for b in &self.surfaces {
             let share = b.cells as f64 / self.surface_observed_cells.max(1) as f64;
+            let c = b.c.map_or_else(|| "c -".to_string(), |c| format!("c {c:.3}"));
             let _ = writeln!(
                 s,
-                "  {:>3} {:<10} {:>9} cells {:>6.1} %",
+                "  {:>3} {:<20} {:>9} cells {:>6.1} %  {}",
                 b.id,
                 b.name,
                 b.cells,
-                pct(share)
+                pct(share),
+                c
             );
         }
         s
@@ -340,7 +367,13 @@ mod tests {
     fn summary_counts_coverage_obstructions_and_surfaces() {
         let rec = rec();
         let map = validate(&rec).unwrap();
-        let s = summarize("x.mcap", &rec, &map, &SurfaceCatalogue::builtin());
+        let s = summarize(
+            "x.mcap",
+            &rec,
+            &map,
+            &SurfaceCatalogue::builtin(),
+            &VehicleParams::default(),
+        );
         assert_eq!(
             (s.map_id, s.increments, s.cells_written, s.total_cells),
             (9, 2, 9, 8)
@@ -363,11 +396,16 @@ mod tests {
             .map(|b| (b.id, b.name.as_str(), b.cells))
             .collect();
         assert_eq!(bins, vec![(1, "pavement", 2), (200, "unknown", 1)]);
+        let costs: Vec<_> = s.surfaces.iter().map(|b| b.c).collect();
+        assert_eq!(costs, vec![Some(0.0), None]);
         assert!(s.obstruction_cells >= 1);
         assert_eq!(s.flagged_obstruction_cells, 0);
         let text = s.to_text();
         assert!(
-            text.contains("4 × 2 cells @ 0.5 m") && text.contains("pavement"),
+            text.contains("4 × 2 cells @ 0.5 m")
+                && text.contains("pavement")
+                && text.contains("c 0.000")
+                && text.contains("c -"),
             "{text}"
         );
     }
