@@ -305,9 +305,17 @@ fn surface_avoidance_has_a_short_snow_strip_that_crosses_the_line_in_half_the_va
         assert!(lo < 0.2 || hi > 23.8, "v{variant}: strip reaches no edge");
         let from_bottom = lo < 0.2;
         // Signed distance of the strip's end past the line (negative: short of it).
-        let past = if from_bottom { hi + 0.1 - 12.0 } else { 12.0 - (lo - 0.1) };
+        let past = if from_bottom {
+            hi + 0.1 - 12.0
+        } else {
+            12.0 - (lo - 0.1)
+        };
         // The bypass beyond the end is open dirt at least 10 m wide.
-        let bypass = if from_bottom { 24.0 - (hi + 0.1) } else { lo - 0.1 };
+        let bypass = if from_bottom {
+            24.0 - (hi + 0.1)
+        } else {
+            lo - 0.1
+        };
         assert!(bypass >= 10.0, "v{variant}: bypass only {bypass} m");
         let on_line = line_cells(&map, &s)
             .into_iter()
@@ -424,12 +432,10 @@ fn contact_placement_two_track_runs_along_heading_bins_with_a_road_beyond() {
         let s = generate(Family::ContactPlacement, variant).unwrap();
         let map = build(&s);
         let g = *map.geometry();
-        assert!(map.surface().iter().all(|&id| [
-            sid::GRAVEL,
-            sid::PAVEMENT,
-            sid::COMPACTED
-        ]
-        .contains(&id)));
+        assert!(map
+            .surface()
+            .iter()
+            .all(|&id| [sid::GRAVEL, sid::PAVEMENT, sid::COMPACTED].contains(&id)));
         assert!(map.z_support().iter().all(|&z| z == 0.0));
         let top = top_run_y(&map);
         let side = (top - 12.0).signum();

@@ -142,7 +142,10 @@ fn cross_slope_direct_route_is_bound_by_roll_and_has_no_flat_way_around() {
         let fv = field(&map, &policy, Method::Vctp);
         let c = cell(&map, 20.0, 12.0);
         let along = fv.k(c, Heading::new(0)).unwrap();
-        let oblique = fv.k(c, Heading::new(1)).unwrap().min(fv.k(c, Heading::new(7)).unwrap());
+        let oblique = fv
+            .k(c, Heading::new(1))
+            .unwrap()
+            .min(fv.k(c, Heading::new(7)).unwrap());
         assert!(
             f64::from(oblique) * std::f64::consts::SQRT_2 < f64::from(along),
             "v{variant}: oblique K {oblique} × √2 vs along {along}"
@@ -211,7 +214,10 @@ fn contact_placement_strips_are_followable_at_the_heading_bins() {
         } else {
             (Shape::Right, Shape::Left, 7, 1)
         };
-        assert_eq!((prim(&p, 0, l).end_di, prim(&p, 0, l).end_dj.abs()), (12, 5));
+        assert_eq!(
+            (prim(&p, 0, l).end_di, prim(&p, 0, l).end_dj.abs()),
+            (12, 5)
+        );
         let start = (25, if up { 60 } else { 59 });
         let track = chain(
             &p,
@@ -231,7 +237,11 @@ fn contact_placement_strips_are_followable_at_the_heading_bins() {
             let &(q, i, j) = c.last().unwrap();
             (i + i64::from(q.end_di), j + i64::from(q.end_dj))
         };
-        assert_eq!(end(&track), end(&straight), "v{variant}: chain misses the goal row");
+        assert_eq!(
+            end(&track),
+            end(&straight),
+            "v{variant}: chain misses the goal row"
+        );
         // Contacts at each sample's heading bin.
         let (mut on, mut all) = (0usize, 0usize);
         for &(q, i, j) in &track {
@@ -258,15 +268,24 @@ fn contact_placement_strips_are_followable_at_the_heading_bins() {
         // turns the bin-placed contacts drift off while the body heading is between
         // bins, leaving ~80 % of all contact samples on the strips.
         let share = on as f64 / all as f64;
-        assert!(share > 0.75, "v{variant}: {share} of contact samples on the strips");
+        assert!(
+            share > 0.75,
+            "v{variant}: {share} of contact samples on the strips"
+        );
         // Contact-sampled cost (VCTP) prefers the track; centre-sampled (Center-cell)
         // sees gravel on both and prefers the shorter straight.
         let vctp = field(&map, &policy, Method::Vctp);
         let (kt, ks) = (k_integral(&vctp, &track), k_integral(&vctp, &straight));
-        assert!(kt < 0.85 * ks, "v{variant}: VCTP ∫K track {kt} vs straight {ks}");
+        assert!(
+            kt < 0.85 * ks,
+            "v{variant}: VCTP ∫K track {kt} vs straight {ks}"
+        );
         let cc = field(&map, &policy, Method::CenterCell);
         let (kt, ks) = (k_integral(&cc, &track), k_integral(&cc, &straight));
-        assert!(kt > ks, "v{variant}: Center-cell ∫K track {kt} vs straight {ks}");
+        assert!(
+            kt > ks,
+            "v{variant}: Center-cell ∫K track {kt} vs straight {ks}"
+        );
     }
 }
 
@@ -279,7 +298,12 @@ fn surface_avoidance_strip_is_costly_and_the_bypass_is_broad() {
     let cat = SurfaceCatalogue::builtin();
     let v = VehicleParams::default();
     let c = |id| vehicle_sinkage(cat.get(id).unwrap(), &v).c;
-    assert!(c(sid::SNOW) > 5.0 * c(sid::DIRT), "snow {} dirt {}", c(7), c(3));
+    assert!(
+        c(sid::SNOW) > 5.0 * c(sid::DIRT),
+        "snow {} dirt {}",
+        c(7),
+        c(3)
+    );
     let policy = Policy::builtin("A").unwrap();
     for variant in 0..VARIANTS {
         let s = scenario::generate(Family::SurfaceAvoidance, variant).unwrap();
@@ -317,7 +341,10 @@ fn surface_avoidance_strip_is_costly_and_the_bypass_is_broad() {
             });
             match (method, crossing) {
                 (Method::Baseline, _) | (_, false) => {
-                    assert!(reach < 0.3, "v{variant} {method}: left the line ({reach} m)");
+                    assert!(
+                        reach < 0.3,
+                        "v{variant} {method}: left the line ({reach} m)"
+                    );
                     assert_eq!(contacts_on_snow, crossing, "v{variant} {method}");
                 }
                 (_, true) => {

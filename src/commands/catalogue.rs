@@ -144,7 +144,10 @@ mod tests {
         assert!((c(2) - 0.140).abs() < 0.001 && (c(4) - 0.083).abs() < 0.001);
         assert!((c(5) - 0.17).abs() < 0.005 && (c(7) - 0.90).abs() < 0.01);
         let text = to_text(&rows, &v);
-        assert!(text.contains("gravel") && text.contains("[placeholder]"), "{text}");
+        assert!(
+            text.contains("gravel") && text.contains("[placeholder]"),
+            "{text}"
+        );
         assert!(text.contains("0.140") && text.contains("rigid"), "{text}");
         // A heavier vehicle sinks more.
         let heavy = VehicleParams {

@@ -290,7 +290,8 @@ impl MapSummary {
         }
         for b in &self.surfaces {
             let share = b.cells as f64 / self.surface_observed_cells.max(1) as f64;
-            let c = b.c.map_or_else(|| "c -".to_string(), |c| format!("c {c:.3}"));
+            let c =
+                b.c.map_or_else(|| "c -".to_string(), |c| format!("c {c:.3}"));
             let _ = writeln!(
                 s,
                 "  {:>3} {:<20} {:>9} cells {:>6.1} %  {}",

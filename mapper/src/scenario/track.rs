@@ -64,7 +64,10 @@ impl FilletedPath {
             let t_out = (v.0 + u_out.0 * t, v.1 + u_out.1 * t);
             // Centre on the inside of the turn: the left normal for a left turn.
             let s = turn.signum();
-            let centre = (t_in.0 - s * u_in.1 * radius_m, t_in.1 + s * u_in.0 * radius_m);
+            let centre = (
+                t_in.0 - s * u_in.1 * radius_m,
+                t_in.1 + s * u_in.0 * radius_m,
+            );
             pieces.push(Piece::Line { a: from, b: t_in });
             pieces.push(Piece::Arc {
                 centre,
