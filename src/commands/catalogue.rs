@@ -141,14 +141,14 @@ mod tests {
         let rows = rows(&SurfaceCatalogue::builtin(), &v);
         let c = |id: u8| rows.iter().find(|r| r.id == id).unwrap().c;
         assert_eq!(c(1), 0.0);
-        assert!((c(2) - 0.140).abs() < 0.001 && (c(4) - 0.083).abs() < 0.001);
+        assert!((c(2) - 0.147).abs() < 0.001 && (c(4) - 0.083).abs() < 0.001);
         assert!((c(5) - 0.17).abs() < 0.005 && (c(7) - 0.90).abs() < 0.01);
         let text = to_text(&rows, &v);
         assert!(
             text.contains("gravel") && text.contains("[placeholder]"),
             "{text}"
         );
-        assert!(text.contains("0.140") && text.contains("rigid"), "{text}");
+        assert!(text.contains("0.147") && text.contains("rigid"), "{text}");
         // A heavier vehicle sinks more.
         let heavy = VehicleParams {
             mass_kg: 1400.0,

@@ -12,7 +12,7 @@
 //! ```
 //!
 //! Parameters and why (docs/scenarios.md has the calibration):
-//! - **Field: gravel** (calibrated c = 0.140), flat (z = 0), fully observed.
+//! - **Field: gravel** (calibrated c = 0.147), flat (z = 0), fully observed.
 //! - **The two-track follows the eight heading bins.** Its centreline is a polyline
 //!   of runs at 0° and ±45° — (5, y₀) → V1 (6.5, y₀) → V2 (6.5 + D, y₀ + D) →
 //!   V3 (33.5 − D, y₀ + D) → V4 (33.5, y₀) → (35, y₀), y₀ = 12.1 m — with every corner
@@ -34,8 +34,8 @@
 //! - **Bulge D = 2.6–4.0 m (seeded, 0.2 m steps), to the left or right (seeded).** The
 //!   track leaves the direct line right after the start and rejoins it just before the
 //!   goal, so the straight Baseline route is on gravel except for ~1.5 m of strip
-//!   near each end: Baseline T̄ ≈ 0.95 · 0.140 ≈ 0.134 (paper: 0.137), the row gravel's
-//!   c was calibrated against. Following the track adds 1.1 + 0.83·(D − 2) m.
+//!   near each end: 92 % gravel, 8 % two-track, Baseline T̄ = 0.923 · 0.147 + 0.077 ·
+//!   0.012 ≈ 0.137 (paper: 0.137), the row gravel's c was calibrated against. Following the track adds 1.1 + 0.83·(D − 2) m.
 //! - **Paved road (c = 0) on the other side**, parallel to the line over the whole
 //!   map, 4 m wide (more than twice the track, so a vehicle on it has all four wheels
 //!   on pavement with margin), its near edge E = 4.0–5.0 m from the line (seeded).
