@@ -367,7 +367,7 @@ mod tests {
         assert!((q[0] - a).abs() < 1e-5 && (q[1] - b).abs() < 1e-5 && (q[2] - z0).abs() < 1e-5);
         // Dry sand sinkage cost per wheel.
         assert!((s.sinkage[0][5] - 0.17).abs() < 0.005);
-        assert!(!s.known[0] && s.known[5] && !s.known[8]);
+        assert!(!s.known[0] && s.known[5] && s.known[8] && !s.known[9]);
         // Row runs cover exactly the footprint.
         for hs in &s.headings {
             let mut from_runs: Vec<(i32, i32)> = hs
