@@ -72,6 +72,7 @@ fn surface_style(id: u8) -> (RGBColor, &'static str) {
         sid::DRY_SAND => (RGBColor(236, 214, 140), "dry sand"),
         sid::MUD => (RGBColor(95, 70, 50), "mud"),
         sid::SNOW => (RGBColor(235, 240, 250), "snow"),
+        sid::COMPACTED => (RGBColor(90, 90, 110), "compacted track"),
         _ => (RGBColor(220, 200, 220), "other"),
     }
 }
