@@ -6,8 +6,12 @@ use mapper::ConfigError;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CostError {
     /// The grid resolution is outside the contract's range (0.01 m to 10 m).
-    #[error("grid resolution_m {0} must be finite and within 0.01..=10 m")]
+    #[error("grid resolution_m {0} must be between 0.01 and 10 m")]
     InvalidResolution(f32),
+    /// The inputs would need more memory or time than the documented limits
+    /// (docs/limits.md); the message names the inputs and the limit.
+    #[error("inputs too large: {0}")]
+    TooLarge(String),
     /// The vehicle parameters are impossible.
     #[error(transparent)]
     Vehicle(#[from] ConfigError),

@@ -40,6 +40,7 @@
 //! - A bilinear sample is unobserved when any corner is; unobserved heights are
 //!   NaN in the map, so a non-finite blend is read as unobserved.
 
+pub mod bounds;
 mod clearance;
 mod compiler;
 pub mod daemon;

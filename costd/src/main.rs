@@ -32,10 +32,10 @@ struct Args {
     #[arg(long)]
     surfaces: Option<PathBuf>,
     /// Compare the field with a full rebuild every N updates (0 = never).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 1_000_000, "updates"))]
     verify_every: u64,
     /// Test only: sleep this many ms after each update.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
     slow_ms: u64,
     /// iceoryx2 node name.
     #[arg(long, default_value = "costd")]

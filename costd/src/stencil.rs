@@ -148,6 +148,7 @@ impl Stencils {
             return Err(CostError::InvalidResolution(resolution_m));
         }
         vehicle.validate()?;
+        crate::bounds::check_stencil(vehicle, f64::from(resolution_m))?;
         let half_b = vehicle.wheel_width_m / 2.0;
         let (hl, hw) = (vehicle.body_length_m / 2.0, vehicle.body_width_m / 2.0);
         let mut body = [[0.0f64; 2]; SAMPLES];

@@ -7,6 +7,7 @@
 //! versioned iceoryx2 `type_name` so that a stage written in another language
 //! (see `tests/python/`) can open the same services.
 
+pub mod bounds;
 pub mod check;
 pub mod codec;
 pub mod cost;

@@ -178,6 +178,16 @@ impl GridGeometry {
 
     /// The cell containing a map point, or `None` outside the grid.
     pub fn cell_at(&self, x_m: f64, y_m: f64) -> Option<(u32, u32)> {
+        // The extent is half-open, [origin, origin + width·res): a point on the far
+        // edge is outside. Compare in f32, the precision of the resolution, so that
+        // e.g. x = 40 on a 200-cell 0.2 m grid is outside even though the f32
+        // resolution widened to f64 (0.2000000030) would put it in the last cell.
+        let (dx, dy) = ((x_m - self.origin_x_m) as f32, (y_m - self.origin_y_m) as f32);
+        if !(dx < self.width as f32 * self.resolution_m
+            && dy < self.height as f32 * self.resolution_m)
+        {
+            return None;
+        }
         let r = f64::from(self.resolution_m);
         let i = ((x_m - self.origin_x_m) / r).floor();
         let j = ((y_m - self.origin_y_m) / r).floor();

@@ -54,6 +54,21 @@ fn one() -> f64 {
     1.0
 }
 
+/// Largest accepted body length or width, m (a large truck; the stencils and the
+/// footprint checks grow with (body / resolution)², docs/limits.md).
+pub const MAX_BODY_M: f64 = 20.0;
+
+/// Largest accepted safe clearance d_safe, m.
+pub const MAX_D_SAFE_M: f64 = 10.0;
+
+/// Largest accepted minimum turning radius, m: the turn primitives' arc length and
+/// sample count grow with it.
+pub const MAX_TURNING_RADIUS_M: f64 = 50.0;
+
+/// Largest accepted policy weight (w_a, w_s, w_u, w_t): costs are summed in f32,
+/// so larger weights would overflow to infinity and make every pair inadmissible.
+pub const MAX_POLICY_WEIGHT: f64 = 1.0e6;
+
 /// The vehicle model (Table III). Body frame: x forward, y left, origin at the body centre.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -143,36 +158,33 @@ impl VehicleParams {
             field: field.into(),
             problem,
         };
-        let positive = [
-            ("body_length_m", self.body_length_m),
-            ("body_width_m", self.body_width_m),
-            ("mass_kg", self.mass_kg),
-            ("wheel_radius_m", self.wheel_radius_m),
-            ("wheel_width_m", self.wheel_width_m),
-            ("turning_radius_m", self.turning_radius_m),
-            ("rho_max_m", self.rho_max_m),
-            ("delta_max_m", self.delta_max_m),
-            ("v_nom_mps", self.v_nom_mps),
-            ("a_plus_mps2", self.a_plus_mps2),
-            ("a_minus_mps2", self.a_minus_mps2),
-            ("a_safe_mps2", self.a_safe_mps2),
+        // (field, value, smallest, largest, unit): the documented ranges
+        // (docs/limits.md). Zero is excluded where the model divides by the value.
+        let ranges = [
+            ("body_length_m", self.body_length_m, 0.1, MAX_BODY_M, "m"),
+            ("body_width_m", self.body_width_m, 0.1, MAX_BODY_M, "m"),
+            ("mass_kg", self.mass_kg, 1.0, 1.0e5, "kg"),
+            ("wheel_radius_m", self.wheel_radius_m, 0.01, 5.0, "m"),
+            ("wheel_width_m", self.wheel_width_m, 0.01, 5.0, "m"),
+            (
+                "turning_radius_m",
+                self.turning_radius_m,
+                0.1,
+                MAX_TURNING_RADIUS_M,
+                "m",
+            ),
+            ("d_safe_m", self.d_safe_m, 0.0, MAX_D_SAFE_M, "m"),
+            ("rho_max_m", self.rho_max_m, 1e-4, 10.0, "m"),
+            ("delta_max_m", self.delta_max_m, 1e-4, 10.0, "m"),
+            ("v_nom_mps", self.v_nom_mps, 0.01, 50.0, "m/s"),
+            ("a_plus_mps2", self.a_plus_mps2, 0.01, 100.0, "m/s²"),
+            ("a_minus_mps2", self.a_minus_mps2, 0.01, 100.0, "m/s²"),
+            ("a_safe_mps2", self.a_safe_mps2, 0.01, 100.0, "m/s²"),
         ];
-        for (field, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(bad(field, format!("must be finite and > 0, got {value}")));
+        for (field, value, lo, hi, unit) in ranges {
+            if let Err(e) = ipc_types::bounds::check_f64(field, value, lo, hi, unit) {
+                return Err(bad(field, format!("{} (got {value})", e.reason)));
             }
-        }
-        if !(self.d_safe_m.is_finite() && self.d_safe_m >= 0.0) {
-            return Err(bad(
-                "d_safe_m",
-                format!("must be finite and >= 0, got {}", self.d_safe_m),
-            ));
-        }
-        if self.body_length_m > 50.0 || self.body_width_m > 50.0 || self.d_safe_m > 50.0 {
-            return Err(bad(
-                "body_length_m",
-                "body and clearance must be under 50 m".into(),
-            ));
         }
         if self.contacts.len() != Self::CONTACTS {
             return Err(bad(
@@ -198,10 +210,10 @@ impl VehicleParams {
                     ),
                 ));
             }
-            if !(c.load.is_finite() && c.load > 0.0) {
+            if !(c.load.is_finite() && c.load > 0.0 && c.load <= 1.0e6) {
                 return Err(bad(
                     &format!("contact[{k}].load"),
-                    format!("must be finite and > 0, got {}", c.load),
+                    format!("must be > 0 and at most 1000000, got {}", c.load),
                 ));
             }
         }
@@ -330,8 +342,11 @@ impl Policy {
             ("w_u", self.w_u),
             ("w_t", self.w_t),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(field, format!("must be finite and >= 0, got {v}")));
+            if !(v.is_finite() && (0.0..=MAX_POLICY_WEIGHT).contains(&v)) {
+                return Err(bad(
+                    field,
+                    format!("must be between 0 and {MAX_POLICY_WEIGHT}, got {v}"),
+                ));
             }
         }
         Ok(())

@@ -6,6 +6,10 @@ pub enum PlanError {
     /// Vehicle or grid values with which no primitive set can be built.
     #[error("cannot build motion primitives: {0}")]
     Primitives(String),
+    /// The inputs would need more memory or time than the documented limits
+    /// (docs/limits.md); the message names the inputs and the limit.
+    #[error("inputs too large: {0}")]
+    TooLarge(String),
     /// The field and the obstruction layer describe different grids.
     #[error("field grid {field} does not match obstruction grid {obstacles}")]
     GeometryMismatch {

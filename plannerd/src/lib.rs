@@ -41,6 +41,7 @@
 
 pub mod assess;
 pub mod baseline;
+pub mod bounds;
 pub mod check;
 pub mod daemon;
 pub mod dstar;

@@ -11,7 +11,6 @@ use plannerd::PlannerParams;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
 
 /// The VCTP planner daemon.
 #[derive(Parser, Debug)]
@@ -33,7 +32,7 @@ struct Args {
     #[arg(long)]
     surfaces: Option<PathBuf>,
     /// Wall-time budget per planning query, s.
-    #[arg(long, default_value_t = 45.0)]
+    #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     time_budget_s: f64,
     /// Log filter (tracing EnvFilter syntax).
     #[arg(long, env = "VCTP_LOG", default_value = "warn")]
@@ -51,7 +50,7 @@ fn config(args: &Args) -> Result<DaemonConfig> {
         anyhow::bail!("--time-budget-s must be a positive number of seconds");
     }
     let planner = PlannerParams {
-        time_budget: Duration::from_secs_f64(args.time_budget_s),
+        time_budget: ipc_types::bounds::duration("--time-budget-s", args.time_budget_s)?,
         ..PlannerParams::default()
     };
     Ok(DaemonConfig {

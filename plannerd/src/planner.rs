@@ -103,6 +103,7 @@ impl Planner {
         params: &PlannerParams,
         resolution_m: f64,
     ) -> Result<PrimitiveSet, PlanError> {
+        vehicle.validate().map_err(|e| PlanError::Primitives(e.to_string()))?;
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
             return Err(PlanError::Primitives(format!(
                 "resolution_m {resolution_m}"
@@ -114,6 +115,7 @@ impl Planner {
                 vehicle.turning_radius_m
             )));
         }
+        crate::bounds::check_primitive_work(vehicle, params, resolution_m)?;
         PrimitiveSet::new(PrimitiveParams {
             resolution_m,
             turning_radius_m: vehicle.turning_radius_m,
@@ -132,6 +134,11 @@ impl Planner {
     /// Parameters.
     pub fn params(&self) -> &PlannerParams {
         &self.params
+    }
+    /// Sets the wall-time budget of the following queries (e.g. what is left of a
+    /// caller's budget after its own set-up).
+    pub fn set_time_budget(&mut self, budget: Duration) {
+        self.params.time_budget = budget;
     }
     /// Vehicle.
     pub fn vehicle(&self) -> &VehicleParams {

@@ -19,24 +19,24 @@ struct Args {
     #[arg(long)]
     prefix: Option<String>,
     /// Playback speed (1 = recorded, 2 = twice as fast, 0 = as fast as possible).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = ipc_types::bounds::replay_rate)]
     rate: f64,
     /// As fast as possible (same as `--rate 0`).
     #[arg(long)]
     fast: bool,
     /// Delay before the first increment, ms.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 3_600_000, "ms"))]
     start_delay_ms: u64,
     /// Wait until this many subscribers are connected before playing (bounded by
     /// `--wait-timeout-ms`).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_usize(0, 64, "subscribers"))]
     wait_subscribers: usize,
     /// Bound of the subscriber wait, ms.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = 10_000, value_parser = ipc_types::bounds::bounded_u64(0, 3_600_000, "ms"))]
     wait_timeout_ms: u64,
     /// Exit this many seconds after the last increment (default: serve snapshots
     /// until SIGINT/SIGTERM).
-    #[arg(long)]
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.0, ipc_types::bounds::MAX_DURATION_S, "s"))]
     exit_after_done: Option<f64>,
     /// iceoryx2 node name.
     #[arg(long, default_value = "replayer")]
@@ -65,8 +65,7 @@ fn main() -> ExitCode {
 
 fn run(args: Args) -> anyhow::Result<()> {
     let exit_after_done = match args.exit_after_done {
-        Some(s) if s.is_finite() && s >= 0.0 => Some(Duration::from_secs_f64(s)),
-        Some(s) => anyhow::bail!("--exit-after-done {s} must be finite and >= 0"),
+        Some(s) => Some(ipc_types::bounds::duration("--exit-after-done", s)?),
         None => None,
     };
     let config = replayer::ReplayerConfig {

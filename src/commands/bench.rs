@@ -46,7 +46,7 @@ pub struct FieldArgs {
     #[arg(long, default_value = "A")]
     pub policy: String,
     /// Repetitions per figure (the median is reported).
-    #[arg(long, default_value_t = 31)]
+    #[arg(long, default_value_t = 31, value_parser = ipc_types::bounds::bounded_usize(1, 10_000, "repetitions"))]
     pub reps: usize,
 }
 

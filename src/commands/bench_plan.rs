@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, default_value = "A")]
     pub policy: String,
     /// Repetitions per figure (the median is reported).
-    #[arg(long, default_value_t = 21)]
+    #[arg(long, default_value_t = 21, value_parser = ipc_types::bounds::bounded_usize(1, 10_000, "repetitions"))]
     pub reps: usize,
 }
 

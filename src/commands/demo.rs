@@ -16,7 +16,7 @@ use std::time::Duration;
 #[derive(ClapArgs, Debug)]
 pub struct Args {
     /// Replay rate (1 = the recording's 10 increments per second).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::replay_rate)]
     pub rate: f64,
     /// Print JSON lines instead of text.
     #[arg(long)]

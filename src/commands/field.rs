@@ -32,10 +32,10 @@ pub struct Args {
     #[arg(long)]
     pub surfaces: Option<PathBuf>,
     /// Body-cost weight (body-cost methods only).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.0, 1e6, ""))]
     pub body_weight: f64,
     /// Body-cost lateral priority (body-cost methods only).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.0, 1e6, ""))]
     pub lateral_priority: f64,
     /// Write the final field as JSON to this file.
     #[arg(long)]

@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long)]
     pub surfaces: Option<PathBuf>,
     /// Wall-time budget, s.
-    #[arg(long, default_value_t = 45.0)]
+    #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub time_budget_s: f64,
     /// Write route, metrics and counters as JSON to this file.
     #[arg(long)]
@@ -55,6 +55,9 @@ fn parse_list(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
         .with_context(|| format!("--{what} `{s}`: expected {n} comma-separated numbers"))?;
     if v.len() != n || v.iter().any(|x| !x.is_finite()) {
         bail!("--{what} `{s}`: expected {n} finite comma-separated numbers");
+    }
+    for x in &v {
+        ipc_types::bounds::coord_m(&format!("--{what}"), *x)?;
     }
     Ok(v)
 }
@@ -115,13 +118,13 @@ pub fn run(args: Args) -> Result<()> {
             Pose {
                 x_m: v[0],
                 y_m: v[1],
-                psi_rad: v[2].to_radians(),
+                psi_rad: ipc_types::bounds::heading_deg_to_rad("--start heading", v[2])?,
             }
         }
         (None, Some(i)) => Pose {
             x_m: i.start_x_m,
             y_m: i.start_y_m,
-            psi_rad: i.start_psi_deg.to_radians(),
+            psi_rad: ipc_types::bounds::normalize_angle_rad(i.start_psi_deg.to_radians()),
         },
         (None, None) => bail!(
             "{}: no scenario record; give --start X,Y,PSI_DEG",
@@ -139,9 +142,10 @@ pub fn run(args: Args) -> Result<()> {
             args.map.display()
         ),
     };
-    if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
-        bail!("--time-budget-s must be > 0, got {}", args.time_budget_s);
-    }
+    // The budget covers the set-up (compiler, field, primitives) as well as the
+    // search; the reported plan time includes the set-up.
+    let budget = ipc_types::bounds::duration("--time-budget-s", args.time_budget_s)?;
+    let setup_t0 = Instant::now();
     let res = f64::from(map.geometry().resolution_m);
     let compiler = Compiler::new(
         &vehicle,
@@ -154,12 +158,23 @@ pub fn run(args: Args) -> Result<()> {
     let field = compiler.full(&map)?;
     let field_ms = t0.elapsed().as_secs_f64() * 1e3;
     let obstacles = Obstacles::from_map(&map);
-    let params = PlannerParams {
-        time_budget: std::time::Duration::from_secs_f64(args.time_budget_s),
+    let mut params = PlannerParams {
+        time_budget: budget,
         ..PlannerParams::default()
     };
     let mut planner = Planner::new(vehicle, policy, params, res)?;
-    let result = planner.plan(&field, &obstacles, start, goal, &AtomicBool::new(false))?;
+    let setup = setup_t0.elapsed();
+    if setup >= budget {
+        bail!(
+            "set-up (field and motion primitives) took {:.1} s, more than --time-budget-s {}",
+            setup.as_secs_f64(),
+            args.time_budget_s
+        );
+    }
+    params.time_budget = budget - setup;
+    planner.set_time_budget(params.time_budget);
+    let mut result = planner.plan(&field, &obstacles, start, goal, &AtomicBool::new(false))?;
+    result.elapsed += setup;
     let assessment = result
         .route
         .as_ref()

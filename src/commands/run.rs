@@ -22,6 +22,9 @@ fn numbers<const N: usize>(s: &str, what: &str) -> Result<[f64; N], String> {
     if arr.iter().any(|x| !x.is_finite()) {
         return Err(format!("{what} `{s}` must be finite"));
     }
+    for x in &arr {
+        ipc_types::bounds::coord_m(what, *x).map_err(|e| e.to_string())?;
+    }
     Ok(arr)
 }
 
@@ -32,7 +35,9 @@ pub fn parse_xy(s: &str) -> Result<(f64, f64), String> {
 
 /// Parses `X,Y,PSI` (metres, degrees).
 pub fn parse_pose(s: &str) -> Result<(f64, f64, f64), String> {
-    numbers::<3>(s, "pose").map(|[x, y, p]| (x, y, p))
+    let [x, y, p] = numbers::<3>(s, "pose")?;
+    let psi_rad = ipc_types::bounds::heading_deg_to_rad("pose heading", p).map_err(|e| e.to_string())?;
+    Ok((x, y, psi_rad.to_degrees()))
 }
 
 /// Arguments of `vctp run`.
@@ -48,7 +53,7 @@ pub struct Args {
     #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
     pub start: Option<(f64, f64, f64)>,
     /// Replay rate: 1 = recorded speed, 2 = twice as fast, 0 = as fast as possible.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::replay_rate)]
     pub rate: f64,
     /// Policy (A, B, D, E, F).
     #[arg(long, default_value = "A")]
@@ -60,7 +65,7 @@ pub struct Args {
     #[arg(long)]
     pub prefix: Option<String>,
     /// Give up after this many seconds.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, value_parser = ipc_types::bounds::duration_s(ipc_types::bounds::MAX_DURATION_S))]
     pub timeout_s: f64,
     /// Print JSON lines (one per event, then a summary object).
     #[arg(long)]
@@ -84,7 +89,7 @@ impl Args {
             policy: self.policy.clone(),
             method: self.method.clone(),
             prefix: self.prefix.clone().unwrap_or_else(run_prefix),
-            timeout: Duration::from_secs_f64(self.timeout_s),
+            timeout: ipc_types::bounds::duration("--timeout-s", self.timeout_s)?,
             settle: Duration::from_millis(500),
             json: self.json,
             max_restarts: 3,

@@ -27,16 +27,16 @@ use std::time::{Duration, Instant};
 #[derive(ClapArgs, Debug)]
 pub struct Args {
     /// Increments per second.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = 50.0, value_parser = ipc_types::bounds::bounded_f64(0.1, 1000.0, "increments per second"))]
     pub rate: f64,
     /// Edge of each random patch, m.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = ipc_types::bounds::bounded_f64(0.2, 40.0, "m"))]
     pub patch: f64,
     /// Measured duration, s.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub duration: f64,
     /// Largest bump height, m.
-    #[arg(long, default_value_t = 0.04)]
+    #[arg(long, default_value_t = 0.04, value_parser = ipc_types::bounds::bounded_f64(0.0, 10.0, "m"))]
     pub amplitude: f64,
     /// Policy (A, B, D, E, F).
     #[arg(long, default_value = "A")]
@@ -243,7 +243,7 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
     }
     let warm_routes = seen.routes.len();
     let warm_costs = seen.costs.len();
-    let period = Duration::from_secs_f64(1.0 / args.rate);
+    let period = ipc_types::bounds::duration("--rate", 1.0 / args.rate)?;
     let total = (args.duration * args.rate).round().max(1.0) as u64;
     let t_start = Instant::now();
     let mut bump_seqs = Vec::with_capacity(total as usize);
