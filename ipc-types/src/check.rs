@@ -103,9 +103,13 @@ pub fn check_geometry(
     width: u32,
     height: u32,
 ) -> Result<(), HeaderError> {
-    if !origin_x_m.is_finite() || !origin_y_m.is_finite() {
+    let max = crate::bounds::MAX_COORD_M;
+    if !(origin_x_m.is_finite() && origin_y_m.is_finite())
+        || origin_x_m.abs() > max
+        || origin_y_m.abs() > max
+    {
         return Err(HeaderError::Geometry(format!(
-            "origin ({origin_x_m}, {origin_y_m}) is not finite"
+            "origin ({origin_x_m}, {origin_y_m}) m must be finite and within ±{max} m"
         )));
     }
     if !(resolution_m.is_finite() && (MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&resolution_m))
@@ -117,7 +121,7 @@ pub fn check_geometry(
     let cells = (width as usize).saturating_mul(height as usize);
     if cells == 0 || cells > MAX_GRID_CELLS {
         return Err(HeaderError::Geometry(format!(
-            "{width}×{height} cells (must be 1..={MAX_GRID_CELLS})"
+            "{width}×{height} cells (must be between 1 and {MAX_GRID_CELLS} cells)"
         )));
     }
     Ok(())

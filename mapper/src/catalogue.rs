@@ -2,6 +2,10 @@
 
 use serde::Deserialize;
 
+/// Largest surface ID a map cell or catalogue entry may carry (255 is reserved,
+/// so that a cell of all-ones bytes is refused rather than read as a surface).
+pub const MAX_SURFACE_ID: u8 = 254;
+
 /// The catalogue shipped with VCTP (`config/surfaces.toml`).
 pub const DEFAULT_CATALOGUE_TOML: &str = include_str!("../../config/surfaces.toml");
 
@@ -9,7 +13,7 @@ pub const DEFAULT_CATALOGUE_TOML: &str = include_str!("../../config/surfaces.tom
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Surface {
-    /// Surface ID as stored in the map (1..=255).
+    /// Surface ID as stored in the map (1 to [`MAX_SURFACE_ID`]).
     pub id: u8,
     /// Human name.
     pub name: String,
@@ -74,6 +78,9 @@ impl SurfaceCatalogue {
                 name: s.name.clone(),
                 problem: problem.to_string(),
             };
+            if s.id > MAX_SURFACE_ID {
+                return Err(bad("IDs above 254 are reserved"));
+            }
             if s.id == 0 {
                 return Err(bad("ID 0 is reserved for 'no surface'"));
             }

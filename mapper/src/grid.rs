@@ -107,9 +107,13 @@ impl GridGeometry {
 
     /// Checks finiteness, a positive resolution and a bounded, non-empty size.
     pub fn validate(&self) -> Result<(), MapError> {
-        if !self.origin_x_m.is_finite() || !self.origin_y_m.is_finite() {
+        let max = ipc_types::bounds::MAX_COORD_M;
+        if !(self.origin_x_m.is_finite() && self.origin_y_m.is_finite())
+            || self.origin_x_m.abs() > max
+            || self.origin_y_m.abs() > max
+        {
             return Err(MapError::InvalidGeometry(format!(
-                "origin ({}, {}) is not finite",
+                "origin ({}, {}) m must be finite and within ±{max} m",
                 self.origin_x_m, self.origin_y_m
             )));
         }

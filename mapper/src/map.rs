@@ -5,6 +5,12 @@ use crate::stamping;
 use crate::MapError;
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
 
+pub use crate::catalogue::MAX_SURFACE_ID;
+
+/// Largest accepted elevation magnitude of a cell, m (far beyond any terrain;
+/// larger values are corrupt data and would break the plane fits in f32).
+pub const MAX_ELEVATION_M: f32 = 1.0e5;
+
 /// Parameters of the map model.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapParams {
@@ -350,6 +356,14 @@ fn validate_patch(
                     format!("{} is not finite but geometry is observed", c.z_support_m),
                 ));
             }
+            for (field, z) in [("z_support_m", c.z_support_m), ("z_upper_m", c.z_upper_m)] {
+                if z.is_finite() && z.abs() > MAX_ELEVATION_M {
+                    return Err(bad(
+                        field,
+                        format!("{z} m is beyond the ±{MAX_ELEVATION_M} m elevation range"),
+                    ));
+                }
+            }
             if c.z_upper_m.is_infinite() {
                 return Err(bad(
                     "z_upper_m",
@@ -368,6 +382,12 @@ fn validate_patch(
                 return Err(bad(
                     "confidence",
                     format!("{} is outside [0, 1]", c.confidence),
+                ));
+            }
+            if c.surface > MAX_SURFACE_ID {
+                return Err(bad(
+                    "surface",
+                    format!("ID {} is above the largest surface ID {MAX_SURFACE_ID}", c.surface),
                 ));
             }
             if c.surface == 0 {

@@ -28,7 +28,7 @@ pub enum RecordingError {
     #[error("writing MCAP: {0}")]
     Write(mcap::McapError),
     /// The MCAP container is malformed (bad magic, CRC, truncated, record too long, …).
-    #[error("MCAP record {record} (at or before input byte {offset}): {cause}")]
+    #[error("MCAP record {record} (at or before input byte {offset}): {}", describe_mcap(cause))]
     Container {
         /// Index of the record being read (0-based, counting records inside chunks).
         record: usize,
@@ -46,6 +46,12 @@ pub enum RecordingError {
         kind: &'static str,
         /// What is wrong.
         problem: String,
+    },
+    /// The path is not a regular file (a FIFO, device, directory or socket).
+    #[error("is a {kind}, not a regular file")]
+    NotRegularFile {
+        /// What it is instead.
+        kind: &'static str,
     },
     /// A size limit of [`super::ReadLimits`] was exceeded.
     #[error("{what} is {size} bytes/items, over the limit of {limit}")]
@@ -139,5 +145,21 @@ impl RecordingError {
             path: path.to_path_buf(),
             cause: Box::new(self),
         }
+    }
+}
+
+/// The mcap reader's error in words (its I/O variant says nothing about reading
+/// from memory: there it means a compressed chunk does not decompress).
+pub fn describe_mcap(e: &mcap::McapError) -> String {
+    match e {
+        mcap::McapError::Io(cause) => {
+            format!("a compressed chunk does not decompress (corrupt zstd/lz4 data: {cause})")
+        }
+        mcap::McapError::BytesAfterEndMagic => {
+            "there are bytes after the MCAP end magic (e.g. two recordings concatenated); \
+             a recording must be exactly one MCAP file"
+                .to_string()
+        }
+        other => other.to_string(),
     }
 }

@@ -85,23 +85,28 @@ pub struct RawRecording {
 /// memory. Defaults suit grids of several million cells.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ReadLimits {
-    /// Largest input file, bytes (default 4 GiB).
+    /// Largest input file, bytes (default 1 GiB + 64 MiB, as the decompressed budget).
     pub max_file_bytes: u64,
     /// Largest single MCAP record or decompressed chunk, bytes (default 256 MiB).
     pub max_record_bytes: usize,
-    /// Largest sum of increment message bytes, bytes (default 4 GiB).
+    /// Largest sum of increment message bytes, bytes (default 1 GiB).
     pub max_total_message_bytes: u64,
     /// Most increment messages (default 10 million).
     pub max_messages: usize,
+    /// Largest sum of all record bodies after decompression, bytes (default
+    /// 1 GiB + 64 MiB: sixteen full increments of the largest grid, 4 Mi cells ×
+    /// 16 B, plus room for the rest). Replay time and memory are proportional to it.
+    pub max_decompressed_bytes: u64,
 }
 
 impl Default for ReadLimits {
     fn default() -> Self {
         Self {
-            max_file_bytes: 4 << 30,
+            max_file_bytes: (1 << 30) + (64 << 20),
             max_record_bytes: 256 << 20,
-            max_total_message_bytes: 4 << 30,
+            max_total_message_bytes: 1 << 30,
             max_messages: 10_000_000,
+            max_decompressed_bytes: (1 << 30) + (64 << 20),
         }
     }
 }

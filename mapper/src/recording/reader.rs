@@ -82,16 +82,60 @@ pub(crate) fn read_file(path: &Path, limits: &ReadLimits) -> Result<Vec<u8>, Rec
     let io = |op: &'static str| {
         move |cause: std::io::Error| RecordingError::Io { op, cause }.in_file(path)
     };
-    let len = std::fs::metadata(path).map_err(io("stat"))?.len();
-    if len > limits.max_file_bytes {
-        return Err(RecordingError::TooLarge {
+    use std::io::Read;
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    let not_regular = |t: std::fs::FileType| {
+        let kind = if t.is_fifo() {
+            "FIFO (named pipe)"
+        } else if t.is_char_device() {
+            "character device"
+        } else if t.is_block_device() {
+            "block device"
+        } else if t.is_dir() {
+            "directory"
+        } else if t.is_socket() {
+            "socket"
+        } else {
+            "special file"
+        };
+        RecordingError::NotRegularFile { kind }.in_file(path)
+    };
+    // Checked before opening (opening a FIFO for reading blocks until a writer
+    // appears), and again on the opened file: O_NONBLOCK makes a FIFO swapped in
+    // between open at once instead of blocking.
+    let meta = std::fs::metadata(path).map_err(io("stat"))?;
+    if !meta.is_file() {
+        return Err(not_regular(meta.file_type()));
+    }
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .map_err(io("open"))?;
+    let meta = file.metadata().map_err(io("stat"))?;
+    if !meta.is_file() {
+        return Err(not_regular(meta.file_type()));
+    }
+    let too_large = |size: u64| {
+        RecordingError::TooLarge {
             what: "file",
-            size: len,
+            size,
             limit: limits.max_file_bytes,
         }
-        .in_file(path));
+        .in_file(path)
+    };
+    if meta.len() > limits.max_file_bytes {
+        return Err(too_large(meta.len()));
     }
-    std::fs::read(path).map_err(io("read"))
+    // The read is bounded too, in case the file grows while it is read.
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(limits.max_file_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(io("read"))?;
+    if bytes.len() as u64 > limits.max_file_bytes {
+        return Err(too_large(bytes.len() as u64));
+    }
+    Ok(bytes)
 }
 
 struct ChannelInfo {
@@ -119,7 +163,8 @@ fn read_inner(
             .with_record_length_limit(limits.max_record_bytes)
             .with_prevalidate_chunk_crcs(true)
             .with_validate_data_section_crc(true)
-            .with_validate_summary_section_crc(true),
+            .with_validate_summary_section_crc(true)
+            .with_check_finishes_after_end_magic(true),
     );
     let mut fed = 0usize;
     let mut record = 0usize;
@@ -128,6 +173,7 @@ fn read_inner(
     let mut scenario: Option<ScenarioInfo> = None;
     let mut count = 0usize;
     let mut total_bytes = 0u64;
+    let mut decompressed = 0u64;
     while let Some(event) = reader.next_event() {
         let event = event.map_err(|cause| RecordingError::Container {
             record,
@@ -147,6 +193,16 @@ fn read_inner(
             }
             LinearReadEvent::Record { opcode, data } => (opcode, data),
         };
+        // Every record body is counted (after decompression), so a small file of
+        // highly compressible chunks cannot demand unbounded time and memory.
+        decompressed += body.len() as u64;
+        if decompressed > limits.max_decompressed_bytes {
+            return Err(RecordingError::TooLarge {
+                what: "total decompressed record size",
+                size: decompressed,
+                limit: limits.max_decompressed_bytes,
+            });
+        }
         let bad = |kind: &'static str| {
             move |problem: String| RecordingError::Record {
                 record,
@@ -237,6 +293,13 @@ fn read_inner(
             _ => {}
         }
         record += 1;
+    }
+    if fed < bytes.len() {
+        return Err(RecordingError::Container {
+            record,
+            offset: fed,
+            cause: mcap::McapError::BytesAfterEndMagic,
+        });
     }
     Ok(scenario)
 }
