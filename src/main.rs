@@ -69,6 +69,7 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
     // The launcher passes the filter on to the stages it starts through `VCTP_LOG`,
     // so `vctp --log info run ...` reaches replayer, costd and plannerd too.

@@ -70,14 +70,24 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
+    // Started by the launcher: exit (cleanly) when it dies.
+    ipc_types::transport::parent::exit_with_parent();
+    let prefix = args.prefix.clone();
     let result = config(&args).and_then(|c| {
         let shutdown = AtomicBool::new(false);
         daemon::run(&c, &shutdown).map_err(anyhow::Error::from)
     });
+    ipc_types::transport::parent::cleanup_if_orphaned(prefix.as_deref());
     match result {
         Ok(stats) => {
-            tracing::info!("plannerd stopped: {stats:?}");
+            tracing::info!(
+                cost_updates = stats.cost_updates,
+                routes = stats.routes_published,
+                rejected = stats.rejected,
+                "plannerd stopped"
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {

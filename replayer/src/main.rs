@@ -53,8 +53,14 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
-    match run(args) {
+    // Started by the launcher: exit (cleanly) when it dies.
+    ipc_types::transport::parent::exit_with_parent();
+    let prefix = args.prefix.clone();
+    let result = run(args);
+    ipc_types::transport::parent::cleanup_if_orphaned(prefix.as_deref());
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

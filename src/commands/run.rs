@@ -100,6 +100,9 @@ impl Args {
 /// Runs the pipeline and prints the summary.
 pub fn run(args: Args) -> Result<()> {
     let opts = args.options()?;
+    if let Some(p) = &args.prefix {
+        crate::launcher::supervisor::refuse_prefix_in_use(p)?;
+    }
     let timeline = Timeline::new(ipc_types::monotonic_ns(), opts.json);
     let report = run_pipeline(&opts, &timeline);
     if args.prefix.is_none() {
@@ -111,9 +114,34 @@ pub fn run(args: Args) -> Result<()> {
         bail!("interrupted");
     }
     if report.timed_out {
-        bail!("the replay did not finish within {:?}", opts.timeout);
+        bail!(
+            "the replay did not finish within {} s",
+            opts.timeout.as_secs_f64()
+        );
     }
-    Ok(())
+    // The exit code reflects the route outcome: the last route event must carry a
+    // reached route.
+    match report.routes.last() {
+        None => bail!("plannerd published no route event"),
+        Some(r)
+            if r.header.outcome != ipc_types::RouteOutcome::Reached.code()
+                || !matches!(
+                    ipc_types::RouteEvent::from_code(r.header.event),
+                    Some(
+                        ipc_types::RouteEvent::Planned
+                            | ipc_types::RouteEvent::Retained
+                            | ipc_types::RouteEvent::Repaired
+                    )
+                ) =>
+        {
+            bail!(
+            "the route failed: the last route event is {} with outcome {}",
+            crate::launcher::timeline::event_name(r.header.event),
+            crate::launcher::timeline::outcome_name(r.header.outcome)
+            )
+        }
+        Some(_) => Ok(()),
+    }
 }
 
 #[cfg(test)]

@@ -130,6 +130,9 @@ fn s(v: impl Into<OsString>) -> OsString {
 /// Runs the stress test (and removes its generated prefix's files afterwards).
 pub fn run(args: Args) -> Result<()> {
     let prefix = args.prefix.clone().unwrap_or_else(run_prefix);
+    if let Some(p) = &args.prefix {
+        crate::launcher::supervisor::refuse_prefix_in_use(p)?;
+    }
     let result = run_with_prefix(&args, &prefix);
     if args.prefix.is_none() {
         crate::launcher::cleanup::remove_prefix_files(&prefix);
@@ -204,8 +207,8 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
         }
         if let Some(e) = sup.poll().into_iter().next() {
             bail!(
-                "a stage failed while starting: {e:?} (see its error above; if the stage \
-                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
+                "a stage failed while starting: {e} (if the stage binaries are older than \
+                 vctp, rebuild them: cargo build --release --workspace --bins)"
             );
         }
         std::thread::sleep(Duration::from_millis(10));
@@ -238,7 +241,7 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
             bail!("interrupted");
         }
         if let Some(e) = sup.poll().into_iter().next() {
-            bail!("a stage died during warm-up: {e:?}");
+            bail!("a stage died during warm-up: {e}");
         }
     }
     let warm_routes = seen.routes.len();
@@ -281,7 +284,7 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
             Duration::from_millis(50),
         )?;
     }
-    let crashed: Vec<String> = sup.poll().into_iter().map(|e| format!("{e:?}")).collect();
+    let crashed: Vec<String> = sup.poll().into_iter().map(|e| e.to_string()).collect();
     sup.shutdown(Duration::from_secs(3));
     report(
         args,

@@ -149,8 +149,8 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         }
         if let Some(e) = sup.poll().into_iter().next() {
             bail!(
-                "a stage failed while starting: {e:?} (see its error above; if the stage \
-                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
+                "a stage failed while starting: {e} (if the stage binaries are older than \
+                 vctp, rebuild them: cargo build --release --workspace --bins)"
             );
         }
         std::thread::sleep(Duration::from_millis(10));
@@ -215,24 +215,13 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             last_msg = Instant::now();
         }
         for e in sup.poll() {
-            let text = match &e {
-                StageEvent::Finished { name } => format!("{name} finished"),
-                StageEvent::Crashed {
-                    name,
-                    how,
-                    restarted,
-                    restarts,
-                } => format!(
-                    "{name} died ({how}){}",
-                    if *restarted {
-                        format!("; restarted (restart {restarts})")
-                    } else {
-                        "; not restarted".into()
-                    }
-                ),
-            };
-            timeline.note(monotonic_ns(), "stage", &text);
-            report.stage_events.push(e);
+            timeline.note(monotonic_ns(), "stage", &e.to_string());
+            let fatal = matches!(e, StageEvent::Crashed { gave_up: true, .. });
+            report.stage_events.push(e.clone());
+            if fatal {
+                sup.shutdown(Duration::from_secs(3));
+                bail!("the run cannot go on: {e}");
+            }
         }
         if let Err(e) = goals.update_connections() {
             tracing::debug!("{e}");

@@ -1,6 +1,14 @@
 //! Supervises the stage processes: start, detect exits, restart crashed stages,
 //! terminate on shutdown, and always reap (an unreaped killed child still looks
 //! alive to iceoryx2's liveness checks).
+//!
+//! A stage that exits with an error code within [`STARTUP_WINDOW`] of being
+//! started (it refused its arguments or inputs) is not restarted: restarting
+//! would only repeat the refusal. Such a stage, or one that has used up its
+//! restarts, is reported with `gave_up` and the last line it logged, and the
+//! launcher ends the run. Stages are started with
+//! [`ipc_types::transport::parent::EXIT_WITH_PARENT_ENV`] so that they shut down
+//! when the launcher dies.
 
 use anyhow::{Context, Result};
 use iceoryx2_bb_posix::process::{Process, ProcessId};
@@ -8,8 +16,14 @@ use iceoryx2_bb_posix::signal::Signal;
 use std::ffi::OsString;
 use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
+use std::io::{BufRead, Write};
 use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+/// A stage that exits with an error code this soon after being started failed
+/// while starting and is not restarted.
+pub const STARTUP_WINDOW: Duration = Duration::from_secs(3);
 
 /// How to start one stage.
 #[derive(Debug, Clone)]
@@ -45,7 +59,39 @@ pub enum StageEvent {
         restarted: bool,
         /// Restarts so far.
         restarts: u32,
+        /// Not restarted although it failed (failed while starting, or no restarts
+        /// left): the run cannot go on.
+        gave_up: bool,
+        /// The last line the stage wrote to stderr (empty if none).
+        last_line: String,
     },
+}
+
+impl std::fmt::Display for StageEvent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StageEvent::Finished { name } => write!(f, "{name} finished"),
+            StageEvent::Crashed {
+                name,
+                how,
+                restarted,
+                restarts,
+                gave_up,
+                last_line,
+            } => {
+                write!(f, "{name} died ({how})")?;
+                if *restarted {
+                    write!(f, "; restarted (restart {restarts})")?;
+                } else if *gave_up {
+                    write!(f, "; not restarted")?;
+                }
+                if !last_line.is_empty() {
+                    write!(f, "; its last log line: {last_line}")?;
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 #[derive(Debug)]
@@ -53,6 +99,8 @@ struct Stage {
     spec: StageSpec,
     child: Option<Child>,
     restarts: u32,
+    started: Instant,
+    last_line: Arc<Mutex<String>>,
 }
 
 /// The set of running stages.
@@ -70,15 +118,57 @@ fn describe(status: ExitStatus) -> String {
     }
 }
 
-fn spawn(spec: &StageSpec) -> Result<Child> {
-    Command::new(&spec.program)
+/// Starts the stage; its stderr is forwarded line by line to ours, and the last
+/// non-empty line is kept in `last_line` (control characters escaped).
+fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child> {
+    let mut child = Command::new(&spec.program)
         .args(&spec.args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
+        .stderr(Stdio::piped())
         .env("VCTP_LOG", &spec.log)
+        .env(ipc_types::transport::parent::EXIT_WITH_PARENT_ENV, "1")
         .spawn()
-        .with_context(|| format!("cannot start {} ({})", spec.name, spec.program.display()))
+        .with_context(|| format!("cannot start {} ({})", spec.name, spec.program.display()))?;
+    if let Some(err) = child.stderr.take() {
+        let keep = Arc::clone(last_line);
+        let forwarded = std::thread::Builder::new()
+            .name(format!("{}-stderr", spec.name))
+            .spawn(move || {
+                let reader = std::io::BufReader::new(err);
+                for line in reader.split(b'\n').map_while(Result::ok) {
+                    let mut out = std::io::stderr().lock();
+                    let _ = out.write_all(&line);
+                    let _ = out.write_all(b"\n");
+                    let text = String::from_utf8_lossy(&line);
+                    let text = text.trim();
+                    if !text.is_empty() {
+                        if let Ok(mut k) = keep.lock() {
+                            *k = text.escape_debug().to_string();
+                        }
+                    }
+                }
+            });
+        if let Err(e) = forwarded {
+            tracing::warn!("cannot forward the log of {}: {e}", spec.name);
+        }
+    }
+    Ok(child)
+}
+
+/// Refuses a prefix that live iceoryx2 nodes already use (another pipeline would
+/// be joined, not started); dead nodes left by a killed run are cleaned first.
+pub fn refuse_prefix_in_use(prefix: &str) -> Result<()> {
+    use ipc_types::transport::parent::{alive_nodes, remove_dead_nodes};
+    let _ = remove_dead_nodes(Some(prefix));
+    let n = alive_nodes(Some(prefix))?;
+    if n > 0 {
+        anyhow::bail!(
+            "prefix {prefix} is in use by {n} running iceoryx2 node(s) (another vctp run \
+             or stress?): choose another --prefix or stop that run"
+        );
+    }
+    Ok(())
 }
 
 fn send(child: &Child, signal: Signal) {
@@ -97,12 +187,15 @@ impl Supervisor {
 
     /// Starts a stage.
     pub fn start(&mut self, spec: StageSpec) -> Result<u32> {
-        let child = spawn(&spec)?;
+        let last_line = Arc::new(Mutex::new(String::new()));
+        let child = spawn(&spec, &last_line)?;
         let pid = child.id();
         self.stages.push(Stage {
             spec,
             child: Some(child),
             restarts: 0,
+            started: Instant::now(),
+            last_line,
         });
         Ok(pid)
     }
@@ -127,21 +220,34 @@ impl Supervisor {
             // 0 when asked to), was asked to stop, e.g. by a Ctrl-C that reached the
             // whole process group: do not restart it.
             let asked = matches!(status.signal(), Some(2 | 15)) || status.success();
-            let restart = !asked && stage.restarts < self.max_restarts;
+            // An error exit right after (re)starting: the stage refused its inputs.
+            let refused = status.code().is_some_and(|c| c != 0)
+                && stage.started.elapsed() < STARTUP_WINDOW;
+            let restart = !asked && !refused && stage.restarts < self.max_restarts;
             if restart {
-                match spawn(&stage.spec) {
+                match spawn(&stage.spec, &stage.last_line) {
                     Ok(c) => {
                         stage.child = Some(c);
                         stage.restarts += 1;
+                        stage.started = Instant::now();
                     }
                     Err(e) => tracing::error!("{e:#}"),
                 }
             }
+            // The forwarding thread may still be copying the final lines.
+            std::thread::sleep(Duration::from_millis(20));
+            let last_line = stage
+                .last_line
+                .lock()
+                .map(|l| l.clone())
+                .unwrap_or_default();
             events.push(StageEvent::Crashed {
                 name,
                 how: describe(status),
                 restarted: stage.child.is_some(),
                 restarts: stage.restarts,
+                gave_up: !asked && stage.child.is_none(),
+                last_line,
             });
         }
         events

@@ -79,7 +79,42 @@ pub enum TransportError {
     },
 }
 
-/// Formats an iceoryx2 error value for [`TransportError`].
+/// Formats an iceoryx2 error value for [`TransportError`] in words: iceoryx2's
+/// errors are enums whose innermost variant names the cause (e.g.
+/// `ExceedsMaxSupportedPublishers`), which becomes "exceeds max supported
+/// publishers" rather than a `Debug` dump.
 pub(crate) fn reason<E: core::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
+    debug_to_words(&format!("{e:?}"))
+}
+
+/// The last CamelCase identifier of a `Debug` text, in lower-case words.
+pub fn debug_to_words(debug: &str) -> String {
+    let last = debug
+        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .rfind(|t| t.chars().next().is_some_and(|c| c.is_ascii_uppercase()));
+    let Some(ident) = last else {
+        return debug.to_string();
+    };
+    let mut out = String::new();
+    for (k, c) in ident.chars().enumerate() {
+        if c.is_ascii_uppercase() && k > 0 {
+            out.push(' ');
+        }
+        out.push(c.to_ascii_lowercase());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::debug_to_words;
+
+    #[test]
+    fn iceoryx2_errors_read_as_words() {
+        assert_eq!(
+            debug_to_words("BuilderWithServiceType { x: 1, e: ExceedsMaxSupportedPublishers }"),
+            "exceeds max supported publishers"
+        );
+        assert_eq!(debug_to_words("InvalidContent"), "invalid content");
+    }
 }

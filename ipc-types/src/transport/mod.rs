@@ -4,6 +4,7 @@
 
 pub mod error;
 pub mod node;
+pub mod parent;
 pub mod settings;
 pub mod snapshot;
 pub mod stream;
