@@ -53,6 +53,9 @@ fn main() -> ExitCode {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        // After a launcher's death stderr is a broken pipe: a failed log write
+        // must not panic the stage in the middle of its clean shutdown.
+        .log_internal_errors(false)
         .init();
     // Started by the launcher: exit (cleanly) when it dies.
     ipc_types::transport::parent::exit_with_parent();
@@ -62,7 +65,10 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            let _ = std::io::Write::write_fmt(
+                &mut std::io::stderr(),
+                format_args!("error: {e:#}\n"),
+            );
             ExitCode::FAILURE
         }
     }

@@ -40,12 +40,41 @@ pub enum ConfigFileError {
     UnknownPolicy(String),
 }
 
+/// Largest accepted configuration file, bytes.
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
 fn read(what: &'static str, path: &Path) -> Result<String, ConfigFileError> {
-    std::fs::read_to_string(path).map_err(|cause| ConfigFileError::Read {
+    use std::io::Read;
+    use std::os::unix::fs::OpenOptionsExt;
+    let err = |cause: std::io::Error| ConfigFileError::Read {
         what,
         path: path.to_path_buf(),
         cause,
-    })
+    };
+    let invalid = |m: String| err(std::io::Error::new(std::io::ErrorKind::InvalidInput, m));
+    // Only regular files (a FIFO would block, a device never end), bounded.
+    let meta = std::fs::metadata(path).map_err(err)?;
+    if !meta.is_file() {
+        return Err(invalid("not a regular file".into()));
+    }
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)
+        .map_err(err)?;
+    if !file.metadata().map_err(err)?.is_file() {
+        return Err(invalid("not a regular file".into()));
+    }
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|_| invalid("not a UTF-8 text file".into()))?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(invalid(format!(
+            "larger than {MAX_CONFIG_BYTES} bytes"
+        )));
+    }
+    Ok(text)
 }
 
 /// The shipped Table III vehicle, or the one in `path`.
@@ -70,7 +99,12 @@ pub fn load_policy(spec: &str) -> Result<Policy, ConfigFileError> {
     if !path.is_file() {
         return Err(ConfigFileError::UnknownPolicy(spec.to_string()));
     }
-    Policy::from_toml(&read("policy", path)?, &path.display().to_string()).map_err(|cause| {
+    // The error names the path once (ConfigFileError); the policy is named by
+    // the file's stem.
+    let stem = path
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    Policy::from_toml(&read("policy", path)?, &stem).map_err(|cause| {
         ConfigFileError::Config {
             path: path.to_path_buf(),
             cause,

@@ -54,6 +54,22 @@ fn one() -> f64 {
     1.0
 }
 
+/// A TOML parse error as `line L, column C: message`, without the parser's echo
+/// of the offending source line (file content must not reach the terminal), with
+/// control characters escaped.
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let msg: String = e.message().escape_debug().collect();
+    match e.span() {
+        Some(span) => {
+            let before = text.get(..span.start).unwrap_or(text);
+            let line = before.matches('\n').count() + 1;
+            let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!("line {line}, column {col}: {msg}")
+        }
+        None => msg,
+    }
+}
+
 /// Largest accepted body length or width, m (a large truck; the stencils and the
 /// footprint checks grow with (body / resolution)², docs/limits.md).
 pub const MAX_BODY_M: f64 = 20.0;
@@ -145,7 +161,7 @@ impl VehicleParams {
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
         let v: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
             what: "vehicle config".into(),
-            message: e.to_string(),
+            message: toml_message(text, &e),
         })?;
         v.validate()?;
         Ok(v)
@@ -297,7 +313,7 @@ impl Policy {
         let map: BTreeMap<String, Policy> =
             toml::from_str(text).map_err(|e| ConfigError::Parse {
                 what: what.into(),
-                message: e.to_string(),
+                message: toml_message(text, &e),
             })?;
         map.into_iter()
             .map(|(name, mut p)| {
@@ -312,7 +328,7 @@ impl Policy {
     pub fn from_toml(text: &str, what: &str) -> Result<Self, ConfigError> {
         let mut p: Policy = toml::from_str(text).map_err(|e| ConfigError::Parse {
             what: what.into(),
-            message: e.to_string(),
+            message: toml_message(text, &e),
         })?;
         if p.name.is_empty() {
             p.name = what.to_string();
@@ -324,7 +340,11 @@ impl Policy {
     /// Rejects impossible values, naming the field.
     pub fn validate(&self, what: &str) -> Result<(), ConfigError> {
         let bad = |field: &str, problem: String| ConfigError::Invalid {
-            what: format!("{what} policy {}", self.name),
+            what: if what == self.name || what.is_empty() {
+                format!("policy {}", self.name)
+            } else {
+                format!("{what} policy {}", self.name)
+            },
             field: field.into(),
             problem,
         };

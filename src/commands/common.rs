@@ -6,6 +6,29 @@ use mapper::recording::{read_recording, Recording};
 use mapper::{ChangeSet, MapParams, ScenarioInfo, TerrainMap};
 use std::path::Path;
 
+/// Whether two paths name the same existing file (same device and inode).
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::metadata(a), std::fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+/// Refuses an output path (`--json`, `--out`) that is one of the inputs (same
+/// file by inode, whatever the spelling or links), so an input is never
+/// overwritten.
+pub fn refuse_overwriting_inputs(flag: &str, out: &Path, inputs: &[&Path]) -> Result<()> {
+    if let Some(input) = inputs.iter().find(|i| same_file(out, i)) {
+        anyhow::bail!(
+            "{flag} {} is the input file {}: refusing to overwrite an input",
+            out.display(),
+            input.display()
+        );
+    }
+    Ok(())
+}
+
 pub use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
 
 /// Applies every increment of `rec` (read from `path`) to a fresh map, calling

@@ -196,7 +196,8 @@ pub fn summarize(
         scenario: rec.scenario.as_ref().map(|s| {
             format!(
                 "{} variant {}: start ({}, {}) m, ψ {}°; goal ({}, {}) m",
-                s.family,
+                // File content: control characters (ANSI escapes, newlines) escaped.
+                s.family.escape_debug(),
                 s.variant,
                 s.start_x_m,
                 s.start_y_m,

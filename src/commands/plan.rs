@@ -108,6 +108,12 @@ struct JsonPlan {
 
 /// Runs `vctp plan`.
 pub fn run(args: Args) -> Result<()> {
+    if let Some(out) = &args.json {
+        let mut inputs = vec![args.map.as_path(), std::path::Path::new(&args.policy)];
+        inputs.extend(args.vehicle.as_deref());
+        inputs.extend(args.surfaces.as_deref());
+        crate::commands::common::refuse_overwriting_inputs("--json", out, &inputs)?;
+    }
     let policy = load_policy(&args.policy)?;
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
     let catalogue = load_catalogue(args.surfaces.as_deref())?;

@@ -5,7 +5,7 @@
 use super::locate::stage_binaries;
 use super::supervisor::{StageEvent, StageSpec, Supervisor};
 use super::timeline::Timeline;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use ipc_types::transport::create_node;
 use ipc_types::{monotonic_ns, GoalRequest};
 use plannerd::daemon::{CostSeen, GoalPublisher, Observer, RouteSeen};
@@ -71,10 +71,8 @@ fn s(v: impl Into<OsString>) -> OsString {
 
 /// Runs the pipeline, printing the timeline as events arrive.
 pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunReport> {
-    let bytes = std::fs::read(&opts.map)
-        .with_context(|| format!("cannot read recording {}", opts.map.display()))?;
-    let raw = mapper::recording::read_raw(&bytes, &mapper::recording::ReadLimits::default())
-        .with_context(|| format!("invalid recording {}", opts.map.display()))?;
+    // Only regular files, bounded reads; the error names the file.
+    let raw = mapper::recording::read_raw_recording(&opts.map)?;
     let scenario = raw.scenario.clone();
     let start = match (opts.start, &scenario) {
         (Some(s), _) => s,

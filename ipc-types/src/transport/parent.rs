@@ -48,11 +48,11 @@ pub fn exit_with_parent() {
             while std::os::unix::process::parent_id() == parent {
                 std::thread::sleep(PARENT_POLL);
             }
+            // Act first, log afterwards: the log goes to the dead launcher's pipe.
             PARENT_DIED.store(true, Ordering::SeqCst);
-            tracing::warn!("the launcher (pid {parent}) died: shutting down");
             let _ = Process::from_self().send_signal(Signal::Terminate);
+            tracing::warn!("the launcher (pid {parent}) died: shutting down");
             std::thread::sleep(PARENT_DEATH_GRACE);
-            tracing::error!("no clean shutdown within {PARENT_DEATH_GRACE:?}: exiting");
             std::process::exit(1);
         });
     if let Err(e) = spawned {
@@ -112,4 +112,41 @@ pub fn cleanup_if_orphaned(prefix: Option<&str>) {
         Ok(n) => tracing::info!("removed the resources of {n} dead node(s)"),
         Err(e) => tracing::warn!("cannot remove dead nodes: {e}"),
     }
+    // The last stage out also removes what iceoryx2 keeps per prefix (the global
+    // node-management segment): nothing of the run stays behind.
+    if let (Some(p), Ok(0)) = (prefix, alive_nodes(prefix)) {
+        remove_prefix_files(p);
+    }
+}
+
+fn remove_named(dir: &std::path::Path, prefix: &str, depth: u32) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        let named = e.file_name().to_string_lossy().starts_with(prefix);
+        match e.file_type() {
+            Ok(t) if t.is_dir() && depth > 0 => {
+                remove_named(&path, prefix, depth - 1);
+                // Node directories hold one node's files: drop them once empty.
+                let _ = std::fs::remove_dir(&path);
+            }
+            Ok(t) if !t.is_dir() && named => {
+                let _ = std::fs::remove_file(&path);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Removes `/dev/shm/<prefix>*` and the `<prefix>*` files under `/tmp/iceoryx2`.
+/// Call only for a prefix of one run, after its processes are gone. Prefixes
+/// shorter than 8 characters (such as the shared default `iox2_`) are left alone.
+pub fn remove_prefix_files(prefix: &str) {
+    if prefix.len() < 8 {
+        return;
+    }
+    remove_named(std::path::Path::new("/dev/shm"), prefix, 0);
+    remove_named(std::path::Path::new("/tmp/iceoryx2"), prefix, 2);
 }

@@ -1,0 +1,171 @@
+//! Launcher faults (issue 13): `kill -9` of `vctp run` leaves no stage process and
+//! no file of its prefix; a prefix already in use is refused; a recording the
+//! replayer refuses ends the run at once with a non-zero exit naming the stage.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use mapper::recording::{read_recording, write_recording};
+use mapper::scenario::Family;
+use std::path::Path;
+use std::time::{Duration, Instant};
+use vctp_tests::pipeline::write_scenario;
+use vctp_tests::{bin, unique_prefix, IpcCleanup, Proc, ProcBuilder, ScratchDir, Watchdog};
+
+/// PIDs of the live (non-zombie) children of `parent`, from /proc.
+fn children(parent: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return out;
+    };
+    for e in entries.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        // pid (comm) state ppid …: the fields after the last ')'.
+        let rest = stat.rsplit(')').next().unwrap_or("");
+        let f: Vec<&str> = rest.split_whitespace().collect();
+        if f.len() > 1 && f[1].parse::<u32>().ok() == Some(parent) && f[0] != "Z" {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+fn alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => {
+            let rest = stat.rsplit(')').next().unwrap_or("");
+            rest.split_whitespace().next() != Some("Z")
+        }
+        Err(_) => false,
+    }
+}
+
+/// Files named with `prefix` in /dev/shm and under /tmp/iceoryx2.
+fn prefix_files(prefix: &str) -> Vec<String> {
+    fn walk(dir: &Path, prefix: &str, depth: u32, out: &mut Vec<String>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if e.file_name().to_string_lossy().starts_with(prefix) {
+                out.push(p.display().to_string());
+            }
+            if depth > 0 && p.is_dir() {
+                walk(&p, prefix, depth - 1, out);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(Path::new("/dev/shm"), prefix, 0, &mut out);
+    walk(Path::new("/tmp/iceoryx2"), prefix, 3, &mut out);
+    out
+}
+
+fn run(map: &Path, prefix: &str, rate: &str) -> Proc {
+    ProcBuilder::new("vctp run", bin("vctp"))
+        .arg("run")
+        .arg("--map")
+        .arg(map.as_os_str())
+        .args(["--prefix", prefix, "--rate", rate, "--timeout-s", "120"])
+        .env("VCTP_LOG", "info")
+        .spawn()
+}
+
+/// Waits until `vctp run` has sent its goal and started the replayer.
+fn wait_started(p: &mut Proc) -> Vec<u32> {
+    let end = Instant::now() + Duration::from_secs(60);
+    while Instant::now() < end {
+        let kids = children(p.pid());
+        if kids.len() >= 3 {
+            return kids;
+        }
+        assert!(p.is_running(), "vctp run ended early:\n{}", p.stderr_text());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("the stages did not start:\n{}", p.stderr_text());
+}
+
+#[test]
+fn kill_9_of_the_launcher_leaves_no_stage_and_no_file() {
+    let _wd = Watchdog::new("launcher kill -9", Duration::from_secs(180));
+    let prefix = unique_prefix("kill9");
+    let _cleanup = IpcCleanup::new(&prefix);
+    let dir = ScratchDir::new(&prefix);
+    let map = dir.join("hidden.mcap");
+    write_scenario(Family::HiddenObject, 0, &map);
+    // Slow replay: the pipeline is mid-run when the launcher is killed.
+    let mut p = run(&map, &prefix, "0.05");
+    let stages = wait_started(&mut p);
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(!prefix_files(&prefix).is_empty(), "the run created no files");
+    p.kill9();
+    let killed = Instant::now();
+    let end = killed + Duration::from_secs(15);
+    while stages.iter().any(|&s| alive(s)) && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let gone_after = killed.elapsed();
+    let left: Vec<u32> = stages.iter().copied().filter(|&s| alive(s)).collect();
+    assert!(left.is_empty(), "stages {left:?} outlived the launcher");
+    // The stages removed their own resources and the dead launcher's node.
+    let files = prefix_files(&prefix);
+    eprintln!("stages gone {gone_after:?} after kill -9; files left: {files:?}");
+    assert!(files.is_empty(), "left in /dev/shm or /tmp/iceoryx2: {files:?}");
+}
+
+#[test]
+fn a_prefix_in_use_is_refused() {
+    let _wd = Watchdog::new("duplicate prefix", Duration::from_secs(180));
+    let prefix = unique_prefix("dupprefix");
+    let _cleanup = IpcCleanup::new(&prefix);
+    let dir = ScratchDir::new(&prefix);
+    let map = dir.join("cross.mcap");
+    write_scenario(Family::CrossSlope, 0, &map);
+    let mut first = run(&map, &prefix, "0.05");
+    wait_started(&mut first);
+    let mut second = run(&map, &prefix, "0");
+    let status = second
+        .wait_timeout(Duration::from_secs(30))
+        .expect("the second run did not end");
+    let err = second.stderr_text();
+    assert!(!status.success(), "the second run joined the first:\n{err}");
+    assert!(err.contains("in use"), "{err}");
+    assert!(first.is_running(), "the first run was disturbed");
+    first.terminate(Duration::from_secs(10));
+}
+
+#[test]
+fn a_recording_the_replayer_refuses_ends_the_run() {
+    let _wd = Watchdog::new("refused recording", Duration::from_secs(120));
+    let prefix = unique_prefix("refused");
+    let _cleanup = IpcCleanup::new(&prefix);
+    let dir = ScratchDir::new(&prefix);
+    let good = dir.join("good.mcap");
+    write_scenario(Family::CrossSlope, 0, &good);
+    let mut rec = read_recording(&good).unwrap();
+    // Decodes (the launcher's read accepts it) but the map refuses it (the
+    // replayer validates by replay before publishing).
+    let last = rec.increments.len() - 1;
+    let cell = &mut rec.increments[last].cells[0];
+    cell.flags |= ipc_types::cell_flags::SURFACE_OBSERVED;
+    cell.surface = 1;
+    cell.confidence = 2.0;
+    let bad = dir.join("bad.mcap");
+    write_recording(&bad, &rec).unwrap();
+    let t = Instant::now();
+    let mut p = run(&bad, &prefix, "0");
+    let status = p
+        .wait_timeout(Duration::from_secs(60))
+        .expect("vctp run did not end");
+    let took = t.elapsed();
+    let err = p.stderr_text();
+    eprintln!("vctp run on a refused recording ended after {took:?}");
+    assert!(!status.success(), "{err}");
+    assert_ne!(status.code(), Some(101), "{err}");
+    assert!(err.contains("replayer"), "{err}");
+    assert!(err.contains("confidence"), "the last log line is missing: {err}");
+}
