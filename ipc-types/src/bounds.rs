@@ -118,6 +118,18 @@ pub fn bounded_u64(
     move |s| parse_u64_in(s, min, max, unit)
 }
 
+/// A clap value parser for a `u32` in `[min, max]`.
+pub fn bounded_u32(
+    min: u32,
+    max: u32,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<u32, String> + Clone + Send + Sync + 'static {
+    move |s| {
+        let v = parse_u64_in(s, u64::from(min), u64::from(max), unit)?;
+        u32::try_from(v).map_err(|_| range_reason(f64::from(min), f64::from(max), unit))
+    }
+}
+
 /// A clap value parser for a `usize` in `[min, max]`.
 pub fn bounded_usize(
     min: usize,

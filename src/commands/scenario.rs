@@ -15,7 +15,7 @@ pub struct Args {
     /// hidden-object.
     pub family: Family,
     /// Variant, 0..8.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u32(0, 1_000_000, ""))]
     pub variant: u32,
     /// The MCAP file to write.
     #[arg(long)]

@@ -28,7 +28,16 @@ fn run_bounded(program: &Path, args: &[String]) -> (i32, String) {
         p.kill9();
         panic!("`{name}` ran longer than {LIMIT:?}; stderr:\n{}", p.stderr_text());
     };
-    let err = p.stderr_text();
+    // The stderr reader thread may still be draining the pipe.
+    let mut err = p.stderr_text();
+    for _ in 0..50 {
+        std::thread::sleep(Duration::from_millis(20));
+        let now = p.stderr_text();
+        if !now.is_empty() && now == err {
+            break;
+        }
+        err = now;
+    }
     let code = status.code().unwrap_or(-1);
     assert_ne!(code, 101, "`{name}` panicked:\n{err}");
     assert!(
@@ -158,7 +167,7 @@ fn map_users(map: &Path) -> Vec<(&'static str, Vec<String>)> {
     vec![
         ("vctp", strings(&["map", "info", &m])),
         ("vctp", strings(&["plan", "--map", &m])),
-        ("vctp", strings(&["field", "--map", &m])),
+        ("vctp", strings(&["field", "--map", &m, "--check-selective"])),
         ("vctp", strings(&["run", "--map", &m, "--timeout-s", "30"])),
         (
             "replayer",
