@@ -50,10 +50,12 @@ mod tests {
 
     #[test]
     fn huge_bodies_are_refused_by_name() {
-        let mut v = VehicleParams::default();
-        v.body_length_m = 49.0;
-        v.body_width_m = 49.0;
-        v.d_safe_m = 49.0;
+        let v = VehicleParams {
+            body_length_m: 49.0,
+            body_width_m: 49.0,
+            d_safe_m: 49.0,
+            ..VehicleParams::default()
+        };
         let e = check_stencil(&v, 0.05).unwrap_err().to_string();
         assert!(e.contains("49 × 49 m body"), "{e}");
     }

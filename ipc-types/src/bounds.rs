@@ -145,7 +145,9 @@ pub fn bounded_usize(
 
 /// A clap value parser for a duration in seconds: finite, > 0 and <= `max_s`
 /// (at most [`MAX_DURATION_S`]). Returns the seconds; convert with [`duration`].
-pub fn duration_s(max_s: f64) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+pub fn duration_s(
+    max_s: f64,
+) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
     let max_s = max_s.min(MAX_DURATION_S);
     move |s| {
         let v: f64 = s
@@ -219,7 +221,9 @@ mod tests {
     fn ranges_are_refused_in_words() {
         let p = bounded_f64(0.01, 1e4, "Hz");
         assert_eq!(p("50"), Ok(50.0));
-        for bad in ["0", "-1", "1e-300", "1e20", "NaN", "inf", "-inf", "text", ""] {
+        for bad in [
+            "0", "-1", "1e-300", "1e20", "NaN", "inf", "-inf", "text", "",
+        ] {
             let e = p(bad).unwrap_err();
             assert!(!e.contains("..="), "{e}");
         }

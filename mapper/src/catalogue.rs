@@ -69,9 +69,8 @@ pub struct SurfaceCatalogue {
 impl SurfaceCatalogue {
     /// Parses and validates a catalogue in the `config/surfaces.toml` format.
     pub fn from_toml(text: &str) -> Result<Self, CatalogueError> {
-        let file: CatalogueFile =
-            toml::from_str(text)
-                .map_err(|e| CatalogueError::Parse(crate::vehicle::toml_message(text, &e)))?;
+        let file: CatalogueFile = toml::from_str(text)
+            .map_err(|e| CatalogueError::Parse(crate::vehicle::toml_message(text, &e)))?;
         let mut by_id: Vec<Option<Surface>> = vec![None; 256];
         for s in file.surface {
             let bad = |problem: &str| CatalogueError::Invalid {

@@ -70,9 +70,7 @@ fn read(what: &'static str, path: &Path) -> Result<String, ConfigFileError> {
         .read_to_string(&mut text)
         .map_err(|_| invalid("not a UTF-8 text file".into()))?;
     if text.len() as u64 > MAX_CONFIG_BYTES {
-        return Err(invalid(format!(
-            "larger than {MAX_CONFIG_BYTES} bytes"
-        )));
+        return Err(invalid(format!("larger than {MAX_CONFIG_BYTES} bytes")));
     }
     Ok(text)
 }
@@ -104,11 +102,9 @@ pub fn load_policy(spec: &str) -> Result<Policy, ConfigFileError> {
     let stem = path
         .file_stem()
         .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-    Policy::from_toml(&read("policy", path)?, &stem).map_err(|cause| {
-        ConfigFileError::Config {
-            path: path.to_path_buf(),
-            cause,
-        }
+    Policy::from_toml(&read("policy", path)?, &stem).map_err(|cause| ConfigFileError::Config {
+        path: path.to_path_buf(),
+        cause,
     })
 }
 

@@ -186,7 +186,10 @@ impl GridGeometry {
         // edge is outside. Compare in f32, the precision of the resolution, so that
         // e.g. x = 40 on a 200-cell 0.2 m grid is outside even though the f32
         // resolution widened to f64 (0.2000000030) would put it in the last cell.
-        let (dx, dy) = ((x_m - self.origin_x_m) as f32, (y_m - self.origin_y_m) as f32);
+        let (dx, dy) = (
+            (x_m - self.origin_x_m) as f32,
+            (y_m - self.origin_y_m) as f32,
+        );
         if !(dx < self.width as f32 * self.resolution_m
             && dy < self.height as f32 * self.resolution_m)
         {

@@ -387,7 +387,10 @@ fn validate_patch(
             if c.surface > MAX_SURFACE_ID {
                 return Err(bad(
                     "surface",
-                    format!("ID {} is above the largest surface ID {MAX_SURFACE_ID}", c.surface),
+                    format!(
+                        "ID {} is above the largest surface ID {MAX_SURFACE_ID}",
+                        c.surface
+                    ),
                 ));
             }
             if c.surface == 0 {

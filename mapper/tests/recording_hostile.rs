@@ -6,8 +6,8 @@
 
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
 use mapper::recording::{
-    decode_recording, decode_recording_with, encode_recording, read_raw_recording,
-    read_recording, validate, ReadLimits, Recording, RecordingError,
+    decode_recording, decode_recording_with, encode_recording, read_raw_recording, read_recording,
+    validate, ReadLimits, Recording, RecordingError,
 };
 use mapper::Increment;
 use std::time::{Duration, Instant};
@@ -18,7 +18,11 @@ const H: u32 = 6;
 fn full(seq: u64, z: f32) -> Increment {
     let header = MapIncrementHeader {
         schema_version: 1,
-        flags: if seq == 1 { increment_flags::NEW_MAP } else { 0 },
+        flags: if seq == 1 {
+            increment_flags::NEW_MAP
+        } else {
+            0
+        },
         seq,
         stamp_ns: 1_000_000_000 + seq,
         sent_ns: 0,
@@ -96,7 +100,10 @@ fn devices_and_directories_are_refused() {
     let e = within_10_s(|| read_recording(std::path::Path::new("/dev/zero")).map(|_| ()))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("character device") && e.contains("/dev/zero"), "{e}");
+    assert!(
+        e.contains("character device") && e.contains("/dev/zero"),
+        "{e}"
+    );
     let d = dir();
     let e = read_recording(&d).unwrap_err().to_string();
     assert!(e.contains("directory"), "{e}");
@@ -156,9 +163,15 @@ fn first_error(mut r: Recording, edit: impl Fn(&mut Increment)) -> String {
 #[test]
 fn value_ranges_are_enforced_naming_the_increment() {
     let e = first_error(rec(3), |i| i.cells[5].surface = 255);
-    assert!(e.contains("increment message 1") && e.contains("surface"), "{e}");
+    assert!(
+        e.contains("increment message 1") && e.contains("surface"),
+        "{e}"
+    );
     let e = first_error(rec(3), |i| i.cells[0].z_support_m = 3e38);
-    assert!(e.contains("z_support_m") && e.contains("elevation range"), "{e}");
+    assert!(
+        e.contains("z_support_m") && e.contains("elevation range"),
+        "{e}"
+    );
     let e = first_error(rec(3), |i| {
         i.cells[0].z_support_m = 0.0;
         i.cells[0].z_upper_m = 2e5;

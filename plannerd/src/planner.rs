@@ -103,7 +103,9 @@ impl Planner {
         params: &PlannerParams,
         resolution_m: f64,
     ) -> Result<PrimitiveSet, PlanError> {
-        vehicle.validate().map_err(|e| PlanError::Primitives(e.to_string()))?;
+        vehicle
+            .validate()
+            .map_err(|e| PlanError::Primitives(e.to_string()))?;
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
             return Err(PlanError::Primitives(format!(
                 "resolution_m {resolution_m}"

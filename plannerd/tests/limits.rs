@@ -44,15 +44,20 @@ fn smallest_resolution_for_the_table_iii_vehicle() {
     let e = build(&v, finest * 0.9).unwrap_err();
     assert!(matches!(e, PlanError::TooLarge(_)), "{e}");
     let text = e.to_string();
-    assert!(text.contains("resolution") && text.contains("limits"), "{text}");
+    assert!(
+        text.contains("resolution") && text.contains("limits"),
+        "{text}"
+    );
     // The case: 0.01 m.
     assert!(matches!(build(&v, 0.01), Err(PlanError::TooLarge(_))));
 }
 
 #[test]
 fn largest_turning_radius_at_the_default_resolution() {
-    let mut v = VehicleParams::default();
-    v.turning_radius_m = mapper::vehicle::MAX_TURNING_RADIUS_M;
+    let mut v = VehicleParams {
+        turning_radius_m: mapper::vehicle::MAX_TURNING_RADIUS_M,
+        ..VehicleParams::default()
+    };
     assert!(fits(&v, 0.2));
     assert!(build(&v, 0.2).is_ok());
     v.turning_radius_m = 1000.0;

@@ -36,7 +36,8 @@ pub fn parse_xy(s: &str) -> Result<(f64, f64), String> {
 /// Parses `X,Y,PSI` (metres, degrees).
 pub fn parse_pose(s: &str) -> Result<(f64, f64, f64), String> {
     let [x, y, p] = numbers::<3>(s, "pose")?;
-    let psi_rad = ipc_types::bounds::heading_deg_to_rad("pose heading", p).map_err(|e| e.to_string())?;
+    let psi_rad =
+        ipc_types::bounds::heading_deg_to_rad("pose heading", p).map_err(|e| e.to_string())?;
     Ok((x, y, psi_rad.to_degrees()))
 }
 
@@ -135,9 +136,9 @@ pub fn run(args: Args) -> Result<()> {
                 ) =>
         {
             bail!(
-            "the route failed: the last route event is {} with outcome {}",
-            crate::launcher::timeline::event_name(r.header.event),
-            crate::launcher::timeline::outcome_name(r.header.outcome)
+                "the route failed: the last route event is {} with outcome {}",
+                crate::launcher::timeline::event_name(r.header.event),
+                crate::launcher::timeline::outcome_name(r.header.outcome)
             )
         }
         Some(_) => Ok(()),

@@ -14,9 +14,9 @@ use anyhow::{Context, Result};
 use iceoryx2_bb_posix::process::{Process, ProcessId};
 use iceoryx2_bb_posix::signal::Signal;
 use std::ffi::OsString;
+use std::io::{BufRead, Write};
 use std::os::unix::process::ExitStatusExt;
 use std::path::PathBuf;
-use std::io::{BufRead, Write};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -221,8 +221,8 @@ impl Supervisor {
             // whole process group: do not restart it.
             let asked = matches!(status.signal(), Some(2 | 15)) || status.success();
             // An error exit right after (re)starting: the stage refused its inputs.
-            let refused = status.code().is_some_and(|c| c != 0)
-                && stage.started.elapsed() < STARTUP_WINDOW;
+            let refused =
+                status.code().is_some_and(|c| c != 0) && stage.started.elapsed() < STARTUP_WINDOW;
             let restart = !asked && !refused && stage.restarts < self.max_restarts;
             if restart {
                 match spawn(&stage.spec, &stage.last_line) {

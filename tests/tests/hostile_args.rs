@@ -26,7 +26,10 @@ fn run_bounded(program: &Path, args: &[String]) -> (i32, String) {
         .spawn();
     let Some(status) = p.wait_timeout(LIMIT) else {
         p.kill9();
-        panic!("`{name}` ran longer than {LIMIT:?}; stderr:\n{}", p.stderr_text());
+        panic!(
+            "`{name}` ran longer than {LIMIT:?}; stderr:\n{}",
+            p.stderr_text()
+        );
     };
     // The stderr reader thread may still be draining the pipe.
     let mut err = p.stderr_text();
@@ -44,7 +47,10 @@ fn run_bounded(program: &Path, args: &[String]) -> (i32, String) {
         !err.contains("panicked at"),
         "`{name}` printed a panic:\n{err}"
     );
-    assert!(!err.contains("..="), "`{name}` printed Rust range syntax:\n{err}");
+    assert!(
+        !err.contains("..="),
+        "`{name}` printed Rust range syntax:\n{err}"
+    );
     (code, err)
 }
 
@@ -145,20 +151,29 @@ fn every_numeric_flag_refuses_hostile_values_without_panicking() {
         }
     }
     // Most hostile values are refused by the argument checks themselves.
-    assert!(refused * 2 > total, "{refused} of {total} refused at parse time");
+    assert!(
+        refused * 2 > total,
+        "{refused} of {total} refused at parse time"
+    );
 }
 
 #[test]
 fn range_errors_are_in_words() {
-    let (code, err) = run_bounded(
-        &bin("vctp"),
-        &strings(&["stress", "--patch", "1e6"]),
-    );
+    let (code, err) = run_bounded(&bin("vctp"), &strings(&["stress", "--patch", "1e6"]));
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("must be between 0.2 and 40 m"), "{err}");
-    let (_, err) = run_bounded(&bin("replayer"), &strings(&["--map", MISSING, "--rate=1e-300"]));
-    assert!(err.contains("must be 0 (as fast as possible) or between"), "{err}");
-    let (_, err) = run_bounded(&bin("vctp"), &strings(&["plan", "--map", MISSING, "--time-budget-s", "1e20"]));
+    let (_, err) = run_bounded(
+        &bin("replayer"),
+        &strings(&["--map", MISSING, "--rate=1e-300"]),
+    );
+    assert!(
+        err.contains("must be 0 (as fast as possible) or between"),
+        "{err}"
+    );
+    let (_, err) = run_bounded(
+        &bin("vctp"),
+        &strings(&["plan", "--map", MISSING, "--time-budget-s", "1e20"]),
+    );
     assert!(err.contains("must be between 0.001 and 3600 s"), "{err}");
 }
 
@@ -167,7 +182,10 @@ fn map_users(map: &Path) -> Vec<(&'static str, Vec<String>)> {
     vec![
         ("vctp", strings(&["map", "info", &m])),
         ("vctp", strings(&["plan", "--map", &m])),
-        ("vctp", strings(&["field", "--map", &m, "--check-selective"])),
+        (
+            "vctp",
+            strings(&["field", "--map", &m, "--check-selective"]),
+        ),
         ("vctp", strings(&["run", "--map", &m, "--timeout-s", "30"])),
         (
             "replayer",
@@ -231,5 +249,9 @@ fn json_output_never_overwrites_the_input() {
         assert_ne!(code, 0, "{args:?}");
         assert!(err.contains("input"), "{args:?}: {err}");
     }
-    assert_eq!(std::fs::read(&map).unwrap(), before, "the recording changed");
+    assert_eq!(
+        std::fs::read(&map).unwrap(),
+        before,
+        "the recording changed"
+    );
 }

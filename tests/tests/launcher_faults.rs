@@ -101,7 +101,10 @@ fn kill_9_of_the_launcher_leaves_no_stage_and_no_file() {
     let mut p = run(&map, &prefix, "0.05");
     let stages = wait_started(&mut p);
     std::thread::sleep(Duration::from_millis(1500));
-    assert!(!prefix_files(&prefix).is_empty(), "the run created no files");
+    assert!(
+        !prefix_files(&prefix).is_empty(),
+        "the run created no files"
+    );
     p.kill9();
     let killed = Instant::now();
     let end = killed + Duration::from_secs(15);
@@ -114,7 +117,10 @@ fn kill_9_of_the_launcher_leaves_no_stage_and_no_file() {
     // The stages removed their own resources and the dead launcher's node.
     let files = prefix_files(&prefix);
     eprintln!("stages gone {gone_after:?} after kill -9; files left: {files:?}");
-    assert!(files.is_empty(), "left in /dev/shm or /tmp/iceoryx2: {files:?}");
+    assert!(
+        files.is_empty(),
+        "left in /dev/shm or /tmp/iceoryx2: {files:?}"
+    );
 }
 
 #[test]
@@ -167,5 +173,8 @@ fn a_recording_the_replayer_refuses_ends_the_run() {
     assert!(!status.success(), "{err}");
     assert_ne!(status.code(), Some(101), "{err}");
     assert!(err.contains("replayer"), "{err}");
-    assert!(err.contains("confidence"), "the last log line is missing: {err}");
+    assert!(
+        err.contains("confidence"),
+        "the last log line is missing: {err}"
+    );
 }

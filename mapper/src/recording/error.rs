@@ -28,7 +28,10 @@ pub enum RecordingError {
     #[error("writing MCAP: {0}")]
     Write(mcap::McapError),
     /// The MCAP container is malformed (bad magic, CRC, truncated, record too long, …).
-    #[error("MCAP record {record} (at or before input byte {offset}): {}", describe_mcap(cause))]
+    #[error(
+        "MCAP record {record} (at or before input byte {offset}): {}",
+        describe_mcap(cause)
+    )]
     Container {
         /// Index of the record being read (0-based, counting records inside chunks).
         record: usize,
