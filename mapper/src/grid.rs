@@ -225,6 +225,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_extent_is_half_open() {
+        // 200 × 120 cells at 0.2 m: [0, 40) × [0, 24). The f32 resolution widened
+        // to f64 is 0.2000000030, which would put x = 40 into the last column.
+        let g = GridGeometry::new(0.0, 0.0, 0.2, 200, 120).unwrap();
+        assert_eq!(g.cell_at(40.0, 10.0), None);
+        assert_eq!(g.cell_at(10.0, 24.0), None);
+        assert_eq!(g.cell_at(39.99, 23.99), Some((199, 119)));
+        assert_eq!(g.cell_at(0.0, 0.0), Some((0, 0)));
+        assert_eq!(g.cell_at(-0.001, 0.0), None);
+        assert!(GridGeometry::new(1e300, 0.0, 0.2, 10, 10).is_err());
+    }
+
+    #[test]
     fn centres_and_indices() {
         let g = GridGeometry::new(-1.0, 2.0, 0.2, 10, 5).unwrap();
         assert_eq!(g.index(3, 2), 23);
