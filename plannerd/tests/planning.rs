@@ -86,9 +86,20 @@ fn goal_behind_in_a_dead_end_corridor_is_reached_in_reverse() {
     let route = r.route.unwrap();
     assert_eq!(route.gear_changes, 0);
     assert!(route.samples.iter().all(|s| s.dir == Direction::Reverse));
+    // The body keeps facing east on the lattice; the final connection to the goal
+    // (6.0, 6.0), half a cell off the lattice row, turns it by a degree or two.
+    assert!(route.steps.iter().all(|st| st.start.index() == 0));
     assert!(
-        route.samples.iter().all(|s| s.psi_rad.abs() < 1e-9),
+        route
+            .samples
+            .iter()
+            .all(|s| s.psi_rad.abs() < 3f64.to_radians()),
         "body keeps facing east"
+    );
+    let end = route.end_pose().unwrap();
+    assert!(
+        (end.0 - 6.0).hypot(end.1 - 6.0) < 1e-6,
+        "exact goal: {end:?}"
     );
     no_violations(&p, &route, &f, &o);
 }
@@ -155,8 +166,14 @@ fn outcomes_for_bad_queries() {
         p.plan(&f, &o, start, (16.0, 6.0), &c).unwrap().outcome,
         Outcome::NoRoute
     );
-    // Already within the goal tolerance: reached, a one-sample route.
+    // Already within the goal tolerance (but inside the turning circle): reached
+    // exactly all the same.
     let r = p.plan(&f, &o, start, (4.5, 6.5), &c).unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    assert!(r.goal_distance_m.unwrap() < 1e-6);
+    assert!(r.start_offset_m.unwrap() < 1e-6);
+    // At the goal (within 5 cm): reached, a one-sample route at the start pose.
+    let r = p.plan(&f, &o, start, (4.13, 6.12), &c).unwrap();
     assert_eq!(r.outcome, Outcome::Reached);
     assert_eq!(r.route.unwrap().samples.len(), 1);
     let cancelled = AtomicBool::new(true);
@@ -315,4 +332,34 @@ fn non_finite_start_or_goal_is_a_closed_outcome() {
             assert_eq!(r.outcome, Outcome::GoalOutsideMap, "{gl:?}");
         }
     }
+}
+
+#[test]
+fn an_off_lattice_start_is_left_exactly_in_reverse_when_forward_is_blocked() {
+    let g = geometry(40.0, 12.0);
+    let obst = free_regions(&g, &[(0.0, 4.0, 30.0, 8.0)]);
+    let o = Obstacles::new(g, obst);
+    let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
+    let mut p = planner();
+    // Half a cell off the lattice and 3° off the bin, facing the corridor's end wall.
+    let start = Pose {
+        x_m: 26.0,
+        y_m: 6.05,
+        psi_rad: 3f64.to_radians(),
+    };
+    let r = p
+        .plan(&f, &o, start, (8.0, 6.0), &AtomicBool::new(false))
+        .unwrap();
+    assert_eq!(r.outcome, Outcome::Reached);
+    let route = r.route.unwrap();
+    let head = route.head.as_ref().expect("a start connection");
+    assert_eq!(head.dir, Direction::Reverse);
+    let s0 = route.samples[0];
+    assert!((s0.x_m - start.x_m).hypot(s0.y_m - start.y_m) < 1e-9);
+    assert!((s0.psi_rad - start.psi_rad).abs() < 1e-9);
+    assert!(r.start_offset_m.unwrap() < 1e-9);
+    assert!(r.goal_distance_m.unwrap() < 1e-6);
+    assert_eq!(s0.v_mps, 0.0);
+    assert_eq!(route.samples.last().unwrap().v_mps, 0.0);
+    no_violations(&p, &route, &f, &o);
 }

@@ -88,6 +88,9 @@ fn cases() -> Vec<Case> {
         case("vctp", &run, "--rate"),
         case("vctp", &run, "--timeout-s"),
         case("vctp", &plan, "--time-budget-s"),
+        case("vctp", &plan, "--goal-tolerance"),
+        case("vctp", &plan, "--body-weight"),
+        case("vctp", &plan, "--lateral-priority"),
         case("vctp", &field, "--body-weight"),
         case("vctp", &field, "--lateral-priority"),
         // stress: an unknown policy stops an accepted value right after start-up.
