@@ -143,8 +143,13 @@ pub fn bounded_usize(
     }
 }
 
-/// A clap value parser for a duration in seconds: finite, > 0 and <= `max_s`
-/// (at most [`MAX_DURATION_S`]). Returns the seconds; convert with [`duration`].
+/// Smallest accepted duration of a flag, s (1 ns: a budget that is exhausted at
+/// once is a valid request; 1e-300 is not).
+pub const MIN_DURATION_S: f64 = 1e-9;
+
+/// A clap value parser for a duration in seconds: finite, at least
+/// [`MIN_DURATION_S`] and at most `max_s` (at most [`MAX_DURATION_S`]). Returns the
+/// seconds; convert with [`duration`].
 pub fn duration_s(
     max_s: f64,
 ) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
@@ -154,10 +159,10 @@ pub fn duration_s(
             .trim()
             .parse()
             .map_err(|_| format!("`{s}` is not a number of seconds"))?;
-        if v.is_finite() && v >= 0.001 && v <= max_s {
+        if v.is_finite() && v >= MIN_DURATION_S && v <= max_s {
             Ok(v)
         } else {
-            Err(range_reason(0.001, max_s, "s"))
+            Err(range_reason(MIN_DURATION_S, max_s, "s"))
         }
     }
 }

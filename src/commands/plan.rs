@@ -303,15 +303,10 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         ..PlannerParams::default()
     };
     let mut planner = Planner::new(vehicle, policy, params, res)?;
+    // A set-up that used the whole budget leaves none for the search, which then
+    // ends budget_exhausted.
     let setup = t0.elapsed();
-    if setup >= budget {
-        bail!(
-            "set-up (field and motion primitives) took {:.1} s, more than --time-budget-s {}",
-            setup.as_secs_f64(),
-            args.time_budget_s
-        );
-    }
-    planner.set_time_budget(budget - setup);
+    planner.set_time_budget(budget.saturating_sub(setup));
     let mut result = planner.plan(&field, &obstacles, start, goal, &AtomicBool::new(false))?;
     result.elapsed += setup;
     let assessment = result
