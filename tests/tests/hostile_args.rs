@@ -177,7 +177,10 @@ fn range_errors_are_in_words() {
         &bin("vctp"),
         &strings(&["plan", "--map", MISSING, "--time-budget-s", "1e20"]),
     );
-    assert!(err.contains("must be between") && err.contains("and 3600 s"), "{err}");
+    assert!(
+        err.contains("must be between") && err.contains("and 3600 s"),
+        "{err}"
+    );
 }
 
 fn map_users(map: &Path) -> Vec<(&'static str, Vec<String>)> {
