@@ -45,6 +45,18 @@ impl fmt::Display for BoundsError {
     }
 }
 
+/// A number for a message: plain for ordinary magnitudes, scientific (`1e308`)
+/// for very large or very small ones, so that a hostile value does not print as
+/// hundreds of digits.
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-4..1e7).contains(&a) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 fn unit_suffix(unit: &str) -> String {
     if unit.is_empty() {
         String::new()
@@ -65,7 +77,7 @@ pub fn check_f64(name: &str, v: f64, min: f64, max: f64, unit: &str) -> Result<f
     } else {
         Err(BoundsError {
             name: name.to_string(),
-            value: v.to_string(),
+            value: num(v),
             reason: range_reason(min, max, unit),
         })
     }

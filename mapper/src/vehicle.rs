@@ -199,7 +199,10 @@ impl VehicleParams {
         ];
         for (field, value, lo, hi, unit) in ranges {
             if let Err(e) = ipc_types::bounds::check_f64(field, value, lo, hi, unit) {
-                return Err(bad(field, format!("{} (got {value})", e.reason)));
+                return Err(bad(
+                    field,
+                    format!("{} (got {})", e.reason, ipc_types::bounds::num(value)),
+                ));
             }
         }
         if self.contacts.len() != Self::CONTACTS {
@@ -365,7 +368,10 @@ impl Policy {
             if !(v.is_finite() && (0.0..=MAX_POLICY_WEIGHT).contains(&v)) {
                 return Err(bad(
                     field,
-                    format!("must be between 0 and {MAX_POLICY_WEIGHT}, got {v}"),
+                    format!(
+                        "must be between 0 and {MAX_POLICY_WEIGHT}, got {}",
+                        ipc_types::bounds::num(v)
+                    ),
                 ));
             }
         }
