@@ -32,10 +32,10 @@ struct Args {
     #[arg(long)]
     surfaces: Option<PathBuf>,
     /// Compare the field with a full rebuild every N updates (0 = never).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 1_000_000, "updates"))]
     verify_every: u64,
     /// Test only: sleep this many ms after each update.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
     slow_ms: u64,
     /// iceoryx2 node name.
     #[arg(long, default_value = "costd")]
@@ -52,11 +52,21 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        // After a launcher's death stderr is a broken pipe: a failed log write
+        // must not panic the stage in the middle of its clean shutdown.
+        .log_internal_errors(false)
         .init();
-    match run(args) {
+    // Started by the launcher: exit (cleanly) when it dies.
+    ipc_types::transport::parent::exit_with_parent();
+    let prefix = args.prefix.clone();
+    let result = run(args);
+    ipc_types::transport::parent::cleanup_if_orphaned(prefix.as_deref());
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            let _ =
+                std::io::Write::write_fmt(&mut std::io::stderr(), format_args!("error: {e:#}\n"));
             ExitCode::FAILURE
         }
     }

@@ -107,9 +107,13 @@ impl GridGeometry {
 
     /// Checks finiteness, a positive resolution and a bounded, non-empty size.
     pub fn validate(&self) -> Result<(), MapError> {
-        if !self.origin_x_m.is_finite() || !self.origin_y_m.is_finite() {
+        let max = ipc_types::bounds::MAX_COORD_M;
+        if !(self.origin_x_m.is_finite() && self.origin_y_m.is_finite())
+            || self.origin_x_m.abs() > max
+            || self.origin_y_m.abs() > max
+        {
             return Err(MapError::InvalidGeometry(format!(
-                "origin ({}, {}) is not finite",
+                "origin ({}, {}) m must be finite and within ±{max} m",
                 self.origin_x_m, self.origin_y_m
             )));
         }
@@ -178,6 +182,19 @@ impl GridGeometry {
 
     /// The cell containing a map point, or `None` outside the grid.
     pub fn cell_at(&self, x_m: f64, y_m: f64) -> Option<(u32, u32)> {
+        // The extent is half-open, [origin, origin + width·res): a point on the far
+        // edge is outside. Compare in f32, the precision of the resolution, so that
+        // e.g. x = 40 on a 200-cell 0.2 m grid is outside even though the f32
+        // resolution widened to f64 (0.2000000030) would put it in the last cell.
+        let (dx, dy) = (
+            (x_m - self.origin_x_m) as f32,
+            (y_m - self.origin_y_m) as f32,
+        );
+        if !(dx < self.width as f32 * self.resolution_m
+            && dy < self.height as f32 * self.resolution_m)
+        {
+            return None;
+        }
         let r = f64::from(self.resolution_m);
         let i = ((x_m - self.origin_x_m) / r).floor();
         let j = ((y_m - self.origin_y_m) / r).floor();
@@ -206,6 +223,19 @@ impl GridGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_extent_is_half_open() {
+        // 200 × 120 cells at 0.2 m: [0, 40) × [0, 24). The f32 resolution widened
+        // to f64 is 0.2000000030, which would put x = 40 into the last column.
+        let g = GridGeometry::new(0.0, 0.0, 0.2, 200, 120).unwrap();
+        assert_eq!(g.cell_at(40.0, 10.0), None);
+        assert_eq!(g.cell_at(10.0, 24.0), None);
+        assert_eq!(g.cell_at(39.99, 23.99), Some((199, 119)));
+        assert_eq!(g.cell_at(0.0, 0.0), Some((0, 0)));
+        assert_eq!(g.cell_at(-0.001, 0.0), None);
+        assert!(GridGeometry::new(1e300, 0.0, 0.2, 10, 10).is_err());
+    }
 
     #[test]
     fn centres_and_indices() {

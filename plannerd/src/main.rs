@@ -11,7 +11,6 @@ use plannerd::PlannerParams;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
 
 /// The VCTP planner daemon.
 #[derive(Parser, Debug)]
@@ -33,7 +32,7 @@ struct Args {
     #[arg(long)]
     surfaces: Option<PathBuf>,
     /// Wall-time budget per planning query, s.
-    #[arg(long, default_value_t = 45.0)]
+    #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     time_budget_s: f64,
     /// Log filter (tracing EnvFilter syntax).
     #[arg(long, env = "VCTP_LOG", default_value = "warn")]
@@ -51,7 +50,7 @@ fn config(args: &Args) -> Result<DaemonConfig> {
         anyhow::bail!("--time-budget-s must be a positive number of seconds");
     }
     let planner = PlannerParams {
-        time_budget: Duration::from_secs_f64(args.time_budget_s),
+        time_budget: ipc_types::bounds::duration("--time-budget-s", args.time_budget_s)?,
         ..PlannerParams::default()
     };
     Ok(DaemonConfig {
@@ -71,18 +70,34 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        // After a launcher's death stderr is a broken pipe: a failed log write
+        // must not panic the stage in the middle of its clean shutdown.
+        .log_internal_errors(false)
         .init();
+    // Started by the launcher: exit (cleanly) when it dies.
+    ipc_types::transport::parent::exit_with_parent();
+    let prefix = args.prefix.clone();
     let result = config(&args).and_then(|c| {
         let shutdown = AtomicBool::new(false);
         daemon::run(&c, &shutdown).map_err(anyhow::Error::from)
     });
+    ipc_types::transport::parent::cleanup_if_orphaned(prefix.as_deref());
     match result {
         Ok(stats) => {
-            tracing::info!("plannerd stopped: {stats:?}");
+            tracing::info!(
+                cost_updates = stats.cost_updates,
+                routes = stats.routes_published,
+                rejected = stats.rejected,
+                "plannerd stopped"
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("plannerd: error: {e:#}");
+            let _ = std::io::Write::write_fmt(
+                &mut std::io::stderr(),
+                format_args!("plannerd: error: {e:#}\n"),
+            );
             ExitCode::FAILURE
         }
     }

@@ -32,10 +32,10 @@ pub struct Args {
     #[arg(long)]
     pub surfaces: Option<PathBuf>,
     /// Body-cost weight (body-cost methods only).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.0, 1e6, ""))]
     pub body_weight: f64,
     /// Body-cost lateral priority (body-cost methods only).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.0, 1e6, ""))]
     pub lateral_priority: f64,
     /// Write the final field as JSON to this file.
     #[arg(long)]
@@ -50,6 +50,12 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     if args.json.is_none() && !args.check_selective {
         bail!("nothing to do: give --json OUT.json and/or --check-selective");
+    }
+    if let Some(out) = &args.json {
+        let mut inputs = vec![args.map.as_path(), Path::new(&args.policy)];
+        inputs.extend(args.vehicle.as_deref());
+        inputs.extend(args.surfaces.as_deref());
+        crate::commands::common::refuse_overwriting_inputs("--json", out, &inputs)?;
     }
     let policy = load_policy(&args.policy)?;
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
