@@ -53,15 +53,15 @@ pub struct Args {
     pub method: Method,
     /// Body-cost weight of the body-center / body-contacts methods (≥ 0; the paper
     /// sweeps 1, 4, 16). Default 1.
-    #[arg(long)]
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.0, 1e6, ""))]
     pub body_weight: Option<f64>,
     /// Lateral priority of the body-center / body-contacts methods (> 0; the paper
     /// sweeps 1, 2, 4). Default 1.
-    #[arg(long)]
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(1e-6, 1e6, ""))]
     pub lateral_priority: Option<f64>,
     /// Goal tolerance, m: the fallback when no exact final connection to the goal
     /// position is admissible (routes otherwise end at the goal itself).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.01, 100.0, "m"))]
     pub goal_tolerance: f64,
     /// Vehicle TOML (default: the shipped Table III vehicle).
     #[arg(long)]
@@ -70,7 +70,7 @@ pub struct Args {
     #[arg(long)]
     pub surfaces: Option<PathBuf>,
     /// Wall-time budget, s.
-    #[arg(long, default_value_t = 45.0)]
+    #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub time_budget_s: f64,
     /// Write route, metrics and counters as JSON to this file.
     #[arg(long)]
@@ -89,6 +89,9 @@ fn parse_list(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
         .with_context(|| format!("--{what} `{s}`: expected {n} comma-separated numbers"))?;
     if v.len() != n || v.iter().any(|x| !x.is_finite()) {
         bail!("--{what} `{s}`: expected {n} finite comma-separated numbers");
+    }
+    for x in &v {
+        ipc_types::bounds::coord_m(&format!("--{what}"), *x)?;
     }
     Ok(v)
 }
@@ -194,6 +197,12 @@ struct Prepared {
 }
 
 fn prepare(args: &Args) -> Result<Prepared> {
+    if let Some(out) = &args.json {
+        let mut inputs = vec![args.map.as_path(), std::path::Path::new(&args.policy)];
+        inputs.extend(args.vehicle.as_deref());
+        inputs.extend(args.surfaces.as_deref());
+        crate::commands::common::refuse_overwriting_inputs("--json", out, &inputs)?;
+    }
     let policy = load_policy(&args.policy)?;
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
     let catalogue = load_catalogue(args.surfaces.as_deref())?;
@@ -204,13 +213,13 @@ fn prepare(args: &Args) -> Result<Prepared> {
             Pose {
                 x_m: v[0],
                 y_m: v[1],
-                psi_rad: v[2].to_radians(),
+                psi_rad: ipc_types::bounds::heading_deg_to_rad("--start heading", v[2])?,
             }
         }
         (None, Some(i)) => Pose {
             x_m: i.start_x_m,
             y_m: i.start_y_m,
-            psi_rad: i.start_psi_deg.to_radians(),
+            psi_rad: ipc_types::bounds::normalize_angle_rad(i.start_psi_deg.to_radians()),
         },
         (None, None) => bail!(
             "{}: no scenario record; give --start X,Y,PSI_DEG",
@@ -285,17 +294,25 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         compiler,
     } = p;
     let res = f64::from(map.geometry().resolution_m);
+    // The budget covers the set-up (field, primitives) as well as the search; the
+    // reported plan time includes the set-up.
+    let budget = ipc_types::bounds::duration("--time-budget-s", args.time_budget_s)?;
     let t0 = Instant::now();
     let field = compiler.full(&map)?;
     let field_ms = t0.elapsed().as_secs_f64() * 1e3;
     let obstacles = Obstacles::from_map(&map);
     let params = PlannerParams {
-        time_budget: std::time::Duration::from_secs_f64(args.time_budget_s),
+        time_budget: budget,
         goal_tolerance_m: args.goal_tolerance,
         ..PlannerParams::default()
     };
     let mut planner = Planner::new(vehicle, policy, params, res)?;
-    let result = planner.plan(&field, &obstacles, start, goal, &AtomicBool::new(false))?;
+    // A set-up that used the whole budget leaves none for the search, which then
+    // ends budget_exhausted.
+    let setup = t0.elapsed();
+    planner.set_time_budget(budget.saturating_sub(setup));
+    let mut result = planner.plan(&field, &obstacles, start, goal, &AtomicBool::new(false))?;
+    result.elapsed += setup;
     let assessment = result
         .route
         .as_ref()

@@ -27,16 +27,16 @@ use std::time::{Duration, Instant};
 #[derive(ClapArgs, Debug)]
 pub struct Args {
     /// Increments per second.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = 50.0, value_parser = ipc_types::bounds::bounded_f64(0.1, 1000.0, "increments per second"))]
     pub rate: f64,
     /// Edge of each random patch, m.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, value_parser = ipc_types::bounds::bounded_f64(0.2, 40.0, "m"))]
     pub patch: f64,
     /// Measured duration, s.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub duration: f64,
     /// Largest bump height, m.
-    #[arg(long, default_value_t = 0.04)]
+    #[arg(long, default_value_t = 0.04, value_parser = ipc_types::bounds::bounded_f64(0.0, 10.0, "m"))]
     pub amplitude: f64,
     /// Policy (A, B, D, E, F).
     #[arg(long, default_value = "A")]
@@ -130,6 +130,9 @@ fn s(v: impl Into<OsString>) -> OsString {
 /// Runs the stress test (and removes its generated prefix's files afterwards).
 pub fn run(args: Args) -> Result<()> {
     let prefix = args.prefix.clone().unwrap_or_else(run_prefix);
+    if let Some(p) = &args.prefix {
+        crate::launcher::supervisor::refuse_prefix_in_use(p)?;
+    }
     let result = run_with_prefix(&args, &prefix);
     if args.prefix.is_none() {
         crate::launcher::cleanup::remove_prefix_files(&prefix);
@@ -204,8 +207,8 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
         }
         if let Some(e) = sup.poll().into_iter().next() {
             bail!(
-                "a stage failed while starting: {e:?} (see its error above; if the stage \
-                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
+                "a stage failed while starting: {e} (if the stage binaries are older than \
+                 vctp, rebuild them: cargo build --release --workspace --bins)"
             );
         }
         std::thread::sleep(Duration::from_millis(10));
@@ -238,12 +241,12 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
             bail!("interrupted");
         }
         if let Some(e) = sup.poll().into_iter().next() {
-            bail!("a stage died during warm-up: {e:?}");
+            bail!("a stage died during warm-up: {e}");
         }
     }
     let warm_routes = seen.routes.len();
     let warm_costs = seen.costs.len();
-    let period = Duration::from_secs_f64(1.0 / args.rate);
+    let period = ipc_types::bounds::duration("--rate", 1.0 / args.rate)?;
     let total = (args.duration * args.rate).round().max(1.0) as u64;
     let t_start = Instant::now();
     let mut bump_seqs = Vec::with_capacity(total as usize);
@@ -281,7 +284,7 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
             Duration::from_millis(50),
         )?;
     }
-    let crashed: Vec<String> = sup.poll().into_iter().map(|e| format!("{e:?}")).collect();
+    let crashed: Vec<String> = sup.poll().into_iter().map(|e| e.to_string()).collect();
     sup.shutdown(Duration::from_secs(3));
     report(
         args,

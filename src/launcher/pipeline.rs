@@ -5,7 +5,7 @@
 use super::locate::stage_binaries;
 use super::supervisor::{StageEvent, StageSpec, Supervisor};
 use super::timeline::Timeline;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use ipc_types::transport::create_node;
 use ipc_types::{monotonic_ns, GoalRequest};
 use plannerd::daemon::{CostSeen, GoalPublisher, Observer, RouteSeen};
@@ -71,10 +71,8 @@ fn s(v: impl Into<OsString>) -> OsString {
 
 /// Runs the pipeline, printing the timeline as events arrive.
 pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunReport> {
-    let bytes = std::fs::read(&opts.map)
-        .with_context(|| format!("cannot read recording {}", opts.map.display()))?;
-    let raw = mapper::recording::read_raw(&bytes, &mapper::recording::ReadLimits::default())
-        .with_context(|| format!("invalid recording {}", opts.map.display()))?;
+    // Only regular files, bounded reads; the error names the file.
+    let raw = mapper::recording::read_raw_recording(&opts.map)?;
     let scenario = raw.scenario.clone();
     let start = match (opts.start, &scenario) {
         (Some(s), _) => s,
@@ -149,8 +147,8 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         }
         if let Some(e) = sup.poll().into_iter().next() {
             bail!(
-                "a stage failed while starting: {e:?} (see its error above; if the stage \
-                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
+                "a stage failed while starting: {e} (if the stage binaries are older than \
+                 vctp, rebuild them: cargo build --release --workspace --bins)"
             );
         }
         std::thread::sleep(Duration::from_millis(10));
@@ -215,24 +213,13 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             last_msg = Instant::now();
         }
         for e in sup.poll() {
-            let text = match &e {
-                StageEvent::Finished { name } => format!("{name} finished"),
-                StageEvent::Crashed {
-                    name,
-                    how,
-                    restarted,
-                    restarts,
-                } => format!(
-                    "{name} died ({how}){}",
-                    if *restarted {
-                        format!("; restarted (restart {restarts})")
-                    } else {
-                        "; not restarted".into()
-                    }
-                ),
-            };
-            timeline.note(monotonic_ns(), "stage", &text);
-            report.stage_events.push(e);
+            timeline.note(monotonic_ns(), "stage", &e.to_string());
+            let fatal = matches!(e, StageEvent::Crashed { gave_up: true, .. });
+            report.stage_events.push(e.clone());
+            if fatal {
+                sup.shutdown(Duration::from_secs(3));
+                bail!("the run cannot go on: {e}");
+            }
         }
         if let Err(e) = goals.update_connections() {
             tracing::debug!("{e}");
