@@ -197,11 +197,13 @@ struct Prepared {
 }
 
 fn prepare(args: &Args) -> Result<Prepared> {
-    if let Some(out) = &args.json {
-        let mut inputs = vec![args.map.as_path(), std::path::Path::new(&args.policy)];
-        inputs.extend(args.vehicle.as_deref());
-        inputs.extend(args.surfaces.as_deref());
-        crate::commands::common::refuse_overwriting_inputs("--json", out, &inputs)?;
+    let mut inputs = vec![args.map.as_path(), std::path::Path::new(&args.policy)];
+    inputs.extend(args.vehicle.as_deref());
+    inputs.extend(args.surfaces.as_deref());
+    for (flag, out) in [("--json", &args.json), ("--png", &args.png)] {
+        if let Some(out) = out {
+            crate::commands::common::refuse_overwriting_inputs(flag, out, &inputs)?;
+        }
     }
     let policy = load_policy(&args.policy)?;
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
