@@ -17,6 +17,7 @@ pub mod route;
 pub mod seq;
 pub mod services;
 pub mod snapshot;
+pub mod stage;
 pub mod time;
 pub mod transport;
 

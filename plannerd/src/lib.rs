@@ -42,6 +42,7 @@
 pub mod assess;
 pub mod baseline;
 pub mod check;
+pub mod cli;
 pub mod daemon;
 pub mod dstar;
 pub mod edt;

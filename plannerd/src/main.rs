@@ -1,89 +1,9 @@
-//! `plannerd`: the planner daemon of the VCTP pipeline (SPEC §6, §8).
-//!
-//! Subscribes to goals, cost updates and map increments under an iceoryx2 prefix
-//! and publishes route events. Stops cleanly on SIGINT/SIGTERM.
+//! `plannerd`: the planner daemon of the VCTP pipeline (`plannerd::cli`, docs/ipc.md
+//! §8); the same as `vctp plannerd`.
 
-use anyhow::Result;
-use clap::Parser;
-use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
-use plannerd::daemon::{self, DaemonConfig};
-use plannerd::PlannerParams;
-use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::AtomicBool;
-use std::time::Duration;
-
-/// The VCTP planner daemon.
-#[derive(Parser, Debug)]
-#[command(name = "plannerd", version, about)]
-struct Args {
-    /// iceoryx2 prefix shared by the pipeline's processes.
-    #[arg(long)]
-    prefix: Option<String>,
-    /// Built-in policy name (A, B, D, E, F) for the attitude limits of the checks.
-    #[arg(long, default_value = "A")]
-    policy: String,
-    /// A policy TOML file (top-level fields) instead of a built-in policy.
-    #[arg(long)]
-    policy_file: Option<PathBuf>,
-    /// A vehicle TOML file (default: the built-in Table III vehicle).
-    #[arg(long)]
-    vehicle: Option<PathBuf>,
-    /// A surface catalogue TOML (default: the built-in catalogue) for the assessment.
-    #[arg(long)]
-    surfaces: Option<PathBuf>,
-    /// Wall-time budget per planning query, s.
-    #[arg(long, default_value_t = 45.0)]
-    time_budget_s: f64,
-    /// Log filter (tracing EnvFilter syntax).
-    #[arg(long, env = "VCTP_LOG", default_value = "warn")]
-    log: String,
-}
-
-fn config(args: &Args) -> Result<DaemonConfig> {
-    let vehicle = load_vehicle(args.vehicle.as_deref())?;
-    let policy = match &args.policy_file {
-        Some(p) => load_policy(&p.display().to_string())?,
-        None => load_policy(&args.policy)?,
-    };
-    let catalogue = load_catalogue(args.surfaces.as_deref())?;
-    if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
-        anyhow::bail!("--time-budget-s must be a positive number of seconds");
-    }
-    let planner = PlannerParams {
-        time_budget: Duration::from_secs_f64(args.time_budget_s),
-        ..PlannerParams::default()
-    };
-    Ok(DaemonConfig {
-        prefix: args.prefix.clone(),
-        vehicle,
-        policy,
-        planner,
-        catalogue,
-        ..DaemonConfig::default()
-    })
-}
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let filter = tracing_subscriber::EnvFilter::try_new(&args.log)
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
-    let result = config(&args).and_then(|c| {
-        let shutdown = AtomicBool::new(false);
-        daemon::run(&c, &shutdown).map_err(anyhow::Error::from)
-    });
-    match result {
-        Ok(stats) => {
-            tracing::info!("plannerd stopped: {stats:?}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("plannerd: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    use plannerd::cli;
+    ipc_types::stage::main("plannerd", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
 }

@@ -4,8 +4,8 @@
 use super::pipeline::RunReport;
 use super::supervisor::StageEvent;
 use super::timeline::{event_name, span_ms};
+use ipc_types::transport::RouteSeen;
 use ipc_types::RouteEvent;
-use plannerd::daemon::RouteSeen;
 use serde_json::{json, Value};
 
 /// p50 / p90 / p99 / max of a sample, ms.

@@ -1,7 +1,7 @@
 //! The live timeline and the final summary printed by `vctp run` / `vctp demo`.
 
+use ipc_types::transport::{CostSeen, RouteSeen};
 use ipc_types::{RouteEvent, RouteOutcome};
-use plannerd::daemon::{CostSeen, RouteSeen};
 use serde_json::json;
 
 /// Milliseconds between two CLOCK_MONOTONIC stamps (`None` if either is 0 or

@@ -15,6 +15,7 @@ pub mod child;
 pub mod pipeline;
 pub mod prefix;
 pub mod scratch;
+pub mod slow_plan;
 pub mod watchdog;
 
 pub use bins::{bin, bin_dir};

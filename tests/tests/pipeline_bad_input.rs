@@ -5,12 +5,12 @@
 use costd::{Compiler, Method};
 use ipc_types::transport::settings::{COST_UPDATES, MAP_INCREMENTS};
 use ipc_types::transport::{create_node, CostPublisher, IncrementPublisher};
+use ipc_types::transport::{GoalPublisher, Observer};
 use ipc_types::{
     cell_flags, cost_flags, increment_flags, CellCost, CostUpdateHeader, GoalRequest, MapCell,
     MapIncrementHeader, RouteEvent,
 };
 use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
-use plannerd::daemon::{GoalPublisher, Observer};
 use std::time::{Duration, Instant};
 use vctp_tests::pipeline::plannerd;
 use vctp_tests::{unique_prefix, IpcCleanup, Watchdog};

@@ -3,8 +3,8 @@
 //! the offline route, and a second run gives the same route stream.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use ipc_types::transport::RouteSeen;
 use mapper::scenario::Family;
-use plannerd::daemon::RouteSeen;
 use std::time::Duration;
 use vctp_tests::pipeline::{
     offline, replayer, route_stream_bytes, same_route, start_daemons, write_scenario, Client,

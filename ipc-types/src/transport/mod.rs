@@ -1,16 +1,22 @@
 //! Shared iceoryx2 plumbing of the pipeline: node creation under a prefix, the
 //! contract's service settings, stream publishers/subscribers that stamp and notify,
-//! snapshot servers/clients, and a typed error. `docs/ipc.md` describes the protocol.
+//! snapshot servers/clients, the goal service (plannerd's subscriber, clients'
+//! publisher), a passive observer of the output streams for clients, and a typed
+//! error. `docs/ipc.md` describes the protocol.
 
 pub mod error;
+pub mod goals;
 pub mod node;
+pub mod observer;
 pub mod settings;
 pub mod snapshot;
 pub mod stream;
 pub mod waiting;
 
 pub use error::TransportError;
+pub use goals::{open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
 pub use node::{config_with_prefix, create_node, service_name, unique_prefix, DEFAULT_PREFIX};
+pub use observer::{CostSeen, Observed, Observer, RouteSeen};
 pub use settings::{event_ids, SnapshotSettings, StreamSettings};
 pub use snapshot::{open_snapshot_service, SnapshotClient, SnapshotServer, SnapshotService};
 pub use stream::{

@@ -37,6 +37,19 @@ struct Goal {
     goal_xy_m: (f64, f64),
 }
 
+/// A planning run that is due: executed by [`Engine::run_job`], off the event loop.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Job {
+    /// A fresh plan for the held goal; the field changed in `changed` cells since
+    /// the graph was last brought up to date.
+    Plan {
+        /// Cells changed since the last update of the planner's graph.
+        changed: Vec<u32>,
+    },
+    /// A repair (replan from the current pose) after a withdrawal or while stranded.
+    Repair,
+}
+
 /// Goal + planner + the retained route's state.
 #[derive(Debug)]
 pub struct Engine {
@@ -49,13 +62,12 @@ pub struct Engine {
     plan_due: bool,
     /// The last repair failed: no route is held; later updates retry the repair.
     stranded: bool,
-    /// A withdrawal was emitted; [`Engine::repair_due`] runs the repair after it
-    /// has been published.
-    repair_pending: bool,
+    /// The planning run that is due (taken by [`Engine::take_job`]).
+    job: Option<Job>,
 }
 
 /// Maps the planner's outcome to the wire code.
-pub fn wire_outcome(o: Outcome) -> RouteOutcome {
+pub(crate) fn wire_outcome(o: Outcome) -> RouteOutcome {
     match o {
         Outcome::Reached => RouteOutcome::Reached,
         Outcome::Partial => RouteOutcome::Partial,
@@ -65,6 +77,44 @@ pub fn wire_outcome(o: Outcome) -> RouteOutcome {
         Outcome::BudgetExhausted => RouteOutcome::BudgetExhausted,
         Outcome::Cancelled => RouteOutcome::Cancelled,
     }
+}
+
+/// Why a goal request is refused before it reaches the engine (wrong schema
+/// version, unknown flags), in words; `None` for an acceptable request.
+pub(crate) fn goal_problem(g: &GoalRequest) -> Option<String> {
+    if g.schema_version != ipc_types::PROTOCOL_VERSION {
+        return Some(format!(
+            "goal with schema_version {} rejected (expected {})",
+            g.schema_version,
+            ipc_types::PROTOCOL_VERSION
+        ));
+    }
+    if g.flags & !ipc_types::goal_flags::ALL != 0 {
+        return Some(format!("goal with unknown flags {:#x} rejected", g.flags));
+    }
+    None
+}
+
+/// Whether [`Engine::set_goal`] would change the active goal `active` with `g`
+/// (a new or re-sent goal with finite coordinates, or a cancel of the active one):
+/// the event loop then cancels a running plan. `g` has passed [`goal_problem`].
+pub(crate) fn supersedes(active: Option<u64>, g: &GoalRequest) -> bool {
+    if g.flags & ipc_types::goal_flags::CANCEL != 0 {
+        return active == Some(g.goal_id);
+    }
+    goal_finite(g)
+}
+
+fn goal_finite(g: &GoalRequest) -> bool {
+    [
+        g.start_x_m,
+        g.start_y_m,
+        g.start_psi_rad,
+        g.goal_x_m,
+        g.goal_y_m,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
 }
 
 fn ns(d: Duration) -> u64 {
@@ -93,7 +143,7 @@ impl Engine {
             goal: None,
             plan_due: false,
             stranded: false,
-            repair_pending: false,
+            job: None,
         }
     }
 
@@ -139,11 +189,6 @@ impl Engine {
         self.goal.map_or(0, |g| g.id)
     }
 
-    /// Whether a goal is held.
-    pub fn has_goal(&self) -> bool {
-        self.goal.is_some()
-    }
-
     /// Takes a goal request. Returns a `Cancelled` emission for the goal it
     /// supersedes or cancels (if one was active).
     pub fn set_goal(&mut self, g: &GoalRequest) -> Option<(u64, Emission)> {
@@ -165,6 +210,7 @@ impl Engine {
             if previous == Some(g.goal_id) {
                 self.goal = None;
                 self.plan_due = false;
+                self.job = None;
                 if let Some(p) = self.planner.as_mut() {
                     p.clear_route();
                 }
@@ -172,16 +218,7 @@ impl Engine {
             }
             return None;
         }
-        let finite = [
-            g.start_x_m,
-            g.start_y_m,
-            g.start_psi_rad,
-            g.goal_x_m,
-            g.goal_y_m,
-        ]
-        .iter()
-        .all(|v| v.is_finite());
-        if !finite {
+        if !goal_finite(g) {
             tracing::warn!("goal {} has non-finite coordinates; ignored", g.goal_id);
             return None;
         }
@@ -196,7 +233,13 @@ impl Engine {
         });
         self.plan_due = true;
         self.stranded = false;
+        self.job = None;
         previous.filter(|&p| p != g.goal_id).map(cancelled)
+    }
+
+    /// The active goal's id, if one is held.
+    pub(crate) fn active_goal(&self) -> Option<u64> {
+        self.goal.map(|g| g.id)
     }
 
     /// The field was replaced (new map or geometry): the next step plans afresh.
@@ -224,35 +267,29 @@ impl Engine {
 
     /// Runs what is due after the field (and map) changed in `changed` cells, or
     /// after a new goal (`changed` empty). Returns the messages to publish, in order;
-    /// after a `Withdrawn`, publish it and then call [`Engine::repair_due`].
+    /// a planning run that became due (a fresh plan, or the repair after a
+    /// `Withdrawn`) is left for [`Engine::take_job`], to run after they are
+    /// published.
     pub fn step(
         &mut self,
         field: &QueryField,
         obstacles: &Obstacles,
         changed: &[u32],
     ) -> Result<Vec<Emission>, PlanError> {
-        let Some(goal) = self.goal else {
+        if self.goal.is_none() {
             // Keep the D* Lite graph current even without a goal.
             if let Some(p) = self.planner.as_mut() {
                 p.on_field_update(field, obstacles, changed)?;
             }
             return Ok(Vec::new());
-        };
+        }
         if self.plan_due {
             self.plan_due = false;
-            let cancel = AtomicBool::new(false);
-            let planner = self.planner_for(field)?;
-            // Bring an existing graph up to date before planning on it.
-            planner.on_field_update(field, obstacles, changed)?;
-            let r = planner.plan(field, obstacles, goal.start, goal.goal_xy_m, &cancel)?;
-            let ok = r.outcome == Outcome::Reached || r.outcome == Outcome::Partial;
-            self.stranded = !ok;
-            let event = if ok {
-                RouteEvent::Planned
-            } else {
-                RouteEvent::Failed
-            };
-            return Ok(vec![from_result(event, r)]);
+            // The graph is brought up to date on the worker, before planning on it.
+            self.job = Some(Job::Plan {
+                changed: changed.to_vec(),
+            });
+            return Ok(Vec::new());
         }
         let t0 = Instant::now();
         let planner = self.planner_for(field)?;
@@ -271,7 +308,8 @@ impl Engine {
                 }])
             }
             RetainDecision::Withdraw => {
-                self.repair_pending = true;
+                // The withdrawal is out before the repair starts (SPEC §6).
+                self.job = Some(Job::Repair);
                 Ok(vec![Emission {
                     event: RouteEvent::Withdrawn,
                     outcome: RouteOutcome::NoRoute,
@@ -283,61 +321,80 @@ impl Engine {
             }
             RetainDecision::Idle => {
                 if self.stranded {
-                    Ok(vec![self.repair(field, obstacles, goal)?])
-                } else {
-                    Ok(Vec::new())
+                    self.job = Some(Job::Repair);
                 }
+                Ok(Vec::new())
             }
         }
     }
 
-    /// After a withdrawal has been published: the repair (replan from the current
-    /// pose with the updated D* Lite graph). `None` when no repair is pending.
-    pub fn repair_due(
+    /// The planning run that became due in the last [`Engine::step`], if any.
+    pub(crate) fn take_job(&mut self) -> Option<Job> {
+        self.job.take()
+    }
+
+    /// Executes `job` (the planner's set-up, the graph update, the plan or repair):
+    /// the slow part, run on the daemon's worker thread while the event loop keeps
+    /// listening. `None` when `cancel` stopped it (the caller publishes what
+    /// superseded it) or when no goal is held.
+    pub(crate) fn run_job(
         &mut self,
+        job: Job,
         field: &QueryField,
         obstacles: &Obstacles,
+        cancel: &AtomicBool,
     ) -> Result<Option<Emission>, PlanError> {
-        if !std::mem::take(&mut self.repair_pending) {
-            return Ok(None);
-        }
         let Some(goal) = self.goal else {
             return Ok(None);
         };
-        self.repair(field, obstacles, goal).map(Some)
-    }
-
-    fn repair(
-        &mut self,
-        field: &QueryField,
-        obstacles: &Obstacles,
-        goal: Goal,
-    ) -> Result<Emission, PlanError> {
-        let cancel = AtomicBool::new(false);
         let planner = self.planner_for(field)?;
-        match planner.repair(field, obstacles, goal.start, &cancel)? {
-            Some(r) if r.outcome == Outcome::Reached => {
-                self.stranded = false;
-                Ok(from_result(RouteEvent::Repaired, r))
+        let emission = match job {
+            Job::Plan { changed } => {
+                planner.on_field_update(field, obstacles, &changed)?;
+                let r = planner.plan(field, obstacles, goal.start, goal.goal_xy_m, cancel)?;
+                if r.outcome == Outcome::Cancelled {
+                    // Superseded: the next step plans for whatever replaced it.
+                    self.plan_due = true;
+                    return Ok(None);
+                }
+                let ok = r.outcome == Outcome::Reached || r.outcome == Outcome::Partial;
+                self.stranded = !ok;
+                let event = if ok {
+                    RouteEvent::Planned
+                } else {
+                    RouteEvent::Failed
+                };
+                from_result(event, r)
             }
-            Some(r) => {
-                self.stranded = true;
-                let mut e = from_result(RouteEvent::NoContinuation, r);
-                e.route = None;
-                Ok(e)
-            }
-            None => {
-                self.stranded = true;
-                Ok(Emission {
-                    event: RouteEvent::NoContinuation,
-                    outcome: RouteOutcome::Cancelled,
-                    route: None,
-                    plan_ns: 0,
-                    expansions_grid: 0,
-                    expansions_lattice: 0,
-                })
-            }
-        }
+            Job::Repair => match planner.repair(field, obstacles, goal.start, cancel)? {
+                Some(r) if r.outcome == Outcome::Cancelled => {
+                    self.stranded = true;
+                    return Ok(None);
+                }
+                Some(r) if r.outcome == Outcome::Reached => {
+                    self.stranded = false;
+                    from_result(RouteEvent::Repaired, r)
+                }
+                Some(r) => {
+                    self.stranded = true;
+                    let mut e = from_result(RouteEvent::NoContinuation, r);
+                    e.route = None;
+                    e
+                }
+                None => {
+                    self.stranded = true;
+                    Emission {
+                        event: RouteEvent::NoContinuation,
+                        outcome: RouteOutcome::Cancelled,
+                        route: None,
+                        plan_ns: 0,
+                        expansions_grid: 0,
+                        expansions_lattice: 0,
+                    }
+                }
+            },
+        };
+        Ok(Some(emission))
     }
 }
 
@@ -380,6 +437,21 @@ mod tests {
         .unwrap()
     }
 
+    /// One step with its planning run executed (not cancelled), as the daemon does.
+    fn drive(
+        e: &mut Engine,
+        field: &QueryField,
+        obstacles: &Obstacles,
+        changed: &[u32],
+    ) -> Vec<Emission> {
+        let mut out = e.step(field, obstacles, changed).unwrap();
+        if let Some(job) = e.take_job() {
+            let cancel = AtomicBool::new(false);
+            out.extend(e.run_job(job, field, obstacles, &cancel).unwrap());
+        }
+        out
+    }
+
     fn goal(id: u64) -> GoalRequest {
         GoalRequest {
             schema_version: ipc_types::PROTOCOL_VERSION,
@@ -402,22 +474,16 @@ mod tests {
             Policy::default(),
             PlannerParams::default(),
         );
-        assert!(e
-            .step(&field, &Obstacles::from_map(&map), &[])
-            .unwrap()
-            .is_empty());
+        assert!(drive(&mut e, &field, &Obstacles::from_map(&map), &[]).is_empty());
         assert!(e.set_goal(&goal(1)).is_none());
-        let out = e.step(&field, &Obstacles::from_map(&map), &[]).unwrap();
+        let out = drive(&mut e, &field, &Obstacles::from_map(&map), &[]);
         assert_eq!(out.len(), 1);
         assert_eq!(out[0].event, RouteEvent::Planned);
         assert_eq!(out[0].outcome, RouteOutcome::Reached);
-        // No change: retained.
+        // No change: retained, and no planning run is due.
         let out = e.step(&field, &Obstacles::from_map(&map), &[]).unwrap();
         assert_eq!(out[0].event, RouteEvent::Retained);
-        assert!(e
-            .repair_due(&field, &Obstacles::from_map(&map))
-            .unwrap()
-            .is_none());
+        assert!(e.take_job().is_none());
         // A 1 m block on the straight line: withdrawn, then repaired around it.
         let block = MapCell {
             z_support_m: 0.0,
@@ -443,13 +509,60 @@ mod tests {
         assert_eq!(out.len(), 1);
         assert_eq!(out[0].event, RouteEvent::Withdrawn);
         assert!(out[0].route.is_none());
-        let repaired = e.repair_due(&field, &obstacles).unwrap().unwrap();
+        let job = e.take_job().unwrap();
+        assert_eq!(job, Job::Repair);
+        let cancel = AtomicBool::new(false);
+        let repaired = e
+            .run_job(job, &field, &obstacles, &cancel)
+            .unwrap()
+            .unwrap();
         assert_eq!(repaired.event, RouteEvent::Repaired);
         assert!(repaired.route.is_some());
         // A new goal id cancels the old one.
         let (old, cancelled) = e.set_goal(&goal(2)).unwrap();
         assert_eq!((old, cancelled.outcome), (1, RouteOutcome::Cancelled));
         assert_eq!(e.goal_id(), 2);
+    }
+
+    #[test]
+    fn a_cancelled_plan_publishes_nothing_and_stays_due() {
+        let map = flat_map();
+        let field = compiler().full(&map).unwrap();
+        let obstacles = Obstacles::from_map(&map);
+        let mut e = Engine::new(
+            VehicleParams::default(),
+            Policy::default(),
+            PlannerParams::default(),
+        );
+        e.set_goal(&goal(1));
+        assert!(e.step(&field, &obstacles, &[]).unwrap().is_empty());
+        let job = e.take_job().unwrap();
+        let cancel = AtomicBool::new(true);
+        assert!(e
+            .run_job(job, &field, &obstacles, &cancel)
+            .unwrap()
+            .is_none());
+        // A new goal supersedes the old one; the old one's cancellation is published.
+        assert!(supersedes(e.active_goal(), &goal(2)));
+        let (old, cancelled) = e.set_goal(&goal(2)).unwrap();
+        assert_eq!((old, cancelled.event), (1, RouteEvent::Failed));
+        let out = drive(&mut e, &field, &obstacles, &[]);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].event, RouteEvent::Planned);
+        // A cancel of another goal id changes nothing; a cancel of this one does.
+        let other = GoalRequest {
+            flags: ipc_types::goal_flags::CANCEL,
+            ..goal(7)
+        };
+        assert!(!supersedes(e.active_goal(), &other));
+        let mine = GoalRequest {
+            flags: ipc_types::goal_flags::CANCEL,
+            ..goal(2)
+        };
+        assert!(supersedes(e.active_goal(), &mine));
+        let mut bad = goal(3);
+        bad.start_x_m = f64::INFINITY;
+        assert!(!supersedes(e.active_goal(), &bad));
     }
 
     #[test]
@@ -462,7 +575,7 @@ mod tests {
         let mut g = goal(3);
         g.goal_x_m = f64::NAN;
         assert!(e.set_goal(&g).is_none());
-        assert!(!e.has_goal());
+        assert!(e.active_goal().is_none());
         e.set_goal(&goal(3));
         let cancel = GoalRequest {
             flags: ipc_types::goal_flags::CANCEL,
@@ -470,6 +583,6 @@ mod tests {
         };
         let (id, em) = e.set_goal(&cancel).unwrap();
         assert_eq!((id, em.outcome), (3, RouteOutcome::Cancelled));
-        assert!(!e.has_goal());
+        assert!(e.active_goal().is_none());
     }
 }

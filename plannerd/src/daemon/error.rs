@@ -5,15 +5,9 @@ use ipc_types::{HeaderError, TransportError};
 /// Why the daemon could not start or had to stop.
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonError {
-    /// An iceoryx2 node, service or port could not be set up or failed.
+    /// An iceoryx2 node, service, port or WaitSet could not be set up or failed.
     #[error(transparent)]
     Transport(#[from] TransportError),
-    /// The WaitSet could not be created or failed.
-    #[error("waitset: {0}")]
-    WaitSet(String),
-    /// A configuration value is unusable.
-    #[error("configuration: {0}")]
-    Config(String),
 }
 
 /// Why one received message was rejected (logged and skipped; never fatal).

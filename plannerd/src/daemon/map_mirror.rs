@@ -20,7 +20,6 @@ pub struct MapMirror {
     tracker: SeqTracker,
     pending: VecDeque<(MapIncrementHeader, Vec<MapCell>)>,
     needs_resync: bool,
-    resyncs: u64,
     obstruction_version: u64,
 }
 
@@ -48,11 +47,6 @@ impl MapMirror {
     /// Whether increments were lost and a snapshot is needed.
     pub fn needs_resync(&self) -> bool {
         self.needs_resync
-    }
-
-    /// Snapshots applied so far.
-    pub fn resyncs(&self) -> u64 {
-        self.resyncs
     }
 
     /// Queues a received increment; classifies its `seq` first.
@@ -159,7 +153,6 @@ impl MapMirror {
         self.pending.retain(|(p, _)| p.seq > h.seq);
         self.tracker.resync_to(h.seq);
         self.needs_resync = false;
-        self.resyncs += 1;
         Ok(true)
     }
 }

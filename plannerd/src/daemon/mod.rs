@@ -6,22 +6,21 @@
 //! cost update runs the retained-route logic, publishing route events on
 //! `vctp/plan/routes`. It waits on a WaitSet (no polling), notices dead peers on its
 //! liveness interval, keeps running when they die and resyncs when they return.
+//! Plans and repairs run on a worker thread; a new goal or a termination signal
+//! cancels the one in flight (see `run`).
+//!
+//! Clients (goal publishers, observers of the output streams) live in
+//! `ipc_types::transport`, not here.
 
-pub mod engine;
-pub mod error;
-pub mod field_mirror;
-pub mod goals;
-pub mod map_mirror;
-pub mod observer;
-pub mod publish;
+mod engine;
+mod error;
+mod field_mirror;
+mod map_mirror;
+mod publish;
 mod run;
 
-pub use engine::{Emission, Engine};
 pub use error::{DaemonError, InputError};
 pub use field_mirror::{FieldChange, FieldMirror};
-pub use goals::{GoalPublisher, GoalSubscriber};
-pub use map_mirror::MapMirror;
-pub use observer::{CostSeen, Observed, Observer, RouteSeen};
 pub use run::{run, DaemonStats};
 
 use crate::PlannerParams;

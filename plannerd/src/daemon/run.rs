@@ -1,41 +1,141 @@
-//! The daemon's event loop.
+//! The daemon's event loop. Planning runs (a fresh plan, a repair) execute on a
+//! worker thread while the loop keeps waiting on its WaitSet: a new goal or a
+//! termination signal raises the run's cancel flag (the lattice search looks at it
+//! every 256 expansions), so neither waits for a plan of up to the time budget.
+//! Cost updates and increments that arrive during a run stay queued in their
+//! subscribers and are applied in order after it, exactly as if the loop had
+//! blocked: the route stream does not depend on how long a plan took.
 
-use super::engine::{Emission, Engine};
+use super::engine::{goal_problem, supersedes, Emission, Engine, Job};
 use super::error::DaemonError;
 use super::field_mirror::{FieldChange, FieldMirror};
-use super::goals::GoalSubscriber;
 use super::map_mirror::MapMirror;
 use super::publish::{route_header, route_samples, StreamPosition, WireMetrics};
 use super::DaemonConfig;
 use crate::check::Obstacles;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
 use ipc_types::transport::settings::{
     COST_SNAPSHOT, COST_UPDATES, LIVENESS_INTERVAL, MAP_INCREMENTS, MAP_SNAPSHOT, PLAN_ROUTES,
 };
+use ipc_types::transport::GoalSubscriber;
 use ipc_types::transport::{
-    create_node, CostSnapshotClient, CostSubscriber, IncrementSubscriber, MapSnapshotClient,
-    RoutePublisher,
+    attach_error, create_node, create_waitset, wait_once, CostSnapshotClient, CostSubscriber,
+    IncrementSubscriber, MapSnapshotClient, RoutePublisher, Wake,
 };
-use ipc_types::{cost_flags, RouteEvent, SeqEvent};
+use ipc_types::{cost_flags, GoalRequest, RouteEvent, SeqEvent};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-/// Counters reported when the daemon stops.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// How often the event loop looks whether the worker has finished while a
+/// planning run is in flight (it wakes earlier on any event).
+const WORKER_POLL: Duration = Duration::from_millis(1);
+
+/// Goals kept while a planning run is in flight (older ones are dropped: only
+/// the newest goal matters, and memory stays bounded).
+const MAX_PENDING_GOALS: usize = 64;
+
+/// Counters reported when the daemon stops (one JSON line, [`DaemonStats::to_json`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct DaemonStats {
+    /// Goal requests accepted (new goals, re-sent goals and cancels).
+    pub goals: u64,
     /// Cost updates applied.
     pub cost_updates: u64,
     /// Route messages published.
     pub routes_published: u64,
+    /// Planning runs (fresh plans and repairs) executed on the worker.
+    pub planning_runs: u64,
+    /// Planning runs cancelled by a new goal, a cancel or a termination signal.
+    pub runs_cancelled: u64,
+    /// Wall time spent in planning runs, ns, total.
+    pub planning_ns: u64,
     /// Cost field resyncs from snapshots.
     pub cost_resyncs: u64,
     /// Map resyncs from snapshots.
     pub map_resyncs: u64,
-    /// Messages rejected as invalid.
+    /// Messages rejected as invalid (goals, cost updates, snapshots).
     pub rejected: u64,
     /// Dead peers noticed.
     pub dead_peers: u64,
+}
+
+impl DaemonStats {
+    /// The counters as one line of JSON (printed by `plannerd` on exit).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_else(|_| "{}".to_string())
+    }
+}
+
+/// What the event loop listens to (shared by the idle wait and the wait during a
+/// planning run).
+struct Inbox<'c> {
+    waitset: &'c WaitSet<ipc::Service>,
+    goals: &'c GoalSubscriber,
+    costs: &'c CostSubscriber,
+    increments: &'c IncrementSubscriber,
+    shutdown: &'c AtomicBool,
+    /// Goals received while a planning run was in flight, oldest first.
+    pending_goals: Vec<GoalRequest>,
+    /// A termination signal arrived or `shutdown` was set.
+    terminate: bool,
+}
+
+impl Inbox<'_> {
+    /// Waits up to `timeout` for any event; notes termination. Drains the stream
+    /// listeners' events (counting dead peers) but leaves their samples queued.
+    fn wait(&mut self, timeout: Duration, stats: &mut DaemonStats) {
+        match wait_once(self.waitset, timeout) {
+            Ok(Wake::Terminate) => self.terminate = true,
+            Ok(Wake::Events) => {}
+            Err(e) => {
+                tracing::error!("{e}");
+                self.terminate = true;
+            }
+        }
+        if self.shutdown.load(Ordering::Relaxed) {
+            self.terminate = true;
+        }
+        for (name, summary) in [
+            ("increments", self.increments.drain_events()),
+            ("cost updates", self.costs.drain_events()),
+        ] {
+            match summary {
+                Ok(s) if s.dead > 0 => {
+                    stats.dead_peers += s.dead;
+                    tracing::warn!("{name}: publisher died; waiting for it to return");
+                }
+                Ok(s) if s.created > 0 => tracing::info!("{name}: publisher (re)started"),
+                Ok(_) => {}
+                Err(e) => tracing::warn!("{e}"),
+            }
+        }
+    }
+
+    /// Moves newly received goals to `pending_goals` (refused ones are counted and
+    /// logged); whether one of them supersedes the goal `active`.
+    fn collect_goals(&mut self, active: Option<u64>, stats: &mut DaemonStats) -> bool {
+        let list = match self.goals.take_all() {
+            Ok(l) => l,
+            Err(e) => {
+                tracing::warn!("{e}");
+                return false;
+            }
+        };
+        let mut superseded = false;
+        for g in list {
+            if let Some(problem) = goal_problem(&g) {
+                stats.rejected += 1;
+                tracing::warn!("{problem}");
+                continue;
+            }
+            superseded |= supersedes(active, &g);
+            if self.pending_goals.len() >= MAX_PENDING_GOALS {
+                self.pending_goals.remove(0);
+            }
+            self.pending_goals.push(g);
+        }
+        superseded
+    }
 }
 
 struct Daemon<'c> {
@@ -46,7 +146,7 @@ struct Daemon<'c> {
     obstacles: Option<(u64, Obstacles)>,
     want_cost_resync: bool,
     routes: RoutePublisher,
-    increments: &'c IncrementSubscriber,
+    inbox: Inbox<'c>,
     cost_snap: CostSnapshotClient,
     map_snap: MapSnapshotClient,
     stats: DaemonStats,
@@ -165,41 +265,111 @@ impl Daemon<'_> {
     }
 
     fn plan_step(&mut self, changed: &[u32]) {
-        if self.field.field().is_none() {
-            return;
-        }
-        if self.obstacles().is_none() {
-            tracing::debug!("no map yet: planning waits");
-            return;
-        }
-        let (Some(field), Some((_, obstacles))) = (self.field.field(), self.obstacles.as_ref())
-        else {
-            return;
-        };
-        if field.geometry() != obstacles.geometry() {
-            tracing::debug!("map and field geometries differ: planning waits for the map");
-            return;
-        }
-        let emissions = match self.engine.step(field, obstacles, changed) {
-            Ok(e) => e,
-            Err(e) => {
-                tracing::warn!("planning step failed: {e}");
+        let mut changed = changed.to_vec();
+        // One pass per goal change: a run cancelled by a new goal is followed by
+        // the plan for that goal.
+        while !self.inbox.terminate {
+            if self.field.field().is_none() {
                 return;
             }
-        };
-        let goal_id = self.engine.goal_id();
-        for e in emissions {
-            self.publish(&e, goal_id);
+            if self.obstacles().is_none() {
+                tracing::debug!("no map yet: planning waits");
+                return;
+            }
+            let (Some(field), Some((_, obstacles))) = (self.field.field(), self.obstacles.as_ref())
+            else {
+                return;
+            };
+            if field.geometry() != obstacles.geometry() {
+                tracing::debug!("map and field geometries differ: planning waits for the map");
+                return;
+            }
+            let emissions = match self.engine.step(field, obstacles, &changed) {
+                Ok(e) => e,
+                Err(e) => {
+                    tracing::warn!("planning step failed: {e}");
+                    return;
+                }
+            };
+            changed.clear();
+            let goal_id = self.engine.goal_id();
+            for e in emissions {
+                self.publish(&e, goal_id);
+            }
+            // A withdrawal is out before its repair starts (SPEC §6).
+            let Some(job) = self.engine.take_job() else {
+                return;
+            };
+            match self.run_job(job) {
+                Some(e) => {
+                    self.publish(&e, goal_id);
+                    return;
+                }
+                None if self.inbox.pending_goals.is_empty() => return,
+                None => {
+                    let pending = std::mem::take(&mut self.inbox.pending_goals);
+                    self.apply_goals(pending);
+                }
+            }
         }
-        // The withdrawal is out before the repair starts (SPEC §6).
+    }
+
+    /// Executes `job` on a worker thread while listening for goals and signals;
+    /// a goal that supersedes the active one, or termination, cancels it. The
+    /// emission to publish, or `None` when cancelled or failed.
+    fn run_job(&mut self, job: Job) -> Option<Emission> {
         let (Some(field), Some((_, obstacles))) = (self.field.field(), self.obstacles.as_ref())
         else {
-            return;
+            return None;
         };
-        match self.engine.repair_due(field, obstacles) {
-            Ok(Some(e)) => self.publish(&e, goal_id),
-            Ok(None) => {}
-            Err(e) => tracing::warn!("repair failed: {e}"),
+        let cancel = AtomicBool::new(false);
+        let active = self.engine.active_goal();
+        let started = Instant::now();
+        let engine = &mut self.engine;
+        let inbox = &mut self.inbox;
+        let stats = &mut self.stats;
+        let outcome = std::thread::scope(|scope| {
+            let worker = std::thread::Builder::new()
+                .name("plannerd-plan".into())
+                .spawn_scoped(scope, || engine.run_job(job, field, obstacles, &cancel));
+            let worker = match worker {
+                Ok(w) => w,
+                Err(e) => return Err(format!("the planning thread could not start: {e}")),
+            };
+            while !worker.is_finished() {
+                inbox.wait(WORKER_POLL, stats);
+                let superseded = inbox.collect_goals(active, stats);
+                if (superseded || inbox.terminate) && !cancel.load(Ordering::Relaxed) {
+                    tracing::info!(
+                        "cancelling the planning run ({})",
+                        if inbox.terminate {
+                            "terminating"
+                        } else {
+                            "superseded by a new goal"
+                        }
+                    );
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            }
+            worker
+                .join()
+                .map_err(|_| "the planning thread stopped unexpectedly".to_string())
+        });
+        self.stats.planning_runs += 1;
+        self.stats.planning_ns += u64::try_from(started.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        if cancel.load(Ordering::Relaxed) {
+            self.stats.runs_cancelled += 1;
+        }
+        match outcome {
+            Ok(Ok(e)) => e,
+            Ok(Err(e)) => {
+                tracing::warn!("planning failed: {e}");
+                None
+            }
+            Err(e) => {
+                tracing::error!("{e}");
+                None
+            }
         }
     }
 
@@ -236,45 +406,33 @@ impl Daemon<'_> {
         }
     }
 
-    fn handle_goals(&mut self, goals: &GoalSubscriber) {
-        let list = match goals.take_all() {
-            Ok(l) => l,
-            Err(e) => {
-                tracing::warn!("{e}");
-                return;
-            }
-        };
-        let mut any = false;
-        for g in list {
-            if g.schema_version != ipc_types::PROTOCOL_VERSION {
-                self.stats.rejected += 1;
-                tracing::warn!(
-                    "goal with schema_version {} rejected (expected {})",
-                    g.schema_version,
-                    ipc_types::PROTOCOL_VERSION
-                );
-                continue;
-            }
-            if g.flags & !ipc_types::goal_flags::ALL != 0 {
-                self.stats.rejected += 1;
-                tracing::warn!("goal with unknown flags {:#x} rejected", g.flags);
-                continue;
-            }
-            if let Some((id, cancelled)) = self.engine.set_goal(&g) {
-                self.source_sent_ns = 0;
-                self.publish(&cancelled, id);
-            }
-            any = true;
-        }
-        if any {
-            self.source_sent_ns = 0;
+    /// Takes the goals received (during a planning run and since), then plans.
+    fn handle_goals(&mut self) {
+        self.inbox
+            .collect_goals(self.engine.active_goal(), &mut self.stats);
+        let pending = std::mem::take(&mut self.inbox.pending_goals);
+        if !pending.is_empty() {
+            self.apply_goals(pending);
             self.plan_step(&[]);
         }
     }
 
+    /// Hands accepted goals to the engine in order, publishing the cancellation
+    /// of each goal they supersede.
+    fn apply_goals(&mut self, goals: Vec<GoalRequest>) {
+        for g in goals {
+            self.stats.goals += 1;
+            if let Some((id, cancelled)) = self.engine.set_goal(&g) {
+                self.source_sent_ns = 0;
+                self.publish(&cancelled, id);
+            }
+        }
+        self.source_sent_ns = 0;
+    }
+
     fn handle_increments(&mut self) {
         loop {
-            match self.increments.receive() {
+            match self.inbox.increments.receive() {
                 Ok(Some(s)) => {
                     let origin = s.origin().value();
                     self.map.receive(origin, s.user_header(), s.payload());
@@ -288,8 +446,12 @@ impl Daemon<'_> {
         }
     }
 
-    fn handle_costs(&mut self, costs: &CostSubscriber) {
+    fn handle_costs(&mut self) {
+        let costs = self.inbox.costs;
         loop {
+            if self.inbox.terminate {
+                return;
+            }
             let sample = match costs.receive() {
                 Ok(Some(s)) => s,
                 Ok(None) => break,
@@ -349,6 +511,16 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
     let increments = IncrementSubscriber::create(&node, &MAP_INCREMENTS)?;
     let costs = CostSubscriber::create(&node, &COST_UPDATES)?;
     let goals = GoalSubscriber::create(&node)?;
+    let waitset = create_waitset()?;
+    let _g_inc = waitset
+        .attach_notification(increments.listener())
+        .map_err(attach_error)?;
+    let _g_cost = waitset
+        .attach_notification(costs.listener())
+        .map_err(attach_error)?;
+    let _g_goal = waitset
+        .attach_notification(goals.listener())
+        .map_err(attach_error)?;
     let mut d = Daemon {
         config,
         field: FieldMirror::new(),
@@ -362,7 +534,15 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         // A late joiner learns from the history sample (seq ≠ 1) that it must resync.
         want_cost_resync: false,
         routes: RoutePublisher::create(&node, &PLAN_ROUTES)?,
-        increments: &increments,
+        inbox: Inbox {
+            waitset: &waitset,
+            goals: &goals,
+            costs: &costs,
+            increments: &increments,
+            shutdown,
+            pending_goals: Vec::new(),
+            terminate: false,
+        },
         cost_snap: CostSnapshotClient::create(&node, &COST_SNAPSHOT)?,
         map_snap: MapSnapshotClient::create(&node, &MAP_SNAPSHOT)?,
         stats: DaemonStats::default(),
@@ -371,49 +551,23 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         last_map_request: None,
         last_cost_request: None,
     };
-    let ws = WaitSetBuilder::new()
-        .create::<ipc::Service>()
-        .map_err(|e| DaemonError::WaitSet(format!("{e:?}")))?;
-    let wserr = |e| DaemonError::WaitSet(format!("{e:?}"));
-    let _g_inc = ws
-        .attach_notification(d.increments.listener())
-        .map_err(wserr)?;
-    let _g_cost = ws.attach_notification(costs.listener()).map_err(wserr)?;
-    let _g_goal = ws.attach_notification(goals.listener()).map_err(wserr)?;
-    let g_tick = ws.attach_interval(LIVENESS_INTERVAL).map_err(wserr)?;
     tracing::info!("plannerd running");
-    while !shutdown.load(Ordering::Relaxed) {
-        let mut tick = false;
-        let result = ws.wait_and_process_once(|id| {
-            if id.has_event_from(&g_tick) {
-                tick = true;
-            }
-            CallbackProgression::Continue
-        });
-        match result {
-            Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => break,
-            Ok(_) => {}
-            Err(e) => return Err(DaemonError::WaitSet(format!("{e:?}"))),
+    let mut next_tick = Instant::now() + LIVENESS_INTERVAL;
+    loop {
+        let timeout = next_tick.saturating_duration_since(Instant::now());
+        d.inbox.wait(timeout, &mut d.stats);
+        if d.inbox.terminate {
+            break;
         }
-        for (name, summary) in [
-            ("increments", d.increments.drain_events()),
-            ("cost updates", costs.drain_events()),
-        ] {
-            match summary {
-                Ok(s) if s.dead > 0 => {
-                    d.stats.dead_peers += s.dead;
-                    tracing::warn!("{name}: publisher died; waiting for it to return");
-                }
-                Ok(s) if s.created > 0 => tracing::info!("{name}: publisher (re)started"),
-                Ok(_) => {}
-                Err(e) => tracing::warn!("{e}"),
-            }
-        }
-        d.handle_goals(&goals);
+        d.handle_goals();
         d.handle_increments();
-        d.handle_costs(&costs);
-        if tick {
-            d.increments.try_cleanup_dead_nodes();
+        d.handle_costs();
+        if d.inbox.terminate {
+            break;
+        }
+        if Instant::now() >= next_tick {
+            next_tick = Instant::now() + LIVENESS_INTERVAL;
+            increments.try_cleanup_dead_nodes();
             costs.try_cleanup_dead_nodes();
             if let Err(e) = d.routes.update_connections() {
                 tracing::debug!("{e}");
@@ -423,6 +577,6 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             }
         }
     }
-    tracing::info!("plannerd stopping: {:?}", d.stats);
+    tracing::info!(counters = %d.stats.to_json(), "plannerd stopped");
     Ok(d.stats)
 }

@@ -2,13 +2,12 @@
 //! for the launcher's timeline, the stress tool and the cross-process tests.
 //! Waits on a WaitSet with a timeout; never busy-polls.
 
-use super::error::DaemonError;
+use super::settings::{COST_UPDATES, PLAN_ROUTES};
+use super::waiting::{attach_error, create_waitset, wait_once, Wake};
+use super::{CostSubscriber, RouteSubscriber, TransportError};
+use crate::{monotonic_ns, CostUpdateHeader, RouteHeader, RouteSample};
+use core::time::Duration;
 use iceoryx2::prelude::*;
-use iceoryx2::waitset::WaitSetRunResult;
-use ipc_types::transport::settings::{COST_UPDATES, PLAN_ROUTES};
-use ipc_types::transport::{CostSubscriber, RouteSubscriber};
-use ipc_types::{monotonic_ns, CostUpdateHeader, RouteHeader, RouteSample};
-use std::time::Duration;
 
 /// One cost update as seen by the observer (payload not kept).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,7 +51,7 @@ pub struct Observer {
 
 impl Observer {
     /// Creates both subscribers on `node`.
-    pub fn create(node: &Node<ipc::Service>) -> Result<Self, DaemonError> {
+    pub fn create(node: &Node<ipc::Service>) -> Result<Self, TransportError> {
         Ok(Self {
             costs: CostSubscriber::create(node, &COST_UPDATES)?,
             routes: RouteSubscriber::create(node, &PLAN_ROUTES)?,
@@ -76,30 +75,22 @@ impl Observer {
     }
 
     /// Waits up to `timeout` for a notification, then drains both streams.
-    pub fn wait(&self, timeout: Duration) -> Result<Observed, DaemonError> {
-        let werr = |e: &dyn core::fmt::Debug| DaemonError::WaitSet(format!("{e:?}"));
-        let ws = WaitSetBuilder::new()
-            .create::<ipc::Service>()
-            .map_err(|e| werr(&e))?;
+    pub fn wait(&self, timeout: Duration) -> Result<Observed, TransportError> {
+        let ws = create_waitset()?;
         let _a = ws
             .attach_notification(self.costs.listener())
-            .map_err(|e| werr(&e))?;
+            .map_err(attach_error)?;
         let _b = ws
             .attach_notification(self.routes.listener())
-            .map_err(|e| werr(&e))?;
-        let r = ws
-            .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout)
-            .map_err(|e| werr(&e))?;
+            .map_err(attach_error)?;
+        let wake = wait_once(&ws, timeout)?;
         let mut out = self.drain()?;
-        out.terminate = matches!(
-            r,
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
-        );
+        out.terminate = wake == Wake::Terminate;
         Ok(out)
     }
 
     /// Drains both streams without waiting.
-    pub fn drain(&self) -> Result<Observed, DaemonError> {
+    pub fn drain(&self) -> Result<Observed, TransportError> {
         self.costs.drain_events()?;
         self.routes.drain_events()?;
         let mut out = Observed::default();

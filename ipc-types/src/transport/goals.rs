@@ -2,6 +2,9 @@
 //! (docs/ipc.md), any number of client publishers, plannerd subscribes. Each
 //! publisher notifies the same-named event service after sending.
 
+use super::settings::event_ids;
+use super::{open_event, service_name, StreamSettings, TransportError};
+use crate::{monotonic_ns, GoalRequest, SeqCounter, PROTOCOL_VERSION};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -9,16 +12,13 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
-use ipc_types::transport::settings::event_ids;
-use ipc_types::transport::{open_event, service_name, StreamSettings, TransportError};
-use ipc_types::{monotonic_ns, GoalRequest, SeqCounter, PROTOCOL_VERSION};
 
 /// The goal service with its contract settings.
 pub type GoalService = publish_subscribe::PortFactory<ipc::Service, GoalRequest, ()>;
 
 fn err(port: &'static str, e: impl core::fmt::Debug) -> TransportError {
     TransportError::Port {
-        service: ipc_types::services::PLAN_GOALS.to_string(),
+        service: crate::services::PLAN_GOALS.to_string(),
         port,
         reason: format!("{e:?}"),
     }
@@ -26,7 +26,7 @@ fn err(port: &'static str, e: impl core::fmt::Debug) -> TransportError {
 
 /// Opens (or creates) `vctp/plan/goals`.
 pub fn open_goal_service(node: &Node<ipc::Service>) -> Result<GoalService, TransportError> {
-    let s: &StreamSettings = &ipc_types::transport::settings::PLAN_GOALS;
+    let s: &StreamSettings = &super::settings::PLAN_GOALS;
     node.service_builder(&service_name(s.name)?)
         .publish_subscribe::<GoalRequest>()
         .history_size(s.history_size)
@@ -54,7 +54,7 @@ pub struct GoalSubscriber {
 impl GoalSubscriber {
     /// Creates the subscriber (requesting the service's history) and its listener.
     pub fn create(node: &Node<ipc::Service>) -> Result<Self, TransportError> {
-        let s = &ipc_types::transport::settings::PLAN_GOALS;
+        let s = &super::settings::PLAN_GOALS;
         let service = open_goal_service(node)?;
         let subscriber = service
             .subscriber_builder()
@@ -81,7 +81,7 @@ impl GoalSubscriber {
 
     /// Every goal received since the last call, oldest first (drains events too).
     pub fn take_all(&self) -> Result<Vec<GoalRequest>, TransportError> {
-        ipc_types::transport::drain_listener(&self.listener, ipc_types::services::PLAN_GOALS)?;
+        super::drain_listener(&self.listener, crate::services::PLAN_GOALS)?;
         let mut out = Vec::new();
         while let Some(s) = self.subscriber.receive().map_err(|e| err("receive", e))? {
             out.push(*s.payload());
@@ -103,7 +103,7 @@ pub struct GoalPublisher {
 impl GoalPublisher {
     /// Creates the publisher and its notifier.
     pub fn create(node: &Node<ipc::Service>) -> Result<Self, TransportError> {
-        let s = &ipc_types::transport::settings::PLAN_GOALS;
+        let s = &super::settings::PLAN_GOALS;
         let service = open_goal_service(node)?;
         let publisher = service
             .publisher_builder()
