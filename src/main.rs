@@ -1,7 +1,10 @@
 //! `vctp`: the vehicle-conditioned terrain planner's command line.
 //!
 //! Each subcommand lives in `src/commands/<name>.rs` with its own clap `Args` and a
-//! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches.
+//! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches. The
+//! pipeline's stages are subcommands too (`vctp replayer|costd|plannerd …`, the
+//! same flags and code as the stage programs): the launcher starts them by running
+//! this executable again, so nothing needs building at run time.
 
 mod commands;
 mod launcher;
@@ -13,9 +16,10 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(name = "vctp", version, about)]
 struct Cli {
-    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `costd=debug`.
-    #[arg(long, global = true, env = "VCTP_LOG", default_value = "warn")]
-    log: String,
+    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `costd=debug`
+    /// [default: warn; the stage subcommands: their stage's default].
+    #[arg(long, global = true, env = ipc_types::stage::LOG_ENV)]
+    log: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -48,6 +52,25 @@ enum Command {
         #[command(subcommand)]
         command: commands::bench::BenchCmd,
     },
+    /// The replayer stage (what `vctp run` starts): plays a recording onto
+    /// vctp/map/increments and serves vctp/map/snapshot.
+    Replayer(replayer::cli::Args),
+    /// The cost daemon stage (what `vctp run` starts).
+    Costd(costd::cli::Args),
+    /// The planner daemon stage (what `vctp run` starts).
+    Plannerd(plannerd::cli::Args),
+}
+
+impl Command {
+    /// The stage name and default log filter of a stage subcommand.
+    fn stage(&self) -> Option<(&'static str, &'static str)> {
+        match self {
+            Command::Replayer(_) => Some(("replayer", replayer::cli::DEFAULT_LOG)),
+            Command::Costd(_) => Some(("costd", costd::cli::DEFAULT_LOG)),
+            Command::Plannerd(_) => Some(("plannerd", plannerd::cli::DEFAULT_LOG)),
+            _ => None,
+        }
+    }
 }
 
 /// Restores the default SIGPIPE action, so that `vctp ... | head` ends quietly
@@ -64,15 +87,14 @@ fn default_sigpipe() {
 fn main() -> ExitCode {
     default_sigpipe();
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
+    let stage = cli.command.stage();
+    let default_log = stage.map_or("warn", |(_, level)| level);
+    ipc_types::stage::init_logging(cli.log.as_deref(), default_log);
     // The launcher passes the filter on to the stages it starts through `VCTP_LOG`,
     // so `vctp --log info run ...` reaches replayer, costd and plannerd too.
-    std::env::set_var("VCTP_LOG", &cli.log);
+    if let Some(log) = &cli.log {
+        std::env::set_var(ipc_types::stage::LOG_ENV, log);
+    }
     let result: anyhow::Result<()> = match cli.command {
         Command::Run(args) => commands::run::run(args),
         Command::Demo(args) => commands::demo::run(args),
@@ -82,12 +104,9 @@ fn main() -> ExitCode {
         Command::Field(args) => commands::field::run(args),
         Command::Plan(args) => commands::plan::run(args),
         Command::Bench { command } => commands::bench::run(command),
+        Command::Replayer(args) => replayer::cli::run(args),
+        Command::Costd(args) => costd::cli::run(args),
+        Command::Plannerd(args) => plannerd::cli::run(args),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    ipc_types::stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
 }

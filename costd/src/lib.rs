@@ -41,6 +41,7 @@
 //!   NaN in the map, so a non-finite blend is read as unobserved.
 
 mod clearance;
+pub mod cli;
 mod compiler;
 pub mod daemon;
 mod error;

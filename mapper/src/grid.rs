@@ -74,7 +74,51 @@ impl BilinearStencil {
     }
 }
 
+/// A contract header that describes a grid (increments, cost updates and their
+/// snapshots all carry origin, resolution and size).
+pub trait GridHeader {
+    /// `(origin_x_m, origin_y_m, resolution_m, width, height)`.
+    fn grid(&self) -> (f64, f64, f32, u32, u32);
+}
+
+impl GridHeader for ipc_types::MapIncrementHeader {
+    fn grid(&self) -> (f64, f64, f32, u32, u32) {
+        (
+            self.origin_x_m,
+            self.origin_y_m,
+            self.resolution_m,
+            self.width,
+            self.height,
+        )
+    }
+}
+
+impl GridHeader for ipc_types::CostUpdateHeader {
+    fn grid(&self) -> (f64, f64, f32, u32, u32) {
+        (
+            self.origin_x_m,
+            self.origin_y_m,
+            self.resolution_m,
+            self.width,
+            self.height,
+        )
+    }
+}
+
 impl GridGeometry {
+    /// The grid `h` describes, as it stands (the header checks of
+    /// `ipc_types::check`, or [`GridGeometry::new`], validate it).
+    pub fn of_header(h: &impl GridHeader) -> Self {
+        let (origin_x_m, origin_y_m, resolution_m, width, height) = h.grid();
+        Self {
+            origin_x_m,
+            origin_y_m,
+            resolution_m,
+            width,
+            height,
+        }
+    }
+
     /// The geometry an increment header describes (not validated).
     pub fn of_increment(h: &ipc_types::MapIncrementHeader) -> Self {
         Self {

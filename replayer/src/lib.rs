@@ -10,14 +10,17 @@
 //! answers snapshot requests and runs the liveness interval (dead-node cleanup,
 //! `update_connections` for late joiners). Everything waits on a WaitSet.
 
+pub mod cli;
 mod config;
 mod error;
 mod run;
 mod schedule;
 mod snapshot;
+mod source;
 
 pub use config::ReplayerConfig;
 pub use error::ReplayerError;
 pub use run::{load, run, ReplaySummary};
 pub use schedule::due_offset;
 pub use snapshot::map_snapshot_header;
+pub use source::MapSource;

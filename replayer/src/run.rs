@@ -6,17 +6,16 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use ipc_types::transport::{
-    attach_error, create_node, create_waitset, settings, wait_once, IncrementPublisher,
-    MapSnapshotServer, Wake,
+    attach_error, create_node, create_waitset, wait_once, MapSnapshotServer, Wake,
 };
 use mapper::recording::{read_recording, validate, Recording};
-use mapper::{GridGeometry, Increment, MapParams, TerrainMap};
+use mapper::Increment;
 use tracing::{debug, info, warn};
 
 use crate::config::ReplayerConfig;
 use crate::error::ReplayerError;
 use crate::schedule::due_offset;
-use crate::snapshot::map_snapshot_header;
+use crate::source::MapSource;
 
 /// What a run did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -61,8 +60,7 @@ pub fn run(config: ReplayerConfig, shutdown: &AtomicBool) -> Result<ReplaySummar
         "recording validated"
     );
     let node = create_node(&config.node_name, config.prefix.as_deref())?;
-    let mut publisher = IncrementPublisher::create(&node, &settings::MAP_INCREMENTS)?;
-    let server = MapSnapshotServer::create(&node, &settings::MAP_SNAPSHOT)?;
+    let (mut source, server) = MapSource::create(&node)?;
     let waitset = create_waitset()?;
     let _request_guard = waitset
         .attach_notification(server.listener())
@@ -72,13 +70,8 @@ pub fn run(config: ReplayerConfig, shutdown: &AtomicBool) -> Result<ReplaySummar
         config: &config,
         shutdown,
         waitset: &waitset,
+        source: &mut source,
         server: &server,
-        publisher: &mut publisher,
-        map: None,
-        map_seq: 0,
-        stamp_ns: 0,
-        served: 0,
-        last_liveness: Instant::now(),
     };
     let summary = player.play(&recording.increments)?;
     info!(?summary, "replayer done");
@@ -89,13 +82,8 @@ struct Player<'a> {
     config: &'a ReplayerConfig,
     shutdown: &'a AtomicBool,
     waitset: &'a WaitSet<ipc::Service>,
+    source: &'a mut MapSource,
     server: &'a MapSnapshotServer,
-    publisher: &'a mut IncrementPublisher,
-    map: Option<TerrainMap>,
-    map_seq: u64,
-    stamp_ns: u64,
-    served: u64,
-    last_liveness: Instant,
 }
 
 impl Player<'_> {
@@ -108,7 +96,7 @@ impl Player<'_> {
             || !self.idle_until(Some(Instant::now() + self.config.start_delay))?
         {
             summary.stopped_early = true;
-            summary.snapshots_served = self.served;
+            summary.snapshots_served = self.source.served();
             return Ok(summary);
         }
         let t0 = Instant::now();
@@ -119,10 +107,7 @@ impl Player<'_> {
                 summary.stopped_early = true;
                 break;
             }
-            self.apply(index, inc)?;
-            let seq = self.publisher.publish_slice(inc.header, &inc.cells)?;
-            self.map_seq = seq;
-            self.stamp_ns = inc.header.stamp_ns;
+            let seq = self.source.publish(index, &inc.header, &inc.cells)?;
             summary.published += 1;
             summary.last_seq = seq;
             debug!(index, seq, cells = inc.cells.len(), "increment published");
@@ -135,32 +120,8 @@ impl Player<'_> {
             let until = self.config.exit_after_done.map(|d| Instant::now() + d);
             self.idle_until(until)?;
         }
-        summary.snapshots_served = self.served;
+        summary.snapshots_served = self.source.served();
         Ok(summary)
-    }
-
-    /// Applies `inc` to the published map (creating it from the first increment).
-    fn apply(&mut self, index: usize, inc: &Increment) -> Result<(), ReplayerError> {
-        let h = &inc.header;
-        let map = match self.map.as_mut() {
-            Some(map) => map,
-            None => {
-                let geometry = GridGeometry::new(
-                    h.origin_x_m,
-                    h.origin_y_m,
-                    h.resolution_m,
-                    h.width,
-                    h.height,
-                )
-                .map_err(|cause| ReplayerError::Apply { index, cause })?;
-                let map = TerrainMap::new(geometry, h.map_id, MapParams::default())
-                    .map_err(|cause| ReplayerError::Apply { index, cause })?;
-                self.map.insert(map)
-            }
-        };
-        map.apply(h, &inc.cells)
-            .map_err(|cause| ReplayerError::Apply { index, cause })?;
-        Ok(())
     }
 
     fn wait_for_subscribers(&mut self) -> Result<bool, ReplayerError> {
@@ -170,7 +131,7 @@ impl Player<'_> {
         }
         let give_up = Instant::now() + self.config.wait_timeout;
         loop {
-            let connected = self.publisher.subscriber_count();
+            let connected = self.source.subscriber_count();
             if connected >= wanted {
                 info!(connected, "subscribers connected");
                 return Ok(true);
@@ -196,7 +157,7 @@ impl Player<'_> {
             if self.shutdown.load(Ordering::Relaxed) {
                 return Ok(false);
             }
-            self.service()?;
+            self.source.serve(self.server)?;
             let now = Instant::now();
             let timeout = match deadline {
                 Some(d) if d <= now => return Ok(true),
@@ -209,34 +170,5 @@ impl Player<'_> {
                 return Ok(false);
             }
         }
-    }
-
-    /// Answers pending snapshot requests; runs the liveness interval.
-    fn service(&mut self) -> Result<(), ReplayerError> {
-        self.server.drain_events()?;
-        if self.server.has_requests()? {
-            let header = map_snapshot_header(self.map.as_ref(), self.map_seq, self.stamp_ns);
-            let answered = match (&self.map, self.map_seq) {
-                (Some(map), seq) if seq > 0 => {
-                    self.server
-                        .serve_with(&header, map.geometry().len(), |k| map.cell(k))?
-                }
-                _ => self
-                    .server
-                    .serve_with(&header, 0, |_| ipc_types::MapCell::UNOBSERVED)?,
-            };
-            self.served += answered as u64;
-            debug!(answered, map_seq = self.map_seq, "map snapshot served");
-        }
-        if self.last_liveness.elapsed() >= settings::LIVENESS_INTERVAL {
-            self.last_liveness = Instant::now();
-            self.publisher.update_connections()?;
-            let cleaned = self.publisher.service().try_cleanup_dead_nodes().cleanups
-                + self.server.try_cleanup_dead_nodes();
-            if cleaned > 0 {
-                info!(cleaned, "cleaned up dead nodes");
-            }
-        }
-        Ok(())
     }
 }

@@ -64,7 +64,7 @@ pub fn run(args: Args) -> Result<()> {
         goal: None,
         rate: args.rate,
         policy: "A".into(),
-        method: "vctp".into(),
+        method: costd::Method::Vctp,
         prefix,
         timeout: Duration::from_secs(180),
         settle: Duration::from_millis(500),

@@ -53,9 +53,11 @@ pub struct Args {
     /// Policy (A, B, D, E, F).
     #[arg(long, default_value = "A")]
     pub policy: String,
-    /// Cost method of costd.
+    /// Cost method of costd (baseline, no-surface, slope-magnitude,
+    /// heading-average, center-cell, center-surface, body-center, body-contacts,
+    /// vctp).
     #[arg(long, default_value = "vctp")]
-    pub method: String,
+    pub method: costd::Method,
     /// iceoryx2 prefix (default: unique for this run).
     #[arg(long)]
     pub prefix: Option<String>,
@@ -82,7 +84,7 @@ impl Args {
             goal: self.goal,
             rate: self.rate,
             policy: self.policy.clone(),
-            method: self.method.clone(),
+            method: self.method,
             prefix: self.prefix.clone().unwrap_or_else(run_prefix),
             timeout: Duration::from_secs_f64(self.timeout_s),
             settle: Duration::from_millis(500),

@@ -5,22 +5,19 @@
 //! stamps), plus dropped and resynced counts. `--json` prints one JSON object.
 
 use crate::launcher::bumps::{BumpParams, BumpSource};
-use crate::launcher::locate::stage_binaries;
+use crate::launcher::locate::{start_daemons_and_send_goal, Stages};
 use crate::launcher::run_prefix;
 use crate::launcher::summary::Percentiles;
-use crate::launcher::supervisor::{StageSpec, Supervisor};
+use crate::launcher::supervisor::Supervisor;
 use crate::launcher::timeline::span_ms;
 use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
-use iceoryx2::prelude::PortFactory;
-use ipc_types::transport::settings::{MAP_INCREMENTS, MAP_SNAPSHOT};
-use ipc_types::transport::{create_node, IncrementPublisher, MapSnapshotServer};
+use ipc_types::transport::{create_node, goal_request, MapSnapshotServer};
 use ipc_types::transport::{CostSeen, GoalPublisher, Observer, RouteSeen};
-use ipc_types::{cost_flags, monotonic_ns, GoalRequest, RouteEvent};
-use mapper::{MapParams, TerrainMap};
+use ipc_types::{cost_flags, monotonic_ns, RouteEvent};
+use replayer::MapSource;
 use serde_json::json;
 use std::collections::HashMap;
-use std::ffi::OsString;
 use std::time::{Duration, Instant};
 
 /// Arguments of `vctp stress`.
@@ -41,9 +38,11 @@ pub struct Args {
     /// Policy (A, B, D, E, F).
     #[arg(long, default_value = "A")]
     pub policy: String,
-    /// Cost method of costd.
+    /// Cost method of costd (baseline, no-surface, slope-magnitude,
+    /// heading-average, center-cell, center-surface, body-center, body-contacts,
+    /// vctp).
     #[arg(long, default_value = "vctp")]
-    pub method: String,
+    pub method: costd::Method,
     /// iceoryx2 prefix (default: unique for this run).
     #[arg(long)]
     pub prefix: Option<String>,
@@ -52,12 +51,11 @@ pub struct Args {
     pub json: bool,
 }
 
+/// The synthetic map source: the replayer's publish-and-serve logic.
 struct Publisher {
-    increments: IncrementPublisher,
-    snapshots: MapSnapshotServer,
-    published: Option<TerrainMap>,
-    last_stamp_ns: u64,
-    served: u64,
+    source: MapSource,
+    server: MapSnapshotServer,
+    published: usize,
 }
 
 impl Publisher {
@@ -66,41 +64,13 @@ impl Publisher {
         h: ipc_types::MapIncrementHeader,
         cells: &[ipc_types::MapCell],
     ) -> Result<u64> {
-        let map = match self.published.take() {
-            Some(m) => m,
-            None => TerrainMap::new(
-                mapper::GridGeometry {
-                    origin_x_m: h.origin_x_m,
-                    origin_y_m: h.origin_y_m,
-                    resolution_m: h.resolution_m,
-                    width: h.width,
-                    height: h.height,
-                },
-                h.map_id,
-                MapParams::default(),
-            )?,
-        };
-        let mut map = map;
-        map.apply(&h, cells)?;
-        self.published = Some(map);
-        self.last_stamp_ns = h.stamp_ns;
-        Ok(self.increments.publish_slice(h, cells)?)
+        let seq = self.source.publish(self.published, &h, cells)?;
+        self.published += 1;
+        Ok(seq)
     }
 
     fn serve(&mut self) -> Result<()> {
-        self.snapshots.drain_events()?;
-        if !self.snapshots.has_requests()? {
-            return Ok(());
-        }
-        let seq = self.increments.last_seq();
-        let header =
-            replayer::map_snapshot_header(self.published.as_ref(), seq, self.last_stamp_ns);
-        let len = (header.patch_w as usize) * (header.patch_h as usize);
-        let map = self.published.as_ref();
-        self.served += self.snapshots.serve_with(&header, len, |k| {
-            map.map_or(ipc_types::MapCell::UNOBSERVED, |m| m.cell(k))
-        })? as u64;
-        Ok(())
+        Ok(self.source.serve(&self.server)?)
     }
 }
 
@@ -121,10 +91,6 @@ fn pump(
     seen.routes.extend(obs.routes);
     publisher.serve()?;
     Ok(obs.terminate)
-}
-
-fn s(v: impl Into<OsString>) -> OsString {
-    v.into()
 }
 
 /// Runs the stress test (and removes its generated prefix's files afterwards).
@@ -152,74 +118,34 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
         amplitude_m: args.amplitude,
         ..BumpParams::default()
     })?;
-    let bins = stage_binaries()?;
     let node = create_node("vctp-stress", Some(prefix))?;
+    let (map_source, server) = MapSource::create(&node)?;
     let mut publisher = Publisher {
-        increments: IncrementPublisher::create(&node, &MAP_INCREMENTS)?,
-        snapshots: MapSnapshotServer::create(&node, &MAP_SNAPSHOT)?,
-        published: None,
-        last_stamp_ns: 0,
-        served: 0,
+        source: map_source,
+        server,
+        published: 0,
     };
     let observer = Observer::create(&node)?;
     let mut goals = GoalPublisher::create(&node)?;
     let mut sup = Supervisor::new(0);
-    let stage = |name: &str, program, extra: Vec<OsString>| {
-        let mut a = vec![s("--prefix"), s(prefix)];
-        a.extend(extra);
-        StageSpec {
-            name: name.into(),
-            program,
-            args: a,
-            may_finish: false,
-            log: crate::launcher::pipeline::stage_log(),
-        }
-    };
-    sup.start(stage(
-        "costd",
-        bins.costd.clone(),
-        vec![
-            s("--policy"),
-            s(&args.policy),
-            s("--method"),
-            s(&args.method),
-        ],
-    ))?;
-    sup.start(stage(
-        "plannerd",
-        bins.plannerd.clone(),
-        vec![s("--policy"), s(&args.policy)],
-    ))?;
-    let subscribers = || {
-        publisher
-            .increments
-            .service()
-            .dynamic_config()
-            .number_of_subscribers()
-    };
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while subscribers() < 2 || goals.subscriber_count() == 0 {
-        if Instant::now() > deadline {
-            bail!("costd and plannerd did not subscribe within 20 s");
-        }
-        if let Some(e) = sup.poll().into_iter().next() {
-            bail!(
-                "a stage failed while starting: {e:?} (see its error above; if the stage \
-                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
     let info = source.scenario().clone();
-    goals.send(GoalRequest {
-        goal_id: 1,
-        start_x_m: info.start_x_m,
-        start_y_m: info.start_y_m,
-        start_psi_rad: info.start_psi_deg.to_radians(),
-        goal_x_m: info.goal_x_m,
-        goal_y_m: info.goal_y_m,
-        ..GoalRequest::default()
-    })?;
+    let goal = goal_request(
+        1,
+        (
+            info.start_x_m,
+            info.start_y_m,
+            info.start_psi_deg.to_radians(),
+        ),
+        (info.goal_x_m, info.goal_y_m),
+    );
+    start_daemons_and_send_goal(
+        &mut sup,
+        &Stages::new(prefix)?,
+        (&args.policy, args.method),
+        &mut goals,
+        goal,
+        || publisher.source.subscriber_count() >= 2,
+    )?;
     let (h, cells) = source.base_increment();
     let base_seq = publisher.publish(h, &cells)?;
     let mut seen = Seen::default();
@@ -289,7 +215,7 @@ fn run_with_prefix(args: &Args, prefix: &str) -> Result<()> {
         warm_costs,
         warm_routes,
         &bump_seqs,
-        publisher.served,
+        publisher.source.served(),
         &crashed,
         source.patch_cells(),
     )
@@ -365,7 +291,7 @@ fn report(
     if args.json {
         let out = json!({
             "rate_hz": args.rate, "patch_m": args.patch, "patch_cells": patch_cells,
-            "duration_s": args.duration, "policy": args.policy, "method": args.method,
+            "duration_s": args.duration, "policy": args.policy, "method": args.method.name(),
             "increments_published": bump_seqs.len(),
             "cost_updates": costs.len(), "route_messages": routes.len(),
             "increment_to_cost": p(&inc_cost).to_json(),

@@ -1,130 +1,110 @@
-//! Finding the stage binaries (`replayer`, `costd`, `plannerd`) next to `vctp`.
-//!
-//! `cargo run --release -- demo` builds only the `vctp` binary. When the siblings
-//! are missing and `vctp` runs from this workspace's target directory, the
-//! launcher builds them with `cargo build --workspace --bins` in the same profile;
-//! anywhere else it explains how to build them.
+//! Starting the stages. `vctp` runs itself (`std::env::current_exe()`) with the
+//! stage's subcommand (`vctp costd …`, the same flags and code as the `costd`
+//! program) as a separate OS process: the pipeline needs no other executable and
+//! nothing is built at run time. One start-up sequence serves `vctp run`, `vctp
+//! demo` and `vctp stress`: costd and plannerd, then wait until they have
+//! subscribed, then the goal.
 
+use super::supervisor::{StageSpec, Supervisor};
 use anyhow::{bail, Context, Result};
+use costd::Method;
+use ipc_types::transport::GoalPublisher;
+use ipc_types::GoalRequest;
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::time::{Duration, Instant};
 
-/// Names of the stage binaries, in pipeline order.
-pub const STAGES: [&str; 3] = ["replayer", "costd", "plannerd"];
+/// How long the stages may take to come up and subscribe.
+const START_TIMEOUT: Duration = Duration::from_secs(20);
 
-/// Paths of the three stage binaries.
+/// The stages' log filter: `VCTP_LOG` if set, else `warn` (keeps the timeline readable).
+pub fn stage_log() -> String {
+    std::env::var(ipc_types::stage::LOG_ENV).unwrap_or_else(|_| "warn".into())
+}
+
+/// How to start each stage under one iceoryx2 prefix.
 #[derive(Debug, Clone)]
-pub struct StageBinaries {
-    /// The map replayer.
-    pub replayer: PathBuf,
-    /// The cost daemon.
-    pub costd: PathBuf,
-    /// The planner daemon.
-    pub plannerd: PathBuf,
+pub struct Stages {
+    exe: PathBuf,
+    prefix: String,
 }
 
-fn exe_name(name: &str) -> String {
-    format!("{name}{}", std::env::consts::EXE_SUFFIX)
-}
-
-fn missing(dir: &Path) -> Vec<&'static str> {
-    STAGES
-        .iter()
-        .copied()
-        .filter(|n| !dir.join(exe_name(n)).is_file())
-        .collect()
-}
-
-/// The cargo profile flag matching a target profile directory name.
-fn profile_args(dir: &Path) -> Vec<String> {
-    match dir.file_name().and_then(|n| n.to_str()) {
-        Some("release") => vec!["--release".into()],
-        Some("debug") | None => vec![],
-        Some(other) => vec!["--profile".into(), other.into()],
+impl Stages {
+    /// Stages run by this `vctp` executable under `prefix`.
+    pub fn new(prefix: &str) -> Result<Self> {
+        let exe = std::env::current_exe().context("cannot determine the path of vctp itself")?;
+        Ok(Self {
+            exe,
+            prefix: prefix.to_string(),
+        })
     }
-}
 
-/// The workspace root this `vctp` was built from, if `dir` (the directory of the
-/// running executable) lies inside its target directory.
-fn workspace_root_for(dir: &Path) -> Option<PathBuf> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    if !root.join("Cargo.toml").is_file() {
-        return None;
-    }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root.join("target"));
-    let dir = dir.canonicalize().ok()?;
-    let target = target.canonicalize().ok()?;
-    dir.starts_with(&target).then_some(root)
-}
-
-/// Locates the stage binaries next to the current executable, building them first
-/// when they are missing and `vctp` runs from its workspace.
-pub fn stage_binaries() -> Result<StageBinaries> {
-    let exe = std::env::current_exe().context("cannot determine the path of vctp itself")?;
-    let dir = exe
-        .parent()
-        .context("the vctp executable has no parent directory")?
-        .to_path_buf();
-    let absent = missing(&dir);
-    if !absent.is_empty() {
-        let Some(root) = workspace_root_for(&dir) else {
-            bail!(
-                "stage binaries {} not found next to {}; build them with \
-                 `cargo build --release --workspace --bins` and run the vctp from the same \
-                 target directory",
-                absent.join(", "),
-                exe.display()
-            );
-        };
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let mut cmd = Command::new(cargo);
-        cmd.current_dir(&root)
-            .args(["build", "--workspace", "--bins"])
-            .args(profile_args(&dir));
-        eprintln!(
-            "vctp: stage binaries {} missing in {}; building them: {:?}",
-            absent.join(", "),
-            dir.display(),
-            cmd
-        );
-        let status = cmd
-            .status()
-            .context("cannot run cargo to build the stage binaries")?;
-        if !status.success() {
-            bail!("building the stage binaries failed ({status}); run `cargo build --release --workspace --bins`");
-        }
-        let still = missing(&dir);
-        if !still.is_empty() {
-            bail!(
-                "stage binaries {} still missing in {} after building",
-                still.join(", "),
-                dir.display()
-            );
+    fn spec(&self, name: &str, extra: Vec<OsString>, may_finish: bool) -> StageSpec {
+        let mut args: Vec<OsString> = vec![name.into(), "--prefix".into(), (&self.prefix).into()];
+        args.extend(extra);
+        StageSpec {
+            name: name.into(),
+            program: self.exe.clone(),
+            args,
+            may_finish,
+            log: stage_log(),
         }
     }
-    Ok(StageBinaries {
-        replayer: dir.join(exe_name("replayer")),
-        costd: dir.join(exe_name("costd")),
-        plannerd: dir.join(exe_name("plannerd")),
-    })
+
+    /// `vctp costd --policy P --method M`.
+    pub fn costd(&self, policy: &str, method: Method) -> StageSpec {
+        let extra = vec![
+            "--policy".into(),
+            policy.into(),
+            "--method".into(),
+            method.name().into(),
+        ];
+        self.spec("costd", extra, false)
+    }
+
+    /// `vctp plannerd --policy P`.
+    pub fn plannerd(&self, policy: &str) -> StageSpec {
+        self.spec("plannerd", vec!["--policy".into(), policy.into()], false)
+    }
+
+    /// `vctp replayer --map F --rate R --wait-subscribers 2` (it finishes on its own).
+    pub fn replayer(&self, map: &Path, rate: f64) -> StageSpec {
+        let extra = vec![
+            "--map".into(),
+            map.as_os_str().to_owned(),
+            "--rate".into(),
+            rate.to_string().into(),
+            "--wait-subscribers".into(),
+            "2".into(),
+        ];
+        self.spec("replayer", extra, true)
+    }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn profile_flags_follow_the_target_directory() {
-        assert_eq!(
-            profile_args(Path::new("/x/target/release")),
-            vec!["--release"]
-        );
-        assert!(profile_args(Path::new("/x/target/debug")).is_empty());
-        assert_eq!(
-            profile_args(Path::new("/x/target/bench")),
-            vec!["--profile", "bench"]
-        );
+/// Starts costd and plannerd under `sup`, waits until plannerd has subscribed to
+/// goals and `ready()` holds (a stage failing meanwhile ends the wait with an
+/// error), then sends `goal`: it is out before any increment, so the route stream
+/// depends only on the map input (determinism).
+pub fn start_daemons_and_send_goal(
+    sup: &mut Supervisor,
+    stages: &Stages,
+    (policy, method): (&str, Method),
+    goals: &mut GoalPublisher,
+    goal: GoalRequest,
+    ready: impl Fn() -> bool,
+) -> Result<()> {
+    sup.start(stages.costd(policy, method))?;
+    sup.start(stages.plannerd(policy))?;
+    let deadline = Instant::now() + START_TIMEOUT;
+    while goals.subscriber_count() == 0 || !ready() {
+        if Instant::now() > deadline {
+            bail!("costd and plannerd did not subscribe within {START_TIMEOUT:?}");
+        }
+        if let Some(e) = sup.poll().into_iter().next() {
+            bail!("a stage failed while starting: {e:?} (see its error above)");
+        }
+        std::thread::sleep(Duration::from_millis(10));
     }
+    goals.send(goal)?;
+    Ok(())
 }

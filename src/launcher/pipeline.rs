@@ -2,14 +2,14 @@
 //! follows the output streams until the replay is done and the route stream has
 //! settled, and returns everything observed.
 
-use super::locate::stage_binaries;
-use super::supervisor::{StageEvent, StageSpec, Supervisor};
+use super::locate::{start_daemons_and_send_goal, Stages};
+use super::supervisor::{StageEvent, Supervisor};
 use super::timeline::Timeline;
 use anyhow::{bail, Context, Result};
+use costd::Method;
+use ipc_types::monotonic_ns;
 use ipc_types::transport::create_node;
-use ipc_types::transport::{CostSeen, GoalPublisher, Observer, RouteSeen};
-use ipc_types::{monotonic_ns, GoalRequest};
-use std::ffi::OsString;
+use ipc_types::transport::{goal_request, CostSeen, GoalPublisher, Observer, RouteSeen};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -27,7 +27,7 @@ pub struct PipelineOptions {
     /// Policy name for costd and plannerd.
     pub policy: String,
     /// Cost method for costd.
-    pub method: String,
+    pub method: Method,
     /// iceoryx2 prefix (default: unique per run).
     pub prefix: String,
     /// Give up after this long.
@@ -57,17 +57,8 @@ pub struct RunReport {
     pub timed_out: bool,
 }
 
-/// The stages' log filter: `VCTP_LOG` if set, else `warn` (keeps the timeline readable).
-pub fn stage_log() -> String {
-    std::env::var("VCTP_LOG").unwrap_or_else(|_| "warn".into())
-}
-
 /// The goal id `vctp run` uses.
 pub const GOAL_ID: u64 = 1;
-
-fn s(v: impl Into<OsString>) -> OsString {
-    v.into()
-}
 
 /// Runs the pipeline, printing the timeline as events arrive.
 pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunReport> {
@@ -93,7 +84,6 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         ),
     };
     let n = raw.messages.len();
-    let bins = stage_binaries()?;
     let prefix = opts.prefix.clone();
     let node = create_node("vctp-run", Some(&prefix))?;
     let observer = Observer::create(&node)?;
@@ -112,58 +102,16 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             opts.method
         ),
     );
-    let common = |name: &str, program: PathBuf, extra: Vec<OsString>, may_finish: bool| {
-        let mut args = vec![s("--prefix"), s(&prefix)];
-        args.extend(extra);
-        StageSpec {
-            name: name.into(),
-            program,
-            args,
-            may_finish,
-            log: stage_log(),
-        }
-    };
-    sup.start(common(
-        "costd",
-        bins.costd.clone(),
-        vec![
-            s("--policy"),
-            s(&opts.policy),
-            s("--method"),
-            s(&opts.method),
-        ],
-        false,
-    ))?;
-    sup.start(common(
-        "plannerd",
-        bins.plannerd.clone(),
-        vec![s("--policy"), s(&opts.policy)],
-        false,
-    ))?;
-    // The goal goes out before the replay starts, so the route stream depends only
-    // on the recording (determinism): wait until plannerd has subscribed.
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while goals.subscriber_count() == 0 {
-        if Instant::now() > deadline {
-            bail!("plannerd did not subscribe to vctp/plan/goals within 20 s");
-        }
-        if let Some(e) = sup.poll().into_iter().next() {
-            bail!(
-                "a stage failed while starting: {e:?} (see its error above; if the stage \
-                 binaries are older than vctp, rebuild them: cargo build --release --workspace --bins)"
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    goals.send(GoalRequest {
-        goal_id: GOAL_ID,
-        start_x_m: start.0,
-        start_y_m: start.1,
-        start_psi_rad: start.2.to_radians(),
-        goal_x_m: goal.0,
-        goal_y_m: goal.1,
-        ..GoalRequest::default()
-    })?;
+    let stages = Stages::new(&prefix)?;
+    let request = goal_request(GOAL_ID, (start.0, start.1, start.2.to_radians()), goal);
+    start_daemons_and_send_goal(
+        &mut sup,
+        &stages,
+        (&opts.policy, opts.method),
+        &mut goals,
+        request,
+        || true,
+    )?;
     timeline.note(
         monotonic_ns(),
         "goal",
@@ -172,19 +120,7 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             start.0, start.1, start.2, goal.0, goal.1
         ),
     );
-    sup.start(common(
-        "replayer",
-        bins.replayer.clone(),
-        vec![
-            s("--map"),
-            s(opts.map.as_os_str()),
-            s("--rate"),
-            s(opts.rate.to_string()),
-            s("--wait-subscribers"),
-            s("2"),
-        ],
-        true,
-    ))?;
+    sup.start(stages.replayer(&opts.map, opts.rate))?;
     let mut report = RunReport {
         increments: n,
         ..RunReport::default()

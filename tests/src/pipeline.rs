@@ -158,13 +158,7 @@ impl Client {
             .snapshots
             .request(Duration::from_secs(10))
             .expect("cost snapshot");
-        let g = mapper::GridGeometry {
-            origin_x_m: h.origin_x_m,
-            origin_y_m: h.origin_y_m,
-            resolution_m: h.resolution_m,
-            width: h.width,
-            height: h.height,
-        };
+        let g = mapper::GridGeometry::of_header(&h);
         let field = QueryField::from_cells(g, cells).expect("snapshot matches its geometry");
         (h, field)
     }

@@ -63,13 +63,7 @@ fn elapsed_ns(t: Instant) -> u64 {
 }
 
 fn geometry_of(h: &MapIncrementHeader) -> GridGeometry {
-    GridGeometry {
-        origin_x_m: h.origin_x_m,
-        origin_y_m: h.origin_y_m,
-        resolution_m: h.resolution_m,
-        width: h.width,
-        height: h.height,
-    }
+    GridGeometry::of_header(h)
 }
 
 impl CostState {

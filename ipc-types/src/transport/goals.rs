@@ -13,6 +13,20 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
+/// A goal request for `goal_id` from `start` (x_m, y_m, psi_rad) to `goal` (x_m,
+/// y_m), no flags; [`GoalPublisher::send`] fills in the version and stamps.
+pub fn goal_request(goal_id: u64, start: (f64, f64, f64), goal: (f64, f64)) -> GoalRequest {
+    GoalRequest {
+        goal_id,
+        start_x_m: start.0,
+        start_y_m: start.1,
+        start_psi_rad: start.2,
+        goal_x_m: goal.0,
+        goal_y_m: goal.1,
+        ..GoalRequest::default()
+    }
+}
+
 /// The goal service with its contract settings.
 pub type GoalService = publish_subscribe::PortFactory<ipc::Service, GoalRequest, ()>;
 

@@ -14,7 +14,7 @@ pub mod stream;
 pub mod waiting;
 
 pub use error::TransportError;
-pub use goals::{open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
+pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
 pub use node::{config_with_prefix, create_node, service_name, unique_prefix, DEFAULT_PREFIX};
 pub use observer::{CostSeen, Observed, Observer, RouteSeen};
 pub use settings::{event_ids, SnapshotSettings, StreamSettings};

@@ -30,13 +30,7 @@ pub struct FieldMirror {
 }
 
 fn geometry_of(h: &CostUpdateHeader) -> GridGeometry {
-    GridGeometry {
-        origin_x_m: h.origin_x_m,
-        origin_y_m: h.origin_y_m,
-        resolution_m: h.resolution_m,
-        width: h.width,
-        height: h.height,
-    }
+    GridGeometry::of_header(h)
 }
 
 fn bit_equal(a: &CellCost, b: &CellCost) -> bool {

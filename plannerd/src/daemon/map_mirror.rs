@@ -108,16 +108,7 @@ impl MapMirror {
         check_increment(h, cells.len())?;
         let map = match self.map.take() {
             Some(m) => m,
-            None => {
-                let g = GridGeometry {
-                    origin_x_m: h.origin_x_m,
-                    origin_y_m: h.origin_y_m,
-                    resolution_m: h.resolution_m,
-                    width: h.width,
-                    height: h.height,
-                };
-                TerrainMap::new(g, h.map_id, MapParams::default())?
-            }
+            None => TerrainMap::new(GridGeometry::of_header(h), h.map_id, MapParams::default())?,
         };
         let mut map = map;
         let result = map.apply(h, cells);

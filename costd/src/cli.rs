@@ -1,0 +1,71 @@
+//! The `costd` command line: its flags, shared by the `costd` program and
+//! `vctp costd`, and the run behind both.
+
+use crate::daemon::CostdConfig;
+use crate::Method;
+use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// One line of what the program does (`--help`).
+pub const ABOUT: &str = "The VCTP cost daemon: keeps the vehicle query field up to date from \
+                         map increments and publishes cost updates over iceoryx2.";
+
+/// Default log filter of the stage.
+pub const DEFAULT_LOG: &str = "info";
+
+/// The cost daemon's flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// iceoryx2 prefix (all processes of one pipeline use the same).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Policy: a built-in name (A, B, D, E, F) or a single-policy TOML file.
+    #[arg(long, default_value = "A")]
+    pub policy: String,
+    /// Cost method (baseline, no-surface, slope-magnitude, heading-average,
+    /// center-cell, center-surface, body-center, body-contacts, vctp).
+    #[arg(long, default_value = "vctp")]
+    pub method: Method,
+    /// Vehicle TOML file (default: the built-in Table III vehicle).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Surface catalogue TOML file (default: the built-in catalogue).
+    #[arg(long)]
+    pub surfaces: Option<PathBuf>,
+    /// Compare the field with a full rebuild every N updates (0 = never).
+    #[arg(long, default_value_t = 0)]
+    pub verify_every: u64,
+    /// Test only: sleep this many ms after each update.
+    #[arg(long, default_value_t = 0)]
+    pub slow_ms: u64,
+    /// iceoryx2 node name.
+    #[arg(long, default_value = "costd")]
+    pub node_name: String,
+}
+
+/// The daemon configuration the flags describe (files loaded and checked).
+pub fn config(args: Args) -> anyhow::Result<CostdConfig> {
+    Ok(CostdConfig {
+        vehicle: load_vehicle(args.vehicle.as_deref())?,
+        policy: load_policy(&args.policy)?,
+        catalogue: load_catalogue(args.surfaces.as_deref())?,
+        prefix: args.prefix,
+        node_name: args.node_name,
+        method: args.method,
+        verify_every: args.verify_every,
+        slow: Duration::from_millis(args.slow_ms),
+        ..CostdConfig::default()
+    })
+}
+
+/// Runs the daemon until SIGINT/SIGTERM; prints its counters as one JSON line on
+/// stdout when it stops (docs/ipc.md §8).
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let config = config(args)?;
+    let shutdown = AtomicBool::new(false);
+    let summary = crate::daemon::run(config, &shutdown)?;
+    println!("{}", summary.to_json());
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! The `replayer` command line: its flags, shared by the `replayer` program and
+//! `vctp replayer`, and the run behind both.
+
+use crate::ReplayerConfig;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// One line of what the program does (`--help`).
+pub const ABOUT: &str = "Replays a map recording onto vctp/map/increments over iceoryx2 and \
+                         serves vctp/map/snapshot.";
+
+/// Default log filter of the stage.
+pub const DEFAULT_LOG: &str = "info";
+
+/// The replayer's flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// The MCAP recording to play.
+    #[arg(long)]
+    pub map: PathBuf,
+    /// iceoryx2 prefix (all processes of one pipeline use the same).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Playback speed (1 = recorded, 2 = twice as fast, 0 = as fast as possible).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub rate: f64,
+    /// As fast as possible (same as `--rate 0`).
+    #[arg(long)]
+    pub fast: bool,
+    /// Delay before the first increment, ms.
+    #[arg(long, default_value_t = 0)]
+    pub start_delay_ms: u64,
+    /// Wait until this many subscribers are connected before playing (bounded by
+    /// `--wait-timeout-ms`).
+    #[arg(long, default_value_t = 0)]
+    pub wait_subscribers: usize,
+    /// Bound of the subscriber wait, ms.
+    #[arg(long, default_value_t = 10_000)]
+    pub wait_timeout_ms: u64,
+    /// Exit this many seconds after the last increment (default: serve snapshots
+    /// until SIGINT/SIGTERM).
+    #[arg(long)]
+    pub exit_after_done: Option<f64>,
+    /// iceoryx2 node name.
+    #[arg(long, default_value = "replayer")]
+    pub node_name: String,
+}
+
+/// The replayer configuration the flags describe.
+pub fn config(args: Args) -> anyhow::Result<ReplayerConfig> {
+    let exit_after_done = match args.exit_after_done {
+        Some(s) if s.is_finite() && s >= 0.0 => Some(Duration::from_secs_f64(s)),
+        Some(s) => anyhow::bail!("--exit-after-done {s} must be finite and >= 0"),
+        None => None,
+    };
+    Ok(ReplayerConfig {
+        map_path: args.map,
+        prefix: args.prefix,
+        node_name: args.node_name,
+        rate: if args.fast { 0.0 } else { args.rate },
+        start_delay: Duration::from_millis(args.start_delay_ms),
+        wait_subscribers: args.wait_subscribers,
+        wait_timeout: Duration::from_millis(args.wait_timeout_ms),
+        exit_after_done,
+        ..ReplayerConfig::default()
+    })
+}
+
+/// Plays the recording, then serves snapshots until SIGINT/SIGTERM (or
+/// `--exit-after-done`).
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let config = config(args)?;
+    let shutdown = AtomicBool::new(false);
+    let summary = crate::run(config, &shutdown)?;
+    tracing::info!(
+        published = summary.published,
+        total = summary.total,
+        snapshots = summary.snapshots_served,
+        "replayer exiting"
+    );
+    Ok(())
+}
