@@ -84,19 +84,10 @@ impl QueryField {
     pub fn bit_equal(&self, other: &QueryField) -> bool {
         self.geometry == other.geometry
             && self.cells.len() == other.cells.len()
-            && self.cells.iter().zip(&other.cells).all(|(a, b)| {
-                a.headings.iter().zip(&b.headings).all(|(x, y)| {
-                    x.k.to_bits() == y.k.to_bits()
-                        && x.f.to_bits() == y.f.to_bits()
-                        && x.t.to_bits() == y.t.to_bits()
-                        && x.u.to_bits() == y.u.to_bits()
-                        && x.pitch_rad.to_bits() == y.pitch_rad.to_bits()
-                        && x.roll_rad.to_bits() == y.roll_rad.to_bits()
-                        && x.rho_m.to_bits() == y.rho_m.to_bits()
-                        && x.delta_m.to_bits() == y.delta_m.to_bits()
-                        && x.reasons == y.reasons
-                        && x.unknown == y.unknown
-                })
-            })
+            && self
+                .cells
+                .iter()
+                .zip(&other.cells)
+                .all(|(a, b)| a.bit_eq(b))
     }
 }

@@ -62,12 +62,10 @@ impl Drop for Reap {
     }
 }
 
+/// The `p`-th percentile (0–100) of latencies in ns, in µs (nearest rank).
 fn percentile(sorted: &[u64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let rank = ((p / 100.0) * (sorted.len() - 1) as f64).round() as usize;
-    sorted[rank.min(sorted.len() - 1)] as f64 / 1000.0
+    let us: Vec<f64> = sorted.iter().map(|&ns| ns as f64 / 1000.0).collect();
+    ipc_types::stats::percentile_sorted(&us, p / 100.0)
 }
 
 fn child(o: &Options) -> Result<()> {

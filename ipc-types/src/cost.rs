@@ -60,6 +60,21 @@ impl HeadingCost {
     pub fn admissible(&self) -> bool {
         self.reasons == 0
     }
+
+    /// Whether `other` is the same to the bit (every f32's bits, reasons and
+    /// flags): NaN equals NaN, 0.0 differs from -0.0, unlike `==`.
+    pub fn bit_eq(&self, other: &HeadingCost) -> bool {
+        self.k.to_bits() == other.k.to_bits()
+            && self.f.to_bits() == other.f.to_bits()
+            && self.t.to_bits() == other.t.to_bits()
+            && self.u.to_bits() == other.u.to_bits()
+            && self.pitch_rad.to_bits() == other.pitch_rad.to_bits()
+            && self.roll_rad.to_bits() == other.roll_rad.to_bits()
+            && self.rho_m.to_bits() == other.rho_m.to_bits()
+            && self.delta_m.to_bits() == other.delta_m.to_bits()
+            && self.reasons == other.reasons
+            && self.unknown == other.unknown
+    }
 }
 
 /// All eight headings of one cell (288 bytes).
@@ -74,4 +89,12 @@ pub struct CellCost {
 impl CellCost {
     /// Encoded size in bytes.
     pub const SIZE: usize = 8 * HeadingCost::SIZE;
+
+    /// Whether every heading is the same to the bit ([`HeadingCost::bit_eq`]).
+    pub fn bit_eq(&self, other: &CellCost) -> bool {
+        self.headings
+            .iter()
+            .zip(&other.headings)
+            .all(|(a, b)| a.bit_eq(b))
+    }
 }

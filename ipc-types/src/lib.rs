@@ -18,6 +18,7 @@ pub mod seq;
 pub mod services;
 pub mod snapshot;
 pub mod stage;
+pub mod stats;
 pub mod time;
 pub mod transport;
 

@@ -78,18 +78,10 @@ impl Machine {
     }
 }
 
-/// Median of durations in ms.
-pub fn median_ms(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
+/// Median of durations in ms (nearest rank, `ipc_types::stats`: the lower
+/// middle value of an even count).
+pub fn median_ms(v: Vec<f64>) -> f64 {
+    ipc_types::stats::percentile(&v, 0.5)
 }
 
 #[derive(Serialize)]

@@ -24,17 +24,14 @@ pub struct Percentiles {
 }
 
 impl Percentiles {
-    /// Nearest-rank percentiles of `values` (NaNs ignored).
+    /// Nearest-rank percentiles of `values` (`ipc_types::stats`; NaNs ignored).
     pub fn of(values: &[f64]) -> Self {
         let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
         if v.is_empty() {
             return Self::default();
         }
         v.sort_by(f64::total_cmp);
-        let at = |q: f64| {
-            let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
-            v[rank - 1]
-        };
+        let at = |q: f64| ipc_types::stats::percentile_sorted(&v, q);
         Self {
             n: v.len(),
             p50: at(0.50),

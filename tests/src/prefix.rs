@@ -58,34 +58,9 @@ impl IpcCleanup {
     }
 }
 
-fn remove_named(dir: &std::path::Path, prefix: &str, depth: u32) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let path = e.path();
-        let named = e.file_name().to_string_lossy().contains(prefix);
-        match e.file_type() {
-            Ok(t) if t.is_dir() && depth > 0 => {
-                remove_named(&path, prefix, depth - 1);
-                // Node directories hold only files of one node: drop them when empty.
-                let _ = std::fs::remove_dir(&path);
-            }
-            Ok(t) if !t.is_dir() && named => {
-                let _ = std::fs::remove_file(&path);
-            }
-            _ => {}
-        }
-    }
-}
-
 impl Drop for IpcCleanup {
     fn drop(&mut self) {
-        // Never touch anything but this unique prefix's files.
-        if self.prefix.len() < 8 {
-            return;
-        }
-        remove_named(std::path::Path::new("/dev/shm"), &self.prefix, 0);
-        remove_named(std::path::Path::new("/tmp/iceoryx2"), &self.prefix, 2);
+        // Never touches anything but this unique prefix's files.
+        ipc_types::transport::remove_prefix_files(&self.prefix);
     }
 }

@@ -4,6 +4,7 @@
 //! publisher), a passive observer of the output streams for clients, and a typed
 //! error. `docs/ipc.md` describes the protocol.
 
+pub mod cleanup;
 pub mod error;
 pub mod goals;
 pub mod node;
@@ -13,6 +14,7 @@ pub mod snapshot;
 pub mod stream;
 pub mod waiting;
 
+pub use cleanup::remove_prefix_files;
 pub use error::TransportError;
 pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
 pub use node::{config_with_prefix, create_node, service_name, unique_prefix, DEFAULT_PREFIX};

@@ -33,21 +33,6 @@ fn geometry_of(h: &CostUpdateHeader) -> GridGeometry {
     GridGeometry::of_header(h)
 }
 
-fn bit_equal(a: &CellCost, b: &CellCost) -> bool {
-    a.headings.iter().zip(&b.headings).all(|(x, y)| {
-        x.k.to_bits() == y.k.to_bits()
-            && x.f.to_bits() == y.f.to_bits()
-            && x.t.to_bits() == y.t.to_bits()
-            && x.u.to_bits() == y.u.to_bits()
-            && x.pitch_rad.to_bits() == y.pitch_rad.to_bits()
-            && x.roll_rad.to_bits() == y.roll_rad.to_bits()
-            && x.rho_m.to_bits() == y.rho_m.to_bits()
-            && x.delta_m.to_bits() == y.delta_m.to_bits()
-            && x.reasons == y.reasons
-            && x.unknown == y.unknown
-    })
-}
-
 impl FieldMirror {
     /// An empty mirror (no field yet).
     pub fn new() -> Self {
@@ -181,7 +166,7 @@ impl FieldMirror {
             let j = h.rect_j0 as usize + k / rw.max(1);
             let idx = j * width + i;
             if let Some(slot) = dst.get_mut(idx) {
-                if !bit_equal(slot, c) {
+                if !slot.bit_eq(c) {
                     *slot = *c;
                     changed.push(idx as u32);
                 }
