@@ -81,29 +81,17 @@ pub trait GridHeader {
     fn grid(&self) -> (f64, f64, f32, u32, u32);
 }
 
-impl GridHeader for ipc_types::MapIncrementHeader {
-    fn grid(&self) -> (f64, f64, f32, u32, u32) {
-        (
-            self.origin_x_m,
-            self.origin_y_m,
-            self.resolution_m,
-            self.width,
-            self.height,
-        )
-    }
+macro_rules! grid_header {
+    ($($t:ty),*) => {$(
+        impl GridHeader for $t {
+            fn grid(&self) -> (f64, f64, f32, u32, u32) {
+                (self.origin_x_m, self.origin_y_m, self.resolution_m, self.width, self.height)
+            }
+        }
+    )*};
 }
 
-impl GridHeader for ipc_types::CostUpdateHeader {
-    fn grid(&self) -> (f64, f64, f32, u32, u32) {
-        (
-            self.origin_x_m,
-            self.origin_y_m,
-            self.resolution_m,
-            self.width,
-            self.height,
-        )
-    }
-}
+grid_header!(ipc_types::MapIncrementHeader, ipc_types::CostUpdateHeader);
 
 impl GridGeometry {
     /// The grid `h` describes, as it stands (the header checks of
