@@ -17,7 +17,10 @@ pub mod waiting;
 pub use cleanup::remove_prefix_files;
 pub use error::TransportError;
 pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
-pub use node::{config_with_prefix, create_node, service_name, unique_prefix, DEFAULT_PREFIX};
+pub use node::{
+    config_with_prefix, create_node, prefix_tag, service_name, unique_prefix, DEFAULT_PREFIX,
+    PREFIX_TAG_ENV,
+};
 pub use observer::{CostSeen, Observed, Observer, RouteSeen};
 pub use settings::{event_ids, SnapshotSettings, StreamSettings};
 pub use snapshot::{open_snapshot_service, SnapshotClient, SnapshotServer, SnapshotService};
