@@ -42,6 +42,7 @@
 
 pub mod bounds;
 mod clearance;
+pub mod cli;
 mod compiler;
 pub mod daemon;
 mod error;

@@ -47,6 +47,7 @@ pub mod assess;
 pub mod baseline;
 pub mod bounds;
 pub mod check;
+pub mod cli;
 pub mod daemon;
 pub mod diagnose;
 pub mod dstar;

@@ -4,8 +4,8 @@
 use super::pipeline::RunReport;
 use super::supervisor::StageEvent;
 use super::timeline::{event_name, span_ms};
+use ipc_types::transport::RouteSeen;
 use ipc_types::RouteEvent;
-use plannerd::daemon::RouteSeen;
 use serde_json::{json, Value};
 
 /// p50 / p90 / p99 / max of a sample, ms.
@@ -24,17 +24,14 @@ pub struct Percentiles {
 }
 
 impl Percentiles {
-    /// Nearest-rank percentiles of `values` (NaNs ignored).
+    /// Nearest-rank percentiles of `values` (`ipc_types::stats`; NaNs ignored).
     pub fn of(values: &[f64]) -> Self {
         let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
         if v.is_empty() {
             return Self::default();
         }
         v.sort_by(f64::total_cmp);
-        let at = |q: f64| {
-            let rank = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
-            v[rank - 1]
-        };
+        let at = |q: f64| ipc_types::stats::percentile_sorted(&v, q);
         Self {
             n: v.len(),
             p50: at(0.50),

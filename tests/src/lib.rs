@@ -16,6 +16,7 @@ pub mod pipeline;
 pub mod prefix;
 pub mod python_env;
 pub mod scratch;
+pub mod slow_plan;
 pub mod watchdog;
 
 pub use bins::{bin, bin_dir};

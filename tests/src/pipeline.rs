@@ -5,12 +5,13 @@ use crate::{bin, Proc, ProcBuilder};
 use costd::{Compiler, Method, QueryField};
 use ipc_types::transport::settings::COST_SNAPSHOT;
 use ipc_types::transport::{create_node, CostSnapshotClient};
+use ipc_types::transport::{CostSeen, GoalPublisher, Observer, RouteSeen};
 use ipc_types::{GoalRequest, RouteHeader, RouteSample};
 use mapper::recording::{read_recording, validate, write_recording, Recording};
 use mapper::scenario::{self, Family};
 use mapper::{Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::check::Obstacles;
-use plannerd::daemon::{CostSeen, FieldMirror, GoalPublisher, Observer, RouteSeen};
+use plannerd::daemon::FieldMirror;
 use plannerd::planner::{PlanResult, Planner, Pose};
 use plannerd::PlannerParams;
 use std::path::{Path, PathBuf};
@@ -157,13 +158,7 @@ impl Client {
             .snapshots
             .request(Duration::from_secs(10))
             .expect("cost snapshot");
-        let g = mapper::GridGeometry {
-            origin_x_m: h.origin_x_m,
-            origin_y_m: h.origin_y_m,
-            resolution_m: h.resolution_m,
-            width: h.width,
-            height: h.height,
-        };
+        let g = mapper::GridGeometry::of_header(&h);
         let field = QueryField::from_cells(g, cells).expect("snapshot matches its geometry");
         (h, field)
     }

@@ -2,6 +2,9 @@
 //! (docs/ipc.md), any number of client publishers, plannerd subscribes. Each
 //! publisher notifies the same-named event service after sending.
 
+use super::settings::event_ids;
+use super::{open_event, service_name, StreamSettings, TransportError};
+use crate::{monotonic_ns, GoalRequest, SeqCounter, PROTOCOL_VERSION};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -9,24 +12,35 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
-use ipc_types::transport::settings::event_ids;
-use ipc_types::transport::{open_event, service_name, StreamSettings, TransportError};
-use ipc_types::{monotonic_ns, GoalRequest, SeqCounter, PROTOCOL_VERSION};
+
+/// A goal request for `goal_id` from `start` (x_m, y_m, psi_rad) to `goal` (x_m,
+/// y_m), no flags; [`GoalPublisher::send`] fills in the version and stamps.
+pub fn goal_request(goal_id: u64, start: (f64, f64, f64), goal: (f64, f64)) -> GoalRequest {
+    GoalRequest {
+        goal_id,
+        start_x_m: start.0,
+        start_y_m: start.1,
+        start_psi_rad: start.2,
+        goal_x_m: goal.0,
+        goal_y_m: goal.1,
+        ..GoalRequest::default()
+    }
+}
 
 /// The goal service with its contract settings.
 pub type GoalService = publish_subscribe::PortFactory<ipc::Service, GoalRequest, ()>;
 
 fn err(port: &'static str, e: impl core::fmt::Debug) -> TransportError {
     TransportError::Port {
-        service: ipc_types::services::PLAN_GOALS.to_string(),
+        service: crate::services::PLAN_GOALS.to_string(),
         port,
-        reason: format!("{e:?}"),
+        reason: super::error::reason(e),
     }
 }
 
 /// Opens (or creates) `vctp/plan/goals`.
 pub fn open_goal_service(node: &Node<ipc::Service>) -> Result<GoalService, TransportError> {
-    let s: &StreamSettings = &ipc_types::transport::settings::PLAN_GOALS;
+    let s: &StreamSettings = &super::settings::PLAN_GOALS;
     node.service_builder(&service_name(s.name)?)
         .publish_subscribe::<GoalRequest>()
         .history_size(s.history_size)
@@ -38,7 +52,7 @@ pub fn open_goal_service(node: &Node<ipc::Service>) -> Result<GoalService, Trans
         .map_err(|e| TransportError::Service {
             service: s.name.to_string(),
             pattern: "publish-subscribe",
-            reason: format!("{e:?}"),
+            reason: super::error::reason(e),
         })
 }
 
@@ -54,7 +68,7 @@ pub struct GoalSubscriber {
 impl GoalSubscriber {
     /// Creates the subscriber (requesting the service's history) and its listener.
     pub fn create(node: &Node<ipc::Service>) -> Result<Self, TransportError> {
-        let s = &ipc_types::transport::settings::PLAN_GOALS;
+        let s = &super::settings::PLAN_GOALS;
         let service = open_goal_service(node)?;
         let subscriber = service
             .subscriber_builder()
@@ -81,7 +95,7 @@ impl GoalSubscriber {
 
     /// Every goal received since the last call, oldest first (drains events too).
     pub fn take_all(&self) -> Result<Vec<GoalRequest>, TransportError> {
-        ipc_types::transport::drain_listener(&self.listener, ipc_types::services::PLAN_GOALS)?;
+        super::drain_listener(&self.listener, crate::services::PLAN_GOALS)?;
         let mut out = Vec::new();
         while let Some(s) = self.subscriber.receive().map_err(|e| err("receive", e))? {
             out.push(*s.payload());
@@ -103,7 +117,7 @@ pub struct GoalPublisher {
 impl GoalPublisher {
     /// Creates the publisher and its notifier.
     pub fn create(node: &Node<ipc::Service>) -> Result<Self, TransportError> {
-        let s = &ipc_types::transport::settings::PLAN_GOALS;
+        let s = &super::settings::PLAN_GOALS;
         let service = open_goal_service(node)?;
         let publisher = service
             .publisher_builder()
