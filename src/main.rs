@@ -43,7 +43,7 @@ enum Command {
     /// Print the surface catalogue with each surface's sinkage z and cost c for the
     /// configured vehicle.
     Catalogue(commands::catalogue::Args),
-    /// Generate a simulation scenario (paper Sec. IV-B) as an MCAP recording.
+    /// Generate a simulation scenario (paper Sec. III-E) as an MCAP recording.
     Scenario(commands::scenario::Args),
     /// Compile a recording's eight-heading query field (JSON), or check selective
     /// updates against full rebuilds (`--check-selective`).
@@ -51,7 +51,7 @@ enum Command {
     /// Plan on the final map of a recording: one-screen summary, optional JSON (exit
     /// code per outcome class, see `vctp plan --help`).
     Plan(commands::plan::Args),
-    /// Performance benchmarks (SPEC §10).
+    /// Performance benchmarks (docs/design.md §10).
     Bench {
         #[command(subcommand)]
         command: commands::bench::BenchCmd,

@@ -11,7 +11,7 @@ use mapper::VehicleParams;
 
 /// Largest accepted reach of a clearance stencil, cells (half the side of the
 /// visited square): 1000 cells, i.e. 8 × 2001² ≈ 32 M cell visits for the eight
-/// headings' stencils. The Table III vehicle stays under it down to the smallest
+/// headings' stencils. The Table II vehicle stays under it down to the smallest
 /// contract resolution (0.01 m: 279 cells).
 pub const MAX_STENCIL_REACH_CELLS: f64 = 1000.0;
 

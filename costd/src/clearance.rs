@@ -1,4 +1,4 @@
-//! Clearance test (SPEC §4): is any stamped obstruction cell's centre inside the
+//! Clearance test (docs/design.md §4): is any stamped obstruction cell's centre inside the
 //! body rectangle expanded by d_safe? Answered with a summed-area table of the
 //! obstruction layer, so each query costs a few lookups instead of a cell scan.
 

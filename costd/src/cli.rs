@@ -28,7 +28,7 @@ pub struct Args {
     /// center-cell, center-surface, body-center, body-contacts, vctp).
     #[arg(long, default_value = "vctp")]
     pub method: Method,
-    /// Vehicle TOML file (default: the built-in Table III vehicle).
+    /// Vehicle TOML file (default: the built-in Table II vehicle).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Surface catalogue TOML file (default: the built-in catalogue).

@@ -1,4 +1,4 @@
-//! The query-field compiler: full rebuilds and selective updates (SPEC §4–5).
+//! The query-field compiler: full rebuilds and selective updates (docs/design.md §4–5).
 
 use crate::clearance::ObstructionTable;
 use crate::kernel::{Kernel, View};

@@ -1,4 +1,4 @@
-//! The per-(cell, heading) query kernel (SPEC §4): samples, plane fit, hard
+//! The per-(cell, heading) query kernel (docs/design.md §4): samples, plane fit, hard
 //! constraints and the method's finite cost. A pure function of the map layers
 //! read through the stencils, so the result is bit-identical whatever the
 //! evaluation order or thread.

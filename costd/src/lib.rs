@@ -1,7 +1,7 @@
-//! costd: the eight-heading vehicle query field (SPEC §4–5).
+//! costd: the eight-heading vehicle query field (docs/design.md §4–5).
 //!
 //! [`Compiler`] turns a [`mapper::TerrainMap`] into a [`QueryField`] for one vehicle,
-//! policy and [`Method`] (Table IV), and keeps it up to date selectively from the
+//! policy and [`Method`] (Table I), and keeps it up to date selectively from the
 //! [`mapper::ChangeSet`] of each increment. Pure library: no IPC, no file I/O.
 //!
 //! ```
@@ -25,7 +25,7 @@
 //! assert!(stats.full_rebuild); // a NEW_MAP increment rebuilds everything
 //! ```
 //!
-//! Decisions beyond SPEC §4 (documented here, pinned by tests):
+//! Decisions beyond docs/design.md §4 (documented here, pinned by tests):
 //! - Stored F, T, U are the terms the method uses (0 for terms it omits), so
 //!   K = 1 + w_a·F + w_s·T + w_u·U (+ body cost B for the body-cost methods, which is
 //!   not stored separately). Unknown support: F = T = 0, and U = 1 for methods with

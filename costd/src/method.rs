@@ -1,4 +1,4 @@
-//! The compared cost formulations of Table IV (SPEC §4).
+//! The compared cost formulations of Table I (docs/design.md §4).
 
 use crate::CostError;
 use std::fmt;
@@ -53,7 +53,7 @@ pub enum SurfaceQuery {
 }
 
 impl Method {
-    /// All methods, in Table IV order.
+    /// All methods, in Table I order.
     pub const ALL: [Method; 9] = [
         Method::Baseline,
         Method::NoSurface,

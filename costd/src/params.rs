@@ -3,7 +3,7 @@
 use crate::CostError;
 
 /// The RB-TRG-style body cost of the *Body cost + center / contacts* methods
-/// (paper Sec. IV-B), added to K of admissible pairs with fitted support:
+/// (paper Sec. III-E), added to K of admissible pairs with fitted support:
 ///
 /// B = weight · (c_fr + c_lat + c_int) / 3, with each term clipped to [0, 3]:
 /// - c_fr = |z̄_front − z̄_rear| / (L · tan α_max): front/rear support variation, where
@@ -20,9 +20,9 @@ pub struct BodyCostParams {
     pub weight: f64,
     /// Lateral priority (dimensionless, > 0; the paper sweeps 1, 2, 4).
     pub lateral_priority: f64,
-    /// Interference normaliser, m (Sec. IV-B: 0.30 m).
+    /// Interference normaliser, m (Sec. III-E: 0.30 m).
     pub interference_m: f64,
-    /// Clip of each normalised term (Sec. IV-B: 3).
+    /// Clip of each normalised term (Sec. III-E: 3).
     pub term_clip: f64,
 }
 

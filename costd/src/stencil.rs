@@ -1,5 +1,5 @@
 //! Per-heading query stencils, precomputed once per (vehicle, grid resolution):
-//! the 29 support samples (SPEC §4), contact cells, clearance cells and the
+//! the 29 support samples (docs/design.md §4), contact cells, clearance cells and the
 //! dependency footprints used by selective updates.
 
 #![allow(clippy::needless_range_loop)] // parallel per-sample arrays

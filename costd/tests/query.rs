@@ -1,4 +1,4 @@
-//! Hand-computed checks of the query kernel (SPEC §4).
+//! Hand-computed checks of the query kernel (docs/design.md §4).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;

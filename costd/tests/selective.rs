@@ -1,4 +1,4 @@
-//! Selective updates equal full rebuilds bit for bit (SPEC §5), for every method,
+//! Selective updates equal full rebuilds bit for bit (docs/design.md §5), for every method,
 //! over random maps and random increments.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

@@ -1,4 +1,4 @@
-//! IPC overhead per message over iceoryx2 (SPEC §10: ≤ 50 µs p99): a publisher
+//! IPC overhead per message over iceoryx2 (docs/design.md §10: ≤ 50 µs p99): a publisher
 //! process sends `vctp/map/increments` samples of typical sizes (copy once into the
 //! loan, stamp `sent_ns`, send, notify); a subscriber process (this example started
 //! again with `--child`) waits on a WaitSet and records receive time − `sent_ns`

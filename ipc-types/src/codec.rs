@@ -151,7 +151,7 @@ impl MapCell {
 }
 
 /// Encodes a whole increment message: header bytes followed by payload bytes,
-/// exactly as in shared memory (the MCAP message format of SPEC §8).
+/// exactly as in shared memory (the MCAP message format of docs/design.md §8).
 pub fn encode_increment(header: &MapIncrementHeader, cells: &[MapCell]) -> Vec<u8> {
     let mut out = Vec::with_capacity(MapIncrementHeader::SIZE + cells.len() * MapCell::SIZE);
     header.encode_into(&mut out);

@@ -5,7 +5,7 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// Bits of [`HeadingCost::reasons`] (SPEC §4), bit 0 first. 0 = admissible.
+/// Bits of [`HeadingCost::reasons`] (docs/design.md §4), bit 0 first. 0 = admissible.
 pub mod reasons {
     /// |pitch| above the policy's limit.
     pub const PITCH: u8 = 1 << 0;

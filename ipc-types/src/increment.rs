@@ -1,6 +1,6 @@
 //! Map increments: a rectangular patch of cells replacing the same cells of the map.
 //!
-//! Layout (fixed, SPEC §8 and `docs/ipc.md`): an 88-byte user header
+//! Layout (fixed, docs/design.md §8 and `docs/ipc.md`): an 88-byte user header
 //! [`MapIncrementHeader`] followed by `patch_w × patch_h` 16-byte [`MapCell`]s,
 //! row-major within the patch.
 

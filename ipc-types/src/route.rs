@@ -53,7 +53,7 @@ impl RouteEvent {
 }
 
 /// Outcome of the planning run behind a route message ([`RouteHeader::outcome`]),
-/// the closed set of SPEC §6. Codes are stable (u32).
+/// the closed set of docs/design.md §6. Codes are stable (u32).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u32)]
 pub enum RouteOutcome {
@@ -97,7 +97,7 @@ impl RouteOutcome {
 }
 
 /// User header of `vctp/plan/routes` (216 bytes, little-endian). The first 68 bytes
-/// are the common header prefix; metrics follow SPEC §7.
+/// are the common header prefix; metrics follow docs/design.md §7.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[type_name("vctp.RouteHeader.v1")]
 #[repr(C)]

@@ -50,7 +50,7 @@ impl SeqEvent {
     }
 }
 
-/// Tracks the `seq` of one stream (SPEC §8: per publisher, +1 per sample, from 1).
+/// Tracks the `seq` of one stream (docs/design.md §8: per publisher, +1 per sample, from 1).
 ///
 /// `observe` classifies every received sample and then takes it as the newest
 /// position (whatever the classification, except [`SeqEvent::Stale`]). After a

@@ -1,4 +1,4 @@
-//! Service names of the pipeline (SPEC §8). Each publish-subscribe service has a
+//! Service names of the pipeline (docs/design.md §8). Each publish-subscribe service has a
 //! same-named event service whose notifier fires after every send.
 
 /// Map increments: replayer (or a live mapper) → costd.

@@ -1,4 +1,4 @@
-//! The surface catalogue (SPEC §9) and the Bekker-inspired sinkage cost (Eq. 3).
+//! The surface catalogue (docs/design.md §9) and the Bekker-inspired sinkage cost (Eq. 3).
 
 use serde::Deserialize;
 

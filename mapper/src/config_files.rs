@@ -75,7 +75,7 @@ fn read(what: &'static str, path: &Path) -> Result<String, ConfigFileError> {
     Ok(text)
 }
 
-/// The shipped Table III vehicle, or the one in `path`.
+/// The shipped Table II vehicle, or the one in `path`.
 pub fn load_vehicle(path: Option<&Path>) -> Result<VehicleParams, ConfigFileError> {
     let Some(path) = path else {
         return Ok(VehicleParams::default());

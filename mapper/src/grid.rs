@@ -1,4 +1,4 @@
-//! Grid geometry (SPEC §2): origin = lower-left corner, square cells, row-major storage.
+//! Grid geometry (docs/design.md §2): origin = lower-left corner, square cells, row-major storage.
 
 use crate::MapError;
 

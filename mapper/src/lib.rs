@@ -1,4 +1,4 @@
-//! The terrain map model of VCTP (SPEC §2, §3, §9): grid geometry, per-cell layers
+//! The terrain map model of VCTP (docs/design.md §2, §3, §9): grid geometry, per-cell layers
 //! and flags, bilinear sampling, obstruction stamping, increments with exact change
 //! sets, the surface catalogue with Bekker sinkage, vehicle and policy parameters,
 //! MCAP recordings of increments and the paper's scenario families.

@@ -1,4 +1,4 @@
-//! The layered terrain map (SPEC §2) and the application of increments.
+//! The layered terrain map (docs/design.md §2) and the application of increments.
 
 use crate::grid::{BilinearStencil, GridGeometry};
 use crate::stamping;
@@ -15,7 +15,7 @@ pub const MAX_ELEVATION_M: f32 = 1.0e5;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapParams {
     /// A cell is an obstruction when its upper/lower span, or the support step to an
-    /// 8-neighbour, exceeds this, m (Sec. IV-B: 0.30 m).
+    /// 8-neighbour, exceeds this, m (Sec. III-E: 0.30 m).
     pub obstruction_step_m: f32,
     /// A finite value change larger than this marks a cell changed (Sec. III-C: 1e-4).
     pub change_tolerance: f32,

@@ -1,4 +1,4 @@
-//! Obstruction stamping (SPEC §2, Sec. IV-B): a cell is an obstruction when the
+//! Obstruction stamping (docs/design.md §2, Sec. III-E): a cell is an obstruction when the
 //! source marks it, when its upper/lower span exceeds the step threshold, or when
 //! the support step to any observed 8-neighbour does. Recomputed for every changed
 //! cell and its neighbours, never skipped by selective evaluation.

@@ -1,4 +1,4 @@
-//! Vehicle model and planning policy (SPEC §3, Table III), loaded from TOML and validated.
+//! Vehicle model and planning policy (docs/design.md §3, Table II), loaded from TOML and validated.
 
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -85,7 +85,7 @@ pub const MAX_TURNING_RADIUS_M: f64 = 50.0;
 /// so larger weights would overflow to infinity and make every pair inadmissible.
 pub const MAX_POLICY_WEIGHT: f64 = 1.0e6;
 
-/// The vehicle model (Table III). Body frame: x forward, y left, origin at the body centre.
+/// The vehicle model (Table II). Body frame: x forward, y left, origin at the body centre.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleParams {
@@ -125,7 +125,7 @@ impl Default for VehicleParams {
         match Self::from_toml(DEFAULT_VEHICLE_TOML) {
             Ok(v) => v,
             // Unreachable for the shipped file (pinned by a test); the literal
-            // Table III values are the fallback.
+            // Table II values are the fallback.
             Err(_) => Self {
                 body_length_m: 2.4,
                 body_width_m: 1.4,
@@ -254,7 +254,7 @@ impl VehicleParams {
     }
 }
 
-/// A planning policy (Table III): attitude limits and cost weights.
+/// A planning policy (Table II): attitude limits and cost weights.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Policy {

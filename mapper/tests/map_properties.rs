@@ -1,4 +1,4 @@
-//! Property tests of the map model (SPEC §2): split application, exact change sets,
+//! Property tests of the map model (docs/design.md §2): split application, exact change sets,
 //! bilinear sampling of planes and the 0.30 m obstruction stamping rule, each
 //! checked against a brute-force oracle written independently of `map.rs`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -180,7 +180,7 @@ fn state(map: &TerrainMap) -> Vec<(u32, u32, u32, u8, u8, bool)> {
         .collect()
 }
 
-/// The SPEC §2 change rule between a stored cell and an incoming one, on the
+/// The docs/design.md §2 change rule between a stored cell and an incoming one, on the
 /// values that matter: heights only when geometry is observed, surface and
 /// confidence only when the surface is.
 fn oracle_differs(old: &MapCell, new: &MapCell) -> bool {

@@ -1,5 +1,5 @@
 //! The paper's simulation scenario families: determinism, variety, clean application
-//! and the geometric properties each family must exhibit (SPEC §2, Sec. IV-B).
+//! and the geometric properties each family must exhibit (docs/design.md §2, Sec. III-E).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::codec::encode_increment;

@@ -1,4 +1,4 @@
-//! Route assessment (SPEC §7, paper Sec. IV-A): coverage, family costs, turning
+//! Route assessment (docs/design.md §7, paper Sec. III-D): coverage, family costs, turning
 //! demand, the policy score Q_Θ (Eq. 6) with full-route bounds, and the fine checker's
 //! violations. Shared by experiments and the daemons' reports.
 //!
@@ -139,7 +139,7 @@ pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Result<Assessment, Asses
             cf += l;
             // F̄ is the directional attitude use of Eq. 2 from the fitted pitch/roll,
             // whatever finite cost the planning method used (Baseline's field has
-            // F = 0), so every method is assessed on the same scale (Sec. IV-A).
+            // F = 0), so every method is assessed on the same scale (Sec. III-D).
             fsum += l * hc.map_or(0.0, |h| attitude_use(&h, inp.policy));
         }
         let (hl, hw) = (0.5 * v.body_length_m, 0.5 * v.body_width_m);

@@ -1,5 +1,5 @@
 //! A fresh grid A* with the `pathfinding` crate over the same edge prices as D* Lite:
-//! the reference of the repair benchmark (SPEC §10).
+//! the reference of the repair benchmark (docs/design.md §10).
 
 use crate::dstar::EdgeCosts;
 use mapper::{GridGeometry, Heading};

@@ -14,7 +14,7 @@ use mapper::{Heading, VehicleParams};
 
 /// Largest accepted estimate of swept-set candidate entries (before de-duplication)
 /// of one primitive set: 24 M entries ≈ 200 MB transient and a few seconds of
-/// set-up. The Table III vehicle reaches it at ≈ 0.035 m resolution.
+/// set-up. The Table II vehicle reaches it at ≈ 0.035 m resolution.
 pub const MAX_SWEPT_ENTRIES: f64 = 24.0e6;
 
 /// Largest accepted estimate of cells visited while building the swept sets.

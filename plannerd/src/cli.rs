@@ -24,7 +24,7 @@ pub struct Args {
     /// F) or a single-policy TOML file.
     #[arg(long, default_value = "A")]
     pub policy: String,
-    /// A vehicle TOML file (default: the built-in Table III vehicle).
+    /// A vehicle TOML file (default: the built-in Table II vehicle).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// A surface catalogue TOML (default: the built-in catalogue) for the assessment.

@@ -1,5 +1,5 @@
 //! D* Lite (Koenig & Likhachev 2002, optimised version with k_m) on the
-//! 8-connected grid, searching backwards from the goal (SPEC §6).
+//! 8-connected grid, searching backwards from the goal (docs/design.md §6).
 //!
 //! The search is generic over [`EdgeCosts`] so that it can be tested against random
 //! edge costs; [`crate::guidance::FieldEdges`] prices edges from a query field.

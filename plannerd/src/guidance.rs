@@ -1,4 +1,4 @@
-//! Grid guidance (SPEC §6): D* Lite edge prices from the query field, the guidance
+//! Grid guidance (docs/design.md §6): D* Lite edge prices from the query field, the guidance
 //! path Π_g and its distance field for the w_g term of Eq. 4.
 
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
@@ -9,7 +9,7 @@ use mapper::Heading;
 /// Reverse travel multiplier m(reverse) of Eq. 4.
 pub const REVERSE_MULTIPLIER: f64 = 1.25;
 
-/// Edge prices of SPEC §6 read from a query field: the edge c → c′ in grid
+/// Edge prices of docs/design.md §6 read from a query field: the edge c → c′ in grid
 /// direction h costs its length × mean(K(c), K(c′)) at the cheaper admissible choice
 /// of forward (heading h at both ends) and reverse (heading h + 4, × 1.25); ∞ when
 /// neither is admissible.

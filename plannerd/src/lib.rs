@@ -1,4 +1,4 @@
-//! plannerd core (SPEC §6–7): D* Lite grid guidance, the forward/reverse Ackermann
+//! plannerd core (docs/design.md §6–7): D* Lite grid guidance, the forward/reverse Ackermann
 //! lattice search, the speed profile, route assessment with an independent fine
 //! checker, and retained-route repair. Pure library: no IPC, no file I/O (the
 //! `daemon` module is the IPC layer on top).
@@ -10,7 +10,7 @@
 //! map's stamped obstruction layer; [`assess::assess`] computes the §7 metrics and
 //! runs the independent fine checker.
 //!
-//! Decisions (beyond SPEC §6–7):
+//! Decisions (beyond docs/design.md §6–7):
 //! - D* Lite searches from a goal *region* (every cell centre within the goal
 //!   tolerance has cost-to-go 0; guidance only). Its
 //!   heuristic is octile distance × 1 (K ≥ 1 and m ≥ 1, so it is consistent).

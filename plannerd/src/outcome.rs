@@ -1,4 +1,4 @@
-//! The closed set of planning outcomes (SPEC §6).
+//! The closed set of planning outcomes (docs/design.md §6).
 
 use serde::Serialize;
 

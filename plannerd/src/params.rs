@@ -1,4 +1,4 @@
-//! Planner parameters (SPEC §6) with the paper's defaults and units.
+//! Planner parameters (docs/design.md §6) with the paper's defaults and units.
 
 use std::time::Duration;
 

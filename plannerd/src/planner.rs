@@ -1,5 +1,5 @@
 //! The planner: D* Lite guidance + lattice search + speed profile, with a retained
-//! route and repair after field updates (SPEC §6).
+//! route and repair after field updates (docs/design.md §6).
 
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop};

@@ -1,5 +1,5 @@
 //! The planner's documented resource bounds (docs/limits.md), tested at each
-//! bound: the smallest resolution for the Table III vehicle, the largest turning
+//! bound: the smallest resolution for the Table II vehicle, the largest turning
 //! radius and the largest body at the default 0.2 m resolution. Just inside a
 //! bound the primitive set is built; just outside it is refused before anything
 //! is allocated, with a message naming the inputs and the limit.
@@ -37,7 +37,7 @@ fn smallest_resolution_for_the_table_iii_vehicle() {
     let v = VehicleParams::default();
     // Coarser resolutions fit: find the smallest that does.
     let finest = 1.0 / bisect(1.0 / 0.2, 1.0 / 0.005, |inv| fits(&v, 1.0 / inv));
-    eprintln!("Table III: smallest resolution {finest:.4} m");
+    eprintln!("Table II: smallest resolution {finest:.4} m");
     assert!((0.03..0.05).contains(&finest), "{finest}");
     let at = build(&v, finest * 1.001);
     assert!(at.is_ok(), "{:?}", at.err());

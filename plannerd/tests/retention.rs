@@ -1,5 +1,5 @@
 //! Retention after a field update judges the route by the plan-time acceptance: the
-//! search's coarse checks and the independent fine checker (SPEC §6).
+//! search's coarse checks and the independent fine checker (docs/design.md §6).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;

@@ -1,5 +1,5 @@
 //! Each simulation family offers the mechanism it is meant to isolate (paper
-//! Sec. IV-B; docs/scenarios.md): the properties of the maps *and* fields that the
+//! Sec. III-E; docs/scenarios.md): the properties of the maps *and* fields that the
 //! method comparisons rely on, checked through the library APIs. These test the
 //! scenario, not which method wins.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]

@@ -1,5 +1,5 @@
 //! replayer: plays an MCAP recording of map increments onto `vctp/map/increments`
-//! (SPEC §8, `docs/ipc.md`) and serves `vctp/map/snapshot` from the map it published.
+//! (docs/design.md §8, `docs/ipc.md`) and serves `vctp/map/snapshot` from the map it published.
 //!
 //! [`run`] first reads and validates the whole recording (every increment applied to
 //! a scratch map) and refuses a bad file before publishing anything. It then

@@ -1,4 +1,4 @@
-//! `vctp bench …`: the performance benchmarks of SPEC §10 (medians, a human table
+//! `vctp bench …`: the performance benchmarks of docs/design.md §10 (medians, a human table
 //! and one machine-readable JSON line). Each benchmark is a subcommand of
 //! [`BenchCmd`]; this file holds the field benchmark.
 
@@ -39,7 +39,7 @@ pub struct FieldArgs {
     /// Scenario family whose variant 0 provides the map.
     #[arg(long, default_value = "cross-slope")]
     pub family: String,
-    /// Method (Table IV).
+    /// Method (Table I).
     #[arg(long, default_value = "vctp")]
     pub method: Method,
     /// Policy (built-in name or TOML path).

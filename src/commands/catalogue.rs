@@ -13,7 +13,7 @@ use std::path::PathBuf;
 /// Arguments of `vctp catalogue`.
 #[derive(ClapArgs)]
 pub struct Args {
-    /// Vehicle TOML file (default: the built-in Table III vehicle).
+    /// Vehicle TOML file (default: the built-in Table II vehicle).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Surface catalogue TOML file (default: the built-in catalogue).

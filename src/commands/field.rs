@@ -21,11 +21,11 @@ pub struct Args {
     /// Policy: a built-in name (A, B, D, E, F) or a path to a single-policy TOML.
     #[arg(long, default_value = "A")]
     pub policy: String,
-    /// Method (Table IV): baseline, no-surface, slope-magnitude, heading-average,
+    /// Method (Table I): baseline, no-surface, slope-magnitude, heading-average,
     /// center-cell, center-surface, body-center, body-contacts, vctp.
     #[arg(long, default_value = "vctp")]
     pub method: Method,
-    /// Vehicle TOML (default: the shipped Table III vehicle).
+    /// Vehicle TOML (default: the shipped Table II vehicle).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Surface catalogue TOML (default: the shipped catalogue).

@@ -28,7 +28,7 @@ pub struct InfoArgs {
     #[arg(long)]
     pub json: bool,
     /// Vehicle TOML file for the sinkage cost c per surface (default: the built-in
-    /// Table III vehicle).
+    /// Table II vehicle).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Surface catalogue TOML file (default: the built-in catalogue).

@@ -46,7 +46,7 @@ pub struct Args {
     /// Policy: a built-in name (A, B, D, E, F) or a path to a single-policy TOML.
     #[arg(long, default_value = "A")]
     pub policy: String,
-    /// Method (paper Table IV): baseline, no-surface, slope-magnitude,
+    /// Method (paper Table I): baseline, no-surface, slope-magnitude,
     /// heading-average, center-cell, center-surface, body-center, body-contacts,
     /// vctp.
     #[arg(long, default_value = "vctp")]
@@ -63,7 +63,7 @@ pub struct Args {
     /// position is admissible (routes otherwise end at the goal itself).
     #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.01, 100.0, "m"))]
     pub goal_tolerance: f64,
-    /// Vehicle TOML (default: the shipped Table III vehicle).
+    /// Vehicle TOML (default: the shipped Table II vehicle).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Surface catalogue TOML (default: the shipped catalogue).

@@ -70,7 +70,7 @@ pub struct RepairSequence<'a> {
 }
 
 impl RepairSequence<'_> {
-    /// Withdrawn published → repaired published, ms (SPEC §10 repair bar).
+    /// Withdrawn published → repaired published, ms (docs/design.md §10 repair bar).
     pub fn repair_ms(&self) -> Option<f64> {
         span_ms(self.withdrawn.header.sent_ns, self.repaired.header.sent_ns)
     }

@@ -1,6 +1,6 @@
 //! End-to-end tests of the `vctp` command line: the real binary (built by
 //! `cargo build --workspace --bins`) runs in a scratch directory per test.
-//! Covers `scenario`, `map info`, `field`, `plan` and their error paths (SPEC §11:
+//! Covers `scenario`, `map info`, `field`, `plan` and their error paths (docs/design.md §11:
 //! bad input exits non-zero with an error naming the file or field, never a panic).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -280,7 +280,7 @@ fn field_json_has_the_documented_shape_and_invariants() {
             for (name, x) in [("F", f), ("T", t), ("U", u)] {
                 assert!((0.0..=1.0 + 1e-6).contains(&x), "{at}: {name} = {x}");
             }
-            // Method vctp: K = 1 + w_a·F + w_s·T + w_u·U (SPEC §5), in f32.
+            // Method vctp: K = 1 + w_a·F + w_s·T + w_u·U (docs/design.md §5), in f32.
             let expect = 1.0 + policy.w_a * f + policy.w_s * t + policy.w_u * u;
             assert!(
                 (k - expect).abs() <= 1e-5 * expect,

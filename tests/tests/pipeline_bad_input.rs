@@ -1,4 +1,4 @@
-//! plannerd never panics on bad input (SPEC §11): invalid cost updates, increments
+//! plannerd never panics on bad input (docs/design.md §11): invalid cost updates, increments
 //! and goals are rejected, the daemon keeps running and still plans afterwards.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 

@@ -17,7 +17,7 @@ pub struct CostdConfig {
     pub vehicle: VehicleParams,
     /// The planning policy (limits and weights).
     pub policy: Policy,
-    /// The cost method (Table IV).
+    /// The cost method (Table I).
     pub method: Method,
     /// Surface catalogue (Bekker coefficients).
     pub catalogue: SurfaceCatalogue,

@@ -1,4 +1,4 @@
-//! The costd daemon (SPEC §8): subscribes to `vctp/map/increments`, keeps a
+//! The costd daemon (docs/design.md §8): subscribes to `vctp/map/increments`, keeps a
 //! [`mapper::TerrainMap`] and the [`crate::QueryField`] up to date with selective
 //! updates, publishes each update's recomputed rectangle on `vctp/cost/updates`, and
 //! serves `vctp/cost/snapshot`.

@@ -1,4 +1,4 @@
-//! MCAP recordings of map increments (SPEC §8, `docs/recording.md`).
+//! MCAP recordings of map increments (docs/design.md §8, `docs/recording.md`).
 //!
 //! A recording has one channel [`TOPIC`] whose messages are the increment bytes
 //! exactly as in shared memory (88-byte header + `patch_w × patch_h` 16-byte cells,

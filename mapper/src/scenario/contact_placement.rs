@@ -1,4 +1,4 @@
-//! Contact placement (paper Sec. IV-B): curved compacted wheel strips on gravel and a
+//! Contact placement (paper Sec. III-E): curved compacted wheel strips on gravel and a
 //! paved bypass. Start (5, 12) m heading +x, goal (35, 12) m.
 //!
 //! ```text
@@ -57,7 +57,7 @@ use crate::grid::GridGeometry;
 pub(crate) const HALF_TRACK_M: f64 = 0.60;
 /// Half the width of a wheel strip, m.
 const HALF_STRIP_M: f64 = 0.25;
-/// Radius of the track's rounded corners: the Table III turning radius, m.
+/// Radius of the track's rounded corners: the Table II turning radius, m.
 const CORNER_RADIUS_M: f64 = 3.0;
 /// The track's centreline row, m: the cell-centre row just beside the direct line.
 const TRACK_ROW_M: f64 = 12.1;

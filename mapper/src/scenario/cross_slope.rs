@@ -1,4 +1,4 @@
-//! Cross-slope routing (paper Sec. IV-B): a direct off-camber crossing of a uniform
+//! Cross-slope routing (paper Sec. III-E): a direct off-camber crossing of a uniform
 //! side slope with no flat way around. Start (5, 12) m heading +x, goal (35, 12) m.
 //!
 //! ```text

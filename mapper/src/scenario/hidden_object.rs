@@ -1,4 +1,4 @@
-//! Hidden object (paper Sec. IV-B): a map that grows as a vehicle driving +x would
+//! Hidden object (paper Sec. III-E): a map that grows as a vehicle driving +x would
 //! observe it, then reveals a parked vehicle on the route. Start (5, 12) m heading +x,
 //! goal (35, 12) m.
 //!

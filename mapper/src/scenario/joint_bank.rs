@@ -1,4 +1,4 @@
-//! Joint-policy bank (paper Sec. IV-B): a straight corridor along x. Start (8, 12) m
+//! Joint-policy bank (paper Sec. III-E): a straight corridor along x. Start (8, 12) m
 //! heading +x, goal (32, 12) m.
 //!
 //! ```text

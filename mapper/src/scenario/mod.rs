@@ -1,4 +1,4 @@
-//! The paper's simulation scenario families (SPEC §2, paper Sec. IV-B): seeded,
+//! The paper's simulation scenario families (docs/design.md §2, paper Sec. III-E): seeded,
 //! reproducible maps on a 0.20 m grid of 40 × 24 m (200 × 120 cells, origin (0, 0)),
 //! eight variants each, with a start pose, a goal and the increments that build the map.
 //!

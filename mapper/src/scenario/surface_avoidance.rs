@@ -1,4 +1,4 @@
-//! Surface avoidance (paper Sec. IV-B): a short unfavourable strip and a broad
+//! Surface avoidance (paper Sec. III-E): a short unfavourable strip and a broad
 //! preferred bypass around its end. Start (5, 12) m heading +x, goal (35, 12) m.
 //!
 //! ```text
@@ -12,7 +12,7 @@
 //! ```
 //!
 //! Parameters and why (docs/scenarios.md has the calibration):
-//! - **Field: dirt** (Wong's sandy loam, c = 0.119 for the Table III vehicle), flat
+//! - **Field: dirt** (Wong's sandy loam, c = 0.119 for the Table II vehicle), flat
 //!   (z = 0) and fully observed, so only the surface term differs between routes.
 //! - **Strip: snow** (c = 0.897), the only catalogued surface clearly costlier than
 //!   dirt for this vehicle: dry sand (0.172) is within the cost of a detour and mud

@@ -1,5 +1,5 @@
 //! The planning side of the daemon: holds the goal and the [`Planner`], and turns
-//! each field change into the route events of SPEC §6 (planned / retained /
+//! each field change into the route events of docs/design.md §6 (planned / retained /
 //! withdrawn → repaired or no continuation).
 
 use crate::check::Obstacles;
@@ -147,7 +147,7 @@ impl Engine {
         }
     }
 
-    /// Assesses a route (SPEC §7) on the current field and map, with the independent
+    /// Assesses a route (docs/design.md §7) on the current field and map, with the independent
     /// fine checker. `None` before the planner exists or when the grids differ.
     pub fn assess(
         &self,
@@ -308,7 +308,7 @@ impl Engine {
                 }])
             }
             RetainDecision::Withdraw => {
-                // The withdrawal is out before the repair starts (SPEC §6).
+                // The withdrawal is out before the repair starts (docs/design.md §6).
                 self.job = Some(Job::Repair);
                 Ok(vec![Emission {
                     event: RouteEvent::Withdrawn,

@@ -1,4 +1,4 @@
-//! The plannerd daemon: the IPC wiring around the pure planner (SPEC §6, §8).
+//! The plannerd daemon: the IPC wiring around the pure planner (docs/design.md §6, §8).
 //!
 //! It takes goals from `vctp/plan/goals`, mirrors costd's field (cost updates, with
 //! a `vctp/cost/snapshot` resync at start and after any gap) and the map's stamped

@@ -19,7 +19,7 @@ pub struct StreamPosition {
     pub source_sent_ns: u64,
 }
 
-/// Route metrics as carried in the header (SPEC §7); NaN where a metric is
+/// Route metrics as carried in the header (docs/design.md §7); NaN where a metric is
 /// unavailable (e.g. F̄ without observed support).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WireMetrics {

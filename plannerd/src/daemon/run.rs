@@ -296,7 +296,7 @@ impl Daemon<'_> {
             for e in emissions {
                 self.publish(&e, goal_id);
             }
-            // A withdrawal is out before its repair starts (SPEC §6).
+            // A withdrawal is out before its repair starts (docs/design.md §6).
             let Some(job) = self.engine.take_job() else {
                 return;
             };

@@ -1,4 +1,4 @@
-//! Ackermann motion primitives on the grid lattice (SPEC §6, paper Sec. III-C).
+//! Ackermann motion primitives on the grid lattice (docs/design.md §6, paper Sec. III-C).
 //!
 //! Per start heading: a one-cell straight (axis or diagonal) and 45° left/right turns
 //! that join straight tangents (lengths a before, b after) to an arc of the turning

@@ -1,4 +1,4 @@
-//! Vehicle-state lattice search over (x, y, ψ, d) (SPEC §6, paper Eq. 4).
+//! Vehicle-state lattice search over (x, y, ψ, d) (docs/design.md §6, paper Eq. 4).
 //!
 //! Weighted A* (ε = `heuristic_weight`, default 1) with the D* Lite cost-to-go of the
 //! state's cell as heuristic, settled on demand. The D* Lite edge price (length × mean
