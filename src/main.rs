@@ -78,10 +78,13 @@ impl Command {
 }
 
 /// Restores the default SIGPIPE action, so that `vctp ... | head` ends quietly
-/// like any Unix tool instead of panicking in `println!` on a closed pipe.
+/// like any Unix tool instead of panicking in `println!` on a closed pipe. Not for
+/// the stage subcommands: a stage whose launcher died writes its last log lines to
+/// a broken pipe and must still shut down cleanly (and remove its files).
 #[allow(unsafe_code)]
 fn default_sigpipe() {
-    // SAFETY: called first thing in main, before any thread exists; `signal` with
+    // SAFETY: called in main right after parsing the arguments, before any thread
+    // exists (argument parsing starts none); `signal` with
     // SIG_DFL installs no handler code and touches no Rust state.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
@@ -89,9 +92,11 @@ fn default_sigpipe() {
 }
 
 fn main() -> ExitCode {
-    default_sigpipe();
     let cli = Cli::parse();
     let stage = cli.command.stage();
+    if stage.is_none() {
+        default_sigpipe();
+    }
     let default_log = stage.map_or("warn", |(_, level)| level);
     ipc_types::stage::init_logging(cli.log.as_deref(), default_log);
     // The launcher passes the filter on to the stages it starts through `VCTP_LOG`,

@@ -35,7 +35,7 @@ pub struct Args {
     pub time_budget_s: f64,
     /// Expansion budget of the lattice search per planning query.
     #[arg(long, default_value_t = PlannerParams::default().lattice_expansions,
-          value_parser = ipc_types::bounds::bounded_u64(1, 100_000_000, "expansions"))]
+          value_parser = ipc_types::bounds::bounded_u64(1, 10_000_000_000, "expansions"))]
     pub lattice_expansions: u64,
 }
 
