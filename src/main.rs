@@ -1,7 +1,10 @@
 //! `vctp`: the vehicle-conditioned terrain planner's command line.
 //!
 //! Each subcommand lives in `src/commands/<name>.rs` with its own clap `Args` and a
-//! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches.
+//! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches. The
+//! pipeline's stages are subcommands too (`vctp replayer|costd|plannerd …`, the
+//! same flags and code as the stage programs): the launcher starts them by running
+//! this executable again, so nothing needs building at run time.
 
 mod commands;
 mod launcher;
@@ -14,9 +17,10 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(name = "vctp", version, about)]
 struct Cli {
-    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `costd=debug`.
-    #[arg(long, global = true, env = "VCTP_LOG", default_value = "warn")]
-    log: String,
+    /// Log filter (tracing EnvFilter syntax), e.g. `info` or `costd=debug`
+    /// [default: warn; the stage subcommands: their stage's default].
+    #[arg(long, global = true, env = ipc_types::stage::LOG_ENV)]
+    log: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -40,7 +44,7 @@ enum Command {
     /// Print the surface catalogue with each surface's sinkage z and cost c for the
     /// configured vehicle.
     Catalogue(commands::catalogue::Args),
-    /// Generate a simulation scenario (paper Sec. IV-B) as an MCAP recording.
+    /// Generate a simulation scenario (paper Sec. III-E) as an MCAP recording.
     Scenario(commands::scenario::Args),
     /// Compile a recording's eight-heading query field (JSON), or check selective
     /// updates against full rebuilds (`--check-selective`).
@@ -51,18 +55,40 @@ enum Command {
     /// Reproduce the paper's simulation studies (sim, joint, body, updates, width)
     /// with our numbers beside the paper's, verdicts, CSV/JSON and figures.
     Experiments(commands::experiments::Args),
-    /// Performance benchmarks (SPEC §10).
+    /// Performance benchmarks (docs/design.md §10).
     Bench {
         #[command(subcommand)]
         command: commands::bench::BenchCmd,
     },
+    /// The replayer stage (what `vctp run` starts): plays a recording onto
+    /// vctp/map/increments and serves vctp/map/snapshot.
+    Replayer(replayer::cli::Args),
+    /// The cost daemon stage (what `vctp run` starts).
+    Costd(costd::cli::Args),
+    /// The planner daemon stage (what `vctp run` starts).
+    Plannerd(plannerd::cli::Args),
+}
+
+impl Command {
+    /// The stage name and default log filter of a stage subcommand.
+    fn stage(&self) -> Option<(&'static str, &'static str)> {
+        match self {
+            Command::Replayer(_) => Some(("replayer", replayer::cli::DEFAULT_LOG)),
+            Command::Costd(_) => Some(("costd", costd::cli::DEFAULT_LOG)),
+            Command::Plannerd(_) => Some(("plannerd", plannerd::cli::DEFAULT_LOG)),
+            _ => None,
+        }
+    }
 }
 
 /// Restores the default SIGPIPE action, so that `vctp ... | head` ends quietly
-/// like any Unix tool instead of panicking in `println!` on a closed pipe.
+/// like any Unix tool instead of panicking in `println!` on a closed pipe. Not for
+/// the stage subcommands: a stage whose launcher died writes its last log lines to
+/// a broken pipe and must still shut down cleanly (and remove its files).
 #[allow(unsafe_code)]
 fn default_sigpipe() {
-    // SAFETY: called first thing in main, before any thread exists; `signal` with
+    // SAFETY: called in main right after parsing the arguments, before any thread
+    // exists (argument parsing starts none); `signal` with
     // SIG_DFL installs no handler code and touches no Rust state.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
@@ -70,18 +96,18 @@ fn default_sigpipe() {
 }
 
 fn main() -> ExitCode {
-    default_sigpipe();
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .init();
+    let stage = cli.command.stage();
+    if stage.is_none() {
+        default_sigpipe();
+    }
+    let default_log = stage.map_or("warn", |(_, level)| level);
+    ipc_types::stage::init_logging(cli.log.as_deref(), default_log);
     // The launcher passes the filter on to the stages it starts through `VCTP_LOG`,
     // so `vctp --log info run ...` reaches replayer, costd and plannerd too.
-    std::env::set_var("VCTP_LOG", &cli.log);
+    if let Some(log) = &cli.log {
+        std::env::set_var(ipc_types::stage::LOG_ENV, log);
+    }
     let result: anyhow::Result<()> = match cli.command {
         Command::Run(args) => commands::run::run(args),
         Command::Demo(args) => commands::demo::run(args),
@@ -94,12 +120,9 @@ fn main() -> ExitCode {
         Command::Plan(args) => return commands::plan::main(args),
         Command::Experiments(args) => commands::experiments::run(args),
         Command::Bench { command } => commands::bench::run(command),
+        Command::Replayer(args) => replayer::cli::run(args),
+        Command::Costd(args) => costd::cli::run(args),
+        Command::Plannerd(args) => plannerd::cli::run(args),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    ipc_types::stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
 }

@@ -1,4 +1,4 @@
-//! IPC overhead per message over iceoryx2 (SPEC §10: ≤ 50 µs p99): a publisher
+//! IPC overhead per message over iceoryx2 (docs/design.md §10: ≤ 50 µs p99): a publisher
 //! process sends `vctp/map/increments` samples of typical sizes (copy once into the
 //! loan, stamp `sent_ns`, send, notify); a subscriber process (this example started
 //! again with `--child`) waits on a WaitSet and records receive time − `sent_ns`
@@ -62,12 +62,10 @@ impl Drop for Reap {
     }
 }
 
+/// The `p`-th percentile (0–100) of latencies in ns, in µs (nearest rank).
 fn percentile(sorted: &[u64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let rank = ((p / 100.0) * (sorted.len() - 1) as f64).round() as usize;
-    sorted[rank.min(sorted.len() - 1)] as f64 / 1000.0
+    let us: Vec<f64> = sorted.iter().map(|&ns| ns as f64 / 1000.0).collect();
+    ipc_types::stats::percentile_sorted(&us, p / 100.0)
 }
 
 fn child(o: &Options) -> Result<()> {

@@ -1,4 +1,4 @@
-//! Grid geometry (SPEC §2): origin = lower-left corner, square cells, row-major storage.
+//! Grid geometry (docs/design.md §2): origin = lower-left corner, square cells, row-major storage.
 
 use crate::MapError;
 
@@ -74,7 +74,39 @@ impl BilinearStencil {
     }
 }
 
+/// A contract header that describes a grid (increments, cost updates and their
+/// snapshots all carry origin, resolution and size).
+pub trait GridHeader {
+    /// `(origin_x_m, origin_y_m, resolution_m, width, height)`.
+    fn grid(&self) -> (f64, f64, f32, u32, u32);
+}
+
+macro_rules! grid_header {
+    ($($t:ty),*) => {$(
+        impl GridHeader for $t {
+            fn grid(&self) -> (f64, f64, f32, u32, u32) {
+                (self.origin_x_m, self.origin_y_m, self.resolution_m, self.width, self.height)
+            }
+        }
+    )*};
+}
+
+grid_header!(ipc_types::MapIncrementHeader, ipc_types::CostUpdateHeader);
+
 impl GridGeometry {
+    /// The grid `h` describes, as it stands (the header checks of
+    /// `ipc_types::check`, or [`GridGeometry::new`], validate it).
+    pub fn of_header(h: &impl GridHeader) -> Self {
+        let (origin_x_m, origin_y_m, resolution_m, width, height) = h.grid();
+        Self {
+            origin_x_m,
+            origin_y_m,
+            resolution_m,
+            width,
+            height,
+        }
+    }
+
     /// The geometry an increment header describes (not validated).
     pub fn of_increment(h: &ipc_types::MapIncrementHeader) -> Self {
         Self {

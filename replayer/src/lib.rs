@@ -1,5 +1,5 @@
 //! replayer: plays an MCAP recording of map increments onto `vctp/map/increments`
-//! (SPEC §8, `docs/ipc.md`) and serves `vctp/map/snapshot` from the map it published.
+//! (docs/design.md §8, `docs/ipc.md`) and serves `vctp/map/snapshot` from the map it published.
 //!
 //! [`run`] first reads and validates the whole recording (every increment applied to
 //! a scratch map) and refuses a bad file before publishing anything. It then
@@ -10,14 +10,17 @@
 //! answers snapshot requests and runs the liveness interval (dead-node cleanup,
 //! `update_connections` for late joiners). Everything waits on a WaitSet.
 
+pub mod cli;
 mod config;
 mod error;
 mod run;
 mod schedule;
 mod snapshot;
+mod source;
 
 pub use config::ReplayerConfig;
 pub use error::ReplayerError;
 pub use run::{load, run, ReplaySummary};
 pub use schedule::due_offset;
 pub use snapshot::map_snapshot_header;
+pub use source::MapSource;

@@ -1,4 +1,4 @@
-//! `vctp bench …`: the performance benchmarks of SPEC §10 (medians, a human table
+//! `vctp bench …`: the performance benchmarks of docs/design.md §10 (medians, a human table
 //! and one machine-readable JSON line). Each benchmark is a subcommand of
 //! [`BenchCmd`]; this file holds the field benchmark.
 
@@ -39,7 +39,7 @@ pub struct FieldArgs {
     /// Scenario family whose variant 0 provides the map.
     #[arg(long, default_value = "cross-slope")]
     pub family: String,
-    /// Method (Table IV).
+    /// Method (Table I).
     #[arg(long, default_value = "vctp")]
     pub method: Method,
     /// Policy (built-in name or TOML path).
@@ -78,18 +78,10 @@ impl Machine {
     }
 }
 
-/// Median of durations in ms.
-pub fn median_ms(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
+/// Median of durations in ms (nearest rank, `ipc_types::stats`: the lower
+/// middle value of an even count).
+pub fn median_ms(v: Vec<f64>) -> f64 {
+    ipc_types::stats::percentile(&v, 0.5)
 }
 
 #[derive(Serialize)]

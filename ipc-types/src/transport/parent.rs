@@ -115,38 +115,6 @@ pub fn cleanup_if_orphaned(prefix: Option<&str>) {
     // The last stage out also removes what iceoryx2 keeps per prefix (the global
     // node-management segment): nothing of the run stays behind.
     if let (Some(p), Ok(0)) = (prefix, alive_nodes(prefix)) {
-        remove_prefix_files(p);
+        super::cleanup::remove_prefix_files(p);
     }
-}
-
-fn remove_named(dir: &std::path::Path, prefix: &str, depth: u32) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let path = e.path();
-        let named = e.file_name().to_string_lossy().starts_with(prefix);
-        match e.file_type() {
-            Ok(t) if t.is_dir() && depth > 0 => {
-                remove_named(&path, prefix, depth - 1);
-                // Node directories hold one node's files: drop them once empty.
-                let _ = std::fs::remove_dir(&path);
-            }
-            Ok(t) if !t.is_dir() && named => {
-                let _ = std::fs::remove_file(&path);
-            }
-            _ => {}
-        }
-    }
-}
-
-/// Removes `/dev/shm/<prefix>*` and the `<prefix>*` files under `/tmp/iceoryx2`.
-/// Call only for a prefix of one run, after its processes are gone. Prefixes
-/// shorter than 8 characters (such as the shared default `iox2_`) are left alone.
-pub fn remove_prefix_files(prefix: &str) {
-    if prefix.len() < 8 {
-        return;
-    }
-    remove_named(std::path::Path::new("/dev/shm"), prefix, 0);
-    remove_named(std::path::Path::new("/tmp/iceoryx2"), prefix, 2);
 }

@@ -20,7 +20,6 @@ pub struct MapMirror {
     tracker: SeqTracker,
     pending: VecDeque<(MapIncrementHeader, Vec<MapCell>)>,
     needs_resync: bool,
-    resyncs: u64,
     obstruction_version: u64,
 }
 
@@ -48,11 +47,6 @@ impl MapMirror {
     /// Whether increments were lost and a snapshot is needed.
     pub fn needs_resync(&self) -> bool {
         self.needs_resync
-    }
-
-    /// Snapshots applied so far.
-    pub fn resyncs(&self) -> u64 {
-        self.resyncs
     }
 
     /// Queues a received increment; classifies its `seq` first.
@@ -114,16 +108,7 @@ impl MapMirror {
         check_increment(h, cells.len())?;
         let map = match self.map.take() {
             Some(m) => m,
-            None => {
-                let g = GridGeometry {
-                    origin_x_m: h.origin_x_m,
-                    origin_y_m: h.origin_y_m,
-                    resolution_m: h.resolution_m,
-                    width: h.width,
-                    height: h.height,
-                };
-                TerrainMap::new(g, h.map_id, MapParams::default())?
-            }
+            None => TerrainMap::new(GridGeometry::of_header(h), h.map_id, MapParams::default())?,
         };
         let mut map = map;
         let result = map.apply(h, cells);
@@ -159,7 +144,6 @@ impl MapMirror {
         self.pending.retain(|(p, _)| p.seq > h.seq);
         self.tracker.resync_to(h.seq);
         self.needs_resync = false;
-        self.resyncs += 1;
         Ok(true)
     }
 }
