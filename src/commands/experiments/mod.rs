@@ -1,5 +1,5 @@
-//! `vctp experiments <study> --out DIR`: the paper's simulation studies (Sec. IV-D,
-//! V) run as batches of planning queries, with our numbers beside the paper's, a
+//! `vctp experiments <study> --out DIR`: the paper's simulation studies (Sec. III-E,
+//! IV) run as batches of planning queries, with our numbers beside the paper's, a
 //! one-line verdict per finding, CSV/JSON per query, `DIR/report.md` and figures.
 //!
 //! Studies: `sim` (Table "Simulation policy comparisons"), `joint` (216-query
@@ -59,7 +59,7 @@ pub struct Args {
     /// Skip queries whose JSON result already exists in DIR.
     #[arg(long)]
     pub resume: bool,
-    /// Restrict the methods (comma-separated Table IV names; `sim` only).
+    /// Restrict the methods (comma-separated Table I names; `sim` only).
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<Method>>,
     /// Wall-time budget per plan, s (default: the paper's, 45 s for `sim`, 15 s

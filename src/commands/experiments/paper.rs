@@ -1,6 +1,6 @@
 //! The paper's published numbers, quoted exactly (A. Naik, R. S. Sreenivas,
 //! D. Nottage, A. Soylemezoglu, "VCTP: Vehicle-Conditioned Terrain Planning for
-//! Off-Road Navigation", preprint submitted to ICRA 2027; Sec. V).
+//! Off-Road Navigation", preprint submitted to ICRA 2027; Sec. IV).
 
 use costd::Method;
 

@@ -20,7 +20,7 @@ pub struct QuerySpec {
     pub id: String,
     /// The study's key columns (family, variant, method, policy, settings…).
     pub keys: BTreeMap<String, String>,
-    /// Method (Table IV).
+    /// Method (Table I).
     pub method: Method,
     /// Policy (allowances and weights).
     pub policy: Policy,
