@@ -1,4 +1,4 @@
-//! Pre-flight resource bounds of the query-field compiler (docs/limits.md).
+//! Pre-flight resource bounds of the query-field compiler (docs/design.md §11.1).
 //!
 //! Each heading's clearance stencil is found by visiting the square of cells
 //! around the body rectangle expanded by d_safe, and every compiled cell then walks

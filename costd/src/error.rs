@@ -9,7 +9,7 @@ pub enum CostError {
     #[error("grid resolution_m {0} must be between 0.01 and 10 m")]
     InvalidResolution(f32),
     /// The inputs would need more memory or time than the documented limits
-    /// (docs/limits.md); the message names the inputs and the limit.
+    /// (docs/design.md §11.1); the message names the inputs and the limit.
     #[error("inputs too large: {0}")]
     TooLarge(String),
     /// The vehicle parameters are impossible.

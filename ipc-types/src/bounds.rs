@@ -7,7 +7,7 @@
 //! `Fn(&str) -> Result<T, String>` is a clap value parser) and their errors are in
 //! words, e.g. `must be between 0.01 and 10000 Hz` (clap prefixes the flag and the
 //! value). The ranges themselves are documented where each flag is declared and
-//! in `docs/limits.md`.
+//! in `docs/design.md §11.1`.
 
 use std::fmt;
 use std::time::Duration;

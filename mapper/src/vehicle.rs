@@ -71,7 +71,7 @@ pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
 }
 
 /// Largest accepted body length or width, m (a large truck; the stencils and the
-/// footprint checks grow with (body / resolution)², docs/limits.md).
+/// footprint checks grow with (body / resolution)², docs/design.md §11.1).
 pub const MAX_BODY_M: f64 = 20.0;
 
 /// Largest accepted safe clearance d_safe, m.
@@ -175,7 +175,7 @@ impl VehicleParams {
             problem,
         };
         // (field, value, smallest, largest, unit): the documented ranges
-        // (docs/limits.md). Zero is excluded where the model divides by the value.
+        // (docs/design.md §11.1). Zero is excluded where the model divides by the value.
         let ranges = [
             ("body_length_m", self.body_length_m, 0.1, MAX_BODY_M, "m"),
             ("body_width_m", self.body_width_m, 0.1, MAX_BODY_M, "m"),

@@ -1,4 +1,4 @@
-//! Pre-flight resource bounds of the planner (docs/limits.md).
+//! Pre-flight resource bounds of the planner (docs/design.md §11.1).
 //!
 //! The motion primitives' swept cell sets are built by visiting, at every sample
 //! of every primitive, the square of cells around the inflated body rectangle. The

@@ -68,11 +68,8 @@ pub fn config(args: &Args) -> anyhow::Result<DaemonConfig> {
 /// Runs the daemon until SIGINT/SIGTERM; prints its counters as one JSON line on
 /// stdout when it stops (docs/ipc.md §8).
 pub fn run(args: Args) -> anyhow::Result<()> {
-    // Started by the launcher: exit (cleanly) when it dies.
-    ipc_types::transport::parent::exit_with_parent();
-    let result = run_daemon(&args);
-    ipc_types::transport::parent::cleanup_if_orphaned(args.prefix.as_deref());
-    result
+    // Started by the launcher: exit (cleanly) when it dies, leave no files.
+    ipc_types::transport::parent::run_stage(args.prefix.as_deref(), || run_daemon(&args))
 }
 
 fn run_daemon(args: &Args) -> anyhow::Result<()> {

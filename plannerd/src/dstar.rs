@@ -26,7 +26,16 @@ pub trait EdgeCosts {
     fn min_multiplier(&self) -> f64 {
         1.0
     }
+    /// Whether the query was cancelled: checked every [`CANCEL_CHECK_EVERY`]
+    /// expansions, so a long backward search stops promptly.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
+
+/// How many vertex expansions pass between two checks of [`EdgeCosts::cancelled`]
+/// (a few hundred microseconds of search).
+pub const CANCEL_CHECK_EVERY: u64 = 1024;
 
 /// Priority key (k1, k2), ordered lexicographically, then by vertex for determinism.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +69,8 @@ impl Ord for Entry {
 pub enum DStarStop {
     /// The expansion budget ran out before the cell was settled.
     Budget,
+    /// The query was cancelled ([`EdgeCosts::cancelled`]).
+    Cancelled,
 }
 
 /// Incremental D* Lite state over one grid and one goal.
@@ -259,6 +270,9 @@ impl DStarLite {
             }
             if self.expansions >= budget {
                 return Err(DStarStop::Budget);
+            }
+            if self.expansions % CANCEL_CHECK_EVERY == 0 && edges.cancelled() {
+                return Err(DStarStop::Cancelled);
             }
             self.expansions += 1;
             let k_new = self.key(u);

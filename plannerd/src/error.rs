@@ -7,7 +7,7 @@ pub enum PlanError {
     #[error("cannot build motion primitives: {0}")]
     Primitives(String),
     /// The inputs would need more memory or time than the documented limits
-    /// (docs/limits.md); the message names the inputs and the limit.
+    /// (docs/design.md §11.1); the message names the inputs and the limit.
     #[error("inputs too large: {0}")]
     TooLarge(String),
     /// The field and the obstruction layer describe different grids.

@@ -92,6 +92,28 @@ pub fn guidance_path<E: EdgeCosts>(
     Ok(dstar.is_goal(u).then_some(path))
 }
 
+/// Edge costs that also report a cancel flag, so that the backward search of
+/// [`guidance_path`] stops when a new goal or SIGTERM cancels the query.
+#[derive(Debug, Clone, Copy)]
+pub struct Cancellable<'a, E> {
+    /// The edge costs.
+    pub edges: &'a E,
+    /// Raised by the caller to cancel.
+    pub cancel: &'a std::sync::atomic::AtomicBool,
+}
+
+impl<E: EdgeCosts> EdgeCosts for Cancellable<'_, E> {
+    fn cost(&self, u: usize, h: mapper::Heading) -> f64 {
+        self.edges.cost(u, h)
+    }
+    fn min_multiplier(&self) -> f64 {
+        self.edges.min_multiplier()
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
 /// Distance (m) from each cell centre to the nearest cell of `path`.
 pub fn path_distance_m(geometry: &mapper::GridGeometry, path: &[usize]) -> Vec<f32> {
     let mut site = vec![false; geometry.len()];

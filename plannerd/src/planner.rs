@@ -258,8 +258,17 @@ impl Planner {
         };
         let e0 = dstar.expansions();
         let budget = e0.saturating_add(self.params.coarse_expansions);
-        let guide = guidance::guidance_path(&mut dstar, &edges, budget, geo.len());
+        let cancellable = guidance::Cancellable {
+            edges: &edges,
+            cancel,
+        };
+        let guide = guidance::guidance_path(&mut dstar, &cancellable, budget, geo.len());
         let path = match guide {
+            Err(DStarStop::Cancelled) => {
+                // The graph may be half-updated: drop it, the next query rebuilds it.
+                res.grid_expansions = dstar.expansions() - e0;
+                return done(res, Outcome::Cancelled);
+            }
             Err(DStarStop::Budget) => {
                 res.grid_expansions = dstar.expansions() - e0;
                 self.dstar = Some(dstar);

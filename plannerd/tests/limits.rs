@@ -1,4 +1,4 @@
-//! The planner's documented resource bounds (docs/limits.md), tested at each
+//! The planner's documented resource bounds (docs/design.md §11.1), tested at each
 //! bound: the smallest resolution for the Table II vehicle, the largest turning
 //! radius and the largest body at the default 0.2 m resolution. Just inside a
 //! bound the primitive set is built; just outside it is refused before anything

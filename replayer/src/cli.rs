@@ -69,12 +69,9 @@ pub fn config(args: Args) -> anyhow::Result<ReplayerConfig> {
 /// Plays the recording, then serves snapshots until SIGINT/SIGTERM (or
 /// `--exit-after-done`).
 pub fn run(args: Args) -> anyhow::Result<()> {
-    // Started by the launcher: exit (cleanly) when it dies.
-    ipc_types::transport::parent::exit_with_parent();
+    // Started by the launcher: exit (cleanly) when it dies, leave no files.
     let prefix = args.prefix.clone();
-    let result = run_daemon(args);
-    ipc_types::transport::parent::cleanup_if_orphaned(prefix.as_deref());
-    result
+    ipc_types::transport::parent::run_stage(prefix.as_deref(), || run_daemon(args))
 }
 
 fn run_daemon(args: Args) -> anyhow::Result<()> {

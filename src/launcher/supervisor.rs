@@ -157,10 +157,11 @@ fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child> {
 }
 
 /// Refuses a prefix that live iceoryx2 nodes already use (another pipeline would
-/// be joined, not started); dead nodes left by a killed run are cleaned first.
+/// be joined, not started). Only then are dead nodes left by a killed run cleaned:
+/// cleaning first could take a node of a pipeline that is still starting (not yet
+/// reported alive) for a dead one and remove its resources.
 pub fn refuse_prefix_in_use(prefix: &str) -> Result<()> {
     use ipc_types::transport::parent::{alive_nodes, remove_dead_nodes};
-    let _ = remove_dead_nodes(Some(prefix));
     let n = alive_nodes(Some(prefix))?;
     if n > 0 {
         anyhow::bail!(
@@ -168,6 +169,7 @@ pub fn refuse_prefix_in_use(prefix: &str) -> Result<()> {
              or stress?): choose another --prefix or stop that run"
         );
     }
+    let _ = remove_dead_nodes(Some(prefix));
     Ok(())
 }
 

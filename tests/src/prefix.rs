@@ -1,34 +1,10 @@
 //! Unique iceoryx2 prefixes, so that parallel tests and stale resources of earlier
 //! runs never share services.
 
-use std::sync::atomic::{AtomicU32, Ordering};
-use std::time::{SystemTime, UNIX_EPOCH};
-
-static COUNTER: AtomicU32 = AtomicU32::new(0);
-
-/// A prefix unique to this process, call and moment:
-/// `<VCTP_PREFIX_TAG>vt<tag>_<pid>_<n>_<µs>_` (see [`ipc_types::transport::prefix_tag`]).
-///
-/// `tag` names the test for debugging leftovers; non-alphanumeric characters are
-/// dropped and it is truncated to 12 characters, so the prefix stays a short
-/// valid file name component.
-pub fn unique_prefix(tag: &str) -> String {
-    let tag: String = tag
-        .chars()
-        .filter(|c| c.is_ascii_alphanumeric())
-        .take(12)
-        .collect();
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let us = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_micros() % 1_000_000_000)
-        .unwrap_or(0);
-    format!(
-        "{}vt{tag}_{}_{n}_{us}_",
-        ipc_types::transport::prefix_tag(),
-        std::process::id()
-    )
-}
+/// A prefix unique to this process, call and moment (one definition for the
+/// whole project: [`ipc_types::transport::unique_prefix`]). `tag` names the test
+/// for debugging leftovers.
+pub use ipc_types::transport::unique_prefix;
 
 #[cfg(test)]
 mod tests {
@@ -40,7 +16,7 @@ mod tests {
         let b = unique_prefix("pipeline run/1");
         assert_ne!(a, b);
         let ci = ipc_types::transport::prefix_tag();
-        assert!(a.starts_with(&format!("{ci}vtpipelinerun1_")));
+        assert!(a.starts_with(&format!("{ci}iox2_vctppipelinerun1_")));
         assert!(a.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
     }
 }

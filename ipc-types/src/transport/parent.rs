@@ -103,18 +103,31 @@ pub fn alive_nodes(prefix: Option<&str>) -> Result<usize, TransportError> {
 }
 
 /// After a stage's own shutdown: if its launcher died, removes the dead nodes of
-/// `prefix` (the launcher's), so nothing of the run stays in `/dev/shm`.
-pub fn cleanup_if_orphaned(prefix: Option<&str>) {
-    if !parent_died() {
-        return;
+/// `prefix` (the launcher's). Then, for an explicit prefix, the last process out
+/// (no live node left under it) also removes what iceoryx2 keeps per prefix (the
+/// global node-management segment), so nothing of the run stays in `/dev/shm`
+/// after a clean exit either. The default prefix is shared by everything on the
+/// machine and is never swept ([`super::cleanup::remove_prefix_files`] ignores
+/// short prefixes).
+pub fn cleanup_after_exit(prefix: Option<&str>) {
+    if parent_died() {
+        match remove_dead_nodes(prefix) {
+            Ok(n) => tracing::info!("removed the resources of {n} dead node(s)"),
+            Err(e) => tracing::warn!("cannot remove dead nodes: {e}"),
+        }
     }
-    match remove_dead_nodes(prefix) {
-        Ok(n) => tracing::info!("removed the resources of {n} dead node(s)"),
-        Err(e) => tracing::warn!("cannot remove dead nodes: {e}"),
-    }
-    // The last stage out also removes what iceoryx2 keeps per prefix (the global
-    // node-management segment): nothing of the run stays behind.
     if let (Some(p), Ok(0)) = (prefix, alive_nodes(prefix)) {
         super::cleanup::remove_prefix_files(p);
     }
+}
+
+/// Runs a stage's body between the launcher watchdog ([`exit_with_parent`]) and
+/// the clean-up after its exit ([`cleanup_after_exit`]): the one wrapper of every
+/// stage's `run` (replayer, costd, plannerd), whether started as its own program
+/// or as `vctp <stage>`.
+pub fn run_stage<T, E>(prefix: Option<&str>, body: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
+    exit_with_parent();
+    let result = body();
+    cleanup_after_exit(prefix);
+    result
 }

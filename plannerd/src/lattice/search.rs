@@ -443,6 +443,10 @@ pub fn search<E: EdgeCosts>(
             result.stop = SearchStop::Budget;
             return result;
         }
+        Err(DStarStop::Cancelled) => {
+            result.stop = SearchStop::Cancelled;
+            return result;
+        }
     };
     if !h0.is_finite() {
         result.route = fallback.map(|(_, r)| r);
@@ -459,6 +463,10 @@ pub fn search<E: EdgeCosts>(
             Ok(h) => h,
             Err(DStarStop::Budget) => {
                 result.stop = SearchStop::Budget;
+                return result;
+            }
+            Err(DStarStop::Cancelled) => {
+                result.stop = SearchStop::Cancelled;
                 return result;
             }
         };
@@ -568,6 +576,10 @@ pub fn search<E: EdgeCosts>(
                 Ok(x) => x,
                 Err(DStarStop::Budget) => {
                     result.stop = SearchStop::Budget;
+                    return finish(result, ws, best, fallback, &ctx);
+                }
+                Err(DStarStop::Cancelled) => {
+                    result.stop = SearchStop::Cancelled;
                     return finish(result, ws, best, fallback, &ctx);
                 }
             };
