@@ -65,6 +65,17 @@ fn prefix_files(prefix: &str) -> Vec<String> {
     out
 }
 
+/// The tests of this file run one at a time: run in parallel, the duplicate-prefix
+/// test's first pipeline was seen interrupted (SIGTERM-like stop of its launcher)
+/// while the kill -9 test ran, a cross-test interaction not yet understood.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 fn run(map: &Path, prefix: &str, rate: &str) -> Proc {
     ProcBuilder::new("vctp run", bin("vctp"))
         .arg("run")
@@ -91,6 +102,7 @@ fn wait_started(p: &mut Proc) -> Vec<u32> {
 
 #[test]
 fn kill_9_of_the_launcher_leaves_no_stage_and_no_file() {
+    let _serial = serial();
     let _wd = Watchdog::new("launcher kill -9", Duration::from_secs(180));
     let prefix = unique_prefix("kill9");
     let _cleanup = IpcCleanup::new(&prefix);
@@ -125,6 +137,7 @@ fn kill_9_of_the_launcher_leaves_no_stage_and_no_file() {
 
 #[test]
 fn a_prefix_in_use_is_refused() {
+    let _serial = serial();
     let _wd = Watchdog::new("duplicate prefix", Duration::from_secs(180));
     let prefix = unique_prefix("dupprefix");
     let _cleanup = IpcCleanup::new(&prefix);
@@ -146,6 +159,7 @@ fn a_prefix_in_use_is_refused() {
 
 #[test]
 fn a_recording_the_replayer_refuses_ends_the_run() {
+    let _serial = serial();
     let _wd = Watchdog::new("refused recording", Duration::from_secs(120));
     let prefix = unique_prefix("refused");
     let _cleanup = IpcCleanup::new(&prefix);
