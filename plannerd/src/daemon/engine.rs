@@ -347,8 +347,11 @@ impl Engine {
         let Some(goal) = self.goal else {
             return Ok(None);
         };
+        // `plan_ns` covers everything this run does before publishing: a first
+        // goal's planner set-up (primitives), the graph update and the search.
+        let started = Instant::now();
         let planner = self.planner_for(field)?;
-        let emission = match job {
+        let mut emission = match job {
             Job::Plan { changed } => {
                 planner.on_field_update(field, obstacles, &changed)?;
                 let r = planner.plan(field, obstacles, goal.start, goal.goal_xy_m, cancel)?;
@@ -394,6 +397,9 @@ impl Engine {
                 }
             },
         };
+        if emission.plan_ns != 0 {
+            emission.plan_ns = ns(started.elapsed());
+        }
         Ok(Some(emission))
     }
 }
