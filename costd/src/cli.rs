@@ -3,8 +3,7 @@
 
 use crate::daemon::CostdConfig;
 use crate::Method;
-use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
-use std::path::PathBuf;
+use mapper::config_files::ConfigArgs;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
@@ -21,19 +20,13 @@ pub struct Args {
     /// iceoryx2 prefix (all processes of one pipeline use the same).
     #[arg(long)]
     pub prefix: Option<String>,
-    /// Policy: a built-in name (A, B, D, E, F) or a single-policy TOML file.
-    #[arg(long, default_value = "A")]
-    pub policy: String,
+    /// `--policy`, `--vehicle` and `--surfaces`.
+    #[command(flatten)]
+    pub config: ConfigArgs,
     /// Cost method (baseline, no-surface, slope-magnitude, heading-average,
     /// center-cell, center-surface, body-center, body-contacts, vctp).
     #[arg(long, default_value = "vctp")]
     pub method: Method,
-    /// Vehicle TOML file (default: the built-in Table II vehicle).
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// Surface catalogue TOML file (default: the built-in catalogue).
-    #[arg(long)]
-    pub surfaces: Option<PathBuf>,
     /// Compare the field with a full rebuild every N updates (0 = never).
     #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 1_000_000, "updates"))]
     pub verify_every: u64,
@@ -47,10 +40,11 @@ pub struct Args {
 
 /// The daemon configuration the flags describe (files loaded and checked).
 pub fn config(args: Args) -> anyhow::Result<CostdConfig> {
+    let files = args.config.load()?;
     Ok(CostdConfig {
-        vehicle: load_vehicle(args.vehicle.as_deref())?,
-        policy: load_policy(&args.policy)?,
-        catalogue: load_catalogue(args.surfaces.as_deref())?,
+        vehicle: files.vehicle,
+        policy: files.policy,
+        catalogue: files.catalogue,
         prefix: args.prefix,
         node_name: args.node_name,
         method: args.method,

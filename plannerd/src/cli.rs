@@ -3,8 +3,7 @@
 
 use crate::daemon::{self, DaemonConfig};
 use crate::PlannerParams;
-use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
-use std::path::PathBuf;
+use mapper::config_files::ConfigArgs;
 use std::sync::atomic::AtomicBool;
 
 /// One line of what the program does (`--help`).
@@ -20,16 +19,10 @@ pub struct Args {
     /// iceoryx2 prefix shared by the pipeline's processes.
     #[arg(long)]
     pub prefix: Option<String>,
-    /// Policy for the attitude limits of the checks: a built-in name (A, B, D, E,
-    /// F) or a single-policy TOML file.
-    #[arg(long, default_value = "A")]
-    pub policy: String,
-    /// A vehicle TOML file (default: the built-in Table II vehicle).
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// A surface catalogue TOML (default: the built-in catalogue) for the assessment.
-    #[arg(long)]
-    pub surfaces: Option<PathBuf>,
+    /// `--policy` (the attitude limits of the checks), `--vehicle` and
+    /// `--surfaces` (for the assessment).
+    #[command(flatten)]
+    pub config: ConfigArgs,
     /// Wall-time budget per planning query, s.
     #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub time_budget_s: f64,
@@ -41,9 +34,7 @@ pub struct Args {
 
 /// The daemon configuration the flags describe (files loaded and checked).
 pub fn config(args: &Args) -> anyhow::Result<DaemonConfig> {
-    let vehicle = load_vehicle(args.vehicle.as_deref())?;
-    let policy = load_policy(&args.policy)?;
-    let catalogue = load_catalogue(args.surfaces.as_deref())?;
+    let files = args.config.load()?;
     if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
         anyhow::bail!("--time-budget-s must be a positive number of seconds");
     }
@@ -57,10 +48,10 @@ pub fn config(args: &Args) -> anyhow::Result<DaemonConfig> {
     };
     Ok(DaemonConfig {
         prefix: args.prefix.clone(),
-        vehicle,
-        policy,
+        vehicle: files.vehicle,
+        policy: files.policy,
         planner,
-        catalogue,
+        catalogue: files.catalogue,
         ..DaemonConfig::default()
     })
 }

@@ -29,7 +29,7 @@ pub fn refuse_overwriting_inputs(flag: &str, out: &Path, inputs: &[&Path]) -> Re
     Ok(())
 }
 
-pub use mapper::config_files::{load_catalogue, load_policy, load_vehicle};
+pub use mapper::config_files::load_policy;
 
 /// Applies every increment of `rec` (read from `path`) to a fresh map, calling
 /// `each(map, changes)` after each; errors name the file and the increment.

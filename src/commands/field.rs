@@ -2,10 +2,11 @@
 //! (`--json OUT.json`), or check selective updates against full rebuilds increment
 //! by increment (`--check-selective`).
 
-use crate::commands::common::{load_catalogue, load_policy, load_vehicle, replay};
+use crate::commands::common::replay;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method, QueryField};
+use mapper::config_files::{ConfigArgs, Configs};
 use mapper::recording::{read_recording, Recording};
 use mapper::{Heading, TerrainMap};
 use serde::Serialize;
@@ -18,19 +19,13 @@ pub struct Args {
     /// The MCAP recording of map increments.
     #[arg(long)]
     pub map: PathBuf,
-    /// Policy: a built-in name (A, B, D, E, F) or a path to a single-policy TOML.
-    #[arg(long, default_value = "A")]
-    pub policy: String,
+    /// `--policy`, `--vehicle` and `--surfaces`.
+    #[command(flatten)]
+    pub config: ConfigArgs,
     /// Method (Table I): baseline, no-surface, slope-magnitude, heading-average,
     /// center-cell, center-surface, body-center, body-contacts, vctp.
     #[arg(long, default_value = "vctp")]
     pub method: Method,
-    /// Vehicle TOML (default: the shipped Table II vehicle).
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// Surface catalogue TOML (default: the shipped catalogue).
-    #[arg(long)]
-    pub surfaces: Option<PathBuf>,
     /// Body-cost weight (body-cost methods only).
     #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.0, 1e6, ""))]
     pub body_weight: f64,
@@ -52,14 +47,15 @@ pub fn run(args: Args) -> Result<()> {
         bail!("nothing to do: give --json OUT.json and/or --check-selective");
     }
     if let Some(out) = &args.json {
-        let mut inputs = vec![args.map.as_path(), Path::new(&args.policy)];
-        inputs.extend(args.vehicle.as_deref());
-        inputs.extend(args.surfaces.as_deref());
+        let mut inputs = vec![args.map.as_path()];
+        inputs.extend(args.config.input_paths());
         crate::commands::common::refuse_overwriting_inputs("--json", out, &inputs)?;
     }
-    let policy = load_policy(&args.policy)?;
-    let vehicle = load_vehicle(args.vehicle.as_deref())?;
-    let catalogue = load_catalogue(args.surfaces.as_deref())?;
+    let Configs {
+        policy,
+        vehicle,
+        catalogue,
+    } = args.config.load()?;
     let rec = read_recording(&args.map)?; // the error names the file
 
     let first = rec
@@ -333,8 +329,15 @@ mod tests {
 
     #[test]
     fn policy_errors_name_the_input() {
-        assert_eq!(load_policy("F").unwrap().pitch_max_deg, 5.0);
-        let e = load_policy("/nonexistent/p.toml").unwrap_err().to_string();
+        assert_eq!(
+            crate::commands::common::load_policy("F")
+                .unwrap()
+                .pitch_max_deg,
+            5.0
+        );
+        let e = crate::commands::common::load_policy("/nonexistent/p.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("p.toml"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 //! ended (see [`EXIT_CODES`]); an inadmissible start is explained in words with the
 //! nearest admissible start poses.
 
-use crate::commands::common::{final_map, load_catalogue, load_policy, load_vehicle};
+use crate::commands::common::final_map;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method};
@@ -11,6 +11,7 @@ use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::Outcome;
 use std::process::ExitCode;
 
+use mapper::config_files::{ConfigArgs, Configs};
 use plannerd::assess::{assess, AssessInputs, Assessment};
 use plannerd::check::Obstacles;
 use plannerd::lattice::Direction;
@@ -43,9 +44,9 @@ pub struct Args {
     /// Goal `X,Y` (m); default: the recording's scenario.
     #[arg(long, allow_hyphen_values = true)]
     pub goal: Option<String>,
-    /// Policy: a built-in name (A, B, D, E, F) or a path to a single-policy TOML.
-    #[arg(long, default_value = "A")]
-    pub policy: String,
+    /// `--policy`, `--vehicle` and `--surfaces`.
+    #[command(flatten)]
+    pub config: ConfigArgs,
     /// Method (paper Table I): baseline, no-surface, slope-magnitude,
     /// heading-average, center-cell, center-surface, body-center, body-contacts,
     /// vctp.
@@ -63,12 +64,6 @@ pub struct Args {
     /// position is admissible (routes otherwise end at the goal itself).
     #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.01, 100.0, "m"))]
     pub goal_tolerance: f64,
-    /// Vehicle TOML (default: the shipped Table II vehicle).
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// Surface catalogue TOML (default: the shipped catalogue).
-    #[arg(long)]
-    pub surfaces: Option<PathBuf>,
     /// Wall-time budget, s.
     #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub time_budget_s: f64,
@@ -197,17 +192,18 @@ struct Prepared {
 }
 
 fn prepare(args: &Args) -> Result<Prepared> {
-    let mut inputs = vec![args.map.as_path(), std::path::Path::new(&args.policy)];
-    inputs.extend(args.vehicle.as_deref());
-    inputs.extend(args.surfaces.as_deref());
+    let mut inputs = vec![args.map.as_path()];
+    inputs.extend(args.config.input_paths());
     for (flag, out) in [("--json", &args.json), ("--png", &args.png)] {
         if let Some(out) = out {
             crate::commands::common::refuse_overwriting_inputs(flag, out, &inputs)?;
         }
     }
-    let policy = load_policy(&args.policy)?;
-    let vehicle = load_vehicle(args.vehicle.as_deref())?;
-    let catalogue = load_catalogue(args.surfaces.as_deref())?;
+    let Configs {
+        policy,
+        vehicle,
+        catalogue,
+    } = args.config.load()?;
     let (map, info) = final_map(&args.map)?;
     let start = match (&args.start, &info) {
         (Some(s), _) => {
