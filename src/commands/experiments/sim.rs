@@ -269,6 +269,31 @@ struct Versus {
     b: super::report::Summary,
 }
 
+impl Versus {
+    /// The verdict "`finding`" on a lower mean cost of `a` than of `b`, detailed
+    /// as the measured change against the paper's (`paper`, e.g. `−39.3 %`).
+    fn cost_verdict(&self, finding: &str, paper: &str) -> String {
+        verdict(
+            lower(self.a.cost, self.b.cost),
+            finding,
+            &format!(
+                "{} vs {paper} ({} vs {})",
+                sp(pct(self.a.cost, self.b.cost)),
+                f(self.a.cost, 3),
+                f(self.b.cost, 3)
+            ),
+        )
+    }
+
+    /// How many trials improve, tie and worsen, in words.
+    fn counts(&self) -> String {
+        format!(
+            "{} improve, {} tie, {} worsen of {}",
+            self.p.improved, self.p.tied, self.p.worsened, self.p.n
+        )
+    }
+}
+
 fn versus(
     methods: &[Method],
     lists: &[Vec<&PlanRecord>],
@@ -294,16 +319,9 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
         Family::ContactPlacement => {
             match versus(methods, lists, Method::Vctp, Method::CenterCell, k) {
                 Some(v) => {
-                    let d = pct(v.a.cost, v.b.cost);
-                    out.push(verdict(
-                        lower(v.a.cost, v.b.cost),
+                    out.push(v.cost_verdict(
                         "VCTP lowers T̄_known vs Center-cell cost by 39.3 %",
-                        &format!(
-                            "{} vs −39.3 % ({} vs {})",
-                            sp(d),
-                            f(v.a.cost, 3),
-                            f(v.b.cost, 3)
-                        ),
+                        "−39.3 %",
                     ));
                     let dl = v.a.length_m - v.b.length_m;
                     out.push(verdict(
@@ -314,10 +332,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                     out.push(verdict(
                         v.p.improved + 1 >= 7 && v.p.improved > v.p.worsened,
                         "seven maps improve and one worsens",
-                        &format!(
-                            "{} improve, {} tie, {} worsen of {}",
-                            v.p.improved, v.p.tied, v.p.worsened, v.p.n
-                        ),
+                        &v.counts(),
                     ));
                     out.push(verdict(
                         lower(v.a.acc, v.b.acc),
@@ -350,24 +365,13 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
             for c in [Method::HeadingAverage, Method::SlopeMagnitude] {
                 match versus(methods, lists, Method::Vctp, c, k) {
                     Some(v) => {
-                        let d = pct(v.a.cost, v.b.cost);
-                        out.push(verdict(
-                            lower(v.a.cost, v.b.cost),
-                            &format!("VCTP lowers F̄ vs {c} by 31.9 %"),
-                            &format!(
-                                "{} vs −31.9 % ({} vs {})",
-                                sp(d),
-                                f(v.a.cost, 3),
-                                f(v.b.cost, 3)
-                            ),
-                        ));
+                        out.push(
+                            v.cost_verdict(&format!("VCTP lowers F̄ vs {c} by 31.9 %"), "−31.9 %"),
+                        );
                         out.push(verdict(
                             v.p.improved == v.p.n && v.p.n > 0,
                             &format!("every map improves vs {c}"),
-                            &format!(
-                                "{} improve, {} tie, {} worsen of {}",
-                                v.p.improved, v.p.tied, v.p.worsened, v.p.n
-                            ),
+                            &v.counts(),
                         ));
                         let dl = v.a.length_m - v.b.length_m;
                         out.push(verdict(
@@ -418,16 +422,9 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
             }
             match versus(methods, lists, Method::Vctp, Method::Baseline, k) {
                 Some(v) => {
-                    let d = pct(v.a.cost, v.b.cost);
-                    out.push(verdict(
-                        lower(v.a.cost, v.b.cost),
+                    out.push(v.cost_verdict(
                         "VCTP reduces surface cost by 28.3 % vs Baseline",
-                        &format!(
-                            "{} vs −28.3 % ({} vs {})",
-                            sp(d),
-                            f(v.a.cost, 3),
-                            f(v.b.cost, 3)
-                        ),
+                        "−28.3 %",
                     ));
                     let dl = v.a.length_m - v.b.length_m;
                     out.push(verdict(
@@ -440,10 +437,7 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                             && v.p.tied.abs_diff(4) <= 1
                             && v.p.worsened == 0,
                         "four maps improve and four tie",
-                        &format!(
-                            "{} improve, {} tie, {} worsen of {}",
-                            v.p.improved, v.p.tied, v.p.worsened, v.p.n
-                        ),
+                        &v.counts(),
                     ));
                 }
                 None => out.push(missing("VCTP vs Baseline")),
