@@ -133,17 +133,24 @@ fn selective(
     })
 }
 
+/// The controlled-reveal scenario (hidden-object variant [`REVEAL_VARIANT`]) as a
+/// recording, with its metadata.
+pub fn reveal_recording() -> Result<(mapper::recording::Recording, mapper::ScenarioInfo)> {
+    let rec = maps::recording(Family::HiddenObject, REVEAL_VARIANT)?;
+    let info = rec
+        .scenario
+        .clone()
+        .context("internal: scenario metadata")?;
+    Ok((rec, info))
+}
+
 fn reveal_case(
     offset_m: f64,
     pitch: f64,
     reveal_s: f64,
     cat: &SurfaceCatalogue,
 ) -> Result<RevealRecord> {
-    let rec = maps::recording(Family::HiddenObject, REVEAL_VARIANT)?;
-    let info = rec
-        .scenario
-        .clone()
-        .context("internal: scenario metadata")?;
+    let (rec, info) = reveal_recording()?;
     let n = rec.increments.len();
     let mut map = maps::replay_prefix(&rec, Some(n - 1))?;
     let policy = policy_e(pitch)?;

@@ -6,12 +6,11 @@ use super::maps;
 use super::query::{run_plans, PlanRecord, QuerySpec};
 use super::report::{f, verdict, Table};
 use super::runner::RunOptions;
-use super::updates::{policy_e, PITCH_LIMITS, REVEAL_VARIANT};
+use super::updates::{policy_e, reveal_recording, PITCH_LIMITS, REVEAL_VARIANT};
 use super::Args;
 use crate::plot::{self, Background, RouteLayer};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use costd::{CompilerParams, Method};
-use mapper::scenario::Family;
 use mapper::{SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::check::Obstacles;
 use std::collections::BTreeMap;
@@ -23,11 +22,7 @@ const NOMINAL_PITCH_DEG: f64 = 20.0;
 /// Runs the study and returns the report's Markdown.
 pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let cat = SurfaceCatalogue::builtin();
-    let rec = maps::recording(Family::HiddenObject, REVEAL_VARIANT)?;
-    let info = rec
-        .scenario
-        .clone()
-        .context("internal: scenario metadata")?;
+    let (rec, info) = reveal_recording()?;
     let n = rec.increments.len();
     let states: [(&str, TerrainMap); 2] = [
         ("before", maps::replay_prefix(&rec, Some(n - 1))?),
