@@ -188,34 +188,18 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         "L (ours)",
         "(paper)",
     ]);
-    pt.row(vec![
-        "body-contacts (1, 1)".into(),
-        f(bc.t_known, 4),
-        "0.0591".into(),
-        f(bc.f_bar, 5),
-        "0.00146".into(),
-        f(bc.length_m, 2),
-        "27.68".into(),
-    ]);
-    pt.row(vec![
-        "vctp w_a 4".into(),
-        f(vc.t_known, 4),
-        "0.0576".into(),
-        f(vc.f_bar, 5),
-        "0.01294".into(),
-        f(vc.length_m, 2),
-        "27.60".into(),
-    ]);
+    pt.row(paper_row(
+        "body-contacts (1, 1)",
+        &bc,
+        ["0.0591", "0.00146", "27.68"],
+    ));
+    pt.row(paper_row("vctp w_a 4", &vc, ["0.0576", "0.01294", "27.60"]));
     let (bct, bce, pce) = both(tight, Method::BodyContacts, b11, Method::BodyCenter, b11);
-    pt.row(vec![
-        "body-center (1, 1)".into(),
-        f(bce.t_known, 4),
-        "0.0830".into(),
-        f(bce.f_bar, 5),
-        "—".into(),
-        f(bce.length_m, 2),
-        "24.00".into(),
-    ]);
+    pt.row(paper_row(
+        "body-center (1, 1)",
+        &bce,
+        ["0.0830", "—", "24.00"],
+    ));
     let _ = writeln!(md, "{}", pt.render());
 
     // Contacts vs center, per allowance: settings where the mean surface cost falls.
@@ -353,4 +337,18 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         let _ = writeln!(md, "{l}");
     }
     Ok(md)
+}
+
+/// A row of the paper-comparison table: `label`, then T̄_known, F̄ and L of `s`,
+/// each followed by the paper's value (`paper`, in that order).
+fn paper_row(label: &str, s: &super::report::Summary, paper: [&str; 3]) -> Vec<String> {
+    vec![
+        label.into(),
+        f(s.t_known, 4),
+        paper[0].into(),
+        f(s.f_bar, 5),
+        paper[1].into(),
+        f(s.length_m, 2),
+        paper[2].into(),
+    ]
 }
