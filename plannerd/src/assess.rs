@@ -77,6 +77,35 @@ pub struct AssessInputs<'a> {
     pub check_angle_rad: f64,
 }
 
+impl<'a> AssessInputs<'a> {
+    /// The inputs for a route of `planner`: its primitives, vehicle and policy, and
+    /// the goal tolerance and fine-checker settings of `params` (normally
+    /// `planner.params()`).
+    pub fn for_planner(
+        planner: &'a crate::Planner,
+        params: &crate::PlannerParams,
+        map: &'a TerrainMap,
+        field: &'a QueryField,
+        obstacles: &'a Obstacles,
+        catalogue: &'a SurfaceCatalogue,
+        goal_xy_m: (f64, f64),
+    ) -> Self {
+        AssessInputs {
+            map,
+            field,
+            obstacles,
+            prims: planner.primitive_set(),
+            vehicle: planner.vehicle(),
+            policy: planner.policy(),
+            catalogue,
+            goal_xy_m,
+            goal_tolerance_m: params.goal_tolerance_m,
+            check_spacing_m: params.check_spacing_m,
+            check_angle_rad: params.check_angle_rad,
+        }
+    }
+}
+
 /// Assessment of a route: metrics and the fine checker's violations.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Assessment {

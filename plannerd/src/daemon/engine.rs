@@ -161,19 +161,15 @@ impl Engine {
         let goal = self.goal?;
         let assessed = crate::assess::assess(
             route,
-            &crate::assess::AssessInputs {
+            &crate::assess::AssessInputs::for_planner(
+                planner,
+                &self.params,
                 map,
                 field,
                 obstacles,
-                prims: planner.primitive_set(),
-                vehicle: planner.vehicle(),
-                policy: planner.policy(),
                 catalogue,
-                goal_xy_m: goal.goal_xy_m,
-                goal_tolerance_m: self.params.goal_tolerance_m,
-                check_spacing_m: self.params.check_spacing_m,
-                check_angle_rad: self.params.check_angle_rad,
-            },
+                goal.goal_xy_m,
+            ),
         );
         match assessed {
             Ok(a) => Some(a),

@@ -128,22 +128,17 @@ pub fn assess_route(
     cat: &SurfaceCatalogue,
     goal_xy_m: (f64, f64),
 ) -> Result<plannerd::assess::Assessment> {
-    let params = planner.params();
     Ok(assess(
         route,
-        &AssessInputs {
+        &AssessInputs::for_planner(
+            planner,
+            planner.params(),
             map,
             field,
             obstacles,
-            prims: planner.primitive_set(),
-            vehicle: planner.vehicle(),
-            policy: planner.policy(),
-            catalogue: cat,
+            cat,
             goal_xy_m,
-            goal_tolerance_m: params.goal_tolerance_m,
-            check_spacing_m: params.check_spacing_m,
-            check_angle_rad: params.check_angle_rad,
-        },
+        ),
     )?)
 }
 
