@@ -285,6 +285,13 @@ impl Versus {
         )
     }
 
+    /// The verdict "`finding`" (`holds` or not) on the mean length difference
+    /// L(a) − L(b), detailed against the paper's (`paper`, e.g. `−0.88 m`).
+    fn length_verdict(&self, holds: bool, finding: &str, paper: &str) -> String {
+        let dl = self.a.length_m - self.b.length_m;
+        verdict(holds, finding, &format!("{} vs {paper}", sm(dl, "m")))
+    }
+
     /// How many trials improve, tie and worsen, in words.
     fn counts(&self) -> String {
         format!(
@@ -323,11 +330,10 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                         "VCTP lowers T̄_known vs Center-cell cost by 39.3 %",
                         "−39.3 %",
                     ));
-                    let dl = v.a.length_m - v.b.length_m;
-                    out.push(verdict(
+                    out.push(v.length_verdict(
                         shorter(v.a.length_m, v.b.length_m),
                         "VCTP's routes are 0.88 m shorter than Center-cell cost's",
-                        &format!("{} vs −0.88 m", sm(dl, "m")),
+                        "−0.88 m",
                     ));
                     out.push(verdict(
                         v.p.improved + 1 >= 7 && v.p.improved > v.p.worsened,
@@ -426,11 +432,10 @@ fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> 
                         "VCTP reduces surface cost by 28.3 % vs Baseline",
                         "−28.3 %",
                     ));
-                    let dl = v.a.length_m - v.b.length_m;
-                    out.push(verdict(
+                    out.push(v.length_verdict(
                         shorter(v.b.length_m, v.a.length_m),
                         "for 0.58 m of additional travel",
-                        &format!("{} vs +0.58 m", sm(dl, "m")),
+                        "+0.58 m",
                     ));
                     out.push(verdict(
                         v.p.improved.abs_diff(4) <= 1
