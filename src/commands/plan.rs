@@ -103,21 +103,6 @@ struct JsonSample {
 }
 
 #[derive(Serialize)]
-#[allow(non_snake_case)]
-struct JsonMetrics {
-    length_m: f64,
-    T_known: Option<f64>,
-    F_bar: Option<f64>,
-    C_S: f64,
-    C_Z: f64,
-    U_bar: f64,
-    G_bar: f64,
-    Q: Option<f64>,
-    gear_changes: u32,
-    J: f64,
-}
-
-#[derive(Serialize)]
 struct JsonExpansions {
     grid: u64,
     lattice: u64,
@@ -146,7 +131,8 @@ struct JsonPlan {
     goal_distance_m: Option<f64>,
     start_diagnosis: Option<JsonStartDiagnosis>,
     samples: Vec<JsonSample>,
-    metrics: Option<JsonMetrics>,
+    /// The assessment metrics as `plannerd::assess::Metrics` serialises them.
+    metrics: Option<plannerd::assess::Metrics>,
     expansions: JsonExpansions,
     plan_ms: f64,
     violations: u32,
@@ -536,21 +522,7 @@ fn to_json(
             nearest_any_heading: d.nearest_any_heading.map(pose),
         }),
         samples,
-        metrics: a.map(|a| {
-            let m = &a.metrics;
-            JsonMetrics {
-                length_m: m.length_m,
-                T_known: m.t_known,
-                F_bar: m.f_bar,
-                C_S: m.c_s,
-                C_Z: m.c_z,
-                U_bar: m.u_bar,
-                G_bar: m.g_bar,
-                Q: m.q,
-                gear_changes: m.gear_changes,
-                J: m.j,
-            }
-        }),
+        metrics: a.map(|a| a.metrics),
         expansions: JsonExpansions {
             grid: r.grid_expansions,
             lattice: r.lattice_expansions,

@@ -347,15 +347,15 @@ fn check_reached(v: &Value) -> (f64, f64) {
     let metrics = &v["metrics"];
     for key in [
         "length_m",
-        "T_known",
-        "F_bar",
-        "C_S",
-        "C_Z",
-        "U_bar",
-        "G_bar",
-        "Q",
+        "t_known",
+        "f_bar",
+        "c_s",
+        "c_z",
+        "u_bar",
+        "g_bar",
+        "q",
         "gear_changes",
-        "J",
+        "j",
     ] {
         assert!(metrics.get(key).is_some(), "no metric `{key}` in {metrics}");
     }
@@ -787,7 +787,7 @@ fn plan_body_cost_flags_change_the_body_methods_field() {
         args.extend_from_slice(extra);
         run_ok(&dir, &args);
         let v = json_file(&dir.join(name));
-        num(&v["metrics"]["J"], "J")
+        num(&v["metrics"]["j"], "j")
     };
     let base = j("b1.json", &[]);
     let heavy = j(
