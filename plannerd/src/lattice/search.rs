@@ -68,6 +68,17 @@ pub enum SearchStop {
     Cancelled,
 }
 
+impl From<DStarStop> for SearchStop {
+    /// Why the lattice search stops when its heuristic (the on-demand D* Lite
+    /// settlement) could not be answered.
+    fn from(stop: DStarStop) -> Self {
+        match stop {
+            DStarStop::Budget => SearchStop::Budget,
+            DStarStop::Cancelled => SearchStop::Cancelled,
+        }
+    }
+}
+
 /// Result of one lattice search.
 #[derive(Debug, Clone)]
 pub struct SearchResult {
@@ -439,12 +450,8 @@ pub fn search<E: EdgeCosts>(
     }
     let h0 = match heuristic(ws, dstar, inp.edges, start_cell, coarse_budget) {
         Ok(h) => h,
-        Err(DStarStop::Budget) => {
-            result.stop = SearchStop::Budget;
-            return result;
-        }
-        Err(DStarStop::Cancelled) => {
-            result.stop = SearchStop::Cancelled;
+        Err(stop) => {
+            result.stop = stop.into();
             return result;
         }
     };
@@ -461,12 +468,8 @@ pub fn search<E: EdgeCosts>(
         let (cell, ..) = unpack(s);
         let h = match heuristic(ws, dstar, inp.edges, cell, coarse_budget) {
             Ok(h) => h,
-            Err(DStarStop::Budget) => {
-                result.stop = SearchStop::Budget;
-                return result;
-            }
-            Err(DStarStop::Cancelled) => {
-                result.stop = SearchStop::Cancelled;
+            Err(stop) => {
+                result.stop = stop.into();
                 return result;
             }
         };
@@ -574,12 +577,8 @@ pub fn search<E: EdgeCosts>(
             }
             let ht = match heuristic(ws, dstar, inp.edges, end_cell, coarse_budget) {
                 Ok(x) => x,
-                Err(DStarStop::Budget) => {
-                    result.stop = SearchStop::Budget;
-                    return finish(result, ws, best, fallback, &ctx);
-                }
-                Err(DStarStop::Cancelled) => {
-                    result.stop = SearchStop::Cancelled;
+                Err(stop) => {
+                    result.stop = stop.into();
                     return finish(result, ws, best, fallback, &ctx);
                 }
             };
