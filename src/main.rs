@@ -6,6 +6,7 @@
 //! same flags and code as the stage programs): the launcher starts them by running
 //! this executable again, so nothing needs building at run time.
 
+mod alloc_count;
 mod commands;
 mod launcher;
 mod plot;

@@ -1,6 +1,9 @@
 //! Clearance test (docs/design.md §4): is any stamped obstruction cell's centre inside the
 //! body rectangle expanded by d_safe? Answered with a summed-area table of the
-//! obstruction layer, so each query costs a few lookups instead of a cell scan.
+//! obstruction layer, so each query costs a few lookups instead of a cell scan:
+//! the bounding box of the region first (4 lookups; enough when the region is its
+//! box, as at axis-aligned headings), then, only when the box holds an obstruction,
+//! one lookup per region row in a per-row "distance to the next obstruction" table.
 
 use crate::stencil::HeadingStencil;
 use mapper::TerrainMap;
@@ -13,7 +16,14 @@ pub(crate) struct ObstructionTable {
     width: i64,
     height: i64,
     s: Vec<u32>,
+    /// Per cell: columns from it to the first obstruction at or right of it in its
+    /// row (0 = obstructed), [`NEXT_UNKNOWN`] when ≥ that many or none.
+    next: Vec<u16>,
 }
+
+/// `next` value meaning "no obstruction within `u16::MAX - 1` columns": the row is
+/// then counted in the summed-area table instead.
+const NEXT_UNKNOWN: u16 = u16::MAX;
 
 impl ObstructionTable {
     /// Rebuilds the table from `map` (reuses the allocation).
@@ -33,10 +43,38 @@ impl ObstructionTable {
                 self.s[(j + 1) * self.w1 + i + 1] = self.s[j * self.w1 + i + 1] + row;
             }
         }
+        self.next.clear();
+        self.next.resize(w * h, NEXT_UNKNOWN);
+        for (next, obs) in self.next.chunks_exact_mut(w).zip(obs.chunks_exact(w)) {
+            let mut d = NEXT_UNKNOWN;
+            for (n, &o) in next.iter_mut().zip(obs).rev() {
+                d = if o {
+                    0
+                } else if d >= NEXT_UNKNOWN - 1 {
+                    NEXT_UNKNOWN
+                } else {
+                    d + 1
+                };
+                *n = d;
+            }
+        }
+    }
+
+    /// Whether row `j` holds an obstruction in columns `i0..=i1` (clamped to the grid).
+    #[inline(always)]
+    fn row_any(&self, j: i64, i0: i64, i1: i64) -> bool {
+        let (i0, i1) = (i0.max(0), i1.min(self.width - 1));
+        if j < 0 || j >= self.height || i0 > i1 {
+            return false;
+        }
+        match self.next[(j * self.width + i0) as usize] {
+            NEXT_UNKNOWN => self.count(i0, j, i1, j) > 0,
+            d => i0 + i64::from(d) <= i1,
+        }
     }
 
     /// Obstructions in the inclusive cell rectangle (clamped to the grid).
-    #[inline]
+    #[inline(always)]
     fn count(&self, i0: i64, j0: i64, i1: i64, j1: i64) -> u32 {
         let (i0, j0) = (i0.max(0), j0.max(0));
         let (i1, j1) = (i1.min(self.width - 1), j1.min(self.height - 1));
@@ -54,7 +92,7 @@ impl ObstructionTable {
 
     /// Whether the clearance region of heading stencil `hs` at cell (i, j) holds an
     /// obstruction. Cells outside the grid are not obstructions.
-    #[inline]
+    #[inline(always)]
     pub fn blocked(&self, hs: &HeadingStencil, i: u32, j: u32) -> bool {
         let Some(b) = hs.clearance_box else {
             return false;
@@ -69,9 +107,115 @@ impl ObstructionTable {
         {
             return false;
         }
+        if hs.clearance_is_box {
+            return true;
+        }
         hs.clearance_rows.iter().any(|r| {
-            let jj = j + i64::from(r.dj);
-            self.count(i + i64::from(r.lo), jj, i + i64::from(r.hi), jj) > 0
+            self.row_any(
+                j + i64::from(r.dj),
+                i + i64::from(r.lo),
+                i + i64::from(r.hi),
+            )
         })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::stencil::Stencils;
+    use crate::CompilerParams;
+    use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
+    use mapper::{GridGeometry, MapParams, SurfaceCatalogue, VehicleParams};
+
+    /// A `w × h` map at 0.2 m whose cell k is obstructed when `obstructed(k)`.
+    fn map(w: u32, h: u32, obstructed: impl Fn(usize) -> bool) -> TerrainMap {
+        let g = GridGeometry::new(0.0, 0.0, 0.2, w, h).unwrap();
+        let mut map = TerrainMap::new(g, 1, MapParams::default()).unwrap();
+        let cells: Vec<MapCell> = (0..g.len())
+            .map(|k| MapCell {
+                z_support_m: 0.0,
+                z_upper_m: if obstructed(k) { 1.0 } else { 0.0 },
+                confidence: 1.0,
+                surface: 1,
+                flags: cell_flags::GEOMETRY_OBSERVED
+                    | cell_flags::SURFACE_OBSERVED
+                    | if obstructed(k) {
+                        cell_flags::OBSTRUCTION
+                    } else {
+                        0
+                    },
+                reserved: 0,
+            })
+            .collect();
+        let header = MapIncrementHeader {
+            flags: increment_flags::NEW_MAP,
+            patch_w: w,
+            patch_h: h,
+            ..map.header_template()
+        };
+        map.apply(&header, &cells).unwrap();
+        map
+    }
+
+    #[test]
+    fn blocked_equals_a_scan_of_the_region_at_every_heading() {
+        let (w, h) = (70u32, 50u32);
+        // Sparse pseudo-random obstructions: about half the regions hold one.
+        let m = map(w, h, |k| {
+            ((k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) % 600 == 0
+        });
+        let obs = m.obstruction();
+        assert!(obs.iter().any(|&o| o) && obs.iter().any(|&o| !o));
+        let st = Stencils::new(
+            &VehicleParams::default(),
+            &SurfaceCatalogue::builtin(),
+            0.2,
+            &CompilerParams::default(),
+        )
+        .unwrap();
+        let mut t = ObstructionTable::default();
+        t.rebuild(&m);
+        let (mut yes, mut no) = (0, 0);
+        for hs in &st.headings {
+            for j in 0..h {
+                for i in 0..w {
+                    let scan = hs.clearance_rows.iter().any(|r| {
+                        let jj = i64::from(j) + i64::from(r.dj);
+                        (r.lo..=r.hi).any(|di| {
+                            let ii = i64::from(i) + i64::from(di);
+                            (0..i64::from(w)).contains(&ii)
+                                && (0..i64::from(h)).contains(&jj)
+                                && obs[(jj * i64::from(w) + ii) as usize]
+                        })
+                    });
+                    assert_eq!(t.blocked(hs, i, j), scan, "cell ({i}, {j})");
+                    if scan {
+                        yes += 1;
+                    } else {
+                        no += 1;
+                    }
+                }
+            }
+        }
+        assert!(yes > 1000 && no > 1000, "{yes} blocked, {no} clear");
+    }
+
+    #[test]
+    fn rows_beyond_the_distance_table_fall_back_to_counting() {
+        let w = 70_000u32;
+        let m = map(w, 1, |k| k == 69_990);
+        let mut t = ObstructionTable::default();
+        t.rebuild(&m);
+        assert_eq!(t.next[0], NEXT_UNKNOWN);
+        assert_eq!(t.next[69_000], 990);
+        assert_eq!(t.next[69_990], 0);
+        assert_eq!(t.next[69_991], NEXT_UNKNOWN);
+        assert!(t.row_any(0, 0, 69_995));
+        assert!(!t.row_any(0, 0, 69_000));
+        assert!(t.row_any(0, 69_000, 80_000));
+        assert!(!t.row_any(0, 69_991, 80_000));
+        assert!(!t.row_any(1, 0, 80_000) && !t.row_any(-1, 0, 80_000));
     }
 }

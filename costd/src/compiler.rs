@@ -3,6 +3,7 @@
 use crate::clearance::ObstructionTable;
 use crate::kernel::{Kernel, View};
 use crate::params::CompilerParams;
+use crate::simd::{self, SimdLevel};
 use crate::stencil::ClearRow;
 use crate::{CellRect, CostError, Method, QueryField};
 use ipc_types::CellCost;
@@ -65,6 +66,8 @@ pub struct Compiler {
     resolution_m: f32,
     params: CompilerParams,
     scratch: Scratch,
+    /// The instruction set of the kernel (a concrete level, never `Auto`).
+    simd: SimdLevel,
 }
 
 impl Compiler {
@@ -100,7 +103,21 @@ impl Compiler {
             resolution_m,
             params,
             scratch: Scratch::default(),
+            simd: SimdLevel::best(),
         })
+    }
+
+    /// This compiler running its kernel at `level` (`Auto`: the best this CPU has,
+    /// the default). Every level gives the same bits (`costd::simd`); an explicit
+    /// level the CPU lacks is an error.
+    pub fn with_simd(mut self, level: SimdLevel) -> Result<Self, CostError> {
+        self.simd = level.resolve()?;
+        Ok(self)
+    }
+
+    /// The instruction set the kernel runs at (never `Auto`).
+    pub fn simd_level(&self) -> SimdLevel {
+        self.simd
     }
 
     /// The method compiled.
@@ -134,7 +151,7 @@ impl Compiler {
         self.check(map)?;
         let mut table = ObstructionTable::default();
         let mut field = QueryField::new(*map.geometry());
-        compile_all(&self.kernel, map, &mut table, &mut field);
+        compile_all(&self.kernel, self.simd, map, &mut table, &mut field);
         Ok(field)
     }
 
@@ -148,7 +165,13 @@ impl Compiler {
         if field.geometry() != map.geometry() {
             *field = QueryField::new(*map.geometry());
         }
-        compile_all(&self.kernel, map, &mut self.scratch.obstructions, field);
+        compile_all(
+            &self.kernel,
+            self.simd,
+            map,
+            &mut self.scratch.obstructions,
+            field,
+        );
         let g = map.geometry();
         let n = g.len();
         Ok(UpdateStats {
@@ -192,6 +215,7 @@ impl Compiler {
         }
         let _span = tracing::debug_span!("costd.update", cells = changes.cells.len()).entered();
         let kernel = &self.kernel;
+        let level = self.simd;
         let s = &mut self.scratch;
         if s.mask.len() != n {
             s.mask.clear();
@@ -215,7 +239,9 @@ impl Compiler {
         let same_run = |a: &Slot, b: &Slot| b.cell == a.cell + 1 && b.cell % width != 0;
         let eval = |run: &mut [Slot]| -> u64 {
             let (i0, j) = (run[0].cell % width, run[0].cell / width);
-            kernel.eval_run(&view, i0, j, run, |s| s.mask, |s| &mut s.out)
+            simd::run(level, || {
+                kernel.eval_run(&view, i0, j, run, |s| s.mask, |s| &mut s.out)
+            })
         };
         let recomputed_pairs: u64 = {
             let _e = tracing::trace_span!("fit", cells = s.touched.len()).entered();
@@ -256,6 +282,7 @@ impl Compiler {
 /// Evaluates every pair of `map` into `field` (geometry already matching).
 fn compile_all(
     kernel: &Kernel,
+    level: SimdLevel,
     map: &TerrainMap,
     table: &mut ObstructionTable,
     field: &mut QueryField,
@@ -270,7 +297,9 @@ fn compile_all(
         .par_chunks_mut(w)
         .enumerate()
         .for_each(|(j, row)| {
-            kernel.eval_run(&view, 0, j as u32, row, |_| 0xFF, |c| c);
+            simd::run(level, || {
+                kernel.eval_run(&view, 0, j as u32, row, |_| 0xFF, |c| c);
+            });
         });
 }
 

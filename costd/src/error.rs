@@ -37,4 +37,10 @@ pub enum CostError {
     /// An unknown method name.
     #[error("unknown method `{0}` (one of: baseline, no-surface, slope-magnitude, heading-average, center-cell, center-surface, body-center, body-contacts, vctp)")]
     UnknownMethod(String),
+    /// An instruction-set level this CPU does not support was requested.
+    #[error("SIMD level `{0}` is not available on this CPU (see SimdLevel::available)")]
+    SimdUnavailable(&'static str),
+    /// An unknown SIMD level name.
+    #[error("unknown SIMD level `{0}` (one of: auto, scalar, avx2)")]
+    UnknownSimdLevel(String),
 }

@@ -33,7 +33,7 @@ struct FastFit<const N: usize> {
 
 impl<const N: usize> FastFit<N> {
     /// Whether lane `l` had every sample observed (NaN propagates into the plane).
-    #[inline]
+    #[inline(always)]
     fn usable(&self, l: usize) -> bool {
         !(self.a[l].is_nan() || self.b[l].is_nan() || self.c[l].is_nan())
     }
@@ -141,7 +141,7 @@ impl<'a> View<'a> {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn contains(&self, i: i64, j: i64) -> bool {
         i >= 0 && j >= 0 && i < self.width && j < self.height
     }
@@ -176,7 +176,7 @@ fn solve_sym3(n: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     q.iter().all(|v| v.is_finite()).then_some(q)
 }
 
-#[inline]
+#[inline(always)]
 fn attitude_f(ratio: f32) -> f32 {
     let c = ratio.clamp(0.0, 1.0);
     c * c
@@ -234,7 +234,7 @@ impl Kernel {
     }
 
     /// Whether every sample of heading `h` at (i, j) lies inside the bilinear domain.
-    #[inline]
+    #[inline(always)]
     fn interior(&self, v: &View<'_>, i: i64, j: i64, h: usize) -> bool {
         let sb = self.stencils.headings[h].sample_box;
         v.contains(i + i64::from(sb.di0), j + i64::from(sb.dj0))
@@ -329,7 +329,7 @@ impl Kernel {
     }
 
     /// Contacts and clearance of a pair whose samples are all inside.
-    #[inline]
+    #[inline(always)]
     fn interior_probe(&self, v: &View<'_>, i: u32, j: u32, h: usize) -> Probe {
         let base = j as usize * v.w + i as usize;
         let mut p = Probe::default();
@@ -399,6 +399,7 @@ impl Kernel {
     }
 
     /// Probes heading `h` of the `LANES` cells starting at (i0, j) (all in the row).
+    #[inline(always)]
     fn probe_block(&self, v: &View<'_>, i0: u32, j: u32, h: usize, out: &mut [Probe; LANES]) {
         let (ii, jj) = (i64::from(i0), i64::from(j));
         if !(self.interior(v, ii, jj, h) && self.interior(v, ii + LANES as i64 - 1, jj, h)) {
@@ -502,7 +503,7 @@ impl Kernel {
     }
 
     /// Attitude, F and the support reasons of a fitted pair.
-    #[inline]
+    #[inline(always)]
     fn finish(&self, p: &mut Probe, a: f32, b: f32, rho: f32, delta: f32, variation: f32) {
         let l = &self.limits;
         p.fitted = true;
@@ -534,7 +535,7 @@ impl Kernel {
     }
 
     /// γ and c_{j,S} of a cell for wheel j (missing or uncatalogued label: γ = 0).
-    #[inline]
+    #[inline(always)]
     fn label(&self, v: &View<'_>, cell: u32, wheel: usize) -> (f32, f32) {
         if cell == NO_CELL {
             return (0.0, 0.0);
@@ -548,7 +549,7 @@ impl Kernel {
     }
 
     /// The method's cost of a probed pair, given the attitude term F.
-    #[inline]
+    #[inline(always)]
     fn assemble(&self, v: &View<'_>, p: &Probe, f: f32, centre: u32) -> HeadingCost {
         let st = &self.stencils;
         let (mut t, mut u) = (0.0f32, 0.0f32);
@@ -604,6 +605,7 @@ impl Kernel {
     /// its output. Headings wanted by several of `LANES` consecutive cells go through
     /// the row-block fast path (same bits as single probes). Returns the number of
     /// pairs evaluated (written).
+    #[inline(always)]
     pub fn eval_run<T>(
         &self,
         v: &View<'_>,
@@ -649,6 +651,7 @@ impl Kernel {
     /// The method's costs of the probed headings of `mask` of lane `lane` (all
     /// eight for methods coupling headings, whose probes must then all be present).
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn finish_cell(
         &self,
         v: &View<'_>,

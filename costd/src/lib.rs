@@ -50,6 +50,7 @@ pub mod field;
 mod kernel;
 mod method;
 mod params;
+pub mod simd;
 mod stencil;
 
 pub use compiler::{Compiler, UpdateStats};
@@ -57,3 +58,4 @@ pub use error::CostError;
 pub use field::{CellRect, QueryField};
 pub use method::{AttitudeTerm, Method, SurfaceQuery};
 pub use params::{BodyCostParams, CompilerParams};
+pub use simd::SimdLevel;

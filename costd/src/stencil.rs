@@ -99,6 +99,8 @@ pub(crate) struct HeadingStencil {
     pub clearance_rows: Vec<ClearRow>,
     /// Bounding box of the clearance cells (`None`: no cell, e.g. degenerate body).
     pub clearance_box: Option<OffsetBox>,
+    /// The clearance cells are exactly `clearance_box` (every row, full width).
+    pub clearance_is_box: bool,
     /// Offsets of every cell whose layers the fit or surface term reads (bilinear
     /// corners of all samples, contact cells, the centre cell), duplicate-free.
     pub fit_footprint: Vec<(i32, i32)>,
@@ -316,12 +318,19 @@ fn heading_stencil(
             .iter()
             .flat_map(|r| [(r.lo, r.dj), (r.hi, r.dj)]),
     );
+    let clearance_is_box = clearance_box.is_some_and(|b| {
+        clearance_rows.len() == (b.dj1 - b.dj0 + 1) as usize
+            && clearance_rows
+                .iter()
+                .all(|r| r.lo == b.di0 && r.hi == b.di1)
+    });
     HeadingStencil {
         samples,
         contact_cells,
         sample_box,
         clearance_rows,
         clearance_box,
+        clearance_is_box,
         fit_runs: runs_of(&fit_footprint),
         fit_footprint,
     }
@@ -356,6 +365,8 @@ mod tests {
         let h2 = &s.headings[2];
         assert_eq!(h2.clearance_rows.len(), 23);
         assert!(h2.clearance_rows.iter().all(|r| r.lo == -8 && r.hi == 8));
+        assert!(h0.clearance_is_box && h2.clearance_is_box);
+        assert!(!s.headings[1].clearance_is_box);
         // The full-observation gains reproduce a plane exactly.
         let (a, b, z0) = (0.3f32, -0.2f32, 1.5f32);
         let mut q = [0.0f32; 3];

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{header, map_from, RES};
-use costd::{Compiler, Method, QueryField};
+use costd::{Compiler, Method, QueryField, SimdLevel};
 use ipc_types::{cell_flags, MapCell};
 use mapper::{ChangeSet, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use proptest::prelude::*;
@@ -179,6 +179,78 @@ proptest! {
         for method in Method::ALL {
             check_method(method, &map0, &steps);
         }
+    }
+}
+
+/// Panics naming the first pair (cell, heading) whose bits differ.
+fn assert_same_bits(a: &QueryField, b: &QueryField, what: &str) {
+    assert_eq!(a.geometry(), b.geometry(), "{what}");
+    for (c, (x, y)) in a.cells().iter().zip(b.cells()).enumerate() {
+        for h in 0..8 {
+            assert!(
+                x.headings[h].bit_eq(&y.headings[h]),
+                "{what}: cell {c} heading {h}: {:?} != {:?}",
+                x.headings[h],
+                y.headings[h]
+            );
+        }
+    }
+}
+
+/// The kernel at every dispatch level this CPU has (and forced scalar) gives the
+/// same bits as the scalar kernel, for full rebuilds and selective updates.
+fn check_levels(method: Method, map0: &TerrainMap, steps: &[(TerrainMap, ChangeSet)]) {
+    let scalar = compiler(method).with_simd(SimdLevel::Scalar).unwrap();
+    assert_eq!(scalar.simd_level(), SimdLevel::Scalar);
+    let reference: Vec<QueryField> = std::iter::once(map0)
+        .chain(steps.iter().map(|(m, _)| m))
+        .map(|m| scalar.full(m).unwrap())
+        .collect();
+    for level in SimdLevel::available() {
+        let mut c = compiler(method).with_simd(level).unwrap();
+        assert_eq!(c.simd_level(), level);
+        let mut field = c.full(map0).unwrap();
+        assert_same_bits(&field, &reference[0], &format!("{method} {level} full"));
+        for (k, (map, changes)) in steps.iter().enumerate() {
+            let what = format!("{method} {level} increment {k}");
+            c.update(map, changes, &mut field).unwrap();
+            assert_same_bits(&field, &reference[k + 1], &format!("{what} selective"));
+            assert_same_bits(&c.full(map).unwrap(), &reference[k + 1], &what);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 8, ..ProptestConfig::default() })]
+
+    #[test]
+    fn every_simd_level_gives_the_scalar_bits(seed in any::<u64>()) {
+        let (map0, steps) = scenario(seed, 2);
+        for method in Method::ALL {
+            check_levels(method, &map0, &steps);
+        }
+    }
+}
+
+#[test]
+fn simd_levels_on_a_scenario_map() {
+    // A paper scenario (partly observed, obstacles, surfaces) at every level.
+    let sc = mapper::scenario::generate(mapper::scenario::Family::HiddenObject, 0).unwrap();
+    let g = mapper::scenario::geometry();
+    let mut map = TerrainMap::new(g, 1, mapper::MapParams::default()).unwrap();
+    let mut steps = Vec::new();
+    let mut map0 = None;
+    for inc in &sc.increments {
+        let changes = map.apply(&inc.header, &inc.cells).unwrap();
+        match map0 {
+            None => map0 = Some(map.clone()),
+            Some(_) => steps.push((map.clone(), changes)),
+        }
+    }
+    let map0 = map0.unwrap();
+    steps.truncate(3);
+    for method in [Method::Vctp, Method::HeadingAverage, Method::BodyContacts] {
+        check_levels(method, &map0, &steps);
     }
 }
 

@@ -5,11 +5,9 @@
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use costd::{Compiler, Method};
-use ipc_types::{MapCell, MapIncrementHeader};
 use mapper::scenario::{self, Family};
 use mapper::{MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
 use serde::Serialize;
-use std::time::Instant;
 
 /// Benchmarks of `vctp bench`.
 #[derive(Subcommand)]
@@ -20,6 +18,9 @@ pub enum BenchCmd {
     /// Planning: full plan on the 40 × 24 m sim map and D* Lite repair after a
     /// 2 × 2 m change versus a fresh A* (bars: ≤ 100 ms, ≤ 1/10 of A*).
     Plan(super::bench_plan::Args),
+    /// Growth with map size: the field on rough-terrain maps of 40, 100 and 200 m
+    /// (and 0.1/0.2/0.4 m cells): time and heap bytes per cell-heading pair.
+    Scale(super::bench_scale::Args),
 }
 
 /// Runs a `vctp bench` subcommand.
@@ -27,6 +28,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
     match cmd {
         BenchCmd::Field(args) => field(&args),
         BenchCmd::Plan(args) => super::bench_plan::run(&args),
+        BenchCmd::Scale(args) => super::bench_scale::run(&args),
     }
 }
 
@@ -36,9 +38,16 @@ pub struct FieldArgs {
     /// Print only the JSON line.
     #[arg(long)]
     pub json: bool,
-    /// Scenario family whose variant 0 provides the map.
+    /// Scenario family whose variant 0 provides the map (unless `--map`).
     #[arg(long, default_value = "cross-slope")]
     pub family: String,
+    /// Benchmark on the final map of this MCAP recording instead (any size; the
+    /// full-field bar is 15 ms or 320 ns per cell, whichever is larger).
+    #[arg(long)]
+    pub map: Option<std::path::PathBuf>,
+    /// Kernel instruction set: auto (the best this CPU has), scalar, avx2.
+    #[arg(long, default_value = "auto")]
+    pub simd: costd::SimdLevel,
     /// Method (Table I).
     #[arg(long, default_value = "vctp")]
     pub method: Method,
@@ -92,6 +101,8 @@ struct FieldReport {
     cells: usize,
     method: String,
     policy: String,
+    /// Instruction set of the kernel (`scalar`, `avx2`).
+    simd: &'static str,
     threads: usize,
     reps: usize,
     full_ms: f64,
@@ -109,7 +120,7 @@ struct FieldReport {
 }
 
 /// Worker threads of the (global) pool: `RAYON_NUM_THREADS` or all cores.
-fn worker_threads() -> usize {
+pub fn worker_threads() -> usize {
     std::env::var("RAYON_NUM_THREADS")
         .ok()
         .and_then(|v| v.parse::<usize>().ok())
@@ -117,8 +128,22 @@ fn worker_threads() -> usize {
         .unwrap_or_else(|| Machine::detect().nproc)
 }
 
-fn field(args: &FieldArgs) -> Result<()> {
-    let threads = worker_threads();
+/// The full-field bar for a map of `cells` cells, ms: docs/design.md §10's 15 ms on
+/// the 24k-cell sim map, and issue 12's 80 ms at 250k cells scaled linearly
+/// (320 ns per cell) for larger maps.
+pub fn bar_full_ms(cells: usize) -> f64 {
+    (80.0 * cells as f64 / 250_000.0).max(15.0)
+}
+
+/// The map of `vctp bench field`: a recording's final map or a scenario's variant 0,
+/// with its description.
+fn bench_map(args: &FieldArgs) -> Result<(TerrainMap, String)> {
+    if let Some(path) = &args.map {
+        let (map, _) = super::common::final_map(path)?;
+        let g = map.geometry();
+        let name = format!("{} ({}×{} cells)", path.display(), g.width, g.height);
+        return Ok((map, name));
+    }
     let family: Family = args.family.parse()?;
     let sc = scenario::generate(family, 0)?;
     let g = scenario::geometry();
@@ -126,6 +151,14 @@ fn field(args: &FieldArgs) -> Result<()> {
     for inc in &sc.increments {
         map.apply(&inc.header, &inc.cells)?;
     }
+    let name = format!("{} variant 0 ({}×{} cells)", family, g.width, g.height);
+    Ok((map, name))
+}
+
+fn field(args: &FieldArgs) -> Result<()> {
+    let threads = worker_threads();
+    let (mut map, map_name) = bench_map(args)?;
+    let g = *map.geometry();
     let policy = super::common::load_policy(&args.policy)?;
     let mut compiler = Compiler::new(
         &VehicleParams::default(),
@@ -133,70 +166,27 @@ fn field(args: &FieldArgs) -> Result<()> {
         args.method,
         &SurfaceCatalogue::builtin(),
         g.resolution_m,
-    )?;
+    )?
+    .with_simd(args.simd)?;
     let reps = args.reps.max(1);
-    // Full rebuild.
-    let mut field = compiler.full(&map)?;
-    let mut full = Vec::with_capacity(reps);
-    for _ in 0..reps {
-        let t = Instant::now();
-        compiler.rebuild(&map, &mut field)?;
-        full.push(t.elapsed().as_secs_f64() * 1e3);
-    }
-    // Selective update of a 2 × 2 m patch at the map centre, alternating between a
-    // raised and the original version so that every update changes the map.
-    let (pw, ph) = (
-        (2.0 / g.resolution_m).round() as u32,
-        (2.0 / g.resolution_m).round() as u32,
+    let fig = super::bench_field::measure(&mut compiler, &mut map, reps)?;
+    let (full_ms, selective_ms) = (fig.full_ms, fig.selective_ms);
+    let (full_ms_min, selective_ms_min) = (fig.full_ms_min, fig.selective_ms_min);
+    let (pairs, fraction, equal) = (
+        fig.recomputed_pairs,
+        fig.recomputed_fraction,
+        fig.selective_equals_full,
     );
-    let (i0, j0) = (g.width / 2 - pw / 2, g.height / 2 - ph / 2);
-    let original: Vec<MapCell> = (j0..j0 + ph)
-        .flat_map(|j| (i0..i0 + pw).map(move |i| (i, j)))
-        .map(|(i, j)| map.cell(g.index(i, j)))
-        .collect();
-    let raised: Vec<MapCell> = original
-        .iter()
-        .map(|c| MapCell {
-            z_support_m: c.z_support_m + 0.12,
-            z_upper_m: c.z_upper_m + 0.12,
-            ..*c
-        })
-        .collect();
-    let header = MapIncrementHeader {
-        patch_i0: i0,
-        patch_j0: j0,
-        patch_w: pw,
-        patch_h: ph,
-        ..map.header_template()
-    };
-    let mut selective = Vec::with_capacity(reps);
-    let (mut pairs, mut fraction) = (0u64, 0.0f64);
-    for k in 0..reps + 1 {
-        let cells = if k % 2 == 0 { &raised } else { &original };
-        let changes = map.apply(&header, cells)?;
-        let t = Instant::now();
-        let stats = compiler.update(&map, &changes, &mut field)?;
-        let ms = t.elapsed().as_secs_f64() * 1e3;
-        if k > 0 {
-            selective.push(ms); // the first update warms the scratch buffers
-        }
-        pairs = stats.recomputed_pairs;
-        fraction = stats.fraction();
-    }
-    let equal = field.bit_equal(&compiler.full(&map)?);
-    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let (full_ms_min, selective_ms_min) = (min(&full), min(&selective));
-    let full_ms = median_ms(full);
-    let selective_ms = median_ms(selective);
     let ratio = selective_ms / full_ms;
-    let (bar_full, bar_sel, bar_ratio) = (15.0, 1.0, 1.0 / 20.0);
+    let (bar_full, bar_sel, bar_ratio) = (bar_full_ms(g.len()), 1.0, 1.0 / 20.0);
     let report = FieldReport {
         bench: "field",
         machine: Machine::detect(),
-        map: format!("{} variant 0 ({}×{} cells)", family, g.width, g.height),
+        map: map_name,
         cells: g.len(),
         method: args.method.to_string(),
         policy: policy.name.clone(),
+        simd: compiler.simd_level().name(),
         threads,
         reps,
         full_ms,
@@ -215,10 +205,11 @@ fn field(args: &FieldArgs) -> Result<()> {
     if !args.json {
         let ok = |b: bool| if b { "ok" } else { "MISSED" };
         println!(
-            "field benchmark: {}, method {}, policy {}, {} threads, median of {} ({} × {})",
+            "field benchmark: {}, method {}, policy {}, kernel {}, {} threads, median of {} ({} × {})",
             report.map,
             report.method,
             report.policy,
+            report.simd,
             threads,
             reps,
             report.machine.nproc,

@@ -1,7 +1,9 @@
 //! Subcommands of the `vctp` command, one module each.
 
 pub mod bench;
+pub mod bench_field;
 pub mod bench_plan;
+pub mod bench_scale;
 pub mod catalogue;
 pub mod common;
 pub mod demo;

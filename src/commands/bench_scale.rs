@@ -1,0 +1,250 @@
+//! `vctp bench scale`: how the query field grows with the map. The rough-terrain
+//! generator (`vctp scenario rough`) at several map sizes and cell sizes; per map the
+//! field benchmark's figures (full rebuild, selective update after a 2 × 2 m patch,
+//! bit-identity) and costd's heap per cell-heading pair, measured with the `vctp`
+//! binary's counting allocator (`crate::alloc_count`): live heap bytes before and
+//! after building the map, the compiler (stencils + the update path's scratch, warm)
+//! and the field. One table and one JSON line per map.
+
+use super::bench::{bar_full_ms, worker_threads, Machine};
+use super::bench_field::{measure, FieldFigures};
+use crate::alloc_count::live_bytes;
+use anyhow::{Context, Result};
+use clap::Args as ClapArgs;
+use costd::{Compiler, Method, SimdLevel};
+use mapper::scenario::rough::{self, RoughParams};
+use mapper::{Heading, MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
+use serde::Serialize;
+
+/// Arguments of `vctp bench scale`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// Print only the JSON lines (one per map).
+    #[arg(long)]
+    pub json: bool,
+    /// Map edges at `--resolution`, m (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "40,100,200",
+          value_parser = ipc_types::bounds::bounded_f64(4.0, 400.0, "m"))]
+    pub sizes: Vec<f64>,
+    /// Cell size of the `--sizes` maps, m.
+    #[arg(long, default_value_t = 0.2, value_parser = ipc_types::bounds::bounded_f64(0.05, 1.0, "m"))]
+    pub resolution: f64,
+    /// Further cell sizes, each on a `--resolution-size` map, m (comma-separated;
+    /// the `--resolution` one is not repeated).
+    #[arg(long, value_delimiter = ',', default_value = "0.1,0.2,0.4",
+          value_parser = ipc_types::bounds::bounded_f64(0.05, 1.0, "m"))]
+    pub resolutions: Vec<f64>,
+    /// Map edge of the `--resolutions` maps, m.
+    #[arg(long, default_value_t = 40.0, value_parser = ipc_types::bounds::bounded_f64(4.0, 400.0, "m"))]
+    pub resolution_size: f64,
+    /// Seed of the rough maps.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u32,
+    /// Method (Table I).
+    #[arg(long, default_value = "vctp")]
+    pub method: Method,
+    /// Policy (built-in name or TOML path).
+    #[arg(long, default_value = "A")]
+    pub policy: String,
+    /// Kernel instruction set: auto (the best this CPU has), scalar, avx2.
+    #[arg(long, default_value = "auto")]
+    pub simd: SimdLevel,
+    /// Repetitions per figure (the median is reported).
+    #[arg(long, default_value_t = 7, value_parser = ipc_types::bounds::bounded_usize(1, 1000, "repetitions"))]
+    pub reps: usize,
+}
+
+/// Live heap bytes costd holds for one map, by part.
+#[derive(Debug, Clone, Copy, Serialize)]
+struct Heap {
+    /// The terrain map's layers.
+    map_bytes: usize,
+    /// The compiler: stencils plus the warm update path's scratch (obstruction
+    /// table, heading masks, touched cells).
+    compiler_bytes: usize,
+    /// The query field (`CellCost` per cell, 36 B per pair).
+    field_bytes: usize,
+    /// The sum.
+    costd_bytes: usize,
+    /// `costd_bytes` per cell-heading pair.
+    bytes_per_pair: f64,
+}
+
+#[derive(Serialize)]
+struct ScaleReport {
+    bench: &'static str,
+    machine: Machine,
+    size_m: f64,
+    resolution_m: f32,
+    seed: u32,
+    cells: usize,
+    pairs: usize,
+    obstacles: usize,
+    method: String,
+    policy: String,
+    simd: &'static str,
+    threads: usize,
+    reps: usize,
+    full_ms: f64,
+    full_ms_min: f64,
+    selective_ms: f64,
+    selective_ms_min: f64,
+    /// Full rebuild time per pair (median), ns.
+    full_ns_per_pair: f64,
+    recomputed_pairs: u64,
+    recomputed_fraction: f64,
+    selective_equals_full: bool,
+    heap: Heap,
+    bar_full_ms: f64,
+    pass_full: bool,
+}
+
+/// The (size, resolution) pairs to run, in order, without repeats.
+fn configurations(args: &Args) -> Vec<(f64, f32)> {
+    let mut v: Vec<(f64, f32)> = args
+        .sizes
+        .iter()
+        .map(|&s| (s, args.resolution as f32))
+        .collect();
+    for &r in &args.resolutions {
+        let c = (args.resolution_size, r as f32);
+        if !v.contains(&c) {
+            v.push(c);
+        }
+    }
+    v
+}
+
+/// Builds the rough map of `p` and measures costd on it.
+fn one(args: &Args, p: &RoughParams, policy: &mapper::Policy) -> Result<ScaleReport> {
+    let gen = rough::generate(p).with_context(|| format!("rough map {p:?}"))?;
+    let g = gen.geometry;
+    // Start the worker pool before counting (its registry lives on the heap).
+    rayon::broadcast(|_| ());
+    let live0 = live_bytes();
+    let mut map = TerrainMap::new(g, gen.info.variant.into(), MapParams::default())?;
+    for inc in &gen.increments {
+        map.apply(&inc.header, &inc.cells)?;
+    }
+    drop(gen.increments);
+    let live_map = live_bytes();
+    let mut compiler = Compiler::new(
+        &VehicleParams::default(),
+        policy,
+        args.method,
+        &SurfaceCatalogue::builtin(),
+        g.resolution_m,
+    )?
+    .with_simd(args.simd)?;
+    let fig: FieldFigures = measure(&mut compiler, &mut map, args.reps)?;
+    let live_compiler = live_bytes();
+    let field = compiler.full(&map)?;
+    let live_field = live_bytes();
+    let pairs = g.len() * Heading::COUNT;
+    let sub = |a: usize, b: usize| a.saturating_sub(b);
+    let costd_bytes = sub(live_field, live0);
+    let heap = Heap {
+        map_bytes: sub(live_map, live0),
+        compiler_bytes: sub(live_compiler, live_map),
+        field_bytes: sub(live_field, live_compiler),
+        costd_bytes,
+        bytes_per_pair: costd_bytes as f64 / pairs as f64,
+    };
+    drop(field);
+    let bar = bar_full_ms(g.len());
+    Ok(ScaleReport {
+        bench: "scale",
+        machine: Machine::detect(),
+        size_m: p.size_m,
+        resolution_m: p.resolution_m,
+        seed: p.seed,
+        cells: g.len(),
+        pairs,
+        obstacles: gen.obstacles,
+        method: args.method.to_string(),
+        policy: policy.name.clone(),
+        simd: compiler.simd_level().name(),
+        threads: worker_threads(),
+        reps: args.reps,
+        full_ms: fig.full_ms,
+        full_ms_min: fig.full_ms_min,
+        selective_ms: fig.selective_ms,
+        selective_ms_min: fig.selective_ms_min,
+        full_ns_per_pair: fig.full_ms * 1e6 / pairs as f64,
+        recomputed_pairs: fig.recomputed_pairs,
+        recomputed_fraction: fig.recomputed_fraction,
+        selective_equals_full: fig.selective_equals_full,
+        heap,
+        bar_full_ms: bar,
+        pass_full: fig.full_ms <= bar,
+    })
+}
+
+/// Runs `vctp bench scale`.
+pub fn run(args: &Args) -> Result<()> {
+    let policy = super::common::load_policy(&args.policy)?;
+    let configs = configurations(args);
+    if !args.json {
+        let m = Machine::detect();
+        println!(
+            "scale benchmark: rough maps (seed {}), method {}, policy {}, {} threads, median of {} ({} × {})",
+            args.seed,
+            args.method,
+            policy.name,
+            worker_threads(),
+            args.reps,
+            m.nproc,
+            m.cpu
+        );
+        println!(
+            "{:>6} {:>5} {:>9} {:>10} {:>10} {:>8} {:>9} {:>7} {:>7} {:>7} {:>6}  {}",
+            "size m",
+            "res m",
+            "cells",
+            "full ms",
+            "bar ms",
+            "ns/pair",
+            "sel. ms",
+            "B/pair",
+            "map",
+            "field",
+            "comp.",
+            "sel==full"
+        );
+    }
+    let mut reports = Vec::new();
+    for (size_m, resolution_m) in configs {
+        let p = RoughParams {
+            size_m,
+            resolution_m,
+            seed: args.seed,
+        };
+        let r = one(args, &p, &policy)?;
+        if !args.json {
+            let per = |b: usize| b as f64 / r.pairs as f64;
+            println!(
+                "{:>6} {:>5} {:>9} {:>10.2} {:>10.1} {:>8.1} {:>9.3} {:>7.2} {:>7.2} {:>7.2} {:>6.2}  {}",
+                r.size_m,
+                r.resolution_m,
+                r.cells,
+                r.full_ms,
+                r.bar_full_ms,
+                r.full_ns_per_pair,
+                r.selective_ms,
+                r.heap.bytes_per_pair,
+                per(r.heap.map_bytes),
+                per(r.heap.field_bytes),
+                per(r.heap.compiler_bytes),
+                if r.selective_equals_full { "yes" } else { "NO" }
+            );
+        }
+        reports.push(r);
+    }
+    for r in &reports {
+        println!("{}", serde_json::to_string(r)?);
+    }
+    if reports.iter().any(|r| !r.selective_equals_full) {
+        anyhow::bail!("a selective update differs from the full rebuild");
+    }
+    Ok(())
+}
