@@ -11,7 +11,8 @@ mod contact_placement;
 mod cross_slope;
 mod hidden_object;
 mod joint_bank;
-mod rng;
+pub mod rng;
+pub mod rough;
 mod surface_avoidance;
 mod track;
 
