@@ -37,7 +37,7 @@ pub const FOOTPRINT_SPACING_M: f64 = 3.0;
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         // The embedded Noto Sans is a valid font (the crate's purpose); a failure
         // would only drop text, so it is ignored rather than aborting the figure.
@@ -46,12 +46,12 @@ fn register_font() {
     });
 }
 
-fn pe<E: std::fmt::Display>(e: E) -> anyhow::Error {
+pub(crate) fn pe<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("drawing the figure: {e}")
 }
 
 /// Route colours (distinct, colour-blind friendly order).
-const ROUTE_COLOURS: [RGBColor; 8] = [
+pub(crate) const ROUTE_COLOURS: [RGBColor; 8] = [
     RGBColor(0, 0, 0),
     RGBColor(230, 159, 0),
     RGBColor(0, 114, 178),

@@ -30,6 +30,10 @@ pub struct Args {
     #[arg(long, default_value_t = PlannerParams::default().lattice_expansions,
           value_parser = ipc_types::bounds::bounded_u64(1, 10_000_000_000, "expansions"))]
     pub lattice_expansions: u64,
+    /// Test only: sleep this many ms after each applied cost update (a slow
+    /// consumer: its subscriber buffers overflow and it must resync).
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
+    pub slow_ms: u64,
 }
 
 /// The daemon configuration the flags describe (files loaded and checked).
@@ -52,6 +56,7 @@ pub fn config(args: &Args) -> anyhow::Result<DaemonConfig> {
         policy: files.policy,
         planner,
         catalogue: files.catalogue,
+        slow: std::time::Duration::from_millis(args.slow_ms),
         ..DaemonConfig::default()
     })
 }

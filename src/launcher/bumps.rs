@@ -50,26 +50,32 @@ impl Default for BumpParams {
     }
 }
 
+/// The built-in base map of `vctp stress`: the final map of the surface-avoidance
+/// scenario (variant 0, 200 × 120 cells at 0.2 m, fully observed), with its start
+/// and goal.
+pub fn builtin_base() -> anyhow::Result<(TerrainMap, ScenarioInfo)> {
+    let s = scenario::generate(Family::SurfaceAvoidance, 0)?;
+    let g = scenario::geometry();
+    let mut base = TerrainMap::new(g, Family::SurfaceAvoidance.map_id(0), MapParams::default())?;
+    for inc in &s.increments {
+        base.apply(&inc.header, &inc.cells)?;
+    }
+    Ok((base, s.info))
+}
+
 /// The base map and a generator of bump increments on it.
 #[derive(Debug, Clone)]
 pub struct BumpSource {
     base: TerrainMap,
-    info: ScenarioInfo,
     params: BumpParams,
     rng: Rng,
     patch_cells: u32,
 }
 
 impl BumpSource {
-    /// The final map of the surface-avoidance scenario (variant 0) as base.
-    pub fn new(params: BumpParams) -> anyhow::Result<Self> {
-        let s = scenario::generate(Family::SurfaceAvoidance, 0)?;
-        let g = scenario::geometry();
-        let mut base =
-            TerrainMap::new(g, Family::SurfaceAvoidance.map_id(0), MapParams::default())?;
-        for inc in &s.increments {
-            base.apply(&inc.header, &inc.cells)?;
-        }
+    /// Bumps on `base` (any map, e.g. a recording's final map).
+    pub fn on_map(base: TerrainMap, params: BumpParams) -> anyhow::Result<Self> {
+        let g = *base.geometry();
         let res = f64::from(g.resolution_m);
         if !(params.patch_m.is_finite() && params.patch_m >= res) {
             anyhow::bail!(
@@ -80,16 +86,10 @@ impl BumpSource {
         let patch_cells = ((params.patch_m / res).round() as u32).min(g.width.min(g.height));
         Ok(Self {
             base,
-            info: s.info,
             params,
             rng: Rng::new(params.seed),
             patch_cells,
         })
-    }
-
-    /// Start and goal of the base scenario.
-    pub fn scenario(&self) -> &ScenarioInfo {
-        &self.info
     }
 
     /// Patch edge in cells.
@@ -154,7 +154,8 @@ mod tests {
 
     #[test]
     fn bumps_stay_inside_and_apply() {
-        let mut src = BumpSource::new(BumpParams::default()).unwrap();
+        let (base, _) = builtin_base().unwrap();
+        let mut src = BumpSource::on_map(base, BumpParams::default()).unwrap();
         let (h, c) = src.base_increment();
         let mut map =
             TerrainMap::new(*src.base.geometry(), h.map_id, MapParams::default()).unwrap();

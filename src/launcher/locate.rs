@@ -48,6 +48,7 @@ impl Stages {
             args,
             may_finish,
             log: stage_log(),
+            stdout: None,
         }
     }
 
@@ -93,8 +94,21 @@ pub fn start_daemons_and_send_goal(
     goal: GoalRequest,
     ready: impl Fn() -> bool,
 ) -> Result<()> {
-    sup.start(stages.costd(policy, method))?;
-    sup.start(stages.plannerd(policy))?;
+    let specs = (stages.costd(policy, method), stages.plannerd(policy));
+    start_specs_and_send_goal(sup, specs, goals, goal, ready).map(|_| ())
+}
+
+/// [`start_daemons_and_send_goal`] with the two stage specs given (extra flags,
+/// captured stdout: `vctp stress`); returns the process ids of costd and plannerd.
+pub fn start_specs_and_send_goal(
+    sup: &mut Supervisor,
+    (costd, plannerd): (StageSpec, StageSpec),
+    goals: &mut GoalPublisher,
+    goal: GoalRequest,
+    ready: impl Fn() -> bool,
+) -> Result<(u32, u32)> {
+    let costd_pid = sup.start(costd)?;
+    let plannerd_pid = sup.start(plannerd)?;
     let deadline = Instant::now() + START_TIMEOUT;
     while goals.subscriber_count() == 0 || !ready() {
         if Instant::now() > deadline {
@@ -109,5 +123,5 @@ pub fn start_daemons_and_send_goal(
         std::thread::sleep(Duration::from_millis(10));
     }
     goals.send(goal)?;
-    Ok(())
+    Ok((costd_pid, plannerd_pid))
 }

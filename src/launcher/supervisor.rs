@@ -39,6 +39,24 @@ pub struct StageSpec {
     pub may_finish: bool,
     /// Log filter passed to the stage as `VCTP_LOG`.
     pub log: String,
+    /// Where the stage's stdout goes (its exit counters, docs/ipc.md §8): a file,
+    /// or nowhere (`None`).
+    pub stdout: Option<PathBuf>,
+}
+
+impl StageSpec {
+    /// The same stage with `extra` arguments appended.
+    pub fn with_args<I: IntoIterator<Item = OsString>>(mut self, extra: I) -> Self {
+        self.args.extend(extra);
+        self
+    }
+
+    /// The same stage with its stdout written to `path` (created or truncated at
+    /// each start).
+    pub fn with_stdout(mut self, path: PathBuf) -> Self {
+        self.stdout = Some(path);
+        self
+    }
 }
 
 /// Something that happened to a stage, reported by [`Supervisor::poll`].
@@ -121,10 +139,20 @@ fn describe(status: ExitStatus) -> String {
 /// Starts the stage; its stderr is forwarded line by line to ours, and the last
 /// non-empty line is kept in `last_line` (control characters escaped).
 fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child> {
+    let stdout = match &spec.stdout {
+        Some(path) => Stdio::from(std::fs::File::create(path).with_context(|| {
+            format!(
+                "cannot create {} for {}'s output",
+                path.display(),
+                spec.name
+            )
+        })?),
+        None => Stdio::null(),
+    };
     let mut child = Command::new(&spec.program)
         .args(&spec.args)
         .stdin(Stdio::null())
-        .stdout(Stdio::null())
+        .stdout(stdout)
         .stderr(Stdio::piped())
         .env("VCTP_LOG", &spec.log)
         .env(ipc_types::transport::parent::EXIT_WITH_PARENT_ENV, "1")

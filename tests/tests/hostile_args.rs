@@ -98,6 +98,8 @@ fn cases() -> Vec<Case> {
         case("vctp", &["stress", "--policy", "Z"], "--patch"),
         case("vctp", &["stress", "--policy", "Z"], "--duration"),
         case("vctp", &["stress", "--policy", "Z"], "--amplitude"),
+        case("vctp", &["stress", "--policy", "Z"], "--step-duration"),
+        case("vctp", &["stress", "--policy", "Z"], "--p99-bar-ms"),
         case("vctp", &["bench", "field"], "--reps"),
         case("vctp", &["bench", "plan"], "--reps"),
         case(
@@ -113,6 +115,13 @@ fn cases() -> Vec<Case> {
         case("costd", &costd, "--verify-every"),
         case("costd", &costd, "--slow-ms"),
         case("plannerd", &planner, "--time-budget-s"),
+        case("plannerd", &planner, "--slow-ms"),
+        Case {
+            program: "vctp",
+            before: vec!["stress", "--policy", "Z"],
+            flag: "--slow-consumer",
+            template: "plannerd:{}",
+        },
     ];
     for (flag, templates) in [
         ("--start", &["{},0,0", "0,{},0", "0,0,{}"][..]),

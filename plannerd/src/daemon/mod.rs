@@ -21,6 +21,7 @@ mod run;
 
 pub use error::{DaemonError, InputError};
 pub use field_mirror::{FieldChange, FieldMirror};
+pub use publish::wire_samples;
 pub use run::{run, DaemonStats};
 
 use crate::PlannerParams;
@@ -42,6 +43,8 @@ pub struct DaemonConfig {
     pub snapshot_timeout: Duration,
     /// Surface catalogue for the route assessment.
     pub catalogue: SurfaceCatalogue,
+    /// Test only: sleep this long after each applied cost update (`--slow-ms`).
+    pub slow: Duration,
 }
 
 impl Default for DaemonConfig {
@@ -53,6 +56,7 @@ impl Default for DaemonConfig {
             planner: PlannerParams::default(),
             snapshot_timeout: Duration::from_secs(1),
             catalogue: SurfaceCatalogue::builtin(),
+            slow: Duration::ZERO,
         }
     }
 }

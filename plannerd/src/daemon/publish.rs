@@ -118,9 +118,12 @@ pub fn route_header(
 
 /// The wire samples of an emission's route (empty without route).
 pub fn route_samples(e: &Emission) -> Vec<RouteSample> {
-    let Some(r) = &e.route else {
-        return Vec::new();
-    };
+    e.route.as_ref().map(wire_samples).unwrap_or_default()
+}
+
+/// A route's samples as they go on the wire (what an offline plan is compared
+/// with, e.g. by `vctp stress`'s final check).
+pub fn wire_samples(r: &crate::Route) -> Vec<RouteSample> {
     r.samples
         .iter()
         .take(u32::MAX as usize)

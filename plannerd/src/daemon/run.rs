@@ -490,6 +490,9 @@ impl Daemon<'_> {
                     self.stats.cost_updates += 1;
                     self.source_sent_ns = h.source_sent_ns;
                     self.after_change(change);
+                    if !self.config.slow.is_zero() {
+                        std::thread::sleep(self.config.slow);
+                    }
                 }
                 Err(e) => {
                     self.stats.rejected += 1;

@@ -1,0 +1,406 @@
+//! One stress run (a "step"): start costd and plannerd, publish the base map, wait
+//! for the first route, publish random bumps at a fixed rate for a fixed time,
+//! let the pipeline settle, optionally compare the final state with an offline run,
+//! stop the daemons and collect what was seen, their memory and their counters.
+//! `vctp stress` runs one step; `vctp stress --sweep` runs many.
+
+use super::counters::DaemonCounters;
+use super::final_check::{self, FinalCheck};
+use super::memory::{self, Sampler, Series, Watched};
+use super::slow::SlowConsumer;
+use crate::launcher::bumps::{BumpParams, BumpSource};
+use crate::launcher::locate::{start_specs_and_send_goal, Stages};
+use crate::launcher::supervisor::Supervisor;
+use anyhow::{bail, Context, Result};
+use indicatif::ProgressBar;
+use ipc_types::transport::settings::COST_SNAPSHOT;
+use ipc_types::transport::{create_node, goal_request, CostSnapshotClient, MapSnapshotServer};
+use ipc_types::transport::{CostSeen, GoalPublisher, Observer};
+use ipc_types::{monotonic_ns, RouteHeader, RouteSample};
+use mapper::{ScenarioInfo, TerrainMap};
+use replayer::MapSource;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// How long the base map may take to be compiled and planned on.
+const WARM_UP_TIMEOUT: Duration = Duration::from_secs(300);
+
+/// How long the pipeline may take to catch up after the last increment (a slow
+/// consumer works through its backlog and resyncs in this time).
+const SETTLE_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// The map the bumps are laid on, with the route's start and goal.
+#[derive(Debug, Clone)]
+pub struct Base {
+    /// Name for reports (`builtin`, the recording's file name).
+    pub label: String,
+    /// The fully observed base map.
+    pub map: TerrainMap,
+    /// Start and goal.
+    pub info: ScenarioInfo,
+}
+
+impl Base {
+    /// Cells of the base map.
+    pub fn cells(&self) -> usize {
+        self.map.geometry().len()
+    }
+}
+
+/// What one step does.
+#[derive(Debug, Clone)]
+pub struct Step {
+    /// Increments per second.
+    pub rate_hz: f64,
+    /// Bump patch edge, m.
+    pub patch_m: f64,
+    /// Measured duration, s.
+    pub duration_s: f64,
+    /// Largest bump height, m.
+    pub amplitude_m: f64,
+    /// Policy name or file.
+    pub policy: String,
+    /// costd's method.
+    pub method: costd::Method,
+    /// A slow costd or plannerd.
+    pub slow: Option<SlowConsumer>,
+    /// Compare the final field and a fresh plan with an offline run.
+    pub check_final: bool,
+}
+
+/// A route message as kept by the stress run: its header (the samples only of
+/// the fresh plan that the final check waits for; a long run keeps no others).
+pub type RouteKept = RouteHeader;
+
+/// What one step saw.
+#[derive(Debug, Clone)]
+pub struct Observed {
+    /// Cost updates after the warm-up.
+    pub costs: Vec<CostSeen>,
+    /// Route messages after the warm-up.
+    pub routes: Vec<RouteKept>,
+    /// `seq` of each bump published.
+    pub bump_seqs: Vec<u64>,
+    /// Time from the first to the last bump published, s.
+    pub publish_span_s: f64,
+    /// Map snapshots served to the daemons (map resyncs).
+    pub map_snapshots_served: u64,
+    /// Patch edge, cells.
+    pub patch_cells: u32,
+    /// Whether every increment was reflected by a route status within the settle time.
+    pub settled: bool,
+    /// Memory series of costd and plannerd.
+    pub memory: Vec<Series>,
+    /// When (sampler clock) the measured phase began, s.
+    pub measured_from_s: f64,
+    /// The daemons' exit counters.
+    pub counters: DaemonCounters,
+    /// The final-state comparison (if asked for).
+    pub final_check: Option<FinalCheck>,
+    /// Stage exits during the run.
+    pub stage_exits: Vec<String>,
+}
+
+/// The stress process's side of the pipeline: publisher, observer, goals.
+struct Io {
+    _node: iceoryx2::node::Node<iceoryx2::service::ipc::Service>,
+    source: MapSource,
+    server: MapSnapshotServer,
+    observer: Observer,
+    goals: GoalPublisher,
+    snapshots: CostSnapshotClient,
+    published: usize,
+    costs: Vec<CostSeen>,
+    routes: Vec<RouteKept>,
+    /// The newest route message with samples: its goal id, header and samples.
+    last_samples: Option<(u64, RouteHeader, Vec<RouteSample>)>,
+}
+
+impl Io {
+    fn publish(
+        &mut self,
+        h: ipc_types::MapIncrementHeader,
+        cells: &[ipc_types::MapCell],
+    ) -> Result<u64> {
+        let seq = self.source.publish(self.published, &h, cells)?;
+        self.published += 1;
+        Ok(seq)
+    }
+
+    /// Waits up to `wait` for output, records it, serves snapshot requests.
+    /// Whether a termination signal arrived.
+    fn pump(&mut self, wait: Duration) -> Result<bool> {
+        let obs = self.observer.wait(wait)?;
+        self.costs.extend(obs.costs);
+        for r in obs.routes {
+            if !r.samples.is_empty() {
+                self.last_samples = Some((r.header.goal_id, r.header, r.samples));
+            }
+            self.routes.push(r.header);
+        }
+        self.source.serve(&self.server)?;
+        Ok(obs.terminate)
+    }
+
+    /// Whether the pipeline has answered increment `last`: a cost update
+    /// reflecting it, and a route status answering that update.
+    fn answered(&self, last: u64) -> bool {
+        let cost = self
+            .costs
+            .iter()
+            .filter(|c| c.header.map_seq >= last)
+            .map(|c| c.header.seq)
+            .min();
+        cost.is_some_and(|cs| self.routes.iter().any(|r| r.cost_seq >= cs))
+    }
+}
+
+/// A directory for the daemons' counter files, removed when dropped.
+struct CounterDir(PathBuf);
+
+impl CounterDir {
+    fn new(prefix: &str) -> Result<Self> {
+        let dir = std::env::temp_dir().join(format!("{prefix}stress"));
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        Ok(Self(dir))
+    }
+}
+
+impl Drop for CounterDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs one step under `prefix`. `bar` (hidden when not wanted) advances once
+/// per bump published.
+pub fn run_step(base: &Base, step: &Step, prefix: &str, bar: &ProgressBar) -> Result<Observed> {
+    let mut bumps = BumpSource::on_map(
+        base.map.clone(),
+        BumpParams {
+            patch_m: step.patch_m,
+            amplitude_m: step.amplitude_m,
+            ..BumpParams::default()
+        },
+    )?;
+    // The map the daemons should end on (only kept for the final check).
+    let mut final_map = step.check_final.then(|| base.map.clone());
+    let node = create_node("vctp-stress", Some(prefix))?;
+    let (source, server) = MapSource::create(&node)?;
+    let mut io = Io {
+        observer: Observer::create(&node)?,
+        goals: GoalPublisher::create(&node)?,
+        snapshots: CostSnapshotClient::create(&node, &COST_SNAPSHOT)?,
+        _node: node,
+        source,
+        server,
+        published: 0,
+        costs: Vec::new(),
+        routes: Vec::new(),
+        last_samples: None,
+    };
+    let dir = CounterDir::new(prefix)?;
+    let stages = Stages::new(prefix)?;
+    let slow = |stage: &str| -> Vec<std::ffi::OsString> {
+        step.slow
+            .filter(|s| s.stage.name() == stage)
+            .map(|s| vec!["--slow-ms".into(), s.ms.to_string().into()])
+            .unwrap_or_default()
+    };
+    let specs = (
+        stages
+            .costd(&step.policy, step.method)
+            .with_args(slow("costd"))
+            .with_stdout(dir.0.join("costd.json")),
+        stages
+            .plannerd(&step.policy)
+            .with_args(slow("plannerd"))
+            .with_stdout(dir.0.join("plannerd.json")),
+    );
+    let info = &base.info;
+    let start = (
+        info.start_x_m,
+        info.start_y_m,
+        info.start_psi_deg.to_radians(),
+    );
+    let goal_xy = (info.goal_x_m, info.goal_y_m);
+    let mut sup = Supervisor::new(0);
+    let (costd_pid, plannerd_pid) = {
+        let source = &io.source;
+        start_specs_and_send_goal(
+            &mut sup,
+            specs,
+            &mut io.goals,
+            goal_request(1, start, goal_xy),
+            || source.subscriber_count() >= 2,
+        )?
+    };
+    let sampler = Sampler::start(
+        vec![
+            Watched {
+                name: "costd".into(),
+                pid: costd_pid,
+            },
+            Watched {
+                name: "plannerd".into(),
+                pid: plannerd_pid,
+            },
+        ],
+        memory::interval_for(step.duration_s),
+    )?;
+    let (h, cells) = bumps.base_increment();
+    let base_seq = io.publish(h, &cells)?;
+    // Warm-up: the base map is compiled and the first route planned.
+    let deadline = Instant::now() + WARM_UP_TIMEOUT;
+    while !io.routes.iter().any(|r| r.map_seq >= base_seq) {
+        if Instant::now() > deadline {
+            bail!(
+                "no route for the base map within {} s",
+                WARM_UP_TIMEOUT.as_secs()
+            );
+        }
+        if io.pump(Duration::from_millis(50))? {
+            bail!("interrupted");
+        }
+        if let Some(e) = sup.poll().into_iter().next() {
+            bail!("a stage died during warm-up: {e}");
+        }
+    }
+    io.costs.clear();
+    io.routes.clear();
+    let measured_from_s = sampler.now_s();
+    let period = ipc_types::bounds::duration("--rate", 1.0 / step.rate_hz)?;
+    let total = (step.duration_s * step.rate_hz).round().max(1.0) as u64;
+    let mut bump_seqs = Vec::with_capacity(total as usize);
+    let t_start = Instant::now();
+    let mut t_last = t_start;
+    for k in 0..total {
+        let due = t_start + period.mul_f64(k as f64);
+        loop {
+            let now = Instant::now();
+            if now >= due {
+                break;
+            }
+            if io.pump(due - now)? {
+                bail!("interrupted");
+            }
+        }
+        let (h, cells) = bumps.next_bump(monotonic_ns());
+        if let Some(m) = final_map.as_mut() {
+            m.apply(&h, &cells)?;
+        }
+        t_last = Instant::now();
+        bump_seqs.push(io.publish(h, &cells)?);
+        bar.inc(1);
+        // A crashed stage ends the run early (the report says so).
+        if k % 64 == 0 && !sup.poll().is_empty() {
+            bail!("a stage exited during the stress run");
+        }
+    }
+    let publish_span_s = (t_last - t_start).as_secs_f64();
+    let last = bump_seqs.last().copied().unwrap_or(base_seq);
+    let settle_end = Instant::now() + SETTLE_TIMEOUT;
+    let mut settled = io.answered(last);
+    while !settled && Instant::now() < settle_end {
+        if io.pump(Duration::from_millis(50))? {
+            bail!("interrupted");
+        }
+        settled = io.answered(last);
+    }
+    let final_check = match final_map {
+        Some(map) if settled => {
+            let live = io.live_final(last, start, goal_xy)?;
+            Some(final_check::compare(&live, &map, step, info)?)
+        }
+        _ => None,
+    };
+    let memory = sampler.finish();
+    let stage_exits: Vec<String> = sup.poll().into_iter().map(|e| e.to_string()).collect();
+    sup.shutdown(Duration::from_secs(5));
+    let counters = DaemonCounters::read(&dir.0.join("costd.json"), &dir.0.join("plannerd.json"));
+    Ok(Observed {
+        costs: std::mem::take(&mut io.costs),
+        routes: std::mem::take(&mut io.routes),
+        bump_seqs,
+        publish_span_s,
+        map_snapshots_served: io.source.served(),
+        patch_cells: bumps.patch_cells(),
+        settled,
+        memory,
+        measured_from_s,
+        counters,
+        final_check,
+        stage_exits,
+    })
+}
+
+/// How long the fresh plan of the final check may take.
+const FRESH_PLAN_TIMEOUT: Duration = Duration::from_secs(300);
+
+impl Io {
+    /// The live half of the final check: costd's field now (`vctp/cost/snapshot`)
+    /// and a fresh plan for the same start and goal under a new goal id, planned by
+    /// plannerd on its mirrors of the field and the map.
+    fn live_final(
+        &mut self,
+        last: u64,
+        start: (f64, f64, f64),
+        goal_xy: (f64, f64),
+    ) -> Result<Live> {
+        let (h, cells) = self.snapshots.request(Duration::from_secs(30))?;
+        let field = costd::QueryField::from_cells(mapper::GridGeometry::of_header(&h), cells)
+            .context("costd's snapshot does not match its own geometry")?;
+        const CHECK_GOAL: u64 = 2;
+        self.goals.send(goal_request(CHECK_GOAL, start, goal_xy))?;
+        let deadline = Instant::now() + FRESH_PLAN_TIMEOUT;
+        let answer = loop {
+            let fresh = self.routes.iter().rev().find(|r| {
+                r.goal_id == CHECK_GOAL
+                    && r.event != ipc_types::RouteEvent::Retained.code()
+                    && r.event != ipc_types::RouteEvent::Withdrawn.code()
+            });
+            if let Some(r) = fresh {
+                break *r;
+            }
+            if Instant::now() > deadline {
+                bail!(
+                    "no fresh plan for the check goal within {} s",
+                    FRESH_PLAN_TIMEOUT.as_secs()
+                );
+            }
+            if self.pump(Duration::from_millis(50))? {
+                bail!("interrupted");
+            }
+        };
+        let samples = match &self.last_samples {
+            Some((id, h, s)) if *id == CHECK_GOAL && h.seq == answer.seq => Some(s.clone()),
+            _ => None,
+        };
+        Ok(Live {
+            snapshot_map_seq: h.map_seq,
+            expected_map_seq: last,
+            field,
+            route_map_seq: answer.map_seq,
+            route_event: answer.event,
+            samples,
+        })
+    }
+}
+
+/// What the live pipeline ended with.
+#[derive(Debug, Clone)]
+pub struct Live {
+    /// `map_seq` of costd's snapshot.
+    pub snapshot_map_seq: u64,
+    /// `seq` of the last increment published.
+    pub expected_map_seq: u64,
+    /// costd's field.
+    pub field: costd::QueryField,
+    /// `map_seq` the fresh plan reflects.
+    pub route_map_seq: u64,
+    /// Its event code.
+    pub route_event: u32,
+    /// Its samples (`None`: no route).
+    pub samples: Option<Vec<RouteSample>>,
+}

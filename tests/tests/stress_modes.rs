@@ -1,0 +1,171 @@
+//! `vctp stress` as its users run it: `--sweep` (a tiny grid on the built-in map:
+//! table/JSON with a saturation verdict consistent with the steps, and the PNG),
+//! `--slow-consumer` (the resync path ends with the final field and route equal
+//! to an offline run) and `--map` on a small recording. Nothing here asserts on a
+//! measured time: only on counts, verdict logic and final-state equality.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use mapper::scenario::Family;
+use serde_json::Value;
+use std::time::Duration;
+use vctp_tests::pipeline::write_scenario;
+use vctp_tests::unique_prefix;
+use vctp_tests::{bin, ProcBuilder, ScratchDir, Watchdog};
+
+fn stress(args: &[&str], timeout: Duration) -> Value {
+    let mut p = ProcBuilder::new("vctp stress", bin("vctp"))
+        .arg("stress")
+        .args(args.iter().copied())
+        .spawn();
+    p.expect_success(timeout);
+    let lines = p.all_lines(Duration::from_secs(5));
+    lines
+        .iter()
+        .find_map(|l| serde_json::from_str::<Value>(l).ok())
+        .unwrap_or_else(|| panic!("no JSON report in {lines:?}\n{}", p.stderr_text()))
+}
+
+#[test]
+fn sweep_reports_steps_and_a_consistent_saturation_point() {
+    let _wd = Watchdog::new("stress_sweep", Duration::from_secs(300));
+    let dir = ScratchDir::new(&unique_prefix("sweep"));
+    let png = dir.join("sweep.png");
+    let v = stress(
+        &[
+            "--sweep",
+            "--sweep-rates",
+            "5,20",
+            "--sweep-patches",
+            "1",
+            "--step-duration",
+            "0.5",
+            "--sweep-full",
+            "--json",
+            "--png",
+            png.to_str().unwrap(),
+        ],
+        Duration::from_secs(280),
+    );
+    assert_eq!(v["type"], "sweep");
+    let steps = v["steps"].as_array().expect("steps");
+    assert_eq!(steps.len(), 2, "{v}");
+    for (s, rate) in steps.iter().zip([5.0, 20.0]) {
+        assert_eq!(s["map"], "builtin");
+        assert_eq!(s["rate_hz"].as_f64(), Some(rate));
+        assert_eq!(s["patch_m"].as_f64(), Some(1.0));
+        let d = &s["detail"];
+        // 0.5 s at the rate, and each increment answered (counts, not times).
+        assert_eq!(
+            d["increments_published"].as_u64(),
+            Some((rate * 0.5) as u64)
+        );
+        assert!(d["daemon_counters"]["present"][0].as_bool().unwrap(), "{d}");
+        assert!(s["verdict"]["pass"].is_boolean());
+        let pass = s["verdict"]["pass"].as_bool().unwrap();
+        let parts = ["nothing_dropped", "p99_within_bar", "sustained"]
+            .iter()
+            .all(|k| s["verdict"][k].as_bool().unwrap());
+        assert_eq!(pass, parts, "{s}");
+    }
+    let sat = v["saturation"].as_array().expect("saturation");
+    assert_eq!(sat.len(), 1);
+    let pass: Vec<bool> = steps
+        .iter()
+        .map(|s| s["verdict"]["pass"].as_bool().unwrap())
+        .collect();
+    // The saturation point is the highest rate below the first failure.
+    let expected = match (pass[0], pass[1]) {
+        (false, _) => Value::Null,
+        (true, false) => 5.0.into(),
+        (true, true) => 20.0.into(),
+    };
+    assert_eq!(sat[0]["saturation_hz"], expected, "{v}");
+    let bytes = std::fs::read(&png).expect("the PNG was written");
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+fn assert_final_equal(v: &Value) {
+    let f = &v["final_check"];
+    for k in [
+        "field_at_last_increment",
+        "field_equal",
+        "route_at_last_increment",
+        "offline_route",
+        "route_equal",
+    ] {
+        assert_eq!(f[k], true, "{k}: {v}");
+    }
+}
+
+#[test]
+fn slow_consumers_resync_and_end_equal_to_offline() {
+    let _wd = Watchdog::new("stress_slow", Duration::from_secs(400));
+    for stage in ["plannerd", "costd"] {
+        // 100 increments at 100 Hz against a daemon that takes ≥ 30 ms per
+        // update: its buffers (docs/ipc.md, services) overflow whatever the
+        // machine's speed, and the loss must come back through a snapshot.
+        let slow = format!("{stage}:30");
+        let v = stress(
+            &[
+                "--slow-consumer",
+                &slow,
+                "--rate",
+                "100",
+                "--duration",
+                "1",
+                "--patch",
+                "1",
+                "--json",
+            ],
+            Duration::from_secs(190),
+        );
+        assert_eq!(v["slow_consumer"]["stage"], stage);
+        assert!(
+            v["dropped"].as_u64().unwrap() > 0,
+            "{stage}: nothing overflowed: {v}"
+        );
+        assert!(
+            v["resyncs"].as_u64().unwrap() >= 1,
+            "{stage}: no resync: {v}"
+        );
+        assert_final_equal(&v);
+    }
+}
+
+#[test]
+fn map_flag_stresses_a_recordings_final_map() {
+    let _wd = Watchdog::new("stress_map", Duration::from_secs(240));
+    let dir = ScratchDir::new(&unique_prefix("smap"));
+    let path = dir.join("cross-slope-1.mcap");
+    write_scenario(Family::CrossSlope, 1, &path);
+    let v = stress(
+        &[
+            "--map",
+            path.to_str().unwrap(),
+            "--rate",
+            "20",
+            "--duration",
+            "1",
+            "--check-final",
+            "--json",
+        ],
+        Duration::from_secs(220),
+    );
+    assert_eq!(v["map"], "cross-slope-1");
+    assert_eq!(v["increments_published"], 20);
+    let mem = v["memory"].as_array().expect("memory");
+    let names: Vec<&str> = mem.iter().filter_map(|m| m["name"].as_str()).collect();
+    assert_eq!(names, ["costd", "plannerd"]);
+    for m in mem {
+        assert!(m["samples"].as_u64().unwrap() >= 1, "{m}");
+        let rss = m["rss_mib"].as_array().unwrap();
+        let anon = m["anon_mib"].as_array().unwrap();
+        // Peak ≥ start and end; RssAnon is part of VmRSS.
+        assert!(rss[1].as_f64() >= rss[0].as_f64() && rss[1].as_f64() >= rss[2].as_f64());
+        assert!(
+            anon[1].as_f64().unwrap() <= rss[1].as_f64().unwrap()
+                && anon[1].as_f64().unwrap() > 0.0
+        );
+    }
+    assert_final_equal(&v);
+}
