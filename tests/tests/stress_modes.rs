@@ -57,7 +57,7 @@ fn sweep_reports_steps_and_a_consistent_saturation_point() {
         // 0.5 s at the rate, and each increment answered (counts, not times).
         assert_eq!(
             d["increments_published"].as_u64(),
-            Some((rate * 0.5) as u64)
+            Some((rate * 0.5_f64).round() as u64)
         );
         assert!(d["daemon_counters"]["present"][0].as_bool().unwrap(), "{d}");
         assert!(s["verdict"]["pass"].is_boolean());
