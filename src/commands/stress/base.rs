@@ -1,12 +1,16 @@
 //! The base maps a stress run lays its bumps on: the built-in map (the final map
 //! of the surface-avoidance scenario, 24k cells) or the final map of any recording
-//! (`--map REC.mcap`, its scenario record or `--start`/`--goal` giving the route).
+//! (`--map REC.mcap`, its scenario record or `--start`/`--goal` giving the route),
+//! or, for sweeps, a rough-terrain map generated in memory (`rough:SIZE_M`:
+//! `mapper::scenario::rough`, 0.2 m cells, seed 1, the same map as `vctp scenario
+//! rough --size-m SIZE_M`).
 
 use super::session::Base;
 use crate::commands::common::final_map;
 use crate::launcher::bumps::builtin_base;
 use anyhow::{bail, Result};
-use mapper::ScenarioInfo;
+use mapper::scenario::rough::{self, RoughParams};
+use mapper::{MapParams, ScenarioInfo, TerrainMap};
 use std::path::Path;
 
 /// The built-in base map.
@@ -63,5 +67,25 @@ pub fn recording(path: &Path, start: Option<[f64; 3]>, goal: Option<[f64; 2]>) -
             goal_x_m: goal[0],
             goal_y_m: goal[1],
         },
+    })
+}
+
+/// The rough-terrain map of edge `size_m` (0.2 m cells, seed 1), corner to corner.
+pub fn rough(size_m: f64) -> Result<Base> {
+    let r = rough::generate(&RoughParams {
+        size_m,
+        ..RoughParams::default()
+    })?;
+    let Some(first) = r.increments.first() else {
+        bail!("rough map of {size_m} m has no increments");
+    };
+    let mut map = TerrainMap::new(r.geometry, first.header.map_id, MapParams::default())?;
+    for inc in &r.increments {
+        map.apply(&inc.header, &inc.cells)?;
+    }
+    Ok(Base {
+        label: format!("rough {size_m} m"),
+        map,
+        info: r.info,
     })
 }

@@ -84,8 +84,9 @@ pub struct Args {
     /// Sweep patch edges, m.
     #[arg(long, default_value = sweep::DEFAULT_PATCHES)]
     pub sweep_patches: String,
-    /// Sweep maps: comma-separated `builtin` or recording paths (default: builtin,
-    /// plus --map if given).
+    /// Sweep maps: comma-separated `builtin`, `rough:SIZE_M` (rough terrain,
+    /// 0.2 m cells, generated in memory) or recording paths (default: builtin, plus
+    /// --map if given).
     #[arg(long)]
     pub sweep_maps: Option<String>,
     /// Measured time per sweep step, s.
@@ -119,6 +120,12 @@ fn coords<const N: usize>(s: &Option<String>, what: &str) -> Result<Option<[f64;
 fn load_base(spec: &str, args: &Args) -> Result<Base> {
     if spec == "builtin" {
         return base::builtin();
+    }
+    if let Some(size) = spec.strip_prefix("rough:") {
+        let (lo, hi) = mapper::scenario::rough::SIZE_RANGE_M;
+        let size_m = ipc_types::bounds::parse_f64_in(size, lo, hi, "m")
+            .map_err(|e| anyhow::anyhow!("--sweep-maps `{spec}`: {e}"))?;
+        return base::rough(size_m);
     }
     base::recording(
         std::path::Path::new(spec),

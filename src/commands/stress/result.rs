@@ -5,7 +5,7 @@
 use super::memory::MemoryReport;
 use super::session::{Base, Observed, Step};
 use crate::launcher::summary::Percentiles;
-use crate::launcher::timeline::span_ms;
+use crate::launcher::timeline::{event_name, span_ms};
 use ipc_types::{cost_flags, RouteEvent};
 use serde_json::{json, Value};
 use std::collections::{HashMap, HashSet};
@@ -137,12 +137,14 @@ pub fn report(base: &Base, step: &Step, obs: &Observed, p99_bar_ms: f64) -> Step
         .map(|s| MemoryReport::of(s, obs.measured_from_s))
         .collect();
     let p = |v: &[f64]| Percentiles::of(v);
-    let events = json!({
-        "retained": count_events(obs, RouteEvent::Retained),
-        "withdrawn": count_events(obs, RouteEvent::Withdrawn),
-        "repaired": count_events(obs, RouteEvent::Repaired),
-        "no_continuation": count_events(obs, RouteEvent::NoContinuation),
-    });
+    let counts: Vec<(&'static str, usize)> = RouteEvent::ALL
+        .iter()
+        .map(|&e| (event_name(e.code()), count_events(obs, e)))
+        .collect();
+    let events: serde_json::Map<String, Value> = counts
+        .iter()
+        .map(|(k, n)| ((*k).to_string(), json!(n)))
+        .collect();
     let json = json!({
         "map": base.label, "map_cells": base.cells(),
         "rate_hz": step.rate_hz, "achieved_rate_hz": achieved_hz,
@@ -197,11 +199,12 @@ pub fn report(base: &Base, step: &Step, obs: &Observed, p99_bar_ms: f64) -> Step
         format!("  end to end                  {}", e2e.text()),
         format!("  repairs (planning time)     {}", p(&repairs).text()),
         format!(
-            "  route events                retained {}, withdrawn {}, repaired {}, no continuation {}",
-            count_events(obs, RouteEvent::Retained),
-            count_events(obs, RouteEvent::Withdrawn),
-            count_events(obs, RouteEvent::Repaired),
-            count_events(obs, RouteEvent::NoContinuation)
+            "  route events                {}",
+            counts
+                .iter()
+                .map(|(k, n)| format!("{k} {n}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
         format!(
             "  dropped / resynced          {dropped} dropped from the daemons' buffers ({} increments costd did not apply in order, {} gaps seen by costd; {} cost updates plannerd did not apply), {resyncs} resyncs (costd from the map snapshot {}, plannerd field {} / map {})",
