@@ -3,11 +3,16 @@
 //! sets, the surface catalogue with Bekker sinkage, vehicle and policy parameters,
 //! MCAP recordings of increments and the paper's scenario families.
 //!
-//! Everything except [`recording`] is pure: no IPC, no file I/O.
+//! Point-cloud fusion ([`fusion`]) turns registered range data into increments;
+//! [`survey`] reads LAS/LAZ survey files into it.
+//!
+//! Everything except [`recording`], [`config_files`] and `survey::read` is pure: no
+//! IPC, no file I/O.
 
 pub mod catalogue;
 pub mod config_files;
 pub mod error;
+pub mod fusion;
 pub mod grid;
 pub mod heading;
 pub mod increment;
@@ -15,6 +20,7 @@ pub mod map;
 pub mod recording;
 pub mod scenario;
 pub mod stamping;
+pub mod survey;
 pub mod vehicle;
 
 pub use catalogue::{Surface, SurfaceCatalogue};

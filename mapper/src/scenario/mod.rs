@@ -16,10 +16,10 @@ mod surface_avoidance;
 mod track;
 
 pub use canvas::surface_ids;
+pub use rng::SplitMix64;
 
 use crate::grid::GridGeometry;
 use crate::increment::{Increment, ScenarioInfo};
-use rng::SplitMix64;
 use std::fmt;
 use std::str::FromStr;
 

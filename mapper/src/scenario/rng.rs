@@ -1,20 +1,20 @@
 //! A tiny seeded generator (SplitMix64, Steele et al. 2014) so that scenario variants
-//! are reproducible byte for byte without a `rand` dependency.
+//! are reproducible byte for byte without a `rand` dependency (tests use it too).
 
 /// SplitMix64: 64-bit state, one multiply-xorshift output per step.
 #[derive(Debug, Clone)]
-pub(crate) struct SplitMix64 {
+pub struct SplitMix64 {
     state: u64,
 }
 
 impl SplitMix64 {
     /// A generator started from `seed`.
-    pub(crate) fn new(seed: u64) -> Self {
+    pub fn new(seed: u64) -> Self {
         Self { state: seed }
     }
 
     /// The next 64 random bits.
-    pub(crate) fn next_u64(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -23,13 +23,13 @@ impl SplitMix64 {
     }
 
     /// A uniform value in `[lo, hi)` (53 random bits).
-    pub(crate) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
         let unit = (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
         lo + (hi - lo) * unit
     }
 
     /// `+1.0` or `-1.0` with equal probability.
-    pub(crate) fn sign(&mut self) -> f64 {
+    pub fn sign(&mut self) -> f64 {
         if self.next_u64() >> 63 == 0 {
             1.0
         } else {

@@ -1,0 +1,227 @@
+//! The bounded per-cell accumulator and its finalisation into a map cell.
+//!
+//! A cell keeps its return count, its highest return, its [`LOWEST_KEPT`] lowest
+//! returns (sorted) and up to [`LABEL_SLOTS`] surface vote counters plus an
+//! overflow counter and an obstruction-evidence counter: 60 bytes, whatever the
+//! number of returns. Counters saturate. For returns fed in the same order the
+//! state is the same whether they come in one batch or many.
+
+use super::params::{FusionParams, LOWEST_KEPT};
+use super::point::PointLabel;
+use ipc_types::{cell_flags, MapCell};
+
+/// Distinct surface IDs counted per cell; votes for further IDs go to an overflow
+/// counter (they still count in n_labelled, so they lower γ).
+pub const LABEL_SLOTS: usize = 4;
+
+/// The accumulated returns of one cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellAccumulator {
+    /// Returns, saturating.
+    pub(crate) n: u32,
+    /// The batch that last touched the cell (for the touched list).
+    pub(crate) epoch: u32,
+    /// Highest return, m.
+    pub(crate) z_max: f32,
+    /// The lowest returns, ascending; `lowest[..min(n, LOWEST_KEPT)]` are valid.
+    pub(crate) lowest: [f32; LOWEST_KEPT],
+    /// Surface IDs of the vote slots (0 = free).
+    pub(crate) ids: [u8; LABEL_SLOTS],
+    /// Votes per slot, saturating.
+    pub(crate) votes: [u16; LABEL_SLOTS],
+    /// Surface votes that found no free slot, saturating.
+    pub(crate) overflow_votes: u16,
+    /// Obstruction-evidence returns, saturating.
+    pub(crate) obstruction_votes: u16,
+}
+
+impl CellAccumulator {
+    /// An empty accumulator.
+    pub fn new() -> Self {
+        Self {
+            n: 0,
+            epoch: 0,
+            z_max: f32::NEG_INFINITY,
+            lowest: [f32::INFINITY; LOWEST_KEPT],
+            ids: [0; LABEL_SLOTS],
+            votes: [0; LABEL_SLOTS],
+            overflow_votes: 0,
+            obstruction_votes: 0,
+        }
+    }
+
+    /// Number of returns (saturating at `u32::MAX`).
+    pub fn returns(&self) -> u32 {
+        self.n
+    }
+
+    /// Adds one finite return.
+    #[inline]
+    pub fn add(&mut self, z_m: f32, label: PointLabel) {
+        let kept = (self.n as usize).min(LOWEST_KEPT);
+        self.n = self.n.saturating_add(1);
+        if z_m > self.z_max {
+            self.z_max = z_m;
+        }
+        if kept < LOWEST_KEPT || z_m < self.lowest[LOWEST_KEPT - 1] {
+            // Insertion into the sorted prefix; the largest kept value falls off.
+            let mut k = kept.min(LOWEST_KEPT - 1);
+            while k > 0 && self.lowest[k - 1] > z_m {
+                self.lowest[k] = self.lowest[k - 1];
+                k -= 1;
+            }
+            self.lowest[k] = z_m;
+        }
+        match label {
+            PointLabel::Unlabelled => {}
+            PointLabel::Obstruction => {
+                self.obstruction_votes = self.obstruction_votes.saturating_add(1);
+            }
+            PointLabel::Surface(id) => self.vote(id),
+        }
+    }
+
+    fn vote(&mut self, id: u8) {
+        for s in 0..LABEL_SLOTS {
+            if self.ids[s] == id {
+                self.votes[s] = self.votes[s].saturating_add(1);
+                return;
+            }
+            if self.ids[s] == 0 {
+                self.ids[s] = id;
+                self.votes[s] = 1;
+                return;
+            }
+        }
+        self.overflow_votes = self.overflow_votes.saturating_add(1);
+    }
+
+    /// The lower support, m: nearest rank ⌈q·n⌉ (at least 1), capped at
+    /// [`LOWEST_KEPT`]; `None` without returns.
+    pub fn support_m(&self, quantile: f32) -> Option<f32> {
+        if self.n == 0 {
+            return None;
+        }
+        let kept = (self.n as usize).min(LOWEST_KEPT);
+        let rank = (f64::from(quantile) * f64::from(self.n)).ceil() as usize;
+        Some(self.lowest[rank.clamp(1, kept) - 1])
+    }
+
+    /// The winning surface and its confidence γ = c_win / (n_labelled + k); ties go
+    /// to the smaller ID. `None` without surface votes.
+    pub fn surface(&self, prior: f32) -> Option<(u8, f32)> {
+        let mut best: Option<(u8, u16)> = None;
+        for s in 0..LABEL_SLOTS {
+            let (id, v) = (self.ids[s], self.votes[s]);
+            if id == 0 {
+                break;
+            }
+            best = match best {
+                Some((bid, bv)) if bv > v || (bv == v && bid < id) => Some((bid, bv)),
+                _ => Some((id, v)),
+            };
+        }
+        let (id, c) = best?;
+        let labelled: f64 = self.votes.iter().map(|&v| f64::from(v)).sum::<f64>()
+            + f64::from(self.overflow_votes)
+            + f64::from(self.obstruction_votes);
+        let gamma = f64::from(c) / (labelled + f64::from(prior));
+        Some((id, gamma.clamp(0.0, 1.0) as f32))
+    }
+
+    /// The map cell these returns give under `p` (unobserved below `min_points`).
+    pub fn finalize(&self, p: &FusionParams) -> MapCell {
+        if self.n < p.min_points {
+            return MapCell::UNOBSERVED;
+        }
+        let Some(z_support) = self.support_m(p.support_quantile) else {
+            return MapCell::UNOBSERVED;
+        };
+        let mut cell = MapCell {
+            z_support_m: z_support,
+            z_upper_m: self.z_max,
+            flags: cell_flags::GEOMETRY_OBSERVED,
+            ..MapCell::UNOBSERVED
+        };
+        if let Some((id, gamma)) = self.surface(p.confidence_prior) {
+            cell.surface = id;
+            cell.confidence = gamma;
+            cell.flags |= cell_flags::SURFACE_OBSERVED;
+        }
+        let obs = u32::from(self.obstruction_votes);
+        if obs >= p.obstruction_min_points
+            && f64::from(obs) >= f64::from(p.obstruction_min_share) * f64::from(self.n)
+        {
+            cell.flags |= cell_flags::OBSTRUCTION;
+        }
+        cell
+    }
+}
+
+impl Default for CellAccumulator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_the_lowest_sorted_and_the_max() {
+        let mut c = CellAccumulator::new();
+        for z in [5.0, 1.0, 9.0, 3.0, 2.0, 8.0, 7.0, 4.0, 6.0, 0.5, 10.0] {
+            c.add(z, PointLabel::Unlabelled);
+        }
+        assert_eq!(c.lowest, [0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]);
+        assert_eq!(c.z_max, 10.0);
+        assert_eq!(c.returns(), 11);
+        // ⌈0.1·11⌉ = 2 → the second lowest.
+        assert_eq!(c.support_m(0.1), Some(1.0));
+        assert_eq!(c.support_m(0.0), Some(0.5));
+        // q = 1 would be rank 11: capped at the 8th lowest.
+        assert_eq!(c.support_m(1.0), Some(7.0));
+    }
+
+    #[test]
+    fn confidence_is_the_shrunk_winning_share() {
+        let mut c = CellAccumulator::new();
+        for _ in 0..3 {
+            c.add(0.0, PointLabel::Surface(4));
+        }
+        c.add(0.0, PointLabel::Surface(3));
+        c.add(0.0, PointLabel::Unlabelled);
+        let (id, g) = c.surface(1.0).unwrap();
+        assert_eq!(id, 4);
+        assert!((g - 3.0 / 5.0).abs() < 1e-6, "{g}");
+        // Ties go to the smaller ID.
+        let mut t = CellAccumulator::new();
+        t.add(0.0, PointLabel::Surface(6));
+        t.add(0.0, PointLabel::Surface(2));
+        assert_eq!(t.surface(0.0), Some((2, 0.5)));
+        // Fewer than min_points: unobserved.
+        assert_eq!(t.finalize(&FusionParams::default()).flags, 0);
+    }
+
+    #[test]
+    fn obstruction_evidence_needs_count_and_share() {
+        let p = FusionParams::default();
+        let mut c = CellAccumulator::new();
+        for _ in 0..10 {
+            c.add(0.0, PointLabel::Surface(3));
+        }
+        c.add(2.0, PointLabel::Obstruction);
+        c.add(2.0, PointLabel::Obstruction);
+        assert_eq!(c.finalize(&p).flags & cell_flags::OBSTRUCTION, 0);
+        for _ in 0..2 {
+            c.add(2.0, PointLabel::Obstruction);
+        }
+        assert_ne!(c.finalize(&p).flags & cell_flags::OBSTRUCTION, 0);
+        let cell = c.finalize(&p);
+        assert_eq!(cell.surface, 3);
+        assert!((cell.confidence - 10.0 / 15.0).abs() < 1e-6);
+        assert_eq!(cell.z_upper_m, 2.0);
+        assert_eq!(cell.z_support_m, 0.0);
+    }
+}

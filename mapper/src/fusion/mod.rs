@@ -1,0 +1,302 @@
+//! Point-cloud fusion (docs/design.md §12): registered points with an optional
+//! class label → the map's cells at its resolution, and per batch of points the one
+//! increment that covers exactly the cells it changed.
+//!
+//! Pure: no I/O, no IPC (the LAS reader is [`crate::sensors::las`]; the ROS 2 bag
+//! reader and the `mapper` process feed the same API).
+//!
+//! Per cell (bounded, [`cell::CellAccumulator`]): `z_support` is a low quantile of
+//! the returns (nearest rank, capped at the 8th-lowest: the lower support, not the
+//! maximum), `z_upper` the highest return, the surface the label with most votes
+//! and γ = c_win / (n_labelled + k); a cell with fewer than `min_points` returns stays
+//! unobserved. Obstructions come from the map's own stamping rule (span or support
+//! step above 0.30 m, `crate::stamping`) plus the source flag from obstruction-labelled
+//! returns. Optionally a gated local plane fills a small start patch, flagged
+//! *inferred* ([`StartFill`]).
+//!
+//! Use:
+//! ```
+//! use mapper::fusion::{Fusion, FusionParams, Point};
+//! use mapper::GridGeometry;
+//! let g = GridGeometry::new(0.0, 0.0, 0.2, 50, 50).unwrap();
+//! let mut f = Fusion::new(g, 7, FusionParams::default()).unwrap();
+//! // 400 returns at z = 0.5 m in the cell [1.0, 1.2) × [1.0, 1.2).
+//! let pts: Vec<Point> = (0..400).map(|k| Point::new(1.05 + 0.005 * (k % 20) as f64,
+//!     1.05 + 0.005 * (k / 20) as f64, 0.5)).collect();
+//! let out = f.add_batch(&pts, 1_000).unwrap();
+//! let inc = out.increment.unwrap(); // the first increment carries NEW_MAP
+//! assert_eq!(out.changes.cells.len(), 1);
+//! assert_eq!(f.map().z_support()[out.changes.cells[0] as usize], 0.5);
+//! # let _ = inc;
+//! ```
+
+pub mod bins;
+pub mod cell;
+mod error;
+pub mod fill;
+pub mod params;
+pub mod point;
+
+pub use bins::BinCounts;
+pub use cell::CellAccumulator;
+pub use error::FusionError;
+pub use params::{FusionParams, StartFill, LOWEST_KEPT};
+pub use point::{Point, PointLabel};
+
+use crate::grid::GridGeometry;
+use crate::increment::Increment;
+use crate::map::{ChangeSet, MapParams, TerrainMap};
+use bins::Bins;
+use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
+
+/// What one batch did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchOutcome {
+    /// The increment to publish or record: the bounding rectangle of the changed
+    /// cells, with the current values of every cell in it (the unchanged ones equal
+    /// what a receiver already holds, so applying it changes exactly
+    /// `changes.cells`). `None` when nothing changed. The first one carries
+    /// `NEW_MAP`.
+    pub increment: Option<Increment>,
+    /// The change set applying `increment` gives (cells and stamped obstructions),
+    /// as `TerrainMap::apply` computes it on fusion's own map.
+    pub changes: ChangeSet,
+    /// Counts of the batch.
+    pub stats: BatchStats,
+}
+
+/// Counts of one batch.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct BatchStats {
+    /// Points offered.
+    pub points: usize,
+    /// Points added to a cell.
+    pub used: usize,
+    /// Points outside the grid (dropped).
+    pub outside: usize,
+    /// Points with a non-finite coordinate or |z| beyond the elevation range (dropped).
+    pub invalid: usize,
+    /// Cells that received a return.
+    pub cells_touched: usize,
+    /// Cells whose published state changed.
+    pub cells_changed: usize,
+    /// Cells currently filled by the start patch (inferred).
+    pub cells_inferred: usize,
+}
+
+/// Incremental fusion onto one fixed grid.
+#[derive(Debug, Clone)]
+pub struct Fusion {
+    params: FusionParams,
+    bins: Bins,
+    map: TerrainMap,
+    epoch: u32,
+    seq: u64,
+    started: bool,
+    inferred: Vec<u32>,
+}
+
+impl Fusion {
+    /// Fusion onto `geometry` for map `map_id`; the map starts all-unobserved.
+    pub fn new(
+        geometry: GridGeometry,
+        map_id: u64,
+        params: FusionParams,
+    ) -> Result<Self, FusionError> {
+        params.validate()?;
+        let map = TerrainMap::new(geometry, map_id, MapParams::default())?;
+        Ok(Self {
+            params,
+            bins: Bins::new(geometry),
+            map,
+            epoch: 0,
+            seq: 0,
+            started: false,
+            inferred: Vec::new(),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FusionParams {
+        &self.params
+    }
+
+    /// The grid.
+    pub fn geometry(&self) -> &GridGeometry {
+        self.map.geometry()
+    }
+
+    /// The published map: what a receiver of every increment so far holds.
+    pub fn map(&self) -> &TerrainMap {
+        &self.map
+    }
+
+    /// The accumulator of cell `index`, if any return fell there.
+    pub fn accumulator(&self, index: usize) -> Option<&CellAccumulator> {
+        self.bins.get(index)
+    }
+
+    /// Number of increments produced so far (the last one's `seq`).
+    pub fn increments(&self) -> u64 {
+        self.seq
+    }
+
+    /// Adds a batch of points observed at `stamp_ns` and returns the increment of
+    /// the cells it changed. Non-finite and out-of-grid points are dropped and
+    /// counted; the map is never partially updated.
+    pub fn add_batch(
+        &mut self,
+        points: &[Point],
+        stamp_ns: u64,
+    ) -> Result<BatchOutcome, FusionError> {
+        let _span = tracing::debug_span!("fusion_batch", points = points.len()).entered();
+        self.epoch = self.epoch.wrapping_add(1).max(1);
+        let parallel = points.len() >= self.params.parallel_min_points;
+        let (touched, counts) = {
+            let _s = tracing::trace_span!("bin").entered();
+            self.bins
+                .add(points, self.epoch, self.params.max_abs_z_m, parallel)
+        };
+        let mut stats = BatchStats {
+            points: points.len(),
+            used: counts.used,
+            outside: counts.outside,
+            invalid: counts.invalid,
+            cells_touched: touched.len(),
+            ..BatchStats::default()
+        };
+        // New values of the touched cells (and of the start patch, if enabled).
+        let mut updates: Vec<(u32, MapCell)> = {
+            let _s = tracing::trace_span!("finalize").entered();
+            touched
+                .iter()
+                .map(|&c| {
+                    let cell = self
+                        .bins
+                        .get(c as usize)
+                        .map_or(MapCell::UNOBSERVED, |a| a.finalize(&self.params));
+                    (c, cell)
+                })
+                .collect()
+        };
+        if let Some(fill) = self.params.start_fill {
+            let _s = tracing::trace_span!("start_fill").entered();
+            let filled =
+                fill::fill_start_patch(&fill, &self.params, &self.bins, self.map.geometry());
+            fill::merge_fill(&mut updates, &mut self.inferred, filled);
+        }
+        stats.cells_inferred = self.inferred.len();
+        let changes = {
+            let _s = tracing::trace_span!("apply").entered();
+            self.apply_updates(&updates)?
+        };
+        stats.cells_changed = changes.cells.len();
+        let increment = self.increment_of(&changes.cells, stamp_ns);
+        Ok(BatchOutcome {
+            increment,
+            changes,
+            stats,
+        })
+    }
+
+    /// The whole published map as one `NEW_MAP` increment (a snapshot reply, or a
+    /// recording's single increment), stamped `stamp_ns`. Does not count as a
+    /// produced increment.
+    pub fn snapshot(&self, stamp_ns: u64) -> Increment {
+        let g = self.map.geometry();
+        let header = MapIncrementHeader {
+            flags: increment_flags::NEW_MAP,
+            seq: self.seq.max(1),
+            stamp_ns,
+            patch_i0: 0,
+            patch_j0: 0,
+            patch_w: g.width,
+            patch_h: g.height,
+            ..self.map.header_template()
+        };
+        let cells = (0..g.len()).map(|k| self.map.cell(k)).collect();
+        Increment { header, cells }
+    }
+
+    /// Applies new cell values (sorted by index) to the published map through
+    /// `TerrainMap::apply` on their bounding rectangle; returns its change set.
+    fn apply_updates(&mut self, updates: &[(u32, MapCell)]) -> Result<ChangeSet, FusionError> {
+        let Some(rect) = bounding_rect(self.map.geometry(), updates.iter().map(|u| u.0)) else {
+            return Ok(ChangeSet::default());
+        };
+        let mut cells = self.patch_cells(&rect);
+        let g = *self.map.geometry();
+        for &(c, cell) in updates {
+            let (i, j) = g.cell_of(c as usize);
+            cells[((j - rect.j0) * rect.w + (i - rect.i0)) as usize] = cell;
+        }
+        let header = self.header(&rect, 0, 0);
+        Ok(self.map.apply(&header, &cells)?)
+    }
+
+    /// The increment of `changed` (sorted cell indices) from the published map.
+    fn increment_of(&mut self, changed: &[u32], stamp_ns: u64) -> Option<Increment> {
+        let rect = bounding_rect(self.map.geometry(), changed.iter().copied())?;
+        let flags = if self.started {
+            0
+        } else {
+            increment_flags::NEW_MAP
+        };
+        self.started = true;
+        self.seq += 1;
+        let header = self.header(&rect, flags, stamp_ns);
+        let cells = self.patch_cells(&rect);
+        Some(Increment { header, cells })
+    }
+
+    fn header(&self, r: &Rect, flags: u32, stamp_ns: u64) -> MapIncrementHeader {
+        MapIncrementHeader {
+            flags,
+            seq: self.seq,
+            stamp_ns,
+            patch_i0: r.i0,
+            patch_j0: r.j0,
+            patch_w: r.w,
+            patch_h: r.h,
+            ..self.map.header_template()
+        }
+    }
+
+    fn patch_cells(&self, r: &Rect) -> Vec<MapCell> {
+        let g = self.map.geometry();
+        let mut cells = Vec::with_capacity(r.w as usize * r.h as usize);
+        for j in r.j0..r.j0 + r.h {
+            for i in r.i0..r.i0 + r.w {
+                cells.push(self.map.cell(g.index(i, j)));
+            }
+        }
+        cells
+    }
+}
+
+/// A rectangle of cells: columns `i0..i0 + w`, rows `j0..j0 + h`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Rect {
+    i0: u32,
+    j0: u32,
+    w: u32,
+    h: u32,
+}
+
+fn bounding_rect(g: &GridGeometry, cells: impl Iterator<Item = u32>) -> Option<Rect> {
+    let mut bb: Option<(u32, u32, u32, u32)> = None;
+    for c in cells {
+        let (i, j) = g.cell_of(c as usize);
+        bb = Some(match bb {
+            None => (i, j, i, j),
+            Some((a, b, c2, d)) => (a.min(i), b.min(j), c2.max(i), d.max(j)),
+        });
+    }
+    let (i0, j0, i1, j1) = bb?;
+    Some(Rect {
+        i0,
+        j0,
+        w: i1 - i0 + 1,
+        h: j1 - j0 + 1,
+    })
+}
