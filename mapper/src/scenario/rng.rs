@@ -1,5 +1,5 @@
 //! A tiny seeded generator (SplitMix64, Steele et al. 2014) so that scenario variants
-//! are reproducible byte for byte without a `rand` dependency.
+//! are reproducible byte for byte without a `rand` dependency (tests use it too).
 
 /// SplitMix64: 64-bit state, one multiply-xorshift output per step.
 #[derive(Debug, Clone)]
