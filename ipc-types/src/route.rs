@@ -28,17 +28,21 @@ pub enum RouteEvent {
     NoContinuation = 5,
     /// Planning for a new goal failed (see the outcome); empty payload.
     Failed = 6,
+    /// The vehicle's pose (`vctp/vehicle/pose`) came within the goal tolerance;
+    /// published once per goal; empty payload.
+    Arrived = 7,
 }
 
 impl RouteEvent {
     /// All events, in code order.
-    pub const ALL: [RouteEvent; 6] = [
+    pub const ALL: [RouteEvent; 7] = [
         RouteEvent::Planned,
         RouteEvent::Retained,
         RouteEvent::Withdrawn,
         RouteEvent::Repaired,
         RouteEvent::NoContinuation,
         RouteEvent::Failed,
+        RouteEvent::Arrived,
     ];
 
     /// The wire code.

@@ -233,6 +233,60 @@ fn goal_request_layout() {
 }
 
 #[test]
+fn vehicle_pose_layout() {
+    use ipc_types::VehiclePose as P;
+    assert_eq!(size_of::<P>(), 80);
+    assert_eq!(size_of::<P>(), P::SIZE);
+    assert_eq!(align_of::<P>(), 8);
+    assert_eq!(offset_of!(P, schema_version), 0);
+    assert_eq!(offset_of!(P, flags), 4);
+    assert_eq!(offset_of!(P, seq), 8);
+    assert_eq!(offset_of!(P, stamp_ns), 16);
+    assert_eq!(offset_of!(P, sent_ns), 24);
+    assert_eq!(offset_of!(P, map_id), 32);
+    assert_eq!(offset_of!(P, x_m), 40);
+    assert_eq!(offset_of!(P, y_m), 48);
+    assert_eq!(offset_of!(P, psi_rad), 56);
+    assert_eq!(offset_of!(P, speed_mps), 64);
+    assert_eq!(offset_of!(P, direction), 68);
+    assert_eq!(offset_of!(P, quality), 69);
+    assert_eq!(offset_of!(P, reserved), 70);
+    assert_eq!(offset_of!(P, sigma_xy_m), 72);
+    assert_eq!(offset_of!(P, sigma_psi_rad), 76);
+    // The header fields sit where they sit in GoalRequest (the other fixed payload).
+    use ipc_types::GoalRequest as G;
+    assert_eq!(offset_of!(P, map_id), offset_of!(G, map_id));
+    assert_eq!(offset_of!(P, sent_ns), offset_of!(G, sent_ns));
+}
+
+#[test]
+fn vehicle_pose_codes_and_service_are_stable() {
+    use ipc_types::{Direction as D, PoseQuality as Q};
+    for (d, code) in [(D::Reverse, -1), (D::Stopped, 0), (D::Forward, 1)] {
+        assert_eq!(d.code(), code);
+        assert_eq!(D::from_code(code), Some(d));
+    }
+    assert_eq!(D::from_code(2), None);
+    for (q, code) in [(Q::Invalid, 0), (Q::Degraded, 1), (Q::Good, 2)] {
+        assert_eq!(q.code(), code);
+        assert_eq!(Q::from_code(code), Some(q));
+    }
+    assert_eq!(Q::from_code(3), None);
+    assert_eq!(ipc_types::pose_flags::ALL, 0);
+    assert_eq!(ipc_types::services::VEHICLE_POSE, "vctp/vehicle/pose");
+    let s = ipc_types::transport::VEHICLE_POSE;
+    assert_eq!(
+        (
+            s.history_size,
+            s.subscriber_max_buffer_size,
+            s.max_publishers,
+            s.max_subscribers
+        ),
+        (1, 16, 4, 8)
+    );
+}
+
+#[test]
 fn snapshot_request_layout() {
     use ipc_types::SnapshotRequest as R;
     assert_eq!(size_of::<R>(), 24);
@@ -272,13 +326,14 @@ fn enum_codes_are_stable() {
         (E::Repaired, 4),
         (E::NoContinuation, 5),
         (E::Failed, 6),
+        (E::Arrived, 7),
     ];
     for (e, code) in events {
         assert_eq!(e.code(), code);
         assert_eq!(E::from_code(code), Some(e));
     }
     assert_eq!(E::from_code(0), None);
-    assert_eq!(E::from_code(7), None);
+    assert_eq!(E::from_code(8), None);
     let outcomes = [
         (O::Reached, 1),
         (O::Partial, 2),

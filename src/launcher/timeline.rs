@@ -23,6 +23,7 @@ pub fn event_name(code: u32) -> &'static str {
         Some(RouteEvent::Repaired) => "repaired",
         Some(RouteEvent::NoContinuation) => "no_continuation",
         Some(RouteEvent::Failed) => "failed",
+        Some(RouteEvent::Arrived) => "arrived",
         None => "unknown",
     }
 }

@@ -3,7 +3,10 @@
 
 Publishes one goal on `vctp/plan/goals` (fixed-size GoalRequest, no user header)
 and subscribes to `vctp/plan/routes` ([RouteSample] + RouteHeader), printing every
-received route message as one JSON line on stdout. Exits 0 after it received a
+received route message as one JSON line on stdout. With `--pose X,Y,PSI_DEG` it also
+publishes that vehicle pose on `vctp/vehicle/pose` (fixed-size VehiclePose, docs/ipc.md
+§4.9) at 20 Hz while it waits, so plannerd plans repairs from it and reports `arrived`
+when it lies within the goal tolerance. Exits 0 after it received a
 message answering its goal with event `--until` (default: any event that carries a
 route: planned, retained or repaired), or 1 on timeout.
 
@@ -47,6 +50,32 @@ class GoalRequest(ctypes.Structure):
     @staticmethod
     def type_name():
         return "vctp.GoalRequest.v1"
+
+
+class VehiclePose(ctypes.Structure):
+    """docs/ipc.md §4.9, 80 bytes."""
+
+    _fields_ = [
+        ("schema_version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("stamp_ns", ctypes.c_uint64),
+        ("sent_ns", ctypes.c_uint64),
+        ("map_id", ctypes.c_uint64),
+        ("x_m", ctypes.c_double),
+        ("y_m", ctypes.c_double),
+        ("psi_rad", ctypes.c_double),
+        ("speed_mps", ctypes.c_float),
+        ("direction", ctypes.c_int8),
+        ("quality", ctypes.c_uint8),
+        ("reserved", ctypes.c_uint16),
+        ("sigma_xy_m", ctypes.c_float),
+        ("sigma_psi_rad", ctypes.c_float),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "vctp.VehiclePose.v1"
 
 
 class RouteHeader(ctypes.Structure):
@@ -112,10 +141,12 @@ class RouteSample(ctypes.Structure):
 
 
 assert ctypes.sizeof(GoalRequest) == 88
+assert ctypes.sizeof(VehiclePose) == 80
 assert ctypes.sizeof(RouteHeader) == 216
 assert ctypes.sizeof(RouteSample) == 40
 
-EVENTS = {1: "planned", 2: "retained", 3: "withdrawn", 4: "repaired", 5: "no_continuation", 6: "failed"}
+EVENTS = {1: "planned", 2: "retained", 3: "withdrawn", 4: "repaired", 5: "no_continuation", 6: "failed",
+          7: "arrived"}
 OUTCOMES = {1: "reached", 2: "partial", 3: "no_route", 4: "start_inadmissible",
             5: "goal_outside_map", 6: "budget_exhausted", 7: "cancelled"}
 SAMPLE_EVENT = 1
@@ -141,6 +172,8 @@ def main():
     ap.add_argument("--goal-id", type=int, default=7)
     ap.add_argument("--start", required=True, help="X,Y,PSI_DEG")
     ap.add_argument("--goal", required=True, help="X,Y")
+    ap.add_argument("--pose", default=None,
+                    help="X,Y,PSI_DEG: publish this vehicle pose at 20 Hz on vctp/vehicle/pose")
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds")
     ap.add_argument("--until", default="route",
                     help="event name to wait for, or 'route' for any event carrying a route")
@@ -171,6 +204,34 @@ def main():
     notifier = (open_event(node, "vctp/plan/goals").notifier_builder()
                 .default_event_id(iox2.EventId.new(SAMPLE_EVENT)).create())
 
+    pose_pub = pose_notifier = None
+    pose_seq = 0
+    if a.pose is not None:
+        px, py, ppsi = (float(v) for v in a.pose.split(","))
+        pose_svc = (node.service_builder(iox2.ServiceName.new("vctp/vehicle/pose"))
+                    .publish_subscribe(VehiclePose)
+                    .enable_safe_overflow(True).history_size(1).subscriber_max_buffer_size(16)
+                    .max_publishers(4).max_subscribers(8)
+                    .open_or_create())
+        pose_pub = pose_svc.publisher_builder().create()
+        pose_notifier = (open_event(node, "vctp/vehicle/pose").notifier_builder()
+                         .default_event_id(iox2.EventId.new(SAMPLE_EVENT)).create())
+
+    def send_pose():
+        nonlocal pose_seq
+        if pose_pub is None:
+            return
+        pose_seq += 1
+        p = VehiclePose(schema_version=1, flags=0, seq=pose_seq, stamp_ns=0,
+                        sent_ns=monotonic_ns(), map_id=0, x_m=px, y_m=py,
+                        psi_rad=ppsi * 3.141592653589793 / 180.0, speed_mps=0.0,
+                        direction=0, quality=2, reserved=0, sigma_xy_m=0.05,
+                        sigma_psi_rad=0.01)
+        ps = pose_pub.loan_uninit().write_payload(p)
+        ps.send()
+        pose_notifier.notify()
+
+    send_pose()
     sample = publisher.loan_uninit()
     goal = GoalRequest(schema_version=1, flags=0, seq=1, stamp_ns=0, sent_ns=monotonic_ns(),
                        map_id=0, goal_id=a.goal_id, start_x_m=sx, start_y_m=sy,
@@ -182,15 +243,16 @@ def main():
 
     waitset = iox2.WaitSetBuilder.new().create(iox2.ServiceType.Ipc)
     guard = waitset.attach_notification(listener)
-    tick = waitset.attach_interval(iox2.Duration.from_millis(100))
+    tick = waitset.attach_interval(iox2.Duration.from_millis(50))
     deadline = time.monotonic() + a.timeout
     while time.monotonic() < deadline:
-        attachments, _result = waitset.wait_and_process_with_timeout(iox2.Duration.from_millis(200))
+        attachments, _result = waitset.wait_and_process_with_timeout(iox2.Duration.from_millis(50))
         for att in attachments:
             if att.has_event_from(guard):
                 listener.try_wait()
         # The goal stays in the service history: late-joining plannerd gets it here.
         publisher.update_connections()
+        send_pose()
         while True:
             s = subscriber.receive()
             if s is None:

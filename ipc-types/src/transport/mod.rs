@@ -6,10 +6,12 @@
 
 pub mod cleanup;
 pub mod error;
+pub mod fixed;
 pub mod goals;
 pub mod node;
 pub mod observer;
 pub mod parent;
+pub mod pose;
 pub mod settings;
 pub mod snapshot;
 pub mod stream;
@@ -17,12 +19,14 @@ pub mod waiting;
 
 pub use cleanup::remove_prefix_files;
 pub use error::TransportError;
+pub use fixed::{open_fixed_service, FixedMessage, FixedPublisher, FixedService, FixedSubscriber};
 pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
 pub use node::{
     config_with_prefix, create_node, prefix_tag, service_name, unique_prefix, DEFAULT_PREFIX,
     PREFIX_TAG_ENV,
 };
 pub use observer::{CostSeen, Observed, Observer, RouteSeen};
+pub use pose::{PoseBatch, PosePublisher, PoseSubscriber, VEHICLE_POSE};
 pub use settings::{event_ids, SnapshotSettings, StreamSettings};
 pub use snapshot::{open_snapshot_service, SnapshotClient, SnapshotServer, SnapshotService};
 pub use stream::{
