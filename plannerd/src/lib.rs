@@ -58,7 +58,10 @@ pub mod lattice;
 pub mod outcome;
 pub mod params;
 pub mod planner;
+pub mod pose_watch;
+pub mod progress;
 pub mod route;
+pub mod sim;
 pub mod speed;
 
 pub use dstar::{DStarLite, EdgeCosts};

@@ -379,12 +379,36 @@ impl Planner {
         obstacles: &Obstacles,
         changed_cells: &[u32],
     ) -> Result<RetainDecision, PlanError> {
+        if !self.update_graph(field, obstacles, changed_cells)? {
+            return Ok(RetainDecision::Idle);
+        }
+        let Some(route) = self.route.as_ref() else {
+            return Ok(RetainDecision::Idle);
+        };
+        if self.route_feasible(route, field, obstacles) {
+            Ok(RetainDecision::Retain)
+        } else {
+            self.route = None;
+            Ok(RetainDecision::Withdraw)
+        }
+    }
+
+    /// The graph half of [`Planner::on_field_update`] (D* Lite edges touching
+    /// `changed_cells`), leaving the judgement of the retained route to the caller
+    /// (plannerd judges only the part ahead of the vehicle, `crate::progress`).
+    /// Whether a route is still held.
+    pub fn update_graph(
+        &mut self,
+        field: &QueryField,
+        obstacles: &Obstacles,
+        changed_cells: &[u32],
+    ) -> Result<bool, PlanError> {
         Self::check_grids(field, obstacles)?;
         if self.geometry != Some(*field.geometry()) {
             self.dstar = None;
             self.edges = None;
             self.route = None;
-            return Ok(RetainDecision::Idle);
+            return Ok(false);
         }
         match (self.dstar.as_mut(), self.edges.as_mut()) {
             (Some(d), Some(e)) if e.fits(field) => {
@@ -396,15 +420,7 @@ impl Planner {
                 self.edges = None;
             }
         }
-        let Some(route) = self.route.as_ref() else {
-            return Ok(RetainDecision::Idle);
-        };
-        if self.route_feasible(route, field, obstacles) {
-            Ok(RetainDecision::Retain)
-        } else {
-            self.route = None;
-            Ok(RetainDecision::Withdraw)
-        }
+        Ok(self.route.is_some())
     }
 
     /// Replans from the current pose towards the held goal with the updated D* Lite

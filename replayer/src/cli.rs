@@ -45,6 +45,11 @@ pub struct Args {
     /// iceoryx2 node name.
     #[arg(long, default_value = "replayer")]
     pub node_name: String,
+    /// Sensor range, m: publish each increment only once the vehicle on
+    /// vctp/vehicle/pose is within this distance of its patch (and its time has
+    /// come); nothing is published before the first pose (docs/ipc.md §8).
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.0, 10_000.0, "m"))]
+    pub sensor_range_m: Option<f64>,
 }
 
 /// The replayer configuration the flags describe.
@@ -62,6 +67,7 @@ pub fn config(args: Args) -> anyhow::Result<ReplayerConfig> {
         wait_subscribers: args.wait_subscribers,
         wait_timeout: Duration::from_millis(args.wait_timeout_ms),
         exit_after_done,
+        sensor_range_m: args.sensor_range_m,
         ..ReplayerConfig::default()
     })
 }

@@ -27,6 +27,10 @@ pub struct ReplayerConfig {
     pub exit_after_done: Option<Duration>,
     /// Period of the WaitSet interval (shutdown-flag check).
     pub tick: Duration,
+    /// Sensor range, m: with `Some(R)` each increment also waits until the vehicle
+    /// (`vctp/vehicle/pose`) is within R of its patch (`crate::gate`); nothing is
+    /// published before the first pose. `None`: recorded times only.
+    pub sensor_range_m: Option<f64>,
 }
 
 impl Default for ReplayerConfig {
@@ -41,6 +45,7 @@ impl Default for ReplayerConfig {
             wait_timeout: Duration::from_secs(10),
             exit_after_done: None,
             tick: Duration::from_millis(100),
+            sensor_range_m: None,
         }
     }
 }

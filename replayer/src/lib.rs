@@ -13,6 +13,7 @@
 pub mod cli;
 mod config;
 mod error;
+pub mod gate;
 mod run;
 mod schedule;
 mod snapshot;

@@ -1,10 +1,13 @@
 //! The planning side of the daemon: holds the goal and the [`Planner`], and turns
 //! each field change into the route events of docs/design.md §6 (planned / retained /
-//! withdrawn → repaired or no continuation).
+//! withdrawn → repaired or no continuation), and with a vehicle pose the progress
+//! rules of docs/design.md "Vehicle progress" (only the remaining route is judged,
+//! repairs start at the pose, off-route replans, arrival).
 
 use crate::check::Obstacles;
 use crate::outcome::Outcome;
 use crate::planner::{PlanResult, Planner, Pose, RetainDecision};
+use crate::progress::{self, ProgressParams};
 use crate::{PlanError, PlannerParams, Route};
 use costd::QueryField;
 use ipc_types::{GoalRequest, RouteEvent, RouteOutcome};
@@ -46,8 +49,21 @@ pub(crate) enum Job {
         /// Cells changed since the last update of the planner's graph.
         changed: Vec<u32>,
     },
-    /// A repair (replan from the current pose) after a withdrawal or while stranded.
-    Repair,
+    /// A repair (replan from the current pose `from`: the vehicle's, else the
+    /// goal's start) after a withdrawal or while stranded.
+    Repair {
+        /// Start pose of the repair.
+        from: Pose,
+    },
+}
+
+/// What the progress rules did, for plannerd's counters (docs/ipc.md §8.2).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct ProgressCounts {
+    /// Replans because the pose was off the held route.
+    pub pose_replans: u64,
+    /// Cost updates that blocked only the route behind the vehicle.
+    pub behind_blocks: u64,
 }
 
 /// Goal + planner + the retained route's state.
@@ -64,6 +80,12 @@ pub struct Engine {
     stranded: bool,
     /// The planning run that is due (taken by [`Engine::take_job`]).
     job: Option<Job>,
+    /// The vehicle's current pose (`None`: no fresh pose; plan from the goal's start).
+    pose: Option<Pose>,
+    /// Arc length of the held route the vehicle has reached, m.
+    progress_s_m: f64,
+    progress_params: ProgressParams,
+    counts: ProgressCounts,
 }
 
 /// Maps the planner's outcome to the wire code.
@@ -132,6 +154,45 @@ fn from_result(event: RouteEvent, r: PlanResult) -> Emission {
     }
 }
 
+/// Judges the held route after a field update: with a current `pose`, only the
+/// part ahead of the vehicle (projected from `from_s_m` on) must stay feasible (a
+/// block behind it is counted, not withdrawn); without one, the whole route.
+/// Clears the route on `Withdraw`.
+fn judge(
+    planner: &mut Planner,
+    field: &QueryField,
+    obstacles: &Obstacles,
+    pose: Option<Pose>,
+    from_s_m: f64,
+    pp: &ProgressParams,
+    counts: &mut ProgressCounts,
+) -> RetainDecision {
+    let Some(route) = planner.route() else {
+        return RetainDecision::Idle;
+    };
+    let ahead_s_m = pose
+        .and_then(|p| progress::project(&route.samples, p, from_s_m, pp))
+        .map(|proj| proj.s_m.max(from_s_m));
+    let feasible = match ahead_s_m {
+        Some(s) => {
+            let rest = progress::remaining(route, planner.primitive_set(), s);
+            let ok = planner.route_feasible(&rest, field, obstacles);
+            if ok && !planner.route_feasible(route, field, obstacles) {
+                counts.behind_blocks += 1;
+                tracing::info!("a block behind the vehicle (before s = {s:.1} m): route retained");
+            }
+            ok
+        }
+        None => planner.route_feasible(route, field, obstacles),
+    };
+    if feasible {
+        RetainDecision::Retain
+    } else {
+        planner.clear_route();
+        RetainDecision::Withdraw
+    }
+}
+
 impl Engine {
     /// An engine without goal.
     pub fn new(vehicle: VehicleParams, policy: Policy, params: PlannerParams) -> Self {
@@ -144,7 +205,94 @@ impl Engine {
             plan_due: false,
             stranded: false,
             job: None,
+            pose: None,
+            progress_s_m: 0.0,
+            progress_params: ProgressParams::default(),
+            counts: ProgressCounts::default(),
         }
+    }
+
+    /// What the progress rules did so far.
+    pub(crate) fn counts(&self) -> ProgressCounts {
+        self.counts
+    }
+
+    /// Where a repair starts now: the vehicle's current pose, else the goal's start.
+    fn repair_from(&self, goal: &Goal) -> Pose {
+        self.pose.unwrap_or(goal.start)
+    }
+
+    fn nothing_held(&mut self) {
+        self.plan_due = false;
+        self.stranded = false;
+        self.job = None;
+        if let Some(p) = self.planner.as_mut() {
+            p.clear_route();
+        }
+    }
+
+    /// Takes the vehicle's current pose without applying the progress rules
+    /// (plannerd has no field yet).
+    pub(crate) fn set_pose(&mut self, pose: Option<Pose>) {
+        self.pose = pose;
+    }
+
+    /// Takes the vehicle's current pose (`None` when there is no fresh one) and
+    /// applies the progress rules: within the goal tolerance → `Arrived` (the goal
+    /// ends); off the held route → `Withdrawn` with a repair from the pose due
+    /// ([`Engine::take_job`]); else the reached arc length advances.
+    pub fn on_pose(&mut self, pose: Option<Pose>) -> Vec<Emission> {
+        self.pose = pose;
+        let (Some(p), Some(goal)) = (pose, self.goal) else {
+            return Vec::new();
+        };
+        if progress::has_arrived(p, goal.goal_xy_m, self.params.goal_tolerance_m) {
+            self.goal = None;
+            self.nothing_held();
+            return vec![Emission {
+                event: RouteEvent::Arrived,
+                outcome: RouteOutcome::Reached,
+                route: None,
+                plan_ns: 0,
+                expansions_grid: 0,
+                expansions_lattice: 0,
+            }];
+        }
+        if self.plan_due || self.job.is_some() {
+            return Vec::new();
+        }
+        let Some(planner) = self.planner.as_mut() else {
+            return Vec::new();
+        };
+        let Some(route) = planner.route() else {
+            return Vec::new();
+        };
+        let t0 = Instant::now();
+        let Some(proj) =
+            progress::project(&route.samples, p, self.progress_s_m, &self.progress_params)
+        else {
+            return Vec::new();
+        };
+        if !progress::is_off_route(&proj, &self.progress_params) {
+            self.progress_s_m = self.progress_s_m.max(proj.s_m);
+            return Vec::new();
+        }
+        tracing::info!(
+            "vehicle off the route (lateral {:.2} m, heading {:.1}°): replanning from its pose",
+            proj.lateral_m,
+            proj.heading_err_rad.to_degrees()
+        );
+        planner.clear_route();
+        self.counts.pose_replans += 1;
+        self.job = Some(Job::Repair { from: p });
+        vec![Emission {
+            event: RouteEvent::Withdrawn,
+            outcome: RouteOutcome::NoRoute,
+            route: None,
+            plan_ns: ns(t0.elapsed()),
+            expansions_grid: 0,
+            expansions_lattice: 0,
+        }]
     }
 
     /// Assesses a route (docs/design.md §7) on the current field and map, with the independent
@@ -288,24 +436,37 @@ impl Engine {
             return Ok(Vec::new());
         }
         let t0 = Instant::now();
+        let (pose, from_s_m, pp) = (self.pose, self.progress_s_m, self.progress_params);
+        let mut counts = self.counts;
         let planner = self.planner_for(field)?;
-        let decision = planner.on_field_update(field, obstacles, changed)?;
+        let decision = if !planner.update_graph(field, obstacles, changed)? {
+            RetainDecision::Idle
+        } else {
+            judge(planner, field, obstacles, pose, from_s_m, &pp, &mut counts)
+        };
+        let route = if decision == RetainDecision::Retain {
+            planner.route().cloned()
+        } else {
+            None
+        };
+        self.counts = counts;
         let check_ns = ns(t0.elapsed());
         match decision {
-            RetainDecision::Retain => {
-                let route = planner.route().cloned();
-                Ok(vec![Emission {
-                    event: RouteEvent::Retained,
-                    outcome: RouteOutcome::Reached,
-                    route,
-                    plan_ns: check_ns,
-                    expansions_grid: 0,
-                    expansions_lattice: 0,
-                }])
-            }
+            RetainDecision::Retain => Ok(vec![Emission {
+                event: RouteEvent::Retained,
+                outcome: RouteOutcome::Reached,
+                route,
+                plan_ns: check_ns,
+                expansions_grid: 0,
+                expansions_lattice: 0,
+            }]),
             RetainDecision::Withdraw => {
                 // The withdrawal is out before the repair starts (docs/design.md §6).
-                self.job = Some(Job::Repair);
+                if let Some(goal) = self.goal {
+                    self.job = Some(Job::Repair {
+                        from: self.repair_from(&goal),
+                    });
+                }
                 Ok(vec![Emission {
                     event: RouteEvent::Withdrawn,
                     outcome: RouteOutcome::NoRoute,
@@ -316,8 +477,10 @@ impl Engine {
                 }])
             }
             RetainDecision::Idle => {
-                if self.stranded {
-                    self.job = Some(Job::Repair);
+                if let (true, Some(goal)) = (self.stranded, self.goal) {
+                    self.job = Some(Job::Repair {
+                        from: self.repair_from(&goal),
+                    });
                 }
                 Ok(Vec::new())
             }
@@ -346,6 +509,8 @@ impl Engine {
         // `plan_ns` covers everything this run does before publishing: a first
         // goal's planner set-up (primitives), the graph update and the search.
         let started = Instant::now();
+        // A new route (if any) is driven from its start.
+        self.progress_s_m = 0.0;
         let planner = self.planner_for(field)?;
         let mut emission = match job {
             Job::Plan { changed } => {
@@ -365,7 +530,7 @@ impl Engine {
                 };
                 from_result(event, r)
             }
-            Job::Repair => match planner.repair(field, obstacles, goal.start, cancel)? {
+            Job::Repair { from } => match planner.repair(field, obstacles, from, cancel)? {
                 Some(r) if r.outcome == Outcome::Cancelled => {
                     self.stranded = true;
                     return Ok(None);
@@ -408,7 +573,12 @@ mod tests {
     use mapper::{GridGeometry, MapParams, SurfaceCatalogue, TerrainMap};
 
     fn flat_map() -> TerrainMap {
-        let g = GridGeometry::new(0.0, 0.0, 0.2, 120, 60).unwrap();
+        flat_map_sized(120)
+    }
+
+    /// A flat map of `width` × 60 cells at 0.2 m.
+    fn flat_map_sized(width: u32) -> TerrainMap {
+        let g = GridGeometry::new(0.0, 0.0, 0.2, width, 60).unwrap();
         let mut m = TerrainMap::new(g, 1, MapParams::default()).unwrap();
         let cell = MapCell {
             z_support_m: 0.0,
@@ -487,16 +657,7 @@ mod tests {
         assert_eq!(out[0].event, RouteEvent::Retained);
         assert!(e.take_job().is_none());
         // A 1 m block on the straight line: withdrawn, then repaired around it.
-        let block = MapCell {
-            z_support_m: 0.0,
-            z_upper_m: 1.5,
-            confidence: 1.0,
-            surface: 1,
-            flags: cell_flags::GEOMETRY_OBSERVED
-                | cell_flags::SURFACE_OBSERVED
-                | cell_flags::OBSTRUCTION,
-            reserved: 0,
-        };
+        let block = block_cell();
         let h = MapIncrementHeader {
             patch_i0: 60,
             patch_j0: 27,
@@ -512,7 +673,16 @@ mod tests {
         assert_eq!(out[0].event, RouteEvent::Withdrawn);
         assert!(out[0].route.is_none());
         let job = e.take_job().unwrap();
-        assert_eq!(job, Job::Repair);
+        assert_eq!(
+            job,
+            Job::Repair {
+                from: Pose {
+                    x_m: 4.0,
+                    y_m: 6.0,
+                    psi_rad: 0.0
+                }
+            }
+        );
         let cancel = AtomicBool::new(false);
         let repaired = e
             .run_job(job, &field, &obstacles, &cancel)
@@ -524,6 +694,172 @@ mod tests {
         let (old, cancelled) = e.set_goal(&goal(2)).unwrap();
         assert_eq!((old, cancelled.outcome), (1, RouteOutcome::Cancelled));
         assert_eq!(e.goal_id(), 2);
+    }
+
+    /// A 1.5 m tall obstruction cell on flat ground.
+    fn block_cell() -> MapCell {
+        MapCell {
+            z_support_m: 0.0,
+            z_upper_m: 1.5,
+            confidence: 1.0,
+            surface: 1,
+            flags: cell_flags::GEOMETRY_OBSERVED
+                | cell_flags::SURFACE_OBSERVED
+                | cell_flags::OBSTRUCTION,
+            reserved: 0,
+        }
+    }
+
+    fn obstruction(map: &mut TerrainMap, i0: u32, j0: u32, n: u32) -> Vec<u32> {
+        let block = block_cell();
+        let h = MapIncrementHeader {
+            patch_i0: i0,
+            patch_j0: j0,
+            patch_w: n,
+            patch_h: n,
+            ..map.header_template()
+        };
+        let cells = vec![block; (n * n) as usize];
+        let changes = map.apply(&h, &cells).unwrap();
+        let mut c = compiler();
+        let mut field = c.full(map).unwrap();
+        let stats = c.update(map, &changes, &mut field).unwrap();
+        stats.recomputed_cells
+    }
+
+    fn at(x_m: f64) -> Option<Pose> {
+        Some(Pose {
+            x_m,
+            y_m: 6.0,
+            psi_rad: 0.0,
+        })
+    }
+
+    /// Goal 1 from (4, 6) to (40, 6) on the 50 m map.
+    fn long_goal() -> GoalRequest {
+        GoalRequest {
+            goal_x_m: 40.0,
+            ..goal(1)
+        }
+    }
+
+    /// The 50 m flat map and an engine holding the planned route of [`long_goal`].
+    fn planned_on_long_map() -> (TerrainMap, Engine) {
+        let map = flat_map_sized(250);
+        let field = compiler().full(&map).unwrap();
+        let mut e = Engine::new(
+            VehicleParams::default(),
+            Policy::default(),
+            PlannerParams::default(),
+        );
+        e.set_goal(&long_goal());
+        let out = drive(&mut e, &field, &Obstacles::from_map(&map), &[]);
+        assert_eq!(out[0].event, RouteEvent::Planned);
+        (map, e)
+    }
+
+    #[test]
+    fn with_a_pose_only_the_route_ahead_is_judged_and_repairs_start_at_the_pose() {
+        let (mut map, mut e) = planned_on_long_map();
+        // The vehicle has driven to x = 14 m (the route runs 4 → 40 m along y = 6).
+        assert!(e.on_pose(at(14.0)).is_empty());
+        // A block at x = 6–7 m, behind it: the route is retained (and counted).
+        let changed = obstruction(&mut map, 30, 27, 5);
+        let field = compiler().full(&map).unwrap();
+        let obstacles = Obstacles::from_map(&map);
+        let out = e.step(&field, &obstacles, &changed).unwrap();
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].event, RouteEvent::Retained);
+        assert_eq!(e.counts().behind_blocks, 1);
+        assert!(e.take_job().is_none());
+        // A block at x = 24–25 m, ahead: withdrawn, and the repair starts at the pose.
+        let changed = obstruction(&mut map, 120, 27, 5);
+        let field = compiler().full(&map).unwrap();
+        let obstacles = Obstacles::from_map(&map);
+        let out = e.step(&field, &obstacles, &changed).unwrap();
+        assert_eq!(out[0].event, RouteEvent::Withdrawn);
+        let job = e.take_job().unwrap();
+        assert_eq!(
+            job,
+            Job::Repair {
+                from: at(14.0).unwrap()
+            }
+        );
+        let cancel = AtomicBool::new(false);
+        let repaired = e
+            .run_job(job, &field, &obstacles, &cancel)
+            .unwrap()
+            .unwrap();
+        assert_eq!(repaired.event, RouteEvent::Repaired);
+        let first = repaired.route.unwrap().samples[0];
+        assert!((first.x_m - 14.0).abs() < 0.15 && (first.y_m - 6.0).abs() < 0.15);
+    }
+
+    #[test]
+    fn without_a_pose_a_block_behind_the_start_area_withdraws_as_before() {
+        let (mut map, mut e) = planned_on_long_map();
+        // A pose that is lost again: the whole route is judged.
+        assert!(e.on_pose(at(14.0)).is_empty());
+        assert!(e.on_pose(None).is_empty());
+        let changed = obstruction(&mut map, 30, 27, 5);
+        let field = compiler().full(&map).unwrap();
+        let out = e
+            .step(&field, &Obstacles::from_map(&map), &changed)
+            .unwrap();
+        assert_eq!(out[0].event, RouteEvent::Withdrawn);
+        // … and the repair starts at the goal's start pose.
+        assert_eq!(
+            e.take_job(),
+            Some(Job::Repair {
+                from: Pose {
+                    x_m: 4.0,
+                    y_m: 6.0,
+                    psi_rad: 0.0
+                }
+            })
+        );
+    }
+
+    #[test]
+    fn off_route_replans_from_the_pose_and_arrival_is_published_once() {
+        let (map, mut e) = planned_on_long_map();
+        let field = compiler().full(&map).unwrap();
+        let obstacles = Obstacles::from_map(&map);
+        // 3 m to the side of the route: withdrawn, repair from the pose.
+        let off = Pose {
+            x_m: 10.0,
+            y_m: 9.0,
+            psi_rad: 0.0,
+        };
+        let out = e.on_pose(Some(off));
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].event, RouteEvent::Withdrawn);
+        assert_eq!(e.counts().pose_replans, 1);
+        let job = e.take_job().unwrap();
+        assert_eq!(job, Job::Repair { from: off });
+        let cancel = AtomicBool::new(false);
+        let repaired = e
+            .run_job(job, &field, &obstacles, &cancel)
+            .unwrap()
+            .unwrap();
+        assert_eq!(repaired.event, RouteEvent::Repaired);
+        // On the new route: nothing.
+        assert!(e.on_pose(Some(off)).is_empty());
+        // Within 1 m of the goal (40, 6): arrived, once; the goal is over.
+        let near = Pose {
+            x_m: 39.3,
+            y_m: 6.2,
+            psi_rad: 0.0,
+        };
+        let out = e.on_pose(Some(near));
+        assert_eq!(out.len(), 1);
+        assert_eq!(
+            (out[0].event, out[0].outcome),
+            (RouteEvent::Arrived, RouteOutcome::Reached)
+        );
+        assert!(e.on_pose(Some(near)).is_empty());
+        assert!(e.active_goal().is_none());
+        assert!(e.step(&field, &obstacles, &[]).unwrap().is_empty());
     }
 
     #[test]

@@ -13,15 +13,17 @@ use super::map_mirror::MapMirror;
 use super::publish::{route_header, route_samples, StreamPosition, WireMetrics};
 use super::DaemonConfig;
 use crate::check::Obstacles;
+use crate::planner::Pose;
+use crate::pose_watch::{PoseTransition, PoseWatch, DEFAULT_MAX_POSE_AGE_NS};
 use iceoryx2::prelude::*;
 use ipc_types::transport::settings::{
     COST_SNAPSHOT, COST_UPDATES, LIVENESS_INTERVAL, MAP_INCREMENTS, MAP_SNAPSHOT, PLAN_ROUTES,
 };
-use ipc_types::transport::GoalSubscriber;
 use ipc_types::transport::{
     attach_error, create_node, create_waitset, wait_once, CostSnapshotClient, CostSubscriber,
     IncrementSubscriber, MapSnapshotClient, RoutePublisher, Wake,
 };
+use ipc_types::transport::{GoalSubscriber, PoseSubscriber};
 use ipc_types::{cost_flags, GoalRequest, RouteEvent, SeqEvent};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -57,6 +59,18 @@ pub struct DaemonStats {
     pub rejected: u64,
     /// Dead peers noticed.
     pub dead_peers: u64,
+    /// Vehicle poses accepted (docs/ipc.md §4.9).
+    pub poses: u64,
+    /// Vehicle poses refused by their checks.
+    pub pose_rejected: u64,
+    /// Times the current pose was lost (aged or invalid): fell back to the goal's start.
+    pub pose_stale: u64,
+    /// Replans because a fresh pose was off the held route.
+    pub pose_replans: u64,
+    /// Cost updates that blocked only the route behind the vehicle (retained).
+    pub behind_blocks: u64,
+    /// `Arrived` events published.
+    pub arrived: u64,
 }
 
 impl DaemonStats {
@@ -73,6 +87,7 @@ struct Inbox<'c> {
     goals: &'c GoalSubscriber,
     costs: &'c CostSubscriber,
     increments: &'c IncrementSubscriber,
+    poses: &'c PoseSubscriber,
     shutdown: &'c AtomicBool,
     /// Goals received while a planning run was in flight, oldest first.
     pending_goals: Vec<GoalRequest>,
@@ -94,6 +109,17 @@ impl Inbox<'_> {
         }
         if self.shutdown.load(Ordering::Relaxed) {
             self.terminate = true;
+        }
+        // Pose samples stay queued (the loop takes the newest); their events are
+        // drained here so the WaitSet does not wake for them again.
+        match ipc_types::transport::drain_listener(
+            self.poses.listener(),
+            ipc_types::services::VEHICLE_POSE,
+        ) {
+            Ok(s) if s.dead > 0 => tracing::warn!("vehicle pose: publisher died"),
+            Ok(s) if s.created > 0 => tracing::info!("vehicle pose: publisher (re)started"),
+            Ok(_) => {}
+            Err(e) => tracing::warn!("{e}"),
         }
         for (name, summary) in [
             ("increments", self.increments.drain_events()),
@@ -160,6 +186,16 @@ struct Daemon<'c> {
     /// missing server costs at most one timeout per liveness interval).
     last_map_request: Option<Instant>,
     last_cost_request: Option<Instant>,
+    /// Which vehicle pose is current (docs/ipc.md §4.9).
+    pose_watch: PoseWatch,
+}
+
+/// What a planning pass reacts to.
+enum Trigger {
+    /// The field (and map) changed in these cells (empty: a new goal).
+    Field(Vec<u32>),
+    /// The vehicle's current pose (`None`: lost).
+    Pose(Option<Pose>),
 }
 
 /// Whether a request last made at `last` may be repeated now.
@@ -265,7 +301,60 @@ impl Daemon<'_> {
     }
 
     fn plan_step(&mut self, changed: &[u32]) {
-        let mut changed = changed.to_vec();
+        self.plan_pass(Trigger::Field(changed.to_vec()));
+    }
+
+    /// Takes new vehicle poses; on a new current pose, or its loss, applies the
+    /// progress rules (arrival, off-route replan).
+    fn handle_poses(&mut self) {
+        let batch = match self.inbox.poses.take_newest() {
+            Ok(b) => b,
+            Err(e) => {
+                tracing::warn!("{e}");
+                return;
+            }
+        };
+        self.stats.poses += batch.accepted;
+        if batch.refused > 0 {
+            self.stats.pose_rejected += batch.refused;
+            tracing::warn!(
+                "{} vehicle pose(s) refused (docs/ipc.md §4.9)",
+                batch.refused
+            );
+        }
+        if let Some(p) = batch.newest {
+            self.pose_watch.observe(p);
+        }
+        let now = ipc_types::monotonic_ns();
+        let (current, transition) = self.pose_watch.current(now);
+        match transition {
+            PoseTransition::Lost => {
+                self.stats.pose_stale += 1;
+                let age_ms = self
+                    .pose_watch
+                    .newest()
+                    .map_or(0, |p| now.saturating_sub(p.sent_ns) / 1_000_000);
+                tracing::warn!(
+                    "vehicle pose lost (newest {age_ms} ms old, or invalid): checking the whole \
+                     route and repairing from the goal's start pose"
+                );
+            }
+            PoseTransition::Fresh => tracing::info!("vehicle pose available: using it"),
+            PoseTransition::None => {}
+        }
+        if batch.newest.is_none() && transition == PoseTransition::None {
+            return;
+        }
+        self.source_sent_ns = 0;
+        if self.field.field().is_none() || self.obstacles().is_none() {
+            self.engine.set_pose(current);
+            return;
+        }
+        self.plan_pass(Trigger::Pose(current));
+    }
+
+    fn plan_pass(&mut self, trigger: Trigger) {
+        let mut trigger = Some(trigger);
         // One pass per goal change: a run cancelled by a new goal is followed by
         // the plan for that goal.
         while !self.inbox.terminate {
@@ -284,15 +373,19 @@ impl Daemon<'_> {
                 tracing::debug!("map and field geometries differ: planning waits for the map");
                 return;
             }
-            let emissions = match self.engine.step(field, obstacles, &changed) {
+            let goal_id = self.engine.goal_id();
+            let emissions = match trigger.take() {
+                Some(Trigger::Pose(p)) => Ok(self.engine.on_pose(p)),
+                Some(Trigger::Field(changed)) => self.engine.step(field, obstacles, &changed),
+                None => self.engine.step(field, obstacles, &[]),
+            };
+            let emissions = match emissions {
                 Ok(e) => e,
                 Err(e) => {
                     tracing::warn!("planning step failed: {e}");
                     return;
                 }
             };
-            changed.clear();
-            let goal_id = self.engine.goal_id();
             for e in emissions {
                 self.publish(&e, goal_id);
             }
@@ -401,7 +494,13 @@ impl Daemon<'_> {
         }
         let samples = route_samples(e);
         match self.routes.publish_slice(header, &samples) {
-            Ok(_) => self.stats.routes_published += 1,
+            Ok(_) => {
+                self.stats.routes_published += 1;
+                if e.event == RouteEvent::Arrived {
+                    self.stats.arrived += 1;
+                    tracing::info!("goal {goal_id}: the vehicle arrived");
+                }
+            }
             Err(err) => tracing::warn!("publishing a route failed: {err}"),
         }
     }
@@ -511,6 +610,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
     let increments = IncrementSubscriber::create(&node, &MAP_INCREMENTS)?;
     let costs = CostSubscriber::create(&node, &COST_UPDATES)?;
     let goals = GoalSubscriber::create(&node)?;
+    let poses = PoseSubscriber::create(&node)?;
     let waitset = create_waitset()?;
     let _g_inc = waitset
         .attach_notification(increments.listener())
@@ -520,6 +620,9 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         .map_err(attach_error)?;
     let _g_goal = waitset
         .attach_notification(goals.listener())
+        .map_err(attach_error)?;
+    let _g_pose = waitset
+        .attach_notification(poses.listener())
         .map_err(attach_error)?;
     let mut d = Daemon {
         config,
@@ -539,6 +642,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             goals: &goals,
             costs: &costs,
             increments: &increments,
+            poses: &poses,
             shutdown,
             pending_goals: Vec::new(),
             terminate: false,
@@ -550,6 +654,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         metrics: None,
         last_map_request: None,
         last_cost_request: None,
+        pose_watch: PoseWatch::new(DEFAULT_MAX_POSE_AGE_NS),
     };
     tracing::info!("plannerd running");
     let mut next_tick = Instant::now() + LIVENESS_INTERVAL;
@@ -560,6 +665,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             break;
         }
         d.handle_goals();
+        d.handle_poses();
         d.handle_increments();
         d.handle_costs();
         if d.inbox.terminate {
@@ -577,6 +683,9 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             }
         }
     }
+    let counts = d.engine.counts();
+    d.stats.pose_replans = counts.pose_replans;
+    d.stats.behind_blocks = counts.behind_blocks;
     tracing::info!(counters = %d.stats.to_json(), "plannerd stopped");
     Ok(d.stats)
 }
