@@ -1,10 +1,13 @@
 //! `vctp demo`: generates the built-in hidden-object scenario (variant 0), runs the
-//! whole pipeline on it, and shows the route planned, withdrawn when the obstruction
-//! appears, and repaired, with the latency of each step. Exits 0 only if that
-//! sequence happened.
+//! whole pipeline on it with a simulated vehicle that drives the route, and shows
+//! the vehicle driving, the parked vehicle revealed ahead of it (the replay is
+//! gated by the vehicle's sensor range), the withdrawal, the repair from where the
+//! vehicle stands, and its arrival, with the latency of each step. Exits 0 only if
+//! the vehicle reached the goal having repaired from its own pose.
 
 use crate::launcher::summary::{repair_sequence, summarize};
 use crate::launcher::timeline::span_ms;
+use crate::launcher::vehicle::{report_vehicle, VehicleOptions, DEMO_SENSOR_RANGE_M};
 use crate::launcher::{run_pipeline, run_prefix, PipelineOptions, Timeline};
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
@@ -21,6 +24,11 @@ pub struct Args {
     /// Print JSON lines instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Simulated seconds per wall second of the vehicle (e.g. 4: it drives four
+    /// times as fast).
+    #[arg(long, default_value_t = 1.0,
+          value_parser = ipc_types::bounds::bounded_f64(0.01, plannerd::sim::run::MAX_TIME_SCALE, ""))]
+    pub time_scale: f64,
 }
 
 /// Removes the demo's temporary recording on drop.
@@ -55,7 +63,7 @@ pub fn run(args: Args) -> Result<()> {
     .with_context(|| format!("cannot write {}", file.0.display()))?;
     if !args.json {
         println!(
-            "vctp demo: hidden-object scenario, variant 0 — a parked vehicle is revealed on the planned route\n"
+            "vctp demo: hidden-object scenario, variant 0 — a simulated vehicle drives the planned route; a parked vehicle is revealed ahead of it ({DEMO_SENSOR_RANGE_M} m sensor range)\n"
         );
     }
     let opts = PipelineOptions {
@@ -70,6 +78,10 @@ pub fn run(args: Args) -> Result<()> {
         settle: Duration::from_millis(500),
         json: args.json,
         max_restarts: 3,
+        vehicle: Some(VehicleOptions {
+            time_scale: args.time_scale,
+            sensor_range_m: Some(DEMO_SENSOR_RANGE_M),
+        }),
     };
     let timeline = Timeline::new(ipc_types::monotonic_ns(), args.json);
     let report = run_pipeline(&opts, &timeline);
@@ -79,6 +91,7 @@ pub fn run(args: Args) -> Result<()> {
         println!();
     }
     summarize(&report).print(args.json);
+    let vehicle = report_vehicle(&report, args.json);
     if report.interrupted {
         bail!("interrupted");
     }
@@ -112,6 +125,31 @@ pub fn run(args: Args) -> Result<()> {
             seq.repaired.header.length_m,
             ms(seq.repair_ms()),
             seq.repaired.header.plan_ns as f64 / 1e6
+        );
+    }
+    let tolerance_m = plannerd::PlannerParams::default().goal_tolerance_m;
+    if !vehicle.arrived_after_repair_from_pose(tolerance_m) {
+        bail!(
+            "the vehicle did not reach the goal having repaired from its own pose \
+             (arrived {}×, {} from the goal, repairs from the vehicle: {:?})",
+            vehicle.arrived,
+            vehicle
+                .final_goal_distance_m
+                .map_or_else(|| "—".to_string(), |d| format!("{d:.2} m")),
+            vehicle
+                .repairs
+                .iter()
+                .map(|r| r.from_vehicle())
+                .collect::<Vec<_>>()
+        );
+    }
+    if !args.json {
+        println!(
+            "  arrived    after {:.1} m driven in {} (simulated)",
+            vehicle.distance_m,
+            vehicle
+                .time_to_goal_s
+                .map_or_else(|| "—".to_string(), |t| format!("{t:.1} s"))
         );
     }
     Ok(())

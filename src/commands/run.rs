@@ -73,6 +73,9 @@ pub struct Args {
     /// Print JSON lines (one per event, then a summary object).
     #[arg(long)]
     pub json: bool,
+    /// The simulated vehicle (`--vehicle-sim`, `--time-scale`, `--sensor-range-m`).
+    #[command(flatten)]
+    pub vehicle: crate::launcher::vehicle::VehicleArgs,
 }
 
 impl Args {
@@ -96,6 +99,7 @@ impl Args {
             settle: Duration::from_millis(500),
             json: self.json,
             max_restarts: 3,
+            vehicle: self.vehicle.options(),
         })
     }
 }
@@ -121,6 +125,14 @@ pub fn run(args: Args) -> Result<()> {
             "the replay did not finish within {} s",
             opts.timeout.as_secs_f64()
         );
+    }
+    if opts.vehicle.is_some() {
+        // With a vehicle the run succeeds when it has arrived at the goal.
+        let v = crate::launcher::vehicle::report_vehicle(&report, opts.json);
+        if v.arrived == 0 {
+            bail!("the vehicle did not arrive at the goal");
+        }
+        return Ok(());
     }
     // The exit code reflects the route outcome: the last route event must carry a
     // reached route.

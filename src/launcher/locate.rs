@@ -67,9 +67,11 @@ impl Stages {
         self.spec("plannerd", vec!["--policy".into(), policy.into()], false)
     }
 
-    /// `vctp replayer --map F --rate R --wait-subscribers 2` (it finishes on its own).
-    pub fn replayer(&self, map: &Path, rate: f64) -> StageSpec {
-        let extra = vec![
+    /// `vctp replayer --map F --rate R --wait-subscribers 2` (it finishes on its own),
+    /// with `--sensor-range-m R` when `sensor_range_m` is set (increments wait for
+    /// the vehicle, docs/design.md "Vehicle progress").
+    pub fn replayer(&self, map: &Path, rate: f64, sensor_range_m: Option<f64>) -> StageSpec {
+        let mut extra: Vec<OsString> = vec![
             "--map".into(),
             map.as_os_str().to_owned(),
             "--rate".into(),
@@ -77,7 +79,19 @@ impl Stages {
             "--wait-subscribers".into(),
             "2".into(),
         ];
+        if let Some(r) = sensor_range_m {
+            extra.push(format!("--sensor-range-m={r}").into());
+        }
         self.spec("replayer", extra, true)
+    }
+
+    /// `vctp sim-vehicle --start X,Y,PSI_DEG --time-scale S` (runs until stopped).
+    pub fn sim_vehicle(&self, start: (f64, f64, f64), time_scale: f64) -> StageSpec {
+        let extra = vec![
+            format!("--start={},{},{}", start.0, start.1, start.2).into(),
+            format!("--time-scale={time_scale}").into(),
+        ];
+        self.spec("sim-vehicle", extra, false)
     }
 }
 

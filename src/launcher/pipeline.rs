@@ -5,6 +5,7 @@
 use super::locate::{start_daemons_and_send_goal, Stages};
 use super::supervisor::{StageEvent, Supervisor};
 use super::timeline::Timeline;
+use super::vehicle::{PoseSeen, VehicleOptions, VehicleWatch};
 use anyhow::{bail, Result};
 use costd::Method;
 use ipc_types::monotonic_ns;
@@ -38,6 +39,9 @@ pub struct PipelineOptions {
     pub json: bool,
     /// Restarts allowed per stage.
     pub max_restarts: u32,
+    /// Run a simulated vehicle (`vctp sim-vehicle`) that drives the route; the run
+    /// then ends when it has arrived (docs/design.md "Vehicle progress").
+    pub vehicle: Option<VehicleOptions>,
 }
 
 /// What a run observed.
@@ -55,6 +59,10 @@ pub struct RunReport {
     pub interrupted: bool,
     /// Whether the run ended by its timeout.
     pub timed_out: bool,
+    /// The goal's start (x_m, y_m, psi_deg) and goal (x_m, y_m).
+    pub endpoints: ((f64, f64, f64), (f64, f64)),
+    /// The vehicle's poses, in arrival order (with `--vehicle-sim`).
+    pub poses: Vec<PoseSeen>,
 }
 
 /// The goal id `vctp run` uses.
@@ -86,6 +94,10 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
     let node = create_node("vctp-run", Some(&prefix))?;
     let observer = Observer::create(&node)?;
     let mut goals = GoalPublisher::create(&node)?;
+    let mut vehicle = match opts.vehicle {
+        Some(_) => Some(VehicleWatch::create(&node)?),
+        None => None,
+    };
     let mut sup = Supervisor::new(opts.max_restarts);
     let t0 = monotonic_ns();
     timeline.set_origin(t0);
@@ -118,11 +130,27 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             start.0, start.1, start.2, goal.0, goal.1
         ),
     );
-    sup.start(stages.replayer(&opts.map, opts.rate))?;
+    if let Some(v) = opts.vehicle {
+        sup.start(stages.sim_vehicle(start, v.time_scale))?;
+        timeline.note(
+            monotonic_ns(),
+            "vehicle",
+            &format!(
+                "simulated vehicle at the start, time scale {}, sensor range {}",
+                v.time_scale,
+                v.sensor_range_m
+                    .map_or_else(|| "— (recorded times)".to_string(), |r| format!("{r} m"))
+            ),
+        );
+    }
+    let range = opts.vehicle.and_then(|v| v.sensor_range_m);
+    sup.start(stages.replayer(&opts.map, opts.rate, range))?;
     let mut report = RunReport {
         increments: n,
+        endpoints: (start, goal),
         ..RunReport::default()
     };
+    let mut arrived = false;
     let started = Instant::now();
     let mut last_msg = Instant::now();
     let mut final_cost_seq: Option<u64> = None;
@@ -138,8 +166,19 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             }
             report.costs.push(c);
         }
+        if let Some(v) = vehicle.as_mut() {
+            v.poll(timeline)?;
+        }
         for r in obs.routes {
             timeline.route(&r);
+            if let Some(v) = &vehicle {
+                v.note_route(&r, timeline);
+            }
+            if r.header.event == ipc_types::RouteEvent::Arrived.code()
+                && r.header.goal_id == GOAL_ID
+            {
+                arrived = true;
+            }
             if final_cost_seq.is_some_and(|f| r.header.cost_seq >= f) {
                 answered = true;
             }
@@ -166,7 +205,13 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             timeline.note(monotonic_ns(), "run", "interrupted: stopping the stages");
             break;
         }
-        if final_cost_seq.is_some() && answered && last_msg.elapsed() >= opts.settle {
+        // With a vehicle the run is over when it has arrived; without one when
+        // the whole recording has been answered.
+        let done = match vehicle {
+            Some(_) => arrived,
+            None => final_cost_seq.is_some() && answered,
+        };
+        if done && last_msg.elapsed() >= opts.settle {
             break;
         }
         if started.elapsed() > opts.timeout {
@@ -176,5 +221,8 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         }
     }
     sup.shutdown(Duration::from_secs(3));
+    if let Some(v) = vehicle {
+        report.poses = v.into_poses();
+    }
     Ok(report)
 }
