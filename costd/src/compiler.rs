@@ -1,7 +1,7 @@
 //! The query-field compiler: full rebuilds and selective updates (docs/design.md §4–5).
 
 use crate::clearance::ObstructionTable;
-use crate::kernel::{Kernel, View};
+use crate::kernel::{Kernel, RunJob, View};
 use crate::params::CompilerParams;
 use crate::simd::{self, SimdLevel};
 use crate::stencil::ClearRow;
@@ -239,9 +239,8 @@ impl Compiler {
         let same_run = |a: &Slot, b: &Slot| b.cell == a.cell + 1 && b.cell % width != 0;
         let eval = |run: &mut [Slot]| -> u64 {
             let (i0, j) = (run[0].cell % width, run[0].cell / width);
-            simd::run(level, || {
-                kernel.eval_run(&view, i0, j, run, |s| s.mask, |s| &mut s.out)
-            })
+            let job = RunJob::new(kernel, &view, (i0, j), run, |s| s.mask, |s| &mut s.out);
+            simd::run(level, job)
         };
         let recomputed_pairs: u64 = {
             let _e = tracing::trace_span!("fit", cells = s.touched.len()).entered();
@@ -297,9 +296,8 @@ fn compile_all(
         .par_chunks_mut(w)
         .enumerate()
         .for_each(|(j, row)| {
-            simd::run(level, || {
-                kernel.eval_run(&view, 0, j as u32, row, |_| 0xFF, |c| c);
-            });
+            let job = RunJob::new(kernel, &view, (0, j as u32), row, |_| 0xFF, |c| c);
+            simd::run(level, job);
         });
 }
 

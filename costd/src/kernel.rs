@@ -81,6 +81,66 @@ pub(crate) struct Kernel {
     body: BodyNorm,
 }
 
+/// One call of [`Kernel::eval_run`] as a value, for [`crate::simd::run`]: its
+/// `call` is `#[inline(always)]`, so the whole kernel is compiled into the
+/// dispatched (e.g. AVX2) function.
+pub(crate) struct RunJob<'a, 'v, T, M, O> {
+    kernel: &'a Kernel,
+    view: &'a View<'v>,
+    i0: u32,
+    j: u32,
+    items: &'a mut [T],
+    mask_of: M,
+    out_of: O,
+}
+
+impl<'a, 'v, T, M, O> RunJob<'a, 'v, T, M, O>
+where
+    M: Fn(&T) -> u8,
+    O: Fn(&mut T) -> &mut CellCost,
+{
+    /// The job of `kernel.eval_run(view, i0, j, items, mask_of, out_of)` (the bounds
+    /// here let closures passed in infer their signatures).
+    pub fn new(
+        kernel: &'a Kernel,
+        view: &'a View<'v>,
+        (i0, j): (u32, u32),
+        items: &'a mut [T],
+        mask_of: M,
+        out_of: O,
+    ) -> Self {
+        Self {
+            kernel,
+            view,
+            i0,
+            j,
+            items,
+            mask_of,
+            out_of,
+        }
+    }
+}
+
+impl<T, M, O> pulp::NullaryFnOnce for RunJob<'_, '_, T, M, O>
+where
+    M: Fn(&T) -> u8,
+    O: Fn(&mut T) -> &mut CellCost,
+{
+    type Output = u64;
+
+    #[inline(always)]
+    fn call(self) -> u64 {
+        self.kernel.eval_run(
+            self.view,
+            self.i0,
+            self.j,
+            self.items,
+            self.mask_of,
+            self.out_of,
+        )
+    }
+}
+
 /// The geometric result of one pair before the method's cost is applied.
 #[derive(Debug, Clone, Copy, Default)]
 struct Probe {

@@ -99,10 +99,13 @@ fn avx2_available() -> bool {
 }
 
 /// Runs `f` compiled for `level` (a concrete level from [`SimdLevel::resolve`];
-/// `Auto` or an unavailable level runs the baseline). `f` and everything it calls
-/// must be `#[inline(always)]` for the wider instructions to reach the kernel.
+/// `Auto` or an unavailable level runs the baseline). `f.call` and everything it
+/// calls must be `#[inline(always)]` for the wider instructions to reach the kernel
+/// — a closure is not enough: LLVM keeps a large closure out of line, compiled for
+/// the baseline (seen in the disassembly), so callers pass a struct whose `call`
+/// is `#[inline(always)]`.
 #[inline(always)]
-pub(crate) fn run<R>(level: SimdLevel, f: impl FnOnce() -> R) -> R {
+pub(crate) fn run<F: pulp::NullaryFnOnce>(level: SimdLevel, f: F) -> F::Output {
     #[cfg(target_arch = "x86_64")]
     if level == SimdLevel::Avx2 {
         if let Some(v3) = pulp::x86::V3::try_new() {
@@ -110,7 +113,7 @@ pub(crate) fn run<R>(level: SimdLevel, f: impl FnOnce() -> R) -> R {
         }
     }
     let _ = level;
-    f()
+    f.call()
 }
 
 #[cfg(test)]

@@ -121,11 +121,14 @@ fn one(args: &Args, p: &RoughParams, policy: &mapper::Policy) -> Result<ScaleRep
     let g = gen.geometry;
     // Start the worker pool before counting (its registry lives on the heap).
     rayon::broadcast(|_| ());
-    let live0 = live_bytes();
+    // The map is counted with the generated increments alive on both sides; the
+    // rest from a baseline taken after they are freed.
+    let before_map = live_bytes();
     let mut map = TerrainMap::new(g, gen.info.variant.into(), MapParams::default())?;
     for inc in &gen.increments {
         map.apply(&inc.header, &inc.cells)?;
     }
+    let map_bytes = live_bytes().saturating_sub(before_map);
     drop(gen.increments);
     let live_map = live_bytes();
     let mut compiler = Compiler::new(
@@ -142,9 +145,9 @@ fn one(args: &Args, p: &RoughParams, policy: &mapper::Policy) -> Result<ScaleRep
     let live_field = live_bytes();
     let pairs = g.len() * Heading::COUNT;
     let sub = |a: usize, b: usize| a.saturating_sub(b);
-    let costd_bytes = sub(live_field, live0);
+    let costd_bytes = map_bytes + sub(live_field, live_map);
     let heap = Heap {
-        map_bytes: sub(live_map, live0),
+        map_bytes,
         compiler_bytes: sub(live_compiler, live_map),
         field_bytes: sub(live_field, live_compiler),
         costd_bytes,
@@ -197,7 +200,7 @@ pub fn run(args: &Args) -> Result<()> {
             m.cpu
         );
         println!(
-            "{:>6} {:>5} {:>9} {:>10} {:>10} {:>8} {:>9} {:>7} {:>7} {:>7} {:>6}  {}",
+            "{:>6} {:>5} {:>9} {:>10} {:>10} {:>8} {:>9} {:>7} {:>7} {:>7} {:>6}  sel==full",
             "size m",
             "res m",
             "cells",
@@ -208,8 +211,7 @@ pub fn run(args: &Args) -> Result<()> {
             "B/pair",
             "map",
             "field",
-            "comp.",
-            "sel==full"
+            "comp."
         );
     }
     let mut reports = Vec::new();
