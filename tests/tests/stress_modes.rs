@@ -39,6 +39,8 @@ fn sweep_reports_steps_and_a_consistent_saturation_point() {
             "1",
             "--step-duration",
             "0.5",
+            "--step-min-increments",
+            "1",
             "--sweep-full",
             "--json",
             "--png",
@@ -80,6 +82,20 @@ fn sweep_reports_steps_and_a_consistent_saturation_point() {
         (true, true) => 20.0.into(),
     };
     assert_eq!(sat[0]["saturation_hz"], expected, "{v}");
+    // The drop-free rate: the same rule on "nothing dropped and sustained" alone.
+    let keeps_up: Vec<bool> = steps
+        .iter()
+        .map(|s| {
+            s["verdict"]["nothing_dropped"].as_bool().unwrap()
+                && s["verdict"]["sustained"].as_bool().unwrap()
+        })
+        .collect();
+    let expected = match (keeps_up[0], keeps_up[1]) {
+        (false, _) => Value::Null,
+        (true, false) => 5.0.into(),
+        (true, true) => 20.0.into(),
+    };
+    assert_eq!(sat[0]["drop_free_hz"], expected, "{v}");
     let bytes = std::fs::read(&png).expect("the PNG was written");
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
 }

@@ -237,6 +237,23 @@ impl MemoryReport {
     }
 }
 
+/// Writes every sample of `series` as CSV (`stage,t_s,vm_rss_kib,rss_anon_kib,
+/// rss_shmem_kib,rss_file_kib`) to `path`.
+pub fn write_csv(path: &std::path::Path, series: &[Series]) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let mut out = String::from("stage,t_s,vm_rss_kib,rss_anon_kib,rss_shmem_kib,rss_file_kib\n");
+    for s in series {
+        for x in &s.samples {
+            let m = x.mem;
+            out.push_str(&format!(
+                "{},{:.3},{},{},{},{}\n",
+                s.name, x.t_s, m.vm_rss_kib, m.rss_anon_kib, m.rss_shmem_kib, m.rss_file_kib
+            ));
+        }
+    }
+    std::fs::write(path, out).with_context(|| format!("cannot write {}", path.display()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -92,12 +92,18 @@ pub struct Args {
     /// Measured time per sweep step, s.
     #[arg(long, default_value_t = 2.0, value_parser = ipc_types::bounds::bounded_f64(0.1, 600.0, "s"))]
     pub step_duration: f64,
-    /// Keep stepping a row's rate after its first failure.
+    /// Fewest increments per sweep step (slow steps last longer).
+    #[arg(long, default_value_t = 100, value_parser = ipc_types::bounds::bounded_u64(1, 1_000_000, "increments"))]
+    pub step_min_increments: u64,
+    /// Keep stepping a row's rate after it first drops or cannot keep the rate.
     #[arg(long)]
     pub sweep_full: bool,
     /// End-to-end p99 bar, ms (docs/design.md §10: 10 ms).
     #[arg(long, default_value_t = result::P99_BAR_MS, value_parser = ipc_types::bounds::bounded_f64(0.001, 60_000.0, "ms"))]
     pub p99_bar_ms: f64,
+    /// Write every memory sample of costd and plannerd (single run) to this CSV.
+    #[arg(long)]
+    pub memory_csv: Option<PathBuf>,
     /// Sweep: write the latency-vs-rate figure to this PNG.
     #[arg(long)]
     pub png: Option<PathBuf>,
@@ -173,6 +179,9 @@ pub fn run(args: Args) -> Result<()> {
     if args.sweep {
         return run_sweep(&args, &template, &prefix_of, &cleanup);
     }
+    if let (Some(csv), Some(map)) = (&args.memory_csv, &args.map) {
+        crate::commands::common::refuse_overwriting_inputs("--memory-csv", csv, &[map])?;
+    }
     let base = match &args.map {
         Some(p) => load_base(&p.to_string_lossy(), &args)?,
         None => base::builtin()?,
@@ -192,6 +201,9 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     cleanup(&p);
     let obs = obs?;
+    if let Some(csv) = &args.memory_csv {
+        memory::write_csv(csv, &obs.memory)?;
+    }
     let r = result::report(&base, &template, &obs, args.p99_bar_ms);
     if args.json {
         println!("{}", r.json);
@@ -223,6 +235,7 @@ fn run_sweep(
         patches_m: sweep::parse_list(&args.sweep_patches, 0.2, 40.0, "m", "--sweep-patches")?,
         step_duration_s: args.step_duration,
         full: args.sweep_full,
+        min_increments: args.step_min_increments,
         p99_bar_ms: args.p99_bar_ms,
     };
     let specs: Vec<String> = match (&args.sweep_maps, &args.map) {

@@ -169,6 +169,7 @@ pub fn report(base: &Base, step: &Step, obs: &Observed, p99_bar_ms: f64) -> Step
         "resyncs": resyncs,
         "settled": obs.settled,
         "memory": memory,
+        "memory_measured_from_s": obs.measured_from_s,
         "final_check": obs.final_check,
         "verdict": verdict,
         "p99_bar_ms": p99_bar_ms,

@@ -3,12 +3,15 @@
 //! dropped and the end-to-end p99 within the bar (docs/design.md §10).
 //!
 //! Each step is a short, complete stress run with fresh daemons (`--step-duration`
-//! s of bumps, default 2 s; start-up, warm-up and settling add about a second on
-//! the small maps), so steps do not inherit each other's backlog and a sweep of
-//! a few dozen steps takes minutes. Rates are stepped upwards per (map, patch);
-//! the first rate that fails ends that row unless `--sweep-full` is given: the
-//! saturation point is the highest rate below the first failure (sustained means
-//! every lower rate passed too).
+//! s of bumps, default 2 s, but at least `--step-min-increments`, default 100, so
+//! a 10 Hz step lasts 10 s and its p99 is not just its maximum; start-up, warm-up
+//! and settling add a second or more), so steps do not inherit each other's
+//! backlog and a sweep of a few dozen steps takes minutes. Rates are stepped
+//! upwards per (map, patch). The saturation point is the highest rate below the
+//! first failing one (sustained means every lower rate passed too); the drop-free
+//! rate is the highest below the first that dropped or could not be sustained
+//! (the throughput limit, the latency bar aside). A row stops at that first
+//! overload unless `--sweep-full` is given.
 
 use super::result::{self, Verdict};
 use super::session::{run_step, Base, Step};
@@ -32,8 +35,11 @@ pub struct SweepPlan {
     pub patches_m: Vec<f64>,
     /// Measured time per step, s.
     pub step_duration_s: f64,
-    /// Keep stepping after the first failing rate.
+    /// Keep stepping after the first rate that drops or is not sustained.
     pub full: bool,
+    /// Fewest increments per step (a slow step lasts longer, so that its p99 rests
+    /// on at least this many samples).
+    pub min_increments: u64,
     /// End-to-end p99 bar, ms.
     pub p99_bar_ms: f64,
 }
@@ -105,6 +111,11 @@ pub struct Saturation {
     pub first_failure_hz: Option<f64>,
     /// Why the first failing rate failed.
     pub failure: Option<String>,
+    /// Highest rate with every rate up to it free of drops and sustained, the
+    /// latency bar aside (the throughput limit).
+    pub drop_free_hz: Option<f64>,
+    /// The first rate that dropped or was not sustained (`None`: none did).
+    pub first_overload_hz: Option<f64>,
 }
 
 fn failure_reason(v: &Verdict) -> String {
@@ -143,8 +154,11 @@ pub fn run_sweep(
         for &patch_m in &plan.patches_m {
             let mut saturation = None;
             let mut failure: Option<(f64, String)> = None;
+            let mut drop_free = None;
+            // The first rate that dropped or could not be sustained.
+            let mut overloaded: Option<f64> = None;
             for &rate_hz in &plan.rates_hz {
-                if failure.is_some() && !plan.full {
+                if overloaded.is_some() && !plan.full {
                     bar.inc(1);
                     continue;
                 }
@@ -152,7 +166,9 @@ pub fn run_sweep(
                 let step = Step {
                     rate_hz,
                     patch_m,
-                    duration_s: plan.step_duration_s,
+                    duration_s: plan
+                        .step_duration_s
+                        .max(plan.min_increments as f64 / rate_hz),
                     ..template.clone()
                 };
                 let p = prefix(index);
@@ -165,6 +181,12 @@ pub fn run_sweep(
                     saturation = Some(rate_hz);
                 } else if !r.verdict.pass && failure.is_none() {
                     failure = Some((rate_hz, failure_reason(&r.verdict)));
+                }
+                let keeps_up = r.verdict.nothing_dropped && r.verdict.sustained;
+                if keeps_up && overloaded.is_none() {
+                    drop_free = Some(rate_hz);
+                } else if !keeps_up && overloaded.is_none() {
+                    overloaded = Some(rate_hz);
                 }
                 rows.push(SweepRow {
                     map: base.label.clone(),
@@ -186,6 +208,8 @@ pub fn run_sweep(
                 saturation_hz: saturation,
                 first_failure_hz: failure.as_ref().map(|f| f.0),
                 failure: failure.map(|f| f.1),
+                drop_free_hz: drop_free,
+                first_overload_hz: overloaded,
             });
         }
     }
@@ -206,7 +230,8 @@ pub fn to_json(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Valu
     json!({
         "type": "sweep",
         "rates_hz": plan.rates_hz, "patches_m": plan.patches_m,
-        "step_duration_s": plan.step_duration_s, "p99_bar_ms": plan.p99_bar_ms,
+        "step_duration_s": plan.step_duration_s, "step_min_increments": plan.min_increments,
+        "p99_bar_ms": plan.p99_bar_ms,
         "saturation": sats,
         "steps": steps,
     })
@@ -244,8 +269,8 @@ pub fn text(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Vec<Str
     out.push(String::new());
     out.push("saturation point (highest rate with every rate up to it within the bar)".into());
     out.push(format!(
-        "{:<22} {:>8} {:>7} {:>12}  first failure",
-        "map", "cells", "patch", "saturation"
+        "{:<22} {:>8} {:>7} {:>12} {:>12}  first failure",
+        "map", "cells", "patch", "saturation", "drop-free"
     ));
     for s in sats {
         let sat = match (s.saturation_hz, s.first_failure_hz) {
@@ -257,9 +282,14 @@ pub fn text(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Vec<Str
             (Some(hz), Some(why)) => format!("{hz} Hz ({why})"),
             _ => "none".to_string(),
         };
+        let free = match (s.drop_free_hz, s.first_overload_hz) {
+            (Some(hz), None) => format!("≥ {hz} Hz"),
+            (Some(hz), Some(_)) => format!("{hz} Hz"),
+            (None, _) => "< lowest".to_string(),
+        };
         out.push(format!(
-            "{:<22} {:>8} {:>5} m {:>12}  {fail}",
-            s.map, s.map_cells, s.patch_m, sat
+            "{:<22} {:>8} {:>5} m {:>12} {:>12}  {fail}",
+            s.map, s.map_cells, s.patch_m, sat, free
         ));
     }
     out
