@@ -22,6 +22,12 @@ use std::collections::BinaryHeap;
 pub trait EdgeCosts {
     /// Cost of the edge from cell index `u` in direction `h` (the neighbour exists).
     fn cost(&self, u: usize, h: Heading) -> f64;
+    /// [`EdgeCosts::cost`] for a caller that knows `u`'s column `i` and row `j`
+    /// (saves the division; must return the same value).
+    #[inline]
+    fn cost_ij(&self, u: usize, _i: u32, _j: u32, h: Heading) -> f64 {
+        self.cost(u, h)
+    }
     /// A lower bound on cost per metre (≥ 0), used to scale the octile heuristic.
     fn min_multiplier(&self) -> f64 {
         1.0
@@ -78,6 +84,8 @@ pub enum DStarStop {
 pub struct DStarLite {
     width: i64,
     height: i64,
+    /// (column, row) of `start`.
+    start_ij: (u32, u32),
     resolution_m: f64,
     goal: usize,
     is_goal: Vec<bool>,
@@ -106,6 +114,7 @@ impl DStarLite {
         let mut s = Self {
             width: i64::from(geometry.width),
             height: i64::from(geometry.height),
+            start_ij: geometry.cell_of(start.min(n.saturating_sub(1))),
             resolution_m: f64::from(geometry.resolution_m),
             goal,
             is_goal: vec![false; n],
@@ -149,24 +158,55 @@ impl DStarLite {
         self.expansions
     }
 
+    /// The scale of the octile heuristic (cost per metre), fixed at construction from
+    /// [`EdgeCosts::min_multiplier`]. Edge costs below length × this scale would make
+    /// the heuristic inconsistent: after such a change, build a new search.
+    pub fn heuristic_scale(&self) -> f64 {
+        self.h_scale
+    }
+
+    /// Heap bytes held (per-cell arrays and the queue).
+    pub fn heap_bytes(&self) -> usize {
+        self.is_goal.capacity()
+            + (self.g.capacity() + self.rhs.capacity()) * std::mem::size_of::<f64>()
+            + self.open.capacity() * std::mem::size_of::<Option<Key>>()
+            + self.heap.capacity() * std::mem::size_of::<Reverse<Entry>>()
+    }
+
     /// Current g of a cell (may be unsettled; use [`Self::cost_to_go`] for a settled value).
     pub fn g_raw(&self, cell: usize) -> f64 {
         self.g[cell]
     }
 
-    /// Octile distance × scale between two cells (consistent heuristic), cost units.
-    fn heuristic(&self, a: usize, b: usize) -> f64 {
-        let (ai, aj) = (a as i64 % self.width, a as i64 / self.width);
-        let (bi, bj) = (b as i64 % self.width, b as i64 / self.width);
-        let dx = (ai - bi).abs() as f64;
-        let dy = (aj - bj).abs() as f64;
+    /// (column, row) of a cell index.
+    #[inline]
+    fn ij(&self, s: usize) -> (u32, u32) {
+        let w = self.width as u32;
+        let s = s as u32;
+        let j = s / w;
+        (s - j * w, j)
+    }
+
+    /// Octile distance × scale from the start to cell `s` at (i, j) (consistent
+    /// heuristic), cost units.
+    #[inline]
+    fn heuristic_ij(&self, i: u32, j: u32) -> f64 {
+        let dx = f64::from(i.abs_diff(self.start_ij.0));
+        let dy = f64::from(j.abs_diff(self.start_ij.1));
         let (lo, hi) = if dx < dy { (dx, dy) } else { (dy, dx) };
         (hi - lo + lo * std::f64::consts::SQRT_2) * self.resolution_m * self.h_scale
     }
 
+    #[inline]
     fn key(&self, s: usize) -> Key {
+        let (i, j) = self.ij(s);
+        self.key_ij(s, i, j)
+    }
+
+    #[inline]
+    fn key_ij(&self, s: usize, i: u32, j: u32) -> Key {
         let m = self.g[s].min(self.rhs[s]);
-        Key(m + self.heuristic(self.start, s) + self.k_m, m)
+        Key(m + self.heuristic_ij(i, j) + self.k_m, m)
     }
 
     fn push(&mut self, s: usize, k: Key) {
@@ -187,8 +227,14 @@ impl DStarLite {
     }
 
     fn update_vertex(&mut self, s: usize) {
+        let (i, j) = self.ij(s);
+        self.update_vertex_ij(s, i, j);
+    }
+
+    #[inline]
+    fn update_vertex_ij(&mut self, s: usize, i: u32, j: u32) {
         if self.g[s] != self.rhs[s] {
-            let k = self.key(s);
+            let k = self.key_ij(s, i, j);
             if self.open[s] != Some(k) {
                 self.push(s, k);
             }
@@ -200,19 +246,30 @@ impl DStarLite {
     /// Neighbour of `u` in direction `h`, if inside the grid.
     #[inline]
     pub fn neighbour(&self, u: usize, h: Heading) -> Option<usize> {
+        let (i, j) = self.ij(u);
+        self.neighbour_ij(u, i, j, h).map(|(v, _, _)| v)
+    }
+
+    /// Neighbour of `u` (at column `i`, row `j`) in direction `h` with its column
+    /// and row, if inside the grid.
+    #[inline]
+    fn neighbour_ij(&self, u: usize, i: u32, j: u32, h: Heading) -> Option<(usize, u32, u32)> {
         let (di, dj) = h.grid_step();
-        let i = u as i64 % self.width + i64::from(di);
-        let j = u as i64 / self.width + i64::from(dj);
-        (i >= 0 && j >= 0 && i < self.width && j < self.height)
-            .then(|| (j * self.width + i) as usize)
+        let ni = i64::from(i) + i64::from(di);
+        let nj = i64::from(j) + i64::from(dj);
+        (ni >= 0 && nj >= 0 && ni < self.width && nj < self.height).then(|| {
+            let v = u as i64 + i64::from(di) + i64::from(dj) * self.width;
+            (v as usize, ni as u32, nj as u32)
+        })
     }
 
     /// rhs(u) = min over successors s′ of c(u, s′) + g(s′).
     fn best_rhs<E: EdgeCosts>(&self, u: usize, edges: &E) -> f64 {
+        let (i, j) = self.ij(u);
         let mut best = f64::INFINITY;
         for h in Heading::ALL {
-            if let Some(v) = self.neighbour(u, h) {
-                let c = edges.cost(u, h);
+            if let Some((v, _, _)) = self.neighbour_ij(u, i, j, h) {
+                let c = edges.cost_ij(u, i, j, h);
                 if c.is_finite() {
                     best = best.min(c + self.g[v]);
                 }
@@ -223,9 +280,12 @@ impl DStarLite {
 
     /// Moves the start to `cell` (k_m += h(old start, new start)).
     pub fn set_start(&mut self, cell: usize) {
-        if cell != self.start {
-            self.k_m += self.heuristic(self.start, cell);
+        if cell != self.start && cell < self.g.len() {
+            // h(old start, new start) with the heuristic measured from the old start.
+            let (i, j) = self.ij(cell);
+            self.k_m += self.heuristic_ij(i, j);
             self.start = cell;
+            self.start_ij = (i, j);
         }
     }
 
@@ -275,7 +335,8 @@ impl DStarLite {
                 return Err(DStarStop::Cancelled);
             }
             self.expansions += 1;
-            let k_new = self.key(u);
+            let (ui, uj) = self.ij(u);
+            let k_new = self.key_ij(u, ui, uj);
             if k_old.lt(&k_new) {
                 self.push(u, k_new);
             } else if self.g[u] > self.rhs[u] {
@@ -283,14 +344,14 @@ impl DStarLite {
                 self.open[u] = None;
                 let gu = self.g[u];
                 for h in Heading::ALL {
-                    if let Some(s) = self.neighbour(u, h) {
+                    if let Some((s, si, sj)) = self.neighbour_ij(u, ui, uj, h) {
                         if self.is_goal[s] {
                             continue;
                         }
-                        let c = edges.cost(s, h.opposite());
+                        let c = edges.cost_ij(s, si, sj, h.opposite());
                         if c.is_finite() && c + gu < self.rhs[s] {
                             self.rhs[s] = c + gu;
-                            self.update_vertex(s);
+                            self.update_vertex_ij(s, si, sj);
                         }
                     }
                 }
@@ -298,17 +359,19 @@ impl DStarLite {
                 let g_old = self.g[u];
                 self.g[u] = f64::INFINITY;
                 for h in Heading::ALL {
-                    if let Some(s) = self.neighbour(u, h) {
-                        if !self.is_goal[s] && self.rhs[s] == edges.cost(s, h.opposite()) + g_old {
+                    if let Some((s, si, sj)) = self.neighbour_ij(u, ui, uj, h) {
+                        if !self.is_goal[s]
+                            && self.rhs[s] == edges.cost_ij(s, si, sj, h.opposite()) + g_old
+                        {
                             self.rhs[s] = self.best_rhs(s, edges);
                         }
-                        self.update_vertex(s);
+                        self.update_vertex_ij(s, si, sj);
                     }
                 }
                 if !self.is_goal[u] {
                     self.rhs[u] = self.best_rhs(u, edges);
                 }
-                self.update_vertex(u);
+                self.update_vertex_ij(u, ui, uj);
             }
         }
         // An empty queue means every vertex is locally consistent.

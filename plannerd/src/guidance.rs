@@ -106,6 +106,9 @@ impl<E: EdgeCosts> EdgeCosts for Cancellable<'_, E> {
     fn cost(&self, u: usize, h: mapper::Heading) -> f64 {
         self.edges.cost(u, h)
     }
+    fn cost_ij(&self, u: usize, i: u32, j: u32, h: mapper::Heading) -> f64 {
+        self.edges.cost_ij(u, i, j, h)
+    }
     fn min_multiplier(&self) -> f64 {
         self.edges.min_multiplier()
     }
@@ -152,71 +155,140 @@ pub fn goal_cells(
     v
 }
 
-/// The edge prices of [`FieldEdges`] tabulated per cell and direction, so that the
-/// D* Lite inner loops read one number per edge. Kept current by
-/// [`EdgeTable::update`] with the changed cells of each field update.
+/// The edge prices of [`FieldEdges`], read from a compact copy of the field's K per
+/// cell and heading (f32, +∞ where inadmissible: 32 bytes per cell, the only field
+/// data the D* Lite inner loops touch), so an edge costs four loads from one small
+/// array instead of four reads into 288-byte field cells. Kept current by
+/// [`EdgeTable::update`] with the changed cells of each field update. Prices are
+/// bit-identical to [`FieldEdges`] (same f32 K, same f64 arithmetic).
+///
+/// [`EdgeCosts::min_multiplier`] is the smallest admissible K of the field (ours,
+/// docs/decisions.md): every edge costs at least its length × that K (the reverse
+/// multiplier is ≥ 1), so the octile heuristic scaled by it stays consistent and D*
+/// Lite settles the same exact cost-to-go with far fewer expansions on maps whose
+/// cheapest ground costs more than K = 1 (e.g. dirt under policy A: K ≥ 1.48). An
+/// update can only lower it; a planner whose D* Lite was built with a larger scale
+/// rebuilds the graph ([`DStarLite::heuristic_scale`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct EdgeTable {
     width: i64,
     height: i64,
+    resolution_m: f64,
     reverse_multiplier: f64,
-    cost: Vec<[f64; 8]>,
+    k: Vec<[f32; 8]>,
+    min_k: f32,
+    scaled: bool,
+}
+
+/// The K of every heading of a field cell, +∞ where inadmissible.
+fn k_row(field: &QueryField, c: usize) -> [f32; 8] {
+    let mut row = [f32::INFINITY; 8];
+    for h in Heading::ALL {
+        if let Some(k) = field.k(c, h) {
+            row[h.index()] = k;
+        }
+    }
+    row
+}
+
+/// Smallest finite value of a row (+∞ if none).
+fn row_min(row: &[f32; 8]) -> f32 {
+    row.iter().copied().fold(f32::INFINITY, f32::min)
 }
 
 impl EdgeTable {
-    /// Tabulates every edge of `field`.
+    /// Tabulates every cell of `field`.
     pub fn from_field(field: &QueryField, reverse_multiplier: f64) -> Self {
         let g = field.geometry();
-        let e = FieldEdges::new(field, reverse_multiplier);
-        let cost = (0..g.len())
-            .map(|u| {
-                let mut row = [f64::INFINITY; 8];
-                for h in Heading::ALL {
-                    row[h.index()] = e.cost(u, h);
-                }
-                row
-            })
-            .collect();
+        let k: Vec<[f32; 8]> = (0..g.len()).map(|c| k_row(field, c)).collect();
+        let min_k = k.iter().map(row_min).fold(f32::INFINITY, f32::min);
         Self {
             width: i64::from(g.width),
             height: i64::from(g.height),
+            resolution_m: f64::from(g.resolution_m),
             reverse_multiplier,
-            cost,
+            k,
+            min_k,
+            scaled: true,
         }
+    }
+
+    /// The same table whose [`EdgeCosts::min_multiplier`] is the smallest K
+    /// (`scaled`, the default) or 1 (the unscaled heuristic).
+    pub fn with_scaled_heuristic(mut self, scaled: bool) -> Self {
+        self.scaled = scaled;
+        self
     }
 
     /// Whether the table was built for a grid of `field`'s size.
     pub fn fits(&self, field: &QueryField) -> bool {
         let g = field.geometry();
-        self.width == i64::from(g.width) && self.height == i64::from(g.height)
+        self.width == i64::from(g.width)
+            && self.height == i64::from(g.height)
+            && self.resolution_m == f64::from(g.resolution_m)
     }
 
-    /// Re-prices every edge with an endpoint in `cells` from the updated `field`.
+    /// Re-reads the K of `cells` from the updated `field` (every edge with an
+    /// endpoint there is re-priced).
     pub fn update(&mut self, field: &QueryField, cells: &[u32]) {
-        let e = FieldEdges::new(field, self.reverse_multiplier);
         for &c in cells {
             let c = c as usize;
-            if c >= self.cost.len() {
+            if c >= self.k.len() {
                 continue;
             }
-            let (ci, cj) = (c as i64 % self.width, c as i64 / self.width);
-            for h in Heading::ALL {
-                self.cost[c][h.index()] = e.cost(c, h);
-                let (di, dj) = h.grid_step();
-                let (ni, nj) = (ci + i64::from(di), cj + i64::from(dj));
-                if ni >= 0 && nj >= 0 && ni < self.width && nj < self.height {
-                    let n = (nj * self.width + ni) as usize;
-                    let back = h.opposite();
-                    self.cost[n][back.index()] = e.cost(n, back);
-                }
-            }
+            let row = k_row(field, c);
+            self.min_k = self.min_k.min(row_min(&row));
+            self.k[c] = row;
         }
+    }
+
+    /// Heap bytes held.
+    pub fn heap_bytes(&self) -> usize {
+        self.k.capacity() * std::mem::size_of::<[f32; 8]>()
+    }
+}
+
+impl EdgeTable {
+    /// The edge price from `u` at column `i`, row `j` in direction `h`.
+    #[inline]
+    fn price(&self, u: usize, i: i64, j: i64, h: Heading) -> f64 {
+        let (di, dj) = h.grid_step();
+        let (ni, nj) = (i + i64::from(di), j + i64::from(dj));
+        if !(ni >= 0 && nj >= 0 && ni < self.width && nj < self.height) {
+            return f64::INFINITY;
+        }
+        let v = (u as i64 + i64::from(di) + i64::from(dj) * self.width) as usize;
+        let len = if di != 0 && dj != 0 {
+            self.resolution_m * std::f64::consts::SQRT_2
+        } else {
+            self.resolution_m
+        };
+        let (ku, kv) = (&self.k[u], &self.k[v]);
+        // Same arithmetic as `FieldEdges::cost` (∞ + x stays ∞ for inadmissible K).
+        let mean = |hh: Heading| 0.5 * (f64::from(ku[hh.index()]) + f64::from(kv[hh.index()]));
+        let fwd = mean(h);
+        let rev = mean(h.opposite()) * self.reverse_multiplier;
+        len * fwd.min(rev)
     }
 }
 
 impl EdgeCosts for EdgeTable {
     #[inline]
     fn cost(&self, u: usize, h: Heading) -> f64 {
-        self.cost[u][h.index()]
+        self.price(u, u as i64 % self.width, u as i64 / self.width, h)
+    }
+
+    #[inline]
+    fn cost_ij(&self, u: usize, i: u32, j: u32, h: Heading) -> f64 {
+        self.price(u, i64::from(i), i64::from(j), h)
+    }
+
+    fn min_multiplier(&self) -> f64 {
+        if self.scaled && self.min_k.is_finite() {
+            f64::from(self.min_k).max(0.0)
+        } else {
+            // Unscaled, or no admissible pair (every edge ∞: any scale is consistent).
+            1.0
+        }
     }
 }

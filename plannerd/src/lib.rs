@@ -13,9 +13,13 @@
 //! Decisions (beyond docs/design.md §6–7):
 //! - D* Lite searches from a goal *region* (every cell centre within the goal
 //!   tolerance has cost-to-go 0; guidance only). Its
-//!   heuristic is octile distance × 1 (K ≥ 1 and m ≥ 1, so it is consistent).
+//!   heuristic is octile distance × the field's smallest admissible K (every edge
+//!   costs at least length × that K, m ≥ 1, so it is consistent; a later change below
+//!   it rebuilds the graph); [`EdgeTable`] keeps only K per cell and heading.
 //!   After a field update, rhs of every vertex with an edge touching a changed cell
 //!   is re-derived from its successors (no old edge costs needed).
+//! - The distance to Π_g of the w_g term is answered on demand
+//!   ([`path_distance::PathDistance`], same values as a full distance transform).
 //! - The lattice search is A* with the settled D* Lite cost-to-go as heuristic. That
 //!   heuristic prices edges by mean endpoint K at the cheapest direction; it is close
 //!   to, not a proven lower bound on, the lattice cost, so the search does not claim
@@ -57,6 +61,7 @@ pub mod guidance;
 pub mod lattice;
 pub mod outcome;
 pub mod params;
+pub mod path_distance;
 pub mod planner;
 pub mod route;
 pub mod speed;

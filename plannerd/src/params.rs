@@ -43,6 +43,11 @@ pub struct PlannerParams {
     pub time_budget: Duration,
     /// Heuristic weight ε on the D* Lite cost-to-go (1.0 = plain A*).
     pub heuristic_weight: f64,
+    /// Scale D* Lite's octile heuristic by the field's smallest admissible K (true)
+    /// instead of 1 (false). Both are consistent, so both settle the same exact
+    /// cost-to-go and give the same routes; the scaled one expands far fewer cells
+    /// (docs/decisions.md). `false` exists for the equivalence test.
+    pub scaled_guidance_heuristic: bool,
 }
 
 impl Default for PlannerParams {
@@ -64,6 +69,7 @@ impl Default for PlannerParams {
             lattice_expansions: 750_000,
             time_budget: Duration::from_secs(45),
             heuristic_weight: 1.0,
+            scaled_guidance_heuristic: true,
         }
     }
 }

@@ -2,12 +2,13 @@
 //! route and repair after field updates (docs/design.md §6).
 
 use crate::check::{self, Obstacles};
-use crate::dstar::{DStarLite, DStarStop};
+use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::error::PlanError;
 use crate::guidance::{self, EdgeTable};
 use crate::lattice::{self, PrimitiveParams, PrimitiveSet, SearchInputs, SearchStop, Workspace};
 use crate::outcome::Outcome;
 use crate::params::PlannerParams;
+use crate::path_distance::PathDistance;
 use crate::route::Route;
 use crate::speed::{self, SpeedLimits};
 use costd::QueryField;
@@ -167,6 +168,13 @@ impl Planner {
     pub fn goal(&self) -> Option<(f64, f64)> {
         self.goal_xy_m
     }
+    /// Heap bytes of the planning state that grows with the map (D* Lite graph, edge
+    /// table, lattice workspace; the primitives and the route are small and fixed).
+    pub fn heap_bytes(&self) -> usize {
+        self.dstar.as_ref().map_or(0, DStarLite::heap_bytes)
+            + self.edges.as_ref().map_or(0, EdgeTable::heap_bytes)
+            + self.ws.heap_bytes()
+    }
     /// Drops the retained route (e.g. when the goal is cancelled).
     pub fn clear_route(&mut self) {
         self.route = None;
@@ -244,14 +252,20 @@ impl Planner {
             return done(res, Outcome::StartInadmissible);
         }
         // The graph is reused only with its edge table (both kept current by
-        // `on_field_update`); otherwise both are rebuilt from `field`.
+        // `on_field_update`) for the same goal; the table alone is reused for a new
+        // goal on the same map; otherwise both are built from `field`.
         let (mut dstar, edges) = match (self.dstar.take(), self.edges.take()) {
             (Some(mut d), Some(e)) if same_goal && d.goal() == goal_cell && e.fits(field) => {
                 d.set_start(start_cell);
                 (d, e)
             }
+            (_, Some(e)) if e.fits(field) => {
+                let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
+                (DStarLite::new(&geo, &goals, start_cell, &e), e)
+            }
             _ => {
-                let e = EdgeTable::from_field(field, self.params.reverse_multiplier);
+                let e = EdgeTable::from_field(field, self.params.reverse_multiplier)
+                    .with_scaled_heuristic(self.params.scaled_guidance_heuristic);
                 let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
                 (DStarLite::new(&geo, &goals, start_cell, &e), e)
             }
@@ -265,8 +279,10 @@ impl Planner {
         let guide = guidance::guidance_path(&mut dstar, &cancellable, budget, geo.len());
         let path = match guide {
             Err(DStarStop::Cancelled) => {
-                // The graph may be half-updated: drop it, the next query rebuilds it.
+                // The graph may be half-updated: drop it, the next query rebuilds it
+                // (the edge table is not touched by a search and stays).
                 res.grid_expansions = dstar.expansions() - e0;
+                self.edges = Some(edges);
                 return done(res, Outcome::Cancelled);
             }
             Err(DStarStop::Budget) => {
@@ -283,7 +299,7 @@ impl Planner {
             }
             Ok(Some(p)) => p,
         };
-        let dist = guidance::path_distance_m(&geo, &path);
+        let dist = PathDistance::new(&geo, &path);
         let inputs = SearchInputs {
             field,
             obstacles,
@@ -386,10 +402,17 @@ impl Planner {
             self.route = None;
             return Ok(RetainDecision::Idle);
         }
-        match (self.dstar.as_mut(), self.edges.as_mut()) {
-            (Some(d), Some(e)) if e.fits(field) => {
+        match self.edges.as_mut() {
+            Some(e) if e.fits(field) => {
                 e.update(field, changed_cells);
-                d.update_cells(changed_cells, &*e);
+                // A K below the graph's heuristic scale would make its heuristic
+                // inconsistent: the next query builds a new graph on the table.
+                match self.dstar.as_mut() {
+                    Some(d) if e.min_multiplier() >= d.heuristic_scale() => {
+                        d.update_cells(changed_cells, &*e);
+                    }
+                    _ => self.dstar = None,
+                }
             }
             _ => {
                 self.dstar = None;

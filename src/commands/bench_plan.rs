@@ -1,19 +1,23 @@
-//! `vctp bench plan`: full plan on the 40 × 24 m sim map (median), and D* Lite repair
-//! after a 2 × 2 m change versus a fresh A* (`pathfinding`) on the same grid, same run
-//! (bars: plan ≤ 100 ms median; repair ≤ 1/10 of the fresh A*).
+//! `vctp bench plan`: full plan on the 40 × 24 m sim map or any recording (`--map`;
+//! median), D* Lite repair after a 2 × 2 m change versus a fresh A* (`pathfinding`)
+//! on the same grid, same run (bars: plan ≤ 100 ms median; repair ≤ 1/10 of the fresh
+//! A*), and the repair distribution over a seeded bank of blocks across the route
+//! (`bench_plan_bank`; bars at scale: p50 ≤ 20 ms, p99 ≤ 50 ms).
 
 use super::bench::{median_ms, Machine};
+use super::bench_plan_bank::{self as bank, Distribution};
 use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use costd::{Compiler, Method};
 use ipc_types::{cell_flags, MapCell, MapIncrementHeader};
 use mapper::scenario::{self, Family};
-use mapper::{MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
+use mapper::{Heading, MapParams, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
 use plannerd::guidance::goal_cells;
-use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
+use plannerd::{DStarLite, EdgeCosts, EdgeTable, Outcome, Planner, PlannerParams, Pose};
 use serde::Serialize;
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -23,9 +27,26 @@ pub struct Args {
     /// Print only the JSON line.
     #[arg(long)]
     pub json: bool,
-    /// Scenario family whose variant 0 provides the map.
+    /// Scenario family whose variant 0 provides the map (unless `--map`).
     #[arg(long, default_value = "cross-slope")]
     pub family: String,
+    /// Plan on this MCAP recording instead (its final map).
+    #[arg(long)]
+    pub map: Option<PathBuf>,
+    /// Start pose `X,Y,PSI_DEG`; default: the recording's scenario record, else the
+    /// admissible cell nearest a point 5 m in from the lower-left corner.
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// Goal `X,Y`; default: the scenario record, else the cell with an admissible
+    /// heading nearest a point 5 m in from the upper-right corner.
+    #[arg(long, allow_hyphen_values = true)]
+    pub goal: Option<String>,
+    /// Blocking placements in the repair bank.
+    #[arg(long, default_value_t = 50, value_parser = ipc_types::bounds::bounded_usize(0, 10_000, "placements"))]
+    pub blocks: usize,
+    /// Seed of the bank's placements.
+    #[arg(long, default_value_t = 1, value_parser = ipc_types::bounds::bounded_u64(0, u64::MAX, ""))]
+    pub seed: u64,
     /// Policy (built-in name or TOML path).
     #[arg(long, default_value = "A")]
     pub policy: String,
@@ -39,16 +60,27 @@ struct PlanReport {
     bench: &'static str,
     machine: Machine,
     map: String,
+    cells: usize,
     policy: String,
     reps: usize,
     outcome: &'static str,
     length_m: f64,
     plan_ms: f64,
+    /// Median CPU time of the full plan on this thread, ms.
+    plan_cpu_ms: f64,
+    /// D* Lite's heuristic scale (the field's smallest admissible K).
+    heuristic_scale: f64,
     grid_expansions: u64,
     lattice_expansions: u64,
     repair: Vec<RepairCase>,
+    repair_distribution: Distribution,
+    /// Planner heap after the plan (graph, edge table, lattice workspace), bytes
+    /// per cell-heading pair.
+    planner_bytes_per_pair: f64,
     bar_plan_ms: f64,
     bar_repair_over_astar: f64,
+    bar_repair_p50_ms: f64,
+    bar_repair_p99_ms: f64,
     pass: bool,
 }
 
@@ -68,16 +100,11 @@ struct RepairCase {
 
 /// Runs `vctp bench plan`.
 pub fn run(args: &Args) -> Result<()> {
-    let family: Family = args.family.parse()?;
-    let sc = scenario::generate(family, 0)?;
-    let g = scenario::geometry();
-    let mut map = TerrainMap::new(g, family.map_id(0), MapParams::default())?;
-    for inc in &sc.increments {
-        map.apply(&inc.header, &inc.cells)?;
-    }
+    let (map, info, map_name) = load_map(args)?;
+    let g = *map.geometry();
     let policy = super::common::load_policy(&args.policy)?;
     let vehicle = VehicleParams::default();
-    let compiler = Compiler::new(
+    let mut compiler = Compiler::new(
         &vehicle,
         &policy,
         Method::Vctp,
@@ -86,19 +113,14 @@ pub fn run(args: &Args) -> Result<()> {
     )?;
     let field = compiler.full(&map)?;
     let obstacles = Obstacles::from_map(&map);
-    let info = &sc.info;
-    let start = Pose {
-        x_m: info.start_x_m,
-        y_m: info.start_y_m,
-        psi_rad: info.start_psi_deg.to_radians(),
-    };
-    let goal = (info.goal_x_m, info.goal_y_m);
+    let (start, goal) = endpoints(args, info.as_ref(), &field)?;
     let reps = args.reps.max(1);
     let params = PlannerParams::default();
     let cancel = AtomicBool::new(false);
 
     // Full plan: a fresh planner (fresh D* Lite graph) per repetition.
     let mut plan_ms = Vec::with_capacity(reps);
+    let mut plan_cpu = Vec::with_capacity(reps);
     let mut last = None;
     for _ in 0..reps {
         let mut p = Planner::new(
@@ -107,12 +129,12 @@ pub fn run(args: &Args) -> Result<()> {
             params,
             f64::from(g.resolution_m),
         )?;
-        let t = Instant::now();
-        let r = p.plan(&field, &obstacles, start, goal, &cancel)?;
-        plan_ms.push(t.elapsed().as_secs_f64() * 1e3);
-        last = Some(r);
+        let (r, wall, cpu) = bank::timed(|| p.plan(&field, &obstacles, start, goal, &cancel));
+        plan_ms.push(wall);
+        plan_cpu.push(cpu);
+        last = Some((r?, p));
     }
-    let Some(last) = last else {
+    let Some((last, planner)) = last else {
         bail!("no repetitions")
     };
     if last.outcome != Outcome::Reached {
@@ -122,6 +144,22 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let length_m = last.route.as_ref().map_or(0.0, |r| r.length_m);
+    let planner_bytes_per_pair = planner.heap_bytes() as f64 / (g.len() * Heading::COUNT) as f64;
+    let dist = match last.route.as_ref() {
+        Some(route) => bank::run(
+            &bank::Base {
+                map: &map,
+                field: &field,
+                planner: &planner,
+                route,
+                start,
+            },
+            &mut compiler,
+            args.blocks,
+            args.seed,
+        )?,
+        None => bail!("the benchmark plan has no route"),
+    };
 
     // Repair: settle D* Lite on the map, then a vehicle-sized 2 × 2 m block appears
     // on the guidance path and the start's cost-to-go is repaired incrementally
@@ -240,38 +278,51 @@ pub fn run(args: &Args) -> Result<()> {
     let ratio = cases[0].repair_over_astar;
     let agree = cases.iter().all(|c| c.costs_agree);
     let (bar_plan, bar_ratio) = (100.0, 0.1);
+    let (bar_p50, bar_p99) = (20.0, 50.0);
     let report = PlanReport {
         bench: "plan",
         machine: Machine::detect(),
-        map: format!("{} variant 0 ({}×{} cells)", family, g.width, g.height),
+        map: map_name,
+        cells: g.len(),
         policy: policy.name.clone(),
         reps,
         outcome: last.outcome.as_str(),
         length_m,
         plan_ms: plan_med,
+        plan_cpu_ms: median_ms(plan_cpu),
+        heuristic_scale: table.min_multiplier(),
         grid_expansions: last.grid_expansions,
         lattice_expansions: last.lattice_expansions,
         repair: cases,
+        planner_bytes_per_pair,
         bar_plan_ms: bar_plan,
         bar_repair_over_astar: bar_ratio,
-        pass: agree && plan_med <= bar_plan && ratio <= bar_ratio,
+        bar_repair_p50_ms: bar_p50,
+        bar_repair_p99_ms: bar_p99,
+        pass: agree
+            && plan_med <= bar_plan
+            && ratio <= bar_ratio
+            && (dist.n == 0 || (dist.p50_ms <= bar_p50 && dist.p99_ms <= bar_p99)),
+        repair_distribution: dist,
     };
     if !args.json {
-        let ok = |b: bool| if b { "ok" } else { "MISSED" };
+        let ok = ok_word;
         println!(
             "plan benchmark: {}, policy {}, median of {} ({} × {})",
             report.map, report.policy, reps, report.machine.nproc, report.machine.cpu
         );
         println!("{:<40} {:>10} {:>10}  status", "figure", "median", "bar");
         println!(
-            "{:<40} {:>7.2} ms {:>7.1} ms  {}",
+            "{:<40} {:>7.2} ms {:>7.1} ms  {} (CPU {:.2} ms, h scale {:.3})",
             format!(
                 "full plan ({:.1} m, {} + {} exp.)",
                 length_m, last.grid_expansions, last.lattice_expansions
             ),
             plan_med,
             bar_plan,
-            ok(plan_med <= bar_plan)
+            ok(plan_med <= bar_plan),
+            report.plan_cpu_ms,
+            report.heuristic_scale
         );
         for c in &report.repair {
             println!(
@@ -315,9 +366,108 @@ pub fn run(args: &Args) -> Result<()> {
             );
         }
     }
+    if !args.json {
+        let d = &report.repair_distribution;
+        println!(
+            "{:<40} {:>7.2} ms {:>7.1} ms  {}",
+            format!("repair bank p50 ({} blocks, {} reached)", d.n, d.reached),
+            d.p50_ms,
+            bar_p50,
+            ok_word(d.p50_ms <= bar_p50)
+        );
+        println!(
+            "{:<40} {:>7.2} ms {:>7.1} ms  {}",
+            format!(
+                "repair bank p99 (p90 {:.2}, max {:.2} ms)",
+                d.p90_ms, d.max_ms
+            ),
+            d.p99_ms,
+            bar_p99,
+            ok_word(d.p99_ms <= bar_p99)
+        );
+        println!(
+            "{:<40} p50 {:.2} / p90 {:.2} / p99 {:.2} / max {:.2} ms; median {} + {} exp.",
+            "repair bank CPU time",
+            d.cpu_p50_ms,
+            d.cpu_p90_ms,
+            d.cpu_p99_ms,
+            d.cpu_max_ms,
+            d.p50_grid_expansions,
+            d.p50_lattice_expansions
+        );
+        println!(
+            "{:<40} {:>10.1}",
+            "planner heap, B per cell-heading pair", report.planner_bytes_per_pair
+        );
+    }
     println!("{}", serde_json::to_string(&report)?);
     if !agree {
         bail!("a D* Lite repair cost differs from the fresh A* cost");
     }
     Ok(())
+}
+
+fn ok_word(b: bool) -> &'static str {
+    if b {
+        "ok"
+    } else {
+        "MISSED"
+    }
+}
+
+/// The benchmark map: `--map`'s final map, else variant 0 of `--family`; with the
+/// scenario record and a name for the report.
+fn load_map(args: &Args) -> Result<(TerrainMap, Option<ScenarioInfo>, String)> {
+    if let Some(path) = &args.map {
+        let (map, info) = super::common::final_map(path)?;
+        let g = map.geometry();
+        let name = format!("{} ({}×{} cells)", path.display(), g.width, g.height);
+        return Ok((map, info, name));
+    }
+    let family: Family = args.family.parse()?;
+    let sc = scenario::generate(family, 0)?;
+    let g = scenario::geometry();
+    let mut map = TerrainMap::new(g, family.map_id(0), MapParams::default())?;
+    for inc in &sc.increments {
+        map.apply(&inc.header, &inc.cells)?;
+    }
+    let name = format!("{} variant 0 ({}×{} cells)", family, g.width, g.height);
+    Ok((map, Some(sc.info), name))
+}
+
+/// Start and goal: the flags, else the scenario record, else the corner defaults
+/// ([`bank::corner_endpoints`]).
+fn endpoints(
+    args: &Args,
+    info: Option<&ScenarioInfo>,
+    field: &costd::QueryField,
+) -> Result<(Pose, (f64, f64))> {
+    let corners = bank::corner_endpoints(field);
+    let start = match (&args.start, info, &corners) {
+        (Some(s), _, _) => {
+            let v = super::plan::parse_list(s, 3, "start")?;
+            Pose {
+                x_m: v[0],
+                y_m: v[1],
+                psi_rad: ipc_types::bounds::heading_deg_to_rad("--start heading", v[2])?,
+            }
+        }
+        (None, Some(i), _) => Pose {
+            x_m: i.start_x_m,
+            y_m: i.start_y_m,
+            psi_rad: ipc_types::bounds::normalize_angle_rad(i.start_psi_deg.to_radians()),
+        },
+        (None, None, Some((p, _))) => *p,
+        (None, None, None) => bail!("no admissible start near the lower-left corner; give --start"),
+    };
+    let goal = match (&args.goal, info, &corners) {
+        (Some(s), _, _) => {
+            let v = super::plan::parse_list(s, 2, "goal")?;
+            (v[0], v[1])
+        }
+        (None, Some(i), _) => (i.goal_x_m, i.goal_y_m),
+        (None, None, Some((_, gl))) => *gl,
+        (None, None, None) => bail!("no admissible goal near the upper-right corner; give --goal"),
+    };
+    Ok((start, goal))
 }

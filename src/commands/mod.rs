@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_plan;
+pub mod bench_plan_bank;
 pub mod catalogue;
 pub mod common;
 pub mod demo;

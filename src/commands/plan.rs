@@ -76,7 +76,7 @@ pub struct Args {
     pub png: Option<PathBuf>,
 }
 
-fn parse_list(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
+pub(crate) fn parse_list(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
     let v: Vec<f64> = s
         .split(',')
         .map(|x| x.trim().parse::<f64>())

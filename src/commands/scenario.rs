@@ -32,6 +32,10 @@ pub struct Args {
     /// `rough` only: seed of terrain and obstacles.
     #[arg(long, default_value_t = 1, value_parser = ipc_types::bounds::bounded_u32(0, 0xff_ffff, ""))]
     pub seed: u32,
+    /// `rough` only: map area per obstacle, m² (default 80).
+    #[arg(long, default_value_t = rough::OBSTACLE_AREA_M2,
+          value_parser = ipc_types::bounds::bounded_f64(1.0, 1e12, "m²"))]
+    pub obstacle_area_m2: f64,
     /// The MCAP file to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -44,6 +48,7 @@ pub fn run(args: Args) -> Result<()> {
             size_m: args.size_m,
             resolution_m: args.resolution as f32,
             seed: args.seed,
+            obstacle_area_m2: args.obstacle_area_m2,
         };
         let m = rough::generate(&p).context("cannot generate the rough map")?;
         let extra = format!("obstacles   {}", m.obstacles);

@@ -77,6 +77,9 @@ pub struct RoughParams {
     pub resolution_m: f32,
     /// Seed of the terrain and the obstacles.
     pub seed: u32,
+    /// Map area per obstacle on average, m² ([`OBSTACLE_AREA_M2`] by default; ∞ for
+    /// none).
+    pub obstacle_area_m2: f64,
 }
 
 impl Default for RoughParams {
@@ -85,6 +88,7 @@ impl Default for RoughParams {
             size_m: 100.0,
             resolution_m: 0.2,
             seed: 1,
+            obstacle_area_m2: OBSTACLE_AREA_M2,
         }
     }
 }
@@ -186,7 +190,7 @@ pub fn generate(p: &RoughParams) -> Result<RoughMap, RoughError> {
     canvas.paint(|x, y| ground_cell(ground_z(&seeds, x, y), sid::DIRT));
     let start = (CORNER_INSET_M.min(0.5 * w_m), CORNER_INSET_M.min(0.5 * h_m));
     let goal = (w_m - start.0, h_m - start.1);
-    let count = (w_m * h_m / OBSTACLE_AREA_M2).round() as usize;
+    let count = (w_m * h_m / p.obstacle_area_m2.max(1.0)).round() as usize;
     let mut placed = 0;
     for _ in 0..count {
         let (cx, cy) = (rng.uniform(0.0, w_m), rng.uniform(0.0, h_m));
@@ -252,6 +256,7 @@ mod tests {
             size_m: 20.0,
             resolution_m: 0.2,
             seed: 3,
+            ..RoughParams::default()
         };
         let a = generate(&p).unwrap();
         let b = generate(&p).unwrap();
@@ -279,6 +284,7 @@ mod tests {
             size_m: 40.0,
             resolution_m: 0.2,
             seed: 1,
+            ..RoughParams::default()
         };
         let m = generate(&p).unwrap();
         let cells: Vec<_> = m.increments.iter().flat_map(|i| i.cells.iter()).collect();

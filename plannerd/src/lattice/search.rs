@@ -43,13 +43,15 @@ use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::lattice::{connect_point, connect_pose, Connector, Direction, PrimitiveSet};
 use crate::params::PlannerParams;
+use crate::path_distance::PathDistance;
 use crate::planner::Pose;
 use crate::route::{Route, RouteStep};
 use costd::QueryField;
 use mapper::GridGeometry;
 use mapper::{Heading, Policy, VehicleParams};
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
+use std::hash::BuildHasherDefault;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -102,8 +104,8 @@ pub struct SearchInputs<'a, E: EdgeCosts> {
     pub prims: &'a PrimitiveSet,
     /// D* Lite edge prices over `field`.
     pub edges: &'a E,
-    /// Distance from each cell to Π_g, m.
-    pub guidance_distance_m: &'a [f32],
+    /// Distance from each cell to Π_g, m (on demand).
+    pub guidance_distance_m: &'a PathDistance,
     /// Vehicle (for the whole-route check).
     pub vehicle: &'a VehicleParams,
     /// Policy (for the whole-route check).
@@ -121,53 +123,83 @@ pub struct SearchInputs<'a, E: EdgeCosts> {
 
 const NONE: u32 = u32::MAX;
 
-/// Reusable per-state arrays (allocated once per grid size).
+/// The search record of one touched vehicle state.
+#[derive(Debug, Clone, Copy)]
+struct Rec {
+    g: f64,
+    parent: u32,
+    parent_prim: u8,
+    closed: bool,
+}
+
+const UNTOUCHED: Rec = Rec {
+    g: f64::INFINITY,
+    parent: NONE,
+    parent_prim: 0,
+    closed: false,
+};
+
+/// A multiplicative (Fibonacci) hash of the u32 state and cell keys: the keys are
+/// dense small integers, so one odd multiply spreads them; not for untrusted keys
+/// (the keys come from the search itself).
+#[derive(Debug, Clone, Copy, Default)]
+struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u32(&mut self, x: u32) {
+        self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+type KeyMap<V> = HashMap<u32, V, BuildHasherDefault<KeyHasher>>;
+
+/// Reusable search state: records of the touched vehicle states and the cached
+/// heuristic of the touched cells, in hash maps (ours, docs/decisions.md: a search
+/// touches tens of thousands of the map's 16 states per cell, so dense per-state
+/// arrays — 288 bytes per cell — would dominate the planner's memory). Cleared, not
+/// freed, between queries.
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
-    stamp: Vec<u32>,
-    gen: u32,
-    g: Vec<f64>,
-    parent: Vec<u32>,
-    parent_prim: Vec<u8>,
-    closed: Vec<bool>,
-    h_stamp: Vec<u32>,
-    h: Vec<f64>,
+    recs: KeyMap<Rec>,
+    h: KeyMap<f64>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     /// Seed states with their start connection (`None`: the state is the start).
     seeds: Vec<(u32, Option<Connector>)>,
 }
 
 impl Workspace {
-    fn reset(&mut self, cells: usize) {
-        let n = cells * 16;
-        if self.stamp.len() != n {
-            self.stamp = vec![0; n];
-            self.g = vec![f64::INFINITY; n];
-            self.parent = vec![NONE; n];
-            self.parent_prim = vec![0; n];
-            self.closed = vec![false; n];
-            self.h_stamp = vec![0; cells];
-            self.h = vec![0.0; cells];
-            self.gen = 0;
-        }
-        self.gen = self.gen.wrapping_add(1);
-        if self.gen == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.h_stamp.iter_mut().for_each(|s| *s = 0);
-            self.gen = 1;
-        }
+    fn reset(&mut self) {
+        self.recs.clear();
+        self.h.clear();
         self.heap.clear();
         self.seeds.clear();
     }
 
     #[inline]
-    fn touch(&mut self, s: usize) {
-        if self.stamp[s] != self.gen {
-            self.stamp[s] = self.gen;
-            self.g[s] = f64::INFINITY;
-            self.parent[s] = NONE;
-            self.closed[s] = false;
-        }
+    fn rec(&self, s: usize) -> Rec {
+        self.recs.get(&(s as u32)).copied().unwrap_or(UNTOUCHED)
+    }
+
+    #[inline]
+    fn rec_mut(&mut self, s: usize) -> &mut Rec {
+        self.recs.entry(s as u32).or_insert(UNTOUCHED)
+    }
+
+    /// Heap bytes held (approximate for the hash maps: entries plus one control
+    /// byte per bucket).
+    pub fn heap_bytes(&self) -> usize {
+        self.recs.capacity() * (std::mem::size_of::<(u32, Rec)>() + 1)
+            + self.h.capacity() * (std::mem::size_of::<(u32, f64)>() + 1)
+            + self.heap.capacity() * std::mem::size_of::<Reverse<(u64, u32)>>()
+            + self.seeds.capacity() * std::mem::size_of::<(u32, Option<Connector>)>()
     }
 }
 
@@ -193,23 +225,25 @@ fn heuristic<E: EdgeCosts>(
     cell: usize,
     budget: u64,
 ) -> Result<f64, DStarStop> {
-    if ws.h_stamp[cell] != ws.gen {
-        ws.h[cell] = dstar.cost_to_go(cell, edges, budget)?;
-        ws.h_stamp[cell] = ws.gen;
+    if let Some(&h) = ws.h.get(&(cell as u32)) {
+        return Ok(h);
     }
-    Ok(ws.h[cell])
+    let h = dstar.cost_to_go(cell, edges, budget)?;
+    ws.h.insert(cell as u32, h);
+    Ok(h)
 }
 
 /// The primitive steps from the seed state to `s`, and that seed state.
 fn reconstruct(ws: &Workspace, mut s: usize) -> (usize, Vec<RouteStep>) {
     let mut steps = Vec::new();
-    while ws.parent[s] != NONE {
-        let p = ws.parent[s] as usize;
+    while ws.rec(s).parent != NONE {
+        let r = ws.rec(s);
+        let p = r.parent as usize;
         let (cell, h, _) = unpack(p);
         steps.push(RouteStep {
             cell: cell as u32,
             start: h,
-            prim: ws.parent_prim[s],
+            prim: r.parent_prim,
         });
         s = p;
     }
@@ -249,7 +283,7 @@ impl<E: EdgeCosts> Ctx<'_, '_, E> {
             tail,
             self.inp.prims,
             &self.geo,
-            ws.g[s] + extra,
+            ws.rec(s).g + extra,
         )
         .with_requested_start(self.inp.start)
     }
@@ -362,7 +396,7 @@ fn seed<E: EdgeCosts>(
                 else {
                     continue;
                 };
-                let guide = p.guidance_weight * f64::from(inp.guidance_distance_m[cell]);
+                let guide = p.guidance_weight * f64::from(inp.guidance_distance_m.at(cell));
                 let g = travel_m(p, d) * kint + if guide.is_finite() { guide } else { 0.0 };
                 seeds.push((state(cell, start_heading, d), g, Some(c)));
             }
@@ -374,10 +408,10 @@ fn seed<E: EdgeCosts>(
         }
     }
     for (s, g, c) in seeds {
-        ws.touch(s);
-        if g < ws.g[s] {
-            ws.g[s] = g;
-            ws.parent[s] = NONE;
+        let r = ws.rec_mut(s);
+        if g < r.g {
+            r.g = g;
+            r.parent = NONE;
             ws.seeds.retain(|(x, _)| *x as usize != s);
             ws.seeds.push((s as u32, c));
         }
@@ -397,7 +431,7 @@ pub fn search<E: EdgeCosts>(
 ) -> SearchResult {
     let geo = *inp.field.geometry();
     let (w, hgt) = (i64::from(geo.width), i64::from(geo.height));
-    ws.reset(geo.len());
+    ws.reset();
     let p = inp.params;
     let eps = p.heuristic_weight;
     let ctx = Ctx {
@@ -475,16 +509,17 @@ pub fn search<E: EdgeCosts>(
         };
         if h.is_finite() {
             ws.heap
-                .push(Reverse(((ws.g[s] + eps * h).to_bits(), s as u32)));
+                .push(Reverse(((ws.rec(s).g + eps * h).to_bits(), s as u32)));
         }
     }
     let mut best = (d_start, NONE as usize);
     while let Some(Reverse((_, s32))) = ws.heap.pop() {
         let s = s32 as usize;
-        if ws.closed[s] {
+        let r = ws.rec_mut(s);
+        if r.closed {
             continue;
         }
-        ws.closed[s] = true;
+        r.closed = true;
         let (cell, h, d) = unpack(s);
         let (x, y) = centre(cell);
         let dg = goal_d(x, y);
@@ -544,7 +579,7 @@ pub fn search<E: EdgeCosts>(
             }
         }
         result.expansions += 1;
-        let gs = ws.g[s];
+        let gs = ws.rec(s).g;
         let (ci, cj) = (cell as i64 % w, cell as i64 / w);
         for (k, prim) in inp.prims.from_heading(h).iter().enumerate() {
             let (ei, ej) = (ci + i64::from(prim.end_di), cj + i64::from(prim.end_dj));
@@ -553,8 +588,8 @@ pub fn search<E: EdgeCosts>(
             }
             let end_cell = (ej * w + ei) as usize;
             let t = state(end_cell, prim.end, prim.dir);
-            ws.touch(t);
-            if ws.closed[t] {
+            let rt = ws.rec(t);
+            if rt.closed {
                 continue;
             }
             let Some(kint) = check::primitive_k_integral(inp.field, prim, ci, cj) else {
@@ -565,11 +600,11 @@ pub fn search<E: EdgeCosts>(
             } else {
                 0.0
             };
-            let guide = p.guidance_weight * f64::from(inp.guidance_distance_m[end_cell]);
+            let guide = p.guidance_weight * f64::from(inp.guidance_distance_m.at(end_cell));
             let cost =
                 travel_m(p, prim.dir) * kint + gear + if guide.is_finite() { guide } else { 0.0 };
             let g_new = gs + cost;
-            if g_new >= ws.g[t] {
+            if g_new >= rt.g {
                 continue;
             }
             if !check::primitive_clear(inp.obstacles, prim, ci, cj) {
@@ -585,9 +620,10 @@ pub fn search<E: EdgeCosts>(
             if !ht.is_finite() {
                 continue;
             }
-            ws.g[t] = g_new;
-            ws.parent[t] = s as u32;
-            ws.parent_prim[t] = k as u8;
+            let r = ws.rec_mut(t);
+            r.g = g_new;
+            r.parent = s as u32;
+            r.parent_prim = k as u8;
             ws.heap
                 .push(Reverse(((g_new + eps * ht).to_bits(), t as u32)));
         }
