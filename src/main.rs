@@ -36,7 +36,7 @@ enum Command {
     /// Stress the pipeline with synthetic increments and print the end-to-end
     /// latency distribution per stage.
     Stress(commands::stress::Args),
-    /// Inspect map recordings.
+    /// Inspect map recordings, or make one from a LAS/LAZ survey file.
     Map {
         #[command(subcommand)]
         command: commands::map_info::MapCommand,

@@ -17,6 +17,9 @@ pub enum MapCommand {
     /// Print a recording's grid geometry, map ID, increments, time span, coverage,
     /// obstructions and surface histogram (after replaying it into a map).
     Info(InfoArgs),
+    /// Fuse a LAS/LAZ survey file into a map recording (docs/design.md §12): CRS
+    /// units honoured, ASPRS classes through a table, one NEW_MAP increment.
+    FromLas(super::map_from_las::Args),
 }
 
 /// Arguments of `vctp map info`.
@@ -40,6 +43,7 @@ pub struct InfoArgs {
 pub fn run(cmd: MapCommand) -> Result<()> {
     match cmd {
         MapCommand::Info(args) => info(&args),
+        MapCommand::FromLas(args) => super::map_from_las::run(&args),
     }
 }
 

@@ -26,6 +26,18 @@ impl ScratchDir {
     pub fn join(&self, name: &str) -> PathBuf {
         self.path.join(name)
     }
+
+    /// Runs `vctp ARGS` inside the directory (no `VCTP_LOG`, no backtraces) and
+    /// returns its output.
+    pub fn vctp(&self, args: &[&str]) -> std::process::Output {
+        std::process::Command::new(crate::bin("vctp"))
+            .args(args)
+            .current_dir(&self.path)
+            .env_remove("VCTP_LOG")
+            .env("RUST_BACKTRACE", "0")
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run vctp {args:?}: {e}"))
+    }
 }
 
 impl Drop for ScratchDir {

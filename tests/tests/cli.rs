@@ -8,8 +8,8 @@ use mapper::recording::read_recording;
 use mapper::Policy;
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
-use vctp_tests::{bin, unique_prefix, ScratchDir};
+use std::process::Output;
+use vctp_tests::{unique_prefix, ScratchDir};
 
 /// All scenario families, as the command line spells them.
 const FAMILIES: [&str; 5] = [
@@ -22,13 +22,7 @@ const FAMILIES: [&str; 5] = [
 
 /// Runs `vctp ARGS` inside `dir`.
 fn vctp(dir: &ScratchDir, args: &[&str]) -> Output {
-    Command::new(bin("vctp"))
-        .args(args)
-        .current_dir(dir.path())
-        .env_remove("VCTP_LOG")
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run vctp {args:?}: {e}"))
+    dir.vctp(args)
 }
 
 fn text(bytes: &[u8]) -> String {

@@ -63,12 +63,16 @@ pub enum LasErrorKind {
         cause: las::Error,
     },
     /// The file ends before the header's point count.
-    #[error("truncated: the header declares {declared} points but the file ends after {read}")]
+    #[error(
+        "truncated: the header declares {declared} points but the file ends within points {read}..{upto}"
+    )]
     Truncated {
         /// Points the header declares.
         declared: u64,
-        /// Points read before the end.
+        /// Points read completely before the end.
         read: u64,
+        /// End of the batch the file ended in (exclusive).
+        upto: u64,
     },
     /// The CRS units cannot be determined and `--units` was not given.
     #[error("the length units cannot be determined ({0}); pass --units m|ft|us-ft")]
@@ -266,12 +270,15 @@ fn flag_units(u: &LengthUnit) -> CrsUnits {
 /// The grid covering header bounds (metres) at `resolution_m`: origin on a multiple
 /// of the resolution at or below the minimum, the maximum inside.
 pub fn grid_for_bounds(bounds_m: &[f64; 6], resolution_m: f32) -> Result<GridGeometry, String> {
-    let r = f64::from(resolution_m);
+    // The decimal resolution (0.2, not the f32's 0.2000000030), so the origin is a
+    // round multiple of it.
+    let r = (f64::from(resolution_m) * 1e6).round() / 1e6;
     if !(r.is_finite() && r > 0.0) {
         return Err(format!("resolution {resolution_m} m is not positive"));
     }
     let ox = (bounds_m[0] / r).floor() * r;
     let oy = (bounds_m[1] / r).floor() * r;
+    let (ox, oy) = ((ox * 1e6).round() / 1e6, (oy * 1e6).round() / 1e6);
     let cells = |span: f64| ((span / r).floor() + 1.0).max(1.0);
     let (w, h) = (cells(bounds_m[3] - ox), cells(bounds_m[4] - oy));
     let limit = crate::grid::MAX_CELLS as f64;
@@ -320,6 +327,7 @@ pub fn fuse_las(
                     LasErrorKind::Truncated {
                         declared,
                         read: summary.points_read,
+                        upto: summary.points_read + want,
                     },
                 ))
             }
@@ -340,6 +348,7 @@ pub fn fuse_las(
                 LasErrorKind::Truncated {
                     declared,
                     read: summary.points_read,
+                    upto: summary.points_read + want,
                 },
             ));
         }

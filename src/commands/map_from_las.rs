@@ -1,0 +1,311 @@
+//! `vctp map from-las FILE --out REC.mcap`: a LAS/LAZ survey file fused into a map
+//! (`mapper::survey`, `mapper::fusion`, docs/design.md §12) and written as a normal
+//! recording of one `NEW_MAP` increment, which plays through the replayer and plans
+//! with `vctp plan`.
+
+use crate::commands::common::refuse_overwriting_inputs;
+use crate::commands::map_info::summarize;
+use anyhow::{bail, Context, Result};
+use clap::Args as ClapArgs;
+use indicatif::{ProgressBar, ProgressStyle};
+use mapper::config_files::{load_catalogue, load_vehicle, MAX_CONFIG_BYTES};
+use mapper::fusion::{FusionParams, StartFill};
+use mapper::recording::{write_recording, Recording};
+use mapper::survey::{fuse_las, ClassTable, LasOptions, LengthUnit};
+use serde::Serialize;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Inputs with at least this many points get a progress bar (on a terminal).
+const PROGRESS_MIN_POINTS: u64 = 2_000_000;
+
+/// Arguments of `vctp map from-las`.
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The LAS (1.2–1.4) or LAZ file.
+    pub file: PathBuf,
+    /// The MCAP recording to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Grid resolution, m.
+    #[arg(long, default_value_t = 0.2, value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
+    pub resolution: f64,
+    /// ASPRS class table TOML (default: the built-in config/las_classes.toml).
+    #[arg(long)]
+    pub classes: Option<PathBuf>,
+    /// Surface catalogue the class table's surface names refer to (default: built-in).
+    #[arg(long)]
+    pub surfaces: Option<PathBuf>,
+    /// Length units of x, y and z, overriding the file's CRS: m, ft or us-ft
+    /// (required when the file's units cannot be determined).
+    #[arg(long, value_parser = LengthUnit::from_flag)]
+    pub units: Option<LengthUnit>,
+    /// Fewest returns for a cell to count as observed. Default 1: survey tiles are
+    /// sparse (airborne lidar gives 1–10 returns per 0.2 m cell), unlike a scan.
+    #[arg(long, default_value_t = 1, value_parser = ipc_types::bounds::bounded_u32(1, 1_000_000, "returns"))]
+    pub min_points: u32,
+    /// Fill the unobserved cells of a 3 m start patch at `X,Y` (map metres) with a
+    /// gated local plane, flagged inferred (off by default).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start_fill: Option<String>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `vctp map from-las` reports.
+#[derive(Debug, Serialize)]
+struct Report {
+    file: String,
+    out: String,
+    las_version: String,
+    point_format: u8,
+    compressed: bool,
+    units_horizontal: String,
+    units_vertical: String,
+    units_source: String,
+    units_note: Option<String>,
+    points_declared: u64,
+    points_read: u64,
+    points_used: u64,
+    dropped_class: u64,
+    dropped_withheld: u64,
+    dropped_outside: u64,
+    dropped_invalid: u64,
+    per_class: Vec<ClassCount>,
+    z_min_m: Option<f32>,
+    z_max_m: Option<f32>,
+    map: crate::commands::map_info::MapSummary,
+    seconds: f64,
+    points_per_s: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct ClassCount {
+    code: u8,
+    name: String,
+    points: u64,
+}
+
+fn parse_xy(s: &str) -> Result<(f64, f64)> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--start-fill `{s}`: expected X,Y in metres"))?;
+    let [x, y] = v[..] else {
+        bail!("--start-fill `{s}`: expected X,Y in metres");
+    };
+    ipc_types::bounds::coord_m("--start-fill", x)?;
+    ipc_types::bounds::coord_m("--start-fill", y)?;
+    Ok((x, y))
+}
+
+fn load_classes(path: Option<&Path>, cat: &mapper::SurfaceCatalogue) -> Result<ClassTable> {
+    let Some(path) = path else {
+        return Ok(ClassTable::builtin(cat)?);
+    };
+    let meta = std::fs::metadata(path)
+        .with_context(|| format!("cannot read class table {}", path.display()))?;
+    if !meta.is_file() || meta.len() > MAX_CONFIG_BYTES {
+        bail!(
+            "class table {}: not a regular file of at most {MAX_CONFIG_BYTES} bytes",
+            path.display()
+        );
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read class table {}", path.display()))?;
+    ClassTable::from_toml(&text, cat).with_context(|| format!("{}", path.display()))
+}
+
+/// Runs `vctp map from-las`.
+pub fn run(args: &Args) -> Result<()> {
+    refuse_overwriting_inputs(
+        "--out",
+        &args.out,
+        &[
+            args.file.as_path(),
+            args.classes.as_deref().unwrap_or(Path::new("")),
+            args.surfaces.as_deref().unwrap_or(Path::new("")),
+        ],
+    )?;
+    let cat = load_catalogue(args.surfaces.as_deref())?;
+    let classes = load_classes(args.classes.as_deref(), &cat)?;
+    let start_fill = args
+        .start_fill
+        .as_deref()
+        .map(parse_xy)
+        .transpose()?
+        .map(|(x, y)| StartFill::at(x, y));
+    let options = LasOptions {
+        resolution_m: args.resolution as f32,
+        units: args.units.clone(),
+        fusion: FusionParams {
+            min_points: args.min_points,
+            start_fill,
+            ..FusionParams::default()
+        },
+        ..LasOptions::default()
+    };
+    let t0 = Instant::now();
+    let mut bar: Option<ProgressBar> = None;
+    let mut progress = |done: u64, total: u64| {
+        if total < PROGRESS_MIN_POINTS || !std::io::stderr().is_terminal() {
+            return;
+        }
+        let b = bar.get_or_insert_with(|| {
+            let b = ProgressBar::new(total);
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} fusing {pos}/{len} points [{bar:40}] {per_sec} eta {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b
+        });
+        b.set_position(done);
+    };
+    let (fusion, info, counts) = fuse_las(&args.file, &options, &classes, &mut progress)?;
+    if let Some(b) = bar.take() {
+        b.finish_and_clear();
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    let rec = Recording {
+        increments: vec![fusion.snapshot(0)],
+        scenario: None,
+    };
+    write_recording(&args.out, &rec).context("cannot write the recording")?;
+    let map = fusion.map();
+    let vehicle = load_vehicle(None)?;
+    let summary = summarize(&args.out.display().to_string(), &rec, map, &cat, &vehicle);
+    let observed = |k: &usize| map.geometry_observed(*k);
+    let zs = (0..map.geometry().len()).filter(observed);
+    let z_min_m = zs.clone().map(|k| map.z_support()[k]).reduce(f32::min);
+    let z_max_m = zs.map(|k| map.z_upper()[k]).reduce(f32::max);
+    let report = Report {
+        file: args.file.display().to_string(),
+        out: args.out.display().to_string(),
+        las_version: info.version.clone(),
+        point_format: info.point_format,
+        compressed: info.compressed,
+        units_horizontal: info.units.horizontal.to_string(),
+        units_vertical: info.units.vertical.to_string(),
+        units_source: info.units_source.clone(),
+        units_note: info.file_units_note.clone(),
+        points_declared: info.points_declared,
+        points_read: counts.points_read,
+        points_used: counts.points_used,
+        dropped_class: counts.dropped_class,
+        dropped_withheld: counts.dropped_withheld,
+        dropped_outside: counts.dropped_outside,
+        dropped_invalid: counts.dropped_invalid,
+        per_class: counts
+            .per_class
+            .iter()
+            .map(|&(code, points)| ClassCount {
+                code,
+                name: classes.name_of(code).unwrap_or("unlisted").to_string(),
+                points,
+            })
+            .collect(),
+        z_min_m,
+        z_max_m,
+        map: summary,
+        seconds,
+        points_per_s: counts.points_read as f64 / seconds.max(1e-9),
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", to_text(&report));
+    }
+    Ok(())
+}
+
+fn to_text(r: &Report) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "read         {} (LAS {}, point format {}{})",
+        r.file,
+        r.las_version,
+        r.point_format,
+        if r.compressed { ", LAZ" } else { "" }
+    );
+    let _ = writeln!(
+        s,
+        "units        horizontal {}, vertical {} (from {})",
+        r.units_horizontal, r.units_vertical, r.units_source
+    );
+    if let Some(note) = &r.units_note {
+        let _ = writeln!(s, "             note: {note}");
+    }
+    let dropped = r.dropped_class + r.dropped_withheld + r.dropped_outside + r.dropped_invalid;
+    let _ = writeln!(
+        s,
+        "points       {} read, {} fused, {} dropped ({} by class, {} withheld, {} outside the header bounds, {} invalid)",
+        r.points_read, r.points_used, dropped, r.dropped_class, r.dropped_withheld, r.dropped_outside, r.dropped_invalid
+    );
+    let classes: Vec<String> = r
+        .per_class
+        .iter()
+        .map(|c| format!("{} {} ({})", c.points, c.name, c.code))
+        .collect();
+    let _ = writeln!(s, "classes      {}", classes.join(", "));
+    let m = &r.map;
+    let g = &m.geometry;
+    let _ = writeln!(
+        s,
+        "grid         {} × {} cells @ {} m ({:.2} × {:.2} m), origin ({:.3}, {:.3}) m",
+        g.width,
+        g.height,
+        g.resolution_m,
+        f64::from(g.width) * f64::from(g.resolution_m),
+        f64::from(g.height) * f64::from(g.resolution_m),
+        g.origin_x_m,
+        g.origin_y_m
+    );
+    if let (Some(lo), Some(hi)) = (r.z_min_m, r.z_max_m) {
+        let _ = writeln!(
+            s,
+            "heights      {lo:.2} .. {hi:.2} m (lowest support .. highest return)"
+        );
+    }
+    let _ = writeln!(
+        s,
+        "cells        {} of {} observed ({:.1} %), {} with a surface, {} inferred",
+        m.geometry_observed_cells,
+        m.total_cells,
+        100.0 * m.geometry_coverage,
+        m.surface_observed_cells,
+        m.inferred_cells
+    );
+    let surfaces: Vec<String> = m
+        .surfaces
+        .iter()
+        .map(|b| format!("{} {} ({})", b.cells, b.name, b.id))
+        .collect();
+    let _ = writeln!(
+        s,
+        "surfaces     {}",
+        if surfaces.is_empty() {
+            "none".into()
+        } else {
+            surfaces.join(", ")
+        }
+    );
+    let _ = writeln!(
+        s,
+        "obstructions {} cells stamped ({} flagged by obstruction classes)",
+        m.obstruction_cells, m.flagged_obstruction_cells
+    );
+    let _ = writeln!(
+        s,
+        "time         {:.3} s ({:.0} points/s)",
+        r.seconds, r.points_per_s
+    );
+    let _ = writeln!(s, "wrote        {}", r.out);
+    s
+}
