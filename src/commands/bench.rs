@@ -20,6 +20,9 @@ pub enum BenchCmd {
     /// Planning: full plan on the 40 × 24 m sim map and D* Lite repair after a
     /// 2 × 2 m change versus a fresh A* (bars: ≤ 100 ms, ≤ 1/10 of A*).
     Plan(super::bench_plan::Args),
+    /// Point-cloud fusion: synthetic OS1-128 scans (131 072 returns) onto a 100 × 100 m
+    /// grid; points/s against the 1.31 M points/s of an OS1-128 at 10 Hz.
+    Fusion(super::bench_fusion::Args),
 }
 
 /// Runs a `vctp bench` subcommand.
@@ -27,6 +30,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
     match cmd {
         BenchCmd::Field(args) => field(&args),
         BenchCmd::Plan(args) => super::bench_plan::run(&args),
+        BenchCmd::Fusion(args) => super::bench_fusion::run(&args),
     }
 }
 

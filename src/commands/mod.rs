@@ -1,6 +1,7 @@
 //! Subcommands of the `vctp` command, one module each.
 
 pub mod bench;
+pub mod bench_fusion;
 pub mod bench_plan;
 pub mod catalogue;
 pub mod common;

@@ -1,4 +1,4 @@
-//! The gated local-plane fill of a small start patch (paper Sec. IV-B: "missing
+//! The gated local-plane fill of a small start patch (paper Sec. III-E, field-recording set-up: "missing
 //! cells in a gated 3 m starting patch filled by a local plane"; its inferred mask is
 //! excluded from coverage). Off by default ([`super::FusionParams::start_fill`]).
 

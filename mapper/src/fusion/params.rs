@@ -31,7 +31,7 @@ pub struct FusionParams {
     /// Batches with at least this many points are binned on all rayon threads;
     /// smaller ones on the calling thread. Default 32 768.
     pub parallel_min_points: usize,
-    /// The gated local-plane fill of a small start patch (paper Sec. IV-B); `None`
+    /// The gated local-plane fill of a small start patch (paper Sec. III-E); `None`
     /// (the default) disables it.
     pub start_fill: Option<StartFill>,
 }
