@@ -8,6 +8,7 @@
 
 use super::params::{FusionParams, LOWEST_KEPT};
 use super::point::PointLabel;
+use crate::catalogue::MAX_SURFACE_ID;
 use ipc_types::{cell_flags, MapCell};
 
 /// Distinct surface IDs counted per cell; votes for further IDs go to an overflow
@@ -77,6 +78,9 @@ impl CellAccumulator {
             PointLabel::Obstruction => {
                 self.obstruction_votes = self.obstruction_votes.saturating_add(1);
             }
+            // ID 0 means "none" and IDs above the largest surface ID cannot be
+            // stored: such labels count as no label.
+            PointLabel::Surface(id) if id == 0 || id > MAX_SURFACE_ID => {}
             PointLabel::Surface(id) => self.vote(id),
         }
     }
@@ -202,6 +206,16 @@ mod tests {
         assert_eq!(t.surface(0.0), Some((2, 0.5)));
         // Fewer than min_points: unobserved.
         assert_eq!(t.finalize(&FusionParams::default()).flags, 0);
+        // Unstorable IDs are no label.
+        let mut u = CellAccumulator::new();
+        for id in [0, 255, 0] {
+            u.add(1.0, PointLabel::Surface(id));
+        }
+        assert_eq!(u.surface(1.0), None);
+        assert_eq!(
+            u.finalize(&FusionParams::default()).flags,
+            cell_flags::GEOMETRY_OBSERVED
+        );
     }
 
     #[test]

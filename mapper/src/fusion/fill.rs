@@ -143,7 +143,11 @@ pub fn fill_start_patch(
         // On a 1/1024 m lattice: a refit moves an inferred height by 0 or by more
         // than the map's 1e-4 change tolerance, so the published fill never lags
         // the current one (increments in order = one batch, exactly).
-        let z = ((z * FILL_LATTICE).round() / FILL_LATTICE) as f32;
+        let z = (z * FILL_LATTICE).round() / FILL_LATTICE;
+        if z.is_nan() || z.abs() > p.max_abs_z_m {
+            continue; // a steep plane extrapolated out of the elevation range
+        }
+        let z = z as f32;
         out.push((
             k as u32,
             MapCell {
