@@ -21,6 +21,9 @@ pub enum BenchCmd {
     /// Growth with map size: the field on rough-terrain maps of 40, 100 and 200 m
     /// (and 0.1/0.2/0.4 m cells): time and heap bytes per cell-heading pair.
     Scale(super::bench_scale::Args),
+    /// Point-cloud fusion: synthetic OS1-128 scans (131 072 returns) onto a 100 × 100 m
+    /// grid; points/s against the 1.31 M points/s of an OS1-128 at 10 Hz.
+    Fusion(super::bench_fusion::Args),
 }
 
 /// Runs a `vctp bench` subcommand.
@@ -29,6 +32,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Field(args) => field(&args),
         BenchCmd::Plan(args) => super::bench_plan::run(&args),
         BenchCmd::Scale(args) => super::bench_scale::run(&args),
+        BenchCmd::Fusion(args) => super::bench_fusion::run(&args),
     }
 }
 

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_field;
+pub mod bench_fusion;
 pub mod bench_plan;
 pub mod bench_scale;
 pub mod bench_plan_bank;
@@ -10,6 +11,7 @@ pub mod common;
 pub mod demo;
 pub mod experiments;
 pub mod field;
+pub mod map_from_las;
 pub mod map_info;
 pub mod plan;
 pub mod run;
