@@ -19,7 +19,7 @@ fn json_lines(lines: &[String]) -> Vec<Value> {
 fn demo_shows_planned_withdrawn_repaired() {
     let _wd = Watchdog::new("demo", Duration::from_secs(180));
     let mut p = ProcBuilder::new("vctp demo", bin("vctp"))
-        .args(["demo", "--rate", "4", "--json"])
+        .args(["demo", "--rate", "4", "--time-scale", "5", "--json"])
         .spawn();
     p.expect_success(Duration::from_secs(150));
     let v = json_lines(&p.all_lines(Duration::from_secs(5)));
@@ -36,6 +36,20 @@ fn demo_shows_planned_withdrawn_repaired() {
     let summary = v.iter().find(|x| x["type"] == "summary").expect("summary");
     assert_eq!(summary["route_events"]["repaired"], 1);
     assert_eq!(summary["stage_crashes"], 0);
+    // The simulated vehicle drove, repaired from its own pose and ended at the goal.
+    let d = pos("arrived").expect("arrived");
+    assert!(c < d, "events out of order: {events:?}");
+    assert_eq!(summary["route_events"]["arrived"], 1);
+    let vehicle = v.iter().find(|x| x["type"] == "vehicle").expect("vehicle");
+    assert_eq!(vehicle["arrived"], 1);
+    assert!(
+        vehicle["final_goal_distance_m"].as_f64().unwrap() <= 1.0,
+        "{vehicle}"
+    );
+    assert!(vehicle["distance_m"].as_f64().unwrap() > 25.0, "{vehicle}");
+    let repair = &vehicle["repairs"][0];
+    assert_eq!(repair["from_vehicle"], true, "{vehicle}");
+    assert!(repair["from_start_m"].as_f64().unwrap() > 1.0, "{vehicle}");
 }
 
 #[test]

@@ -30,14 +30,14 @@ fn require_iceoryx2() {
     }
 }
 
-#[test]
-fn python_client_gets_its_goal_planned() {
+/// Runs the Python client (goal 7 on the hidden-object scenario, `extra` flags)
+/// against the real stages until it exits 0; its route lines and the scenario.
+fn run_client(tag: &str, extra: &[&str]) -> (Vec<serde_json::Value>, mapper::ScenarioInfo) {
     require_iceoryx2();
-    let _wd = Watchdog::new("python_client", Duration::from_secs(180));
-    let dir = ScratchDir::new(&unique_prefix("py"));
+    let dir = ScratchDir::new(&unique_prefix(tag));
     let path = dir.join("hidden-object-0.mcap");
     let info = write_scenario(Family::HiddenObject, 0, &path);
-    let prefix = unique_prefix("py");
+    let prefix = unique_prefix(tag);
     let _ipc = IpcCleanup::new(&prefix);
     let (_costd, _plannerd) = start_daemons(&prefix, &[]);
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/iceoryx2_client.py");
@@ -51,6 +51,7 @@ fn python_client_gets_its_goal_planned() {
         ))
         .arg("--goal")
         .arg(format!("{},{}", info.goal_x_m, info.goal_y_m))
+        .args(extra.iter().copied())
         .spawn();
     let (first, sent) = client.lines_until(Duration::from_secs(30), |l| l.contains("goal_sent"));
     assert!(
@@ -61,15 +62,22 @@ fn python_client_gets_its_goal_planned() {
     let _replay = replayer(&prefix, &path, 4.0).spawn();
     client.expect_success(Duration::from_secs(120));
     let lines = client.all_lines(Duration::from_secs(5));
-    let routes: Vec<serde_json::Value> = lines
+    let routes = lines
         .iter()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
         .filter(|v| v["type"] == "route")
         .collect();
+    (routes, info)
+}
+
+#[test]
+fn python_client_gets_its_goal_planned() {
+    let _wd = Watchdog::new("python_client", Duration::from_secs(180));
+    let (routes, info) = run_client("py", &[]);
     let planned = routes
         .iter()
         .find(|v| v["goal_id"] == 7 && v["event"] == "planned")
-        .unwrap_or_else(|| panic!("no planned route for goal 7 in {lines:?}"));
+        .unwrap_or_else(|| panic!("no planned route for goal 7 in {routes:?}"));
     assert_eq!(planned["outcome"], "reached");
     // The element count comes from the iceoryx2 header (issue #1533), and equals
     // the header's sample_count.
@@ -80,5 +88,24 @@ fn python_client_gets_its_goal_planned() {
     assert!(
         (x - info.goal_x_m).hypot(y - info.goal_y_m) <= 1.0 + 1e-9,
         "route ends at ({x}, {y}), not within 1 m of the goal"
+    );
+}
+
+/// The client also publishes a vehicle pose (docs/ipc.md §4.9) 3.5 m beside the
+/// planned route: plannerd withdraws the route and repairs from that pose.
+#[test]
+fn python_client_publishes_a_pose_and_the_repair_starts_there() {
+    let _wd = Watchdog::new("python_pose", Duration::from_secs(180));
+    let (routes, _) = run_client("pypose", &["--pose", "8,8.5,0", "--until", "repaired"]);
+    let events: Vec<&str> = routes.iter().filter_map(|v| v["event"].as_str()).collect();
+    let w = events.iter().position(|e| *e == "withdrawn");
+    let r = events.iter().position(|e| *e == "repaired");
+    assert!(matches!((w, r), (Some(w), Some(r)) if w < r), "{events:?}");
+    let repaired = routes.iter().find(|v| v["event"] == "repaired").unwrap();
+    let first = repaired["first"].as_array().expect("route start");
+    let (x, y) = (first[0].as_f64().unwrap(), first[1].as_f64().unwrap());
+    assert!(
+        (x - 8.0).hypot(y - 8.5) <= 0.05,
+        "the repair begins at ({x}, {y}), not at the client's pose (8, 8.5)"
     );
 }
