@@ -54,6 +54,19 @@ impl RouteEvent {
     pub fn from_code(code: u32) -> Option<Self> {
         Self::ALL.into_iter().find(|e| e.code() == code)
     }
+
+    /// Lower-case name (`planned`, …, `no_continuation`, `arrived`), as tools print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            RouteEvent::Planned => "planned",
+            RouteEvent::Retained => "retained",
+            RouteEvent::Withdrawn => "withdrawn",
+            RouteEvent::Repaired => "repaired",
+            RouteEvent::NoContinuation => "no_continuation",
+            RouteEvent::Failed => "failed",
+            RouteEvent::Arrived => "arrived",
+        }
+    }
 }
 
 /// Outcome of the planning run behind a route message ([`RouteHeader::outcome`]),

@@ -16,16 +16,7 @@ fn fmt_ms(v: Option<f64>) -> String {
 
 /// Lower-case event name.
 pub fn event_name(code: u32) -> &'static str {
-    match RouteEvent::from_code(code) {
-        Some(RouteEvent::Planned) => "planned",
-        Some(RouteEvent::Retained) => "retained",
-        Some(RouteEvent::Withdrawn) => "withdrawn",
-        Some(RouteEvent::Repaired) => "repaired",
-        Some(RouteEvent::NoContinuation) => "no_continuation",
-        Some(RouteEvent::Failed) => "failed",
-        Some(RouteEvent::Arrived) => "arrived",
-        None => "unknown",
-    }
+    RouteEvent::from_code(code).map_or("unknown", RouteEvent::name)
 }
 
 /// Lower-case outcome name.

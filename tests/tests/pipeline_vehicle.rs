@@ -136,16 +136,7 @@ impl Rig {
     fn events(&self) -> Vec<&'static str> {
         self.routes
             .iter()
-            .map(|r| match RouteEvent::from_code(r.header.event) {
-                Some(RouteEvent::Planned) => "planned",
-                Some(RouteEvent::Retained) => "retained",
-                Some(RouteEvent::Withdrawn) => "withdrawn",
-                Some(RouteEvent::Repaired) => "repaired",
-                Some(RouteEvent::NoContinuation) => "no_continuation",
-                Some(RouteEvent::Failed) => "failed",
-                Some(RouteEvent::Arrived) => "arrived",
-                None => "unknown",
-            })
+            .map(|r| RouteEvent::from_code(r.header.event).map_or("unknown", RouteEvent::name))
             .collect()
     }
 
