@@ -139,7 +139,7 @@ pub fn run(args: Args) -> Result<()> {
             vehicle
                 .repairs
                 .iter()
-                .map(|r| r.from_vehicle())
+                .map(|r| r.began_at_vehicle())
                 .collect::<Vec<_>>()
         );
     }

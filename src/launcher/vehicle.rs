@@ -177,7 +177,7 @@ pub struct RepairStart {
 
 impl RepairStart {
     /// Whether the repair began at the vehicle's pose (and not at the start).
-    pub fn from_vehicle(&self) -> bool {
+    pub fn began_at_vehicle(&self) -> bool {
         self.gap_m <= REPAIR_FROM_POSE_TOLERANCE_M && self.from_start_m >= REPAIR_AWAY_FROM_START_M
     }
 }
@@ -289,7 +289,7 @@ impl VehicleSummary {
                 .final_goal_distance_m
                 .is_some_and(|d| d <= goal_tolerance_m)
             && !self.repairs.is_empty()
-            && self.repairs.iter().all(RepairStart::from_vehicle)
+            && self.repairs.iter().all(RepairStart::began_at_vehicle)
     }
 
     /// As JSON.
@@ -302,7 +302,7 @@ impl VehicleSummary {
                     "pose_xy_m": [r.pose_xy_m.0, r.pose_xy_m.1],
                     "route_start_xy_m": [r.route_xy_m.0, r.route_xy_m.1],
                     "gap_m": r.gap_m, "from_start_m": r.from_start_m,
-                    "from_vehicle": r.from_vehicle(),
+                    "from_vehicle": r.began_at_vehicle(),
                 })
             })
             .collect();
@@ -333,7 +333,7 @@ impl VehicleSummary {
                 r.pose_xy_m.0,
                 r.pose_xy_m.1,
                 r.from_start_m,
-                if r.from_vehicle() { "" } else { "  (NOT from the vehicle's pose)" }
+                if r.began_at_vehicle() { "" } else { "  (NOT from the vehicle's pose)" }
             );
         }
     }
@@ -392,7 +392,7 @@ mod tests {
         assert!((s.distance_m - 10.0).abs() < 1e-9);
         assert_eq!(s.repairs.len(), 1);
         assert!((s.repairs[0].gap_m - 0.1).abs() < 1e-9);
-        assert!(s.repairs[0].from_vehicle());
+        assert!(s.repairs[0].began_at_vehicle());
         // From the first moving pose (stamp 40) to the last before Arrived (100).
         assert_eq!(s.time_to_goal_s, Some(60.0 / 1e9));
         assert!(s.arrived_after_repair_from_pose(1.0));
@@ -408,7 +408,7 @@ mod tests {
             route(RouteEvent::Arrived, 55, None),
         ];
         let s = summarize_vehicle(&poses, &routes, (0.0, 0.0), (5.0, 0.0));
-        assert!(!s.repairs[0].from_vehicle());
+        assert!(!s.repairs[0].began_at_vehicle());
         assert!(!s.arrived_after_repair_from_pose(1.0));
         // No repair at all does not count either.
         let s = summarize_vehicle(&poses, &routes[2..], (0.0, 0.0), (5.0, 0.0));

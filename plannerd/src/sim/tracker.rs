@@ -306,8 +306,11 @@ impl Tracker {
 mod tests {
     use super::*;
 
-    /// A route sampled every 0.1 m along `pts` (x, y) with direction `dir`, speed 2.
-    fn route(segments: &[((f64, f64), (f64, f64), Direction)]) -> Vec<RouteSample> {
+    /// A straight piece of a test route: from (x, y), to (x, y), direction.
+    type Piece = ((f64, f64), (f64, f64), Direction);
+
+    /// A route sampled every 0.1 m along the pieces, speed 2 m/s (0 at their ends).
+    fn route(segments: &[Piece]) -> Vec<RouteSample> {
         let mut out = Vec::new();
         let mut s = 0.0;
         for &((x0, y0), (x1, y1), dir) in segments {
