@@ -23,6 +23,7 @@ mod result;
 mod session;
 mod slow;
 mod sweep;
+mod vehicle;
 
 use crate::launcher::run_prefix;
 use anyhow::{bail, Result};
@@ -107,6 +108,15 @@ pub struct Args {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// A simulated vehicle (`vctp sim-vehicle`) drives the route; once per second
+    /// a 1 m obstruction is dropped 8 m ahead of it, and the latency from that
+    /// increment to the repaired route is reported.
+    #[arg(long)]
+    pub vehicle_sim: bool,
+    /// Simulated seconds per wall second of the vehicle (with --vehicle-sim).
+    #[arg(long, default_value_t = 1.0,
+          value_parser = ipc_types::bounds::bounded_f64(0.01, plannerd::sim::run::MAX_TIME_SCALE, ""))]
+    pub time_scale: f64,
 }
 
 fn coords<const N: usize>(s: &Option<String>, what: &str) -> Result<Option<[f64; N]>> {
@@ -158,6 +168,9 @@ pub fn run(args: Args) -> Result<()> {
         method: args.method,
         slow: args.slow_consumer,
         check_final: args.check_final || args.slow_consumer.is_some(),
+        vehicle: args.vehicle_sim.then_some(vehicle::StressVehicle {
+            time_scale: args.time_scale,
+        }),
     };
     let run_prefix = run_prefix();
     let own_prefix = args.prefix.is_none();
@@ -192,7 +205,12 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     cleanup(&p);
     let obs = obs?;
-    let r = result::report(&base, &template, &obs, args.p99_bar_ms);
+    let mut r = result::report(&base, &template, &obs, args.p99_bar_ms);
+    if template.vehicle.is_some() {
+        let (lines, j) = vehicle::report(&obs.routes, obs.vehicle_blocks);
+        r.text.extend(lines);
+        r.json["vehicle"] = j;
+    }
     if args.json {
         println!("{}", r.json);
     } else {

@@ -66,6 +66,9 @@ pub struct Step {
     pub slow: Option<SlowConsumer>,
     /// Compare the final field and a fresh plan with an offline run.
     pub check_final: bool,
+    /// A simulated vehicle drives the route; blocks are dropped ahead of it
+    /// (`super::vehicle`).
+    pub vehicle: Option<super::vehicle::StressVehicle>,
 }
 
 /// A route message as kept by the stress run: its header (the samples only of
@@ -99,6 +102,8 @@ pub struct Observed {
     pub final_check: Option<FinalCheck>,
     /// Stage exits during the run.
     pub stage_exits: Vec<String>,
+    /// Blocks dropped ahead of the vehicle (`--vehicle-sim`).
+    pub vehicle_blocks: u64,
 }
 
 /// The stress process's side of the pipeline: publisher, observer, goals.
@@ -188,6 +193,10 @@ pub fn run_step(base: &Base, step: &Step, prefix: &str, bar: &ProgressBar) -> Re
     let mut final_map = step.check_final.then(|| base.map.clone());
     let node = create_node("vctp-stress", Some(prefix))?;
     let (source, server) = MapSource::create(&node)?;
+    let mut blocker = match step.vehicle {
+        Some(_) => Some(super::vehicle::Blocker::create(&node)?),
+        None => None,
+    };
     let mut io = Io {
         observer: Observer::create(&node)?,
         goals: GoalPublisher::create(&node)?,
@@ -236,6 +245,10 @@ pub fn run_step(base: &Base, step: &Step, prefix: &str, bar: &ProgressBar) -> Re
             || source.subscriber_count() >= 2,
         )?
     };
+    if let Some(v) = step.vehicle {
+        let start_deg = (info.start_x_m, info.start_y_m, info.start_psi_deg);
+        sup.start(stages.sim_vehicle(start_deg, v.time_scale))?;
+    }
     let sampler = Sampler::start(
         vec![
             Watched {
@@ -286,7 +299,14 @@ pub fn run_step(base: &Base, step: &Step, prefix: &str, bar: &ProgressBar) -> Re
                 bail!("interrupted");
             }
         }
-        let (h, cells) = bumps.next_bump(monotonic_ns());
+        let route = io.last_samples.as_ref().map(|(_, _, s)| s.as_slice());
+        let (h, cells) = match blocker.as_mut().and_then(|b| b.due_block(&base.map, route)) {
+            Some((mut h, cells)) => {
+                h.stamp_ns = monotonic_ns();
+                (h, cells)
+            }
+            None => bumps.next_bump(monotonic_ns()),
+        };
         if let Some(m) = final_map.as_mut() {
             m.apply(&h, &cells)?;
         }
@@ -332,6 +352,7 @@ pub fn run_step(base: &Base, step: &Step, prefix: &str, bar: &ProgressBar) -> Re
         counters,
         final_check,
         stage_exits,
+        vehicle_blocks: blocker.map_or(0, |b| b.blocks),
     })
 }
 
