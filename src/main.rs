@@ -67,6 +67,9 @@ enum Command {
     Costd(costd::cli::Args),
     /// The planner daemon stage (what `vctp run` starts).
     Plannerd(plannerd::cli::Args),
+    /// The Foxglove view stage (what `vctp run|demo --foxglove/--record` start):
+    /// serves the pipeline's map, cost and routes on a Foxglove WebSocket / MCAP.
+    Foxglove(viewer::cli::Args),
 }
 
 impl Command {
@@ -76,6 +79,7 @@ impl Command {
             Command::Replayer(_) => Some(("replayer", replayer::cli::DEFAULT_LOG)),
             Command::Costd(_) => Some(("costd", costd::cli::DEFAULT_LOG)),
             Command::Plannerd(_) => Some(("plannerd", plannerd::cli::DEFAULT_LOG)),
+            Command::Foxglove(_) => Some(("foxglove", viewer::cli::DEFAULT_LOG)),
             _ => None,
         }
     }
@@ -123,6 +127,7 @@ fn main() -> ExitCode {
         Command::Replayer(args) => replayer::cli::run(args),
         Command::Costd(args) => costd::cli::run(args),
         Command::Plannerd(args) => plannerd::cli::run(args),
+        Command::Foxglove(args) => viewer::cli::run(args),
     };
     ipc_types::stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
 }

@@ -21,6 +21,9 @@ pub struct Args {
     /// Print JSON lines instead of text.
     #[arg(long)]
     pub json: bool,
+    /// The Foxglove view (`--foxglove`, `--record`).
+    #[command(flatten)]
+    pub viewer: super::viewer_args::ViewerArgs,
 }
 
 /// Removes the demo's temporary recording on drop.
@@ -70,6 +73,7 @@ pub fn run(args: Args) -> Result<()> {
         settle: Duration::from_millis(500),
         json: args.json,
         max_restarts: 3,
+        viewer: args.viewer.options(),
     };
     let timeline = Timeline::new(ipc_types::monotonic_ns(), args.json);
     let report = run_pipeline(&opts, &timeline);

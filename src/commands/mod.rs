@@ -12,3 +12,4 @@ pub mod plan;
 pub mod run;
 pub mod scenario;
 pub mod stress;
+pub mod viewer_args;

@@ -73,6 +73,9 @@ pub struct Args {
     /// Print JSON lines (one per event, then a summary object).
     #[arg(long)]
     pub json: bool,
+    /// The Foxglove view (`--foxglove`, `--record`).
+    #[command(flatten)]
+    pub viewer: super::viewer_args::ViewerArgs,
 }
 
 impl Args {
@@ -96,6 +99,7 @@ impl Args {
             settle: Duration::from_millis(500),
             json: self.json,
             max_restarts: 3,
+            viewer: self.viewer.options(),
         })
     }
 }

@@ -67,6 +67,18 @@ impl Stages {
         self.spec("plannerd", vec!["--policy".into(), policy.into()], false)
     }
 
+    /// `vctp foxglove [--listen A] [--record F] --heading H` (the view stage).
+    pub fn viewer(&self, v: &super::viewer::ViewerOptions) -> StageSpec {
+        let mut extra: Vec<OsString> = vec!["--heading".into(), v.heading.bin().to_string().into()];
+        if let Some(a) = v.listen {
+            extra.extend(["--listen".into(), a.to_string().into()]);
+        }
+        if let Some(p) = &v.record {
+            extra.extend(["--record".into(), p.as_os_str().to_owned()]);
+        }
+        self.spec("foxglove", extra, false)
+    }
+
     /// `vctp replayer --map F --rate R --wait-subscribers 2` (it finishes on its own).
     pub fn replayer(&self, map: &Path, rate: f64) -> StageSpec {
         let extra = vec![

@@ -38,6 +38,8 @@ pub struct PipelineOptions {
     pub json: bool,
     /// Restarts allowed per stage.
     pub max_restarts: u32,
+    /// The Foxglove view stage, if asked for (`--foxglove`, `--record`).
+    pub viewer: Option<super::viewer::ViewerOptions>,
 }
 
 /// What a run observed.
@@ -101,6 +103,11 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         ),
     );
     let stages = Stages::new(&prefix)?;
+    if let Some(v) = &opts.viewer {
+        // First, so that it sees the map from its first increment.
+        sup.start(stages.viewer(v))?;
+        timeline.note(monotonic_ns(), "foxglove", &v.describe());
+    }
     let request = goal_request(GOAL_ID, (start.0, start.1, start.2.to_radians()), goal);
     start_daemons_and_send_goal(
         &mut sup,
