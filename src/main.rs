@@ -70,6 +70,9 @@ enum Command {
     /// The Foxglove view stage (what `vctp run|demo --foxglove/--record` start):
     /// serves the pipeline's map, cost and routes on a Foxglove WebSocket / MCAP.
     Foxglove(viewer::cli::Args),
+    /// A simulated vehicle stage (what `vctp run|demo|stress --vehicle-sim` start):
+    /// drives the newest route, publishes vctp/vehicle/pose.
+    SimVehicle(plannerd::sim::cli::Args),
 }
 
 impl Command {
@@ -80,6 +83,7 @@ impl Command {
             Command::Costd(_) => Some(("costd", costd::cli::DEFAULT_LOG)),
             Command::Plannerd(_) => Some(("plannerd", plannerd::cli::DEFAULT_LOG)),
             Command::Foxglove(_) => Some(("foxglove", viewer::cli::DEFAULT_LOG)),
+            Command::SimVehicle(_) => Some(("sim-vehicle", plannerd::sim::cli::DEFAULT_LOG)),
             _ => None,
         }
     }
@@ -128,6 +132,7 @@ fn main() -> ExitCode {
         Command::Costd(args) => costd::cli::run(args),
         Command::Plannerd(args) => plannerd::cli::run(args),
         Command::Foxglove(args) => viewer::cli::run(args),
+        Command::SimVehicle(args) => plannerd::sim::cli::run(args),
     };
     ipc_types::stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
 }

@@ -76,6 +76,9 @@ pub struct Args {
     /// The Foxglove view (`--foxglove`, `--record`).
     #[command(flatten)]
     pub viewer: super::viewer_args::ViewerArgs,
+    /// The simulated vehicle (`--vehicle-sim`, `--time-scale`, `--sensor-range-m`).
+    #[command(flatten)]
+    pub vehicle: crate::launcher::vehicle::VehicleArgs,
 }
 
 impl Args {
@@ -100,6 +103,7 @@ impl Args {
             json: self.json,
             max_restarts: 3,
             viewer: self.viewer.options(),
+            vehicle: self.vehicle.options(),
         })
     }
 }
@@ -125,6 +129,14 @@ pub fn run(args: Args) -> Result<()> {
             "the replay did not finish within {} s",
             opts.timeout.as_secs_f64()
         );
+    }
+    if opts.vehicle.is_some() {
+        // With a vehicle the run succeeds when it has arrived at the goal.
+        let v = crate::launcher::vehicle::report_vehicle(&report, opts.json);
+        if v.arrived == 0 {
+            bail!("the vehicle did not arrive at the goal");
+        }
+        return Ok(());
     }
     // The exit code reflects the route outcome: the last route event must carry a
     // reached route.

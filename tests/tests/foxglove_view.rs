@@ -58,8 +58,8 @@ fn demo_serves_a_foxglove_websocket_and_records_valid_mcap() {
         .args([
             "demo",
             "--json",
-            "--rate",
-            "0.5",
+            "--time-scale",
+            "2",
             "--foxglove",
             &addr,
             "--record",
@@ -123,11 +123,17 @@ fn demo_serves_a_foxglove_websocket_and_records_valid_mcap() {
             "{t} not recorded: {report}"
         );
     }
-    // The recording ends on the demo's story: the repaired route, the vehicle at
-    // its start, and the revealed obstruction.
+    // The recording ends on the demo's story: the repaired route (driven to the
+    // goal: `arrived`), the simulated vehicle drawn from its own poses, and the
+    // revealed obstruction.
     let last = &report["last"];
     let route = &last["/vctp/scene/route"][0];
-    assert_eq!(route["metadata"]["event"], "repaired", "{report}");
+    let event = route["metadata"]["event"].as_str().unwrap_or("");
+    assert!(event == "repaired" || event == "arrived", "{report}");
+    assert_eq!(
+        last["/vctp/scene/vehicle"][0]["metadata"]["source"], "pose",
+        "{report}"
+    );
     let obstruction = &last["/vctp/scene/obstruction"][0]["metadata"];
     let revealed: u64 = obstruction["revealed_cells"]
         .as_str()

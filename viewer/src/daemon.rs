@@ -1,6 +1,6 @@
 //! I/O: the view stage's event loop. It is a passive observer of the pipeline:
-//! subscribers on `vctp/map/increments`, `vctp/cost/updates` and
-//! `vctp/plan/routes` (safe overflow: publishers never wait for it; a loss shows
+//! subscribers on `vctp/map/increments`, `vctp/cost/updates`, `vctp/plan/routes`
+//! and `vctp/vehicle/pose` (safe overflow: publishers never wait for it; a loss shows
 //! as a `seq` gap and is repaired from the snapshot services), and snapshot
 //! requests when it starts late or lost samples (at most one per service per
 //! [`RESYNC_INTERVAL`]). Everything it learns goes into [`ViewState`]; what changed
@@ -21,8 +21,10 @@ use ipc_types::transport::settings::{
 };
 use ipc_types::transport::{
     attach_error, create_node, create_waitset, wait_once, CostSnapshotClient, CostSubscriber,
-    IncrementSubscriber, MapSnapshotClient, RouteSubscriber, Wake,
+    IncrementSubscriber, MapSnapshotClient, PoseSubscriber, RouteSubscriber, Wake,
 };
+use crate::footprint::PlanarPose;
+use crate::scene::VehicleView;
 use mapper::{Heading, VehicleParams};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -165,11 +167,12 @@ fn publish_due(
     Ok(())
 }
 
-/// The three subscribers.
+/// The subscribers.
 struct Streams {
     increments: IncrementSubscriber,
     costs: CostSubscriber,
     routes: RouteSubscriber,
+    poses: PoseSubscriber,
 }
 
 /// The two snapshot clients and their request intervals.
@@ -200,6 +203,20 @@ impl Streams {
         }
         while let Some(s) = self.routes.receive()? {
             state.on_route(s.user_header(), s.payload());
+        }
+        // Only the newest valid pose matters for the picture.
+        let batch = self.poses.take_newest()?;
+        state.counters.invalid += batch.refused;
+        if let Some(p) = batch.newest.filter(|p| p.is_usable()) {
+            state.on_pose(VehicleView {
+                pose: PlanarPose {
+                    x_m: p.x_m,
+                    y_m: p.y_m,
+                    psi_rad: p.psi_rad,
+                },
+                speed_mps: f64::from(p.speed_mps),
+                source: "pose",
+            });
         }
         Ok(())
     }
@@ -247,6 +264,7 @@ pub fn run(config: &ViewerConfig, shutdown: &AtomicBool) -> Result<Counters, Vie
         increments: IncrementSubscriber::create(&node, &MAP_INCREMENTS)?,
         costs: CostSubscriber::create(&node, &COST_UPDATES)?,
         routes: RouteSubscriber::create(&node, &PLAN_ROUTES)?,
+        poses: PoseSubscriber::create(&node)?,
     };
     let mut resync = Resync {
         map_snapshot: MapSnapshotClient::create(&node, &MAP_SNAPSHOT)?,
@@ -283,6 +301,9 @@ pub fn run(config: &ViewerConfig, shutdown: &AtomicBool) -> Result<Counters, Vie
             .map_err(attach_error)?,
         waitset
             .attach_notification(inputs.routes.listener())
+            .map_err(attach_error)?,
+        waitset
+            .attach_notification(inputs.poses.listener())
             .map_err(attach_error)?,
     ];
     let mut liveness = Throttle::new(duration_ns(LIVENESS_INTERVAL));

@@ -102,6 +102,7 @@ fn event_name(e: RouteEvent) -> &'static str {
         RouteEvent::Repaired => "repaired",
         RouteEvent::NoContinuation => "no continuation",
         RouteEvent::Failed => "failed",
+        RouteEvent::Arrived => "arrived",
     }
 }
 

@@ -358,6 +358,12 @@ impl ViewState {
                     ..r
                 })
             }
+            // The vehicle reached the goal: the route it drove stays on screen.
+            RouteEvent::Arrived => self.route.take().map(|r| RouteView {
+                event,
+                outcome: h.outcome,
+                ..r
+            }),
             RouteEvent::Failed if h.outcome == RouteOutcome::Cancelled.code() => None,
             RouteEvent::Failed => self.route.take().filter(|r| r.goal_id == h.goal_id),
         };
