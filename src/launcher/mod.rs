@@ -11,8 +11,8 @@ pub mod pipeline;
 pub mod summary;
 pub mod supervisor;
 pub mod timeline;
-pub mod viewer;
 pub mod vehicle;
+pub mod viewer;
 
 pub use pipeline::{run_pipeline, PipelineOptions};
 pub use timeline::Timeline;

@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""A Foxglove WebSocket client (subprotocol foxglove.websocket.v1), written from the
+"""A Foxglove WebSocket client (protocol v1: it offers the subprotocols
+`foxglove.websocket.v1` and `foxglove.sdk.v1`, the current name of the same protocol,
+which is the only one the Foxglove SDK's server accepts), written from the
 protocol's specification and independent of the Rust SDK: connects to the view that
 `vctp demo --foxglove ADDR` serves, subscribes to every advertised channel, checks
 each received message against the JSON schema the channel advertised (and that it is
@@ -24,7 +26,7 @@ import time
 import jsonschema
 from websockets.sync.client import connect
 
-SUBPROTOCOL = "foxglove.websocket.v1"
+SUBPROTOCOLS = ["foxglove.websocket.v1", "foxglove.sdk.v1"]
 OP_MESSAGE_DATA = 1
 
 
@@ -42,7 +44,7 @@ def connect_retrying(url, deadline):
     last = None
     while time.monotonic() < deadline:
         try:
-            return connect(url, subprotocols=[SUBPROTOCOL], open_timeout=2, max_size=None)
+            return connect(url, subprotocols=SUBPROTOCOLS, open_timeout=2, max_size=None)
         except Exception as e:  # refused until the stage listens
             last = e
             time.sleep(0.1)

@@ -1,7 +1,8 @@
 //! The Foxglove view end to end: `vctp demo --foxglove 127.0.0.1:<port> --record
 //! OUT.mcap` starts the view stage (`vctp foxglove`) beside the pipeline; a Python
-//! WebSocket client (`tests/python/foxglove_client.py`, subprotocol
-//! `foxglove.websocket.v1`, written from the protocol, not from the Rust SDK) gets
+//! WebSocket client (`tests/python/foxglove_client.py`, written from the protocol,
+//! not from the Rust SDK; it offers `foxglove.websocket.v1` and its current name
+//! `foxglove.sdk.v1`, and the SDK's server negotiates the latter) gets
 //! the advertised channels and grids and scene updates that validate against the
 //! advertised schemas; after the demo, every Foxglove message of the recording
 //! validates against the official JSON schemas stored in `docs/foxglove-schemas/`
@@ -36,6 +37,18 @@ fn repo_path(rel: &str) -> PathBuf {
 fn free_port() -> u16 {
     let l = TcpListener::bind("127.0.0.1:0").expect("a free port");
     l.local_addr().expect("local address").port()
+}
+
+/// Waits (up to 5 s) until the process's stderr contains `needle` (its reader
+/// thread may still be copying the last lines after the exit).
+fn stderr_contains(p: &vctp_tests::Proc, needle: &str) -> bool {
+    for _ in 0..100 {
+        if p.stderr_text().contains(needle) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    false
 }
 
 fn json_line(lines: &[String]) -> Value {
@@ -74,7 +87,9 @@ fn demo_serves_a_foxglove_websocket_and_records_valid_mcap() {
         .spawn();
     client.expect_success(Duration::from_secs(120));
     let live = json_line(&client.all_lines(Duration::from_secs(5)));
-    assert_eq!(live["subprotocol"], "foxglove.websocket.v1");
+    // Protocol v1 under its current name: the Foxglove SDK's server (0.25 and later)
+    // accepts only `foxglove.sdk.v1` / `foxglove.sdk.v1.1`.
+    assert_eq!(live["subprotocol"], "foxglove.sdk.v1", "{live}");
     assert_eq!(live["server_name"], "vctp");
     let channels = live["channels"].as_object().expect("channels");
     for t in GRID_TOPICS {
@@ -152,15 +167,11 @@ fn the_view_stage_refuses_what_it_cannot_do() {
         .spawn();
     let status = p.wait_timeout(Duration::from_secs(30)).expect("exits");
     assert!(!status.success());
-    assert!(
-        p.stderr_text().contains("nothing to do"),
-        "{}",
-        p.stderr_text()
-    );
+    assert!(stderr_contains(&p, "nothing to do"), "{}", p.stderr_text());
     let mut p = ProcBuilder::new("vctp demo --foxglove name", bin("vctp"))
         .args(["demo", "--foxglove", "localhost:8765"])
         .spawn();
     let status = p.wait_timeout(Duration::from_secs(30)).expect("exits");
     assert_eq!(status.code(), Some(2), "{}", p.stderr_text());
-    assert!(p.stderr_text().contains("IP:PORT"), "{}", p.stderr_text());
+    assert!(stderr_contains(&p, "IP:PORT"), "{}", p.stderr_text());
 }

@@ -7,9 +7,11 @@
 //! is published through the Foxglove sink at the configured rates.
 
 use crate::error::ViewerError;
+use crate::footprint::PlanarPose;
 use crate::layers::{map_layer_grid, MapLayer, COST_TOPIC};
 use crate::msg::Timestamp;
 use crate::rate::Throttle;
+use crate::scene::VehicleView;
 use crate::scene::{
     obstruction_update, route_update, vehicle_update, OBSTRUCTION_TOPIC, ROUTE_TOPIC, VEHICLE_TOPIC,
 };
@@ -23,8 +25,6 @@ use ipc_types::transport::{
     attach_error, create_node, create_waitset, wait_once, CostSnapshotClient, CostSubscriber,
     IncrementSubscriber, MapSnapshotClient, PoseSubscriber, RouteSubscriber, Wake,
 };
-use crate::footprint::PlanarPose;
-use crate::scene::VehicleView;
 use mapper::{Heading, VehicleParams};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
