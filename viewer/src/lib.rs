@@ -1,7 +1,7 @@
 //! The live Foxglove view of the VCTP pipeline (docs/design.md §8 "Looking at a
 //! run"; ARCHITECTURE.md, "viewer"): a stage that observes the pipeline's streams
 //! and serves them, through the Foxglove SDK, on a Foxglove WebSocket
-//! (`foxglove.websocket.v1`) and/or records them to MCAP.
+//! (protocol v1, subprotocol `foxglove.sdk.v1`) and/or records them to MCAP.
 //!
 //! Channels (all JSON with the official JSON schemas of `docs/foxglove-schemas/`,
 //! frame `map`):

@@ -1,6 +1,6 @@
 //! I/O: the Foxglove SDK side of the view. One SDK `Context` holds the view's
 //! channels (JSON messages, official JSON schemas); a WebSocket server
-//! (`foxglove.websocket.v1`) and/or an MCAP writer are its sinks, so the live view
+//! (protocol v1, subprotocol `foxglove.sdk.v1`) and/or an MCAP writer are its sinks, so the live view
 //! and the recording carry the same channels and the same bytes.
 
 use crate::error::ViewerError;
