@@ -24,6 +24,9 @@ pub struct Args {
     /// Print JSON lines instead of text.
     #[arg(long)]
     pub json: bool,
+    /// The Foxglove view (`--foxglove`, `--record`).
+    #[command(flatten)]
+    pub viewer: super::viewer_args::ViewerArgs,
     /// Simulated seconds per wall second of the vehicle (e.g. 4: it drives four
     /// times as fast).
     #[arg(long, default_value_t = 1.0,
@@ -78,6 +81,7 @@ pub fn run(args: Args) -> Result<()> {
         settle: Duration::from_millis(500),
         json: args.json,
         max_restarts: 3,
+        viewer: args.viewer.options(),
         vehicle: Some(VehicleOptions {
             time_scale: args.time_scale,
             sensor_range_m: Some(DEMO_SENSOR_RANGE_M),

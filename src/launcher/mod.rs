@@ -12,6 +12,7 @@ pub mod summary;
 pub mod supervisor;
 pub mod timeline;
 pub mod vehicle;
+pub mod viewer;
 
 pub use pipeline::{run_pipeline, PipelineOptions};
 pub use timeline::Timeline;
