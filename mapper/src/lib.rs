@@ -3,10 +3,12 @@
 //! sets, the surface catalogue with Bekker sinkage, vehicle and policy parameters,
 //! MCAP recordings of increments and the paper's scenario families.
 //!
-//! Everything except [`recording`] is pure: no IPC, no file I/O.
+//! Everything except [`recording`] and [`sensors::ros2::bag`] is pure: no IPC, no
+//! file I/O.
 
 pub mod catalogue;
 pub mod config_files;
+pub mod daemon;
 pub mod error;
 pub mod grid;
 pub mod heading;
@@ -14,6 +16,7 @@ pub mod increment;
 pub mod map;
 pub mod recording;
 pub mod scenario;
+pub mod sensors;
 pub mod stamping;
 pub mod vehicle;
 

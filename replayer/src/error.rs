@@ -1,6 +1,6 @@
 //! Typed errors of the replayer.
 
-use ipc_types::TransportError;
+use mapper::daemon::SourceError;
 use mapper::recording::RecordingError;
 
 /// Why the replayer refused to start or stopped.
@@ -12,15 +12,7 @@ pub enum ReplayerError {
     /// A configuration value is out of range.
     #[error("invalid replayer configuration: {0}")]
     Config(String),
-    /// iceoryx2 failed.
+    /// Publishing or serving failed (iceoryx2, or an increment the map refused).
     #[error(transparent)]
-    Transport(#[from] TransportError),
-    /// The published map refused an increment (cannot happen after validation).
-    #[error("increment {index} refused by the published map: {cause}")]
-    Apply {
-        /// Increment index.
-        index: usize,
-        /// The map's refusal.
-        cause: mapper::MapError,
-    },
+    Source(#[from] SourceError),
 }

@@ -8,19 +8,16 @@
 //! `sent_ns` are set by the publisher, `map_id`, geometry, flags and `stamp_ns` are
 //! the recorded ones. Between increments, and after the last one until shutdown, it
 //! answers snapshot requests and runs the liveness interval (dead-node cleanup,
-//! `update_connections` for late joiners). Everything waits on a WaitSet.
+//! `update_connections` for late joiners). Everything waits on a WaitSet. The
+//! publish/serve/playback code is `mapper::daemon`, shared with the mapper process.
 
 pub mod cli;
 mod config;
 mod error;
 mod run;
-mod schedule;
-mod snapshot;
-mod source;
 
 pub use config::ReplayerConfig;
 pub use error::ReplayerError;
 pub use run::{load, run, ReplaySummary};
-pub use schedule::due_offset;
-pub use snapshot::map_snapshot_header;
-pub use source::MapSource;
+// The map source lives in `mapper::daemon` (shared with the mapper process).
+pub use mapper::daemon::{due_offset, map_snapshot_header, MapSource};

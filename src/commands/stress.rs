@@ -15,7 +15,7 @@ use clap::Args as ClapArgs;
 use ipc_types::transport::{create_node, goal_request, MapSnapshotServer};
 use ipc_types::transport::{CostSeen, GoalPublisher, Observer, RouteSeen};
 use ipc_types::{cost_flags, monotonic_ns, RouteEvent};
-use replayer::MapSource;
+use mapper::daemon::MapSource;
 use serde_json::json;
 use std::collections::HashMap;
 use std::time::{Duration, Instant};

@@ -15,6 +15,7 @@ pub mod child;
 pub mod pipeline;
 pub mod prefix;
 pub mod python_env;
+pub mod ros2_bag;
 pub mod scratch;
 pub mod slow_plan;
 pub mod watchdog;

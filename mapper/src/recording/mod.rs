@@ -20,14 +20,17 @@
 //! This is the only module of the crate that does file I/O.
 
 mod error;
+mod linear;
 mod reader;
-mod records;
+pub(crate) mod records;
 mod scenario;
 mod schema;
 mod validate;
 mod writer;
 
 pub use error::RecordingError;
+pub(crate) use linear::for_each_record;
+pub(crate) use reader::read_file;
 pub use reader::{
     decode_recording, decode_recording_with, read_messages, read_raw, read_raw_recording,
     read_recording,

@@ -7,7 +7,6 @@ use super::{
 use crate::{Increment, ScenarioInfo};
 use ipc_types::codec::decode_increment;
 use mcap::records::op;
-use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -143,164 +142,115 @@ struct ChannelInfo {
     is_increments: bool,
 }
 
-/// Runs the hardened linear reader over `bytes`, checks the increment channel and
-/// hands every increment message (index, log time, bytes) to `on_message`, after
-/// checking that it decodes and that its log time equals its stamp.
+/// Runs the hardened linear reader over `bytes` ([`super::linear::for_each_record`]),
+/// checks the increment channel and hands every increment message (index, log
+/// time, bytes) to `on_message`, after checking that it decodes and that its log
+/// time equals its stamp.
 fn read_inner(
     bytes: &[u8],
     limits: &ReadLimits,
     mut on_message: impl FnMut(usize, u64, &[u8]) -> Result<(), RecordingError>,
 ) -> Result<Option<ScenarioInfo>, RecordingError> {
-    if bytes.len() as u64 > limits.max_file_bytes {
-        return Err(RecordingError::TooLarge {
-            what: "file",
-            size: bytes.len() as u64,
-            limit: limits.max_file_bytes,
-        });
-    }
-    let mut reader = LinearReader::new_with_options(
-        LinearReaderOptions::default()
-            .with_record_length_limit(limits.max_record_bytes)
-            .with_prevalidate_chunk_crcs(true)
-            .with_validate_data_section_crc(true)
-            .with_validate_summary_section_crc(true)
-            .with_check_finishes_after_end_magic(true),
-    );
-    let mut fed = 0usize;
-    let mut record = 0usize;
     let mut schemas: BTreeMap<u16, (String, String)> = BTreeMap::new();
     let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
     let mut scenario: Option<ScenarioInfo> = None;
     let mut count = 0usize;
     let mut total_bytes = 0u64;
-    let mut decompressed = 0u64;
-    while let Some(event) = reader.next_event() {
-        let event = event.map_err(|cause| RecordingError::Container {
-            record,
-            offset: fed,
-            cause,
-        })?;
-        let (opcode, body) = match event {
-            LinearReadEvent::ReadRequest(want) => {
-                let rest = bytes.get(fed..).unwrap_or(&[]);
-                let n = want.min(rest.len());
-                let buf = reader.insert(n);
-                let n = n.min(buf.len());
-                buf[..n].copy_from_slice(&rest[..n]);
-                reader.notify_read(n);
-                fed += n;
-                continue;
-            }
-            LinearReadEvent::Record { opcode, data } => (opcode, data),
-        };
-        // Every record body is counted (after decompression), so a small file of
-        // highly compressible chunks cannot demand unbounded time and memory.
-        decompressed += body.len() as u64;
-        if decompressed > limits.max_decompressed_bytes {
-            return Err(RecordingError::TooLarge {
-                what: "total decompressed record size",
-                size: decompressed,
-                limit: limits.max_decompressed_bytes,
-            });
-        }
-        let bad = |kind: &'static str| {
-            move |problem: String| RecordingError::Record {
-                record,
-                kind,
-                problem,
-            }
-        };
-        match opcode {
-            op::SCHEMA => {
-                let s = records::schema(body).map_err(bad("schema"))?;
-                let value = (s.name, s.encoding);
-                if let Some(prev) = schemas.get(&s.id) {
-                    if *prev != value {
-                        return Err(bad("schema")(format!(
-                            "schema ID {} redefined differently",
-                            s.id
-                        )));
+    super::linear::for_each_record(
+        bytes,
+        limits,
+        |record, opcode, body| -> Result<(), RecordingError> {
+            let bad = |kind: &'static str| {
+                move |problem: String| RecordingError::Record {
+                    record,
+                    kind,
+                    problem,
+                }
+            };
+            match opcode {
+                op::SCHEMA => {
+                    let s = records::schema(body).map_err(bad("schema"))?;
+                    let value = (s.name, s.encoding);
+                    if let Some(prev) = schemas.get(&s.id) {
+                        if *prev != value {
+                            return Err(bad("schema")(format!(
+                                "schema ID {} redefined differently",
+                                s.id
+                            )));
+                        }
+                    }
+                    schemas.insert(s.id, value);
+                }
+                op::CHANNEL => {
+                    let c = records::channel(body).map_err(bad("channel"))?;
+                    let is_increments = c.topic == TOPIC;
+                    if is_increments {
+                        check_increment_channel(&c, &schemas)?;
+                    }
+                    if let Some(prev) = channels.get(&c.id) {
+                        if prev.topic != c.topic {
+                            return Err(bad("channel")(format!(
+                                "channel ID {} redefined with topic {:?} (was {:?})",
+                                c.id, c.topic, prev.topic
+                            )));
+                        }
+                    }
+                    channels.insert(
+                        c.id,
+                        ChannelInfo {
+                            topic: c.topic,
+                            is_increments,
+                        },
+                    );
+                }
+                op::MESSAGE => {
+                    let m = records::message(body).map_err(bad("message"))?;
+                    let channel =
+                        channels
+                            .get(&m.channel_id)
+                            .ok_or(RecordingError::UnknownChannel {
+                                index: count,
+                                channel_id: m.channel_id,
+                            })?;
+                    if !channel.is_increments {
+                        return Ok(());
+                    }
+                    let index = count;
+                    count += 1;
+                    if count > limits.max_messages {
+                        return Err(RecordingError::TooLarge {
+                            what: "increment message count",
+                            size: count as u64,
+                            limit: limits.max_messages as u64,
+                        });
+                    }
+                    total_bytes += m.data.len() as u64;
+                    if total_bytes > limits.max_total_message_bytes {
+                        return Err(RecordingError::TooLarge {
+                            what: "total increment message size",
+                            size: total_bytes,
+                            limit: limits.max_total_message_bytes,
+                        });
+                    }
+                    check_message(index, m.log_time_ns, m.data)?;
+                    on_message(index, m.log_time_ns, m.data)?;
+                }
+                op::METADATA => {
+                    let md = records::metadata(body).map_err(bad("metadata"))?;
+                    if md.name == SCENARIO_METADATA {
+                        if scenario.is_some() {
+                            return Err(RecordingError::DuplicateScenario);
+                        }
+                        scenario = Some(scenario::from_metadata(&md.entries)?);
                     }
                 }
-                schemas.insert(s.id, value);
+                // Header, footer, indexes, statistics, attachments, data end: not used
+                // (their integrity is covered by the section CRCs).
+                _ => {}
             }
-            op::CHANNEL => {
-                let c = records::channel(body).map_err(bad("channel"))?;
-                let is_increments = c.topic == TOPIC;
-                if is_increments {
-                    check_increment_channel(&c, &schemas)?;
-                }
-                if let Some(prev) = channels.get(&c.id) {
-                    if prev.topic != c.topic {
-                        return Err(bad("channel")(format!(
-                            "channel ID {} redefined with topic {:?} (was {:?})",
-                            c.id, c.topic, prev.topic
-                        )));
-                    }
-                }
-                channels.insert(
-                    c.id,
-                    ChannelInfo {
-                        topic: c.topic,
-                        is_increments,
-                    },
-                );
-            }
-            op::MESSAGE => {
-                let m = records::message(body).map_err(bad("message"))?;
-                let channel =
-                    channels
-                        .get(&m.channel_id)
-                        .ok_or(RecordingError::UnknownChannel {
-                            index: count,
-                            channel_id: m.channel_id,
-                        })?;
-                if !channel.is_increments {
-                    record += 1;
-                    continue;
-                }
-                let index = count;
-                count += 1;
-                if count > limits.max_messages {
-                    return Err(RecordingError::TooLarge {
-                        what: "increment message count",
-                        size: count as u64,
-                        limit: limits.max_messages as u64,
-                    });
-                }
-                total_bytes += m.data.len() as u64;
-                if total_bytes > limits.max_total_message_bytes {
-                    return Err(RecordingError::TooLarge {
-                        what: "total increment message size",
-                        size: total_bytes,
-                        limit: limits.max_total_message_bytes,
-                    });
-                }
-                check_message(index, m.log_time_ns, m.data)?;
-                on_message(index, m.log_time_ns, m.data)?;
-            }
-            op::METADATA => {
-                let md = records::metadata(body).map_err(bad("metadata"))?;
-                if md.name == SCENARIO_METADATA {
-                    if scenario.is_some() {
-                        return Err(RecordingError::DuplicateScenario);
-                    }
-                    scenario = Some(scenario::from_metadata(&md.entries)?);
-                }
-            }
-            // Header, footer, indexes, statistics, attachments, data end: not used
-            // (their integrity is covered by the section CRCs).
-            _ => {}
-        }
-        record += 1;
-    }
-    if fed < bytes.len() {
-        return Err(RecordingError::Container {
-            record,
-            offset: fed,
-            cause: mcap::McapError::BytesAfterEndMagic,
-        });
-    }
+            Ok(())
+        },
+    )?;
     Ok(scenario)
 }
 

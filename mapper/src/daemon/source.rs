@@ -1,19 +1,20 @@
 //! The publishing side of a map source: every increment is applied to the
 //! published map and then sent on `vctp/map/increments`; snapshot requests on
 //! `vctp/map/snapshot` (the server stays the caller's, so that its listener can be
-//! attached to the caller's WaitSet) are answered from that map. Used by the replayer's loop and
-//! by any other producer (`vctp stress`).
+//! attached to the caller's WaitSet) are answered from that map. Used by
+//! [`super::play`] (the replayer, the mapper process) and by any other producer
+//! (`vctp stress`).
 
 use std::time::Instant;
 
 use iceoryx2::prelude::*;
 use ipc_types::transport::{settings, IncrementPublisher, MapSnapshotServer};
 use ipc_types::{MapCell, MapIncrementHeader};
-use mapper::{GridGeometry, MapParams, TerrainMap};
 use tracing::{debug, info};
 
-use crate::error::ReplayerError;
-use crate::snapshot::map_snapshot_header;
+use super::error::SourceError;
+use super::snapshot::map_snapshot_header;
+use crate::{GridGeometry, MapParams, TerrainMap};
 
 /// Increment publisher + the map it has published.
 #[derive(Debug)]
@@ -29,7 +30,7 @@ pub struct MapSource {
 impl MapSource {
     /// Creates the increments publisher on `node`, and the snapshot server to
     /// pass to [`MapSource::serve`].
-    pub fn create(node: &Node<ipc::Service>) -> Result<(Self, MapSnapshotServer), ReplayerError> {
+    pub fn create(node: &Node<ipc::Service>) -> Result<(Self, MapSnapshotServer), SourceError> {
         let server = MapSnapshotServer::create(node, &settings::MAP_SNAPSHOT)?;
         let source = Self {
             publisher: IncrementPublisher::create(node, &settings::MAP_INCREMENTS)?,
@@ -59,8 +60,8 @@ impl MapSource {
         index: usize,
         h: &MapIncrementHeader,
         cells: &[MapCell],
-    ) -> Result<u64, ReplayerError> {
-        let apply = |cause| ReplayerError::Apply { index, cause };
+    ) -> Result<u64, SourceError> {
+        let apply = |cause| SourceError::Apply { index, cause };
         let map = match self.map.as_mut() {
             Some(map) => map,
             None => {
@@ -79,7 +80,7 @@ impl MapSource {
 
     /// Answers pending snapshot requests; on the liveness interval, delivers
     /// history to late joiners and cleans up dead peers.
-    pub fn serve(&mut self, server: &MapSnapshotServer) -> Result<(), ReplayerError> {
+    pub fn serve(&mut self, server: &MapSnapshotServer) -> Result<(), SourceError> {
         server.drain_events()?;
         if server.has_requests()? {
             let header = map_snapshot_header(self.map.as_ref(), self.map_seq, self.stamp_ns);

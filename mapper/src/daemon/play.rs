@@ -1,0 +1,210 @@
+//! The playback loop of a map source: publish a sequence of increments at their
+//! stamps (scaled by a rate, or as fast as possible) while answering snapshot
+//! requests, then keep serving until shutdown. The replayer plays a recording
+//! with it, the mapper process the increments it fused from a bag; to costd and
+//! plannerd both are the same map source.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use ipc_types::transport::{
+    attach_error, create_node, create_waitset, wait_once, MapSnapshotServer, Wake,
+};
+use tracing::{debug, info, warn};
+
+use super::error::SourceError;
+use super::schedule::due_offset;
+use super::source::MapSource;
+use crate::Increment;
+
+/// How a sequence of increments is played.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlayParams {
+    /// iceoryx2 prefix (`None` = [`ipc_types::transport::DEFAULT_PREFIX`]).
+    pub prefix: Option<String>,
+    /// iceoryx2 node name.
+    pub node_name: String,
+    /// Playback speed: 1.0 = recorded speed, 2.0 = twice as fast, 0 = as fast as
+    /// possible. Must be finite and ≥ 0.
+    pub rate: f64,
+    /// Wait before the first increment (after the services are up).
+    pub start_delay: Duration,
+    /// Before playing, wait until at least this many subscribers are connected to
+    /// `vctp/map/increments` (0 = do not wait), for at most `wait_timeout`.
+    pub wait_subscribers: usize,
+    /// Bound of the subscriber wait.
+    pub wait_timeout: Duration,
+    /// After the last increment, keep serving snapshots this long and then return;
+    /// `None` = until shutdown.
+    pub exit_after_done: Option<Duration>,
+    /// Period of the WaitSet interval (shutdown-flag check).
+    pub tick: Duration,
+}
+
+impl Default for PlayParams {
+    fn default() -> Self {
+        Self {
+            prefix: None,
+            node_name: "map-source".to_string(),
+            rate: 1.0,
+            start_delay: Duration::ZERO,
+            wait_subscribers: 0,
+            wait_timeout: Duration::from_secs(10),
+            exit_after_done: None,
+            tick: Duration::from_millis(100),
+        }
+    }
+}
+
+/// What a playback did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct PlaySummary {
+    /// Increments published.
+    pub published: u64,
+    /// Increments to play.
+    pub total: u64,
+    /// The last `seq` published (0 if none).
+    pub last_seq: u64,
+    /// Snapshot requests answered.
+    pub snapshots_served: u64,
+    /// Whether shutdown was requested before every increment was published.
+    pub stopped_early: bool,
+}
+
+/// Checks the parameters [`play`] needs.
+pub fn check_params(params: &PlayParams) -> Result<(), SourceError> {
+    if !(params.rate.is_finite() && params.rate >= 0.0) {
+        return Err(SourceError::Params(format!(
+            "rate {} must be finite and >= 0 (0 = as fast as possible)",
+            params.rate
+        )));
+    }
+    if params.tick.is_zero() {
+        return Err(SourceError::Params("tick must be > 0".into()));
+    }
+    Ok(())
+}
+
+/// Creates the node and the map source's services and plays `increments` (see the
+/// module docs). Returns when every increment is published and `exit_after_done`
+/// has passed, or when `shutdown` is set or a SIGINT/SIGTERM arrives.
+pub fn play(
+    params: &PlayParams,
+    increments: &[Increment],
+    shutdown: &AtomicBool,
+) -> Result<PlaySummary, SourceError> {
+    check_params(params)?;
+    let node = create_node(&params.node_name, params.prefix.as_deref())?;
+    let (mut source, server) = MapSource::create(&node)?;
+    let waitset = create_waitset()?;
+    let _request_guard = waitset
+        .attach_notification(server.listener())
+        .map_err(attach_error)?;
+    let _tick_guard = waitset.attach_interval(params.tick).map_err(attach_error)?;
+    let mut player = Player {
+        params,
+        shutdown,
+        waitset: &waitset,
+        source: &mut source,
+        server: &server,
+    };
+    let summary = player.play(increments)?;
+    info!(?summary, "playback done");
+    Ok(summary)
+}
+
+struct Player<'a> {
+    params: &'a PlayParams,
+    shutdown: &'a AtomicBool,
+    waitset: &'a WaitSet<ipc::Service>,
+    source: &'a mut MapSource,
+    server: &'a MapSnapshotServer,
+}
+
+impl Player<'_> {
+    fn play(&mut self, increments: &[Increment]) -> Result<PlaySummary, SourceError> {
+        let mut summary = PlaySummary {
+            total: increments.len() as u64,
+            ..PlaySummary::default()
+        };
+        if !self.wait_for_subscribers()?
+            || !self.idle_until(Some(Instant::now() + self.params.start_delay))?
+        {
+            summary.stopped_early = true;
+            summary.snapshots_served = self.source.served();
+            return Ok(summary);
+        }
+        let t0 = Instant::now();
+        let first_ns = increments.first().map_or(0, |i| i.header.stamp_ns);
+        for (index, inc) in increments.iter().enumerate() {
+            let due = t0 + due_offset(first_ns, inc.header.stamp_ns, self.params.rate);
+            if !self.idle_until(Some(due))? {
+                summary.stopped_early = true;
+                break;
+            }
+            let seq = self.source.publish(index, &inc.header, &inc.cells)?;
+            summary.published += 1;
+            summary.last_seq = seq;
+            debug!(index, seq, cells = inc.cells.len(), "increment published");
+        }
+        if !summary.stopped_early {
+            info!(
+                published = summary.published,
+                "all increments published; serving snapshots"
+            );
+            let until = self.params.exit_after_done.map(|d| Instant::now() + d);
+            self.idle_until(until)?;
+        }
+        summary.snapshots_served = self.source.served();
+        Ok(summary)
+    }
+
+    fn wait_for_subscribers(&mut self) -> Result<bool, SourceError> {
+        let wanted = self.params.wait_subscribers;
+        if wanted == 0 {
+            return Ok(true);
+        }
+        let give_up = Instant::now() + self.params.wait_timeout;
+        loop {
+            let connected = self.source.subscriber_count();
+            if connected >= wanted {
+                info!(connected, "subscribers connected");
+                return Ok(true);
+            }
+            if Instant::now() >= give_up {
+                warn!(
+                    connected,
+                    wanted, "subscriber wait timed out; playing anyway"
+                );
+                return Ok(true);
+            }
+            let step = (Instant::now() + Duration::from_millis(20)).min(give_up);
+            if !self.idle_until(Some(step))? {
+                return Ok(false);
+            }
+        }
+    }
+
+    /// Serves requests and liveness until `deadline` (`None` = until shutdown).
+    /// Returns `false` when shutdown was requested.
+    fn idle_until(&mut self, deadline: Option<Instant>) -> Result<bool, SourceError> {
+        loop {
+            if self.shutdown.load(Ordering::Relaxed) {
+                return Ok(false);
+            }
+            self.source.serve(self.server)?;
+            let now = Instant::now();
+            let timeout = match deadline {
+                Some(d) if d <= now => return Ok(true),
+                Some(d) => (d - now).min(self.params.tick),
+                None => self.params.tick,
+            };
+            if wait_once(self.waitset, timeout)? == Wake::Terminate {
+                info!("termination signal received");
+                self.shutdown.store(true, Ordering::Relaxed);
+                return Ok(false);
+            }
+        }
+    }
+}

@@ -1,0 +1,4 @@
+//! Sensor inputs turned into registered points for fusion: ROS 2 bags
+//! ([`ros2`]).
+
+pub mod ros2;
