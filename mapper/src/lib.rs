@@ -3,13 +3,18 @@
 //! sets, the surface catalogue with Bekker sinkage, vehicle and policy parameters,
 //! MCAP recordings of increments and the paper's scenario families.
 //!
-//! Everything except [`recording`] and [`sensors::ros2::bag`] is pure: no IPC, no
-//! file I/O.
+//! Point-cloud fusion ([`fusion`]) turns registered range data into increments;
+//! [`survey`] reads LAS/LAZ survey files into it, [`sensors::ros2`] ROS 2 bags.
+//! [`daemon`] is the map source on the pipeline's IPC (replayer, mapper process).
+//!
+//! Everything except [`recording`], [`config_files`], `survey::read`,
+//! [`sensors::ros2::bag`] and [`daemon`] is pure: no IPC, no file I/O.
 
 pub mod catalogue;
 pub mod config_files;
 pub mod daemon;
 pub mod error;
+pub mod fusion;
 pub mod grid;
 pub mod heading;
 pub mod increment;
@@ -18,6 +23,7 @@ pub mod recording;
 pub mod scenario;
 pub mod sensors;
 pub mod stamping;
+pub mod survey;
 pub mod vehicle;
 
 pub use catalogue::{Surface, SurfaceCatalogue};

@@ -1,4 +1,4 @@
-//! ROS 2 bags as sensor input (docs/design.md §11): `sensor_msgs/msg/PointCloud2`
+//! ROS 2 bags as sensor input (docs/design.md §13): `sensor_msgs/msg/PointCloud2`
 //! scans on one topic, transformed into the map frame with the bag's `/tf` and
 //! `/tf_static` (`tf2_msgs/msg/TFMessage`), in time order, one [`Scan`] each.
 //!
@@ -23,11 +23,15 @@ pub mod bag;
 pub mod cdr;
 pub mod cloud;
 mod error;
+pub mod fuse;
+pub mod labels;
 pub mod tf;
 
 pub use bag::{decode_bag, read_bag};
 pub use cloud::CloudPoint;
 pub use error::BagError;
+pub use fuse::{fuse_bag, BagFuseError, BagFuseParams, BagSummary};
+pub use labels::{BagConfig, DEFAULT_BAG_TOML};
 pub use tf::{TfBuffer, TfError};
 
 use crate::recording::ReadLimits;
