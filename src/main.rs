@@ -2,7 +2,7 @@
 //!
 //! Each subcommand lives in `src/commands/<name>.rs` with its own clap `Args` and a
 //! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches. The
-//! pipeline's stages are subcommands too (`vctp replayer|costd|plannerd …`, the
+//! pipeline's stages are subcommands too (`vctp replayer|mapper|costd|plannerd …`, the
 //! same flags and code as the stage programs): the launcher starts them by running
 //! this executable again, so nothing needs building at run time.
 
@@ -63,6 +63,9 @@ enum Command {
     /// The replayer stage (what `vctp run` starts): plays a recording onto
     /// vctp/map/increments and serves vctp/map/snapshot.
     Replayer(replayer::cli::Args),
+    /// The mapper stage (what `vctp run --bag` starts): fuses a ROS 2 bag and
+    /// publishes it like the replayer.
+    Mapper(mapper::cli::Args),
     /// The cost daemon stage (what `vctp run` starts).
     Costd(costd::cli::Args),
     /// The planner daemon stage (what `vctp run` starts).
@@ -74,6 +77,7 @@ impl Command {
     fn stage(&self) -> Option<(&'static str, &'static str)> {
         match self {
             Command::Replayer(_) => Some(("replayer", replayer::cli::DEFAULT_LOG)),
+            Command::Mapper(_) => Some(("mapper", mapper::cli::DEFAULT_LOG)),
             Command::Costd(_) => Some(("costd", costd::cli::DEFAULT_LOG)),
             Command::Plannerd(_) => Some(("plannerd", plannerd::cli::DEFAULT_LOG)),
             _ => None,
@@ -121,6 +125,7 @@ fn main() -> ExitCode {
         Command::Experiments(args) => commands::experiments::run(args),
         Command::Bench { command } => commands::bench::run(command),
         Command::Replayer(args) => replayer::cli::run(args),
+        Command::Mapper(args) => mapper::cli::run(args),
         Command::Costd(args) => costd::cli::run(args),
         Command::Plannerd(args) => plannerd::cli::run(args),
     };

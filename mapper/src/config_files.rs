@@ -35,6 +35,14 @@ pub enum ConfigFileError {
         /// What is wrong.
         cause: CatalogueError,
     },
+    /// A ROS 2 bag config (`config/bag.toml` format) is invalid.
+    #[error("{path}: {cause}")]
+    BagConfig {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        cause: String,
+    },
     /// Neither a built-in policy name nor an existing file.
     #[error("unknown policy `{0}` (built-in: A, B, D, E, F; or a path to a TOML file)")]
     UnknownPolicy(String),
@@ -206,4 +214,22 @@ mod tests {
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
+}
+
+/// Loads a ROS 2 bag config (`config/bag.toml` format; `None`: geometry only, no
+/// label field), resolving surface names against `catalogue`.
+pub fn load_bag_config(
+    path: Option<&Path>,
+    catalogue: &SurfaceCatalogue,
+) -> Result<crate::sensors::ros2::BagConfig, ConfigFileError> {
+    let Some(path) = path else {
+        return Ok(crate::sensors::ros2::BagConfig::default());
+    };
+    let text = read("bag config", path)?;
+    crate::sensors::ros2::BagConfig::from_toml(&text, catalogue).map_err(|cause| {
+        ConfigFileError::BagConfig {
+            path: path.to_path_buf(),
+            cause,
+        }
+    })
 }

@@ -11,6 +11,7 @@
 //! [`sensors::ros2::bag`] and [`daemon`] is pure: no IPC, no file I/O.
 
 pub mod catalogue;
+pub mod cli;
 pub mod config_files;
 pub mod daemon;
 pub mod error;

@@ -60,6 +60,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let opts = PipelineOptions {
         map: file.0.clone(),
+        bag: None,
         start: None,
         goal: None,
         rate: args.rate,

@@ -17,6 +17,9 @@ pub enum MapCommand {
     /// Print a recording's grid geometry, map ID, increments, time span, coverage,
     /// obstructions and surface histogram (after replaying it into a map).
     Info(InfoArgs),
+    /// Fuse a ROS 2 bag's point clouds (PointCloud2 + /tf) into a recording, one
+    /// increment per scan.
+    FromBag(super::map_from_bag::Args),
 }
 
 /// Arguments of `vctp map info`.
@@ -40,6 +43,7 @@ pub struct InfoArgs {
 pub fn run(cmd: MapCommand) -> Result<()> {
     match cmd {
         MapCommand::Info(args) => info(&args),
+        MapCommand::FromBag(args) => super::map_from_bag::run(args),
     }
 }
 

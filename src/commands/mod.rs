@@ -7,6 +7,7 @@ pub mod common;
 pub mod demo;
 pub mod experiments;
 pub mod field;
+pub mod map_from_bag;
 pub mod map_info;
 pub mod plan;
 pub mod run;

@@ -1,4 +1,5 @@
-//! `vctp run --map FILE.mcap`: runs replayer, costd and plannerd as separate
+//! `vctp run --map FILE.mcap` (or `--bag BAG.mcap --topic /points`, with the
+//! mapper stage in place of the replayer): runs replayer, costd and plannerd as separate
 //! processes on a recording, sends the goal, prints a live timeline (increments
 //! applied, pairs recomputed, route events, latencies) and a final summary. Exits
 //! when the replay is done and the route stream has settled.
@@ -45,8 +46,24 @@ pub fn parse_pose(s: &str) -> Result<(f64, f64, f64), String> {
 #[derive(ClapArgs, Debug)]
 pub struct Args {
     /// The MCAP recording to replay.
+    #[arg(long, required_unless_present = "bag", conflicts_with = "bag")]
+    pub map: Option<PathBuf>,
+    /// A ROS 2 MCAP bag to map instead (the mapper stage replaces the replayer;
+    /// give --start and --goal).
     #[arg(long)]
-    pub map: PathBuf,
+    pub bag: Option<PathBuf>,
+    /// Topic of the bag's sensor_msgs/msg/PointCloud2 scans.
+    #[arg(long, default_value = "/points", requires = "bag")]
+    pub topic: String,
+    /// The bag's map frame (default: the root of its tf tree).
+    #[arg(long, requires = "bag")]
+    pub frame: Option<String>,
+    /// Bag config (config/bag.toml format: label field and label → surface table).
+    #[arg(long, requires = "bag")]
+    pub bag_config: Option<PathBuf>,
+    /// Grid resolution of the bag's map, m.
+    #[arg(long, default_value_t = 0.2, requires = "bag", value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
+    pub resolution: f64,
     /// Goal `X,Y` in metres (default: the recording's scenario goal).
     #[arg(long, value_parser = parse_xy)]
     pub goal: Option<(f64, f64)>,
@@ -84,8 +101,19 @@ impl Args {
         if !(self.timeout_s.is_finite() && self.timeout_s > 0.0) {
             bail!("--timeout-s {} must be a positive number", self.timeout_s);
         }
+        let bag = self.bag.clone().map(|bag| {
+            crate::commands::map_from_bag::mapper_config(
+                bag,
+                self.topic.clone(),
+                self.frame.clone(),
+                self.resolution,
+                self.bag_config.clone(),
+                None,
+            )
+        });
         Ok(PipelineOptions {
-            map: self.map.clone(),
+            map: self.map.clone().unwrap_or_default(),
+            bag,
             start: self.start,
             goal: self.goal,
             rate: self.rate,

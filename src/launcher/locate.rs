@@ -79,6 +79,41 @@ impl Stages {
         ];
         self.spec("replayer", extra, true)
     }
+
+    /// `vctp mapper --bag B --topic T … --rate R --wait-subscribers 2`: the bag's
+    /// map source, in place of the replayer (it finishes on its own too).
+    pub fn mapper(&self, bag: &mapper::daemon::MapperConfig, rate: f64) -> StageSpec {
+        let mut extra: Vec<OsString> = vec![
+            "--bag".into(),
+            bag.bag.as_os_str().to_owned(),
+            "--topic".into(),
+            (&bag.topic).into(),
+            "--resolution".into(),
+            bag.fuse.resolution_m.to_string().into(),
+            "--rate".into(),
+            rate.to_string().into(),
+            "--wait-subscribers".into(),
+            "2".into(),
+        ];
+        let optional = [
+            ("--frame", bag.frame.as_ref().map(OsString::from)),
+            (
+                "--config",
+                bag.bag_config.as_ref().map(|p| p.as_os_str().to_owned()),
+            ),
+            (
+                "--surfaces",
+                bag.surfaces.as_ref().map(|p| p.as_os_str().to_owned()),
+            ),
+        ];
+        for (flag, value) in optional {
+            if let Some(v) = value {
+                extra.push(flag.into());
+                extra.push(v);
+            }
+        }
+        self.spec("mapper", extra, true)
+    }
 }
 
 /// Starts costd and plannerd under `sup`, waits until plannerd has subscribed to

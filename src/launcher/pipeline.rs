@@ -16,8 +16,11 @@ use std::time::{Duration, Instant};
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct PipelineOptions {
-    /// The MCAP recording.
+    /// The MCAP recording (unused when `bag` is given).
     pub map: PathBuf,
+    /// A ROS 2 bag to map instead (`vctp run --bag`): the mapper stage replaces
+    /// the replayer.
+    pub bag: Option<mapper::daemon::MapperConfig>,
     /// Start (x_m, y_m, psi_deg); default: the recording's scenario start.
     pub start: Option<(f64, f64, f64)>,
     /// Goal (x_m, y_m); default: the recording's scenario goal.
@@ -62,15 +65,25 @@ pub const GOAL_ID: u64 = 1;
 
 /// Runs the pipeline, printing the timeline as events arrive.
 pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunReport> {
-    // Only regular files, bounded reads; the error names the file.
-    let raw = mapper::recording::read_raw_recording(&opts.map)?;
-    let scenario = raw.scenario.clone();
+    // Only regular files, bounded reads; the error names the file. A bag is fused
+    // here too (the same code as the mapper stage): a malformed bag is refused
+    // before any process starts, and its increment count tells when the run is done.
+    let (n, scenario, input) = match &opts.bag {
+        None => {
+            let raw = mapper::recording::read_raw_recording(&opts.map)?;
+            (raw.messages.len(), raw.scenario, opts.map.clone())
+        }
+        Some(bag) => {
+            let (increments, _) = mapper::daemon::fuse_bag_file(bag, &mut |_, _| {})?;
+            (increments.len(), None, bag.bag.clone())
+        }
+    };
     let start = match (opts.start, &scenario) {
         (Some(s), _) => s,
         (None, Some(sc)) => (sc.start_x_m, sc.start_y_m, sc.start_psi_deg),
         (None, None) => bail!(
             "{} has no vctp.scenario metadata: give --start X,Y,PSI_DEG and --goal X,Y",
-            opts.map.display()
+            input.display()
         ),
     };
     let goal = match (opts.goal, &scenario) {
@@ -78,10 +91,9 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         (None, Some(sc)) => (sc.goal_x_m, sc.goal_y_m),
         (None, None) => bail!(
             "{} has no vctp.scenario metadata: give --goal X,Y",
-            opts.map.display()
+            input.display()
         ),
     };
-    let n = raw.messages.len();
     let prefix = opts.prefix.clone();
     let node = create_node("vctp-run", Some(&prefix))?;
     let observer = Observer::create(&node)?;
@@ -94,7 +106,7 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         "run",
         &format!(
             "{} ({} increments), prefix {prefix}, policy {}, method {}",
-            opts.map.display(),
+            input.display(),
             n,
             opts.policy,
             opts.method
@@ -118,7 +130,10 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             start.0, start.1, start.2, goal.0, goal.1
         ),
     );
-    sup.start(stages.replayer(&opts.map, opts.rate))?;
+    match &opts.bag {
+        None => sup.start(stages.replayer(&opts.map, opts.rate))?,
+        Some(bag) => sup.start(stages.mapper(bag, opts.rate))?,
+    };
     let mut report = RunReport {
         increments: n,
         ..RunReport::default()

@@ -9,12 +9,14 @@
 
 mod error;
 mod play;
+mod run;
 mod schedule;
 mod snapshot;
 mod source;
 
 pub use error::SourceError;
 pub use play::{check_params, play, PlayParams, PlaySummary};
+pub use run::{fuse_bag_file, run, MapperConfig, MapperError, MapperSummary};
 pub use schedule::due_offset;
 pub use snapshot::map_snapshot_header;
 pub use source::MapSource;

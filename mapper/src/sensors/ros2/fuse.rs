@@ -10,7 +10,7 @@ use crate::survey::{ClassTable, ClassUse};
 use crate::Increment;
 
 /// How a bag is fused.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BagFuseParams {
     /// Grid resolution, m (default 0.2, the paper's cells).
     pub resolution_m: f32,
@@ -65,7 +65,9 @@ pub enum BagFuseError {
     #[error(transparent)]
     Bag(#[from] BagError),
     /// A label value has no entry in the class table's range.
-    #[error("{topic} message {index}: label {label} is above 255 (the class table's codes are 0–255)")]
+    #[error(
+        "{topic} message {index}: label {label} is above 255 (the class table's codes are 0–255)"
+    )]
     Label {
         /// Topic.
         topic: String,
@@ -75,7 +77,9 @@ pub enum BagFuseError {
         label: u32,
     },
     /// No scan could be placed in the map frame.
-    #[error("no scan on {topic} has points in map frame {frame} ({dropped} of {scans} scans dropped)")]
+    #[error(
+        "no scan on {topic} has points in map frame {frame} ({dropped} of {scans} scans dropped)"
+    )]
     Empty {
         /// Topic.
         topic: String,
@@ -95,10 +99,7 @@ pub enum BagFuseError {
 }
 
 /// A cloud point with its label mapped through `classes` (`None`: dropped).
-pub fn fusion_point(
-    p: &CloudPoint,
-    classes: Option<&ClassTable>,
-) -> Result<Option<Point>, u32> {
+pub fn fusion_point(p: &CloudPoint, classes: Option<&ClassTable>) -> Result<Option<Point>, u32> {
     let label = match (p.label, classes) {
         (Some(v), Some(table)) => {
             let code = u8::try_from(v).map_err(|_| v)?;
@@ -130,7 +131,14 @@ pub fn fuse_bag(
         ..BagSummary::default()
     };
     // Pass 1: the extent of every kept point (x, y, z min; x, y, z max).
-    let mut bounds = [f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    let mut bounds = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
     for k in 0..n {
         match bag.scan(k)? {
             ScanOutcome::Scan(s) => {

@@ -40,7 +40,10 @@ impl BagConfig {
         let classes = match (&label_field, labels) {
             (Some(_), Some(toml::Value::Table(t))) => {
                 let text = toml::to_string(&t).map_err(|e| e.to_string())?;
-                Some(ClassTable::from_toml(&text, catalogue).map_err(|e| format!("[labels]: {e}"))?)
+                Some(
+                    ClassTable::from_toml(&text, catalogue)
+                        .map_err(|e| format!("[labels]: {e}"))?,
+                )
             }
             (Some(_), Some(_)) => return Err("[labels] must be a table".into()),
             (Some(f), None) => {
@@ -78,8 +81,15 @@ mod tests {
     #[test]
     fn bad_configs_say_why() {
         let cat = SurfaceCatalogue::builtin();
-        assert!(BagConfig::from_toml("label_field = \"l\"", &cat).unwrap_err().contains("[labels]"));
-        assert!(BagConfig::from_toml("lable_field = \"l\"", &cat).unwrap_err().contains("lable_field"));
-        assert_eq!(BagConfig::from_toml("", &cat).unwrap(), BagConfig::default());
+        assert!(BagConfig::from_toml("label_field = \"l\"", &cat)
+            .unwrap_err()
+            .contains("[labels]"));
+        assert!(BagConfig::from_toml("lable_field = \"l\"", &cat)
+            .unwrap_err()
+            .contains("lable_field"));
+        assert_eq!(
+            BagConfig::from_toml("", &cat).unwrap(),
+            BagConfig::default()
+        );
     }
 }

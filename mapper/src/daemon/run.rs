@@ -1,0 +1,128 @@
+//! The mapper process (`mapper --bag BAG.mcap --topic /points`, `vctp mapper`):
+//! a ROS 2 bag fused into increments ([`crate::sensors::ros2`]), then played
+//! onto `vctp/map/increments` at the scans' stamps with `vctp/map/snapshot`
+//! served, by the same loop as the replayer ([`super::play`]).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use super::error::SourceError;
+use super::play::{check_params, play, PlayParams, PlaySummary};
+use crate::config_files::{load_bag_config, load_catalogue, ConfigFileError};
+use crate::sensors::ros2::{
+    fuse_bag, read_bag, BagError, BagFuseError, BagFuseParams, BagOptions, BagSummary,
+};
+use crate::Increment;
+
+/// What the mapper process reads and how it publishes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapperConfig {
+    /// The ROS 2 MCAP bag.
+    pub bag: PathBuf,
+    /// Topic of its `sensor_msgs/msg/PointCloud2` scans.
+    pub topic: String,
+    /// The map frame (default: the root of the bag's tf tree).
+    pub frame: Option<String>,
+    /// The bag config (`config/bag.toml` format; `None`: geometry only).
+    pub bag_config: Option<PathBuf>,
+    /// The surface catalogue the config's surface names refer to (`None`: built in).
+    pub surfaces: Option<PathBuf>,
+    /// Grid resolution, m, and the fusion parameters.
+    pub fuse: BagFuseParams,
+    /// Publishing: prefix, node name, rate (1 = the scans' own pace), waits.
+    pub play: PlayParams,
+}
+
+impl Default for MapperConfig {
+    fn default() -> Self {
+        Self {
+            bag: PathBuf::new(),
+            topic: "/points".to_string(),
+            frame: None,
+            bag_config: None,
+            surfaces: None,
+            fuse: BagFuseParams::default(),
+            play: PlayParams {
+                node_name: "mapper".to_string(),
+                ..PlayParams::default()
+            },
+        }
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MapperSummary {
+    /// What the bag gave.
+    pub bag: BagSummary,
+    /// What was published.
+    pub play: PlaySummary,
+}
+
+/// Why the mapper refused to start or stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum MapperError {
+    /// A configuration file is unreadable or invalid.
+    #[error(transparent)]
+    Config(#[from] ConfigFileError),
+    /// The bag cannot be read or fused (names the file, topic, message, field).
+    #[error("bag {}: {cause}", path.display())]
+    Bag {
+        /// The bag.
+        path: PathBuf,
+        /// What went wrong.
+        cause: BagFuseError,
+    },
+    /// Publishing or serving failed.
+    #[error(transparent)]
+    Source(#[from] SourceError),
+}
+
+/// Reads and fuses the bag of `config` (no IPC): the increments in publication
+/// order and the summary. Shared by the mapper process, `vctp map from-bag` and
+/// the launcher. `progress` gets (scans done, scans).
+pub fn fuse_bag_file(
+    config: &MapperConfig,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<(Vec<Increment>, BagSummary), MapperError> {
+    let catalogue = load_catalogue(config.surfaces.as_deref())?;
+    let labels = load_bag_config(config.bag_config.as_deref(), &catalogue)?;
+    let options = BagOptions {
+        topic: config.topic.clone(),
+        frame: config.frame.clone(),
+        label_field: labels.label_field.clone(),
+        ..BagOptions::default()
+    };
+    let bag_error = |path: &Path, cause: BagFuseError| MapperError::Bag {
+        path: path.to_path_buf(),
+        cause,
+    };
+    // read_bag names the file itself; unwrap that layer so it is named once.
+    let mut bag = read_bag(&config.bag, &options).map_err(|e| match e {
+        BagError::File { cause, .. } => bag_error(&config.bag, BagFuseError::Bag(*cause)),
+        other => bag_error(&config.bag, BagFuseError::Bag(other)),
+    })?;
+    let (increments, summary, _fusion) =
+        fuse_bag(&mut bag, labels.classes.as_ref(), &config.fuse, progress)
+            .map_err(|e| bag_error(&config.bag, e))?;
+    Ok((increments, summary))
+}
+
+/// Fuses the bag, then publishes its increments and serves snapshots until
+/// shutdown (or `play.exit_after_done`). Nothing is published if the bag is
+/// malformed.
+pub fn run(config: MapperConfig, shutdown: &AtomicBool) -> Result<MapperSummary, MapperError> {
+    check_params(&config.play)?;
+    let (increments, bag) = fuse_bag_file(&config, &mut |_, _| {})?;
+    tracing::info!(
+        bag = %config.bag.display(),
+        scans = bag.scans_read,
+        dropped = bag.scans_dropped,
+        increments = increments.len(),
+        cells_observed = bag.cells_observed,
+        frame = %bag.frame,
+        "bag fused"
+    );
+    let play = play(&config.play, &increments, shutdown)?;
+    Ok(MapperSummary { bag, play })
+}
