@@ -119,9 +119,7 @@ fn print_summary(args: &Args, s: &BagSummary) {
         println!("{v}");
         return;
     }
-    for w in &s.warnings {
-        eprintln!("warning: {w}");
-    }
+    // The dropped scans were logged as warnings (tracing) while fusing.
     println!("{} → {}", args.bag.display(), args.out.display());
     println!("  topic {}, map frame {}", args.topic, s.frame);
     println!(

@@ -10,7 +10,7 @@ BAG_DIR is created (it must not exist) and holds `<name>.mcap` + metadata.yaml.
 
 The world (map frame, metres): a tilted ground plane z = 1 + 0.05 x over
 x in [0, 20), y in [0, 10); a box over x in [8, 10), y in [4, 6) whose top is 0.8 m
-above the plane. Labels (field `label`): 1 where x < 12, 2 elsewhere; box points 3.
+above the plane. Labels (field `label`): 1 where x < 5, 2 elsewhere; box points 3.
 
 tf tree: map -> odom (/tf_static), odom -> base_link (/tf, 20 Hz, the vehicle
 drives along x while its heading and lateral position oscillate), base_link ->
@@ -147,7 +147,7 @@ def world_z(x, y):
     ground = 1.0 + 0.05 * x
     if 8.0 <= x < 10.0 and 4.0 <= y < 6.0:
         return ground + 0.8, 3
-    return ground, 1 if x < 12.0 else 2
+    return ground, 1 if x < 5.0 else 2
 
 
 def world_points(sensor_xy, k):
