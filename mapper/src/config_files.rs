@@ -177,6 +177,24 @@ impl ConfigArgs {
     }
 }
 
+/// Loads a ROS 2 bag config (`config/bag.toml` format; `None`: geometry only, no
+/// label field), resolving surface names against `catalogue`.
+pub fn load_bag_config(
+    path: Option<&Path>,
+    catalogue: &SurfaceCatalogue,
+) -> Result<crate::sensors::ros2::BagConfig, ConfigFileError> {
+    let Some(path) = path else {
+        return Ok(crate::sensors::ros2::BagConfig::default());
+    };
+    let text = read("bag config", path)?;
+    crate::sensors::ros2::BagConfig::from_toml(&text, catalogue).map_err(|cause| {
+        ConfigFileError::BagConfig {
+            path: path.to_path_buf(),
+            cause,
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -214,22 +232,4 @@ mod tests {
         );
         std::fs::remove_dir_all(&dir).unwrap();
     }
-}
-
-/// Loads a ROS 2 bag config (`config/bag.toml` format; `None`: geometry only, no
-/// label field), resolving surface names against `catalogue`.
-pub fn load_bag_config(
-    path: Option<&Path>,
-    catalogue: &SurfaceCatalogue,
-) -> Result<crate::sensors::ros2::BagConfig, ConfigFileError> {
-    let Some(path) = path else {
-        return Ok(crate::sensors::ros2::BagConfig::default());
-    };
-    let text = read("bag config", path)?;
-    crate::sensors::ros2::BagConfig::from_toml(&text, catalogue).map_err(|cause| {
-        ConfigFileError::BagConfig {
-            path: path.to_path_buf(),
-            cause,
-        }
-    })
 }

@@ -71,7 +71,7 @@ pub enum MapperError {
         /// The bag.
         path: PathBuf,
         /// What went wrong.
-        cause: BagFuseError,
+        cause: Box<BagFuseError>,
     },
     /// Publishing or serving failed.
     #[error(transparent)]
@@ -95,7 +95,7 @@ pub fn fuse_bag_file(
     };
     let bag_error = |path: &Path, cause: BagFuseError| MapperError::Bag {
         path: path.to_path_buf(),
-        cause,
+        cause: Box::new(cause),
     };
     // read_bag names the file itself; unwrap that layer so it is named once.
     let mut bag = read_bag(&config.bag, &options).map_err(|e| match e {
