@@ -14,6 +14,7 @@ pub mod cost;
 pub mod cost_update;
 pub mod goal;
 pub mod increment;
+pub mod points;
 pub mod route;
 pub mod seq;
 pub mod services;
@@ -29,6 +30,9 @@ pub use cost::{reasons, CellCost, HeadingCost};
 pub use cost_update::{cost_flags, CostUpdateHeader};
 pub use goal::{goal_flags, GoalRequest};
 pub use increment::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
+pub use points::{
+    point_labels, points_flags, Point, PointsError, PointsHeader, MAX_POINTS_PER_SAMPLE,
+};
 pub use route::{route_flags, RouteEvent, RouteHeader, RouteOutcome, RouteSample};
 pub use seq::{SeqCounter, SeqEvent, SeqTracker};
 pub use snapshot::SnapshotRequest;

@@ -9,6 +9,8 @@ pub const COST_UPDATES: &str = "vctp/cost/updates";
 pub const PLAN_ROUTES: &str = "vctp/plan/routes";
 /// Goals (start pose + goal): any client → plannerd.
 pub const PLAN_GOALS: &str = "vctp/plan/goals";
+/// Live point clouds: a sensor driver → the mapper (`mapper --points`).
+pub const SENSOR_POINTS: &str = "vctp/sensor/points";
 /// Request-response: the whole current map, served by the map publisher.
 pub const MAP_SNAPSHOT: &str = "vctp/map/snapshot";
 /// Request-response: the whole current cost field, served by costd.

@@ -312,3 +312,83 @@ fn flag_bits_are_stable() {
     assert_eq!(event_ids::NOTIFIER_CREATED, 4);
     assert_eq!(event_ids::NOTIFIER_DROPPED, 5);
 }
+
+#[test]
+fn points_layout() {
+    use ipc_types::{Point, PointsHeader};
+    assert_eq!(size_of::<PointsHeader>(), PointsHeader::SIZE);
+    assert_eq!(size_of::<PointsHeader>(), 96);
+    assert_eq!(align_of::<PointsHeader>(), 8);
+    assert_eq!(offset_of!(PointsHeader, schema_version), 0);
+    assert_eq!(offset_of!(PointsHeader, flags), 4);
+    assert_eq!(offset_of!(PointsHeader, seq), 8);
+    assert_eq!(offset_of!(PointsHeader, stamp_ns), 16);
+    assert_eq!(offset_of!(PointsHeader, sent_ns), 24);
+    assert_eq!(offset_of!(PointsHeader, point_count), 32);
+    assert_eq!(offset_of!(PointsHeader, reserved), 36);
+    assert_eq!(offset_of!(PointsHeader, pose_x_m), 40);
+    assert_eq!(offset_of!(PointsHeader, pose_y_m), 48);
+    assert_eq!(offset_of!(PointsHeader, pose_z_m), 56);
+    assert_eq!(offset_of!(PointsHeader, qx), 64);
+    assert_eq!(offset_of!(PointsHeader, qy), 72);
+    assert_eq!(offset_of!(PointsHeader, qz), 80);
+    assert_eq!(offset_of!(PointsHeader, qw), 88);
+    assert_eq!(size_of::<Point>(), Point::SIZE);
+    assert_eq!(size_of::<Point>(), 16);
+    assert_eq!(align_of::<Point>(), 4);
+    assert_eq!(offset_of!(Point, x_m), 0);
+    assert_eq!(offset_of!(Point, y_m), 4);
+    assert_eq!(offset_of!(Point, z_m), 8);
+    assert_eq!(offset_of!(Point, label), 12);
+    assert_eq!(offset_of!(Point, reserved), 14);
+}
+
+#[test]
+fn points_check_refuses_bad_samples() {
+    use ipc_types::{PointsError, PointsHeader};
+    let good = PointsHeader {
+        schema_version: PROTOCOL_VERSION,
+        point_count: 3,
+        qw: 1.0,
+        ..PointsHeader::default()
+    };
+    assert_eq!(good.check(3), Ok(()));
+    assert!(matches!(
+        good.check(2),
+        Err(PointsError::PayloadLength { len: 2, need: 3 })
+    ));
+    let v = PointsHeader {
+        schema_version: 2,
+        ..good
+    };
+    assert!(matches!(
+        v.check(3),
+        Err(PointsError::SchemaVersion { found: 2, .. })
+    ));
+    let nan = PointsHeader {
+        pose_y_m: f64::NAN,
+        ..good
+    };
+    assert!(matches!(
+        nan.check(3),
+        Err(PointsError::Pose {
+            field: "pose_y_m",
+            ..
+        })
+    ));
+    let q = PointsHeader { qw: 0.5, ..good };
+    assert!(matches!(q.check(3), Err(PointsError::Quaternion { .. })));
+    let flags = PointsHeader { flags: 1, ..good };
+    assert!(matches!(
+        flags.check(3),
+        Err(PointsError::UnknownFlags { flags: 1 })
+    ));
+    let many = PointsHeader {
+        point_count: (ipc_types::MAX_POINTS_PER_SAMPLE + 1) as u32,
+        ..good
+    };
+    assert!(matches!(
+        many.check(many.point_count as usize),
+        Err(PointsError::TooMany { .. })
+    ));
+}

@@ -51,3 +51,8 @@ pub type MapSnapshotClient = SnapshotClient<crate::MapCell, crate::MapIncrementH
 pub type CostSnapshotServer = SnapshotServer<crate::CellCost, crate::CostUpdateHeader>;
 /// Cost snapshot client.
 pub type CostSnapshotClient = SnapshotClient<crate::CellCost, crate::CostUpdateHeader>;
+/// Live points stream (`vctp/sensor/points`): `[Point]` + [`crate::PointsHeader`],
+/// at most [`crate::MAX_POINTS_PER_SAMPLE`] points per sample.
+pub type PointsPublisher = StreamPublisher<crate::Point, crate::PointsHeader>;
+/// Live points subscriber (the mapper).
+pub type PointsSubscriber = StreamSubscriber<crate::Point, crate::PointsHeader>;

@@ -89,6 +89,17 @@ pub const PLAN_GOALS: StreamSettings = StreamSettings {
     initial_max_slice_len: 1,
 };
 
+/// `vctp/sensor/points` (`[Point]` + [`crate::PointsHeader`]; one driver).
+pub const SENSOR_POINTS: StreamSettings = StreamSettings {
+    name: crate::services::SENSOR_POINTS,
+    history_size: 0,
+    subscriber_max_buffer_size: 8,
+    subscriber_buffer_size: 8,
+    max_subscribers: 4,
+    max_publishers: 1,
+    initial_max_slice_len: 16 * 1024,
+};
+
 /// Settings of one snapshot request-response service.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SnapshotSettings {

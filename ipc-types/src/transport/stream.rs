@@ -45,7 +45,8 @@ stamped!(
     crate::MapIncrementHeader,
     crate::CostUpdateHeader,
     crate::RouteHeader,
-    crate::GoalRequest
+    crate::GoalRequest,
+    crate::PointsHeader
 );
 
 /// Opens (or creates) the slice publish-subscribe service `settings.name` with
