@@ -11,6 +11,8 @@ pub const PLAN_ROUTES: &str = "vctp/plan/routes";
 pub const PLAN_GOALS: &str = "vctp/plan/goals";
 /// The vehicle's pose: a localiser (or `vctp sim-vehicle`) → plannerd, clients.
 pub const VEHICLE_POSE: &str = "vctp/vehicle/pose";
+/// Live point clouds: a sensor driver → the mapper (`mapper --points`).
+pub const SENSOR_POINTS: &str = "vctp/sensor/points";
 /// Request-response: the whole current map, served by the map publisher.
 pub const MAP_SNAPSHOT: &str = "vctp/map/snapshot";
 /// Request-response: the whole current cost field, served by costd.

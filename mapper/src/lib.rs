@@ -4,13 +4,16 @@
 //! MCAP recordings of increments and the paper's scenario families.
 //!
 //! Point-cloud fusion ([`fusion`]) turns registered range data into increments;
-//! [`survey`] reads LAS/LAZ survey files into it.
+//! [`survey`] reads LAS/LAZ survey files into it, [`sensors::ros2`] ROS 2 bags.
+//! [`daemon`] is the map source on the pipeline's IPC (replayer, mapper process).
 //!
-//! Everything except [`recording`], [`config_files`] and `survey::read` is pure: no
-//! IPC, no file I/O.
+//! Everything except [`recording`], [`config_files`], `survey::read`,
+//! [`sensors::ros2::bag`] and [`daemon`] is pure: no IPC, no file I/O.
 
 pub mod catalogue;
+pub mod cli;
 pub mod config_files;
+pub mod daemon;
 pub mod error;
 pub mod fusion;
 pub mod grid;
@@ -19,6 +22,7 @@ pub mod increment;
 pub mod map;
 pub mod recording;
 pub mod scenario;
+pub mod sensors;
 pub mod stamping;
 pub mod survey;
 pub mod vehicle;

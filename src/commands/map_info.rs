@@ -20,6 +20,9 @@ pub enum MapCommand {
     /// Fuse a LAS/LAZ survey file into a map recording (docs/design.md §12): CRS
     /// units honoured, ASPRS classes through a table, one NEW_MAP increment.
     FromLas(super::map_from_las::Args),
+    /// Fuse a ROS 2 bag's point clouds (PointCloud2 + /tf) into a recording, one
+    /// increment per scan.
+    FromBag(super::map_from_bag::Args),
 }
 
 /// Arguments of `vctp map info`.
@@ -44,6 +47,7 @@ pub fn run(cmd: MapCommand) -> Result<()> {
     match cmd {
         MapCommand::Info(args) => info(&args),
         MapCommand::FromLas(args) => super::map_from_las::run(&args),
+        MapCommand::FromBag(args) => super::map_from_bag::run(args),
     }
 }
 

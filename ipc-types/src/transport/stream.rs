@@ -46,7 +46,8 @@ stamped!(
     crate::CostUpdateHeader,
     crate::RouteHeader,
     crate::GoalRequest,
-    crate::VehiclePose
+    crate::VehiclePose,
+    crate::PointsHeader
 );
 
 /// Opens (or creates) the slice publish-subscribe service `settings.name` with

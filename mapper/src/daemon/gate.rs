@@ -1,4 +1,4 @@
-//! Sensor-range gating (`--sensor-range-m R`, docs/design.md "Vehicle progress"):
+//! Sensor-range gating (the replayer's and the mapper's `--sensor-range-m R`, docs/design.md "Vehicle progress"):
 //! with a vehicle on `vctp/vehicle/pose`, an increment stands for what the vehicle's
 //! sensors see, so it is published only once the vehicle is within R of its patch —
 //! a hidden object is revealed when the vehicle comes near it, not at a recorded
