@@ -220,6 +220,7 @@ pub fn run(args: &Args) -> Result<()> {
             size_m,
             resolution_m,
             seed: args.seed,
+            ..RoughParams::default()
         };
         let r = one(args, &p, &policy)?;
         if !args.json {
