@@ -1,14 +1,16 @@
 //! The `mapper` command line: its flags, shared by the `mapper` program and
 //! `vctp mapper`, and the run behind both.
 
-use crate::daemon::{MapperConfig, PlayParams};
+use crate::daemon::{LiveConfig, MapperConfig, PlayParams};
+use crate::grid::GridGeometry;
 use crate::sensors::ros2::BagFuseParams;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
 /// One line of what the program does (`--help`).
-pub const ABOUT: &str = "Fuses a ROS 2 bag's point clouds (PointCloud2 + tf) into map increments, \
+pub const ABOUT: &str = "Fuses a ROS 2 bag's point clouds (PointCloud2 + tf), or live samples of \
+                         vctp/sensor/points (--points --grid), into map increments, \
                          publishes them on vctp/map/increments over iceoryx2 and serves \
                          vctp/map/snapshot, like the replayer.";
 
@@ -19,8 +21,17 @@ pub const DEFAULT_LOG: &str = "info";
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
     /// The ROS 2 MCAP bag (sensor_msgs/msg/PointCloud2 scans, /tf, /tf_static).
-    #[arg(long)]
-    pub bag: PathBuf,
+    #[arg(long, required_unless_present = "points", conflicts_with = "points")]
+    pub bag: Option<PathBuf>,
+    /// Live mode: fuse the samples of `vctp/sensor/points` (a sensor driver,
+    /// docs/ipc.md §9) instead of a bag; needs `--grid`.
+    #[arg(long, requires = "grid")]
+    pub points: bool,
+    /// Live mode's grid: `X0,Y0,WIDTH_M,HEIGHT_M` (lower-left corner and extent in
+    /// the map frame, m; cells of `--resolution`). Points outside are dropped and
+    /// counted.
+    #[arg(long, value_parser = parse_grid, allow_hyphen_values = true)]
+    pub grid: Option<[f64; 4]>,
     /// Topic of the point clouds.
     #[arg(long, default_value = "/points")]
     pub topic: String,
@@ -60,14 +71,66 @@ pub struct Args {
     pub node_name: String,
 }
 
+/// Parses `X0,Y0,WIDTH_M,HEIGHT_M` (finite; extent > 0 and ≤ 100 km).
+pub fn parse_grid(s: &str) -> Result<[f64; 4], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|e| format!("--grid {s:?}: {p:?}: {e}"))
+        })
+        .collect::<Result<_, _>>()?;
+    let [x0, y0, w, h] = v[..] else {
+        return Err(format!("--grid {s:?}: expected X0,Y0,WIDTH_M,HEIGHT_M"));
+    };
+    if !v.iter().all(|x| x.is_finite() && x.abs() <= 1e7) {
+        return Err(format!(
+            "--grid {s:?}: values must be finite and |v| <= 1e7 m"
+        ));
+    }
+    if !(w > 0.0 && h > 0.0 && w <= 1e5 && h <= 1e5) {
+        return Err(format!(
+            "--grid {s:?}: WIDTH_M and HEIGHT_M must be in (0, 100000]"
+        ));
+    }
+    Ok([x0, y0, w, h])
+}
+
+/// The live configuration the flags describe (`--points --grid …`).
+pub fn live_config(args: &Args) -> anyhow::Result<LiveConfig> {
+    let Some([x0, y0, w, h]) = args.grid else {
+        anyhow::bail!("--points needs --grid X0,Y0,WIDTH_M,HEIGHT_M");
+    };
+    let r = args.resolution;
+    let (width, height) = ((w / r).ceil(), (h / r).ceil());
+    let too_big = |n: f64| n > f64::from(u32::MAX);
+    if too_big(width) || too_big(height) {
+        anyhow::bail!("--grid {w} x {h} m at --resolution {r} m has too many cells");
+    }
+    let geometry = GridGeometry::new(x0, y0, r as f32, width as u32, height as u32)
+        .map_err(|e| anyhow::anyhow!("--grid {x0},{y0},{w},{h} at --resolution {r}: {e}"))?;
+    Ok(LiveConfig {
+        geometry,
+        map_id: 0x5643_5450_4c49_5645, // "VCTPLIVE"
+        fusion: BagFuseParams::default().fusion,
+        prefix: args.prefix.clone(),
+        node_name: args.node_name.clone(),
+        tick: Duration::from_millis(100),
+    })
+}
+
 /// The mapper configuration the flags describe.
 pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
     let exit_after_done = match args.exit_after_done {
         Some(s) => Some(ipc_types::bounds::duration("--exit-after-done", s)?),
         None => None,
     };
+    let Some(bag) = args.bag else {
+        anyhow::bail!("--bag BAG.mcap or --points is required");
+    };
     Ok(MapperConfig {
-        bag: args.bag,
+        bag,
         topic: args.topic,
         frame: args.frame,
         bag_config: args.config,
@@ -97,8 +160,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn run_daemon(args: Args) -> anyhow::Result<()> {
-    let config = config(args)?;
     let shutdown = AtomicBool::new(false);
+    if args.points {
+        let s = crate::daemon::run_live(&live_config(&args)?, &shutdown)?;
+        tracing::info!(
+            samples = s.samples,
+            bad_samples = s.bad_samples,
+            points_outside = s.points_outside,
+            published = s.published,
+            "mapper exiting"
+        );
+        return Ok(());
+    }
+    let config = config(args)?;
     let summary = crate::daemon::run(config, &shutdown)?;
     tracing::info!(
         scans = summary.bag.scans_read,

@@ -8,6 +8,7 @@
 //! loop around it, [`run`] the mapper process (`mapper::cli`, `vctp mapper`).
 
 mod error;
+mod live;
 mod play;
 mod run;
 mod schedule;
@@ -15,6 +16,7 @@ mod snapshot;
 mod source;
 
 pub use error::SourceError;
+pub use live::{run_live, LiveConfig, LiveError, LiveSummary};
 pub use play::{check_params, play, PlayParams, PlaySummary};
 pub use run::{fuse_bag_file, run, MapperConfig, MapperError, MapperSummary};
 pub use schedule::due_offset;

@@ -1,0 +1,135 @@
+//! The mapper's live mode (`mapper --points`, docs/ipc.md §9): subscribes to
+//! `vctp/sensor/points`, fuses each valid sample as one batch onto a grid given
+//! up front and publishes the increment on `vctp/map/increments` while serving
+//! `vctp/map/snapshot` — the same [`MapSource`] as the bag mode and the replayer.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use ipc_types::transport::{
+    attach_error, create_node, create_waitset, settings, wait_once, PointsSubscriber, Wake,
+};
+use tracing::{debug, info, warn};
+
+use super::error::SourceError;
+use super::source::MapSource;
+use crate::fusion::{Fusion, FusionError, FusionParams, Point};
+use crate::grid::GridGeometry;
+use crate::sensors::live::to_map_points;
+
+/// What the live mapper fuses onto and how it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveConfig {
+    /// The map grid (a live sensor has no bounds known in advance).
+    pub geometry: GridGeometry,
+    /// Map ID of the produced map.
+    pub map_id: u64,
+    /// Fusion parameters.
+    pub fusion: FusionParams,
+    /// iceoryx2 prefix (`None` = the default).
+    pub prefix: Option<String>,
+    /// iceoryx2 node name.
+    pub node_name: String,
+    /// Period of the WaitSet interval (shutdown-flag check).
+    pub tick: Duration,
+}
+
+/// What a live run did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LiveSummary {
+    /// Samples received.
+    pub samples: u64,
+    /// Samples refused (`PointsHeader::check` failed).
+    pub bad_samples: u64,
+    /// Points fused (in the grid, finite).
+    pub points_used: u64,
+    /// Points outside the grid, dropped.
+    pub points_outside: u64,
+    /// Non-finite points, dropped.
+    pub points_invalid: u64,
+    /// Points with an undefined label (used unlabelled).
+    pub bad_labels: u64,
+    /// Increments published.
+    pub published: u64,
+    /// Snapshot requests answered.
+    pub snapshots_served: u64,
+}
+
+/// Why the live mapper stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveError {
+    /// Fusion refused its parameters or grid.
+    #[error("live mapper: {0}")]
+    Fusion(#[from] FusionError),
+    /// Publishing, serving or subscribing failed.
+    #[error(transparent)]
+    Source(#[from] SourceError),
+}
+
+impl From<ipc_types::TransportError> for LiveError {
+    fn from(e: ipc_types::TransportError) -> Self {
+        Self::Source(SourceError::Transport(e))
+    }
+}
+
+/// Runs the live mapper until `shutdown` is set or SIGINT/SIGTERM arrives.
+pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummary, LiveError> {
+    let mut fusion = Fusion::new(config.geometry, config.map_id, config.fusion)?;
+    let node = create_node(&config.node_name, config.prefix.as_deref())?;
+    let (mut source, server) = MapSource::create(&node)?;
+    let points = PointsSubscriber::create(&node, &settings::SENSOR_POINTS)?;
+    let waitset = create_waitset()?;
+    let _request_guard = waitset
+        .attach_notification(server.listener())
+        .map_err(attach_error)?;
+    let _points_guard = waitset
+        .attach_notification(points.listener())
+        .map_err(attach_error)?;
+    let _tick_guard = waitset.attach_interval(config.tick).map_err(attach_error)?;
+    info!(geometry = ?config.geometry, "live mapper up; waiting for vctp/sensor/points");
+    let mut summary = LiveSummary::default();
+    let mut batch: Vec<Point> = Vec::new();
+    while !shutdown.load(Ordering::Relaxed) {
+        source.serve(&server)?;
+        points.drain_events()?;
+        while let Some(sample) = points.receive()? {
+            summary.samples += 1;
+            let header = *sample.user_header();
+            let counts = match to_map_points(&header, sample.payload(), &mut batch) {
+                Ok(c) => c,
+                Err(e) => {
+                    summary.bad_samples += 1;
+                    warn!(
+                        seq = header.seq,
+                        bad = summary.bad_samples,
+                        "sample dropped: {e}"
+                    );
+                    continue;
+                }
+            };
+            drop(sample);
+            summary.bad_labels += counts.bad_labels as u64;
+            let outcome = fusion.add_batch(&batch, header.stamp_ns)?;
+            let s = outcome.stats;
+            summary.points_used += s.used as u64;
+            summary.points_outside += s.outside as u64;
+            summary.points_invalid += s.invalid as u64;
+            if s.outside + s.invalid > 0 {
+                debug!(outside = s.outside, invalid = s.invalid, "points dropped");
+            }
+            if let Some(inc) = outcome.increment {
+                let index = summary.published as usize;
+                let seq = source.publish(index, &inc.header, &inc.cells)?;
+                summary.published += 1;
+                debug!(seq, cells = inc.cells.len(), "increment published");
+            }
+        }
+        if wait_once(&waitset, config.tick)? == Wake::Terminate {
+            info!("termination signal received");
+            break;
+        }
+    }
+    summary.snapshots_served = source.served();
+    info!(?summary, "live mapper done");
+    Ok(summary)
+}
