@@ -63,7 +63,7 @@ impl Pose {
     }
 
     /// World → sensor frame (the inverse of the header's pose).
-    fn to_sensor(&self, p: &(f64, f64, f64, u16)) -> ipc_types::Point {
+    fn in_sensor_frame(&self, p: &(f64, f64, f64, u16)) -> ipc_types::Point {
         let (dx, dy, dz) = (p.0 - self.t[0], p.1 - self.t[1], p.2 - self.t[2]);
         let (s, c) = self.yaw.sin_cos();
         ipc_types::Point {
@@ -131,7 +131,7 @@ fn live_points_give_the_map_of_the_world_points_fused_directly() {
     let mut direct = Fusion::new(geometry, 1, FusionParams::default()).unwrap();
     for (k, (pose, part)) in poses.iter().zip(&parts).enumerate() {
         let stamp = 1_000_000_000 * (k as u64 + 1);
-        let sensor: Vec<_> = part.iter().map(|p| pose.to_sensor(p)).collect();
+        let sensor: Vec<_> = part.iter().map(|p| pose.in_sensor_frame(p)).collect();
         publisher
             .publish_slice(pose.header(stamp, sensor.len()), &sensor)
             .unwrap();
