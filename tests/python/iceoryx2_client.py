@@ -111,7 +111,51 @@ class RouteSample(ctypes.Structure):
         return "vctp.RouteSample.v1"
 
 
+class PointsHeader(ctypes.Structure):
+    """docs/ipc.md §9.1, 96 bytes (user header of vctp/sensor/points)."""
+
+    _fields_ = [
+        ("schema_version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("stamp_ns", ctypes.c_uint64),
+        ("sent_ns", ctypes.c_uint64),
+        ("point_count", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("pose_x_m", ctypes.c_double),
+        ("pose_y_m", ctypes.c_double),
+        ("pose_z_m", ctypes.c_double),
+        ("qx", ctypes.c_double),
+        ("qy", ctypes.c_double),
+        ("qz", ctypes.c_double),
+        ("qw", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "vctp.PointsHeader.v1"
+
+
+class Point(ctypes.Structure):
+    """docs/ipc.md §9.2, 16 bytes (payload element of vctp/sensor/points)."""
+
+    _fields_ = [
+        ("x_m", ctypes.c_float),
+        ("y_m", ctypes.c_float),
+        ("z_m", ctypes.c_float),
+        ("label", ctypes.c_uint16),
+        ("reserved", ctypes.c_uint16),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "vctp.Point.v1"
+
+
 assert ctypes.sizeof(GoalRequest) == 88
+assert ctypes.sizeof(PointsHeader) == 96
+assert PointsHeader.qw.offset == 88 and PointsHeader.pose_x_m.offset == 40
+assert ctypes.sizeof(Point) == 16 and Point.label.offset == 12
 assert ctypes.sizeof(RouteHeader) == 216
 assert ctypes.sizeof(RouteSample) == 40
 
