@@ -206,3 +206,59 @@ fn live_points_give_the_map_of_the_world_points_fused_directly() {
     mapper.terminate(Duration::from_secs(10));
     assert!(stderr.contains("sample dropped") || mapper.stderr_text().contains("sample dropped"));
 }
+
+#[test]
+fn python_driver_points_become_the_plane() {
+    let _wd = Watchdog::new("python live points", Duration::from_secs(180));
+    let python = vctp_tests::python_env::python();
+    let prefix = unique_prefix("live-points-py");
+    let mut mapper = ProcBuilder::new("vctp mapper --points", bin("vctp"))
+        .args([
+            "mapper",
+            "--points",
+            "--grid",
+            "0,0,4,4",
+            "--resolution",
+            "0.2",
+        ])
+        .args(["--prefix", prefix.as_str()])
+        .spawn();
+    let script =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/publish_points.py");
+    let mut driver = ProcBuilder::new("publish_points.py", python)
+        .arg(script.as_os_str())
+        .args(["--prefix", prefix.as_str()])
+        .spawn();
+    driver.expect_success(Duration::from_secs(120));
+    let node = create_node("live-points-py-test", Some(&prefix)).unwrap();
+    let mut client = MapSnapshotClient::create(&node, &MAP_SNAPSHOT).unwrap();
+    let end = Instant::now() + Duration::from_secs(30);
+    let (header, cells) = loop {
+        assert!(Instant::now() < end, "the mapper never served the scan");
+        assert!(
+            mapper.is_running(),
+            "mapper exited: {}",
+            mapper.stderr_text()
+        );
+        if let Ok((h, cells)) = client.request(Duration::from_secs(2)) {
+            if h.seq >= 1 {
+                break (h, cells);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(
+        header.seq, 1,
+        "the NaN-pose sample must not give an increment"
+    );
+    assert_eq!((header.width, header.height), (20, 20));
+    for j in 0..20u32 {
+        for i in 0..20u32 {
+            let c = cells[(j * 20 + i) as usize];
+            assert!((c.z_support_m - 0.5).abs() < 1e-3, "cell ({i},{j}): {c:?}");
+            assert_eq!(c.surface, if i < 10 { 1 } else { 2 }, "cell ({i},{j})");
+        }
+    }
+    mapper.terminate(Duration::from_secs(10));
+    assert!(mapper.stderr_text().contains("sample dropped"));
+}
