@@ -83,21 +83,47 @@ fn label(l: u16) -> PointLabel {
     }
 }
 
+/// Requests map snapshots until one has `seq >= min_seq` (panics at `end` or if
+/// the mapper exits).
+fn snapshot_with_seq(
+    node: &iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
+    mapper: &mut vctp_tests::Proc,
+    min_seq: u64,
+    end: Instant,
+) -> (ipc_types::MapIncrementHeader, Vec<ipc_types::MapCell>) {
+    let mut client = MapSnapshotClient::create(node, &MAP_SNAPSHOT).unwrap();
+    loop {
+        assert!(
+            Instant::now() < end,
+            "the mapper never served map seq {min_seq}"
+        );
+        assert!(
+            mapper.is_running(),
+            "mapper exited: {}",
+            mapper.stderr_text()
+        );
+        if let Ok((h, cells)) = client.request(Duration::from_secs(2)) {
+            if h.seq >= min_seq {
+                return (h, cells);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// `vctp mapper --points` on a grid of `--grid` at 0.2 m under `prefix`.
+fn spawn_mapper(prefix: &str, grid: &str) -> vctp_tests::Proc {
+    ProcBuilder::new("vctp mapper --points", bin("vctp"))
+        .args(["mapper", "--points", "--grid", grid, "--resolution", "0.2"])
+        .args(["--prefix", prefix])
+        .spawn()
+}
+
 #[test]
 fn live_points_give_the_map_of_the_world_points_fused_directly() {
     let _wd = Watchdog::new("live points", Duration::from_secs(120));
     let prefix = unique_prefix("live-points");
-    let mut mapper = ProcBuilder::new("vctp mapper --points", bin("vctp"))
-        .args([
-            "mapper",
-            "--points",
-            "--grid",
-            "0,0,8,6",
-            "--resolution",
-            "0.2",
-        ])
-        .args(["--prefix", prefix.as_str()])
-        .spawn();
+    let mut mapper = spawn_mapper(&prefix, "0,0,8,6");
     let node = create_node("live-points-test", Some(&prefix)).unwrap();
     let mut publisher = PointsPublisher::create(&node, &SENSOR_POINTS).unwrap();
     let end = Instant::now() + Duration::from_secs(60);
@@ -148,24 +174,7 @@ fn live_points_give_the_map_of_the_world_points_fused_directly() {
         }
     }
 
-    let mut client = MapSnapshotClient::create(&node, &MAP_SNAPSHOT).unwrap();
-    let (header, cells) = loop {
-        assert!(
-            Instant::now() < end,
-            "the mapper never served both increments"
-        );
-        assert!(
-            mapper.is_running(),
-            "mapper exited: {}",
-            mapper.stderr_text()
-        );
-        if let Ok((h, cells)) = client.request(Duration::from_secs(2)) {
-            if h.seq >= 2 {
-                break (h, cells);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let (header, cells) = snapshot_with_seq(&node, &mut mapper, 2, end);
     assert_eq!(
         header.seq, 2,
         "the malformed sample must not give an increment"
@@ -212,17 +221,7 @@ fn python_driver_points_become_the_plane() {
     let _wd = Watchdog::new("python live points", Duration::from_secs(180));
     let python = vctp_tests::python_env::python();
     let prefix = unique_prefix("live-points-py");
-    let mut mapper = ProcBuilder::new("vctp mapper --points", bin("vctp"))
-        .args([
-            "mapper",
-            "--points",
-            "--grid",
-            "0,0,4,4",
-            "--resolution",
-            "0.2",
-        ])
-        .args(["--prefix", prefix.as_str()])
-        .spawn();
+    let mut mapper = spawn_mapper(&prefix, "0,0,4,4");
     let script =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/publish_points.py");
     let mut driver = ProcBuilder::new("publish_points.py", python)
@@ -231,22 +230,8 @@ fn python_driver_points_become_the_plane() {
         .spawn();
     driver.expect_success(Duration::from_secs(120));
     let node = create_node("live-points-py-test", Some(&prefix)).unwrap();
-    let mut client = MapSnapshotClient::create(&node, &MAP_SNAPSHOT).unwrap();
     let end = Instant::now() + Duration::from_secs(30);
-    let (header, cells) = loop {
-        assert!(Instant::now() < end, "the mapper never served the scan");
-        assert!(
-            mapper.is_running(),
-            "mapper exited: {}",
-            mapper.stderr_text()
-        );
-        if let Ok((h, cells)) = client.request(Duration::from_secs(2)) {
-            if h.seq >= 1 {
-                break (h, cells);
-            }
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let (header, cells) = snapshot_with_seq(&node, &mut mapper, 1, end);
     assert_eq!(
         header.seq, 1,
         "the NaN-pose sample must not give an increment"
