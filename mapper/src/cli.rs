@@ -183,3 +183,26 @@ fn run_daemon(args: Args) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::parse_grid;
+
+    #[test]
+    fn grid_flag_is_bounded() {
+        assert_eq!(parse_grid("-2,1.5,8,6"), Ok([-2.0, 1.5, 8.0, 6.0]));
+        for bad in [
+            "",
+            "1,2,3",
+            "1,2,3,4,5",
+            "nan,0,1,1",
+            "0,0,0,1",
+            "0,0,1,-1",
+            "0,0,1e6,1",
+            "a,0,1,1",
+        ] {
+            let e = parse_grid(bad).unwrap_err();
+            assert!(e.contains("--grid"), "{bad}: {e}");
+        }
+    }
+}
