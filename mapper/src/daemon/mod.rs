@@ -9,6 +9,7 @@
 
 mod error;
 pub mod gate;
+mod live;
 mod play;
 mod run;
 mod schedule;
@@ -16,6 +17,7 @@ mod snapshot;
 mod source;
 
 pub use error::SourceError;
+pub use live::{run_live, LiveConfig, LiveError, LiveSummary};
 pub use play::{check_params, play, PlayParams, PlaySummary};
 pub use run::{fuse_bag_file, run, MapperConfig, MapperError, MapperSummary};
 pub use schedule::due_offset;
