@@ -14,8 +14,8 @@ pub mod cost;
 pub mod cost_update;
 pub mod goal;
 pub mod increment;
-pub mod pose;
 pub mod points;
+pub mod pose;
 pub mod route;
 pub mod seq;
 pub mod services;
@@ -31,10 +31,10 @@ pub use cost::{reasons, CellCost, HeadingCost};
 pub use cost_update::{cost_flags, CostUpdateHeader};
 pub use goal::{goal_flags, GoalRequest};
 pub use increment::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-pub use pose::{pose_flags, Direction, PoseQuality, VehiclePose};
 pub use points::{
     point_labels, points_flags, Point, PointsError, PointsHeader, MAX_POINTS_PER_SAMPLE,
 };
+pub use pose::{pose_flags, Direction, PoseQuality, VehiclePose};
 pub use route::{route_flags, RouteEvent, RouteHeader, RouteOutcome, RouteSample};
 pub use seq::{SeqCounter, SeqEvent, SeqTracker};
 pub use snapshot::SnapshotRequest;
