@@ -28,7 +28,7 @@ pub struct ReplayerConfig {
     /// Period of the WaitSet interval (shutdown-flag check).
     pub tick: Duration,
     /// Sensor range, m: with `Some(R)` each increment also waits until the vehicle
-    /// (`vctp/vehicle/pose`) is within R of its patch (`crate::gate`); nothing is
+    /// (`vctp/vehicle/pose`) is within R of its patch (`mapper::daemon::gate`); nothing is
     /// published before the first pose. `None`: recorded times only.
     pub sensor_range_m: Option<f64>,
 }
