@@ -5,8 +5,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use ipc_types::transport::{
-    create_node, settings, unique_prefix, CostSnapshotClient, CostSnapshotServer,
-    IncrementPublisher, IncrementSubscriber,
+    create_node, remove_prefix_files, settings, unique_prefix, CostSnapshotClient,
+    CostSnapshotServer, IncrementPublisher, IncrementSubscriber, PoseSubscriber, MAX_PREFIX_LEN,
 };
 use ipc_types::{CellCost, CostUpdateHeader, MapCell, MapIncrementHeader, SeqEvent, SeqTracker};
 
@@ -153,4 +153,30 @@ fn cost_snapshot_round_trip() {
     assert!(ipc_types::check::check_cost_update(&h, cells.len()).is_ok());
     stop.store(true, Ordering::Relaxed);
     assert_eq!(server.join().unwrap(), 1);
+}
+
+/// The limit is real (iceoryx2 0.10's listener socket path): a prefix of exactly
+/// [`MAX_PREFIX_LEN`] bytes opens a listener, a longer one is refused up front with a
+/// reason instead of failing later at the first listener.
+#[test]
+fn prefixes_up_to_the_limit_open_listeners() {
+    let unique = unique_prefix("limit");
+    let pad = MAX_PREFIX_LEN - unique.len();
+    let longest = format!("{}{}_", &unique[..unique.len() - 1], "p".repeat(pad));
+    assert_eq!(longest.len(), MAX_PREFIX_LEN);
+    {
+        let node = create_node("t_limit", Some(&longest)).unwrap();
+        PoseSubscriber::create(&node).unwrap();
+    }
+    remove_prefix_files(&longest);
+    let too_long = format!("{longest}q");
+    let err = create_node("t_limit", Some(&too_long)).unwrap_err();
+    assert!(err.to_string().contains("at most 57"), "{err}");
+}
+
+/// Generated prefixes stay within the limit whatever the CI tag and the test name.
+#[test]
+fn generated_prefixes_fit_the_limit() {
+    let p = unique_prefix("a_very_long_test_name_indeed_longer_than_anything");
+    assert!(p.len() + 16 <= MAX_PREFIX_LEN, "{p}");
 }

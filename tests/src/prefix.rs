@@ -16,7 +16,8 @@ mod tests {
         let b = unique_prefix("pipeline run/1");
         assert_ne!(a, b);
         let ci = ipc_types::transport::prefix_tag();
-        assert!(a.starts_with(&format!("{ci}iox2_vctppipelinerun1_")));
+        assert!(a.starts_with(&format!("{ci}vpipelineru_")));
+        assert!(a.len() <= ipc_types::transport::MAX_PREFIX_LEN);
         assert!(a.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
     }
 }

@@ -23,7 +23,7 @@ pub use fixed::{open_fixed_service, FixedMessage, FixedPublisher, FixedService, 
 pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
 pub use node::{
     config_with_prefix, create_node, prefix_tag, service_name, unique_prefix, DEFAULT_PREFIX,
-    PREFIX_TAG_ENV,
+    MAX_PREFIX_LEN, PREFIX_TAG_ENV,
 };
 pub use observer::{CostSeen, Observed, Observer, RouteSeen};
 pub use pose::{PoseBatch, PosePublisher, PoseSubscriber, VEHICLE_POSE};
