@@ -75,7 +75,7 @@ pub fn unique_prefix(tag: &str) -> String {
         "{}v{tag}_{}x{}_{}_",
         prefix_tag(),
         base36(u64::from(std::process::id())),
-        base36(u64::from(n % 36_u32.pow(7))),
+        base36(u64::from(n) % 36_u64.pow(7)),
         // 36^8 ≈ 2.8e12 ns: the clock's last 47 minutes, in at most 8 digits.
         base36(crate::time::monotonic_ns() % 36_u64.pow(8))
     )
