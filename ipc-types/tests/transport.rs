@@ -178,5 +178,6 @@ fn prefixes_up_to_the_limit_open_listeners() {
 #[test]
 fn generated_prefixes_fit_the_limit() {
     let p = unique_prefix("a_very_long_test_name_indeed_longer_than_anything");
-    assert!(p.len() + 16 <= MAX_PREFIX_LEN, "{p}");
+    let own = p.len() - ipc_types::transport::prefix_tag().len();
+    assert!(own + 16 <= MAX_PREFIX_LEN, "{p}");
 }
