@@ -58,17 +58,20 @@ pub fn config(args: Args) -> anyhow::Result<ReplayerConfig> {
         Some(s) => Some(ipc_types::bounds::duration("--exit-after-done", s)?),
         None => None,
     };
+    let defaults = ReplayerConfig::default();
     Ok(ReplayerConfig {
         map_path: args.map,
-        prefix: args.prefix,
-        node_name: args.node_name,
-        rate: if args.fast { 0.0 } else { args.rate },
-        start_delay: Duration::from_millis(args.start_delay_ms),
-        wait_subscribers: args.wait_subscribers,
-        wait_timeout: Duration::from_millis(args.wait_timeout_ms),
-        exit_after_done,
-        sensor_range_m: args.sensor_range_m,
-        ..ReplayerConfig::default()
+        play: mapper::daemon::PlayParams {
+            prefix: args.prefix,
+            node_name: args.node_name,
+            rate: if args.fast { 0.0 } else { args.rate },
+            start_delay: Duration::from_millis(args.start_delay_ms),
+            wait_subscribers: args.wait_subscribers,
+            wait_timeout: Duration::from_millis(args.wait_timeout_ms),
+            exit_after_done,
+            sensor_range_m: args.sensor_range_m,
+            ..defaults.play
+        },
     })
 }
 

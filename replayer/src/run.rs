@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use mapper::daemon::{play, PlayParams};
+use mapper::daemon::play;
 use mapper::recording::{read_recording, validate, Recording};
 use tracing::info;
 
@@ -26,18 +26,8 @@ pub fn load(path: &Path) -> Result<Recording, ReplayerError> {
 /// published and `exit_after_done` has passed, or when `shutdown` is set or a
 /// SIGINT/SIGTERM arrives. Nothing is published if the recording is invalid.
 pub fn run(config: ReplayerConfig, shutdown: &AtomicBool) -> Result<ReplaySummary, ReplayerError> {
-    let params = PlayParams {
-        prefix: config.prefix.clone(),
-        node_name: config.node_name.clone(),
-        rate: config.rate,
-        start_delay: config.start_delay,
-        wait_subscribers: config.wait_subscribers,
-        wait_timeout: config.wait_timeout,
-        exit_after_done: config.exit_after_done,
-        tick: config.tick,
-        sensor_range_m: config.sensor_range_m,
-    };
-    mapper::daemon::check_params(&params).map_err(|e| match e {
+    let params = &config.play;
+    mapper::daemon::check_params(params).map_err(|e| match e {
         mapper::daemon::SourceError::Params(p) => ReplayerError::Config(p),
         other => ReplayerError::Source(other),
     })?;
@@ -47,7 +37,7 @@ pub fn run(config: ReplayerConfig, shutdown: &AtomicBool) -> Result<ReplaySummar
         increments = recording.increments.len(),
         "recording validated"
     );
-    let summary = play(&params, &recording.increments, shutdown)?;
+    let summary = play(params, &recording.increments, shutdown)?;
     info!(?summary, "replayer done");
     Ok(summary)
 }

@@ -10,6 +10,7 @@ use ipc_types::transport::{
     create_node, settings, unique_prefix, IncrementSubscriber, MapSnapshotClient,
 };
 use ipc_types::{SeqEvent, SeqTracker};
+use mapper::daemon::PlayParams;
 use mapper::recording::{validate, write_recording, Recording};
 use mapper::scenario::{generate, Family};
 use mapper::{GridGeometry, MapParams, TerrainMap};
@@ -55,11 +56,13 @@ fn publishes_every_increment_in_order_and_serves_the_final_snapshot() {
     let sub = IncrementSubscriber::create(&node, &settings::MAP_INCREMENTS).unwrap();
     let config = ReplayerConfig {
         map_path: path.clone(),
-        prefix: Some(prefix.clone()),
-        rate: 0.0,
-        wait_subscribers: 1,
-        exit_after_done: None,
-        ..ReplayerConfig::default()
+        play: PlayParams {
+            prefix: Some(prefix.clone()),
+            rate: 0.0,
+            wait_subscribers: 1,
+            exit_after_done: None,
+            ..ReplayerConfig::default().play
+        },
     };
     let shutdown = AtomicBool::new(false);
     std::thread::scope(|scope| {
@@ -154,10 +157,12 @@ fn refuses_a_corrupt_recording_before_publishing() {
     let prefix = unique_prefix("bad");
     let config = ReplayerConfig {
         map_path: path.clone(),
-        prefix: Some(prefix.clone()),
-        rate: 0.0,
-        exit_after_done: Some(Duration::ZERO),
-        ..ReplayerConfig::default()
+        play: PlayParams {
+            prefix: Some(prefix.clone()),
+            rate: 0.0,
+            exit_after_done: Some(Duration::ZERO),
+            ..ReplayerConfig::default().play
+        },
     };
     let err = replayer::run(config, &AtomicBool::new(false)).unwrap_err();
     assert!(matches!(err, ReplayerError::Recording(_)), "{err}");
@@ -180,10 +185,12 @@ fn refuses_an_invalid_increment_naming_its_index() {
     write_recording(&path, &rec).unwrap();
     let config = ReplayerConfig {
         map_path: path.clone(),
-        prefix: Some(unique_prefix("inv")),
-        rate: 0.0,
-        exit_after_done: Some(Duration::ZERO),
-        ..ReplayerConfig::default()
+        play: PlayParams {
+            prefix: Some(unique_prefix("inv")),
+            rate: 0.0,
+            exit_after_done: Some(Duration::ZERO),
+            ..ReplayerConfig::default().play
+        },
     };
     let err = replayer::run(config, &AtomicBool::new(false)).unwrap_err();
     let text = err.to_string();
@@ -195,7 +202,10 @@ fn refuses_an_invalid_increment_naming_its_index() {
 #[test]
 fn rejects_a_negative_rate() {
     let config = ReplayerConfig {
-        rate: -1.0,
+        play: PlayParams {
+            rate: -1.0,
+            ..ReplayerConfig::default().play
+        },
         ..ReplayerConfig::default()
     };
     assert!(matches!(
