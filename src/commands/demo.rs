@@ -70,6 +70,7 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     let opts = PipelineOptions {
+        live: None,
         map: file.0.clone(),
         bag: None,
         start: None,

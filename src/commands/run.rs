@@ -1,8 +1,11 @@
-//! `vctp run --map FILE.mcap` (or `--bag BAG.mcap --topic /points`, with the
-//! mapper stage in place of the replayer): runs replayer, costd and plannerd as separate
-//! processes on a recording, sends the goal, prints a live timeline (increments
-//! applied, pairs recomputed, route events, latencies) and a final summary. Exits
-//! when the replay is done and the route stream has settled.
+//! `vctp run --map FILE.mcap` (or `--bag BAG.mcap --topic /points`, or `--points
+//! --grid X0,Y0,W,H` for a live sensor driver, with the mapper stage in place of the
+//! replayer): runs replayer, costd and plannerd as separate processes, sends the
+//! goal, prints a live timeline (increments applied, pairs recomputed, route events,
+//! latencies) and a final summary. Exits when the replay is done and the route
+//! stream has settled; a live run (`--points`) has no end of input and exits when the
+//! vehicle has arrived (plannerd's `Arrived`, from whatever publishes
+//! `vctp/vehicle/pose`), on Ctrl-C / SIGTERM, or at `--timeout-s`.
 
 use crate::launcher::summary::summarize;
 use crate::launcher::{run_pipeline, run_prefix, PipelineOptions, Timeline};
@@ -46,12 +49,20 @@ pub fn parse_pose(s: &str) -> Result<(f64, f64, f64), String> {
 #[derive(ClapArgs, Debug)]
 pub struct Args {
     /// The MCAP recording to replay.
-    #[arg(long, required_unless_present = "bag", conflicts_with = "bag")]
+    #[arg(long, required_unless_present_any = ["bag", "points"], conflicts_with_all = ["bag", "points"])]
     pub map: Option<PathBuf>,
     /// A ROS 2 MCAP bag to map instead (the mapper stage replaces the replayer;
     /// give --start and --goal).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "points")]
     pub bag: Option<PathBuf>,
+    /// Live input: the mapper fuses the samples a sensor driver publishes on
+    /// `vctp/sensor/points` (docs/ipc.md §9) onto `--grid`; give --start and --goal.
+    #[arg(long, requires_all = ["grid", "start", "goal"])]
+    pub points: bool,
+    /// The live map's grid `X0,Y0,WIDTH_M,HEIGHT_M` (lower-left corner and extent in
+    /// the map frame, m; cells of `--resolution`).
+    #[arg(long, requires = "points", value_parser = mapper::cli::parse_grid, allow_hyphen_values = true)]
+    pub grid: Option<[f64; 4]>,
     /// Topic of the bag's sensor_msgs/msg/PointCloud2 scans.
     #[arg(long, default_value = "/points", requires = "bag")]
     pub topic: String,
@@ -61,8 +72,8 @@ pub struct Args {
     /// Bag config (config/bag.toml format: label field and label → surface table).
     #[arg(long, requires = "bag")]
     pub bag_config: Option<PathBuf>,
-    /// Grid resolution of the bag's map, m.
-    #[arg(long, default_value_t = 0.2, requires = "bag", value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
+    /// Grid resolution of the bag's or the live map, m.
+    #[arg(long, default_value_t = 0.2, value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
     pub resolution: f64,
     /// Goal `X,Y` in metres (default: the recording's scenario goal).
     #[arg(long, value_parser = parse_xy)]
@@ -117,9 +128,17 @@ impl Args {
                 None,
             )
         });
+        let live = match (self.points, self.grid) {
+            (true, Some(grid)) => Some(crate::launcher::LiveInput {
+                grid,
+                resolution_m: self.resolution,
+            }),
+            _ => None,
+        };
         Ok(PipelineOptions {
             map: self.map.clone().unwrap_or_default(),
             bag,
+            live,
             start: self.start,
             goal: self.goal,
             rate: self.rate,
@@ -150,6 +169,15 @@ pub fn run(args: Args) -> Result<()> {
     let report = report?;
     summarize(&report).print(opts.json);
     if report.interrupted {
+        if opts.live.is_some()
+            && !report
+                .stage_events
+                .iter()
+                .any(|e| matches!(e, crate::launcher::supervisor::StageEvent::Crashed { .. }))
+        {
+            // Stopping a live run is how it normally ends.
+            return Ok(());
+        }
         bail!("interrupted");
     }
     if report.timed_out {
@@ -158,7 +186,7 @@ pub fn run(args: Args) -> Result<()> {
             opts.timeout.as_secs_f64()
         );
     }
-    if opts.vehicle.is_some() {
+    if opts.vehicle.is_some() || opts.live.is_some() {
         // With a vehicle the run succeeds when it has arrived at the goal.
         let v = crate::launcher::vehicle::report_vehicle(&report, opts.json);
         if v.arrived == 0 {

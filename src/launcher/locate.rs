@@ -107,6 +107,18 @@ impl Stages {
         self.spec("sim-vehicle", extra, false)
     }
 
+    /// `vctp mapper --points --grid X0,Y0,W,H --resolution R`: the live map source
+    /// (runs until stopped).
+    pub fn live_mapper(&self, live: &super::pipeline::LiveInput) -> StageSpec {
+        let [x0, y0, w, h] = live.grid;
+        let extra: Vec<OsString> = vec![
+            "--points".into(),
+            format!("--grid={x0},{y0},{w},{h}").into(),
+            format!("--resolution={}", live.resolution_m).into(),
+        ];
+        self.spec("mapper", extra, false)
+    }
+
     /// `vctp mapper --bag B --topic T … --rate R --wait-subscribers 2`: the bag's
     /// map source, in place of the replayer (it finishes on its own too).
     pub fn mapper(&self, bag: &mapper::daemon::MapperConfig, rate: f64) -> StageSpec {

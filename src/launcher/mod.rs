@@ -14,7 +14,7 @@ pub mod timeline;
 pub mod vehicle;
 pub mod viewer;
 
-pub use pipeline::{run_pipeline, PipelineOptions};
+pub use pipeline::{run_pipeline, LiveInput, PipelineOptions};
 pub use timeline::Timeline;
 
 /// An iceoryx2 prefix unique to this launcher run: `<VCTP_PREFIX_TAG>vctp<pid>_<µs>_`

@@ -22,6 +22,9 @@ pub struct PipelineOptions {
     /// A ROS 2 bag to map instead (`vctp run --bag`): the mapper stage replaces
     /// the replayer.
     pub bag: Option<mapper::daemon::MapperConfig>,
+    /// Live input (`vctp run --points`): the mapper fuses `vctp/sensor/points`
+    /// onto this grid; the run has no end of input.
+    pub live: Option<LiveInput>,
     /// Start (x_m, y_m, psi_deg); default: the recording's scenario start.
     pub start: Option<(f64, f64, f64)>,
     /// Goal (x_m, y_m); default: the recording's scenario goal.
@@ -47,6 +50,15 @@ pub struct PipelineOptions {
     /// Run a simulated vehicle (`vctp sim-vehicle`) that drives the route; the run
     /// then ends when it has arrived (docs/design.md "Vehicle progress").
     pub vehicle: Option<VehicleOptions>,
+}
+
+/// The live map of `vctp run --points`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LiveInput {
+    /// `X0, Y0, WIDTH_M, HEIGHT_M` of the grid in the map frame, m.
+    pub grid: [f64; 4],
+    /// Cell edge, m.
+    pub resolution_m: f64,
 }
 
 /// What a run observed.
@@ -78,12 +90,22 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
     // Only regular files, bounded reads; the error names the file. A bag is fused
     // here too (the same code as the mapper stage): a malformed bag is refused
     // before any process starts, and its increment count tells when the run is done.
-    let (n, scenario, input) = match &opts.bag {
-        None => {
+    // A live input has no increment count: `n` = 0 and the run never counts as
+    // answered (it ends on arrival, interrupt or timeout).
+    let (n, scenario, input) = match (&opts.bag, &opts.live) {
+        (_, Some(live)) => {
+            let [x0, y0, w, h] = live.grid;
+            let what = format!(
+                "vctp/sensor/points onto the grid {x0},{y0},{w} x {h} m at {} m",
+                live.resolution_m
+            );
+            (0, None, PathBuf::from(what))
+        }
+        (None, None) => {
             let raw = mapper::recording::read_raw_recording(&opts.map)?;
             (raw.messages.len(), raw.scenario, opts.map.clone())
         }
-        Some(bag) => {
+        (Some(bag), None) => {
             let (increments, _) = mapper::daemon::fuse_bag_file(bag, &mut |_, _| {})?;
             (increments.len(), None, bag.bag.clone())
         }
@@ -163,9 +185,10 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         );
     }
     let range = opts.vehicle.and_then(|v| v.sensor_range_m);
-    match &opts.bag {
-        None => sup.start(stages.replayer(&opts.map, opts.rate, range))?,
-        Some(bag) => sup.start(stages.mapper(bag, opts.rate))?,
+    match (&opts.bag, &opts.live) {
+        (_, Some(live)) => sup.start(stages.live_mapper(live))?,
+        (None, None) => sup.start(stages.replayer(&opts.map, opts.rate, range))?,
+        (Some(bag), None) => sup.start(stages.mapper(bag, opts.rate))?,
     };
     let mut report = RunReport {
         increments: n,
@@ -227,11 +250,13 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             timeline.note(monotonic_ns(), "run", "interrupted: stopping the stages");
             break;
         }
-        // With a vehicle the run is over when it has arrived; without one when
-        // the whole recording has been answered.
-        let done = match vehicle {
-            Some(_) => arrived,
-            None => final_cost_seq.is_some() && answered,
+        // With a vehicle (or live input, whose vehicle is whoever publishes its
+        // poses) the run is over when it has arrived; otherwise when the whole
+        // recording has been answered.
+        let done = if vehicle.is_some() || opts.live.is_some() {
+            arrived
+        } else {
+            final_cost_seq.is_some() && answered
         };
         if done && last_msg.elapsed() >= opts.settle {
             break;
