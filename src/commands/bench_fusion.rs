@@ -24,6 +24,10 @@ pub struct Args {
     /// Scans to fuse (each 131 072 returns).
     #[arg(long, default_value_t = 40, value_parser = ipc_types::bounds::bounded_usize(1, 10_000, "scans"))]
     pub scans: usize,
+    /// Through the real live mapper process instead (`vctp mapper --points`, fed on
+    /// `vctp/sensor/points`): scan → increment latency and lock-step points/s.
+    #[arg(long)]
+    pub live: bool,
 }
 
 #[derive(Serialize)]
@@ -46,7 +50,7 @@ struct Report {
 /// One synthetic scan from a sensor at (sx, sy), 1.8 m above a gently sloped ground
 /// with a 2 m wall ring 25 m out: downward rays hit the ground (labelled by side),
 /// upward rays the wall (obstruction evidence).
-fn scan(sx: f64, sy: f64, rng: &mut SplitMix64) -> Vec<Point> {
+pub(crate) fn scan(sx: f64, sy: f64, rng: &mut SplitMix64) -> Vec<Point> {
     let ground = |x: f64, y: f64| 0.02 * x + 0.01 * y;
     let h = 1.8;
     let mut out = Vec::with_capacity(128 * 1024);
@@ -79,6 +83,9 @@ fn scan(sx: f64, sy: f64, rng: &mut SplitMix64) -> Vec<Point> {
 
 /// Runs `vctp bench fusion`.
 pub fn run(args: &Args) -> Result<()> {
+    if args.live {
+        return super::bench_fusion_live::run(args.scans, args.json);
+    }
     let g = GridGeometry::new(0.0, 0.0, 0.2, 500, 500)?;
     let mut fusion = Fusion::new(g, 1, FusionParams::default())?;
     let mut rng = SplitMix64::new(42);

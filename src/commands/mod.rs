@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod bench_field;
 pub mod bench_fusion;
+pub mod bench_fusion_live;
 pub mod bench_plan;
 pub mod bench_plan_bank;
 pub mod bench_scale;

@@ -247,3 +247,23 @@ fn python_driver_points_become_the_plane() {
     mapper.terminate(Duration::from_secs(10));
     assert!(mapper.stderr_text().contains("sample dropped"));
 }
+
+/// `vctp bench fusion --live` runs the real live mapper and reports every scan
+/// answered (counts only; its speed belongs in BENCHMARKS.md).
+#[test]
+fn the_live_fusion_bench_answers_every_scan() {
+    let _wd = Watchdog::new("bench fusion --live", Duration::from_secs(180));
+    let mut p = ProcBuilder::new("vctp bench fusion --live", bin("vctp"))
+        .args(["bench", "fusion", "--live", "--scans", "3", "--json"])
+        .spawn();
+    p.expect_success(Duration::from_secs(150));
+    let lines = p.all_lines(Duration::from_secs(5));
+    let v: serde_json::Value = lines
+        .iter()
+        .find_map(|l| serde_json::from_str(l).ok())
+        .unwrap_or_else(|| panic!("no JSON: {lines:?}"));
+    assert_eq!(v["bench"], "fusion-live");
+    assert_eq!(v["scans"], 3);
+    assert_eq!(v["points_per_scan"], 131_072);
+    assert!(v["points_per_s"].as_f64().unwrap() > 0.0);
+}
