@@ -41,8 +41,20 @@ pub struct PlannerParams {
     pub lattice_expansions: u64,
     /// Wall-time budget per plan (45 s).
     pub time_budget: Duration,
-    /// Heuristic weight ε on the D* Lite cost-to-go (1.0 = plain A*).
+    /// Heuristic weight ε on the D* Lite cost-to-go (1.0 = plain A*) of the first
+    /// phase of the lattice search (docs/design.md §6).
     pub heuristic_weight: f64,
+    /// Vehicle-state expansions after which a search that has not reached the goal
+    /// re-keys its open list with [`Self::flood_heuristic_weight`] (4,000; ours,
+    /// docs/design.md §6: the paper's scenarios need fewer, a search that floods a
+    /// heuristic depression on a large map turns greedy).
+    pub flood_after_expansions: u64,
+    /// Heuristic weight ε of that second phase (1.75; 1 disables the phases).
+    pub flood_heuristic_weight: f64,
+    /// Expansions of the second phase after which the search re-keys back to
+    /// [`Self::heuristic_weight`] and continues to its budget (20,000: a greedy search
+    /// caught in a trap falls back to the first phase's order).
+    pub flood_expansions: u64,
     /// Scale D* Lite's octile heuristic by the field's smallest admissible K (true)
     /// instead of 1 (false). Both are consistent, so both settle the same exact
     /// cost-to-go and give the same routes; the scaled one expands far fewer cells
@@ -69,6 +81,9 @@ impl Default for PlannerParams {
             lattice_expansions: 750_000,
             time_budget: Duration::from_secs(45),
             heuristic_weight: 1.0,
+            flood_after_expansions: 4_000,
+            flood_heuristic_weight: 1.75,
+            flood_expansions: 20_000,
             scaled_guidance_heuristic: true,
         }
     }

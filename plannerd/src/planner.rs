@@ -40,6 +40,9 @@ pub struct PlanResult {
     pub lattice_expansions: u64,
     /// Candidates rejected by the whole-route check.
     pub rejected_candidates: u32,
+    /// Heuristic-weight changes of the lattice search's flood schedule (0: finished
+    /// at the first weight; `PlannerParams::flood_after_expansions`).
+    pub search_phases: u8,
     /// Guidance path Π_g (cell indices), empty when there is none.
     pub guidance: Vec<usize>,
     /// Wall time of the query.
@@ -222,6 +225,7 @@ impl Planner {
             grid_expansions: 0,
             lattice_expansions: 0,
             rejected_candidates: 0,
+            search_phases: 0,
             guidance: Vec::new(),
             elapsed: Duration::ZERO,
             start_offset_m: None,
@@ -325,6 +329,7 @@ impl Planner {
         res.grid_expansions = dstar.expansions() - e0;
         res.lattice_expansions = sr.expansions;
         res.rejected_candidates = sr.rejected_candidates;
+        res.search_phases = sr.phases;
         res.guidance = path;
         self.dstar = Some(dstar);
         self.edges = Some(edges);

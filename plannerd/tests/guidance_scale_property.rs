@@ -3,6 +3,9 @@
 //! and as a fresh A*, expands no more cells, and gives the planner the same routes,
 //! before and after a block appears on the route (retained graph == fresh graph) and
 //! after a change that lowers K below the graph's scale (the graph is rebuilt).
+//! The lattice search's flood schedule (a weighted phase ε > 1 after some expansions,
+//! docs/design.md §6) reaches whenever the plain search does, with a route cost
+//! within ε × the plain search's.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
@@ -182,6 +185,43 @@ proptest! {
         prop_assert_eq!(r3.outcome, f3r.outcome);
         if let (Some(a), Some(b)) = (cost(&r3), cost(&f3r)) {
             prop_assert!(within_bound(a, b), "after lowering K: retained {a} vs fresh {b}");
+        }
+    }
+
+    #[test]
+    fn flood_schedule_cost_is_within_its_weight_of_the_plain_search(
+        case in map_case(),
+        after in prop::sample::select(vec![0u64, 40, 200]),
+        weighted in prop::sample::select(vec![30u64, u64::MAX]),
+        eps in 1.25f64..3.0,
+    ) {
+        let (field, obstacles) = build(&case, None);
+        let cancel = AtomicBool::new(false);
+        let plain = PlannerParams {
+            flood_heuristic_weight: 1.0,
+            ..PlannerParams::default()
+        };
+        let flood = PlannerParams {
+            flood_after_expansions: after,
+            flood_heuristic_weight: eps,
+            flood_expansions: weighted,
+            ..PlannerParams::default()
+        };
+        let run = |params: PlannerParams| {
+            Planner::new(VehicleParams::default(), Policy::default(), params, 0.2)
+                .unwrap()
+                .plan(&field, &obstacles, start_pose(), GOAL, &cancel)
+                .unwrap()
+        };
+        let (rp, rf) = (run(plain), run(flood));
+        prop_assert_eq!(rp.search_phases, 0);
+        if after == 0 && rf.lattice_expansions > 0 {
+            prop_assert!(rf.search_phases >= 1, "the weighted phase never began");
+        }
+        prop_assert_eq!(rp.outcome, rf.outcome);
+        let cost = |r: &plannerd::PlanResult| r.route.as_ref().map(|x| x.cost_j);
+        if let (Some(a), Some(b)) = (cost(&rp), cost(&rf)) {
+            prop_assert!(b <= eps * a + 1e-9, "flood {b} > {eps} × plain {a} (phases {})", rf.search_phases);
         }
     }
 }

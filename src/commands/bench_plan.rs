@@ -53,6 +53,16 @@ pub struct Args {
     /// Repetitions per figure (the median is reported).
     #[arg(long, default_value_t = 21, value_parser = ipc_types::bounds::bounded_usize(1, 10_000, "repetitions"))]
     pub reps: usize,
+    /// Lattice heuristic weight ε of the first phase (default: `PlannerParams`).
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(1.0, 10.0, "heuristic weight"))]
+    pub heuristic_weight: Option<f64>,
+    /// Weight of the lattice search's flood phase (1 = no phases; default:
+    /// `PlannerParams`).
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(1.0, 10.0, "heuristic weight"))]
+    pub flood_weight: Option<f64>,
+    /// Expansions before the flood phase (default: `PlannerParams`).
+    #[arg(long, value_parser = ipc_types::bounds::bounded_u64(0, 10_000_000, "expansions"))]
+    pub flood_after: Option<u64>,
 }
 
 #[derive(Serialize)]
@@ -115,7 +125,16 @@ pub fn run(args: &Args) -> Result<()> {
     let obstacles = Obstacles::from_map(&map);
     let (start, goal) = endpoints(args, info.as_ref(), &field)?;
     let reps = args.reps.max(1);
-    let params = PlannerParams::default();
+    let mut params = PlannerParams::default();
+    if let Some(w) = args.heuristic_weight {
+        params.heuristic_weight = w;
+    }
+    if let Some(w) = args.flood_weight {
+        params.flood_heuristic_weight = w;
+    }
+    if let Some(n) = args.flood_after {
+        params.flood_after_expansions = n;
+    }
     let cancel = AtomicBool::new(false);
 
     // Full plan: a fresh planner (fresh D* Lite graph) per repetition.
@@ -315,8 +334,8 @@ pub fn run(args: &Args) -> Result<()> {
         println!(
             "{:<40} {:>7.2} ms {:>7.1} ms  {} (CPU {:.2} ms, h scale {:.3})",
             format!(
-                "full plan ({:.1} m, {} + {} exp.)",
-                length_m, last.grid_expansions, last.lattice_expansions
+                "full plan ({:.1} m, {} + {} exp., {} ph.)",
+                length_m, last.grid_expansions, last.lattice_expansions, last.search_phases
             ),
             plan_med,
             bar_plan,

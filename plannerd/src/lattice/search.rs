@@ -92,6 +92,27 @@ pub struct SearchResult {
     pub expansions: u64,
     /// Candidate routes rejected by the whole-route check.
     pub rejected_candidates: u32,
+    /// Heuristic-weight changes of the flood schedule (0: the search finished in its
+    /// first phase, 1: in the weighted phase, 2: back at the first weight).
+    pub phases: u8,
+}
+
+/// Re-keys the open list with weight `eps` (g and the cached heuristic of each
+/// entry's cell; closed entries are dropped).
+fn rekey(ws: &mut Workspace, eps: f64) {
+    let old = std::mem::take(&mut ws.heap);
+    let mut v = old.into_vec();
+    v.retain_mut(|Reverse((key, s))| {
+        let r = ws.rec(*s as usize);
+        if r.closed {
+            return false;
+        }
+        let (cell, ..) = unpack(*s as usize);
+        let h = ws.h.get(&(cell as u32)).copied().unwrap_or(0.0);
+        *key = (r.g + eps * h).to_bits();
+        true
+    });
+    ws.heap = BinaryHeap::from(v);
 }
 
 /// Everything the search reads.
@@ -433,7 +454,12 @@ pub fn search<E: EdgeCosts>(
     let (w, hgt) = (i64::from(geo.width), i64::from(geo.height));
     ws.reset();
     let p = inp.params;
-    let eps = p.heuristic_weight;
+    let mut eps = p.heuristic_weight;
+    // Phase boundaries (expansion counts) of the flood schedule: ε, then the flood
+    // weight, then ε again (docs/design.md §6).
+    let flood_on = p.flood_heuristic_weight != eps;
+    let to_flood = p.flood_after_expansions;
+    let from_flood = to_flood.saturating_add(p.flood_expansions);
     let ctx = Ctx {
         inp,
         geo,
@@ -449,6 +475,7 @@ pub fn search<E: EdgeCosts>(
         route: None,
         expansions: 0,
         rejected_candidates: 0,
+        phases: 0,
     };
     // An exact final connection needs an admissible pair at the goal's cell.
     let exact_possible = geo.cell_at(goal_xy_m.0, goal_xy_m.1).is_some_and(|(i, j)| {
@@ -577,6 +604,15 @@ pub fn search<E: EdgeCosts>(
                 result.stop = SearchStop::Time;
                 break;
             }
+        }
+        if flood_on && (result.expansions == to_flood || result.expansions == from_flood) {
+            eps = if result.expansions == to_flood {
+                p.flood_heuristic_weight
+            } else {
+                p.heuristic_weight
+            };
+            rekey(ws, eps);
+            result.phases += 1;
         }
         result.expansions += 1;
         let gs = ws.rec(s).g;
