@@ -56,6 +56,7 @@ fn inputs<'a>(
 fn every_variant_of_every_family_reaches_the_goal_without_violations() {
     let cat = SurfaceCatalogue::builtin();
     let mut failures = Vec::new();
+    let mut flooded = Vec::new();
     for family in Family::ALL {
         for variant in 0..VARIANTS {
             let sc = scenario::generate(family, variant).unwrap();
@@ -82,6 +83,12 @@ fn every_variant_of_every_family_reaches_the_goal_without_violations() {
                 let r = p
                     .plan(&f, &o, start, goal, &AtomicBool::new(false))
                     .unwrap();
+                // The paper's scenarios finish before the lattice search's flood
+                // schedule turns greedy (docs/design.md §6): their routes are the
+                // plain search's.
+                if r.search_phases != 0 {
+                    flooded.push((family, variant, name, r.lattice_expansions));
+                }
                 if r.outcome != Outcome::Reached {
                     continue;
                 }
@@ -104,6 +111,7 @@ fn every_variant_of_every_family_reaches_the_goal_without_violations() {
         }
     }
     assert!(failures.is_empty(), "not reached: {failures:?}");
+    assert!(flooded.is_empty(), "flood phase entered: {flooded:?}");
 }
 
 #[test]

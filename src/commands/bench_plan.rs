@@ -9,7 +9,7 @@ use super::bench_plan_bank::{self as bank, Distribution};
 use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use costd::{Compiler, Method};
-use ipc_types::{cell_flags, MapCell, MapIncrementHeader};
+use ipc_types::MapCell;
 use mapper::scenario::{self, Family};
 use mapper::{Heading, MapParams, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::baseline::astar_cost;
@@ -225,32 +225,15 @@ pub fn run(args: &Args) -> Result<()> {
                 mj.saturating_sub(pw / 2).min(g.height - pw),
             )
         };
-        let block: Vec<MapCell> = (j0..j0 + pw)
-            .flat_map(|j| (i0..i0 + pw).map(move |i| (i, j)))
-            .map(|(i, j)| {
-                let c = m2.cell(g.index(i, j));
-                if raise {
-                    // The field benchmark's patch: the map centre raised by 0.12 m.
-                    MapCell {
-                        z_support_m: c.z_support_m + 0.12,
-                        z_upper_m: c.z_upper_m + 0.12,
-                        ..c
-                    }
-                } else {
-                    MapCell {
-                        z_upper_m: c.z_support_m + 1.5,
-                        flags: c.flags | cell_flags::OBSTRUCTION,
-                        ..c
-                    }
-                }
+        let (header, block) = if raise {
+            // The field benchmark's patch: the map centre raised by 0.12 m.
+            bank::stamp(&m2, i0, j0, pw, |c| MapCell {
+                z_support_m: c.z_support_m + 0.12,
+                z_upper_m: c.z_upper_m + 0.12,
+                ..c
             })
-            .collect();
-        let header = MapIncrementHeader {
-            patch_i0: i0,
-            patch_j0: j0,
-            patch_w: pw,
-            patch_h: pw,
-            ..m2.header_template()
+        } else {
+            bank::stamp(&m2, i0, j0, pw, bank::obstruct)
         };
         let changes = m2.apply(&header, &block)?;
         let stats = c2.update(&m2, &changes, &mut f2)?;

@@ -105,23 +105,28 @@ pub struct Base<'a> {
     pub start: Pose,
 }
 
-/// The increment header and cells of a block centred at (x, y).
-fn block_at(map: &TerrainMap, x: f64, y: f64) -> Option<(MapIncrementHeader, Vec<MapCell>)> {
+/// An obstruction cell: `c` with the block's top and the OBSTRUCTION flag.
+pub fn obstruct(c: MapCell) -> MapCell {
+    MapCell {
+        z_upper_m: c.z_support_m + BLOCK_HEIGHT_M,
+        flags: c.flags | cell_flags::OBSTRUCTION,
+        ..c
+    }
+}
+
+/// The increment header and cells of the square patch of `pw` × `pw` cells at
+/// (`i0`, `j0`) (inside the map), each cell of `map` changed by `edit`.
+pub fn stamp(
+    map: &TerrainMap,
+    i0: u32,
+    j0: u32,
+    pw: u32,
+    edit: impl Fn(MapCell) -> MapCell,
+) -> (MapIncrementHeader, Vec<MapCell>) {
     let g = map.geometry();
-    let r = f64::from(g.resolution_m);
-    let pw = ((BLOCK_M / r).round() as u32).clamp(1, g.width.min(g.height));
-    let (i0, j0) = g.cell_at(x - 0.5 * BLOCK_M, y - 0.5 * BLOCK_M)?;
-    let (i0, j0) = (i0.min(g.width - pw), j0.min(g.height - pw));
     let cells = (j0..j0 + pw)
         .flat_map(|j| (i0..i0 + pw).map(move |i| (i, j)))
-        .map(|(i, j)| {
-            let c = map.cell(g.index(i, j));
-            MapCell {
-                z_upper_m: c.z_support_m + BLOCK_HEIGHT_M,
-                flags: c.flags | cell_flags::OBSTRUCTION,
-                ..c
-            }
-        })
+        .map(|(i, j)| edit(map.cell(g.index(i, j))))
         .collect();
     let header = MapIncrementHeader {
         patch_i0: i0,
@@ -130,7 +135,17 @@ fn block_at(map: &TerrainMap, x: f64, y: f64) -> Option<(MapIncrementHeader, Vec
         patch_h: pw,
         ..map.header_template()
     };
-    Some((header, cells))
+    (header, cells)
+}
+
+/// The increment header and cells of a block centred at (x, y).
+fn block_at(map: &TerrainMap, x: f64, y: f64) -> Option<(MapIncrementHeader, Vec<MapCell>)> {
+    let g = map.geometry();
+    let r = f64::from(g.resolution_m);
+    let pw = ((BLOCK_M / r).round() as u32).clamp(1, g.width.min(g.height));
+    let (i0, j0) = g.cell_at(x - 0.5 * BLOCK_M, y - 0.5 * BLOCK_M)?;
+    let (i0, j0) = (i0.min(g.width - pw), j0.min(g.height - pw));
+    Some(stamp(map, i0, j0, pw, obstruct))
 }
 
 /// Runs the bank: `count` blocking placements from `seed`, each repaired on a copy of
