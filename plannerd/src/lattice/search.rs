@@ -1,7 +1,10 @@
 //! Vehicle-state lattice search over (x, y, ψ, d) (docs/design.md §6, paper Eq. 4).
 //!
 //! Weighted A* (ε = `heuristic_weight`, default 1) with the D* Lite cost-to-go of the
-//! state's cell as heuristic, settled on demand. The D* Lite edge price (length × mean
+//! state's cell as heuristic, settled on demand, in the phases of the flood schedule
+//! (docs/design.md §6): after `flood_after_expansions` the open list is re-keyed with
+//! ε = `flood_heuristic_weight`; after `flood_expansions` more the search starts
+//! again from the start at ε (the plain search, within the remaining budget). The D* Lite edge price (length × mean
 //! endpoint K, cheapest admissible direction) is close to, but not a strict lower
 //! bound on, the lattice's ∫K ds along a primitive (a lattice arc may cross cells and
 //! heading bins the grid edge does not, and the goal is reached within a tolerance),
@@ -439,6 +442,26 @@ fn seed<E: EdgeCosts>(
     }
 }
 
+/// Pushes the seed states onto the open list with key g + `eps`·h.
+fn push_seeds<E: EdgeCosts>(
+    ws: &mut Workspace,
+    dstar: &mut DStarLite,
+    edges: &E,
+    eps: f64,
+    budget: u64,
+) -> Result<(), DStarStop> {
+    for k in 0..ws.seeds.len() {
+        let s = ws.seeds[k].0 as usize;
+        let (cell, ..) = unpack(s);
+        let h = heuristic(ws, dstar, edges, cell, budget)?;
+        if h.is_finite() {
+            ws.heap
+                .push(Reverse(((ws.rec(s).g + eps * h).to_bits(), s as u32)));
+        }
+    }
+    Ok(())
+}
+
 /// Runs the search from the exact start pose `inp.start` (whose cell and nearest
 /// heading bin are `start_cell`, `start_heading`) towards `goal_xy_m`.
 pub fn search<E: EdgeCosts>(
@@ -524,20 +547,9 @@ pub fn search<E: EdgeCosts>(
         return result;
     }
     seed(&ctx, ws, start_cell, start_heading);
-    for k in 0..ws.seeds.len() {
-        let s = ws.seeds[k].0 as usize;
-        let (cell, ..) = unpack(s);
-        let h = match heuristic(ws, dstar, inp.edges, cell, coarse_budget) {
-            Ok(h) => h,
-            Err(stop) => {
-                result.stop = stop.into();
-                return result;
-            }
-        };
-        if h.is_finite() {
-            ws.heap
-                .push(Reverse(((ws.rec(s).g + eps * h).to_bits(), s as u32)));
-        }
+    if let Err(stop) = push_seeds(ws, dstar, inp.edges, eps, coarse_budget) {
+        result.stop = stop.into();
+        return result;
     }
     let mut best = (d_start, NONE as usize);
     while let Some(Reverse((_, s32))) = ws.heap.pop() {
@@ -605,12 +617,30 @@ pub fn search<E: EdgeCosts>(
                 break;
             }
         }
-        if flood_on && (result.expansions == to_flood || result.expansions == from_flood) {
-            eps = if result.expansions == to_flood {
-                p.flood_heuristic_weight
-            } else {
-                p.heuristic_weight
-            };
+        if flood_on && result.expansions == from_flood {
+            // The weighted phase did not reach: the plain search again from the
+            // start (states the weighted phase closed with a poor g would otherwise
+            // stay closed and deepen the flood), unless a tolerance route is held
+            // (then its exact-goal deadline ends the search soon, at the first
+            // weight). The cached heuristic is kept.
+            eps = p.heuristic_weight;
+            result.phases += 1;
+            if fallback.is_none() {
+                ws.recs.clear();
+                ws.heap.clear();
+                ws.seeds.clear();
+                seed(&ctx, ws, start_cell, start_heading);
+                best = (d_start, NONE as usize);
+                result.expansions += 1;
+                if let Err(stop) = push_seeds(ws, dstar, inp.edges, eps, coarse_budget) {
+                    result.stop = stop.into();
+                    return finish(result, ws, best, fallback, &ctx);
+                }
+                continue;
+            }
+            rekey(ws, eps);
+        } else if flood_on && result.expansions == to_flood {
+            eps = p.flood_heuristic_weight;
             rekey(ws, eps);
             result.phases += 1;
         }
