@@ -51,9 +51,9 @@ pub struct PlannerParams {
     pub flood_after_expansions: u64,
     /// Heuristic weight ε of that second phase (1.75; 1 disables the phases).
     pub flood_heuristic_weight: f64,
-    /// Expansions of the second phase after which the search re-keys back to
-    /// [`Self::heuristic_weight`] and continues to its budget (20,000: a greedy search
-    /// caught in a trap falls back to the first phase's order).
+    /// Expansions of the second phase after which the search starts again from the
+    /// start at [`Self::heuristic_weight`] within its remaining budget (20,000: a
+    /// greedy search caught in a trap falls back to the plain search).
     pub flood_expansions: u64,
     /// Scale D* Lite's octile heuristic by the field's smallest admissible K (true)
     /// instead of 1 (false). Both are consistent, so both settle the same exact

@@ -96,7 +96,7 @@ pub struct SearchResult {
     /// Candidate routes rejected by the whole-route check.
     pub rejected_candidates: u32,
     /// Heuristic-weight changes of the flood schedule (0: the search finished in its
-    /// first phase, 1: in the weighted phase, 2: back at the first weight).
+    /// first phase, 1: in the weighted phase, 2: in the restarted plain search).
     pub phases: u8,
 }
 
