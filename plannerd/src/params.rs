@@ -55,6 +55,14 @@ pub struct PlannerParams {
     /// start at [`Self::heuristic_weight`] within its remaining budget (20,000: a
     /// greedy search caught in a trap falls back to the plain search).
     pub flood_expansions: u64,
+    /// Repairs rejoin the withdrawn route (true): the repair's lattice search from
+    /// the current pose also ends at the first state of the withdrawn route beyond
+    /// its last blocked step whose continuation (the old route from there, with the
+    /// current field) passes the whole-route check; the rest of the old route is
+    /// reused. False: a repair is a fresh plan from the pose on the retained D* Lite
+    /// graph (identical to a fresh planner's route — the paper's graph-reuse
+    /// property, kept for the experiments). docs/design.md §6.
+    pub repair_rejoin: bool,
     /// Scale D* Lite's octile heuristic by the field's smallest admissible K (true)
     /// instead of 1 (false). Both are consistent, so both settle the same exact
     /// cost-to-go and give the same routes; the scaled one expands far fewer cells
@@ -85,6 +93,7 @@ impl Default for PlannerParams {
             flood_heuristic_weight: 1.75,
             flood_expansions: 20_000,
             scaled_guidance_heuristic: true,
+            repair_rejoin: true,
         }
     }
 }

@@ -43,6 +43,9 @@ pub struct PlanResult {
     /// Heuristic-weight changes of the lattice search's flood schedule (0: finished
     /// at the first weight; `PlannerParams::flood_after_expansions`).
     pub search_phases: u8,
+    /// Whether the route is a repair that rejoined the withdrawn route
+    /// (`PlannerParams::repair_rejoin`, docs/design.md §6).
+    pub rejoined: bool,
     /// Guidance path Π_g (cell indices), empty when there is none.
     pub guidance: Vec<usize>,
     /// Wall time of the query.
@@ -84,6 +87,8 @@ pub struct Planner {
     goal_xy_m: Option<(f64, f64)>,
     ws: Workspace,
     route: Option<Route>,
+    /// The last route withdrawn or cleared, for the next repair to rejoin.
+    withdrawn: Option<Route>,
 }
 
 impl Planner {
@@ -108,6 +113,7 @@ impl Planner {
             goal_xy_m: None,
             ws: Workspace::default(),
             route: None,
+            withdrawn: None,
         })
     }
 
@@ -150,6 +156,11 @@ impl Planner {
     pub fn params(&self) -> &PlannerParams {
         &self.params
     }
+    /// Whether repairs rejoin the withdrawn route ([`PlannerParams::repair_rejoin`]).
+    pub fn set_repair_rejoin(&mut self, on: bool) {
+        self.params.repair_rejoin = on;
+    }
+
     /// Sets the wall-time budget of the following queries (e.g. what is left of a
     /// caller's budget after its own set-up).
     pub fn set_time_budget(&mut self, budget: Duration) {
@@ -180,7 +191,8 @@ impl Planner {
     }
     /// Drops the retained route (e.g. when the goal is cancelled).
     pub fn clear_route(&mut self) {
-        self.route = None;
+        // Kept for a repair towards the same goal to rejoin (PlannerParams::repair_rejoin).
+        self.withdrawn = self.route.take();
     }
 
     fn check_grids(field: &QueryField, obstacles: &Obstacles) -> Result<(), PlanError> {
@@ -203,6 +215,21 @@ impl Planner {
         goal_xy_m: (f64, f64),
         cancel: &AtomicBool,
     ) -> Result<PlanResult, PlanError> {
+        self.withdrawn = None;
+        self.plan_rejoining(field, obstacles, start, goal_xy_m, None, cancel)
+    }
+
+    /// [`Planner::plan`], whose search may also end by rejoining `rejoin` (a
+    /// withdrawn route towards the same goal on the same grid).
+    fn plan_rejoining(
+        &mut self,
+        field: &QueryField,
+        obstacles: &Obstacles,
+        start: Pose,
+        goal_xy_m: (f64, f64),
+        rejoin: Option<&Route>,
+        cancel: &AtomicBool,
+    ) -> Result<PlanResult, PlanError> {
         Self::check_grids(field, obstacles)?;
         let started = Instant::now();
         let geo = *field.geometry();
@@ -211,6 +238,8 @@ impl Planner {
             // Primitives end on lattice poses of the resolution they were built for.
             self.prims = Self::primitives(&self.vehicle, &self.params, resolution_m)?;
         }
+        let rejoin =
+            rejoin.filter(|_| self.geometry == Some(geo) && self.goal_xy_m == Some(goal_xy_m));
         if self.geometry != Some(geo) {
             self.dstar = None;
             self.edges = None;
@@ -226,6 +255,7 @@ impl Planner {
             lattice_expansions: 0,
             rejected_candidates: 0,
             search_phases: 0,
+            rejoined: false,
             guidance: Vec::new(),
             elapsed: Duration::ZERO,
             start_offset_m: None,
@@ -316,6 +346,7 @@ impl Planner {
             cancel,
             started,
             start,
+            rejoin,
         };
         let sr = lattice::search(
             &inputs,
@@ -330,6 +361,7 @@ impl Planner {
         res.lattice_expansions = sr.expansions;
         res.rejected_candidates = sr.rejected_candidates;
         res.search_phases = sr.phases;
+        res.rejoined = sr.rejoined;
         res.guidance = path;
         self.dstar = Some(dstar);
         self.edges = Some(edges);
@@ -409,7 +441,7 @@ impl Planner {
         if self.route_feasible(route, field, obstacles) {
             Ok(RetainDecision::Retain)
         } else {
-            self.route = None;
+            self.clear_route();
             Ok(RetainDecision::Withdraw)
         }
     }
@@ -429,6 +461,7 @@ impl Planner {
             self.dstar = None;
             self.edges = None;
             self.route = None;
+            self.withdrawn = None;
             return Ok(false);
         }
         match self.edges.as_mut() {
@@ -464,7 +497,8 @@ impl Planner {
         let Some(goal) = self.goal_xy_m else {
             return Ok(None);
         };
-        let r = self.plan(field, obstacles, current, goal, cancel)?;
+        let old = self.withdrawn.take().filter(|_| self.params.repair_rejoin);
+        let r = self.plan_rejoining(field, obstacles, current, goal, old.as_ref(), cancel)?;
         if r.outcome != Outcome::Reached {
             self.route = None;
         }

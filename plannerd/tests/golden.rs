@@ -117,6 +117,7 @@ fn every_variant_of_every_family_reaches_the_goal_without_violations() {
 #[test]
 fn hidden_object_route_is_withdrawn_and_repaired_identically() {
     let policy = Policy::builtin("A").unwrap();
+    let mut rejoined = 0;
     for variant in 0..VARIANTS {
         let sc = scenario::generate(Family::HiddenObject, variant).unwrap();
         let n = sc.increments.len();
@@ -151,12 +152,34 @@ fn hidden_object_route_is_withdrawn_and_repaired_identically() {
         let changes = map.apply(&last.header, &last.cells).unwrap();
         let stats = comp.update(&map, &changes, &mut f).unwrap();
         let o2 = Obstacles::from_map(&map);
+        // The default repair rejoins the withdrawn route beyond the object
+        // (docs/design.md §6): reached, clear, and the old route's last step kept.
+        let mut joined = p.clone();
+        assert_eq!(
+            joined
+                .on_field_update(&f, &o2, &stats.recomputed_cells)
+                .unwrap(),
+            RetainDecision::Withdraw
+        );
+        let rj = joined.repair(&f, &o2, here, &c).unwrap().unwrap();
+        assert_eq!(rj.outcome, Outcome::Reached, "variant {variant}");
+        let rjr = rj.route.unwrap();
+        let cat = SurfaceCatalogue::builtin();
+        let a = assess(&rjr, &inputs(&map, &f, &o2, &joined, &cat, goal)).unwrap();
+        assert_eq!(a.violations.count(), 0, "variant {variant}");
+        if rj.rejoined {
+            rejoined += 1;
+            let old = r.route.as_ref().unwrap();
+            assert_eq!(rjr.steps.last(), old.steps.last(), "variant {variant}");
+            assert_eq!(rjr.tail, old.tail, "variant {variant}");
+        }
+        // The plain repair (no rejoin) on the retained graph == a fresh plan.
+        p.set_repair_rejoin(false);
         let d = p.on_field_update(&f, &o2, &stats.recomputed_cells).unwrap();
         assert_eq!(d, RetainDecision::Withdraw, "variant {variant}");
         let rep = p.repair(&f, &o2, here, &c).unwrap().unwrap();
         assert_eq!(rep.outcome, Outcome::Reached, "variant {variant}");
         let rr = rep.route.unwrap();
-        let cat = SurfaceCatalogue::builtin();
         let a = assess(&rr, &inputs(&map, &f, &o2, &p, &cat, goal)).unwrap();
         assert_eq!(a.violations.count(), 0);
         let mut fresh = Planner::new(
@@ -174,4 +197,6 @@ fn hidden_object_route_is_withdrawn_and_repaired_identically() {
             "variant {variant}: retained and fresh graphs differ"
         );
     }
+    eprintln!("hidden object: {rejoined} of {VARIANTS} repairs rejoined the withdrawn route");
+    assert!(rejoined > 0, "no repair rejoined the withdrawn route");
 }

@@ -216,6 +216,8 @@ fn hidden_object_withdraws_and_repairs_identically_on_retained_and_fresh_graphs(
     let o1 = Obstacles::new(g, vec![false; g.len()]);
     let f1 = field(&g, &o1, &v, |_, _, _| 1.0);
     let mut p = planner();
+    // Graph reuse: the repair is a plain replan (no rejoin), equal to a fresh one.
+    p.set_repair_rejoin(false);
     let c = AtomicBool::new(false);
     let start = Pose {
         x_m: 4.1,

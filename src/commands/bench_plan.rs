@@ -83,7 +83,11 @@ struct PlanReport {
     grid_expansions: u64,
     lattice_expansions: u64,
     repair: Vec<RepairCase>,
+    /// The bank repaired from the vehicle [`bank::REPAIR_LEAD_M`] before each block
+    /// (the bar's figure).
     repair_distribution: Distribution,
+    /// The same bank repaired from the plan's start.
+    repair_distribution_from_start: Distribution,
     /// Planner heap after the plan (graph, edge table, lattice workspace), bytes
     /// per cell-heading pair.
     planner_bytes_per_pair: f64,
@@ -164,21 +168,24 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let length_m = last.route.as_ref().map_or(0.0, |r| r.length_m);
     let planner_bytes_per_pair = planner.heap_bytes() as f64 / (g.len() * Heading::COUNT) as f64;
-    let dist = match last.route.as_ref() {
-        Some(route) => bank::run(
-            &bank::Base {
-                map: &map,
-                field: &field,
-                planner: &planner,
-                route,
-                start,
-            },
-            &mut compiler,
-            args.blocks,
-            args.seed,
-        )?,
-        None => bail!("the benchmark plan has no route"),
+    let Some(route) = last.route.as_ref() else {
+        bail!("the benchmark plan has no route");
     };
+    let base = bank::Base {
+        map: &map,
+        field: &field,
+        planner: &planner,
+        route,
+        start,
+    };
+    let dist = bank::run(
+        &base,
+        &mut compiler,
+        args.blocks,
+        args.seed,
+        Some(bank::REPAIR_LEAD_M),
+    )?;
+    let dist_from_start = bank::run(&base, &mut compiler, args.blocks, args.seed, None)?;
 
     // Repair: settle D* Lite on the map, then a vehicle-sized 2 × 2 m block appears
     // on the guidance path and the start's cost-to-go is repaired incrementally
@@ -306,6 +313,7 @@ pub fn run(args: &Args) -> Result<()> {
             && ratio <= bar_ratio
             && (dist.n == 0 || (dist.p50_ms <= bar_p50 && dist.p99_ms <= bar_p99)),
         repair_distribution: dist,
+        repair_distribution_from_start: dist_from_start,
     };
     if !args.json {
         let ok = ok_word;
@@ -372,7 +380,12 @@ pub fn run(args: &Args) -> Result<()> {
         let d = &report.repair_distribution;
         println!(
             "{:<40} {:>7.2} ms {:>7.1} ms  {}",
-            format!("repair bank p50 ({} blocks, {} reached)", d.n, d.reached),
+            format!(
+                "repair bank p50 ({} blocks, {} reached, from {} m before)",
+                d.n,
+                d.reached,
+                bank::REPAIR_LEAD_M
+            ),
             d.p50_ms,
             bar_p50,
             ok_word(d.p50_ms <= bar_p50)
@@ -396,6 +409,25 @@ pub fn run(args: &Args) -> Result<()> {
             d.cpu_max_ms,
             d.p50_grid_expansions,
             d.p50_lattice_expansions
+        );
+        println!(
+            "{:<40} {} of {}; cost J / plain repair: median {:.4}, max {:.4}",
+            "repairs that rejoined the old route",
+            d.rejoined,
+            d.n,
+            d.cost_over_plain_p50,
+            d.cost_over_plain_max
+        );
+        let f = &report.repair_distribution_from_start;
+        println!(
+            "{:<40} wall p50 {:.2} / p99 {:.2} ms, CPU p50 {:.2} / p99 {:.2} ms; {} of {} rejoined",
+            "same bank, repaired from the start",
+            f.p50_ms,
+            f.p99_ms,
+            f.cpu_p50_ms,
+            f.cpu_p99_ms,
+            f.rejoined,
+            f.n
         );
         println!(
             "{:<40} {:>10.1}",

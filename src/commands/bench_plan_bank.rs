@@ -54,6 +54,11 @@ pub const BLOCK_M: f64 = 2.0;
 pub const LATERAL_M: f64 = 0.5;
 /// No block centre within this arc length of either route end, m.
 pub const END_CLEARANCE_M: f64 = 4.0;
+/// Where the vehicle is when a block is revealed, for the bank's headline
+/// distribution: this arc length before the block's route sample (a block is seen
+/// from within a lidar's range; plannerd repairs from the vehicle's pose,
+/// docs/design.md §6), m. The second distribution repairs from the plan's start.
+pub const REPAIR_LEAD_M: f64 = 15.0;
 /// Height of the block's top above the support, m.
 const BLOCK_HEIGHT_M: f32 = 1.5;
 
@@ -87,8 +92,19 @@ pub struct Distribution {
     pub p50_grid_expansions: f64,
     /// Median lattice expansions of a repair.
     pub p50_lattice_expansions: f64,
+    /// Repairs that rejoined the withdrawn route (`PlannerParams::repair_rejoin`).
+    pub rejoined: usize,
+    /// Route cost J of the repair over that of a plain repair (a fresh plan from the
+    /// same pose on the same graph, rejoin off; not timed): median and maximum over
+    /// the repairs both reached.
+    pub cost_over_plain_p50: f64,
+    /// Maximum of the same ratio.
+    pub cost_over_plain_max: f64,
     /// Seed of the placements.
     pub seed: u64,
+    /// Arc length between the repair's start and the block's route sample, m
+    /// (`None`: repairs from the plan's start).
+    pub lead_m: Option<f64>,
 }
 
 /// Everything a repair needs, as it stood after the full plan.
@@ -150,12 +166,15 @@ fn block_at(map: &TerrainMap, x: f64, y: f64) -> Option<(MapIncrementHeader, Vec
 
 /// Runs the bank: `count` blocking placements from `seed`, each repaired on a copy of
 /// `base` (field update by `compiler`, not timed: that is costd's work; timed: the
-/// planner's `on_field_update` + `repair`).
+/// planner's `on_field_update` + `repair`). The repair starts at the route sample
+/// `lead_m` before the block's sample (the plan's start when that is nearer the
+/// start), or at the plan's start with `None`.
 pub fn run(
     base: &Base<'_>,
     compiler: &mut Compiler,
     count: usize,
     seed: u64,
+    lead_m: Option<f64>,
 ) -> Result<Distribution> {
     let samples = &base.route.samples;
     let total_m = samples.last().map_or(0.0, |s| s.s_m);
@@ -168,7 +187,8 @@ pub fn run(
     let cancel = AtomicBool::new(false);
     let (mut times, mut cpu, mut grid, mut lattice) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut drawn, mut reached) = (0, 0);
+    let (mut drawn, mut reached, mut rejoined) = (0, 0, 0);
+    let mut ratios = Vec::new();
     while times.len() < count && drawn < 4 * count && !eligible.is_empty() {
         drawn += 1;
         let k = eligible[(rng.next_u64() % eligible.len() as u64) as usize];
@@ -185,15 +205,27 @@ pub fn run(
             .context("applying a bank block")?;
         let stats = compiler.update(&map, &changes, &mut field)?;
         let obstacles = Obstacles::from_map(&map);
+        let from = match lead_m {
+            Some(lead) => {
+                samples
+                    .iter()
+                    .rev()
+                    .find(|q| q.s_m <= s.s_m - lead)
+                    .map_or(base.start, |q| Pose {
+                        x_m: q.x_m,
+                        y_m: q.y_m,
+                        psi_rad: q.psi_rad,
+                    })
+            }
+            None => base.start,
+        };
         let mut planner = base.planner.clone();
         let (r, wall, cpu_ms) = timed(|| -> Result<_> {
             let decision = planner.on_field_update(&field, &obstacles, &stats.recomputed_cells)?;
             if decision != RetainDecision::Withdraw {
                 return Ok(None);
             }
-            Ok(Some(
-                planner.repair(&field, &obstacles, base.start, &cancel)?,
-            ))
+            Ok(Some(planner.repair(&field, &obstacles, from, &cancel)?))
         });
         let Some(r) = r? else {
             continue;
@@ -202,8 +234,20 @@ pub fn run(
         cpu.push(cpu_ms);
         if let Some(r) = r {
             reached += usize::from(r.outcome == Outcome::Reached);
+            rejoined += usize::from(r.rejoined);
             grid.push(r.grid_expansions as f64);
             lattice.push(r.lattice_expansions as f64);
+            let mut plain = base.planner.clone();
+            plain.set_repair_rejoin(false);
+            plain.on_field_update(&field, &obstacles, &stats.recomputed_cells)?;
+            if let (Some(a), Some(Some(b))) = (
+                r.route.as_ref(),
+                plain
+                    .repair(&field, &obstacles, from, &cancel)?
+                    .map(|p| p.route),
+            ) {
+                ratios.push(a.cost_j / b.cost_j);
+            }
         }
     }
     let pct = |v: &[f64], q| ipc_types::stats::percentile(v, q);
@@ -221,7 +265,11 @@ pub fn run(
         reached,
         p50_grid_expansions: pct(&grid, 0.5),
         p50_lattice_expansions: pct(&lattice, 0.5),
+        rejoined,
+        cost_over_plain_p50: pct(&ratios, 0.5),
+        cost_over_plain_max: pct(&ratios, 1.0),
         seed,
+        lead_m,
     })
 }
 

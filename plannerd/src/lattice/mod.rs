@@ -3,6 +3,7 @@
 
 pub mod connect;
 pub mod primitives;
+pub mod rejoin;
 pub mod search;
 
 pub use connect::{connect_point, connect_pose, ConnPose, ConnSample, Connector, Piece};

@@ -98,6 +98,8 @@ pub struct SearchResult {
     /// Heuristic-weight changes of the flood schedule (0: the search finished in its
     /// first phase, 1: in the weighted phase, 2: in the restarted plain search).
     pub phases: u8,
+    /// Whether the route ends by rejoining [`SearchInputs::rejoin`].
+    pub rejoined: bool,
 }
 
 /// Re-keys the open list with weight `eps` (g and the cached heuristic of each
@@ -143,6 +145,10 @@ pub struct SearchInputs<'a, E: EdgeCosts> {
     /// The requested start pose (recorded in candidate routes, whose first pose the
     /// fine checker compares with it).
     pub start: Pose,
+    /// A withdrawn route towards the same goal: the search also ends at the first
+    /// expanded state of it beyond its last blocked step whose continuation passes
+    /// the whole-route check (docs/design.md §6, `PlannerParams::repair_rejoin`).
+    pub rejoin: Option<&'a Route>,
 }
 
 const NONE: u32 = u32::MAX;
@@ -278,7 +284,7 @@ fn reconstruct(ws: &Workspace, mut s: usize) -> (usize, Vec<RouteStep>) {
 /// Distance below which a route end counts as the goal position itself, m.
 pub const EXACT_GOAL_M: f64 = 0.05;
 
-fn travel_m(p: &PlannerParams, d: Direction) -> f64 {
+pub(super) fn travel_m(p: &PlannerParams, d: Direction) -> f64 {
     match d {
         Direction::Forward => 1.0,
         Direction::Reverse => p.reverse_multiplier,
@@ -295,7 +301,20 @@ struct Ctx<'a, 'b, E: EdgeCosts> {
 impl<E: EdgeCosts> Ctx<'_, '_, E> {
     /// The route to state `s` (from its seed's start connection), with `tail`.
     fn route_to(&self, ws: &Workspace, s: usize, tail: Option<Connector>, extra: f64) -> Route {
-        let (root, steps) = reconstruct(ws, s);
+        self.route_via(ws, s, &[], tail, extra)
+    }
+
+    /// The route to state `s`, then the primitive steps `then` and `tail`.
+    fn route_via(
+        &self,
+        ws: &Workspace,
+        s: usize,
+        then: &[RouteStep],
+        tail: Option<Connector>,
+        extra: f64,
+    ) -> Route {
+        let (root, mut steps) = reconstruct(ws, s);
+        steps.extend_from_slice(then);
         let head = ws
             .seeds
             .iter()
@@ -499,6 +518,7 @@ pub fn search<E: EdgeCosts>(
         expansions: 0,
         rejected_candidates: 0,
         phases: 0,
+        rejoined: false,
     };
     // An exact final connection needs an admissible pair at the goal's cell.
     let exact_possible = geo.cell_at(goal_xy_m.0, goal_xy_m.1).is_some_and(|(i, j)| {
@@ -551,6 +571,10 @@ pub fn search<E: EdgeCosts>(
         result.stop = stop.into();
         return result;
     }
+    let rejoin = inp
+        .rejoin
+        .map(|old| super::rejoin::RejoinTable::new(old, inp, (st.x_m, st.y_m)))
+        .unwrap_or_default();
     let mut best = (d_start, NONE as usize);
     while let Some(Reverse((_, s32))) = ws.heap.pop() {
         let s = s32 as usize;
@@ -560,6 +584,17 @@ pub fn search<E: EdgeCosts>(
         }
         r.closed = true;
         let (cell, h, d) = unpack(s);
+        if let (Some(old), Some(join)) = (inp.rejoin, rejoin.at(cell, h)) {
+            let extra = join.cost_from(d, p);
+            let route = ctx.route_via(ws, s, &old.steps[join.step..], old.tail.clone(), extra);
+            if ctx.clear(&route) {
+                result.stop = SearchStop::Reached;
+                result.route = Some(route);
+                result.rejoined = true;
+                return result;
+            }
+            result.rejected_candidates += 1;
+        }
         let (x, y) = centre(cell);
         let dg = goal_d(x, y);
         if exact_possible && dg <= p.analytic_radius_m {

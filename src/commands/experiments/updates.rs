@@ -167,7 +167,13 @@ fn reveal_case(
     let mut start = start_pose(&info);
     start.y_m += offset_m;
     let goal = (info.goal_x_m, info.goal_y_m);
-    let params = super::query::planner_params(std::time::Duration::from_secs(15));
+    // The study shows the paper's graph-reuse property (a repair on the retained
+    // D* Lite graph == a fresh plan), so repairs do not rejoin the withdrawn route
+    // here (PlannerParams::repair_rejoin, docs/design.md §6).
+    let params = plannerd::PlannerParams {
+        repair_rejoin: false,
+        ..super::query::planner_params(std::time::Duration::from_secs(15))
+    };
     let res = f64::from(map.geometry().resolution_m);
     let cancel = AtomicBool::new(false);
     let mut planner = Planner::new(vehicle.clone(), policy.clone(), params, res)?;
