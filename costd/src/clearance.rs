@@ -118,6 +118,79 @@ impl ObstructionTable {
             )
         })
     }
+
+    /// [`ObstructionTable::blocked`] of the `N` consecutive cells (i0 + l, j),
+    /// l < N, at once: one box count for the union of their regions (enough when it
+    /// is empty), then per region row one walk over the obstructions in the union
+    /// of the lanes' windows (each obstruction blocks the lanes whose window holds
+    /// it). Same answers as `N` single queries (pinned by the test
+    /// `blocked_equals_a_scan_of_the_region_at_every_heading`).
+    #[inline(always)]
+    pub fn blocked_run<const N: usize>(&self, hs: &HeadingStencil, i0: u32, j: u32) -> [bool; N] {
+        let mut out = [false; N];
+        let Some(b) = hs.clearance_box else {
+            return out;
+        };
+        let (i, jj) = (i64::from(i0), i64::from(j));
+        let last = N as i64 - 1;
+        if self.count(
+            i + i64::from(b.di0),
+            jj + i64::from(b.dj0),
+            i + last + i64::from(b.di1),
+            jj + i64::from(b.dj1),
+        ) == 0
+        {
+            return out;
+        }
+        if hs.clearance_is_box {
+            for (l, o) in out.iter_mut().enumerate() {
+                *o = self.blocked(hs, i0 + l as u32, j);
+            }
+            return out;
+        }
+        let mut left = N;
+        for r in &hs.clearance_rows {
+            let row = jj + i64::from(r.dj);
+            if row < 0 || row >= self.height {
+                continue;
+            }
+            let (lo, hi) = (i + i64::from(r.lo), i + i64::from(r.hi));
+            // Obstructions in columns lo..=hi + last (clamped) block lanes
+            // p − hi ..= p − lo.
+            let end = (hi + last).min(self.width - 1);
+            let mut p = lo.max(0);
+            while p <= end {
+                match self.next[(row * self.width + p) as usize] {
+                    NEXT_UNKNOWN => {
+                        if self.count(p, row, end, row) == 0 {
+                            break;
+                        }
+                        // Only on rows of ≥ 65 535 columns: fall back to the lanes.
+                        for (l, o) in out.iter_mut().enumerate() {
+                            *o = self.blocked(hs, i0 + l as u32, j);
+                        }
+                        return out;
+                    }
+                    d => p += i64::from(d),
+                }
+                if p > end {
+                    break;
+                }
+                let (l0, l1) = ((p - hi).max(0), (p - lo).min(last));
+                for o in &mut out[l0 as usize..=l1 as usize] {
+                    if !*o {
+                        *o = true;
+                        left -= 1;
+                    }
+                }
+                if left == 0 {
+                    return out;
+                }
+                p += 1;
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -191,6 +264,16 @@ mod tests {
                         })
                     });
                     assert_eq!(t.blocked(hs, i, j), scan, "cell ({i}, {j})");
+                    if i + 8 <= w {
+                        let run = t.blocked_run::<8>(hs, i, j);
+                        for (l, &b) in run.iter().enumerate() {
+                            assert_eq!(
+                                b,
+                                t.blocked(hs, i + l as u32, j),
+                                "run at ({i}, {j}) lane {l}"
+                            );
+                        }
+                    }
                     if scan {
                         yes += 1;
                     } else {

@@ -8,6 +8,7 @@
 use crate::clearance::ObstructionTable;
 use crate::method::{AttitudeTerm, SurfaceQuery};
 use crate::params::CompilerParams;
+use crate::simd::atan_lanes;
 use crate::stencil::{
     runs_of, ClearRow, Stencils, BODY_CENTRE, CONTACTS, CONTACT_SAMPLES, PATCH, SAMPLES,
 };
@@ -21,7 +22,7 @@ const LANES: usize = 8;
 /// Fewest wanted lanes for which the row-block path is used.
 const BLOCK_MIN_LANES: usize = 3;
 
-/// Fast-path fit results of `N` lanes.
+/// Fit results of `N` lanes (the fast path's row block, or one pair).
 struct FastFit<const N: usize> {
     a: [f32; N],
     b: [f32; N],
@@ -29,9 +30,33 @@ struct FastFit<const N: usize> {
     rho: [f32; N],
     delta: [f32; N],
     variation: [f32; N],
+    /// Pitch α = atan a, rad.
+    alpha: [f32; N],
+    /// Roll β = atan(b / √(1 + a²)), rad.
+    beta: [f32; N],
 }
 
 impl<const N: usize> FastFit<N> {
+    /// The fit of planes `(a, b, c)` with their support figures; pitch and roll are
+    /// computed here, lane-wise (one vectorised atan per angle for a row block).
+    #[inline(always)]
+    fn new([a, b, c]: [[f32; N]; 3], rho: [f32; N], delta: [f32; N], variation: [f32; N]) -> Self {
+        let mut r = [0.0f32; N];
+        for l in 0..N {
+            r[l] = b[l] / (1.0 + a[l] * a[l]).sqrt();
+        }
+        Self {
+            alpha: atan_lanes(&a),
+            beta: atan_lanes(&r),
+            a,
+            b,
+            c,
+            rho,
+            delta,
+            variation,
+        }
+    }
+
     /// Whether lane `l` had every sample observed (NaN propagates into the plane).
     #[inline(always)]
     fn usable(&self, l: usize) -> bool {
@@ -236,6 +261,17 @@ fn solve_sym3(n: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     q.iter().all(|v| v.is_finite()).then_some(q)
 }
 
+/// `max(a, b)` as a compare-and-select (one `maxps`); NaN in `b` keeps `a`, like
+/// `f32::max`, and a tie keeps `a` (so the sign of a zero is deterministic).
+#[inline(always)]
+fn fmax(a: f32, b: f32) -> f32 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
 #[inline(always)]
 fn attitude_f(ratio: f32) -> f32 {
     let c = ratio.clamp(0.0, 1.0);
@@ -350,7 +386,7 @@ impl Kernel {
             for l in 0..N {
                 let d = z[k][l] - zr[l];
                 let r = d - (q[0][l] * px + q[1][l] * py + q[2][l]);
-                rho[l] = rho[l].max(r.abs());
+                rho[l] = fmax(rho[l], r.abs());
                 heights[jc][l] += d;
             }
         }
@@ -359,7 +395,7 @@ impl Kernel {
             let [px, py] = st.body[k];
             for l in 0..N {
                 let d = z[k][l] - zr[l] - (q[0][l] * px + q[1][l] * py + q[2][l]);
-                delta[l] = delta[l].max(d);
+                delta[l] = fmax(delta[l], d);
             }
         }
         let mut variation = [0.0f32; N];
@@ -378,25 +414,25 @@ impl Kernel {
                 variation[l] = (f / st.n_front - r / st.n_rear).abs();
             }
         }
-        FastFit {
-            a: q[0],
-            b: q[1],
-            c: q[2],
-            rho,
-            delta,
-            variation,
-        }
+        FastFit::new(q, rho, delta, variation)
     }
 
     /// Contacts and clearance of a pair whose samples are all inside.
     #[inline(always)]
     fn interior_probe(&self, v: &View<'_>, i: u32, j: u32, h: usize) -> Probe {
+        let blocked = v.obstructions.blocked(&self.stencils.headings[h], i, j);
+        Self::interior_probe_with(v, i, j, h, blocked)
+    }
+
+    /// [`Kernel::interior_probe`] with the clearance answer given.
+    #[inline(always)]
+    fn interior_probe_with(v: &View<'_>, i: u32, j: u32, h: usize, blocked: bool) -> Probe {
         let base = j as usize * v.w + i as usize;
         let mut p = Probe::default();
         for jc in 0..CONTACTS {
             p.contact[jc] = (base as isize + v.contact_offsets[h][jc]) as u32;
         }
-        if v.obstructions.blocked(&self.stencils.headings[h], i, j) {
+        if blocked {
             p.reasons |= reasons::CLEARANCE;
         }
         p
@@ -415,14 +451,7 @@ impl Kernel {
             let mut p = self.interior_probe(v, i, j, h);
             let ff = self.fast_fit::<1>(&z1);
             if ff.usable(0) {
-                self.finish(
-                    &mut p,
-                    ff.a[0],
-                    ff.b[0],
-                    ff.rho[0],
-                    ff.delta[0],
-                    ff.variation[0],
-                );
+                self.finish(&mut p, &ff, 0);
                 return p;
             }
             for k in 0..SAMPLES {
@@ -472,11 +501,14 @@ impl Kernel {
         let mut z = [[f32::NAN; LANES]; SAMPLES];
         self.gather::<LANES>(v, base, h, &mut z);
         let ff = self.fast_fit::<LANES>(&z);
+        let blocked = v
+            .obstructions
+            .blocked_run::<LANES>(&self.stencils.headings[h], i0, j);
         for (l, p) in out.iter_mut().enumerate() {
             let i = i0 + l as u32;
             if ff.usable(l) {
-                *p = self.interior_probe(v, i, j, h);
-                self.finish(p, ff.a[l], ff.b[l], ff.rho[l], ff.delta[l], ff.variation[l]);
+                *p = Self::interior_probe_with(v, i, j, h, blocked[l]);
+                self.finish(p, &ff, l);
             } else {
                 *p = self.probe(v, i, j, h);
             }
@@ -533,7 +565,7 @@ impl Kernel {
             for k in jc * PATCH..(jc + 1) * PATCH {
                 if !z[k].is_nan() {
                     let d = z[k] - zr;
-                    rho = rho.max((d - plane(k)).abs());
+                    rho = fmax(rho, (d - plane(k)).abs());
                     sum += d;
                     n += 1.0;
                 }
@@ -543,7 +575,7 @@ impl Kernel {
         let mut delta = f32::NEG_INFINITY;
         for k in CONTACT_SAMPLES..SAMPLES {
             if !z[k].is_nan() {
-                delta = delta.max(z[k] - zr - plane(k));
+                delta = fmax(delta, z[k] - zr - plane(k));
             }
         }
         let mut variation = 0.0f32;
@@ -559,18 +591,20 @@ impl Kernel {
             }
             variation = (f / st.n_front - r / st.n_rear).abs();
         }
-        self.finish(p, a, b, rho, delta, variation);
+        let ff = FastFit::<1>::new([[a], [b], [c]], [rho], [delta], [variation]);
+        self.finish(p, &ff, 0);
     }
 
-    /// Attitude, F and the support reasons of a fitted pair.
+    /// Attitude, F and the support reasons of lane `lane` of a fit.
     #[inline(always)]
-    fn finish(&self, p: &mut Probe, a: f32, b: f32, rho: f32, delta: f32, variation: f32) {
+    fn finish<const N: usize>(&self, p: &mut Probe, ff: &FastFit<N>, lane: usize) {
         let l = &self.limits;
+        let (rho, delta) = (ff.rho[lane], ff.delta[lane]);
         p.fitted = true;
-        p.a = a;
-        p.b = b;
-        p.alpha = a.atan();
-        p.beta = (b / (1.0 + a * a).sqrt()).atan();
+        p.a = ff.a[lane];
+        p.b = ff.b[lane];
+        p.alpha = ff.alpha[lane];
+        p.beta = ff.beta[lane];
         p.rho = rho;
         // No observed body sample: no departure.
         p.delta = if delta == f32::NEG_INFINITY {
@@ -578,7 +612,7 @@ impl Kernel {
         } else {
             delta
         };
-        p.variation = variation;
+        p.variation = ff.variation[lane];
         p.f_dir = attitude_f((p.alpha.abs() / l.alpha_max_rad).max(p.beta.abs() / l.beta_max_rad));
         if p.alpha.abs() > l.alpha_max_rad {
             p.reasons |= reasons::PITCH;
@@ -733,7 +767,7 @@ impl Kernel {
                     .map(|ph| &ph[lane])
                     .find(|p| p.fitted)
                     .map_or(0.0, |p| {
-                        let theta = (p.a * p.a + p.b * p.b).sqrt().atan();
+                        let theta = atan_lanes(&[(p.a * p.a + p.b * p.b).sqrt()])[0];
                         attitude_f((theta / l.alpha_max_rad).max(theta / l.beta_max_rad))
                     }),
             ),

@@ -116,6 +116,62 @@ pub(crate) fn run<F: pulp::NullaryFnOnce>(level: SimdLevel, f: F) -> F::Output {
     f.call()
 }
 
+/// Bound on |[`atan_lanes`] − atan| for finite `f32` arguments and ±∞, rad, as
+/// the test `atan_lanes_is_within_its_bound` asserts: the largest error it measures
+/// against `f64::atan` (every 97th positive `f32`, all exponents) is 1.40e-7 rad
+/// (≈ 1.2 `f32` ulp near ±π/2, where an ulp is 1.19e-7).
+pub const ATAN_MAX_ERROR_RAD: f32 = 2.4e-7;
+
+/// The arctangent of each lane (**ours**, issue 12; docs/decisions.md "Kernel atan").
+///
+/// Cephes' `atanf` made branch-free: the argument is reduced to |t| ≤ tan(π/8)
+/// by atan(x) = π/2 + atan(−1/x) above tan(3π/8) and π/4 + atan((x−1)/(x+1))
+/// above tan(π/8) (lane selects and one division), then an odd degree-9
+/// polynomial. Plain IEEE operations only (no `mul_add`, no libm), so the same
+/// lanes give the same bits at every [`SimdLevel`] and for every `N` — the
+/// kernel calls it with `N = 8` on row blocks and `N = 1` on single pairs. NaN
+/// stays NaN; ±∞ gives ±π/2; the sign of zero is kept.
+#[inline(always)]
+pub fn atan_lanes<const N: usize>(x: &[f32; N]) -> [f32; N] {
+    const TAN_3PI_8: f32 = 2.414_213_6;
+    const TAN_PI_8: f32 = 0.414_213_57;
+    let mut out = [0.0f32; N];
+    for (o, &v) in out.iter_mut().zip(x) {
+        let ax = v.abs();
+        let big = ax > TAN_3PI_8;
+        let mid = ax > TAN_PI_8;
+        let num = if big {
+            -1.0
+        } else if mid {
+            ax - 1.0
+        } else {
+            ax
+        };
+        let den = if big {
+            ax
+        } else if mid {
+            ax + 1.0
+        } else {
+            1.0
+        };
+        let y0 = if big {
+            std::f32::consts::FRAC_PI_2
+        } else if mid {
+            std::f32::consts::FRAC_PI_4
+        } else {
+            0.0
+        };
+        let t = num / den;
+        let z = t * t;
+        let p = (((8.053_744_5e-2 * z - 1.387_768_6e-1) * z + 1.997_771_1e-1) * z - 3.333_295e-1)
+            * z
+            * t
+            + t;
+        *o = (y0 + p).copysign(v);
+    }
+    out
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -137,5 +193,62 @@ mod tests {
         for l in avail {
             assert_eq!(run(l, || 2 + 2), 4);
         }
+    }
+
+    /// Every 97th positive `f32` bit pattern (≈ 22M values, all exponents) plus the
+    /// edges; odd symmetry is exact by construction (`copysign`), checked on a few.
+    #[test]
+    fn atan_lanes_is_within_its_bound() {
+        let mut worst = 0.0f64;
+        let mut bits = 0u32;
+        let check = |x: f32, worst: &mut f64| {
+            let got = atan_lanes(&[x])[0];
+            let err = (f64::from(got) - f64::from(x).atan()).abs();
+            assert!(
+                err <= f64::from(ATAN_MAX_ERROR_RAD),
+                "atan({x:e}) = {got:e}, error {err:e}"
+            );
+            assert_eq!(
+                atan_lanes(&[-x])[0].to_bits(),
+                (-got).to_bits(),
+                "odd at {x:e}"
+            );
+            *worst = worst.max(err);
+        };
+        while bits < f32::INFINITY.to_bits() {
+            check(f32::from_bits(bits), &mut worst);
+            bits += 97;
+        }
+        for x in [
+            0.0,
+            f32::MIN_POSITIVE,
+            0.414_213_57,
+            1.0,
+            2.414_213_6,
+            1e30,
+            f32::MAX,
+        ] {
+            check(x, &mut worst);
+        }
+        assert_eq!(atan_lanes(&[f32::INFINITY])[0], std::f32::consts::FRAC_PI_2);
+        assert!(atan_lanes(&[f32::NAN])[0].is_nan());
+        assert_eq!(atan_lanes(&[-0.0f32])[0].to_bits(), (-0.0f32).to_bits());
+        // Eight lanes give the bits of eight single calls.
+        let xs = [
+            0.1f32,
+            -0.5,
+            0.9,
+            1.7,
+            -3.0,
+            40.0,
+            0.414_213_6,
+            -2.414_213_5,
+        ];
+        let wide = atan_lanes(&xs);
+        for (x, w) in xs.iter().zip(wide) {
+            assert_eq!(atan_lanes(&[*x])[0].to_bits(), w.to_bits());
+        }
+        assert!(worst > 0.0);
+        eprintln!("atan_lanes: largest error {worst:e} rad");
     }
 }
