@@ -111,6 +111,8 @@ struct FieldReport {
     reps: usize,
     full_ms: f64,
     full_ms_min: f64,
+    /// Process CPU per full rebuild (all threads), ms.
+    full_cpu_ms: f64,
     selective_ms: f64,
     selective_ms_min: f64,
     selective_over_full: f64,
@@ -195,6 +197,7 @@ fn field(args: &FieldArgs) -> Result<()> {
         reps,
         full_ms,
         full_ms_min,
+        full_cpu_ms: fig.full_cpu_ms,
         selective_ms,
         selective_ms_min,
         selective_over_full: ratio,
@@ -230,6 +233,10 @@ fn field(args: &FieldArgs) -> Result<()> {
             full_ms_min,
             bar_full,
             ok(full_ms <= bar_full)
+        );
+        println!(
+            "{:<34} {:>7.3} ms",
+            "full field, process CPU (all thr.)", report.full_cpu_ms
         );
         println!(
             "{:<34} {:>7.3} ms {:>7.3} ms {:>7.1} ms  {}",

@@ -20,6 +20,9 @@ pub struct FieldFigures {
     pub full_ms: f64,
     /// Full rebuild, fastest, ms.
     pub full_ms_min: f64,
+    /// Process CPU time (all threads) per full rebuild, mean over the repetitions,
+    /// ms; 0 where /proc is missing. Comparable on a shared machine, unlike wall time.
+    pub full_cpu_ms: f64,
     /// Selective update (`Compiler::update`), median, ms.
     pub selective_ms: f64,
     /// Selective update, fastest, ms.
@@ -30,6 +33,18 @@ pub struct FieldFigures {
     pub recomputed_fraction: f64,
     /// After the last update the field equals a full rebuild bit for bit.
     pub selective_equals_full: bool,
+}
+
+/// CPU time of all threads of this process so far, ns (from
+/// /proc/self/task/*/schedstat; 0 where it is missing).
+pub fn process_cpu_ns() -> u64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return 0;
+    };
+    dir.filter_map(|e| e.ok())
+        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
+        .filter_map(|s| s.split_whitespace().next()?.parse::<u64>().ok())
+        .sum()
 }
 
 fn min(v: &[f64]) -> f64 {
@@ -46,11 +61,13 @@ pub fn measure(compiler: &mut Compiler, map: &mut TerrainMap, reps: usize) -> Re
     let g = *map.geometry();
     let mut field = compiler.full(map)?;
     let mut full = Vec::with_capacity(reps);
+    let cpu0 = process_cpu_ns();
     for _ in 0..reps {
         let t = Instant::now();
         compiler.rebuild(map, &mut field)?;
         full.push(t.elapsed().as_secs_f64() * 1e3);
     }
+    let full_cpu_ms = process_cpu_ns().saturating_sub(cpu0) as f64 / 1e6 / reps as f64;
     let side = ((PATCH_M / g.resolution_m).round() as u32).max(1);
     let (pw, ph) = (side.min(g.width), side.min(g.height));
     let (i0, j0) = (g.width / 2 - pw / 2, g.height / 2 - ph / 2);
@@ -90,6 +107,7 @@ pub fn measure(compiler: &mut Compiler, map: &mut TerrainMap, reps: usize) -> Re
     let equal = field.bit_equal(&compiler.full(map)?);
     Ok(FieldFigures {
         full_ms_min: min(&full),
+        full_cpu_ms,
         selective_ms_min: min(&selective),
         full_ms: super::bench::median_ms(full),
         selective_ms: super::bench::median_ms(selective),

@@ -87,6 +87,8 @@ struct ScaleReport {
     reps: usize,
     full_ms: f64,
     full_ms_min: f64,
+    /// Process CPU per full rebuild (all threads), ms.
+    full_cpu_ms: f64,
     selective_ms: f64,
     selective_ms_min: f64,
     /// Full rebuild time per pair (median), ns.
@@ -171,6 +173,7 @@ fn one(args: &Args, p: &RoughParams, policy: &mapper::Policy) -> Result<ScaleRep
         reps: args.reps,
         full_ms: fig.full_ms,
         full_ms_min: fig.full_ms_min,
+        full_cpu_ms: fig.full_cpu_ms,
         selective_ms: fig.selective_ms,
         selective_ms_min: fig.selective_ms_min,
         full_ns_per_pair: fig.full_ms * 1e6 / pairs as f64,
