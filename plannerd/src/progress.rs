@@ -119,7 +119,7 @@ pub fn has_arrived(pose: Pose, goal_xy_m: (f64, f64), tolerance_m: f64) -> bool 
 /// Arc length at which each segment of `route` (start connection, primitive steps,
 /// final connection, in that order) begins and ends, m, as the route's samples count
 /// it. A step naming no primitive has zero length.
-fn segment_spans(route: &Route, prims: &PrimitiveSet) -> Vec<(f64, f64)> {
+pub(crate) fn segment_spans(route: &Route, prims: &PrimitiveSet) -> Vec<(f64, f64)> {
     let mut spans = Vec::with_capacity(route.steps.len() + 2);
     let mut s = 0.0;
     let mut push = |len: f64| {
@@ -173,6 +173,19 @@ pub fn remaining(route: &Route, prims: &PrimitiveSet, s_m: f64) -> Route {
         })
         .collect();
     let length_m = (route.length_m - s0).max(0.0);
+    part_of(route, head, steps, tail, samples, length_m)
+}
+
+/// A part of `route` (these segments and re-based samples, `length_m` long) as a
+/// route of its own, without a requested start.
+pub(crate) fn part_of(
+    route: &Route,
+    head: Option<crate::lattice::Connector>,
+    steps: Vec<crate::route::RouteStep>,
+    tail: Option<crate::lattice::Connector>,
+    samples: Vec<RouteSample>,
+    length_m: f64,
+) -> Route {
     Route {
         head,
         steps,

@@ -86,6 +86,11 @@ pub struct Engine {
     progress_s_m: f64,
     progress_params: ProgressParams,
     counts: ProgressCounts,
+    /// What the held route is known to pass (for the bounded check).
+    verified: Verified,
+    /// Cells whose obstruction changed since the last judgement (sorted, unique).
+    obstruction_changed: Vec<u32>,
+    recheck: RecheckCounts,
 }
 
 /// Maps the planner's outcome to the wire code.
@@ -154,41 +159,115 @@ fn from_result(event: RouteEvent, r: PlanResult) -> Emission {
     }
 }
 
-/// Judges the held route after a field update: with a current `pose`, only the
-/// part ahead of the vehicle (projected from `from_s_m` on) must stay feasible (a
-/// block behind it is counted, not withdrawn); without one, the whole route.
-/// Clears the route on `Withdraw`.
-fn judge(
-    planner: &mut Planner,
-    field: &QueryField,
-    obstacles: &Obstacles,
+/// What is known about the held route on the current inputs, so that a cost
+/// update needs only the bounded check of [`super::recheck`] (which assumes the
+/// route passed the full check before the update). Forgotten whenever the route
+/// changes and on FULL / RESET updates and resyncs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Verified {
+    /// The whole route (with its requested start): `None` unknown, else whether it
+    /// passed the full check.
+    whole: Option<bool>,
+    /// The remaining route from this arc length on passed the full check, m.
+    from_s_m: Option<f64>,
+}
+
+/// How the retained route was judged (plannerd's counters).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct RecheckCounts {
+    /// Judgements by the bounded check.
+    pub bounded: u64,
+    /// Judgements by the full check (first after a plan, FULL / RESET, resync).
+    pub full: u64,
+    /// Route segments re-checked by the bounded checks, total.
+    pub segments_checked: u64,
+    /// Route segments the bounded checks skipped, total.
+    pub segments_skipped: u64,
+}
+
+/// The inputs of one judgement.
+struct JudgeInputs<'a> {
+    vehicle: &'a VehicleParams,
+    field: &'a QueryField,
+    obstacles: &'a Obstacles,
+    /// Cells (sorted) in which the field or the obstruction layer changed.
+    region: &'a [u32],
     pose: Option<Pose>,
     from_s_m: f64,
-    pp: &ProgressParams,
+    pp: &'a ProgressParams,
+}
+
+/// Judges the held route after a field update: with a current `pose`, only the
+/// part ahead of the vehicle (projected from `from_s_m` on) must stay feasible (a
+/// block behind it is counted, once, not withdrawn); without one, the whole route.
+/// A route (or remaining route) known to have passed the full check is judged by
+/// the bounded check on the changed cells only. Clears the route on `Withdraw`.
+fn judge(
+    planner: &mut Planner,
+    inp: &JudgeInputs<'_>,
+    verified: &mut Verified,
     counts: &mut ProgressCounts,
+    rc: &mut RecheckCounts,
 ) -> RetainDecision {
     let Some(route) = planner.route() else {
         return RetainDecision::Idle;
     };
-    let ahead_s_m = pose
-        .and_then(|p| progress::project(&route.samples, p, from_s_m, pp))
-        .map(|proj| proj.s_m.max(from_s_m));
+    let mut check = |r: &Route, known: bool| -> bool {
+        if known {
+            let (ok, st) = super::recheck::route_feasible_after(
+                planner,
+                inp.vehicle,
+                r,
+                inp.field,
+                inp.obstacles,
+                inp.region,
+            );
+            rc.bounded += 1;
+            rc.segments_checked += st.checked as u64;
+            rc.segments_skipped += st.segments.saturating_sub(st.checked) as u64;
+            ok
+        } else {
+            rc.full += 1;
+            planner.route_feasible(r, inp.field, inp.obstacles)
+        }
+    };
+    let ahead_s_m = inp
+        .pose
+        .and_then(|p| progress::project(&route.samples, p, inp.from_s_m, inp.pp))
+        .map(|proj| proj.s_m.max(inp.from_s_m));
     let feasible = match ahead_s_m {
         Some(s) => {
             let rest = progress::remaining(route, planner.primitive_set(), s);
-            let ok = planner.route_feasible(&rest, field, obstacles);
-            if ok && !planner.route_feasible(route, field, obstacles) {
-                counts.behind_blocks += 1;
-                tracing::info!("a block behind the vehicle (before s = {s:.1} m): route retained");
+            let known = verified.whole == Some(true) || verified.from_s_m.is_some_and(|c| c <= s);
+            let ok = check(&rest, known);
+            if ok {
+                verified.from_s_m = Some(verified.from_s_m.map_or(s, |c| c.min(s)));
+                let whole_ok = match verified.whole {
+                    Some(false) => false,
+                    Some(true) => check(route, true),
+                    None => check(route, false),
+                };
+                if !whole_ok && verified.whole != Some(false) {
+                    counts.behind_blocks += 1;
+                    tracing::info!(
+                        "a block behind the vehicle (before s = {s:.1} m): route retained"
+                    );
+                }
+                verified.whole = Some(whole_ok);
             }
             ok
         }
-        None => planner.route_feasible(route, field, obstacles),
+        None => {
+            let ok = check(route, verified.whole == Some(true));
+            verified.whole = Some(ok);
+            ok
+        }
     };
     if feasible {
         RetainDecision::Retain
     } else {
         planner.clear_route();
+        *verified = Verified::default();
         RetainDecision::Withdraw
     }
 }
@@ -209,7 +288,33 @@ impl Engine {
             progress_s_m: 0.0,
             progress_params: ProgressParams::default(),
             counts: ProgressCounts::default(),
+            verified: Verified::default(),
+            obstruction_changed: Vec::new(),
+            recheck: RecheckCounts::default(),
         }
+    }
+
+    /// How the retained route was judged so far.
+    pub(crate) fn recheck_counts(&self) -> RecheckCounts {
+        self.recheck
+    }
+
+    /// The next judgement of the held route is a full check (a FULL or RESET
+    /// update, a resync, or an obstruction layer replaced wholesale).
+    pub(crate) fn forget_checks(&mut self) {
+        self.verified = Verified::default();
+        self.obstruction_changed.clear();
+    }
+
+    /// Cells whose stamped obstruction changed (the map mirror advanced): they join
+    /// the changed cells of the next judgement.
+    pub(crate) fn note_obstruction_changes(&mut self, cells: &[u32]) {
+        if cells.is_empty() {
+            return;
+        }
+        self.obstruction_changed.extend_from_slice(cells);
+        self.obstruction_changed.sort_unstable();
+        self.obstruction_changed.dedup();
     }
 
     /// What the progress rules did so far.
@@ -223,6 +328,7 @@ impl Engine {
     }
 
     fn nothing_held(&mut self) {
+        self.forget_checks();
         self.plan_due = false;
         self.stranded = false;
         self.job = None;
@@ -283,6 +389,7 @@ impl Engine {
             proj.heading_err_rad.to_degrees()
         );
         planner.clear_route();
+        self.verified = Verified::default();
         self.counts.pose_replans += 1;
         self.job = Some(Job::Repair { from: p });
         vec![Emission {
@@ -389,6 +496,7 @@ impl Engine {
     /// The field was replaced (new map or geometry): the next step plans afresh.
     pub fn reset(&mut self) {
         self.planner = None;
+        self.forget_checks();
         if self.goal.is_some() {
             self.plan_due = true;
         }
@@ -438,17 +546,44 @@ impl Engine {
         let t0 = Instant::now();
         let (pose, from_s_m, pp) = (self.pose, self.progress_s_m, self.progress_params);
         let mut counts = self.counts;
+        let mut verified = self.verified;
+        let mut rc = self.recheck;
+        let obstruction_changed = std::mem::take(&mut self.obstruction_changed);
+        let merged;
+        let region: &[u32] = if obstruction_changed.is_empty() {
+            changed
+        } else {
+            let mut m = obstruction_changed;
+            m.extend_from_slice(changed);
+            m.sort_unstable();
+            m.dedup();
+            merged = m;
+            &merged
+        };
+        let vehicle = self.vehicle.clone();
         let planner = self.planner_for(field)?;
         let decision = if !planner.update_graph(field, obstacles, changed)? {
+            verified = Verified::default();
             RetainDecision::Idle
         } else {
-            judge(planner, field, obstacles, pose, from_s_m, &pp, &mut counts)
+            let inputs = JudgeInputs {
+                vehicle: &vehicle,
+                field,
+                obstacles,
+                region,
+                pose,
+                from_s_m,
+                pp: &pp,
+            };
+            judge(planner, &inputs, &mut verified, &mut counts, &mut rc)
         };
         let route = if decision == RetainDecision::Retain {
             planner.route().cloned()
         } else {
             None
         };
+        self.verified = verified;
+        self.recheck = rc;
         self.counts = counts;
         let check_ns = ns(t0.elapsed());
         match decision {
@@ -509,8 +644,9 @@ impl Engine {
         // `plan_ns` covers everything this run does before publishing: a first
         // goal's planner set-up (primitives), the graph update and the search.
         let started = Instant::now();
-        // A new route (if any) is driven from its start.
+        // A new route (if any) is driven from its start, and is fully checked first.
         self.progress_s_m = 0.0;
+        self.forget_checks();
         let planner = self.planner_for(field)?;
         let mut emission = match job {
             Job::Plan { changed } => {

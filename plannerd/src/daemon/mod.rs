@@ -17,6 +17,7 @@ mod error;
 mod field_mirror;
 mod map_mirror;
 mod publish;
+mod recheck;
 mod run;
 
 pub use error::{DaemonError, InputError};

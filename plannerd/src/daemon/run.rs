@@ -71,6 +71,14 @@ pub struct DaemonStats {
     pub behind_blocks: u64,
     /// `Arrived` events published.
     pub arrived: u64,
+    /// Retained-route judgements by the bounded check (changed stretch only).
+    pub recheck_bounded: u64,
+    /// Retained-route judgements by the full check.
+    pub recheck_full: u64,
+    /// Route segments re-checked by the bounded checks, total.
+    pub recheck_segments_checked: u64,
+    /// Route segments the bounded checks skipped, total.
+    pub recheck_segments_skipped: u64,
 }
 
 impl DaemonStats {
@@ -198,6 +206,21 @@ enum Trigger {
     Pose(Option<Pose>),
 }
 
+/// Cells (row-major, sorted) whose stamped obstruction differs between `old` and
+/// `new` (same geometry).
+fn obstruction_changes(old: &Obstacles, new: &Obstacles) -> Vec<u32> {
+    let g = new.geometry();
+    let mut out = Vec::new();
+    for j in 0..i64::from(g.height) {
+        for i in 0..i64::from(g.width) {
+            if old.at(i, j) != new.at(i, j) {
+                out.push((j * i64::from(g.width) + i) as u32);
+            }
+        }
+    }
+    out
+}
+
 /// Whether a request last made at `last` may be repeated now.
 fn may_request(last: &mut Option<Instant>) -> bool {
     if last.is_some_and(|t| t.elapsed() < LIVENESS_INTERVAL) {
@@ -213,7 +236,17 @@ impl Daemon<'_> {
         let version = self.map.obstruction_version();
         let stale = !matches!(&self.obstacles, Some((v, o)) if *v == version && o.geometry() == map.geometry());
         if stale {
-            self.obstacles = Some((version, Obstacles::from_map(map)));
+            let fresh = Obstacles::from_map(map);
+            match &self.obstacles {
+                Some((_, old)) if old.geometry() == fresh.geometry() => {
+                    self.engine
+                        .note_obstruction_changes(&obstruction_changes(old, &fresh));
+                }
+                // A first or re-shaped layer: the field was reset with it, but the
+                // next judgement is a full check in any case.
+                _ => self.engine.forget_checks(),
+            }
+            self.obstacles = Some((version, fresh));
         }
         self.obstacles.as_ref().map(|(_, o)| o)
     }
@@ -272,6 +305,7 @@ impl Daemon<'_> {
                         h.map_seq
                     );
                     self.source_sent_ns = 0;
+                    self.engine.forget_checks();
                     self.after_change(change);
                 }
                 Ok(None) => {
@@ -583,8 +617,10 @@ impl Daemon<'_> {
                 Ok(change) => {
                     drop(sample);
                     if full {
-                        // A whole field: nothing of the past is missing any more.
+                        // A whole field: nothing of the past is missing any more,
+                        // and the held route gets the full check.
                         self.want_cost_resync = false;
+                        self.engine.forget_checks();
                     }
                     self.stats.cost_updates += 1;
                     self.source_sent_ns = h.source_sent_ns;
@@ -689,6 +725,11 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
     let counts = d.engine.counts();
     d.stats.pose_replans = counts.pose_replans;
     d.stats.behind_blocks = counts.behind_blocks;
+    let rc = d.engine.recheck_counts();
+    d.stats.recheck_bounded = rc.bounded;
+    d.stats.recheck_full = rc.full;
+    d.stats.recheck_segments_checked = rc.segments_checked;
+    d.stats.recheck_segments_skipped = rc.segments_skipped;
     tracing::info!(counters = %d.stats.to_json(), "plannerd stopped");
     Ok(d.stats)
 }
