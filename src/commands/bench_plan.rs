@@ -411,23 +411,25 @@ pub fn run(args: &Args) -> Result<()> {
             d.p50_lattice_expansions
         );
         println!(
-            "{:<40} {} of {}; cost J / plain repair: median {:.4}, max {:.4}",
+            "{:<40} {} of {}; cost J / plain repair: median {:.4}, max {:.4}; outcomes {:?}",
             "repairs that rejoined the old route",
             d.rejoined,
             d.n,
             d.cost_over_plain_p50,
-            d.cost_over_plain_max
+            d.cost_over_plain_max,
+            d.outcomes
         );
         let f = &report.repair_distribution_from_start;
         println!(
-            "{:<40} wall p50 {:.2} / p99 {:.2} ms, CPU p50 {:.2} / p99 {:.2} ms; {} of {} rejoined",
+            "{:<40} wall p50 {:.2} / p99 {:.2} ms, CPU p50 {:.2} / p99 {:.2} ms; {} of {} rejoined; outcomes {:?}",
             "same bank, repaired from the start",
             f.p50_ms,
             f.p99_ms,
             f.cpu_p50_ms,
             f.cpu_p99_ms,
             f.rejoined,
-            f.n
+            f.n,
+            f.outcomes
         );
         println!(
             "{:<40} {:>10.1}",

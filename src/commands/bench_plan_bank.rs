@@ -88,6 +88,9 @@ pub struct Distribution {
     pub drawn: usize,
     /// Repairs that reached the goal.
     pub reached: usize,
+    /// Repairs by outcome (`no_route`: not even the grid guidance finds a way, the
+    /// block cuts the goal off; `budget_exhausted`: the 45 s / expansion budget).
+    pub outcomes: std::collections::BTreeMap<&'static str, usize>,
     /// Median D* Lite expansions of a repair.
     pub p50_grid_expansions: f64,
     /// Median lattice expansions of a repair.
@@ -189,6 +192,7 @@ pub fn run(
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut drawn, mut reached, mut rejoined) = (0, 0, 0);
     let mut ratios = Vec::new();
+    let mut outcomes = std::collections::BTreeMap::new();
     while times.len() < count && drawn < 4 * count && !eligible.is_empty() {
         drawn += 1;
         let k = eligible[(rng.next_u64() % eligible.len() as u64) as usize];
@@ -234,6 +238,7 @@ pub fn run(
         cpu.push(cpu_ms);
         if let Some(r) = r {
             reached += usize::from(r.outcome == Outcome::Reached);
+            *outcomes.entry(r.outcome.as_str()).or_insert(0) += 1;
             rejoined += usize::from(r.rejoined);
             grid.push(r.grid_expansions as f64);
             lattice.push(r.lattice_expansions as f64);
@@ -263,6 +268,7 @@ pub fn run(
         cpu_max_ms: pct(&cpu, 1.0),
         drawn,
         reached,
+        outcomes,
         p50_grid_expansions: pct(&grid, 0.5),
         p50_lattice_expansions: pct(&lattice, 0.5),
         rejoined,
