@@ -212,6 +212,30 @@ impl DStarLite {
     fn push(&mut self, s: usize, k: Key) {
         self.open[s] = Some(k);
         self.heap.push(Reverse(Entry(k, s as u32)));
+        // Lazy deletion leaves a stale entry behind each re-keyed vertex; field
+        // updates re-key vertices without any search popping them (a retained
+        // route), so the heap would grow with every update. At two entries per cell
+        // it is rebuilt from the live keys (at most one per cell): memory stays
+        // bounded, and the O(cells) rebuild is paid at most once per `cells` pushes.
+        if self.heap.len() > 2 * self.open.len() + 16 {
+            self.compact();
+        }
+    }
+
+    /// Rebuilds the queue from the live entries (`open`), dropping stale ones.
+    fn compact(&mut self) {
+        let live: Vec<Reverse<Entry>> = self
+            .open
+            .iter()
+            .enumerate()
+            .filter_map(|(s, k)| k.map(|k| Reverse(Entry(k, s as u32))))
+            .collect();
+        self.heap = BinaryHeap::from(live);
+    }
+
+    /// Queue entries held (live and stale; for memory accounting and tests).
+    pub fn queue_len(&self) -> usize {
+        self.heap.len()
     }
 
     /// Top of the queue, dropping stale entries.

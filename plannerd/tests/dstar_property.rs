@@ -153,3 +153,42 @@ proptest! {
         }
     }
 }
+
+/// Field updates without any query between them (a retained route) re-key vertices
+/// again and again: the queue stays bounded (≤ 2 entries per cell + 16, compaction)
+/// and the next query is still exact.
+#[test]
+fn many_updates_without_a_query_keep_the_queue_bounded_and_exact() {
+    let (w, h) = (12usize, 10usize);
+    let n = w * h;
+    let geometry = GridGeometry::new(0.0, 0.0, 1.0, w as u32, h as u32).unwrap();
+    let mut t = Table {
+        w: w as i64,
+        h: h as i64,
+        cost: vec![[f64::INFINITY; 8]; n],
+    };
+    for u in 0..n {
+        for hh in Heading::ALL {
+            t.set(u, hh, Some(1.0));
+        }
+    }
+    let (goal, start) = (n - 1, 0);
+    let mut d = DStarLite::new(&geometry, &[goal], start, &t);
+    d.cost_to_go(start, &t, u64::MAX).unwrap();
+    let mut most = 0;
+    for round in 0..2_000usize {
+        let c = (round * 37) % n;
+        let m = 1.0 + (round % 7) as f64 * 0.25;
+        for hh in Heading::ALL {
+            t.set(c, hh, Some(m));
+        }
+        d.update_cells(&[c as u32], &t);
+        most = most.max(d.queue_len());
+    }
+    assert!(most <= 2 * n + 16, "queue grew to {most} entries for {n} cells");
+    let truth = t.dijkstra(goal);
+    for p in [start, n / 2, goal] {
+        let g = d.cost_to_go(p, &t, u64::MAX).unwrap();
+        assert!(close(g, truth[p]), "cell {p}: d* {g} vs dijkstra {}", truth[p]);
+    }
+}
