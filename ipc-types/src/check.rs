@@ -189,6 +189,12 @@ pub fn check_cost_update(h: &CostUpdateHeader, payload_len: usize) -> Result<(),
             h.rect_i0, h.rect_j0, h.rect_w, h.rect_h, h.width, h.height
         )));
     }
+    if h.flags & cost_flags::SNAPSHOT_DUE != 0 && (need != 0 || h.flags & cost_flags::FULL != 0) {
+        return Err(HeaderError::Geometry(format!(
+            "SNAPSHOT_DUE update with flags {:#x} and a {}×{} rectangle (must be header only, not FULL)",
+            h.flags, h.rect_w, h.rect_h
+        )));
+    }
     length(payload_len, need)
 }
 
@@ -292,6 +298,27 @@ mod tests {
         assert_eq!(check_cost_update(&h, 8), Ok(()));
         h.rect_w = 0;
         assert_eq!(check_cost_update(&h, 0), Ok(()));
+    }
+
+    #[test]
+    fn a_snapshot_due_update_is_header_only() {
+        let mut h = CostUpdateHeader {
+            schema_version: 1,
+            flags: cost_flags::RESYNC | cost_flags::SNAPSHOT_DUE,
+            resolution_m: 0.2,
+            width: 4,
+            height: 3,
+            ..Default::default()
+        };
+        assert_eq!(check_cost_update(&h, 0), Ok(()));
+        // With cells, or as a FULL field: invalid.
+        h.rect_w = 1;
+        h.rect_h = 1;
+        assert!(check_cost_update(&h, 1).is_err());
+        h.flags |= cost_flags::FULL;
+        h.rect_w = 4;
+        h.rect_h = 3;
+        assert!(check_cost_update(&h, 12).is_err());
     }
 
     #[test]

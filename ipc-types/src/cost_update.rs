@@ -12,13 +12,19 @@ pub mod cost_flags {
     /// The receiver must discard its field first: new map, new geometry or a
     /// publisher restart. Always sent together with [`FULL`].
     pub const RESET: u32 = 1 << 1;
-    /// This field was rebuilt after costd resynchronised its map from a snapshot
-    /// (increments were lost upstream); informational.
+    /// costd resynchronised its map from a snapshot (increments were lost
+    /// upstream) and rebuilt its field; informational. Since [`SNAPSHOT_DUE`] it
+    /// comes with that flag on the stream (the rebuilt field is not sent there).
     pub const RESYNC: u32 = 1 << 2;
     /// This message is a `vctp/cost/snapshot` response, not a published update.
     pub const SNAPSHOT: u32 = 1 << 3;
-    /// All bits defined by protocol v1.
-    pub const ALL: u32 = FULL | RESET | RESYNC | SNAPSHOT;
+    /// Header only (empty rectangle and payload, never with [`FULL`]): the
+    /// publisher's field changed in a way this stream does not carry (costd
+    /// resynced its map); a receiver must fetch `vctp/cost/snapshot`, whose `seq` is
+    /// at least this update's. Keeps whole fields out of the stream's sample pool.
+    pub const SNAPSHOT_DUE: u32 = 1 << 4;
+    /// All bits defined by the protocol.
+    pub const ALL: u32 = FULL | RESET | RESYNC | SNAPSHOT | SNAPSHOT_DUE;
 }
 
 /// User header of `vctp/cost/updates` and of `vctp/cost/snapshot` responses

@@ -358,6 +358,8 @@ fn flag_bits_are_stable() {
     assert_eq!(cost_flags::RESET, 2);
     assert_eq!(cost_flags::RESYNC, 4);
     assert_eq!(cost_flags::SNAPSHOT, 8);
+    assert_eq!(cost_flags::SNAPSHOT_DUE, 16);
+    assert_eq!(cost_flags::ALL, 31);
     assert_eq!(route_flags::UNKNOWN_SUPPORT, 1);
     assert_eq!(goal_flags::CANCEL, 1);
     use ipc_types::transport::event_ids;

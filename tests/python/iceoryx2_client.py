@@ -194,6 +194,9 @@ EVENTS = {1: "planned", 2: "retained", 3: "withdrawn", 4: "repaired", 5: "no_con
 OUTCOMES = {1: "reached", 2: "partial", 3: "no_route", 4: "start_inadmissible",
             5: "goal_outside_map", 6: "budget_exhausted", 7: "cancelled"}
 SAMPLE_EVENT = 1
+# CostUpdateHeader.flags (docs/ipc.md §4.3); SNAPSHOT_DUE: header only, fetch
+# vctp/cost/snapshot (costd resynced).
+COST_FLAGS = {"full": 1, "reset": 2, "resync": 4, "snapshot": 8, "snapshot_due": 16}
 
 
 def open_event(node, name):

@@ -163,6 +163,11 @@ impl Mirror {
             if matches!(event, SeqEvent::Stale { .. }) {
                 continue;
             }
+            if h.flags & cost_flags::SNAPSHOT_DUE != 0 {
+                drop(sample);
+                self.resync();
+                continue;
+            }
             if h.flags & cost_flags::FULL != 0 {
                 self.full_updates += 1;
                 self.replace(&h, cells);

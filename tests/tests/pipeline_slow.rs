@@ -95,7 +95,7 @@ fn slow_costd_resyncs_and_ends_equal_to_offline() {
     );
     client.pump(Duration::from_millis(300));
     // Fewer cost updates than increments: some were lost to overflow, and the loss
-    // was repaired by a resync (a FULL|RESET|RESYNC update), not silently.
+    // was repaired by a resync (a header-only RESYNC|SNAPSHOT_DUE update and the snapshot), not silently.
     let resyncs = client
         .costs
         .iter()

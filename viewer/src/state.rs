@@ -281,6 +281,11 @@ impl ViewState {
                 }
             }
         }
+        // costd resynced: the field comes from `vctp/cost/snapshot` (docs/ipc.md §5.2).
+        if h.flags & cost_flags::SNAPSHOT_DUE != 0 {
+            self.cost_resync = true;
+            return;
+        }
         if !full && self.cost.is_none() {
             self.cost_resync = true;
             return;
@@ -522,6 +527,22 @@ mod tests {
         s.on_cost(1, &h, &c);
         assert_eq!(s.cost().map(|l| l.k[0]), Some(5.0));
         assert_eq!(s.counters.cost_resyncs, 1);
+    }
+
+    #[test]
+    fn a_snapshot_due_update_asks_for_the_snapshot() {
+        let mut s = ViewState::new(Heading::new(0));
+        let (h, c) = cost(1, cost_flags::FULL | cost_flags::RESET, (0, 0, 4, 3), 1.0);
+        s.on_cost(1, &h, &c);
+        assert!(!s.needs_cost_resync());
+        let (h, c) = cost(
+            2,
+            cost_flags::RESYNC | cost_flags::SNAPSHOT_DUE,
+            (0, 0, 0, 0),
+            0.0,
+        );
+        s.on_cost(1, &h, &c);
+        assert!(s.needs_cost_resync());
     }
 
     fn route(

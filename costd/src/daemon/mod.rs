@@ -6,7 +6,7 @@
 //! Waits on a WaitSet (increments listener, snapshot-request listener, an interval
 //! for liveness and retries); never busy-polls. Sequence gaps, late joins, publisher
 //! restarts, unrelated increments and invalid headers lead to a resync from
-//! `vctp/map/snapshot` followed by one `FULL | RESET | RESYNC` update; bad
+//! `vctp/map/snapshot` followed by one header-only `RESYNC | SNAPSHOT_DUE` update; bad
 //! shared-memory input is logged, never a panic. A dead publisher is noticed by the
 //! liveness interval (`try_cleanup_dead_nodes` → notifier-dead event); the daemon
 //! keeps serving and resyncs when a new publisher appears.

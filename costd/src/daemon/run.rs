@@ -220,7 +220,15 @@ impl Daemon<'_> {
     }
 
     fn drain_increments(&mut self) -> Result<(), DaemonError> {
-        while let Some(sample) = self.increments.receive()? {
+        loop {
+            // Snapshot requests are answered between increments too: a backlog
+            // (a slow costd, a burst) must not starve the receivers that resync
+            // from `vctp/cost/snapshot` after a `SNAPSHOT_DUE` update. The field
+            // here is the one of the last published update.
+            self.serve_snapshots()?;
+            let Some(sample) = self.increments.receive()? else {
+                break;
+            };
             self.last_sample = Instant::now();
             self.silence_logged = false;
             let header = *sample.user_header();
@@ -341,6 +349,39 @@ impl Daemon<'_> {
         Ok(())
     }
 
+    /// Publishes the header-only `RESYNC | SNAPSHOT_DUE` update after a resync.
+    fn publish_snapshot_due(&mut self, applied: &Applied) -> Result<(), DaemonError> {
+        let empty = CellRect {
+            i0: 0,
+            j0: 0,
+            w: 0,
+            h: 0,
+        };
+        let compute_ns = applied.apply_ns.saturating_add(applied.update_ns);
+        let Some(header) = self.state.update_header(
+            cost_flags::RESYNC | cost_flags::SNAPSHOT_DUE,
+            empty,
+            applied.stats.recomputed_pairs,
+            0,
+            compute_ns,
+        ) else {
+            return Ok(());
+        };
+        let seq = self
+            .publisher
+            .publish_with(header, 0, |_| ipc_types::CellCost::default())?;
+        self.summary.updates += 1;
+        self.summary.recomputed_pairs += applied.stats.recomputed_pairs;
+        self.summary.apply_ns += applied.apply_ns;
+        self.summary.update_ns += applied.update_ns;
+        debug!(
+            cost_seq = seq,
+            map_seq = self.state.map_seq(),
+            "snapshot-due update published"
+        );
+        Ok(())
+    }
+
     fn maybe_verify(&mut self) {
         let every = self.config.verify_every;
         if every == 0 || self.summary.increments % every != 0 {
@@ -360,7 +401,10 @@ impl Daemon<'_> {
         }
     }
 
-    /// Replaces the map from `vctp/map/snapshot` and publishes a full field.
+    /// Replaces the map from `vctp/map/snapshot`, rebuilds the field and publishes
+    /// a header-only `RESYNC | SNAPSHOT_DUE` update: receivers fetch the field from
+    /// `vctp/cost/snapshot` (docs/ipc.md §5.2), so whole fields never pile up in the
+    /// stream's sample pool.
     fn resync(&mut self, why: &'static str) -> Result<(), DaemonError> {
         self.needs_resync = true;
         self.last_resync_attempt = Some(Instant::now());
@@ -385,7 +429,7 @@ impl Daemon<'_> {
                 self.needs_resync = false;
                 self.summary.resyncs += 1;
                 info!(why, map_seq = header.seq, "resynced from the map snapshot");
-                self.publish(&applied, cost_flags::RESYNC, 0)?;
+                self.publish_snapshot_due(&applied)?;
             }
             Err(e) => {
                 self.summary.failed_resyncs += 1;

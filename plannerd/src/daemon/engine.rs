@@ -294,6 +294,11 @@ impl Engine {
         }
     }
 
+    /// Heap bytes the planner holds (its graph and D* Lite search), 0 without one.
+    pub(crate) fn planner_heap_bytes(&self) -> usize {
+        self.planner.as_ref().map_or(0, Planner::heap_bytes)
+    }
+
     /// How the retained route was judged so far.
     pub(crate) fn recheck_counts(&self) -> RecheckCounts {
         self.recheck

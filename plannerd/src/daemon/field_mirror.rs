@@ -7,6 +7,7 @@ use costd::QueryField;
 use ipc_types::check::check_cost_update;
 use ipc_types::{cost_flags, CellCost, CostUpdateHeader, SeqEvent, SeqTracker};
 use mapper::GridGeometry;
+use std::borrow::Cow;
 
 /// What applying a cost update (or snapshot) changed.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -91,7 +92,7 @@ impl FieldMirror {
         cells: &[CellCost],
     ) -> Result<FieldChange, InputError> {
         check_cost_update(h, cells.len())?;
-        let change = self.write(h, cells)?;
+        let change = self.write(h, Cow::Borrowed(cells))?;
         self.cost_seq = h.seq;
         self.map_seq = h.map_seq;
         self.stamp_ns = h.stamp_ns;
@@ -99,11 +100,13 @@ impl FieldMirror {
     }
 
     /// Applies a snapshot response (a full field); `Ok(None)` when costd has no
-    /// field yet. The stream position moves to the snapshot's `seq`.
+    /// field yet. The stream position moves to the snapshot's `seq`. Takes the
+    /// received cells by value: a new field is built from them without a copy (a
+    /// field is 288 B per cell: 72 MB at 250k cells).
     pub fn apply_snapshot(
         &mut self,
         h: &CostUpdateHeader,
-        cells: &[CellCost],
+        cells: Vec<CellCost>,
     ) -> Result<Option<FieldChange>, InputError> {
         if h.map_seq == 0 && cells.is_empty() {
             return Ok(None);
@@ -114,7 +117,7 @@ impl FieldMirror {
                 "cost snapshot response is not a FULL field".into(),
             ));
         }
-        let change = self.write(h, cells)?;
+        let change = self.write(h, Cow::Owned(cells))?;
         self.cost_seq = h.seq;
         self.map_seq = h.map_seq;
         self.stamp_ns = h.stamp_ns;
@@ -126,7 +129,7 @@ impl FieldMirror {
     fn write(
         &mut self,
         h: &CostUpdateHeader,
-        cells: &[CellCost],
+        cells: Cow<'_, [CellCost]>,
     ) -> Result<FieldChange, InputError> {
         let geometry = geometry_of(h);
         let full = h.flags & cost_flags::FULL != 0;
@@ -147,10 +150,16 @@ impl FieldMirror {
                     }
                 )));
             }
-            let field = QueryField::from_cells(geometry, cells.to_vec()).ok_or_else(|| {
-                InputError::Mismatch("full field does not match its geometry".into())
-            })?;
-            self.field = Some(field);
+            if cells.len() != geometry.len() {
+                return Err(InputError::Mismatch(format!(
+                    "full field of {} cells for a {} grid",
+                    cells.len(),
+                    geometry.describe()
+                )));
+            }
+            // The old field goes first, so two whole fields never coexist here.
+            self.field = None;
+            self.field = QueryField::from_cells(geometry, cells.into_owned());
             self.map_id = h.map_id;
             return Ok(FieldChange::Reset);
         }
@@ -261,7 +270,7 @@ mod tests {
         let mut snap = header(7, cost_flags::FULL | cost_flags::SNAPSHOT, (0, 0, 4, 3));
         snap.map_seq = 7;
         assert_eq!(
-            m.apply_snapshot(&snap, &[cell(1.0); 12]).unwrap(),
+            m.apply_snapshot(&snap, vec![cell(1.0); 12]).unwrap(),
             Some(FieldChange::Reset)
         );
         assert!(matches!(m.observe(1, 6), SeqEvent::Stale { .. }));
@@ -273,7 +282,7 @@ mod tests {
             flags: cost_flags::FULL | cost_flags::SNAPSHOT,
             ..CostUpdateHeader::default()
         };
-        assert_eq!(empty.apply_snapshot(&none, &[]).unwrap(), None);
+        assert_eq!(empty.apply_snapshot(&none, Vec::new()).unwrap(), None);
         assert!(empty.field().is_none());
     }
 }

@@ -16,6 +16,7 @@ mod engine;
 mod error;
 mod field_mirror;
 mod map_mirror;
+mod memory;
 mod publish;
 mod recheck;
 mod run;

@@ -32,6 +32,9 @@ use std::time::{Duration, Instant};
 /// planning run is in flight (it wakes earlier on any event).
 const WORKER_POLL: Duration = Duration::from_millis(1);
 
+/// Cost updates between two periodic memory marks (debug log).
+const MEMORY_MARK_EVERY: u64 = 1000;
+
 /// Goals kept while a planning run is in flight (older ones are dropped: only
 /// the newest goal matters, and memory stays bounded).
 const MAX_PENDING_GOALS: usize = 64;
@@ -179,6 +182,8 @@ struct Daemon<'c> {
     engine: Engine,
     obstacles: Option<(u64, Obstacles)>,
     want_cost_resync: bool,
+    /// The pending cost resync was asked for by a `SNAPSHOT_DUE` update.
+    snapshot_due: bool,
     routes: RoutePublisher,
     inbox: Inbox<'c>,
     cost_snap: CostSnapshotClient,
@@ -295,10 +300,18 @@ impl Daemon<'_> {
             return;
         }
         match self.cost_snap.request(self.config.snapshot_timeout) {
-            Ok((h, cells)) => match self.field.apply_snapshot(&h, &cells) {
+            Ok((h, cells)) => match self.field.apply_snapshot(&h, cells) {
                 Ok(Some(change)) => {
+                    // After costd's own resync its field was rebuilt from a new map
+                    // state: plan afresh, as for a FULL | RESET field.
+                    let change = if std::mem::take(&mut self.snapshot_due) {
+                        FieldChange::Reset
+                    } else {
+                        change
+                    };
                     self.want_cost_resync = false;
                     self.stats.cost_resyncs += 1;
+                    super::memory::mark("cost snapshot applied");
                     tracing::info!(
                         "cost field resynced from snapshot at cost_seq {} map_seq {}",
                         h.seq,
@@ -323,7 +336,14 @@ impl Daemon<'_> {
     }
 
     fn after_change(&mut self, change: FieldChange) {
+        let reset = change == FieldChange::Reset;
+        if reset {
+            super::memory::mark("field replaced (before the map)");
+        }
         self.align_map();
+        if reset {
+            super::memory::mark("field and map replaced");
+        }
         let changed = match change {
             FieldChange::Reset => {
                 self.engine.reset();
@@ -429,7 +449,9 @@ impl Daemon<'_> {
             };
             match self.run_job(job) {
                 Some(e) => {
+                    super::memory::mark("planning run done");
                     self.publish(&e, goal_id);
+                    super::memory::mark("route assessed and published");
                     return;
                 }
                 None if self.inbox.pending_goals.is_empty() => return,
@@ -597,6 +619,15 @@ impl Daemon<'_> {
             let event = self.field.observe(sample.origin().value(), h.seq);
             let full_reset = h.flags & cost_flags::FULL != 0 && h.flags & cost_flags::RESET != 0;
             let full = h.flags & cost_flags::FULL != 0;
+            if h.flags & cost_flags::SNAPSHOT_DUE != 0 && !matches!(event, SeqEvent::Stale { .. }) {
+                // costd resynced: its field is fetched from the snapshot service
+                // (now: the marker shows the server is alive, no rate limit).
+                tracing::info!("cost update seq {}: snapshot due (costd resynced)", h.seq);
+                self.want_cost_resync = true;
+                self.snapshot_due = true;
+                self.last_cost_request = None;
+                continue;
+            }
             let apply = match event {
                 SeqEvent::Stale { .. } => false,
                 // After a loss only a whole field may be applied until the resync.
@@ -675,6 +706,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         obstacles: None,
         // A late joiner learns from the history sample (seq ≠ 1) that it must resync.
         want_cost_resync: false,
+        snapshot_due: false,
         routes: RoutePublisher::create(&node, &PLAN_ROUTES)?,
         inbox: Inbox {
             waitset: &waitset,
@@ -696,7 +728,9 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         pose_watch: PoseWatch::new(DEFAULT_MAX_POSE_AGE_NS),
     };
     tracing::info!("plannerd running");
+    super::memory::mark("running");
     let mut next_tick = Instant::now() + LIVENESS_INTERVAL;
+    let mut next_memory_mark = MEMORY_MARK_EVERY;
     loop {
         let timeout = next_tick.saturating_duration_since(Instant::now());
         d.inbox.wait(timeout, &mut d.stats);
@@ -720,6 +754,14 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             if d.want_cost_resync && costs.publisher_count() > 0 {
                 d.resync_cost();
             }
+            if d.stats.cost_updates >= next_memory_mark {
+                next_memory_mark = d.stats.cost_updates + MEMORY_MARK_EVERY;
+                super::memory::mark_with(
+                    "periodic",
+                    d.stats.cost_updates,
+                    d.engine.planner_heap_bytes(),
+                );
+            }
         }
     }
     let counts = d.engine.counts();
@@ -730,6 +772,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
     d.stats.recheck_full = rc.full;
     d.stats.recheck_segments_checked = rc.segments_checked;
     d.stats.recheck_segments_skipped = rc.segments_skipped;
+    super::memory::mark("stopping");
     tracing::info!(counters = %d.stats.to_json(), "plannerd stopped");
     Ok(d.stats)
 }

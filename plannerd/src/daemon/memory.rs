@@ -1,0 +1,48 @@
+//! Memory marks (I/O: reads `/proc/self/status`): plannerd logs its resident
+//! anonymous memory at a few points of a run (first field, first plan, resyncs) at
+//! `debug` level, so where its memory goes can be read from a run's log
+//! (`VCTP_LOG=plannerd=debug`). Not available off Linux (the mark is skipped).
+
+/// `RssAnon` of this process from `/proc/self/status`, KiB.
+pub(crate) fn rss_anon_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("RssAnon:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+}
+
+/// Logs `RssAnon` at the point `what` (only when debug logging is on).
+pub(crate) fn mark(what: &str) {
+    if !tracing::enabled!(tracing::Level::DEBUG) {
+        return;
+    }
+    if let Some(kib) = rss_anon_kib() {
+        tracing::debug!("memory mark {what}: RssAnon {:.1} MiB", kib as f64 / 1024.0);
+    }
+}
+
+/// Logs `RssAnon` with the cost updates applied so far and the planner's heap
+/// bytes (its own count), so growth can be told apart from the allocator's.
+pub(crate) fn mark_with(what: &str, cost_updates: u64, planner_heap_bytes: usize) {
+    if !tracing::enabled!(tracing::Level::DEBUG) {
+        return;
+    }
+    if let Some(kib) = rss_anon_kib() {
+        tracing::debug!(
+            "memory mark {what}: RssAnon {:.1} MiB after {cost_updates} cost updates; planner heap {:.1} MiB",
+            kib as f64 / 1024.0,
+            planner_heap_bytes as f64 / (1024.0 * 1024.0)
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn reads_its_own_rss_anon_on_linux() {
+        if cfg!(target_os = "linux") {
+            assert!(super::rss_anon_kib().is_some_and(|k| k > 0));
+        }
+    }
+}
