@@ -185,10 +185,17 @@ fn many_updates_without_a_query_keep_the_queue_bounded_and_exact() {
         d.update_cells(&[c as u32], &t);
         most = most.max(d.queue_len());
     }
-    assert!(most <= 2 * n + 16, "queue grew to {most} entries for {n} cells");
+    assert!(
+        most <= 2 * n + 16,
+        "queue grew to {most} entries for {n} cells"
+    );
     let truth = t.dijkstra(goal);
     for p in [start, n / 2, goal] {
         let g = d.cost_to_go(p, &t, u64::MAX).unwrap();
-        assert!(close(g, truth[p]), "cell {p}: d* {g} vs dijkstra {}", truth[p]);
+        assert!(
+            close(g, truth[p]),
+            "cell {p}: d* {g} vs dijkstra {}",
+            truth[p]
+        );
     }
 }
