@@ -75,6 +75,19 @@ pub fn guidance_path<E: EdgeCosts>(
     max_cells: usize,
 ) -> Result<Option<Vec<usize>>, DStarStop> {
     let start = dstar.start();
+    guidance_path_from(dstar, start, edges, budget, max_cells)
+}
+
+/// [`guidance_path`] from cell `start`, which need not be the graph's own start
+/// (its heuristic's focus, see [`crate::lattice::search::seed_focus`]): the
+/// settled cost-to-go is exact for any cell, only the expansion order differs.
+pub fn guidance_path_from<E: EdgeCosts>(
+    dstar: &mut DStarLite,
+    start: usize,
+    edges: &E,
+    budget: u64,
+    max_cells: usize,
+) -> Result<Option<Vec<usize>>, DStarStop> {
     if !dstar.cost_to_go(start, edges, budget)?.is_finite() {
         return Ok(None);
     }

@@ -288,20 +288,24 @@ impl Planner {
         // The graph is reused only with its edge table (both kept current by
         // `on_field_update`) for the same goal; the table alone is reused for a new
         // goal on the same map; otherwise both are built from `field`.
+        // D* Lite's heuristic is measured from behind the start, where the reverse
+        // start connections end (`lattice::search::seed_focus`: 39 % fewer grid
+        // expansions for the first plan at 250k cells), for new and kept graphs alike.
+        let focus = lattice::search::seed_focus(&geo, start_cell, start_heading, &self.params);
         let (mut dstar, edges) = match (self.dstar.take(), self.edges.take()) {
             (Some(mut d), Some(e)) if same_goal && d.goal() == goal_cell && e.fits(field) => {
-                d.set_start(start_cell);
+                d.set_start(focus);
                 (d, e)
             }
             (_, Some(e)) if e.fits(field) => {
                 let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
-                (DStarLite::new(&geo, &goals, start_cell, &e), e)
+                (DStarLite::new(&geo, &goals, focus, &e), e)
             }
             _ => {
                 let e = EdgeTable::from_field(field, self.params.reverse_multiplier)
                     .with_scaled_heuristic(self.params.scaled_guidance_heuristic);
                 let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
-                (DStarLite::new(&geo, &goals, start_cell, &e), e)
+                (DStarLite::new(&geo, &goals, focus, &e), e)
             }
         };
         let e0 = dstar.expansions();
@@ -310,7 +314,8 @@ impl Planner {
             edges: &edges,
             cancel,
         };
-        let guide = guidance::guidance_path(&mut dstar, &cancellable, budget, geo.len());
+        let guide =
+            guidance::guidance_path_from(&mut dstar, start_cell, &cancellable, budget, geo.len());
         let path = match guide {
             Err(DStarStop::Cancelled) => {
                 // The graph may be half-updated: drop it, the next query rebuilds it

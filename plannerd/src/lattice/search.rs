@@ -380,6 +380,38 @@ impl<E: EdgeCosts> Ctx<'_, '_, E> {
     }
 }
 
+/// The cell D* Lite's heuristic should be measured from for a query from
+/// `start_cell` at `start_heading`: the farthest cell a reverse start connection may
+/// reach (`start_connect_m` behind the start along the heading bin, inside the grid).
+/// The search seeds states up to there and asks their cost-to-go at once; settling a
+/// cell behind the heuristic's focus costs a whole band of expansions per cell, one
+/// at the focus costs none, and the cells ahead of it (the start, the forward seeds,
+/// the route) lie inside the settled region anyway. Only the expansion order
+/// changes: the settled cost-to-go, hence Π_g and the routes, are the same.
+pub fn seed_focus(
+    geo: &GridGeometry,
+    start_cell: usize,
+    start_heading: Heading,
+    p: &PlannerParams,
+) -> usize {
+    let (i0, j0) = geo.cell_of(start_cell);
+    let (di, dj) = start_heading.opposite().grid_step();
+    let step_m = f64::from(geo.resolution_m) * f64::from(di * di + dj * dj).sqrt();
+    let kmax = (p.start_connect_m / step_m).floor().max(1.0) as i64;
+    let mut focus = start_cell;
+    for k in 1..=kmax {
+        let (ti, tj) = (
+            i64::from(i0) + k * i64::from(di),
+            i64::from(j0) + k * i64::from(dj),
+        );
+        if !geo.contains(ti, tj) {
+            break;
+        }
+        focus = geo.index(ti as u32, tj as u32);
+    }
+    focus
+}
+
 /// Seeds the open list: start connections from the exact start pose to lattice
 /// states along the nearest heading bin, or the start state itself when the pose is
 /// a lattice pose or no connection is admissible.
