@@ -111,30 +111,25 @@ impl RejoinTable {
                 travel_m(p, prim.dir) * kint + gear + if guide.is_finite() { guide } else { 0.0 };
             next_dir = Some(prim.dir);
             // The later step wins when the route passes a state twice.
-            joins
-                .entry(st.cell * 8 + u32::from(st.start.index() as u8))
-                .or_insert(Join {
+            if let Some(key) = key(st.cell as usize, st.start) {
+                joins.entry(key).or_insert(Join {
                     step: k,
                     first_dir: prim.dir,
                     rest,
                 });
+            }
         }
         Self { joins }
     }
 
     /// The join at state (`cell`, `heading`), if any.
     pub fn at(&self, cell: usize, heading: Heading) -> Option<Join> {
-        let key = u32::try_from(cell).ok()?.checked_mul(8)? + heading.index() as u32;
-        self.joins.get(&key).copied()
+        self.joins.get(&key(cell, heading)?).copied()
     }
+}
 
-    /// Joinable states.
-    pub fn len(&self) -> usize {
-        self.joins.len()
-    }
-
-    /// Whether nothing can be joined.
-    pub fn is_empty(&self) -> bool {
-        self.joins.is_empty()
-    }
+/// The table's key of state (`cell`, `heading`): `cell · 8 + heading bin` (`None`
+/// beyond u32, where no search state index exists either).
+fn key(cell: usize, heading: Heading) -> Option<u32> {
+    u32::try_from(cell.checked_mul(8)? + heading.index()).ok()
 }

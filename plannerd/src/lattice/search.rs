@@ -395,21 +395,34 @@ pub fn seed_focus(
     p: &PlannerParams,
 ) -> usize {
     let (i0, j0) = geo.cell_of(start_cell);
-    let (di, dj) = start_heading.opposite().grid_step();
+    seed_line(geo, (i0, j0), start_heading.opposite(), p)
+        .1
+        .last()
+        .map_or(start_cell, |(i, j)| geo.index(i, j))
+}
+
+/// The cells a start connection may end in: from cell `(i0, j0)` along `travel`'s
+/// grid step, one step after another up to `start_connect_m`, while inside the grid;
+/// with the step's length, m.
+fn seed_line<'g>(
+    geo: &'g GridGeometry,
+    (i0, j0): (u32, u32),
+    travel: Heading,
+    p: &PlannerParams,
+) -> (f64, impl Iterator<Item = (u32, u32)> + 'g) {
+    let (di, dj) = travel.grid_step();
     let step_m = f64::from(geo.resolution_m) * f64::from(di * di + dj * dj).sqrt();
     let kmax = (p.start_connect_m / step_m).floor().max(1.0) as i64;
-    let mut focus = start_cell;
-    for k in 1..=kmax {
-        let (ti, tj) = (
-            i64::from(i0) + k * i64::from(di),
-            i64::from(j0) + k * i64::from(dj),
-        );
-        if !geo.contains(ti, tj) {
-            break;
-        }
-        focus = geo.index(ti as u32, tj as u32);
-    }
-    focus
+    let cells = (1..=kmax)
+        .map(move |k| {
+            (
+                i64::from(i0) + k * i64::from(di),
+                i64::from(j0) + k * i64::from(dj),
+            )
+        })
+        .take_while(|&(ti, tj)| geo.contains(ti, tj))
+        .map(|(ti, tj)| (ti as u32, tj as u32));
+    (step_m, cells)
 }
 
 /// Seeds the open list: start connections from the exact start pose to lattice
@@ -433,26 +446,16 @@ fn seed<E: EdgeCosts>(
         && (st.psi_rad - start_heading.psi_rad()).cos() > 0.0;
     let mut seeds: Vec<(usize, f64, Option<Connector>)> = Vec::new();
     if !on_lattice {
-        let res = f64::from(geo.resolution_m);
         let from = (st.x_m, st.y_m, st.psi_rad);
         for d in [Direction::Forward, Direction::Reverse] {
             let travel = match d {
                 Direction::Forward => start_heading,
                 Direction::Reverse => start_heading.opposite(),
             };
-            let (di, dj) = travel.grid_step();
-            let step_m = res * f64::from(di * di + dj * dj).sqrt();
-            let kmax = (p.start_connect_m / step_m).floor().max(1.0) as i64;
-            for k in 1..=kmax {
-                let (ti, tj) = (
-                    i64::from(i0) + k * i64::from(di),
-                    i64::from(j0) + k * i64::from(dj),
-                );
-                if !geo.contains(ti, tj) {
-                    break;
-                }
-                let cell = geo.index(ti as u32, tj as u32);
-                let (tx, ty) = geo.cell_center(ti as u32, tj as u32);
+            let (step_m, line) = seed_line(geo, (i0, j0), travel, p);
+            for (ti, tj) in line {
+                let cell = geo.index(ti, tj);
+                let (tx, ty) = geo.cell_center(ti, tj);
                 let chord = (tx - st.x_m).hypot(ty - st.y_m);
                 let Some(c) = connect_pose(
                     from,
