@@ -11,6 +11,7 @@ use crate::check::{self, Obstacles, Violations};
 use crate::error::AssessError;
 use crate::lattice::PrimitiveSet;
 use crate::route::Route;
+use crate::field::{AttitudeLimits, CostView};
 use costd::QueryField;
 use ipc_types::cell_flags;
 use mapper::catalogue::sinkage_cost;
@@ -51,12 +52,12 @@ pub struct Metrics {
 }
 
 /// What the assessment reads besides the route.
-#[derive(Debug, Clone, Copy)]
-pub struct AssessInputs<'a> {
+#[derive(Debug)]
+pub struct AssessInputs<'a, F: ?Sized = QueryField> {
     /// Terrain map (observation flags, surfaces, confidence).
     pub map: &'a TerrainMap,
     /// Query field the route was planned on.
-    pub field: &'a QueryField,
+    pub field: &'a F,
     /// Obstruction layer (fine checker).
     pub obstacles: &'a Obstacles,
     /// Primitives (fine checker).
@@ -77,7 +78,15 @@ pub struct AssessInputs<'a> {
     pub check_angle_rad: f64,
 }
 
-impl<'a> AssessInputs<'a> {
+impl<F: ?Sized> Clone for AssessInputs<'_, F> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<F: ?Sized> Copy for AssessInputs<'_, F> {}
+
+impl<'a, F: CostView + ?Sized> AssessInputs<'a, F> {
     /// The inputs for a route of `planner`: its primitives, vehicle and policy, and
     /// the goal tolerance and fine-checker settings of `params` (normally
     /// `planner.params()`).
@@ -85,7 +94,7 @@ impl<'a> AssessInputs<'a> {
         planner: &'a crate::Planner,
         params: &crate::PlannerParams,
         map: &'a TerrainMap,
-        field: &'a QueryField,
+        field: &'a F,
         obstacles: &'a Obstacles,
         catalogue: &'a SurfaceCatalogue,
         goal_xy_m: (f64, f64),
@@ -117,7 +126,10 @@ pub struct Assessment {
 
 /// Assesses `route`. The map, the field and the obstruction layer must share one grid
 /// (map cell indices are read in the field): otherwise [`AssessError::GeometryMismatch`].
-pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Result<Assessment, AssessError> {
+pub fn assess<F: CostView + ?Sized>(
+    route: &Route,
+    inp: &AssessInputs<'_, F>,
+) -> Result<Assessment, AssessError> {
     let map = inp.map;
     let g = *map.geometry();
     if g != *inp.field.geometry() || g != *inp.obstacles.geometry() {
@@ -145,6 +157,7 @@ pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Result<Assessment, Asses
         a = b + 1;
     }
     let cell_at = |x: f64, y: f64| g.cell_at(x, y).map(|(i, j)| g.index(i, j));
+    let limits = AttitudeLimits::of(inp.policy);
     let inferred = |c: usize| map.flags()[c] & cell_flags::INFERRED != 0;
     let (mut len, mut cz, mut cf, mut cs, mut fsum, mut tsum, mut tw, mut usum, mut gsum) =
         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
@@ -158,18 +171,19 @@ pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Result<Assessment, Asses
         let (x, y, psi) = (0.5 * (p.x_m + q.x_m), 0.5 * (p.y_m + q.y_m), q.psi_rad);
         let (c, sn) = (psi.cos(), psi.sin());
         let at = |bx: f64, by: f64| cell_at(x + c * bx - sn * by, y + sn * bx + c * by);
-        let hc = cell_at(x, y).map(|cell| *inp.field.get(cell, Heading::nearest(psi)));
+        let hb = Heading::nearest(psi);
+        let here = cell_at(x, y);
         let contacts: Vec<Option<usize>> = v.contacts.iter().map(|k| at(k.x_m, k.y_m)).collect();
         let contacts_ok = contacts
             .iter()
             .all(|k| k.is_some_and(|cell| !inferred(cell)));
-        let support = hc.is_some_and(|h| h.unknown == 0) && contacts_ok;
+        let support = here.is_some_and(|cell| inp.field.support_known(cell, hb)) && contacts_ok;
         if support {
             cf += l;
             // F̄ is the directional attitude use of Eq. 2 from the fitted pitch/roll,
             // whatever finite cost the planning method used (Baseline's field has
             // F = 0), so every method is assessed on the same scale (Sec. III-D).
-            fsum += l * hc.map_or(0.0, |h| attitude_use(&h, inp.policy));
+            fsum += l * here.map_or(0.0, |cell| inp.field.attitude_use(cell, hb, &limits));
         }
         let (hl, hw) = (0.5 * v.body_length_m, 0.5 * v.body_width_m);
         let body_ok = [-hl, 0.0, hl].iter().all(|&bx| {
@@ -270,9 +284,3 @@ pub fn assess(route: &Route, inp: &AssessInputs<'_>) -> Result<Assessment, Asses
     })
 }
 
-/// F = clip(max(|α|/α_max, |β|/β_max), 0, 1)² of a fitted pair (paper Eq. 2).
-fn attitude_use(h: &ipc_types::HeadingCost, policy: &Policy) -> f64 {
-    let use_ = (f64::from(h.pitch_rad).abs() / policy.pitch_max_rad())
-        .max(f64::from(h.roll_rad).abs() / policy.roll_max_rad());
-    use_.clamp(0.0, 1.0).powi(2)
-}

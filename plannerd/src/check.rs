@@ -15,10 +15,10 @@
 //! is judged by the same (cell, heading) pairs the field defines.
 
 use crate::edt;
+use crate::field::{AttitudeLimits, CostView};
 use crate::lattice::primitives::in_rect;
 use crate::lattice::{ConnSample, Connector, Primitive, PrimitiveSet};
 use crate::route::{Route, RouteSample};
-use costd::QueryField;
 use mapper::{GridGeometry, Heading, Policy, TerrainMap, VehicleParams};
 
 /// The map's stamped obstruction layer with its distance transform.
@@ -99,7 +99,12 @@ impl Obstacles {
 /// m(d)-free ∫K ds of `prim` applied at cell (i, j); `None` when a sample leaves the
 /// grid or enters an inadmissible pair.
 #[inline]
-pub fn primitive_k_integral(field: &QueryField, prim: &Primitive, i: i64, j: i64) -> Option<f64> {
+pub fn primitive_k_integral<F: CostView + ?Sized>(
+    field: &F,
+    prim: &Primitive,
+    i: i64,
+    j: i64,
+) -> Option<f64> {
     let g = field.geometry();
     let w = i64::from(g.width);
     let mut sum = 0.0;
@@ -134,7 +139,10 @@ pub fn primitive_clear(obstacles: &Obstacles, prim: &Primitive, i: i64, j: i64) 
 
 /// m(d)-free ∫K ds over connector samples; `None` when a sample leaves the grid or
 /// enters an inadmissible pair (cell containing the sample, nearest heading bin).
-pub fn connector_k_integral(field: &QueryField, samples: &[ConnSample]) -> Option<f64> {
+pub fn connector_k_integral<F: CostView + ?Sized>(
+    field: &F,
+    samples: &[ConnSample],
+) -> Option<f64> {
     let g = field.geometry();
     let mut sum = 0.0;
     for q in samples {
@@ -167,8 +175,8 @@ pub fn connector_clear(
 
 /// The search's acceptance of a connection: every sample admissible and the swept
 /// rectangle clear. Returns the m(d)-free ∫K ds when accepted.
-pub fn connector_accepted(
-    field: &QueryField,
+pub fn connector_accepted<F: CostView + ?Sized>(
+    field: &F,
     obstacles: &Obstacles,
     prims: &PrimitiveSet,
     c: &Connector,
@@ -270,10 +278,10 @@ enum Segment<'a> {
 /// nearest cell and heading bin, and turning (u_i > 1 from the sampled curvature and
 /// the route's reference speeds, see [`Violations::turning`]).
 #[allow(clippy::too_many_arguments)]
-pub fn fine_check(
+pub fn fine_check<F: CostView + ?Sized>(
     route: &Route,
     prims: &PrimitiveSet,
-    field: &QueryField,
+    field: &F,
     obstacles: &Obstacles,
     vehicle: &VehicleParams,
     policy: &Policy,
@@ -284,7 +292,7 @@ pub fn fine_check(
     let r = f64::from(g.resolution_m);
     let hl = 0.5 * vehicle.body_length_m + vehicle.d_safe_m;
     let hw = 0.5 * vehicle.body_width_m + vehicle.d_safe_m;
-    let (pmax, rmax) = (policy.pitch_max_rad(), policy.roll_max_rad());
+    let limits = AttitudeLimits::of(policy);
     let umax = 1.0 + TURN_TOLERANCE;
     let mut v = Violations::default();
     // A route whose first segment is a primitive begins at the lattice snap of the
@@ -398,13 +406,11 @@ pub fn fine_check(
                 continue;
             }
             let cell = fi as usize + fj as usize * g.width as usize;
-            let hc = field.get(cell, Heading::nearest(psi));
-            if !hc.admissible() {
+            let hb = Heading::nearest(psi);
+            if field.reasons(cell, hb) != 0 {
                 v.inadmissible += 1;
             }
-            if hc.unknown == 0
-                && (f64::from(hc.pitch_rad).abs() > pmax || f64::from(hc.roll_rad).abs() > rmax)
-            {
+            if field.attitude_exceeded(cell, hb, &limits) {
                 v.attitude += 1;
                 v.attitude_m += wlen;
             }

@@ -3,6 +3,7 @@
 
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::edt;
+use crate::field::CostView;
 use costd::QueryField;
 use mapper::Heading;
 
@@ -14,17 +15,17 @@ pub const REVERSE_MULTIPLIER: f64 = 1.25;
 /// of forward (heading h at both ends) and reverse (heading h + 4, × 1.25); ∞ when
 /// neither is admissible.
 #[derive(Debug, Clone, Copy)]
-pub struct FieldEdges<'a> {
-    field: &'a QueryField,
+pub struct FieldEdges<'a, F: ?Sized = QueryField> {
+    field: &'a F,
     width: i64,
     height: i64,
     resolution_m: f64,
     reverse_multiplier: f64,
 }
 
-impl<'a> FieldEdges<'a> {
+impl<'a, F: CostView + ?Sized> FieldEdges<'a, F> {
     /// Edges over `field` with the given reverse multiplier (1.25 in the paper).
-    pub fn new(field: &'a QueryField, reverse_multiplier: f64) -> Self {
+    pub fn new(field: &'a F, reverse_multiplier: f64) -> Self {
         let g = field.geometry();
         Self {
             field,
@@ -36,7 +37,7 @@ impl<'a> FieldEdges<'a> {
     }
 }
 
-impl EdgeCosts for FieldEdges<'_> {
+impl<F: CostView + ?Sized> EdgeCosts for FieldEdges<'_, F> {
     #[inline]
     fn cost(&self, u: usize, h: Heading) -> f64 {
         let (di, dj) = h.grid_step();
@@ -193,28 +194,25 @@ pub struct EdgeTable {
     scaled: bool,
 }
 
-/// The K of every heading of a field cell, +∞ where inadmissible.
-fn k_row(field: &QueryField, c: usize) -> [f32; 8] {
-    let mut row = [f32::INFINITY; 8];
-    for h in Heading::ALL {
-        if let Some(k) = field.k(c, h) {
-            row[h.index()] = k;
-        }
-    }
-    row
-}
-
 /// Smallest finite value of a row (+∞ if none).
 fn row_min(row: &[f32; 8]) -> f32 {
     row.iter().copied().fold(f32::INFINITY, f32::min)
 }
 
 impl EdgeTable {
-    /// Tabulates every cell of `field`.
-    pub fn from_field(field: &QueryField, reverse_multiplier: f64) -> Self {
+    /// Tabulates every cell of `field`: its K rows are copied, unless the field
+    /// keeps them as one table ([`CostView::k_rows`]), which is then read in place
+    /// through [`EdgeTable::priced`].
+    pub fn from_field<F: CostView + ?Sized>(field: &F, reverse_multiplier: f64) -> Self {
         let g = field.geometry();
-        let k: Vec<[f32; 8]> = (0..g.len()).map(|c| k_row(field, c)).collect();
-        let min_k = k.iter().map(row_min).fold(f32::INFINITY, f32::min);
+        let (k, min_k) = match field.k_rows() {
+            Some(rows) => (Vec::new(), rows.iter().map(row_min).fold(f32::INFINITY, f32::min)),
+            None => {
+                let k: Vec<[f32; 8]> = (0..g.len()).map(|c| field.k_row(c)).collect();
+                let min_k = k.iter().map(row_min).fold(f32::INFINITY, f32::min);
+                (k, min_k)
+            }
+        };
         Self {
             width: i64::from(g.width),
             height: i64::from(g.height),
@@ -233,26 +231,42 @@ impl EdgeTable {
         self
     }
 
-    /// Whether the table was built for a grid of `field`'s size.
-    pub fn fits(&self, field: &QueryField) -> bool {
+    /// Whether the table was built for a grid of `field`'s size and the same kind of
+    /// store (own rows, or the field's rows read in place).
+    pub fn fits<F: CostView + ?Sized>(&self, field: &F) -> bool {
         let g = field.geometry();
         self.width == i64::from(g.width)
             && self.height == i64::from(g.height)
             && self.resolution_m == f64::from(g.resolution_m)
+            && self.k.is_empty() == field.k_rows().is_some_and(|r| r.len() == g.len())
     }
 
     /// Re-reads the K of `cells` from the updated `field` (every edge with an
     /// endpoint there is re-priced).
-    pub fn update(&mut self, field: &QueryField, cells: &[u32]) {
+    pub fn update<F: CostView + ?Sized>(&mut self, field: &F, cells: &[u32]) {
+        let n = field.geometry().len();
         for &c in cells {
             let c = c as usize;
-            if c >= self.k.len() {
+            if c >= n {
                 continue;
             }
-            let row = k_row(field, c);
+            let row = field.k_row(c);
             self.min_k = self.min_k.min(row_min(&row));
-            self.k[c] = row;
+            if let Some(slot) = self.k.get_mut(c) {
+                *slot = row;
+            }
         }
+    }
+
+    /// The edge prices over `field`: the field's own K rows when it keeps them
+    /// (the table was built from it, [`EdgeTable::fits`]), else the table's copy.
+    pub fn priced<'a, F: CostView + ?Sized>(&'a self, field: &'a F) -> PricedEdges<'a> {
+        let n = (self.width * self.height) as usize;
+        let rows = match field.k_rows() {
+            Some(r) if self.k.is_empty() && r.len() == n => r,
+            _ => &self.k,
+        };
+        PricedEdges { table: self, rows }
     }
 
     /// Heap bytes held.
@@ -261,10 +275,19 @@ impl EdgeTable {
     }
 }
 
+/// An [`EdgeTable`] priced over the K rows it reads (its own, or its field's).
+#[derive(Debug, Clone, Copy)]
+pub struct PricedEdges<'a> {
+    table: &'a EdgeTable,
+    rows: &'a [[f32; 8]],
+}
+
 impl EdgeTable {
-    /// The edge price from `u` at column `i`, row `j` in direction `h`.
+    /// The edge price from `u` at column `i`, row `j` in direction `h` over `rows`
+    /// (+∞ for a cell the rows do not hold: a table without its own rows priced
+    /// by itself has no edges).
     #[inline]
-    fn price(&self, u: usize, i: i64, j: i64, h: Heading) -> f64 {
+    fn price(&self, rows: &[[f32; 8]], u: usize, i: i64, j: i64, h: Heading) -> f64 {
         let (di, dj) = h.grid_step();
         let (ni, nj) = (i + i64::from(di), j + i64::from(dj));
         if !(ni >= 0 && nj >= 0 && ni < self.width && nj < self.height) {
@@ -276,7 +299,9 @@ impl EdgeTable {
         } else {
             self.resolution_m
         };
-        let (ku, kv) = (&self.k[u], &self.k[v]);
+        let (Some(ku), Some(kv)) = (rows.get(u), rows.get(v)) else {
+            return f64::INFINITY;
+        };
         // Same arithmetic as `FieldEdges::cost` (∞ + x stays ∞ for inadmissible K).
         let mean = |hh: Heading| 0.5 * (f64::from(ku[hh.index()]) + f64::from(kv[hh.index()]));
         let fwd = mean(h);
@@ -285,18 +310,43 @@ impl EdgeTable {
     }
 }
 
-impl EdgeCosts for EdgeTable {
+impl EdgeCosts for PricedEdges<'_> {
     #[inline]
     fn cost(&self, u: usize, h: Heading) -> f64 {
-        self.price(u, u as i64 % self.width, u as i64 / self.width, h)
+        let t = self.table;
+        t.price(self.rows, u, u as i64 % t.width, u as i64 / t.width, h)
     }
 
     #[inline]
     fn cost_ij(&self, u: usize, i: u32, j: u32, h: Heading) -> f64 {
-        self.price(u, i64::from(i), i64::from(j), h)
+        self.table
+            .price(self.rows, u, i64::from(i), i64::from(j), h)
     }
 
     fn min_multiplier(&self) -> f64 {
+        self.table.min_multiplier()
+    }
+}
+
+impl EdgeCosts for EdgeTable {
+    #[inline]
+    fn cost(&self, u: usize, h: Heading) -> f64 {
+        self.price(&self.k, u, u as i64 % self.width, u as i64 / self.width, h)
+    }
+
+    #[inline]
+    fn cost_ij(&self, u: usize, i: u32, j: u32, h: Heading) -> f64 {
+        self.price(&self.k, u, i64::from(i), i64::from(j), h)
+    }
+
+    fn min_multiplier(&self) -> f64 {
+        EdgeTable::min_multiplier(self)
+    }
+}
+
+impl EdgeTable {
+    /// The smallest admissible K (the heuristic scale; 1 when unscaled or none).
+    pub fn min_multiplier(&self) -> f64 {
         if self.scaled && self.min_k.is_finite() {
             f64::from(self.min_k).max(0.0)
         } else {

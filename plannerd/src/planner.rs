@@ -2,7 +2,7 @@
 //! route and repair after field updates (docs/design.md §6).
 
 use crate::check::{self, Obstacles};
-use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
+use crate::dstar::{DStarLite, DStarStop};
 use crate::error::PlanError;
 use crate::guidance::{self, EdgeTable};
 use crate::lattice::{self, PrimitiveParams, PrimitiveSet, SearchInputs, SearchStop, Workspace};
@@ -11,7 +11,7 @@ use crate::params::PlannerParams;
 use crate::path_distance::PathDistance;
 use crate::route::Route;
 use crate::speed::{self, SpeedLimits};
-use costd::QueryField;
+use crate::field::CostView;
 use mapper::{GridGeometry, Heading, Policy, VehicleParams};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -195,7 +195,7 @@ impl Planner {
         self.withdrawn = self.route.take();
     }
 
-    fn check_grids(field: &QueryField, obstacles: &Obstacles) -> Result<(), PlanError> {
+    fn check_grids<F: CostView + ?Sized>(field: &F, obstacles: &Obstacles) -> Result<(), PlanError> {
         if field.geometry() != obstacles.geometry() {
             return Err(PlanError::GeometryMismatch {
                 field: field.geometry().describe(),
@@ -207,9 +207,9 @@ impl Planner {
 
     /// Plans from `start` to `goal_xy_m` (replacing the goal and the retained route).
     /// The D* Lite graph is reused when the goal cell and grid are unchanged.
-    pub fn plan(
+    pub fn plan<F: CostView + ?Sized>(
         &mut self,
-        field: &QueryField,
+        field: &F,
         obstacles: &Obstacles,
         start: Pose,
         goal_xy_m: (f64, f64),
@@ -221,9 +221,9 @@ impl Planner {
 
     /// [`Planner::plan`], whose search may also end by rejoining `rejoin` (a
     /// withdrawn route towards the same goal on the same grid).
-    fn plan_rejoining(
+    fn plan_rejoining<F: CostView + ?Sized>(
         &mut self,
-        field: &QueryField,
+        field: &F,
         obstacles: &Obstacles,
         start: Pose,
         goal_xy_m: (f64, f64),
@@ -299,19 +299,20 @@ impl Planner {
             }
             (_, Some(e)) if e.fits(field) => {
                 let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
-                (DStarLite::new(&geo, &goals, focus, &e), e)
+                (DStarLite::new(&geo, &goals, focus, &e.priced(field)), e)
             }
             _ => {
                 let e = EdgeTable::from_field(field, self.params.reverse_multiplier)
                     .with_scaled_heuristic(self.params.scaled_guidance_heuristic);
                 let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
-                (DStarLite::new(&geo, &goals, focus, &e), e)
+                (DStarLite::new(&geo, &goals, focus, &e.priced(field)), e)
             }
         };
         let e0 = dstar.expansions();
         let budget = e0.saturating_add(self.params.coarse_expansions);
+        let priced = edges.priced(field);
         let cancellable = guidance::Cancellable {
-            edges: &edges,
+            edges: &priced,
             cancel,
         };
         let guide =
@@ -343,7 +344,7 @@ impl Planner {
             field,
             obstacles,
             prims: &self.prims,
-            edges: &edges,
+            edges: &priced,
             guidance_distance_m: &dist,
             vehicle: &self.vehicle,
             policy: &self.policy,
@@ -400,7 +401,12 @@ impl Planner {
     /// time: every primitive and connection passes the search's checks (K samples admissible, swept
     /// rectangle clear) and the independent fine checker finds no violation (soft-cost
     /// changes do not matter).
-    pub fn route_feasible(&self, route: &Route, field: &QueryField, obstacles: &Obstacles) -> bool {
+    pub fn route_feasible<F: CostView + ?Sized>(
+        &self,
+        route: &Route,
+        field: &F,
+        obstacles: &Obstacles,
+    ) -> bool {
         let geo = field.geometry();
         let coarse = route.steps.iter().all(|st| {
             let Some(p) = self.prims.from_heading(st.start).get(usize::from(st.prim)) else {
@@ -431,9 +437,9 @@ impl Planner {
 
     /// Applies a field update: the D* Lite graph updates the edges touching
     /// `changed_cells` (costd's recomputed cells), and the retained route is judged.
-    pub fn on_field_update(
+    pub fn on_field_update<F: CostView + ?Sized>(
         &mut self,
-        field: &QueryField,
+        field: &F,
         obstacles: &Obstacles,
         changed_cells: &[u32],
     ) -> Result<RetainDecision, PlanError> {
@@ -455,9 +461,9 @@ impl Planner {
     /// `changed_cells`), leaving the judgement of the retained route to the caller
     /// (plannerd judges only the part ahead of the vehicle, `crate::progress`).
     /// Whether a route is still held.
-    pub fn update_graph(
+    pub fn update_graph<F: CostView + ?Sized>(
         &mut self,
-        field: &QueryField,
+        field: &F,
         obstacles: &Obstacles,
         changed_cells: &[u32],
     ) -> Result<bool, PlanError> {
@@ -476,7 +482,7 @@ impl Planner {
                 // inconsistent: the next query builds a new graph on the table.
                 match self.dstar.as_mut() {
                     Some(d) if e.min_multiplier() >= d.heuristic_scale() => {
-                        d.update_cells(changed_cells, &*e);
+                        d.update_cells(changed_cells, &e.priced(field));
                     }
                     _ => self.dstar = None,
                 }
@@ -492,9 +498,9 @@ impl Planner {
     /// Replans from the current pose towards the held goal with the updated D* Lite
     /// graph. The result's outcome is `Reached` for a continuation; anything else
     /// means no continuation is issued (the retained route stays withdrawn).
-    pub fn repair(
+    pub fn repair<F: CostView + ?Sized>(
         &mut self,
-        field: &QueryField,
+        field: &F,
         obstacles: &Obstacles,
         current: Pose,
         cancel: &AtomicBool,

@@ -16,7 +16,7 @@ use mapper::{Policy, VehicleParams};
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
 use plannerd::guidance::goal_cells;
-use plannerd::{DStarLite, EdgeCosts, EdgeTable, Outcome, Planner, PlannerParams, Pose};
+use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
 use std::sync::atomic::AtomicBool;
 

@@ -15,7 +15,7 @@ use mapper::{Heading, MapParams, ScenarioInfo, SurfaceCatalogue, TerrainMap, Veh
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
 use plannerd::guidance::goal_cells;
-use plannerd::{DStarLite, EdgeCosts, EdgeTable, Outcome, Planner, PlannerParams, Pose};
+use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;

@@ -9,7 +9,7 @@ use crate::outcome::Outcome;
 use crate::planner::{PlanResult, Planner, Pose, RetainDecision};
 use crate::progress::{self, ProgressParams};
 use crate::{PlanError, PlannerParams, Route};
-use costd::QueryField;
+use crate::field::CostView;
 use ipc_types::{GoalRequest, RouteEvent, RouteOutcome};
 use mapper::{Policy, VehicleParams};
 use std::sync::atomic::AtomicBool;
@@ -186,9 +186,9 @@ pub(crate) struct RecheckCounts {
 }
 
 /// The inputs of one judgement.
-struct JudgeInputs<'a> {
+struct JudgeInputs<'a, F: ?Sized> {
     vehicle: &'a VehicleParams,
-    field: &'a QueryField,
+    field: &'a F,
     obstacles: &'a Obstacles,
     /// Cells (sorted) in which the field or the obstruction layer changed.
     region: &'a [u32],
@@ -202,9 +202,9 @@ struct JudgeInputs<'a> {
 /// block behind it is counted, once, not withdrawn); without one, the whole route.
 /// A route (or remaining route) known to have passed the full check is judged by
 /// the bounded check on the changed cells only. Clears the route on `Withdraw`.
-fn judge(
+fn judge<F: CostView + ?Sized>(
     planner: &mut Planner,
-    inp: &JudgeInputs<'_>,
+    inp: &JudgeInputs<'_, F>,
     verified: &mut Verified,
     counts: &mut ProgressCounts,
     rc: &mut RecheckCounts,
@@ -409,10 +409,10 @@ impl Engine {
 
     /// Assesses a route (docs/design.md §7) on the current field and map, with the independent
     /// fine checker. `None` before the planner exists or when the grids differ.
-    pub fn assess(
+    pub fn assess<F: CostView + ?Sized>(
         &self,
         route: &Route,
-        field: &QueryField,
+        field: &F,
         map: &mapper::TerrainMap,
         obstacles: &Obstacles,
         catalogue: &mapper::SurfaceCatalogue,
@@ -507,7 +507,7 @@ impl Engine {
         }
     }
 
-    fn planner_for(&mut self, field: &QueryField) -> Result<&mut Planner, PlanError> {
+    fn planner_for<F: CostView + ?Sized>(&mut self, field: &F) -> Result<&mut Planner, PlanError> {
         let res = f64::from(field.geometry().resolution_m);
         if self.planner.is_none() {
             self.planner = Some(Planner::new(
@@ -527,9 +527,9 @@ impl Engine {
     /// a planning run that became due (a fresh plan, or the repair after a
     /// `Withdrawn`) is left for [`Engine::take_job`], to run after they are
     /// published.
-    pub fn step(
+    pub fn step<F: CostView + ?Sized>(
         &mut self,
-        field: &QueryField,
+        field: &F,
         obstacles: &Obstacles,
         changed: &[u32],
     ) -> Result<Vec<Emission>, PlanError> {
@@ -636,10 +636,10 @@ impl Engine {
     /// the slow part, run on the daemon's worker thread while the event loop keeps
     /// listening. `None` when `cancel` stopped it (the caller publishes what
     /// superseded it) or when no goal is held.
-    pub(crate) fn run_job(
+    pub(crate) fn run_job<F: CostView + ?Sized>(
         &mut self,
         job: Job,
-        field: &QueryField,
+        field: &F,
         obstacles: &Obstacles,
         cancel: &AtomicBool,
     ) -> Result<Option<Emission>, PlanError> {
@@ -709,6 +709,7 @@ impl Engine {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use costd::QueryField;
     use costd::{Compiler, Method};
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
     use mapper::{GridGeometry, MapParams, SurfaceCatalogue, TerrainMap};

@@ -3,6 +3,7 @@
 //! gap, a late join or a publisher restart.
 
 use super::error::InputError;
+use crate::field::{CostView, FieldStore, RectWrite};
 use costd::QueryField;
 use ipc_types::check::check_cost_update;
 use ipc_types::{cost_flags, CellCost, CostUpdateHeader, SeqEvent, SeqTracker};
@@ -18,10 +19,14 @@ pub enum FieldChange {
     Cells(Vec<u32>),
 }
 
-/// The mirrored field and its stream position.
-#[derive(Debug, Default)]
-pub struct FieldMirror {
-    field: Option<QueryField>,
+/// The mirrored field and its stream position. The store is costd's whole
+/// [`QueryField`] (the default, for tools and tests that compare fields bit for
+/// bit) or plannerd's [`crate::field::CompactField`] (what the planner reads).
+#[derive(Debug)]
+pub struct FieldMirror<S: FieldStore = QueryField> {
+    field: Option<S>,
+    config: S::Config,
+    changed: Vec<u32>,
     map_id: u64,
     tracker: SeqTracker,
     cost_seq: u64,
@@ -34,14 +39,37 @@ fn geometry_of(h: &CostUpdateHeader) -> GridGeometry {
     GridGeometry::of_header(h)
 }
 
-impl FieldMirror {
-    /// An empty mirror (no field yet).
+impl FieldMirror<QueryField> {
+    /// An empty mirror of whole `QueryField`s (no field yet).
     pub fn new() -> Self {
-        Self::default()
+        Self::with_config(())
+    }
+}
+
+impl Default for FieldMirror<QueryField> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<S: FieldStore> FieldMirror<S> {
+    /// An empty mirror whose stores are built with `config`.
+    pub fn with_config(config: S::Config) -> Self {
+        Self {
+            field: None,
+            config,
+            changed: Vec::new(),
+            map_id: 0,
+            tracker: SeqTracker::default(),
+            cost_seq: 0,
+            map_seq: 0,
+            stamp_ns: 0,
+            resyncs: 0,
+        }
     }
 
     /// The field, once one has been received.
-    pub fn field(&self) -> Option<&QueryField> {
+    pub fn field(&self) -> Option<&S> {
         self.field.as_ref()
     }
 
@@ -136,7 +164,7 @@ impl FieldMirror {
         let same_map = self
             .field
             .as_ref()
-            .is_some_and(|f| *f.geometry() == geometry && self.map_id == h.map_id);
+            .is_some_and(|f| *CostView::geometry(f) == geometry && self.map_id == h.map_id);
         if h.flags & cost_flags::RESET != 0 || !same_map {
             if !full {
                 return Err(InputError::Mismatch(format!(
@@ -145,7 +173,8 @@ impl FieldMirror {
                     h.width,
                     h.height,
                     match &self.field {
-                        Some(f) => format!("map {} {}", self.map_id, f.geometry().describe()),
+                        Some(f) =>
+                            format!("map {} {}", self.map_id, CostView::geometry(f).describe()),
                         None => "no field".into(),
                     }
                 )));
@@ -159,30 +188,27 @@ impl FieldMirror {
             }
             // The old field goes first, so two whole fields never coexist here.
             self.field = None;
-            self.field = QueryField::from_cells(geometry, cells.into_owned());
+            self.field = match cells {
+                Cow::Owned(v) => S::from_full(geometry, v, &self.config),
+                Cow::Borrowed(v) => S::from_full_slice(geometry, v, &self.config),
+            };
             self.map_id = h.map_id;
             return Ok(FieldChange::Reset);
         }
         let Some(field) = self.field.as_mut() else {
             return Err(InputError::Mismatch("no field to update".into()));
         };
-        let width = geometry.width as usize;
-        let rw = h.rect_w as usize;
-        let mut changed = Vec::new();
-        let dst = field.cells_mut();
-        for (k, c) in cells.iter().enumerate() {
-            let i = h.rect_i0 as usize + k % rw.max(1);
-            let j = h.rect_j0 as usize + k / rw.max(1);
-            let idx = j * width + i;
-            if let Some(slot) = dst.get_mut(idx) {
-                if !slot.bit_eq(c) {
-                    *slot = *c;
-                    changed.push(idx as u32);
-                }
-            }
-        }
-        changed.sort_unstable();
-        Ok(FieldChange::Cells(changed))
+        let rect = RectWrite {
+            i0: h.rect_i0,
+            j0: h.rect_j0,
+            w: h.rect_w,
+        };
+        // The scratch list keeps its capacity across updates; the change list handed
+        // on is exactly as long as the change.
+        self.changed.clear();
+        field.write_rect(rect, &cells, &mut self.changed);
+        self.changed.sort_unstable();
+        Ok(FieldChange::Cells(self.changed.clone()))
     }
 }
 

@@ -1,7 +1,7 @@
 //! Building `vctp/plan/routes` messages from the engine's emissions.
 
 use super::engine::Emission;
-use costd::QueryField;
+use crate::field::CostView;
 use ipc_types::{RouteHeader, RouteSample, PROTOCOL_VERSION};
 
 /// Where the message stands in the streams it reflects.
@@ -71,9 +71,9 @@ impl WireMetrics {
 }
 
 /// The header of one route message (`seq` and `sent_ns` are set when sending).
-pub fn route_header(
+pub fn route_header<F: CostView + ?Sized>(
     e: &Emission,
-    field: &QueryField,
+    field: &F,
     pos: &StreamPosition,
     goal_id: u64,
 ) -> RouteHeader {
@@ -103,11 +103,9 @@ pub fn route_header(
         h.length_m = r.length_m;
         h.j = r.cost_j;
         h.sample_count = u32::try_from(r.samples.len()).unwrap_or(u32::MAX);
+        let n = g.len();
         let unknown = r.steps.iter().any(|st| {
-            field
-                .cells()
-                .get(st.cell as usize)
-                .is_some_and(|c| c.headings[st.start.index()].unknown != 0)
+            (st.cell as usize) < n && !field.support_known(st.cell as usize, st.start)
         });
         if unknown {
             h.flags |= ipc_types::route_flags::UNKNOWN_SUPPORT;

@@ -28,7 +28,7 @@ use crate::lattice::PrimitiveSet;
 use crate::planner::Planner;
 use crate::progress::segment_spans;
 use crate::route::Route;
-use costd::QueryField;
+use crate::field::CostView;
 use mapper::{GridGeometry, VehicleParams};
 use std::ops::Range;
 
@@ -264,11 +264,11 @@ pub(crate) struct RecheckStats {
 /// obstruction layer changed in (only) the sorted cells `changed`, given that
 /// `route` passed that check before the change: only the touched segments are
 /// checked.
-pub(crate) fn route_feasible_after(
+pub(crate) fn route_feasible_after<F: CostView + ?Sized>(
     planner: &Planner,
     vehicle: &VehicleParams,
     route: &Route,
-    field: &QueryField,
+    field: &F,
     obstacles: &Obstacles,
     changed: &[u32],
 ) -> (bool, RecheckStats) {
@@ -295,6 +295,7 @@ pub(crate) fn route_feasible_after(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use costd::QueryField;
     use crate::planner::Pose;
     use crate::PlannerParams;
     use costd::{Compiler, Method};

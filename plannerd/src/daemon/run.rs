@@ -9,6 +9,7 @@
 use super::engine::{goal_problem, supersedes, Emission, Engine, Job};
 use super::error::DaemonError;
 use super::field_mirror::{FieldChange, FieldMirror};
+use crate::field::{AttitudeLimits, CompactField, CostView};
 use super::map_mirror::MapMirror;
 use super::publish::{route_header, route_samples, StreamPosition, WireMetrics};
 use super::DaemonConfig;
@@ -177,7 +178,8 @@ impl Inbox<'_> {
 
 struct Daemon<'c> {
     config: &'c DaemonConfig,
-    field: FieldMirror,
+    /// The planner's compact mirror of costd's field (7 B per pair, docs/design.md §6).
+    field: FieldMirror<CompactField>,
     map: MapMirror,
     engine: Engine,
     obstacles: Option<(u64, Obstacles)>,
@@ -696,7 +698,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         .map_err(attach_error)?;
     let mut d = Daemon {
         config,
-        field: FieldMirror::new(),
+        field: FieldMirror::with_config(AttitudeLimits::of(&config.policy)),
         map: MapMirror::new(),
         engine: Engine::new(
             config.vehicle.clone(),

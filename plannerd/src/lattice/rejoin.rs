@@ -14,6 +14,7 @@
 use super::search::{travel_m, SearchInputs};
 use crate::check;
 use crate::dstar::EdgeCosts;
+use crate::field::CostView;
 use crate::lattice::Direction;
 use crate::params::PlannerParams;
 use crate::route::Route;
@@ -56,9 +57,9 @@ impl RejoinTable {
     /// before the one whose start cell is nearest `from_xy_m` (the repair's start)
     /// are behind the vehicle and never joined. Empty when the final connection is
     /// no longer accepted.
-    pub fn new<E: EdgeCosts>(
+    pub fn new<E: EdgeCosts, F: CostView + ?Sized>(
         old: &Route,
-        inp: &SearchInputs<'_, E>,
+        inp: &SearchInputs<'_, E, F>,
         from_xy_m: (f64, f64),
     ) -> Self {
         let geo = inp.field.geometry();

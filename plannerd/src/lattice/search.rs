@@ -49,6 +49,7 @@ use crate::params::PlannerParams;
 use crate::path_distance::PathDistance;
 use crate::planner::Pose;
 use crate::route::{Route, RouteStep};
+use crate::field::CostView;
 use costd::QueryField;
 use mapper::GridGeometry;
 use mapper::{Heading, Policy, VehicleParams};
@@ -121,9 +122,9 @@ fn rekey(ws: &mut Workspace, eps: f64) {
 }
 
 /// Everything the search reads.
-pub struct SearchInputs<'a, E: EdgeCosts> {
+pub struct SearchInputs<'a, E: EdgeCosts, F: CostView + ?Sized = QueryField> {
     /// Query field.
-    pub field: &'a QueryField,
+    pub field: &'a F,
     /// Obstruction layer.
     pub obstacles: &'a Obstacles,
     /// Precomputed primitives.
@@ -292,13 +293,13 @@ pub(super) fn travel_m(p: &PlannerParams, d: Direction) -> f64 {
 }
 
 /// Search-wide read-only context for building and checking candidate routes.
-struct Ctx<'a, 'b, E: EdgeCosts> {
-    inp: &'a SearchInputs<'b, E>,
+struct Ctx<'a, 'b, E: EdgeCosts, F: CostView + ?Sized> {
+    inp: &'a SearchInputs<'b, E, F>,
     geo: GridGeometry,
     goal: (f64, f64),
 }
 
-impl<E: EdgeCosts> Ctx<'_, '_, E> {
+impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
     /// The route to state `s` (from its seed's start connection), with `tail`.
     fn route_to(&self, ws: &Workspace, s: usize, tail: Option<Connector>, extra: f64) -> Route {
         self.route_via(ws, s, &[], tail, extra)
@@ -428,8 +429,8 @@ fn seed_line<'g>(
 /// Seeds the open list: start connections from the exact start pose to lattice
 /// states along the nearest heading bin, or the start state itself when the pose is
 /// a lattice pose or no connection is admissible.
-fn seed<E: EdgeCosts>(
-    ctx: &Ctx<'_, '_, E>,
+fn seed<E: EdgeCosts, F: CostView + ?Sized>(
+    ctx: &Ctx<'_, '_, E, F>,
     ws: &mut Workspace,
     start_cell: usize,
     start_heading: Heading,
@@ -518,8 +519,8 @@ fn push_seeds<E: EdgeCosts>(
 
 /// Runs the search from the exact start pose `inp.start` (whose cell and nearest
 /// heading bin are `start_cell`, `start_heading`) towards `goal_xy_m`.
-pub fn search<E: EdgeCosts>(
-    inp: &SearchInputs<'_, E>,
+pub fn search<E: EdgeCosts, F: CostView + ?Sized>(
+    inp: &SearchInputs<'_, E, F>,
     dstar: &mut DStarLite,
     ws: &mut Workspace,
     start_cell: usize,
@@ -769,12 +770,12 @@ pub fn search<E: EdgeCosts>(
 
 /// Ends a search that found no exact route: the tolerance fallback (unless
 /// cancelled) is `Reached`; otherwise the checked route to the best state, if any.
-fn finish<E: EdgeCosts>(
+fn finish<E: EdgeCosts, F: CostView + ?Sized>(
     mut result: SearchResult,
     ws: &Workspace,
     best: (f64, usize),
     fallback: Option<(f64, Route)>,
-    ctx: &Ctx<'_, '_, E>,
+    ctx: &Ctx<'_, '_, E, F>,
 ) -> SearchResult {
     if result.stop != SearchStop::Cancelled {
         if let Some((_, route)) = fallback {
