@@ -9,9 +9,9 @@
 
 use crate::check::{self, Obstacles, Violations};
 use crate::error::AssessError;
+use crate::field::{AttitudeLimits, CostView};
 use crate::lattice::PrimitiveSet;
 use crate::route::Route;
-use crate::field::{AttitudeLimits, CostView};
 use costd::QueryField;
 use ipc_types::cell_flags;
 use mapper::catalogue::sinkage_cost;
@@ -283,4 +283,3 @@ pub fn assess<F: CostView + ?Sized>(
         violations,
     })
 }
-

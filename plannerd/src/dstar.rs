@@ -48,6 +48,10 @@ pub const CANCEL_CHECK_EVERY: u64 = 1024;
 struct Key(f64, f64);
 
 impl Key {
+    /// The key of a vertex not in the queue (never equal to any key, NaN ≠ NaN;
+    /// real keys are never NaN: g, rhs, h and k_m are ≥ 0 or +∞).
+    const NONE: Key = Key(f64::NAN, f64::NAN);
+
     fn cmp_total(&self, o: &Key) -> Ordering {
         self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
     }
@@ -93,8 +97,11 @@ pub struct DStarLite {
     k_m: f64,
     g: Vec<f64>,
     rhs: Vec<f64>,
-    /// Key of the vertex's current queue entry, if it is in the queue.
-    open: Vec<Option<Key>>,
+    /// Key of the vertex's current queue entry, [`Key::NONE`] when it is not in the
+    /// queue (16 B per cell; an `Option<Key>` would take 24).
+    open: Vec<Key>,
+    /// Vertices in the queue (entries of `open` other than [`Key::NONE`]).
+    open_count: usize,
     heap: BinaryHeap<Reverse<Entry>>,
     h_scale: f64,
     expansions: u64,
@@ -122,7 +129,8 @@ impl DStarLite {
             k_m: 0.0,
             g: vec![f64::INFINITY; n],
             rhs: vec![f64::INFINITY; n],
-            open: vec![None; n],
+            open: vec![Key::NONE; n],
+            open_count: 0,
             heap: BinaryHeap::new(),
             h_scale: edges.min_multiplier().max(0.0),
             expansions: 0,
@@ -169,7 +177,7 @@ impl DStarLite {
     pub fn heap_bytes(&self) -> usize {
         self.is_goal.capacity()
             + (self.g.capacity() + self.rhs.capacity()) * std::mem::size_of::<f64>()
-            + self.open.capacity() * std::mem::size_of::<Option<Key>>()
+            + self.open.capacity() * std::mem::size_of::<Key>()
             + self.heap.capacity() * std::mem::size_of::<Reverse<Entry>>()
     }
 
@@ -209,27 +217,56 @@ impl DStarLite {
         Key(m + self.heuristic_ij(i, j) + self.k_m, m)
     }
 
+    /// Stale queue entries allowed before the queue is rebuilt (a quarter of the
+    /// cells, at least 1024).
+    fn stale_allowance(&self) -> usize {
+        (self.open.len() / 4).max(1024)
+    }
+
     fn push(&mut self, s: usize, k: Key) {
-        self.open[s] = Some(k);
+        self.set_open(s, k);
         self.heap.push(Reverse(Entry(k, s as u32)));
         // Lazy deletion leaves a stale entry behind each re-keyed vertex; field
         // updates re-key vertices without any search popping them (a retained
-        // route), so the heap would grow with every update. At two entries per cell
-        // it is rebuilt from the live keys (at most one per cell): memory stays
-        // bounded, and the O(cells) rebuild is paid at most once per `cells` pushes.
-        if self.heap.len() > 2 * self.open.len() + 16 {
+        // route), so the heap would grow with every update. With a quarter of the
+        // cells' worth of stale entries it is rebuilt from the live keys (at most
+        // one per cell): memory stays bounded at (live + cells/4) entries, and the
+        // O(cells) rebuild is paid at most once per cells/4 pushes.
+        if self.heap.len() >= self.open_count + self.stale_allowance() {
             self.compact();
         }
     }
 
+    /// Marks `s` as queued with key `k`.
+    #[inline]
+    fn set_open(&mut self, s: usize, k: Key) {
+        if self.open[s].0.is_nan() {
+            self.open_count += 1;
+        }
+        self.open[s] = k;
+    }
+
+    /// Marks `s` as not queued.
+    #[inline]
+    fn set_closed(&mut self, s: usize) {
+        if !self.open[s].0.is_nan() {
+            self.open_count -= 1;
+        }
+        self.open[s] = Key::NONE;
+    }
+
     /// Rebuilds the queue from the live entries (`open`), dropping stale ones.
     fn compact(&mut self) {
-        let live: Vec<Reverse<Entry>> = self
-            .open
-            .iter()
-            .enumerate()
-            .filter_map(|(s, k)| k.map(|k| Reverse(Entry(k, s as u32))))
-            .collect();
+        // The old queue goes first, so two queues never coexist.
+        self.heap = BinaryHeap::new();
+        let mut live = Vec::with_capacity(self.open_count + self.stale_allowance());
+        live.extend(
+            self.open
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| !k.0.is_nan())
+                .map(|(s, &k)| Reverse(Entry(k, s as u32))),
+        );
         self.heap = BinaryHeap::from(live);
     }
 
@@ -242,7 +279,7 @@ impl DStarLite {
     fn top(&mut self) -> Option<(Key, usize)> {
         while let Some(Reverse(Entry(k, s))) = self.heap.peek().copied() {
             let s = s as usize;
-            if self.open[s] == Some(k) {
+            if self.open[s] == k {
                 return Some((k, s));
             }
             self.heap.pop();
@@ -259,11 +296,11 @@ impl DStarLite {
     fn update_vertex_ij(&mut self, s: usize, i: u32, j: u32) {
         if self.g[s] != self.rhs[s] {
             let k = self.key_ij(s, i, j);
-            if self.open[s] != Some(k) {
+            if self.open[s] != k {
                 self.push(s, k);
             }
         } else {
-            self.open[s] = None;
+            self.set_closed(s);
         }
     }
 
@@ -365,7 +402,7 @@ impl DStarLite {
                 self.push(u, k_new);
             } else if self.g[u] > self.rhs[u] {
                 self.g[u] = self.rhs[u];
-                self.open[u] = None;
+                self.set_closed(u);
                 let gu = self.g[u];
                 for h in Heading::ALL {
                     if let Some((s, si, sj)) = self.neighbour_ij(u, ui, uj, h) {

@@ -206,7 +206,10 @@ impl EdgeTable {
     pub fn from_field<F: CostView + ?Sized>(field: &F, reverse_multiplier: f64) -> Self {
         let g = field.geometry();
         let (k, min_k) = match field.k_rows() {
-            Some(rows) => (Vec::new(), rows.iter().map(row_min).fold(f32::INFINITY, f32::min)),
+            Some(rows) => (
+                Vec::new(),
+                rows.iter().map(row_min).fold(f32::INFINITY, f32::min),
+            ),
             None => {
                 let k: Vec<[f32; 8]> = (0..g.len()).map(|c| field.k_row(c)).collect();
                 let min_k = k.iter().map(row_min).fold(f32::INFINITY, f32::min);

@@ -4,6 +4,7 @@
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop};
 use crate::error::PlanError;
+use crate::field::CostView;
 use crate::guidance::{self, EdgeTable};
 use crate::lattice::{self, PrimitiveParams, PrimitiveSet, SearchInputs, SearchStop, Workspace};
 use crate::outcome::Outcome;
@@ -11,7 +12,6 @@ use crate::params::PlannerParams;
 use crate::path_distance::PathDistance;
 use crate::route::Route;
 use crate::speed::{self, SpeedLimits};
-use crate::field::CostView;
 use mapper::{GridGeometry, Heading, Policy, VehicleParams};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
@@ -195,7 +195,10 @@ impl Planner {
         self.withdrawn = self.route.take();
     }
 
-    fn check_grids<F: CostView + ?Sized>(field: &F, obstacles: &Obstacles) -> Result<(), PlanError> {
+    fn check_grids<F: CostView + ?Sized>(
+        field: &F,
+        obstacles: &Obstacles,
+    ) -> Result<(), PlanError> {
         if field.geometry() != obstacles.geometry() {
             return Err(PlanError::GeometryMismatch {
                 field: field.geometry().describe(),

@@ -94,7 +94,11 @@ fn compact_field_plans_retains_and_repairs_like_the_whole_field() {
             let sc = scenario::generate(family, 1).unwrap();
             let n = sc.increments.len();
             // Hidden object: plan before the last increment, which reveals the block.
-            let before = if family == Family::HiddenObject { n - 1 } else { n };
+            let before = if family == Family::HiddenObject {
+                n - 1
+            } else {
+                n
+            };
             let mut map = common::scenario_map(&sc.increments[..before]);
             let (mut comp, mut qf) = compile(&map, &policy);
             let mut cf = CompactField::from_query_field(&qf, limits);
@@ -127,7 +131,10 @@ fn compact_field_plans_retains_and_repairs_like_the_whole_field() {
             assert_eq!(aq.violations, ac.violations, "{what}");
             let (mq, mc) = (&aq.metrics, &ac.metrics);
             assert_eq!((mq.c_z, mq.c_s, mq.c_f), (mc.c_z, mc.c_s, mc.c_f), "{what}");
-            assert_eq!((mq.t_known, mq.u_bar, mq.g_bar), (mc.t_known, mc.u_bar, mc.g_bar));
+            assert_eq!(
+                (mq.t_known, mq.u_bar, mq.g_bar),
+                (mc.t_known, mc.u_bar, mc.g_bar)
+            );
             let df = (mq.f_bar.unwrap_or(0.0) - mc.f_bar.unwrap_or(0.0)).abs();
             assert!(df <= 1e-5, "{what}: F̄ differs by {df}");
             if family != Family::HiddenObject {
@@ -159,7 +166,9 @@ fn compact_field_plans_retains_and_repairs_like_the_whole_field() {
             assert!(!changed.is_empty(), "{what}: the block changes the field");
             assert_same_answers(&qf, &cf, &limits, &format!("{what}, after the block"));
             let o2 = Obstacles::from_map(&map);
-            let dq = pq.on_field_update(&qf, &o2, &stats.recomputed_cells).unwrap();
+            let dq = pq
+                .on_field_update(&qf, &o2, &stats.recomputed_cells)
+                .unwrap();
             let dc = pc.on_field_update(&cf, &o2, &changed).unwrap();
             assert_eq!(dq, dc, "{what}: retention decision");
             let here = routeq.samples[20];

@@ -5,11 +5,11 @@
 //! repairs start at the pose, off-route replans, arrival).
 
 use crate::check::Obstacles;
+use crate::field::CostView;
 use crate::outcome::Outcome;
 use crate::planner::{PlanResult, Planner, Pose, RetainDecision};
 use crate::progress::{self, ProgressParams};
 use crate::{PlanError, PlannerParams, Route};
-use crate::field::CostView;
 use ipc_types::{GoalRequest, RouteEvent, RouteOutcome};
 use mapper::{Policy, VehicleParams};
 use std::sync::atomic::AtomicBool;

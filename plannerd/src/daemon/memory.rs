@@ -3,6 +3,23 @@
 //! `debug` level, so where its memory goes can be read from a run's log
 //! (`VCTP_LOG=plannerd=debug`). Not available off Linux (the mark is skipped).
 
+/// Returns the allocator's free pages to the OS (glibc `malloc_trim`), so memory a
+/// planning run or a resync freed is not kept resident by the allocator: glibc
+/// keeps freed chunks of a thread's arena (the planning worker's) mapped until
+/// trimmed. Called after planning runs and field replacements, never on the
+/// retained-update path. A no-op off glibc.
+pub(crate) fn release_free_pages() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: malloc_trim takes no pointers and has no preconditions; it only
+        // returns free memory of the allocator's arenas to the kernel.
+        #[allow(unsafe_code)]
+        unsafe {
+            libc::malloc_trim(0);
+        }
+    }
+}
+
 /// `RssAnon` of this process from `/proc/self/status`, KiB.
 pub(crate) fn rss_anon_kib() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;

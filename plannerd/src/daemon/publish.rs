@@ -104,9 +104,10 @@ pub fn route_header<F: CostView + ?Sized>(
         h.j = r.cost_j;
         h.sample_count = u32::try_from(r.samples.len()).unwrap_or(u32::MAX);
         let n = g.len();
-        let unknown = r.steps.iter().any(|st| {
-            (st.cell as usize) < n && !field.support_known(st.cell as usize, st.start)
-        });
+        let unknown = r
+            .steps
+            .iter()
+            .any(|st| (st.cell as usize) < n && !field.support_known(st.cell as usize, st.start));
         if unknown {
             h.flags |= ipc_types::route_flags::UNKNOWN_SUPPORT;
         }

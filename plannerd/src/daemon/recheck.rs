@@ -24,11 +24,11 @@
 //! the bounding box of a primitive's swept and sample cells. Pure: no IPC.
 
 use crate::check::Obstacles;
+use crate::field::CostView;
 use crate::lattice::PrimitiveSet;
 use crate::planner::Planner;
 use crate::progress::segment_spans;
 use crate::route::Route;
-use crate::field::CostView;
 use mapper::{GridGeometry, VehicleParams};
 use std::ops::Range;
 
@@ -295,9 +295,9 @@ pub(crate) fn route_feasible_after<F: CostView + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use costd::QueryField;
     use crate::planner::Pose;
     use crate::PlannerParams;
+    use costd::QueryField;
     use costd::{Compiler, Method};
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
     use mapper::{MapParams, Policy, SurfaceCatalogue, TerrainMap};

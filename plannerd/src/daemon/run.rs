@@ -9,11 +9,11 @@
 use super::engine::{goal_problem, supersedes, Emission, Engine, Job};
 use super::error::DaemonError;
 use super::field_mirror::{FieldChange, FieldMirror};
-use crate::field::{AttitudeLimits, CompactField, CostView};
 use super::map_mirror::MapMirror;
 use super::publish::{route_header, route_samples, StreamPosition, WireMetrics};
 use super::DaemonConfig;
 use crate::check::Obstacles;
+use crate::field::{AttitudeLimits, CompactField, CostView};
 use crate::planner::Pose;
 use crate::pose_watch::{PoseTransition, PoseWatch, DEFAULT_MAX_POSE_AGE_NS};
 use iceoryx2::prelude::*;
@@ -313,6 +313,7 @@ impl Daemon<'_> {
                     };
                     self.want_cost_resync = false;
                     self.stats.cost_resyncs += 1;
+                    super::memory::release_free_pages();
                     super::memory::mark("cost snapshot applied");
                     tracing::info!(
                         "cost field resynced from snapshot at cost_seq {} map_seq {}",
@@ -344,6 +345,7 @@ impl Daemon<'_> {
         }
         self.align_map();
         if reset {
+            super::memory::release_free_pages();
             super::memory::mark("field and map replaced");
         }
         let changed = match change {
@@ -449,9 +451,15 @@ impl Daemon<'_> {
             let Some(job) = self.engine.take_job() else {
                 return;
             };
-            match self.run_job(job) {
+            let ran = self.run_job(job);
+            super::memory::release_free_pages();
+            match ran {
                 Some(e) => {
-                    super::memory::mark("planning run done");
+                    super::memory::mark_with(
+                        "planning run done",
+                        self.stats.cost_updates,
+                        self.engine.planner_heap_bytes(),
+                    );
                     self.publish(&e, goal_id);
                     super::memory::mark("route assessed and published");
                     return;

@@ -164,13 +164,19 @@ impl CostView for CompactField {
 
     #[inline]
     fn attitude_exceeded(&self, cell: usize, h: Heading, limits: &AttitudeLimits) -> bool {
-        debug_assert_eq!(*limits, self.limits, "CompactField asked under other limits");
+        debug_assert_eq!(
+            *limits, self.limits,
+            "CompactField asked under other limits"
+        );
         self.bits_of(cell, h) & OVER != 0
     }
 
     #[inline]
     fn attitude_use(&self, cell: usize, h: Heading, limits: &AttitudeLimits) -> f64 {
-        debug_assert_eq!(*limits, self.limits, "CompactField asked under other limits");
+        debug_assert_eq!(
+            *limits, self.limits,
+            "CompactField asked under other limits"
+        );
         f64::from(self.f[cell][h.index()]) / F_SCALE
     }
 

@@ -25,8 +25,11 @@ pub trait FieldStore: CostView + Sized {
 
     /// The store of a whole field (`cells` row-major); `None` when the lengths
     /// disagree.
-    fn from_full(geometry: GridGeometry, cells: Vec<CellCost>, config: &Self::Config)
-        -> Option<Self>;
+    fn from_full(
+        geometry: GridGeometry,
+        cells: Vec<CellCost>,
+        config: &Self::Config,
+    ) -> Option<Self>;
 
     /// The store of a whole field borrowed from a received sample.
     fn from_full_slice(

@@ -44,12 +44,12 @@
 
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
+use crate::field::CostView;
 use crate::lattice::{connect_point, connect_pose, Connector, Direction, PrimitiveSet};
 use crate::params::PlannerParams;
 use crate::path_distance::PathDistance;
 use crate::planner::Pose;
 use crate::route::{Route, RouteStep};
-use crate::field::CostView;
 use costd::QueryField;
 use mapper::GridGeometry;
 use mapper::{Heading, Policy, VehicleParams};
