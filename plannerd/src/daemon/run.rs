@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 /// planning run is in flight (it wakes earlier on any event).
 const WORKER_POLL: Duration = Duration::from_millis(1);
 
-/// Cost updates between two periodic memory marks (debug log).
+/// Cost updates between two returns of free pages to the kernel (and periodic memory marks, debug log).
 const MEMORY_MARK_EVERY: u64 = 1000;
 
 /// Goals kept while a planning run is in flight (older ones are dropped: only
@@ -766,6 +766,10 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             }
             if d.stats.cost_updates >= next_memory_mark {
                 next_memory_mark = d.stats.cost_updates + MEMORY_MARK_EVERY;
+                // Retained updates allocate and free on this thread (change lists,
+                // a new obstruction layer per obstruction change): return the
+                // pages that leaves free, between updates.
+                super::memory::release_free_pages();
                 super::memory::mark_with(
                     "periodic",
                     d.stats.cost_updates,
