@@ -182,12 +182,13 @@ impl Planner {
     pub fn goal(&self) -> Option<(f64, f64)> {
         self.goal_xy_m
     }
-    /// Heap bytes of the planning state that grows with the map (D* Lite graph, edge
-    /// table, lattice workspace; the primitives and the route are small and fixed).
+    /// Heap bytes of the planning state (D* Lite graph, edge table, lattice
+    /// workspace, which grow with the map; the primitives, fixed; not the route).
     pub fn heap_bytes(&self) -> usize {
         self.dstar.as_ref().map_or(0, DStarLite::heap_bytes)
             + self.edges.as_ref().map_or(0, EdgeTable::heap_bytes)
             + self.ws.heap_bytes()
+            + self.prims.heap_bytes()
     }
     /// Drops the retained route (e.g. when the goal is cancelled).
     pub fn clear_route(&mut self) {

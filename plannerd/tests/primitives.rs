@@ -132,3 +132,17 @@ fn forward_and_reverse_trace_the_same_geometry() {
         }
     }
 }
+
+#[test]
+fn the_set_holds_its_cells_without_spare_capacity() {
+    let s = set();
+    // The swept cells are collected with many duplicates, then deduplicated: the
+    // set must not keep the duplicates' capacity (it did: 8.6 MB at 0.2 m cells).
+    for p in s.iter() {
+        assert_eq!(p.swept.capacity(), p.swept.len());
+        assert_eq!(p.samples.capacity(), p.samples.len());
+    }
+    let bytes = s.heap_bytes();
+    assert!(bytes < 1 << 20, "{bytes} B of primitives");
+    eprintln!("primitive set: {bytes} B");
+}

@@ -29,13 +29,39 @@ pub(crate) fn rss_anon_kib() -> Option<u64> {
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
 }
 
+/// The allocator's view, MiB: (bytes in use, free bytes it keeps), glibc only.
+fn allocator_mib() -> Option<(f64, f64)> {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: mallinfo2 takes no arguments and returns a plain struct by value.
+        #[allow(unsafe_code)]
+        let m = unsafe { libc::mallinfo2() };
+        let mib = |b: usize| b as f64 / (1024.0 * 1024.0);
+        Some((mib(m.uordblks + m.hblkhd), mib(m.fordblks)))
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    {
+        None
+    }
+}
+
+fn allocator_note() -> String {
+    allocator_mib().map_or_else(String::new, |(used, free)| {
+        format!(" (allocator: {used:.1} MiB in use, {free:.1} MiB free)")
+    })
+}
+
 /// Logs `RssAnon` at the point `what` (only when debug logging is on).
 pub(crate) fn mark(what: &str) {
     if !tracing::enabled!(tracing::Level::DEBUG) {
         return;
     }
     if let Some(kib) = rss_anon_kib() {
-        tracing::debug!("memory mark {what}: RssAnon {:.1} MiB", kib as f64 / 1024.0);
+        tracing::debug!(
+            "memory mark {what}: RssAnon {:.1} MiB{}",
+            kib as f64 / 1024.0,
+            allocator_note()
+        );
     }
 }
 
@@ -47,9 +73,10 @@ pub(crate) fn mark_with(what: &str, cost_updates: u64, planner_heap_bytes: usize
     }
     if let Some(kib) = rss_anon_kib() {
         tracing::debug!(
-            "memory mark {what}: RssAnon {:.1} MiB after {cost_updates} cost updates; planner heap {:.1} MiB",
+            "memory mark {what}: RssAnon {:.1} MiB after {cost_updates} cost updates; planner heap {:.1} MiB{}",
             kib as f64 / 1024.0,
-            planner_heap_bytes as f64 / (1024.0 * 1024.0)
+            planner_heap_bytes as f64 / (1024.0 * 1024.0),
+            allocator_note()
         );
     }
 }

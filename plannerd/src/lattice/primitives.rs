@@ -357,6 +357,9 @@ fn build(h: Heading, shape: Shape, dir: Direction, p: &PrimitiveParams) -> Optio
     }
     swept.sort_unstable();
     swept.dedup();
+    // Every sample's rectangle was pushed (≈ 20× the distinct cells): without this
+    // the set would keep ≈ 8 MB of capacity at 0.2 m cells for ≈ 0.4 MB of cells.
+    swept.shrink_to_fit();
     let (mut lo_i, mut hi_i, mut lo_j, mut hi_j) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
     for &(i, j) in &swept {
         lo_i = lo_i.min(i);
@@ -425,6 +428,16 @@ impl PrimitiveSet {
     /// Every primitive.
     pub fn iter(&self) -> impl Iterator<Item = &Primitive> {
         self.by_heading.iter().flatten()
+    }
+
+    /// Heap bytes held (samples and swept cells of every primitive).
+    pub fn heap_bytes(&self) -> usize {
+        self.iter()
+            .map(|p| {
+                p.samples.capacity() * std::mem::size_of::<PrimSample>()
+                    + p.swept.capacity() * std::mem::size_of::<(i32, i32)>()
+            })
+            .sum()
     }
 
     /// Body pose (x, y, ψ) at arc length `s_m` along `prim` applied at the cell
