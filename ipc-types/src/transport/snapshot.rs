@@ -237,6 +237,17 @@ where
     /// response; returns its user header and a copy of its payload. The caller
     /// validates the header against the payload length (`crate::check`).
     pub fn request(&mut self, timeout: Duration) -> Result<(H, Vec<T>), TransportError> {
+        self.request_with(timeout, |h, payload| (*h, payload.to_vec()))
+    }
+
+    /// [`SnapshotClient::request`] that hands the response's header and payload to
+    /// `read` in place (in shared memory, no copy) and returns what `read` returns:
+    /// a whole field can be converted without holding a second copy of it.
+    pub fn request_with<R>(
+        &mut self,
+        timeout: Duration,
+        read: impl FnOnce(&H, &[T]) -> R,
+    ) -> Result<R, TransportError> {
         let request = SnapshotRequest {
             schema_version: PROTOCOL_VERSION,
             flags: 0,
@@ -256,7 +267,7 @@ where
                 .receive()
                 .map_err(|e| io_err(self.name, "receive response", e))?
             {
-                return Ok((*response.user_header(), response.payload().to_vec()));
+                return Ok(read(response.user_header(), response.payload()));
             }
             let elapsed = start.elapsed();
             if elapsed >= timeout {

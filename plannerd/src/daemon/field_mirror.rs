@@ -129,12 +129,30 @@ impl<S: FieldStore> FieldMirror<S> {
 
     /// Applies a snapshot response (a full field); `Ok(None)` when costd has no
     /// field yet. The stream position moves to the snapshot's `seq`. Takes the
-    /// received cells by value: a new field is built from them without a copy (a
-    /// field is 288 B per cell: 72 MB at 250k cells).
+    /// received cells by value: a whole `QueryField` is built from them without a
+    /// copy (a field is 288 B per cell: 72 MB at 250k cells).
     pub fn apply_snapshot(
         &mut self,
         h: &CostUpdateHeader,
         cells: Vec<CellCost>,
+    ) -> Result<Option<FieldChange>, InputError> {
+        self.snapshot(h, Cow::Owned(cells))
+    }
+
+    /// [`FieldMirror::apply_snapshot`] from cells borrowed in place (the snapshot
+    /// response in shared memory): a compact store is built without a whole copy.
+    pub fn apply_snapshot_slice(
+        &mut self,
+        h: &CostUpdateHeader,
+        cells: &[CellCost],
+    ) -> Result<Option<FieldChange>, InputError> {
+        self.snapshot(h, Cow::Borrowed(cells))
+    }
+
+    fn snapshot(
+        &mut self,
+        h: &CostUpdateHeader,
+        cells: Cow<'_, [CellCost]>,
     ) -> Result<Option<FieldChange>, InputError> {
         if h.map_seq == 0 && cells.is_empty() {
             return Ok(None);
@@ -145,7 +163,7 @@ impl<S: FieldStore> FieldMirror<S> {
                 "cost snapshot response is not a FULL field".into(),
             ));
         }
-        let change = self.write(h, Cow::Owned(cells))?;
+        let change = self.write(h, cells)?;
         self.cost_seq = h.seq;
         self.map_seq = h.map_seq;
         self.stamp_ns = h.stamp_ns;
@@ -310,5 +328,36 @@ mod tests {
         };
         assert_eq!(empty.apply_snapshot(&none, Vec::new()).unwrap(), None);
         assert!(empty.field().is_none());
+    }
+
+    #[test]
+    fn a_compact_mirror_takes_snapshots_in_place_and_reports_only_what_it_reads() {
+        use crate::field::{AttitudeLimits, CompactField, CostView};
+        use mapper::Heading;
+        let limits = AttitudeLimits {
+            pitch_max_rad: 0.3,
+            roll_max_rad: 0.3,
+        };
+        let mut m: FieldMirror<CompactField> = FieldMirror::with_config(limits);
+        let snap = header(5, cost_flags::FULL | cost_flags::RESET, (0, 0, 4, 3));
+        let change = m.apply_snapshot_slice(&snap, &[cell(1.0); 12]).unwrap();
+        assert_eq!(change, Some(FieldChange::Reset));
+        assert_eq!((m.cost_seq(), m.resyncs()), (5, 1));
+        assert_eq!(m.field().unwrap().k(7, Heading::new(3)), Some(1.0));
+        // A change the planner does not read (ρ) is no change; K is.
+        let mut quiet = cell(1.0);
+        quiet.headings[2].rho_m = 0.5;
+        let part = header(6, 0, (0, 0, 2, 1));
+        assert_eq!(
+            m.apply_update(&part, &[quiet, cell(2.0)]).unwrap(),
+            FieldChange::Cells(vec![1])
+        );
+        // The whole-field mirror sees both.
+        let mut whole = FieldMirror::new();
+        whole.apply_snapshot_slice(&snap, &[cell(1.0); 12]).unwrap();
+        assert_eq!(
+            whole.apply_update(&part, &[quiet, cell(2.0)]).unwrap(),
+            FieldChange::Cells(vec![0, 1])
+        );
     }
 }

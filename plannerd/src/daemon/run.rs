@@ -301,8 +301,16 @@ impl Daemon<'_> {
         if !may_request(&mut self.last_cost_request) {
             return;
         }
-        match self.cost_snap.request(self.config.snapshot_timeout) {
-            Ok((h, cells)) => match self.field.apply_snapshot(&h, cells) {
+        // The compact mirror is built from the response in shared memory: no
+        // 72 MB copy of a 250k-cell field on the heap.
+        let field = &mut self.field;
+        let answer = self
+            .cost_snap
+            .request_with(self.config.snapshot_timeout, |h, cells| {
+                (*h, field.apply_snapshot_slice(h, cells))
+            });
+        match answer {
+            Ok((h, applied)) => match applied {
                 Ok(Some(change)) => {
                     // After costd's own resync its field was rebuilt from a new map
                     // state: plan afresh, as for a FULL | RESET field.
