@@ -205,17 +205,13 @@ impl EdgeTable {
     /// through [`EdgeTable::priced`].
     pub fn from_field<F: CostView + ?Sized>(field: &F, reverse_multiplier: f64) -> Self {
         let g = field.geometry();
-        let (k, min_k) = match field.k_rows() {
-            Some(rows) => (
-                Vec::new(),
-                rows.iter().map(row_min).fold(f32::INFINITY, f32::min),
-            ),
-            None => {
-                let k: Vec<[f32; 8]> = (0..g.len()).map(|c| field.k_row(c)).collect();
-                let min_k = k.iter().map(row_min).fold(f32::INFINITY, f32::min);
-                (k, min_k)
-            }
+        let k: Vec<[f32; 8]> = if field.k_rows().is_some() {
+            Vec::new()
+        } else {
+            (0..g.len()).map(|c| field.k_row(c)).collect()
         };
+        let rows = field.k_rows().unwrap_or(&k);
+        let min_k = rows.iter().map(row_min).fold(f32::INFINITY, f32::min);
         Self {
             width: i64::from(g.width),
             height: i64::from(g.height),

@@ -5,39 +5,17 @@
 //! family of the paper's scenarios.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use costd::{Compiler, Method, QueryField};
+use common::{compile, planner};
+use costd::QueryField;
 use mapper::scenario::{self, Family};
-use mapper::{Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use mapper::{Heading, Policy, SurfaceCatalogue, TerrainMap};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::field::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
-use plannerd::{Planner, PlannerParams, Pose};
+use plannerd::{Planner, Pose};
 use std::sync::atomic::AtomicBool;
 
 mod common;
-
-fn compile(map: &TerrainMap, policy: &Policy) -> (Compiler, QueryField) {
-    let c = Compiler::new(
-        &VehicleParams::default(),
-        policy,
-        Method::Vctp,
-        &SurfaceCatalogue::builtin(),
-        0.2,
-    )
-    .unwrap();
-    let f = c.full(map).unwrap();
-    (c, f)
-}
-
-fn planner(policy: &Policy) -> Planner {
-    Planner::new(
-        VehicleParams::default(),
-        policy.clone(),
-        PlannerParams::default(),
-        0.2,
-    )
-    .unwrap()
-}
 
 fn assess_on<F: CostView + ?Sized>(
     route: &plannerd::Route,

@@ -2,7 +2,8 @@
 //! policy A or B with zero fine-checker violations; hidden-object repair.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use costd::{Compiler, Method, QueryField};
+use common::compile;
+use costd::QueryField;
 use mapper::scenario::{self, Family, VARIANTS};
 use mapper::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::assess::{assess, AssessInputs};
@@ -14,19 +15,6 @@ mod common;
 
 fn build(incs: &[mapper::Increment]) -> TerrainMap {
     common::scenario_map(incs)
-}
-
-fn compile(map: &TerrainMap, policy: &Policy) -> (Compiler, QueryField) {
-    let c = Compiler::new(
-        &VehicleParams::default(),
-        policy,
-        Method::Vctp,
-        &SurfaceCatalogue::builtin(),
-        0.2,
-    )
-    .unwrap();
-    let f = c.full(map).unwrap();
-    (c, f)
 }
 
 fn inputs<'a>(

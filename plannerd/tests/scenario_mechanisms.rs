@@ -4,6 +4,7 @@
 //! scenario, not which method wins.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use common::planner;
 use costd::{Compiler, Method, QueryField};
 use mapper::catalogue::vehicle_sinkage;
 use mapper::scenario::{self, surface_ids as sid, Family, Scenario, VARIANTS};
@@ -11,8 +12,10 @@ use mapper::{Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehiclePa
 use plannerd::check::{primitive_k_integral, Obstacles};
 use plannerd::lattice::{Direction, Primitive, Shape};
 use plannerd::route::Route;
-use plannerd::{Outcome, Planner, PlannerParams, Pose};
+use plannerd::{Outcome, Planner, Pose};
 use std::sync::atomic::AtomicBool;
+
+mod common;
 
 fn build(s: &Scenario) -> TerrainMap {
     let incs = &s.increments;
@@ -38,16 +41,6 @@ fn field(map: &TerrainMap, policy: &Policy, method: Method) -> QueryField {
     )
     .unwrap()
     .full(map)
-    .unwrap()
-}
-
-fn planner(policy: &Policy) -> Planner {
-    Planner::new(
-        VehicleParams::default(),
-        policy.clone(),
-        PlannerParams::default(),
-        0.2,
-    )
     .unwrap()
 }
 

@@ -26,7 +26,6 @@ pub enum FieldChange {
 pub struct FieldMirror<S: FieldStore = QueryField> {
     field: Option<S>,
     config: S::Config,
-    changed: Vec<u32>,
     map_id: u64,
     tracker: SeqTracker,
     cost_seq: u64,
@@ -58,7 +57,6 @@ impl<S: FieldStore> FieldMirror<S> {
         Self {
             field: None,
             config,
-            changed: Vec::new(),
             map_id: 0,
             tracker: SeqTracker::default(),
             cost_seq: 0,
@@ -221,12 +219,10 @@ impl<S: FieldStore> FieldMirror<S> {
             j0: h.rect_j0,
             w: h.rect_w,
         };
-        // The scratch list keeps its capacity across updates; the change list handed
-        // on is exactly as long as the change.
-        self.changed.clear();
-        field.write_rect(rect, &cells, &mut self.changed);
-        self.changed.sort_unstable();
-        Ok(FieldChange::Cells(self.changed.clone()))
+        let mut changed = Vec::new();
+        field.write_rect(rect, &cells, &mut changed);
+        changed.sort_unstable();
+        Ok(FieldChange::Cells(changed))
     }
 }
 

@@ -1,4 +1,5 @@
-//! Synthetic maps and fields for planner tests (independent of the cost compiler).
+//! Synthetic maps and fields for planner tests (independent of the cost compiler),
+//! and the compiled scenario fields and default planners several tests share.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(dead_code)]
 
@@ -115,4 +116,30 @@ pub fn scenario_map(incs: &[mapper::Increment]) -> mapper::TerrainMap {
         map.apply(&inc.header, &inc.cells).unwrap();
     }
     map
+}
+
+/// costd's compiler (VCTP method, default vehicle, built-in catalogue, 0.2 m) and
+/// the full field of `map` under `policy`.
+pub fn compile(map: &mapper::TerrainMap, policy: &mapper::Policy) -> (costd::Compiler, QueryField) {
+    let c = costd::Compiler::new(
+        &VehicleParams::default(),
+        policy,
+        costd::Method::Vctp,
+        &mapper::SurfaceCatalogue::builtin(),
+        0.2,
+    )
+    .unwrap();
+    let f = c.full(map).unwrap();
+    (c, f)
+}
+
+/// A planner for the default vehicle under `policy` with default parameters at 0.2 m.
+pub fn planner(policy: &mapper::Policy) -> plannerd::Planner {
+    plannerd::Planner::new(
+        VehicleParams::default(),
+        policy.clone(),
+        plannerd::PlannerParams::default(),
+        0.2,
+    )
+    .unwrap()
 }
