@@ -14,87 +14,11 @@
 //! nearest its body heading (the field has no finer resolution), so a fine sample
 //! is judged by the same (cell, heading) pairs the field defines.
 
-use crate::edt;
 use crate::field::{AttitudeLimits, CostView};
-use crate::lattice::primitives::in_rect;
 use crate::lattice::{ConnSample, Connector, Primitive, PrimitiveSet};
+pub use crate::obstacles::Obstacles;
 use crate::route::{Route, RouteSample};
-use mapper::{GridGeometry, Heading, Policy, TerrainMap, VehicleParams};
-
-/// The map's stamped obstruction layer with its distance transform.
-#[derive(Debug, Clone)]
-pub struct Obstacles {
-    geometry: GridGeometry,
-    obstruction: Vec<bool>,
-    distance_m: Vec<f32>,
-}
-
-impl Obstacles {
-    /// From the map's stamped obstruction layer.
-    pub fn from_map(map: &TerrainMap) -> Self {
-        Self::new(*map.geometry(), map.obstruction().to_vec())
-    }
-
-    /// From an explicit obstruction layer (row-major, one flag per cell).
-    pub fn new(geometry: GridGeometry, obstruction: Vec<bool>) -> Self {
-        let distance_m = edt::distance_m(&geometry, &obstruction);
-        Self {
-            geometry,
-            obstruction,
-            distance_m,
-        }
-    }
-
-    /// Grid geometry.
-    pub fn geometry(&self) -> &GridGeometry {
-        &self.geometry
-    }
-
-    /// Whether cell (i, j) (signed) is an obstruction; outside the grid: no.
-    #[inline]
-    pub fn at(&self, i: i64, j: i64) -> bool {
-        self.geometry.contains(i, j)
-            && self.obstruction[j as usize * self.geometry.width as usize + i as usize]
-    }
-
-    /// Distance from cell (i, j)'s centre to the nearest obstruction centre, m
-    /// (`None` outside the grid).
-    #[inline]
-    pub fn distance(&self, i: i64, j: i64) -> Option<f32> {
-        self.geometry
-            .contains(i, j)
-            .then(|| self.distance_m[j as usize * self.geometry.width as usize + i as usize])
-    }
-
-    /// Whether any obstruction centre lies in the rectangle of half extents (hl, hw)
-    /// at the map pose (x, y, ψ) (boundary included).
-    pub fn rect_hits(&self, x: f64, y: f64, psi: f64, hl: f64, hw: f64) -> bool {
-        let g = &self.geometry;
-        let r = f64::from(g.resolution_m);
-        let fi = (x - g.origin_x_m) / r - 0.5;
-        let fj = (y - g.origin_y_m) / r - 0.5;
-        let (ci, cj) = (fi.round() as i64, fj.round() as i64);
-        let half_diag = hl.hypot(hw);
-        if let Some(d) = self.distance(ci, cj) {
-            if f64::from(d) > half_diag + r * std::f64::consts::FRAC_1_SQRT_2 + 1e-9 {
-                return false;
-            }
-        }
-        let reach = (half_diag / r).ceil() as i64 + 1;
-        for j in cj - reach..=cj + reach {
-            for i in ci - reach..=ci + reach {
-                if self.at(i, j) {
-                    let px = g.origin_x_m + (i as f64 + 0.5) * r;
-                    let py = g.origin_y_m + (j as f64 + 0.5) * r;
-                    if in_rect(px, py, x, y, psi, hl, hw) {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
-    }
-}
+use mapper::{Heading, Policy, VehicleParams};
 
 /// m(d)-free ∫K ds of `prim` applied at cell (i, j); `None` when a sample leaves the
 /// grid or enters an inadmissible pair.
@@ -250,8 +174,13 @@ fn apart(a: (f64, f64, f64), b: (f64, f64, f64), tol_m: f64, tol_rad: f64) -> bo
 }
 
 /// Route reference speed at arc length `s_m`, linear between samples, m/s.
+#[cfg(test)]
 fn speed_at(samples: &[RouteSample], s_m: f64) -> f64 {
-    let i = samples.partition_point(|x| x.s_m < s_m);
+    speed_between(samples, samples.partition_point(|x| x.s_m < s_m), s_m)
+}
+
+/// The speed at `s_m` given `i`, the index of the first sample at or beyond it.
+fn speed_between(samples: &[RouteSample], i: usize, s_m: f64) -> f64 {
     let before = i.checked_sub(1).and_then(|k| samples.get(k));
     match (before, samples.get(i)) {
         (Some(a), Some(b)) if b.s_m > a.s_m => {
@@ -261,6 +190,29 @@ fn speed_at(samples: &[RouteSample], s_m: f64) -> f64 {
         (Some(a), Some(b)) => a.v_mps.max(b.v_mps),
         (Some(x), None) | (None, Some(x)) => x.v_mps,
         (None, None) => 0.0,
+    }
+}
+
+/// [`speed_at`] for arc lengths asked in increasing order (the fine checker's walk):
+/// the sample index moves forward instead of being searched for at every sample;
+/// an arc length below the last one asked is searched for, so any order gives the
+/// same answers.
+struct SpeedCursor<'a> {
+    samples: &'a [RouteSample],
+    /// First index whose arc length is at or beyond the last one asked.
+    next: usize,
+}
+
+impl SpeedCursor<'_> {
+    fn at(&mut self, s_m: f64) -> f64 {
+        let n = self.samples.len();
+        if self.next > 0 && self.samples[self.next - 1].s_m >= s_m {
+            self.next = self.samples.partition_point(|x| x.s_m < s_m);
+        }
+        while self.next < n && self.samples[self.next].s_m < s_m {
+            self.next += 1;
+        }
+        speed_between(self.samples, self.next, s_m)
     }
 }
 
@@ -321,6 +273,10 @@ pub fn fine_check<F: CostView + ?Sized>(
     // End pose of the previous segment; `None` after one that could not be sampled.
     let mut prev: Option<(f64, f64, f64)> = None;
     let mut s_base = 0.0;
+    let mut speeds = SpeedCursor {
+        samples: &route.samples,
+        next: 0,
+    };
     for (n_seg, seg) in segments.iter().enumerate() {
         // (pose at s, length, smallest radius, start tolerance)
         type PoseFn<'b> = Box<dyn Fn(f64) -> (f64, f64, f64) + 'b>;
@@ -388,8 +344,7 @@ pub fn fine_check<F: CostView + ?Sized>(
                 let dpsi = wrap(psi - psi0).abs();
                 if dpsi > 0.0 {
                     let kappa = dpsi / chord;
-                    let vmax = speed_at(&route.samples, s_base + s0)
-                        .max(speed_at(&route.samples, s_base + s));
+                    let vmax = speeds.at(s_base + s0).max(speeds.at(s_base + s));
                     let u = (vehicle.turning_radius_m * kappa)
                         .max(vmax * vmax * kappa / vehicle.a_safe_mps2);
                     if u.is_nan() || u > umax {
@@ -419,4 +374,44 @@ pub fn fine_check<F: CostView + ?Sized>(
         s_base += len;
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::Direction;
+
+    #[test]
+    fn the_speed_cursor_answers_as_the_search_in_any_order() {
+        // Repeated arc lengths (a gear change) and a standstill included.
+        let s_m = [0.0, 0.5, 0.5, 1.25, 2.0, 2.0, 3.5];
+        let v = [0.0, 1.0, 0.8, 2.0, 2.5, 0.0, 1.5];
+        let samples: Vec<RouteSample> = s_m
+            .iter()
+            .zip(v)
+            .map(|(&s, v)| RouteSample {
+                x_m: s,
+                y_m: 0.0,
+                psi_rad: 0.0,
+                dir: Direction::Forward,
+                v_mps: v,
+                kappa: 0.0,
+                s_m: s,
+            })
+            .collect();
+        let mut cursor = SpeedCursor {
+            samples: &samples,
+            next: 0,
+        };
+        let asked = [
+            -1.0, 0.0, 0.1, 0.5, 0.5, 0.9, 1.25, 2.0, 2.0, 3.0, 3.5, 4.0, 0.7, 0.5, 2.0, 9.0,
+        ];
+        for s in asked {
+            assert_eq!(
+                cursor.at(s).to_bits(),
+                speed_at(&samples, s).to_bits(),
+                "s = {s}"
+            );
+        }
+    }
 }

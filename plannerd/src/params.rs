@@ -68,6 +68,11 @@ pub struct PlannerParams {
     /// cost-to-go and give the same routes; the scaled one expands far fewer cells
     /// (docs/decisions.md). `false` exists for the equivalence test.
     pub scaled_guidance_heuristic: bool,
+    /// Cells per side of the reachability probe run before a query on a kept D* Lite
+    /// graph (`crate::reach`: a goal cut off by an update is reported as `NoRoute`
+    /// from a flood of the small side instead of D* Lite raising its whole settled
+    /// region; exact, only faster) (16,384; 0 disables the probe).
+    pub reach_probe_cells: usize,
 }
 
 impl Default for PlannerParams {
@@ -94,6 +99,7 @@ impl Default for PlannerParams {
             flood_expansions: 20_000,
             scaled_guidance_heuristic: true,
             repair_rejoin: true,
+            reach_probe_cells: 16_384,
         }
     }
 }

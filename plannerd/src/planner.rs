@@ -10,6 +10,7 @@ use crate::lattice::{self, PrimitiveParams, PrimitiveSet, SearchInputs, SearchSt
 use crate::outcome::Outcome;
 use crate::params::PlannerParams;
 use crate::path_distance::PathDistance;
+use crate::reach::{Reach, ReachScratch};
 use crate::route::Route;
 use crate::speed::{self, SpeedLimits};
 use mapper::{GridGeometry, Heading, Policy, VehicleParams};
@@ -50,6 +51,12 @@ pub struct PlanResult {
     pub guidance: Vec<usize>,
     /// Wall time of the query.
     pub elapsed: Duration,
+    /// Wall time until the guidance path Π_g was known (graph set-up, reachability
+    /// probe, D* Lite settlement of the start), part of `elapsed`.
+    pub guidance_elapsed: Duration,
+    /// Wall time of the lattice search's whole-route checks of candidate routes
+    /// (fine checker), part of `elapsed`.
+    pub check_elapsed: Duration,
     /// Distance from the requested start to the route's first sample, m (0 when the
     /// route begins at the exact start; up to half a cell diagonal when no admissible
     /// start connection existed and the route begins at the lattice snap); `None`
@@ -86,6 +93,7 @@ pub struct Planner {
     edges: Option<EdgeTable>,
     goal_xy_m: Option<(f64, f64)>,
     ws: Workspace,
+    reach: ReachScratch,
     route: Option<Route>,
     /// The last route withdrawn or cleared, for the next repair to rejoin.
     withdrawn: Option<Route>,
@@ -112,6 +120,7 @@ impl Planner {
             edges: None,
             goal_xy_m: None,
             ws: Workspace::default(),
+            reach: ReachScratch::default(),
             route: None,
             withdrawn: None,
         })
@@ -189,6 +198,7 @@ impl Planner {
             + self.edges.as_ref().map_or(0, EdgeTable::heap_bytes)
             + self.ws.heap_bytes()
             + self.prims.heap_bytes()
+            + self.reach.heap_bytes()
     }
     /// Drops the retained route (e.g. when the goal is cancelled).
     pub fn clear_route(&mut self) {
@@ -262,6 +272,8 @@ impl Planner {
             rejoined: false,
             guidance: Vec::new(),
             elapsed: Duration::ZERO,
+            guidance_elapsed: Duration::ZERO,
+            check_elapsed: Duration::ZERO,
             start_offset_m: None,
             goal_distance_m: None,
         };
@@ -296,9 +308,11 @@ impl Planner {
         // start connections end (`lattice::search::seed_focus`: 39 % fewer grid
         // expansions for the first plan at 250k cells), for new and kept graphs alike.
         let focus = lattice::search::seed_focus(&geo, start_cell, start_heading, &self.params);
+        let mut reused = false;
         let (mut dstar, edges) = match (self.dstar.take(), self.edges.take()) {
             (Some(mut d), Some(e)) if same_goal && d.goal() == goal_cell && e.fits(field) => {
                 d.set_start(focus);
+                reused = true;
                 (d, e)
             }
             (_, Some(e)) if e.fits(field) => {
@@ -315,6 +329,24 @@ impl Planner {
         let e0 = dstar.expansions();
         let budget = e0.saturating_add(self.params.coarse_expansions);
         let priced = edges.priced(field);
+        if reused && self.params.reach_probe_cells > 0 {
+            // A kept graph after field updates: a cut-off goal would cost D* Lite a
+            // raise of everything it had settled (crate::reach).
+            let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
+            let reach = self.reach.probe(
+                &geo,
+                &priced,
+                start_cell,
+                &goals,
+                self.params.reach_probe_cells,
+            );
+            tracing::debug!(?reach, "reachability probe");
+            if reach == Reach::CutOff {
+                self.dstar = Some(dstar);
+                self.edges = Some(edges);
+                return done(res, Outcome::NoRoute);
+            }
+        }
         let cancellable = guidance::Cancellable {
             edges: &priced,
             cancel,
@@ -343,6 +375,7 @@ impl Planner {
             }
             Ok(Some(p)) => p,
         };
+        res.guidance_elapsed = started.elapsed();
         let dist = PathDistance::new(&geo, &path);
         let inputs = SearchInputs {
             field,
@@ -372,6 +405,7 @@ impl Planner {
         res.rejected_candidates = sr.rejected_candidates;
         res.search_phases = sr.phases;
         res.rejoined = sr.rejoined;
+        res.check_elapsed = sr.check_elapsed;
         res.guidance = path;
         self.dstar = Some(dstar);
         self.edges = Some(edges);

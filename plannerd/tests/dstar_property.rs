@@ -2,6 +2,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use mapper::{GridGeometry, Heading};
+use plannerd::reach::{Reach, ReachScratch};
 use plannerd::{DStarLite, EdgeCosts};
 use proptest::prelude::*;
 use std::cmp::Reverse;
@@ -89,6 +90,28 @@ fn op(n: usize) -> impl Strategy<Value = Op> {
     ]
 }
 
+/// A `w` × `h` grid of 1 m cells whose edges take the multipliers `mults` in turn.
+fn random_table(w: usize, h: usize, mults: &[Option<f64>]) -> (GridGeometry, Table) {
+    let n = w * h;
+    let geometry = GridGeometry::new(0.0, 0.0, 1.0, w as u32, h as u32).unwrap();
+    let mut t = Table {
+        w: w as i64,
+        h: h as i64,
+        cost: vec![[f64::INFINITY; 8]; n],
+    };
+    for u in 0..n {
+        for hh in Heading::ALL {
+            t.set(u, hh, mults[(u * 8 + hh.index()) % mults.len()]);
+        }
+    }
+    (geometry, t)
+}
+
+/// The cell at fraction `f` ∈ [0, 1) of `n` cells.
+fn cell_at(f: f64, n: usize) -> usize {
+    ((f * n as f64) as usize).min(n - 1)
+}
+
 fn close(a: f64, b: f64) -> bool {
     (a.is_infinite() && b.is_infinite() && a.signum() == b.signum())
         || (a - b).abs() <= 1e-9 * (1.0 + a.abs())
@@ -107,15 +130,9 @@ proptest! {
         probes in proptest::collection::vec(0usize..81, 3),
     ) {
         let n = w * h;
-        let geometry = GridGeometry::new(0.0, 0.0, 1.0, w as u32, h as u32).unwrap();
-        let mut t = Table { w: w as i64, h: h as i64, cost: vec![[f64::INFINITY; 8]; n] };
-        for u in 0..n {
-            for hh in Heading::ALL {
-                t.set(u, hh, seed_mults[(u * 8 + hh.index()) % seed_mults.len()]);
-            }
-        }
-        let goal = ((goal_frac * n as f64) as usize).min(n - 1);
-        let mut start = ((start_frac * n as f64) as usize).min(n - 1);
+        let (geometry, mut t) = random_table(w, h, &seed_mults);
+        let goal = cell_at(goal_frac, n);
+        let mut start = cell_at(start_frac, n);
         let mut d = DStarLite::new(&geometry, &[goal], start, &t);
         let first = d.cost_to_go(start, &t, u64::MAX).unwrap();
         prop_assert!(close(first, t.dijkstra(goal)[start]));
@@ -150,6 +167,36 @@ proptest! {
                 let gp = d.cost_to_go(p, &t, u64::MAX).unwrap();
                 prop_assert!(close(gp, truth[p]), "probe {p}: d* {gp} vs dijkstra {}", truth[p]);
             }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+    /// The repair's reachability probe agrees with Dijkstra on random directed edge
+    /// sets (a third of the edges impassable, so pockets are common): `CutOff` exactly
+    /// when the start's cost-to-go is +∞ (the limit never binds on these grids), and
+    /// with a small limit it never claims more than it knows.
+    #[test]
+    fn reach_probe_agrees_with_dijkstra(
+        w in 3usize..12,
+        h in 3usize..12,
+        mults in proptest::collection::vec(mult(), 1200),
+        goal_frac in 0.0f64..1.0,
+        start_frac in 0.0f64..1.0,
+        small in 1usize..12,
+    ) {
+        let n = w * h;
+        let (geometry, t) = random_table(w, h, &mults);
+        let (goal, start) = (cell_at(goal_frac, n), cell_at(start_frac, n));
+        let finite = t.dijkstra(goal)[start].is_finite();
+        let mut scratch = ReachScratch::default();
+        let full = scratch.probe(&geometry, &t, start, &[goal], n + 1);
+        prop_assert_eq!(full, if finite { Reach::Connected } else { Reach::CutOff });
+        match scratch.probe(&geometry, &t, start, &[goal], small) {
+            Reach::CutOff => prop_assert!(!finite),
+            Reach::Connected => prop_assert!(finite),
+            Reach::Unknown => {}
         }
     }
 }

@@ -144,3 +144,54 @@ fn a_soft_cost_change_on_the_route_keeps_it() {
     );
     assert_eq!(p.route(), r.route.as_ref());
 }
+
+/// A wall closing the goal's pocket: the repair answers `NoRoute` with the
+/// reachability probe as without it (crate::reach), but without D* Lite raising the
+/// region it had settled (no grid expansions).
+#[test]
+fn a_goal_cut_off_by_an_update_is_no_route_from_the_probe_as_from_d_star_lite() {
+    let g = geometry(40.0, 24.0);
+    let v = VehicleParams::default();
+    let o = Obstacles::new(g, vec![false; g.len()]);
+    let f = field(&g, &o, &v, |_, _, _| 1.0);
+    let start = Pose {
+        x_m: 4.1,
+        y_m: 4.1,
+        psi_rad: 0.0,
+    };
+    let goal = (35.0, 19.0);
+    // A closed 0.4 m thick square ring, 3 m from the goal on each side.
+    let ring = [
+        (31.8, 15.8, 38.2, 16.2),
+        (31.8, 21.8, 38.2, 22.2),
+        (31.8, 15.8, 32.2, 22.2),
+        (37.8, 15.8, 38.2, 22.2),
+    ];
+    let o2 = Obstacles::new(g, blocked_regions(&g, &ring));
+    let f2 = field(&g, &o2, &v, |_, _, _| 1.0);
+    let changed = changed_cells(&f, &f2);
+    let mut outcomes = Vec::new();
+    for probe_cells in [PlannerParams::default().reach_probe_cells, 0] {
+        let params = PlannerParams {
+            reach_probe_cells: probe_cells,
+            ..PlannerParams::default()
+        };
+        let mut p = Planner::new(v.clone(), Policy::default(), params, 0.2).unwrap();
+        let cancel = AtomicBool::new(false);
+        let r = p.plan(&f, &o, start, goal, &cancel).unwrap();
+        assert_eq!(r.outcome, Outcome::Reached);
+        assert_eq!(
+            p.on_field_update(&f2, &o2, &changed).unwrap(),
+            RetainDecision::Withdraw
+        );
+        let repair = p.repair(&f2, &o2, start, &cancel).unwrap().unwrap();
+        assert!(repair.route.is_none());
+        outcomes.push((repair.outcome, repair.grid_expansions));
+    }
+    assert_eq!(outcomes[0], (Outcome::NoRoute, 0), "with the probe");
+    assert_eq!(outcomes[1].0, Outcome::NoRoute, "D* Lite alone");
+    assert!(
+        outcomes[1].1 > 1000,
+        "D* Lite raised its region: {outcomes:?}"
+    );
+}

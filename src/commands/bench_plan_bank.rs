@@ -237,6 +237,22 @@ pub fn run(
         times.push(wall);
         cpu.push(cpu_ms);
         if let Some(r) = r {
+            tracing::debug!(
+                placement = drawn,
+                x_m = x,
+                y_m = y,
+                wall_ms = wall,
+                replan_ms = r.elapsed.as_secs_f64() * 1e3,
+                guidance_ms = r.guidance_elapsed.as_secs_f64() * 1e3,
+                check_ms = r.check_elapsed.as_secs_f64() * 1e3,
+                grid_expansions = r.grid_expansions,
+                lattice_expansions = r.lattice_expansions,
+                rejected = r.rejected_candidates,
+                phases = r.search_phases,
+                rejoined = r.rejoined,
+                outcome = r.outcome.as_str(),
+                "bank repair"
+            );
             reached += usize::from(r.outcome == Outcome::Reached);
             *outcomes.entry(r.outcome.as_str()).or_insert(0) += 1;
             rejoined += usize::from(r.rejoined);

@@ -101,6 +101,8 @@ pub struct SearchResult {
     pub phases: u8,
     /// Whether the route ends by rejoining [`SearchInputs::rejoin`].
     pub rejoined: bool,
+    /// Wall time spent in whole-route checks of candidate routes.
+    pub check_elapsed: std::time::Duration,
 }
 
 /// Re-keys the open list with weight `eps` (g and the cached heuristic of each
@@ -297,6 +299,8 @@ struct Ctx<'a, 'b, E: EdgeCosts, F: CostView + ?Sized> {
     inp: &'a SearchInputs<'b, E, F>,
     geo: GridGeometry,
     goal: (f64, f64),
+    /// Wall time spent in [`Ctx::clear`] so far.
+    checked: &'a std::cell::Cell<std::time::Duration>,
 }
 
 impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
@@ -333,6 +337,13 @@ impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
     }
 
     fn clear(&self, route: &Route) -> bool {
+        let t0 = Instant::now();
+        let clear = self.fine_check(route);
+        self.checked.set(self.checked.get() + t0.elapsed());
+        clear
+    }
+
+    fn fine_check(&self, route: &Route) -> bool {
         let i = self.inp;
         check::fine_check(
             route,
@@ -528,6 +539,30 @@ pub fn search<E: EdgeCosts, F: CostView + ?Sized>(
     goal_xy_m: (f64, f64),
     coarse_budget: u64,
 ) -> SearchResult {
+    let checked = std::cell::Cell::new(std::time::Duration::ZERO);
+    let mut r = search_timed(
+        inp,
+        dstar,
+        ws,
+        (start_cell, start_heading),
+        goal_xy_m,
+        coarse_budget,
+        &checked,
+    );
+    r.check_elapsed = checked.get();
+    r
+}
+
+/// [`search`], adding the time of whole-route checks to `checked`.
+fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
+    inp: &SearchInputs<'_, E, F>,
+    dstar: &mut DStarLite,
+    ws: &mut Workspace,
+    (start_cell, start_heading): (usize, Heading),
+    goal_xy_m: (f64, f64),
+    coarse_budget: u64,
+    checked: &std::cell::Cell<std::time::Duration>,
+) -> SearchResult {
     let geo = *inp.field.geometry();
     let (w, hgt) = (i64::from(geo.width), i64::from(geo.height));
     ws.reset();
@@ -542,6 +577,7 @@ pub fn search<E: EdgeCosts, F: CostView + ?Sized>(
         inp,
         geo,
         goal: goal_xy_m,
+        checked,
     };
     let goal_d = |x: f64, y: f64| (x - goal_xy_m.0).hypot(y - goal_xy_m.1);
     let centre = |cell: usize| {
@@ -555,6 +591,7 @@ pub fn search<E: EdgeCosts, F: CostView + ?Sized>(
         rejected_candidates: 0,
         phases: 0,
         rejoined: false,
+        check_elapsed: std::time::Duration::ZERO,
     };
     // An exact final connection needs an admissible pair at the goal's cell.
     let exact_possible = geo.cell_at(goal_xy_m.0, goal_xy_m.1).is_some_and(|(i, j)| {
