@@ -8,14 +8,17 @@ use super::bench::{median_ms, Machine};
 use super::bench_plan_bank::{self as bank, Distribution};
 use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
-use costd::{Compiler, Method};
+use costd::{Compiler, Method, QueryField};
 use ipc_types::MapCell;
 use mapper::scenario::{self, Family};
-use mapper::{Heading, MapParams, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams};
+use mapper::{
+    Heading, MapParams, Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams,
+};
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
+use plannerd::field::{AttitudeLimits, CompactField, CostView};
 use plannerd::guidance::goal_cells;
-use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
+use plannerd::{DStarLite, EdgeTable, Outcome, PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -63,6 +66,21 @@ pub struct Args {
     /// Expansions before the flood phase (default: `PlannerParams`).
     #[arg(long, value_parser = ipc_types::bounds::bounded_u64(0, 10_000_000, "expansions"))]
     pub flood_after: Option<u64>,
+    /// The field the planner reads: `compact`, plannerd's 7 B/pair mirror (what the
+    /// daemon plans on), or `full`, costd's whole query field (offline planning;
+    /// same routes and expansions).
+    #[arg(long, value_enum, default_value_t = View::Compact)]
+    pub view: View,
+}
+
+/// The field view `vctp bench plan` plans on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum View {
+    /// plannerd's compact mirror (`plannerd::field::CompactField`).
+    Compact,
+    /// costd's whole query field.
+    Full,
 }
 
 #[derive(Serialize)]
@@ -72,6 +90,8 @@ struct PlanReport {
     map: String,
     cells: usize,
     policy: String,
+    /// The field view the planner read (`--view`).
+    field_view: View,
     reps: usize,
     outcome: &'static str,
     length_m: f64,
@@ -139,53 +159,37 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(n) = args.flood_after {
         params.flood_after_expansions = n;
     }
-    let cancel = AtomicBool::new(false);
-
-    // Full plan: a fresh planner (fresh D* Lite graph) per repetition.
-    let mut plan_ms = Vec::with_capacity(reps);
-    let mut plan_cpu = Vec::with_capacity(reps);
-    let mut last = None;
-    for _ in 0..reps {
-        let mut p = Planner::new(
-            vehicle.clone(),
-            policy.clone(),
-            params,
-            f64::from(g.resolution_m),
-        )?;
-        let (r, wall, cpu) = bank::timed(|| p.plan(&field, &obstacles, start, goal, &cancel));
-        plan_ms.push(wall);
-        plan_cpu.push(cpu);
-        last = Some((r?, p));
-    }
-    let Some((last, planner)) = last else {
-        bail!("no repetitions")
+    let planned = match args.view {
+        View::Full => plan_and_bank(
+            args,
+            (&map, &field, &obstacles),
+            &mut compiler,
+            (&vehicle, &policy, params),
+            (start, goal),
+            &|f| f,
+        )?,
+        View::Compact => {
+            let limits = AttitudeLimits::of(&policy);
+            plan_and_bank(
+                args,
+                (&map, &field, &obstacles),
+                &mut compiler,
+                (&vehicle, &policy, params),
+                (start, goal),
+                &|f: QueryField| CompactField::from_query_field(&f, limits),
+            )?
+        }
     };
-    if last.outcome != Outcome::Reached {
-        bail!(
-            "the benchmark plan did not reach the goal: {}",
-            last.outcome.as_str()
-        );
-    }
+    let Planned {
+        plan_ms,
+        plan_cpu,
+        last,
+        planner_bytes,
+        dist,
+        dist_from_start,
+    } = planned;
     let length_m = last.route.as_ref().map_or(0.0, |r| r.length_m);
-    let planner_bytes_per_pair = planner.heap_bytes() as f64 / (g.len() * Heading::COUNT) as f64;
-    let Some(route) = last.route.as_ref() else {
-        bail!("the benchmark plan has no route");
-    };
-    let base = bank::Base {
-        map: &map,
-        field: &field,
-        planner: &planner,
-        route,
-        start,
-    };
-    let dist = bank::run(
-        &base,
-        &mut compiler,
-        args.blocks,
-        args.seed,
-        Some(bank::REPAIR_LEAD_M),
-    )?;
-    let dist_from_start = bank::run(&base, &mut compiler, args.blocks, args.seed, None)?;
+    let planner_bytes_per_pair = planner_bytes as f64 / (g.len() * Heading::COUNT) as f64;
 
     // Repair: settle D* Lite on the map, then a vehicle-sized 2 × 2 m block appears
     // on the guidance path and the start's cost-to-go is repaired incrementally
@@ -294,6 +298,7 @@ pub fn run(args: &Args) -> Result<()> {
         map: map_name,
         cells: g.len(),
         policy: policy.name.clone(),
+        field_view: args.view,
         reps,
         outcome: last.outcome.as_str(),
         length_m,
@@ -318,8 +323,16 @@ pub fn run(args: &Args) -> Result<()> {
     if !args.json {
         let ok = ok_word;
         println!(
-            "plan benchmark: {}, policy {}, median of {} ({} × {})",
-            report.map, report.policy, reps, report.machine.nproc, report.machine.cpu
+            "plan benchmark: {}, policy {}, {} field, median of {} ({} × {})",
+            report.map,
+            report.policy,
+            match report.field_view {
+                View::Compact => "compact",
+                View::Full => "full",
+            },
+            reps,
+            report.machine.nproc,
+            report.machine.cpu
         );
         println!("{:<40} {:>10} {:>10}  status", "figure", "median", "bar");
         println!(
@@ -506,4 +519,82 @@ fn endpoints(
         (None, None, None) => bail!("no admissible goal near the upper-right corner; give --goal"),
     };
     Ok((start, goal))
+}
+
+/// The full plans and the repair banks of one run.
+struct Planned {
+    plan_ms: Vec<f64>,
+    plan_cpu: Vec<f64>,
+    last: PlanResult,
+    planner_bytes: usize,
+    dist: Distribution,
+    dist_from_start: Distribution,
+}
+
+/// Full plans (a fresh planner, hence a fresh D* Lite graph, per repetition) and the
+/// two repair banks, the planner reading the field through `view` (built once, not
+/// timed).
+fn plan_and_bank<V: CostView>(
+    args: &Args,
+    (map, field, obstacles): (&TerrainMap, &QueryField, &Obstacles),
+    compiler: &mut Compiler,
+    (vehicle, policy, params): (&VehicleParams, &Policy, PlannerParams),
+    (start, goal): (Pose, (f64, f64)),
+    view: &impl Fn(QueryField) -> V,
+) -> Result<Planned> {
+    let g = *map.geometry();
+    let reps = args.reps.max(1);
+    let cancel = AtomicBool::new(false);
+    let planned_on = view(field.clone());
+    let mut plan_ms = Vec::with_capacity(reps);
+    let mut plan_cpu = Vec::with_capacity(reps);
+    let mut last = None;
+    for _ in 0..reps {
+        let mut p = Planner::new(
+            vehicle.clone(),
+            policy.clone(),
+            params,
+            f64::from(g.resolution_m),
+        )?;
+        let (r, wall, cpu) = bank::timed(|| p.plan(&planned_on, obstacles, start, goal, &cancel));
+        plan_ms.push(wall);
+        plan_cpu.push(cpu);
+        last = Some((r?, p));
+    }
+    let Some((last, planner)) = last else {
+        bail!("no repetitions")
+    };
+    if last.outcome != Outcome::Reached {
+        bail!(
+            "the benchmark plan did not reach the goal: {}",
+            last.outcome.as_str()
+        );
+    }
+    let Some(route) = last.route.as_ref() else {
+        bail!("the benchmark plan has no route");
+    };
+    let base = bank::Base {
+        map,
+        field,
+        planner: &planner,
+        route,
+        start,
+    };
+    let dist = bank::run(
+        &base,
+        compiler,
+        args.blocks,
+        args.seed,
+        Some(bank::REPAIR_LEAD_M),
+        view,
+    )?;
+    let dist_from_start = bank::run(&base, compiler, args.blocks, args.seed, None, view)?;
+    Ok(Planned {
+        plan_ms,
+        plan_cpu,
+        planner_bytes: planner.heap_bytes(),
+        last,
+        dist,
+        dist_from_start,
+    })
 }

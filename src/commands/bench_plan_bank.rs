@@ -19,6 +19,7 @@ use ipc_types::{cell_flags, MapCell, MapIncrementHeader};
 use mapper::scenario::rng::SplitMix64;
 use mapper::{GridGeometry, Heading, TerrainMap};
 use plannerd::check::Obstacles;
+use plannerd::field::CostView;
 use plannerd::{Outcome, Planner, Pose, RetainDecision, Route};
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;
@@ -172,12 +173,16 @@ fn block_at(map: &TerrainMap, x: f64, y: f64) -> Option<(MapIncrementHeader, Vec
 /// planner's `on_field_update` + `repair`). The repair starts at the route sample
 /// `lead_m` before the block's sample (the plan's start when that is nearer the
 /// start), or at the plan's start with `None`.
-pub fn run(
+///
+/// The planner reads the updated field through `view` (plannerd's compact mirror or
+/// costd's whole field, `vctp bench plan --view`); building it is not timed.
+pub fn run<V: CostView>(
     base: &Base<'_>,
     compiler: &mut Compiler,
     count: usize,
     seed: u64,
     lead_m: Option<f64>,
+    view: &impl Fn(QueryField) -> V,
 ) -> Result<Distribution> {
     let samples = &base.route.samples;
     let total_m = samples.last().map_or(0.0, |s| s.s_m);
@@ -208,6 +213,7 @@ pub fn run(
             .apply(&header, &cells)
             .context("applying a bank block")?;
         let stats = compiler.update(&map, &changes, &mut field)?;
+        let field = view(field);
         let obstacles = Obstacles::from_map(&map);
         let from = match lead_m {
             Some(lead) => {

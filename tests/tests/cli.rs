@@ -902,3 +902,42 @@ fn experiments_sim_writes_results_and_resumes() {
     let png = std::fs::read(dir.path().join("cs.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+/// `vctp bench plan` plans on plannerd's compact field by default and on costd's whole
+/// field with `--view full`: the same plan (expansions, length) and the same bank
+/// outcomes either way, with the repair distribution in the JSON.
+#[test]
+fn bench_plan_gives_the_same_plan_on_both_field_views() {
+    let dir = ScratchDir::new(&unique_prefix("cli_bench_plan"));
+    let mut reports = Vec::new();
+    for view in ["compact", "full"] {
+        let args = [
+            "bench", "plan", "--reps", "1", "--blocks", "3", "--view", view, "--json",
+        ];
+        let v: Value = serde_json::from_str(run_ok(&dir, &args).trim()).unwrap();
+        assert_eq!(v["bench"], "plan");
+        assert_eq!(v["field_view"], view);
+        assert_eq!(v["outcome"], "reached");
+        let d = &v["repair_distribution"];
+        assert!(d["n"].as_u64().unwrap() >= 1, "{d}");
+        for key in ["p50_ms", "p90_ms", "p99_ms", "max_ms"] {
+            assert!(d[key].as_f64().unwrap() > 0.0, "{key}: {d}");
+        }
+        reports.push(v);
+    }
+    for key in ["grid_expansions", "lattice_expansions", "length_m"] {
+        assert_eq!(reports[0][key], reports[1][key], "{key}");
+    }
+    for key in [
+        "n",
+        "reached",
+        "outcomes",
+        "rejoined",
+        "p50_grid_expansions",
+    ] {
+        assert_eq!(
+            reports[0]["repair_distribution"][key], reports[1]["repair_distribution"][key],
+            "{key}"
+        );
+    }
+}
