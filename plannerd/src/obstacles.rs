@@ -29,8 +29,9 @@ impl Obstacles {
     }
 
     /// From an explicit obstruction layer (row-major, one flag per cell; a short
-    /// layer leaves the missing cells free).
-    pub fn new(geometry: GridGeometry, obstruction: Vec<bool>) -> Self {
+    /// layer leaves the missing cells free, flags beyond the grid are ignored).
+    pub fn new(geometry: GridGeometry, mut obstruction: Vec<bool>) -> Self {
+        obstruction.resize(geometry.len(), false);
         let distance_m = edt::distance_m(&geometry, &obstruction);
         let w = geometry.width as usize;
         let words_per_row = w.div_ceil(64);
@@ -219,8 +220,13 @@ mod tests {
         let mut obstruction = vec![false; g.len()];
         // Cell (130, 1), centre (130.5, 1.5): beyond the first 64-bit word of its row.
         obstruction[g.index(130, 1)] = true;
-        let o = Obstacles::new(g, obstruction);
+        let o = Obstacles::new(g, obstruction.clone());
         assert!(o.at(130, 1) && !o.at(129, 1) && !o.at(-1, 1) && !o.at(130, 3));
+        // A layer of the wrong length: missing cells free, extra flags ignored.
+        let short = Obstacles::new(g, obstruction[..g.index(131, 1)].to_vec());
+        assert!(short.at(130, 1) && !short.at(131, 1));
+        let long = Obstacles::new(g, [obstruction, vec![true; 50]].concat());
+        assert!(long.at(130, 1) && !long.at(0, 2));
         assert!(o.rect_hits(128.5, 1.5, 0.0, 2.0, 0.5));
         assert!(!o.rect_hits(128.4, 1.5, 0.0, 2.0, 0.5));
         // Turned by 90°: the long side now runs along y.
