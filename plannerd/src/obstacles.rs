@@ -71,11 +71,6 @@ impl Obstacles {
             .then(|| self.distance_m[j as usize * self.geometry.width as usize + i as usize])
     }
 
-    /// Heap bytes held.
-    pub fn heap_bytes(&self) -> usize {
-        self.bits.capacity() * 8 + self.distance_m.capacity() * 4
-    }
-
     /// Whether any obstruction centre lies in the rectangle of half extents (hl, hw)
     /// at the map pose (x, y, ψ) (boundary included).
     pub fn rect_hits(&self, x: f64, y: f64, psi: f64, hl: f64, hw: f64) -> bool {

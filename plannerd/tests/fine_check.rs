@@ -20,10 +20,8 @@ const START: Pose = Pose {
 
 /// A planner and a checked, turning route with speeds on open ground.
 fn setup() -> (Planner, QueryField, Obstacles, Route) {
-    let g = geometry(40.0, 24.0);
+    let (_, o, f) = open_ground();
     let v = VehicleParams::default();
-    let o = Obstacles::new(g, vec![false; g.len()]);
-    let f = field(&g, &o, &v, |_, _, _| 1.0);
     let mut p = Planner::new(v, Policy::default(), PlannerParams::default(), 0.2).unwrap();
     let r = p
         .plan(&f, &o, START, (35.0, 19.0), &AtomicBool::new(false))

@@ -37,9 +37,7 @@ fn no_violations(p: &Planner, r: &plannerd::Route, f: &costd::QueryField, o: &Ob
 
 #[test]
 fn open_ground_reaches_the_goal_forward() {
-    let g = geometry(40.0, 24.0);
-    let o = Obstacles::new(g, vec![false; g.len()]);
-    let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
+    let (_, o, f) = open_ground();
     let mut p = planner();
     let cancel = AtomicBool::new(false);
     let start = Pose {
@@ -211,10 +209,8 @@ fn outcomes_for_bad_queries() {
 
 #[test]
 fn hidden_object_withdraws_and_repairs_identically_on_retained_and_fresh_graphs() {
-    let g = geometry(40.0, 24.0);
+    let (g, o1, f1) = open_ground();
     let v = VehicleParams::default();
-    let o1 = Obstacles::new(g, vec![false; g.len()]);
-    let f1 = field(&g, &o1, &v, |_, _, _| 1.0);
     let mut p = planner();
     // Graph reuse: the repair is a plain replan (no rejoin), equal to a fresh one.
     p.set_repair_rejoin(false);
@@ -268,9 +264,7 @@ fn hidden_object_withdraws_and_repairs_identically_on_retained_and_fresh_graphs(
 
 #[test]
 fn primitives_follow_the_field_resolution_not_the_constructor_guess() {
-    let g = geometry(40.0, 24.0);
-    let o = Obstacles::new(g, vec![false; g.len()]);
-    let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
+    let (g, o, f) = open_ground();
     let c = AtomicBool::new(false);
     let start = Pose {
         x_m: 4.1,

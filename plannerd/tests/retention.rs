@@ -66,10 +66,8 @@ fn forbid(f: &QueryField, cell: usize, h: u8) -> QueryField {
 
 #[test]
 fn a_pair_only_the_fine_checker_sees_withdraws_the_route() {
-    let g = geometry(40.0, 24.0);
+    let (g, o, f) = open_ground();
     let v = VehicleParams::default();
-    let o = Obstacles::new(g, vec![false; g.len()]);
-    let f = field(&g, &o, &v, |_, _, _| 1.0);
     let mut p = Planner::new(v.clone(), Policy::default(), PlannerParams::default(), 0.2).unwrap();
     let start = Pose {
         x_m: 4.1,
@@ -122,10 +120,8 @@ fn a_pair_only_the_fine_checker_sees_withdraws_the_route() {
 
 #[test]
 fn a_soft_cost_change_on_the_route_keeps_it() {
-    let g = geometry(40.0, 24.0);
+    let (g, o, f) = open_ground();
     let v = VehicleParams::default();
-    let o = Obstacles::new(g, vec![false; g.len()]);
-    let f = field(&g, &o, &v, |_, _, _| 1.0);
     let mut p = Planner::new(v.clone(), Policy::default(), PlannerParams::default(), 0.2).unwrap();
     let start = Pose {
         x_m: 4.1,
@@ -150,10 +146,8 @@ fn a_soft_cost_change_on_the_route_keeps_it() {
 /// region it had settled (no grid expansions).
 #[test]
 fn a_goal_cut_off_by_an_update_is_no_route_from_the_probe_as_from_d_star_lite() {
-    let g = geometry(40.0, 24.0);
+    let (g, o, f) = open_ground();
     let v = VehicleParams::default();
-    let o = Obstacles::new(g, vec![false; g.len()]);
-    let f = field(&g, &o, &v, |_, _, _| 1.0);
     let start = Pose {
         x_m: 4.1,
         y_m: 4.1,

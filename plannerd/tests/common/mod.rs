@@ -20,6 +20,15 @@ pub fn geometry(w_m: f64, h_m: f64) -> GridGeometry {
     .unwrap()
 }
 
+/// Open flat ground of 40 × 24 m for the default vehicle: no obstruction, K = 1
+/// everywhere (geometry, obstruction layer, field).
+pub fn open_ground() -> (GridGeometry, Obstacles, QueryField) {
+    let g = geometry(40.0, 24.0);
+    let o = Obstacles::new(g, vec![false; g.len()]);
+    let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
+    (g, o, f)
+}
+
 /// Obstruction layer: everything blocked except cells whose centre lies in one of
 /// the free rectangles (x0, y0, x1, y1), m.
 pub fn free_regions(g: &GridGeometry, free: &[(f64, f64, f64, f64)]) -> Vec<bool> {
