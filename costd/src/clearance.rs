@@ -19,6 +19,8 @@ pub(crate) struct ObstructionTable {
     /// Per cell: columns from it to the first obstruction at or right of it in its
     /// row (0 = obstructed), [`NEXT_UNKNOWN`] when ≥ that many or none.
     next: Vec<u16>,
+    /// Scratch of [`ObstructionTable::sync`] (one summed-area row).
+    acc: Vec<u32>,
 }
 
 /// `next` value meaning "no obstruction within `u16::MAX - 1` columns": the row is
@@ -26,6 +28,82 @@ pub(crate) struct ObstructionTable {
 const NEXT_UNKNOWN: u16 = u16::MAX;
 
 impl ObstructionTable {
+    /// Brings the table up to date with `map`'s obstruction layer, whatever map it
+    /// was built from: the same as [`ObstructionTable::rebuild`], but for a map of
+    /// the same geometry only the rows whose obstruction changed are rebuilt (their
+    /// `next` row) and the summed-area rows from the first such row down are moved
+    /// by the rows' prefix differences (one vectorisable add per entry right of the
+    /// first changed column). The layer the table reflects is read back from
+    /// `next` (0 ⟺ obstructed), so no copy of the layer is kept. A selective update
+    /// on a 250k-cell map rebuilt the whole table each time (36 % of costd's CPU in
+    /// the 50 Hz stress run); with no obstruction change this is one compare pass.
+    pub fn sync(&mut self, map: &TerrainMap) {
+        let g = map.geometry();
+        let (w, h) = (g.width as usize, g.height as usize);
+        if self.width != i64::from(g.width)
+            || self.height != i64::from(g.height)
+            || self.next.len() != w * h
+            || self.s.len() != (w + 1) * (h + 1)
+        {
+            self.rebuild(map);
+            return;
+        }
+        let obs = map.obstruction();
+        let w1 = self.w1;
+        // acc[i] = Σ over the changed rows so far of (new − old) obstructions in
+        // columns 0..i of that row (wrapping: the table's entries are exact counts
+        // and every partial sum is taken modulo 2^32 alike).
+        let acc = &mut self.acc;
+        acc.clear();
+        let mut lo = w1;
+        for j in 0..h {
+            let row = &obs[j * w..(j + 1) * w];
+            let next = &mut self.next[j * w..(j + 1) * w];
+            // No short-circuit: a fold the compiler vectorises.
+            let differs = row
+                .iter()
+                .zip(next.iter())
+                .fold(false, |a, (&o, &n)| a | (o != (n == 0)));
+            if differs {
+                if acc.is_empty() {
+                    acc.resize(w1, 0);
+                }
+                let (mut pn, mut po) = (0u32, 0u32);
+                for (i, (&o, &n)) in row.iter().zip(next.iter()).enumerate() {
+                    let old = n == 0;
+                    if o != old && i + 1 < lo {
+                        lo = i + 1;
+                    }
+                    pn += u32::from(o);
+                    po += u32::from(old);
+                    acc[i + 1] = acc[i + 1].wrapping_add(pn.wrapping_sub(po));
+                }
+                Self::next_row(next, row);
+            }
+            if lo < w1 {
+                let dst = &mut self.s[(j + 1) * w1 + lo..(j + 2) * w1];
+                for (d, &a) in dst.iter_mut().zip(&acc[lo..]) {
+                    *d = d.wrapping_add(a);
+                }
+            }
+        }
+    }
+
+    /// The `next` row of obstruction row `obs`.
+    fn next_row(next: &mut [u16], obs: &[bool]) {
+        let mut d = NEXT_UNKNOWN;
+        for (n, &o) in next.iter_mut().zip(obs).rev() {
+            d = if o {
+                0
+            } else if d >= NEXT_UNKNOWN - 1 {
+                NEXT_UNKNOWN
+            } else {
+                d + 1
+            };
+            *n = d;
+        }
+    }
+
     /// Rebuilds the table from `map` (reuses the allocation).
     pub fn rebuild(&mut self, map: &TerrainMap) {
         let g = map.geometry();
@@ -46,17 +124,7 @@ impl ObstructionTable {
         self.next.clear();
         self.next.resize(w * h, NEXT_UNKNOWN);
         for (next, obs) in self.next.chunks_exact_mut(w).zip(obs.chunks_exact(w)) {
-            let mut d = NEXT_UNKNOWN;
-            for (n, &o) in next.iter_mut().zip(obs).rev() {
-                d = if o {
-                    0
-                } else if d >= NEXT_UNKNOWN - 1 {
-                    NEXT_UNKNOWN
-                } else {
-                    d + 1
-                };
-                *n = d;
-            }
+            Self::next_row(next, obs);
         }
     }
 
@@ -300,5 +368,44 @@ mod tests {
         assert!(t.row_any(0, 69_000, 80_000));
         assert!(!t.row_any(0, 69_991, 80_000));
         assert!(!t.row_any(1, 0, 80_000) && !t.row_any(-1, 0, 80_000));
+    }
+
+    /// The table's contents (for comparing a synced table with a rebuilt one).
+    fn contents(t: &ObstructionTable) -> (usize, i64, i64, &[u32], &[u16]) {
+        (t.w1, t.width, t.height, &t.s, &t.next)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Synced from the table of any earlier map (same or other geometry, or
+        /// none), the table equals the one rebuilt from scratch.
+        #[test]
+        fn sync_from_any_earlier_map_equals_a_rebuild(
+            (w, h) in (1u32..40, 1u32..30),
+            density in 1u64..40,
+            seeds in proptest::collection::vec(proptest::prelude::any::<u64>(), 1..5),
+            other in proptest::prelude::any::<bool>(),
+        ) {
+            let layer = |seed: u64, k: usize| {
+                ((k as u64 ^ seed).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) % density == 0
+            };
+            let mut synced = ObstructionTable::default();
+            if other {
+                synced.sync(&map(w + 3, h, |k| layer(7, k)));
+            }
+            for &seed in &seeds {
+                // A small patch of change on the previous layer, then a new layer.
+                let m = map(w, h, |k| layer(seed, k));
+                synced.sync(&m);
+                let mut rebuilt = ObstructionTable::default();
+                rebuilt.rebuild(&m);
+                proptest::prop_assert_eq!(contents(&synced), contents(&rebuilt));
+                let patch = seed as usize % (w * h) as usize;
+                let m2 = map(w, h, |k| layer(seed, k) ^ (k >= patch && k < patch + 3));
+                synced.sync(&m2);
+                rebuilt.rebuild(&m2);
+                proptest::prop_assert_eq!(contents(&synced), contents(&rebuilt));
+            }
+        }
     }
 }

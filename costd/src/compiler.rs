@@ -226,7 +226,7 @@ impl Compiler {
             let _m = tracing::trace_span!("mark").entered();
             mark(kernel, &g, changes, &mut s.mask, &mut s.touched);
         }
-        s.obstructions.rebuild(map);
+        s.obstructions.sync(map);
         let view = View::new(kernel, map, &s.obstructions);
         s.results.clear();
         s.results.extend(s.touched.iter().map(|&c| Slot {

@@ -146,3 +146,28 @@ fn the_set_holds_its_cells_without_spare_capacity() {
     assert!(bytes < 1 << 20, "{bytes} B of primitives");
     eprintln!("primitive set: {bytes} B");
 }
+
+#[test]
+fn the_cells_box_is_the_tight_bound_of_swept_sample_and_centre_cells() {
+    let s = set();
+    for p in s.iter() {
+        let cells: Vec<(i32, i32)> = p
+            .swept
+            .iter()
+            .copied()
+            .chain(p.samples.iter().map(|q| (q.di, q.dj)))
+            .chain(std::iter::once(p.swept_centre))
+            .collect();
+        let lo_i = cells.iter().map(|c| c.0).min().unwrap();
+        let lo_j = cells.iter().map(|c| c.1).min().unwrap();
+        let hi_i = cells.iter().map(|c| c.0).max().unwrap();
+        let hi_j = cells.iter().map(|c| c.1).max().unwrap();
+        assert_eq!(
+            p.cells_box,
+            (lo_i, lo_j, hi_i, hi_j),
+            "{:?} {:?}",
+            p.start,
+            p.shape
+        );
+    }
+}

@@ -75,23 +75,46 @@ pub(crate) struct ChangedCells<'a> {
     width: i64,
     height: i64,
     cells: &'a [u32],
+    /// The cells' bounding box (a box that misses it holds none of them).
+    bounds: Option<CellBox>,
 }
 
 impl<'a> ChangedCells<'a> {
     /// `cells` must be sorted (as [`super::FieldChange::Cells`] is).
     pub fn new(g: &GridGeometry, cells: &'a [u32]) -> Self {
+        let width = i64::from(g.width);
+        let bounds = cells.iter().fold(None, |b: Option<CellBox>, &c| {
+            let (i, j) = (i64::from(c) % width, i64::from(c) / width);
+            let one = CellBox {
+                i0: i,
+                j0: j,
+                i1: i,
+                j1: j,
+            };
+            Some(b.map_or(one, |b| b.union(one)))
+        });
         Self {
-            width: i64::from(g.width),
+            width,
             height: i64::from(g.height),
             cells,
+            bounds,
         }
     }
 
-    /// Whether any changed cell lies in `b`: one binary search per row of `b`.
+    /// Whether any changed cell lies in `b`: its overlap with the changed cells' box,
+    /// then one binary search per row of the overlap.
     pub fn touches(&self, b: &CellBox) -> bool {
         let (i0, i1) = (b.i0.max(0), b.i1.min(self.width - 1));
         let (j0, j1) = (b.j0.max(0), b.j1.min(self.height - 1));
-        if i0 > i1 || j0 > j1 || self.cells.is_empty() {
+        if i0 > i1 || j0 > j1 {
+            return false;
+        }
+        let Some(c) = self.bounds else {
+            return false;
+        };
+        let (i0, i1) = (i0.max(c.i0), i1.min(c.i1));
+        let (j0, j1) = (j0.max(c.j0), j1.min(c.j1));
+        if i0 > i1 || j0 > j1 {
             return false;
         }
         (j0..=j1).any(|j| {
@@ -162,24 +185,14 @@ pub(crate) fn segment_boxes(
         let rho = fine_rho_m.max(swept_rho_m);
         let mut b = CellBox::around(g, mx, my, 0.5 * len + rho + slack_m);
         let (ci, cj) = (i64::from(ci), i64::from(cj));
-        let offsets = p
-            .swept
-            .iter()
-            .map(|&(di, dj)| (i64::from(di), i64::from(dj)))
-            .chain(p.samples.iter().map(|q| (i64::from(q.di), i64::from(q.dj))))
-            .chain(std::iter::once((
-                i64::from(p.swept_centre.0),
-                i64::from(p.swept_centre.1),
-            )));
-        for (di, dj) in offsets {
-            let (i, j) = (ci + di, cj + dj);
-            b = b.union(CellBox {
-                i0: i - 1,
-                j0: j - 1,
-                i1: i + 1,
-                j1: j + 1,
-            });
-        }
+        // Each swept cell, sample cell and the swept centre grown by one cell.
+        let (di0, dj0, di1, dj1) = p.cells_box;
+        b = b.union(CellBox {
+            i0: ci + i64::from(di0) - 1,
+            j0: cj + i64::from(dj0) - 1,
+            i1: ci + i64::from(di1) + 1,
+            j1: cj + i64::from(dj1) + 1,
+        });
         boxes.push(b);
     }
     if let Some(c) = &route.tail {

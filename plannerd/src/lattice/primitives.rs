@@ -124,6 +124,9 @@ pub struct Primitive {
     pub swept_centre: (i32, i32),
     /// Radius of that disk (distance between cell centres), m.
     pub swept_radius_m: f64,
+    /// Bounding box of the cell offsets of `swept`, of the samples and of
+    /// `swept_centre`: (first column, first row, last column, last row), inclusive.
+    pub cells_box: (i32, i32, i32, i32),
 }
 
 /// Pose on the continuous geometry of a primitive in its direction of travel.
@@ -373,6 +376,13 @@ fn build(h: Heading, shape: Shape, dir: Direction, p: &PrimitiveParams) -> Optio
         .map(|&(i, j)| f64::from(i - centre.0).hypot(f64::from(j - centre.1)) * res)
         .fold(0.0, f64::max);
     let end_psi = wrap(g.pose_at(g.length_m()).tangent_rad + flip);
+    let cells_box = samples
+        .iter()
+        .map(|q| (q.di, q.dj))
+        .chain(std::iter::once(centre))
+        .fold((lo_i, lo_j, hi_i, hi_j), |(i0, j0, i1, j1), (i, j)| {
+            (i0.min(i), j0.min(j), i1.max(i), j1.max(j))
+        });
     Some(Primitive {
         start: h,
         end: Heading::nearest(end_psi),
@@ -388,6 +398,7 @@ fn build(h: Heading, shape: Shape, dir: Direction, p: &PrimitiveParams) -> Optio
         swept,
         swept_centre: centre,
         swept_radius_m: radius,
+        cells_box,
     })
 }
 
