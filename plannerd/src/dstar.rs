@@ -43,6 +43,11 @@ pub trait EdgeCosts {
 /// (a few hundred microseconds of search).
 pub const CANCEL_CHECK_EVERY: u64 = 1024;
 
+/// Relative slack of the lazy query's stop test ([`DStarLite::cost_to_go`]): far
+/// above the rounding of a sum of thousands of edge costs (≈ 1e-13 relative), far
+/// below any real difference of keys.
+const KEY_SLACK: f64 = 1e-9;
+
 /// Priority key (k1, k2), ordered lexicographically, then by vertex for determinism.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Key(f64, f64);
@@ -386,7 +391,16 @@ impl DStarLite {
     ) -> Result<f64, DStarStop> {
         while let Some((k_old, u)) = self.top() {
             let k_target = self.key(target);
-            if !(k_old.lt(&k_target) || self.rhs[target] != self.g[target]) {
+            // Stop only on a top key clearly above the target's. Keys that tie in
+            // exact arithmetic differ by rounding (g is a sum of edge costs, the
+            // heuristic one product; on uniform ground the heuristic is exact, so
+            // ties are everywhere), and stopping on a top key one rounding error
+            // above the target's can leave a changed vertex the target depends on
+            // unprocessed: the target then keeps its cost-to-go from before the
+            // change (found by the test `lazy_settlement_is_exact_on_uniform_ground_
+            // after_walls`). Processing more is always safe.
+            let slack = KEY_SLACK * (1.0 + k_target.0.abs());
+            if !(k_old.0 <= k_target.0 + slack || self.rhs[target] != self.g[target]) {
                 break;
             }
             if self.expansions >= budget {

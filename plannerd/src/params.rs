@@ -68,10 +68,12 @@ pub struct PlannerParams {
     /// cost-to-go and give the same routes; the scaled one expands far fewer cells
     /// (docs/decisions.md). `false` exists for the equivalence test.
     pub scaled_guidance_heuristic: bool,
-    /// Cells per side of the reachability probe run before a query on a kept D* Lite
-    /// graph (`crate::reach`: a goal cut off by an update is reported as `NoRoute`
-    /// from a flood of the small side instead of D* Lite raising its whole settled
-    /// region; exact, only faster) (16,384; 0 disables the probe).
+    /// Cells per side of the reachability probe on a kept D* Lite graph
+    /// (`crate::reach`: a goal cut off by an update is reported as `NoRoute` from a
+    /// flood of the small side instead of D* Lite raising its whole settled region;
+    /// exact, only faster), and the D* Lite expansions settling the start may take
+    /// before the probe runs (a query settled sooner is not probed) (16,384; 0
+    /// disables the probe).
     pub reach_probe_cells: usize,
 }
 

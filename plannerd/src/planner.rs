@@ -329,28 +329,38 @@ impl Planner {
         let e0 = dstar.expansions();
         let budget = e0.saturating_add(self.params.coarse_expansions);
         let priced = edges.priced(field);
-        if reused && self.params.reach_probe_cells > 0 {
-            // A kept graph after field updates: a cut-off goal would cost D* Lite a
-            // raise of everything it had settled (crate::reach).
-            let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
-            let reach = self.reach.probe(
-                &geo,
-                &priced,
-                start_cell,
-                &goals,
-                self.params.reach_probe_cells,
-            );
-            tracing::debug!(?reach, "reachability probe");
-            if reach == Reach::CutOff {
-                self.dstar = Some(dstar);
-                self.edges = Some(edges);
-                return done(res, Outcome::NoRoute);
-            }
-        }
         let cancellable = guidance::Cancellable {
             edges: &priced,
             cancel,
         };
+        if reused && self.params.reach_probe_cells > 0 {
+            // A kept graph after field updates: a cut-off goal would cost D* Lite a
+            // raise of everything it had settled (crate::reach). The probe runs only
+            // once settling the start has cost as many expansions as the probe may
+            // visit cells per side: most repairs settle sooner and pay nothing, a
+            // cut-off goal pays that many expansions and the probe. D* Lite resumes
+            // where it stopped, so its expansions and answers are unchanged.
+            let probe_at = e0.saturating_add(self.params.reach_probe_cells as u64);
+            if probe_at < budget
+                && dstar.cost_to_go(start_cell, &cancellable, probe_at) == Err(DStarStop::Budget)
+            {
+                let goals = guidance::goal_cells(&geo, goal_xy_m, self.params.goal_tolerance_m);
+                let reach = self.reach.probe(
+                    &geo,
+                    &priced,
+                    start_cell,
+                    &goals,
+                    self.params.reach_probe_cells,
+                );
+                tracing::debug!(?reach, "reachability probe");
+                if reach == Reach::CutOff {
+                    res.grid_expansions = dstar.expansions() - e0;
+                    self.dstar = Some(dstar);
+                    self.edges = Some(edges);
+                    return done(res, Outcome::NoRoute);
+                }
+            }
+        }
         let guide =
             guidance::guidance_path_from(&mut dstar, start_cell, &cancellable, budget, geo.len());
         let path = match guide {

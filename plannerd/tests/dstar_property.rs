@@ -248,3 +248,87 @@ fn many_updates_without_a_query_keep_the_queue_bounded_and_exact() {
         );
     }
 }
+
+/// A `w` × `h` grid of `res` m cells, every edge priced at its length (multiplier
+/// 1, so the octile heuristic is exact along straight and diagonal lines and keys tie
+/// up to rounding), but the cells in `blocked`, whose edges are impassable.
+fn uniform_table(w: usize, h: usize, res: f64, blocked: &[usize]) -> (GridGeometry, Table) {
+    let geometry = GridGeometry::new(0.0, 0.0, res as f32, w as u32, h as u32).unwrap();
+    // The edge length in the geometry's own resolution (f32, as the planner's).
+    let r = f64::from(geometry.resolution_m);
+    let (_, mut t) = random_table(w, h, &[Some(r)]);
+    for &c in blocked {
+        for hh in Heading::ALL {
+            t.set(c, hh, None);
+            if let Some(u) = t.neighbour(c, hh) {
+                t.set(u, hh.opposite(), None);
+            }
+        }
+    }
+    (geometry, t)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1000))]
+    /// Lazy settlement is exact for any asked cell, first asked after a change,
+    /// also on uniform ground where the heuristic is exact and the keys of the start
+    /// side and of the changed cells tie up to rounding (a 0.2 m grid): the search
+    /// must not stop on a top key that exceeds the asked cell's by a rounding error
+    /// (it did: a goal walled in by an update kept its old finite cost-to-go at the
+    /// repair's start).
+    #[test]
+    fn lazy_settlement_is_exact_on_uniform_ground_after_walls(
+        w in 8usize..30,
+        h in 8usize..30,
+        goal_frac in 0.0f64..1.0,
+        start_frac in 0.0f64..1.0,
+        walls in proptest::collection::vec((0.0f64..1.0, 0u8..2, 1usize..12), 0..4),
+        ring in 0usize..5,
+        asked in proptest::collection::vec(0.0f64..1.0, 1..6),
+    ) {
+        let n = w * h;
+        let goal = cell_at(goal_frac, n);
+        let start = cell_at(start_frac, n);
+        let (geometry, t0) = uniform_table(w, h, 0.2, &[]);
+        let mut d = DStarLite::new(&geometry, &[goal], start, &t0);
+        d.cost_to_go(start, &t0, u64::MAX).unwrap();
+        // Straight walls, horizontal or vertical, none on the goal.
+        let mut blocked = Vec::new();
+        for &(at, dir, len) in &walls {
+            let c0 = cell_at(at, n);
+            let (i0, j0) = (c0 % w, c0 / w);
+            for k in 0..len {
+                let (i, j) = if dir == 0 { (i0 + k, j0) } else { (i0, j0 + k) };
+                if i < w && j < h && j * w + i != goal {
+                    blocked.push(j * w + i);
+                }
+            }
+        }
+        // A square ring of radius `ring` cells around the goal (0: none).
+        if ring > 0 {
+            let (gi, gj) = ((goal % w) as i64, (goal / w) as i64);
+            let r = ring as i64 + 1;
+            for i in gi - r..=gi + r {
+                for j in gj - r..=gj + r {
+                    let edge = (i - gi).abs() == r || (j - gj).abs() == r;
+                    if edge && i >= 0 && j >= 0 && (i as usize) < w && (j as usize) < h {
+                        blocked.push(j as usize * w + i as usize);
+                    }
+                }
+            }
+        }
+        let (_, t1) = uniform_table(w, h, 0.2, &blocked);
+        let mut changed: Vec<u32> = blocked.iter().map(|&c| c as u32).collect();
+        changed.sort_unstable();
+        changed.dedup();
+        d.update_cells(&changed, &t1);
+        let truth = t1.dijkstra(goal);
+        for &f in &asked {
+            let p = cell_at(f, n);
+            let gp = d.cost_to_go(p, &t1, u64::MAX).unwrap();
+            prop_assert!(close(gp, truth[p]), "asked {p}: d* {gp} vs dijkstra {}", truth[p]);
+        }
+        let gs = d.cost_to_go(start, &t1, u64::MAX).unwrap();
+        prop_assert!(close(gs, truth[start]), "start {start}: d* {gs} vs dijkstra {}", truth[start]);
+    }
+}

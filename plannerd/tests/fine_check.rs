@@ -75,14 +75,12 @@ fn a_heading_jump_between_steps_is_a_discontinuity() {
     let (p, f, o, mut r) = setup();
     // Turn a straight step (not the first) to the next heading bin: the body heading
     // no longer continues from the previous step's end.
-    let k = r
-        .steps
+    let k = 1 + r.steps[1..]
         .iter()
         .position(|st| {
             p.primitive_set().from_heading(st.start)[st.prim as usize].shape == Shape::Straight
         })
-        .unwrap();
-    assert!(k > 0, "the route does not start with a straight");
+        .expect("a straight step after the first");
     let st = &mut r.steps[k];
     st.start = Heading::new((st.start.index() as u8 + 1) % 8);
     let v = check(&p, &r, &f, &o);

@@ -165,7 +165,9 @@ fn a_goal_cut_off_by_an_update_is_no_route_from_the_probe_as_from_d_star_lite() 
     let f2 = field(&g, &o2, &v, |_, _, _| 1.0);
     let changed = changed_cells(&f, &f2);
     let mut outcomes = Vec::new();
-    for probe_cells in [PlannerParams::default().reach_probe_cells, 0] {
+    // 1024 cells per side hold the ring's inside (≈ 900 cells) and make the probe
+    // run after 1024 D* Lite expansions (the default waits for 16,384).
+    for probe_cells in [1024, 0] {
         let params = PlannerParams {
             reach_probe_cells: probe_cells,
             ..PlannerParams::default()
@@ -182,10 +184,10 @@ fn a_goal_cut_off_by_an_update_is_no_route_from_the_probe_as_from_d_star_lite() 
         assert!(repair.route.is_none());
         outcomes.push((repair.outcome, repair.grid_expansions));
     }
-    assert_eq!(outcomes[0], (Outcome::NoRoute, 0), "with the probe");
+    assert_eq!(outcomes[0], (Outcome::NoRoute, 1024), "with the probe");
     assert_eq!(outcomes[1].0, Outcome::NoRoute, "D* Lite alone");
     assert!(
-        outcomes[1].1 > 1000,
+        outcomes[1].1 > 4 * 1024,
         "D* Lite raised its region: {outcomes:?}"
     );
 }
