@@ -55,10 +55,9 @@ pub fn primitive_clear(obstacles: &Obstacles, prim: &Primitive, i: i64, j: i64) 
             return true;
         }
     }
-    !prim
-        .swept
-        .iter()
-        .any(|&(di, dj)| obstacles.at(i + i64::from(di), j + i64::from(dj)))
+    !prim.swept_rows.iter().any(|&(dj, di0, di1)| {
+        obstacles.row_any(j + i64::from(dj), i + i64::from(di0), i + i64::from(di1))
+    })
 }
 
 /// m(d)-free ∫K ds over connector samples; `None` when a sample leaves the grid or

@@ -62,6 +62,29 @@ impl Obstacles {
             && self.bits[j as usize * self.words_per_row + i as usize / 64] & (1 << (i % 64)) != 0
     }
 
+    /// Whether any of the cells (i0..=i1, j) (signed; clamped to the grid) is an
+    /// obstruction: a word or two of the bit layer.
+    #[inline]
+    pub fn row_any(&self, j: i64, i0: i64, i1: i64) -> bool {
+        let g = &self.geometry;
+        let (i0, i1) = (i0.max(0), i1.min(i64::from(g.width) - 1));
+        if j < 0 || j >= i64::from(g.height) || i0 > i1 {
+            return false;
+        }
+        let row = j as usize * self.words_per_row;
+        let (w0, w1) = ((i0 / 64) as usize, (i1 / 64) as usize);
+        (w0..=w1).any(|word| {
+            let mut m = self.bits[row + word];
+            if word == w0 {
+                m &= u64::MAX << (i0 % 64);
+            }
+            if word == w1 {
+                m &= u64::MAX >> (63 - i1 % 64);
+            }
+            m != 0
+        })
+    }
+
     /// Distance from cell (i, j)'s centre to the nearest obstruction centre, m
     /// (`None` outside the grid).
     #[inline]
@@ -194,6 +217,17 @@ mod tests {
             for (c, &b) in obstruction.iter().enumerate() {
                 let (i, j) = g.cell_of(c);
                 prop_assert_eq!(o.at(i64::from(i), i64::from(j)), b);
+            }
+            // Row runs (also partly or wholly off the map) against the cells.
+            for (k, &(u, v, psi, hl, hw)) in poses.iter().enumerate() {
+                let j = (v * f64::from(h + 4)) as i64 - 2;
+                let i0 = (u * f64::from(w + 140)) as i64 - 70;
+                let i1 = i0 + ((psi + 4.0) * 20.0 * hl * hw) as i64 - (k % 3) as i64;
+                prop_assert_eq!(
+                    o.row_any(j, i0, i1),
+                    (i0..=i1).any(|i| o.at(i, j)),
+                    "row {} columns {}..={}", j, i0, i1
+                );
             }
             let (ew, eh) = g.extent_m();
             for (u, v, psi, hl, hw) in poses {

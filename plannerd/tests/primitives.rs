@@ -171,3 +171,24 @@ fn the_cells_box_is_the_tight_bound_of_swept_sample_and_centre_cells() {
         );
     }
 }
+
+#[test]
+fn the_swept_rows_hold_exactly_the_swept_cells() {
+    let s = set();
+    for p in s.iter() {
+        let mut from_rows: Vec<(i32, i32)> = p
+            .swept_rows
+            .iter()
+            .flat_map(|&(dj, di0, di1)| (di0..=di1).map(move |di| (di, dj)))
+            .collect();
+        from_rows.sort_unstable();
+        let before = from_rows.len();
+        from_rows.dedup();
+        assert_eq!(before, from_rows.len(), "runs overlap");
+        assert_eq!(from_rows, p.swept, "{:?} {:?}", p.start, p.shape);
+        // Runs are maximal: two runs of a row never touch.
+        for w in p.swept_rows.windows(2) {
+            assert!(w[0].0 != w[1].0 || w[0].2 + 1 < w[1].1, "{:?}", w);
+        }
+    }
+}

@@ -120,6 +120,10 @@ pub struct Primitive {
     pub samples: Vec<PrimSample>,
     /// Cell offsets whose centres lie in the conservatively inflated swept rectangles.
     pub swept: Vec<(i32, i32)>,
+    /// The same cells as runs along rows: (row offset, first column offset, last
+    /// column offset), inclusive, by row then column (the swept-rectangle check reads
+    /// the obstruction bits a run at a time).
+    pub swept_rows: Vec<(i32, i32, i32)>,
     /// Centre cell of the swept set's bounding disk.
     pub swept_centre: (i32, i32),
     /// Radius of that disk (distance between cell centres), m.
@@ -370,6 +374,7 @@ fn build(h: Heading, shape: Shape, dir: Direction, p: &PrimitiveParams) -> Optio
         lo_j = lo_j.min(j);
         hi_j = hi_j.max(j);
     }
+    let swept_rows = row_runs(&swept);
     let centre = ((lo_i + hi_i) / 2, (lo_j + hi_j) / 2);
     let radius = swept
         .iter()
@@ -396,10 +401,28 @@ fn build(h: Heading, shape: Shape, dir: Direction, p: &PrimitiveParams) -> Optio
         length_m: g.length_m(),
         samples,
         swept,
+        swept_rows,
         swept_centre: centre,
         swept_radius_m: radius,
         cells_box,
     })
+}
+
+/// Cells (column, row offsets) as runs of consecutive columns within each row:
+/// (row, first column, last column), by row then column.
+fn row_runs(cells: &[(i32, i32)]) -> Vec<(i32, i32, i32)> {
+    let mut by_row: Vec<(i32, i32)> = cells.iter().map(|&(i, j)| (j, i)).collect();
+    by_row.sort_unstable();
+    by_row.dedup();
+    let mut runs: Vec<(i32, i32, i32)> = Vec::new();
+    for (j, i) in by_row {
+        match runs.last_mut() {
+            Some(r) if r.0 == j && r.2 + 1 == i => r.2 = i,
+            _ => runs.push((j, i, i)),
+        }
+    }
+    runs.shrink_to_fit();
+    runs
 }
 
 /// All primitives, indexed by start heading: 6 each (3 shapes × 2 directions).
