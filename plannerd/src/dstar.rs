@@ -65,17 +65,26 @@ impl Key {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Entry(Key, u32);
-impl Eq for Entry {}
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-        Some(self.cmp(o))
+/// A queue entry: the key's two components as IEEE-754 bit patterns, then the
+/// vertex. Queued keys are never negative or NaN (g, rhs, the heuristic and k_m are
+/// ≥ 0 or +∞; `+ 0.0` turns a −0 into +0), and the bit patterns of non-negative
+/// doubles order as their values do, so the derived integer order is exactly
+/// `Key::cmp_total`'s, then the vertex: the same expansion order, compared as
+/// integers (the heap's sift compares ≈ 2 log₂ n times per pop; `total_cmp` on two
+/// doubles was the single hottest spot of a 250k-cell plan).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct Entry(u64, u64, u32);
+
+impl Entry {
+    #[inline]
+    fn new(k: Key, s: usize) -> Self {
+        debug_assert!(k.0 >= 0.0 && k.1 >= 0.0, "queued key {k:?}");
+        Entry((k.0 + 0.0).to_bits(), (k.1 + 0.0).to_bits(), s as u32)
     }
-}
-impl Ord for Entry {
-    fn cmp(&self, o: &Self) -> Ordering {
-        self.0.cmp_total(&o.0).then(self.1.cmp(&o.1))
+
+    #[inline]
+    fn key(self) -> Key {
+        Key(f64::from_bits(self.0), f64::from_bits(self.1))
     }
 }
 
@@ -230,7 +239,7 @@ impl DStarLite {
 
     fn push(&mut self, s: usize, k: Key) {
         self.set_open(s, k);
-        self.heap.push(Reverse(Entry(k, s as u32)));
+        self.heap.push(Reverse(Entry::new(k, s)));
         // Lazy deletion leaves a stale entry behind each re-keyed vertex; field
         // updates re-key vertices without any search popping them (a retained
         // route), so the heap would grow with every update. With a quarter of the
@@ -270,7 +279,7 @@ impl DStarLite {
                 .iter()
                 .enumerate()
                 .filter(|(_, k)| !k.0.is_nan())
-                .map(|(s, &k)| Reverse(Entry(k, s as u32))),
+                .map(|(s, &k)| Reverse(Entry::new(k, s))),
         );
         self.heap = BinaryHeap::from(live);
     }
@@ -282,8 +291,8 @@ impl DStarLite {
 
     /// Top of the queue, dropping stale entries.
     fn top(&mut self) -> Option<(Key, usize)> {
-        while let Some(Reverse(Entry(k, s))) = self.heap.peek().copied() {
-            let s = s as usize;
+        while let Some(Reverse(e)) = self.heap.peek().copied() {
+            let (k, s) = (e.key(), e.2 as usize);
             if self.open[s] == k {
                 return Some((k, s));
             }
