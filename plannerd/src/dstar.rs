@@ -487,3 +487,49 @@ impl DStarLite {
         Ok(best.map(|(_, v)| v))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The integer order of queue entries is the key order (`Key::cmp_total`,
+    /// then the vertex) for every kind of key a queue holds: zero, ties in k1,
+    /// +∞, subnormal and ordinary values.
+    #[test]
+    fn entry_order_is_the_key_order() {
+        let values = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE / 4.0,
+            1e-300,
+            0.2,
+            0.200_000_000_000_000_04,
+            1.0,
+            36.047_518_547_796_94,
+            1e300,
+            f64::INFINITY,
+        ];
+        let mut keys = Vec::new();
+        for &a in &values {
+            for &b in &values {
+                for s in [0usize, 7] {
+                    keys.push((Key(a, b), s));
+                }
+            }
+        }
+        for &(ka, sa) in &keys {
+            for &(kb, sb) in &keys {
+                // −0 is stored as +0 (keys never hold −0; the sum of non-negative
+                // terms is +0).
+                let norm = |k: Key| Key(k.0 + 0.0, k.1 + 0.0);
+                let want = norm(ka).cmp_total(&norm(kb)).then(sa.cmp(&sb));
+                assert_eq!(
+                    Entry::new(ka, sa).cmp(&Entry::new(kb, sb)),
+                    want,
+                    "{ka:?}/{sa} vs {kb:?}/{sb}"
+                );
+                assert_eq!(Entry::new(ka, sa).key(), norm(ka));
+            }
+        }
+    }
+}
