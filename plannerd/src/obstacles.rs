@@ -72,17 +72,21 @@ impl Obstacles {
             return false;
         }
         let row = j as usize * self.words_per_row;
-        let (w0, w1) = ((i0 / 64) as usize, (i1 / 64) as usize);
-        (w0..=w1).any(|word| {
-            let mut m = self.bits[row + word];
-            if word == w0 {
-                m &= u64::MAX << (i0 % 64);
-            }
-            if word == w1 {
-                m &= u64::MAX >> (63 - i1 % 64);
-            }
-            m != 0
-        })
+        (i0 / 64..=i1 / 64).any(|word| self.masked_word(row, word, i0, i1) != 0)
+    }
+
+    /// Word `word` of the row starting at bit-layer index `row`, keeping only the
+    /// bits of columns `i0..=i1` (in-grid columns, `i0 ≤ i1`).
+    #[inline]
+    fn masked_word(&self, row: usize, word: i64, i0: i64, i1: i64) -> u64 {
+        let mut m = self.bits[row + word as usize];
+        if word == i0 / 64 {
+            m &= u64::MAX << (i0 % 64);
+        }
+        if word == i1 / 64 {
+            m &= u64::MAX >> (63 - i1 % 64);
+        }
+        m
     }
 
     /// Distance from cell (i, j)'s centre to the nearest obstruction centre, m
@@ -134,13 +138,7 @@ impl Obstacles {
         for j in j_lo..=j_hi {
             let row = j as usize * self.words_per_row;
             for word in (i_lo / 64)..=(i_hi / 64) {
-                let mut m = self.bits[row + word as usize];
-                if word == i_lo / 64 {
-                    m &= u64::MAX << (i_lo % 64);
-                }
-                if word == i_hi / 64 {
-                    m &= u64::MAX >> (63 - i_hi % 64);
-                }
+                let mut m = self.masked_word(row, word, i_lo, i_hi);
                 while m != 0 {
                     let i = word * 64 + i64::from(m.trailing_zeros());
                     m &= m - 1;

@@ -470,6 +470,7 @@ impl PrimitiveSet {
             .map(|p| {
                 p.samples.capacity() * std::mem::size_of::<PrimSample>()
                     + p.swept.capacity() * std::mem::size_of::<(i32, i32)>()
+                    + p.swept_rows.capacity() * std::mem::size_of::<(i32, i32, i32)>()
             })
             .sum()
     }
