@@ -191,12 +191,16 @@ pub fn run(args: &Args) -> Result<()> {
     let length_m = last.route.as_ref().map_or(0.0, |r| r.length_m);
     let planner_bytes_per_pair = planner_bytes as f64 / (g.len() * Heading::COUNT) as f64;
 
-    // Repair: settle D* Lite on the map, then a vehicle-sized 2 × 2 m block appears
-    // on the guidance path and the start's cost-to-go is repaired incrementally
-    // (edge re-pricing of the changed cells included), against a fresh A* over the
-    // same tabulated edges. Two placements: `near` (5 m ahead of the start, the
-    // sensing horizon where D* Lite's changes arise; the bar is judged on it) and
-    // `mid` (halfway along the route: the worst case, every cell behind it re-routes).
+    // Repair: settle D* Lite on the map, then a 2 × 2 m change appears and the
+    // start's cost-to-go is repaired incrementally (edge re-pricing of the changed
+    // cells included), against a fresh A* over the same tabulated edges. Three
+    // placements: `field-patch` (the field benchmark's soft change, the map centre
+    // raised 0.12 m; the SPEC bar is judged on it), and a vehicle-sized obstruction
+    // block on the guidance path `near` (5 m ahead of the start, the sensing horizon
+    // where D* Lite's changes arise) and `mid` (halfway along the route). The cost
+    // of a repair is the number of cells whose cost-to-go changes below the start's
+    // key, so it depends on where the change lies on the route (BENCHMARKS.md,
+    // Planning: the same code gives 0.04 or 0.19 on two versions of the map).
     let (si, sj) = g
         .cell_at(start.x_m, start.y_m)
         .ok_or_else(|| anyhow::anyhow!("start outside"))?;
