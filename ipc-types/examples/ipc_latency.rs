@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use ipc_types::transport::{
     attach_error, create_node, create_waitset, settings, unique_prefix, wait_once,
-    IncrementPublisher, IncrementSubscriber, Wake,
+    IncrementPublisher, IncrementSubscriber, IpcCleanup, Wake,
 };
 use ipc_types::{MapCell, MapIncrementHeader, PROTOCOL_VERSION};
 
@@ -126,6 +126,8 @@ fn child(o: &Options) -> Result<()> {
 
 fn parent(o: &Options) -> Result<()> {
     let prefix = unique_prefix("bench");
+    // Declared before the child's guard, so it drops after the child is reaped.
+    let _ipc = IpcCleanup::new(&prefix);
     let exe = std::env::current_exe()?;
     let mut reap = Reap(
         Command::new(exe)

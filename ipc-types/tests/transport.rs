@@ -6,7 +6,8 @@ use std::time::Duration;
 
 use ipc_types::transport::{
     create_node, remove_prefix_files, settings, unique_prefix, CostSnapshotClient,
-    CostSnapshotServer, IncrementPublisher, IncrementSubscriber, PoseSubscriber, MAX_PREFIX_LEN,
+    CostSnapshotServer, IncrementPublisher, IncrementSubscriber, IpcCleanup, PoseSubscriber,
+    MAX_PREFIX_LEN,
 };
 use ipc_types::{CellCost, CostUpdateHeader, MapCell, MapIncrementHeader, SeqEvent, SeqTracker};
 
@@ -14,6 +15,7 @@ use ipc_types::{CellCost, CostUpdateHeader, MapCell, MapIncrementHeader, SeqEven
 fn services_carry_the_versioned_type_names() {
     use iceoryx2::prelude::PortFactory;
     let prefix = unique_prefix("names");
+    let _ipc = IpcCleanup::new(&prefix);
     let node = create_node("t_names", Some(&prefix)).unwrap();
     let inc = ipc_types::transport::open_stream::<MapCell, MapIncrementHeader>(
         &node,
@@ -62,6 +64,7 @@ fn services_carry_the_versioned_type_names() {
 #[test]
 fn stream_stamps_seq_and_sent_ns_and_notifies() {
     let prefix = unique_prefix("stream");
+    let _ipc = IpcCleanup::new(&prefix);
     let node = create_node("t_stream", Some(&prefix)).unwrap();
     let mut publisher = IncrementPublisher::create(&node, &settings::MAP_INCREMENTS).unwrap();
     let subscriber = IncrementSubscriber::create(&node, &settings::MAP_INCREMENTS).unwrap();
@@ -107,6 +110,7 @@ fn stream_stamps_seq_and_sent_ns_and_notifies() {
 #[test]
 fn cost_snapshot_round_trip() {
     let prefix = unique_prefix("snap");
+    let _ipc = IpcCleanup::new(&prefix);
     let stop = Arc::new(AtomicBool::new(false));
     let server_prefix = prefix.clone();
     let server_stop = stop.clone();
@@ -161,6 +165,7 @@ fn cost_snapshot_round_trip() {
 #[test]
 fn prefixes_up_to_the_limit_open_listeners() {
     let unique = unique_prefix("limit");
+    let _ipc = IpcCleanup::new(&unique);
     let pad = MAX_PREFIX_LEN - unique.len();
     let longest = format!("{}{}_", &unique[..unique.len() - 1], "p".repeat(pad));
     assert_eq!(longest.len(), MAX_PREFIX_LEN);

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use ipc_types::transport::{
-    create_node, settings, unique_prefix, IncrementSubscriber, MapSnapshotClient,
+    create_node, settings, unique_prefix, IncrementSubscriber, IpcCleanup, MapSnapshotClient,
 };
 use ipc_types::{SeqEvent, SeqTracker};
 use mapper::daemon::PlayParams;
@@ -51,6 +51,7 @@ fn publishes_every_increment_in_order_and_serves_the_final_snapshot() {
     let path = dir.join("scene.mcap");
     write_recording(&path, &rec).unwrap();
     let prefix = unique_prefix("replay");
+    let _ipc = IpcCleanup::new(&prefix);
 
     let node = create_node("t_consumer", Some(&prefix)).unwrap();
     let sub = IncrementSubscriber::create(&node, &settings::MAP_INCREMENTS).unwrap();
@@ -155,6 +156,7 @@ fn refuses_a_corrupt_recording_before_publishing() {
     bytes.truncate(bytes.len() / 2);
     std::fs::write(&path, &bytes).unwrap();
     let prefix = unique_prefix("bad");
+    let _ipc = IpcCleanup::new(&prefix);
     let config = ReplayerConfig {
         map_path: path.clone(),
         play: PlayParams {
@@ -183,10 +185,12 @@ fn refuses_an_invalid_increment_naming_its_index() {
     let path = dir.join("inv.mcap");
     // The writer stores what it is given; the replayer's validation must refuse it.
     write_recording(&path, &rec).unwrap();
+    let prefix = unique_prefix("inv");
+    let _ipc = IpcCleanup::new(&prefix);
     let config = ReplayerConfig {
         map_path: path.clone(),
         play: PlayParams {
-            prefix: Some(unique_prefix("inv")),
+            prefix: Some(prefix.clone()),
             rate: 0.0,
             exit_after_done: Some(Duration::ZERO),
             ..ReplayerConfig::default().play

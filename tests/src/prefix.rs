@@ -6,6 +6,10 @@
 /// for debugging leftovers.
 pub use ipc_types::transport::unique_prefix;
 
+/// Removes a prefix's iceoryx2 files on drop (one definition for the whole
+/// project: [`ipc_types::transport::IpcCleanup`]).
+pub use ipc_types::transport::IpcCleanup;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -19,31 +23,5 @@ mod tests {
         assert!(a.starts_with(&format!("{ci}vpipelineru_")));
         assert!(a.len() <= ipc_types::transport::MAX_PREFIX_LEN);
         assert!(a.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'));
-    }
-}
-
-/// Removes the iceoryx2 files of one prefix (`/dev/shm/<prefix>*` and the files
-/// named with it under `/tmp/iceoryx2`) on drop. Declare it right after creating
-/// the prefix, so that it drops after every process and port using it: killed
-/// processes cannot remove their own resources, and a CI machine's `/dev/shm` is
-/// small.
-#[derive(Debug)]
-pub struct IpcCleanup {
-    prefix: String,
-}
-
-impl IpcCleanup {
-    /// A guard for `prefix` (must be a unique test prefix).
-    pub fn new(prefix: &str) -> Self {
-        Self {
-            prefix: prefix.to_string(),
-        }
-    }
-}
-
-impl Drop for IpcCleanup {
-    fn drop(&mut self) {
-        // Never touches anything but this unique prefix's files.
-        ipc_types::transport::remove_prefix_files(&self.prefix);
     }
 }

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use ipc_types::transport::{
-    create_node, settings, unique_prefix, CostSubscriber, IncrementPublisher,
+    create_node, settings, unique_prefix, CostSubscriber, IncrementPublisher, IpcCleanup,
 };
 use ipc_types::{cost_flags, MapCell};
 use mapper::scenario::{generate, Family};
@@ -16,6 +16,7 @@ use super::{run, CostdConfig};
 #[test]
 fn hostile_increments_are_counted_and_a_new_map_still_works() {
     let prefix = unique_prefix("hostile");
+    let _ipc = IpcCleanup::new(&prefix);
     let shutdown = AtomicBool::new(false);
     let config = CostdConfig {
         prefix: Some(prefix.clone()),
@@ -83,9 +84,11 @@ fn hostile_increments_are_counted_and_a_new_map_still_works() {
 
 #[test]
 fn shutdown_flag_stops_an_idle_daemon() {
+    let prefix = unique_prefix("idle");
+    let _ipc = IpcCleanup::new(&prefix);
     let shutdown = AtomicBool::new(false);
     let config = CostdConfig {
-        prefix: Some(unique_prefix("idle")),
+        prefix: Some(prefix.clone()),
         tick: Duration::from_millis(20),
         ..CostdConfig::default()
     };

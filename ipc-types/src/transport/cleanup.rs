@@ -44,3 +44,29 @@ pub fn remove_prefix_files(prefix: &str) {
     remove_named(Path::new("/dev/shm"), prefix, 0);
     remove_named(Path::new("/tmp/iceoryx2"), prefix, 2);
 }
+
+/// Removes the iceoryx2 files of one prefix ([`remove_prefix_files`]) on drop.
+/// Declare it right after creating the prefix, so that it drops after every
+/// process, node and port using it: killed processes cannot remove their own
+/// resources, and iceoryx2 keeps one management file per prefix
+/// (`*.global_mgmt`) that no node removes.
+#[derive(Debug)]
+pub struct IpcCleanup {
+    prefix: String,
+}
+
+impl IpcCleanup {
+    /// A guard for `prefix` (must be a prefix generated for one run or test).
+    pub fn new(prefix: &str) -> Self {
+        Self {
+            prefix: prefix.to_string(),
+        }
+    }
+}
+
+impl Drop for IpcCleanup {
+    fn drop(&mut self) {
+        // Never touches anything but this prefix's files.
+        remove_prefix_files(&self.prefix);
+    }
+}

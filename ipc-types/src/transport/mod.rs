@@ -17,7 +17,7 @@ pub mod snapshot;
 pub mod stream;
 pub mod waiting;
 
-pub use cleanup::remove_prefix_files;
+pub use cleanup::{remove_prefix_files, IpcCleanup};
 pub use error::TransportError;
 pub use fixed::{open_fixed_service, FixedMessage, FixedPublisher, FixedService, FixedSubscriber};
 pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
