@@ -299,8 +299,13 @@ fn sample_s(g: &Geometry, p: &PrimitiveParams) -> Vec<f64> {
 /// Whether a point lies in the rectangle of half extents (hl, hw) at pose (x, y, ψ).
 #[inline]
 pub fn in_rect(px: f64, py: f64, x: f64, y: f64, psi: f64, hl: f64, hw: f64) -> bool {
+    in_rect_cs(px, py, x, y, (psi.cos(), psi.sin()), hl, hw)
+}
+
+/// [`in_rect`] with (cos ψ, sin ψ) given (the same arithmetic, so the same answer).
+#[inline]
+fn in_rect_cs(px: f64, py: f64, x: f64, y: f64, (c, s): (f64, f64), hl: f64, hw: f64) -> bool {
     let (dx, dy) = (px - x, py - y);
-    let (c, s) = (psi.cos(), psi.sin());
     let lx = c * dx + s * dy;
     let ly = -s * dx + c * dy;
     lx.abs() <= hl && ly.abs() <= hw
@@ -350,23 +355,7 @@ fn build(h: Heading, shape: Shape, dir: Direction, p: &PrimitiveParams) -> Optio
     }
     let (hl, hw) = (p.half_length_m + margin, p.half_width_m + margin);
     let reach = ((hl.hypot(hw)) / res).ceil() as i32 + 1;
-    let mut swept: Vec<(i32, i32)> = Vec::new();
-    for q in &samples {
-        let (ci, cj) = (q.di, q.dj);
-        for dj in cj - reach..=cj + reach {
-            for di in ci - reach..=ci + reach {
-                let (px, py) = (f64::from(di) * res, f64::from(dj) * res);
-                if in_rect(px, py, q.x_m, q.y_m, q.psi_rad, hl, hw) {
-                    swept.push((di, dj));
-                }
-            }
-        }
-    }
-    swept.sort_unstable();
-    swept.dedup();
-    // Every sample's rectangle was pushed (≈ 20× the distinct cells): without this
-    // the set would keep ≈ 8 MB of capacity at 0.2 m cells for ≈ 0.4 MB of cells.
-    swept.shrink_to_fit();
+    let swept = swept_cells(&samples, reach, res, (hl, hw));
     let (mut lo_i, mut hi_i, mut lo_j, mut hi_j) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
     for &(i, j) in &swept {
         lo_i = lo_i.min(i);
@@ -406,6 +395,47 @@ fn build(h: Heading, shape: Shape, dir: Direction, p: &PrimitiveParams) -> Optio
         swept_radius_m: radius,
         cells_box,
     })
+}
+
+/// The cells (column, row offsets, sorted) whose centres lie in the rectangle of
+/// half extents `hl`, `hw` at any sample, looked for within `reach` cells of each
+/// sample: marked on a grid over the samples' reach boxes (each sample's
+/// rectangle overlaps its neighbours' ≈ 20 times), cos and sin once per sample.
+fn swept_cells(
+    samples: &[PrimSample],
+    reach: i32,
+    res: f64,
+    (hl, hw): (f64, f64),
+) -> Vec<(i32, i32)> {
+    let (mut i0, mut j0, mut i1, mut j1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
+    for q in samples {
+        i0 = i0.min(q.di - reach);
+        j0 = j0.min(q.dj - reach);
+        i1 = i1.max(q.di + reach);
+        j1 = j1.max(q.dj + reach);
+    }
+    if samples.is_empty() {
+        return Vec::new();
+    }
+    // Column-major (i, then j), the order of the sorted (i, j) pairs.
+    let (w, h) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
+    let mut marked = vec![false; w * h];
+    for q in samples {
+        let cs = (q.psi_rad.cos(), q.psi_rad.sin());
+        for dj in q.dj - reach..=q.dj + reach {
+            for di in q.di - reach..=q.di + reach {
+                let (px, py) = (f64::from(di) * res, f64::from(dj) * res);
+                if in_rect_cs(px, py, q.x_m, q.y_m, cs, hl, hw) {
+                    marked[(di - i0) as usize * h + (dj - j0) as usize] = true;
+                }
+            }
+        }
+    }
+    let mut swept = Vec::with_capacity(marked.iter().filter(|&&m| m).count());
+    for (k, _) in marked.iter().enumerate().filter(|(_, &m)| m) {
+        swept.push((i0 + (k / h) as i32, j0 + (k % h) as i32));
+    }
+    swept
 }
 
 /// Cells (column, row offsets) as runs of consecutive columns within each row:
@@ -510,6 +540,68 @@ impl PrimitiveSet {
             radius_m: self.params.turning_radius_m,
             a_m: prim.tangent_in_m,
             b_m: prim.tangent_out_m,
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The definition (and the code before the marked grid): every sample's
+    /// rectangle cells pushed, sorted, deduplicated.
+    fn reference(
+        samples: &[PrimSample],
+        reach: i32,
+        res: f64,
+        hl: f64,
+        hw: f64,
+    ) -> Vec<(i32, i32)> {
+        let mut swept = Vec::new();
+        for q in samples {
+            for dj in q.dj - reach..=q.dj + reach {
+                for di in q.di - reach..=q.di + reach {
+                    let (px, py) = (f64::from(di) * res, f64::from(dj) * res);
+                    if in_rect(px, py, q.x_m, q.y_m, q.psi_rad, hl, hw) {
+                        swept.push((di, dj));
+                    }
+                }
+            }
+        }
+        swept.sort_unstable();
+        swept.dedup();
+        swept
+    }
+
+    proptest! {
+        #[test]
+        fn swept_cells_are_the_sorted_union_of_the_sample_rectangles(
+            poses in prop::collection::vec((-3.0f64..3.0, -3.0f64..3.0, -4.0f64..4.0), 0..12),
+            res in prop::sample::select(vec![0.1f64, 0.2, 0.4]),
+            hl in 0.05f64..1.5,
+            hw in 0.05f64..1.0,
+        ) {
+            let samples: Vec<PrimSample> = poses
+                .iter()
+                .map(|&(x, y, psi)| PrimSample {
+                    x_m: x,
+                    y_m: y,
+                    psi_rad: psi,
+                    kappa: 0.0,
+                    s_m: 0.0,
+                    di: (x / res).round() as i32,
+                    dj: (y / res).round() as i32,
+                    heading: Heading::nearest(psi),
+                    weight_m: 0.0,
+                })
+                .collect();
+            let reach = (hl.hypot(hw) / res).ceil() as i32 + 1;
+            prop_assert_eq!(
+                swept_cells(&samples, reach, res, (hl, hw)),
+                reference(&samples, reach, res, hl, hw)
+            );
         }
     }
 }
