@@ -88,6 +88,27 @@ impl Entry {
     }
 }
 
+/// The search state of one cell: g, rhs and the key of its current queue entry
+/// ([`Key::NONE`] when it is not in the queue; an `Option<Key>` would take 24 B).
+/// Kept together (32 B, aligned: one cache line holds two cells) because every
+/// update of a vertex reads all three; three parallel arrays cost three cache
+/// misses per neighbour on a map larger than the cache.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+struct Vertex {
+    g: f64,
+    rhs: f64,
+    open: Key,
+}
+
+impl Vertex {
+    const UNSEEN: Self = Self {
+        g: f64::INFINITY,
+        rhs: f64::INFINITY,
+        open: Key::NONE,
+    };
+}
+
 /// Why a lazy query could not be answered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DStarStop {
@@ -109,12 +130,9 @@ pub struct DStarLite {
     is_goal: Vec<bool>,
     start: usize,
     k_m: f64,
-    g: Vec<f64>,
-    rhs: Vec<f64>,
-    /// Key of the vertex's current queue entry, [`Key::NONE`] when it is not in the
-    /// queue (16 B per cell; an `Option<Key>` would take 24).
-    open: Vec<Key>,
-    /// Vertices in the queue (entries of `open` other than [`Key::NONE`]).
+    /// g, rhs and queue key of every cell, in one record per cell.
+    v: Vec<Vertex>,
+    /// Vertices in the queue (cells whose `open` is not [`Key::NONE`]).
     open_count: usize,
     heap: BinaryHeap<Reverse<Entry>>,
     h_scale: f64,
@@ -141,9 +159,7 @@ impl DStarLite {
             is_goal: vec![false; n],
             start,
             k_m: 0.0,
-            g: vec![f64::INFINITY; n],
-            rhs: vec![f64::INFINITY; n],
-            open: vec![Key::NONE; n],
+            v: vec![Vertex::UNSEEN; n],
             open_count: 0,
             heap: BinaryHeap::new(),
             h_scale: edges.min_multiplier().max(0.0),
@@ -152,7 +168,7 @@ impl DStarLite {
         for &gc in goals.iter().chain(std::iter::once(&goal)) {
             if gc < n && !s.is_goal[gc] {
                 s.is_goal[gc] = true;
-                s.rhs[gc] = 0.0;
+                s.v[gc].rhs = 0.0;
                 let k = s.key(gc);
                 s.push(gc, k);
             }
@@ -190,14 +206,13 @@ impl DStarLite {
     /// Heap bytes held (per-cell arrays and the queue).
     pub fn heap_bytes(&self) -> usize {
         self.is_goal.capacity()
-            + (self.g.capacity() + self.rhs.capacity()) * std::mem::size_of::<f64>()
-            + self.open.capacity() * std::mem::size_of::<Key>()
+            + self.v.capacity() * std::mem::size_of::<Vertex>()
             + self.heap.capacity() * std::mem::size_of::<Reverse<Entry>>()
     }
 
     /// Current g of a cell (may be unsettled; use [`Self::cost_to_go`] for a settled value).
     pub fn g_raw(&self, cell: usize) -> f64 {
-        self.g[cell]
+        self.v[cell].g
     }
 
     /// (column, row) of a cell index.
@@ -227,14 +242,14 @@ impl DStarLite {
 
     #[inline]
     fn key_ij(&self, s: usize, i: u32, j: u32) -> Key {
-        let m = self.g[s].min(self.rhs[s]);
+        let m = self.v[s].g.min(self.v[s].rhs);
         Key(m + self.heuristic_ij(i, j) + self.k_m, m)
     }
 
     /// Stale queue entries allowed before the queue is rebuilt (a quarter of the
     /// cells, at least 1024).
     fn stale_allowance(&self) -> usize {
-        (self.open.len() / 4).max(1024)
+        (self.v.len() / 4).max(1024)
     }
 
     fn push(&mut self, s: usize, k: Key) {
@@ -254,19 +269,19 @@ impl DStarLite {
     /// Marks `s` as queued with key `k`.
     #[inline]
     fn set_open(&mut self, s: usize, k: Key) {
-        if self.open[s].0.is_nan() {
+        if self.v[s].open.0.is_nan() {
             self.open_count += 1;
         }
-        self.open[s] = k;
+        self.v[s].open = k;
     }
 
     /// Marks `s` as not queued.
     #[inline]
     fn set_closed(&mut self, s: usize) {
-        if !self.open[s].0.is_nan() {
+        if !self.v[s].open.0.is_nan() {
             self.open_count -= 1;
         }
-        self.open[s] = Key::NONE;
+        self.v[s].open = Key::NONE;
     }
 
     /// Rebuilds the queue from the live entries (`open`), dropping stale ones.
@@ -275,11 +290,11 @@ impl DStarLite {
         self.heap = BinaryHeap::new();
         let mut live = Vec::with_capacity(self.open_count + self.stale_allowance());
         live.extend(
-            self.open
+            self.v
                 .iter()
                 .enumerate()
-                .filter(|(_, k)| !k.0.is_nan())
-                .map(|(s, &k)| Reverse(Entry::new(k, s))),
+                .filter(|(_, v)| !v.open.0.is_nan())
+                .map(|(s, v)| Reverse(Entry::new(v.open, s))),
         );
         self.heap = BinaryHeap::from(live);
     }
@@ -293,7 +308,7 @@ impl DStarLite {
     fn top(&mut self) -> Option<(Key, usize)> {
         while let Some(Reverse(e)) = self.heap.peek().copied() {
             let (k, s) = (e.key(), e.2 as usize);
-            if self.open[s] == k {
+            if self.v[s].open == k {
                 return Some((k, s));
             }
             self.heap.pop();
@@ -308,9 +323,9 @@ impl DStarLite {
 
     #[inline]
     fn update_vertex_ij(&mut self, s: usize, i: u32, j: u32) {
-        if self.g[s] != self.rhs[s] {
+        if self.v[s].g != self.v[s].rhs {
             let k = self.key_ij(s, i, j);
-            if self.open[s] != k {
+            if self.v[s].open != k {
                 self.push(s, k);
             }
         } else {
@@ -346,7 +361,7 @@ impl DStarLite {
             if let Some((v, _, _)) = self.neighbour_ij(u, i, j, h) {
                 let c = edges.cost_ij(u, i, j, h);
                 if c.is_finite() {
-                    best = best.min(c + self.g[v]);
+                    best = best.min(c + self.v[v].g);
                 }
             }
         }
@@ -355,7 +370,7 @@ impl DStarLite {
 
     /// Moves the start to `cell` (k_m += h(old start, new start)).
     pub fn set_start(&mut self, cell: usize) {
-        if cell != self.start && cell < self.g.len() {
+        if cell != self.start && cell < self.v.len() {
             // h(old start, new start) with the heuristic measured from the old start.
             let (i, j) = self.ij(cell);
             self.k_m += self.heuristic_ij(i, j);
@@ -370,7 +385,7 @@ impl DStarLite {
         let mut touched: Vec<usize> = Vec::with_capacity(cells.len() * 9);
         for &c in cells {
             let c = c as usize;
-            if c >= self.g.len() {
+            if c >= self.v.len() {
                 continue;
             }
             touched.push(c);
@@ -384,7 +399,7 @@ impl DStarLite {
         touched.dedup();
         for u in touched {
             if !self.is_goal[u] {
-                self.rhs[u] = self.best_rhs(u, edges);
+                self.v[u].rhs = self.best_rhs(u, edges);
             }
             self.update_vertex(u);
         }
@@ -409,7 +424,7 @@ impl DStarLite {
             // change (found by the test `lazy_settlement_is_exact_on_uniform_ground_
             // after_walls`). Processing more is always safe.
             let slack = KEY_SLACK * (1.0 + k_target.0.abs());
-            if !(k_old.0 <= k_target.0 + slack || self.rhs[target] != self.g[target]) {
+            if !(k_old.0 <= k_target.0 + slack || self.v[target].rhs != self.v[target].g) {
                 break;
             }
             if self.expansions >= budget {
@@ -423,43 +438,43 @@ impl DStarLite {
             let k_new = self.key_ij(u, ui, uj);
             if k_old.lt(&k_new) {
                 self.push(u, k_new);
-            } else if self.g[u] > self.rhs[u] {
-                self.g[u] = self.rhs[u];
+            } else if self.v[u].g > self.v[u].rhs {
+                self.v[u].g = self.v[u].rhs;
                 self.set_closed(u);
-                let gu = self.g[u];
+                let gu = self.v[u].g;
                 for h in Heading::ALL {
                     if let Some((s, si, sj)) = self.neighbour_ij(u, ui, uj, h) {
                         if self.is_goal[s] {
                             continue;
                         }
                         let c = edges.cost_ij(s, si, sj, h.opposite());
-                        if c.is_finite() && c + gu < self.rhs[s] {
-                            self.rhs[s] = c + gu;
+                        if c.is_finite() && c + gu < self.v[s].rhs {
+                            self.v[s].rhs = c + gu;
                             self.update_vertex_ij(s, si, sj);
                         }
                     }
                 }
             } else {
-                let g_old = self.g[u];
-                self.g[u] = f64::INFINITY;
+                let g_old = self.v[u].g;
+                self.v[u].g = f64::INFINITY;
                 for h in Heading::ALL {
                     if let Some((s, si, sj)) = self.neighbour_ij(u, ui, uj, h) {
                         if !self.is_goal[s]
-                            && self.rhs[s] == edges.cost_ij(s, si, sj, h.opposite()) + g_old
+                            && self.v[s].rhs == edges.cost_ij(s, si, sj, h.opposite()) + g_old
                         {
-                            self.rhs[s] = self.best_rhs(s, edges);
+                            self.v[s].rhs = self.best_rhs(s, edges);
                         }
                         self.update_vertex_ij(s, si, sj);
                     }
                 }
                 if !self.is_goal[u] {
-                    self.rhs[u] = self.best_rhs(u, edges);
+                    self.v[u].rhs = self.best_rhs(u, edges);
                 }
                 self.update_vertex_ij(u, ui, uj);
             }
         }
         // An empty queue means every vertex is locally consistent.
-        Ok(self.g[target])
+        Ok(self.v[target].g)
     }
 
     /// The next cell from `u` along the guidance (argmin c(u, s′) + g(s′), ties by
