@@ -202,9 +202,8 @@ proptest! {
 }
 
 /// Field updates without any query between them (a retained route) re-key vertices
-/// again and again: the queue stays bounded (live entries, at most one per cell, plus
-/// max(cells/4, 1024) stale ones before it is rebuilt) and the next query is still
-/// exact.
+/// again and again: the queue stays bounded (one entry per queued vertex, so at most
+/// one per cell) and the next query is still exact.
 #[test]
 fn many_updates_without_a_query_keep_the_queue_bounded_and_exact() {
     let (w, h) = (12usize, 10usize);
@@ -233,11 +232,11 @@ fn many_updates_without_a_query_keep_the_queue_bounded_and_exact() {
         d.update_cells(&[c as u32], &t);
         most = most.max(d.queue_len());
     }
+    assert!(most <= n, "queue grew to {most} entries for {n} cells");
     assert!(
-        most <= n + (n / 4).max(1024),
-        "queue grew to {most} entries for {n} cells"
+        most > n / 2,
+        "the test re-keys most of the grid ({most} queued)"
     );
-    assert!(most > n, "the test re-keys enough to need a compaction");
     let truth = t.dijkstra(goal);
     for p in [start, n / 2, goal] {
         let g = d.cost_to_go(p, &t, u64::MAX).unwrap();

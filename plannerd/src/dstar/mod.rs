@@ -13,8 +13,10 @@
 //! of the paper's edge-update rule: it needs no old edge costs).
 
 use mapper::{GridGeometry, Heading};
-use std::cmp::{Ordering, Reverse};
-use std::collections::BinaryHeap;
+use queue::KeyQueue;
+use std::cmp::Ordering;
+
+mod queue;
 
 /// Costs of directed grid edges: `cost(u, h)` is the cost of moving from cell `u`
 /// to its neighbour in grid direction `h`; `f64::INFINITY` when impassable.
@@ -53,10 +55,6 @@ const KEY_SLACK: f64 = 1e-9;
 struct Key(f64, f64);
 
 impl Key {
-    /// The key of a vertex not in the queue (never equal to any key, NaN ≠ NaN;
-    /// real keys are never NaN: g, rhs, h and k_m are ≥ 0 or +∞).
-    const NONE: Key = Key(f64::NAN, f64::NAN);
-
     fn cmp_total(&self, o: &Key) -> Ordering {
         self.0.total_cmp(&o.0).then(self.1.total_cmp(&o.1))
     }
@@ -86,26 +84,26 @@ impl Entry {
     fn key(self) -> Key {
         Key(f64::from_bits(self.0), f64::from_bits(self.1))
     }
+
+    #[inline]
+    fn vertex(self) -> usize {
+        self.2 as usize
+    }
 }
 
-/// The search state of one cell: g, rhs and the key of its current queue entry
-/// ([`Key::NONE`] when it is not in the queue; an `Option<Key>` would take 24 B).
-/// Kept together (32 B, aligned: one cache line holds two cells) because every
-/// update of a vertex reads all three; three parallel arrays cost three cache
-/// misses per neighbour on a map larger than the cache.
+/// The search state of one cell: g and rhs, kept together (16 B, aligned: one
+/// cache line holds four cells) because every update of a vertex reads both.
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(32))]
+#[repr(C, align(16))]
 struct Vertex {
     g: f64,
     rhs: f64,
-    open: Key,
 }
 
 impl Vertex {
     const UNSEEN: Self = Self {
         g: f64::INFINITY,
         rhs: f64::INFINITY,
-        open: Key::NONE,
     };
 }
 
@@ -130,11 +128,10 @@ pub struct DStarLite {
     is_goal: Vec<bool>,
     start: usize,
     k_m: f64,
-    /// g, rhs and queue key of every cell, in one record per cell.
+    /// g and rhs of every cell, in one record per cell.
     v: Vec<Vertex>,
-    /// Vertices in the queue (cells whose `open` is not [`Key::NONE`]).
-    open_count: usize,
-    heap: BinaryHeap<Reverse<Entry>>,
+    /// The inconsistent vertices, each at most once, by key.
+    queue: KeyQueue,
     h_scale: f64,
     expansions: u64,
 }
@@ -160,8 +157,7 @@ impl DStarLite {
             start,
             k_m: 0.0,
             v: vec![Vertex::UNSEEN; n],
-            open_count: 0,
-            heap: BinaryHeap::new(),
+            queue: KeyQueue::new(n),
             h_scale: edges.min_multiplier().max(0.0),
             expansions: 0,
         };
@@ -207,7 +203,7 @@ impl DStarLite {
     pub fn heap_bytes(&self) -> usize {
         self.is_goal.capacity()
             + self.v.capacity() * std::mem::size_of::<Vertex>()
-            + self.heap.capacity() * std::mem::size_of::<Reverse<Entry>>()
+            + self.queue.heap_bytes()
     }
 
     /// Current g of a cell (may be unsettled; use [`Self::cost_to_go`] for a settled value).
@@ -246,74 +242,27 @@ impl DStarLite {
         Key(m + self.heuristic_ij(i, j) + self.k_m, m)
     }
 
-    /// Stale queue entries allowed before the queue is rebuilt (a quarter of the
-    /// cells, at least 1024).
-    fn stale_allowance(&self) -> usize {
-        (self.v.len() / 4).max(1024)
-    }
-
-    fn push(&mut self, s: usize, k: Key) {
-        self.set_open(s, k);
-        self.heap.push(Reverse(Entry::new(k, s)));
-        // Lazy deletion leaves a stale entry behind each re-keyed vertex; field
-        // updates re-key vertices without any search popping them (a retained
-        // route), so the heap would grow with every update. With a quarter of the
-        // cells' worth of stale entries it is rebuilt from the live keys (at most
-        // one per cell): memory stays bounded at (live + cells/4) entries, and the
-        // O(cells) rebuild is paid at most once per cells/4 pushes.
-        if self.heap.len() >= self.open_count + self.stale_allowance() {
-            self.compact();
-        }
-    }
-
-    /// Marks `s` as queued with key `k`.
+    /// Queues `s` with key `k` (replacing its entry if it is queued).
     #[inline]
-    fn set_open(&mut self, s: usize, k: Key) {
-        if self.v[s].open.0.is_nan() {
-            self.open_count += 1;
-        }
-        self.v[s].open = k;
+    fn push(&mut self, s: usize, k: Key) {
+        self.queue.set(Entry::new(k, s));
     }
 
-    /// Marks `s` as not queued.
+    /// Takes `s` out of the queue.
     #[inline]
     fn set_closed(&mut self, s: usize) {
-        if !self.v[s].open.0.is_nan() {
-            self.open_count -= 1;
-        }
-        self.v[s].open = Key::NONE;
+        self.queue.remove(s);
     }
 
-    /// Rebuilds the queue from the live entries (`open`), dropping stale ones.
-    fn compact(&mut self) {
-        // The old queue goes first, so two queues never coexist.
-        self.heap = BinaryHeap::new();
-        let mut live = Vec::with_capacity(self.open_count + self.stale_allowance());
-        live.extend(
-            self.v
-                .iter()
-                .enumerate()
-                .filter(|(_, v)| !v.open.0.is_nan())
-                .map(|(s, v)| Reverse(Entry::new(v.open, s))),
-        );
-        self.heap = BinaryHeap::from(live);
-    }
-
-    /// Queue entries held (live and stale; for memory accounting and tests).
+    /// Vertices in the queue (each at most once; for memory accounting and tests).
     pub fn queue_len(&self) -> usize {
-        self.heap.len()
+        self.queue.len()
     }
 
-    /// Top of the queue, dropping stale entries.
-    fn top(&mut self) -> Option<(Key, usize)> {
-        while let Some(Reverse(e)) = self.heap.peek().copied() {
-            let (k, s) = (e.key(), e.2 as usize);
-            if self.v[s].open == k {
-                return Some((k, s));
-            }
-            self.heap.pop();
-        }
-        None
+    /// Top of the queue.
+    #[inline]
+    fn top(&self) -> Option<(Key, usize)> {
+        self.queue.top().map(|e| (e.key(), e.vertex()))
     }
 
     fn update_vertex(&mut self, s: usize) {
@@ -324,9 +273,9 @@ impl DStarLite {
     #[inline]
     fn update_vertex_ij(&mut self, s: usize, i: u32, j: u32) {
         if self.v[s].g != self.v[s].rhs {
-            let k = self.key_ij(s, i, j);
-            if self.v[s].open != k {
-                self.push(s, k);
+            let e = Entry::new(self.key_ij(s, i, j), s);
+            if self.queue.get(s) != Some(e) {
+                self.queue.set(e);
             }
         } else {
             self.set_closed(s);
