@@ -186,3 +186,39 @@ fn generated_prefixes_fit_the_limit() {
     let own = p.len() - ipc_types::transport::prefix_tag().len();
     assert!(own + 16 <= MAX_PREFIX_LEN, "{p}");
 }
+
+/// Files named with `prefix` in `/dev/shm` and (two levels deep) under `/tmp/iceoryx2`.
+fn files_named(prefix: &str) -> usize {
+    fn walk(dir: &std::path::Path, prefix: &str, depth: u32) -> usize {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return 0;
+        };
+        entries
+            .flatten()
+            .map(|e| {
+                let p = e.path();
+                if p.is_dir() && depth > 0 {
+                    walk(&p, prefix, depth - 1)
+                } else {
+                    usize::from(e.file_name().to_string_lossy().starts_with(prefix))
+                }
+            })
+            .sum()
+    }
+    walk(std::path::Path::new("/dev/shm"), prefix, 0)
+        + walk(std::path::Path::new("/tmp/iceoryx2"), prefix, 2)
+}
+
+/// The guard removes what a node and a port of its prefix leave behind (iceoryx2
+/// keeps a `*.global_mgmt` file per prefix after its last node is gone).
+#[test]
+fn the_cleanup_guard_leaves_no_file_of_its_prefix() {
+    let prefix = unique_prefix("guard");
+    {
+        let _ipc = IpcCleanup::new(&prefix);
+        let node = create_node("t_guard", Some(&prefix)).unwrap();
+        let _sub = IncrementSubscriber::create(&node, &settings::MAP_INCREMENTS).unwrap();
+        assert!(files_named(&prefix) > 0, "the test must create files");
+    }
+    assert_eq!(files_named(&prefix), 0);
+}
