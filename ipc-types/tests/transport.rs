@@ -5,9 +5,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use ipc_types::transport::{
-    create_node, remove_prefix_files, settings, unique_prefix, CostSnapshotClient,
-    CostSnapshotServer, IncrementPublisher, IncrementSubscriber, IpcCleanup, PoseSubscriber,
-    MAX_PREFIX_LEN,
+    create_node, settings, unique_prefix, CostSnapshotClient, CostSnapshotServer,
+    IncrementPublisher, IncrementSubscriber, IpcCleanup, PoseSubscriber, MAX_PREFIX_LEN,
 };
 use ipc_types::{CellCost, CostUpdateHeader, MapCell, MapIncrementHeader, SeqEvent, SeqTracker};
 
@@ -165,15 +164,14 @@ fn cost_snapshot_round_trip() {
 #[test]
 fn prefixes_up_to_the_limit_open_listeners() {
     let unique = unique_prefix("limit");
-    let _ipc = IpcCleanup::new(&unique);
     let pad = MAX_PREFIX_LEN - unique.len();
     let longest = format!("{}{}_", &unique[..unique.len() - 1], "p".repeat(pad));
     assert_eq!(longest.len(), MAX_PREFIX_LEN);
+    let _ipc = IpcCleanup::new(&longest);
     {
         let node = create_node("t_limit", Some(&longest)).unwrap();
         PoseSubscriber::create(&node).unwrap();
     }
-    remove_prefix_files(&longest);
     let too_long = format!("{longest}q");
     let err = create_node("t_limit", Some(&too_long)).unwrap_err();
     assert!(err.to_string().contains("at most 57"), "{err}");

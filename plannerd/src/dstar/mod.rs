@@ -273,10 +273,8 @@ impl DStarLite {
     #[inline]
     fn update_vertex_ij(&mut self, s: usize, i: u32, j: u32) {
         if self.v[s].g != self.v[s].rhs {
-            let e = Entry::new(self.key_ij(s, i, j), s);
-            if self.queue.get(s) != Some(e) {
-                self.queue.set(e);
-            }
+            let k = self.key_ij(s, i, j);
+            self.push(s, k);
         } else {
             self.set_closed(s);
         }

@@ -43,7 +43,7 @@ impl KeyQueue {
     }
 
     /// The entry of vertex `s`, if queued.
-    #[inline]
+    #[cfg(test)]
     pub fn get(&self, s: usize) -> Option<Entry> {
         match self.pos[s] {
             ABSENT => None,

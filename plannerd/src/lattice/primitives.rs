@@ -407,15 +407,15 @@ fn swept_cells(
     res: f64,
     (hl, hw): (f64, f64),
 ) -> Vec<(i32, i32)> {
+    if samples.is_empty() {
+        return Vec::new();
+    }
     let (mut i0, mut j0, mut i1, mut j1) = (i32::MAX, i32::MAX, i32::MIN, i32::MIN);
     for q in samples {
         i0 = i0.min(q.di - reach);
         j0 = j0.min(q.dj - reach);
         i1 = i1.max(q.di + reach);
         j1 = j1.max(q.dj + reach);
-    }
-    if samples.is_empty() {
-        return Vec::new();
     }
     // Column-major (i, then j), the order of the sorted (i, j) pairs.
     let (w, h) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
