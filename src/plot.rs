@@ -5,13 +5,13 @@
 //! embedded font, so no system fonts are needed.
 
 use anyhow::{anyhow, Result};
-use mapper::scenario::surface_ids as sid;
-use mapper::{TerrainMap, VehicleParams};
 use plannerd::Pose;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
 use std::sync::Once;
+use terrain::scenario::surface_ids as sid;
+use terrain::{TerrainMap, VehicleParams};
 
 /// What is drawn under the routes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -7,7 +7,7 @@
 //! allocated and refuses it beyond [`MAX_STENCIL_REACH_CELLS`].
 
 use crate::error::CostError;
-use mapper::VehicleParams;
+use terrain::VehicleParams;
 
 /// Largest accepted reach of a clearance stencil, cells (half the side of the
 /// visited square): 1000 cells, i.e. 8 × 2001² ≈ 32 M cell visits for the eight

@@ -6,7 +6,7 @@
 //! one lookup per region row in a per-row "distance to the next obstruction" table.
 
 use crate::stencil::HeadingStencil;
-use mapper::TerrainMap;
+use terrain::TerrainMap;
 
 /// Summed-area table of the obstruction layer: `s[(j)·(w+1) + i]` = number of
 /// obstructions in columns 0..i of rows 0..j.
@@ -268,7 +268,7 @@ mod tests {
     use crate::stencil::Stencils;
     use crate::CompilerParams;
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-    use mapper::{GridGeometry, MapParams, SurfaceCatalogue, VehicleParams};
+    use terrain::{GridGeometry, MapParams, SurfaceCatalogue, VehicleParams};
 
     /// A `w × h` map at 0.2 m whose cell k is obstructed when `obstructed(k)`.
     fn map(w: u32, h: u32, obstructed: impl Fn(usize) -> bool) -> TerrainMap {

@@ -7,8 +7,8 @@ use crate::simd::{self, SimdLevel};
 use crate::stencil::ClearRow;
 use crate::{CellRect, CostError, Method, QueryField};
 use ipc_types::CellCost;
-use mapper::{ChangeSet, Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use rayon::prelude::*;
+use terrain::{ChangeSet, Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Fewer cells than this are evaluated on the calling thread.
 const PARALLEL_MIN_CELLS: usize = 64;
@@ -308,7 +308,7 @@ fn compile_all(
 /// (changed run, footprint run) pair marks one contiguous interval.
 fn mark(
     kernel: &Kernel,
-    g: &mapper::GridGeometry,
+    g: &terrain::GridGeometry,
     changes: &ChangeSet,
     mask: &mut [u8],
     touched: &mut Vec<u32>,
@@ -359,7 +359,7 @@ fn mark(
 /// ORs `bits` into the mask of every cell whose footprint (row runs, per heading
 /// `0..n` from `runs_of`) meets one of `cells`; grows `bbox` = [i0, j0, i1, j1].
 fn mark_runs<'a>(
-    g: &mapper::GridGeometry,
+    g: &terrain::GridGeometry,
     cells: &[u32],
     mask: &mut [u8],
     bbox: &mut [i64; 4],

@@ -1,6 +1,6 @@
 //! Typed errors of the query-field compiler.
 
-use mapper::ConfigError;
+use terrain::ConfigError;
 
 /// Why a compiler could not be built or run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,7 +1,7 @@
 //! The eight-heading query field: one [`CellCost`] per map cell, in the IPC layout.
 
 use ipc_types::{CellCost, HeadingCost};
-use mapper::{GridGeometry, Heading};
+use terrain::{GridGeometry, Heading};
 
 /// A rectangle of cells, `i0..i0+w` × `j0..j0+h`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

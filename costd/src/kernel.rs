@@ -14,7 +14,7 @@ use crate::stencil::{
 };
 use crate::{CostError, Method};
 use ipc_types::{reasons, CellCost, HeadingCost};
-use mapper::{Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use terrain::{Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Lanes of the row-block fast path of full rebuilds.
 const LANES: usize = 8;

@@ -1,13 +1,13 @@
 //! costd: the eight-heading vehicle query field (docs/design.md §4–5).
 //!
-//! [`Compiler`] turns a [`mapper::TerrainMap`] into a [`QueryField`] for one vehicle,
+//! [`Compiler`] turns a [`terrain::TerrainMap`] into a [`QueryField`] for one vehicle,
 //! policy and [`Method`] (Table I), and keeps it up to date selectively from the
-//! [`mapper::ChangeSet`] of each increment. Pure library: no IPC, no file I/O.
+//! [`terrain::ChangeSet`] of each increment. Pure library: no IPC, no file I/O.
 //!
 //! ```
 //! use costd::{Compiler, Method};
 //! use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-//! use mapper::{GridGeometry, Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+//! use terrain::{GridGeometry, Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 //!
 //! let g = GridGeometry::new(0.0, 0.0, 0.2, 40, 30).unwrap();
 //! let mut map = TerrainMap::new(g, 1, MapParams::default()).unwrap();

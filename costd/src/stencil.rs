@@ -6,8 +6,8 @@
 
 use crate::params::CompilerParams;
 use crate::CostError;
-use mapper::catalogue::sinkage_cost;
-use mapper::{BilinearStencil, Heading, SurfaceCatalogue, VehicleParams};
+use terrain::catalogue::sinkage_cost;
+use terrain::{BilinearStencil, Heading, SurfaceCatalogue, VehicleParams};
 
 /// Number of wheel contacts.
 pub(crate) const CONTACTS: usize = 4;

@@ -6,8 +6,8 @@ mod common;
 use common::{cell, centre, map_from, RES};
 use costd::{Compiler, Method, QueryField};
 use ipc_types::{cell_flags, reasons, HeadingCost};
-use mapper::catalogue::sinkage_cost;
-use mapper::{Heading, Policy, Sample, SurfaceCatalogue, TerrainMap, VehicleParams};
+use terrain::catalogue::sinkage_cost;
+use terrain::{Heading, Policy, Sample, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 const W: u32 = 40;
 const H: u32 = 30;

@@ -7,8 +7,8 @@ mod common;
 use common::{header, map_from, RES};
 use costd::{Compiler, Method, QueryField, SimdLevel};
 use ipc_types::{cell_flags, MapCell};
-use mapper::{ChangeSet, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use proptest::prelude::*;
+use terrain::{ChangeSet, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 const W: u32 = 30;
 const H: u32 = 25;
@@ -235,9 +235,9 @@ proptest! {
 #[test]
 fn simd_levels_on_a_scenario_map() {
     // A paper scenario (partly observed, obstacles, surfaces) at every level.
-    let sc = mapper::scenario::generate(mapper::scenario::Family::HiddenObject, 0).unwrap();
-    let g = mapper::scenario::geometry();
-    let mut map = TerrainMap::new(g, 1, mapper::MapParams::default()).unwrap();
+    let sc = terrain::scenario::generate(terrain::scenario::Family::HiddenObject, 0).unwrap();
+    let g = terrain::scenario::geometry();
+    let mut map = TerrainMap::new(g, 1, terrain::MapParams::default()).unwrap();
     let mut steps = Vec::new();
     let mut map0 = None;
     for inc in &sc.increments {

@@ -5,7 +5,7 @@
 
 use ipc_types::codec::{decode_increment, encode_increment};
 use libfuzzer_sys::fuzz_target;
-use mapper::Increment;
+use terrain::Increment;
 use vctp_fuzz::{apply_checked, onto_small_map, small_map, too_big};
 
 fuzz_target!(|data: &[u8]| {

@@ -1,12 +1,12 @@
-//! Fuzz target: `mapper::recording::decode_recording` on arbitrary bytes (the MCAP
+//! Fuzz target: `terrain::recording::decode_recording` on arbitrary bytes (the MCAP
 //! reader with default limits). A decoded recording must survive an encode/decode
-//! round trip unchanged, and `mapper::recording::validate` must never panic on it.
+//! round trip unchanged, and `terrain::recording::validate` must never panic on it.
 #![no_main]
 
 use ipc_types::codec::encode_increment;
 use libfuzzer_sys::fuzz_target;
-use mapper::recording::{decode_recording, encode_recording, validate};
-use mapper::Recording;
+use terrain::recording::{decode_recording, encode_recording, validate};
+use terrain::Recording;
 use vctp_fuzz::too_big;
 
 /// Wire bytes of every increment, for a NaN-safe comparison.

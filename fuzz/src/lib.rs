@@ -2,11 +2,11 @@
 //! apply decoded increments to, and the memory cap the harness puts on new grids.
 
 use ipc_types::{increment_flags, MapIncrementHeader};
-use mapper::{GridGeometry, Increment, MapParams, TerrainMap};
+use terrain::{GridGeometry, Increment, MapParams, TerrainMap};
 
 /// Largest grid, cells, that the harness lets a `NEW_MAP` increment allocate.
 ///
-/// The library itself accepts up to `mapper::grid::MAX_CELLS` (4 Mi cells, about
+/// The library itself accepts up to `terrain::grid::MAX_CELLS` (4 Mi cells, about
 /// 70 MB of map and 1.2 GB of cost field): bounded, but too slow and too close to libFuzzer's RSS limit to
 /// allocate on every input. Larger `NEW_MAP` grids are still decoded, just not
 /// applied.

@@ -5,11 +5,11 @@
 
 use ipc_types::codec::encode_increment;
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-use mapper::recording::{encode_recording_with, ChunkCompression, Recording, WriteParams};
-use mapper::scenario::{generate, Family};
-use mapper::Increment;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use terrain::recording::{encode_recording_with, ChunkCompression, Recording, WriteParams};
+use terrain::scenario::{generate, Family};
+use terrain::Increment;
 use vctp_fuzz::{small_geometry, SMALL_MAP_ID};
 
 fn main() -> ExitCode {
@@ -58,7 +58,7 @@ fn increment(flags: u32, seq: u64, patch: [u32; 4], cells: Vec<MapCell>) -> Incr
 /// increment, a 3 × 2 update, an obstruction-flagged cell and an unobserved patch.
 fn sequence(
     family: Family,
-) -> Result<(Vec<Increment>, mapper::ScenarioInfo), Box<dyn std::error::Error>> {
+) -> Result<(Vec<Increment>, terrain::ScenarioInfo), Box<dyn std::error::Error>> {
     let s = generate(family, 0)?;
     let g = small_geometry();
     let n = g.len();

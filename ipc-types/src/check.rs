@@ -8,7 +8,7 @@ use crate::PROTOCOL_VERSION;
 
 /// Largest grid (cells) a header may describe, so untrusted input cannot demand
 /// unbounded memory: 4 Mi cells (e.g. 2048 × 2048, 410 × 410 m at 0.2 m) keep the
-/// map at ~70 MB and costd's eight-heading field at ~1.2 GB. `mapper::grid::MAX_CELLS`
+/// map at ~70 MB and costd's eight-heading field at ~1.2 GB. `terrain::grid::MAX_CELLS`
 /// is this value.
 pub const MAX_GRID_CELLS: usize = 4 * 1024 * 1024;
 

@@ -2,11 +2,11 @@
 //! `vctp mapper`, and the run behind both.
 
 use crate::daemon::{LiveConfig, MapperConfig, PlayParams};
-use crate::grid::GridGeometry;
 use crate::sensors::ros2::BagFuseParams;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
+use terrain::grid::GridGeometry;
 
 /// One line of what the program does (`--help`).
 pub const ABOUT: &str = "Fuses a ROS 2 bag's point clouds (PointCloud2 + tf), or live samples of \

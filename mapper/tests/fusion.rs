@@ -7,9 +7,9 @@
 
 use ipc_types::{cell_flags, increment_flags, MapCell};
 use mapper::fusion::{Fusion, FusionParams, Point, PointLabel, StartFill};
-use mapper::scenario::SplitMix64;
-use mapper::{GridGeometry, MapParams, TerrainMap};
 use proptest::prelude::*;
+use terrain::scenario::SplitMix64;
+use terrain::{GridGeometry, MapParams, TerrainMap};
 
 const GRASS: u8 = 4;
 const DIRT: u8 = 3;

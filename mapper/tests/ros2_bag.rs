@@ -4,7 +4,6 @@
 //! a panic. (Bags from the official Python tooling: tests/tests/ros2_bag.rs.)
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::recording::ReadLimits;
 use mapper::sensors::ros2::cdr::{
     encode, Header, PointCloud2, PointField, Quaternion, TfMessage, Time, Transform,
     TransformStamped, Vector3,
@@ -15,6 +14,7 @@ use mcap::WriteOptions;
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::io::Cursor;
+use terrain::recording::ReadLimits;
 
 const T0: u64 = 1_700_000_000_000_000_000;
 

@@ -5,11 +5,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::cell_flags;
-use mapper::scenario::surface_ids;
 use mapper::survey::read::LasErrorKind;
 use mapper::survey::{fuse_las, ClassTable, LasError, LasOptions, LengthUnit};
-use mapper::SurfaceCatalogue;
 use std::path::{Path, PathBuf};
+use terrain::scenario::surface_ids;
+use terrain::SurfaceCatalogue;
 
 const TILE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),

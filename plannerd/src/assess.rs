@@ -14,9 +14,9 @@ use crate::lattice::PrimitiveSet;
 use crate::route::Route;
 use costd::QueryField;
 use ipc_types::cell_flags;
-use mapper::catalogue::sinkage_cost;
-use mapper::{Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use serde::Serialize;
+use terrain::catalogue::sinkage_cost;
+use terrain::{Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Assessment metrics of one route.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]

@@ -2,7 +2,7 @@
 //! the reference of the repair benchmark (docs/design.md §10).
 
 use crate::dstar::EdgeCosts;
-use mapper::{GridGeometry, Heading};
+use terrain::{GridGeometry, Heading};
 
 /// Cost units per cost metre of the integer A* (pathfinding needs `Ord` costs).
 pub const MICRO: f64 = 1e6;

@@ -10,7 +10,7 @@
 
 use crate::error::PlanError;
 use crate::params::PlannerParams;
-use mapper::{Heading, VehicleParams};
+use terrain::{Heading, VehicleParams};
 
 /// Largest accepted estimate of swept-set candidate entries (before de-duplication)
 /// of one primitive set: 24 M entries ≈ 200 MB transient and a few seconds of

@@ -18,7 +18,7 @@ use crate::field::{AttitudeLimits, CostView};
 use crate::lattice::{ConnSample, Connector, Primitive, PrimitiveSet};
 pub use crate::obstacles::Obstacles;
 use crate::route::{Route, RouteSample};
-use mapper::{Heading, Policy, VehicleParams};
+use terrain::{Heading, Policy, VehicleParams};
 
 /// m(d)-free ∫K ds of `prim` applied at cell (i, j); `None` when a sample leaves the
 /// grid or enters an inadmissible pair.

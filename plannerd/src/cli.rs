@@ -3,7 +3,7 @@
 
 use crate::daemon::{self, DaemonConfig};
 use crate::PlannerParams;
-use mapper::config_files::ConfigArgs;
+use costd::cli::ConfigArgs;
 use std::sync::atomic::AtomicBool;
 
 /// One line of what the program does (`--help`).

@@ -8,7 +8,7 @@
 use crate::planner::Pose;
 use costd::QueryField;
 use ipc_types::{reasons, HeadingCost};
-use mapper::{Heading, Policy, VehicleParams};
+use terrain::{Heading, Policy, VehicleParams};
 
 /// An admissible start pose near a requested one.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,7 +1,7 @@
 //! Exact Euclidean distance transform on the grid (Felzenszwalb & Huttenlocher 2012),
 //! distances between cell centres, in metres.
 
-use mapper::GridGeometry;
+use terrain::GridGeometry;
 
 /// 1D squared distance transform of `f` (∞ = no site) into `d`.
 fn dt1(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {

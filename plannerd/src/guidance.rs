@@ -5,7 +5,7 @@ use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::edt;
 use crate::field::CostView;
 use costd::QueryField;
-use mapper::Heading;
+use terrain::Heading;
 
 /// Reverse travel multiplier m(reverse) of Eq. 4.
 pub const REVERSE_MULTIPLIER: f64 = 1.25;
@@ -117,10 +117,10 @@ pub struct Cancellable<'a, E> {
 }
 
 impl<E: EdgeCosts> EdgeCosts for Cancellable<'_, E> {
-    fn cost(&self, u: usize, h: mapper::Heading) -> f64 {
+    fn cost(&self, u: usize, h: terrain::Heading) -> f64 {
         self.edges.cost(u, h)
     }
-    fn cost_ij(&self, u: usize, i: u32, j: u32, h: mapper::Heading) -> f64 {
+    fn cost_ij(&self, u: usize, i: u32, j: u32, h: terrain::Heading) -> f64 {
         self.edges.cost_ij(u, i, j, h)
     }
     fn min_multiplier(&self) -> f64 {
@@ -132,7 +132,7 @@ impl<E: EdgeCosts> EdgeCosts for Cancellable<'_, E> {
 }
 
 /// Distance (m) from each cell centre to the nearest cell of `path`.
-pub fn path_distance_m(geometry: &mapper::GridGeometry, path: &[usize]) -> Vec<f32> {
+pub fn path_distance_m(geometry: &terrain::GridGeometry, path: &[usize]) -> Vec<f32> {
     let mut site = vec![false; geometry.len()];
     for &c in path {
         if let Some(s) = site.get_mut(c) {
@@ -145,7 +145,7 @@ pub fn path_distance_m(geometry: &mapper::GridGeometry, path: &[usize]) -> Vec<f
 /// The goal region: the cell containing the goal first, then every cell whose
 /// centre lies within `tolerance_m` of it.
 pub fn goal_cells(
-    geometry: &mapper::GridGeometry,
+    geometry: &terrain::GridGeometry,
     goal_xy_m: (f64, f64),
     tolerance_m: f64,
 ) -> Vec<usize> {

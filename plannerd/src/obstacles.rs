@@ -10,7 +10,7 @@
 //! cell centre within the rectangle's half diagonal (property test in this file).
 
 use crate::edt;
-use mapper::GridGeometry;
+use terrain::GridGeometry;
 
 /// The map's stamped obstruction layer with its distance transform.
 #[derive(Debug, Clone)]
@@ -24,7 +24,7 @@ pub struct Obstacles {
 
 impl Obstacles {
     /// From the map's stamped obstruction layer.
-    pub fn from_map(map: &mapper::TerrainMap) -> Self {
+    pub fn from_map(map: &terrain::TerrainMap) -> Self {
         Self::new(*map.geometry(), map.obstruction().to_vec())
     }
 

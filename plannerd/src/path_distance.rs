@@ -6,7 +6,7 @@
 //! The value is the same f32 as [`crate::edt::distance_m`] gives (exact integer
 //! squared distance, then √ · resolution), so routes do not change.
 
-use mapper::GridGeometry;
+use terrain::GridGeometry;
 
 /// Bucket edge, cells.
 const BUCKET: u32 = 16;

@@ -13,9 +13,9 @@ use crate::path_distance::PathDistance;
 use crate::reach::{Reach, ReachScratch};
 use crate::route::Route;
 use crate::speed::{self, SpeedLimits};
-use mapper::{GridGeometry, Heading, Policy, VehicleParams};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
+use terrain::{GridGeometry, Heading, Policy, VehicleParams};
 
 /// A vehicle pose in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -19,7 +19,7 @@
 //! per cell and side), kept between calls and cleared only where they were set.
 
 use crate::dstar::EdgeCosts;
-use mapper::{GridGeometry, Heading};
+use terrain::{GridGeometry, Heading};
 
 /// What a bounded two-sided flood found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

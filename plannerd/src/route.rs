@@ -2,7 +2,7 @@
 
 use crate::lattice::{Connector, Direction, PrimitiveSet};
 use crate::planner::Pose;
-use mapper::{GridGeometry, Heading};
+use terrain::{GridGeometry, Heading};
 
 /// One primitive of a route, applied at a start cell.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -19,7 +19,7 @@ pub struct SpeedLimits {
 
 impl SpeedLimits {
     /// From the vehicle parameters.
-    pub fn from_vehicle(v: &mapper::VehicleParams) -> Self {
+    pub fn from_vehicle(v: &terrain::VehicleParams) -> Self {
         Self {
             v_nom_mps: v.v_nom_mps,
             a_plus_mps2: v.a_plus_mps2,

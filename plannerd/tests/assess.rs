@@ -3,12 +3,12 @@
 
 use costd::{Compiler, Method, QueryField};
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-use mapper::catalogue::sinkage_cost;
-use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::{AssessError, Outcome, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
+use terrain::catalogue::sinkage_cost;
+use terrain::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Flat dirt (ID 3, γ = 1); cells with x < `inferred_below_m` carry the INFERRED
 /// flag; cells with x > `unlabelled_above_m` have no surface label.
@@ -183,13 +183,13 @@ fn grids_that_differ_are_an_error_not_a_panic() {
 /// F̄ it gets on the VCTP field.
 #[test]
 fn f_bar_does_not_depend_on_the_planning_method() {
-    use mapper::scenario::{generate, Family};
+    use terrain::scenario::{generate, Family};
     let sc = generate(Family::CrossSlope, 0).unwrap();
-    let rec = mapper::recording::Recording {
+    let rec = terrain::recording::Recording {
         increments: sc.increments,
         scenario: None,
     };
-    let m = mapper::recording::validate(&rec).unwrap();
+    let m = terrain::recording::validate(&rec).unwrap();
     let v = VehicleParams::default();
     let policy = Policy::builtin("B").unwrap();
     let cat = SurfaceCatalogue::builtin();

@@ -7,13 +7,13 @@
 
 use common::{compile, planner};
 use costd::QueryField;
-use mapper::scenario::{self, Family};
-use mapper::{Heading, Policy, SurfaceCatalogue, TerrainMap};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::field::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
 use plannerd::{Planner, Pose};
 use std::sync::atomic::AtomicBool;
+use terrain::scenario::{self, Family};
+use terrain::{Heading, Policy, SurfaceCatalogue, TerrainMap};
 
 mod common;
 

@@ -1,12 +1,12 @@
 //! D* Lite equals a fresh Dijkstra after random edge-cost changes and start moves.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::{GridGeometry, Heading};
 use plannerd::reach::{Reach, ReachScratch};
 use plannerd::{DStarLite, EdgeCosts};
 use proptest::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use terrain::{GridGeometry, Heading};
 
 struct Table {
     w: i64,

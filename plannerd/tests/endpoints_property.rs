@@ -7,13 +7,13 @@
 mod common;
 
 use costd::{Compiler, Method, QueryField};
-use mapper::scenario::{self, Family};
-use mapper::{Heading, Policy, SurfaceCatalogue, VehicleParams};
 use plannerd::check::{fine_check, Obstacles};
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
 use std::sync::atomic::AtomicBool;
 use std::sync::OnceLock;
+use terrain::scenario::{self, Family};
+use terrain::{Heading, Policy, SurfaceCatalogue, VehicleParams};
 
 struct Case {
     field: QueryField,

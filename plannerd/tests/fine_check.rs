@@ -6,11 +6,11 @@ mod common;
 
 use common::*;
 use costd::QueryField;
-use mapper::{Heading, Policy, VehicleParams};
 use plannerd::check::{fine_check, Obstacles, Violations};
 use plannerd::lattice::Shape;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
+use terrain::{Heading, Policy, VehicleParams};
 
 const START: Pose = Pose {
     x_m: 4.1,

@@ -4,16 +4,16 @@
 
 use common::compile;
 use costd::QueryField;
-use mapper::scenario::{self, Family, VARIANTS};
-use mapper::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
 use std::sync::atomic::AtomicBool;
+use terrain::scenario::{self, Family, VARIANTS};
+use terrain::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 mod common;
 
-fn build(incs: &[mapper::Increment]) -> TerrainMap {
+fn build(incs: &[terrain::Increment]) -> TerrainMap {
     common::scenario_map(incs)
 }
 

@@ -12,13 +12,13 @@ mod common;
 
 use common::*;
 use costd::QueryField;
-use mapper::{Policy, VehicleParams};
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
 use plannerd::guidance::goal_cells;
 use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
 use std::sync::atomic::AtomicBool;
+use terrain::{Policy, VehicleParams};
 
 const W_M: f64 = 14.0;
 const H_M: f64 = 9.0;

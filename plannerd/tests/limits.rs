@@ -5,10 +5,10 @@
 //! is allocated, with a message naming the inputs and the limit.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::{Policy, VehicleParams};
 use plannerd::bounds::{primitive_work, MAX_SWEPT_ENTRIES, MAX_SWEPT_VISITS};
 use plannerd::error::PlanError;
 use plannerd::{Planner, PlannerParams};
+use terrain::{Policy, VehicleParams};
 
 fn fits(v: &VehicleParams, res: f64) -> bool {
     let w = primitive_work(v, &PlannerParams::default(), res);
@@ -55,7 +55,7 @@ fn smallest_resolution_for_the_table_iii_vehicle() {
 #[test]
 fn largest_turning_radius_at_the_default_resolution() {
     let mut v = VehicleParams {
-        turning_radius_m: mapper::vehicle::MAX_TURNING_RADIUS_M,
+        turning_radius_m: terrain::vehicle::MAX_TURNING_RADIUS_M,
         ..VehicleParams::default()
     };
     assert!(fits(&v, 0.2));

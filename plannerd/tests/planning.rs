@@ -5,11 +5,11 @@
 mod common;
 
 use common::*;
-use mapper::{Policy, VehicleParams};
 use plannerd::check::{fine_check, Obstacles};
 use plannerd::lattice::Direction;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
 use std::sync::atomic::AtomicBool;
+use terrain::{Policy, VehicleParams};
 
 fn planner() -> Planner {
     Planner::new(

@@ -1,9 +1,9 @@
 //! Motion primitive geometry: lattice endpoints, curvature bound, forward/reverse symmetry.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::{Heading, VehicleParams};
 use plannerd::lattice::{Direction, PrimitiveParams, PrimitiveSet, Shape};
 use std::f64::consts::FRAC_PI_4;
+use terrain::{Heading, VehicleParams};
 
 fn set() -> PrimitiveSet {
     let v = VehicleParams::default();

@@ -6,14 +6,14 @@
 
 use common::planner;
 use costd::{Compiler, Method, QueryField};
-use mapper::catalogue::vehicle_sinkage;
-use mapper::scenario::{self, surface_ids as sid, Family, Scenario, VARIANTS};
-use mapper::{Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::check::{primitive_k_integral, Obstacles};
 use plannerd::lattice::{Direction, Primitive, Shape};
 use plannerd::route::Route;
 use plannerd::{Outcome, Planner, Pose};
 use std::sync::atomic::AtomicBool;
+use terrain::catalogue::vehicle_sinkage;
+use terrain::scenario::{self, surface_ids as sid, Family, Scenario, VARIANTS};
+use terrain::{Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 mod common;
 

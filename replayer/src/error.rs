@@ -1,7 +1,7 @@
 //! Typed errors of the replayer.
 
 use mapper::daemon::SourceError;
-use mapper::recording::RecordingError;
+use terrain::recording::RecordingError;
 
 /// Why the replayer refused to start or stopped.
 #[derive(Debug, thiserror::Error)]

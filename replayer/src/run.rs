@@ -5,7 +5,7 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use mapper::daemon::play;
-use mapper::recording::{read_recording, validate, Recording};
+use terrain::recording::{read_recording, validate, Recording};
 use tracing::info;
 
 use crate::config::ReplayerConfig;

@@ -11,10 +11,10 @@ use ipc_types::transport::{
 };
 use ipc_types::{SeqEvent, SeqTracker};
 use mapper::daemon::PlayParams;
-use mapper::recording::{validate, write_recording, Recording};
-use mapper::scenario::{generate, Family};
-use mapper::{GridGeometry, MapParams, TerrainMap};
 use replayer::{ReplayerConfig, ReplayerError};
+use terrain::recording::{validate, write_recording, Recording};
+use terrain::scenario::{generate, Family};
+use terrain::{GridGeometry, MapParams, TerrainMap};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("vctp-replayer-{}", unique_prefix(name)));

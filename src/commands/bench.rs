@@ -5,9 +5,9 @@
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use costd::{Compiler, Method};
-use mapper::scenario::{self, Family};
-use mapper::{MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
 use serde::Serialize;
+use terrain::scenario::{self, Family};
+use terrain::{MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Benchmarks of `vctp bench`.
 #[derive(Subcommand)]

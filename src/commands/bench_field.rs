@@ -5,8 +5,8 @@
 use anyhow::Result;
 use costd::Compiler;
 use ipc_types::{MapCell, MapIncrementHeader};
-use mapper::TerrainMap;
 use std::time::Instant;
+use terrain::TerrainMap;
 
 /// Edge of the selective-update patch, m.
 pub const PATCH_M: f32 = 2.0;

@@ -7,10 +7,10 @@ use super::bench::{median_ms, Machine};
 use anyhow::Result;
 use clap::Args as ClapArgs;
 use mapper::fusion::{Fusion, FusionParams, Point, PointLabel};
-use mapper::scenario::{surface_ids, SplitMix64};
-use mapper::GridGeometry;
 use serde::Serialize;
 use std::time::Instant;
+use terrain::scenario::{surface_ids, SplitMix64};
+use terrain::GridGeometry;
 
 /// Returns per second of an Ouster OS1-128 at 10 Hz (128 × 1024 × 10).
 pub const OS1_128_POINTS_PER_S: f64 = 1_310_720.0;

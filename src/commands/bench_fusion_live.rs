@@ -14,9 +14,9 @@ use ipc_types::transport::settings::{MAP_INCREMENTS, SENSOR_POINTS};
 use ipc_types::transport::{create_node, IncrementSubscriber, PointsPublisher};
 use ipc_types::{point_labels, PointsHeader, PROTOCOL_VERSION};
 use mapper::fusion::{Point, PointLabel};
-use mapper::scenario::SplitMix64;
 use serde::Serialize;
 use std::time::{Duration, Instant};
+use terrain::scenario::SplitMix64;
 
 #[derive(Serialize)]
 struct Report {

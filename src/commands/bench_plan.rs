@@ -10,10 +10,6 @@ use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use costd::{Compiler, Method, QueryField};
 use ipc_types::MapCell;
-use mapper::scenario::{self, Family};
-use mapper::{
-    Heading, MapParams, Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams,
-};
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
 use plannerd::field::{AttitudeLimits, CompactField, CostView};
@@ -23,6 +19,10 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+use terrain::scenario::{self, Family};
+use terrain::{
+    Heading, MapParams, Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams,
+};
 
 /// Arguments of `vctp bench plan`.
 #[derive(ClapArgs)]

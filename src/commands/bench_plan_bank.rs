@@ -16,14 +16,14 @@
 use anyhow::{Context, Result};
 use costd::{Compiler, QueryField};
 use ipc_types::{cell_flags, MapCell, MapIncrementHeader};
-use mapper::scenario::rng::SplitMix64;
-use mapper::{GridGeometry, Heading, TerrainMap};
 use plannerd::check::Obstacles;
 use plannerd::field::CostView;
 use plannerd::{Outcome, Planner, Pose, RetainDecision, Route};
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+use terrain::scenario::rng::SplitMix64;
+use terrain::{GridGeometry, Heading, TerrainMap};
 
 /// CPU time this thread has run, ns (`/proc/thread-self/schedstat`, first field);
 /// `None` where the kernel does not provide it. On a shared machine the CPU time of a

@@ -12,9 +12,9 @@ use crate::alloc_count::live_bytes;
 use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
 use costd::{Compiler, Method, SimdLevel};
-use mapper::scenario::rough::{self, RoughParams};
-use mapper::{Heading, MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
 use serde::Serialize;
+use terrain::scenario::rough::{self, RoughParams};
+use terrain::{Heading, MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Arguments of `vctp bench scale`.
 #[derive(ClapArgs)]
@@ -118,7 +118,7 @@ fn configurations(args: &Args) -> Vec<(f64, f32)> {
 }
 
 /// Builds the rough map of `p` and measures costd on it.
-fn one(args: &Args, p: &RoughParams, policy: &mapper::Policy) -> Result<ScaleReport> {
+fn one(args: &Args, p: &RoughParams, policy: &terrain::Policy) -> Result<ScaleReport> {
     let gen = rough::generate(p).with_context(|| format!("rough map {p:?}"))?;
     let g = gen.geometry;
     // Start the worker pool before counting (its registry lives on the heap).

@@ -4,11 +4,11 @@
 
 use anyhow::Result;
 use clap::Args as ClapArgs;
-use mapper::catalogue::vehicle_sinkage;
-use mapper::config_files::{load_catalogue, load_vehicle};
-use mapper::{SurfaceCatalogue, VehicleParams};
 use serde::Serialize;
 use std::path::PathBuf;
+use terrain::catalogue::vehicle_sinkage;
+use terrain::config_files::{load_catalogue, load_vehicle};
+use terrain::{SurfaceCatalogue, VehicleParams};
 
 /// Arguments of `vctp catalogue`.
 #[derive(ClapArgs)]

@@ -2,9 +2,9 @@
 //! recording into its final map. Errors name the file.
 
 use anyhow::{Context, Result};
-use mapper::recording::{read_recording, Recording};
-use mapper::{ChangeSet, MapParams, ScenarioInfo, TerrainMap};
 use std::path::Path;
+use terrain::recording::{read_recording, Recording};
+use terrain::{ChangeSet, MapParams, ScenarioInfo, TerrainMap};
 
 /// Whether two paths name the same existing file (same device and inode).
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -29,7 +29,7 @@ pub fn refuse_overwriting_inputs(flag: &str, out: &Path, inputs: &[&Path]) -> Re
     Ok(())
 }
 
-pub use mapper::config_files::load_policy;
+pub use terrain::config_files::load_policy;
 
 /// Applies every increment of `rec` (read from `path`) to a fresh map, calling
 /// `each(map, changes)` after each; errors name the file and the increment.
@@ -38,7 +38,7 @@ pub fn replay(
     path: &Path,
     mut each: impl FnMut(&TerrainMap, &ChangeSet) -> Result<()>,
 ) -> Result<TerrainMap> {
-    mapper::recording::replay(rec, MapParams::default(), |_, map, changes| {
+    terrain::recording::replay(rec, MapParams::default(), |_, map, changes| {
         each(map, changes)
     })
     .with_context(|| format!("replaying recording {}", path.display()))

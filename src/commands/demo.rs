@@ -11,9 +11,9 @@ use crate::launcher::vehicle::{report_vehicle, VehicleOptions, DEMO_SENSOR_RANGE
 use crate::launcher::{run_pipeline, run_prefix, PipelineOptions, Timeline};
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
-use mapper::recording::{write_recording, Recording};
-use mapper::scenario::{self, Family};
 use std::time::Duration;
+use terrain::recording::{write_recording, Recording};
+use terrain::scenario::{self, Family};
 
 /// Arguments of `vctp demo`.
 #[derive(ClapArgs, Debug)]

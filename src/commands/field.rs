@@ -5,13 +5,13 @@
 use crate::commands::common::replay;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
+use costd::cli::{ConfigArgs, Configs};
 use costd::{BodyCostParams, Compiler, CompilerParams, Method, QueryField};
-use mapper::config_files::{ConfigArgs, Configs};
-use mapper::recording::{read_recording, Recording};
-use mapper::{Heading, TerrainMap};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use terrain::recording::{read_recording, Recording};
+use terrain::{Heading, TerrainMap};
 
 /// Arguments of `vctp field`.
 #[derive(ClapArgs)]
@@ -267,7 +267,7 @@ pub fn write_json(path: &Path, field: &QueryField, method: Method, policy: &str)
 mod tests {
     use super::*;
     use ipc_types::{reasons, CellCost, HeadingCost};
-    use mapper::{GridGeometry, Policy, SurfaceCatalogue, VehicleParams};
+    use terrain::{GridGeometry, Policy, SurfaceCatalogue, VehicleParams};
 
     #[test]
     fn json_layout_and_null_k() {
@@ -307,7 +307,7 @@ mod tests {
 
     #[test]
     fn check_selective_replays_a_scenario() {
-        let sc = mapper::scenario::generate(mapper::scenario::Family::CrossSlope, 1).unwrap();
+        let sc = terrain::scenario::generate(terrain::scenario::Family::CrossSlope, 1).unwrap();
         let rec = Recording {
             increments: sc.increments,
             scenario: Some(sc.info),
@@ -317,7 +317,7 @@ mod tests {
             &Policy::builtin("A").unwrap(),
             Method::HeadingAverage,
             &SurfaceCatalogue::builtin(),
-            mapper::scenario::RESOLUTION_M,
+            terrain::scenario::RESOLUTION_M,
         )
         .unwrap();
         let (map, field, report) = check_selective(&mut c, &rec, Path::new("x.mcap")).unwrap();

@@ -8,10 +8,10 @@ use anyhow::Result;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mapper::daemon::{fuse_bag_file, MapperConfig};
-use mapper::recording::{write_recording, Recording};
 use mapper::sensors::ros2::{BagFuseParams, BagSummary};
 use serde_json::json;
 use std::path::PathBuf;
+use terrain::recording::{write_recording, Recording};
 
 /// Arguments of `vctp map from-bag`.
 #[derive(ClapArgs, Debug)]

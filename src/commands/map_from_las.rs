@@ -8,14 +8,14 @@ use crate::commands::map_info::summarize;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
-use mapper::config_files::{load_catalogue, load_vehicle, MAX_CONFIG_BYTES};
 use mapper::fusion::{FusionParams, StartFill};
-use mapper::recording::{write_recording, Recording};
 use mapper::survey::{fuse_las, ClassTable, LasOptions, LengthUnit};
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use terrain::config_files::{load_catalogue, load_vehicle, MAX_CONFIG_BYTES};
+use terrain::recording::{write_recording, Recording};
 
 /// Inputs with at least this many points get a progress bar (on a terminal).
 const PROGRESS_MIN_POINTS: u64 = 2_000_000;
@@ -102,7 +102,7 @@ fn parse_xy(s: &str) -> Result<(f64, f64)> {
     Ok((x, y))
 }
 
-fn load_classes(path: Option<&Path>, cat: &mapper::SurfaceCatalogue) -> Result<ClassTable> {
+fn load_classes(path: Option<&Path>, cat: &terrain::SurfaceCatalogue) -> Result<ClassTable> {
     let Some(path) = path else {
         return Ok(ClassTable::builtin(cat)?);
     };

@@ -4,12 +4,12 @@
 use anyhow::Result;
 use clap::{Args, Subcommand};
 use ipc_types::cell_flags;
-use mapper::catalogue::vehicle_sinkage;
-use mapper::config_files::{load_catalogue, load_vehicle};
-use mapper::recording::{read_recording, validate, Recording};
-use mapper::{SurfaceCatalogue, TerrainMap, VehicleParams};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
+use terrain::catalogue::vehicle_sinkage;
+use terrain::config_files::{load_catalogue, load_vehicle};
+use terrain::recording::{read_recording, validate, Recording};
+use terrain::{SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Subcommands of `vctp map`.
 #[derive(Subcommand)]
@@ -320,7 +320,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
-    use mapper::Increment;
+    use terrain::Increment;
 
     fn rec() -> Recording {
         let header = |flags, stamp_ns, i0, w, h| MapIncrementHeader {

@@ -11,7 +11,7 @@ use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::Outcome;
 use std::process::ExitCode;
 
-use mapper::config_files::{ConfigArgs, Configs};
+use costd::cli::{ConfigArgs, Configs};
 use plannerd::assess::{assess, AssessInputs, Assessment};
 use plannerd::check::Obstacles;
 use plannerd::lattice::Direction;
@@ -168,10 +168,10 @@ pub fn main(args: Args) -> ExitCode {
 
 /// Everything read and validated before planning.
 struct Prepared {
-    policy: mapper::Policy,
-    vehicle: mapper::VehicleParams,
-    catalogue: mapper::SurfaceCatalogue,
-    map: mapper::TerrainMap,
+    policy: terrain::Policy,
+    vehicle: terrain::VehicleParams,
+    catalogue: terrain::SurfaceCatalogue,
+    map: terrain::TerrainMap,
     start: Pose,
     goal: (f64, f64),
     compiler: Compiler,

@@ -1,16 +1,16 @@
 //! `vctp scenario <family> --variant N --out FILE.mcap`: generates one of the paper's
-//! simulation scenarios (`mapper::scenario`) and writes it as an MCAP recording with
+//! simulation scenarios (`terrain::scenario`) and writes it as an MCAP recording with
 //! its `vctp.scenario` start/goal metadata. `vctp scenario rough --size-m 100
 //! --resolution 0.2 --seed 1 --out F.mcap` writes the rough-terrain map at scale
-//! (`mapper::scenario::rough`).
+//! (`terrain::scenario::rough`).
 
 use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
-use mapper::recording::{write_recording, Recording};
-use mapper::scenario::rough::{self, RoughParams};
-use mapper::scenario::{self, Family};
-use mapper::{GridGeometry, Increment, ScenarioInfo};
 use std::path::PathBuf;
+use terrain::recording::{write_recording, Recording};
+use terrain::scenario::rough::{self, RoughParams};
+use terrain::scenario::{self, Family};
+use terrain::{GridGeometry, Increment, ScenarioInfo};
 
 /// Arguments of `vctp scenario`.
 #[derive(ClapArgs)]

@@ -3,9 +3,9 @@
 
 use crate::launcher::viewer::ViewerOptions;
 use clap::Args as ClapArgs;
-use mapper::Heading;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use terrain::Heading;
 
 /// Flags of the Foxglove view.
 #[derive(ClapArgs, Debug, Clone)]

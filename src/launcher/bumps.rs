@@ -3,8 +3,8 @@
 //! base cells plus a smooth bump, so the map never drifts away from the base.
 
 use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
-use mapper::scenario::{self, Family};
-use mapper::{MapParams, ScenarioInfo, TerrainMap};
+use terrain::scenario::{self, Family};
+use terrain::{MapParams, ScenarioInfo, TerrainMap};
 
 /// A small deterministic generator (SplitMix64).
 #[derive(Debug, Clone)]

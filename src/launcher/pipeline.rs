@@ -102,7 +102,7 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             (0, None, PathBuf::from(what))
         }
         (None, None) => {
-            let raw = mapper::recording::read_raw_recording(&opts.map)?;
+            let raw = terrain::recording::read_raw_recording(&opts.map)?;
             (raw.messages.len(), raw.scenario, opts.map.clone())
         }
         (Some(bag), None) => {

@@ -2,9 +2,9 @@
 //! and `--record` of `vctp run` / `vctp demo` ask for. It is started like the other
 //! stages, as its own process, and only observes: the pipeline never waits for it.
 
-use mapper::Heading;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use terrain::Heading;
 
 /// What the view serves and records.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,9 +7,6 @@ use ipc_types::transport::settings::COST_SNAPSHOT;
 use ipc_types::transport::{create_node, CostSnapshotClient};
 use ipc_types::transport::{CostSeen, GoalPublisher, Observer, RouteSeen};
 use ipc_types::{GoalRequest, RouteHeader, RouteSample};
-use mapper::recording::{read_recording, validate, write_recording, Recording};
-use mapper::scenario::{self, Family};
-use mapper::{Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::check::Obstacles;
 use plannerd::daemon::FieldMirror;
 use plannerd::planner::{PlanResult, Planner, Pose};
@@ -17,6 +14,9 @@ use plannerd::PlannerParams;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
+use terrain::recording::{read_recording, validate, write_recording, Recording};
+use terrain::scenario::{self, Family};
+use terrain::{Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Writes `family`/`variant` as an MCAP recording to `path`; returns its scenario.
 pub fn write_scenario(family: Family, variant: u32, path: &Path) -> ScenarioInfo {
@@ -158,7 +158,7 @@ impl Client {
             .snapshots
             .request(Duration::from_secs(10))
             .expect("cost snapshot");
-        let g = mapper::GridGeometry::of_header(&h);
+        let g = terrain::GridGeometry::of_header(&h);
         let field = QueryField::from_cells(g, cells).expect("snapshot matches its geometry");
         (h, field)
     }

@@ -5,9 +5,9 @@
 //! whole start side before it gives up.
 
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-use mapper::recording::{write_recording, Recording};
-use mapper::{GridGeometry, Increment, MapParams, ScenarioInfo, TerrainMap};
 use std::path::Path;
+use terrain::recording::{write_recording, Recording};
+use terrain::{GridGeometry, Increment, MapParams, ScenarioInfo, TerrainMap};
 
 /// Grid resolution, m.
 const RES_M: f32 = 0.2;

@@ -4,11 +4,11 @@
 //! bad input exits non-zero with an error naming the file or field, never a panic).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::recording::read_recording;
-use mapper::Policy;
 use serde_json::Value;
 use std::path::Path;
 use std::process::Output;
+use terrain::recording::read_recording;
+use terrain::Policy;
 use vctp_tests::{unique_prefix, ScratchDir};
 
 /// All scenario families, as the command line spells them.

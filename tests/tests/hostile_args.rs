@@ -241,7 +241,7 @@ fn concatenated_recordings_are_refused() {
     let _wd = Watchdog::new("concatenated", Duration::from_secs(300));
     let dir = ScratchDir::new(&unique_prefix("concat"));
     let one = dir.join("one.mcap");
-    vctp_tests::pipeline::write_scenario(mapper::scenario::Family::CrossSlope, 0, &one);
+    vctp_tests::pipeline::write_scenario(terrain::scenario::Family::CrossSlope, 0, &one);
     let bytes = std::fs::read(&one).unwrap();
     let two = dir.join("two.mcap");
     std::fs::write(&two, [bytes.clone(), bytes].concat()).unwrap();
@@ -253,7 +253,7 @@ fn json_output_never_overwrites_the_input() {
     let _wd = Watchdog::new("json overwrite", Duration::from_secs(300));
     let dir = ScratchDir::new(&unique_prefix("overwrite"));
     let map = dir.join("map.mcap");
-    vctp_tests::pipeline::write_scenario(mapper::scenario::Family::CrossSlope, 0, &map);
+    vctp_tests::pipeline::write_scenario(terrain::scenario::Family::CrossSlope, 0, &map);
     let before = std::fs::read(&map).unwrap();
     let m = map.display().to_string();
     for args in [

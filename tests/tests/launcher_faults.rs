@@ -3,10 +3,10 @@
 //! replayer refuses ends the run at once with a non-zero exit naming the stage.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::recording::{read_recording, write_recording};
-use mapper::scenario::Family;
 use std::path::Path;
 use std::time::{Duration, Instant};
+use terrain::recording::{read_recording, write_recording};
+use terrain::scenario::Family;
 use vctp_tests::pipeline::write_scenario;
 use vctp_tests::{bin, unique_prefix, IpcCleanup, Proc, ProcBuilder, ScratchDir, Watchdog};
 

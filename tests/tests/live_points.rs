@@ -11,7 +11,7 @@ use ipc_types::transport::settings::{MAP_SNAPSHOT, SENSOR_POINTS};
 use ipc_types::transport::{create_node, MapSnapshotClient, PointsPublisher};
 use ipc_types::{PointsHeader, PROTOCOL_VERSION};
 use mapper::fusion::{Fusion, FusionParams, Point, PointLabel};
-use mapper::{GridGeometry, MapParams, TerrainMap};
+use terrain::{GridGeometry, MapParams, TerrainMap};
 use vctp_tests::{bin, unique_prefix, ProcBuilder, Watchdog};
 
 const RES: f64 = 0.2;

@@ -57,7 +57,7 @@ fn the_laspy_tile_becomes_a_map_a_small_robot_plans_on() {
         "{lo}..{hi}"
     );
     // The replayer's reader takes it as it is.
-    let raw = mapper::recording::read_raw_recording(&dir.join("tile.mcap")).unwrap();
+    let raw = terrain::recording::read_raw_recording(&dir.join("tile.mcap")).unwrap();
     assert_eq!(raw.messages.len(), 1);
     // The free ground in the tile's north-west: 13 m west to east.
     let (ox, oy) = (

@@ -10,8 +10,8 @@ use ipc_types::{
     cell_flags, cost_flags, increment_flags, CellCost, CostUpdateHeader, GoalRequest, MapCell,
     MapIncrementHeader, RouteEvent,
 };
-use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use std::time::{Duration, Instant};
+use terrain::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use vctp_tests::pipeline::plannerd;
 use vctp_tests::{unique_prefix, IpcCleanup, Watchdog};
 

@@ -21,9 +21,9 @@ use ipc_types::transport::{create_node, settings, CostSnapshotClient, CostSubscr
 use ipc_types::{
     cell_flags, check, cost_flags, CellCost, CostUpdateHeader, MapCell, SeqEvent, SeqTracker,
 };
-use mapper::recording::{validate, write_recording, Recording};
-use mapper::scenario::{generate, Family};
-use mapper::{GridGeometry, Increment, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use terrain::recording::{validate, write_recording, Recording};
+use terrain::scenario::{generate, Family};
+use terrain::{GridGeometry, Increment, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use vctp_tests::{bin, unique_prefix, Proc, ProcBuilder, ScratchDir, Watchdog};
 
 /// The hidden-object scene plus `extra` small deterministic bumps (6 × 6 cells).

@@ -3,8 +3,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::RouteEvent;
-use mapper::scenario::Family;
 use std::time::Duration;
+use terrain::scenario::Family;
 use vctp_tests::pipeline::{offline, replayer, same_route, start_daemons, write_scenario, Client};
 use vctp_tests::{unique_prefix, IpcCleanup, ScratchDir, Watchdog};
 

@@ -2,9 +2,9 @@
 //! `vctp stress` start the stage processes themselves (siblings of `vctp`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::scenario::Family;
 use serde_json::Value;
 use std::time::Duration;
+use terrain::scenario::Family;
 use vctp_tests::pipeline::write_scenario;
 use vctp_tests::{bin, unique_prefix, IpcCleanup, ProcBuilder, ScratchDir, Watchdog};
 
@@ -58,7 +58,7 @@ fn run_replays_a_recording_to_the_end() {
     let dir = ScratchDir::new(&unique_prefix("run"));
     let path = dir.join("surface-avoidance-0.mcap");
     write_scenario(Family::SurfaceAvoidance, 0, &path);
-    let n = mapper::recording::read_recording(&path)
+    let n = terrain::recording::read_recording(&path)
         .expect("recording")
         .increments
         .len();

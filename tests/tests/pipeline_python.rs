@@ -3,10 +3,10 @@
 //! pipeline and receives the route events for it.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::scenario::Family;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
+use terrain::scenario::Family;
 use vctp_tests::pipeline::{replayer, start_daemons, write_scenario};
 use vctp_tests::{unique_prefix, IpcCleanup, ProcBuilder, ScratchDir, Watchdog};
 
@@ -32,7 +32,7 @@ fn require_iceoryx2() {
 
 /// Runs the Python client (goal 7 on the hidden-object scenario, `extra` flags)
 /// against the real stages until it exits 0; its route lines and the scenario.
-fn run_client(tag: &str, extra: &[&str]) -> (Vec<serde_json::Value>, mapper::ScenarioInfo) {
+fn run_client(tag: &str, extra: &[&str]) -> (Vec<serde_json::Value>, terrain::ScenarioInfo) {
     require_iceoryx2();
     let dir = ScratchDir::new(&unique_prefix(tag));
     let path = dir.join("hidden-object-0.mcap");

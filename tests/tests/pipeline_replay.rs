@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::transport::RouteSeen;
-use mapper::scenario::Family;
 use std::time::Duration;
+use terrain::scenario::Family;
 use vctp_tests::pipeline::{
     offline, replayer, route_stream_bytes, same_route, start_daemons, write_scenario, Client,
 };
@@ -14,7 +14,7 @@ use vctp_tests::{unique_prefix, IpcCleanup, ScratchDir, Watchdog};
 /// Runs the pipeline once; returns the route stream and costd's final field.
 fn run_once(
     path: &std::path::Path,
-    info: &mapper::ScenarioInfo,
+    info: &terrain::ScenarioInfo,
     n: u64,
 ) -> (Vec<RouteSeen>, costd::QueryField) {
     let prefix = unique_prefix("replay");

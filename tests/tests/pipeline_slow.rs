@@ -5,16 +5,16 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::{cost_flags, RouteEvent};
-use mapper::recording::{write_recording, Recording};
-use mapper::scenario::{self, Family};
-use mapper::Increment;
 use std::time::Duration;
+use terrain::recording::{write_recording, Recording};
+use terrain::scenario::{self, Family};
+use terrain::Increment;
 use vctp_tests::pipeline::{costd, offline, plannerd, replayer, same_route, Client};
 use vctp_tests::{unique_prefix, IpcCleanup, ScratchDir, Watchdog};
 
 /// The hidden-object scenario with `extra` small soft-cost patches (1 cm bumps on
 /// already revealed ground) inserted before the final, obstruction-revealing increment.
-fn long_recording(path: &std::path::Path, extra: usize) -> mapper::ScenarioInfo {
+fn long_recording(path: &std::path::Path, extra: usize) -> terrain::ScenarioInfo {
     let s = scenario::generate(Family::HiddenObject, 2).expect("scenario");
     let mut incs = s.increments.clone();
     let last = incs.pop().expect("increments");

@@ -10,10 +10,10 @@ use ipc_types::transport::{
     PoseSubscriber, RouteSeen,
 };
 use ipc_types::{cell_flags, increment_flags, Direction, MapCell, RouteEvent, VehiclePose};
-use mapper::{GridGeometry, MapParams, TerrainMap};
 use replayer::MapSource;
 use serde_json::Value;
 use std::time::{Duration, Instant};
+use terrain::{GridGeometry, MapParams, TerrainMap};
 use vctp_tests::pipeline::start_daemons;
 use vctp_tests::{bin, unique_prefix, IpcCleanup, Proc, ProcBuilder, Watchdog};
 

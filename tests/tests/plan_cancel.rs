@@ -6,12 +6,12 @@
 
 use costd::{Compiler, Method};
 use ipc_types::{RouteEvent, RouteOutcome};
-use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::check::Obstacles;
 use plannerd::planner::{Planner, Pose};
 use plannerd::{Outcome, PlannerParams};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
+use terrain::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use vctp_tests::pipeline::{costd, plannerd, replayer, Client};
 use vctp_tests::slow_plan::{chicane, write_chicane};
 use vctp_tests::{unique_prefix, IpcCleanup, Proc, ScratchDir, Watchdog};
@@ -67,7 +67,7 @@ fn chicane_is_passable_for_the_grid_only() {
     assert!(!r.guidance.is_empty(), "the grid guidance found no way");
 }
 
-fn start(prefix: &str, dir: &ScratchDir) -> (Proc, Proc, Proc, Client, mapper::ScenarioInfo) {
+fn start(prefix: &str, dir: &ScratchDir) -> (Proc, Proc, Proc, Client, terrain::ScenarioInfo) {
     let path = dir.join("chicane.mcap");
     let info = write_chicane(&path);
     let costd = costd(prefix, &[]).spawn();
@@ -100,7 +100,7 @@ fn a_new_goal_cancels_the_running_plan() {
     let (mut costd, mut plannerd, mut replay, mut client, info) = start(&prefix, &dir);
     // Give the worker time to get into the lattice search, then a near goal.
     client.pump(Duration::from_secs(3));
-    let near = mapper::ScenarioInfo {
+    let near = terrain::ScenarioInfo {
         goal_y_m: info.start_y_m + 15.0,
         ..info
     };

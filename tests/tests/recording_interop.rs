@@ -9,14 +9,14 @@
 
 use ipc_types::codec::encode_increment;
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-use mapper::recording::{
-    read_recording, write_recording, Recording, MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_NAME,
-    TOPIC,
-};
-use mapper::{Increment, ScenarioInfo};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use terrain::recording::{
+    read_recording, write_recording, Recording, MESSAGE_ENCODING, SCHEMA_ENCODING, SCHEMA_NAME,
+    TOPIC,
+};
+use terrain::{Increment, ScenarioInfo};
 
 const INSTALL_HINT: &str = "see tests/python/requirements.txt and vctp_tests::python_env";
 
@@ -267,7 +267,7 @@ fn flips_in_a_python_written_file_are_clean() {
     for pos in 0..bytes.len() {
         let mut b = bytes.clone();
         b[pos] ^= 0xA5;
-        match mapper::recording::decode_recording(&b) {
+        match terrain::recording::decode_recording(&b) {
             Err(_) => errors += 1,
             Ok(r) if r.scenario == rec.scenario && r.increments.len() == rec.increments.len() => {
                 intact += 1

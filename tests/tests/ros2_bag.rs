@@ -13,10 +13,10 @@ use mapper::sensors::ros2::{
     fuse::fusion_point, fuse_bag, read_bag, BagConfig, BagFuseParams, BagOptions, CloudPoint,
     ScanOutcome, DEFAULT_BAG_TOML,
 };
-use mapper::{MapParams, SurfaceCatalogue, TerrainMap};
 use serde_json::Value;
 use std::path::Path;
 use std::time::Duration;
+use terrain::{MapParams, SurfaceCatalogue, TerrainMap};
 use vctp_tests::ros2_bag::{write_bag, World};
 use vctp_tests::{bin, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
 

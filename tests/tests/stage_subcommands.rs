@@ -4,9 +4,9 @@
 //! programs' flags.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::scenario::Family;
 use std::process::Command;
 use std::time::Duration;
+use terrain::scenario::Family;
 use vctp_tests::pipeline::write_scenario;
 use vctp_tests::{bin, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
 

@@ -5,9 +5,9 @@
 //! measured time: only on counts, verdict logic and final-state equality.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use mapper::scenario::Family;
 use serde_json::Value;
 use std::time::Duration;
+use terrain::scenario::Family;
 use vctp_tests::pipeline::write_scenario;
 use vctp_tests::unique_prefix;
 use vctp_tests::{bin, ProcBuilder, ScratchDir, Watchdog};

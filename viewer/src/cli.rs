@@ -2,10 +2,10 @@
 //! `vctp run|demo --foxglove/--record`) and the run behind it.
 
 use crate::daemon::{self, ViewerConfig};
-use mapper::Heading;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
+use terrain::Heading;
 
 /// One line of what the stage does (`--help`).
 pub const ABOUT: &str = "The live Foxglove view: observes the pipeline's map, cost and route \
@@ -74,7 +74,7 @@ pub fn config(args: &Args) -> anyhow::Result<ViewerConfig> {
     if let Some(addr) = args.listen.filter(|a| !a.ip().is_loopback()) {
         tracing::warn!("the Foxglove view on {addr} is reachable from the network");
     }
-    let vehicle = mapper::config_files::load_vehicle(args.vehicle.as_deref())?;
+    let vehicle = terrain::config_files::load_vehicle(args.vehicle.as_deref())?;
     Ok(ViewerConfig {
         prefix: args.prefix.clone(),
         listen: args.listen,

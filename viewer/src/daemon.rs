@@ -25,12 +25,12 @@ use ipc_types::transport::{
     attach_error, create_node, create_waitset, wait_once, CostSnapshotClient, CostSubscriber,
     IncrementSubscriber, MapSnapshotClient, PoseSubscriber, RouteSubscriber, Wake,
 };
-use mapper::{Heading, VehicleParams};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use terrain::{Heading, VehicleParams};
 
 /// Longest wait between two looks at the streams, the rates and the shutdown flag.
 pub const TICK: Duration = Duration::from_millis(100);

@@ -3,7 +3,7 @@
 //! docs/design.md §3) placed at a pose, optionally grown by a margin (the safe
 //! clearance d_safe gives the rectangle costd's clearance check uses).
 
-use mapper::VehicleParams;
+use terrain::VehicleParams;
 
 /// A planar pose in the map frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

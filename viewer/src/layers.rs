@@ -9,7 +9,7 @@
 
 use crate::msg::Quaternion;
 use crate::msg::{Grid, NumericType, PackedElementField, Pose, Timestamp, Vector2, Vector3};
-use mapper::{GridGeometry, Heading, TerrainMap};
+use terrain::{GridGeometry, Heading, TerrainMap};
 
 /// The frame every message of the view is in: the map frame of the contract
 /// (x east, y north, metres).
@@ -204,7 +204,7 @@ mod tests {
     use ipc_types::{
         cell_flags, increment_flags, CellCost, HeadingCost, MapCell, MapIncrementHeader,
     };
-    use mapper::MapParams;
+    use terrain::MapParams;
 
     fn map() -> TerrainMap {
         let g = GridGeometry::new(10.0, -2.0, 0.5, 3, 2).unwrap_or_else(|e| panic!("{e}"));

@@ -9,7 +9,7 @@ use crate::msg::{
     SceneEntity, SceneEntityDeletion, SceneUpdate, TextPrimitive, Timestamp, Vector3,
 };
 use ipc_types::{RouteEvent, RouteSample};
-use mapper::{Sample, TerrainMap, VehicleParams};
+use terrain::{Sample, TerrainMap, VehicleParams};
 
 /// Topic of the route entity.
 pub const ROUTE_TOPIC: &str = "/vctp/scene/route";
@@ -316,7 +316,7 @@ mod tests {
     use super::*;
     use crate::schema::{check::assert_valid, SCENE_UPDATE_JSON};
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-    use mapper::{GridGeometry, MapParams};
+    use terrain::{GridGeometry, MapParams};
 
     fn sample(x: f64, dir: i8) -> RouteSample {
         RouteSample {

@@ -12,7 +12,7 @@ use ipc_types::{
     cost_flags, increment_flags, CellCost, CostUpdateHeader, MapCell, MapIncrementHeader,
     RouteEvent, RouteHeader, RouteOutcome, RouteSample, SeqEvent, SeqTracker,
 };
-use mapper::{GridGeometry, Heading, MapParams, TerrainMap};
+use terrain::{GridGeometry, Heading, MapParams, TerrainMap};
 
 /// What changed since it was last published.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use mapper::{Policy, SurfaceCatalogue, VehicleParams};
+use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 use crate::Method;
 

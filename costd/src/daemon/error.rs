@@ -1,7 +1,7 @@
 //! Typed errors of the costd daemon.
 
 use ipc_types::{HeaderError, TransportError};
-use mapper::MapError;
+use terrain::MapError;
 
 use crate::CostError;
 

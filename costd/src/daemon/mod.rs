@@ -1,5 +1,5 @@
 //! The costd daemon (docs/design.md §8): subscribes to `vctp/map/increments`, keeps a
-//! [`mapper::TerrainMap`] and the [`crate::QueryField`] up to date with selective
+//! [`terrain::TerrainMap`] and the [`crate::QueryField`] up to date with selective
 //! updates, publishes each update's recomputed rectangle on `vctp/cost/updates`, and
 //! serves `vctp/cost/snapshot`.
 //!

@@ -7,7 +7,7 @@ use ipc_types::{
     check, cost_flags, increment_flags, CostUpdateHeader, MapCell, MapIncrementHeader,
     PROTOCOL_VERSION,
 };
-use mapper::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+use terrain::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 use super::error::StateError;
 use crate::{CellRect, Compiler, Method, QueryField, UpdateStats};
@@ -171,7 +171,7 @@ impl CostState {
     fn finish(
         &mut self,
         header: &MapIncrementHeader,
-        changes: &mapper::ChangeSet,
+        changes: &terrain::ChangeSet,
         apply_ns: u64,
     ) -> Result<Applied, StateError> {
         let t_update = Instant::now();
@@ -312,7 +312,7 @@ pub fn rect_cell(field: &QueryField, rect: &CellRect, k: usize) -> ipc_types::Ce
 mod tests {
     use super::*;
     use ipc_types::cell_flags;
-    use mapper::scenario::{generate, Family};
+    use terrain::scenario::{generate, Family};
 
     fn state() -> CostState {
         CostState::new(
@@ -405,11 +405,11 @@ mod tests {
     #[test]
     fn snapshot_rebuilds_the_same_field() {
         let s = generate(Family::HiddenObject, 2).unwrap();
-        let rec = mapper::recording::Recording {
+        let rec = terrain::recording::Recording {
             increments: s.increments.clone(),
             scenario: None,
         };
-        let map = mapper::recording::validate(&rec).unwrap();
+        let map = terrain::recording::validate(&rec).unwrap();
         let mut h = map.header_template();
         h.flags = increment_flags::NEW_MAP;
         h.seq = 42;

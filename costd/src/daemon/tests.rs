@@ -9,7 +9,7 @@ use ipc_types::transport::{
     create_node, settings, unique_prefix, CostSubscriber, IncrementPublisher, IpcCleanup,
 };
 use ipc_types::{cost_flags, MapCell};
-use mapper::scenario::{generate, Family};
+use terrain::scenario::{generate, Family};
 
 use super::{run, CostdConfig};
 

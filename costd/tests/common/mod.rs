@@ -2,7 +2,7 @@
 #![allow(dead_code, clippy::unwrap_used)]
 
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader, PROTOCOL_VERSION};
-use mapper::{MapParams, TerrainMap};
+use terrain::{MapParams, TerrainMap};
 
 /// Grid resolution of the test maps, m.
 pub const RES: f32 = 0.2;
@@ -52,7 +52,7 @@ pub fn map_from(w: u32, h: u32, f: impl Fn(u32, u32) -> MapCell) -> TerrainMap {
     }
     let hd = header(w, h, (0, 0, w, h), true);
     let mut map = TerrainMap::new(
-        mapper::GridGeometry::new(0.0, 0.0, RES, w, h).unwrap(),
+        terrain::GridGeometry::new(0.0, 0.0, RES, w, h).unwrap(),
         7,
         MapParams::default(),
     )

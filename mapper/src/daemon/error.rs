@@ -15,7 +15,7 @@ pub enum SourceError {
         /// Increment index.
         index: usize,
         /// The map's refusal.
-        cause: crate::MapError,
+        cause: terrain::MapError,
     },
     /// A playback parameter is out of range.
     #[error("invalid playback parameters: {0}")]

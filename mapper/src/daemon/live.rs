@@ -14,8 +14,8 @@ use tracing::{debug, info, warn};
 use super::error::SourceError;
 use super::source::MapSource;
 use crate::fusion::{Fusion, FusionError, FusionParams, Point};
-use crate::grid::GridGeometry;
 use crate::sensors::live::to_map_points;
+use terrain::grid::GridGeometry;
 
 /// What the live mapper fuses onto and how it runs.
 #[derive(Debug, Clone, PartialEq)]

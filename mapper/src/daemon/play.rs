@@ -17,7 +17,7 @@ use super::error::SourceError;
 use super::gate::Gate;
 use super::schedule::due_offset;
 use super::source::MapSource;
-use crate::Increment;
+use terrain::Increment;
 
 /// How a sequence of increments is played.
 #[derive(Debug, Clone, PartialEq)]

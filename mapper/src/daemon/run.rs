@@ -8,11 +8,11 @@ use std::sync::atomic::AtomicBool;
 
 use super::error::SourceError;
 use super::play::{check_params, play, PlayParams, PlaySummary};
-use crate::config_files::{load_bag_config, load_catalogue, ConfigFileError};
 use crate::sensors::ros2::{
-    fuse_bag, read_bag, BagError, BagFuseError, BagFuseParams, BagOptions, BagSummary,
+    fuse_bag, read_bag, BagConfig, BagError, BagFuseError, BagFuseParams, BagOptions, BagSummary,
 };
-use crate::Increment;
+use terrain::config_files::{self, load_catalogue, ConfigFileError};
+use terrain::{Increment, SurfaceCatalogue};
 
 /// What the mapper process reads and how it publishes.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,6 +76,22 @@ pub enum MapperError {
     /// Publishing or serving failed.
     #[error(transparent)]
     Source(#[from] SourceError),
+}
+
+/// Loads a ROS 2 bag config (`config/bag.toml` format; `None`: geometry only, no
+/// label field), resolving surface names against `catalogue`.
+fn load_bag_config(
+    path: Option<&Path>,
+    catalogue: &SurfaceCatalogue,
+) -> Result<BagConfig, ConfigFileError> {
+    let Some(path) = path else {
+        return Ok(BagConfig::default());
+    };
+    let text = config_files::read("bag config", path)?;
+    BagConfig::from_toml(&text, catalogue).map_err(|cause| ConfigFileError::BagConfig {
+        path: path.to_path_buf(),
+        cause,
+    })
 }
 
 /// Reads and fuses the bag of `config` (no IPC): the increments in publication

@@ -1,7 +1,7 @@
 //! The `vctp/map/snapshot` response describing the published map.
 
-use crate::TerrainMap;
 use ipc_types::{increment_flags, MapIncrementHeader};
+use terrain::TerrainMap;
 
 /// Header of a map snapshot: the whole grid as one `NEW_MAP` patch, `seq` = the
 /// newest published `seq` (`map_seq`) and its `stamp_ns`; `sent_ns` = 0. With
@@ -34,7 +34,7 @@ pub fn map_snapshot_header(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{GridGeometry, MapParams};
+    use terrain::{GridGeometry, MapParams};
 
     #[test]
     fn snapshot_covers_the_grid_and_checks() {

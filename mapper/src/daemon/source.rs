@@ -14,7 +14,7 @@ use tracing::{debug, info};
 
 use super::error::SourceError;
 use super::snapshot::map_snapshot_header;
-use crate::{GridGeometry, MapParams, TerrainMap};
+use terrain::{GridGeometry, MapParams, TerrainMap};
 
 /// Increment publisher + the map it has published.
 #[derive(Debug)]

@@ -4,8 +4,8 @@
 
 use super::cell::CellAccumulator;
 use super::point::Point;
-use crate::grid::GridGeometry;
 use rayon::prelude::*;
+use terrain::grid::GridGeometry;
 
 /// Index marking a point that is outside the grid.
 const OUTSIDE: u32 = u32::MAX;

@@ -8,8 +8,8 @@
 
 use super::params::{FusionParams, LOWEST_KEPT};
 use super::point::PointLabel;
-use crate::catalogue::MAX_SURFACE_ID;
 use ipc_types::{cell_flags, MapCell};
+use terrain::catalogue::MAX_SURFACE_ID;
 
 /// Distinct surface IDs counted per cell; votes for further IDs go to an overflow
 /// counter (they still count in n_labelled, so they lower γ).

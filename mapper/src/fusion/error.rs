@@ -1,6 +1,6 @@
 //! Typed errors of fusion.
 
-use crate::MapError;
+use terrain::MapError;
 
 /// Why fusion refused its set-up or a batch. Every variant names what was wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -4,8 +4,8 @@
 
 use super::bins::Bins;
 use super::params::{FusionParams, StartFill};
-use crate::grid::GridGeometry;
 use ipc_types::{cell_flags, MapCell};
+use terrain::grid::GridGeometry;
 
 /// Inferred heights are multiples of 1/`FILL_LATTICE` m.
 const FILL_LATTICE: f64 = 1024.0;

@@ -10,14 +10,14 @@
 //! maximum), `z_upper` the highest return, the surface the label with most votes
 //! and γ = c_win / (n_labelled + k); a cell with fewer than `min_points` returns stays
 //! unobserved. Obstructions come from the map's own stamping rule (span or support
-//! step above 0.30 m, `crate::stamping`) plus the source flag from obstruction-labelled
+//! step above 0.30 m, `terrain::stamping`) plus the source flag from obstruction-labelled
 //! returns. Optionally a gated local plane fills a small start patch, flagged
 //! *inferred* ([`StartFill`]).
 //!
 //! Use:
 //! ```
 //! use mapper::fusion::{Fusion, FusionParams, Point};
-//! use mapper::GridGeometry;
+//! use terrain::GridGeometry;
 //! let g = GridGeometry::new(0.0, 0.0, 0.2, 50, 50).unwrap();
 //! let mut f = Fusion::new(g, 7, FusionParams::default()).unwrap();
 //! // 400 returns at z = 0.5 m in the cell [1.0, 1.2) × [1.0, 1.2).
@@ -43,11 +43,11 @@ pub use error::FusionError;
 pub use params::{FusionParams, StartFill, LOWEST_KEPT};
 pub use point::{Point, PointLabel};
 
-use crate::grid::GridGeometry;
-use crate::increment::Increment;
-use crate::map::{ChangeSet, MapParams, TerrainMap};
 use bins::Bins;
 use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
+use terrain::grid::GridGeometry;
+use terrain::increment::Increment;
+use terrain::map::{ChangeSet, MapParams, TerrainMap};
 
 /// What one batch did.
 #[derive(Debug, Clone, PartialEq)]

@@ -26,7 +26,7 @@ pub struct FusionParams {
     /// … and they are at least this share of the cell's returns, ∈ [0, 1]. Default 0.25.
     pub obstruction_min_share: f32,
     /// Points with |z| above this are dropped as corrupt, m (the map's elevation
-    /// range, `mapper::map::MAX_ELEVATION_M`). Not settable above it.
+    /// range, `terrain::map::MAX_ELEVATION_M`). Not settable above it.
     pub max_abs_z_m: f64,
     /// Batches with at least this many points are binned on all rayon threads;
     /// smaller ones on the calling thread. Default 32 768.
@@ -44,7 +44,7 @@ impl Default for FusionParams {
             confidence_prior: 1.0,
             obstruction_min_points: 2,
             obstruction_min_share: 0.25,
-            max_abs_z_m: f64::from(crate::map::MAX_ELEVATION_M),
+            max_abs_z_m: f64::from(terrain::map::MAX_ELEVATION_M),
             parallel_min_points: 32_768,
             start_fill: None,
         }
@@ -127,7 +127,7 @@ impl FusionParams {
                 "a share in [0, 1]",
             );
         }
-        let zmax = f64::from(crate::map::MAX_ELEVATION_M);
+        let zmax = f64::from(terrain::map::MAX_ELEVATION_M);
         if !(self.max_abs_z_m > 0.0 && self.max_abs_z_m <= zmax) {
             return bad("max_abs_z_m", self.max_abs_z_m.to_string(), "m in (0, 1e5]");
         }

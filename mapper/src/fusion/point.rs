@@ -6,7 +6,7 @@ pub enum PointLabel {
     /// No label: geometry only.
     #[default]
     Unlabelled,
-    /// A vote for this surface (catalogue ID, 1 to `mapper::map::MAX_SURFACE_ID`;
+    /// A vote for this surface (catalogue ID, 1 to `terrain::map::MAX_SURFACE_ID`;
     /// 0 and larger IDs count as no label).
     Surface(u8),
     /// Obstruction evidence (a building, a tree, a post): a vote against every

@@ -6,7 +6,7 @@ use ipc_types::{point_labels, PointsError, PointsHeader};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use crate::fusion::{Point, PointLabel};
-use crate::map::MAX_SURFACE_ID;
+use terrain::map::MAX_SURFACE_ID;
 
 /// What converting one sample gave besides the points.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]

@@ -1,9 +1,9 @@
 //! The ASPRS class table (`config/las_classes.toml`): what each LAS classification
 //! code contributes to fusion. Pure parsing; loading is in [`super::read`].
 
-use crate::catalogue::SurfaceCatalogue;
 use crate::fusion::PointLabel;
 use serde::Deserialize;
+use terrain::catalogue::SurfaceCatalogue;
 
 /// The shipped table.
 pub const DEFAULT_CLASSES_TOML: &str = include_str!("../../../config/las_classes.toml");

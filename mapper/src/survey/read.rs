@@ -4,8 +4,8 @@
 use super::classes::{ClassTable, ClassUse};
 use super::units::{units_from_geokeys, units_from_wkt, CrsUnits, LengthUnit, UnitsFound};
 use crate::fusion::{Fusion, FusionError, FusionParams, Point};
-use crate::grid::GridGeometry;
 use std::path::{Path, PathBuf};
+use terrain::grid::GridGeometry;
 
 /// How a LAS file is turned into a map.
 #[derive(Debug, Clone)]
@@ -281,7 +281,7 @@ pub fn grid_for_bounds(bounds_m: &[f64; 6], resolution_m: f32) -> Result<GridGeo
     let (ox, oy) = ((ox * 1e6).round() / 1e6, (oy * 1e6).round() / 1e6);
     let cells = |span: f64| ((span / r).floor() + 1.0).max(1.0);
     let (w, h) = (cells(bounds_m[3] - ox), cells(bounds_m[4] - oy));
-    let limit = crate::grid::MAX_CELLS as f64;
+    let limit = terrain::grid::MAX_CELLS as f64;
     if w * h > limit {
         return Err(format!(
             "the bounds {:.1} × {:.1} m need {w} × {h} cells at {resolution_m} m, more than the \

@@ -11,9 +11,9 @@ use crate::planner::{PlanResult, Planner, Pose, RetainDecision};
 use crate::progress::{self, ProgressParams};
 use crate::{PlanError, PlannerParams, Route};
 use ipc_types::{GoalRequest, RouteEvent, RouteOutcome};
-use mapper::{Policy, VehicleParams};
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
+use terrain::{Policy, VehicleParams};
 
 /// One message to publish on `vctp/plan/routes`.
 #[derive(Debug, Clone)]
@@ -413,9 +413,9 @@ impl Engine {
         &self,
         route: &Route,
         field: &F,
-        map: &mapper::TerrainMap,
+        map: &terrain::TerrainMap,
         obstacles: &Obstacles,
-        catalogue: &mapper::SurfaceCatalogue,
+        catalogue: &terrain::SurfaceCatalogue,
     ) -> Option<crate::assess::Assessment> {
         let planner = self.planner.as_ref()?;
         let goal = self.goal?;
@@ -712,7 +712,7 @@ mod tests {
     use costd::QueryField;
     use costd::{Compiler, Method};
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-    use mapper::{GridGeometry, MapParams, SurfaceCatalogue, TerrainMap};
+    use terrain::{GridGeometry, MapParams, SurfaceCatalogue, TerrainMap};
 
     fn flat_map() -> TerrainMap {
         flat_map_sized(120)

@@ -21,5 +21,5 @@ pub enum InputError {
     Mismatch(String),
     /// The map rejected an increment.
     #[error(transparent)]
-    Map(#[from] mapper::MapError),
+    Map(#[from] terrain::MapError),
 }

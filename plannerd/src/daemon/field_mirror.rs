@@ -7,8 +7,8 @@ use crate::field::{CostView, FieldStore, RectWrite};
 use costd::QueryField;
 use ipc_types::check::check_cost_update;
 use ipc_types::{cost_flags, CellCost, CostUpdateHeader, SeqEvent, SeqTracker};
-use mapper::GridGeometry;
 use std::borrow::Cow;
+use terrain::GridGeometry;
 
 /// What applying a cost update (or snapshot) changed.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -329,7 +329,7 @@ mod tests {
     #[test]
     fn a_compact_mirror_takes_snapshots_in_place_and_reports_only_what_it_reads() {
         use crate::field::{AttitudeLimits, CompactField, CostView};
-        use mapper::Heading;
+        use terrain::Heading;
         let limits = AttitudeLimits {
             pitch_max_rad: 0.3,
             roll_max_rad: 0.3,

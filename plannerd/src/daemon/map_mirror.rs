@@ -6,8 +6,8 @@
 use super::error::InputError;
 use ipc_types::check::check_increment;
 use ipc_types::{MapCell, MapIncrementHeader, SeqEvent, SeqTracker};
-use mapper::{GridGeometry, MapParams, TerrainMap};
 use std::collections::VecDeque;
+use terrain::{GridGeometry, MapParams, TerrainMap};
 
 /// Increments buffered ahead of the field at most; beyond, the mirror resyncs.
 pub const MAX_PENDING: usize = 256;

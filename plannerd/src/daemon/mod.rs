@@ -27,8 +27,8 @@ pub use publish::wire_samples;
 pub use run::{run, DaemonStats};
 
 use crate::PlannerParams;
-use mapper::{Policy, SurfaceCatalogue, VehicleParams};
 use std::time::Duration;
+use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 /// Configuration of the daemon.
 #[derive(Debug, Clone)]

@@ -29,8 +29,8 @@ use crate::lattice::PrimitiveSet;
 use crate::planner::Planner;
 use crate::progress::segment_spans;
 use crate::route::Route;
-use mapper::{GridGeometry, VehicleParams};
 use std::ops::Range;
+use terrain::{GridGeometry, VehicleParams};
 
 /// An inclusive rectangle of cells (signed: it may reach past the grid).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -313,10 +313,10 @@ mod tests {
     use costd::QueryField;
     use costd::{Compiler, Method};
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-    use mapper::{MapParams, Policy, SurfaceCatalogue, TerrainMap};
     use proptest::prelude::*;
     use proptest::test_runner::{Config, TestRunner};
     use std::sync::atomic::AtomicBool;
+    use terrain::{MapParams, Policy, SurfaceCatalogue, TerrainMap};
 
     const W: u32 = 150;
     const H: u32 = 80;

@@ -12,9 +12,9 @@
 //! vertex with an edge touching a changed cell from its successors (the robust form
 //! of the paper's edge-update rule: it needs no old edge costs).
 
-use mapper::{GridGeometry, Heading};
 use queue::KeyQueue;
 use std::cmp::Ordering;
+use terrain::{GridGeometry, Heading};
 
 mod queue;
 

@@ -11,7 +11,7 @@
 
 use super::view::{exceeded, AttitudeLimits, CostView};
 use ipc_types::{reasons, CellCost, HeadingCost};
-use mapper::{GridGeometry, Heading};
+use terrain::{GridGeometry, Heading};
 
 /// Bit of the per-pair byte: support could not be fitted.
 const NO_SUPPORT: u8 = 1 << 6;

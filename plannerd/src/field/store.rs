@@ -5,7 +5,7 @@ use super::compact::CompactField;
 use super::view::{AttitudeLimits, CostView};
 use costd::QueryField;
 use ipc_types::CellCost;
-use mapper::GridGeometry;
+use terrain::GridGeometry;
 
 /// A rectangle of a cost update: `w` cells wide from column `i0`, row `j0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

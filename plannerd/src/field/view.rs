@@ -2,7 +2,7 @@
 
 use costd::QueryField;
 use ipc_types::HeadingCost;
-use mapper::{GridGeometry, Heading, Policy};
+use terrain::{GridGeometry, Heading, Policy};
 
 /// The attitude limits a field's attitude questions are asked under (a policy's
 /// α_max, β_max), rad.

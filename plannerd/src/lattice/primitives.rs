@@ -12,8 +12,8 @@
 //! (10 cm on straights, 5 cm on arcs) with their cell, heading bin and integration
 //! weight, and the conservative swept-rectangle cell set.
 
-use mapper::Heading;
 use std::f64::consts::FRAC_PI_4;
+use terrain::Heading;
 
 /// Travel direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

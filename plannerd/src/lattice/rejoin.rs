@@ -18,8 +18,8 @@ use crate::field::CostView;
 use crate::lattice::Direction;
 use crate::params::PlannerParams;
 use crate::route::Route;
-use mapper::Heading;
 use std::collections::HashMap;
+use terrain::Heading;
 
 /// Rejoining the old route at one of its steps.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -60,7 +60,7 @@ pub struct Args {
 
 /// The configuration the flags describe (the vehicle file loaded and checked).
 pub fn config(args: &Args) -> anyhow::Result<SimConfig> {
-    let vehicle = mapper::config_files::load_vehicle(args.vehicle.as_deref())?;
+    let vehicle = terrain::config_files::load_vehicle(args.vehicle.as_deref())?;
     let exit_after_arrival = args
         .exit_after_arrival_s
         .map(|s| ipc_types::bounds::duration("--exit-after-arrival-s", s))

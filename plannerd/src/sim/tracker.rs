@@ -39,7 +39,7 @@ pub struct TrackerParams {
 impl TrackerParams {
     /// Parameters for a vehicle model: its turning radius, speed and acceleration
     /// bounds; look-ahead 1–3 m.
-    pub fn for_vehicle(v: &mapper::VehicleParams) -> Self {
+    pub fn for_vehicle(v: &terrain::VehicleParams) -> Self {
         Self {
             lookahead_min_m: 1.0,
             lookahead_gain_s: 0.6,
@@ -57,7 +57,7 @@ impl TrackerParams {
 
 impl Default for TrackerParams {
     fn default() -> Self {
-        Self::for_vehicle(&mapper::VehicleParams::default())
+        Self::for_vehicle(&terrain::VehicleParams::default())
     }
 }
 

@@ -5,8 +5,8 @@
 
 use costd::QueryField;
 use ipc_types::{reasons, CellCost, HeadingCost};
-use mapper::{GridGeometry, Heading, VehicleParams};
 use plannerd::check::Obstacles;
+use terrain::{GridGeometry, Heading, VehicleParams};
 
 /// A grid of `w_m` × `h_m` metres at 0.2 m with the origin at (0, 0).
 pub fn geometry(w_m: f64, h_m: f64) -> GridGeometry {
@@ -114,11 +114,11 @@ pub fn changed_cells(a: &QueryField, b: &QueryField) -> Vec<u32> {
 
 /// A terrain map on the scenario grid built from `incs` (a scenario's increments or
 /// a prefix of them).
-pub fn scenario_map(incs: &[mapper::Increment]) -> mapper::TerrainMap {
-    let mut map = mapper::TerrainMap::new(
-        mapper::scenario::geometry(),
+pub fn scenario_map(incs: &[terrain::Increment]) -> terrain::TerrainMap {
+    let mut map = terrain::TerrainMap::new(
+        terrain::scenario::geometry(),
         incs[0].header.map_id,
-        mapper::MapParams::default(),
+        terrain::MapParams::default(),
     )
     .unwrap();
     for inc in incs {
@@ -129,12 +129,15 @@ pub fn scenario_map(incs: &[mapper::Increment]) -> mapper::TerrainMap {
 
 /// costd's compiler (VCTP method, default vehicle, built-in catalogue, 0.2 m) and
 /// the full field of `map` under `policy`.
-pub fn compile(map: &mapper::TerrainMap, policy: &mapper::Policy) -> (costd::Compiler, QueryField) {
+pub fn compile(
+    map: &terrain::TerrainMap,
+    policy: &terrain::Policy,
+) -> (costd::Compiler, QueryField) {
     let c = costd::Compiler::new(
         &VehicleParams::default(),
         policy,
         costd::Method::Vctp,
-        &mapper::SurfaceCatalogue::builtin(),
+        &terrain::SurfaceCatalogue::builtin(),
         0.2,
     )
     .unwrap();
@@ -143,7 +146,7 @@ pub fn compile(map: &mapper::TerrainMap, policy: &mapper::Policy) -> (costd::Com
 }
 
 /// A planner for the default vehicle under `policy` with default parameters at 0.2 m.
-pub fn planner(policy: &mapper::Policy) -> plannerd::Planner {
+pub fn planner(policy: &terrain::Policy) -> plannerd::Planner {
     plannerd::Planner::new(
         VehicleParams::default(),
         policy.clone(),

@@ -10,9 +10,9 @@ use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
 use costd::{BodyCostParams, CompilerParams, Method};
-use mapper::{SurfaceCatalogue, VehicleParams};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use terrain::{SurfaceCatalogue, VehicleParams};
 
 /// VCTP attitude weights.
 const ATTITUDE_WEIGHTS: [f64; 9] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0];

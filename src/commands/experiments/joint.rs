@@ -12,10 +12,10 @@ use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
 use costd::{CompilerParams, Method};
-use mapper::scenario::Family;
-use mapper::{Policy, SurfaceCatalogue, VehicleParams};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use terrain::scenario::Family;
+use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 /// Pitch/roll allowances of the bank, degrees.
 pub const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0, 6.0)];

@@ -1,11 +1,11 @@
-//! Scenario maps for the studies, built in memory from `mapper::scenario`.
+//! Scenario maps for the studies, built in memory from `terrain::scenario`.
 
 use anyhow::{Context, Result};
-use mapper::recording::Recording;
-use mapper::scenario::{self, Family};
-use mapper::{MapParams, ScenarioInfo, TerrainMap};
 use plannerd::check::Obstacles;
 use plannerd::Pose;
+use terrain::recording::Recording;
+use terrain::scenario::{self, Family};
+use terrain::{MapParams, ScenarioInfo, TerrainMap};
 
 /// One scenario variant's final map with its obstacles and endpoints.
 pub struct ScenarioMap {
@@ -59,8 +59,8 @@ pub fn replay_prefix(rec: &Recording, upto: Option<usize>) -> Result<TerrainMap>
         increments: rec.increments[..n.min(rec.increments.len())].to_vec(),
         scenario: rec.scenario.clone(),
     };
-    mapper::recording::replay(&prefix, MapParams::default(), |_, _, _| {
-        Ok::<(), mapper::recording::RecordingError>(())
+    terrain::recording::replay(&prefix, MapParams::default(), |_, _, _| {
+        Ok::<(), terrain::recording::RecordingError>(())
     })
     .context("replaying a scenario")
 }

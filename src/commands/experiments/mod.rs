@@ -73,10 +73,10 @@ pub struct Args {
 
 /// Runs `vctp experiments`.
 pub fn run(args: Args) -> Result<()> {
-    if !(1..=mapper::scenario::VARIANTS).contains(&args.variants) {
+    if !(1..=terrain::scenario::VARIANTS).contains(&args.variants) {
         anyhow::bail!(
             "--variants must be 1..={}, got {}",
-            mapper::scenario::VARIANTS,
+            terrain::scenario::VARIANTS,
             args.variants
         );
     }

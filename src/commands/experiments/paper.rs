@@ -30,8 +30,8 @@ const fn row(length_m: f64, cost: f64, q: f64) -> Option<SimRow> {
 }
 
 /// The paper's row for `method` in a family (None: the paper prints no row).
-pub fn sim_row(family: mapper::scenario::Family, method: Method) -> Option<SimRow> {
-    use mapper::scenario::Family as F;
+pub fn sim_row(family: terrain::scenario::Family, method: Method) -> Option<SimRow> {
+    use terrain::scenario::Family as F;
     match (family, method) {
         (F::SurfaceAvoidance, Method::Baseline) => row(31.77, 0.173, 0.1100),
         (F::SurfaceAvoidance, Method::CenterCell | Method::Vctp) => row(32.35, 0.124, 0.0888),

@@ -4,7 +4,6 @@
 
 use anyhow::Result;
 use costd::{Compiler, CompilerParams, Method, QueryField};
-use mapper::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
@@ -12,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
+use terrain::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Everything one query needs besides the map.
 #[derive(Debug, Clone)]

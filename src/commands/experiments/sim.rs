@@ -15,10 +15,10 @@ use super::Args;
 use crate::plot::{self, Background, RouteLayer};
 use anyhow::Result;
 use costd::{CompilerParams, Method};
-use mapper::scenario::Family;
-use mapper::{Policy, SurfaceCatalogue, VehicleParams};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use terrain::scenario::Family;
+use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 /// A family of the study with its policy and cost.
 struct FamilyCase {

@@ -13,14 +13,14 @@ use super::Args;
 use crate::commands::field::check_selective;
 use anyhow::{Context, Result};
 use costd::{Compiler, Method, QueryField};
-use mapper::scenario::Family;
-use mapper::{Policy, SurfaceCatalogue, VehicleParams};
 use plannerd::check::Obstacles;
 use plannerd::{Outcome, Planner, Pose, RetainDecision};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
+use terrain::scenario::Family;
+use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 /// The selective-vs-full result of one (variant, method, policy).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -113,7 +113,7 @@ fn selective(
         &pol,
         method,
         cat,
-        mapper::scenario::RESOLUTION_M,
+        terrain::scenario::RESOLUTION_M,
     )?;
     let name = format!("hidden-object variant {variant}");
     let (_, _, report) = check_selective(&mut compiler, &rec, Path::new(&name))?;
@@ -135,7 +135,7 @@ fn selective(
 
 /// The controlled-reveal scenario (hidden-object variant [`REVEAL_VARIANT`]) as a
 /// recording, with its metadata.
-pub fn reveal_recording() -> Result<(mapper::recording::Recording, mapper::ScenarioInfo)> {
+pub fn reveal_recording() -> Result<(terrain::recording::Recording, terrain::ScenarioInfo)> {
     let rec = maps::recording(Family::HiddenObject, REVEAL_VARIANT)?;
     let info = rec
         .scenario

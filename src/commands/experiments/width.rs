@@ -11,10 +11,10 @@ use super::Args;
 use crate::plot::{self, Background, RouteLayer};
 use anyhow::Result;
 use costd::{CompilerParams, Method};
-use mapper::{SurfaceCatalogue, TerrainMap, VehicleParams};
 use plannerd::check::Obstacles;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use terrain::{SurfaceCatalogue, TerrainMap, VehicleParams};
 
 const WIDTHS_M: [f64; 5] = [1.4, 1.8, 2.2, 2.6, 3.0];
 const NOMINAL_PITCH_DEG: f64 = 20.0;

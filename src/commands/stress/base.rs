@@ -2,16 +2,16 @@
 //! of the surface-avoidance scenario, 24k cells) or the final map of any recording
 //! (`--map REC.mcap`, its scenario record or `--start`/`--goal` giving the route),
 //! or, for sweeps, a rough-terrain map generated in memory (`rough:SIZE_M`:
-//! `mapper::scenario::rough`, 0.2 m cells, seed 1, the same map as `vctp scenario
+//! `terrain::scenario::rough`, 0.2 m cells, seed 1, the same map as `vctp scenario
 //! rough --size-m SIZE_M`).
 
 use super::session::Base;
 use crate::commands::common::final_map;
 use crate::launcher::bumps::builtin_base;
 use anyhow::{bail, Result};
-use mapper::scenario::rough::{self, RoughParams};
-use mapper::{MapParams, ScenarioInfo, TerrainMap};
 use std::path::Path;
+use terrain::scenario::rough::{self, RoughParams};
+use terrain::{MapParams, ScenarioInfo, TerrainMap};
 
 /// The built-in base map.
 pub fn builtin() -> Result<Base> {

@@ -8,13 +8,13 @@
 
 use super::session::{Live, Step};
 use anyhow::{Context, Result};
+use costd::cli::ConfigArgs;
 use ipc_types::RouteSample;
-use mapper::config_files::ConfigArgs;
-use mapper::{ScenarioInfo, TerrainMap};
 use plannerd::check::Obstacles;
 use plannerd::{Planner, PlannerParams, Pose};
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;
+use terrain::{ScenarioInfo, TerrainMap};
 
 /// The verdict of the final-state check.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -138,7 +138,7 @@ fn load_base(spec: &str, args: &Args) -> Result<Base> {
         return base::builtin();
     }
     if let Some(size) = spec.strip_prefix("rough:") {
-        let (lo, hi) = mapper::scenario::rough::SIZE_RANGE_M;
+        let (lo, hi) = terrain::scenario::rough::SIZE_RANGE_M;
         let size_m = ipc_types::bounds::parse_f64_in(size, lo, hi, "m")
             .map_err(|e| anyhow::anyhow!("--sweep-maps `{spec}`: {e}"))?;
         return base::rough(size_m);
@@ -164,7 +164,7 @@ pub fn run(args: Args) -> Result<()> {
             ipc_types::bounds::heading_deg_to_rad("--start heading", v[2])?;
         }
     }
-    mapper::config_files::load_policy(&args.policy)?;
+    terrain::config_files::load_policy(&args.policy)?;
     let template = Step {
         rate_hz: args.rate,
         patch_m: args.patch,

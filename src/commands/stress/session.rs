@@ -17,10 +17,10 @@ use ipc_types::transport::settings::COST_SNAPSHOT;
 use ipc_types::transport::{create_node, goal_request, CostSnapshotClient, MapSnapshotServer};
 use ipc_types::transport::{CostSeen, GoalPublisher, Observer};
 use ipc_types::{monotonic_ns, RouteHeader, RouteSample};
-use mapper::{ScenarioInfo, TerrainMap};
 use replayer::MapSource;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use terrain::{ScenarioInfo, TerrainMap};
 
 /// How long the base map may take to be compiled and planned on.
 const WARM_UP_TIMEOUT: Duration = Duration::from_secs(300);
@@ -370,7 +370,7 @@ impl Io {
         goal_xy: (f64, f64),
     ) -> Result<Live> {
         let (h, cells) = self.snapshots.request(Duration::from_secs(30))?;
-        let field = costd::QueryField::from_cells(mapper::GridGeometry::of_header(&h), cells)
+        let field = costd::QueryField::from_cells(terrain::GridGeometry::of_header(&h), cells)
             .context("costd's snapshot does not match its own geometry")?;
         const CHECK_GOAL: u64 = 2;
         self.goals.send(goal_request(CHECK_GOAL, start, goal_xy))?;

@@ -8,9 +8,9 @@
 use crate::launcher::summary::Percentiles;
 use ipc_types::transport::PoseSubscriber;
 use ipc_types::{cell_flags, MapCell, MapIncrementHeader, RouteEvent, RouteHeader, RouteSample};
-use mapper::TerrainMap;
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
+use terrain::TerrainMap;
 
 /// How far ahead of the vehicle along the route a block is dropped, m.
 pub const BLOCK_AHEAD_M: f64 = 8.0;

@@ -1,5 +1,5 @@
 //! Reading ROS 2 MCAP bags (the only I/O of the module): the hardened record
-//! loop of [`crate::recording`] (regular files only, size budgets, CRCs, no panic
+//! loop of [`terrain::recording`] (regular files only, size budgets, CRCs, no panic
 //! on hostile bytes), the channels of the points topic, `/tf` and `/tf_static`
 //! checked for CDR and their schema names, every tf message added to a
 //! [`TfBuffer`] and every point cloud checked to decode (CDR and layout) before a
@@ -14,7 +14,7 @@ use super::cdr::{self, PointCloud2, TfMessage};
 use super::cloud::decode_points;
 use super::tf::TfBuffer;
 use super::{Bag, BagError, BagOptions, CloudMessage};
-use crate::recording::{for_each_record, read_file, records, RecordingError};
+use terrain::recording::{for_each_record, read_file, records, RecordingError};
 
 /// Schema name of point clouds.
 pub const POINT_CLOUD2: &str = "sensor_msgs/msg/PointCloud2";

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use super::cdr::CdrError;
 use super::cloud::CloudError;
 use super::tf::TfError;
-use crate::recording::RecordingError;
+use terrain::recording::RecordingError;
 
 /// Why a bag cannot be read.
 #[derive(Debug, thiserror::Error)]

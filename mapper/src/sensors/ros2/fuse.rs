@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use super::{Bag, BagError, CloudPoint, ScanOutcome};
 use crate::fusion::{Fusion, FusionError, FusionParams, Point, PointLabel};
 use crate::survey::{ClassTable, ClassUse};
-use crate::Increment;
+use terrain::Increment;
 
 /// How a bag is fused.
 #[derive(Debug, Clone, PartialEq)]

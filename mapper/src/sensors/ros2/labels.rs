@@ -2,8 +2,8 @@
 //! and what each label value contributes to fusion (the class table format of
 //! `config/las_classes.toml`, [`crate::survey::ClassTable`]). Pure parsing.
 
-use crate::catalogue::SurfaceCatalogue;
 use crate::survey::ClassTable;
+use terrain::catalogue::SurfaceCatalogue;
 
 /// The shipped example config.
 pub const DEFAULT_BAG_TOML: &str = include_str!("../../../../config/bag.toml");

@@ -8,7 +8,7 @@
 //! - [`tf`]: the transform tree, interpolated at each scan's stamp (lerp of the
 //!   translation, slerp of the rotation), never extrapolated;
 //! - [`bag`]: the only I/O: reading the MCAP file with the hardened record loop of
-//!   [`crate::recording`];
+//!   [`terrain::recording`];
 //! - [`labels`]: the bag config (label field, label → surface table);
 //! - [`fuse`]: a bag fused into increments, one batch per scan.
 //!
@@ -34,8 +34,8 @@ pub use fuse::{fuse_bag, BagFuseError, BagFuseParams, BagSummary};
 pub use labels::{BagConfig, DEFAULT_BAG_TOML};
 pub use tf::{TfBuffer, TfError};
 
-use crate::recording::ReadLimits;
 use nalgebra::Point3;
+use terrain::recording::ReadLimits;
 
 /// What to read from a bag.
 #[derive(Debug, Clone, PartialEq)]

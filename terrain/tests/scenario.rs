@@ -4,8 +4,8 @@
 
 use ipc_types::codec::encode_increment;
 use ipc_types::{cell_flags, increment_flags, PROTOCOL_VERSION};
-use mapper::scenario::{self, generate, surface_ids as sid, Family, Scenario, ScenarioError};
-use mapper::{MapParams, Sample, TerrainMap};
+use terrain::scenario::{self, generate, surface_ids as sid, Family, Scenario, ScenarioError};
+use terrain::{MapParams, Sample, TerrainMap};
 
 /// Body half length / half width plus d_safe (config/vehicle.toml), m.
 const HALF_ENVELOPE_M: (f64, f64) = (1.2 + 1.0, 0.7 + 1.0);
@@ -616,7 +616,7 @@ fn hidden_object_reveals_in_prefixes_then_blocks_the_line() {
 
 #[test]
 fn scenarios_round_trip_through_mcap() {
-    use mapper::recording::{decode_recording, encode_recording, Recording};
+    use terrain::recording::{decode_recording, encode_recording, Recording};
     for f in Family::ALL {
         let s = generate(f, 5).unwrap();
         let rec = Recording {

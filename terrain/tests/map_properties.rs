@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader, PROTOCOL_VERSION};
-use mapper::{GridGeometry, MapParams, Sample, TerrainMap};
 use proptest::prelude::*;
+use terrain::{GridGeometry, MapParams, Sample, TerrainMap};
 
 const STEP_M: f32 = 0.30;
 const TOL: f32 = 1e-4;

@@ -11,7 +11,7 @@ use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOp
 /// (index, opcode, body) to `on_record`, in file order (records inside chunks
 /// included, after their chunk's CRC has been checked). The caller's error type
 /// `E` holds the container errors.
-pub(crate) fn for_each_record<E: From<RecordingError>>(
+pub fn for_each_record<E: From<RecordingError>>(
     bytes: &[u8],
     limits: &ReadLimits,
     mut on_record: impl FnMut(usize, u8, &[u8]) -> Result<(), E>,

@@ -77,7 +77,7 @@ pub fn read_messages(bytes: &[u8]) -> Result<Vec<RawMessage>, RecordingError> {
 }
 
 /// Reads a whole file after checking its size against the limits; errors name it.
-pub(crate) fn read_file(path: &Path, limits: &ReadLimits) -> Result<Vec<u8>, RecordingError> {
+pub fn read_file(path: &Path, limits: &ReadLimits) -> Result<Vec<u8>, RecordingError> {
     let io = |op: &'static str| {
         move |cause: std::io::Error| RecordingError::Io { op, cause }.in_file(path)
     };

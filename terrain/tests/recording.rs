@@ -6,13 +6,13 @@
 
 use ipc_types::codec::encode_increment;
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-use mapper::recording::{
+use std::collections::BTreeMap;
+use terrain::recording::{
     decode_recording, decode_recording_with, encode_recording, encode_recording_with,
     read_messages, read_raw_recording, read_recording, validate, write_recording, ChunkCompression,
     ReadLimits, Recording, RecordingError, WriteParams, MESSAGE_ENCODING, SCHEMA_NAME, TOPIC,
 };
-use mapper::{Increment, ScenarioInfo};
-use std::collections::BTreeMap;
+use terrain::{Increment, ScenarioInfo};
 
 const W: u32 = 12;
 const H: u32 = 10;
@@ -449,7 +449,7 @@ fn validate_reports_the_first_bad_increment() {
             e,
             RecordingError::Increment {
                 index: 2,
-                cause: mapper::MapError::InvalidCell {
+                cause: terrain::MapError::InvalidCell {
                     field: "confidence",
                     ..
                 }
@@ -466,7 +466,7 @@ fn validate_reports_the_first_bad_increment() {
             e,
             RecordingError::Increment {
                 index: 4,
-                cause: mapper::MapError::GeometryMismatch { .. }
+                cause: terrain::MapError::GeometryMismatch { .. }
             }
         ),
         "{e}"

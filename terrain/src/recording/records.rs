@@ -6,30 +6,42 @@
 use std::collections::BTreeMap;
 
 /// A parsed schema record (data not kept).
-pub(crate) struct SchemaRecord {
+pub struct SchemaRecord {
+    /// Schema ID.
     pub id: u16,
+    /// Schema name.
     pub name: String,
+    /// Schema encoding.
     pub encoding: String,
 }
 
 /// A parsed channel record.
-pub(crate) struct ChannelRecord {
+pub struct ChannelRecord {
+    /// Channel ID.
     pub id: u16,
+    /// ID of the channel's schema.
     pub schema_id: u16,
+    /// Topic.
     pub topic: String,
+    /// Message encoding.
     pub message_encoding: String,
 }
 
 /// A parsed message record, borrowing its data.
-pub(crate) struct MessageRecord<'a> {
+pub struct MessageRecord<'a> {
+    /// ID of the message's channel.
     pub channel_id: u16,
+    /// Log time, ns.
     pub log_time_ns: u64,
+    /// The message data.
     pub data: &'a [u8],
 }
 
 /// A parsed metadata record.
-pub(crate) struct MetadataRecord {
+pub struct MetadataRecord {
+    /// Metadata record name.
     pub name: String,
+    /// Its key-value entries.
     pub entries: BTreeMap<String, String>,
 }
 
@@ -96,7 +108,8 @@ impl<'a> Cursor<'a> {
     }
 }
 
-pub(crate) fn schema(body: &[u8]) -> Result<SchemaRecord, String> {
+/// Parses a schema record body.
+pub fn schema(body: &[u8]) -> Result<SchemaRecord, String> {
     let mut c = Cursor::new(body);
     let id = c.u16("id")?;
     let name = c.string("name")?;
@@ -105,7 +118,8 @@ pub(crate) fn schema(body: &[u8]) -> Result<SchemaRecord, String> {
     Ok(SchemaRecord { id, name, encoding })
 }
 
-pub(crate) fn channel(body: &[u8]) -> Result<ChannelRecord, String> {
+/// Parses a channel record body.
+pub fn channel(body: &[u8]) -> Result<ChannelRecord, String> {
     let mut c = Cursor::new(body);
     let id = c.u16("id")?;
     let schema_id = c.u16("schema_id")?;
@@ -120,7 +134,8 @@ pub(crate) fn channel(body: &[u8]) -> Result<ChannelRecord, String> {
     })
 }
 
-pub(crate) fn message(body: &[u8]) -> Result<MessageRecord<'_>, String> {
+/// Parses a message record body.
+pub fn message(body: &[u8]) -> Result<MessageRecord<'_>, String> {
     let mut c = Cursor::new(body);
     let channel_id = c.u16("channel_id")?;
     let _sequence = c.u32("sequence")?;
@@ -134,7 +149,8 @@ pub(crate) fn message(body: &[u8]) -> Result<MessageRecord<'_>, String> {
     })
 }
 
-pub(crate) fn metadata(body: &[u8]) -> Result<MetadataRecord, String> {
+/// Parses a metadata record body.
+pub fn metadata(body: &[u8]) -> Result<MetadataRecord, String> {
     let mut c = Cursor::new(body);
     let name = c.string("name")?;
     let entries = c.string_map("metadata")?;

@@ -5,12 +5,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-use mapper::recording::{
+use std::time::{Duration, Instant};
+use terrain::recording::{
     decode_recording, decode_recording_with, encode_recording, read_raw_recording, read_recording,
     validate, ReadLimits, Recording, RecordingError,
 };
-use mapper::Increment;
-use std::time::{Duration, Instant};
+use terrain::Increment;
 
 const W: u32 = 8;
 const H: u32 = 6;
@@ -190,7 +190,7 @@ fn value_ranges_are_enforced_naming_the_increment() {
     assert!(validate(&back).is_err());
     // In range: accepted.
     let mut r = rec(2);
-    r.increments[1].cells[0].surface = mapper::map::MAX_SURFACE_ID;
+    r.increments[1].cells[0].surface = terrain::map::MAX_SURFACE_ID;
     r.increments[1].cells[0].z_support_m = 9.9e4;
     assert!(validate(&r).is_ok());
 }

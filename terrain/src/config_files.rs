@@ -1,6 +1,7 @@
 //! Loading the vehicle, policy and surface-catalogue configuration files (the only
 //! file I/O of the configuration types; the parsers themselves are pure). Every
-//! error names the file. Shared by the `vctp` command and the daemons.
+//! error names the file. Shared by the `vctp` command and the daemons (their
+//! `--policy`, `--vehicle` and `--surfaces` flags are `costd::cli::ConfigArgs`).
 
 use crate::catalogue::CatalogueError;
 use crate::{ConfigError, Policy, SurfaceCatalogue, VehicleParams};
@@ -51,7 +52,10 @@ pub enum ConfigFileError {
 /// Largest accepted configuration file, bytes.
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 
-fn read(what: &'static str, path: &Path) -> Result<String, ConfigFileError> {
+/// Reads a configuration file (`what` names it in errors): only a regular file, at
+/// most [`MAX_CONFIG_BYTES`], UTF-8 text. The loaders of this module and of other
+/// crates' configuration files (the mapper's bag config) share it.
+pub fn read(what: &'static str, path: &Path) -> Result<String, ConfigFileError> {
     use std::io::Read;
     use std::os::unix::fs::OpenOptionsExt;
     let err = |cause: std::io::Error| ConfigFileError::Read {
@@ -123,72 +127,6 @@ pub fn load_catalogue(path: Option<&Path>) -> Result<SurfaceCatalogue, ConfigFil
     };
     SurfaceCatalogue::from_toml(&read("surface catalogue", path)?).map_err(|cause| {
         ConfigFileError::Catalogue {
-            path: path.to_path_buf(),
-            cause,
-        }
-    })
-}
-
-/// The `--policy`, `--vehicle` and `--surfaces` flags shared by every command that
-/// loads the three configurations (`#[command(flatten)]` it into the command's
-/// arguments).
-#[derive(clap::Args, Debug, Clone)]
-pub struct ConfigArgs {
-    /// Policy: a built-in name (A, B, D, E, F) or a single-policy TOML file.
-    #[arg(long, default_value = "A")]
-    pub policy: String,
-    /// Vehicle TOML file (default: the built-in Table II vehicle).
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// Surface catalogue TOML file (default: the built-in catalogue).
-    #[arg(long)]
-    pub surfaces: Option<PathBuf>,
-}
-
-/// The three configurations [`ConfigArgs`] name, loaded and checked.
-#[derive(Debug, Clone)]
-pub struct Configs {
-    /// The policy (`--policy`).
-    pub policy: Policy,
-    /// The vehicle (`--vehicle`).
-    pub vehicle: VehicleParams,
-    /// The surface catalogue (`--surfaces`).
-    pub catalogue: SurfaceCatalogue,
-}
-
-impl ConfigArgs {
-    /// Loads the policy, the vehicle and the catalogue, in that order; the first
-    /// error names its file.
-    pub fn load(&self) -> Result<Configs, ConfigFileError> {
-        Ok(Configs {
-            policy: load_policy(&self.policy)?,
-            vehicle: load_vehicle(self.vehicle.as_deref())?,
-            catalogue: load_catalogue(self.surfaces.as_deref())?,
-        })
-    }
-
-    /// The files the flags may name (the policy spec counts as a path), for
-    /// refusing to overwrite an input with an output.
-    pub fn input_paths(&self) -> Vec<&Path> {
-        let mut paths = vec![Path::new(&self.policy)];
-        paths.extend(self.vehicle.as_deref());
-        paths.extend(self.surfaces.as_deref());
-        paths
-    }
-}
-
-/// Loads a ROS 2 bag config (`config/bag.toml` format; `None`: geometry only, no
-/// label field), resolving surface names against `catalogue`.
-pub fn load_bag_config(
-    path: Option<&Path>,
-    catalogue: &SurfaceCatalogue,
-) -> Result<crate::sensors::ros2::BagConfig, ConfigFileError> {
-    let Some(path) = path else {
-        return Ok(crate::sensors::ros2::BagConfig::default());
-    };
-    let text = read("bag config", path)?;
-    crate::sensors::ros2::BagConfig::from_toml(&text, catalogue).map_err(|cause| {
-        ConfigFileError::BagConfig {
             path: path.to_path_buf(),
             cause,
         }

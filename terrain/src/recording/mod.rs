@@ -16,21 +16,23 @@
 //! [`read_recording`] read and decode; [`read_raw`] / [`read_raw_recording`] /
 //! [`read_messages`] read the message bytes unchanged for a replayer (each checked
 //! to decode); [`validate`] replays into a map and names the first bad increment.
+//! [`read_file`], [`for_each_record`] and [`records`] are the hardened MCAP layer
+//! underneath, shared with the mapper's ROS 2 bag reader.
 //!
 //! This is the only module of the crate that does file I/O.
 
 mod error;
 mod linear;
 mod reader;
-pub(crate) mod records;
+pub mod records;
 mod scenario;
 mod schema;
 mod validate;
 mod writer;
 
 pub use error::RecordingError;
-pub(crate) use linear::for_each_record;
-pub(crate) use reader::read_file;
+pub use linear::for_each_record;
+pub use reader::read_file;
 pub use reader::{
     decode_recording, decode_recording_with, read_messages, read_raw, read_raw_recording,
     read_recording,
