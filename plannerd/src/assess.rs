@@ -31,6 +31,13 @@ pub struct Metrics {
     pub c_s: f64,
     /// Route fraction with observed (fitted, not inferred) support: F̄'s coverage.
     pub c_f: f64,
+    /// Route fraction whose attitude was checked: the support under the vehicle
+    /// fitted, on observed or inferred cells (the evidence of
+    /// [`crate::evidence`]).
+    pub support_checked: f64,
+    /// Route fraction with fitted support where a contact stands on an inferred
+    /// (interpolated) cell: `support_checked − c_f`.
+    pub inferred_share: f64,
     /// F̄ over observed support (`None` without any).
     pub f_bar: Option<f64>,
     /// T̄_known over identified contacts, weights ℓ_i·η_j (`None` without any).
@@ -161,6 +168,7 @@ pub fn assess<F: CostView + ?Sized>(
     let inferred = |c: usize| map.flags()[c] & cell_flags::INFERRED != 0;
     let (mut len, mut cz, mut cf, mut cs, mut fsum, mut tsum, mut tw, mut usum, mut gsum) =
         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut checked = 0.0;
     for i in 0..n {
         let (p, q) = (&s[i], &s[i + 1]);
         let l = (q.s_m - p.s_m).max(0.0);
@@ -177,7 +185,11 @@ pub fn assess<F: CostView + ?Sized>(
         let contacts_ok = contacts
             .iter()
             .all(|k| k.is_some_and(|cell| !inferred(cell)));
-        let support = here.is_some_and(|cell| inp.field.support_known(cell, hb)) && contacts_ok;
+        let fitted = here.is_some_and(|cell| inp.field.support_known(cell, hb));
+        if fitted {
+            checked += l;
+        }
+        let support = fitted && contacts_ok;
         if support {
             cf += l;
             // F̄ is the directional attitude use of Eq. 2 from the fitted pitch/roll,
@@ -258,6 +270,8 @@ pub fn assess<F: CostView + ?Sized>(
         c_z,
         c_s,
         c_f,
+        support_checked: frac(checked),
+        inferred_share: (frac(checked) - c_f).max(0.0),
         f_bar,
         t_known,
         u_bar,

@@ -57,6 +57,7 @@ pub mod diagnose;
 pub mod dstar;
 pub mod edt;
 pub mod error;
+pub mod evidence;
 pub mod field;
 pub mod guidance;
 pub mod lattice;

@@ -49,6 +49,9 @@ pub struct Args {
     /// gated local plane, flagged inferred (off by default).
     #[arg(long, allow_hyphen_values = true)]
     pub start_fill: Option<String>,
+    /// Longest TIN edge of the support surface, m (EXPERIMENT).
+    #[arg(long, default_value_t = 4.0)]
+    pub fill_edge: f64,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -144,6 +147,10 @@ pub fn run(args: &Args) -> Result<()> {
         fusion: FusionParams {
             min_points: args.min_points,
             start_fill,
+            surface: Some(mapper::fusion::SurfaceParams {
+                max_edge_m: args.fill_edge,
+                body_band_m: terrain::VehicleParams::default().body_band_m(),
+            }),
             ..FusionParams::default()
         },
         ..LasOptions::default()

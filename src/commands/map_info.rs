@@ -123,6 +123,11 @@ pub struct MapSummary {
     pub geometry_coverage: f64,
     /// `surface_observed_cells / total_cells`.
     pub surface_coverage: f64,
+    /// Share of the cells with support (observed or inferred) whose support is
+    /// inferred (interpolated between returns or a filled start patch).
+    pub inferred_share: f64,
+    /// Lowest and highest support height over the cells with support, m.
+    pub support_range_m: Option<(f32, f32)>,
     /// Cells stamped as obstructions by the map model.
     pub obstruction_cells: usize,
     /// Cells the source flagged as obstructions.
@@ -168,7 +173,13 @@ pub fn summarize(
     let mut inferred_cells = 0;
     let mut flagged_obstruction_cells = 0;
     let mut histogram = [0usize; 256];
+    let mut support_range_m: Option<(f32, f32)> = None;
     for (k, &flags) in map.flags().iter().enumerate() {
+        if flags & cell_flags::GEOMETRY_OBSERVED != 0 {
+            let z = map.z_support()[k];
+            support_range_m =
+                Some(support_range_m.map_or((z, z), |(lo, hi)| (lo.min(z), hi.max(z))));
+        }
         if flags & cell_flags::OBSTRUCTION != 0 {
             flagged_obstruction_cells += 1;
         }
@@ -220,6 +231,9 @@ pub fn summarize(
         inferred_cells,
         geometry_coverage: fraction(geometry_observed_cells),
         surface_coverage: fraction(surface_observed_cells),
+        inferred_share: inferred_cells as f64
+            / (inferred_cells + geometry_observed_cells).max(1) as f64,
+        support_range_m,
         obstruction_cells: map.obstruction().iter().filter(|&&o| o).count(),
         flagged_obstruction_cells,
         surfaces,
@@ -285,6 +299,13 @@ impl MapSummary {
             pct(self.surface_coverage),
             self.inferred_cells
         );
+        if let Some((lo, hi)) = self.support_range_m {
+            let _ = writeln!(
+                s,
+                "support:      heights {lo:.2} .. {hi:.2} m; {:.1} % of the cells with support inferred (interpolated, not measured)",
+                pct(self.inferred_share)
+            );
+        }
         let _ = writeln!(
             s,
             "obstructions: {} cells stamped ({} flagged by the source)",

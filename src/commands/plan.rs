@@ -8,6 +8,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method};
 use plannerd::diagnose::{diagnose_start, StartDiagnosis};
+use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
 use plannerd::Outcome;
 use std::process::ExitCode;
 
@@ -25,8 +26,9 @@ use std::time::Instant;
 pub const EXIT_CODES: &str = "Exit codes: 0 reached (exactly or within --goal-tolerance); \
 1 internal error while planning or writing output; 2 usage or input error (bad \
 arguments, unreadable map or configuration); 3 no route: no_route, \
-start_inadmissible, goal_outside_map; 4 incomplete: partial, budget_exhausted; \
-5 cancelled.";
+start_inadmissible, goal_outside_map; 4 incomplete: partial, budget_exhausted, \
+unverified (the goal was reached, but the support under the vehicle was fitted on \
+less than --min-support-checked of the route); 5 cancelled.";
 
 /// Radius searched for the nearest admissible start pose, m.
 const NEAREST_START_RADIUS_M: f64 = 5.0;
@@ -67,6 +69,11 @@ pub struct Args {
     /// Wall-time budget, s.
     #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub time_budget_s: f64,
+    /// Smallest share of a reached route whose attitude was checked (support
+    /// fitted on observed or inferred cells) for it to count as verified; below it
+    /// the outcome is `unverified` (exit code 4). docs/design.md §7.
+    #[arg(long, default_value_t = EvidencePolicy::default().min_support_checked, value_parser = ipc_types::bounds::bounded_f64(0.0, 1.0, ""))]
+    pub min_support_checked: f64,
     /// Write route, metrics and counters as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -120,7 +127,13 @@ struct JsonStartDiagnosis {
 
 #[derive(Serialize)]
 struct JsonPlan {
+    /// The planner's outcome, or `unverified` for a reach on too little support
+    /// evidence.
     outcome: &'static str,
+    /// The planner's own outcome (differs from `outcome` only for `unverified`).
+    planner_outcome: &'static str,
+    /// The support-evidence verdict of a reached route.
+    evidence: Option<SupportEvidence>,
     exit_code: u8,
     start: [f64; 3],
     goal: [f64; 2],
@@ -137,6 +150,11 @@ struct JsonPlan {
     plan_ms: f64,
     violations: u32,
 }
+
+/// The outcome shown for a reached route on too little support evidence.
+const UNVERIFIED: &str = "unverified";
+/// Its exit code: incomplete, like `partial` (see [`EXIT_CODES`]).
+const UNVERIFIED_EXIT_CODE: u8 = 4;
 
 /// The exit code of an outcome (see [`EXIT_CODES`]).
 pub fn exit_code(o: Outcome) -> u8 {
@@ -328,21 +346,45 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
             NEAREST_START_RADIUS_M,
         )
     });
+    let evidence = match (&assessment, result.outcome) {
+        (Some(a), Outcome::Reached) => Some(judge(
+            a.metrics.support_checked,
+            a.metrics.inferred_share,
+            a.metrics.c_z,
+            &EvidencePolicy {
+                min_support_checked: args.min_support_checked,
+            },
+        )),
+        _ => None,
+    };
+    let verified = evidence.as_ref().is_none_or(SupportEvidence::is_sufficient);
+    let shown = if verified {
+        result.outcome.as_str()
+    } else {
+        UNVERIFIED
+    };
     print_summary(
         args,
         &planner,
         &result,
         assessment.as_ref(),
-        start,
-        goal,
+        (start, goal),
         field_ms,
+        shown,
     );
+    if let Some(e) = &evidence {
+        println!("evidence   {}", e.explain());
+    }
     if let Some(d) = &diagnosis {
         print_diagnosis(d);
     }
-    let code = exit_code(result.outcome);
+    let code = if verified {
+        exit_code(result.outcome)
+    } else {
+        UNVERIFIED_EXIT_CODE
+    };
     if let Some(out) = &args.json {
-        let j = to_json(
+        let mut j = to_json(
             &result,
             assessment.as_ref(),
             diagnosis.as_ref(),
@@ -351,6 +393,8 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
             args.goal_tolerance,
             code,
         );
+        j.outcome = shown;
+        j.evidence = evidence;
         let text = serde_json::to_string_pretty(&j)?;
         std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
         eprintln!("wrote {}", out.display());
@@ -410,9 +454,9 @@ fn print_summary(
     planner: &Planner,
     r: &PlanResult,
     a: Option<&Assessment>,
-    start: Pose,
-    goal: (f64, f64),
+    (start, goal): (Pose, (f64, f64)),
     field_ms: f64,
+    shown_outcome: &str,
 ) {
     println!("map        {}", args.map.display());
     println!(
@@ -425,7 +469,7 @@ fn print_summary(
         planner.policy().name,
         args.method
     );
-    println!("outcome    {}", r.outcome.as_str());
+    println!("outcome    {shown_outcome}");
     if let (Some(so), Some(gd)) = (r.start_offset_m, r.goal_distance_m) {
         let end = if gd <= plannerd::lattice::search::EXACT_GOAL_M {
             "at the goal"
@@ -468,6 +512,11 @@ fn print_summary(
             "coverage   C_Z {:.3}  C_S {:.3}  (F bounds [{:.4}, {:.4}], T bounds [{:.4}, {:.4}])",
             m.c_z, m.c_s, m.f_bounds.0, m.f_bounds.1, m.t_bounds.0, m.t_bounds.1
         );
+        println!(
+            "support    fitted on {:.1} % of the route ({:.1} % of the route on inferred cells)",
+            100.0 * m.support_checked,
+            100.0 * m.inferred_share
+        );
         let v = &a.violations;
         println!(
             "checker    {} fine samples: {} clearance, {} attitude, {} turning, {} inadmissible, {} discontinuity violations",
@@ -509,6 +558,8 @@ fn to_json(
         .unwrap_or_default();
     JsonPlan {
         outcome: r.outcome.as_str(),
+        planner_outcome: r.outcome.as_str(),
+        evidence: None,
         exit_code,
         start: [start.x_m, start.y_m, start.psi_rad],
         goal: [goal.0, goal.1],

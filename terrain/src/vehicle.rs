@@ -115,9 +115,26 @@ pub struct VehicleParams {
     pub a_minus_mps2: f64,
     /// Lateral acceleration bound a_safe, m/s².
     pub a_safe_mps2: f64,
+    /// Body height above the support, m (ours, not the paper's: the top of the
+    /// body, roll cage or sensor mast). With [`BODY_BAND_MARGIN_M`] it bounds the
+    /// body band of map making ([`Self::body_band_m`]). Optional in vehicle files;
+    /// default [`DEFAULT_BODY_HEIGHT_M`].
+    #[serde(default = "default_body_height_m")]
+    pub body_height_m: f64,
     /// Wheel contacts (exactly four in protocol v1).
     #[serde(rename = "contact")]
     pub contacts: Vec<Contact>,
+}
+
+/// Body height of a vehicle file that does not give one, m: a utility vehicle
+/// with a roll cage (the Table II vehicle's class).
+pub const DEFAULT_BODY_HEIGHT_M: f64 = 2.0;
+
+/// Margin of the body band above the body height, m (docs/design.md §12.2).
+pub const BODY_BAND_MARGIN_M: f64 = 0.3;
+
+fn default_body_height_m() -> f64 {
+    DEFAULT_BODY_HEIGHT_M
 }
 
 impl Default for VehicleParams {
@@ -140,6 +157,7 @@ impl Default for VehicleParams {
                 a_plus_mps2: 1.6,
                 a_minus_mps2: 1.6,
                 a_safe_mps2: 1.0,
+                body_height_m: DEFAULT_BODY_HEIGHT_M,
                 contacts: [(0.96, 0.6), (0.96, -0.6), (-0.96, 0.6), (-0.96, -0.6)]
                     .into_iter()
                     .map(|(x_m, y_m)| Contact {
@@ -156,6 +174,13 @@ impl Default for VehicleParams {
 impl VehicleParams {
     /// Number of wheel contacts supported by the query field.
     pub const CONTACTS: usize = 4;
+
+    /// The body band of map making, m: returns higher than this above the support
+    /// cannot touch the vehicle (docs/design.md §12.2): body height plus
+    /// [`BODY_BAND_MARGIN_M`].
+    pub fn body_band_m(&self) -> f64 {
+        self.body_height_m + BODY_BAND_MARGIN_M
+    }
 
     /// Parses and validates a vehicle TOML.
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
@@ -196,6 +221,7 @@ impl VehicleParams {
             ("a_plus_mps2", self.a_plus_mps2, 0.01, 100.0, "m/s²"),
             ("a_minus_mps2", self.a_minus_mps2, 0.01, 100.0, "m/s²"),
             ("a_safe_mps2", self.a_safe_mps2, 0.01, 100.0, "m/s²"),
+            ("body_height_m", self.body_height_m, 0.05, 20.0, "m"),
         ];
         for (field, value, lo, hi, unit) in ranges {
             if let Err(e) = ipc_types::bounds::check_f64(field, value, lo, hi, unit) {

@@ -200,39 +200,59 @@ fn oracle_differs(old: &MapCell, new: &MapCell) -> bool {
         || (surface && (old.surface != new.surface || value(old.confidence, new.confidence)))
 }
 
-/// Brute-force obstruction rule: source flag, or (observed geometry and (span or
-/// 8-neighbour support step > 0.30 m)).
+/// Brute-force obstruction rule (docs/design.md §2): source flag, or (observed
+/// geometry and (span > 0.30 m or, for some observed 8-neighbour n, the support
+/// step d = z_n − z_c exceeds 0.30 m and so does |d − p| for every known slope
+/// prediction p: the step behind the cell, the step beyond n, or — only when
+/// neither is observed — the parallel steps one cell to either side)).
 fn oracle_obstruction(map: &TerrainMap) -> Vec<bool> {
     let g = map.geometry();
     let (w, h) = (g.width as i64, g.height as i64);
-    let at = |i: i64, j: i64| (j * w + i) as usize;
+    let z = |i: i64, j: i64| -> Option<f32> {
+        if !(0..w).contains(&i) || !(0..h).contains(&j) {
+            return None;
+        }
+        let c = map.cell((j * w + i) as usize);
+        (c.flags & cell_flags::GEOMETRY_OBSERVED != 0).then_some(c.z_support_m)
+    };
     let mut out = vec![false; g.len()];
     for j in 0..h {
         for i in 0..w {
-            let c = map.cell(at(i, j));
-            let observed = |c: &MapCell| c.flags & cell_flags::GEOMETRY_OBSERVED != 0;
+            let c = map.cell((j * w + i) as usize);
             let mut obstruction = c.flags & cell_flags::OBSTRUCTION != 0;
-            if !obstruction && observed(&c) {
+            if !obstruction && z(i, j).is_some() {
                 obstruction = !c.z_upper_m.is_nan() && c.z_upper_m - c.z_support_m > STEP_M;
-                for (di, dj) in [
-                    (-1, -1),
-                    (0, -1),
-                    (1, -1),
-                    (-1, 0),
-                    (1, 0),
-                    (-1, 1),
-                    (0, 1),
-                    (1, 1),
-                ] {
-                    let (ni, nj) = (i + di, j + dj);
-                    if (0..w).contains(&ni) && (0..h).contains(&nj) {
-                        let n = map.cell(at(ni, nj));
-                        obstruction |=
-                            observed(&n) && (n.z_support_m - c.z_support_m).abs() > STEP_M;
+                for dj in -1..=1i64 {
+                    for di in -1..=1i64 {
+                        let (Some(zc), Some(zn)) = (z(i, j), z(i + di, j + dj)) else {
+                            continue;
+                        };
+                        if (di, dj) == (0, 0) {
+                            continue;
+                        }
+                        let d = zn - zc;
+                        let mut preds: Vec<f32> = Vec::new();
+                        if let Some(zb) = z(i - di, j - dj) {
+                            preds.push(zc - zb);
+                        }
+                        if let Some(zf) = z(i + 2 * di, j + 2 * dj) {
+                            preds.push(zf - zn);
+                        }
+                        if preds.is_empty() {
+                            for (si, sj) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                                if let (Some(a), Some(b)) =
+                                    (z(i + si, j + sj), z(i + di + si, j + dj + sj))
+                                {
+                                    preds.push(b - a);
+                                }
+                            }
+                        }
+                        let step = d.abs() > STEP_M && preds.iter().all(|p| (d - p).abs() > STEP_M);
+                        obstruction |= step;
                     }
                 }
             }
-            out[at(i, j)] = obstruction;
+            out[(j * w + i) as usize] = obstruction;
         }
     }
     out

@@ -4,6 +4,7 @@
 
 use super::cell::CellAccumulator;
 use super::point::Point;
+use super::surface::Surface;
 use rayon::prelude::*;
 use terrain::grid::GridGeometry;
 
@@ -58,22 +59,7 @@ impl Bins {
         parallel: bool,
     ) -> (Vec<u32>, BinCounts) {
         let g = self.geometry;
-        let index_of = |p: &Point| -> u32 {
-            if !(p.x_m.is_finite() && p.y_m.is_finite() && p.z_m.is_finite())
-                || p.z_m.abs() > max_abs_z_m
-            {
-                return INVALID;
-            }
-            match g.cell_at(p.x_m, p.y_m) {
-                Some((i, j)) => g.index(i, j) as u32,
-                None => OUTSIDE,
-            }
-        };
-        let idx: Vec<u32> = if parallel {
-            points.par_iter().with_min_len(4096).map(index_of).collect()
-        } else {
-            points.iter().map(index_of).collect()
-        };
+        let idx = point_indices(&g, points, max_abs_z_m, parallel);
         let mut counts = BinCounts::default();
         for &k in &idx {
             match k {
@@ -91,16 +77,94 @@ impl Bins {
                 .cells
                 .par_chunks_mut(band_len)
                 .enumerate()
-                .map(|(b, band)| add_band(band, b * band_len, &idx, points, epoch))
+                .map(|(b, band)| add_band(band, b * band_len, &idx, points, epoch, &g))
                 .collect();
             lists.concat()
         } else {
-            add_band(&mut self.cells, 0, &idx, points, epoch)
+            add_band(&mut self.cells, 0, &idx, points, epoch, &g)
         };
         let mut touched = touched;
         touched.sort_unstable();
         (touched, counts)
     }
+
+    /// Classifies `points` (already binned) against `surface` with the body band
+    /// `body_band_m` (docs/design.md §12.2); returns how many were above the band.
+    /// Points outside the grid, invalid, or in a cell without support are skipped.
+    pub fn classify(
+        &mut self,
+        points: &[Point],
+        surface: &Surface,
+        body_band_m: f32,
+        max_abs_z_m: f64,
+        parallel: bool,
+    ) -> usize {
+        let g = self.geometry;
+        let idx = point_indices(&g, points, max_abs_z_m, parallel);
+        let run = |band: &mut [Option<Box<CellAccumulator>>], start: usize| -> usize {
+            let end = start + band.len();
+            let mut above = 0;
+            for (k, &c) in idx.iter().enumerate() {
+                let c = c as usize;
+                if c < start || c >= end {
+                    continue;
+                }
+                let Some(acc) = band[c - start].as_deref_mut() else {
+                    continue;
+                };
+                let p = &points[k];
+                let (dx, dy) = offset_in_cell(&g, c, p);
+                let Some(h) = surface.height_above(c, dx, dy, p.z_m as f32) else {
+                    continue;
+                };
+                acc.classify(h, body_band_m, p.label);
+                if h > body_band_m {
+                    above += 1;
+                }
+            }
+            above
+        };
+        if parallel {
+            let threads = rayon::current_num_threads().max(1);
+            let rows = (g.height as usize).div_ceil(threads * 4).max(1);
+            let band_len = rows * g.width as usize;
+            self.cells
+                .par_chunks_mut(band_len)
+                .enumerate()
+                .map(|(b, band)| run(band, b * band_len))
+                .sum()
+        } else {
+            run(&mut self.cells, 0)
+        }
+    }
+}
+
+/// The cell index of every point ([`OUTSIDE`], [`INVALID`] markers).
+fn point_indices(g: &GridGeometry, points: &[Point], max_abs_z_m: f64, parallel: bool) -> Vec<u32> {
+    let index_of = |p: &Point| -> u32 {
+        if !(p.x_m.is_finite() && p.y_m.is_finite() && p.z_m.is_finite())
+            || p.z_m.abs() > max_abs_z_m
+        {
+            return INVALID;
+        }
+        match g.cell_at(p.x_m, p.y_m) {
+            Some((i, j)) => g.index(i, j) as u32,
+            None => OUTSIDE,
+        }
+    };
+    if parallel {
+        points.par_iter().with_min_len(4096).map(index_of).collect()
+    } else {
+        points.iter().map(index_of).collect()
+    }
+}
+
+/// Offset (dx, dy) of point `p` from the centre of cell `index`, m.
+#[inline]
+fn offset_in_cell(g: &GridGeometry, index: usize, p: &Point) -> (f32, f32) {
+    let (i, j) = g.cell_of(index);
+    let (cx, cy) = g.cell_center(i, j);
+    ((p.x_m - cx) as f32, (p.y_m - cy) as f32)
 }
 
 /// Adds the points whose cell lies in `band` (cells `start..start + band.len()`),
@@ -111,6 +175,7 @@ fn add_band(
     idx: &[u32],
     points: &[Point],
     epoch: u32,
+    g: &GridGeometry,
 ) -> Vec<u32> {
     let end = start + band.len();
     let mut touched = Vec::new();
@@ -125,7 +190,8 @@ fn add_band(
             touched.push(c as u32);
         }
         let p = &points[k];
-        acc.add(p.z_m as f32, p.label);
+        let (dx, dy) = offset_in_cell(g, c, p);
+        acc.add_at(dx, dy, p.z_m as f32, p.label);
     }
     touched
 }

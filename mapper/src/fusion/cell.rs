@@ -1,9 +1,10 @@
 //! The bounded per-cell accumulator and its finalisation into a map cell.
 //!
 //! A cell keeps its return count, its highest return, its [`LOWEST_KEPT`] lowest
-//! returns (sorted) and up to [`LABEL_SLOTS`] surface vote counters plus an
-//! overflow counter and an obstruction-evidence counter: 60 bytes, whatever the
-//! number of returns. Counters saturate. For returns fed in the same order the
+//! returns (sorted, with their offsets from the cell centre: the ground candidates
+//! of the support surface), up to [`LABEL_SLOTS`] surface vote counters plus an
+//! overflow counter and an obstruction-evidence counter, and the body-band counts
+//! of the support-surface model: 140 bytes, whatever the number of returns. Counters saturate. For returns fed in the same order the
 //! state is the same whether they come in one batch or many.
 
 use super::params::{FusionParams, LOWEST_KEPT};
@@ -26,6 +27,18 @@ pub struct CellAccumulator {
     pub(crate) z_max: f32,
     /// The lowest returns, ascending; `lowest[..min(n, LOWEST_KEPT)]` are valid.
     pub(crate) lowest: [f32; LOWEST_KEPT],
+    /// Offsets (dx, dy) of the lowest returns from the cell centre, m (the ground
+    /// candidates of the support surface, [`super::surface`]).
+    pub(crate) lowest_xy: [[f32; 2]; LOWEST_KEPT],
+    /// Of the returns classified against the support surface: the greatest height
+    /// above it within the body band, m (NEG_INFINITY: none yet).
+    pub(crate) band_top_m: f32,
+    /// Returns classified within the body band, saturating.
+    pub(crate) in_band: u32,
+    /// Returns classified above the body band (overhead), saturating.
+    pub(crate) overhead: u32,
+    /// Obstruction-evidence returns within the body band, saturating.
+    pub(crate) band_obstruction_votes: u16,
     /// Surface IDs of the vote slots (0 = free).
     pub(crate) ids: [u8; LABEL_SLOTS],
     /// Votes per slot, saturating.
@@ -44,6 +57,11 @@ impl CellAccumulator {
             epoch: 0,
             z_max: f32::NEG_INFINITY,
             lowest: [f32::INFINITY; LOWEST_KEPT],
+            lowest_xy: [[0.0; 2]; LOWEST_KEPT],
+            band_top_m: f32::NEG_INFINITY,
+            in_band: 0,
+            overhead: 0,
+            band_obstruction_votes: 0,
             ids: [0; LABEL_SLOTS],
             votes: [0; LABEL_SLOTS],
             overflow_votes: 0,
@@ -56,9 +74,15 @@ impl CellAccumulator {
         self.n
     }
 
-    /// Adds one finite return.
+    /// Adds one finite return at the cell centre.
     #[inline]
     pub fn add(&mut self, z_m: f32, label: PointLabel) {
+        self.add_at(0.0, 0.0, z_m, label);
+    }
+
+    /// Adds one finite return at offset (dx, dy) m from the cell centre.
+    #[inline]
+    pub fn add_at(&mut self, dx_m: f32, dy_m: f32, z_m: f32, label: PointLabel) {
         let kept = (self.n as usize).min(LOWEST_KEPT);
         self.n = self.n.saturating_add(1);
         if z_m > self.z_max {
@@ -69,9 +93,11 @@ impl CellAccumulator {
             let mut k = kept.min(LOWEST_KEPT - 1);
             while k > 0 && self.lowest[k - 1] > z_m {
                 self.lowest[k] = self.lowest[k - 1];
+                self.lowest_xy[k] = self.lowest_xy[k - 1];
                 k -= 1;
             }
             self.lowest[k] = z_m;
+            self.lowest_xy[k] = [dx_m, dy_m];
         }
         match label {
             PointLabel::Unlabelled => {}
@@ -109,6 +135,99 @@ impl CellAccumulator {
         let kept = (self.n as usize).min(LOWEST_KEPT);
         let rank = (f64::from(quantile) * f64::from(self.n)).ceil() as usize;
         Some(self.lowest[rank.clamp(1, kept) - 1])
+    }
+
+    /// The ground candidate of the support surface: the return at the support rank
+    /// of [`Self::support_m`] as (z, dx, dy), m; `None` without returns.
+    pub fn support_point(&self, quantile: f32) -> Option<(f32, f32, f32)> {
+        if self.n == 0 {
+            return None;
+        }
+        let kept = (self.n as usize).min(LOWEST_KEPT);
+        let rank = (f64::from(quantile) * f64::from(self.n)).ceil() as usize;
+        let k = rank.clamp(1, kept) - 1;
+        Some((self.lowest[k], self.lowest_xy[k][0], self.lowest_xy[k][1]))
+    }
+
+    /// Classifies one return `height_m` above the support surface: within the
+    /// body band it may raise the band top and vote for an obstruction; above it,
+    /// it is counted as overhead.
+    #[inline]
+    pub fn classify(&mut self, height_m: f32, body_band_m: f32, label: PointLabel) {
+        if height_m <= body_band_m {
+            self.in_band = self.in_band.saturating_add(1);
+            if height_m > self.band_top_m {
+                self.band_top_m = height_m;
+            }
+            if label == PointLabel::Obstruction {
+                self.band_obstruction_votes = self.band_obstruction_votes.saturating_add(1);
+            }
+        } else {
+            self.overhead = self.overhead.saturating_add(1);
+        }
+    }
+
+    /// Returns classified above the body band.
+    pub fn overhead(&self) -> u32 {
+        self.overhead
+    }
+
+    /// The map cell these returns give on the support surface (`support`: the
+    /// surface of this cell, if any; docs/design.md §12.2): observed with the
+    /// surface height as `z_support` and the band top above it as `z_upper` when
+    /// the cell has `min_points` returns; else inferred from the surface; else
+    /// unobserved.
+    pub fn finalize_on_surface(
+        this: Option<&Self>,
+        support: Option<super::surface::CellSupport>,
+        p: &FusionParams,
+    ) -> MapCell {
+        let Some(s) = support else {
+            // No support here (a roof or canopy with no ground around): only the
+            // source's obstruction evidence counts (design §2: it wins where the
+            // geometry is unobserved).
+            let evidence = this.is_some_and(|a| {
+                let obs = u32::from(a.obstruction_votes);
+                obs >= p.obstruction_min_points
+                    && f64::from(obs) >= f64::from(p.obstruction_min_share) * f64::from(a.n)
+            });
+            return MapCell {
+                flags: if evidence { cell_flags::OBSTRUCTION } else { 0 },
+                ..MapCell::UNOBSERVED
+            };
+        };
+        let Some(acc) = this.filter(|a| s.own && a.n >= p.min_points) else {
+            return MapCell {
+                z_support_m: s.z_m,
+                z_upper_m: s.z_m,
+                confidence: s.confidence,
+                flags: cell_flags::GEOMETRY_OBSERVED | cell_flags::INFERRED,
+                ..MapCell::UNOBSERVED
+            };
+        };
+        let rise = if acc.in_band > 0 {
+            acc.band_top_m.max(0.0)
+        } else {
+            0.0
+        };
+        let mut cell = MapCell {
+            z_support_m: s.z_m,
+            z_upper_m: s.z_m + rise,
+            flags: cell_flags::GEOMETRY_OBSERVED,
+            ..MapCell::UNOBSERVED
+        };
+        if let Some((id, gamma)) = acc.surface(p.confidence_prior) {
+            cell.surface = id;
+            cell.confidence = gamma;
+            cell.flags |= cell_flags::SURFACE_OBSERVED;
+        }
+        let obs = u32::from(acc.band_obstruction_votes);
+        if obs >= p.obstruction_min_points
+            && f64::from(obs) >= f64::from(p.obstruction_min_share) * f64::from(acc.in_band)
+        {
+            cell.flags |= cell_flags::OBSTRUCTION;
+        }
+        cell
     }
 
     /// The winning surface and its confidence γ = c_win / (n_labelled + k); ties go

@@ -36,12 +36,14 @@ mod error;
 pub mod fill;
 pub mod params;
 pub mod point;
+pub mod surface;
 
 pub use bins::BinCounts;
 pub use cell::CellAccumulator;
 pub use error::FusionError;
 pub use params::{FusionParams, StartFill, LOWEST_KEPT};
 pub use point::{Point, PointLabel};
+pub use surface::{CellRect, CellSupport, Surface, SurfaceParams};
 
 use bins::Bins;
 use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
@@ -82,6 +84,9 @@ pub struct BatchStats {
     pub cells_changed: usize,
     /// Cells currently filled by the start patch (inferred).
     pub cells_inferred: usize,
+    /// Returns above the body band (overhead: wires, canopy), support-surface
+    /// model only.
+    pub overhead: usize,
 }
 
 /// Incremental fusion onto one fixed grid.
@@ -94,6 +99,8 @@ pub struct Fusion {
     seq: u64,
     started: bool,
     inferred: Vec<u32>,
+    /// The support surface (support-surface model only).
+    surface: Option<Surface>,
 }
 
 impl Fusion {
@@ -113,6 +120,7 @@ impl Fusion {
             seq: 0,
             started: false,
             inferred: Vec::new(),
+            surface: params.surface.map(|_| Surface::new(&geometry)),
         })
     }
 
@@ -165,19 +173,41 @@ impl Fusion {
             cells_touched: touched.len(),
             ..BatchStats::default()
         };
-        // New values of the touched cells (and of the start patch, if enabled).
-        let mut updates: Vec<(u32, MapCell)> = {
-            let _s = tracing::trace_span!("finalize").entered();
-            touched
-                .iter()
-                .map(|&c| {
-                    let cell = self
-                        .bins
-                        .get(c as usize)
-                        .map_or(MapCell::UNOBSERVED, |a| a.finalize(&self.params));
-                    (c, cell)
-                })
-                .collect()
+        // New values of the touched cells (support-surface model: of every cell
+        // whose support the batch may move), and of the start patch, if enabled.
+        let mut updates: Vec<(u32, MapCell)> = match self.params.surface {
+            None => {
+                let _s = tracing::trace_span!("finalize").entered();
+                touched
+                    .iter()
+                    .map(|&c| (c, self.finalized(c as usize)))
+                    .collect()
+            }
+            Some(sp) => {
+                let g = *self.map.geometry();
+                let Some(region) = touched_region(&g, &touched, sp.max_edge_m) else {
+                    return Ok(BatchOutcome {
+                        increment: None,
+                        changes: ChangeSet::default(),
+                        stats,
+                    });
+                };
+                if let Some(surface) = self.surface.as_mut() {
+                    surface.rebuild(&self.bins, &self.params, &sp, &g, region);
+                    let _s = tracing::trace_span!("classify").entered();
+                    stats.overhead = self.bins.classify(
+                        points,
+                        surface,
+                        sp.body_band_m as f32,
+                        self.params.max_abs_z_m,
+                        parallel,
+                    );
+                }
+                let _s = tracing::trace_span!("finalize").entered();
+                region_cells(&g, region)
+                    .map(|c| (c, self.finalized(c as usize)))
+                    .collect()
+            }
         };
         if let Some(fill) = self.params.start_fill {
             let _s = tracing::trace_span!("start_fill").entered();
@@ -197,6 +227,86 @@ impl Fusion {
             changes,
             stats,
         })
+    }
+
+    /// The map cell of `index` from the accumulated returns (and the support
+    /// surface, in that model), without the start patch.
+    fn finalized(&self, index: usize) -> MapCell {
+        let acc = self.bins.get(index);
+        match &self.surface {
+            None => acc.map_or(MapCell::UNOBSERVED, |a| a.finalize(&self.params)),
+            Some(surface) => {
+                CellAccumulator::finalize_on_surface(acc, surface.at(index), &self.params)
+            }
+        }
+    }
+
+    /// Pass 1 of an offline import (a survey file read twice, docs/design.md
+    /// §12.2): bins a batch into the accumulators without publishing. Call
+    /// [`Self::build_surface`] after the last batch, then [`Self::classify_pass`]
+    /// over the same points, then [`Self::publish_all`].
+    pub fn bin_pass(&mut self, points: &[Point]) -> BatchStats {
+        self.epoch = self.epoch.wrapping_add(1).max(1);
+        let parallel = points.len() >= self.params.parallel_min_points;
+        let (touched, counts) =
+            self.bins
+                .add(points, self.epoch, self.params.max_abs_z_m, parallel);
+        BatchStats {
+            points: points.len(),
+            used: counts.used,
+            outside: counts.outside,
+            invalid: counts.invalid,
+            cells_touched: touched.len(),
+            ..BatchStats::default()
+        }
+    }
+
+    /// Between the passes of an offline import: the support surface of the whole
+    /// grid from every binned return (nothing in the per-cell model).
+    pub fn build_surface(&mut self) {
+        let g = *self.map.geometry();
+        if let (Some(sp), Some(surface)) = (self.params.surface, self.surface.as_mut()) {
+            surface.rebuild(&self.bins, &self.params, &sp, &g, CellRect::all(&g));
+        }
+    }
+
+    /// Pass 2 of an offline import: classifies a batch (the same points as pass
+    /// 1) against the support surface; returns the returns above the body band.
+    pub fn classify_pass(&mut self, points: &[Point]) -> usize {
+        let (Some(sp), Some(surface)) = (self.params.surface, self.surface.as_ref()) else {
+            return 0;
+        };
+        let parallel = points.len() >= self.params.parallel_min_points;
+        self.bins.classify(
+            points,
+            surface,
+            sp.body_band_m as f32,
+            self.params.max_abs_z_m,
+            parallel,
+        )
+    }
+
+    /// The end of an offline import: publishes every cell (and the start patch)
+    /// onto the map; the change set is that of the whole grid. No increment is
+    /// produced (take [`Self::snapshot`]).
+    pub fn publish_all(&mut self) -> Result<ChangeSet, FusionError> {
+        let g = *self.map.geometry();
+        let mut updates: Vec<(u32, MapCell)> = region_cells(&g, CellRect::all(&g))
+            .map(|c| (c, self.finalized(c as usize)))
+            .filter(|(_, cell)| cell.flags != 0)
+            .collect();
+        if let Some(fill) = self.params.start_fill {
+            let filled =
+                fill::fill_start_patch(&fill, &self.params, &self.bins, self.map.geometry());
+            fill::merge_fill(&mut updates, &mut self.inferred, filled);
+        }
+        self.started = true;
+        self.apply_updates(&updates)
+    }
+
+    /// The support surface (support-surface model only).
+    pub fn surface(&self) -> Option<&Surface> {
+        self.surface.as_ref()
     }
 
     /// The whole published map as one `NEW_MAP` increment (a snapshot reply, or a
@@ -281,6 +391,30 @@ struct Rect {
     j0: u32,
     w: u32,
     h: u32,
+}
+
+/// The cells whose support a batch touching `touched` (sorted cells) may move: their
+/// bounding rectangle grown by the longest TIN edge.
+fn touched_region(g: &GridGeometry, touched: &[u32], max_edge_m: f64) -> Option<CellRect> {
+    let r = bounding_rect(g, touched.iter().copied())?;
+    let margin = (max_edge_m / f64::from(g.resolution_m))
+        .ceil()
+        .min(f64::from(u32::MAX / 4)) as u32
+        + 1;
+    Some(
+        CellRect {
+            i0: r.i0,
+            j0: r.j0,
+            i1: r.i0 + r.w,
+            j1: r.j0 + r.h,
+        }
+        .grown(margin, g),
+    )
+}
+
+/// The cells of `r`, row-major (sorted).
+fn region_cells(g: &GridGeometry, r: CellRect) -> impl Iterator<Item = u32> + '_ {
+    (r.j0..r.j1).flat_map(move |j| (r.i0..r.i1).map(move |i| g.index(i, j) as u32))
 }
 
 fn bounding_rect(g: &GridGeometry, cells: impl Iterator<Item = u32>) -> Option<Rect> {

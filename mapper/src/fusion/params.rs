@@ -1,5 +1,6 @@
 //! Parameters of point-cloud fusion (docs/design.md §12), with documented units.
 
+use super::surface::SurfaceParams;
 use super::FusionError;
 
 /// How many of a cell's lowest returns are kept (the bounded per-cell store the
@@ -34,6 +35,13 @@ pub struct FusionParams {
     /// The gated local-plane fill of a small start patch (paper Sec. III-E); `None`
     /// (the default) disables it.
     pub start_fill: Option<StartFill>,
+    /// The support-surface model (docs/design.md §12.2): support from a TIN of
+    /// ground candidates read at cell centres, cells between returns inferred,
+    /// `z_upper` the top of the returns within the body band above the support.
+    /// `None` (the library default): the per-cell model, support the cell's low
+    /// quantile and `z_upper` its highest return. The `vctp map` commands and the
+    /// mapper stage turn it on.
+    pub surface: Option<SurfaceParams>,
 }
 
 impl Default for FusionParams {
@@ -47,6 +55,7 @@ impl Default for FusionParams {
             max_abs_z_m: f64::from(terrain::map::MAX_ELEVATION_M),
             parallel_min_points: 32_768,
             start_fill: None,
+            surface: None,
         }
     }
 }
@@ -130,6 +139,22 @@ impl FusionParams {
         let zmax = f64::from(terrain::map::MAX_ELEVATION_M);
         if !(self.max_abs_z_m > 0.0 && self.max_abs_z_m <= zmax) {
             return bad("max_abs_z_m", self.max_abs_z_m.to_string(), "m in (0, 1e5]");
+        }
+        if let Some(sp) = &self.surface {
+            if !(sp.max_edge_m.is_finite() && sp.max_edge_m >= 0.0 && sp.max_edge_m <= 1000.0) {
+                return bad(
+                    "surface.max_edge_m",
+                    sp.max_edge_m.to_string(),
+                    "m in [0, 1000]",
+                );
+            }
+            if !(sp.body_band_m > 0.0 && sp.body_band_m <= 1000.0) {
+                return bad(
+                    "surface.body_band_m",
+                    sp.body_band_m.to_string(),
+                    "m in (0, 1000]",
+                );
+            }
         }
         if let Some(f) = &self.start_fill {
             let max = ipc_types::bounds::MAX_COORD_M;

@@ -1,0 +1,406 @@
+//! The support surface of fusion (docs/design.md §12.2): a TIN through one ground
+//! candidate per cell, read at the cell centres, so that the support a vehicle is
+//! fitted on does not depend on where in its cell a return fell, and sparse surveys
+//! give a surface between their returns.
+//!
+//! Pure: no I/O. Used by [`super::Fusion`] when [`super::FusionParams::surface`] is set.
+
+use super::bins::Bins;
+use super::params::FusionParams;
+use terrain::GridGeometry;
+
+/// Parameters of the support-surface model. Units in the names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceParams {
+    /// Longest TIN edge interpolated across, m: a cell without enough returns gets
+    /// the support of the triangle of ground candidates its centre lies in when
+    /// every edge of that triangle is at most this long (a gap wider than it is
+    /// never filled). Default 1.0 m (a scan); surveys derive it from the measured
+    /// point spacing (`vctp map from-las --fill-edge auto`).
+    pub max_edge_m: f64,
+    /// The body band, m: returns more than this above the support surface
+    /// (overhead wires, canopy, a bridge over the route) are counted as overhead
+    /// and neither raise `z_upper` nor vote for an obstruction. The vehicle's body
+    /// height plus a margin (`terrain::VehicleParams::body_band_m`). Default 2.3 m.
+    pub body_band_m: f64,
+}
+
+/// Ground-candidate filter: a cell's lowest return is not ground when it lies more
+/// than the body band above the cone of slope `GROUND_CONE_SLOPE` (m/m, 45°) raised
+/// on the other cells' candidates (a wire, canopy or a roof with no ground return
+/// beneath it in that cell): that cell's support is interpolated instead.
+pub const GROUND_CONE_SLOPE: f64 = 1.0;
+
+impl Default for SurfaceParams {
+    fn default() -> Self {
+        Self {
+            max_edge_m: 1.0,
+            body_band_m: 2.3,
+        }
+    }
+}
+
+/// A rectangle of cells: columns `i0..i1`, rows `j0..j1` (exclusive ends).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CellRect {
+    /// First column.
+    pub i0: u32,
+    /// First row.
+    pub j0: u32,
+    /// One past the last column.
+    pub i1: u32,
+    /// One past the last row.
+    pub j1: u32,
+}
+
+impl CellRect {
+    /// The whole grid.
+    pub fn all(g: &GridGeometry) -> Self {
+        Self {
+            i0: 0,
+            j0: 0,
+            i1: g.width,
+            j1: g.height,
+        }
+    }
+
+    /// Grown by `m` cells on every side, clipped to the grid.
+    pub fn grown(&self, m: u32, g: &GridGeometry) -> Self {
+        Self {
+            i0: self.i0.saturating_sub(m),
+            j0: self.j0.saturating_sub(m),
+            i1: self.i1.saturating_add(m).min(g.width),
+            j1: self.j1.saturating_add(m).min(g.height),
+        }
+    }
+
+    /// Whether cell (i, j) lies inside.
+    pub fn contains(&self, i: u32, j: u32) -> bool {
+        i >= self.i0 && i < self.i1 && j >= self.j0 && j < self.j1
+    }
+}
+
+/// The support surface of every cell: height at the centre, gradient and support
+/// confidence (NaN height where there is none).
+#[derive(Debug, Clone)]
+pub struct Surface {
+    z_m: Vec<f32>,
+    gx: Vec<f32>,
+    gy: Vec<f32>,
+    confidence: Vec<f32>,
+    own: Vec<bool>,
+}
+
+/// The support of one cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellSupport {
+    /// Support height at the cell centre, m.
+    pub z_m: f32,
+    /// Gradient along x and y, m/m (0 where the cell is not in a valid triangle).
+    pub gradient: [f32; 2],
+    /// 1 for a cell with its own ground candidate; else 1 − d/`max_edge_m`, d the
+    /// distance from the centre to the nearest candidate of its triangle.
+    pub confidence: f32,
+    /// The cell has a ground candidate of its own (observed support); else the
+    /// support is interpolated (inferred).
+    pub own: bool,
+}
+
+impl Surface {
+    /// No support anywhere, for `g`.
+    pub fn new(g: &GridGeometry) -> Self {
+        let n = g.len();
+        Self {
+            z_m: vec![f32::NAN; n],
+            gx: vec![0.0; n],
+            gy: vec![0.0; n],
+            confidence: vec![0.0; n],
+            own: vec![false; n],
+        }
+    }
+
+    /// The support of cell `index`, if any.
+    pub fn at(&self, index: usize) -> Option<CellSupport> {
+        let z = *self.z_m.get(index)?;
+        z.is_finite().then(|| CellSupport {
+            z_m: z,
+            gradient: [self.gx[index], self.gy[index]],
+            confidence: self.confidence[index],
+            own: self.own[index],
+        })
+    }
+
+    /// Height of a return at offset (dx, dy) m from the centre of cell `index` above
+    /// the support there, m; `None` without support.
+    #[inline]
+    pub fn height_above(&self, index: usize, dx: f32, dy: f32, z_m: f32) -> Option<f32> {
+        let s = self.at(index)?;
+        Some(z_m - (s.z_m + s.gradient[0] * dx + s.gradient[1] * dy))
+    }
+
+    /// Recomputes the support of the cells of `region` from the ground candidates
+    /// of the cells within `max_edge_m` of it (the TIN there), leaving the other
+    /// cells as they are.
+    pub fn rebuild(
+        &mut self,
+        bins: &Bins,
+        p: &FusionParams,
+        sp: &SurfaceParams,
+        g: &GridGeometry,
+        region: CellRect,
+    ) {
+        let _span = tracing::trace_span!("support_surface").entered();
+        let res = f64::from(g.resolution_m);
+        let margin = (sp.max_edge_m / res).ceil().min(f64::from(u32::MAX / 4)) as u32 + 1;
+        let from = region.grown(margin, g);
+        // One ground candidate per cell with enough returns, row-major, unless it
+        // floats above the cone of the others (GROUND_CONE_SLOPE).
+        let (w, h) = ((from.i1 - from.i0) as usize, (from.j1 - from.j0) as usize);
+        let mut cand: Vec<Option<(f32, f32, f32)>> = Vec::with_capacity(w * h);
+        for j in from.j0..from.j1 {
+            for i in from.i0..from.i1 {
+                let c = bins
+                    .get(g.index(i, j))
+                    .filter(|a| a.returns() >= p.min_points)
+                    .and_then(|a| a.support_point(p.support_quantile));
+                cand.push(c);
+            }
+        }
+        let cone = cone_floor(&cand, w, h, res * GROUND_CONE_SLOPE);
+        let mut pts: Vec<delaunator::Point> = Vec::new();
+        let mut zs: Vec<f64> = Vec::new();
+        let mut own: Vec<(usize, usize)> = Vec::new();
+        // Accepted candidates by local cell: (x, y, z), m.
+        let mut accepted: Vec<Option<(f64, f64, f64)>> = vec![None; w * h];
+        for (local, c) in cand.iter().enumerate() {
+            let Some((z, dx, dy)) = *c else { continue };
+            if f64::from(z) > f64::from(cone[local]) + sp.body_band_m {
+                continue;
+            }
+            let (i, j) = (from.i0 + (local % w) as u32, from.j0 + (local / w) as u32);
+            let (cx, cy) = g.cell_center(i, j);
+            let (x, y) = (cx + f64::from(dx), cy + f64::from(dy));
+            pts.push(delaunator::Point { x, y });
+            zs.push(f64::from(z));
+            accepted[local] = Some((x, y, f64::from(z)));
+            if region.contains(i, j) {
+                own.push((g.index(i, j), local));
+            }
+        }
+        for j in region.j0..region.j1 {
+            for i in region.i0..region.i1 {
+                let k = g.index(i, j);
+                self.z_m[k] = f32::NAN;
+                self.gx[k] = 0.0;
+                self.gy[k] = 0.0;
+                self.confidence[k] = 0.0;
+                self.own[k] = false;
+            }
+        }
+        if pts.len() >= 3 {
+            let tin = delaunator::triangulate(&pts);
+            for t in tin.triangles.chunks_exact(3) {
+                let v = [t[0], t[1], t[2]];
+                self.rasterize(g, region, sp.max_edge_m, &pts, &zs, v);
+            }
+        }
+        // A cell's own candidate: full confidence. Outside every valid triangle
+        // (the edge of the data) the support is a least-squares plane through the
+        // candidates of the 5 × 5 cells around it, read at the centre, or the
+        // candidate itself (slope unknown) when they do not span a plane.
+        for (k, local) in own {
+            if !self.z_m[k].is_finite() {
+                let (i, j) = g.cell_of(k);
+                let (cx, cy) = g.cell_center(i, j);
+                let near = window(&accepted, w, h, local, 2);
+                match plane_at(&near, cx, cy) {
+                    Some((z, gx, gy)) => {
+                        self.z_m[k] = z as f32;
+                        self.gx[k] = gx as f32;
+                        self.gy[k] = gy as f32;
+                    }
+                    None => {
+                        self.z_m[k] = accepted[local].map_or(f32::NAN, |c| c.2 as f32);
+                    }
+                }
+            }
+            self.confidence[k] = 1.0;
+            self.own[k] = true;
+        }
+    }
+
+    fn rasterize(
+        &mut self,
+        g: &GridGeometry,
+        region: CellRect,
+        max_edge_m: f64,
+        pts: &[delaunator::Point],
+        zs: &[f64],
+        v: [usize; 3],
+    ) {
+        let [a, b, c] = v.map(|k| (pts[k].x, pts[k].y, zs[k]));
+        let d2 = |p: (f64, f64, f64), q: (f64, f64, f64)| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2);
+        let e2 = max_edge_m * max_edge_m;
+        if d2(a, b) > e2 || d2(b, c) > e2 || d2(c, a) > e2 {
+            return;
+        }
+        // Plane through the three vertices: z = a.z + gx·(x − a.x) + gy·(y − a.y).
+        let (ux, uy, uz) = (b.0 - a.0, b.1 - a.1, b.2 - a.2);
+        let (vx, vy, vz) = (c.0 - a.0, c.1 - a.1, c.2 - a.2);
+        let det = ux * vy - uy * vx;
+        if det.abs() <= 1e-12 * (e2 + 1e-12) {
+            return; // degenerate (collinear)
+        }
+        let gx = (uz * vy - vz * uy) / det;
+        let gy = (ux * vz - vx * uz) / det;
+        let res = f64::from(g.resolution_m);
+        let cols = |lo: f64, hi: f64, origin: f64, n0: u32, n1: u32| {
+            let first = ((lo - origin) / res - 0.5).ceil().max(f64::from(n0));
+            let last = ((hi - origin) / res - 0.5).floor().min(f64::from(n1) - 1.0);
+            (first, last)
+        };
+        let (xlo, xhi) = (a.0.min(b.0).min(c.0), a.0.max(b.0).max(c.0));
+        let (ylo, yhi) = (a.1.min(b.1).min(c.1), a.1.max(b.1).max(c.1));
+        let (i_first, i_last) = cols(xlo, xhi, g.origin_x_m, region.i0, region.i1);
+        let (j_first, j_last) = cols(ylo, yhi, g.origin_y_m, region.j0, region.j1);
+        if i_first > i_last || j_first > j_last {
+            return;
+        }
+        let eps = 1e-9 * det.abs();
+        for j in (j_first as u32)..=(j_last as u32) {
+            for i in (i_first as u32)..=(i_last as u32) {
+                let (x, y) = g.cell_center(i, j);
+                // Barycentric coordinates (inclusive edges).
+                let (px, py) = (x - a.0, y - a.1);
+                let s = (px * vy - py * vx) / det;
+                let t = (ux * py - uy * px) / det;
+                if s < -eps || t < -eps || s + t > 1.0 + eps {
+                    continue;
+                }
+                let k = g.index(i, j);
+                if self.z_m[k].is_finite() {
+                    continue; // on a shared edge: the first triangle's value (the TIN is continuous)
+                }
+                let z = a.2 + gx * px + gy * py;
+                let near = d2((x, y, 0.0), a)
+                    .min(d2((x, y, 0.0), b))
+                    .min(d2((x, y, 0.0), c));
+                self.z_m[k] = z as f32;
+                self.gx[k] = gx as f32;
+                self.gy[k] = gy as f32;
+                self.confidence[k] = (1.0 - near.sqrt() / max_edge_m).clamp(0.0, 1.0) as f32;
+            }
+        }
+    }
+}
+
+/// The cone floor of the candidates (row-major `w` × `h`, `None` where a cell has
+/// none): per cell min over candidates k of z_k + `rise_per_cell`·d_k, d_k the
+/// chamfer distance in cells (1 along an axis, √2 diagonally), by two raster passes;
+/// +∞ where no candidate exists.
+fn cone_floor(
+    cand: &[Option<(f32, f32, f32)>],
+    w: usize,
+    h: usize,
+    rise_per_cell: f64,
+) -> Vec<f32> {
+    let mut e: Vec<f32> = cand
+        .iter()
+        .map(|c| c.map_or(f32::INFINITY, |c| c.0))
+        .collect();
+    let (a, d) = (
+        rise_per_cell as f32,
+        (rise_per_cell * std::f64::consts::SQRT_2) as f32,
+    );
+    for y in 0..h {
+        for x in 0..w {
+            let mut v = e[y * w + x];
+            if x > 0 {
+                v = v.min(e[y * w + x - 1] + a);
+            }
+            if y > 0 {
+                v = v.min(e[(y - 1) * w + x] + a);
+                if x > 0 {
+                    v = v.min(e[(y - 1) * w + x - 1] + d);
+                }
+                if x + 1 < w {
+                    v = v.min(e[(y - 1) * w + x + 1] + d);
+                }
+            }
+            e[y * w + x] = v;
+        }
+    }
+    for y in (0..h).rev() {
+        for x in (0..w).rev() {
+            let mut v = e[y * w + x];
+            if x + 1 < w {
+                v = v.min(e[y * w + x + 1] + a);
+            }
+            if y + 1 < h {
+                v = v.min(e[(y + 1) * w + x] + a);
+                if x + 1 < w {
+                    v = v.min(e[(y + 1) * w + x + 1] + d);
+                }
+                if x > 0 {
+                    v = v.min(e[(y + 1) * w + x - 1] + d);
+                }
+            }
+            e[y * w + x] = v;
+        }
+    }
+    e
+}
+
+/// The accepted candidates of the cells within `r` cells of local cell `local`.
+fn window(
+    accepted: &[Option<(f64, f64, f64)>],
+    w: usize,
+    h: usize,
+    local: usize,
+    r: usize,
+) -> Vec<(f64, f64, f64)> {
+    let (x, y) = (local % w, local / w);
+    let mut out = Vec::new();
+    for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+        for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
+            if let Some(c) = accepted[yy * w + xx] {
+                out.push(c);
+            }
+        }
+    }
+    out
+}
+
+/// Least-squares plane through `pts` read at (x0, y0): (z, gx, gy); `None` for
+/// fewer than three points or a degenerate (collinear) set.
+fn plane_at(pts: &[(f64, f64, f64)], x0: f64, y0: f64) -> Option<(f64, f64, f64)> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mut su, mut sv, mut suu, mut suv, mut svv, mut sz, mut suz, mut svz) =
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, z) in pts {
+        let (u, v) = (x - x0, y - y0);
+        su += u;
+        sv += v;
+        suu += u * u;
+        suv += u * v;
+        svv += v * v;
+        sz += z;
+        suz += u * z;
+        svz += v * z;
+    }
+    // Centred normal equations for the gradient, then the height at (x0, y0).
+    let (mu, mv, mz) = (su / n, sv / n, sz / n);
+    let (cuu, cuv, cvv) = (suu / n - mu * mu, suv / n - mu * mv, svv / n - mv * mv);
+    let (cuz, cvz) = (suz / n - mu * mz, svz / n - mv * mz);
+    let det = cuu * cvv - cuv * cuv;
+    let scale = (cuu + cvv).max(1e-12);
+    if !(det.abs() > 1e-6 * scale * scale) {
+        return None;
+    }
+    let gx = (cuz * cvv - cvz * cuv) / det;
+    let gy = (cvz * cuu - cuz * cuv) / det;
+    Some((mz - gx * mu - gy * mv, gx, gy))
+}
