@@ -6,8 +6,11 @@
 //! parameters) and of a vertical CRS (`VERT_CS`/`VERTCRS`) if there is one.
 //! GeoTIFF: `ProjLinearUnitsGeoKey` (3076) and `VerticalUnitsGeoKey` (4099) with
 //! the EPSG unit codes 9001 metre, 9002 foot, 9003 US survey foot. A geographic
-//! CRS (degrees) is refused; a projected CRS given only by an EPSG code has no
-//! unit we can read (we carry no CRS database) and counts as undetermined.
+//! CRS (degrees) is refused. A projected CRS given only by its EPSG code
+//! (`ProjectedCSTypeGeoKey` 3072, or a WKT `ID`/`AUTHORITY` without a unit) takes
+//! its unit from [`projected_epsg_unit`], a table of code ranges known to be in
+//! metres (we carry no CRS database: other codes stay undetermined and need
+//! `--units`); `VerticalCSTypeGeoKey` 4096 likewise from [`vertical_epsg_unit`].
 
 use std::fmt;
 
@@ -89,6 +92,70 @@ pub struct CrsUnits {
     pub vertical: LengthUnit,
     /// Whether `vertical` was declared (false: taken from the horizontal unit).
     pub vertical_declared: bool,
+}
+
+/// EPSG projected CRS codes known to be in metres, as inclusive ranges (EPSG
+/// registry): WGS 84 / UTM 1N–60N and 1S–60S, WGS 72 / UTM, NAD27 and NAD83 / UTM,
+/// NAD83(2011) / UTM, ETRS89 / UTM, RGF93 / Lambert-93 and the CC zones, Web and
+/// World Mercator, British National Grid, GDA94 and GDA2020 / MGA, DHDN / Gauss-
+/// Krüger, SWEREF99 TM, CH1903 / LV03 and LV95, RD New, ETRS89 / LAEA and LCC
+/// Europe.
+pub const METRE_PROJECTED_EPSG: &[(u32, u32, &str)] = &[
+    (32601, 32660, "WGS 84 / UTM north"),
+    (32701, 32760, "WGS 84 / UTM south"),
+    (32201, 32260, "WGS 72 / UTM north"),
+    (32301, 32360, "WGS 72 / UTM south"),
+    (26701, 26722, "NAD27 / UTM"),
+    (26901, 26923, "NAD83 / UTM"),
+    (6328, 6348, "NAD83(2011) / UTM"),
+    (25828, 25838, "ETRS89 / UTM"),
+    (2154, 2154, "RGF93 / Lambert-93"),
+    (3942, 3950, "RGF93 / CC42–CC50"),
+    (3857, 3857, "WGS 84 / Pseudo-Mercator"),
+    (3395, 3395, "WGS 84 / World Mercator"),
+    (27700, 27700, "OSGB 1936 / British National Grid"),
+    (28348, 28358, "GDA94 / MGA"),
+    (7846, 7859, "GDA2020 / MGA"),
+    (31466, 31469, "DHDN / Gauss-Kruger"),
+    (3006, 3006, "SWEREF99 TM"),
+    (21781, 21781, "CH1903 / LV03"),
+    (2056, 2056, "CH1903+ / LV95"),
+    (28992, 28992, "Amersfoort / RD New"),
+    (3035, 3035, "ETRS89 / LAEA Europe"),
+    (3034, 3034, "ETRS89 / LCC Europe"),
+];
+
+/// The length unit of an EPSG projected CRS code, if [`METRE_PROJECTED_EPSG`]
+/// knows it (with the table entry's name).
+pub fn projected_epsg_unit(code: u32) -> Option<(LengthUnit, &'static str)> {
+    METRE_PROJECTED_EPSG
+        .iter()
+        .find(|(lo, hi, _)| (*lo..=*hi).contains(&code))
+        .map(|(_, _, name)| (LengthUnit::metre(), *name))
+}
+
+/// The length unit of an EPSG vertical CRS code (heights): NAVD88, EGM96,
+/// EGM2008, MSL, NGF-IGN69, AHD, ODN, DHHN92, EVRF2000/2007 in metres; NAVD88 in
+/// US survey feet (6360) and international feet (8228).
+pub fn vertical_epsg_unit(code: u32) -> Option<LengthUnit> {
+    match code {
+        5703 | 5773 | 3855 | 5714 | 5720 | 5711 | 5701 | 5783 | 5730 | 9389 => {
+            Some(LengthUnit::metre())
+        }
+        6360 => Some(LengthUnit::us_survey_foot()),
+        8228 => Some(LengthUnit::foot()),
+        _ => None,
+    }
+}
+
+/// EPSG geographic CRS codes read as longitude/latitude in degrees on (nearly)
+/// the WGS 84 ellipsoid: WGS 84, NAD83 and its realisations, ETRS89, GDA94,
+/// GDA2020, WGS 72, NAD27.
+pub fn geographic_epsg(code: u32) -> bool {
+    matches!(
+        code,
+        4326 | 4269 | 4152 | 6318 | 4258 | 4283 | 7844 | 4322 | 4267 | 4617 | 4019 | 4171
+    )
 }
 
 /// What a CRS record says about units.
@@ -254,6 +321,27 @@ fn axis_unit(w: &Wkt, top: bool) -> Option<LengthUnit> {
     args.iter().find_map(|a| axis_unit(a, false))
 }
 
+/// The EPSG code of `w` itself: its own `ID["EPSG", n]` or `AUTHORITY["EPSG", "n"]`
+/// argument (not one of a nested node).
+fn epsg_id(w: &Wkt) -> Option<u32> {
+    let Wkt::Node(_, args) = w else { return None };
+    args.iter().find_map(|a| match a {
+        Wkt::Node(k, v) if k == "ID" || k == "AUTHORITY" => {
+            match (v.first(), v.get(1)) {
+                (Some(Wkt::Text(auth)), Some(code)) if auth.eq_ignore_ascii_case("EPSG") => {
+                    match code {
+                        Wkt::Number(n) if n.fract() == 0.0 && *n >= 0.0 => Some(*n as u32),
+                        Wkt::Text(t) => t.trim().parse().ok(),
+                        _ => None,
+                    }
+                }
+                _ => None,
+            }
+        }
+        _ => None,
+    })
+}
+
 fn check_unit(u: LengthUnit, what: &str) -> Result<LengthUnit, String> {
     if u.metres.is_finite() && (1e-4..=1e4).contains(&u.metres) {
         Ok(u)
@@ -278,8 +366,16 @@ pub fn units_from_wkt(wkt: &str) -> UnitsFound {
         }
         return UnitsFound::Undetermined("the WKT has no projected CRS".into());
     };
-    let Some(h) = axis_unit(proj, true) else {
-        return UnitsFound::Undetermined("the WKT's projected CRS names no linear unit".into());
+    let Some(h) = axis_unit(proj, true).or_else(|| {
+        epsg_id(proj).and_then(|code| projected_epsg_unit(code).map(|(u, _)| u))
+    }) else {
+        return UnitsFound::Undetermined(match epsg_id(proj) {
+            Some(code) => format!(
+                "the WKT's projected CRS (EPSG {code}) names no linear unit and its code \
+                 is not in the table of metre CRS codes"
+            ),
+            None => "the WKT's projected CRS names no linear unit".into(),
+        });
     };
     let h = match check_unit(h, "horizontal") {
         Ok(u) => u,
@@ -301,38 +397,81 @@ pub fn units_from_wkt(wkt: &str) -> UnitsFound {
 pub mod geokeys {
     /// GTModelTypeGeoKey (1 projected, 2 geographic, 3 geocentric).
     pub const MODEL_TYPE: u16 = 1024;
+    /// GTRasterTypeGeoKey (1 pixel is area, 2 pixel is point).
+    pub const RASTER_TYPE: u16 = 1025;
+    /// GeographicTypeGeoKey (EPSG geographic CRS code).
+    pub const GEOGRAPHIC_TYPE: u16 = 2048;
+    /// GeogAngularUnitsGeoKey (9102 degree).
+    pub const GEOG_ANGULAR_UNITS: u16 = 2054;
+    /// ProjectedCSTypeGeoKey (EPSG projected CRS code; 32767 user-defined).
+    pub const PROJECTED_CS_TYPE: u16 = 3072;
     /// ProjLinearUnitsGeoKey.
     pub const PROJ_LINEAR_UNITS: u16 = 3076;
+    /// VerticalCSTypeGeoKey (EPSG vertical CRS code).
+    pub const VERTICAL_CS_TYPE: u16 = 4096;
     /// VerticalUnitsGeoKey.
     pub const VERTICAL_UNITS: u16 = 4099;
+    /// The "user-defined" code.
+    pub const USER_DEFINED: u16 = 32767;
 }
 
-/// Units from GeoTIFF keys given as (key ID, short value) pairs.
+fn unit_code_problem(key: &str, code: u16) -> String {
+    format!("{key} {code} is not metre (9001), foot (9002) or US survey foot (9003)")
+}
+
+/// Units from GeoTIFF keys given as (key ID, short value) pairs: the model type
+/// and geographic/projected CRS codes decide geographic vs projected; the linear
+/// unit is `ProjLinearUnitsGeoKey`, else that of the `ProjectedCSTypeGeoKey` code
+/// by [`projected_epsg_unit`]; z is `VerticalUnitsGeoKey`, else that of
+/// `VerticalCSTypeGeoKey` by [`vertical_epsg_unit`], else the horizontal unit.
 pub fn units_from_geokeys(keys: &[(u16, u16)]) -> UnitsFound {
     let get = |id: u16| keys.iter().find(|k| k.0 == id).map(|k| k.1);
-    if get(geokeys::MODEL_TYPE) == Some(2) {
+    let model = get(geokeys::MODEL_TYPE);
+    let projected = get(geokeys::PROJECTED_CS_TYPE);
+    if model == Some(2)
+        || (model.is_none() && projected.is_none() && get(geokeys::GEOGRAPHIC_TYPE).is_some())
+    {
         return UnitsFound::Geographic;
     }
-    let Some(code) = get(geokeys::PROJ_LINEAR_UNITS) else {
-        return UnitsFound::Undetermined(
-            "the GeoTIFF keys have no ProjLinearUnitsGeoKey (3076)".into(),
-        );
-    };
-    let Some(h) = LengthUnit::from_epsg(code) else {
-        return UnitsFound::Undetermined(format!(
-            "ProjLinearUnitsGeoKey {code} is not metre (9001), foot (9002) or US survey foot (9003)"
-        ));
-    };
-    let (vertical, declared) = match get(geokeys::VERTICAL_UNITS) {
-        Some(v) => match LengthUnit::from_epsg(v) {
-            Some(u) => (u, true),
+    if model == Some(3) {
+        return UnitsFound::Undetermined("the GeoTIFF keys describe a geocentric CRS".into());
+    }
+    let h = match (get(geokeys::PROJ_LINEAR_UNITS), projected) {
+        (Some(code), _) => match LengthUnit::from_epsg(code) {
+            Some(u) => u,
             None => {
-                return UnitsFound::Undetermined(format!(
-                "VerticalUnitsGeoKey {v} is not metre (9001), foot (9002) or US survey foot (9003)"
-            ))
+                return UnitsFound::Undetermined(unit_code_problem("ProjLinearUnitsGeoKey", code))
             }
         },
-        None => (h.clone(), false),
+        (None, Some(code)) if code != geokeys::USER_DEFINED => {
+            match projected_epsg_unit(u32::from(code)) {
+                Some((u, _)) => u,
+                None => {
+                    return UnitsFound::Undetermined(format!(
+                        "ProjectedCSTypeGeoKey EPSG {code} is not in the table of metre CRS \
+                         codes and there is no ProjLinearUnitsGeoKey (3076)"
+                    ))
+                }
+            }
+        }
+        _ => {
+            return UnitsFound::Undetermined(
+                "the GeoTIFF keys have no ProjLinearUnitsGeoKey (3076) nor a known \
+                 ProjectedCSTypeGeoKey (3072)"
+                    .into(),
+            )
+        }
+    };
+    let vertical_cs = get(geokeys::VERTICAL_CS_TYPE)
+        .filter(|&c| c != geokeys::USER_DEFINED)
+        .and_then(|c| vertical_epsg_unit(u32::from(c)));
+    let (vertical, declared) = match (get(geokeys::VERTICAL_UNITS), vertical_cs) {
+        (Some(v), _) => match LengthUnit::from_epsg(v) {
+            Some(u) => (u, true),
+            None => return UnitsFound::Undetermined(unit_code_problem("VerticalUnitsGeoKey", v)),
+        },
+        (None, Some(u)) => (u, true),
+        (None, None) => (h.clone(), false),
     };
     UnitsFound::Units(CrsUnits {
         horizontal: h,
@@ -399,5 +538,64 @@ mod tests {
             units_from_geokeys(&[(3072, 32104)]),
             UnitsFound::Undetermined(_)
         ));
+    }
+
+    #[test]
+    fn epsg_codes_without_a_unit_key() {
+        let metres = |keys: &[(u16, u16)]| match units_from_geokeys(keys) {
+            UnitsFound::Units(u) => u.horizontal.metres == 1.0 && u.vertical.metres == 1.0,
+            other => panic!("{keys:?}: {other:?}"),
+        };
+        // The IGN tiles (Lambert-93 alone), UTM north and south, NAD83 UTM, Web Mercator.
+        for code in [2154, 32601, 32642, 32660, 32701, 32760, 26901, 26912, 26923, 3857] {
+            assert!(metres(&[(3072, code)]), "{code}");
+            assert!(metres(&[(1024, 1), (3072, code)]), "{code}");
+        }
+        for code in [32600, 32661, 26924, 2155] {
+            let found = units_from_geokeys(&[(3072, code)]);
+            assert!(
+                matches!(&found, UnitsFound::Undetermined(w) if w.contains(&code.to_string())),
+                "{code}: {found:?}"
+            );
+        }
+        // An explicit linear-units key wins over the table; VerticalCSType gives z.
+        let UnitsFound::Units(u) = units_from_geokeys(&[(3072, 32610), (3076, 9002), (4096, 6360)])
+        else {
+            panic!()
+        };
+        assert!(u.horizontal.same_length(&LengthUnit::foot()));
+        assert!(u.vertical.same_length(&LengthUnit::us_survey_foot()) && u.vertical_declared);
+        // Geographic by its code alone; geocentric undetermined.
+        assert_eq!(units_from_geokeys(&[(2048, 4326)]), UnitsFound::Geographic);
+        assert!(matches!(units_from_geokeys(&[(1024, 3)]), UnitsFound::Undetermined(_)));
+        // WKT naming only its EPSG code.
+        let UnitsFound::Units(u) =
+            units_from_wkt(r#"PROJCS["RGF93 / Lambert-93",AUTHORITY["EPSG","2154"]]"#)
+        else {
+            panic!()
+        };
+        assert_eq!(u.horizontal.metres, 1.0);
+        let UnitsFound::Units(u) = units_from_wkt(r#"PROJCRS["x",ID["EPSG",32633]]"#) else {
+            panic!()
+        };
+        assert_eq!(u.horizontal.metres, 1.0);
+        assert!(matches!(
+            units_from_wkt(r#"PROJCRS["x",ID["EPSG",9999]]"#),
+            UnitsFound::Undetermined(w) if w.contains("9999")
+        ));
+    }
+
+    #[test]
+    fn wkt2_feet_and_the_autzen_wkt1() {
+        let autzen = r#"PROJCS["NAD_1983_HARN_Lambert_Conformal_Conic",GEOGCS["GCS_North_American_1983_HARN",DATUM["NAD83_High_Accuracy_Regional_Network",SPHEROID["GRS_1980",6378137,298.257222101,AUTHORITY["EPSG","7019"]],AUTHORITY["EPSG","6152"]],PRIMEM["Greenwich",0],UNIT["degree",0.0174532925199433]],PROJECTION["Lambert_Conformal_Conic_2SP"],PARAMETER["standard_parallel_1",43],PARAMETER["standard_parallel_2",45.5],PARAMETER["latitude_of_origin",41.75],PARAMETER["central_meridian",-120.5],PARAMETER["false_easting",1312335.958005249],PARAMETER["false_northing",0],UNIT["foot",0.3048,AUTHORITY["EPSG","9002"]]]"#;
+        let UnitsFound::Units(u) = units_from_wkt(autzen) else {
+            panic!()
+        };
+        assert!(u.horizontal.same_length(&LengthUnit::foot()));
+        let wkt2 = r#"PROJCRS["NAD83 / Oregon GIC Lambert (ft)",BASEGEOGCRS["NAD83",DATUM["North American Datum 1983",ELLIPSOID["GRS 1980",6378137,298.257222101,LENGTHUNIT["metre",1]]]],CONVERSION["x",METHOD["Lambert Conic Conformal (2SP)"],PARAMETER["Easting at false origin",1312335.958,LENGTHUNIT["foot",0.3048]]],CS[Cartesian,2],AXIS["easting (X)",east,ORDER[1],LENGTHUNIT["foot",0.3048]],AXIS["northing (Y)",north,ORDER[2],LENGTHUNIT["foot",0.3048]],ID["EPSG",2992]]"#;
+        let UnitsFound::Units(u) = units_from_wkt(wkt2) else {
+            panic!()
+        };
+        assert!(u.horizontal.same_length(&LengthUnit::foot()), "{u:?}");
     }
 }
