@@ -7,10 +7,11 @@
 //! [`sensors::live`] live point samples. [`daemon`] is the map source on the
 //! pipeline's IPC (replayer, mapper process), [`cli`] the mapper process's flags.
 //!
-//! Everything except `survey::read`, [`sensors::ros2::bag`] and [`daemon`] is pure:
-//! no IPC, no file I/O.
+//! Everything except `survey::read`, [`sensors::ros2::bag`] and
+//! [`daemon`] is pure: no IPC, no file I/O.
 
 pub mod cli;
+pub mod crop;
 pub mod daemon;
 pub mod fusion;
 pub mod sensors;

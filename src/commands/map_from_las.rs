@@ -4,7 +4,7 @@
 //! with `vctp plan`.
 
 use crate::commands::common::refuse_overwriting_inputs;
-use crate::commands::map_info::summarize;
+use crate::commands::map_output::write_new_map;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -14,8 +14,7 @@ use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use terrain::config_files::{load_catalogue, load_vehicle, MAX_CONFIG_BYTES};
-use terrain::recording::{write_recording, Recording};
+use terrain::config_files::{load_catalogue, MAX_CONFIG_BYTES};
 
 /// Inputs with at least this many points get a progress bar (on a terminal).
 const PROGRESS_MIN_POINTS: u64 = 2_000_000;
@@ -41,6 +40,15 @@ pub struct Args {
     /// (required when the file's units cannot be determined).
     #[arg(long, value_parser = LengthUnit::from_flag)]
     pub units: Option<LengthUnit>,
+    /// Only points inside this rectangle of map metres (after the unit conversion):
+    /// X0,Y0,W,H (lower-left corner, size); the grid is the rectangle. Without it
+    /// the grid covers the kept points' own extent.
+    #[arg(long, allow_hyphen_values = true, value_parser = mapper::crop::Crop::parse)]
+    pub crop: Option<mapper::crop::Crop>,
+    /// Map a tile whose z looks like height above ground (height-normalised),
+    /// which is refused otherwise.
+    #[arg(long)]
+    pub allow_normalised: bool,
     /// Fewest returns for a cell to count as observed. Default 1: survey tiles are
     /// sparse (airborne lidar gives 1–10 returns per 0.2 m cell), unlike a scan.
     #[arg(long, default_value_t = 1, value_parser = ipc_types::bounds::bounded_u32(1, 1_000_000, "returns"))]
@@ -71,9 +79,14 @@ struct Report {
     points_used: u64,
     dropped_class: u64,
     dropped_withheld: u64,
+    dropped_crop: u64,
     dropped_outside: u64,
     dropped_invalid: u64,
     per_class: Vec<ClassCount>,
+    header_bounds_m: [f64; 6],
+    points_extent_m: Option<[f64; 4]>,
+    crop: Option<[f64; 4]>,
+    notes: Vec<String>,
     z_min_m: Option<f32>,
     z_max_m: Option<f32>,
     map: crate::commands::map_info::MapSummary,
@@ -141,6 +154,8 @@ pub fn run(args: &Args) -> Result<()> {
     let options = LasOptions {
         resolution_m: args.resolution as f32,
         units: args.units.clone(),
+        crop: args.crop,
+        allow_normalised: args.allow_normalised,
         fusion: FusionParams {
             min_points: args.min_points,
             start_fill,
@@ -171,18 +186,7 @@ pub fn run(args: &Args) -> Result<()> {
         b.finish_and_clear();
     }
     let seconds = t0.elapsed().as_secs_f64();
-    let rec = Recording {
-        increments: vec![fusion.snapshot(0)],
-        scenario: None,
-    };
-    write_recording(&args.out, &rec).context("cannot write the recording")?;
-    let map = fusion.map();
-    let vehicle = load_vehicle(None)?;
-    let summary = summarize(&args.out.display().to_string(), &rec, map, &cat, &vehicle);
-    let observed = |k: &usize| map.geometry_observed(*k);
-    let zs = (0..map.geometry().len()).filter(observed);
-    let z_min_m = zs.clone().map(|k| map.z_support()[k]).reduce(f32::min);
-    let z_max_m = zs.map(|k| map.z_upper()[k]).reduce(f32::max);
+    let written = write_new_map(&args.out, fusion.snapshot(0), fusion.map(), &cat)?;
     let report = Report {
         file: args.file.display().to_string(),
         out: args.out.display().to_string(),
@@ -198,6 +202,7 @@ pub fn run(args: &Args) -> Result<()> {
         points_used: counts.points_used,
         dropped_class: counts.dropped_class,
         dropped_withheld: counts.dropped_withheld,
+        dropped_crop: counts.dropped_crop,
         dropped_outside: counts.dropped_outside,
         dropped_invalid: counts.dropped_invalid,
         per_class: counts
@@ -209,9 +214,13 @@ pub fn run(args: &Args) -> Result<()> {
                 points,
             })
             .collect(),
-        z_min_m,
-        z_max_m,
-        map: summary,
+        header_bounds_m: info.bounds_m,
+        points_extent_m: counts.extent_m,
+        crop: args.crop.map(|c| [c.x0, c.y0, c.w, c.h]),
+        notes: counts.notes.clone(),
+        z_min_m: written.z_min_m,
+        z_max_m: written.z_max_m,
+        map: written.summary,
         seconds,
         points_per_s: counts.points_read as f64 / seconds.max(1e-9),
     };
@@ -242,12 +251,46 @@ fn to_text(r: &Report) -> String {
     if let Some(note) = &r.units_note {
         let _ = writeln!(s, "             note: {note}");
     }
-    let dropped = r.dropped_class + r.dropped_withheld + r.dropped_outside + r.dropped_invalid;
+    for note in &r.notes {
+        let _ = writeln!(s, "             note: {note}");
+    }
+    let dropped = r.dropped_class
+        + r.dropped_withheld
+        + r.dropped_crop
+        + r.dropped_outside
+        + r.dropped_invalid;
     let _ = writeln!(
         s,
-        "points       {} read, {} fused, {} dropped ({} by class, {} withheld, {} outside the header bounds, {} invalid)",
-        r.points_read, r.points_used, dropped, r.dropped_class, r.dropped_withheld, r.dropped_outside, r.dropped_invalid
+        "points       {} read, {} fused, {} dropped ({} by class, {} withheld, {} outside the crop, {} outside the grid, {} invalid)",
+        r.points_read, r.points_used, dropped, r.dropped_class, r.dropped_withheld, r.dropped_crop, r.dropped_outside, r.dropped_invalid
     );
+    let b = &r.header_bounds_m;
+    let _ = writeln!(
+        s,
+        "extent       header x {:.2}..{:.2}, y {:.2}..{:.2} m ({:.1} × {:.1} m)",
+        b[0],
+        b[3],
+        b[1],
+        b[4],
+        b[3] - b[0],
+        b[4] - b[1]
+    );
+    if let Some(e) = &r.points_extent_m {
+        let _ = writeln!(
+            s,
+            "             points x {:.2}..{:.2}, y {:.2}..{:.2} m ({:.1} × {:.1} m){}",
+            e[0],
+            e[2],
+            e[1],
+            e[3],
+            e[2] - e[0],
+            e[3] - e[1],
+            match &r.crop {
+                Some(c) => format!("; grid = --crop {} × {} m at ({}, {})", c[2], c[3], c[0], c[1]),
+                None => "; the grid covers the points".into(),
+            }
+        );
+    }
     let classes: Vec<String> = r
         .per_class
         .iter()

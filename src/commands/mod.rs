@@ -15,6 +15,7 @@ pub mod field;
 pub mod map_from_bag;
 pub mod map_from_las;
 pub mod map_info;
+pub mod map_output;
 pub mod plan;
 pub mod run;
 pub mod scenario;

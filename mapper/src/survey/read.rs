@@ -1,8 +1,15 @@
 //! Reading a LAS/LAZ file into fusion: the only file I/O of [`crate::survey`].
 //! Every error names the file.
+//!
+//! A read is two passes over the points, each streamed in bounded batches by
+//! [`stream_points`] (memory: one batch, whatever the file's size): the first
+//! measures the kept points' own extent and their lowest returns (the grid, and
+//! the height-normalisation check of [`super::checks`]), the second fuses them.
 
+use super::checks::{self, LowStats};
 use super::classes::{ClassTable, ClassUse};
 use super::units::{units_from_geokeys, units_from_wkt, CrsUnits, LengthUnit, UnitsFound};
+use crate::crop::Crop;
 use crate::fusion::{Fusion, FusionError, FusionParams, Point};
 use std::path::{Path, PathBuf};
 use terrain::grid::GridGeometry;
@@ -13,8 +20,13 @@ pub struct LasOptions {
     /// Grid resolution, m. Default 0.2 (the paper's cells).
     pub resolution_m: f32,
     /// Units to use instead of the file's CRS units (`--units`); required when the
-    /// file's units cannot be determined.
+    /// file's units cannot be determined or contradict its coordinates.
     pub units: Option<LengthUnit>,
+    /// Only points inside this rectangle (map metres, after the unit
+    /// conversion); the grid is the rectangle (`--crop`).
+    pub crop: Option<Crop>,
+    /// Map a tile whose z looks height-normalised (`--allow-normalised`).
+    pub allow_normalised: bool,
     /// Fusion parameters.
     pub fusion: FusionParams,
     /// Points per fusion batch (bounds the memory of a read). Default 1 Mi.
@@ -28,6 +40,8 @@ impl Default for LasOptions {
         Self {
             resolution_m: 0.2,
             units: None,
+            crop: None,
+            allow_normalised: false,
             fusion: FusionParams::default(),
             batch_points: 1 << 20,
             map_id: 0x5643_5450_4c41_5300, // "VCTPLAS\0"
@@ -77,11 +91,17 @@ pub enum LasErrorKind {
     /// The CRS units cannot be determined and `--units` was not given.
     #[error("the length units cannot be determined ({0}); pass --units m|ft|us-ft")]
     UnknownUnits(String),
-    /// The CRS is geographic (degrees).
+    /// The CRS is geographic (degrees) and the coordinates agree.
     #[error(
         "the CRS is geographic (degrees), not a projected metric frame; reproject the file first"
     )]
     Geographic,
+    /// The CRS contradicts the coordinates (see [`checks`]).
+    #[error("{0}")]
+    CrsContradiction(String),
+    /// z looks like height above ground (see [`checks::normalised`]).
+    #[error("{0}")]
+    Normalised(String),
     /// A scale factor or offset is not usable.
     #[error("header {axis} scale {scale} / offset {offset} is not finite and non-zero")]
     Transform {
@@ -95,6 +115,9 @@ pub enum LasErrorKind {
     /// The header bounds do not describe a map.
     #[error("header bounds {0}")]
     Bounds(String),
+    /// No point is left to map, or the kept points need too large a grid.
+    #[error("{0}")]
+    Extent(String),
     /// The grid or fusion refused the set-up.
     #[error("{0}")]
     Fusion(FusionError),
@@ -132,12 +155,19 @@ pub struct LasSummary {
     pub dropped_class: u64,
     /// Withheld points (dropped).
     pub dropped_withheld: u64,
-    /// Points outside the grid, i.e. outside the header bounds (dropped).
+    /// Points outside `--crop` (dropped).
+    pub dropped_crop: u64,
+    /// Points outside the grid (dropped; 0 unless the header and the points
+    /// disagree between the passes).
     pub dropped_outside: u64,
     /// Points with non-finite or out-of-range coordinates (dropped).
     pub dropped_invalid: u64,
     /// Points per classification code (code, count), ascending by code.
     pub per_class: Vec<(u8, u64)>,
+    /// The kept points' extent in metres (min x, min y, max x, max y), if any.
+    pub extent_m: Option<[f64; 4]>,
+    /// Remarks: a tile mapped with `--allow-normalised`, …
+    pub notes: Vec<String>,
 }
 
 fn err(file: &Path, kind: LasErrorKind) -> LasError {
@@ -212,22 +242,49 @@ fn header_info(
             ));
         }
     }
+    let b = h.bounds();
+    let raw = [b.min.x, b.min.y, b.max.x, b.max.y];
     let found = file_units(h);
     let (units, source, note) = match (units, found) {
         (Some(u), Ok((f, src))) => {
-            let note = (!(f.horizontal.same_length(u) && f.vertical.same_length(u))).then(|| {
-                format!(
-                    "the file's {src} says horizontal {}, vertical {}",
-                    f.horizontal, f.vertical
-                )
-            });
+            let mut note = (!(f.horizontal.same_length(u) && f.vertical.same_length(u))).then(
+                || {
+                    format!(
+                        "the file's {src} says horizontal {}, vertical {}",
+                        f.horizontal, f.vertical
+                    )
+                },
+            );
+            if let Some(c) = checks::projected_contradiction(&raw, &f.horizontal) {
+                note = Some(c);
+            }
             (flag_units(u), "--units".to_string(), note)
         }
+        (Some(u), Err(LasErrorKind::Geographic)) => {
+            let note = checks::geographic_contradiction(&raw).unwrap_or_else(|| {
+                "the file's CRS is geographic (degrees); --units reads the numbers as lengths"
+                    .into()
+            });
+            (flag_units(u), "--units".to_string(), Some(note))
+        }
         (Some(u), Err(e)) => (flag_units(u), "--units".to_string(), Some(e.to_string())),
-        (None, Ok((f, src))) => (f, src, None),
+        (None, Ok((f, src))) => {
+            if let Some(c) = checks::projected_contradiction(&raw, &f.horizontal) {
+                return Err(err(path, LasErrorKind::CrsContradiction(c)));
+            }
+            (f, src, None)
+        }
+        (None, Err(LasErrorKind::Geographic)) => {
+            return Err(err(
+                path,
+                match checks::geographic_contradiction(&raw) {
+                    Some(c) => LasErrorKind::CrsContradiction(c),
+                    None => LasErrorKind::Geographic,
+                },
+            ))
+        }
         (None, Err(e)) => return Err(err(path, e)),
     };
-    let b = h.bounds();
     let (hs, vs) = (units.horizontal.metres, units.vertical.metres);
     let bounds_m = [
         b.min.x * hs,
@@ -272,29 +329,187 @@ fn flag_units(u: &LengthUnit) -> CrsUnits {
 pub fn grid_for_bounds(bounds_m: &[f64; 6], resolution_m: f32) -> Result<GridGeometry, String> {
     // The decimal resolution (0.2, not the f32's 0.2000000030), so the origin is a
     // round multiple of it.
-    let r = (f64::from(resolution_m) * 1e6).round() / 1e6;
-    if !(r.is_finite() && r > 0.0) {
-        return Err(format!("resolution {resolution_m} m is not positive"));
-    }
+    let r = decimal(resolution_m)?;
     let ox = (bounds_m[0] / r).floor() * r;
     let oy = (bounds_m[1] / r).floor() * r;
     let (ox, oy) = ((ox * 1e6).round() / 1e6, (oy * 1e6).round() / 1e6);
     let cells = |span: f64| ((span / r).floor() + 1.0).max(1.0);
     let (w, h) = (cells(bounds_m[3] - ox), cells(bounds_m[4] - oy));
+    checked_grid(ox, oy, resolution_m, w, h, bounds_m[3] - bounds_m[0], bounds_m[4] - bounds_m[1])
+}
+
+fn decimal(resolution_m: f32) -> Result<f64, String> {
+    let r = (f64::from(resolution_m) * 1e6).round() / 1e6;
+    if !(r.is_finite() && r > 0.0) {
+        return Err(format!("resolution {resolution_m} m is not positive"));
+    }
+    Ok(r)
+}
+
+fn checked_grid(
+    ox: f64,
+    oy: f64,
+    resolution_m: f32,
+    w: f64,
+    h: f64,
+    span_x: f64,
+    span_y: f64,
+) -> Result<GridGeometry, String> {
     let limit = terrain::grid::MAX_CELLS as f64;
     if w * h > limit {
         return Err(format!(
-            "the bounds {:.1} × {:.1} m need {w} × {h} cells at {resolution_m} m, more than the \
-             {limit}-cell limit (use a coarser --resolution)",
-            bounds_m[3] - bounds_m[0],
-            bounds_m[4] - bounds_m[1]
+            "the area {span_x:.1} × {span_y:.1} m needs {w} × {h} cells at {resolution_m} m, more \
+             than the {limit}-cell limit (use a coarser --resolution, or --crop X0,Y0,W,H)"
         ));
     }
     GridGeometry::new(ox, oy, resolution_m, w as u32, h as u32).map_err(|e| e.to_string())
 }
 
-/// Reads `path` into a fusion over the grid of its header bounds. `progress` is
-/// called with (points read, points declared) after each batch.
+/// The grid of a crop rectangle: its corner, ⌈W / r⌉ × ⌈H / r⌉ cells.
+pub fn grid_for_crop(crop: &Crop, resolution_m: f32) -> Result<GridGeometry, String> {
+    let r = decimal(resolution_m)?;
+    let cells = |span: f64| ((span / r) - 1e-9).ceil().max(1.0);
+    checked_grid(
+        crop.x0,
+        crop.y0,
+        resolution_m,
+        cells(crop.w),
+        cells(crop.h),
+        crop.w,
+        crop.h,
+    )
+}
+
+/// Which points of a file a pass keeps.
+#[derive(Debug, Clone, Copy)]
+pub struct Keep<'a> {
+    /// What each class does (`drop` classes are left out).
+    pub classes: &'a ClassTable,
+    /// Only points inside (map metres).
+    pub crop: Option<Crop>,
+}
+
+/// Counts of one pass over a file's points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassCounts {
+    /// Points read.
+    pub points_read: u64,
+    /// Points streamed to the caller.
+    pub points_kept: u64,
+    /// Withheld points.
+    pub dropped_withheld: u64,
+    /// Points of `drop` classes.
+    pub dropped_class: u64,
+    /// Points outside the crop.
+    pub dropped_crop: u64,
+    /// Points per classification code.
+    pub per_class: Box<[u64; 256]>,
+}
+
+/// Streams the kept points of `path` — not withheld, not of a `drop` class,
+/// inside the crop — in map metres, with their classification codes, to `each`
+/// in batches of at most `batch_points`; `progress` gets (points read, points
+/// declared) after each batch. Each call is one complete pass over the file
+/// (it opens the file anew), so passes can be repeated.
+pub fn stream_points(
+    path: &Path,
+    info: &LasHeaderInfo,
+    keep: Keep<'_>,
+    batch_points: usize,
+    progress: &mut dyn FnMut(u64, u64),
+    each: &mut dyn FnMut(&[Point], &[u8]) -> Result<(), LasError>,
+) -> Result<PassCounts, LasError> {
+    let mut reader = open(path)?;
+    let declared = info.points_declared;
+    let (hs, vs) = (info.units.horizontal.metres, info.units.vertical.metres);
+    let mut c = PassCounts {
+        points_read: 0,
+        points_kept: 0,
+        dropped_withheld: 0,
+        dropped_class: 0,
+        dropped_crop: 0,
+        per_class: Box::new([0; 256]),
+    };
+    let mut data = las::PointDataBuilder::new()
+        .for_header(reader.header())
+        .build();
+    let (mut batch, mut codes): (Vec<Point>, Vec<u8>) = (Vec::new(), Vec::new());
+    let batch_points = batch_points.max(1) as u64;
+    while c.points_read < declared {
+        let want = batch_points.min(declared - c.points_read);
+        let truncated = |read| {
+            err(
+                path,
+                LasErrorKind::Truncated {
+                    declared,
+                    read,
+                    upto: read + want,
+                },
+            )
+        };
+        let n = match reader.fill_points(want, &mut data) {
+            Ok(0) => return Err(truncated(c.points_read)),
+            Ok(n) => n,
+            Err(las::Error::Io(e)) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+                return Err(truncated(c.points_read))
+            }
+            Err(cause) => {
+                return Err(err(
+                    path,
+                    LasErrorKind::Read {
+                        index: c.points_read,
+                        declared,
+                        cause,
+                    },
+                ))
+            }
+        };
+        batch.clear();
+        codes.clear();
+        for (k, p) in data.points().enumerate() {
+            let p = p.map_err(|cause| {
+                err(
+                    path,
+                    LasErrorKind::Read {
+                        index: c.points_read + k as u64,
+                        declared,
+                        cause,
+                    },
+                )
+            })?;
+            let code = u8::from(p.classification);
+            c.per_class[usize::from(code)] += 1;
+            if p.is_withheld {
+                c.dropped_withheld += 1;
+                continue;
+            }
+            let label = match keep.classes.use_of(code) {
+                ClassUse::Drop => {
+                    c.dropped_class += 1;
+                    continue;
+                }
+                ClassUse::Label(label) => label,
+            };
+            let (x, y) = (p.x * hs, p.y * hs);
+            if keep.crop.is_some_and(|r| !r.contains(x, y)) {
+                c.dropped_crop += 1;
+                continue;
+            }
+            batch.push(Point::labelled(x, y, p.z * vs, label));
+            codes.push(code);
+        }
+        c.points_read += n;
+        c.points_kept += batch.len() as u64;
+        each(&batch, &codes)?;
+        progress(c.points_read, declared);
+    }
+    Ok(c)
+}
+
+/// Reads `path` into a fusion over the grid of its kept points' extent (or of
+/// `options.crop`): a first pass measures the extent and checks the heights
+/// ([`checks::normalised`]), a second fuses. `progress` is called with (points
+/// read, points declared) after each batch of each pass.
 pub fn fuse_las(
     path: &Path,
     options: &LasOptions,
@@ -302,95 +517,94 @@ pub fn fuse_las(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<(Fusion, LasHeaderInfo, LasSummary), LasError> {
     let _span = tracing::info_span!("fuse_las", file = %path.display()).entered();
-    let mut reader = open(path)?;
-    let info = header_info(path, reader.header(), options.units.as_ref())?;
-    let geometry = grid_for_bounds(&info.bounds_m, options.resolution_m)
-        .map_err(|e| err(path, LasErrorKind::Bounds(e)))?;
+    let info = inspect_las(path, options.units.as_ref())?;
+    let keep = Keep {
+        classes,
+        crop: options.crop,
+    };
+    let declared = info.points_declared;
+    // Pass 1: extent and lowest returns. Progress counts both passes.
+    let mut low = LowStats::default();
+    let first = stream_points(
+        path,
+        &info,
+        keep,
+        options.batch_points,
+        &mut |done, _| progress(done, declared.saturating_mul(2)),
+        &mut |points, codes| {
+            low.add(points, codes);
+            Ok(())
+        },
+    )?;
+    let mut notes = Vec::new();
+    let Some(extent) = low.extent() else {
+        let why = match options.crop {
+            Some(c) => format!(
+                "no point to map inside --crop {c} ({} of {} points outside it, {} dropped by \
+                 class, {} withheld); the header bounds are x {:.1}..{:.1}, y {:.1}..{:.1} m",
+                first.dropped_crop,
+                first.points_read,
+                first.dropped_class,
+                first.dropped_withheld,
+                info.bounds_m[0],
+                info.bounds_m[3],
+                info.bounds_m[1],
+                info.bounds_m[4]
+            ),
+            None => format!(
+                "no point to map: of {} points, {} are dropped by class, {} withheld and the \
+                 rest have no finite coordinates",
+                first.points_read, first.dropped_class, first.dropped_withheld
+            ),
+        };
+        return Err(err(path, LasErrorKind::Extent(why)));
+    };
+    if let Some(why) = checks::normalised(&low) {
+        if !options.allow_normalised {
+            return Err(err(path, LasErrorKind::Normalised(why)));
+        }
+        notes.push(format!("--allow-normalised: {why}"));
+    }
+    let geometry = match &options.crop {
+        Some(c) => grid_for_crop(c, options.resolution_m),
+        None => grid_for_bounds(
+            &[extent[0], extent[1], 0.0, extent[2], extent[3], 0.0],
+            options.resolution_m,
+        ),
+    }
+    .map_err(|e| err(path, LasErrorKind::Extent(e)))?;
     let mut fusion = Fusion::new(geometry, options.map_id, options.fusion)
         .map_err(|e| err(path, LasErrorKind::Fusion(e)))?;
-    let declared = info.points_declared;
-    let (hs, vs) = (info.units.horizontal.metres, info.units.vertical.metres);
+    // Pass 2: fusion.
     let mut summary = LasSummary::default();
-    let mut per_class = [0u64; 256];
-    let mut data = las::PointDataBuilder::new()
-        .for_header(reader.header())
-        .build();
-    let mut batch: Vec<Point> = Vec::new();
-    let batch_points = options.batch_points.max(1) as u64;
-    while summary.points_read < declared {
-        let want = batch_points.min(declared - summary.points_read);
-        let n = match reader.fill_points(want, &mut data) {
-            Ok(n) => n,
-            Err(las::Error::Io(e)) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
-                return Err(err(
-                    path,
-                    LasErrorKind::Truncated {
-                        declared,
-                        read: summary.points_read,
-                        upto: summary.points_read + want,
-                    },
-                ))
-            }
-            Err(cause) => {
-                return Err(err(
-                    path,
-                    LasErrorKind::Read {
-                        index: summary.points_read,
-                        declared,
-                        cause,
-                    },
-                ))
-            }
-        };
-        if n == 0 {
-            return Err(err(
-                path,
-                LasErrorKind::Truncated {
-                    declared,
-                    read: summary.points_read,
-                    upto: summary.points_read + want,
-                },
-            ));
-        }
-        batch.clear();
-        for (k, p) in data.points().enumerate() {
-            let p = p.map_err(|cause| {
-                err(
-                    path,
-                    LasErrorKind::Read {
-                        index: summary.points_read + k as u64,
-                        declared,
-                        cause,
-                    },
-                )
-            })?;
-            let code = u8::from(p.classification);
-            per_class[usize::from(code)] += 1;
-            if p.is_withheld {
-                summary.dropped_withheld += 1;
-                continue;
-            }
-            match classes.use_of(code) {
-                ClassUse::Drop => summary.dropped_class += 1,
-                ClassUse::Label(label) => {
-                    batch.push(Point::labelled(p.x * hs, p.y * hs, p.z * vs, label));
-                }
-            }
-        }
-        summary.points_read += n;
-        let out = fusion
-            .add_batch(&batch, 0)
-            .map_err(|e| err(path, LasErrorKind::Fusion(e)))?;
-        summary.points_used += out.stats.used as u64;
-        summary.dropped_outside += out.stats.outside as u64;
-        summary.dropped_invalid += out.stats.invalid as u64;
-        progress(summary.points_read, declared);
-    }
-    summary.per_class = per_class
+    let second = stream_points(
+        path,
+        &info,
+        keep,
+        options.batch_points,
+        &mut |done, _| progress(declared.saturating_add(done), declared.saturating_mul(2)),
+        &mut |points, _| {
+            let out = fusion
+                .add_batch(points, 0)
+                .map_err(|e| err(path, LasErrorKind::Fusion(e)))?;
+            summary.points_used += out.stats.used as u64;
+            summary.dropped_outside += out.stats.outside as u64;
+            summary.dropped_invalid += out.stats.invalid as u64;
+            Ok(())
+        },
+    )?;
+    summary.points_read = second.points_read;
+    summary.dropped_class = second.dropped_class;
+    summary.dropped_withheld = second.dropped_withheld;
+    summary.dropped_crop = second.dropped_crop;
+    summary.per_class = second
+        .per_class
         .iter()
         .enumerate()
         .filter(|(_, &c)| c > 0)
         .map(|(k, &c)| (k as u8, c))
         .collect();
+    summary.extent_m = Some(extent);
+    summary.notes = notes;
     Ok((fusion, info, summary))
 }
