@@ -4,15 +4,17 @@
 //!
 //! Point-cloud fusion ([`fusion`]) turns registered range data into increments;
 //! [`survey`] reads LAS/LAZ survey files into it, [`sensors::ros2`] ROS 2 bags and
-//! [`sensors::live`] live point samples. [`daemon`] is the map source on the
+//! [`sensors::live`] live point samples; [`dem`] resamples gridded elevation models
+//! (GeoTIFF, ESRI ASCII) onto a map. [`daemon`] is the map source on the
 //! pipeline's IPC (replayer, mapper process), [`cli`] the mapper process's flags.
 //!
-//! Everything except `survey::read`, [`sensors::ros2::bag`] and
+//! Everything except `survey::read`, `dem::file`, [`sensors::ros2::bag`] and
 //! [`daemon`] is pure: no IPC, no file I/O.
 
 pub mod cli;
 pub mod crop;
 pub mod daemon;
+pub mod dem;
 pub mod fusion;
 pub mod sensors;
 pub mod survey;
