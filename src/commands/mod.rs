@@ -13,6 +13,7 @@ pub mod demo;
 pub mod experiments;
 pub mod field;
 pub mod map_from_bag;
+pub mod map_from_dem;
 pub mod map_from_las;
 pub mod map_info;
 pub mod map_output;
