@@ -54,11 +54,7 @@ impl Crop {
 
 impl std::fmt::Display for Crop {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} × {} m at ({}, {})",
-            self.w, self.h, self.x0, self.y0
-        )
+        write!(f, "{} × {} m at ({}, {})", self.w, self.h, self.x0, self.y0)
     }
 }
 
@@ -74,7 +70,14 @@ mod tests {
         assert!(c.contains(698000.0, 6259850.0) && !c.contains(698150.0, 6259900.0));
         assert!(c.overlaps(&[698100.0, 6259900.0, 699000.0, 6260000.0]));
         assert!(!c.overlaps(&[698150.0, 6259850.0, 699000.0, 6260000.0]));
-        for bad in ["1,2,3", "1,2,0,4", "1,2,3,-4", "a,b,c,d", "1e300,0,1,1", "1,2,3,4,5"] {
+        for bad in [
+            "1,2,3",
+            "1,2,0,4",
+            "1,2,3,-4",
+            "a,b,c,d",
+            "1e300,0,1,1",
+            "1,2,3,4,5",
+        ] {
             assert!(Crop::parse(bad).is_err(), "{bad}");
         }
     }

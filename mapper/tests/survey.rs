@@ -402,23 +402,32 @@ fn grid_points(
 #[test]
 fn an_epsg_code_alone_gives_metres() {
     let dir = scratch("epsg");
-    let pts = grid_points(500_000.0, 4_000_000.0, 10.0, 0.25, 2, |x, _| 100.0 + 0.01 * x);
+    let pts = grid_points(500_000.0, 4_000_000.0, 10.0, 0.25, 2, |x, _| {
+        100.0 + 0.01 * x
+    });
     // Only ProjectedCSTypeGeoKey: WGS 84 / UTM 33N, Lambert-93, NAD83 / UTM 12N.
     for code in [32633u16, 2154, 26912] {
         let p = dir.join(format!("epsg{code}.las"));
         write_las_crs(&p, &pts, &Crs::GeoKeys(vec![(1024, 1), (3072, code)]));
-        let (f, info, _) = fuse_las(&p, &LasOptions::default(), &classes(), &mut |_, _| {}).unwrap();
+        let (f, info, _) =
+            fuse_las(&p, &LasOptions::default(), &classes(), &mut |_, _| {}).unwrap();
         assert_eq!(info.units.horizontal.metres, 1.0, "{code}");
         assert_eq!(info.units_source, "GeoTIFF keys");
         let (w, h) = f.geometry().extent_m();
-        assert!((9.7..10.5).contains(&w) && (9.7..10.5).contains(&h), "{code}: {w} × {h}");
+        assert!(
+            (9.7..10.5).contains(&w) && (9.7..10.5).contains(&h),
+            "{code}: {w} × {h}"
+        );
     }
     // A code outside the table still needs --units, and says which code.
     let p = dir.join("epsg2263.las");
     write_las_crs(&p, &pts, &Crs::GeoKeys(vec![(1024, 1), (3072, 2263)]));
     let e = fuse(&p, &LasOptions::default()).unwrap_err();
     assert!(matches!(e.kind, LasErrorKind::UnknownUnits(_)), "{e}");
-    assert!(e.to_string().contains("2263") && e.to_string().contains("--units"), "{e}");
+    assert!(
+        e.to_string().contains("2263") && e.to_string().contains("--units"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -426,7 +435,9 @@ fn an_epsg_code_alone_gives_metres() {
 fn a_crs_that_contradicts_the_coordinates_is_explained() {
     let dir = scratch("contradict");
     // Claims WGS 84 degrees; the numbers are UTM metres (the hexbin tile's place).
-    let utm = grid_points(393_780.0, 3_689_080.0, 20.0, 0.5, 2, |x, _| 3100.0 + 0.1 * (x - 393_780.0));
+    let utm = grid_points(393_780.0, 3_689_080.0, 20.0, 0.5, 2, |x, _| {
+        3100.0 + 0.1 * (x - 393_780.0)
+    });
     let geo = dir.join("geo_claim.las");
     let wgs84 = r#"GEOGCS["WGS 84",DATUM["WGS_1984",SPHEROID["WGS 84",6378137,298.257223563]],UNIT["degree",0.0174532925199433],AUTHORITY["EPSG","4326"]]"#;
     write_las_crs(&geo, &utm, &Crs::Wkt(wgs84.into()));
@@ -463,11 +474,18 @@ fn a_crs_that_contradicts_the_coordinates_is_explained() {
     assert!(matches!(e.kind, LasErrorKind::Geographic), "{e}");
     // Claims UTM metres; the numbers are degrees.
     let utm_claim = dir.join("utm_claim.las");
-    write_las_crs(&utm_claim, &deg, &Crs::GeoKeys(vec![(1024, 1), (3072, 32614)]));
+    write_las_crs(
+        &utm_claim,
+        &deg,
+        &Crs::GeoKeys(vec![(1024, 1), (3072, 32614)]),
+    );
     let e = fuse(&utm_claim, &LasOptions::default()).unwrap_err();
     assert!(matches!(e.kind, LasErrorKind::CrsContradiction(_)), "{e}");
     let text = e.to_string();
-    assert!(text.contains("longitude/latitude") && text.contains("≈ 178 × 210 m"), "{text}");
+    assert!(
+        text.contains("longitude/latitude") && text.contains("≈ 178 × 210 m"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -478,7 +496,9 @@ fn a_height_normalised_tile_is_refused_unless_allowed() {
     let mut pts = grid_points(481_260.0, 3_812_921.0, 40.0, 0.5, 2, |x, y| {
         0.1 + 0.1 * ((x * 3.0).sin() * (y * 2.0).cos())
     });
-    pts.extend(grid_points(481_262.0, 3_812_923.0, 36.0, 2.0, 5, |x, _| 10.0 + (x % 15.0)));
+    pts.extend(grid_points(481_262.0, 3_812_923.0, 36.0, 2.0, 5, |x, _| {
+        10.0 + (x % 15.0)
+    }));
     let metre = Crs::GeoKeys(vec![(1024, 1), (3072, 26912), (3076, 9001), (4099, 9001)]);
     let p = dir.join("normalised.las");
     write_las_crs(&p, &pts, &metre);
@@ -493,7 +513,10 @@ fn a_height_normalised_tile_is_refused_unless_allowed() {
         "{text}"
     );
     // Without a ground class: the lowest returns give it away.
-    let unclassified: Vec<_> = pts.iter().map(|&(x, y, z, c)| (x, y, z, if c == 2 { 1 } else { c })).collect();
+    let unclassified: Vec<_> = pts
+        .iter()
+        .map(|&(x, y, z, c)| (x, y, z, if c == 2 { 1 } else { c }))
+        .collect();
     let q = dir.join("unclassified.las");
     write_las_crs(&q, &unclassified, &metre);
     let e = fuse(&q, &LasOptions::default()).unwrap_err();
@@ -512,7 +535,10 @@ fn a_height_normalised_tile_is_refused_unless_allowed() {
     assert_eq!(s.notes.len(), 1);
     assert!(s.notes[0].contains("--allow-normalised"));
     // The same ground lifted to 1500 m is terrain.
-    let lifted: Vec<_> = pts.iter().map(|&(x, y, z, c)| (x, y, z + 1500.0, c)).collect();
+    let lifted: Vec<_> = pts
+        .iter()
+        .map(|&(x, y, z, c)| (x, y, z + 1500.0, c))
+        .collect();
     let t = dir.join("terrain.las");
     write_las_crs(&t, &lifted, &metre);
     fuse(&t, &LasOptions::default()).unwrap();
@@ -529,15 +555,28 @@ fn the_grid_follows_the_kept_points_and_the_crop() {
     let p = dir.join("corner.las");
     write_las(&p, &pts, Some(("metre", 1.0)));
     let (f, info, s) = fuse_las(&p, &LasOptions::default(), &classes(), &mut |_, _| {}).unwrap();
-    assert!(info.bounds_m[3] - info.bounds_m[0] > 899.0, "{:?}", info.bounds_m);
+    assert!(
+        info.bounds_m[3] - info.bounds_m[0] > 899.0,
+        "{:?}",
+        info.bounds_m
+    );
     let (w, h) = f.geometry().extent_m();
-    assert!((9.9..10.4).contains(&w) && (5.9..6.4).contains(&h), "{w} × {h}");
+    assert!(
+        (9.9..10.4).contains(&w) && (5.9..6.4).contains(&h),
+        "{w} × {h}"
+    );
     let e = s.extent_m.unwrap();
-    assert!((e[0] - 1000.0).abs() < 1e-6 && (e[3] - 2005.95).abs() < 1e-6, "{e:?}");
+    assert!(
+        (e[0] - 1000.0).abs() < 1e-6 && (e[3] - 2005.95).abs() < 1e-6,
+        "{e:?}"
+    );
     assert_eq!((s.dropped_class, s.dropped_outside), (1, 0));
     // The progress of both passes reaches the end once.
     let mut last = (0, 0);
-    fuse_las(&p, &LasOptions::default(), &classes(), &mut |d, t| last = (d, t)).unwrap();
+    fuse_las(&p, &LasOptions::default(), &classes(), &mut |d, t| {
+        last = (d, t)
+    })
+    .unwrap();
     assert_eq!(last, (2 * pts.len() as u64, 2 * pts.len() as u64));
     // --crop: a 4 × 3 m window; the grid is the window, points outside are counted.
     let crop = mapper::crop::Crop::parse("1002,2001,4,3").unwrap();
@@ -552,7 +591,10 @@ fn the_grid_follows_the_kept_points_and_the_crop() {
     )
     .unwrap();
     let g = *f.geometry();
-    assert_eq!((g.origin_x_m, g.origin_y_m, g.width, g.height), (1002.0, 2001.0, 20, 15));
+    assert_eq!(
+        (g.origin_x_m, g.origin_y_m, g.width, g.height),
+        (1002.0, 2001.0, 20, 15)
+    );
     assert_eq!((s.dropped_crop, s.points_used), (19_200, 4_850), "{s:?}");
     assert_eq!(s.dropped_outside, 0);
     assert!((0..g.len()).all(|k| f.map().geometry_observed(k)));
@@ -566,7 +608,10 @@ fn the_grid_follows_the_kept_points_and_the_crop() {
     )
     .unwrap_err();
     assert!(matches!(e.kind, LasErrorKind::Extent(_)), "{e}");
-    assert!(e.to_string().contains("--crop") && e.to_string().contains("header bounds"), "{e}");
+    assert!(
+        e.to_string().contains("--crop") && e.to_string().contains("header bounds"),
+        "{e}"
+    );
     // Batches of 1000 points give the same map as one batch (two passes, streamed).
     let (a, _, _) = fuse_las(
         &p,
@@ -578,6 +623,9 @@ fn the_grid_follows_the_kept_points_and_the_crop() {
         &mut |_, _| {},
     )
     .unwrap();
-    assert_eq!(a.map().flags(), fuse(&p, &LasOptions::default()).unwrap().map().flags());
+    assert_eq!(
+        a.map().flags(),
+        fuse(&p, &LasOptions::default()).unwrap().map().flags()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

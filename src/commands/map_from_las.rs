@@ -286,7 +286,10 @@ fn to_text(r: &Report) -> String {
             e[2] - e[0],
             e[3] - e[1],
             match &r.crop {
-                Some(c) => format!("; grid = --crop {} × {} m at ({}, {})", c[2], c[3], c[0], c[1]),
+                Some(c) => format!(
+                    "; grid = --crop {} × {} m at ({}, {})",
+                    c[2], c[3], c[0], c[1]
+                ),
                 None => "; the grid covers the points".into(),
             }
         );

@@ -40,7 +40,10 @@ fn an_ascii_grid_with_a_prj_round_trips_its_posts() {
     // Without a CRS: refused, naming the file and the flag.
     let out = dir.vctp(&["map", "from-dem", "g.asc", "--out", "g.mcap"]);
     let err = text(&out.stderr);
-    assert!(!out.status.success() && err.contains("g.asc") && err.contains("--units"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("g.asc") && err.contains("--units"),
+        "{err}"
+    );
     assert!(!dir.join("g.mcap").exists());
     std::fs::write(dir.join("g.prj"), UTM13N).unwrap();
     let out = dir.vctp(&["map", "from-dem", "g.asc", "--out", "g.mcap", "--json"]);
@@ -48,9 +51,15 @@ fn an_ascii_grid_with_a_prj_round_trips_its_posts() {
     let r: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(r["crs"].as_str().unwrap().contains("g.prj"), "{r}");
     assert_eq!(r["resolution_m"], 10.0);
-    assert_eq!((r["cells_observed"].as_u64(), r["cells_nodata"].as_u64()), (Some(11), Some(1)));
+    assert_eq!(
+        (r["cells_observed"].as_u64(), r["cells_nodata"].as_u64()),
+        (Some(11), Some(1))
+    );
     let g = &r["map"]["geometry"];
-    assert_eq!((g["origin_x_m"].as_f64(), g["origin_y_m"].as_f64()), (Some(317_284.0), Some(3_808_476.0)));
+    assert_eq!(
+        (g["origin_x_m"].as_f64(), g["origin_y_m"].as_f64()),
+        (Some(317_284.0), Some(3_808_476.0))
+    );
     // The recording's cells: row 0 of the file is the northern row of the map.
     let rec = terrain::recording::read_recording(&dir.join("g.mcap")).unwrap();
     let map = terrain::recording::validate(&rec).unwrap();
@@ -64,9 +73,20 @@ fn an_ascii_grid_with_a_prj_round_trips_its_posts() {
     assert_eq!(z(317_289.0, 3_808_481.0), 1620.0);
     assert!(z(317_309.0, 3_808_491.0).is_nan(), "the NODATA post");
     // Text summary and map info agree.
-    let out = dir.vctp(&["map", "from-dem", "g.asc", "--out", "h.mcap", "--resolution", "5"]);
+    let out = dir.vctp(&[
+        "map",
+        "from-dem",
+        "g.asc",
+        "--out",
+        "h.mcap",
+        "--resolution",
+        "5",
+    ]);
     let t = text(&out.stdout);
-    assert!(out.status.success() && t.contains("8 × 6 cells @ 5 m"), "{t}");
+    assert!(
+        out.status.success() && t.contains("8 × 6 cells @ 5 m"),
+        "{t}"
+    );
     let out = dir.vctp(&["map", "info", "h.mcap"]);
     assert!(text(&out.stdout).contains("8 × 6 cells @ 5 m"));
     // A crop outside the DEM, a bad crop, a truncated grid: errors, no panic.
@@ -97,17 +117,25 @@ fn a_geographic_geotiff_lands_in_utm() {
     // 40 × 30 int16 posts of 3 arc-seconds from (-97.36°, 32.77°), z = 200 + column.
     let (w, h) = (40u32, 30u32);
     let s = 3.0 / 3600.0;
-    let z: Vec<i16> = (0..h).flat_map(|_| (0..w).map(|c| 200 + c as i16)).collect();
+    let z: Vec<i16> = (0..h)
+        .flat_map(|_| (0..w).map(|c| 200 + c as i16))
+        .collect();
     let mut buf = Cursor::new(Vec::new());
     {
         let mut enc = TiffEncoder::new(&mut buf).unwrap();
         let mut img = enc.new_image::<colortype::GrayI16>(w, h).unwrap();
         img.rows_per_strip(7).unwrap();
         let e = img.encoder();
-        e.write_tag(Tag::ModelPixelScaleTag, &[s, s, 0.0][..]).unwrap();
-        e.write_tag(Tag::ModelTiepointTag, &[0.0, 0.0, 0.0, -97.36, 32.77, 0.0][..])
+        e.write_tag(Tag::ModelPixelScaleTag, &[s, s, 0.0][..])
             .unwrap();
-        let keys: [u16; 20] = [1, 1, 0, 4, 1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 4326, 2054, 0, 1, 9102];
+        e.write_tag(
+            Tag::ModelTiepointTag,
+            &[0.0, 0.0, 0.0, -97.36, 32.77, 0.0][..],
+        )
+        .unwrap();
+        let keys: [u16; 20] = [
+            1, 1, 0, 4, 1024, 0, 1, 2, 1025, 0, 1, 1, 2048, 0, 1, 4326, 2054, 0, 1, 9102,
+        ];
         e.write_tag(Tag::GeoKeyDirectoryTag, &keys[..]).unwrap();
         e.write_tag(Tag::Unknown(42113), "-32768").unwrap();
         img.write_data(&z).unwrap();
@@ -116,16 +144,37 @@ fn a_geographic_geotiff_lands_in_utm() {
     let out = dir.vctp(&["map", "from-dem", "geo.tif", "--out", "geo.mcap", "--json"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let r: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(r["frame"].as_str().unwrap().contains("UTM zone 14N (EPSG 32614)"), "{r}");
-    let (sx, sy) = (r["spacing_m"][0].as_f64().unwrap(), r["spacing_m"][1].as_f64().unwrap());
-    assert!((77.5..78.5).contains(&sx) && (92.0..92.8).contains(&sy), "{sx} × {sy}");
+    assert!(
+        r["frame"]
+            .as_str()
+            .unwrap()
+            .contains("UTM zone 14N (EPSG 32614)"),
+        "{r}"
+    );
+    let (sx, sy) = (
+        r["spacing_m"][0].as_f64().unwrap(),
+        r["spacing_m"][1].as_f64().unwrap(),
+    );
+    assert!(
+        (77.5..78.5).contains(&sx) && (92.0..92.8).contains(&sy),
+        "{sx} × {sy}"
+    );
     // Easting of the western edge at 32.76°: zone 14's central meridian is -99°, so
     // 1.64° east of it ≈ 653.9 km (UTM of (-97.36, 32.76)).
     let b = &r["dem_bounds_m"];
     let (x0, y0) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
-    assert!((653_000.0..655_000.0).contains(&x0) && (3_623_000.0..3_626_000.0).contains(&y0), "{b}");
-    let (lo, hi) = (r["z_min_m"].as_f64().unwrap(), r["z_max_m"].as_f64().unwrap());
-    assert!((200.0..201.0).contains(&lo) && (238.0..239.5).contains(&hi), "{lo}..{hi}");
+    assert!(
+        (653_000.0..655_000.0).contains(&x0) && (3_623_000.0..3_626_000.0).contains(&y0),
+        "{b}"
+    );
+    let (lo, hi) = (
+        r["z_min_m"].as_f64().unwrap(),
+        r["z_max_m"].as_f64().unwrap(),
+    );
+    assert!(
+        (200.0..201.0).contains(&lo) && (238.0..239.5).contains(&hi),
+        "{lo}..{hi}"
+    );
     let out = dir.vctp(&["map", "info", "geo.mcap", "--json"]);
     let info: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(info["geometry"], r["map"]["geometry"]);

@@ -1,7 +1,7 @@
 //! `vctp map from-las` end to end (docs/design.md §12): the US-survey-foot laspy tile
 //! becomes a metric map recording that the replayer's reader accepts and on which a
 //! small robot (`config/small_robot.toml`) plans across the free ground with
-//! `vctp plan`; bad inputs fail with the file named.
+//! `vctp plan`; bad inputs (and a crop holding no point) fail with the file named.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use serde_json::Value;
@@ -107,6 +107,7 @@ fn bad_inputs_name_the_file() {
         (&["--units", "furlong"][..], "furlong"),
         (&["--classes", "classes.toml"][..], "classes.toml"),
         (&["--resolution", "0"][..], "resolution"),
+        (&["--crop", "1,2,3"][..], "X0,Y0,W,H"),
     ] {
         let args: Vec<&str> = base.iter().chain(extra).copied().collect();
         let out = dir.vctp(&args);
@@ -120,6 +121,22 @@ fn bad_inputs_name_the_file() {
             "{args:?}: {err}"
         );
     }
+    // A crop that holds no point of the tile.
+    let tile = tile();
+    let out = dir.vctp(&[
+        "map",
+        "from-las",
+        tile.to_str().unwrap(),
+        "--out",
+        "a.mcap",
+        "--crop",
+        "0,0,10,10",
+    ]);
+    let err = text(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("no point to map inside --crop"),
+        "{err}"
+    );
     let out = dir.vctp(&["map", "from-las", "missing.las", "--out", "a.mcap"]);
     assert!(!out.status.success() && text(&out.stderr).contains("missing.las"));
     assert!(!dir.join("a.mcap").exists());

@@ -27,7 +27,7 @@ fn files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
-        .filter(|p| p.is_file() && !p.extension().is_some_and(|e| e == "prj"))
+        .filter(|p| p.is_file() && p.extension().is_none_or(|e| e != "prj"))
         .collect();
     v.sort();
     v
@@ -42,7 +42,10 @@ fn run_json(dir: &ScratchDir, args: &[&str]) -> Result<Value, String> {
         Ok(serde_json::from_slice(&out.stdout)
             .unwrap_or_else(|e| panic!("vctp {args:?}: {e}: {}", text(&out.stdout))))
     } else {
-        assert!(out.status.code().is_some(), "vctp {args:?} was killed: {err}");
+        assert!(
+            out.status.code().is_some(),
+            "vctp {args:?} was killed: {err}"
+        );
         Err(err)
     }
 }
@@ -73,13 +76,26 @@ fn every_real_las_file_maps_in_metres() {
     let Some(root) = realdata() else { return };
     let dir = ScratchDir::new(&unique_prefix("realdata_las"));
     let las = files(&root.join("las"));
-    assert!(!las.is_empty(), "no files in {}", root.join("las").display());
+    assert!(
+        !las.is_empty(),
+        "no files in {}",
+        root.join("las").display()
+    );
     for (k, file) in las.iter().enumerate() {
         let name = file.file_name().unwrap().to_string_lossy().into_owned();
         let out = format!("las{k}.mcap");
         let path = file.to_str().unwrap();
         // A coarse grid for the large tiles keeps every file under the cell limit.
-        let base = ["map", "from-las", path, "--out", &out, "--json", "--resolution", "0.5"];
+        let base = [
+            "map",
+            "from-las",
+            path,
+            "--out",
+            &out,
+            "--json",
+            "--resolution",
+            "0.5",
+        ];
         let result = run_json(&dir, &base);
         let report = match result {
             Ok(r) => r,
@@ -122,17 +138,26 @@ fn every_real_las_file_maps_in_metres() {
         if name.contains("autzen") {
             // International feet in the WKT: 1177 × 563 ft = 359 × 172 m.
             assert!(units.contains("0.3048 m"), "{name}: {units}");
-            assert!((355.0..365.0).contains(&w) && (168.0..176.0).contains(&h), "{name}");
+            assert!(
+                (355.0..365.0).contains(&w) && (168.0..176.0).contains(&h),
+                "{name}"
+            );
         } else {
             assert!(units.contains("(1 m)"), "{name}: {units}");
         }
         if name.contains("hexbin") {
-            assert!((290.0..300.0).contains(&w) && (198.0..206.0).contains(&h), "{name}");
+            assert!(
+                (290.0..300.0).contains(&w) && (198.0..206.0).contains(&h),
+                "{name}"
+            );
         }
         check_info(&dir, &out, &report);
     }
     // The laspy subsample: --crop to its dense north-western corner.
-    if let Some(sub) = las.iter().find(|p| p.to_string_lossy().contains("subsample")) {
+    if let Some(sub) = las
+        .iter()
+        .find(|p| p.to_string_lossy().contains("subsample"))
+    {
         let r = run_json(
             &dir,
             &[
@@ -148,7 +173,10 @@ fn every_real_las_file_maps_in_metres() {
         )
         .unwrap();
         let g = &r["map"]["geometry"];
-        assert_eq!((g["width"].as_u64(), g["height"].as_u64()), (Some(300), Some(600)));
+        assert_eq!(
+            (g["width"].as_u64(), g["height"].as_u64()),
+            (Some(300), Some(600))
+        );
         assert!(r["dropped_crop"].as_u64().unwrap() > 0);
         assert!(r["points_used"].as_u64().unwrap() > 30_000, "{r}");
         check_info(&dir, "crop.mcap", &r);
@@ -160,7 +188,11 @@ fn every_real_dem_maps_in_metres() {
     let Some(root) = realdata() else { return };
     let dir = ScratchDir::new(&unique_prefix("realdata_dem"));
     let dems = files(&root.join("dem"));
-    assert!(!dems.is_empty(), "no files in {}", root.join("dem").display());
+    assert!(
+        !dems.is_empty(),
+        "no files in {}",
+        root.join("dem").display()
+    );
     for (k, file) in dems.iter().enumerate() {
         let name = file.file_name().unwrap().to_string_lossy().into_owned();
         let out = format!("dem{k}.mcap");
@@ -216,10 +248,16 @@ fn every_real_dem_maps_in_metres() {
         assert!(report["cells_observed"].as_u64().unwrap() > 500, "{name}");
         if name.contains("pysheds") {
             // 3 arc-seconds at 32.7° N: ≈ 78 m east-west, ≈ 92 m north-south.
-            assert!((75.0..81.0).contains(&sx) && (90.0..95.0).contains(&sy), "{name}");
+            assert!(
+                (75.0..81.0).contains(&sx) && (90.0..95.0).contains(&sy),
+                "{name}"
+            );
             assert!(report["frame"].as_str().unwrap().contains("UTM zone 14N"));
         } else {
-            assert!((sx - sy).abs() < 1e-9 && (2.0..=10.0).contains(&sx), "{name}");
+            assert!(
+                (sx - sy).abs() < 1e-9 && (2.0..=10.0).contains(&sx),
+                "{name}"
+            );
         }
         if name.contains("gully") {
             assert_eq!(report["nodata_posts"], 2739);

@@ -159,10 +159,11 @@ pub fn parse_ascii_grid(reader: impl BufRead) -> Result<DemGrid, DemError> {
             )));
         };
         let (r, c) = (k as u64 / nc, k as u64 % nc);
-        let v = s.parse::<f64>().map_err(|_| {
-            DemError::Ascii(format!("row {r}, column {c}: `{s}` is not a number"))
-        })?;
-        let is_nodata = nodata.is_some_and(|d| v == d || (v as f32) == nodata_f32.unwrap_or(f32::NAN));
+        let v = s
+            .parse::<f64>()
+            .map_err(|_| DemError::Ascii(format!("row {r}, column {c}: `{s}` is not a number")))?;
+        let is_nodata =
+            nodata.is_some_and(|d| v == d || (v as f32) == nodata_f32.unwrap_or(f32::NAN));
         if is_nodata || v.is_nan() {
             z.push(f32::NAN);
         } else if v.abs() > super::MAX_HEIGHT {
@@ -229,16 +230,46 @@ mod tests {
     fn malformed_grids_are_refused_with_a_reason() {
         for (text, needle) in [
             ("", "ends inside the header"),
-            ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n", "ends after 1 of 2"),
-            ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n", "more than"),
-            ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 x\n", "column 1"),
-            ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize -1\n1 2\n", "spacing"),
-            ("ncols 2.5\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n", "count"),
-            ("ncols 2\nnrows 1\nyllcorner 0\ncellsize 1\n1 2\n", "xllcorner"),
-            ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nfoo 3\n1 2\n", "unknown"),
-            ("ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 -3.4e38\n", "NODATA"),
-            ("ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n", "limit"),
-            ("ncols 0\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n5\n", "empty"),
+            (
+                "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n",
+                "ends after 1 of 2",
+            ),
+            (
+                "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n",
+                "more than",
+            ),
+            (
+                "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 x\n",
+                "column 1",
+            ),
+            (
+                "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize -1\n1 2\n",
+                "spacing",
+            ),
+            (
+                "ncols 2.5\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n",
+                "count",
+            ),
+            (
+                "ncols 2\nnrows 1\nyllcorner 0\ncellsize 1\n1 2\n",
+                "xllcorner",
+            ),
+            (
+                "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\nfoo 3\n1 2\n",
+                "unknown",
+            ),
+            (
+                "ncols 2\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 -3.4e38\n",
+                "NODATA",
+            ),
+            (
+                "ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1\n",
+                "limit",
+            ),
+            (
+                "ncols 0\nnrows 1\nxllcorner 0\nyllcorner 0\ncellsize 1\n5\n",
+                "empty",
+            ),
         ] {
             let e = parse_ascii_grid(text.as_bytes()).unwrap_err().to_string();
             assert!(e.contains(needle), "{text:?}: {e}");

@@ -111,7 +111,10 @@ enum Frame {
     /// Map = file × metres per unit.
     Projected { h: f64 },
     /// Map = UTM of (lon, lat).
-    Utm { zone: UtmZone, tm: TransverseMercator },
+    Utm {
+        zone: UtmZone,
+        tm: TransverseMercator,
+    },
 }
 
 impl Frame {
@@ -232,10 +235,7 @@ pub fn build_map(dem: &DemGrid, options: &DemOptions) -> Result<DemMap, DemError
         )));
     }
     let frame = if geographic {
-        let zone = UtmZone::containing(
-            0.5 * (area[0] + area[2]),
-            0.5 * (area[1] + area[3]),
-        );
+        let zone = UtmZone::containing(0.5 * (area[0] + area[2]), 0.5 * (area[1] + area[3]));
         Frame::Utm {
             zone,
             tm: zone.projection(Ellipsoid::WGS84),
@@ -248,11 +248,19 @@ pub fn build_map(dem: &DemGrid, options: &DemOptions) -> Result<DemMap, DemError
         Frame::Utm { zone, .. } => format!("{zone}, projected from longitude/latitude"),
     };
     // Map-metre bounds of the area: the projected boundary, sampled.
-    let mut bounds_m = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    let mut bounds_m = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
     const EDGE: usize = 32;
     for k in 0..=EDGE {
         let t = k as f64 / EDGE as f64;
-        let (x, y) = (area[0] + t * (area[2] - area[0]), area[1] + t * (area[3] - area[1]));
+        let (x, y) = (
+            area[0] + t * (area[2] - area[0]),
+            area[1] + t * (area[3] - area[1]),
+        );
         for (fx, fy) in [(x, area[1]), (x, area[3]), (area[0], y), (area[2], y)] {
             let (mx, my) = frame.to_map(fx, fy);
             bounds_m = [
@@ -320,12 +328,20 @@ pub fn build_map(dem: &DemGrid, options: &DemOptions) -> Result<DemMap, DemError
     let limit = terrain::grid::MAX_CELLS as f64;
     if w * h > limit {
         let side_km = (limit.sqrt() * r) / 1000.0;
-        let coarser = if r < hi { " or a coarser --resolution" } else { "" };
+        let coarser = if r < hi {
+            " or a coarser --resolution"
+        } else {
+            ""
+        };
         return Err(DemError::Grid(format!(
             "the {} x {:.1}..{:.1}, y {:.1}..{:.1} m ({:.1} × {:.1} km) needs {w} × {h} cells \
              at {r} m, more than the {limit}-cell limit: pass --crop X0,Y0,W,H (at most ≈ \
              {side_km:.1} × {side_km:.1} km at {r} m){coarser}",
-            if options.crop.is_some() { "crop" } else { "DEM's area" },
+            if options.crop.is_some() {
+                "crop"
+            } else {
+                "DEM's area"
+            },
             ox,
             xmax,
             oy,
@@ -343,7 +359,13 @@ pub fn build_map(dem: &DemGrid, options: &DemOptions) -> Result<DemMap, DemError
         for i in 0..geometry.width {
             let (x, y) = geometry.cell_center(i, j);
             let (fx, fy) = frame.to_file(x, y);
-            match sample(dem, (fx - dem.x_first) / dem.dx, (dem.y_first - fy) / dem.dy, nc, nr) {
+            match sample(
+                dem,
+                (fx - dem.x_first) / dem.dx,
+                (dem.y_first - fy) / dem.dy,
+                nc,
+                nr,
+            ) {
                 Sampled::Outside => {
                     outside += 1;
                     out.push(MapCell::UNOBSERVED);
@@ -423,7 +445,13 @@ enum Sampled {
 /// Bilinear sample at fractional post coordinates (u columns east, v rows south).
 fn sample(dem: &DemGrid, u: f64, v: f64, nc: u32, nr: u32) -> Sampled {
     const EPS: f64 = 1e-6;
-    let snap = |t: f64| if (t - t.round()).abs() < EPS { t.round() } else { t };
+    let snap = |t: f64| {
+        if (t - t.round()).abs() < EPS {
+            t.round()
+        } else {
+            t
+        }
+    };
     let (u, v) = (snap(u), snap(v));
     // The DEM's area reaches half a spacing past the outer posts: centres there
     // take the nearest edge posts (clamped); beyond it, outside.
@@ -493,7 +521,10 @@ mod tests {
         let dem = metres(parse_ascii_grid(GRID.as_bytes()).unwrap());
         let m = build_map(&dem, &DemOptions::default()).unwrap();
         let g = *m.map.geometry();
-        assert_eq!((g.origin_x_m, g.origin_y_m, g.resolution_m), (1000.0, 2000.0, 10.0));
+        assert_eq!(
+            (g.origin_x_m, g.origin_y_m, g.resolution_m),
+            (1000.0, 2000.0, 10.0)
+        );
         assert_eq!((g.width, g.height), (4, 3));
         let z = |i, j| m.map.z_support()[g.index(i, j)];
         // Row 0 of the file is the north row (j = 2 of the map).
@@ -529,7 +560,11 @@ mod tests {
             m.map.z_support()[g.index(i, j)]
         };
         // Between posts (1005, 2025)=10, (1015, 2025)=11, (1005, 2015)=20, (1015, 2015)=21.
-        assert!((at(1007.5, 2022.5) - (0.5625 * 10.0 + 0.1875 * 11.0 + 0.1875 * 20.0 + 0.0625 * 21.0)).abs() < 1e-4);
+        assert!(
+            (at(1007.5, 2022.5) - (0.5625 * 10.0 + 0.1875 * 11.0 + 0.1875 * 20.0 + 0.0625 * 21.0))
+                .abs()
+                < 1e-4
+        );
         // Next to the NODATA post (1025, 2015): unobserved.
         assert!(at(1022.5, 2017.5).is_nan());
         // In the outer half spacing: the edge posts, clamped.
@@ -547,7 +582,10 @@ mod tests {
         )
         .unwrap();
         let g = *c.map.geometry();
-        assert_eq!((g.origin_x_m, g.origin_y_m, g.width, g.height), (1010.0, 2010.0, 2, 1));
+        assert_eq!(
+            (g.origin_x_m, g.origin_y_m, g.width, g.height),
+            (1010.0, 2010.0, 2, 1)
+        );
         let e = build_map(
             &dem,
             &DemOptions {
@@ -562,7 +600,9 @@ mod tests {
     #[test]
     fn feet_and_unstated_and_contradicting_crs() {
         let mut dem = parse_ascii_grid(GRID.as_bytes()).unwrap();
-        let e = build_map(&dem, &DemOptions::default()).unwrap_err().to_string();
+        let e = build_map(&dem, &DemOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("--units") && e.contains("no CRS"), "{e}");
         let ft = build_map(
             &dem,
@@ -583,12 +623,17 @@ mod tests {
             vertical: LengthUnit::metre(),
         };
         dem.x_first = 317_289.0;
-        let e = build_map(&dem, &DemOptions::default()).unwrap_err().to_string();
+        let e = build_map(&dem, &DemOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("far outside") && e.contains("--units"), "{e}");
         // A "projected" grid in degrees.
-        let deg = "ncols 2\nnrows 2\nxllcorner -97.5\nyllcorner 32.8\ncellsize 0.000833\n1 2\n3 4\n";
+        let deg =
+            "ncols 2\nnrows 2\nxllcorner -97.5\nyllcorner 32.8\ncellsize 0.000833\n1 2\n3 4\n";
         let d = metres(parse_ascii_grid(deg.as_bytes()).unwrap());
-        let e = build_map(&d, &DemOptions::default()).unwrap_err().to_string();
+        let e = build_map(&d, &DemOptions::default())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("like longitude/latitude degrees"), "{e}");
     }
 
@@ -619,7 +664,10 @@ mod tests {
         assert!(m.info.frame.contains("UTM zone 14N"), "{}", m.info.frame);
         // 3" of latitude ≈ 92.4 m; of longitude at 32.75° ≈ 78.0 m (× k ≈ 0.9997).
         let (sx, sy) = m.info.spacing_m;
-        assert!((77.5..78.5).contains(&sx) && (92.0..92.8).contains(&sy), "{sx} × {sy}");
+        assert!(
+            (77.5..78.5).contains(&sx) && (92.0..92.8).contains(&sy),
+            "{sx} × {sy}"
+        );
         assert_eq!(m.info.resolution_m, 10.0);
         assert!(!m.info.notes.is_empty());
         // A cell centre's height equals the bilinear blend at its longitude/latitude.

@@ -143,16 +143,8 @@ fn samples_to_f32(
         DecodingResult::F32(v) => conv(v, nodata, ncols),
         DecodingResult::F64(v) => conv(v, nodata, ncols),
         // 64-bit integers: exact to 2^53, far beyond any height.
-        DecodingResult::I64(v) => conv(
-            v.into_iter().map(|x| x as f64).collect(),
-            nodata,
-            ncols,
-        ),
-        DecodingResult::U64(v) => conv(
-            v.into_iter().map(|x| x as f64).collect(),
-            nodata,
-            ncols,
-        ),
+        DecodingResult::I64(v) => conv(v.into_iter().map(|x| x as f64).collect(), nodata, ncols),
+        DecodingResult::U64(v) => conv(v.into_iter().map(|x| x as f64).collect(), nodata, ncols),
         DecodingResult::F16(v) => conv(v.into_iter().map(f64::from).collect(), nodata, ncols),
     }
 }
@@ -274,14 +266,15 @@ pub fn parse_geotiff<R: Read + Seek>(reader: R) -> Result<DemGrid, DemError> {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use std::io::Cursor;
     use tiff::encoder::{colortype, TiffEncoder};
 
     /// A GeoTIFF of `values` (row 0 north) with the given georeference and keys.
-    pub(crate) fn write_geotiff<C: colortype::ColorType>(
+    #[allow(clippy::too_many_arguments)] // one argument per tag of the file
+    fn write_geotiff<C: colortype::ColorType>(
         w: u32,
         h: u32,
         values: &[C::Inner],
@@ -389,7 +382,10 @@ pub(crate) mod tests {
             None,
             1,
         );
-        assert_eq!(parse_geotiff(Cursor::new(bytes)).unwrap().z, vec![-5.0, 7.0]);
+        assert_eq!(
+            parse_geotiff(Cursor::new(bytes)).unwrap().z,
+            vec![-5.0, 7.0]
+        );
         // Undetermined units, south-up scale, a truncated file, not a TIFF.
         let bad_units = write_geotiff::<colortype::GrayI16>(
             1,
@@ -401,7 +397,9 @@ pub(crate) mod tests {
             None,
             1,
         );
-        let e = parse_geotiff(Cursor::new(bad_units)).unwrap_err().to_string();
+        let e = parse_geotiff(Cursor::new(bad_units))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("2263"), "{e}");
         let south_up = write_geotiff::<colortype::GrayI16>(
             1,
@@ -413,7 +411,9 @@ pub(crate) mod tests {
             None,
             1,
         );
-        let e = parse_geotiff(Cursor::new(south_up)).unwrap_err().to_string();
+        let e = parse_geotiff(Cursor::new(south_up))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("north-up"), "{e}");
         let good = write_geotiff::<colortype::GrayI16>(
             64,

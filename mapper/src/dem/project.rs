@@ -6,7 +6,7 @@
 //! (zone ⌊(λ + 180°)/6°⌋ + 1, north or south by the centre's latitude; the Norway
 //! and Svalbard exceptions are not applied), on the WGS 84 ellipsoid, so a DEM
 //! lands in the same frame as a UTM survey of the same place. Error budget: the
-//! series is exact to well under 1 mm within ±4° of the central meridian (a map
+//! series is good to about 1 mm within ±4° of the central meridian (a map
 //! is at most ≈ 20 km wide at 10 m cells, so it never strays further than ≈ 0.2°
 //! past a zone edge); UTM's scale factor (0.9996 on the central meridian, up to
 //! ≈ 1.0010 at a zone edge) makes map lengths differ from ground lengths by at
@@ -178,7 +178,8 @@ impl TransverseMercator {
             - (n1 * (s / c) / r1)
                 * (d * d / 2.0
                     - (5.0 + 3.0 * t1 + 10.0 * c1 - 4.0 * c1 * c1 - 9.0 * ep2) * d.powi(4) / 24.0
-                    + (61.0 + 90.0 * t1 + 298.0 * c1 + 45.0 * t1 * t1 - 252.0 * ep2
+                    + (61.0 + 90.0 * t1 + 298.0 * c1 + 45.0 * t1 * t1
+                        - 252.0 * ep2
                         - 3.0 * c1 * c1)
                         * d.powi(6)
                         / 720.0);
@@ -213,7 +214,10 @@ mod tests {
         assert!((x - 127_106.5).abs() < 0.1, "{x}");
         assert!((y - 4_484_124.4).abs() < 0.1, "{y}");
         let (lon, lat) = tm.inverse(x, y);
-        assert!((lon + 73.5).abs() < 1e-9 && (lat - 40.5).abs() < 1e-9, "{lon} {lat}");
+        assert!(
+            (lon + 73.5).abs() < 1e-9 && (lat - 40.5).abs() < 1e-9,
+            "{lon} {lat}"
+        );
     }
 
     #[test]
@@ -232,11 +236,19 @@ mod tests {
         let (_, y0) = tm.forward(-99.0, 44.5);
         let (_, y1) = tm.forward(-99.0, 45.5);
         assert!(((y1 - y0) - 111_132.0 * 0.9996).abs() < 5.0, "{}", y1 - y0);
-        for (lon, lat) in [(-97.33, 32.67), (-101.9, 10.0), (-96.1, 70.0), (-99.0, 0.01)] {
+        for (lon, lat) in [
+            (-97.33, 32.67),
+            (-101.9, 10.0),
+            (-96.1, 70.0),
+            (-99.0, 0.01),
+        ] {
             let (x, y) = tm.forward(lon, lat);
             let (lo, la) = tm.inverse(x, y);
             let (x2, y2) = tm.forward(lo, la);
-            assert!((x2 - x).abs() < 1e-3 && (y2 - y).abs() < 1e-3, "{lon} {lat}");
+            assert!(
+                (x2 - x).abs() < 1e-3 && (y2 - y).abs() < 1e-3,
+                "{lon} {lat}"
+            );
         }
     }
 }

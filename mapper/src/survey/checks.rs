@@ -51,14 +51,11 @@ impl LowStats {
     pub fn add(&mut self, points: &[Point], codes: &[u8]) {
         for (p, &code) in points.iter().zip(codes) {
             let max_z = f64::from(terrain::map::MAX_ELEVATION_M);
-            if !(p.x_m.is_finite() && p.y_m.is_finite() && p.z_m.is_finite())
-                || p.z_m.abs() > max_z
+            if !(p.x_m.is_finite() && p.y_m.is_finite() && p.z_m.is_finite()) || p.z_m.abs() > max_z
             {
                 continue;
             }
-            let e = self
-                .extent
-                .get_or_insert([p.x_m, p.y_m, p.x_m, p.y_m]);
+            let e = self.extent.get_or_insert([p.x_m, p.y_m, p.x_m, p.y_m]);
             *e = [
                 e[0].min(p.x_m),
                 e[1].min(p.y_m),
@@ -179,10 +176,7 @@ pub fn geographic_contradiction(b: &[f64; 4]) -> Option<String> {
 
 /// Why header bounds (file units) contradict a projected CRS in `unit`, if they
 /// look like degrees.
-pub fn projected_contradiction(
-    b: &[f64; 4],
-    unit: &super::units::LengthUnit,
-) -> Option<String> {
+pub fn projected_contradiction(b: &[f64; 4], unit: &super::units::LengthUnit) -> Option<String> {
     let (w, h) = (b[2] - b[0], b[3] - b[1]);
     let tiny = w < 1.0 && h < 1.0 && (w > 0.0 || h > 0.0);
     (degrees_range(b) && tiny).then(|| {
@@ -234,10 +228,16 @@ mod tests {
     fn normalised_tiles_are_told_from_terrain() {
         let flat0 = |x: f64, _: f64| 0.05 * ((x * 7.0).sin() + 1.0);
         let why = normalised(&tile(flat0, true)).unwrap();
-        assert!(why.contains("ground (class 2)") && why.contains("--allow-normalised"), "{why}");
+        assert!(
+            why.contains("ground (class 2)") && why.contains("--allow-normalised"),
+            "{why}"
+        );
         // No ground class: the lowest returns alone.
         let why = normalised(&tile(flat0, false)).unwrap();
-        assert!(why.contains("lowest returns") && !why.contains("class 2"), "{why}");
+        assert!(
+            why.contains("lowest returns") && !why.contains("class 2"),
+            "{why}"
+        );
         // Terrain: a 2 % slope at 1500 m, or flat at 40 m.
         assert!(normalised(&tile(|x, _| 1500.0 + 0.02 * x, true)).is_none());
         assert!(normalised(&tile(|_, _| 40.0, true)).is_none());
@@ -245,27 +245,38 @@ mod tests {
         assert!(normalised(&tile(|x, _| 0.05 * (x - 481_305.0), true)).is_none());
         // Too small to tell.
         let mut s = LowStats::default();
-        s.add(&[Point::new(0.0, 0.0, 0.0), Point::new(5.0, 5.0, 0.0)], &[2, 2]);
+        s.add(
+            &[Point::new(0.0, 0.0, 0.0), Point::new(5.0, 5.0, 0.0)],
+            &[2, 2],
+        );
         assert!(normalised(&s).is_none());
         assert_eq!(s.extent(), Some([0.0, 0.0, 5.0, 5.0]));
         // Non-finite points are left out of the extent.
-        s.add(&[Point::new(f64::NAN, 1e9, 0.0), Point::new(1.0, 1.0, 1e9)], &[2, 2]);
+        s.add(
+            &[Point::new(f64::NAN, 1e9, 0.0), Point::new(1.0, 1.0, 1e9)],
+            &[2, 2],
+        );
         assert_eq!(s.extent(), Some([0.0, 0.0, 5.0, 5.0]));
     }
 
     #[test]
     fn crs_contradictions() {
         // Geographic CRS, UTM-sized numbers.
-        let why = geographic_contradiction(&[393_775.8, 3_689_071.9, 394_069.2, 3_689_273.1])
-            .unwrap();
+        let why =
+            geographic_contradiction(&[393_775.8, 3_689_071.9, 394_069.2, 3_689_273.1]).unwrap();
         assert!(why.contains("±180") && why.contains("--units"), "{why}");
         assert!(geographic_contradiction(&[-97.5, 32.5, -97.4, 32.6]).is_none());
         // Projected metres, degree-sized numbers.
         let m = LengthUnit::metre();
         let why = projected_contradiction(&[-97.485, 32.52, -97.48, 32.523], &m).unwrap();
-        assert!(why.contains("degrees") && why.contains("≈ 469 × 332 m"), "{why}");
-        assert!(projected_contradiction(&[481_260.0, 3_812_921.0, 481_350.0, 3_813_011.0], &m)
-            .is_none());
+        assert!(
+            why.contains("degrees") && why.contains("≈ 469 × 332 m"),
+            "{why}"
+        );
+        assert!(
+            projected_contradiction(&[481_260.0, 3_812_921.0, 481_350.0, 3_813_011.0], &m)
+                .is_none()
+        );
         // A local frame tens of metres across, and a single point, are fine.
         assert!(projected_contradiction(&[0.0, 0.0, 50.0, 30.0], &m).is_none());
         assert!(projected_contradiction(&[0.0, 0.0, 0.0, 0.0], &m).is_none());

@@ -247,14 +247,13 @@ fn header_info(
     let found = file_units(h);
     let (units, source, note) = match (units, found) {
         (Some(u), Ok((f, src))) => {
-            let mut note = (!(f.horizontal.same_length(u) && f.vertical.same_length(u))).then(
-                || {
+            let mut note =
+                (!(f.horizontal.same_length(u) && f.vertical.same_length(u))).then(|| {
                     format!(
                         "the file's {src} says horizontal {}, vertical {}",
                         f.horizontal, f.vertical
                     )
-                },
-            );
+                });
             if let Some(c) = checks::projected_contradiction(&raw, &f.horizontal) {
                 note = Some(c);
             }
@@ -335,7 +334,15 @@ pub fn grid_for_bounds(bounds_m: &[f64; 6], resolution_m: f32) -> Result<GridGeo
     let (ox, oy) = ((ox * 1e6).round() / 1e6, (oy * 1e6).round() / 1e6);
     let cells = |span: f64| ((span / r).floor() + 1.0).max(1.0);
     let (w, h) = (cells(bounds_m[3] - ox), cells(bounds_m[4] - oy));
-    checked_grid(ox, oy, resolution_m, w, h, bounds_m[3] - bounds_m[0], bounds_m[4] - bounds_m[1])
+    checked_grid(
+        ox,
+        oy,
+        resolution_m,
+        w,
+        h,
+        bounds_m[3] - bounds_m[0],
+        bounds_m[4] - bounds_m[1],
+    )
 }
 
 fn decimal(resolution_m: f32) -> Result<f64, String> {
@@ -406,6 +413,10 @@ pub struct PassCounts {
     pub per_class: Box<[u64; 256]>,
 }
 
+/// What [`stream_points`] hands each batch to: the points (map metres) and their
+/// classification codes, index for index.
+pub type BatchSink<'a> = dyn FnMut(&[Point], &[u8]) -> Result<(), LasError> + 'a;
+
 /// Streams the kept points of `path` — not withheld, not of a `drop` class,
 /// inside the crop — in map metres, with their classification codes, to `each`
 /// in batches of at most `batch_points`; `progress` gets (points read, points
@@ -417,7 +428,7 @@ pub fn stream_points(
     keep: Keep<'_>,
     batch_points: usize,
     progress: &mut dyn FnMut(u64, u64),
-    each: &mut dyn FnMut(&[Point], &[u8]) -> Result<(), LasError>,
+    each: &mut BatchSink<'_>,
 ) -> Result<PassCounts, LasError> {
     let mut reader = open(path)?;
     let declared = info.points_declared;

@@ -326,18 +326,16 @@ fn axis_unit(w: &Wkt, top: bool) -> Option<LengthUnit> {
 fn epsg_id(w: &Wkt) -> Option<u32> {
     let Wkt::Node(_, args) = w else { return None };
     args.iter().find_map(|a| match a {
-        Wkt::Node(k, v) if k == "ID" || k == "AUTHORITY" => {
-            match (v.first(), v.get(1)) {
-                (Some(Wkt::Text(auth)), Some(code)) if auth.eq_ignore_ascii_case("EPSG") => {
-                    match code {
-                        Wkt::Number(n) if n.fract() == 0.0 && *n >= 0.0 => Some(*n as u32),
-                        Wkt::Text(t) => t.trim().parse().ok(),
-                        _ => None,
-                    }
+        Wkt::Node(k, v) if k == "ID" || k == "AUTHORITY" => match (v.first(), v.get(1)) {
+            (Some(Wkt::Text(auth)), Some(code)) if auth.eq_ignore_ascii_case("EPSG") => {
+                match code {
+                    Wkt::Number(n) if n.fract() == 0.0 && *n >= 0.0 => Some(*n as u32),
+                    Wkt::Text(t) => t.trim().parse().ok(),
+                    _ => None,
                 }
-                _ => None,
             }
-        }
+            _ => None,
+        },
         _ => None,
     })
 }
@@ -366,9 +364,9 @@ pub fn units_from_wkt(wkt: &str) -> UnitsFound {
         }
         return UnitsFound::Undetermined("the WKT has no projected CRS".into());
     };
-    let Some(h) = axis_unit(proj, true).or_else(|| {
-        epsg_id(proj).and_then(|code| projected_epsg_unit(code).map(|(u, _)| u))
-    }) else {
+    let Some(h) = axis_unit(proj, true)
+        .or_else(|| epsg_id(proj).and_then(|code| projected_epsg_unit(code).map(|(u, _)| u)))
+    else {
         return UnitsFound::Undetermined(match epsg_id(proj) {
             Some(code) => format!(
                 "the WKT's projected CRS (EPSG {code}) names no linear unit and its code \
@@ -547,7 +545,9 @@ mod tests {
             other => panic!("{keys:?}: {other:?}"),
         };
         // The IGN tiles (Lambert-93 alone), UTM north and south, NAD83 UTM, Web Mercator.
-        for code in [2154, 32601, 32642, 32660, 32701, 32760, 26901, 26912, 26923, 3857] {
+        for code in [
+            2154, 32601, 32642, 32660, 32701, 32760, 26901, 26912, 26923, 3857,
+        ] {
             assert!(metres(&[(3072, code)]), "{code}");
             assert!(metres(&[(1024, 1), (3072, code)]), "{code}");
         }
@@ -567,7 +567,10 @@ mod tests {
         assert!(u.vertical.same_length(&LengthUnit::us_survey_foot()) && u.vertical_declared);
         // Geographic by its code alone; geocentric undetermined.
         assert_eq!(units_from_geokeys(&[(2048, 4326)]), UnitsFound::Geographic);
-        assert!(matches!(units_from_geokeys(&[(1024, 3)]), UnitsFound::Undetermined(_)));
+        assert!(matches!(
+            units_from_geokeys(&[(1024, 3)]),
+            UnitsFound::Undetermined(_)
+        ));
         // WKT naming only its EPSG code.
         let UnitsFound::Units(u) =
             units_from_wkt(r#"PROJCS["RGF93 / Lambert-93",AUTHORITY["EPSG","2154"]]"#)
