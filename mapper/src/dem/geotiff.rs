@@ -428,6 +428,37 @@ mod tests {
         let e = parse_geotiff(Cursor::new(good[..good.len() / 2].to_vec()));
         assert!(e.is_err());
         assert!(parse_geotiff(Cursor::new(b"hello".to_vec())).is_err());
+        // Dimensions patched to 60000 × 60000 in the IFD: refused from the header
+        // (by the tiff crate's strip check or our post limit), before anything is
+        // decoded or allocated.
+        let mut huge = write_geotiff::<colortype::GrayI16>(
+            1,
+            1,
+            &[1],
+            [1.0, 1.0, 0.0],
+            [0.0; 6],
+            &[],
+            None,
+            1,
+        );
+        let ifd = u32::from_le_bytes(huge[4..8].try_into().unwrap()) as usize;
+        let n = usize::from(u16::from_le_bytes([huge[ifd], huge[ifd + 1]]));
+        let mut patched = 0;
+        for k in 0..n {
+            let e = ifd + 2 + 12 * k;
+            let tag = u16::from_le_bytes([huge[e], huge[e + 1]]);
+            let typ = u16::from_le_bytes([huge[e + 2], huge[e + 3]]);
+            if tag == 256 || tag == 257 {
+                match typ {
+                    3 => huge[e + 8..e + 10].copy_from_slice(&60_000u16.to_le_bytes()),
+                    _ => huge[e + 8..e + 12].copy_from_slice(&60_000u32.to_le_bytes()),
+                }
+                patched += 1;
+            }
+        }
+        assert_eq!(patched, 2);
+        let e = parse_geotiff(Cursor::new(huge)).unwrap_err().to_string();
+        assert!(e.contains("limit") || e.contains("inconsistent sizes"), "{e}");
         // A GeoKey directory shorter than it declares.
         assert!(parse_geokey_directory(&[1, 1, 0, 5, 1024, 0, 1, 1]).is_err());
     }
