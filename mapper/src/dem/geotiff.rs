@@ -458,7 +458,10 @@ mod tests {
         }
         assert_eq!(patched, 2);
         let e = parse_geotiff(Cursor::new(huge)).unwrap_err().to_string();
-        assert!(e.contains("limit") || e.contains("inconsistent sizes"), "{e}");
+        assert!(
+            e.contains("limit") || e.contains("inconsistent sizes"),
+            "{e}"
+        );
         // A GeoKey directory shorter than it declares.
         assert!(parse_geokey_directory(&[1, 1, 0, 5, 1024, 0, 1, 1]).is_err());
     }
