@@ -51,3 +51,27 @@ pub fn final_map(path: &Path) -> Result<(TerrainMap, Option<ScenarioInfo>)> {
     let map = replay(&rec, path, |_, _| Ok(()))?;
     Ok((map, rec.scenario))
 }
+
+/// A length flag that takes metres or `auto` (`--resolution`, `--fill-edge`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MetresOrAuto {
+    /// Chosen from the input (e.g. the measured point density).
+    Auto,
+    /// This many metres.
+    Metres(f64),
+}
+
+impl MetresOrAuto {
+    /// A clap value parser: `auto`, or metres within [lo, hi].
+    pub fn parser(lo: f64, hi: f64) -> impl Fn(&str) -> Result<MetresOrAuto, String> + Clone {
+        move |s: &str| {
+            if s.trim().eq_ignore_ascii_case("auto") {
+                return Ok(MetresOrAuto::Auto);
+            }
+            match s.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() && (lo..=hi).contains(&v) => Ok(MetresOrAuto::Metres(v)),
+                _ => Err(format!("expected `auto` or metres in [{lo}, {hi}], got `{s}`")),
+            }
+        }
+    }
+}

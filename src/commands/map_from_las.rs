@@ -3,18 +3,18 @@
 //! recording of one `NEW_MAP` increment, which plays through the replayer and plans
 //! with `vctp plan`.
 
-use crate::commands::common::refuse_overwriting_inputs;
+use crate::commands::common::{refuse_overwriting_inputs, MetresOrAuto};
 use crate::commands::map_output::write_new_map;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
-use mapper::fusion::{FusionParams, StartFill};
+use mapper::fusion::{FusionParams, StartFill, SurfaceParams};
 use mapper::survey::{fuse_las, ClassTable, LasOptions, LengthUnit};
 use serde::Serialize;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use terrain::config_files::{load_catalogue, MAX_CONFIG_BYTES};
+use terrain::config_files::{load_catalogue, load_vehicle, MAX_CONFIG_BYTES};
 
 /// Inputs with at least this many points get a progress bar (on a terminal).
 const PROGRESS_MIN_POINTS: u64 = 2_000_000;
@@ -27,9 +27,10 @@ pub struct Args {
     /// The MCAP recording to write.
     #[arg(long)]
     pub out: PathBuf,
-    /// Grid resolution, m.
-    #[arg(long, default_value_t = 0.2, value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
-    pub resolution: f64,
+    /// Grid resolution, m, or `auto`: the mean return spacing of the tile (about one
+    /// return per cell), rounded to 0.1 m within [0.2, 2] m (docs/design.md §12.2).
+    #[arg(long, default_value = "0.2", value_parser = MetresOrAuto::parser(0.01, 10.0))]
+    pub resolution: MetresOrAuto,
     /// ASPRS class table TOML (default: the built-in config/las_classes.toml).
     #[arg(long)]
     pub classes: Option<PathBuf>,
@@ -57,9 +58,23 @@ pub struct Args {
     /// gated local plane, flagged inferred (off by default).
     #[arg(long, allow_hyphen_values = true)]
     pub start_fill: Option<String>,
-    /// Longest TIN edge of the support surface, m (EXPERIMENT).
-    #[arg(long, default_value_t = 4.0)]
-    pub fill_edge: f64,
+    /// Support model: `surface` (a TIN of ground returns read at cell centres, cells
+    /// between returns inferred, returns above the body band not obstructing;
+    /// docs/design.md §12.2) or `cell` (each cell's own returns only, as before).
+    #[arg(long, default_value = "surface", value_parser = ["surface", "cell"])]
+    pub support: String,
+    /// Longest TIN edge interpolated across, m, or `auto`: three mean return
+    /// spacings and at least three cells (a gap wider than it stays unobserved).
+    #[arg(long, default_value = "auto", value_parser = MetresOrAuto::parser(0.0, 100.0))]
+    pub fill_edge: MetresOrAuto,
+    /// Vehicle TOML whose body height sets the body band: returns more than body
+    /// height + 0.3 m above the support do not obstruct (default: the built-in
+    /// vehicle, 2.3 m).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Body band, m, overriding the vehicle's.
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.05, 1000.0, "m"))]
+    pub body_band: Option<f64>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -90,6 +105,18 @@ struct Report {
     points_extent_m: Option<[f64; 4]>,
     crop: Option<[f64; 4]>,
     notes: Vec<String>,
+    /// Kept returns per m² of the covered area.
+    density_per_m2: Option<f64>,
+    /// `surface` or `cell`.
+    support_model: String,
+    /// Longest TIN edge used, m (surface model).
+    fill_edge_m: Option<f64>,
+    /// Body band used, m (surface model).
+    body_band_m: Option<f64>,
+    /// Returns above the body band (wires, canopy), not obstructing.
+    overhead_returns: u64,
+    /// What to change, if anything, for a map the planner can judge.
+    advice: Option<String>,
     z_min_m: Option<f32>,
     z_max_m: Option<f32>,
     map: crate::commands::map_info::MapSummary,
@@ -154,18 +181,28 @@ pub fn run(args: &Args) -> Result<()> {
         .map(parse_xy)
         .transpose()?
         .map(|(x, y)| StartFill::at(x, y));
+    let vehicle = load_vehicle(args.vehicle.as_deref())?;
+    let surface = (args.support == "surface").then(|| SurfaceParams {
+        max_edge_m: match args.fill_edge {
+            MetresOrAuto::Metres(m) => m,
+            MetresOrAuto::Auto => SurfaceParams::default().max_edge_m,
+        },
+        body_band_m: args.body_band.unwrap_or_else(|| vehicle.body_band_m()),
+    });
     let options = LasOptions {
-        resolution_m: args.resolution as f32,
+        resolution_m: match args.resolution {
+            MetresOrAuto::Metres(m) => m as f32,
+            MetresOrAuto::Auto => 0.2,
+        },
+        resolution_auto: args.resolution == MetresOrAuto::Auto,
+        fill_edge_auto: args.fill_edge == MetresOrAuto::Auto,
         units: args.units.clone(),
         crop: args.crop,
         allow_normalised: args.allow_normalised,
         fusion: FusionParams {
             min_points: args.min_points,
             start_fill,
-            surface: Some(mapper::fusion::SurfaceParams {
-                max_edge_m: args.fill_edge,
-                body_band_m: terrain::VehicleParams::default().body_band_m(),
-            }),
+            surface,
             ..FusionParams::default()
         },
         ..LasOptions::default()
@@ -225,6 +262,12 @@ pub fn run(args: &Args) -> Result<()> {
         points_extent_m: counts.extent_m,
         crop: args.crop.map(|c| [c.x0, c.y0, c.w, c.h]),
         notes: counts.notes.clone(),
+        density_per_m2: counts.density_per_m2,
+        support_model: args.support.clone(),
+        fill_edge_m: fusion.params().surface.map(|sp| sp.max_edge_m),
+        body_band_m: fusion.params().surface.map(|sp| sp.body_band_m),
+        overhead_returns: counts.overhead,
+        advice: advice(&counts, fusion.geometry().resolution_m, &written.summary),
         z_min_m: written.z_min_m,
         z_max_m: written.z_max_m,
         map: written.summary,
@@ -237,6 +280,25 @@ pub fn run(args: &Args) -> Result<()> {
         print!("{}", to_text(&report));
     }
     Ok(())
+}
+
+/// Advice from the measured density and the map made (docs/design.md §12.2).
+fn advice(
+    counts: &mapper::survey::LasSummary,
+    resolution_m: f32,
+    map: &crate::commands::map_info::MapSummary,
+) -> Option<String> {
+    let d = counts.density_per_m2?;
+    let per_cell = d * f64::from(resolution_m).powi(2);
+    let auto = mapper::survey::auto_resolution_m(d);
+    if per_cell < 0.5 && (auto - resolution_m).abs() > 1e-3 {
+        Some(format!(
+            "{d:.2} returns/m² is {per_cell:.2} per {resolution_m} m cell: {:.0} % of the cells with support are interpolated; --resolution auto would choose {auto} m",
+            100.0 * map.inferred_share
+        ))
+    } else {
+        None
+    }
 }
 
 fn to_text(r: &Report) -> String {
@@ -359,6 +421,19 @@ fn to_text(r: &Report) -> String {
         "time         {:.3} s ({:.0} points/s)",
         r.seconds, r.points_per_s
     );
+    if let Some(d) = r.density_per_m2 {
+        let _ = writeln!(s, "density      {d:.2} returns/m² over the covered area");
+    }
+    if let (Some(edge), Some(band)) = (r.fill_edge_m, r.body_band_m) {
+        let _ = writeln!(
+            s,
+            "support      surface model: TIN edges up to {edge:.2} m, body band {band:.2} m, {} returns above it (overhead, not obstructing)",
+            r.overhead_returns
+        );
+    }
+    if let Some(a) = &r.advice {
+        let _ = writeln!(s, "advice       {a}");
+    }
     let _ = writeln!(s, "wrote        {}", r.out);
     s
 }

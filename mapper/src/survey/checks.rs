@@ -97,6 +97,20 @@ impl LowStats {
         })
     }
 
+    /// Kept returns per m² over the blocks holding at least 3 of them (the density
+    /// of the covered area, not of the header's or the extent's rectangle).
+    pub fn density_per_m2(&self) -> Option<f64> {
+        if self.blocks_overflow {
+            return None;
+        }
+        let (n, blocks) = self
+            .blocks
+            .values()
+            .filter(|b| b.1 >= 3)
+            .fold((0u64, 0u64), |(n, k), b| (n + u64::from(b.1), k + 1));
+        (blocks > 0).then(|| n as f64 / (blocks as f64 * BLOCK_M * BLOCK_M))
+    }
+
     /// Lowest returns of the blocks with at least 3 points: (blocks, median, 10 %
     /// and 90 % quantiles), m.
     pub fn block_minima(&self) -> Option<(usize, f64, f64, f64)> {

@@ -19,6 +19,13 @@ use terrain::grid::GridGeometry;
 pub struct LasOptions {
     /// Grid resolution, m. Default 0.2 (the paper's cells).
     pub resolution_m: f32,
+    /// Choose the resolution from the measured point density instead
+    /// ([`auto_resolution_m`], `--resolution auto`).
+    pub resolution_auto: bool,
+    /// With the support-surface model: choose its longest TIN edge from the
+    /// measured point density ([`auto_fill_edge_m`], `--fill-edge auto`) instead of
+    /// `fusion.surface.max_edge_m`.
+    pub fill_edge_auto: bool,
     /// Units to use instead of the file's CRS units (`--units`); required when the
     /// file's units cannot be determined or contradict its coordinates.
     pub units: Option<LengthUnit>,
@@ -39,6 +46,8 @@ impl Default for LasOptions {
     fn default() -> Self {
         Self {
             resolution_m: 0.2,
+            resolution_auto: false,
+            fill_edge_auto: false,
             units: None,
             crop: None,
             allow_normalised: false,
@@ -168,6 +177,10 @@ pub struct LasSummary {
     pub extent_m: Option<[f64; 4]>,
     /// Remarks: a tile mapped with `--allow-normalised`, …
     pub notes: Vec<String>,
+    /// Kept returns per m² over the 10 m blocks holding at least three of them.
+    pub density_per_m2: Option<f64>,
+    /// Returns above the body band (support-surface model): wires, canopy, bridges.
+    pub overhead: u64,
 }
 
 fn err(file: &Path, kind: LasErrorKind) -> LasError {
@@ -517,6 +530,21 @@ pub fn stream_points(
     Ok(c)
 }
 
+/// The grid resolution `--resolution auto` chooses for `density` returns per m²: the
+/// mean return spacing 1/√density (about one return per cell), rounded to 0.1 m,
+/// within [0.2, 2] m (docs/design.md §12.2).
+pub fn auto_resolution_m(density_per_m2: f64) -> f32 {
+    let spacing = 1.0 / density_per_m2.max(1e-6).sqrt();
+    ((spacing * 10.0).round() / 10.0).clamp(0.2, 2.0) as f32
+}
+
+/// The longest TIN edge `--fill-edge auto` chooses: three mean return spacings,
+/// and at least three cells, m (docs/design.md §12.2).
+pub fn auto_fill_edge_m(density_per_m2: f64, resolution_m: f64) -> f64 {
+    let spacing = 1.0 / density_per_m2.max(1e-6).sqrt();
+    (3.0 * spacing).max(3.0 * resolution_m).min(100.0)
+}
+
 /// Reads `path` into a fusion over the grid of its kept points' extent (or of
 /// `options.crop`): a first pass measures the extent and checks the heights
 /// ([`checks::normalised`]), a second fuses. `progress` is called with (points
@@ -576,34 +604,76 @@ pub fn fuse_las(
         }
         notes.push(format!("--allow-normalised: {why}"));
     }
+    let density = low.density_per_m2();
+    let resolution_m = match (options.resolution_auto, density) {
+        (true, Some(d)) => auto_resolution_m(d),
+        _ => options.resolution_m,
+    };
+    let mut params = options.fusion;
+    if let (true, Some(sp), Some(d)) = (options.fill_edge_auto, params.surface.as_mut(), density) {
+        sp.max_edge_m = auto_fill_edge_m(d, f64::from(resolution_m));
+    }
     let geometry = match &options.crop {
-        Some(c) => grid_for_crop(c, options.resolution_m),
+        Some(c) => grid_for_crop(c, resolution_m),
         None => grid_for_bounds(
             &[extent[0], extent[1], 0.0, extent[2], extent[3], 0.0],
-            options.resolution_m,
+            resolution_m,
         ),
     }
     .map_err(|e| err(path, LasErrorKind::Extent(e)))?;
-    let mut fusion = Fusion::new(geometry, options.map_id, options.fusion)
+    let mut fusion = Fusion::new(geometry, options.map_id, params)
         .map_err(|e| err(path, LasErrorKind::Fusion(e)))?;
-    // Pass 2: fusion.
-    let mut summary = LasSummary::default();
+    let surface_model = params.surface.is_some();
+    let passes: u64 = if surface_model { 3 } else { 2 };
+    // Pass 2: fusion (the support-surface model: binning only, design §12.2).
+    let mut summary = LasSummary {
+        density_per_m2: density,
+        ..LasSummary::default()
+    };
     let second = stream_points(
         path,
         &info,
         keep,
         options.batch_points,
-        &mut |done, _| progress(declared.saturating_add(done), declared.saturating_mul(2)),
+        &mut |done, _| progress(declared.saturating_add(done), declared.saturating_mul(passes)),
         &mut |points, _| {
-            let out = fusion
-                .add_batch(points, 0)
-                .map_err(|e| err(path, LasErrorKind::Fusion(e)))?;
-            summary.points_used += out.stats.used as u64;
-            summary.dropped_outside += out.stats.outside as u64;
-            summary.dropped_invalid += out.stats.invalid as u64;
+            let stats = if surface_model {
+                fusion.bin_pass(points)
+            } else {
+                fusion
+                    .add_batch(points, 0)
+                    .map_err(|e| err(path, LasErrorKind::Fusion(e)))?
+                    .stats
+            };
+            summary.points_used += stats.used as u64;
+            summary.dropped_outside += stats.outside as u64;
+            summary.dropped_invalid += stats.invalid as u64;
             Ok(())
         },
     )?;
+    // Pass 3 (support-surface model): the surface, then every return classified
+    // against it (body band), then the map.
+    if surface_model {
+        fusion.build_surface();
+        let mut overhead = 0u64;
+        stream_points(
+            path,
+            &info,
+            keep,
+            options.batch_points,
+            &mut |done, _| {
+                progress(declared.saturating_mul(2).saturating_add(done), declared.saturating_mul(3))
+            },
+            &mut |points, _| {
+                overhead += fusion.classify_pass(points) as u64;
+                Ok(())
+            },
+        )?;
+        fusion
+            .publish_all()
+            .map_err(|e| err(path, LasErrorKind::Fusion(e)))?;
+        summary.overhead = overhead;
+    }
     summary.points_read = second.points_read;
     summary.dropped_class = second.dropped_class;
     summary.dropped_withheld = second.dropped_withheld;
