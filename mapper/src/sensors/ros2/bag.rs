@@ -1,9 +1,11 @@
-//! Reading ROS 2 MCAP bags (the only I/O of the module): the hardened record
-//! loop of [`terrain::recording`] (regular files only, size budgets, CRCs, no panic
-//! on hostile bytes), the channels of the points topic, `/tf` and `/tf_static`
-//! checked for CDR and their schema names, every tf message added to a
-//! [`TfBuffer`] and every point cloud checked to decode (CDR and layout) before a
-//! [`Bag`] is returned.
+//! Reading ROS 2 bags (the only I/O of the module besides [`super::storage`] and
+//! [`super::db3`]): a bag directory (`metadata.yaml` + its `.mcap` or `.db3`
+//! files) or one storage file. MCAP files go through the hardened record loop of
+//! [`terrain::recording`] (regular files only, size budgets, CRCs, no panic on
+//! hostile bytes); sqlite3 files through [`super::db3`]. Both feed one
+//! [`BagBuilder`]: the topics of the points topic, `/tf` and `/tf_static` checked
+//! for CDR and their type names, every tf message added to a [`TfBuffer`] and every
+//! point cloud checked to decode (CDR and layout) before a [`Bag`] is returned.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -12,193 +14,364 @@ use mcap::records::op;
 
 use super::cdr::{self, PointCloud2, TfMessage};
 use super::cloud::decode_points;
+use super::storage::{locate, Storage};
 use super::tf::TfBuffer;
 use super::{Bag, BagError, BagOptions, CloudMessage};
 use terrain::recording::{for_each_record, read_file, records, RecordingError};
 
-/// Schema name of point clouds.
+/// Type name of point clouds.
 pub const POINT_CLOUD2: &str = "sensor_msgs/msg/PointCloud2";
-/// Schema name of tf messages.
+/// Type name of tf messages.
 pub const TF_MESSAGE: &str = "tf2_msgs/msg/TFMessage";
 /// Dynamic transforms topic.
 pub const TF_TOPIC: &str = "/tf";
 /// Static transforms topic.
 pub const TF_STATIC_TOPIC: &str = "/tf_static";
 
+/// What a topic is to the reader.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Role {
+pub enum Role {
+    /// The point clouds.
     Points,
-    Tf { is_static: bool },
+    /// Transforms (`is_static`: `/tf_static`).
+    Tf {
+        /// From `/tf_static`.
+        is_static: bool,
+    },
+    /// Not read.
     Other,
 }
 
-/// Reads the bag in `path` (see the module docs); every error names the file.
+/// A hint for a message type that is not a point cloud but holds range data.
+fn type_hint(type_name: &str) -> &'static str {
+    match type_name {
+        "velodyne_msgs/msg/VelodyneScan" => " (raw driver packets)",
+        "ouster_sensor_msgs/msg/PacketMsg" | "ouster_msgs/msg/PacketMsg" => " (raw driver packets)",
+        "pandar_msgs/msg/PandarScan" | "nebula_msgs/msg/NebulaPackets" => " (raw driver packets)",
+        "sensor_msgs/msg/LaserScan" => " (a 2D scan)",
+        "sensor_msgs/msg/PointCloud" => " (the old PointCloud, not PointCloud2)",
+        _ => "",
+    }
+}
+
+/// The error for the points topic carrying `type_name`.
+pub fn wrong_type(topic: &str, type_name: &str) -> BagError {
+    let hint = type_hint(type_name);
+    let advice = if hint == " (raw driver packets)" {
+        "convert it with the driver first (its packet decoder publishes PointCloud2)"
+    } else {
+        "give --topic a sensor_msgs/msg/PointCloud2 topic"
+    };
+    BagError::WrongType {
+        topic: topic.to_string(),
+        found: format!("{type_name}{hint}"),
+        advice: advice.to_string(),
+    }
+}
+
+/// Collects a bag's messages from one or more storage files.
+#[derive(Debug)]
+pub struct BagBuilder<'o> {
+    options: &'o BagOptions,
+    /// (topic, type) of every topic seen, in order.
+    topics: Vec<(String, String)>,
+    has_points: bool,
+    tf: TfBuffer,
+    clouds: Vec<CloudMessage>,
+    counts: BTreeMap<&'static str, usize>,
+    cloud_bytes: u64,
+    tf_messages: usize,
+}
+
+impl<'o> BagBuilder<'o> {
+    /// An empty bag read with `options`.
+    pub fn new(options: &'o BagOptions) -> Self {
+        Self {
+            options,
+            topics: Vec::new(),
+            has_points: false,
+            tf: TfBuffer::new(),
+            clouds: Vec::new(),
+            counts: BTreeMap::new(),
+            cloud_bytes: 0,
+            tf_messages: 0,
+        }
+    }
+
+    /// The size budgets of the bag.
+    pub fn limits(&self) -> &terrain::recording::ReadLimits {
+        &self.options.limits
+    }
+
+    /// Registers a topic (an MCAP channel, a sqlite3 `topics` row): its role, or an
+    /// error when the points topic or a tf topic has the wrong encoding or type.
+    /// `channel` is the MCAP channel ID or sqlite3 topic ID (for messages).
+    pub fn topic(
+        &mut self,
+        channel: i64,
+        name: &str,
+        type_name: &str,
+        encoding: &str,
+    ) -> Result<Role, BagError> {
+        if !self.topics.iter().any(|(t, _)| t == name) && self.topics.len() < 10_000 {
+            self.topics.push((name.to_string(), type_name.to_string()));
+        }
+        let (role, want) = if name == self.options.topic {
+            (Role::Points, POINT_CLOUD2)
+        } else if name == TF_TOPIC {
+            (Role::Tf { is_static: false }, TF_MESSAGE)
+        } else if name == TF_STATIC_TOPIC {
+            (Role::Tf { is_static: true }, TF_MESSAGE)
+        } else {
+            return Ok(Role::Other);
+        };
+        if type_name != want {
+            if role == Role::Points {
+                return Err(wrong_type(name, type_name));
+            }
+            return Err(BagError::Channel {
+                channel_id: channel,
+                topic: name.to_string(),
+                problem: format!("type is {type_name:?}, expected {want:?}"),
+            });
+        }
+        if encoding != "cdr" {
+            return Err(BagError::Channel {
+                channel_id: channel,
+                topic: name.to_string(),
+                problem: format!("serialization is {encoding:?}, expected \"cdr\""),
+            });
+        }
+        if role == Role::Points {
+            self.has_points = true;
+        }
+        Ok(role)
+    }
+
+    /// Checks the budget for `count` more point-cloud messages of `bytes` bytes
+    /// before they are read (the sqlite3 reader knows them up front).
+    pub fn reserve_clouds(&self, count: u64, bytes: u64) -> Result<(), BagError> {
+        let limits = &self.options.limits;
+        let n = self.clouds.len() as u64 + count;
+        if n > limits.max_messages as u64 {
+            return Err(self.too_large(
+                "the point-cloud message count",
+                n,
+                limits.max_messages as u64,
+            ));
+        }
+        let b = self.cloud_bytes.saturating_add(bytes);
+        if b > limits.max_total_message_bytes {
+            return Err(self.too_large(
+                "the total point-cloud message size",
+                b,
+                limits.max_total_message_bytes,
+            ));
+        }
+        Ok(())
+    }
+
+    fn too_large(&self, what: &'static str, size: u64, limit: u64) -> BagError {
+        BagError::TooLarge {
+            what,
+            topic: self.options.topic.clone(),
+            size,
+            limit,
+        }
+    }
+
+    /// Adds one message of a topic with `role`.
+    pub fn message(&mut self, role: Role, data: &[u8]) -> Result<(), BagError> {
+        match role {
+            Role::Other => {}
+            Role::Points => {
+                self.reserve_clouds(1, data.len() as u64)?;
+                self.cloud_bytes += data.len() as u64;
+                self.clouds.push(CloudMessage {
+                    index: self.clouds.len(),
+                    stamp_ns: 0,
+                    frame_id: String::new(),
+                    bytes: data.to_vec(),
+                });
+            }
+            Role::Tf { is_static } => {
+                let name = if is_static { TF_STATIC_TOPIC } else { TF_TOPIC };
+                let counter = self.counts.entry(name).or_insert(0);
+                let index = *counter;
+                *counter += 1;
+                self.tf_messages += 1;
+                if self.tf_messages > self.options.limits.max_messages {
+                    return Err(BagError::TooLarge {
+                        what: "the tf message count",
+                        topic: name.to_string(),
+                        size: self.tf_messages as u64,
+                        limit: self.options.limits.max_messages as u64,
+                    });
+                }
+                let msg: TfMessage = cdr::decode(data).map_err(|cause| BagError::Cdr {
+                    topic: name.to_string(),
+                    index,
+                    cause,
+                })?;
+                for (k, t) in msg.transforms.iter().enumerate() {
+                    self.tf.add(t, is_static).map_err(|cause| BagError::Tf {
+                        topic: name.to_string(),
+                        index,
+                        transform: k,
+                        cause,
+                    })?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds the messages of one MCAP file's bytes (untrusted).
+    pub fn mcap(&mut self, bytes: &[u8]) -> Result<(), BagError> {
+        let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
+        let mut channels: BTreeMap<u16, Role> = BTreeMap::new();
+        let limits = self.options.limits.clone();
+        for_each_record(bytes, &limits, |record, opcode, body| {
+            let bad = |kind: &'static str| {
+                move |problem: String| {
+                    BagError::Container(RecordingError::Record {
+                        record,
+                        kind,
+                        problem,
+                    })
+                }
+            };
+            match opcode {
+                op::SCHEMA => {
+                    let s = records::schema(body).map_err(bad("schema"))?;
+                    schemas.insert(s.id, s.name);
+                }
+                op::CHANNEL => {
+                    let c = records::channel(body).map_err(bad("channel"))?;
+                    let type_name = schemas
+                        .get(&c.schema_id)
+                        .map_or("(no schema)", String::as_str)
+                        .to_string();
+                    let role =
+                        self.topic(i64::from(c.id), &c.topic, &type_name, &c.message_encoding)?;
+                    channels.insert(c.id, role);
+                }
+                op::MESSAGE => {
+                    let m = records::message(body).map_err(bad("message"))?;
+                    let role = channels.get(&m.channel_id).copied().ok_or_else(|| {
+                        bad("message")(format!("unknown channel ID {}", m.channel_id))
+                    })?;
+                    self.message(role, m.data)?;
+                }
+                _ => {}
+            }
+            Ok(())
+        })
+    }
+
+    /// Checks every cloud and returns the bag (time order).
+    pub fn finish(self) -> Result<Bag, BagError> {
+        let options = self.options;
+        let topic = options.topic.as_str();
+        if !self.has_points {
+            return Err(no_topic(topic, &self.topics));
+        }
+        let mut clouds = self.clouds;
+        // Every cloud must decode (CDR and layout) before anything is produced.
+        for c in &mut clouds {
+            let cdr_err = |cause| BagError::Cdr {
+                topic: topic.to_string(),
+                index: c.index,
+                cause,
+            };
+            let cloud: PointCloud2<'_> = cdr::decode(&c.bytes).map_err(cdr_err)?;
+            c.stamp_ns = cloud.header.stamp.ns().map_err(|cause| BagError::Cdr {
+                topic: topic.to_string(),
+                index: c.index,
+                cause,
+            })?;
+            c.frame_id = cloud.header.frame_id.trim_start_matches('/').to_string();
+            decode_points(&cloud, options.label_field.as_deref()).map_err(|cause| {
+                BagError::Cloud {
+                    topic: topic.to_string(),
+                    index: c.index,
+                    cause,
+                }
+            })?;
+        }
+        // Time order (stable: equal stamps keep file order).
+        clouds.sort_by_key(|c| c.stamp_ns);
+        let frame = map_frame(&self.tf, &clouds, options.frame.as_deref())?;
+        Ok(Bag {
+            topic: topic.to_string(),
+            frame,
+            label_field: options.label_field.clone(),
+            clouds,
+            tf: self.tf,
+            tf_messages: self.tf_messages,
+        })
+    }
+}
+
+/// The error for a points topic that is not in the bag: the topics with their
+/// types, the PointCloud2 ones named first.
+fn no_topic(topic: &str, topics: &[(String, String)]) -> BagError {
+    let clouds: Vec<&str> = topics
+        .iter()
+        .filter(|(_, t)| t == POINT_CLOUD2)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    let hint = match clouds.as_slice() {
+        [] => {
+            let raw: Vec<String> = topics
+                .iter()
+                .filter(|(_, t)| type_hint(t) == " (raw driver packets)")
+                .map(|(n, t)| format!("{n} is {t} (raw driver packets): convert it with the driver first"))
+                .collect();
+            if raw.is_empty() {
+                "the bag has no sensor_msgs/msg/PointCloud2 topic".to_string()
+            } else {
+                format!(
+                    "the bag has no sensor_msgs/msg/PointCloud2 topic; {}",
+                    raw.join("; ")
+                )
+            }
+        }
+        [one] => format!("give --topic {one}"),
+        many => format!("PointCloud2 topics: {}; give --topic", many.join(", ")),
+    };
+    BagError::NoTopic {
+        topic: topic.to_string(),
+        topics: topics.iter().map(|(n, t)| format!("{n} [{t}]")).collect(),
+        hint,
+    }
+}
+
+/// Reads the bag at `path` (a bag directory or one MCAP / sqlite3 file, see the
+/// module docs); every error names the file.
 pub fn read_bag(path: &Path, options: &BagOptions) -> Result<Bag, BagError> {
-    let bytes = read_file(path, &options.limits).map_err(|e| BagError::from(e).in_file(path))?;
-    decode_bag(&bytes, options).map_err(|e| e.in_file(path))
+    let files = locate(path)?;
+    let mut builder = BagBuilder::new(options);
+    for file in &files.files {
+        match files.storage {
+            Storage::Mcap => {
+                let bytes = read_file(file, &options.limits)
+                    .map_err(|e| BagError::from(e).in_file(file))?;
+                builder.mcap(&bytes).map_err(|e| e.in_file(file))?;
+            }
+            Storage::Sqlite3 => {
+                super::db3::read_db3(file, &mut builder).map_err(|e| e.in_file(file))?;
+            }
+        }
+    }
+    builder.finish().map_err(|e| e.in_file(path))
 }
 
 /// Decodes a bag from untrusted MCAP bytes (see the module docs).
 pub fn decode_bag(bytes: &[u8], options: &BagOptions) -> Result<Bag, BagError> {
-    let topic = options.topic.as_str();
-    let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
-    let mut channels: BTreeMap<u16, Role> = BTreeMap::new();
-    let mut topics: Vec<String> = Vec::new();
-    let mut tf = TfBuffer::new();
-    let mut clouds: Vec<CloudMessage> = Vec::new();
-    let mut counts: BTreeMap<&'static str, usize> = BTreeMap::new();
-    let mut cloud_bytes = 0u64;
-    let mut tf_messages = 0usize;
-    for_each_record(bytes, &options.limits, |record, opcode, body| {
-        let bad = |kind: &'static str| {
-            move |problem: String| {
-                BagError::Container(RecordingError::Record {
-                    record,
-                    kind,
-                    problem,
-                })
-            }
-        };
-        match opcode {
-            op::SCHEMA => {
-                let s = records::schema(body).map_err(bad("schema"))?;
-                schemas.insert(s.id, s.name);
-            }
-            op::CHANNEL => {
-                let c = records::channel(body).map_err(bad("channel"))?;
-                if !topics.contains(&c.topic) {
-                    topics.push(c.topic.clone());
-                }
-                let (role, want) = if c.topic == topic {
-                    (Role::Points, POINT_CLOUD2)
-                } else if c.topic == TF_TOPIC {
-                    (Role::Tf { is_static: false }, TF_MESSAGE)
-                } else if c.topic == TF_STATIC_TOPIC {
-                    (Role::Tf { is_static: true }, TF_MESSAGE)
-                } else {
-                    channels.insert(c.id, Role::Other);
-                    return Ok(());
-                };
-                let problem = |problem: String| BagError::Channel {
-                    channel_id: c.id,
-                    topic: c.topic.clone(),
-                    problem,
-                };
-                if c.message_encoding != "cdr" {
-                    return Err(problem(format!(
-                        "message_encoding is {:?}, expected \"cdr\"",
-                        c.message_encoding
-                    )));
-                }
-                match schemas.get(&c.schema_id) {
-                    Some(name) if name == want => {}
-                    found => {
-                        return Err(problem(format!("schema is {found:?}, expected {want:?}")))
-                    }
-                }
-                channels.insert(c.id, role);
-            }
-            op::MESSAGE => {
-                let m = records::message(body).map_err(bad("message"))?;
-                let role = channels.get(&m.channel_id).copied().ok_or_else(|| {
-                    bad("message")(format!("unknown channel ID {}", m.channel_id))
-                })?;
-                match role {
-                    Role::Other => {}
-                    Role::Points => {
-                        let index = clouds.len();
-                        cloud_bytes += m.data.len() as u64;
-                        let too_large = |what, size, limit| BagError::TooLarge {
-                            what,
-                            topic: topic.to_string(),
-                            size,
-                            limit,
-                        };
-                        if index >= options.limits.max_messages {
-                            return Err(too_large(
-                                "the point-cloud message count",
-                                index as u64 + 1,
-                                options.limits.max_messages as u64,
-                            ));
-                        }
-                        if cloud_bytes > options.limits.max_total_message_bytes {
-                            return Err(too_large(
-                                "the total point-cloud message size",
-                                cloud_bytes,
-                                options.limits.max_total_message_bytes,
-                            ));
-                        }
-                        clouds.push(CloudMessage {
-                            index,
-                            stamp_ns: 0,
-                            frame_id: String::new(),
-                            bytes: m.data.to_vec(),
-                        });
-                    }
-                    Role::Tf { is_static } => {
-                        let name = if is_static { TF_STATIC_TOPIC } else { TF_TOPIC };
-                        let counter = counts.entry(name).or_insert(0);
-                        let index = *counter;
-                        *counter += 1;
-                        tf_messages += 1;
-                        let msg: TfMessage =
-                            cdr::decode(m.data).map_err(|cause| BagError::Cdr {
-                                topic: name.to_string(),
-                                index,
-                                cause,
-                            })?;
-                        for (k, t) in msg.transforms.iter().enumerate() {
-                            tf.add(t, is_static).map_err(|cause| BagError::Tf {
-                                topic: name.to_string(),
-                                index,
-                                transform: k,
-                                cause,
-                            })?;
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-        Ok(())
-    })?;
-    if !channels.values().any(|r| *r == Role::Points) {
-        return Err(BagError::NoTopic {
-            topic: topic.to_string(),
-            topics,
-        });
-    }
-    // Every cloud must decode (CDR and layout) before anything is produced.
-    for c in &mut clouds {
-        let cloud: PointCloud2<'_> = cdr::decode(&c.bytes).map_err(|cause| BagError::Cdr {
-            topic: topic.to_string(),
-            index: c.index,
-            cause,
-        })?;
-        let cdr_err = |cause| BagError::Cdr {
-            topic: topic.to_string(),
-            index: c.index,
-            cause,
-        };
-        c.stamp_ns = cloud.header.stamp.ns().map_err(cdr_err)?;
-        c.frame_id = cloud.header.frame_id.trim_start_matches('/').to_string();
-        decode_points(&cloud, options.label_field.as_deref()).map_err(|cause| BagError::Cloud {
-            topic: topic.to_string(),
-            index: c.index,
-            cause,
-        })?;
-    }
-    // Time order (stable: equal stamps keep file order).
-    clouds.sort_by_key(|c| c.stamp_ns);
-    let frame = map_frame(&tf, &clouds, options.frame.as_deref())?;
-    Ok(Bag {
-        topic: topic.to_string(),
-        frame,
-        label_field: options.label_field.clone(),
-        clouds,
-        tf,
-        tf_messages,
-    })
+    let mut builder = BagBuilder::new(options);
+    builder.mcap(bytes)?;
+    builder.finish()
 }
 
 /// The map frame: `requested` if given (it must be in the tree or be the clouds'

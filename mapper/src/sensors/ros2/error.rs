@@ -23,19 +23,34 @@ pub enum BagError {
     /// truncated, bad CRC, malformed record, …).
     #[error(transparent)]
     Container(#[from] RecordingError),
+    /// The bag's storage (directory, metadata.yaml, file kind, sqlite3) is unusable.
+    #[error("{0}")]
+    Storage(String),
     /// The points topic is not in the bag.
-    #[error("no channel on topic {topic} (topics in the bag: {})", topics.join(", "))]
+    #[error("no channel on topic {topic} (topics in the bag: {}): {hint}", topics.join(", "))]
     NoTopic {
         /// The requested topic.
         topic: String,
-        /// The bag's topics.
+        /// The bag's topics with their types.
         topics: Vec<String>,
+        /// What to do (the PointCloud2 topics to give to --topic, …).
+        hint: String,
+    },
+    /// The points topic carries another message type.
+    #[error("{topic} is {found}, not sensor_msgs/msg/PointCloud2: {advice}")]
+    WrongType {
+        /// The topic.
+        topic: String,
+        /// Its type (with a note on what it is).
+        found: String,
+        /// What to do.
+        advice: String,
     },
     /// A channel we read does not carry what it must.
     #[error("channel {channel_id} on {topic}: {problem}")]
     Channel {
-        /// MCAP channel ID.
-        channel_id: u16,
+        /// MCAP channel ID or sqlite3 topic ID.
+        channel_id: i64,
         /// Its topic.
         topic: String,
         /// What is wrong.
@@ -73,6 +88,9 @@ pub enum BagError {
         /// What is wrong.
         cause: TfError,
     },
+    /// The self box's frame cannot be reached from a scan's frame.
+    #[error("self box: {0}")]
+    SelfBox(String),
     /// The map frame cannot be chosen.
     #[error("map frame: {0}")]
     Frame(String),

@@ -7,8 +7,11 @@
 //!   offset, datatype, point step, row step and byte order);
 //! - [`tf`]: the transform tree, interpolated at each scan's stamp (lerp of the
 //!   translation, slerp of the rotation), never extrapolated;
-//! - [`bag`]: the only I/O: reading the MCAP file with the hardened record loop of
-//!   [`terrain::recording`];
+//! - [`storage`]: a bag directory (`metadata.yaml`: storage plugin and files) or
+//!   one storage file, told apart by magic bytes;
+//! - [`bag`]: reading MCAP files with the hardened record loop of
+//!   [`terrain::recording`] and, through [`db3`], sqlite3 files into one
+//!   [`bag::BagBuilder`];
 //! - [`labels`]: the bag config (label field, label → surface table);
 //! - [`fuse`]: a bag fused into increments, one batch per scan.
 //!
@@ -22,9 +25,11 @@
 pub mod bag;
 pub mod cdr;
 pub mod cloud;
+pub mod db3;
 mod error;
 pub mod fuse;
 pub mod labels;
+pub mod storage;
 pub mod tf;
 
 pub use bag::{decode_bag, read_bag};
