@@ -1,7 +1,9 @@
 //! The `mapper` command line: its flags, shared by the `mapper` program and
 //! `vctp mapper`, and the run behind both.
 
-use crate::daemon::{LiveConfig, MapperConfig, PlayParams};
+use crate::daemon::{load_self_box, LiveConfig, MapperConfig, PlayParams};
+use crate::fusion::StartFill;
+use crate::sensors::hygiene::{Crop, Hygiene, MAX_RANGE_LIMIT_M};
 use crate::sensors::ros2::BagFuseParams;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -20,7 +22,8 @@ pub const DEFAULT_LOG: &str = "info";
 /// The mapper's flags.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
-    /// The ROS 2 MCAP bag (sensor_msgs/msg/PointCloud2 scans, /tf, /tf_static).
+    /// The ROS 2 bag: a bag directory (metadata.yaml + .mcap or .db3 files) or one
+    /// .mcap / .db3 file (sensor_msgs/msg/PointCloud2 scans, /tf, /tf_static).
     #[arg(long, required_unless_present = "points", conflicts_with = "points")]
     pub bag: Option<PathBuf>,
     /// Live mode: fuse the samples of `vctp/sensor/points` (a sensor driver,
@@ -69,6 +72,73 @@ pub struct Args {
     /// iceoryx2 node name.
     #[arg(long, default_value = "mapper")]
     pub node_name: String,
+    /// Which returns are kept, and the start-patch fill (bag and live mode).
+    #[command(flatten)]
+    pub hygiene: HygieneArgs,
+}
+
+/// The sensor-hygiene flags (docs/design.md §13), shared by `mapper`, `vctp mapper`
+/// and `vctp map from-bag`.
+#[derive(clap::Args, Debug, Clone, Default, PartialEq)]
+pub struct HygieneArgs {
+    /// Drop returns nearer than M metres to the sensor origin (default 0 = off, or
+    /// the self box's `min_range_m` when `--self-box` is given).
+    #[arg(long, value_name = "M", value_parser = ipc_types::bounds::bounded_f64(0.0, MAX_RANGE_LIMIT_M, "m"))]
+    pub min_range: Option<f64>,
+    /// Drop returns farther than M metres from the sensor origin (default: off).
+    #[arg(long, value_name = "M", value_parser = ipc_types::bounds::bounded_f64(0.01, MAX_RANGE_LIMIT_M, "m"))]
+    pub max_range: Option<f64>,
+    /// The vehicle's own body: an axis-aligned box in the sensor frame or a body
+    /// frame (TOML, config/self_box_husky.toml); returns inside are dropped.
+    #[arg(long, value_name = "FILE")]
+    pub self_box: Option<PathBuf>,
+    /// Keep only returns inside `X0,Y0,WIDTH_M,HEIGHT_M` (map frame, m).
+    #[arg(long, value_name = "X0,Y0,W,H", allow_hyphen_values = true, value_parser = parse_crop)]
+    pub crop: Option<Crop>,
+    /// Fill the unobserved cells of a 3 m start patch at `X,Y` (map metres) with a
+    /// gated local plane, flagged inferred (off by default).
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true, value_parser = parse_xy)]
+    pub start_fill: Option<(f64, f64)>,
+}
+
+fn parse_crop(s: &str) -> Result<Crop, String> {
+    Crop::parse("--crop", s).map_err(|e| e.0)
+}
+
+/// Parses `X,Y` in metres (finite, |v| ≤ 1e7 m) for `--start-fill`.
+pub fn parse_xy(s: &str) -> Result<(f64, f64), String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("--start-fill {s:?}: expected X,Y in metres ({e})"))?;
+    let [x, y] = v[..] else {
+        return Err(format!("--start-fill {s:?}: expected X,Y in metres"));
+    };
+    if !(x.is_finite() && y.is_finite() && x.abs() <= 1e7 && y.abs() <= 1e7) {
+        return Err(format!(
+            "--start-fill {s:?}: values must be finite and |v| <= 1e7 m"
+        ));
+    }
+    Ok((x, y))
+}
+
+impl HygieneArgs {
+    /// The hygiene these flags give (the self box is loaded from its file later,
+    /// [`crate::daemon::load_self_box`]).
+    pub fn hygiene(&self) -> Hygiene {
+        Hygiene {
+            min_range_m: self.min_range,
+            max_range_m: self.max_range,
+            self_box: None,
+            crop: self.crop,
+        }
+    }
+
+    /// `--start-fill` as fusion's start patch.
+    pub fn start_fill(&self) -> Option<StartFill> {
+        self.start_fill.map(|(x, y)| StartFill::at(x, y))
+    }
 }
 
 /// Parses `X0,Y0,WIDTH_M,HEIGHT_M` (finite; extent > 0 and ≤ 100 km).
@@ -110,10 +180,19 @@ pub fn live_config(args: &Args) -> anyhow::Result<LiveConfig> {
     }
     let geometry = GridGeometry::new(x0, y0, r as f32, width as u32, height as u32)
         .map_err(|e| anyhow::anyhow!("--grid {x0},{y0},{w},{h} at --resolution {r}: {e}"))?;
+    let mut hygiene = args.hygiene.hygiene();
+    if let Some(path) = &args.hygiene.self_box {
+        hygiene.self_box = Some(load_self_box(path)?);
+    }
+    let filters = hygiene.resolve()?;
+    crate::sensors::live::live_box_pose(&filters)?;
+    let mut fusion = BagFuseParams::default().fusion;
+    fusion.start_fill = args.hygiene.start_fill();
     Ok(LiveConfig {
         geometry,
         map_id: 0x5643_5450_4c49_5645, // "VCTPLIVE"
-        fusion: BagFuseParams::default().fusion,
+        fusion,
+        filters,
         prefix: args.prefix.clone(),
         node_name: args.node_name.clone(),
         tick: Duration::from_millis(100),
@@ -129,16 +208,20 @@ pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
     let Some(bag) = args.bag else {
         anyhow::bail!("--bag BAG.mcap or --points is required");
     };
+    let mut fuse = BagFuseParams {
+        resolution_m: args.resolution as f32,
+        hygiene: args.hygiene.hygiene(),
+        ..BagFuseParams::default()
+    };
+    fuse.fusion.start_fill = args.hygiene.start_fill();
     Ok(MapperConfig {
         bag,
         topic: args.topic,
         frame: args.frame,
         bag_config: args.config,
         surfaces: args.surfaces,
-        fuse: BagFuseParams {
-            resolution_m: args.resolution as f32,
-            ..BagFuseParams::default()
-        },
+        self_box: args.hygiene.self_box.clone(),
+        fuse,
         play: PlayParams {
             prefix: args.prefix,
             node_name: args.node_name,
@@ -167,6 +250,7 @@ fn run_daemon(args: Args) -> anyhow::Result<()> {
             samples = s.samples,
             bad_samples = s.bad_samples,
             points_outside = s.points_outside,
+            points_dropped = %s.drops.describe(),
             published = s.published,
             "mapper exiting"
         );

@@ -8,7 +8,7 @@ use mapper::sensors::ros2::cdr::{
     encode, Header, PointCloud2, PointField, Quaternion, TfMessage, Time, Transform,
     TransformStamped, Vector3,
 };
-use mapper::sensors::ros2::{decode_bag, BagError, BagOptions, ScanOutcome, TfError};
+use mapper::sensors::ros2::{decode_bag, BagError, BagOptions, ScanDropCause, ScanOutcome};
 use mcap::records::MessageHeader;
 use mcap::WriteOptions;
 use proptest::prelude::*;
@@ -171,7 +171,7 @@ fn scans_are_transformed_with_interpolated_tf_in_time_order() {
     };
     assert_eq!((first.index, first.stamp_ns), (1, T0 + 50_000_000));
     assert_eq!(
-        (first.total, first.non_finite, first.points.len()),
+        (first.total, first.drops.non_finite, first.points.len()),
         (2, 1, 1)
     );
     // base at x = 0.05, yaw = 0.1 (slerp halfway); the point is 1 m ahead of it.
@@ -213,7 +213,7 @@ fn a_scan_without_transform_is_dropped_not_the_run() {
     ]);
     let mut bag = decode_bag(&bytes, &options()).unwrap();
     let outcomes: Vec<ScanOutcome> = (0..bag.len()).map(|k| bag.scan(k).unwrap()).collect();
-    let dropped: Vec<&TfError> = outcomes
+    let dropped: Vec<&ScanDropCause> = outcomes
         .iter()
         .filter_map(|o| match o {
             ScanOutcome::Dropped { cause, .. } => Some(cause),
@@ -221,9 +221,10 @@ fn a_scan_without_transform_is_dropped_not_the_run() {
         })
         .collect();
     assert_eq!(dropped.len(), 3, "{outcomes:?}");
-    assert!(matches!(dropped[0], TfError::Extrapolation { .. }));
-    assert!(matches!(dropped[1], TfError::UnknownFrame(..)));
-    assert!(dropped[2].to_string().contains("no extrapolation"));
+    assert!(matches!(dropped[0], ScanDropCause::BeforeFirst { .. }));
+    assert!(matches!(dropped[1], ScanDropCause::FrameAbsent { .. }));
+    assert!(matches!(dropped[2], ScanDropCause::AfterLast { .. }));
+    assert!(dropped[2].to_string().contains("after the last transform map -> base"));
     assert!(matches!(outcomes[2], ScanOutcome::Scan(_)));
 }
 

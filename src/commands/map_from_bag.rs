@@ -1,12 +1,15 @@
-//! `vctp map from-bag BAG.mcap --topic /points --out REC.mcap`: a ROS 2 bag's
-//! point clouds (transformed into the map frame with its tf) fused into a
-//! recording of increments, one per scan (docs/design.md §13), with a progress bar
-//! and a summary. The recording plays through the replayer and plans with
-//! `vctp plan` like any scenario (give `--start`/`--goal`: a bag has no scenario).
+//! `vctp map from-bag BAG --topic /points --out REC.mcap`: a ROS 2 bag's point
+//! clouds (a bag directory with metadata.yaml, or one `.mcap` / `.db3` file),
+//! cleaned by the sensor-hygiene flags and transformed into the map frame with its
+//! tf, fused into a recording of increments, one per scan (docs/design.md §13),
+//! with a progress bar and a summary of what was dropped and why. The recording
+//! plays through the replayer and plans with `vctp plan` like any scenario (give
+//! `--start`/`--goal`: a bag has no scenario).
 
 use anyhow::Result;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use mapper::cli::HygieneArgs;
 use mapper::daemon::{fuse_bag_file, MapperConfig};
 use mapper::sensors::ros2::{BagFuseParams, BagSummary};
 use serde_json::json;
@@ -16,7 +19,8 @@ use terrain::recording::{write_recording, Recording};
 /// Arguments of `vctp map from-bag`.
 #[derive(ClapArgs, Debug)]
 pub struct Args {
-    /// The ROS 2 MCAP bag.
+    /// The ROS 2 bag: a bag directory (metadata.yaml + .mcap or .db3 files, as
+    /// `ros2 bag record` writes it) or one .mcap / .db3 file.
     pub bag: PathBuf,
     /// Topic of its sensor_msgs/msg/PointCloud2 scans.
     #[arg(long, default_value = "/points")]
@@ -37,6 +41,9 @@ pub struct Args {
     /// Surface catalogue the config's surface names refer to (default: built in).
     #[arg(long)]
     pub surfaces: Option<PathBuf>,
+    /// Which returns are kept, and the start-patch fill.
+    #[command(flatten)]
+    pub hygiene: HygieneArgs,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -50,17 +57,22 @@ pub fn mapper_config(
     resolution: f64,
     config: Option<PathBuf>,
     surfaces: Option<PathBuf>,
+    hygiene: &HygieneArgs,
 ) -> MapperConfig {
+    let mut fuse = BagFuseParams {
+        resolution_m: resolution as f32,
+        hygiene: hygiene.hygiene(),
+        ..BagFuseParams::default()
+    };
+    fuse.fusion.start_fill = hygiene.start_fill();
     MapperConfig {
         bag,
         topic,
         frame,
         bag_config: config,
         surfaces,
-        fuse: BagFuseParams {
-            resolution_m: resolution as f32,
-            ..BagFuseParams::default()
-        },
+        self_box: hygiene.self_box.clone(),
+        fuse,
         ..MapperConfig::default()
     }
 }
@@ -74,6 +86,7 @@ pub fn run(args: Args) -> Result<()> {
         args.resolution,
         args.config.clone(),
         args.surfaces.clone(),
+        &args.hygiene,
     );
     let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
     bar.set_style(
@@ -99,6 +112,7 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 fn print_summary(args: &Args, s: &BagSummary) {
+    let d = &s.point_drops;
     if args.json {
         let v = json!({
             "bag": args.bag.display().to_string(),
@@ -107,11 +121,32 @@ fn print_summary(args: &Args, s: &BagSummary) {
             "frame": s.frame,
             "scans_read": s.scans_read,
             "scans_dropped": s.scans_dropped,
+            "scans_dropped_by_cause": s.scan_drop_causes,
             "points_read": s.points_read,
+            "points_used": s.points_used,
             "points_dropped": s.points_dropped,
-            "points_non_finite": s.points_non_finite,
+            "points_dropped_by_cause": {
+                "non_finite": d.non_finite,
+                "zero": d.zero,
+                "self_box": d.self_box,
+                "min_range": d.min_range,
+                "max_range": d.max_range,
+                "crop": d.crop,
+                "label": s.points_dropped_label,
+                "outside_grid_or_elevation": s.points_dropped_fusion,
+                "in_dropped_scans": s.points_in_dropped_scans,
+            },
+            "points_non_finite": d.non_finite,
+            "grid": {
+                "origin_x_m": s.grid.0,
+                "origin_y_m": s.grid.1,
+                "width": s.grid.2,
+                "height": s.grid.3,
+                "resolution_m": s.grid.4,
+            },
             "increments": s.increments,
             "cells_observed": s.cells_observed,
+            "cells_inferred": s.cells_inferred,
             "cells_obstructed": s.cells_obstructed,
             "elapsed_s": s.elapsed.as_secs_f64(),
             "warnings": s.warnings,
@@ -122,17 +157,46 @@ fn print_summary(args: &Args, s: &BagSummary) {
     // The dropped scans were logged as warnings (tracing) while fusing.
     println!("{} → {}", args.bag.display(), args.out.display());
     println!("  topic {}, map frame {}", args.topic, s.frame);
+    let causes: Vec<String> = s
+        .scan_drop_causes
+        .iter()
+        .map(|(k, n)| format!("{k} {n}"))
+        .collect();
     println!(
-        "  scans read {}, dropped {} (no transform)",
-        s.scans_read, s.scans_dropped
+        "  scans read {}, dropped {}{}",
+        s.scans_read,
+        s.scans_dropped,
+        if causes.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", causes.join(", "))
+        }
+    );
+    let mut why = d.describe();
+    for (name, n) in [
+        ("label table", s.points_dropped_label),
+        ("outside grid / elevation", s.points_dropped_fusion),
+        ("in dropped scans", s.points_in_dropped_scans),
+    ] {
+        if n > 0 {
+            why = if why == "none" {
+                format!("{name} {n}")
+            } else {
+                format!("{why}, {name} {n}")
+            };
+        }
+    }
+    println!(
+        "  points read {}, used {}, dropped {} ({why})",
+        s.points_read, s.points_used, s.points_dropped
     );
     println!(
-        "  points read {}, dropped {} ({} non-finite)",
-        s.points_read, s.points_dropped, s.points_non_finite
+        "  grid {} × {} cells of {} m from ({:.2}, {:.2})",
+        s.grid.2, s.grid.3, s.grid.4, s.grid.0, s.grid.1
     );
     println!(
-        "  increments {}, cells observed {}, obstructed {}",
-        s.increments, s.cells_observed, s.cells_obstructed
+        "  increments {}, cells observed {} ({} inferred), obstructed {}",
+        s.increments, s.cells_observed, s.cells_inferred, s.cells_obstructed
     );
     println!("  time {:.3} s", s.elapsed.as_secs_f64());
 }

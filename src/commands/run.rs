@@ -126,6 +126,7 @@ impl Args {
                 self.resolution,
                 self.bag_config.clone(),
                 None,
+                &mapper::cli::HygieneArgs::default(),
             )
         });
         let live = match (self.points, self.grid) {

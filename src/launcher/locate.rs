@@ -145,10 +145,35 @@ impl Stages {
                 bag.surfaces.as_ref().map(|p| p.as_os_str().to_owned()),
             ),
         ];
-        for (flag, value) in optional {
+        // The hygiene flags, so the mapper fuses exactly what the launcher did.
+        let h = &bag.fuse.hygiene;
+        let hygiene = [
+            ("--min-range", h.min_range_m.map(|m| m.to_string().into())),
+            ("--max-range", h.max_range_m.map(|m| m.to_string().into())),
+            (
+                "--crop",
+                h.crop.map(|c| {
+                    format!("{},{},{},{}", c.x0_m, c.y0_m, c.width_m, c.height_m).into()
+                }),
+            ),
+            (
+                "--start-fill",
+                bag.fuse
+                    .fusion
+                    .start_fill
+                    .map(|f| format!("{},{}", f.x_m, f.y_m).into()),
+            ),
+            (
+                "--self-box",
+                bag.self_box.as_ref().map(|p| p.as_os_str().to_owned()),
+            ),
+        ];
+        for (flag, value) in optional.into_iter().chain(hygiene) {
             if let Some(v) = value {
-                extra.push(flag.into());
-                extra.push(v);
+                extra.push(format!("{flag}=").into());
+                if let Some(last) = extra.last_mut() {
+                    last.push(&v);
+                }
             }
         }
         self.spec("mapper", extra, true)

@@ -49,12 +49,15 @@ fn python_bag_scans_are_the_world_points_in_the_map_frame() {
     for k in 0..bag.len() {
         match bag.scan(k).unwrap() {
             ScanOutcome::Scan(s) => {
-                non_finite += s.non_finite;
+                non_finite += s.drops.non_finite as usize;
                 kept.push(s);
             }
             ScanOutcome::Dropped { cause, .. } => {
                 dropped += 1;
-                assert!(cause.to_string().contains("camera_unknown"), "{cause}");
+                assert_eq!(
+                    cause.to_string(),
+                    "frame camera_unknown is absent from tf"
+                );
             }
         }
     }
@@ -120,7 +123,7 @@ fn python_bag_gives_the_map_of_the_world_points_fed_directly() {
     let (increments, summary, fused) =
         fuse_bag(&mut bag, cfg.classes.as_ref(), &params, &mut |_, _| {}).unwrap();
     assert_eq!(summary.scans_dropped, 1);
-    assert_eq!(summary.points_non_finite as usize, w.nan_points);
+    assert_eq!(summary.point_drops.non_finite as usize, w.nan_points);
     assert!(summary.cells_observed > 1000, "{summary:?}");
     // The same world points, scan by scan, straight into fusion on the same grid.
     let mut direct = Fusion::new(*fused.geometry(), params.map_id, params.fusion).unwrap();

@@ -11,6 +11,7 @@ use super::play::{check_params, play, PlayParams, PlaySummary};
 use crate::sensors::ros2::{
     fuse_bag, read_bag, BagConfig, BagError, BagFuseError, BagFuseParams, BagOptions, BagSummary,
 };
+use crate::sensors::hygiene::SelfBox;
 use terrain::config_files::{self, load_catalogue, ConfigFileError};
 use terrain::{Increment, SurfaceCatalogue};
 
@@ -27,7 +28,10 @@ pub struct MapperConfig {
     pub bag_config: Option<PathBuf>,
     /// The surface catalogue the config's surface names refer to (`None`: built in).
     pub surfaces: Option<PathBuf>,
-    /// Grid resolution, m, and the fusion parameters.
+    /// The self-box file (`--self-box`; `config/self_box_husky.toml` format),
+    /// loaded into `fuse.hygiene.self_box` when the bag is fused.
+    pub self_box: Option<PathBuf>,
+    /// Grid resolution, the fusion parameters (start fill) and the hygiene flags.
     pub fuse: BagFuseParams,
     /// Publishing: prefix, node name, rate (1 = the scans' own pace), waits.
     pub play: PlayParams,
@@ -41,6 +45,7 @@ impl Default for MapperConfig {
             frame: None,
             bag_config: None,
             surfaces: None,
+            self_box: None,
             fuse: BagFuseParams::default(),
             play: PlayParams {
                 node_name: "mapper".to_string(),
@@ -73,9 +78,26 @@ pub enum MapperError {
         /// What went wrong.
         cause: Box<BagFuseError>,
     },
+    /// The self-box file is unreadable or invalid.
+    #[error("self box {}: {cause}", path.display())]
+    SelfBox {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        cause: String,
+    },
     /// Publishing or serving failed.
     #[error(transparent)]
     Source(#[from] SourceError),
+}
+
+/// Loads a self-box file (`config/self_box_husky.toml` format, [`SelfBox`]).
+pub fn load_self_box(path: &Path) -> Result<SelfBox, MapperError> {
+    let text = config_files::read("self box", path)?;
+    SelfBox::from_toml(&text).map_err(|e| MapperError::SelfBox {
+        path: path.to_path_buf(),
+        cause: e.0,
+    })
 }
 
 /// Loads a ROS 2 bag config (`config/bag.toml` format; `None`: geometry only, no
@@ -103,6 +125,10 @@ pub fn fuse_bag_file(
 ) -> Result<(Vec<Increment>, BagSummary), MapperError> {
     let catalogue = load_catalogue(config.surfaces.as_deref())?;
     let labels = load_bag_config(config.bag_config.as_deref(), &catalogue)?;
+    let mut fuse = config.fuse.clone();
+    if let Some(path) = &config.self_box {
+        fuse.hygiene.self_box = Some(load_self_box(path)?);
+    }
     let options = BagOptions {
         topic: config.topic.clone(),
         frame: config.frame.clone(),
@@ -119,7 +145,7 @@ pub fn fuse_bag_file(
         other => bag_error(&config.bag, BagFuseError::Bag(other)),
     })?;
     let (increments, summary, _fusion) =
-        fuse_bag(&mut bag, labels.classes.as_ref(), &config.fuse, progress)
+        fuse_bag(&mut bag, labels.classes.as_ref(), &fuse, progress)
             .map_err(|e| bag_error(&config.bag, e))?;
     Ok((increments, summary))
 }
@@ -134,6 +160,8 @@ pub fn run(config: MapperConfig, shutdown: &AtomicBool) -> Result<MapperSummary,
         bag = %config.bag.display(),
         scans = bag.scans_read,
         dropped = bag.scans_dropped,
+        points_used = bag.points_used,
+        points_dropped = %bag.point_drops.describe(),
         increments = increments.len(),
         cells_observed = bag.cells_observed,
         frame = %bag.frame,

@@ -1,11 +1,14 @@
 //! A read [`Bag`] fused into map increments (docs/design.md §13): one fusion
 //! batch, hence at most one increment, per scan in time order, on the grid that
-//! covers every kept scan's points. Pure (the bag is already in memory).
+//! covers every kept point (after the hygiene filters and the label table). Pure
+//! (the bag is already in memory).
 
+use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use super::{Bag, BagError, CloudPoint, ScanOutcome};
+use super::{Bag, BagError, CloudPoint, ScanDropCause, ScanOutcome};
 use crate::fusion::{Fusion, FusionError, FusionParams, Point, PointLabel};
+use crate::sensors::hygiene::{DropCounts, Filters, Hygiene, HygieneError};
 use crate::survey::{ClassTable, ClassUse};
 use terrain::Increment;
 
@@ -16,8 +19,10 @@ pub struct BagFuseParams {
     pub resolution_m: f32,
     /// Map ID of the produced map.
     pub map_id: u64,
-    /// Fusion parameters.
+    /// Fusion parameters (with `start_fill` for `--start-fill`).
     pub fusion: FusionParams,
+    /// Which returns are kept (`--min-range`, `--max-range`, `--self-box`, `--crop`).
+    pub hygiene: Hygiene,
 }
 
 impl Default for BagFuseParams {
@@ -26,6 +31,7 @@ impl Default for BagFuseParams {
             resolution_m: 0.2,
             map_id: 0x5643_5450_4241_4700, // "VCTPBAG\0"
             fusion: FusionParams::default(),
+            hygiene: Hygiene::default(),
         }
     }
 }
@@ -37,19 +43,33 @@ pub struct BagSummary {
     pub scans_read: usize,
     /// Scans dropped because their transform to the map frame is missing.
     pub scans_dropped: usize,
+    /// Dropped scans per cause kind ([`ScanDropCause::kind`]).
+    pub scan_drop_causes: BTreeMap<String, usize>,
     /// Points in all messages.
     pub points_read: u64,
-    /// Points dropped: non-finite, in dropped scans, with a dropped label, or
-    /// outside the grid / elevation range (fusion's count).
+    /// Points fused into a cell.
+    pub points_used: u64,
+    /// Points dropped, all causes: in dropped scans, hygiene, labels, outside the
+    /// grid / elevation range.
     pub points_dropped: u64,
-    /// Of those, non-finite points.
-    pub points_non_finite: u64,
+    /// Points of the dropped scans.
+    pub points_in_dropped_scans: u64,
+    /// Points dropped by the hygiene filters, per cause.
+    pub point_drops: DropCounts,
+    /// Points dropped by the label table.
+    pub points_dropped_label: u64,
+    /// Points fusion refused (outside the grid, |z| beyond the elevation range).
+    pub points_dropped_fusion: u64,
     /// Increments produced.
     pub increments: usize,
-    /// Observed cells of the final map.
+    /// Observed cells of the final map (inferred start-patch cells included).
     pub cells_observed: usize,
+    /// Of those, cells filled by the start patch (inferred).
+    pub cells_inferred: usize,
     /// Cells of the final map carrying an obstruction (stamped or source flag).
     pub cells_obstructed: usize,
+    /// The grid: origin x, y (m), width, height (cells), resolution (m).
+    pub grid: (f64, f64, u32, u32, f32),
     /// The map frame.
     pub frame: String,
     /// Wall time of the fusion (both passes).
@@ -64,6 +84,9 @@ pub enum BagFuseError {
     /// The bag itself is malformed.
     #[error(transparent)]
     Bag(#[from] BagError),
+    /// The hygiene flags are unusable.
+    #[error(transparent)]
+    Hygiene(#[from] HygieneError),
     /// A label value has no entry in the class table's range.
     #[error(
         "{topic} message {index}: label {label} is above 255 (the class table's codes are 0–255)"
@@ -78,9 +101,11 @@ pub enum BagFuseError {
     },
     /// No scan could be placed in the map frame.
     #[error(
-        "no scan on {topic} has points in map frame {frame} ({dropped} of {scans} scans dropped)"
+        "every scan on {topic} was dropped ({dropped} of {scans}), none has a transform into map \
+         frame {frame}: {causes}{}",
+        suggestion.as_ref().map_or(String::new(), |f| format!("; --frame {f} places every scan"))
     )]
-    Empty {
+    NoScan {
         /// Topic.
         topic: String,
         /// Map frame.
@@ -89,9 +114,25 @@ pub enum BagFuseError {
         dropped: usize,
         /// Scans read.
         scans: usize,
+        /// The causes (the first scan's in full, then counts per kind).
+        causes: String,
+        /// A map frame that places every scan.
+        suggestion: Option<String>,
+    },
+    /// Scans were placed but every point was dropped.
+    #[error("every point on {topic} was dropped ({points} points in {scans} placed scans): {causes}")]
+    NoPoint {
+        /// Topic.
+        topic: String,
+        /// Points of the placed scans.
+        points: u64,
+        /// Placed scans.
+        scans: usize,
+        /// Counts per cause.
+        causes: String,
     },
     /// The points do not fit a grid.
-    #[error("grid: {0}")]
+    #[error("grid: {0} (or keep fewer points: --max-range M, --crop X0,Y0,W,H)")]
     Grid(String),
     /// Fusion refused.
     #[error(transparent)]
@@ -113,6 +154,23 @@ pub fn fusion_point(p: &CloudPoint, classes: Option<&ClassTable>) -> Result<Opti
     Ok(Some(Point::labelled(p.x_m, p.y_m, p.z_m, label)))
 }
 
+fn label_error(bag: &Bag, index: usize, label: u32) -> BagFuseError {
+    BagFuseError::Label {
+        topic: bag.topic().to_string(),
+        index,
+        label,
+    }
+}
+
+/// The per-kind counts as `kind N` items.
+fn describe_causes(causes: &BTreeMap<String, usize>) -> String {
+    causes
+        .iter()
+        .map(|(k, n)| format!("{k}: {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// Fuses every scan of `bag` (see the module docs). `classes` maps label values
 /// (when the bag was read with a label field); `progress` gets (scans done, scans)
 /// after each scan of the second pass.
@@ -124,13 +182,15 @@ pub fn fuse_bag(
 ) -> Result<(Vec<Increment>, BagSummary, Fusion), BagFuseError> {
     let _span = tracing::info_span!("fuse_bag", topic = bag.topic(), scans = bag.len()).entered();
     let started = Instant::now();
+    let filters: Filters = params.hygiene.resolve()?;
     let n = bag.len();
     let mut summary = BagSummary {
         scans_read: n,
         frame: bag.frame().to_string(),
         ..BagSummary::default()
     };
-    // Pass 1: the extent of every kept point (x, y, z min; x, y, z max).
+    // Pass 1: the extent of every kept point (x, y, z min; x, y, z max), and the
+    // dropped scans with their causes.
     let mut bounds = [
         f64::INFINITY,
         f64::INFINITY,
@@ -139,74 +199,116 @@ pub fn fuse_bag(
         f64::NEG_INFINITY,
         f64::NEG_INFINITY,
     ];
+    let mut first_cause: Option<ScanDropCause> = None;
+    let (mut placed, mut placed_points) = (0usize, 0u64);
+    let mut pass1_drops = DropCounts::default();
+    let mut pass1_label = 0u64;
     for k in 0..n {
-        match bag.scan(k)? {
+        match bag.scan_with(k, &filters)? {
             ScanOutcome::Scan(s) => {
+                placed += 1;
+                placed_points += s.total as u64;
+                pass1_drops.add(&s.drops);
                 for p in &s.points {
+                    match fusion_point(p, classes) {
+                        Ok(Some(_)) => {}
+                        Ok(None) => {
+                            pass1_label += 1;
+                            continue;
+                        }
+                        Err(label) => return Err(label_error(bag, s.index, label)),
+                    }
                     for (axis, v) in [p.x_m, p.y_m, p.z_m].into_iter().enumerate() {
                         bounds[axis] = bounds[axis].min(v);
                         bounds[axis + 3] = bounds[axis + 3].max(v);
                     }
                 }
             }
-            ScanOutcome::Dropped { .. } => {}
+            ScanOutcome::Dropped {
+                index,
+                stamp_ns,
+                frame_id,
+                points,
+                cause,
+            } => {
+                summary.scans_dropped += 1;
+                *summary
+                    .scan_drop_causes
+                    .entry(cause.kind().to_string())
+                    .or_insert(0) += 1;
+                let line = format!(
+                    "{} message {index} (frame {frame_id}, stamp {stamp_ns} ns, {points} points) \
+                     dropped: {cause}",
+                    bag.topic()
+                );
+                tracing::warn!("{line}");
+                summary.warnings.push(line);
+                first_cause.get_or_insert(cause);
+            }
         }
     }
-    if !bounds.iter().all(|b| b.is_finite()) {
-        let dropped = (0..n)
-            .filter(|&k| matches!(bag.scan(k), Ok(ScanOutcome::Dropped { .. })))
-            .count();
-        return Err(BagFuseError::Empty {
+    if placed == 0 {
+        let first = first_cause.map_or_else(String::new, |c| c.to_string());
+        let causes = if summary.scans_dropped > 1 {
+            format!("{first} (per cause: {})", describe_causes(&summary.scan_drop_causes))
+        } else {
+            first
+        };
+        return Err(BagFuseError::NoScan {
             topic: bag.topic().to_string(),
             frame: bag.frame().to_string(),
-            dropped,
+            dropped: summary.scans_dropped,
             scans: n,
+            causes,
+            suggestion: bag.suggest_frame(),
+        });
+    }
+    if !bounds.iter().all(|b| b.is_finite()) {
+        let mut causes = pass1_drops.describe();
+        if pass1_label > 0 {
+            causes.push_str(&format!(", label table {pass1_label}"));
+        }
+        return Err(BagFuseError::NoPoint {
+            topic: bag.topic().to_string(),
+            points: placed_points,
+            scans: placed,
+            causes,
         });
     }
     let geometry = crate::survey::read::grid_for_bounds(&bounds, params.resolution_m)
         .map_err(BagFuseError::Grid)?;
+    summary.grid = (
+        geometry.origin_x_m,
+        geometry.origin_y_m,
+        geometry.width,
+        geometry.height,
+        geometry.resolution_m,
+    );
     let mut fusion = Fusion::new(geometry, params.map_id, params.fusion)?;
     // Pass 2: one batch per scan.
     let mut increments = Vec::new();
     let mut batch: Vec<Point> = Vec::new();
     for k in 0..n {
-        match bag.scan(k)? {
-            ScanOutcome::Dropped {
-                index,
-                stamp_ns,
-                points,
-                cause,
-            } => {
-                summary.scans_dropped += 1;
+        match bag.scan_with(k, &filters)? {
+            ScanOutcome::Dropped { points, .. } => {
                 summary.points_read += points as u64;
-                summary.points_dropped += points as u64;
-                let line = format!(
-                    "{} message {index} (stamp {stamp_ns} ns) dropped: {cause}",
-                    bag.topic()
-                );
-                tracing::warn!("{line}");
-                summary.warnings.push(line);
+                summary.points_in_dropped_scans += points as u64;
             }
             ScanOutcome::Scan(s) => {
                 summary.points_read += s.total as u64;
-                summary.points_non_finite += s.non_finite as u64;
-                summary.points_dropped += s.non_finite as u64;
+                summary.point_drops.add(&s.drops);
                 batch.clear();
                 for p in &s.points {
                     match fusion_point(p, classes) {
                         Ok(Some(q)) => batch.push(q),
-                        Ok(None) => summary.points_dropped += 1,
-                        Err(label) => {
-                            return Err(BagFuseError::Label {
-                                topic: bag.topic().to_string(),
-                                index: s.index,
-                                label,
-                            })
-                        }
+                        Ok(None) => summary.points_dropped_label += 1,
+                        Err(label) => return Err(label_error(bag, s.index, label)),
                     }
                 }
                 let out = fusion.add_batch(&batch, s.stamp_ns)?;
-                summary.points_dropped += (out.stats.outside + out.stats.invalid) as u64;
+                summary.points_used += out.stats.used as u64;
+                summary.points_dropped_fusion += (out.stats.outside + out.stats.invalid) as u64;
+                summary.cells_inferred = out.stats.cells_inferred;
                 if let Some(inc) = out.increment {
                     increments.push(inc);
                 }
@@ -214,6 +316,10 @@ pub fn fuse_bag(
         }
         progress(k + 1, n);
     }
+    summary.points_dropped = summary.points_in_dropped_scans
+        + summary.point_drops.total()
+        + summary.points_dropped_label
+        + summary.points_dropped_fusion;
     let map = fusion.map();
     summary.increments = increments.len();
     summary.cells_observed = (0..map.geometry().len())

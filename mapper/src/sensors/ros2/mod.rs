@@ -2,16 +2,16 @@
 //! scans on one topic, transformed into the map frame with the bag's `/tf` and
 //! `/tf_static` (`tf2_msgs/msg/TFMessage`), in time order, one [`Scan`] each.
 //!
-//! - [`cdr`]: CDR decoding of the two messages (the `cdr-encoding` crate, serde);
-//! - [`cloud`]: point bytes decoded by the message's own `fields` (any order,
-//!   offset, datatype, point step, row step and byte order);
-//! - [`tf`]: the transform tree, interpolated at each scan's stamp (lerp of the
-//!   translation, slerp of the rotation), never extrapolated;
 //! - [`storage`]: a bag directory (`metadata.yaml`: storage plugin and files) or
 //!   one storage file, told apart by magic bytes;
 //! - [`bag`]: reading MCAP files with the hardened record loop of
 //!   [`terrain::recording`] and, through [`db3`], sqlite3 files into one
 //!   [`bag::BagBuilder`];
+//! - [`cdr`]: CDR decoding of the two messages (the `cdr-encoding` crate, serde);
+//! - [`cloud`]: point bytes decoded by the message's own `fields` (any order,
+//!   offset, datatype, point step, row step and byte order);
+//! - [`tf`]: the transform tree, interpolated at each scan's stamp (lerp of the
+//!   translation, slerp of the rotation), never extrapolated;
 //! - [`labels`]: the bag config (label field, label → surface table);
 //! - [`fuse`]: a bag fused into increments, one batch per scan.
 //!
@@ -19,8 +19,9 @@
 //! another. A malformed message (CDR, a field layout that does not fit its bytes,
 //! a non-finite transform, a frame with two parents) is an error naming the topic,
 //! the message index and the field; a scan whose transform is missing at its stamp
-//! is dropped ([`ScanOutcome::Dropped`]) and the caller counts it; non-finite
-//! points are dropped and counted ([`Scan::non_finite`]).
+//! is dropped ([`ScanOutcome::Dropped`], with a [`ScanDropCause`]) and the caller
+//! counts it; returns are judged by [`crate::sensors::hygiene`] (non-finite, zero,
+//! self box, range, crop) and the dropped ones counted per cause ([`Scan::drops`]).
 
 pub mod bag;
 pub mod cdr;
@@ -39,7 +40,8 @@ pub use fuse::{fuse_bag, BagFuseError, BagFuseParams, BagSummary};
 pub use labels::{BagConfig, DEFAULT_BAG_TOML};
 pub use tf::{TfBuffer, TfError};
 
-use nalgebra::Point3;
+use crate::sensors::hygiene::{BoxFrame, DropCounts, Filters, PointFilter, Verdict};
+use nalgebra::{Isometry3, Point3};
 use terrain::recording::ReadLimits;
 
 /// What to read from a bag.
@@ -99,12 +101,128 @@ pub struct Scan {
     pub stamp_ns: u64,
     /// The sensor frame.
     pub frame_id: String,
-    /// Finite points in the map frame, m.
+    /// The kept points in the map frame, m.
     pub points: Vec<CloudPoint>,
     /// Points in the message.
     pub total: usize,
-    /// Points dropped as non-finite.
-    pub non_finite: usize,
+    /// Points dropped, per cause.
+    pub drops: DropCounts,
+}
+
+/// Why a scan has no transform into the map frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScanDropCause {
+    /// The stamp is before the first sample of a dynamic edge of the chain.
+    BeforeFirst {
+        /// Parent frame of the edge.
+        parent: String,
+        /// Child frame of the edge.
+        child: String,
+        /// How far before, s.
+        gap_s: f64,
+    },
+    /// The stamp is after the last sample of a dynamic edge of the chain.
+    AfterLast {
+        /// Parent frame of the edge.
+        parent: String,
+        /// Child frame of the edge.
+        child: String,
+        /// How far after, s.
+        gap_s: f64,
+    },
+    /// A frame of the lookup is named by no transform.
+    FrameAbsent {
+        /// The frame.
+        frame: String,
+    },
+    /// The two frames are in different tf trees.
+    NoChain {
+        /// The map frame.
+        target: String,
+        /// The sensor frame.
+        from: String,
+    },
+    /// Anything else the tf buffer refused (a cycle).
+    Other(String),
+}
+
+impl ScanDropCause {
+    /// Classifies a failed lookup.
+    pub fn of(e: &TfError) -> Self {
+        match e {
+            TfError::Extrapolation {
+                parent,
+                child,
+                stamp_ns,
+                first_ns,
+                last_ns,
+            } => {
+                let s = |ns: u64| ns as f64 * 1e-9;
+                if stamp_ns < first_ns {
+                    Self::BeforeFirst {
+                        parent: parent.clone(),
+                        child: child.clone(),
+                        gap_s: s(first_ns - stamp_ns),
+                    }
+                } else {
+                    Self::AfterLast {
+                        parent: parent.clone(),
+                        child: child.clone(),
+                        gap_s: s(stamp_ns.saturating_sub(*last_ns)),
+                    }
+                }
+            }
+            TfError::UnknownFrame(frame, _) => Self::FrameAbsent {
+                frame: frame.clone(),
+            },
+            TfError::NotConnected { target, from } => Self::NoChain {
+                target: target.clone(),
+                from: from.clone(),
+            },
+            other => Self::Other(other.to_string()),
+        }
+    }
+
+    /// The cause's kind, for counting: `time before the first transform`, `time
+    /// after the last transform`, `frame absent from tf`, `no chain between
+    /// frames`, `other`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::BeforeFirst { .. } => "time before the first transform",
+            Self::AfterLast { .. } => "time after the last transform",
+            Self::FrameAbsent { .. } => "frame absent from tf",
+            Self::NoChain { .. } => "no chain between frames",
+            Self::Other(_) => "other",
+        }
+    }
+}
+
+impl std::fmt::Display for ScanDropCause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::BeforeFirst {
+                parent,
+                child,
+                gap_s,
+            } => write!(
+                f,
+                "time outside the transform range: {gap_s:.3} s before the first transform {parent} -> {child}"
+            ),
+            Self::AfterLast {
+                parent,
+                child,
+                gap_s,
+            } => write!(
+                f,
+                "time outside the transform range: {gap_s:.3} s after the last transform {parent} -> {child}"
+            ),
+            Self::FrameAbsent { frame } => write!(f, "frame {frame} is absent from tf"),
+            Self::NoChain { target, from } => {
+                write!(f, "no chain of transforms between frames {from} and {target}")
+            }
+            Self::Other(s) => write!(f, "{s}"),
+        }
+    }
 }
 
 /// A scan, or why it was dropped.
@@ -118,10 +236,12 @@ pub enum ScanOutcome {
         index: usize,
         /// Header stamp, ns.
         stamp_ns: u64,
+        /// The sensor frame.
+        frame_id: String,
         /// Points in the message.
         points: usize,
         /// Why the transform is missing.
-        cause: TfError,
+        cause: ScanDropCause,
     },
 }
 
@@ -151,8 +271,15 @@ impl Bag {
         &self.tf
     }
 
-    /// Scan `k` in time order (`k < len()`), in the map frame.
+    /// Scan `k` in time order (`k < len()`), in the map frame, with only
+    /// non-finite and zero returns dropped.
     pub fn scan(&mut self, k: usize) -> Result<ScanOutcome, BagError> {
+        self.scan_with(k, &Filters::default())
+    }
+
+    /// Scan `k` in time order (`k < len()`), in the map frame, its returns judged
+    /// by `filters` (docs of [`crate::sensors::hygiene`]).
+    pub fn scan_with(&mut self, k: usize, filters: &Filters) -> Result<ScanOutcome, BagError> {
         let Some(c) = self.clouds.get(k) else {
             return Err(BagError::Frame(format!(
                 "scan {k} does not exist (the bag has {})",
@@ -179,31 +306,103 @@ impl Bag {
                 return Ok(ScanOutcome::Dropped {
                     index: c.index,
                     stamp_ns: c.stamp_ns,
+                    frame_id: c.frame_id.clone(),
                     points: decoded.total,
-                    cause,
+                    cause: ScanDropCause::of(&cause),
                 })
             }
         };
-        let points = decoded
-            .points
-            .iter()
-            .map(|p| {
-                let m = pose * Point3::new(p.x_m, p.y_m, p.z_m);
-                CloudPoint {
-                    x_m: m.x,
-                    y_m: m.y,
-                    z_m: m.z,
-                    label: p.label,
+        let box_pose = match &filters.self_box {
+            None => None,
+            Some(b) => Some((b, sensor_to_box(&mut self.tf, c, b)?)),
+        };
+        let filter = PointFilter::new(filters.ranges, box_pose);
+        let mut drops = DropCounts {
+            non_finite: decoded.non_finite as u64,
+            ..DropCounts::default()
+        };
+        let mut points = Vec::with_capacity(decoded.points.len());
+        for p in &decoded.points {
+            let v = filter.judge(p.x_m, p.y_m, p.z_m);
+            if v != Verdict::Keep {
+                drops.count(v);
+                continue;
+            }
+            let m = pose * Point3::new(p.x_m, p.y_m, p.z_m);
+            if let Some(crop) = &filters.crop {
+                if !crop.contains(m.x, m.y) {
+                    drops.count(Verdict::Crop);
+                    continue;
                 }
-            })
-            .collect();
+            }
+            points.push(CloudPoint {
+                x_m: m.x,
+                y_m: m.y,
+                z_m: m.z,
+                label: p.label,
+            });
+        }
         Ok(ScanOutcome::Scan(Scan {
             index: c.index,
             stamp_ns: c.stamp_ns,
             frame_id: c.frame_id.clone(),
             points,
             total: decoded.total,
-            non_finite: decoded.non_finite,
+            drops,
         }))
+    }
+
+    /// A map frame that places every scan (for the error when none is placed in
+    /// the current one): the highest ancestor of the scans' frame in the tf tree
+    /// that reaches the sensor frame at every scan's stamp, or the sensor frame
+    /// itself when the scans share one. `None` if the scans' frames differ and no
+    /// ancestor works.
+    pub fn suggest_frame(&mut self) -> Option<String> {
+        let first = self.clouds.first()?.frame_id.clone();
+        let same = self.clouds.iter().all(|c| c.frame_id == first);
+        let ancestors = self.tf.ancestors(&first);
+        let stamps: Vec<(String, u64)> = self
+            .clouds
+            .iter()
+            .map(|c| (c.frame_id.clone(), c.stamp_ns))
+            .collect();
+        // Highest first (nearest the root).
+        for candidate in ancestors.iter().rev() {
+            if *candidate == self.frame {
+                continue;
+            }
+            if stamps
+                .iter()
+                .all(|(f, s)| self.tf.lookup(candidate, f, *s).is_ok())
+            {
+                return Some(candidate.clone());
+            }
+        }
+        (same && first != self.frame).then_some(first)
+    }
+}
+
+/// The sensor → self-box-frame transform at a scan's stamp: identity for a box in
+/// the sensor frame, the bag's tf when it connects the two frames, else the box
+/// file's `sensor_pose`.
+fn sensor_to_box(
+    tf: &mut TfBuffer,
+    c: &CloudMessage,
+    b: &crate::sensors::hygiene::SelfBox,
+) -> Result<Isometry3<f64>, BagError> {
+    let frame = match &b.frame {
+        BoxFrame::Sensor => return Ok(Isometry3::identity()),
+        BoxFrame::Named(f) if *f == c.frame_id => return Ok(Isometry3::identity()),
+        BoxFrame::Named(f) => f,
+    };
+    match (tf.lookup(frame, &c.frame_id, c.stamp_ns), b.sensor_pose) {
+        (Ok(pose), _) => Ok(pose),
+        (Err(_), Some(pose)) => Ok(pose),
+        (Err(cause), None) => Err(BagError::SelfBox(format!(
+            "the self box is in frame {frame}, but the bag has no transform from the sensor \
+             frame {} to it ({}); give [sensor_pose] in the self-box file or use frame = \"sensor\"",
+            c.frame_id,
+            ScanDropCause::of(&cause)
+        ))),
     }
 }

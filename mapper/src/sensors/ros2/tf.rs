@@ -198,6 +198,21 @@ impl TfBuffer {
             .collect()
     }
 
+    /// The frames above `frame`, its parent first, up to its root (empty for a
+    /// root or a frame no transform names; stops at a cycle).
+    pub fn ancestors(&self, frame: &str) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        let mut at = frame;
+        while let Some(e) = self.edges.get(at) {
+            if out.len() > self.edges.len() {
+                break;
+            }
+            out.push(e.parent.clone());
+            at = e.parent.as_str();
+        }
+        out
+    }
+
     /// The chain from `frame` up to its root: (child, edge) pairs.
     fn chain(&self, frame: &str) -> Result<Vec<(&str, &Edge)>, TfError> {
         let mut out = Vec::new();
