@@ -14,7 +14,8 @@ use tracing::{debug, info, warn};
 use super::error::SourceError;
 use super::source::MapSource;
 use crate::fusion::{Fusion, FusionError, FusionParams, Point};
-use crate::sensors::live::to_map_points;
+use crate::sensors::hygiene::{DropCounts, Filters, HygieneError};
+use crate::sensors::live::{live_box_pose, to_map_points};
 use terrain::grid::GridGeometry;
 
 /// What the live mapper fuses onto and how it runs.
@@ -26,6 +27,9 @@ pub struct LiveConfig {
     pub map_id: u64,
     /// Fusion parameters.
     pub fusion: FusionParams,
+    /// Which returns are kept (range limits, self box, crop; zero and non-finite
+    /// returns are always dropped).
+    pub filters: Filters,
     /// iceoryx2 prefix (`None` = the default).
     pub prefix: Option<String>,
     /// iceoryx2 node name.
@@ -45,8 +49,11 @@ pub struct LiveSummary {
     pub points_used: u64,
     /// Points outside the grid, dropped.
     pub points_outside: u64,
-    /// Non-finite points, dropped.
+    /// Points fusion refused (|z| beyond the elevation range), dropped.
     pub points_invalid: u64,
+    /// Points dropped by the sensor hygiene, per cause (non-finite, zero, self
+    /// box, range, crop).
+    pub drops: DropCounts,
     /// Points with an undefined label (used unlabelled).
     pub bad_labels: u64,
     /// Increments published.
@@ -61,6 +68,9 @@ pub enum LiveError {
     /// Fusion refused its parameters or grid.
     #[error("live mapper: {0}")]
     Fusion(#[from] FusionError),
+    /// The hygiene filters are unusable for live points.
+    #[error("live mapper: {0}")]
+    Hygiene(#[from] HygieneError),
     /// Publishing, serving or subscribing failed.
     #[error(transparent)]
     Source(#[from] SourceError),
@@ -74,6 +84,7 @@ impl From<ipc_types::TransportError> for LiveError {
 
 /// Runs the live mapper until `shutdown` is set or SIGINT/SIGTERM arrives.
 pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummary, LiveError> {
+    let box_pose = live_box_pose(&config.filters)?;
     let mut fusion = Fusion::new(config.geometry, config.map_id, config.fusion)?;
     let node = create_node(&config.node_name, config.prefix.as_deref())?;
     let (mut source, server) = MapSource::create(&node)?;
@@ -95,7 +106,13 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
         while let Some(sample) = points.receive()? {
             summary.samples += 1;
             let header = *sample.user_header();
-            let counts = match to_map_points(&header, sample.payload(), &mut batch) {
+            let counts = match to_map_points(
+                &header,
+                sample.payload(),
+                &config.filters,
+                box_pose,
+                &mut batch,
+            ) {
                 Ok(c) => c,
                 Err(e) => {
                     summary.bad_samples += 1;
@@ -109,6 +126,7 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
             };
             drop(sample);
             summary.bad_labels += counts.bad_labels as u64;
+            summary.drops.add(&counts.drops);
             let outcome = fusion.add_batch(&batch, header.stamp_ns)?;
             let s = outcome.stats;
             summary.points_used += s.used as u64;
