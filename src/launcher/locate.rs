@@ -152,9 +152,8 @@ impl Stages {
             ("--max-range", h.max_range_m.map(|m| m.to_string().into())),
             (
                 "--crop",
-                h.crop.map(|c| {
-                    format!("{},{},{},{}", c.x0_m, c.y0_m, c.width_m, c.height_m).into()
-                }),
+                h.crop
+                    .map(|c| format!("{},{},{},{}", c.x0_m, c.y0_m, c.width_m, c.height_m).into()),
             ),
             (
                 "--start-fill",

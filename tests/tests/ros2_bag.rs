@@ -54,10 +54,7 @@ fn python_bag_scans_are_the_world_points_in_the_map_frame() {
             }
             ScanOutcome::Dropped { cause, .. } => {
                 dropped += 1;
-                assert_eq!(
-                    cause.to_string(),
-                    "frame camera_unknown is absent from tf"
-                );
+                assert_eq!(cause.to_string(), "frame camera_unknown is absent from tf");
             }
         }
     }

@@ -8,10 +8,10 @@ use std::sync::atomic::AtomicBool;
 
 use super::error::SourceError;
 use super::play::{check_params, play, PlayParams, PlaySummary};
+use crate::sensors::hygiene::SelfBox;
 use crate::sensors::ros2::{
     fuse_bag, read_bag, BagConfig, BagError, BagFuseError, BagFuseParams, BagOptions, BagSummary,
 };
-use crate::sensors::hygiene::SelfBox;
 use terrain::config_files::{self, load_catalogue, ConfigFileError};
 use terrain::{Increment, SurfaceCatalogue};
 

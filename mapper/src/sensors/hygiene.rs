@@ -82,7 +82,11 @@ fn triple(table: &toml::Table, key: &str, what: &str) -> Result<Option<[f64; 3]>
     };
     let arr = match v.as_array() {
         Some(a) if a.len() == 3 => a,
-        _ => return bad(format!("{what}{key} must be an array of 3 numbers, not {v}")),
+        _ => {
+            return bad(format!(
+                "{what}{key} must be an array of 3 numbers, not {v}"
+            ))
+        }
     };
     let mut out = [0.0; 3];
     for (o, x) in out.iter_mut().zip(arr) {
@@ -168,8 +172,10 @@ impl SelfBox {
             }
             None => return bad("frame is missing (\"sensor\" or e.g. \"base_link\")".into()),
         };
-        let min_m = triple(&table, "min_m", "")?.ok_or_else(|| HygieneError("min_m is missing".into()))?;
-        let max_m = triple(&table, "max_m", "")?.ok_or_else(|| HygieneError("max_m is missing".into()))?;
+        let min_m =
+            triple(&table, "min_m", "")?.ok_or_else(|| HygieneError("min_m is missing".into()))?;
+        let max_m =
+            triple(&table, "max_m", "")?.ok_or_else(|| HygieneError("max_m is missing".into()))?;
         let min_range_m = match table.get("min_range_m") {
             None => SELF_BOX_DEFAULT_MIN_RANGE_M,
             Some(toml::Value::Float(f)) => *f,
@@ -580,13 +586,17 @@ mod tests {
         assert!(e("frame = \"sensor\"\nmin_m = [1, 0, 0]\nmax_m = [0, 1, 1]").contains("min_m[0]"));
         assert!(e("frame = \"sensor\"\nmin_m = [0, 0]\nmax_m = [1, 1, 1]").contains("3 numbers"));
         assert!(e("frame = 3\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]").contains("frame"));
-        assert!(e("frame = \"sensor\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]\nsize = 2")
-            .contains("`size`"));
+        assert!(
+            e("frame = \"sensor\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]\nsize = 2")
+                .contains("`size`")
+        );
         assert!(e("frame = \"sensor\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1e9]").contains("max_m"));
         assert!(e("frame = \"sensor\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]\n[sensor_pose]\nxyz_m = [0, 0, 0]")
             .contains("sensor_pose"));
-        let ok = SelfBox::from_toml("frame = \"sensor\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]\nmin_range_m = 0")
-            .unwrap();
+        let ok = SelfBox::from_toml(
+            "frame = \"sensor\"\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]\nmin_range_m = 0",
+        )
+        .unwrap();
         assert_eq!((ok.frame, ok.min_range_m), (BoxFrame::Sensor, 0.0));
     }
 
@@ -596,7 +606,10 @@ mod tests {
         assert!(c.contains(-2.0, 1.5) && c.contains(5.9, 7.4));
         assert!(!c.contains(6.0, 2.0) && !c.contains(0.0, 7.5));
         for s in ["", "1,2,3", "nan,0,1,1", "0,0,0,1", "0,0,1,-1", "a,0,1,1"] {
-            assert!(Crop::parse("--crop", s).unwrap_err().0.contains("--crop"), "{s}");
+            assert!(
+                Crop::parse("--crop", s).unwrap_err().0.contains("--crop"),
+                "{s}"
+            );
         }
     }
 }

@@ -62,10 +62,7 @@ pub fn to_map_points(
         header.qw, header.qx, header.qy, header.qz,
     ));
     let t = Vector3::new(header.pose_x_m, header.pose_y_m, header.pose_z_m);
-    let filter = PointFilter::new(
-        filters.ranges,
-        filters.self_box.as_ref().zip(box_pose),
-    );
+    let filter = PointFilter::new(filters.ranges, filters.self_box.as_ref().zip(box_pose));
     let mut counts = LiveCounts::default();
     out.clear();
     out.reserve(points.len());
@@ -145,13 +142,13 @@ mod tests {
     #[test]
     fn live_returns_are_judged_like_a_bag_s() {
         let pts = [
-            point(0.0, 0.0, 0.0, 0),       // zero: no return
-            point(f32::NAN, 1.0, 1.0, 0),  // non-finite
-            point(0.2, 0.0, -0.3, 0),      // the body (self box, sensor frame)
-            point(0.5, 0.0, 0.3, 0),       // near field
-            point(90.0, 0.0, 0.0, 0),      // beyond max range
-            point(3.0, 0.0, 0.0, 0),       // map (10, 23): outside the crop
-            point(0.0, -3.0, 0.0, 0),      // map (13, 20): kept
+            point(0.0, 0.0, 0.0, 0),      // zero: no return
+            point(f32::NAN, 1.0, 1.0, 0), // non-finite
+            point(0.2, 0.0, -0.3, 0),     // the body (self box, sensor frame)
+            point(0.5, 0.0, 0.3, 0),      // near field
+            point(90.0, 0.0, 0.0, 0),     // beyond max range
+            point(3.0, 0.0, 0.0, 0),      // map (10, 23): outside the crop
+            point(0.0, -3.0, 0.0, 0),     // map (13, 20): kept
         ];
         let filters = Filters {
             ranges: RangeLimits {
@@ -168,7 +165,14 @@ mod tests {
         let c = to_map_points(&header(pts.len()), &pts, &filters, pose, &mut out).unwrap();
         let d = c.drops;
         assert_eq!(
-            (d.zero, d.non_finite, d.self_box, d.min_range, d.max_range, d.crop),
+            (
+                d.zero,
+                d.non_finite,
+                d.self_box,
+                d.min_range,
+                d.max_range,
+                d.crop
+            ),
             (1, 1, 1, 1, 1, 1),
             "{d:?}"
         );
@@ -190,6 +194,9 @@ mod tests {
             ..Filters::default()
         };
         let e = live_box_pose(&filters).unwrap_err();
-        assert!(e.0.contains("sensor_pose") && e.0.contains("base_link"), "{e}");
+        assert!(
+            e.0.contains("sensor_pose") && e.0.contains("base_link"),
+            "{e}"
+        );
     }
 }

@@ -230,7 +230,7 @@ impl<'o> BagBuilder<'o> {
     pub fn mcap(&mut self, bytes: &[u8]) -> Result<(), BagError> {
         let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
         let mut channels: BTreeMap<u16, Role> = BTreeMap::new();
-        let limits = self.options.limits.clone();
+        let limits = self.options.limits;
         for_each_record(bytes, &limits, |record, opcode, body| {
             let bad = |kind: &'static str| {
                 move |problem: String| {
@@ -326,7 +326,9 @@ fn no_topic(topic: &str, topics: &[(String, String)]) -> BagError {
             let raw: Vec<String> = topics
                 .iter()
                 .filter(|(_, t)| type_hint(t) == " (raw driver packets)")
-                .map(|(n, t)| format!("{n} is {t} (raw driver packets): convert it with the driver first"))
+                .map(|(n, t)| {
+                    format!("{n} is {t} (raw driver packets): convert it with the driver first")
+                })
                 .collect();
             if raw.is_empty() {
                 "the bag has no sensor_msgs/msg/PointCloud2 topic".to_string()

@@ -22,9 +22,9 @@ fn sql(what: &'static str) -> impl Fn(rusqlite::Error) -> BagError {
 
 /// Adds the messages of the sqlite3 bag file `path` to `builder`.
 pub fn read_db3(path: &Path, builder: &mut BagBuilder<'_>) -> Result<(), BagError> {
-    let limits = builder.limits().clone();
-    let meta = std::fs::metadata(path)
-        .map_err(|e| BagError::Storage(format!("cannot open: {e}")))?;
+    let limits = *builder.limits();
+    let meta =
+        std::fs::metadata(path).map_err(|e| BagError::Storage(format!("cannot open: {e}")))?;
     if !meta.is_file() {
         return Err(BagError::Storage("not a regular file".into()));
     }
@@ -54,7 +54,9 @@ pub fn read_db3(path: &Path, builder: &mut BagBuilder<'_>) -> Result<(), BagErro
         .prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id LIMIT ?1")
         .map_err(sql("the topics table"))?;
     let rows: Vec<(i64, String, String, String)> = topics
-        .query_map([MAX_TOPICS + 1], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))
+        .query_map([MAX_TOPICS + 1], |r| {
+            Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?))
+        })
         .map_err(sql("the topics table"))?
         .collect::<Result<_, _>>()
         .map_err(sql("the topics table"))?;

@@ -120,7 +120,9 @@ pub enum BagFuseError {
         suggestion: Option<String>,
     },
     /// Scans were placed but every point was dropped.
-    #[error("every point on {topic} was dropped ({points} points in {scans} placed scans): {causes}")]
+    #[error(
+        "every point on {topic} was dropped ({points} points in {scans} placed scans): {causes}"
+    )]
     NoPoint {
         /// Topic.
         topic: String,
@@ -250,7 +252,10 @@ pub fn fuse_bag(
     if placed == 0 {
         let first = first_cause.map_or_else(String::new, |c| c.to_string());
         let causes = if summary.scans_dropped > 1 {
-            format!("{first} (per cause: {})", describe_causes(&summary.scan_drop_causes))
+            format!(
+                "{first} (per cause: {})",
+                describe_causes(&summary.scan_drop_causes)
+            )
         } else {
             first
         };

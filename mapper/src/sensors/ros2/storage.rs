@@ -53,8 +53,8 @@ fn problem(path: &Path, text: String) -> BagError {
 /// The storage a file's first bytes announce (`None`: neither).
 fn sniff(path: &Path) -> Result<Option<Storage>, BagError> {
     let mut head = [0u8; 16];
-    let mut file = std::fs::File::open(path)
-        .map_err(|e| problem(path, format!("cannot open: {e}")))?;
+    let mut file =
+        std::fs::File::open(path).map_err(|e| problem(path, format!("cannot open: {e}")))?;
     let mut n = 0;
     while n < head.len() {
         match file.read(&mut head[n..]) {
@@ -98,7 +98,10 @@ pub fn locate(path: &Path) -> Result<BagFiles, BagError> {
         return locate_dir(path);
     }
     if !meta.is_file() {
-        return Err(problem(path, "not a regular file or a bag directory".into()));
+        return Err(problem(
+            path,
+            "not a regular file or a bag directory".into(),
+        ));
     }
     match sniff(path)? {
         Some(storage) => Ok(BagFiles {
@@ -119,10 +122,7 @@ fn locate_dir(dir: &Path) -> Result<BagFiles, BagError> {
         let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
             .map_err(|e| problem(dir, format!("cannot list: {e}")))?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.extension()
-                    .is_some_and(|x| x == "mcap" || x == "db3")
-            })
+            .filter(|p| p.extension().is_some_and(|x| x == "mcap" || x == "db3"))
             .take(3)
             .collect();
         found.sort();
@@ -221,9 +221,9 @@ fn locate_dir(dir: &Path) -> Result<BagFiles, BagError> {
                 return Err(problem(
                     &file,
                     format!(
-                        "metadata.yaml says storage {}, but the file is not one (wrong magic bytes)",
-                        storage.identifier()
-                    ),
+                    "metadata.yaml says storage {}, but the file is not one (wrong magic bytes)",
+                    storage.identifier()
+                ),
                 ))
             }
         }
