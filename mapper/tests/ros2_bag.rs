@@ -224,7 +224,9 @@ fn a_scan_without_transform_is_dropped_not_the_run() {
     assert!(matches!(dropped[0], ScanDropCause::BeforeFirst { .. }));
     assert!(matches!(dropped[1], ScanDropCause::FrameAbsent { .. }));
     assert!(matches!(dropped[2], ScanDropCause::AfterLast { .. }));
-    assert!(dropped[2].to_string().contains("after the last transform map -> base"));
+    assert!(dropped[2]
+        .to_string()
+        .contains("after the last transform map -> base"));
     assert!(matches!(outcomes[2], ScanOutcome::Scan(_)));
 }
 
@@ -338,22 +340,21 @@ fn inconsistent_layouts_name_topic_message_and_field() {
 #[test]
 fn limits_are_enforced() {
     let ok = cloud_bytes(T0, "lidar", &[(1.0, 0.0, 0.0, 1)]);
-    let bytes = moving_bag(vec![
-        ("/points", PC2, T0, ok.clone()),
-        ("/points", PC2, T0, ok),
-    ]);
-    let e = decode_bag(
-        &bytes,
-        &BagOptions {
-            limits: ReadLimits {
-                max_messages: 1,
-                ..ReadLimits::default()
-            },
-            ..options()
+    // 6 tf messages (within the count) and 7 clouds (over it).
+    let clouds = (0..7).map(|_| ("/points", PC2, T0, ok.clone())).collect();
+    let bytes = moving_bag(clouds);
+    let limited = |max_messages| BagOptions {
+        limits: ReadLimits {
+            max_messages,
+            ..ReadLimits::default()
         },
-    )
-    .unwrap_err();
+        ..options()
+    };
+    let e = decode_bag(&bytes, &limited(6)).unwrap_err();
     assert!(e.to_string().contains("point-cloud message count"), "{e}");
+    // The tf messages count against the same bound.
+    let e = decode_bag(&bytes, &limited(5)).unwrap_err();
+    assert!(e.to_string().contains("tf message count"), "{e}");
 }
 
 #[test]
