@@ -230,3 +230,57 @@ fn vctp_run_bag_plans_through_mapper_costd_and_plannerd() {
         "no reached route on the whole bag's map: {v:?}"
     );
 }
+
+#[test]
+fn vctp_map_from_bag_takes_the_bag_directory_and_the_hygiene_flags() {
+    let dir = ScratchDir::new(&unique_prefix("bag-flags"));
+    let w = world(&dir);
+    let bag_dir = w.mcap.parent().expect("the bag directory").to_path_buf();
+    let bag_dir = bag_dir.to_str().expect("a UTF-8 path");
+    let out = dir.join("flags.mcap");
+    let out = out.to_str().expect("a UTF-8 path");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["map", "from-bag", bag_dir, "--out", out, "--json"];
+        args.extend_from_slice(extra);
+        dir.vctp(&args)
+    };
+    let o = run(&[
+        "--max-range",
+        "4",
+        "--crop",
+        "0,0,4,10",
+        "--start-fill",
+        "2,3",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("a JSON summary");
+    let d = &v["points_dropped_by_cause"];
+    assert!(d["max_range"].as_u64().unwrap() > 0, "{v}");
+    assert!(d["crop"].as_u64().unwrap() > 0, "{v}");
+    assert_eq!(
+        d["non_finite"].as_u64().unwrap() as usize,
+        w.nan_points,
+        "{v}"
+    );
+    assert_eq!(
+        v["scans_dropped_by_cause"]["frame absent from tf"], 1,
+        "{v}"
+    );
+    // The grid is the kept points' extent, inside the crop.
+    let g = &v["grid"];
+    assert!(g["origin_x_m"].as_f64().unwrap() >= 0.0, "{v}");
+    assert!(
+        g["width"].as_u64().unwrap() <= 20 && g["height"].as_u64().unwrap() <= 50,
+        "{v}"
+    );
+    // Bad flags and files are refused, naming them.
+    let o = run(&["--crop", "1,2,3"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--crop"));
+    let o = run(&["--self-box", "missing_box.toml"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing_box.toml"));
+    let o = run(&["--min-range", "5", "--max-range", "2"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--min-range"));
+}
