@@ -8,7 +8,7 @@ use mapper::sensors::ros2::cdr::{
     encode, Header, PointCloud2, PointField, Quaternion, TfMessage, Time, Transform,
     TransformStamped, Vector3,
 };
-use mapper::sensors::ros2::{decode_bag, BagError, BagOptions, ScanOutcome, TfError};
+use mapper::sensors::ros2::{decode_bag, BagError, BagOptions, ScanDropCause, ScanOutcome};
 use mcap::records::MessageHeader;
 use mcap::WriteOptions;
 use proptest::prelude::*;
@@ -171,7 +171,7 @@ fn scans_are_transformed_with_interpolated_tf_in_time_order() {
     };
     assert_eq!((first.index, first.stamp_ns), (1, T0 + 50_000_000));
     assert_eq!(
-        (first.total, first.non_finite, first.points.len()),
+        (first.total, first.drops.non_finite, first.points.len()),
         (2, 1, 1)
     );
     // base at x = 0.05, yaw = 0.1 (slerp halfway); the point is 1 m ahead of it.
@@ -213,7 +213,7 @@ fn a_scan_without_transform_is_dropped_not_the_run() {
     ]);
     let mut bag = decode_bag(&bytes, &options()).unwrap();
     let outcomes: Vec<ScanOutcome> = (0..bag.len()).map(|k| bag.scan(k).unwrap()).collect();
-    let dropped: Vec<&TfError> = outcomes
+    let dropped: Vec<&ScanDropCause> = outcomes
         .iter()
         .filter_map(|o| match o {
             ScanOutcome::Dropped { cause, .. } => Some(cause),
@@ -221,9 +221,12 @@ fn a_scan_without_transform_is_dropped_not_the_run() {
         })
         .collect();
     assert_eq!(dropped.len(), 3, "{outcomes:?}");
-    assert!(matches!(dropped[0], TfError::Extrapolation { .. }));
-    assert!(matches!(dropped[1], TfError::UnknownFrame(..)));
-    assert!(dropped[2].to_string().contains("no extrapolation"));
+    assert!(matches!(dropped[0], ScanDropCause::BeforeFirst { .. }));
+    assert!(matches!(dropped[1], ScanDropCause::FrameAbsent { .. }));
+    assert!(matches!(dropped[2], ScanDropCause::AfterLast { .. }));
+    assert!(dropped[2]
+        .to_string()
+        .contains("after the last transform map -> base"));
     assert!(matches!(outcomes[2], ScanOutcome::Scan(_)));
 }
 
@@ -337,22 +340,21 @@ fn inconsistent_layouts_name_topic_message_and_field() {
 #[test]
 fn limits_are_enforced() {
     let ok = cloud_bytes(T0, "lidar", &[(1.0, 0.0, 0.0, 1)]);
-    let bytes = moving_bag(vec![
-        ("/points", PC2, T0, ok.clone()),
-        ("/points", PC2, T0, ok),
-    ]);
-    let e = decode_bag(
-        &bytes,
-        &BagOptions {
-            limits: ReadLimits {
-                max_messages: 1,
-                ..ReadLimits::default()
-            },
-            ..options()
+    // 6 tf messages (within the count) and 7 clouds (over it).
+    let clouds = (0..7).map(|_| ("/points", PC2, T0, ok.clone())).collect();
+    let bytes = moving_bag(clouds);
+    let limited = |max_messages| BagOptions {
+        limits: ReadLimits {
+            max_messages,
+            ..ReadLimits::default()
         },
-    )
-    .unwrap_err();
+        ..options()
+    };
+    let e = decode_bag(&bytes, &limited(6)).unwrap_err();
     assert!(e.to_string().contains("point-cloud message count"), "{e}");
+    // The tf messages count against the same bound.
+    let e = decode_bag(&bytes, &limited(5)).unwrap_err();
+    assert!(e.to_string().contains("tf message count"), "{e}");
 }
 
 #[test]
