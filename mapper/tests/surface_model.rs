@@ -3,6 +3,7 @@
 //! plane is never an obstruction, a 0.6 m box larger than a cell always is; the
 //! support surface interpolates a sparse survey and leaves wide gaps unobserved;
 //! returns above the body band do not raise `z_upper`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use ipc_types::cell_flags;
 use mapper::fusion::{Fusion, FusionParams, Point, SurfaceParams};

@@ -70,7 +70,9 @@ impl MetresOrAuto {
             }
             match s.trim().parse::<f64>() {
                 Ok(v) if v.is_finite() && (lo..=hi).contains(&v) => Ok(MetresOrAuto::Metres(v)),
-                _ => Err(format!("expected `auto` or metres in [{lo}, {hi}], got `{s}`")),
+                _ => Err(format!(
+                    "expected `auto` or metres in [{lo}, {hi}], got `{s}`"
+                )),
             }
         }
     }

@@ -385,7 +385,7 @@ fn to_text(r: &Report) -> String {
     if let (Some(lo), Some(hi)) = (r.z_min_m, r.z_max_m) {
         let _ = writeln!(
             s,
-            "heights      {lo:.2} .. {hi:.2} m (lowest support .. highest return)"
+            "heights      {lo:.2} .. {hi:.2} m (lowest support .. highest return that can touch the vehicle)"
         );
     }
     let _ = writeln!(

@@ -25,3 +25,15 @@ pub use child::{Proc, ProcBuilder};
 pub use prefix::{unique_prefix, IpcCleanup};
 pub use scratch::ScratchDir;
 pub use watchdog::Watchdog;
+
+/// The folder of real recorded files named by `VCTP_REALDATA` (the real-data
+/// suites); `None`, after printing that the test is skipped, when it is unset.
+pub fn realdata() -> Option<std::path::PathBuf> {
+    match std::env::var_os("VCTP_REALDATA") {
+        Some(d) if !d.is_empty() => Some(std::path::PathBuf::from(d)),
+        _ => {
+            println!("skipped: VCTP_REALDATA is unset");
+            None
+        }
+    }
+}

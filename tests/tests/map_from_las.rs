@@ -52,8 +52,10 @@ fn the_laspy_tile_becomes_a_map_a_small_robot_plans_on() {
         r["z_min_m"].as_f64().unwrap(),
         r["z_max_m"].as_f64().unwrap(),
     );
+    // The highest return *within the body band* (2.3 m above the support for the
+    // default vehicle, design §12.2): the tile's canopy up to ≈ 427.5 m is overhead.
     assert!(
-        (412.0..413.0).contains(&lo) && (427.0..428.5).contains(&hi),
+        (412.0..413.0).contains(&lo) && (416.0..418.5).contains(&hi),
         "{lo}..{hi}"
     );
     // The replayer's reader takes it as it is.

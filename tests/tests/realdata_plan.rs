@@ -12,8 +12,8 @@
 
 use serde_json::Value;
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-use vctp_tests::{unique_prefix, ScratchDir};
+use std::path::Path;
+use vctp_tests::{realdata, unique_prefix, ScratchDir};
 
 /// How far a plane fitted to a file's ground returns under the footprint may exceed
 /// the attitude limits (20° pitch, 15° roll), degrees: the sampling error of a plane
@@ -26,16 +26,6 @@ const ATTITUDE_TOLERANCE_DEG: f64 = 3.0;
 const FIT_MARGIN_M: f64 = 0.5;
 /// Fewest ground returns for an independent fit.
 const FIT_MIN_POINTS: usize = 6;
-
-fn realdata() -> Option<PathBuf> {
-    match std::env::var_os("VCTP_REALDATA") {
-        Some(d) if !d.is_empty() => Some(PathBuf::from(d)),
-        _ => {
-            eprintln!("skipped: VCTP_REALDATA is unset (the real-data suite needs the folder of real files)");
-            None
-        }
-    }
-}
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()

@@ -7,17 +7,7 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use vctp_tests::{unique_prefix, ScratchDir};
-
-fn realdata() -> Option<PathBuf> {
-    match std::env::var_os("VCTP_REALDATA") {
-        Some(d) if !d.is_empty() => Some(PathBuf::from(d)),
-        _ => {
-            println!("skipped: VCTP_REALDATA is unset");
-            None
-        }
-    }
-}
+use vctp_tests::{realdata, unique_prefix, ScratchDir};
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()

@@ -186,11 +186,7 @@ impl CellAccumulator {
             // No support here (a roof or canopy with no ground around): only the
             // source's obstruction evidence counts (design §2: it wins where the
             // geometry is unobserved).
-            let evidence = this.is_some_and(|a| {
-                let obs = u32::from(a.obstruction_votes);
-                obs >= p.obstruction_min_points
-                    && f64::from(obs) >= f64::from(p.obstruction_min_share) * f64::from(a.n)
-            });
+            let evidence = this.is_some_and(|a| obstruction_evidence(a.obstruction_votes, a.n, p));
             return MapCell {
                 flags: if evidence { cell_flags::OBSTRUCTION } else { 0 },
                 ..MapCell::UNOBSERVED
@@ -221,10 +217,7 @@ impl CellAccumulator {
             cell.confidence = gamma;
             cell.flags |= cell_flags::SURFACE_OBSERVED;
         }
-        let obs = u32::from(acc.band_obstruction_votes);
-        if obs >= p.obstruction_min_points
-            && f64::from(obs) >= f64::from(p.obstruction_min_share) * f64::from(acc.in_band)
-        {
+        if obstruction_evidence(acc.band_obstruction_votes, acc.in_band, p) {
             cell.flags |= cell_flags::OBSTRUCTION;
         }
         cell
@@ -271,14 +264,20 @@ impl CellAccumulator {
             cell.confidence = gamma;
             cell.flags |= cell_flags::SURFACE_OBSERVED;
         }
-        let obs = u32::from(self.obstruction_votes);
-        if obs >= p.obstruction_min_points
-            && f64::from(obs) >= f64::from(p.obstruction_min_share) * f64::from(self.n)
-        {
+        if obstruction_evidence(self.obstruction_votes, self.n, p) {
             cell.flags |= cell_flags::OBSTRUCTION;
         }
         cell
     }
+}
+
+/// The source obstruction rule: at least `obstruction_min_points` obstruction-
+/// evidence returns, and at least `obstruction_min_share` of the `of` returns
+/// considered.
+fn obstruction_evidence(votes: u16, of: u32, p: &FusionParams) -> bool {
+    let obs = u32::from(votes);
+    obs >= p.obstruction_min_points
+        && f64::from(obs) >= f64::from(p.obstruction_min_share) * f64::from(of)
 }
 
 impl Default for CellAccumulator {

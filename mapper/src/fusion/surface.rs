@@ -397,7 +397,7 @@ fn plane_at(pts: &[(f64, f64, f64)], x0: f64, y0: f64) -> Option<(f64, f64, f64)
     let (cuz, cvz) = (suz / n - mu * mz, svz / n - mv * mz);
     let det = cuu * cvv - cuv * cuv;
     let scale = (cuu + cvv).max(1e-12);
-    if !(det.abs() > 1e-6 * scale * scale) {
+    if det.is_nan() || det.abs() <= 1e-6 * scale * scale {
         return None;
     }
     let gx = (cuz * cvv - cvz * cuv) / det;

@@ -15,7 +15,7 @@ pub mod units;
 
 pub use classes::{ClassTable, ClassTableError, ClassUse, DEFAULT_CLASSES_TOML};
 pub use read::{
-    auto_fill_edge_m, auto_resolution_m, fuse_las, inspect_las, stream_points, Keep, LasError, LasHeaderInfo, LasOptions, LasSummary,
-    PassCounts,
+    auto_fill_edge_m, auto_resolution_m, fuse_las, inspect_las, stream_points, Keep, LasError,
+    LasHeaderInfo, LasOptions, LasSummary, PassCounts,
 };
 pub use units::{CrsUnits, LengthUnit, UnitsFound};

@@ -635,7 +635,12 @@ pub fn fuse_las(
         &info,
         keep,
         options.batch_points,
-        &mut |done, _| progress(declared.saturating_add(done), declared.saturating_mul(passes)),
+        &mut |done, _| {
+            progress(
+                declared.saturating_add(done),
+                declared.saturating_mul(passes),
+            )
+        },
         &mut |points, _| {
             let stats = if surface_model {
                 fusion.bin_pass(points)
@@ -662,7 +667,10 @@ pub fn fuse_las(
             keep,
             options.batch_points,
             &mut |done, _| {
-                progress(declared.saturating_mul(2).saturating_add(done), declared.saturating_mul(3))
+                progress(
+                    declared.saturating_mul(2).saturating_add(done),
+                    declared.saturating_mul(3),
+                )
             },
             &mut |points, _| {
                 overhead += fusion.classify_pass(points) as u64;
