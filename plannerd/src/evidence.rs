@@ -112,7 +112,8 @@ impl SupportEvidence {
             } => format!(
                 "unverified: the support under the vehicle was fitted on only {} of the route \
                  ({} on inferred support, C_Z {c_z:.3}), below the policy's {}; the rest has \
-                 no returns within reach (a coarser --resolution or a denser survey gives a fit)",
+                 no support: unobserved cells, or returns too sparse to interpolate (a coarser \
+                 --resolution or a longer --fill-edge may give a fit)",
                 pct(support_checked),
                 pct(inferred_share),
                 pct(min_support_checked)

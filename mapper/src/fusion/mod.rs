@@ -158,21 +158,8 @@ impl Fusion {
         stamp_ns: u64,
     ) -> Result<BatchOutcome, FusionError> {
         let _span = tracing::debug_span!("fusion_batch", points = points.len()).entered();
-        self.epoch = self.epoch.wrapping_add(1).max(1);
         let parallel = points.len() >= self.params.parallel_min_points;
-        let (touched, counts) = {
-            let _s = tracing::trace_span!("bin").entered();
-            self.bins
-                .add(points, self.epoch, self.params.max_abs_z_m, parallel)
-        };
-        let mut stats = BatchStats {
-            points: points.len(),
-            used: counts.used,
-            outside: counts.outside,
-            invalid: counts.invalid,
-            cells_touched: touched.len(),
-            ..BatchStats::default()
-        };
+        let (touched, mut stats) = self.bin(points);
         // New values of the touched cells (support-surface model: of every cell
         // whose support the batch may move), and of the start patch, if enabled.
         let mut updates: Vec<(u32, MapCell)> = match self.params.surface {
@@ -241,24 +228,31 @@ impl Fusion {
         }
     }
 
-    /// Pass 1 of an offline import (a survey file read twice, docs/design.md
-    /// §12.2): bins a batch into the accumulators without publishing. Call
+    /// The binning pass of an offline import (a survey file streamed once per
+    /// pass, docs/design.md §12.2): bins a batch into the accumulators without publishing. Call
     /// [`Self::build_surface`] after the last batch, then [`Self::classify_pass`]
     /// over the same points, then [`Self::publish_all`].
     pub fn bin_pass(&mut self, points: &[Point]) -> BatchStats {
+        self.bin(points).1
+    }
+
+    /// Bins a batch in a new epoch: the sorted cells it touched and its counts.
+    fn bin(&mut self, points: &[Point]) -> (Vec<u32>, BatchStats) {
+        let _s = tracing::trace_span!("bin").entered();
         self.epoch = self.epoch.wrapping_add(1).max(1);
         let parallel = points.len() >= self.params.parallel_min_points;
         let (touched, counts) =
             self.bins
                 .add(points, self.epoch, self.params.max_abs_z_m, parallel);
-        BatchStats {
+        let stats = BatchStats {
             points: points.len(),
             used: counts.used,
             outside: counts.outside,
             invalid: counts.invalid,
             cells_touched: touched.len(),
             ..BatchStats::default()
-        }
+        };
+        (touched, stats)
     }
 
     /// Between the passes of an offline import: the support surface of the whole
@@ -270,8 +264,8 @@ impl Fusion {
         }
     }
 
-    /// Pass 2 of an offline import: classifies a batch (the same points as pass
-    /// 1) against the support surface; returns the returns above the body band.
+    /// The classification pass of an offline import: classifies a batch (the same
+    /// points as the binning pass) against the support surface; returns the returns above the body band.
     pub fn classify_pass(&mut self, points: &[Point]) -> usize {
         let (Some(sp), Some(surface)) = (self.params.surface, self.surface.as_ref()) else {
             return 0;
@@ -397,10 +391,7 @@ struct Rect {
 /// bounding rectangle grown by the longest TIN edge.
 fn touched_region(g: &GridGeometry, touched: &[u32], max_edge_m: f64) -> Option<CellRect> {
     let r = bounding_rect(g, touched.iter().copied())?;
-    let margin = (max_edge_m / f64::from(g.resolution_m))
-        .ceil()
-        .min(f64::from(u32::MAX / 4)) as u32
-        + 1;
+    let margin = surface::edge_margin_cells(max_edge_m, g);
     Some(
         CellRect {
             i0: r.i0,

@@ -40,6 +40,15 @@ impl Default for SurfaceParams {
     }
 }
 
+/// Cells within one longest TIN edge of a cell, plus one: how far a changed ground
+/// candidate can move the support.
+pub fn edge_margin_cells(max_edge_m: f64, g: &GridGeometry) -> u32 {
+    (max_edge_m / f64::from(g.resolution_m))
+        .ceil()
+        .min(f64::from(u32::MAX / 4)) as u32
+        + 1
+}
+
 /// A rectangle of cells: columns `i0..i1`, rows `j0..j1` (exclusive ends).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CellRect {
@@ -151,8 +160,7 @@ impl Surface {
     ) {
         let _span = tracing::trace_span!("support_surface").entered();
         let res = f64::from(g.resolution_m);
-        let margin = (sp.max_edge_m / res).ceil().min(f64::from(u32::MAX / 4)) as u32 + 1;
-        let from = region.grown(margin, g);
+        let from = region.grown(edge_margin_cells(sp.max_edge_m, g), g);
         // One ground candidate per cell with enough returns, row-major, unless it
         // floats above the cone of the others (GROUND_CONE_SLOPE).
         let (w, h) = ((from.i1 - from.i0) as usize, (from.j1 - from.j0) as usize);
