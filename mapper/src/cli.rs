@@ -99,6 +99,11 @@ pub struct HygieneArgs {
     /// gated local plane, flagged inferred (off by default).
     #[arg(long, value_name = "X,Y", allow_hyphen_values = true, value_parser = parse_xy)]
     pub start_fill: Option<(f64, f64)>,
+    /// Bags: place a scan whose stamp is up to S seconds before the first (or after
+    /// the last) sample of a moving transform by holding that sample (default 0:
+    /// never; the summary says how far the held transform moves over that span).
+    #[arg(long, value_name = "S", value_parser = ipc_types::bounds::bounded_f64(0.0, 3600.0, "s"))]
+    pub tf_tolerance: Option<f64>,
 }
 
 fn parse_crop(s: &str) -> Result<Crop, String> {
@@ -133,6 +138,11 @@ impl HygieneArgs {
             self_box: None,
             crop: self.crop,
         }
+    }
+
+    /// `--tf-tolerance` in ns (0 when not given).
+    pub fn tf_tolerance_ns(&self) -> u64 {
+        self.tf_tolerance.map_or(0, |s| (s * 1e9).round() as u64)
     }
 
     /// `--start-fill` as fusion's start patch.
@@ -222,6 +232,7 @@ pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
         surfaces: args.surfaces,
         self_box: args.hygiene.self_box.clone(),
         fuse,
+        tf_tolerance_ns: args.hygiene.tf_tolerance_ns(),
         play: PlayParams {
             prefix: args.prefix,
             node_name: args.node_name,

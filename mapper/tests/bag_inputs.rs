@@ -530,6 +530,34 @@ fn every_scan_dropped_names_the_cause_and_a_frame_that_works() {
             && text.contains("--frame base_link places every scan"),
         "{text}"
     );
+    // The hint to hold the transform says how far it moves over the span (the
+    // test vehicle drives 1 m in its one second of poses).
+    assert!(
+        text.contains(
+            "--tf-tolerance 7.0 places them by holding transform map -> base_link 7.000 s \
+             before its first sample; over its first 7.0 s it moves 1.00 m and 0.0°"
+        ),
+        "{text}"
+    );
+    // And it works, counted and warned.
+    let mut bag = read_bag(
+        &path,
+        &BagOptions {
+            frame: Some("map".into()),
+            tf_tolerance_ns: 7_000_000_000,
+            ..BagOptions::default()
+        },
+    )
+    .unwrap();
+    let (_, s, _) = fuse_bag(&mut bag, None, &BagFuseParams::default(), &mut |_, _| {}).unwrap();
+    assert_eq!((s.scans_dropped, s.scans_held, s.increments), (0, 1, 1));
+    assert!((s.max_held_s - 7.0).abs() < 1e-9, "{s:?}");
+    assert!(
+        s.warnings[0].contains("placed with --tf-tolerance")
+            && s.warnings[0].contains("moves 1.00 m"),
+        "{:?}",
+        s.warnings
+    );
     // And --frame base_link works.
     let mut bag = read_bag(
         &path,

@@ -90,6 +90,7 @@ pub fn mapper_config(
         surfaces,
         self_box: hygiene.self_box.clone(),
         fuse,
+        tf_tolerance_ns: hygiene.tf_tolerance_ns(),
         ..MapperConfig::default()
     }
 }
@@ -146,6 +147,8 @@ fn print_summary(args: &Args, s: &BagSummary) {
             "scans_read": s.scans_read,
             "scans_dropped": s.scans_dropped,
             "scans_dropped_by_cause": s.scan_drop_causes,
+            "scans_held": s.scans_held,
+            "max_held_s": s.max_held_s,
             "points_read": s.points_read,
             "points_used": s.points_used,
             "points_dropped": s.points_dropped,
@@ -196,6 +199,12 @@ fn print_summary(args: &Args, s: &BagSummary) {
             format!(" ({})", causes.join(", "))
         }
     );
+    if s.scans_held > 0 {
+        println!(
+            "  scans placed by holding a transform (--tf-tolerance) {}, up to {:.3} s",
+            s.scans_held, s.max_held_s
+        );
+    }
     let mut why = d.describe();
     for (name, n) in [
         ("label table", s.points_dropped_label),

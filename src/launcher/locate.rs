@@ -166,6 +166,11 @@ impl Stages {
                 "--self-box",
                 bag.self_box.as_ref().map(|p| p.as_os_str().to_owned()),
             ),
+            (
+                "--tf-tolerance",
+                (bag.tf_tolerance_ns > 0)
+                    .then(|| (bag.tf_tolerance_ns as f64 * 1e-9).to_string().into()),
+            ),
         ];
         for (flag, value) in optional.into_iter().chain(hygiene) {
             if let Some(v) = value {

@@ -104,7 +104,10 @@ fn monoforce_husky_needs_base_link_and_the_self_box_removes_the_body() {
     assert!(
         e.contains("every scan on /points was dropped (1 of 1)")
             && e.contains("s before the first transform map -> base_link")
-            && e.contains("--frame base_link places every scan"),
+            && e.contains("--frame base_link places every scan")
+            // The robot stands still before its first pose: holding it is right.
+            && e.contains("--tf-tolerance 7.1 places them by holding transform map -> base_link")
+            && e.contains("it moves 0.01 m"),
         "{e}"
     );
     let gap: f64 = e

@@ -33,6 +33,9 @@ pub struct MapperConfig {
     pub self_box: Option<PathBuf>,
     /// Grid resolution, the fusion parameters (start fill) and the hygiene flags.
     pub fuse: BagFuseParams,
+    /// How far outside a transform's samples a scan may be placed by holding the
+    /// nearest sample (`--tf-tolerance`), ns; 0: never.
+    pub tf_tolerance_ns: u64,
     /// Publishing: prefix, node name, rate (1 = the scans' own pace), waits.
     pub play: PlayParams,
 }
@@ -47,6 +50,7 @@ impl Default for MapperConfig {
             surfaces: None,
             self_box: None,
             fuse: BagFuseParams::default(),
+            tf_tolerance_ns: 0,
             play: PlayParams {
                 node_name: "mapper".to_string(),
                 ..PlayParams::default()
@@ -133,6 +137,7 @@ pub fn fuse_bag_file(
         topic: config.topic.clone(),
         frame: config.frame.clone(),
         label_field: labels.label_field.clone(),
+        tf_tolerance_ns: config.tf_tolerance_ns,
         ..BagOptions::default()
     };
     let bag_error = |path: &Path, cause: BagFuseError| MapperError::Bag {

@@ -309,6 +309,7 @@ impl<'o> BagBuilder<'o> {
             clouds,
             tf: self.tf,
             tf_messages: self.tf_messages,
+            tf_tolerance_ns: options.tf_tolerance_ns,
         })
     }
 }

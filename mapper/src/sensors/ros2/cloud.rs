@@ -82,9 +82,6 @@ impl Datatype {
             Self::F64 => 8,
         }
     }
-    fn is_float(self) -> bool {
-        matches!(self, Self::F32 | Self::F64)
-    }
 }
 
 /// One field to read: offset within a point and datatype.
@@ -162,7 +159,8 @@ fn slot(fields: &[PointField], name: &str, point_step: usize) -> Result<Slot, Cl
 }
 
 /// Decodes the points of `cloud`: x, y and z must be fields of the message, and
-/// `label_field` too if given (an integer datatype). Non-finite points are dropped
+/// `label_field` too if given (an integer datatype, or a float one whose values
+/// are whole numbers, as some tools store classes). Non-finite points are dropped
 /// and counted.
 pub fn decode_points(
     cloud: &PointCloud2<'_>,
@@ -177,12 +175,6 @@ pub fn decode_points(
     let label = match label_field {
         Some(name) => {
             let s = slot(&cloud.fields, name, point_step)?;
-            if s.datatype.is_float() {
-                return Err(bad(
-                    name,
-                    "a label field must have an integer datatype".to_string(),
-                ));
-            }
             Some((name, s))
         }
         None => None,
@@ -223,10 +215,14 @@ pub fn decode_points(
                 None => None,
                 Some((name, s)) => {
                     let v = s.read(point, big);
-                    if v < 0.0 {
+                    if !(v >= 0.0 && v <= f64::from(u32::MAX) && v.fract() == 0.0) {
                         return Err(bad(
                             name,
-                            format!("point {} has the negative label {v}", out.points.len()),
+                            format!(
+                                "point {} has the label {v} (labels are whole numbers 0–{})",
+                                out.points.len(),
+                                u32::MAX
+                            ),
                         ));
                     }
                     Some(v as u32)
@@ -324,7 +320,7 @@ mod tests {
         // row_step shorter than a row.
         c.row_step = 12;
         assert_eq!(decode_points(&c, None).unwrap_err().field, "row_step");
-        // A missing configured label, a bad datatype, a float label.
+        // A missing configured label, a bad datatype.
         let c = cloud(ok(), 12, 2, &data);
         assert_eq!(decode_points(&c, Some("class")).unwrap_err().field, "class");
         let c = cloud(
@@ -334,10 +330,28 @@ mod tests {
             &data,
         );
         assert_eq!(decode_points(&c, None).unwrap_err().field, "x");
+        // A float label (datatype 7, f32) is read when its values are whole
+        // numbers (here z, 0.0), and refused naming the point otherwise.
         let mut f = ok();
         f.push(field("label", 8, 7));
-        let c = cloud(f, 12, 2, &data);
-        assert_eq!(decode_points(&c, Some("label")).unwrap_err().field, "label");
+        let c = cloud(f.clone(), 12, 2, &data);
+        let labels: Vec<_> = decode_points(&c, Some("label"))
+            .unwrap()
+            .points
+            .iter()
+            .map(|p| p.label)
+            .collect();
+        assert_eq!(labels, [Some(0), Some(0)]);
+        let mut half = data;
+        half[20..24].copy_from_slice(&6.5f32.to_le_bytes());
+        let c = cloud(f, 12, 2, &half);
+        let e = decode_points(&c, Some("label")).unwrap_err();
+        assert_eq!(e.field, "label");
+        assert!(
+            e.problem.contains("point 1 has the label 6.5"),
+            "{}",
+            e.problem
+        );
         // Huge declared offsets do not overflow.
         let c = cloud(
             vec![field("x", u32::MAX, 8), field("y", 4, 7), field("z", 8, 7)],

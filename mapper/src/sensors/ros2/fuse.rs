@@ -43,6 +43,10 @@ pub struct BagSummary {
     pub scans_read: usize,
     /// Scans dropped because their transform to the map frame is missing.
     pub scans_dropped: usize,
+    /// Scans placed by holding a transform's end sample (`--tf-tolerance`).
+    pub scans_held: usize,
+    /// The largest hold, s (0 when none).
+    pub max_held_s: f64,
     /// Dropped scans per cause kind ([`ScanDropCause::kind`]).
     pub scan_drop_causes: BTreeMap<String, usize>,
     /// Points in all messages.
@@ -102,8 +106,7 @@ pub enum BagFuseError {
     /// No scan could be placed in the map frame.
     #[error(
         "every scan on {topic} was dropped ({dropped} of {scans}), none has a transform into map \
-         frame {frame}: {causes}{}",
-        suggestion.as_ref().map_or(String::new(), |f| format!("; --frame {f} places every scan"))
+         frame {frame}: {causes}{hints}"
     )]
     NoScan {
         /// Topic.
@@ -116,8 +119,10 @@ pub enum BagFuseError {
         scans: usize,
         /// The causes (the first scan's in full, then counts per kind).
         causes: String,
-        /// A map frame that places every scan.
-        suggestion: Option<String>,
+        /// What would place the scans, each after "; ": a map frame that places
+        /// every scan, the `--tf-tolerance` that would by holding the nearest
+        /// transform (with how far that transform moves over the span).
+        hints: String,
     },
     /// Scans were placed but every point was dropped.
     #[error(
@@ -173,6 +178,49 @@ fn describe_causes(causes: &BTreeMap<String, usize>) -> String {
         .join(", ")
 }
 
+/// The hints of [`BagFuseError::NoScan`]: a map frame that places every scan, and
+/// the `--tf-tolerance` that would place them when the widest time gap (`widest`:
+/// parent, child, before the first sample, s) is known.
+fn no_scan_hints(bag: &mut Bag, widest: Option<(String, String, bool, f64)>) -> String {
+    let mut hints = String::new();
+    if let Some(f) = bag.suggest_frame() {
+        hints.push_str(&format!("; --frame {f} places every scan"));
+    }
+    if let Some((parent, child, before, gap_s)) = widest {
+        // Rounded up to 0.1 s so the printed value places the scan.
+        let tolerance_s = (gap_s * 10.0).ceil() / 10.0;
+        let span_ns = (tolerance_s * 1e9) as u64;
+        hints.push_str(&format!(
+            "; --tf-tolerance {tolerance_s:.1} places them by holding transform {} (only right \
+             if the frames did not move in that time)",
+            hold_span(bag, &parent, &child, before, span_ns)
+        ));
+    }
+    hints
+}
+
+/// `parent -> child`'s end sample held for `gap_ns`, in words, with how far that
+/// transform moves over the same span of its samples (the evidence that holding it
+/// is right: a robot standing still before it starts logging poses).
+fn hold_span(bag: &Bag, parent: &str, child: &str, before_first: bool, gap_ns: u64) -> String {
+    let gap_s = gap_ns as f64 * 1e-9;
+    let (end, side) = if before_first {
+        ("first", "before")
+    } else {
+        ("last", "after")
+    };
+    let moves =
+        bag.tf()
+            .drift(child, before_first, gap_ns)
+            .map_or(String::new(), |(d_m, a_rad)| {
+                format!(
+                    "; over its {end} {gap_s:.1} s it moves {d_m:.2} m and {:.1}°",
+                    a_rad.to_degrees()
+                )
+            });
+    format!("{parent} -> {child} {gap_s:.3} s {side} its {end} sample{moves}")
+}
+
 /// Fuses every scan of `bag` (see the module docs). `classes` maps label values
 /// (when the bag was read with a label field); `progress` gets (scans done, scans)
 /// after each scan of the second pass.
@@ -202,6 +250,8 @@ pub fn fuse_bag(
         f64::NEG_INFINITY,
     ];
     let mut first_cause: Option<ScanDropCause> = None;
+    // The widest time gap of a dropped scan: (parent, child, before first, s).
+    let mut widest: Option<(String, String, bool, f64)> = None;
     let (mut placed, mut placed_points) = (0usize, 0u64);
     let mut pass1_drops = DropCounts::default();
     let mut pass1_label = 0u64;
@@ -210,6 +260,18 @@ pub fn fuse_bag(
             ScanOutcome::Scan(s) => {
                 placed += 1;
                 placed_points += s.total as u64;
+                if let Some(h) = &s.held {
+                    summary.scans_held += 1;
+                    summary.max_held_s = summary.max_held_s.max(h.gap_ns as f64 * 1e-9);
+                    let line = format!(
+                        "{} message {} placed with --tf-tolerance, holding transform {}",
+                        bag.topic(),
+                        s.index,
+                        hold_span(bag, &h.parent, &h.child, h.before_first, h.gap_ns)
+                    );
+                    tracing::warn!("{line}");
+                    summary.warnings.push(line);
+                }
                 pass1_drops.add(&s.drops);
                 for p in &s.points {
                     match fusion_point(p, classes) {
@@ -245,6 +307,22 @@ pub fn fuse_bag(
                 );
                 tracing::warn!("{line}");
                 summary.warnings.push(line);
+                if let ScanDropCause::BeforeFirst {
+                    parent,
+                    child,
+                    gap_s,
+                }
+                | ScanDropCause::AfterLast {
+                    parent,
+                    child,
+                    gap_s,
+                } = &cause
+                {
+                    if widest.as_ref().is_none_or(|w| *gap_s > w.3) {
+                        let before = matches!(cause, ScanDropCause::BeforeFirst { .. });
+                        widest = Some((parent.clone(), child.clone(), before, *gap_s));
+                    }
+                }
                 first_cause.get_or_insert(cause);
             }
         }
@@ -265,7 +343,7 @@ pub fn fuse_bag(
             dropped: summary.scans_dropped,
             scans: n,
             causes,
-            suggestion: bag.suggest_frame(),
+            hints: no_scan_hints(bag, widest),
         });
     }
     if !bounds.iter().all(|b| b.is_finite()) {

@@ -38,7 +38,7 @@ pub use cloud::CloudPoint;
 pub use error::BagError;
 pub use fuse::{fuse_bag, BagFuseError, BagFuseParams, BagSummary};
 pub use labels::{BagConfig, DEFAULT_BAG_TOML};
-pub use tf::{TfBuffer, TfError};
+pub use tf::{Held, TfBuffer, TfError};
 
 use crate::sensors::hygiene::{BoxFrame, DropCounts, Filters, PointFilter, Verdict};
 use nalgebra::{Isometry3, Point3};
@@ -55,6 +55,10 @@ pub struct BagOptions {
     pub label_field: Option<String>,
     /// Size budgets of the file.
     pub limits: ReadLimits,
+    /// How far outside a dynamic transform's samples a scan's stamp may be and
+    /// still be placed, holding the nearest sample (`--tf-tolerance`), ns. 0 (the
+    /// default): never; tf2 never extrapolates either.
+    pub tf_tolerance_ns: u64,
 }
 
 impl Default for BagOptions {
@@ -64,6 +68,7 @@ impl Default for BagOptions {
             frame: None,
             label_field: None,
             limits: ReadLimits::default(),
+            tf_tolerance_ns: 0,
         }
     }
 }
@@ -90,6 +95,7 @@ pub struct Bag {
     clouds: Vec<CloudMessage>,
     tf: TfBuffer,
     tf_messages: usize,
+    tf_tolerance_ns: u64,
 }
 
 /// One scan in the map frame.
@@ -107,6 +113,9 @@ pub struct Scan {
     pub total: usize,
     /// Points dropped, per cause.
     pub drops: DropCounts,
+    /// The transform edge held for this scan's stamp (within `--tf-tolerance`),
+    /// if any.
+    pub held: Option<Held>,
 }
 
 /// Why a scan has no transform into the map frame.
@@ -300,22 +309,27 @@ impl Bag {
                     cause,
                 }
             })?;
-        let pose = match self.tf.lookup(&self.frame, &c.frame_id, c.stamp_ns) {
-            Ok(pose) => pose,
-            Err(cause) => {
-                return Ok(ScanOutcome::Dropped {
-                    index: c.index,
-                    stamp_ns: c.stamp_ns,
-                    frame_id: c.frame_id.clone(),
-                    points: decoded.total,
-                    cause: ScanDropCause::of(&cause),
-                })
-            }
-        };
+        let pose =
+            match self
+                .tf
+                .lookup_within(&self.frame, &c.frame_id, c.stamp_ns, self.tf_tolerance_ns)
+            {
+                Ok(pose) => pose,
+                Err(cause) => {
+                    return Ok(ScanOutcome::Dropped {
+                        index: c.index,
+                        stamp_ns: c.stamp_ns,
+                        frame_id: c.frame_id.clone(),
+                        points: decoded.total,
+                        cause: ScanDropCause::of(&cause),
+                    })
+                }
+            };
         let box_pose = match &filters.self_box {
             None => None,
             Some(b) => Some((b, sensor_to_box(&mut self.tf, c, b)?)),
         };
+        let (pose, held) = pose;
         let filter = PointFilter::new(filters.ranges, box_pose);
         let mut drops = DropCounts {
             non_finite: decoded.non_finite as u64,
@@ -349,6 +363,7 @@ impl Bag {
             points,
             total: decoded.total,
             drops,
+            held,
         }))
     }
 

@@ -2,7 +2,10 @@
 //! every frame has one parent; static edges hold at all times, dynamic edges are
 //! interpolated between the two samples that bracket the lookup time (lerp of
 //! the translation, slerp of the rotation, as tf2 does) and are never
-//! extrapolated. Pure.
+//! extrapolated. A lookup may *hold* the first or last sample of an edge for a
+//! stamp up to a given tolerance outside its samples (`--tf-tolerance`,
+//! [`TfBuffer::lookup_within`]); the hold is reported, with how far the held edge
+//! moves over that span ([`TfBuffer::drift`]). Pure.
 
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use std::collections::BTreeMap;
@@ -78,6 +81,19 @@ struct Edge {
     is_static: bool,
     /// (stamp, child pose in parent); static edges keep only the newest.
     samples: Vec<(u64, Isometry3<f64>)>,
+}
+
+/// A dynamic edge whose end sample was held for a lookup outside its samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Held {
+    /// Parent frame of the edge.
+    pub parent: String,
+    /// Child frame of the edge.
+    pub child: String,
+    /// How far the stamp is from the held sample, ns.
+    pub gap_ns: u64,
+    /// The stamp is before the first sample (else after the last).
+    pub before_first: bool,
 }
 
 /// The transforms of a bag.
@@ -227,7 +243,14 @@ impl TfBuffer {
         Ok(out)
     }
 
-    fn edge_at(child: &str, e: &Edge, stamp_ns: u64) -> Result<Isometry3<f64>, TfError> {
+    /// Edge `e` (of `child`) at `stamp_ns`: interpolated, or its end sample held
+    /// when the stamp is at most `hold_ns` outside its samples (then `Some`).
+    fn edge_at(
+        child: &str,
+        e: &Edge,
+        stamp_ns: u64,
+        hold_ns: u64,
+    ) -> Result<(Isometry3<f64>, Option<Held>), TfError> {
         let extrapolation = || TfError::Extrapolation {
             parent: e.parent.clone(),
             child: child.to_string(),
@@ -236,14 +259,32 @@ impl TfBuffer {
             last_ns: e.samples.last().map_or(0, |s| s.0),
         };
         if e.is_static {
-            return e.samples.first().map(|s| s.1).ok_or_else(extrapolation);
+            return e
+                .samples
+                .first()
+                .map(|s| (s.1, None))
+                .ok_or_else(extrapolation);
         }
+        let held = |sample: &(u64, Isometry3<f64>), before: bool| {
+            let gap_ns = sample.0.abs_diff(stamp_ns);
+            (gap_ns <= hold_ns).then(|| {
+                (
+                    sample.1,
+                    Some(Held {
+                        parent: e.parent.clone(),
+                        child: child.to_string(),
+                        gap_ns,
+                        before_first: before,
+                    }),
+                )
+            })
+        };
         let after = e.samples.partition_point(|(s, _)| *s < stamp_ns);
         match (
             after.checked_sub(1).and_then(|i| e.samples.get(i)),
             e.samples.get(after),
         ) {
-            (_, Some((s, pose))) if *s == stamp_ns => Ok(*pose),
+            (_, Some((s, pose))) if *s == stamp_ns => Ok((*pose, None)),
             (Some((s0, p0)), Some((s1, p1))) => {
                 let f = (stamp_ns - s0) as f64 / (s1 - s0) as f64;
                 let translation = p0.translation.vector.lerp(&p1.translation.vector, f);
@@ -253,10 +294,45 @@ impl TfBuffer {
                     .rotation
                     .try_slerp(&p1.rotation, f, 1e-12)
                     .unwrap_or_else(|| p0.rotation.nlerp(&p1.rotation, f));
-                Ok(Isometry3::from_parts(translation.into(), rotation))
+                Ok((Isometry3::from_parts(translation.into(), rotation), None))
             }
-            _ => Err(extrapolation()),
+            (None, Some(first)) => held(first, true).ok_or_else(extrapolation),
+            (Some(last), None) => held(last, false).ok_or_else(extrapolation),
+            (None, None) => Err(extrapolation()),
         }
+    }
+
+    /// The sample stamps of the edge above `child` (ns, ascending; one for a
+    /// static edge, none for a frame without a parent).
+    pub fn stamps(&mut self, child: &str) -> Vec<u64> {
+        self.sort();
+        self.edges
+            .get(child)
+            .map_or_else(Vec::new, |e| e.samples.iter().map(|s| s.0).collect())
+    }
+
+    /// How far the dynamic edge `parent -> child` moves within `span_ns` of its
+    /// first sample (`from_first`) or its last: the largest translation (m) and
+    /// rotation (rad) of a sample in that span from the end sample. `None` for an
+    /// unknown or static edge.
+    pub fn drift(&self, child: &str, from_first: bool, span_ns: u64) -> Option<(f64, f64)> {
+        let e = self.edges.get(child).filter(|e| !e.is_static)?;
+        // By stamp, not position: the samples are sorted lazily, at lookups.
+        let end = if from_first {
+            e.samples.iter().min_by_key(|s| s.0)?
+        } else {
+            e.samples.iter().max_by_key(|s| s.0)?
+        };
+        let mut worst = (0.0f64, 0.0f64);
+        for (s, p) in &e.samples {
+            if s.abs_diff(end.0) > span_ns {
+                continue;
+            }
+            let d = end.1.inverse() * p;
+            worst.0 = worst.0.max(d.translation.vector.norm());
+            worst.1 = worst.1.max(d.rotation.angle());
+        }
+        Some(worst)
     }
 
     /// The pose of `source` in `target` at `stamp_ns` (maps points of `source`
@@ -267,9 +343,23 @@ impl TfBuffer {
         source: &str,
         stamp_ns: u64,
     ) -> Result<Isometry3<f64>, TfError> {
+        self.lookup_within(target, source, stamp_ns, 0)
+            .map(|(pose, _)| pose)
+    }
+
+    /// [`Self::lookup`], holding the end sample of a dynamic edge for a stamp at
+    /// most `hold_ns` outside its samples; the second value names the held edge
+    /// with the largest gap (`None`: nothing held).
+    pub fn lookup_within(
+        &mut self,
+        target: &str,
+        source: &str,
+        stamp_ns: u64,
+        hold_ns: u64,
+    ) -> Result<(Isometry3<f64>, Option<Held>), TfError> {
         self.sort();
         if target == source {
-            return Ok(Isometry3::identity());
+            return Ok((Isometry3::identity(), None));
         }
         for f in [target, source] {
             if !self.has_frame(f) {
@@ -303,15 +393,23 @@ impl TfBuffer {
             t = &t[..t.len() - 1];
         }
         // ancestor <- source and ancestor <- target.
-        let mut a_from_source = Isometry3::identity();
-        for (child, e) in s {
-            a_from_source = Self::edge_at(child, e, stamp_ns)? * a_from_source;
-        }
-        let mut a_from_target = Isometry3::identity();
-        for (child, e) in t {
-            a_from_target = Self::edge_at(child, e, stamp_ns)? * a_from_target;
-        }
-        Ok(a_from_target.inverse() * a_from_source)
+        let mut worst: Option<Held> = None;
+        let mut compose = |chain: &[(&str, &Edge)]| -> Result<Isometry3<f64>, TfError> {
+            let mut a_from = Isometry3::identity();
+            for (child, e) in chain {
+                let (pose, held) = Self::edge_at(child, e, stamp_ns, hold_ns)?;
+                if let Some(h) = held {
+                    if worst.as_ref().is_none_or(|w| h.gap_ns > w.gap_ns) {
+                        worst = Some(h);
+                    }
+                }
+                a_from = pose * a_from;
+            }
+            Ok(a_from)
+        };
+        let a_from_source = compose(s)?;
+        let a_from_target = compose(t)?;
+        Ok((a_from_target.inverse() * a_from_source, worst))
     }
 }
 
@@ -372,6 +470,38 @@ mod tests {
             b.lookup("map", "camera", 1),
             Err(TfError::UnknownFrame(..))
         ));
+    }
+
+    #[test]
+    fn holds_end_samples_within_the_tolerance_and_measures_their_drift() {
+        let mut b = TfBuffer::new();
+        let s = 1_000_000_000;
+        b.add(&tf("map", "base", 3 * s, 1.0, 0.0), false).unwrap();
+        b.add(&tf("map", "base", s, 0.0, 0.0), false).unwrap();
+        b.add(&tf("map", "base", 2 * s, 0.01, 0.0), false).unwrap();
+        b.add(&tf("base", "lidar", 0, 0.5, 0.0), true).unwrap();
+        // Not held: beyond the tolerance, or none given.
+        assert!(b.lookup_within("map", "lidar", s / 2, s * 4 / 10).is_err());
+        assert!(b.lookup("map", "lidar", s / 2).is_err());
+        // Held before the first sample and after the last.
+        let (p, held) = b.lookup_within("map", "lidar", s / 2, s * 6 / 10).unwrap();
+        assert!((p.translation.x - 0.5).abs() < 1e-12);
+        let held = held.unwrap();
+        assert_eq!((held.parent.as_str(), held.child.as_str()), ("map", "base"));
+        assert_eq!((held.gap_ns, held.before_first), (s / 2, true));
+        let (p, held) = b
+            .lookup_within("map", "lidar", 3 * s + s / 5, s / 2)
+            .unwrap();
+        assert!((p.translation.x - 1.5).abs() < 1e-12);
+        assert!(!held.unwrap().before_first);
+        // Inside the samples nothing is held.
+        assert_eq!(b.lookup_within("map", "lidar", s, s).unwrap().1, None);
+        // The first second moves 0.01 m, the whole edge 1 m; static edges: none.
+        let (d, a) = b.drift("base", true, s).unwrap();
+        assert!((d - 0.01).abs() < 1e-12 && a.abs() < 1e-12);
+        assert!((b.drift("base", false, 2 * s).unwrap().0 - 1.0).abs() < 1e-12);
+        assert_eq!(b.drift("lidar", true, s), None);
+        assert_eq!(b.stamps("base"), vec![s, 2 * s, 3 * s]);
     }
 
     #[test]
