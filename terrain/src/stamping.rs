@@ -48,12 +48,17 @@ pub fn is_obstruction(map: &TerrainMap, i: u32, j: u32) -> bool {
             // The slope's share of d: the same step one cell behind the cell or one
             // beyond the neighbour; at the edge of the data (neither observed), the
             // parallel pairs one cell to either side.
-            let mut predicted: [Option<f32>; 6] = [None; 6];
+            let mut predicted: [Option<f32>; 7] = [None; 7];
             if let Some(zb) = z_at(ci - di, cj - dj) {
                 predicted[0] = Some(zs - zb);
             }
             if let Some(zf) = z_at(ci + 2 * di, cj + 2 * dj) {
                 predicted[1] = Some(zf - zn);
+            }
+            // Both sides known: their mean too (exact on any quadratic, so a
+            // curvature at the cell's scale is never a step).
+            if let (Some(b), Some(f)) = (predicted[0], predicted[1]) {
+                predicted[6] = Some(0.5 * (b + f));
             }
             if predicted[0].is_none() && predicted[1].is_none() {
                 for (slot, (si, sj)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {

@@ -203,8 +203,9 @@ fn oracle_differs(old: &MapCell, new: &MapCell) -> bool {
 /// Brute-force obstruction rule (docs/design.md §2): source flag, or (observed
 /// geometry and (span > 0.30 m or, for some observed 8-neighbour n, the support
 /// step d = z_n − z_c exceeds 0.30 m and so does |d − p| for every known slope
-/// prediction p: the step behind the cell, the step beyond n, or — only when
-/// neither is observed — the parallel steps one cell to either side)).
+/// prediction p: the step behind the cell, the step beyond n, their mean when both
+/// are known, or — only when neither is observed — the parallel steps one cell to
+/// either side)).
 fn oracle_obstruction(map: &TerrainMap) -> Vec<bool> {
     let g = map.geometry();
     let (w, h) = (g.width as i64, g.height as i64);
@@ -237,6 +238,9 @@ fn oracle_obstruction(map: &TerrainMap) -> Vec<bool> {
                         }
                         if let Some(zf) = z(i + 2 * di, j + 2 * dj) {
                             preds.push(zf - zn);
+                        }
+                        if let [b, f] = preds[..] {
+                            preds.push(0.5 * (b + f));
                         }
                         if preds.is_empty() {
                             for (si, sj) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
@@ -471,4 +475,49 @@ proptest! {
         }
         prop_assert_eq!(map.sample_support(f64::NAN, y0), Sample::Outside);
     }
+}
+
+/// A valley of constant curvature (z = 0.04 x², 2 m cells: the step between cells
+/// grows by 0.32 m per cell, more than the threshold) is never a step away from the
+/// grid's edge (where only one side predicts): the mean of the steps behind and
+/// beyond predicts it exactly. The same valley with a 0.8 m step at one cell
+/// boundary still is, on both sides of it and at most one cell farther (a step counts by what no
+/// smooth explanation takes away: the steeper side's slope explains 0.32 m of it,
+/// so a 0.6 m step would not be one here — nor under the rule without the mean).
+#[test]
+fn a_curved_valley_is_not_a_step_but_a_step_in_it_is() {
+    let g = GridGeometry::new(-17.0, 0.0, 2.0, 17, 5).unwrap();
+    let valley = |step_m: f32| -> Vec<MapCell> {
+        (0..g.len())
+            .map(|k| {
+                let (i, _) = g.cell_of(k);
+                let (x, _) = g.cell_center(i, 0);
+                let z = 0.04 * (x * x) as f32 + if i >= 9 { step_m } else { 0.0 };
+                MapCell {
+                    z_support_m: z,
+                    z_upper_m: z,
+                    confidence: 0.0,
+                    surface: 0,
+                    flags: cell_flags::GEOMETRY_OBSERVED,
+                    reserved: 0,
+                }
+            })
+            .collect()
+    };
+    // Columns stamped in the middle row, two cells from either end.
+    let stamped = |map: &TerrainMap| -> Vec<u32> {
+        (2..g.width - 2)
+            .filter(|&i| map.obstruction()[g.index(i, 2)])
+            .collect()
+    };
+    let smooth = new_map(&g, &valley(0.0));
+    assert_eq!(stamped(&smooth), Vec::<u32>::new());
+    assert_eq!(smooth.obstruction(), &oracle_obstruction(&smooth)[..]);
+    let stepped = new_map(&g, &valley(0.8));
+    let at = stamped(&stepped);
+    assert!(
+        at.contains(&8) && at.contains(&9) && at.iter().all(|i| (7..=10).contains(i)),
+        "{at:?}"
+    );
+    assert_eq!(stepped.obstruction(), &oracle_obstruction(&stepped)[..]);
 }

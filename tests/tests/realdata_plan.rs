@@ -3,8 +3,8 @@
 //! planes fitted to the tile's own ground returns (class 2, read here with the
 //! `las` crate, not through the mapper) under the vehicle's footprint never exceed
 //! the policy's attitude limits by more than [`ATTITUDE_TOLERANCE_DEG`]; no route
-//! is `reached` over support that was not fitted; the same tile at 0.5, 1 and 2 m
-//! marks almost none of its gently sloping ground as obstruction.
+//! is `reached` over support that was not fitted. (The obstruction rule at 0.5, 1
+//! and 2 m cells on the same tiles: `realdata_obstruction.rs`.)
 //!
 //! The files are not in the repository: the tests read the folder named by
 //! `VCTP_REALDATA` and skip, saying so, when it is unset.
