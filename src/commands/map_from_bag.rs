@@ -175,6 +175,7 @@ fn print_summary(args: &Args, s: &BagSummary) {
             "cells_observed": s.cells_observed,
             "cells_inferred": s.cells_inferred,
             "cells_obstructed": s.cells_obstructed,
+            "overhead_returns": s.overhead_returns,
             "elapsed_s": s.elapsed.as_secs_f64(),
             "warnings": s.warnings,
         });
@@ -231,5 +232,11 @@ fn print_summary(args: &Args, s: &BagSummary) {
         "  increments {}, cells observed {} ({} inferred), obstructed {}",
         s.increments, s.cells_observed, s.cells_inferred, s.cells_obstructed
     );
+    if s.overhead_returns > 0 {
+        println!(
+            "  returns above the body band (overhead, not obstructing) {}",
+            s.overhead_returns
+        );
+    }
     println!("  time {:.3} s", s.elapsed.as_secs_f64());
 }

@@ -23,8 +23,8 @@ pub struct Args {
     /// The MCAP recording to write.
     #[arg(long)]
     pub out: PathBuf,
-    /// Map resolution, m (default: the DEM's post spacing in metres, to 3
-    /// significant digits, within the map's 0.01–10 m).
+    /// Map resolution, m (default: 1 m, or the DEM's post spacing if finer; coarser
+    /// only where 1 m cells would exceed 4 Mi cells; within the map's 0.01–10 m).
     #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
     pub resolution: Option<f64>,
     /// Only this rectangle of map metres: X0,Y0,W,H (lower-left corner, size; for a
@@ -87,6 +87,7 @@ pub fn run(args: &Args) -> Result<()> {
     let dem = read_dem(&args.file)?;
     let options = DemOptions {
         resolution_m: args.resolution,
+        resample_fine: true,
         crop: args.crop,
         units: args.units.clone(),
         ..DemOptions::default()

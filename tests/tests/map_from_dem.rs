@@ -46,7 +46,22 @@ fn an_ascii_grid_with_a_prj_round_trips_its_posts() {
     );
     assert!(!dir.join("g.mcap").exists());
     std::fs::write(dir.join("g.prj"), UTM13N).unwrap();
-    let out = dir.vctp(&["map", "from-dem", "g.asc", "--out", "g.mcap", "--json"]);
+    // The default resamples at 1 m (design §12.1); at the posts' own 10 m each
+    // cell is a post.
+    let out = dir.vctp(&["map", "from-dem", "g.asc", "--out", "g1.mcap", "--json"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["resolution_m"], 1.0, "{r}");
+    let out = dir.vctp(&[
+        "map",
+        "from-dem",
+        "g.asc",
+        "--resolution",
+        "10",
+        "--out",
+        "g.mcap",
+        "--json",
+    ]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let r: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(r["crs"].as_str().unwrap().contains("g.prj"), "{r}");

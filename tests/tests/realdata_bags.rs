@@ -279,3 +279,72 @@ fn vctp_map_from_bag_on_the_husky_bag() {
     );
     assert!(out.is_file());
 }
+
+#[test]
+fn overhead_wires_do_not_block_the_street_for_the_small_robot() {
+    let Some(dir) = bag("nebula_vls128_1frame") else {
+        return;
+    };
+    // The street runs along +y from the sensor; wires and canopy hang several
+    // metres over it. With the small robot's 0.9 m body band they are overhead.
+    let scratch = ScratchDir::new(&unique_prefix("realdata-street"));
+    let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/small_robot.toml");
+    let robot = robot.to_str().unwrap();
+    // The frame within 40 m, mapped with `extra` flags.
+    let map = |extra: &[&str], out: &str| -> std::process::Output {
+        let mut args = vec![
+            "map",
+            "from-bag",
+            dir.to_str().unwrap(),
+            "--max-range",
+            "40",
+        ];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out]);
+        let o = scratch.vctp(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o
+    };
+    let o = map(&["--vehicle", robot, "--json"], "v.mcap");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let overhead = v["overhead_returns"].as_u64().unwrap();
+    println!("nebula_vls128_1frame: {overhead} returns above the small robot's body band");
+    assert!(overhead > 1_000, "{v}");
+    // The query along the street on a map: its plan JSON.
+    let along_street = |map: &str, json: &str| -> serde_json::Value {
+        scratch.vctp(&[
+            "plan",
+            "--map",
+            map,
+            "--vehicle",
+            robot,
+            "--start",
+            "0,0,90",
+            "--goal",
+            "0,25",
+            "--json",
+            json,
+        ]);
+        serde_json::from_slice(&std::fs::read(scratch.path().join(json)).unwrap()).unwrap()
+    };
+    let j = along_street("v.mcap", "p.json");
+    let length = j["metrics"]["length_m"].as_f64().unwrap_or(f64::NAN);
+    println!(
+        "nebula_vls128_1frame, small robot along the street: {}, {length:.1} m for 25 m",
+        j["outcome"]
+    );
+    // A route exists (it may be `unverified`: the scan's ground rings are sparse
+    // at range) and goes straight down the street, no detour around the wires.
+    assert!(
+        matches!(j["outcome"].as_str(), Some("reached" | "unverified")),
+        "{j}"
+    );
+    assert!(length <= 25.0 * 1.05, "{length}");
+    // The contrast: each cell's own returns (z_upper = the highest return, wires
+    // and all) send the same query on a detour, or nowhere.
+    map(&["--support", "cell"], "c.mcap");
+    let c = along_street("c.mcap", "c.json");
+    let cell_length = c["metrics"]["length_m"].as_f64().unwrap_or(f64::INFINITY);
+    println!("  the cell model: {} {cell_length:.1} m", c["outcome"]);
+    assert!(cell_length > 1.5 * 25.0, "{c}");
+}

@@ -52,6 +52,11 @@ impl Ground {
                 }
             }
         }
+        Self::from_points(pts)
+    }
+
+    /// Points bucketed by `BUCKET_M` squares for [`Self::under`].
+    fn from_points(pts: Vec<[f64; 3]>) -> Self {
         let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
         for (k, p) in pts.iter().enumerate() {
             let key = (
@@ -215,6 +220,43 @@ fn plan(dir: &ScratchDir, map: &str, start: [f64; 3], goal: [f64; 2], json: &str
     panic!("no admissible start near the requested one on {map}");
 }
 
+/// A route planned between `start` and `goal` (heading towards the goal) on
+/// `map`, and its independent check against `ground`.
+struct Checked {
+    outcome: String,
+    length_m: f64,
+    support_checked: f64,
+    c_z: f64,
+    fitted: usize,
+    bad: usize,
+    worst_pitch_deg: f64,
+    worst_roll_deg: f64,
+}
+
+fn plan_and_check(
+    dir: &ScratchDir,
+    map: &str,
+    start: [f64; 2],
+    goal: [f64; 2],
+    ground: &Ground,
+) -> Checked {
+    let psi = (goal[1] - start[1]).atan2(goal[0] - start[0]).to_degrees();
+    let j = plan(dir, map, [start[0], start[1], psi], goal, "p.json");
+    let samples = j["samples"].as_array().cloned().unwrap_or_default();
+    let m = &j["metrics"];
+    let (fitted, bad, worst_pitch_deg, worst_roll_deg) = check_route(&samples, ground);
+    Checked {
+        outcome: j["outcome"].as_str().unwrap().to_string(),
+        length_m: m["length_m"].as_f64().unwrap_or(0.0),
+        support_checked: m["support_checked"].as_f64().unwrap_or(0.0),
+        c_z: m["c_z"].as_f64().unwrap_or(0.0),
+        fitted,
+        bad,
+        worst_pitch_deg,
+        worst_roll_deg,
+    }
+}
+
 /// The grid of an import report: (x0, y0, width m, height m).
 fn extent(r: &Value) -> (f64, f64, f64, f64) {
     let g = &r["map"]["geometry"];
@@ -256,18 +298,18 @@ fn routes_on_real_tiles_respect_the_attitude_limits_of_the_files_own_ground() {
             let (x0, y0, w, h) = extent(&r);
             let start = [x0 + q[0] * w, y0 + q[1] * h];
             let goal = [x0 + q[2] * w, y0 + q[3] * h];
-            let psi = (goal[1] - start[1]).atan2(goal[0] - start[0]).to_degrees();
-            let j = plan(&dir, "t.mcap", [start[0], start[1], psi], goal, "p.json");
-            let outcome = j["outcome"].as_str().unwrap().to_string();
-            let samples = j["samples"].as_array().cloned().unwrap_or_default();
-            let m = &j["metrics"];
-            let checked = m["support_checked"].as_f64().unwrap_or(0.0);
-            let (fitted, bad, wp, wr) = check_route(&samples, &ground);
+            let Checked {
+                outcome,
+                length_m,
+                support_checked: checked,
+                c_z,
+                fitted,
+                bad,
+                worst_pitch_deg: wp,
+                worst_roll_deg: wr,
+            } = plan_and_check(&dir, "t.mcap", start, goal, &ground);
             eprintln!(
-                "{name} @ {res} m: {outcome}, L {:.1} m, support checked {:.3}, C_Z {:.3}; independent fits {fitted}, over the limits {bad}, worst pitch {wp:.1}°, roll {wr:.1}°",
-                m["length_m"].as_f64().unwrap_or(0.0),
-                checked,
-                m["c_z"].as_f64().unwrap_or(0.0),
+                "{name} @ {res} m: {outcome}, L {length_m:.1} m, support checked {checked:.3}, C_Z {c_z:.3}; independent fits {fitted}, over the limits {bad}, worst pitch {wp:.1}°, roll {wr:.1}°",
             );
             if outcome == "reached" {
                 assert!(
@@ -278,4 +320,195 @@ fn routes_on_real_tiles_respect_the_attitude_limits_of_the_files_own_ground() {
             assert_eq!(bad, 0, "{name} @ {res} m: {bad} of {fitted} poses exceed the limits by more than {ATTITUDE_TOLERANCE_DEG}° on the file's own ground (worst pitch {wp:.1}°, roll {wr:.1}°)");
         }
     }
+}
+
+/// An ESRI ASCII grid, read here independently of the mapper: posts at the cell
+/// centres of its raster (x = xllcorner + (c + ½)·cellsize, row 0 northmost).
+struct AsciiDem {
+    cols: usize,
+    rows: usize,
+    x0: f64,
+    y0: f64,
+    cell: f64,
+    z: Vec<Option<f64>>,
+}
+
+impl AsciiDem {
+    fn read(path: &Path) -> Self {
+        let text = std::fs::read_to_string(path).unwrap();
+        let mut words = text.split_whitespace();
+        let mut header = HashMap::new();
+        for _ in 0..6 {
+            let k = words.next().unwrap().to_ascii_lowercase();
+            let v: f64 = words.next().unwrap().parse().unwrap();
+            header.insert(k, v);
+        }
+        let nodata = header["nodata_value"];
+        let z: Vec<Option<f64>> = words
+            .map(|w| w.parse::<f64>().unwrap())
+            .map(|v| (v != nodata).then_some(v))
+            .collect();
+        let (cols, rows) = (header["ncols"] as usize, header["nrows"] as usize);
+        assert_eq!(z.len(), cols * rows, "{}", path.display());
+        Self {
+            cols,
+            rows,
+            x0: header["xllcorner"],
+            y0: header["yllcorner"],
+            cell: header["cellsize"],
+            z,
+        }
+    }
+
+    /// The post of column c, row r counted from the south.
+    fn post(&self, c: usize, r: usize) -> Option<f64> {
+        self.z[(self.rows - 1 - r) * self.cols + c]
+    }
+
+    /// The bilinear surface between the posts sampled every `step` m (where all
+    /// four posts around a point exist), as ground points.
+    fn surface(&self, step: f64) -> Ground {
+        let mut pts = Vec::new();
+        let (w, h) = (
+            (self.cols - 1) as f64 * self.cell,
+            (self.rows - 1) as f64 * self.cell,
+        );
+        let (nx, ny) = ((w / step) as usize, (h / step) as usize);
+        for b in 0..=ny {
+            for a in 0..=nx {
+                let (u, v) = (a as f64 * step / self.cell, b as f64 * step / self.cell);
+                let (c, r) = (
+                    (u as usize).min(self.cols - 2),
+                    (v as usize).min(self.rows - 2),
+                );
+                let (fu, fv) = (u - c as f64, v - r as f64);
+                let (Some(z00), Some(z10), Some(z01), Some(z11)) = (
+                    self.post(c, r),
+                    self.post(c + 1, r),
+                    self.post(c, r + 1),
+                    self.post(c + 1, r + 1),
+                ) else {
+                    continue;
+                };
+                let z = z00 * (1.0 - fu) * (1.0 - fv)
+                    + z10 * fu * (1.0 - fv)
+                    + z01 * (1.0 - fu) * fv
+                    + z11 * fu * fv;
+                let x = self.x0 + 0.5 * self.cell + a as f64 * step;
+                let y = self.y0 + 0.5 * self.cell + b as f64 * step;
+                pts.push([x, y, z]);
+            }
+        }
+        Ground::from_points(pts)
+    }
+
+    /// The existing post nearest the point at fractions (fx, fy) of the raster.
+    fn post_near(&self, fx: f64, fy: f64) -> [f64; 2] {
+        let (tc, tr) = (fx * self.cols as f64, fy * self.rows as f64);
+        let mut best = (f64::INFINITY, [0.0, 0.0]);
+        for r in 0..self.rows {
+            for c in 0..self.cols {
+                if self.post(c, r).is_none() {
+                    continue;
+                }
+                let d = (c as f64 - tc).hypot(r as f64 - tr);
+                if d < best.0 {
+                    let x = self.x0 + (c as f64 + 0.5) * self.cell;
+                    let y = self.y0 + (r as f64 + 0.5) * self.cell;
+                    best = (d, [x, y]);
+                }
+            }
+        }
+        best.1
+    }
+}
+
+#[test]
+fn routes_on_real_dems_respect_the_attitude_limits_of_the_dem_s_own_posts() {
+    let Some(root) = realdata() else { return };
+    let mut reached = 0;
+    for name in [
+        "dem/landlab_sevilleta_DEM_10m.asc",
+        "dem/landlab_west_bijou_gully_3m.asc",
+    ] {
+        let file = root.join(name);
+        let dem = AsciiDem::read(&file);
+        let ground = dem.surface(0.5);
+        let dir = ScratchDir::new(&unique_prefix("realdata_dem_plan"));
+        // No .prj beside these grids: metres, as their sources state.
+        let o = dir.vctp(&[
+            "map",
+            "from-dem",
+            file.to_str().unwrap(),
+            "--units",
+            "m",
+            "--out",
+            "d.mcap",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{name}: {}", text(&o.stderr));
+        let r: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(r["resolution_m"], 1.0, "{name}: {r}");
+        let (start, goal) = (dem.post_near(0.25, 0.3), dem.post_near(0.75, 0.7));
+        let Checked {
+            outcome,
+            length_m,
+            support_checked: checked,
+            fitted,
+            bad,
+            worst_pitch_deg: wp,
+            worst_roll_deg: wr,
+            ..
+        } = plan_and_check(&dir, "d.mcap", start, goal, &ground);
+        eprintln!(
+            "{name}: {outcome}, L {length_m:.1} m for {:.1} m straight, support checked {checked:.3}; \
+             independent fits {fitted}, over the limits {bad}, worst pitch {wp:.1}°, roll {wr:.1}°",
+            (goal[0] - start[0]).hypot(goal[1] - start[1]),
+        );
+        if outcome == "reached" {
+            reached += 1;
+            assert!(
+                checked >= 0.9,
+                "{name}: reached with support fitted on {checked}"
+            );
+            assert!(fitted >= 10, "{name}: only {fitted} independent fits");
+        }
+        assert_eq!(bad, 0, "{name}: {bad} of {fitted} poses exceed the limits by more than {ATTITUDE_TOLERANCE_DEG}° on the DEM's own posts (worst pitch {wp:.1}°, roll {wr:.1}°)");
+    }
+    // The geographic GeoTIFF (3 arc-seconds, projected to UTM 14N by the mapper):
+    // a 1 km crop at the default 1 m, planned corner to corner.
+    let dir = ScratchDir::new(&unique_prefix("realdata_dem_plan"));
+    let tif = root.join("dem/pysheds_dem.tif");
+    let o = dir.vctp(&[
+        "map",
+        "from-dem",
+        tif.to_str().unwrap(),
+        "--crop",
+        "656000,3616000,1000,1000",
+        "--out",
+        "t.mcap",
+    ]);
+    assert!(o.status.success(), "pysheds_dem.tif: {}", text(&o.stderr));
+    let j = plan(
+        &dir,
+        "t.mcap",
+        [656_150.0, 3_616_150.0, 45.0],
+        [656_850.0, 3_616_850.0],
+        "p.json",
+    );
+    let m = &j["metrics"];
+    eprintln!(
+        "dem/pysheds_dem.tif (1 km crop): {}, L {:.1} m for 989.9 m straight, support checked {:.3}",
+        j["outcome"],
+        m["length_m"].as_f64().unwrap_or(0.0),
+        m["support_checked"].as_f64().unwrap_or(0.0)
+    );
+    if j["outcome"] == "reached" {
+        reached += 1;
+        assert!(m["support_checked"].as_f64().unwrap() >= 0.9, "{j}");
+    }
+    assert!(
+        reached >= 2,
+        "routes across only {reached} of the 3 real DEMs"
+    );
 }

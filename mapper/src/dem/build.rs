@@ -47,8 +47,13 @@ impl DemUnits {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DemOptions {
     /// Map resolution, m; default: the post spacing in metres (3 significant
-    /// digits, within the map's 0.01–10 m).
+    /// digits, within the map's 0.01–10 m), or with `resample_fine` the
+    /// [`auto_resolution`].
     pub resolution_m: Option<f64>,
+    /// Without `resolution_m`, resample finer than the posts ([`auto_resolution`]:
+    /// 1 m, coarser only to stay within [`AUTO_CELL_BUDGET`] cells), as
+    /// `vctp map from-dem` does by default.
+    pub resample_fine: bool,
     /// Only this rectangle of map metres.
     pub crop: Option<Crop>,
     /// Overrides the file's CRS.
@@ -145,6 +150,27 @@ pub fn default_resolution(spacing_m: f64) -> f64 {
     }
     let p = 10f64.powi(spacing_m.log10().floor() as i32 - 2);
     (spacing_m / p).round() * p
+}
+
+/// The cells a default DEM map may hold (a 2 × 2 km area at 1 m): finer cells
+/// than that are asked for with `--resolution` (and `--crop`).
+pub const AUTO_CELL_BUDGET: f64 = 4.0 * 1024.0 * 1024.0;
+
+/// The default resolution of a DEM map over `area_m2` whose posts give `posts_m`
+/// (docs/design.md §12.1): 1 m, or the posts' spacing if finer — at 1 m a post-to-
+/// post height change is spread over many cells, so the neighbour-step rule (a
+/// threshold on cell differences, §2) sees the bilinear surface, not the DEM's
+/// own roughness between posts — or, where 1 m cells would exceed
+/// [`AUTO_CELL_BUDGET`], the finest resolution (3 significant digits, rounded up)
+/// that keeps within it, never coarser than the posts.
+pub fn auto_resolution(posts_m: f64, area_m2: f64) -> f64 {
+    let fine = posts_m.min(1.0);
+    if !(area_m2.is_finite() && area_m2 > 0.0) || area_m2 / (fine * fine) <= AUTO_CELL_BUDGET {
+        return fine;
+    }
+    let r = (area_m2 / AUTO_CELL_BUDGET).sqrt();
+    let p = 10f64.powi(r.log10().floor() as i32 - 2);
+    ((r / p).ceil() * p).min(posts_m)
 }
 
 /// Builds the map of `dem`.
@@ -284,18 +310,34 @@ pub fn build_map(dem: &DemGrid, options: &DemOptions) -> Result<DemMap, DemError
         f64::from(ipc_types::check::MIN_RESOLUTION_M),
         f64::from(ipc_types::check::MAX_RESOLUTION_M),
     );
+    let area_m2 = match &options.crop {
+        Some(c) => c.w * c.h,
+        None => (bounds_m[2] - bounds_m[0]) * (bounds_m[3] - bounds_m[1]),
+    };
     let r = match options.resolution_m {
         Some(r) => r,
         None => {
-            let s = default_resolution(spacing_m.0.min(spacing_m.1));
-            if s > hi {
+            let posts = default_resolution(spacing_m.0.min(spacing_m.1));
+            let r = if options.resample_fine {
+                auto_resolution(posts.clamp(lo, hi), area_m2)
+            } else {
+                posts.clamp(lo, hi)
+            };
+            if r < posts.min(hi) {
+                notes.push(format!(
+                    "resampled at {r} m, finer than the {:.1} × {:.1} m posts: the obstruction \
+                     rule then sees the bilinear surface's slope, not post-to-post differences \
+                     (--resolution overrides)",
+                    spacing_m.0, spacing_m.1
+                ));
+            } else if posts > hi {
                 notes.push(format!(
                     "the post spacing {:.1} × {:.1} m is coarser than the map's largest \
                      resolution: the map uses {hi} m cells and interpolates between posts",
                     spacing_m.0, spacing_m.1
                 ));
             }
-            s.clamp(lo, hi)
+            r
         }
     };
     if !(r.is_finite() && (lo..=hi).contains(&r)) {
@@ -506,6 +548,20 @@ mod tests {
                         10 11 12 13\n\
                         20 21 -9999 23\n\
                         30 31 32 33\n";
+
+    #[test]
+    fn auto_resolutions() {
+        // 10 m posts over 670 × 530 m: 1 m cells (355 k).
+        assert_eq!(auto_resolution(10.0, 670.0 * 530.0), 1.0);
+        // Posts finer than 1 m keep their spacing.
+        assert_eq!(auto_resolution(0.5, 1e4), 0.5);
+        // 10 × 10 km: 1 m would be 100 M cells; 4.89 m keeps within 4 Mi.
+        let r = auto_resolution(10.0, 1e8);
+        assert!((r - 4.89).abs() < 1e-9, "{r}");
+        assert!(1e8 / (r * r) <= AUTO_CELL_BUDGET);
+        // Never coarser than the posts (the cell limit then names --crop).
+        assert_eq!(auto_resolution(3.0, 1e12), 3.0);
+    }
 
     #[test]
     fn default_resolutions() {

@@ -64,6 +64,9 @@ pub struct BagSummary {
     pub points_dropped_label: u64,
     /// Points fusion refused (outside the grid, |z| beyond the elevation range).
     pub points_dropped_fusion: u64,
+    /// Returns above the body band (overhead wires, canopy; support-surface model
+    /// only): kept in the map's counts, never obstructing.
+    pub overhead_returns: u64,
     /// Increments produced.
     pub increments: usize,
     /// Observed cells of the final map (inferred start-patch cells included).
@@ -392,6 +395,7 @@ pub fn fuse_bag(
                 summary.points_used += out.stats.used as u64;
                 summary.points_dropped_fusion += (out.stats.outside + out.stats.invalid) as u64;
                 summary.cells_inferred = out.stats.cells_inferred;
+                summary.overhead_returns += out.stats.overhead as u64;
                 if let Some(inc) = out.increment {
                     increments.push(inc);
                 }
