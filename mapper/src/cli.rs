@@ -75,6 +75,63 @@ pub struct Args {
     /// Which returns are kept, and the start-patch fill (bag and live mode).
     #[command(flatten)]
     pub hygiene: HygieneArgs,
+    /// The support model (bag and live mode).
+    #[command(flatten)]
+    pub support: SupportArgs,
+}
+
+/// The support-model flags (docs/design.md §12.2), shared by `mapper`, `vctp
+/// mapper` and `vctp map from-bag`, so that a live run fuses as the offline import.
+#[derive(clap::Args, Debug, Clone, PartialEq)]
+pub struct SupportArgs {
+    /// Support model: `surface` (a TIN of ground returns read at cell centres,
+    /// cells between returns inferred, returns above the body band not
+    /// obstructing; docs/design.md §12.2) or `cell` (each cell's own returns only).
+    #[arg(long, default_value = "surface", value_parser = ["surface", "cell"])]
+    pub support: String,
+    /// Longest TIN edge interpolated across, m (a gap wider than it stays
+    /// unobserved). Default 1.5 m: ground rings of a scan are sparse at range.
+    #[arg(long, default_value_t = 1.5, value_parser = ipc_types::bounds::bounded_f64(0.0, 100.0, "m"))]
+    pub fill_edge: f64,
+    /// Vehicle TOML whose body height sets the body band (returns more than body
+    /// height + 0.3 m above the support do not obstruct; default: the built-in
+    /// vehicle, 2.3 m).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Body band, m, overriding the vehicle's.
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.05, 1000.0, "m"))]
+    pub body_band: Option<f64>,
+}
+
+impl Default for SupportArgs {
+    fn default() -> Self {
+        Self {
+            support: "surface".into(),
+            fill_edge: 1.5,
+            vehicle: None,
+            body_band: None,
+        }
+    }
+}
+
+impl SupportArgs {
+    /// The support-surface parameters these flags give (`None` for `--support
+    /// cell`); reads the vehicle file for the body band.
+    pub fn surface(
+        &self,
+    ) -> Result<Option<crate::fusion::SurfaceParams>, terrain::config_files::ConfigFileError> {
+        if self.support != "surface" {
+            return Ok(None);
+        }
+        let body_band_m = match self.body_band {
+            Some(b) => b,
+            None => terrain::config_files::load_vehicle(self.vehicle.as_deref())?.body_band_m(),
+        };
+        Ok(Some(crate::fusion::SurfaceParams {
+            max_edge_m: self.fill_edge,
+            body_band_m,
+        }))
+    }
 }
 
 /// The sensor-hygiene flags (docs/design.md §13), shared by `mapper`, `vctp mapper`
@@ -198,6 +255,7 @@ pub fn live_config(args: &Args) -> anyhow::Result<LiveConfig> {
     crate::sensors::live::live_box_pose(&filters)?;
     let mut fusion = BagFuseParams::default().fusion;
     fusion.start_fill = args.hygiene.start_fill();
+    fusion.surface = args.support.surface()?;
     Ok(LiveConfig {
         geometry,
         map_id: 0x5643_5450_4c49_5645, // "VCTPLIVE"
@@ -224,6 +282,7 @@ pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
         ..BagFuseParams::default()
     };
     fuse.fusion.start_fill = args.hygiene.start_fill();
+    fuse.fusion.surface = args.support.surface()?;
     Ok(MapperConfig {
         bag,
         topic: args.topic,
