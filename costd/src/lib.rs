@@ -46,7 +46,6 @@ pub mod cli;
 mod compiler;
 pub mod daemon;
 mod error;
-pub mod field;
 mod kernel;
 mod method;
 mod params;
@@ -55,7 +54,9 @@ mod stencil;
 
 pub use compiler::{Compiler, UpdateStats};
 pub use error::CostError;
-pub use field::{CellRect, QueryField};
+// The field's storage is the terrain model's (`terrain::query_field`), so that the
+// planner reads it without depending on costd.
 pub use method::{AttitudeTerm, Method, SurfaceQuery};
 pub use params::{BodyCostParams, CompilerParams};
 pub use simd::SimdLevel;
+pub use terrain::{CellRect, QueryField};

@@ -12,10 +12,10 @@ use crate::error::AssessError;
 use crate::field::{AttitudeLimits, CostView};
 use crate::lattice::PrimitiveSet;
 use crate::route::Route;
-use costd::QueryField;
 use ipc_types::cell_flags;
 use serde::Serialize;
 use terrain::catalogue::sinkage_cost;
+use terrain::QueryField;
 use terrain::{Heading, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Assessment metrics of one route.

@@ -3,7 +3,7 @@
 
 use crate::daemon::{self, DaemonConfig};
 use crate::PlannerParams;
-use costd::cli::ConfigArgs;
+use stage::ConfigArgs;
 use std::sync::atomic::AtomicBool;
 
 /// One line of what the program does (`--help`).

@@ -6,8 +6,8 @@
 //! are lattice poses (cell centre, heading bin) within a search radius.
 
 use crate::planner::Pose;
-use costd::QueryField;
 use ipc_types::{reasons, HeadingCost};
+use terrain::QueryField;
 use terrain::{Heading, Policy, VehicleParams};
 
 /// An admissible start pose near a requested one.

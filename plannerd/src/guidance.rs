@@ -4,8 +4,8 @@
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::edt;
 use crate::field::CostView;
-use costd::QueryField;
 use terrain::Heading;
+use terrain::QueryField;
 
 /// Reverse travel multiplier m(reverse) of Eq. 4.
 pub const REVERSE_MULTIPLIER: f64 = 1.25;

@@ -6,13 +6,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use common::{compile, planner};
-use costd::QueryField;
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::field::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
 use plannerd::{Planner, Pose};
 use std::sync::atomic::AtomicBool;
 use terrain::scenario::{self, Family};
+use terrain::QueryField;
 use terrain::{Heading, Policy, SurfaceCatalogue, TerrainMap};
 
 mod common;

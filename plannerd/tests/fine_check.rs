@@ -5,11 +5,11 @@
 mod common;
 
 use common::*;
-use costd::QueryField;
 use plannerd::check::{fine_check, Obstacles, Violations};
 use plannerd::lattice::Shape;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
+use terrain::QueryField;
 use terrain::{Heading, Policy, VehicleParams};
 
 const START: Pose = Pose {

@@ -3,12 +3,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use common::compile;
-use costd::QueryField;
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
 use std::sync::atomic::AtomicBool;
 use terrain::scenario::{self, Family, VARIANTS};
+use terrain::QueryField;
 use terrain::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 mod common;

@@ -11,13 +11,13 @@
 mod common;
 
 use common::*;
-use costd::QueryField;
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
 use plannerd::guidance::goal_cells;
 use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
 use std::sync::atomic::AtomicBool;
+use terrain::QueryField;
 use terrain::{Policy, VehicleParams};
 
 const W_M: f64 = 14.0;

@@ -21,7 +21,7 @@ fn planner() -> Planner {
     .unwrap()
 }
 
-fn no_violations(p: &Planner, r: &plannerd::Route, f: &costd::QueryField, o: &Obstacles) {
+fn no_violations(p: &Planner, r: &plannerd::Route, f: &terrain::QueryField, o: &Obstacles) {
     let v = fine_check(
         r,
         p.primitive_set(),

@@ -5,13 +5,13 @@
 mod common;
 
 use common::*;
-use costd::QueryField;
 use ipc_types::reasons;
 use plannerd::check::{fine_check, primitive_clear, primitive_k_integral, Obstacles};
 use plannerd::lattice::PrimitiveSet;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision, Route};
 use std::collections::BTreeSet;
 use std::sync::atomic::AtomicBool;
+use terrain::QueryField;
 use terrain::{GridGeometry, Heading, Policy, VehicleParams};
 
 /// (cell, heading bin) pairs of the search's K samples.

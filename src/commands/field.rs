@@ -5,9 +5,9 @@
 use crate::commands::common::replay;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
-use costd::cli::{ConfigArgs, Configs};
 use costd::{BodyCostParams, Compiler, CompilerParams, Method, QueryField};
 use serde::Serialize;
+use stage::{ConfigArgs, Configs};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use terrain::recording::{read_recording, Recording};

@@ -12,12 +12,12 @@ use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
 use plannerd::Outcome;
 use std::process::ExitCode;
 
-use costd::cli::{ConfigArgs, Configs};
 use plannerd::assess::{assess, AssessInputs, Assessment};
 use plannerd::check::Obstacles;
 use plannerd::lattice::Direction;
 use plannerd::{PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
+use stage::{ConfigArgs, Configs};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;

@@ -1,7 +1,7 @@
 //! Loading the vehicle, policy and surface-catalogue configuration files (the only
 //! file I/O of the configuration types; the parsers themselves are pure). Every
 //! error names the file. Shared by the `vctp` command and the daemons (their
-//! `--policy`, `--vehicle` and `--surfaces` flags are `costd::cli::ConfigArgs`).
+//! `--policy`, `--vehicle` and `--surfaces` flags are `stage::ConfigArgs`).
 
 use crate::catalogue::CatalogueError;
 use crate::{ConfigError, Policy, SurfaceCatalogue, VehicleParams};

@@ -709,9 +709,9 @@ impl Engine {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use costd::QueryField;
     use costd::{Compiler, Method};
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
+    use terrain::QueryField;
     use terrain::{GridGeometry, MapParams, SurfaceCatalogue, TerrainMap};
 
     fn flat_map() -> TerrainMap {

@@ -4,11 +4,11 @@
 
 use super::error::InputError;
 use crate::field::{CostView, FieldStore, RectWrite};
-use costd::QueryField;
 use ipc_types::check::check_cost_update;
 use ipc_types::{cost_flags, CellCost, CostUpdateHeader, SeqEvent, SeqTracker};
 use std::borrow::Cow;
 use terrain::GridGeometry;
+use terrain::QueryField;
 
 /// What applying a cost update (or snapshot) changed.
 #[derive(Debug, Clone, PartialEq, Eq)]

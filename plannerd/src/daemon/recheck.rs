@@ -310,12 +310,12 @@ mod tests {
     use super::*;
     use crate::planner::Pose;
     use crate::PlannerParams;
-    use costd::QueryField;
     use costd::{Compiler, Method};
     use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
     use proptest::prelude::*;
     use proptest::test_runner::{Config, TestRunner};
     use std::sync::atomic::AtomicBool;
+    use terrain::QueryField;
     use terrain::{MapParams, Policy, SurfaceCatalogue, TerrainMap};
 
     const W: u32 = 150;

@@ -73,7 +73,7 @@ impl CompactField {
     }
 
     /// The compact form of a costd field.
-    pub fn from_query_field(field: &costd::QueryField, limits: AttitudeLimits) -> Self {
+    pub fn from_query_field(field: &terrain::QueryField, limits: AttitudeLimits) -> Self {
         Self::build(*field.geometry(), field.cells(), limits)
     }
 

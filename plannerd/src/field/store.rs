@@ -3,9 +3,9 @@
 
 use super::compact::CompactField;
 use super::view::{AttitudeLimits, CostView};
-use costd::QueryField;
 use ipc_types::CellCost;
 use terrain::GridGeometry;
+use terrain::QueryField;
 
 /// A rectangle of a cost update: `w` cells wide from column `i0`, row `j0`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

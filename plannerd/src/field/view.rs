@@ -1,7 +1,7 @@
 //! [`CostView`]: the planner's read access to a query field.
 
-use costd::QueryField;
 use ipc_types::HeadingCost;
+use terrain::QueryField;
 use terrain::{GridGeometry, Heading, Policy};
 
 /// The attitude limits a field's attitude questions are asked under (a policy's

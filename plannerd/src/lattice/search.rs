@@ -50,13 +50,13 @@ use crate::params::PlannerParams;
 use crate::path_distance::PathDistance;
 use crate::planner::Pose;
 use crate::route::{Route, RouteStep};
-use costd::QueryField;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::BuildHasherDefault;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use terrain::GridGeometry;
+use terrain::QueryField;
 use terrain::{Heading, Policy, VehicleParams};
 
 /// Why the lattice search stopped.

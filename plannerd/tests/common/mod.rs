@@ -3,9 +3,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(dead_code)]
 
-use costd::QueryField;
 use ipc_types::{reasons, CellCost, HeadingCost};
 use plannerd::check::Obstacles;
+use terrain::QueryField;
 use terrain::{GridGeometry, Heading, VehicleParams};
 
 /// A grid of `w_m` × `h_m` metres at 0.2 m with the origin at (0, 0).

@@ -8,11 +8,11 @@
 
 use super::session::{Live, Step};
 use anyhow::{Context, Result};
-use costd::cli::ConfigArgs;
 use ipc_types::RouteSample;
 use plannerd::check::Obstacles;
 use plannerd::{Planner, PlannerParams, Pose};
 use serde::Serialize;
+use stage::ConfigArgs;
 use std::sync::atomic::AtomicBool;
 use terrain::{ScenarioInfo, TerrainMap};
 

@@ -1,7 +1,12 @@
 //! The eight-heading query field: one [`CellCost`] per map cell, in the IPC layout.
+//!
+//! Its storage only: costd computes it (`costd::Compiler`), plannerd reads it. It is
+//! here, in the terrain model, because it is a per-cell layer over a
+//! [`GridGeometry`] indexed by [`Heading`], and both the computing and the reading
+//! side depend on this crate (the contract, `ipc-types`, is below the grid model).
 
+use crate::{GridGeometry, Heading};
 use ipc_types::{CellCost, HeadingCost};
-use terrain::{GridGeometry, Heading};
 
 /// A rectangle of cells, `i0..i0+w` × `j0..j0+h`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
