@@ -20,7 +20,7 @@ use std::process::ExitCode;
 struct Cli {
     /// Log filter (tracing EnvFilter syntax), e.g. `info` or `costd=debug`
     /// [default: warn; the stage subcommands: their stage's default].
-    #[arg(long, global = true, env = ipc_types::stage::LOG_ENV)]
+    #[arg(long, global = true, env = stage::LOG_ENV)]
     log: Option<String>,
     #[command(subcommand)]
     command: Command,
@@ -115,11 +115,11 @@ fn main() -> ExitCode {
         default_sigpipe();
     }
     let default_log = stage.map_or("warn", |(_, level)| level);
-    ipc_types::stage::init_logging(cli.log.as_deref(), default_log);
+    stage::init_logging(cli.log.as_deref(), default_log);
     // The launcher passes the filter on to the stages it starts through `VCTP_LOG`,
     // so `vctp --log info run ...` reaches replayer, costd and plannerd too.
     if let Some(log) = &cli.log {
-        std::env::set_var(ipc_types::stage::LOG_ENV, log);
+        std::env::set_var(stage::LOG_ENV, log);
     }
     let result: anyhow::Result<()> = match cli.command {
         Command::Run(args) => commands::run::run(args),
@@ -140,5 +140,5 @@ fn main() -> ExitCode {
         Command::Foxglove(args) => viewer::cli::run(args),
         Command::SimVehicle(args) => plannerd::sim::cli::run(args),
     };
-    ipc_types::stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
+    stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
 }

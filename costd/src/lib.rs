@@ -42,6 +42,7 @@
 
 pub mod bounds;
 mod clearance;
+#[cfg(feature = "cli")]
 pub mod cli;
 mod compiler;
 pub mod daemon;

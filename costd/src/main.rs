@@ -5,5 +5,5 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     use costd::cli;
-    ipc_types::stage::main("costd", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
+    stage::main("costd", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
 }

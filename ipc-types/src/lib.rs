@@ -6,6 +6,11 @@
 //! All types are `#[repr(C)]`, little-endian on the wire, and carry an explicit
 //! versioned iceoryx2 `type_name` so that a stage written in another language
 //! (see `tests/python/`) can open the same services.
+//!
+//! It may depend on iceoryx2 and iceoryx2-bb-posix (for `ZeroCopySend` and the
+//! [`transport`] module), thiserror, tracing and libc, and on no other workspace
+//! crate: no clap and no log set-up (the stage programs' start-up is the `stage`
+//! crate's; `.ci/run` checks it).
 
 pub mod bounds;
 pub mod check;
@@ -20,7 +25,6 @@ pub mod route;
 pub mod seq;
 pub mod services;
 pub mod snapshot;
-pub mod stage;
 pub mod stats;
 pub mod time;
 pub mod transport;

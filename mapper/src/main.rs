@@ -6,5 +6,5 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     use mapper::cli;
-    ipc_types::stage::main("mapper", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
+    stage::main("mapper", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
 }

@@ -5,5 +5,5 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     use plannerd::cli;
-    ipc_types::stage::main("plannerd", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
+    stage::main("plannerd", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
 }

@@ -6,5 +6,5 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     use replayer::cli;
-    ipc_types::stage::main("replayer", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
+    stage::main("replayer", cli::ABOUT, cli::DEFAULT_LOG, cli::run)
 }

@@ -19,7 +19,7 @@ const START_TIMEOUT: Duration = Duration::from_secs(20);
 
 /// The stages' log filter: `VCTP_LOG` if set, else `warn` (keeps the timeline readable).
 pub fn stage_log() -> String {
-    std::env::var(ipc_types::stage::LOG_ENV).unwrap_or_else(|_| "warn".into())
+    std::env::var(stage::LOG_ENV).unwrap_or_else(|_| "warn".into())
 }
 
 /// How to start each stage under one iceoryx2 prefix.

@@ -6,5 +6,7 @@
 //! contract (`ipc-types`) and the algorithm libraries stay free of clap.
 
 mod config_args;
+mod start;
 
 pub use config_args::{ConfigArgs, Configs};
+pub use start::{exit_code, init_logging, main, LOG_ENV};

@@ -1,4 +1,4 @@
-//! Start-up shared by the stage programs (`replayer`, `costd`, `plannerd`) and the
+//! Start-up shared by the stage programs (`replayer`, `costd`, `plannerd`, `mapper`) and the
 //! `vctp` command that also runs them as subcommands (`vctp costd …`): one log
 //! set-up with a per-stage default filter, and one way to turn a stage's result
 //! into an exit code.
