@@ -40,7 +40,7 @@ enum Command {
     /// Inspect map recordings, or make one from a LAS/LAZ survey file.
     Map {
         #[command(subcommand)]
-        command: commands::map_info::MapCommand,
+        command: offline::map_info::MapCommand,
     },
     /// Print the surface catalogue with each surface's sinkage z and cost c for the
     /// configured vehicle.
@@ -49,7 +49,7 @@ enum Command {
     Scenario(commands::scenario::Args),
     /// Compile a recording's eight-heading query field (JSON), or check selective
     /// updates against full rebuilds (`--check-selective`).
-    Field(commands::field::Args),
+    Field(offline::field::Args),
     /// Plan on the final map of a recording: one-screen summary, optional JSON (exit
     /// code per outcome class, see `vctp plan --help`).
     Plan(commands::plan::Args),
@@ -125,10 +125,10 @@ fn main() -> ExitCode {
         Command::Run(args) => commands::run::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Stress(args) => commands::stress::run(args),
-        Command::Map { command } => commands::map_info::run(command),
+        Command::Map { command } => offline::map_info::run(command),
         Command::Catalogue(args) => commands::catalogue::run(args),
         Command::Scenario(args) => commands::scenario::run(args),
-        Command::Field(args) => commands::field::run(args),
+        Command::Field(args) => offline::field::run(args),
         // `vctp plan` has its own exit codes per outcome class.
         Command::Plan(args) => return commands::plan::main(args),
         Command::Experiments(args) => commands::experiments::run(args),

@@ -145,7 +145,7 @@ pub fn bar_full_ms(cells: usize) -> f64 {
 /// with its description.
 fn bench_map(args: &FieldArgs) -> Result<(TerrainMap, String)> {
     if let Some(path) = &args.map {
-        let (map, _) = super::common::final_map(path)?;
+        let (map, _) = offline::common::final_map(path)?;
         let g = map.geometry();
         let name = format!("{} ({}×{} cells)", path.display(), g.width, g.height);
         return Ok((map, name));
@@ -165,7 +165,7 @@ fn field(args: &FieldArgs) -> Result<()> {
     let threads = worker_threads();
     let (mut map, map_name) = bench_map(args)?;
     let g = *map.geometry();
-    let policy = super::common::load_policy(&args.policy)?;
+    let policy = offline::common::load_policy(&args.policy)?;
     let mut compiler = Compiler::new(
         &VehicleParams::default(),
         &policy,

@@ -136,7 +136,7 @@ struct RepairCase {
 pub fn run(args: &Args) -> Result<()> {
     let (map, info, map_name) = load_map(args)?;
     let g = *map.geometry();
-    let policy = super::common::load_policy(&args.policy)?;
+    let policy = offline::common::load_policy(&args.policy)?;
     let vehicle = VehicleParams::default();
     let mut compiler = Compiler::new(
         &vehicle,
@@ -472,7 +472,7 @@ fn ok_word(b: bool) -> &'static str {
 /// scenario record and a name for the report.
 fn load_map(args: &Args) -> Result<(TerrainMap, Option<ScenarioInfo>, String)> {
     if let Some(path) = &args.map {
-        let (map, info) = super::common::final_map(path)?;
+        let (map, info) = offline::common::final_map(path)?;
         let g = map.geometry();
         let name = format!("{} ({}×{} cells)", path.display(), g.width, g.height);
         return Ok((map, info, name));

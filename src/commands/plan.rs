@@ -3,10 +3,10 @@
 //! ended (see [`EXIT_CODES`]); an inadmissible start is explained in words with the
 //! nearest admissible start poses.
 
-use crate::commands::common::final_map;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method};
+use offline::common::final_map;
 use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
 use plannerd::Outcome;
@@ -200,7 +200,7 @@ fn prepare(args: &Args) -> Result<Prepared> {
     inputs.extend(args.config.input_paths());
     for (flag, out) in [("--json", &args.json), ("--png", &args.png)] {
         if let Some(out) = out {
-            crate::commands::common::refuse_overwriting_inputs(flag, out, &inputs)?;
+            offline::common::refuse_overwriting_inputs(flag, out, &inputs)?;
         }
     }
     let Configs {

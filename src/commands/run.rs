@@ -119,7 +119,7 @@ impl Args {
             bail!("--timeout-s {} must be a positive number", self.timeout_s);
         }
         let bag = self.bag.clone().map(|bag| {
-            crate::commands::map_from_bag::mapper_config(
+            offline::map_from_bag::mapper_config(
                 bag,
                 self.topic.clone(),
                 self.frame.clone(),

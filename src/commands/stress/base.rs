@@ -6,9 +6,9 @@
 //! rough --size-m SIZE_M`).
 
 use super::session::Base;
-use crate::commands::common::final_map;
 use crate::launcher::bumps::builtin_base;
 use anyhow::{bail, Result};
+use offline::common::final_map;
 use std::path::Path;
 use terrain::scenario::rough::{self, RoughParams};
 use terrain::{MapParams, ScenarioInfo, TerrainMap};

@@ -193,7 +193,7 @@ pub fn run(args: Args) -> Result<()> {
         return run_sweep(&args, &template, &prefix_of, &cleanup);
     }
     if let (Some(csv), Some(map)) = (&args.memory_csv, &args.map) {
-        crate::commands::common::refuse_overwriting_inputs("--memory-csv", csv, &[map])?;
+        offline::common::refuse_overwriting_inputs("--memory-csv", csv, &[map])?;
     }
     let base = match &args.map {
         Some(p) => load_base(&p.to_string_lossy(), &args)?,
@@ -270,7 +270,7 @@ fn run_sweep(
         .collect::<Result<Vec<_>>>()?;
     if let Some(png) = &args.png {
         let inputs: Vec<&std::path::Path> = specs.iter().map(std::path::Path::new).collect();
-        crate::commands::common::refuse_overwriting_inputs("--png", png, &inputs)?;
+        offline::common::refuse_overwriting_inputs("--png", png, &inputs)?;
     }
     let template = Step {
         check_final: false,

@@ -3,8 +3,8 @@
 //! recording of one `NEW_MAP` increment, which plays through the replayer and plans
 //! with `vctp plan`.
 
-use crate::commands::common::{refuse_overwriting_inputs, MetresOrAuto};
-use crate::commands::map_output::write_new_map;
+use crate::common::{refuse_overwriting_inputs, MetresOrAuto};
+use crate::map_output::write_new_map;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -119,7 +119,7 @@ struct Report {
     advice: Option<String>,
     z_min_m: Option<f32>,
     z_max_m: Option<f32>,
-    map: crate::commands::map_info::MapSummary,
+    map: crate::map_info::MapSummary,
     seconds: f64,
     points_per_s: f64,
 }
@@ -286,7 +286,7 @@ pub fn run(args: &Args) -> Result<()> {
 fn advice(
     counts: &mapper::survey::LasSummary,
     resolution_m: f32,
-    map: &crate::commands::map_info::MapSummary,
+    map: &crate::map_info::MapSummary,
 ) -> Option<String> {
     let d = counts.density_per_m2?;
     let per_cell = d * f64::from(resolution_m).powi(2);

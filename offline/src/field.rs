@@ -2,7 +2,7 @@
 //! (`--json OUT.json`), or check selective updates against full rebuilds increment
 //! by increment (`--check-selective`).
 
-use crate::commands::common::replay;
+use crate::common::replay;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method, QueryField};
@@ -49,7 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(out) = &args.json {
         let mut inputs = vec![args.map.as_path()];
         inputs.extend(args.config.input_paths());
-        crate::commands::common::refuse_overwriting_inputs("--json", out, &inputs)?;
+        crate::common::refuse_overwriting_inputs("--json", out, &inputs)?;
     }
     let Configs {
         policy,
@@ -115,32 +115,36 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// One increment of `--check-selective`.
-pub(crate) struct IncrementCheck {
+pub struct IncrementCheck {
     /// The selective field equals the full rebuild bit for bit (reasons, flags, values).
-    pub(crate) equal: bool,
+    pub equal: bool,
     /// Fraction of (cell, heading) pairs the selective path recomputed.
-    pub(crate) fraction: f64,
+    pub fraction: f64,
     /// The selective path itself chose a full rebuild (new map, large change).
-    pub(crate) full_rebuild: bool,
+    pub full_rebuild: bool,
     /// Wall time of the selective update, s.
-    pub(crate) selective_s: f64,
+    pub selective_s: f64,
     /// Wall time of the full rebuild, s.
-    pub(crate) full_s: f64,
+    pub full_s: f64,
 }
 
 /// Outcome of `--check-selective`.
-pub(crate) struct SelectiveReport {
-    pub(crate) increments: usize,
-    pub(crate) equal: usize,
-    pub(crate) differing: Vec<usize>,
-    pub(crate) mean_fraction: f64,
+pub struct SelectiveReport {
+    /// Increments checked.
+    pub increments: usize,
+    /// Increments after which the selective field equalled the full rebuild.
+    pub equal: usize,
+    /// Indices of the increments after which they differed.
+    pub differing: Vec<usize>,
+    /// Mean fraction of pairs the selective path recomputed.
+    pub mean_fraction: f64,
     /// Per increment, in order.
-    pub(crate) per_increment: Vec<IncrementCheck>,
+    pub per_increment: Vec<IncrementCheck>,
 }
 
 /// Replays `rec` increment by increment, updating one field selectively and
 /// comparing it with a full rebuild after every increment.
-pub(crate) fn check_selective(
+pub fn check_selective(
     compiler: &mut Compiler,
     rec: &Recording,
     path: &Path,
@@ -329,13 +333,8 @@ mod tests {
 
     #[test]
     fn policy_errors_name_the_input() {
-        assert_eq!(
-            crate::commands::common::load_policy("F")
-                .unwrap()
-                .pitch_max_deg,
-            5.0
-        );
-        let e = crate::commands::common::load_policy("/nonexistent/p.toml")
+        assert_eq!(crate::common::load_policy("F").unwrap().pitch_max_deg, 5.0);
+        let e = crate::common::load_policy("/nonexistent/p.toml")
             .unwrap_err()
             .to_string();
         assert!(e.contains("p.toml"), "{e}");

@@ -19,14 +19,14 @@ pub enum MapCommand {
     Info(InfoArgs),
     /// Fuse a LAS/LAZ survey file into a map recording (docs/design.md §12): CRS
     /// units honoured, ASPRS classes through a table, one NEW_MAP increment.
-    FromLas(super::map_from_las::Args),
+    FromLas(crate::map_from_las::Args),
     /// Resample a DEM (GeoTIFF or ESRI ASCII grid) onto a map recording
     /// (docs/design.md §12.1): CRS honoured, geographic grids projected to UTM, one
     /// NEW_MAP increment.
-    FromDem(super::map_from_dem::Args),
+    FromDem(crate::map_from_dem::Args),
     /// Fuse a ROS 2 bag's point clouds (PointCloud2 + /tf) into a recording, one
     /// increment per scan.
-    FromBag(super::map_from_bag::Args),
+    FromBag(crate::map_from_bag::Args),
 }
 
 /// Arguments of `vctp map info`.
@@ -50,9 +50,9 @@ pub struct InfoArgs {
 pub fn run(cmd: MapCommand) -> Result<()> {
     match cmd {
         MapCommand::Info(args) => info(&args),
-        MapCommand::FromLas(args) => super::map_from_las::run(&args),
-        MapCommand::FromDem(args) => super::map_from_dem::run(&args),
-        MapCommand::FromBag(args) => super::map_from_bag::run(args),
+        MapCommand::FromLas(args) => crate::map_from_las::run(&args),
+        MapCommand::FromDem(args) => crate::map_from_dem::run(&args),
+        MapCommand::FromBag(args) => crate::map_from_bag::run(args),
     }
 }
 

@@ -2,7 +2,7 @@
 //! one `NEW_MAP` increment as a normal recording, then the summary `vctp map info`
 //! would print of it.
 
-use crate::commands::map_info::{summarize, MapSummary};
+use crate::map_info::{summarize, MapSummary};
 use anyhow::{Context, Result};
 use std::path::Path;
 use terrain::config_files::load_vehicle;

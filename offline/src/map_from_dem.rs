@@ -3,8 +3,8 @@
 //! a map and written as a normal recording of one `NEW_MAP` increment, like
 //! `vctp map from-las`.
 
-use crate::commands::common::refuse_overwriting_inputs;
-use crate::commands::map_output::write_new_map;
+use crate::common::refuse_overwriting_inputs;
+use crate::map_output::write_new_map;
 use anyhow::Result;
 use clap::Args as ClapArgs;
 use mapper::crop::Crop;
@@ -66,7 +66,7 @@ struct Report {
     notes: Vec<String>,
     z_min_m: Option<f32>,
     z_max_m: Option<f32>,
-    map: crate::commands::map_info::MapSummary,
+    map: crate::map_info::MapSummary,
     seconds: f64,
 }
 

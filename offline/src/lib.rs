@@ -1,0 +1,19 @@
+//! The offline commands of `vctp` on files, no processes: map recordings made from a
+//! LAS/LAZ survey, a DEM or a ROS 2 bag (`vctp map from-las|from-dem|from-bag`),
+//! their inspection (`vctp map info`), the query field of a recording and the
+//! selective-update check (`vctp field`), and the pieces they share (replaying a
+//! recording into its final map, refusing to overwrite an input). Each command is
+//! its clap `Args` and a `run`; `vctp` parses and calls them.
+//!
+//! It may depend on the libraries (`terrain`, `mapper`, `costd`, `plannerd`), the
+//! contract and `stage` (shared flags), clap and anyhow (command bodies report
+//! errors to a user, as the stages' `cli` modules do); not on the launcher, the
+//! tools or any process supervision. The tools and the launcher depend on it.
+
+pub mod common;
+pub mod field;
+pub mod map_from_bag;
+pub mod map_from_dem;
+pub mod map_from_las;
+pub mod map_info;
+pub mod map_output;
