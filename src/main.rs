@@ -8,7 +8,6 @@
 
 mod alloc_count;
 mod commands;
-mod launcher;
 mod plot;
 
 use clap::{Parser, Subcommand};
@@ -30,10 +29,10 @@ struct Cli {
 enum Command {
     /// Run replayer, costd and plannerd as separate processes on a recording, with a
     /// live timeline and a final summary.
-    Run(commands::run::Args),
+    Run(launcher::cli::run::Args),
     /// Demo: the hidden-object scenario planned, withdrawn when the obstruction
     /// appears, and repaired (exit 0 only if that happened).
-    Demo(commands::demo::Args),
+    Demo(launcher::cli::demo::Args),
     /// Stress the pipeline with synthetic increments and print the end-to-end
     /// latency distribution per stage.
     Stress(commands::stress::Args),
@@ -122,8 +121,8 @@ fn main() -> ExitCode {
         std::env::set_var(stage::LOG_ENV, log);
     }
     let result: anyhow::Result<()> = match cli.command {
-        Command::Run(args) => commands::run::run(args),
-        Command::Demo(args) => commands::demo::run(args),
+        Command::Run(args) => launcher::cli::run::run(args),
+        Command::Demo(args) => launcher::cli::demo::run(args),
         Command::Stress(args) => commands::stress::run(args),
         Command::Map { command } => offline::map_info::run(command),
         Command::Catalogue(args) => commands::catalogue::run(args),

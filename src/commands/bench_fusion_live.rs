@@ -7,12 +7,12 @@
 
 use super::bench::{median_ms, Machine};
 use super::bench_fusion::{scan, OS1_128_POINTS_PER_S};
-use crate::launcher::supervisor::Supervisor;
-use crate::launcher::{locate::Stages, run_prefix, LiveInput};
 use anyhow::{bail, Context, Result};
 use ipc_types::transport::settings::{MAP_INCREMENTS, SENSOR_POINTS};
 use ipc_types::transport::{create_node, IncrementSubscriber, PointsPublisher};
 use ipc_types::{point_labels, PointsHeader, PROTOCOL_VERSION};
+use launcher::supervisor::Supervisor;
+use launcher::{locate::Stages, run_prefix, LiveInput};
 use mapper::fusion::{Point, PointLabel};
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -55,7 +55,7 @@ fn in_sensor_frame(points: &[Point], origin: (f64, f64, f64)) -> Vec<ipc_types::
 pub fn run(scans: usize, json: bool) -> Result<()> {
     let prefix = run_prefix();
     let result = measure(&prefix, scans, json);
-    crate::launcher::cleanup::remove_prefix_files(&prefix);
+    launcher::cleanup::remove_prefix_files(&prefix);
     result
 }
 

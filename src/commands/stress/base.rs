@@ -6,8 +6,8 @@
 //! rough --size-m SIZE_M`).
 
 use super::session::Base;
-use crate::launcher::bumps::builtin_base;
 use anyhow::{bail, Result};
+use launcher::bumps::builtin_base;
 use offline::common::final_map;
 use std::path::Path;
 use terrain::scenario::rough::{self, RoughParams};

@@ -124,7 +124,7 @@ pub fn compare(
         field_at_last_increment: live.snapshot_map_seq == live.expected_map_seq,
         field_equal: live.field.bit_equal(&field),
         route_at_last_increment: live.route_map_seq == live.expected_map_seq,
-        fresh_event: crate::launcher::timeline::event_name(live.route_event),
+        fresh_event: launcher::timeline::event_name(live.route_event),
         offline_route: offline.is_some(),
         route_equal,
         samples: (

@@ -25,10 +25,10 @@ mod slow;
 mod sweep;
 mod vehicle;
 
-use crate::launcher::run_prefix;
 use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
+use launcher::run_prefix;
 use session::{Base, Step};
 use slow::SlowConsumer;
 use std::path::PathBuf;
@@ -153,7 +153,7 @@ fn load_base(spec: &str, args: &Args) -> Result<Base> {
 /// Runs the stress test (and removes its generated prefixes' files afterwards).
 pub fn run(args: Args) -> Result<()> {
     if let Some(p) = &args.prefix {
-        crate::launcher::supervisor::refuse_prefix_in_use(p)?;
+        launcher::supervisor::refuse_prefix_in_use(p)?;
     }
     if args.start.is_some() || args.goal.is_some() {
         if args.map.is_none() && args.sweep_maps.is_none() {
@@ -186,7 +186,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let cleanup = |p: &str| {
         if own_prefix {
-            crate::launcher::cleanup::remove_prefix_files(p);
+            launcher::cleanup::remove_prefix_files(p);
         }
     };
     if args.sweep {

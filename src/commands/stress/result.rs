@@ -4,9 +4,9 @@
 
 use super::memory::MemoryReport;
 use super::session::{Base, Observed, Step};
-use crate::launcher::summary::Percentiles;
-use crate::launcher::timeline::{event_name, span_ms};
 use ipc_types::{cost_flags, RouteEvent};
+use launcher::summary::Percentiles;
+use launcher::timeline::{event_name, span_ms};
 use serde_json::{json, Value};
 use std::collections::{HashMap, HashSet};
 

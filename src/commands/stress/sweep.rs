@@ -15,9 +15,9 @@
 
 use super::result::{self, Verdict};
 use super::session::{run_step, Base, Step};
-use crate::launcher::summary::Percentiles;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
+use launcher::summary::Percentiles;
 use serde::Serialize;
 use serde_json::{json, Value};
 

@@ -5,9 +5,9 @@
 //! carried by the `Withdrawn`) to the repaired route (docs/design.md §6 "Vehicle
 //! progress").
 
-use crate::launcher::summary::Percentiles;
 use ipc_types::transport::PoseSubscriber;
 use ipc_types::{cell_flags, MapCell, MapIncrementHeader, RouteEvent, RouteHeader, RouteSample};
+use launcher::summary::Percentiles;
 use serde_json::{json, Value};
 use std::time::{Duration, Instant};
 use terrain::TerrainMap;

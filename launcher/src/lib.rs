@@ -2,10 +2,18 @@
 //! `vctp` executable (building them when run inside the workspace), starting each
 //! stage as its own OS process under a unique iceoryx2 prefix, restarting a crashed
 //! stage, forwarding termination and always reaping children; plus the live
-//! timeline and summary of `vctp run` / `vctp demo`.
+//! timeline and summary of `vctp run` / `vctp demo`, whose commands are [`cli`].
+//!
+//! It may depend on the contract (iceoryx2 ports, prefixes, the parent watchdog),
+//! the libraries whose configurations it passes on (`terrain`, `mapper`, `plannerd`,
+//! `viewer`), `offline` (the bag mapper configuration of `vctp run --bag`), `stage`,
+//! clap and anyhow; it starts the stages as processes (`vctp <stage>`), never links
+//! their loops into its own. The tools (`vctp stress`, `bench fusion --live`) and
+//! the `vctp` binary depend on it.
 
 pub mod bumps;
 pub mod cleanup;
+pub mod cli;
 pub mod locate;
 pub mod pipeline;
 pub mod summary;

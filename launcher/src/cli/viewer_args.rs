@@ -1,7 +1,7 @@
 //! The view flags shared by `vctp run` and `vctp demo` (`--foxglove [ADDR]`,
 //! `--record OUT.mcap`, `--foxglove-heading H`).
 
-use crate::launcher::viewer::ViewerOptions;
+use crate::viewer::ViewerOptions;
 use clap::Args as ClapArgs;
 use std::net::SocketAddr;
 use std::path::PathBuf;

@@ -7,8 +7,8 @@
 //! vehicle has arrived (plannerd's `Arrived`, from whatever publishes
 //! `vctp/vehicle/pose`), on Ctrl-C / SIGTERM, or at `--timeout-s`.
 
-use crate::launcher::summary::summarize;
-use crate::launcher::{run_pipeline, run_prefix, PipelineOptions, Timeline};
+use crate::summary::summarize;
+use crate::{run_pipeline, run_prefix, PipelineOptions, Timeline};
 use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use std::path::PathBuf;
@@ -106,7 +106,7 @@ pub struct Args {
     pub viewer: super::viewer_args::ViewerArgs,
     /// The simulated vehicle (`--vehicle-sim`, `--time-scale`, `--sensor-range-m`).
     #[command(flatten)]
-    pub vehicle: crate::launcher::vehicle::VehicleArgs,
+    pub vehicle: crate::vehicle::VehicleArgs,
 }
 
 impl Args {
@@ -130,7 +130,7 @@ impl Args {
             )
         });
         let live = match (self.points, self.grid) {
-            (true, Some(grid)) => Some(crate::launcher::LiveInput {
+            (true, Some(grid)) => Some(crate::LiveInput {
                 grid,
                 resolution_m: self.resolution,
             }),
@@ -160,12 +160,12 @@ impl Args {
 pub fn run(args: Args) -> Result<()> {
     let opts = args.options()?;
     if let Some(p) = &args.prefix {
-        crate::launcher::supervisor::refuse_prefix_in_use(p)?;
+        crate::supervisor::refuse_prefix_in_use(p)?;
     }
     let timeline = Timeline::new(ipc_types::monotonic_ns(), opts.json);
     let report = run_pipeline(&opts, &timeline);
     if args.prefix.is_none() {
-        crate::launcher::cleanup::remove_prefix_files(&opts.prefix);
+        crate::cleanup::remove_prefix_files(&opts.prefix);
     }
     let report = report?;
     summarize(&report).print(opts.json);
@@ -174,7 +174,7 @@ pub fn run(args: Args) -> Result<()> {
             && !report
                 .stage_events
                 .iter()
-                .any(|e| matches!(e, crate::launcher::supervisor::StageEvent::Crashed { .. }))
+                .any(|e| matches!(e, crate::supervisor::StageEvent::Crashed { .. }))
         {
             // Stopping a live run is how it normally ends.
             return Ok(());
@@ -189,7 +189,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     if opts.vehicle.is_some() || opts.live.is_some() {
         // With a vehicle the run succeeds when it has arrived at the goal.
-        let v = crate::launcher::vehicle::report_vehicle(&report, opts.json);
+        let v = crate::vehicle::report_vehicle(&report, opts.json);
         if v.arrived == 0 {
             bail!("the vehicle did not arrive at the goal");
         }
@@ -212,8 +212,8 @@ pub fn run(args: Args) -> Result<()> {
         {
             bail!(
                 "the route failed: the last route event is {} with outcome {}",
-                crate::launcher::timeline::event_name(r.header.event),
-                crate::launcher::timeline::outcome_name(r.header.outcome)
+                crate::timeline::event_name(r.header.event),
+                crate::timeline::outcome_name(r.header.outcome)
             )
         }
         Some(_) => Ok(()),

@@ -5,10 +5,10 @@
 //! vehicle stands, and its arrival, with the latency of each step. Exits 0 only if
 //! the vehicle reached the goal having repaired from its own pose.
 
-use crate::launcher::summary::{repair_sequence, summarize};
-use crate::launcher::timeline::span_ms;
-use crate::launcher::vehicle::{report_vehicle, VehicleOptions, DEMO_SENSOR_RANGE_M};
-use crate::launcher::{run_pipeline, run_prefix, PipelineOptions, Timeline};
+use crate::summary::{repair_sequence, summarize};
+use crate::timeline::span_ms;
+use crate::vehicle::{report_vehicle, VehicleOptions, DEMO_SENSOR_RANGE_M};
+use crate::{run_pipeline, run_prefix, PipelineOptions, Timeline};
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use std::time::Duration;
@@ -91,7 +91,7 @@ pub fn run(args: Args) -> Result<()> {
     };
     let timeline = Timeline::new(ipc_types::monotonic_ns(), args.json);
     let report = run_pipeline(&opts, &timeline);
-    crate::launcher::cleanup::remove_prefix_files(&opts.prefix);
+    crate::cleanup::remove_prefix_files(&opts.prefix);
     let report = report?;
     if !args.json {
         println!();
@@ -107,7 +107,7 @@ pub fn run(args: Args) -> Result<()> {
             report
                 .routes
                 .iter()
-                .map(|r| crate::launcher::timeline::event_name(r.header.event))
+                .map(|r| crate::timeline::event_name(r.header.event))
                 .collect::<Vec<_>>()
         );
     };
