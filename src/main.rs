@@ -6,9 +6,7 @@
 //! same flags and code as the stage programs): the launcher starts them by running
 //! this executable again, so nothing needs building at run time.
 
-mod alloc_count;
 mod commands;
-mod plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -35,7 +33,7 @@ enum Command {
     Demo(launcher::cli::demo::Args),
     /// Stress the pipeline with synthetic increments and print the end-to-end
     /// latency distribution per stage.
-    Stress(commands::stress::Args),
+    Stress(tools::stress::Args),
     /// Inspect map recordings, or make one from a LAS/LAZ survey file.
     Map {
         #[command(subcommand)]
@@ -51,14 +49,14 @@ enum Command {
     Field(offline::field::Args),
     /// Plan on the final map of a recording: one-screen summary, optional JSON (exit
     /// code per outcome class, see `vctp plan --help`).
-    Plan(commands::plan::Args),
+    Plan(tools::plan::Args),
     /// Reproduce the paper's simulation studies (sim, joint, body, updates, width)
     /// with our numbers beside the paper's, verdicts, CSV/JSON and figures.
-    Experiments(commands::experiments::Args),
+    Experiments(tools::experiments::Args),
     /// Performance benchmarks (docs/design.md §10).
     Bench {
         #[command(subcommand)]
-        command: commands::bench::BenchCmd,
+        command: tools::bench::BenchCmd,
     },
     /// The replayer stage (what `vctp run` starts): plays a recording onto
     /// vctp/map/increments and serves vctp/map/snapshot.
@@ -123,15 +121,15 @@ fn main() -> ExitCode {
     let result: anyhow::Result<()> = match cli.command {
         Command::Run(args) => launcher::cli::run::run(args),
         Command::Demo(args) => launcher::cli::demo::run(args),
-        Command::Stress(args) => commands::stress::run(args),
+        Command::Stress(args) => tools::stress::run(args),
         Command::Map { command } => offline::map_info::run(command),
         Command::Catalogue(args) => commands::catalogue::run(args),
         Command::Scenario(args) => commands::scenario::run(args),
         Command::Field(args) => offline::field::run(args),
         // `vctp plan` has its own exit codes per outcome class.
-        Command::Plan(args) => return commands::plan::main(args),
-        Command::Experiments(args) => commands::experiments::run(args),
-        Command::Bench { command } => commands::bench::run(command),
+        Command::Plan(args) => return tools::plan::main(args),
+        Command::Experiments(args) => tools::experiments::run(args),
+        Command::Bench { command } => tools::bench::run(command),
         Command::Replayer(args) => replayer::cli::run(args),
         Command::Mapper(args) => mapper::cli::run(args),
         Command::Costd(args) => costd::cli::run(args),

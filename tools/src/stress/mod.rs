@@ -127,7 +127,7 @@ pub struct Args {
 
 fn coords<const N: usize>(s: &Option<String>, what: &str) -> Result<Option<[f64; N]>> {
     let Some(s) = s else { return Ok(None) };
-    let v = crate::commands::plan::parse_list(s, N, what)?;
+    let v = crate::plan::parse_list(s, N, what)?;
     let mut out = [0.0; N];
     out.copy_from_slice(&v);
     Ok(Some(out))
@@ -160,7 +160,7 @@ pub fn run(args: Args) -> Result<()> {
             bail!("--start/--goal need --map (the built-in map has its own route)");
         }
         if let Some(s) = &args.start {
-            let v = crate::commands::plan::parse_list(s, 3, "start")?;
+            let v = crate::plan::parse_list(s, 3, "start")?;
             ipc_types::bounds::heading_deg_to_rad("--start heading", v[2])?;
         }
     }

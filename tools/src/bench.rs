@@ -270,3 +270,24 @@ fn field(args: &FieldArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn full_field_bar_scales_past_the_sim_map() {
+        // docs/design.md §10: 15 ms on the 24k-cell sim map; 320 ns per cell beyond.
+        assert_eq!(bar_full_ms(24_000), 15.0);
+        assert_eq!(bar_full_ms(0), 15.0);
+        assert_eq!(bar_full_ms(250_000), 80.0);
+        assert_eq!(bar_full_ms(1_000_000), 320.0);
+    }
+
+    #[test]
+    fn medians_are_nearest_rank_and_ignore_nan() {
+        assert_eq!(median_ms(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median_ms(vec![f64::NAN, 4.0, 1.0, 9.0]), 4.0);
+        assert!(median_ms(Vec::new()).is_nan());
+    }
+}

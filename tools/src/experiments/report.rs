@@ -53,7 +53,7 @@ pub fn mean(v: impl IntoIterator<Item = f64>) -> f64 {
 }
 
 /// Median of the values (NaN when empty); the same helper as the benchmarks.
-pub use crate::commands::bench::median_ms as median;
+pub use crate::bench::median_ms as median;
 
 /// Relative change of `new` against `old`, percent.
 pub fn pct(new: f64, old: f64) -> f64 {
@@ -277,4 +277,138 @@ pub fn verdict(holds: bool, finding: &str, detail: &str) -> String {
         "- **{finding}** — {}: {detail}",
         if holds { "holds" } else { "does not hold" }
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::query::PlanRow;
+
+    /// A record with the given outcome, length and costs, its route a straight line
+    /// of `n` poses along y = `y`.
+    fn record(
+        reached: bool,
+        length_m: f64,
+        t_known: Option<f64>,
+        f_bar: Option<f64>,
+        y: f64,
+    ) -> PlanRecord {
+        PlanRecord {
+            row: PlanRow {
+                id: String::new(),
+                keys: Default::default(),
+                outcome: if reached { "reached" } else { "no_route" }.to_string(),
+                reached,
+                length_m,
+                t_known,
+                f_bar,
+                q: Some(length_m / 10.0),
+                c_s: 1.0,
+                c_z: 0.5,
+                u_bar: 0.0,
+                g_bar: 0.25,
+                t_acc: t_known.map(|t| t * length_m),
+                f_acc: f_bar.map(|f| f * length_m),
+                violations: 1,
+                fine_samples: 10,
+                start_offset_m: Some(0.1),
+                goal_distance_m: Some(length_m / 100.0),
+                grid_expansions: 0,
+                lattice_expansions: 0,
+                field_ms: 0.0,
+                plan_ms: 0.0,
+            },
+            route: (0..4).map(|i| [f64::from(i), y, 0.0]).collect(),
+        }
+    }
+
+    #[test]
+    fn mean_median_and_relative_change() {
+        assert_eq!(mean([1.0, 2.0, 6.0]), 3.0);
+        assert!(mean(std::iter::empty()).is_nan());
+        // Nearest rank: the median of an even count is the lower middle value.
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.0);
+        assert_eq!(median(vec![5.0, 1.0, 3.0]), 3.0);
+        assert!(median(Vec::new()).is_nan());
+        assert_eq!(pct(75.0, 100.0), -25.0);
+        assert_eq!(pct(150.0, 100.0), 50.0);
+    }
+
+    #[test]
+    fn summary_averages_over_the_common_trials_only() {
+        let a = record(true, 10.0, Some(0.2), Some(0.1), 0.0);
+        let b = record(true, 30.0, Some(0.4), Some(0.3), 0.0);
+        let c = record(false, 0.0, None, None, 0.0);
+        let records = [&a, &b, &c];
+        let s = summarise(&records, &[0, 1], CostKind::Surface);
+        assert_eq!(s.n, 3);
+        assert!((s.goal_pct - 200.0 / 3.0).abs() < 1e-12);
+        assert_eq!(s.length_m, 20.0);
+        assert!((s.cost - 0.3).abs() < 1e-12); // T̄_known
+        assert!((s.acc - (2.0 + 12.0) / 2.0).abs() < 1e-12);
+        assert_eq!(s.coverage, (1.0, 0.5));
+        assert_eq!(s.violations, 3); // over all trials, not only the common ones
+        assert_eq!(s.max_goal_distance_m, 0.3);
+        let s = summarise(&records, &[1], CostKind::Attitude);
+        assert!((s.cost - 0.3).abs() < 1e-12); // F̄ of trial 1
+        let empty = summarise(&[], &[], CostKind::Surface);
+        assert!(empty.goal_pct.is_nan() && empty.length_m.is_nan());
+    }
+
+    #[test]
+    fn common_trials_and_paired_comparison() {
+        let a = [
+            record(true, 10.0, Some(0.20), None, 0.0),
+            record(true, 10.0, Some(0.50), None, 0.0),
+            record(true, 10.0, Some(0.30), None, 0.0),
+            record(false, 0.0, None, None, 0.0),
+        ];
+        let b = [
+            record(true, 10.0, Some(0.30), None, 1.0),
+            record(true, 10.0, Some(0.40), None, 1.0),
+            record(true, 10.0, Some(0.30 + TIE_TOLERANCE / 2.0), None, 0.0),
+            record(true, 10.0, Some(0.1), None, 0.0),
+        ];
+        let (ra, rb): (Vec<&PlanRecord>, Vec<&PlanRecord>) =
+            (a.iter().collect(), b.iter().collect());
+        let common = common_reached(&[ra.clone(), rb.clone()]);
+        assert_eq!(common, vec![0, 1, 2]);
+        let p = paired(&ra, &rb, &common, CostKind::Surface);
+        assert_eq!((p.n, p.improved, p.tied, p.worsened), (3, 1, 1, 1));
+        assert_eq!(p.identical, 1); // trial 2: the same poses
+        assert!(!same_path(&a[0], &b[0]));
+        assert!(same_path(&a[2], &b[2]));
+        let no_route = PlanRecord {
+            route: Vec::new(),
+            ..a[3].clone()
+        };
+        assert!(!same_path(&no_route, &no_route));
+        assert!(lower(1.0, 1.0 + 2.0 * TIE_TOLERANCE) && !lower(1.0, 1.0 + TIE_TOLERANCE / 2.0));
+        assert!(shorter(9.0, 9.02) && !shorter(9.0, 9.005));
+    }
+
+    #[test]
+    fn number_formatting() {
+        assert_eq!(f(1.23456, 2), "1.23");
+        assert_eq!(f(f64::NAN, 2), "n/a");
+        assert_eq!(sp(-28.26), "−28.3 %");
+        assert_eq!(sp(4.0), "+4.0 %");
+        assert_eq!(sp(f64::INFINITY), "n/a");
+        assert_eq!(sm(0.584, "m"), "+0.58 m");
+        assert_eq!(sm(-1.0, "s"), "−1.00 s");
+    }
+
+    #[test]
+    fn markdown_table_and_verdict() {
+        let mut t = Table::new(&["method", "L (m)"]);
+        t.row(vec!["vctp".into(), "30.00".into()]);
+        t.row(vec!["baseline".into(), "31.50".into()]);
+        assert_eq!(
+            t.render(),
+            "| method | L (m) |\n|---|---|\n| vctp | 30.00 |\n| baseline | 31.50 |\n"
+        );
+        assert_eq!(Table::new(&["a"]).render(), "| a |\n|---|\n");
+        assert_eq!(verdict(true, "F1", "x"), "- **F1** — holds: x");
+        assert_eq!(verdict(false, "F2", "y"), "- **F2** — does not hold: y");
+    }
 }
