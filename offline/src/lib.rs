@@ -1,8 +1,10 @@
 //! The offline commands of `vctp` on files, no processes: map recordings made from a
 //! LAS/LAZ survey, a DEM or a ROS 2 bag (`vctp map from-las|from-dem|from-bag`),
 //! their inspection (`vctp map info`), the query field of a recording and the
-//! selective-update check (`vctp field`), and the pieces they share (replaying a
-//! recording into its final map, refusing to overwrite an input). Each command is
+//! selective-update check (`vctp field`), the pieces they share (replaying a
+//! recording into its final map, refusing to overwrite an input), and the one
+//! offline compile-the-field → plan → assess pipeline ([`pipeline`]) that
+//! `vctp plan`, the experiments, the benchmarks and the tests' references use. Each command is
 //! its clap `Args` and a `run`; `vctp` parses and calls them.
 //!
 //! It may depend on the libraries (`terrain`, `mapper`, `costd`, `plannerd`), the
@@ -17,3 +19,4 @@ pub mod map_from_dem;
 pub mod map_from_las;
 pub mod map_info;
 pub mod map_output;
+pub mod pipeline;

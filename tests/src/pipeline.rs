@@ -2,17 +2,16 @@
 //! streams from the test process, and the offline reference results.
 
 use crate::{bin, Proc, ProcBuilder};
-use costd::{Compiler, Method, QueryField};
+use costd::{Method, QueryField};
 use ipc_types::transport::settings::COST_SNAPSHOT;
 use ipc_types::transport::{create_node, CostSnapshotClient};
 use ipc_types::transport::{CostSeen, GoalPublisher, Observer, RouteSeen};
 use ipc_types::{GoalRequest, RouteHeader, RouteSample};
-use plannerd::check::Obstacles;
+use offline::pipeline::{plan_offline, FieldSetup};
 use plannerd::daemon::FieldMirror;
-use plannerd::planner::{PlanResult, Planner, Pose};
+use plannerd::planner::{PlanResult, Pose};
 use plannerd::PlannerParams;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 use terrain::recording::{read_recording, validate, write_recording, Recording};
 use terrain::scenario::{self, Family};
@@ -190,40 +189,23 @@ pub fn offline(path: &Path) -> Offline {
     let info = rec.scenario.clone().expect("scenario metadata");
     let vehicle = VehicleParams::default();
     let policy = Policy::builtin("A").expect("policy A");
-    let compiler = Compiler::new(
-        &vehicle,
-        &policy,
-        Method::Vctp,
-        &SurfaceCatalogue::builtin(),
-        map.geometry().resolution_m,
-    )
-    .expect("compiler");
-    let field = compiler.full(&map).expect("full field");
-    let mut planner = Planner::new(
-        vehicle,
-        policy,
+    let catalogue = SurfaceCatalogue::builtin();
+    let start = Pose {
+        x_m: info.start_x_m,
+        y_m: info.start_y_m,
+        psi_rad: info.start_psi_deg.to_radians(),
+    };
+    let off = plan_offline(
+        &map,
+        &FieldSetup::new(&vehicle, &policy, &catalogue, Method::Vctp),
         PlannerParams::default(),
-        f64::from(map.geometry().resolution_m),
+        (start, (info.goal_x_m, info.goal_y_m)),
     )
-    .expect("planner");
-    let obstacles = Obstacles::from_map(&map);
-    let plan = planner
-        .plan(
-            &field,
-            &obstacles,
-            Pose {
-                x_m: info.start_x_m,
-                y_m: info.start_y_m,
-                psi_rad: info.start_psi_deg.to_radians(),
-            },
-            (info.goal_x_m, info.goal_y_m),
-            &AtomicBool::new(false),
-        )
-        .expect("offline plan");
+    .expect("offline field and plan");
     Offline {
         map,
-        field,
-        plan,
+        field: off.field,
+        plan: off.planned.result,
         info,
         increments: rec.increments.len(),
     }

@@ -10,6 +10,7 @@ use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use costd::{Compiler, Method, QueryField};
 use ipc_types::MapCell;
+use offline::pipeline::FieldSetup;
 use plannerd::baseline::astar_cost;
 use plannerd::check::Obstacles;
 use plannerd::field::{AttitudeLimits, CompactField, CostView};
@@ -138,13 +139,9 @@ pub fn run(args: &Args) -> Result<()> {
     let g = *map.geometry();
     let policy = offline::common::load_policy(&args.policy)?;
     let vehicle = VehicleParams::default();
-    let mut compiler = Compiler::new(
-        &vehicle,
-        &policy,
-        Method::Vctp,
-        &SurfaceCatalogue::builtin(),
-        g.resolution_m,
-    )?;
+    let catalogue = SurfaceCatalogue::builtin();
+    let mut compiler =
+        FieldSetup::new(&vehicle, &policy, &catalogue, Method::Vctp).compiler(&map)?;
     let field = compiler.full(&map)?;
     let obstacles = Obstacles::from_map(&map);
     let (start, goal) = endpoints(args, info.as_ref(), &field)?;

@@ -7,19 +7,19 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method};
 use offline::common::final_map;
+use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
 use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
 use plannerd::Outcome;
 use std::process::ExitCode;
 
-use plannerd::assess::{assess, AssessInputs, Assessment};
+use plannerd::assess::Assessment;
 use plannerd::check::Obstacles;
 use plannerd::lattice::Direction;
 use plannerd::{PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
 use stage::{ConfigArgs, Configs};
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// Exit codes of `vctp plan` (also in its `--help` and the README).
@@ -263,17 +263,17 @@ fn prepare(args: &Args) -> Result<Prepared> {
     };
     body.validate()
         .context("--body-weight must be finite and >= 0, --lateral-priority finite and > 0")?;
-    let compiler = Compiler::with_params(
-        &vehicle,
-        &policy,
-        args.method,
-        &catalogue,
-        map.geometry().resolution_m,
-        CompilerParams {
+    let compiler = FieldSetup {
+        vehicle: &vehicle,
+        policy: &policy,
+        catalogue: &catalogue,
+        method: args.method,
+        params: CompilerParams {
             body,
             ..CompilerParams::default()
         },
-    )?;
+    }
+    .compiler(&map)?;
     Ok(Prepared {
         policy,
         vehicle,
@@ -295,7 +295,6 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         goal,
         compiler,
     } = p;
-    let res = f64::from(map.geometry().resolution_m);
     // The budget covers the set-up (field, primitives) as well as the search; the
     // reported plan time includes the set-up.
     let budget = ipc_types::bounds::duration("--time-budget-s", args.time_budget_s)?;
@@ -308,35 +307,25 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         goal_tolerance_m: args.goal_tolerance,
         ..PlannerParams::default()
     };
-    let mut planner = Planner::new(vehicle, policy, params, res)?;
     // A set-up that used the whole budget leaves none for the search, which then
     // ends budget_exhausted.
-    let setup = t0.elapsed();
-    planner.set_time_budget(budget.saturating_sub(setup));
-    let mut result = planner.plan(&field, &obstacles, start, goal, &AtomicBool::new(false))?;
-    result.elapsed += setup;
-    let assessment = result
-        .route
-        .as_ref()
-        .map(|r| {
-            assess(
-                r,
-                &AssessInputs {
-                    map: &map,
-                    field: &field,
-                    obstacles: &obstacles,
-                    prims: planner.primitive_set(),
-                    vehicle: planner.vehicle(),
-                    policy: planner.policy(),
-                    catalogue: &catalogue,
-                    goal_xy_m: goal,
-                    goal_tolerance_m: params.goal_tolerance_m,
-                    check_spacing_m: params.check_spacing_m,
-                    check_angle_rad: params.check_angle_rad,
-                },
-            )
-        })
-        .transpose()?;
+    let Planned {
+        planner,
+        result,
+        assessment,
+        ..
+    } = pipeline::plan_and_assess(
+        PlanInputs {
+            map: &map,
+            field: &field,
+            obstacles: &obstacles,
+            catalogue: &catalogue,
+        },
+        (&vehicle, &policy),
+        params,
+        (start, goal),
+        Some(t0),
+    )?;
     let diagnosis = (result.outcome == Outcome::StartInadmissible).then(|| {
         diagnose_start(
             &field,

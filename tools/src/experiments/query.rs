@@ -3,13 +3,12 @@
 //! return a flat result row (plus the route's poses for the figures).
 
 use anyhow::Result;
-use costd::{Compiler, CompilerParams, Method, QueryField};
-use plannerd::assess::{assess, AssessInputs};
+use costd::{CompilerParams, Method, QueryField};
+use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
 use plannerd::check::Obstacles;
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 use terrain::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
@@ -97,15 +96,14 @@ pub struct PlanRecord {
 
 /// Compiles the field of `spec` on `map`.
 pub fn compile(map: &TerrainMap, spec: &QuerySpec, cat: &SurfaceCatalogue) -> Result<QueryField> {
-    let compiler = Compiler::with_params(
-        &spec.vehicle,
-        &spec.policy,
-        spec.method,
-        cat,
-        map.geometry().resolution_m,
-        spec.compiler,
-    )?;
-    Ok(compiler.full(map)?)
+    let setup = FieldSetup {
+        vehicle: &spec.vehicle,
+        policy: &spec.policy,
+        catalogue: cat,
+        method: spec.method,
+        params: spec.compiler,
+    };
+    Ok(setup.compile(map)?)
 }
 
 /// Planner parameters of a study query: the defaults (2 M coarse / 750 k lattice
@@ -128,18 +126,13 @@ pub fn assess_route(
     cat: &SurfaceCatalogue,
     goal_xy_m: (f64, f64),
 ) -> Result<plannerd::assess::Assessment> {
-    Ok(assess(
-        route,
-        &AssessInputs::for_planner(
-            planner,
-            planner.params(),
-            map,
-            field,
-            obstacles,
-            cat,
-            goal_xy_m,
-        ),
-    )?)
+    let inputs = PlanInputs {
+        map,
+        field,
+        obstacles,
+        catalogue: cat,
+    };
+    Ok(pipeline::assess_route(route, inputs, planner, goal_xy_m)?)
 }
 
 /// Plans and assesses one query on `map` with an already compiled `field`.
@@ -151,18 +144,24 @@ pub fn plan_on(
     cat: &SurfaceCatalogue,
     field_ms: f64,
 ) -> Result<PlanRecord> {
-    let params = planner_params(spec.budget);
-    let res = f64::from(map.geometry().resolution_m);
-    let mut planner = Planner::new(spec.vehicle.clone(), spec.policy.clone(), params, res)?;
-    let t0 = Instant::now();
-    let result = planner.plan(
+    let inputs = PlanInputs {
+        map,
         field,
         obstacles,
-        spec.start,
-        spec.goal_xy_m,
-        &AtomicBool::new(false),
+        catalogue: cat,
+    };
+    let Planned {
+        result,
+        assessment,
+        plan_ms,
+        ..
+    } = pipeline::plan_and_assess(
+        inputs,
+        (&spec.vehicle, &spec.policy),
+        planner_params(spec.budget),
+        (spec.start, spec.goal_xy_m),
+        None,
     )?;
-    let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut row = PlanRow {
         id: spec.id.clone(),
         keys: spec.keys.clone(),
@@ -188,8 +187,7 @@ pub fn plan_on(
         plan_ms,
     };
     let mut poses = Vec::new();
-    if let Some(route) = &result.route {
-        let a = assess_route(route, map, field, obstacles, &planner, cat, spec.goal_xy_m)?;
+    if let (Some(route), Some(a)) = (&result.route, &assessment) {
         let m = &a.metrics;
         row.reached = m.reached && result.outcome == Outcome::Reached;
         row.length_m = m.length_m;

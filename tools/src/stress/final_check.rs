@@ -9,11 +9,11 @@
 use super::session::{Live, Step};
 use anyhow::{Context, Result};
 use ipc_types::RouteSample;
+use offline::pipeline::{self, FieldSetup, PlanInputs};
 use plannerd::check::Obstacles;
-use plannerd::{Planner, PlannerParams, Pose};
+use plannerd::{PlannerParams, Pose};
 use serde::Serialize;
 use stage::ConfigArgs;
-use std::sync::atomic::AtomicBool;
 use terrain::{ScenarioInfo, TerrainMap};
 
 /// The verdict of the final-state check.
@@ -87,33 +87,31 @@ pub fn compare(
         surfaces: None,
     }
     .load()?;
-    let compiler = costd::Compiler::new(
-        &files.vehicle,
-        &files.policy,
-        step.method,
-        &files.catalogue,
-        map.geometry().resolution_m,
-    )?;
-    let field = compiler.full(map).context("offline full field")?;
-    let mut planner = Planner::new(
-        files.vehicle,
-        files.policy,
+    let setup = FieldSetup::new(&files.vehicle, &files.policy, &files.catalogue, step.method);
+    let field = setup
+        .compiler(map)?
+        .full(map)
+        .context("offline full field")?;
+    let obstacles = Obstacles::from_map(map);
+    let start = Pose {
+        x_m: info.start_x_m,
+        y_m: info.start_y_m,
+        psi_rad: info.start_psi_deg.to_radians(),
+    };
+    let plan = pipeline::plan_and_assess(
+        PlanInputs {
+            map,
+            field: &field,
+            obstacles: &obstacles,
+            catalogue: &files.catalogue,
+        },
+        (&files.vehicle, &files.policy),
         PlannerParams::default(),
-        f64::from(map.geometry().resolution_m),
-    )?;
-    let plan = planner
-        .plan(
-            &field,
-            &Obstacles::from_map(map),
-            Pose {
-                x_m: info.start_x_m,
-                y_m: info.start_y_m,
-                psi_rad: info.start_psi_deg.to_radians(),
-            },
-            (info.goal_x_m, info.goal_y_m),
-            &AtomicBool::new(false),
-        )
-        .context("offline plan")?;
+        (start, (info.goal_x_m, info.goal_y_m)),
+        None,
+    )
+    .context("offline plan")?
+    .result;
     let offline: Option<Vec<RouteSample>> = plan.route.as_ref().map(plannerd::daemon::wire_samples);
     let route_equal = match (&live.samples, &offline) {
         (Some(a), Some(b)) => same_samples(a, b),
