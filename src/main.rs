@@ -1,7 +1,8 @@
 //! `vctp`: the vehicle-conditioned terrain planner's command line.
 //!
-//! Each subcommand lives in `src/commands/<name>.rs` with its own clap `Args` and a
-//! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches. The
+//! Each subcommand is its own clap `Args` and a `run(args) -> anyhow::Result<()>` in
+//! the library that owns it (`offline`, `launcher::cli`, `tools`; the two small ones
+//! in `src/commands/`); this file only parses and dispatches. The
 //! pipeline's stages are subcommands too (`vctp replayer|mapper|costd|plannerd …`, the
 //! same flags and code as the stage programs): the launcher starts them by running
 //! this executable again, so nothing needs building at run time.
