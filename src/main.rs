@@ -1,13 +1,11 @@
 //! `vctp`: the vehicle-conditioned terrain planner's command line.
 //!
 //! Each subcommand is its own clap `Args` and a `run(args) -> anyhow::Result<()>` in
-//! the library that owns it (`offline`, `launcher::cli`, `tools`; the two small ones
-//! in `src/commands/`); this file only parses and dispatches. The
+//! the library that owns it (`offline`, `launcher::cli`, `tools`); this file only
+//! parses and dispatches. The
 //! pipeline's stages are subcommands too (`vctp replayer|mapper|costd|plannerd …`, the
 //! same flags and code as the stage programs): the launcher starts them by running
 //! this executable again, so nothing needs building at run time.
-
-mod commands;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -42,9 +40,9 @@ enum Command {
     },
     /// Print the surface catalogue with each surface's sinkage z and cost c for the
     /// configured vehicle.
-    Catalogue(commands::catalogue::Args),
+    Catalogue(offline::catalogue::Args),
     /// Generate a simulation scenario (paper Sec. III-E) as an MCAP recording.
-    Scenario(commands::scenario::Args),
+    Scenario(offline::scenario::Args),
     /// Compile a recording's eight-heading query field (JSON), or check selective
     /// updates against full rebuilds (`--check-selective`).
     Field(offline::field::Args),
@@ -124,8 +122,8 @@ fn main() -> ExitCode {
         Command::Demo(args) => launcher::cli::demo::run(args),
         Command::Stress(args) => tools::stress::run(args),
         Command::Map { command } => offline::map_info::run(command),
-        Command::Catalogue(args) => commands::catalogue::run(args),
-        Command::Scenario(args) => commands::scenario::run(args),
+        Command::Catalogue(args) => offline::catalogue::run(args),
+        Command::Scenario(args) => offline::scenario::run(args),
         Command::Field(args) => offline::field::run(args),
         // `vctp plan` has its own exit codes per outcome class.
         Command::Plan(args) => return tools::plan::main(args),
