@@ -1,15 +1,11 @@
 //! `vctp`: the vehicle-conditioned terrain planner's command line.
 //!
-//! Each subcommand lives in `src/commands/<name>.rs` with its own clap `Args` and a
-//! `run(args) -> anyhow::Result<()>`; this file only parses and dispatches. The
+//! Each subcommand is its own clap `Args` and a `run(args) -> anyhow::Result<()>` in
+//! the library that owns it (`offline`, `launcher::cli`, `tools`); this file only
+//! parses and dispatches. The
 //! pipeline's stages are subcommands too (`vctp replayer|mapper|costd|plannerd …`, the
 //! same flags and code as the stage programs): the launcher starts them by running
 //! this executable again, so nothing needs building at run time.
-
-mod alloc_count;
-mod commands;
-mod launcher;
-mod plot;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,7 +16,7 @@ use std::process::ExitCode;
 struct Cli {
     /// Log filter (tracing EnvFilter syntax), e.g. `info` or `costd=debug`
     /// [default: warn; the stage subcommands: their stage's default].
-    #[arg(long, global = true, env = ipc_types::stage::LOG_ENV)]
+    #[arg(long, global = true, env = stage::LOG_ENV)]
     log: Option<String>,
     #[command(subcommand)]
     command: Command,
@@ -30,36 +26,36 @@ struct Cli {
 enum Command {
     /// Run replayer, costd and plannerd as separate processes on a recording, with a
     /// live timeline and a final summary.
-    Run(commands::run::Args),
+    Run(launcher::cli::run::Args),
     /// Demo: the hidden-object scenario planned, withdrawn when the obstruction
     /// appears, and repaired (exit 0 only if that happened).
-    Demo(commands::demo::Args),
+    Demo(launcher::cli::demo::Args),
     /// Stress the pipeline with synthetic increments and print the end-to-end
     /// latency distribution per stage.
-    Stress(commands::stress::Args),
+    Stress(tools::stress::Args),
     /// Inspect map recordings, or make one from a LAS/LAZ survey file.
     Map {
         #[command(subcommand)]
-        command: commands::map_info::MapCommand,
+        command: offline::map_info::MapCommand,
     },
     /// Print the surface catalogue with each surface's sinkage z and cost c for the
     /// configured vehicle.
-    Catalogue(commands::catalogue::Args),
+    Catalogue(offline::catalogue::Args),
     /// Generate a simulation scenario (paper Sec. III-E) as an MCAP recording.
-    Scenario(commands::scenario::Args),
+    Scenario(offline::scenario::Args),
     /// Compile a recording's eight-heading query field (JSON), or check selective
     /// updates against full rebuilds (`--check-selective`).
-    Field(commands::field::Args),
+    Field(offline::field::Args),
     /// Plan on the final map of a recording: one-screen summary, optional JSON (exit
     /// code per outcome class, see `vctp plan --help`).
-    Plan(commands::plan::Args),
+    Plan(tools::plan::Args),
     /// Reproduce the paper's simulation studies (sim, joint, body, updates, width)
     /// with our numbers beside the paper's, verdicts, CSV/JSON and figures.
-    Experiments(commands::experiments::Args),
+    Experiments(tools::experiments::Args),
     /// Performance benchmarks (docs/design.md §10).
     Bench {
         #[command(subcommand)]
-        command: commands::bench::BenchCmd,
+        command: tools::bench::BenchCmd,
     },
     /// The replayer stage (what `vctp run` starts): plays a recording onto
     /// vctp/map/increments and serves vctp/map/snapshot.
@@ -115,24 +111,24 @@ fn main() -> ExitCode {
         default_sigpipe();
     }
     let default_log = stage.map_or("warn", |(_, level)| level);
-    ipc_types::stage::init_logging(cli.log.as_deref(), default_log);
+    stage::init_logging(cli.log.as_deref(), default_log);
     // The launcher passes the filter on to the stages it starts through `VCTP_LOG`,
     // so `vctp --log info run ...` reaches replayer, costd and plannerd too.
     if let Some(log) = &cli.log {
-        std::env::set_var(ipc_types::stage::LOG_ENV, log);
+        std::env::set_var(stage::LOG_ENV, log);
     }
     let result: anyhow::Result<()> = match cli.command {
-        Command::Run(args) => commands::run::run(args),
-        Command::Demo(args) => commands::demo::run(args),
-        Command::Stress(args) => commands::stress::run(args),
-        Command::Map { command } => commands::map_info::run(command),
-        Command::Catalogue(args) => commands::catalogue::run(args),
-        Command::Scenario(args) => commands::scenario::run(args),
-        Command::Field(args) => commands::field::run(args),
+        Command::Run(args) => launcher::cli::run::run(args),
+        Command::Demo(args) => launcher::cli::demo::run(args),
+        Command::Stress(args) => tools::stress::run(args),
+        Command::Map { command } => offline::map_info::run(command),
+        Command::Catalogue(args) => offline::catalogue::run(args),
+        Command::Scenario(args) => offline::scenario::run(args),
+        Command::Field(args) => offline::field::run(args),
         // `vctp plan` has its own exit codes per outcome class.
-        Command::Plan(args) => return commands::plan::main(args),
-        Command::Experiments(args) => commands::experiments::run(args),
-        Command::Bench { command } => commands::bench::run(command),
+        Command::Plan(args) => return tools::plan::main(args),
+        Command::Experiments(args) => tools::experiments::run(args),
+        Command::Bench { command } => tools::bench::run(command),
         Command::Replayer(args) => replayer::cli::run(args),
         Command::Mapper(args) => mapper::cli::run(args),
         Command::Costd(args) => costd::cli::run(args),
@@ -140,5 +136,5 @@ fn main() -> ExitCode {
         Command::Foxglove(args) => viewer::cli::run(args),
         Command::SimVehicle(args) => plannerd::sim::cli::run(args),
     };
-    ipc_types::stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
+    stage::exit_code(stage.map_or("vctp", |(name, _)| name), result)
 }

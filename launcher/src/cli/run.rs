@@ -1,0 +1,235 @@
+//! `vctp run --map FILE.mcap` (or `--bag BAG.mcap --topic /points`, or `--points
+//! --grid X0,Y0,W,H` for a live sensor driver, with the mapper stage in place of the
+//! replayer): runs replayer, costd and plannerd as separate processes, sends the
+//! goal, prints a live timeline (increments applied, pairs recomputed, route events,
+//! latencies) and a final summary. Exits when the replay is done and the route
+//! stream has settled; a live run (`--points`) has no end of input and exits when the
+//! vehicle has arrived (plannerd's `Arrived`, from whatever publishes
+//! `vctp/vehicle/pose`), on Ctrl-C / SIGTERM, or at `--timeout-s`.
+
+use crate::summary::summarize;
+use crate::{run_pipeline, run_prefix, PipelineOptions, Timeline};
+use anyhow::{bail, Result};
+use clap::Args as ClapArgs;
+use std::path::PathBuf;
+use std::time::Duration;
+
+fn numbers<const N: usize>(s: &str, what: &str) -> Result<[f64; N], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{what} `{s}`: {e}"))?;
+    let arr: [f64; N] = v
+        .try_into()
+        .map_err(|_| format!("{what} `{s}` needs {N} comma-separated numbers"))?;
+    if arr.iter().any(|x| !x.is_finite()) {
+        return Err(format!("{what} `{s}` must be finite"));
+    }
+    for x in &arr {
+        ipc_types::bounds::coord_m(what, *x).map_err(|e| e.to_string())?;
+    }
+    Ok(arr)
+}
+
+/// Parses `X,Y` (metres).
+pub fn parse_xy(s: &str) -> Result<(f64, f64), String> {
+    numbers::<2>(s, "point").map(|[x, y]| (x, y))
+}
+
+/// Parses `X,Y,PSI` (metres, degrees).
+pub fn parse_pose(s: &str) -> Result<(f64, f64, f64), String> {
+    let [x, y, p] = numbers::<3>(s, "pose")?;
+    let psi_rad =
+        ipc_types::bounds::heading_deg_to_rad("pose heading", p).map_err(|e| e.to_string())?;
+    Ok((x, y, psi_rad.to_degrees()))
+}
+
+/// Arguments of `vctp run`.
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// The MCAP recording to replay.
+    #[arg(long, required_unless_present_any = ["bag", "points"], conflicts_with_all = ["bag", "points"])]
+    pub map: Option<PathBuf>,
+    /// A ROS 2 MCAP bag to map instead (the mapper stage replaces the replayer;
+    /// give --start and --goal).
+    #[arg(long, conflicts_with = "points")]
+    pub bag: Option<PathBuf>,
+    /// Live input: the mapper fuses the samples a sensor driver publishes on
+    /// `vctp/sensor/points` (docs/ipc.md §9) onto `--grid`; give --start and --goal.
+    #[arg(long, requires_all = ["grid", "start", "goal"])]
+    pub points: bool,
+    /// The live map's grid `X0,Y0,WIDTH_M,HEIGHT_M` (lower-left corner and extent in
+    /// the map frame, m; cells of `--resolution`).
+    #[arg(long, requires = "points", value_parser = mapper::cli::parse_grid, allow_hyphen_values = true)]
+    pub grid: Option<[f64; 4]>,
+    /// Topic of the bag's sensor_msgs/msg/PointCloud2 scans.
+    #[arg(long, default_value = "/points", requires = "bag")]
+    pub topic: String,
+    /// The bag's map frame (default: the root of its tf tree).
+    #[arg(long, requires = "bag")]
+    pub frame: Option<String>,
+    /// Bag config (config/bag.toml format: label field and label → surface table).
+    #[arg(long, requires = "bag")]
+    pub bag_config: Option<PathBuf>,
+    /// Grid resolution of the bag's or the live map, m.
+    #[arg(long, default_value_t = 0.2, value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
+    pub resolution: f64,
+    /// Goal `X,Y` in metres (default: the recording's scenario goal).
+    #[arg(long, value_parser = parse_xy)]
+    pub goal: Option<(f64, f64)>,
+    /// Start pose `X,Y,PSI` (metres, degrees; default: the scenario start).
+    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+    pub start: Option<(f64, f64, f64)>,
+    /// Replay rate: 1 = recorded speed, 2 = twice as fast, 0 = as fast as possible.
+    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::replay_rate)]
+    pub rate: f64,
+    /// Policy (A, B, D, E, F).
+    #[arg(long, default_value = "A")]
+    pub policy: String,
+    /// Cost method of costd (baseline, no-surface, slope-magnitude,
+    /// heading-average, center-cell, center-surface, body-center, body-contacts,
+    /// vctp).
+    #[arg(long, default_value = "vctp")]
+    pub method: costd::Method,
+    /// iceoryx2 prefix (default: unique for this run).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 300.0, value_parser = ipc_types::bounds::duration_s(ipc_types::bounds::MAX_DURATION_S))]
+    pub timeout_s: f64,
+    /// Print JSON lines (one per event, then a summary object).
+    #[arg(long)]
+    pub json: bool,
+    /// The Foxglove view (`--foxglove`, `--record`).
+    #[command(flatten)]
+    pub viewer: super::viewer_args::ViewerArgs,
+    /// The simulated vehicle (`--vehicle-sim`, `--time-scale`, `--sensor-range-m`).
+    #[command(flatten)]
+    pub vehicle: crate::vehicle::VehicleArgs,
+}
+
+impl Args {
+    /// The pipeline options these arguments describe.
+    pub fn options(&self) -> Result<PipelineOptions> {
+        if !(self.rate.is_finite() && self.rate >= 0.0) {
+            bail!("--rate {} must be finite and >= 0", self.rate);
+        }
+        if !(self.timeout_s.is_finite() && self.timeout_s > 0.0) {
+            bail!("--timeout-s {} must be a positive number", self.timeout_s);
+        }
+        let bag = self.bag.clone().map(|bag| {
+            offline::map_from_bag::mapper_config(
+                bag,
+                self.topic.clone(),
+                self.frame.clone(),
+                self.resolution,
+                self.bag_config.clone(),
+                None,
+                &mapper::cli::HygieneArgs::default(),
+            )
+        });
+        let live = match (self.points, self.grid) {
+            (true, Some(grid)) => Some(crate::LiveInput {
+                grid,
+                resolution_m: self.resolution,
+            }),
+            _ => None,
+        };
+        Ok(PipelineOptions {
+            map: self.map.clone().unwrap_or_default(),
+            bag,
+            live,
+            start: self.start,
+            goal: self.goal,
+            rate: self.rate,
+            policy: self.policy.clone(),
+            method: self.method,
+            prefix: self.prefix.clone().unwrap_or_else(run_prefix),
+            timeout: ipc_types::bounds::duration("--timeout-s", self.timeout_s)?,
+            settle: Duration::from_millis(500),
+            json: self.json,
+            max_restarts: 3,
+            viewer: self.viewer.options(),
+            vehicle: self.vehicle.options(),
+        })
+    }
+}
+
+/// Runs the pipeline and prints the summary.
+pub fn run(args: Args) -> Result<()> {
+    let opts = args.options()?;
+    if let Some(p) = &args.prefix {
+        crate::supervisor::refuse_prefix_in_use(p)?;
+    }
+    let timeline = Timeline::new(ipc_types::monotonic_ns(), opts.json);
+    let report = run_pipeline(&opts, &timeline);
+    if args.prefix.is_none() {
+        crate::cleanup::remove_prefix_files(&opts.prefix);
+    }
+    let report = report?;
+    summarize(&report).print(opts.json);
+    if report.interrupted {
+        if opts.live.is_some()
+            && !report
+                .stage_events
+                .iter()
+                .any(|e| matches!(e, crate::supervisor::StageEvent::Crashed { .. }))
+        {
+            // Stopping a live run is how it normally ends.
+            return Ok(());
+        }
+        bail!("interrupted");
+    }
+    if report.timed_out {
+        bail!(
+            "the replay did not finish within {} s",
+            opts.timeout.as_secs_f64()
+        );
+    }
+    if opts.vehicle.is_some() || opts.live.is_some() {
+        // With a vehicle the run succeeds when it has arrived at the goal.
+        let v = crate::vehicle::report_vehicle(&report, opts.json);
+        if v.arrived == 0 {
+            bail!("the vehicle did not arrive at the goal");
+        }
+        return Ok(());
+    }
+    // The exit code reflects the route outcome: the last route event must carry a
+    // reached route.
+    match report.routes.last() {
+        None => bail!("plannerd published no route event"),
+        Some(r)
+            if r.header.outcome != ipc_types::RouteOutcome::Reached.code()
+                || !matches!(
+                    ipc_types::RouteEvent::from_code(r.header.event),
+                    Some(
+                        ipc_types::RouteEvent::Planned
+                            | ipc_types::RouteEvent::Retained
+                            | ipc_types::RouteEvent::Repaired
+                    )
+                ) =>
+        {
+            bail!(
+                "the route failed: the last route event is {} with outcome {}",
+                crate::timeline::event_name(r.header.event),
+                crate::timeline::outcome_name(r.header.outcome)
+            )
+        }
+        Some(_) => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_and_poses_parse() {
+        assert_eq!(parse_xy("35,12"), Ok((35.0, 12.0)));
+        assert_eq!(parse_pose("5, 12, -90"), Ok((5.0, 12.0, -90.0)));
+        assert!(parse_xy("1").is_err());
+        assert!(parse_xy("1,x").is_err());
+        assert!(parse_pose("1,2,inf").is_err());
+    }
+}
