@@ -171,6 +171,33 @@ impl Stages {
                 (bag.tf_tolerance_ns > 0)
                     .then(|| (bag.tf_tolerance_ns as f64 * 1e-9).to_string().into()),
             ),
+            // The support model, explicitly (the body band as a number, so the
+            // mapper needs no vehicle file).
+            (
+                "--support",
+                Some(
+                    if bag.fuse.fusion.surface.is_some() {
+                        "surface"
+                    } else {
+                        "cell"
+                    }
+                    .into(),
+                ),
+            ),
+            (
+                "--fill-edge",
+                bag.fuse
+                    .fusion
+                    .surface
+                    .map(|s| s.max_edge_m.to_string().into()),
+            ),
+            (
+                "--body-band",
+                bag.fuse
+                    .fusion
+                    .surface
+                    .map(|s| s.body_band_m.to_string().into()),
+            ),
         ];
         for (flag, value) in optional.into_iter().chain(hygiene) {
             if let Some(v) = value {

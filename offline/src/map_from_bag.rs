@@ -9,7 +9,7 @@
 use anyhow::Result;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mapper::cli::HygieneArgs;
+use mapper::cli::{HygieneArgs, SupportArgs};
 use mapper::daemon::{fuse_bag_file, MapperConfig};
 use mapper::sensors::ros2::{BagFuseParams, BagSummary};
 use serde_json::json;
@@ -44,29 +44,17 @@ pub struct Args {
     /// Which returns are kept, and the start-patch fill.
     #[command(flatten)]
     pub hygiene: HygieneArgs,
-    /// Support model: `surface` (a TIN of ground returns read at cell centres,
-    /// cells between returns inferred, returns above the body band not
-    /// obstructing; docs/design.md §12.2) or `cell` (each cell's own returns only).
-    #[arg(long, default_value = "surface", value_parser = ["surface", "cell"])]
-    pub support: String,
-    /// Longest TIN edge interpolated across, m (a gap wider than it stays
-    /// unobserved). Default 1.5 m: ground rings of a scan are sparse at range.
-    #[arg(long, default_value_t = 1.5, value_parser = ipc_types::bounds::bounded_f64(0.0, 100.0, "m"))]
-    pub fill_edge: f64,
-    /// Vehicle TOML whose body height sets the body band (returns more than body
-    /// height + 0.3 m above the support do not obstruct; default: the built-in
-    /// vehicle, 2.3 m).
-    #[arg(long)]
-    pub vehicle: Option<PathBuf>,
-    /// Body band, m, overriding the vehicle's.
-    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.05, 1000.0, "m"))]
-    pub body_band: Option<f64>,
+    /// The support model (`--support`, `--fill-edge`, `--vehicle`, `--body-band`).
+    #[command(flatten)]
+    pub support: SupportArgs,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
 }
 
-/// The mapper configuration of these arguments (shared with `vctp run --bag`).
+/// The mapper configuration of these arguments (shared with `vctp run --bag`),
+/// without the support model (the caller sets `fuse.fusion.surface` from its
+/// [`SupportArgs::surface`]).
 pub fn mapper_config(
     bag: PathBuf,
     topic: String,
@@ -106,13 +94,7 @@ pub fn run(args: Args) -> Result<()> {
         args.surfaces.clone(),
         &args.hygiene,
     );
-    if args.support == "surface" {
-        let vehicle = terrain::config_files::load_vehicle(args.vehicle.as_deref())?;
-        config.fuse.fusion.surface = Some(mapper::fusion::SurfaceParams {
-            max_edge_m: args.fill_edge,
-            body_band_m: args.body_band.unwrap_or_else(|| vehicle.body_band_m()),
-        });
-    }
+    config.fuse.fusion.surface = args.support.surface()?;
     let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
     bar.set_style(
         ProgressStyle::with_template("fusing scans [{bar:30}] {pos}/{len} {elapsed_precise}")

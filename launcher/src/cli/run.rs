@@ -118,17 +118,23 @@ impl Args {
         if !(self.timeout_s.is_finite() && self.timeout_s > 0.0) {
             bail!("--timeout-s {} must be a positive number", self.timeout_s);
         }
-        let bag = self.bag.clone().map(|bag| {
-            offline::map_from_bag::mapper_config(
-                bag,
-                self.topic.clone(),
-                self.frame.clone(),
-                self.resolution,
-                self.bag_config.clone(),
-                None,
-                &mapper::cli::HygieneArgs::default(),
-            )
-        });
+        let bag = match self.bag.clone() {
+            Some(bag) => {
+                let mut config = offline::map_from_bag::mapper_config(
+                    bag,
+                    self.topic.clone(),
+                    self.frame.clone(),
+                    self.resolution,
+                    self.bag_config.clone(),
+                    None,
+                    &mapper::cli::HygieneArgs::default(),
+                );
+                // The mapper stage's default support model, as `vctp map from-bag`.
+                config.fuse.fusion.surface = mapper::cli::SupportArgs::default().surface()?;
+                Some(config)
+            }
+            None => None,
+        };
         let live = match (self.points, self.grid) {
             (true, Some(grid)) => Some(crate::LiveInput {
                 grid,
