@@ -54,7 +54,10 @@ pub fn run(args: Args) -> Result<()> {
         let extra = format!("obstacles   {}", m.obstacles);
         (m.geometry, m.info, m.increments, Some(extra))
     } else {
-        let family: Family = args.family.parse()?;
+        let family: Family = args
+            .family
+            .parse()
+            .map_err(|e| anyhow::anyhow!("{e}, or rough (terrain at scale)"))?;
         let s = scenario::generate(family, args.variant)
             .with_context(|| format!("cannot generate {family} variant {}", args.variant))?;
         (scenario::geometry(), s.info, s.increments, None)

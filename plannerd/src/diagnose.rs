@@ -40,28 +40,38 @@ pub fn reason_phrases(h: &HeadingCost, vehicle: &VehicleParams, policy: &Policy)
     let deg = |r: f32| f64::from(r).to_degrees();
     if h.reasons & reasons::PITCH != 0 {
         out.push(format!(
-            "pitch {:.1}° beyond the policy limit {:.1}°",
-            deg(h.pitch_rad).abs(),
-            policy.pitch_max_rad().to_degrees()
+            "pitch {}",
+            beyond(
+                deg(h.pitch_rad).abs(),
+                policy.pitch_max_rad().to_degrees(),
+                "°",
+                1,
+                "the policy limit "
+            )
         ));
     }
     if h.reasons & reasons::ROLL != 0 {
         out.push(format!(
-            "roll {:.1}° beyond the policy limit {:.1}°",
-            deg(h.roll_rad).abs(),
-            policy.roll_max_rad().to_degrees()
+            "roll {}",
+            beyond(
+                deg(h.roll_rad).abs(),
+                policy.roll_max_rad().to_degrees(),
+                "°",
+                1,
+                "the policy limit "
+            )
         ));
     }
     if h.reasons & reasons::RESIDUAL != 0 {
         out.push(format!(
-            "support residual {:.2} m beyond ρ_max {:.2} m (uneven support)",
-            h.rho_m, vehicle.rho_max_m
+            "support residual {} (uneven support)",
+            beyond(f64::from(h.rho_m), vehicle.rho_max_m, " m", 2, "ρ_max ")
         ));
     }
     if h.reasons & reasons::DEPARTURE != 0 {
         out.push(format!(
-            "height departure under the body {:.2} m beyond δ_max {:.2} m",
-            h.delta_m, vehicle.delta_max_m
+            "height departure under the body {}",
+            beyond(f64::from(h.delta_m), vehicle.delta_max_m, " m", 2, "δ_max ")
         ));
     }
     if h.reasons & reasons::CLEARANCE != 0 {
@@ -167,4 +177,36 @@ pub fn diagnose_start(
     }
     d.nearest_any_heading = best_any.map(|(_, c)| c);
     d
+}
+
+/// "`value` beyond `limit`" in words, with `decimals` places or as many more (up to
+/// 4) as it takes for the two numbers to differ in print ("0.081 m beyond ρ_max
+/// 0.080 m", never "0.08 m beyond 0.08 m").
+fn beyond(value: f64, limit: f64, unit: &str, decimals: usize, name: &str) -> String {
+    let mut d = decimals;
+    while d < decimals + 4 && format!("{value:.d$}") == format!("{limit:.d$}") {
+        d += 1;
+    }
+    format!("{value:.d$}{unit} beyond {name}{limit:.d$}{unit}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::beyond;
+
+    #[test]
+    fn beyond_never_prints_two_equal_numbers() {
+        assert_eq!(
+            beyond(0.0801, 0.08, " m", 2, "ρ_max "),
+            "0.0801 m beyond ρ_max 0.0800 m"
+        );
+        assert_eq!(
+            beyond(0.12, 0.08, " m", 2, "ρ_max "),
+            "0.12 m beyond ρ_max 0.08 m"
+        );
+        assert_eq!(
+            beyond(15.04, 15.0, "°", 1, "the policy limit "),
+            "15.04° beyond the policy limit 15.00°"
+        );
+    }
 }
