@@ -145,3 +145,38 @@ fn user_facing_output_is_in_words() {
         found.join("\n")
     );
 }
+
+#[test]
+fn a_spent_budget_names_the_flag_that_raises_it() {
+    let dir = ScratchDir::new(&unique_prefix("budget"));
+    assert!(dir
+        .vctp(&["scenario", "rough", "--size-m", "20", "--out", "r.mcap"])
+        .status
+        .success());
+    let plan = |extra: &[&str]| {
+        let mut args = vec![
+            "plan", "--map", "r.mcap", "--start", "2,2,45", "--goal", "18,18",
+        ];
+        args.extend_from_slice(extra);
+        let o = dir.vctp(&args);
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+        )
+    };
+    let (code, text) = plan(&["--max-expansions", "20"]);
+    assert_eq!(code, Some(4), "{text}");
+    assert!(
+        text.contains("outcome    budget_exhausted")
+            && text.contains("spent all 20 lattice expansions (--max-expansions)"),
+        "{text}"
+    );
+    // The default budget reaches the goal.
+    let (code, text) = plan(&[]);
+    assert_eq!(code, Some(0), "{text}");
+    let help = String::from_utf8_lossy(&dir.vctp(&["plan", "--help"]).stdout).into_owned();
+    assert!(
+        help.contains("--max-expansions") && help.contains("[default: 750000]"),
+        "{help}"
+    );
+}

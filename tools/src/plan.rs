@@ -69,6 +69,13 @@ pub struct Args {
     /// Wall-time budget, s.
     #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
     pub time_budget_s: f64,
+    /// Vehicle-state (lattice) expansion budget per plan; a search that spends it
+    /// ends `budget_exhausted` (raise it for large surveys).
+    #[arg(long, default_value_t = PlannerParams::default().lattice_expansions, value_parser = ipc_types::bounds::bounded_u64(1, 1_000_000_000, "expansions"))]
+    pub max_expansions: u64,
+    /// Grid (D* Lite guidance) expansion budget per plan.
+    #[arg(long, default_value_t = PlannerParams::default().coarse_expansions, value_parser = ipc_types::bounds::bounded_u64(1, 1_000_000_000, "expansions"))]
+    pub max_grid_expansions: u64,
     /// Smallest share of a reached route whose attitude was checked (support
     /// fitted on observed or inferred cells) for it to count as verified; below it
     /// the outcome is `unverified` (exit code 4). docs/design.md §7.
@@ -305,6 +312,8 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
     let params = PlannerParams {
         time_budget: budget,
         goal_tolerance_m: args.goal_tolerance,
+        lattice_expansions: args.max_expansions,
+        coarse_expansions: args.max_grid_expansions,
         ..PlannerParams::default()
     };
     // A set-up that used the whole budget leaves none for the search, which then
@@ -480,6 +489,23 @@ fn print_summary(
         r.elapsed.as_secs_f64() * 1e3,
         field_ms
     );
+    if r.outcome == Outcome::BudgetExhausted {
+        let p = planner.params();
+        let spent = if r.lattice_expansions >= p.lattice_expansions {
+            format!(
+                "all {} lattice expansions (--max-expansions)",
+                p.lattice_expansions
+            )
+        } else if r.grid_expansions >= p.coarse_expansions {
+            format!(
+                "all {} grid expansions (--max-grid-expansions)",
+                p.coarse_expansions
+            )
+        } else {
+            "its wall-time budget (--time-budget-s, which includes the field's set-up)".to_string()
+        };
+        println!("why        the search spent {spent} before reaching the goal: raise it");
+    }
     if let (Some(route), Some(a)) = (&r.route, a) {
         let m = &a.metrics;
         println!(
