@@ -90,14 +90,21 @@ pub fn reason_phrases(h: &HeadingCost, vehicle: &VehicleParams, policy: &Policy)
     out
 }
 
+/// How many candidate start poses [`diagnose_start`] puts to its `leads` check
+/// before it gives up (each check is a short, budgeted search).
+pub const MAX_START_PROBES: usize = 32;
+
 /// Diagnoses `start` on `field`, searching admissible lattice poses within
-/// `radius_m` of the start position.
+/// `radius_m` of the start position, nearest first; a candidate is suggested only
+/// if `leads` accepts it (e.g. a short search from it leaves the start, issue 21),
+/// trying at most [`MAX_START_PROBES`] candidates for each of the two suggestions.
 pub fn diagnose_start(
     field: &QueryField,
     start: Pose,
     vehicle: &VehicleParams,
     policy: &Policy,
     radius_m: f64,
+    leads: &mut dyn FnMut(Pose) -> bool,
 ) -> StartDiagnosis {
     let g = field.geometry();
     let heading = start
@@ -134,8 +141,9 @@ pub fn diagnose_start(
     let reach = (radius_m / r).ceil() as i64 + 1;
     let fi = ((start.x_m - g.origin_x_m) / r - 0.5).round() as i64;
     let fj = ((start.y_m - g.origin_y_m) / r - 0.5).round() as i64;
-    // (distance, bin distance) keys of the best candidates.
-    let mut best_any: Option<((f64, usize), NearbyStart)> = None;
+    // Every admissible lattice pose within the radius, keyed (distance, bins away
+    // from the requested heading), nearest first.
+    let mut cands: Vec<((f64, usize), NearbyStart)> = Vec::new();
     for j in fj - reach..=fj + reach {
         for i in fi - reach..=fi + reach {
             if !g.contains(i, j) {
@@ -151,31 +159,55 @@ pub fn diagnose_start(
                 if field.k(c, hb).is_none() {
                     continue;
                 }
-                let cand = NearbyStart {
-                    pose: Pose {
-                        x_m: x,
-                        y_m: y,
-                        psi_rad: hb.psi_rad(),
-                    },
-                    distance_m: dist,
-                };
                 let bins = heading.map_or(0, |h| {
                     let k = (hb.index() + 8 - h.index()) % 8;
                     k.min(8 - k)
                 });
-                if heading == Some(hb) && d.nearest_same_heading.is_none_or(|b| dist < b.distance_m)
-                {
-                    d.nearest_same_heading = Some(cand);
-                }
-                if best_any.is_none_or(|(key, _)| {
-                    dist < key.0 - 1e-9 || ((dist - key.0).abs() <= 1e-9 && bins < key.1)
-                }) {
-                    best_any = Some(((dist, bins), cand));
-                }
+                let pose = Pose {
+                    x_m: x,
+                    y_m: y,
+                    psi_rad: hb.psi_rad(),
+                };
+                cands.push((
+                    (dist, bins),
+                    NearbyStart {
+                        pose,
+                        distance_m: dist,
+                    },
+                ));
             }
         }
     }
-    d.nearest_any_heading = best_any.map(|(_, c)| c);
+    cands.sort_by(|a, b| a.0 .0.total_cmp(&b.0 .0).then(a.0 .1.cmp(&b.0 .1)));
+    // The nearest that leads somewhere, at the requested bin and at any bin; each
+    // with its own MAX_START_PROBES (a pose already checked is not checked twice).
+    let mut checked: Vec<(NearbyStart, bool)> = Vec::new();
+    let mut first_leading = |same_only: bool, leads: &mut dyn FnMut(Pose) -> bool| {
+        let mut probes = 0;
+        for ((_, bins), cand) in &cands {
+            if same_only && (*bins != 0 || heading.is_none()) {
+                continue;
+            }
+            if probes >= MAX_START_PROBES {
+                return None;
+            }
+            let ok = match checked.iter().find(|(c, _)| c.pose == cand.pose) {
+                Some((_, ok)) => *ok,
+                None => {
+                    probes += 1;
+                    let ok = leads(cand.pose);
+                    checked.push((*cand, ok));
+                    ok
+                }
+            };
+            if ok {
+                return Some(*cand);
+            }
+        }
+        None
+    };
+    d.nearest_same_heading = first_leading(true, leads);
+    d.nearest_any_heading = first_leading(false, leads);
     d
 }
 

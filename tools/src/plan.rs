@@ -32,6 +32,10 @@ less than --min-support-checked of the route); 5 cancelled.";
 
 /// Radius searched for the nearest admissible start pose, m.
 const NEAREST_START_RADIUS_M: f64 = 5.0;
+/// Lattice expansions of the search that checks a suggested start leads somewhere:
+/// a start boxed in by obstructions ends `no_route` well within it, one in the open
+/// spends it (or reaches the goal).
+const PROBE_EXPANSIONS: u64 = 400;
 
 /// Arguments of `vctp plan`.
 #[derive(ClapArgs)]
@@ -335,15 +339,36 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         (start, goal),
         Some(t0),
     )?;
-    let diagnosis = (result.outcome == Outcome::StartInadmissible).then(|| {
-        diagnose_start(
+    let diagnosis = if result.outcome == Outcome::StartInadmissible {
+        // A suggestion must lead somewhere: a short search from it towards the goal
+        // leaves it (it does not end no_route, boxed in, within PROBE_EXPANSIONS).
+        let mut probe = plannerd::Planner::new(
+            planner.vehicle().clone(),
+            planner.policy().clone(),
+            PlannerParams {
+                lattice_expansions: PROBE_EXPANSIONS,
+                time_budget: std::time::Duration::from_secs(2),
+                ..*planner.params()
+            },
+            f64::from(map.geometry().resolution_m),
+        )?;
+        let never = std::sync::atomic::AtomicBool::new(false);
+        let mut leads = |pose: plannerd::Pose| {
+            probe
+                .plan(&field, &obstacles, pose, goal, &never)
+                .is_ok_and(|r| !matches!(r.outcome, Outcome::NoRoute | Outcome::StartInadmissible))
+        };
+        Some(diagnose_start(
             &field,
             start,
             planner.vehicle(),
             planner.policy(),
             NEAREST_START_RADIUS_M,
-        )
-    });
+            &mut leads,
+        ))
+    } else {
+        None
+    };
     let evidence = match (&assessment, result.outcome) {
         (Some(a), Outcome::Reached) => Some(judge(
             a.metrics.support_checked,
@@ -437,7 +462,9 @@ fn print_diagnosis(d: &StartDiagnosis) {
             n.pose.psi_rad.to_degrees(),
             n.distance_m
         ),
-        None => println!("{what} none within {NEAREST_START_RADIUS_M} m"),
+        None => {
+            println!("{what} none within {NEAREST_START_RADIUS_M} m from which the search leaves")
+        }
     };
     show("nearest    same heading:", d.nearest_same_heading);
     show("nearest    any heading: ", d.nearest_any_heading);
