@@ -92,6 +92,10 @@ pub struct Args {
     /// a PNG to this file.
     #[arg(long)]
     pub png: Option<PathBuf>,
+    /// With `--png`: draw the whole map (default: the route, start and goal plus
+    /// 10 m).
+    #[arg(long)]
+    pub full_map: bool,
 }
 
 pub(crate) fn parse_list(s: &str, n: usize, what: &str) -> Result<Vec<f64>> {
@@ -433,11 +437,11 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
             out,
             &map,
             result.route.as_ref(),
-            &title,
-            args.method.name(),
+            (&title, args.method.name()),
             start,
             goal,
             planner.vehicle(),
+            args.full_map,
         )?;
         eprintln!("wrote {}", out.display());
     }

@@ -139,6 +139,55 @@ fn star(x: f64, y: f64, r: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// What part of the map a figure shows, and how (`vctp plan --png`; the
+/// experiments' figures use the default: the whole map, blank where no surface).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PlotView {
+    /// The window, map metres `[x0, y0, x1, y1]` (`None`: the whole map).
+    pub window_m: Option<[f64; 4]>,
+    /// Observed ground without a surface class drawn as shaded relief of its
+    /// support elevation (inferred cells paler), not blank like unobserved cells.
+    pub relief: bool,
+}
+
+impl PlotView {
+    /// The view of a plan: the bounding box of the route, start and goal plus
+    /// `margin_m`, within the map; shaded relief.
+    pub fn around(
+        map: &TerrainMap,
+        poses: &[[f64; 3]],
+        start: Pose,
+        goal: (f64, f64),
+        margin_m: f64,
+    ) -> Self {
+        let g = map.geometry();
+        let (w_m, h_m) = g.extent_m();
+        let mut b = [start.x_m, start.y_m, start.x_m, start.y_m];
+        for (x, y) in poses.iter().map(|p| (p[0], p[1])).chain([goal]) {
+            b = [b[0].min(x), b[1].min(y), b[2].max(x), b[3].max(y)];
+        }
+        let clip = |v: f64, lo: f64, hi: f64| if v.is_finite() { v.clamp(lo, hi) } else { lo };
+        let (mx0, my0) = (g.origin_x_m, g.origin_y_m);
+        let (mx1, my1) = (mx0 + w_m, my0 + h_m);
+        let mut w = [
+            clip(b[0] - margin_m, mx0, mx1),
+            clip(b[1] - margin_m, my0, my1),
+            clip(b[2] + margin_m, mx0, mx1),
+            clip(b[3] + margin_m, my0, my1),
+        ];
+        if w[2] - w[0] < 1.0 || w[3] - w[1] < 1.0 {
+            w = [mx0, my0, mx1, my1];
+        }
+        Self {
+            window_m: Some(w),
+            relief: true,
+        }
+    }
+}
+
+/// The largest plot side, px: a figure stays a few MB at most whatever the map.
+const MAX_PLOT_PX: f64 = 1400.0;
+
 /// Draws `routes` over `map` into a PNG at `path`.
 #[allow(clippy::too_many_arguments)]
 pub fn draw_routes(
@@ -151,13 +200,52 @@ pub fn draw_routes(
     goal: (f64, f64),
     vehicle: &VehicleParams,
 ) -> Result<()> {
+    draw_routes_in(
+        path,
+        map,
+        (background, PlotView::default()),
+        title,
+        routes,
+        start,
+        goal,
+        vehicle,
+    )
+}
+
+/// [`draw_routes`] in a [`PlotView`].
+#[allow(clippy::too_many_arguments)]
+pub fn draw_routes_in(
+    path: &Path,
+    map: &TerrainMap,
+    (background, view): (Background, PlotView),
+    title: &str,
+    routes: &[RouteLayer<'_>],
+    start: Pose,
+    goal: (f64, f64),
+    vehicle: &VehicleParams,
+) -> Result<()> {
     register_font();
     let g = *map.geometry();
-    let (w_m, h_m) = g.extent_m();
-    let (x0, y0) = (g.origin_x_m, g.origin_y_m);
-    let (x1, y1) = (x0 + w_m, y0 + h_m);
+    let (w_full, h_full) = g.extent_m();
+    let [x0, y0, x1, y1] = view.window_m.unwrap_or([
+        g.origin_x_m,
+        g.origin_y_m,
+        g.origin_x_m + w_full,
+        g.origin_y_m + h_full,
+    ]);
+    let (w_m, h_m) = (x1 - x0, y1 - y0);
+    // Large coordinates (a projected survey): axis labels as offsets from a
+    // printed origin, so no digit is lost.
+    let offset = (view.window_m.is_some() && (x0.abs() >= 1e4 || y0.abs() >= 1e4))
+        .then(|| ((x0 / 100.0).floor() * 100.0, (y0 / 100.0).floor() * 100.0));
     // 25 px per metre of plot, plus margins and a right-hand legend strip.
-    let ppm = (1000.0 / w_m.max(1.0)).clamp(5.0, 40.0);
+    let ppm = if view.window_m.is_some() {
+        (1000.0 / w_m.max(1.0))
+            .min(MAX_PLOT_PX / w_m.max(h_m).max(1.0))
+            .min(40.0)
+    } else {
+        (1000.0 / w_m.max(1.0)).clamp(5.0, 40.0)
+    };
     let plot_w = (w_m * ppm).round() as u32;
     let plot_h = (h_m * ppm).round() as u32;
     let (img_w, img_h) = (plot_w + 60 + 170, plot_h + 50 + 45);
@@ -171,14 +259,22 @@ pub fn draw_routes(
         .y_label_area_size(44)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(pe)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .label_style(("sans-serif", 13))
-        .draw()
-        .map_err(pe)?;
+    let (ox, oy) = offset.unwrap_or((0.0, 0.0));
+    let (x_desc, y_desc) = match offset {
+        Some((ox, oy)) => (format!("x − {ox:.0} (m)"), format!("y − {oy:.0} (m)")),
+        None => ("x (m)".to_string(), "y (m)".to_string()),
+    };
+    let x_fmt = move |v: &f64| format!("{:.0}", v - ox);
+    let y_fmt = move |v: &f64| format!("{:.0}", v - oy);
+    let mut mesh = chart.configure_mesh();
+    mesh.disable_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 13));
+    if offset.is_some() {
+        mesh.x_label_formatter(&x_fmt).y_label_formatter(&y_fmt);
+    }
+    mesh.draw().map_err(pe)?;
 
     // Background cells.
     let r = f64::from(g.resolution_m);
@@ -193,8 +289,54 @@ pub fn draw_routes(
     let zspan = if zmax > zmin { zmax - zmin } else { 1.0 };
     let mut present: Vec<u8> = Vec::new();
     let obstruction = map.obstruction();
-    let cells = (0..n).map(|idx| {
-        let (i, j) = ((idx as u32 % g.width) as f64, (idx as u32 / g.width) as f64);
+    // The cells inside the window, one in `stride` along each axis when cells are
+    // smaller than pixels (a big survey stays quick to draw and small to store).
+    let stride = ((1.0 / (r * ppm)).floor() as u32).max(1);
+    let (ci0, cj0) = (
+        (((x0 - g.origin_x_m) / r).floor().max(0.0)) as u32,
+        (((y0 - g.origin_y_m) / r).floor().max(0.0)) as u32,
+    );
+    let (ci1, cj1) = (
+        (((x1 - g.origin_x_m) / r).ceil() as u32).min(g.width),
+        (((y1 - g.origin_y_m) / r).ceil() as u32).min(g.height),
+    );
+    let inferred = |idx: usize| map.flags()[idx] & ipc_types::cell_flags::INFERRED != 0;
+    let relief = |idx: usize, i: u32, j: u32| -> Option<RGBColor> {
+        if !(view.relief && map.geometry_observed(idx) && z[idx].is_finite()) {
+            return None;
+        }
+        // Hillshade from the north-west (light at 315°, 45° up) on the support.
+        let at = |di: i64, dj: i64| {
+            let (a, b) = (i64::from(i) + di, i64::from(j) + dj);
+            if !g.contains(a, b) {
+                return f64::from(z[idx]);
+            }
+            let k = g.index(a as u32, b as u32);
+            if map.geometry_observed(k) && z[k].is_finite() {
+                f64::from(z[k])
+            } else {
+                f64::from(z[idx])
+            }
+        };
+        let step = r * f64::from(stride);
+        let s = i64::from(stride);
+        let gx = (at(s, 0) - at(-s, 0)) / (2.0 * step);
+        let gy = (at(0, s) - at(0, -s)) / (2.0 * step);
+        let (lx, ly, lz) = (-0.5f64, 0.5f64, std::f64::consts::FRAC_1_SQRT_2);
+        let shade = ((-gx * lx - gy * ly + lz) / (1.0 + gx * gx + gy * gy).sqrt()).clamp(0.0, 1.0);
+        let v = 90.0 + 130.0 * shade;
+        let v = if inferred(idx) {
+            0.5 * v + 0.5 * 255.0
+        } else {
+            v
+        };
+        Some(RGBColor(v as u8, v as u8, (v + 8.0).min(255.0) as u8))
+    };
+    let cells = (cj0..cj1)
+        .step_by(stride as usize)
+        .flat_map(|j| (ci0..ci1).step_by(stride as usize).map(move |i| (i, j)));
+    let cells = cells.map(|(i, j)| {
+        let idx = g.index(i, j);
         let colour = if obstruction.get(idx).copied().unwrap_or(false) {
             RGBColor(200, 30, 30)
         } else {
@@ -205,13 +347,14 @@ pub fn draw_routes(
                 Background::Elevation if map.geometry_observed(idx) && z[idx].is_finite() => {
                     ramp((f64::from(z[idx]) - zmin) / zspan)
                 }
-                _ => RGBColor(255, 255, 255),
+                _ => relief(idx, i, j).unwrap_or(RGBColor(255, 255, 255)),
             }
         };
+        let (fi, fj, st) = (f64::from(i), f64::from(j), f64::from(stride));
         Rectangle::new(
             [
-                (x0 + i * r, y0 + j * r),
-                (x0 + (i + 1.0) * r, y0 + (j + 1.0) * r),
+                (g.origin_x_m + fi * r, g.origin_y_m + fj * r),
+                (g.origin_x_m + (fi + st) * r, g.origin_y_m + (fj + st) * r),
             ],
             colour.filled(),
         )
@@ -328,6 +471,29 @@ pub fn draw_routes(
             }
         }
     }
+    if view.relief {
+        y += 6;
+        for (c, name) in [
+            (RGBColor(170, 170, 178), "observed, no class"),
+            (RGBColor(212, 212, 216), "inferred (between returns)"),
+            (RGBColor(255, 255, 255), "unobserved"),
+        ] {
+            side.draw(&Rectangle::new([(10, y), (30, y + 14)], c.filled()))
+                .map_err(pe)?;
+            side.draw(&Rectangle::new(
+                [(10, y), (30, y + 14)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(pe)?;
+            text(name, 38, y)?;
+            y += 20;
+        }
+    }
+    if let Some((ox, oy)) = offset {
+        y += 6;
+        text(&format!("origin ({ox:.0}, {oy:.0}) m"), 10, y)?;
+        y += 20;
+    }
     if any_obstruction {
         y += 6;
         side.draw(&Rectangle::new(
@@ -381,17 +547,22 @@ pub fn draw_routes(
     Ok(())
 }
 
-/// Draws one planned route (or none) over the surface map: `vctp plan --png`.
+/// The margin around route, start and goal of a `vctp plan --png` figure, m.
+pub const PLAN_MARGIN_M: f64 = 10.0;
+
+/// Draws one planned route (or none) over the surface map: `vctp plan --png`,
+/// cropped to the route's bounding box plus [`PLAN_MARGIN_M`] unless `full_map`,
+/// with observed ground as shaded relief.
 #[allow(clippy::too_many_arguments)]
 pub fn draw_plan(
     path: &Path,
     map: &TerrainMap,
     route: Option<&plannerd::Route>,
-    title: &str,
-    label: &str,
+    (title, label): (&str, &str),
     start: Pose,
     goal: (f64, f64),
     vehicle: &VehicleParams,
+    full_map: bool,
 ) -> Result<()> {
     let poses: Vec<[f64; 3]> = route
         .map(|r| {
@@ -410,10 +581,14 @@ pub fn draw_plan(
         poses: &poses,
         body_m: None,
     }];
-    draw_routes(
+    let mut view = PlotView::around(map, &poses, start, goal, PLAN_MARGIN_M);
+    if full_map {
+        view.window_m = None;
+    }
+    draw_routes_in(
         path,
         map,
-        Background::Surface,
+        (Background::Surface, view),
         title,
         &layers,
         start,
