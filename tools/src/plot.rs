@@ -439,20 +439,24 @@ pub fn draw_routes_in(
         side.draw(&Text::new(s.to_string(), (x, y), font.clone()))
             .map_err(pe)
     };
+    // A legend entry: a bordered colour square and its name.
+    let swatch = |c: RGBColor, name: &str, y: i32| -> Result<()> {
+        side.draw(&Rectangle::new([(10, y), (30, y + 14)], c.filled()))
+            .map_err(pe)?;
+        side.draw(&Rectangle::new(
+            [(10, y), (30, y + 14)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(pe)?;
+        text(name, 38, y)
+    };
     match background {
         Background::Surface => {
             text("surface", 10, y)?;
             y += 22;
             for s in &present {
                 let (c, name) = surface_style(*s);
-                side.draw(&Rectangle::new([(10, y), (30, y + 14)], c.filled()))
-                    .map_err(pe)?;
-                side.draw(&Rectangle::new(
-                    [(10, y), (30, y + 14)],
-                    BLACK.stroke_width(1),
-                ))
-                .map_err(pe)?;
-                text(name, 38, y)?;
+                swatch(c, name, y)?;
                 y += 20;
             }
         }
@@ -478,14 +482,7 @@ pub fn draw_routes_in(
             (RGBColor(212, 212, 216), "inferred (between returns)"),
             (RGBColor(255, 255, 255), "unobserved"),
         ] {
-            side.draw(&Rectangle::new([(10, y), (30, y + 14)], c.filled()))
-                .map_err(pe)?;
-            side.draw(&Rectangle::new(
-                [(10, y), (30, y + 14)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(pe)?;
-            text(name, 38, y)?;
+            swatch(c, name, y)?;
             y += 20;
         }
     }
