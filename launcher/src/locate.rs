@@ -218,12 +218,15 @@ impl Stages {
 pub fn start_daemons_and_send_goal(
     sup: &mut Supervisor,
     stages: &Stages,
-    (policy, method): (&str, Method),
+    (policy, method, config): (&str, Method, &crate::pipeline::StageConfig),
     goals: &mut GoalPublisher,
     goal: GoalRequest,
     ready: impl Fn() -> bool,
 ) -> Result<()> {
-    let specs = (stages.costd(policy, method), stages.plannerd(policy));
+    let (mut costd, mut plannerd) = (stages.costd(policy, method), stages.plannerd(policy));
+    costd.args.extend(config.flags());
+    plannerd.args.extend(config.flags());
+    let specs = (costd, plannerd);
     start_specs_and_send_goal(sup, specs, goals, goal, ready).map(|_| ())
 }
 

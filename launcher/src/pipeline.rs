@@ -33,6 +33,9 @@ pub struct PipelineOptions {
     pub rate: f64,
     /// Policy name for costd and plannerd.
     pub policy: String,
+    /// Vehicle and surface-catalogue files for costd and plannerd (`--vehicle`,
+    /// `--surfaces`; `None`: the built-in ones).
+    pub stage_config: StageConfig,
     /// Cost method for costd.
     pub method: Method,
     /// iceoryx2 prefix (default: unique per run).
@@ -50,6 +53,29 @@ pub struct PipelineOptions {
     /// Run a simulated vehicle (`vctp sim-vehicle`) that drives the route; the run
     /// then ends when it has arrived (docs/design.md "Vehicle progress").
     pub vehicle: Option<VehicleOptions>,
+}
+
+/// The configuration files every planning stage is started with.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StageConfig {
+    /// Vehicle TOML (`--vehicle`).
+    pub vehicle: Option<PathBuf>,
+    /// Surface catalogue TOML (`--surfaces`).
+    pub surfaces: Option<PathBuf>,
+}
+
+impl StageConfig {
+    /// The flags that pass these files to a stage.
+    pub fn flags(&self) -> Vec<std::ffi::OsString> {
+        let mut out = Vec::new();
+        for (flag, path) in [("--vehicle", &self.vehicle), ("--surfaces", &self.surfaces)] {
+            if let Some(p) = path {
+                out.push(flag.into());
+                out.push(p.as_os_str().to_owned());
+            }
+        }
+        out
+    }
 }
 
 /// The live map of `vctp run --points`.
@@ -158,7 +184,7 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
     start_daemons_and_send_goal(
         &mut sup,
         &stages,
-        (&opts.policy, opts.method),
+        (&opts.policy, opts.method, &opts.stage_config),
         &mut goals,
         request,
         || true,

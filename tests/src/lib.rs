@@ -12,6 +12,7 @@
 
 pub mod bins;
 pub mod child;
+pub mod map_cells;
 pub mod pipeline;
 pub mod prefix;
 pub mod python_env;

@@ -4,7 +4,6 @@
 //! the 4.4 × 3.4 m clearance rectangle has), so the lattice search explores the
 //! whole start side before it gives up.
 
-use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
 use std::path::Path;
 use terrain::recording::{write_recording, Recording};
 use terrain::{GridGeometry, Increment, MapParams, ScenarioInfo, TerrainMap};
@@ -32,33 +31,14 @@ fn solid(i: u32, j: u32) -> bool {
 pub fn chicane() -> (Increment, ScenarioInfo) {
     let geometry = GridGeometry::new(0.0, 0.0, RES_M, W, H).expect("geometry");
     let map = TerrainMap::new(geometry, 11, MapParams::default()).expect("map");
-    let ground = MapCell {
-        z_support_m: 0.0,
-        z_upper_m: 0.0,
-        confidence: 1.0,
-        surface: 1,
-        flags: cell_flags::GEOMETRY_OBSERVED | cell_flags::SURFACE_OBSERVED,
-        reserved: 0,
-    };
-    let wall = MapCell {
-        z_upper_m: 1.5,
-        flags: ground.flags | cell_flags::OBSTRUCTION,
-        ..ground
-    };
+    let ground = crate::map_cells::ground(1);
+    let wall = crate::map_cells::wall(ground);
     let mut cells = Vec::with_capacity((W * H) as usize);
     for j in 0..H {
         for i in 0..W {
             cells.push(if solid(i, j) { wall } else { ground });
         }
     }
-    let header = MapIncrementHeader {
-        flags: increment_flags::NEW_MAP,
-        seq: 1,
-        stamp_ns: 10_000_000,
-        patch_w: W,
-        patch_h: H,
-        ..map.header_template()
-    };
     let info = ScenarioInfo {
         family: "chicane".into(),
         variant: 0,
@@ -68,7 +48,7 @@ pub fn chicane() -> (Increment, ScenarioInfo) {
         goal_x_m: 30.0,
         goal_y_m: 94.0,
     };
-    (Increment { header, cells }, info)
+    (crate::map_cells::whole_map(&map, cells, 10_000_000), info)
 }
 
 /// Writes [`chicane`] as a recording to `path`; returns its start and goal.

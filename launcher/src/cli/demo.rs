@@ -77,6 +77,7 @@ pub fn run(args: Args) -> Result<()> {
         goal: None,
         rate: args.rate,
         policy: "A".into(),
+        stage_config: crate::pipeline::StageConfig::default(),
         method: costd::Method::Vctp,
         prefix,
         timeout: Duration::from_secs(180),

@@ -107,6 +107,13 @@ pub struct Args {
     /// The simulated vehicle (`--vehicle-sim`, `--time-scale`, `--sensor-range-m`).
     #[command(flatten)]
     pub vehicle: crate::vehicle::VehicleArgs,
+    /// Vehicle TOML for costd and plannerd (and the body band of a bag's map),
+    /// e.g. config/small_robot.toml (default: the built-in Table II vehicle).
+    #[arg(long = "vehicle", value_name = "FILE")]
+    pub vehicle_file: Option<PathBuf>,
+    /// Surface catalogue TOML for costd and plannerd (default: built in).
+    #[arg(long, value_name = "FILE")]
+    pub surfaces: Option<PathBuf>,
 }
 
 impl Args {
@@ -129,8 +136,13 @@ impl Args {
                     None,
                     &mapper::cli::HygieneArgs::default(),
                 );
-                // The mapper stage's default support model, as `vctp map from-bag`.
-                config.fuse.fusion.surface = mapper::cli::SupportArgs::default().surface()?;
+                // The mapper stage's default support model, as `vctp map from-bag`,
+                // with the body band of the vehicle that plans.
+                config.fuse.fusion.surface = mapper::cli::SupportArgs {
+                    vehicle: self.vehicle_file.clone(),
+                    ..mapper::cli::SupportArgs::default()
+                }
+                .surface()?;
                 Some(config)
             }
             None => None,
@@ -150,6 +162,10 @@ impl Args {
             goal: self.goal,
             rate: self.rate,
             policy: self.policy.clone(),
+            stage_config: crate::pipeline::StageConfig {
+                vehicle: self.vehicle_file.clone(),
+                surfaces: self.surfaces.clone(),
+            },
             method: self.method,
             prefix: self.prefix.clone().unwrap_or_else(run_prefix),
             timeout: ipc_types::bounds::duration("--timeout-s", self.timeout_s)?,
