@@ -61,6 +61,52 @@ fn extent_m(r: &Value) -> (f64, f64) {
     )
 }
 
+/// Plans across the middle of the map (from 30 % to 70 % of its extent) and checks
+/// that a `reached` route had its attitude checked (support fitted on ≥ 90 % of
+/// it): whatever the outcome, never a blind reach.
+fn no_blind_reach(dir: &ScratchDir, name: &str, map: &str, report: &Value) {
+    let g = &report["map"]["geometry"];
+    let (x0, y0) = (
+        g["origin_x_m"].as_f64().unwrap(),
+        g["origin_y_m"].as_f64().unwrap(),
+    );
+    let (w, h) = extent_m(report);
+    let (s, t) = ((x0 + 0.3 * w, y0 + 0.3 * h), (x0 + 0.7 * w, y0 + 0.7 * h));
+    let psi = (t.1 - s.1).atan2(t.0 - s.0).to_degrees();
+    let json = format!("{map}.plan.json");
+    let o = dir.vctp(&[
+        "plan",
+        "--map",
+        map,
+        "--start",
+        &format!("{:.2},{:.2},{psi:.1}", s.0, s.1),
+        "--goal",
+        &format!("{:.2},{:.2}", t.0, t.1),
+        "--time-budget-s",
+        "30",
+        "--json",
+        &json,
+    ]);
+    let code = o.status.code();
+    assert!(
+        matches!(code, Some(0..=4)),
+        "{name}: plan exit {code:?}: {}",
+        text(&o.stderr)
+    );
+    let j: Value = serde_json::from_slice(&std::fs::read(dir.path().join(&json)).unwrap()).unwrap();
+    let checked = j["metrics"]["support_checked"].as_f64().unwrap_or(0.0);
+    println!(
+        "{name}: plan across the middle: {}, support checked {checked:.3}",
+        j["outcome"]
+    );
+    if j["outcome"] == "reached" {
+        assert!(
+            checked >= 0.9,
+            "{name}: reached with support fitted on {checked}"
+        );
+    }
+}
+
 #[test]
 fn every_real_las_file_maps_in_metres() {
     let Some(root) = realdata() else { return };
@@ -142,6 +188,7 @@ fn every_real_las_file_maps_in_metres() {
             );
         }
         check_info(&dir, &out, &report);
+        no_blind_reach(&dir, &name, &out, &report);
     }
     // The laspy subsample: --crop to its dense north-western corner.
     if let Some(sub) = las
