@@ -37,7 +37,7 @@ impl ObstructionTable {
     /// `next` (0 ⟺ obstructed), so no copy of the layer is kept. A selective update
     /// on a 250k-cell map rebuilt the whole table each time (36 % of costd's CPU in
     /// the 50 Hz stress run); with no obstruction change this is one compare pass.
-    pub fn sync(&mut self, map: &TerrainMap) {
+    pub(crate) fn sync(&mut self, map: &TerrainMap) {
         let g = map.geometry();
         let (w, h) = (g.width as usize, g.height as usize);
         if self.width != i64::from(g.width)
@@ -105,7 +105,7 @@ impl ObstructionTable {
     }
 
     /// Rebuilds the table from `map` (reuses the allocation).
-    pub fn rebuild(&mut self, map: &TerrainMap) {
+    pub(crate) fn rebuild(&mut self, map: &TerrainMap) {
         let g = map.geometry();
         let (w, h) = (g.width as usize, g.height as usize);
         self.w1 = w + 1;
@@ -161,7 +161,7 @@ impl ObstructionTable {
     /// Whether the clearance region of heading stencil `hs` at cell (i, j) holds an
     /// obstruction. Cells outside the grid are not obstructions.
     #[inline(always)]
-    pub fn blocked(&self, hs: &HeadingStencil, i: u32, j: u32) -> bool {
+    pub(crate) fn blocked(&self, hs: &HeadingStencil, i: u32, j: u32) -> bool {
         let Some(b) = hs.clearance_box else {
             return false;
         };
@@ -194,7 +194,12 @@ impl ObstructionTable {
     /// it). Same answers as `N` single queries (pinned by the test
     /// `blocked_equals_a_scan_of_the_region_at_every_heading`).
     #[inline(always)]
-    pub fn blocked_run<const N: usize>(&self, hs: &HeadingStencil, i0: u32, j: u32) -> [bool; N] {
+    pub(crate) fn blocked_run<const N: usize>(
+        &self,
+        hs: &HeadingStencil,
+        i0: u32,
+        j: u32,
+    ) -> [bool; N] {
         let mut out = [false; N];
         let Some(b) = hs.clearance_box else {
             return out;

@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 1_000_000, "updates"))]
     pub verify_every: u64,
     /// Test only: sleep this many ms after each update.
-    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
+    #[arg(long, hide = true, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
     pub slow_ms: u64,
     /// iceoryx2 node name.
     #[arg(long, default_value = "costd")]

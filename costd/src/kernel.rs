@@ -126,7 +126,7 @@ where
 {
     /// The job of `kernel.eval_run(view, i0, j, items, mask_of, out_of)` (the bounds
     /// here let closures passed in infer their signatures).
-    pub fn new(
+    pub(crate) fn new(
         kernel: &'a Kernel,
         view: &'a View<'v>,
         (i0, j): (u32, u32),
@@ -200,7 +200,11 @@ pub(crate) struct View<'a> {
 }
 
 impl<'a> View<'a> {
-    pub fn new(kernel: &Kernel, map: &'a TerrainMap, obstructions: &'a ObstructionTable) -> Self {
+    pub(crate) fn new(
+        kernel: &Kernel,
+        map: &'a TerrainMap,
+        obstructions: &'a ObstructionTable,
+    ) -> Self {
         let g = map.geometry();
         let w = g.width as usize;
         let mut offsets = [[0isize; SAMPLES]; Heading::COUNT];
@@ -232,7 +236,7 @@ impl<'a> View<'a> {
     }
 
     /// Row width of the grid.
-    pub fn width(&self) -> usize {
+    pub(crate) fn width(&self) -> usize {
         self.w
     }
 }
@@ -279,7 +283,7 @@ fn attitude_f(ratio: f32) -> f32 {
 }
 
 impl Kernel {
-    pub fn new(
+    pub(crate) fn new(
         vehicle: &VehicleParams,
         policy: &Policy,
         method: Method,
@@ -700,7 +704,7 @@ impl Kernel {
     /// the row-block fast path (same bits as single probes). Returns the number of
     /// pairs evaluated (written).
     #[inline(always)]
-    pub fn eval_run<T>(
+    pub(crate) fn eval_run<T>(
         &self,
         v: &View<'_>,
         i0: u32,

@@ -137,7 +137,7 @@ pub(crate) struct Stencils {
 
 impl Stencils {
     /// Precomputes the stencils of `vehicle` on a grid of `resolution_m`.
-    pub fn new(
+    pub(crate) fn new(
         vehicle: &VehicleParams,
         catalogue: &SurfaceCatalogue,
         resolution_m: f32,

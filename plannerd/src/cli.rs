@@ -32,7 +32,7 @@ pub struct Args {
     pub lattice_expansions: u64,
     /// Test only: sleep this many ms after each applied cost update (a slow
     /// consumer: its subscriber buffers overflow and it must resync).
-    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
+    #[arg(long, hide = true, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
     pub slow_ms: u64,
 }
 

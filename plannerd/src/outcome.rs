@@ -36,9 +36,4 @@ impl Outcome {
             Outcome::Cancelled => "cancelled",
         }
     }
-
-    /// Stable numeric code (IPC payloads): 0 reached … 6 cancelled.
-    pub fn code(self) -> u8 {
-        self as u8
-    }
 }

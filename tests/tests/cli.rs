@@ -848,7 +848,47 @@ fn experiments_sim_writes_results_and_resumes() {
     let exp = dir.path().join("exp");
     let report = std::fs::read_to_string(exp.join("report.md")).unwrap();
     assert!(report.contains("| baseline |"), "{report}");
-    assert!(report.contains("holds") || report.contains("does not hold"));
+    // The report's fixed content: one section per family with its method table and
+    // its comparison table, and the paper's findings as verdict lines (on one variant
+    // the surface-cost finding holds, the "four maps improve" one cannot).
+    for fam in [
+        "## surface-avoidance (policy A): cost = T̄_known",
+        "## cross-slope (policy B): cost = F̄",
+        "## contact-placement (policy A): cost = T̄_known",
+        "## Endpoints and checks",
+    ] {
+        assert!(report.contains(fam), "no `{fam}`:\n{report}");
+    }
+    let table = "| Method | n | Goal % | L (m) | Cost | Q_Θ | C_S / C_Z |";
+    assert_eq!(report.matches(table).count(), 3, "{report}");
+    let comparison = "| method vs comparator | improved / tied / worsened | identical paths |";
+    assert_eq!(report.matches(comparison).count(), 3, "{report}");
+    assert_eq!(
+        report.matches("\n| vctp vs baseline | 1 / ").count(),
+        3,
+        "{report}"
+    );
+    let verdict = |finding: &str| {
+        report
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("- **{finding}** — ")))
+            .map(|rest| rest.split(':').next().unwrap_or("").to_string())
+    };
+    assert_eq!(
+        verdict("VCTP reduces surface cost by 28.3 % vs Baseline").as_deref(),
+        Some("holds"),
+        "{report}"
+    );
+    assert_eq!(
+        verdict("four maps improve and four tie").as_deref(),
+        Some("does not hold"),
+        "{report}"
+    );
+    assert_eq!(
+        verdict("Center-cell vs VCTP").as_deref(),
+        Some("not measured (a method was left out)"),
+        "{report}"
+    );
     // One JSON per query (3 families × 2 methods), each with its row and route.
     let mut jsons: Vec<_> = std::fs::read_dir(exp.join("queries"))
         .unwrap()

@@ -62,6 +62,11 @@ fn stage_subcommands_take_the_stage_flags() {
             out.status.success() && own.contains(flag),
             "{stage} --help:\n{own}"
         );
+        // Test-only flags are accepted but not listed.
+        assert!(
+            !text.contains("--slow-ms") && !own.contains("--slow-ms"),
+            "{stage} --help lists --slow-ms:\n{own}"
+        );
     }
     // A bad value is refused by both, naming the flag.
     for program in [

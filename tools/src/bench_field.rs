@@ -9,13 +9,13 @@ use std::time::Instant;
 use terrain::TerrainMap;
 
 /// Edge of the selective-update patch, m.
-pub const PATCH_M: f32 = 2.0;
+pub(crate) const PATCH_M: f32 = 2.0;
 /// Height the patch is raised by (alternating with the original), m.
-pub const PATCH_RAISE_M: f32 = 0.12;
+pub(crate) const PATCH_RAISE_M: f32 = 0.12;
 
 /// The timings of one map (medians and minima over the repetitions).
 #[derive(Debug, Clone)]
-pub struct FieldFigures {
+pub(crate) struct FieldFigures {
     /// Full rebuild (`Compiler::rebuild`), median, ms.
     pub full_ms: f64,
     /// Full rebuild, fastest, ms.
@@ -37,7 +37,7 @@ pub struct FieldFigures {
 
 /// CPU time of all threads of this process so far, ns (from
 /// /proc/self/task/*/schedstat; 0 where it is missing).
-pub fn process_cpu_ns() -> u64 {
+pub(crate) fn process_cpu_ns() -> u64 {
     let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
         return 0;
     };
@@ -56,7 +56,11 @@ fn min(v: &[f64]) -> f64 {
 /// alternating with the original so every update changes the map; only
 /// `Compiler::update` is timed, not `TerrainMap::apply`; one warm-up update). The map
 /// is left as the last update made it.
-pub fn measure(compiler: &mut Compiler, map: &mut TerrainMap, reps: usize) -> Result<FieldFigures> {
+pub(crate) fn measure(
+    compiler: &mut Compiler,
+    map: &mut TerrainMap,
+    reps: usize,
+) -> Result<FieldFigures> {
     let reps = reps.max(1);
     let g = *map.geometry();
     let mut field = compiler.full(map)?;

@@ -13,7 +13,7 @@ use terrain::scenario::{surface_ids, SplitMix64};
 use terrain::GridGeometry;
 
 /// Returns per second of an Ouster OS1-128 at 10 Hz (128 × 1024 × 10).
-pub const OS1_128_POINTS_PER_S: f64 = 1_310_720.0;
+pub(crate) const OS1_128_POINTS_PER_S: f64 = 1_310_720.0;
 
 /// Arguments of `vctp bench fusion`.
 #[derive(ClapArgs)]
@@ -82,7 +82,7 @@ pub(crate) fn scan(sx: f64, sy: f64, rng: &mut SplitMix64) -> Vec<Point> {
 }
 
 /// Runs `vctp bench fusion`.
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     if args.live {
         return super::bench_fusion_live::run(args.scans, args.json);
     }

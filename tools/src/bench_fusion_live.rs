@@ -52,7 +52,7 @@ fn in_sensor_frame(points: &[Point], origin: (f64, f64, f64)) -> Vec<ipc_types::
 }
 
 /// Runs the live variant with `scans` scans; `json`: print only the JSON line.
-pub fn run(scans: usize, json: bool) -> Result<()> {
+pub(crate) fn run(scans: usize, json: bool) -> Result<()> {
     let prefix = run_prefix();
     let result = measure(&prefix, scans, json);
     launcher::cleanup::remove_prefix_files(&prefix);

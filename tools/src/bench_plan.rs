@@ -134,7 +134,7 @@ struct RepairCase {
 }
 
 /// Runs `vctp bench plan`.
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let (map, info, map_name) = load_map(args)?;
     let g = *map.geometry();
     let policy = offline::common::load_policy(&args.policy)?;

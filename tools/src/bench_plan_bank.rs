@@ -28,7 +28,7 @@ use terrain::{GridGeometry, Heading, TerrainMap};
 /// CPU time this thread has run, ns (`/proc/thread-self/schedstat`, first field);
 /// `None` where the kernel does not provide it. On a shared machine the CPU time of a
 /// single-threaded step is its cost without the time spent waiting for a core.
-pub fn thread_cpu_ns() -> Option<u64> {
+pub(crate) fn thread_cpu_ns() -> Option<u64> {
     std::fs::read_to_string("/proc/thread-self/schedstat")
         .ok()?
         .split_whitespace()
@@ -38,7 +38,7 @@ pub fn thread_cpu_ns() -> Option<u64> {
 }
 
 /// Wall and CPU milliseconds of `f` on this thread.
-pub fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
+pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
     let (c0, t0) = (thread_cpu_ns(), Instant::now());
     let out = f();
     let wall = t0.elapsed().as_secs_f64() * 1e3;
@@ -50,22 +50,22 @@ pub fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
 }
 
 /// Block edge, m.
-pub const BLOCK_M: f64 = 2.0;
+pub(crate) const BLOCK_M: f64 = 2.0;
 /// Largest sideways offset of a block centre from the route, m.
-pub const LATERAL_M: f64 = 0.5;
+pub(crate) const LATERAL_M: f64 = 0.5;
 /// No block centre within this arc length of either route end, m.
-pub const END_CLEARANCE_M: f64 = 4.0;
+pub(crate) const END_CLEARANCE_M: f64 = 4.0;
 /// Where the vehicle is when a block is revealed, for the bank's headline
 /// distribution: this arc length before the block's route sample (a block is seen
 /// from within a lidar's range; plannerd repairs from the vehicle's pose,
 /// docs/design.md §6), m. The second distribution repairs from the plan's start.
-pub const REPAIR_LEAD_M: f64 = 15.0;
+pub(crate) const REPAIR_LEAD_M: f64 = 15.0;
 /// Height of the block's top above the support, m.
 const BLOCK_HEIGHT_M: f32 = 1.5;
 
 /// The repair-time distribution over the bank (nearest-rank percentiles).
 #[derive(Debug, Serialize)]
-pub struct Distribution {
+pub(crate) struct Distribution {
     /// Blocking placements repaired.
     pub n: usize,
     /// Median repair time, ms.
@@ -112,7 +112,7 @@ pub struct Distribution {
 }
 
 /// Everything a repair needs, as it stood after the full plan.
-pub struct Base<'a> {
+pub(crate) struct Base<'a> {
     /// The map the plan was made on.
     pub map: &'a TerrainMap,
     /// Its query field.
@@ -126,7 +126,7 @@ pub struct Base<'a> {
 }
 
 /// An obstruction cell: `c` with the block's top and the OBSTRUCTION flag.
-pub fn obstruct(c: MapCell) -> MapCell {
+pub(crate) fn obstruct(c: MapCell) -> MapCell {
     MapCell {
         z_upper_m: c.z_support_m + BLOCK_HEIGHT_M,
         flags: c.flags | cell_flags::OBSTRUCTION,
@@ -136,7 +136,7 @@ pub fn obstruct(c: MapCell) -> MapCell {
 
 /// The increment header and cells of the square patch of `pw` × `pw` cells at
 /// (`i0`, `j0`) (inside the map), each cell of `map` changed by `edit`.
-pub fn stamp(
+pub(crate) fn stamp(
     map: &TerrainMap,
     i0: u32,
     j0: u32,
@@ -176,7 +176,7 @@ fn block_at(map: &TerrainMap, x: f64, y: f64) -> Option<(MapIncrementHeader, Vec
 ///
 /// The planner reads the updated field through `view` (plannerd's compact mirror or
 /// costd's whole field, `vctp bench plan --view`); building it is not timed.
-pub fn run<V: CostView>(
+pub(crate) fn run<V: CostView>(
     base: &Base<'_>,
     compiler: &mut Compiler,
     count: usize,
@@ -345,7 +345,7 @@ fn nearest_cell(g: &GridGeometry, x: f64, y: f64, ok: impl Fn(usize) -> bool) ->
 /// [`inset_m`] in from the lower-left corner, heading at the admissible heading bin
 /// nearest to the direction of the goal; the goal at the cell centre nearest to the
 /// point as far in from the upper-right corner that has an admissible heading bin.
-pub fn corner_endpoints(field: &QueryField) -> Option<(Pose, (f64, f64))> {
+pub(crate) fn corner_endpoints(field: &QueryField) -> Option<(Pose, (f64, f64))> {
     let g = *field.geometry();
     let (w, h) = g.extent_m();
     let d = inset_m(&g);

@@ -187,7 +187,7 @@ fn one(args: &Args, p: &RoughParams, policy: &terrain::Policy) -> Result<ScaleRe
 }
 
 /// Runs `vctp bench scale`.
-pub fn run(args: &Args) -> Result<()> {
+pub(crate) fn run(args: &Args) -> Result<()> {
     let policy = offline::common::load_policy(&args.policy)?;
     let configs = configurations(args);
     if !args.json {

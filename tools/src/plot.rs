@@ -15,7 +15,7 @@ use terrain::{TerrainMap, VehicleParams};
 
 /// What is drawn under the routes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Background {
+pub(crate) enum Background {
     /// Surface IDs in categorical colours.
     Surface,
     /// Support elevation as a colour ramp.
@@ -23,7 +23,7 @@ pub enum Background {
 }
 
 /// One route of a figure.
-pub struct RouteLayer<'a> {
+pub(crate) struct RouteLayer<'a> {
     /// Legend label.
     pub label: String,
     /// Poses `(x_m, y_m, psi_rad)` along the route.
@@ -33,7 +33,7 @@ pub struct RouteLayer<'a> {
 }
 
 /// Spacing of the drawn vehicle footprints along a route, m.
-pub const FOOTPRINT_SPACING_M: f64 = 3.0;
+pub(crate) const FOOTPRINT_SPACING_M: f64 = 3.0;
 
 static FONT: Once = Once::new();
 
@@ -141,7 +141,7 @@ fn star(x: f64, y: f64, r: f64) -> Vec<(f64, f64)> {
 
 /// Draws `routes` over `map` into a PNG at `path`.
 #[allow(clippy::too_many_arguments)]
-pub fn draw_routes(
+pub(crate) fn draw_routes(
     path: &Path,
     map: &TerrainMap,
     background: Background,
@@ -383,7 +383,7 @@ pub fn draw_routes(
 
 /// Draws one planned route (or none) over the surface map: `vctp plan --png`.
 #[allow(clippy::too_many_arguments)]
-pub fn draw_plan(
+pub(crate) fn draw_plan(
     path: &Path,
     map: &TerrainMap,
     route: Option<&plannerd::Route>,

@@ -46,7 +46,7 @@ pub(crate) mod check {
     }
 
     /// Errors of `v` against `schema`, with JSON paths.
-    pub fn errors(schema: &Value, v: &Value, path: &str, out: &mut Vec<String>) {
+    pub(crate) fn errors(schema: &Value, v: &Value, path: &str, out: &mut Vec<String>) {
         if let Some(t) = schema.get("type").and_then(Value::as_str) {
             if !type_ok(t, v) {
                 out.push(format!("{path}: expected {t}, found {v}"));
@@ -92,7 +92,7 @@ pub(crate) mod check {
     }
 
     /// Panics with every error of `message` against the schema text `schema_json`.
-    pub fn assert_valid(schema_json: &str, message: &impl serde::Serialize) {
+    pub(crate) fn assert_valid(schema_json: &str, message: &impl serde::Serialize) {
         let schema: Value = serde_json::from_str(schema_json).unwrap_or(Value::Null);
         assert!(schema.is_object(), "the stored schema does not parse");
         let v = serde_json::to_value(message).unwrap_or(Value::Null);

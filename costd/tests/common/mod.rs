@@ -5,10 +5,10 @@ use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader, PROTOC
 use terrain::{MapParams, TerrainMap};
 
 /// Grid resolution of the test maps, m.
-pub const RES: f32 = 0.2;
+pub(crate) const RES: f32 = 0.2;
 
 /// An observed cell at height `z` with surface `sid` (0 = unlabelled) and confidence `gamma`.
-pub fn cell(z: f32, sid: u8, gamma: f32) -> MapCell {
+pub(crate) fn cell(z: f32, sid: u8, gamma: f32) -> MapCell {
     let mut flags = cell_flags::GEOMETRY_OBSERVED;
     if sid != 0 {
         flags |= cell_flags::SURFACE_OBSERVED;
@@ -24,7 +24,12 @@ pub fn cell(z: f32, sid: u8, gamma: f32) -> MapCell {
 }
 
 /// A header for a `w × h` map with the patch `(i0, j0, pw, ph)`.
-pub fn header(w: u32, h: u32, patch: (u32, u32, u32, u32), new_map: bool) -> MapIncrementHeader {
+pub(crate) fn header(
+    w: u32,
+    h: u32,
+    patch: (u32, u32, u32, u32),
+    new_map: bool,
+) -> MapIncrementHeader {
     MapIncrementHeader {
         schema_version: PROTOCOL_VERSION,
         flags: if new_map { increment_flags::NEW_MAP } else { 0 },
@@ -43,7 +48,7 @@ pub fn header(w: u32, h: u32, patch: (u32, u32, u32, u32), new_map: bool) -> Map
 }
 
 /// A `w × h` map whose cell (i, j) is `f(i, j)`.
-pub fn map_from(w: u32, h: u32, f: impl Fn(u32, u32) -> MapCell) -> TerrainMap {
+pub(crate) fn map_from(w: u32, h: u32, f: impl Fn(u32, u32) -> MapCell) -> TerrainMap {
     let mut cells = Vec::with_capacity((w * h) as usize);
     for j in 0..h {
         for i in 0..w {
@@ -62,7 +67,7 @@ pub fn map_from(w: u32, h: u32, f: impl Fn(u32, u32) -> MapCell) -> TerrainMap {
 }
 
 /// Centre of cell (i, j), m.
-pub fn centre(i: u32, j: u32) -> (f64, f64) {
+pub(crate) fn centre(i: u32, j: u32) -> (f64, f64) {
     (
         (f64::from(i) + 0.5) * f64::from(RES),
         (f64::from(j) + 0.5) * f64::from(RES),

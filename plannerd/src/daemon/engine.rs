@@ -17,7 +17,7 @@ use terrain::{Policy, VehicleParams};
 
 /// One message to publish on `vctp/plan/routes`.
 #[derive(Debug, Clone)]
-pub struct Emission {
+pub(super) struct Emission {
     /// Event.
     pub event: RouteEvent,
     /// Outcome of the planning run behind it.
@@ -68,7 +68,7 @@ pub(crate) struct ProgressCounts {
 
 /// Goal + planner + the retained route's state.
 #[derive(Debug)]
-pub struct Engine {
+pub(super) struct Engine {
     vehicle: VehicleParams,
     policy: Policy,
     params: PlannerParams,
@@ -274,7 +274,7 @@ fn judge<F: CostView + ?Sized>(
 
 impl Engine {
     /// An engine without goal.
-    pub fn new(vehicle: VehicleParams, policy: Policy, params: PlannerParams) -> Self {
+    pub(super) fn new(vehicle: VehicleParams, policy: Policy, params: PlannerParams) -> Self {
         Self {
             vehicle,
             policy,
@@ -352,7 +352,7 @@ impl Engine {
     /// applies the progress rules: within the goal tolerance → `Arrived` (the goal
     /// ends); off the held route → `Withdrawn` with a repair from the pose due
     /// ([`Engine::take_job`]); else the reached arc length advances.
-    pub fn on_pose(&mut self, pose: Option<Pose>) -> Vec<Emission> {
+    pub(super) fn on_pose(&mut self, pose: Option<Pose>) -> Vec<Emission> {
         self.pose = pose;
         let (Some(p), Some(goal)) = (pose, self.goal) else {
             return Vec::new();
@@ -409,7 +409,7 @@ impl Engine {
 
     /// Assesses a route (docs/design.md §7) on the current field and map, with the independent
     /// fine checker. `None` before the planner exists or when the grids differ.
-    pub fn assess<F: CostView + ?Sized>(
+    pub(super) fn assess<F: CostView + ?Sized>(
         &self,
         route: &Route,
         field: &F,
@@ -441,13 +441,13 @@ impl Engine {
     }
 
     /// The active goal's id (0 = none).
-    pub fn goal_id(&self) -> u64 {
+    pub(super) fn goal_id(&self) -> u64 {
         self.goal.map_or(0, |g| g.id)
     }
 
     /// Takes a goal request. Returns a `Cancelled` emission for the goal it
     /// supersedes or cancels (if one was active).
-    pub fn set_goal(&mut self, g: &GoalRequest) -> Option<(u64, Emission)> {
+    pub(super) fn set_goal(&mut self, g: &GoalRequest) -> Option<(u64, Emission)> {
         let previous = self.goal.map(|p| p.id);
         let cancelled = |id: u64| {
             (
@@ -499,7 +499,7 @@ impl Engine {
     }
 
     /// The field was replaced (new map or geometry): the next step plans afresh.
-    pub fn reset(&mut self) {
+    pub(super) fn reset(&mut self) {
         self.planner = None;
         self.forget_checks();
         if self.goal.is_some() {
@@ -527,7 +527,7 @@ impl Engine {
     /// a planning run that became due (a fresh plan, or the repair after a
     /// `Withdrawn`) is left for [`Engine::take_job`], to run after they are
     /// published.
-    pub fn step<F: CostView + ?Sized>(
+    pub(super) fn step<F: CostView + ?Sized>(
         &mut self,
         field: &F,
         obstacles: &Obstacles,

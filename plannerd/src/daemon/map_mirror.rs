@@ -10,11 +10,11 @@ use std::collections::VecDeque;
 use terrain::{GridGeometry, MapParams, TerrainMap};
 
 /// Increments buffered ahead of the field at most; beyond, the mirror resyncs.
-pub const MAX_PENDING: usize = 256;
+pub(super) const MAX_PENDING: usize = 256;
 
 /// The mirrored map, its stream position and the increments not yet applied.
 #[derive(Debug, Default)]
-pub struct MapMirror {
+pub(super) struct MapMirror {
     map: Option<TerrainMap>,
     map_seq: u64,
     tracker: SeqTracker,
@@ -25,32 +25,32 @@ pub struct MapMirror {
 
 impl MapMirror {
     /// An empty mirror.
-    pub fn new() -> Self {
+    pub(super) fn new() -> Self {
         Self::default()
     }
 
     /// The map, once one exists.
-    pub fn map(&self) -> Option<&TerrainMap> {
+    pub(super) fn map(&self) -> Option<&TerrainMap> {
         self.map.as_ref()
     }
 
     /// `seq` of the newest increment applied.
-    pub fn map_seq(&self) -> u64 {
+    pub(super) fn map_seq(&self) -> u64 {
         self.map_seq
     }
 
     /// Increases whenever the stamped obstruction layer changes.
-    pub fn obstruction_version(&self) -> u64 {
+    pub(super) fn obstruction_version(&self) -> u64 {
         self.obstruction_version
     }
 
     /// Whether increments were lost and a snapshot is needed.
-    pub fn needs_resync(&self) -> bool {
+    pub(super) fn needs_resync(&self) -> bool {
         self.needs_resync
     }
 
     /// Queues a received increment; classifies its `seq` first.
-    pub fn receive(&mut self, origin: u128, h: &MapIncrementHeader, cells: &[MapCell]) {
+    pub(super) fn receive(&mut self, origin: u128, h: &MapIncrementHeader, cells: &[MapCell]) {
         let event = self.tracker.observe(origin, h.seq);
         if !event.is_in_order() {
             tracing::debug!("increment stream: {event:?}");
@@ -78,7 +78,7 @@ impl MapMirror {
 
     /// Applies queued increments with `seq ≤ upto`. Returns false when the map does
     /// not reach `upto` afterwards (increments missing: a resync is needed).
-    pub fn advance_to(&mut self, upto: u64) -> bool {
+    pub(super) fn advance_to(&mut self, upto: u64) -> bool {
         while let Some((h, _)) = self.pending.front() {
             if h.seq > upto {
                 break;
@@ -123,7 +123,7 @@ impl MapMirror {
 
     /// Replaces the map by a snapshot (`seq` = the `map_seq` it reflects); drops
     /// queued increments it already contains. `Ok(false)` when the server has no map.
-    pub fn apply_snapshot(
+    pub(super) fn apply_snapshot(
         &mut self,
         h: &MapIncrementHeader,
         cells: &[MapCell],

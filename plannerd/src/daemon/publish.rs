@@ -6,7 +6,7 @@ use ipc_types::{RouteHeader, RouteSample, PROTOCOL_VERSION};
 
 /// Where the message stands in the streams it reflects.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct StreamPosition {
+pub(super) struct StreamPosition {
     /// Map identity.
     pub map_id: u64,
     /// Newest increment `seq` reflected.
@@ -22,7 +22,7 @@ pub struct StreamPosition {
 /// Route metrics as carried in the header (docs/design.md §7); NaN where a metric is
 /// unavailable (e.g. F̄ without observed support).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WireMetrics {
+pub(super) struct WireMetrics {
     /// T̄_known.
     pub t_known: f64,
     /// F̄.
@@ -43,7 +43,7 @@ pub struct WireMetrics {
 
 impl WireMetrics {
     /// From an assessment.
-    pub fn from_assessment(a: &crate::assess::Assessment) -> Self {
+    pub(super) fn from_assessment(a: &crate::assess::Assessment) -> Self {
         let m = &a.metrics;
         Self {
             t_known: m.t_known.unwrap_or(f64::NAN),
@@ -58,7 +58,7 @@ impl WireMetrics {
     }
 
     /// Writes the metrics into a header.
-    pub fn write(&self, h: &mut RouteHeader) {
+    pub(super) fn write(&self, h: &mut RouteHeader) {
         h.t_known = self.t_known;
         h.f_bar = self.f_bar;
         h.c_s = self.c_s;
@@ -71,7 +71,7 @@ impl WireMetrics {
 }
 
 /// The header of one route message (`seq` and `sent_ns` are set when sending).
-pub fn route_header<F: CostView + ?Sized>(
+pub(super) fn route_header<F: CostView + ?Sized>(
     e: &Emission,
     field: &F,
     pos: &StreamPosition,
@@ -116,7 +116,7 @@ pub fn route_header<F: CostView + ?Sized>(
 }
 
 /// The wire samples of an emission's route (empty without route).
-pub fn route_samples(e: &Emission) -> Vec<RouteSample> {
+pub(super) fn route_samples(e: &Emission) -> Vec<RouteSample> {
     e.route.as_ref().map(wire_samples).unwrap_or_default()
 }
 

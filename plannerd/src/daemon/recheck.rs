@@ -81,7 +81,7 @@ pub(crate) struct ChangedCells<'a> {
 
 impl<'a> ChangedCells<'a> {
     /// `cells` must be sorted (as [`super::FieldChange::Cells`] is).
-    pub fn new(g: &GridGeometry, cells: &'a [u32]) -> Self {
+    pub(super) fn new(g: &GridGeometry, cells: &'a [u32]) -> Self {
         let width = i64::from(g.width);
         let bounds = cells.iter().fold(None, |b: Option<CellBox>, &c| {
             let (i, j) = (i64::from(c) % width, i64::from(c) / width);
@@ -103,7 +103,7 @@ impl<'a> ChangedCells<'a> {
 
     /// Whether any changed cell lies in `b`: its overlap with the changed cells' box,
     /// then one binary search per row of the overlap.
-    pub fn touches(&self, b: &CellBox) -> bool {
+    pub(super) fn touches(&self, b: &CellBox) -> bool {
         let (i0, i1) = (b.i0.max(0), b.i1.min(self.width - 1));
         let (j0, j1) = (b.j0.max(0), b.j1.min(self.height - 1));
         if i0 > i1 || j0 > j1 {

@@ -23,7 +23,7 @@ pub(super) struct KeyQueue {
 
 impl KeyQueue {
     /// An empty queue over `n` vertices.
-    pub fn new(n: usize) -> Self {
+    pub(super) fn new(n: usize) -> Self {
         Self {
             heap: Vec::new(),
             pos: vec![ABSENT; n],
@@ -32,19 +32,19 @@ impl KeyQueue {
 
     /// Vertices queued.
     #[inline]
-    pub fn len(&self) -> usize {
+    pub(super) fn len(&self) -> usize {
         self.heap.len()
     }
 
     /// The smallest entry.
     #[inline]
-    pub fn top(&self) -> Option<Entry> {
+    pub(super) fn top(&self) -> Option<Entry> {
         self.heap.first().copied()
     }
 
     /// The entry of vertex `s`, if queued.
     #[cfg(test)]
-    pub fn get(&self, s: usize) -> Option<Entry> {
+    pub(super) fn get(&self, s: usize) -> Option<Entry> {
         match self.pos[s] {
             ABSENT => None,
             i => Some(self.heap[i as usize]),
@@ -53,7 +53,7 @@ impl KeyQueue {
 
     /// Queues `e` for its vertex, replacing the vertex's entry if it has one.
     #[inline]
-    pub fn set(&mut self, e: Entry) {
+    pub(super) fn set(&mut self, e: Entry) {
         let s = e.vertex();
         match self.pos[s] {
             ABSENT => {
@@ -66,7 +66,7 @@ impl KeyQueue {
 
     /// Takes vertex `s` out of the queue (nothing if it is not queued).
     #[inline]
-    pub fn remove(&mut self, s: usize) {
+    pub(super) fn remove(&mut self, s: usize) {
         let i = self.pos[s];
         if i == ABSENT {
             return;
@@ -94,7 +94,7 @@ impl KeyQueue {
     }
 
     /// Heap bytes held.
-    pub fn heap_bytes(&self) -> usize {
+    pub(super) fn heap_bytes(&self) -> usize {
         self.heap.capacity() * std::mem::size_of::<Entry>()
             + self.pos.capacity() * std::mem::size_of::<u32>()
     }

@@ -9,7 +9,7 @@ use terrain::QueryField;
 use terrain::{GridGeometry, Heading, VehicleParams};
 
 /// A grid of `w_m` × `h_m` metres at 0.2 m with the origin at (0, 0).
-pub fn geometry(w_m: f64, h_m: f64) -> GridGeometry {
+pub(crate) fn geometry(w_m: f64, h_m: f64) -> GridGeometry {
     GridGeometry::new(
         0.0,
         0.0,
@@ -22,7 +22,7 @@ pub fn geometry(w_m: f64, h_m: f64) -> GridGeometry {
 
 /// Open flat ground of 40 × 24 m for the default vehicle: no obstruction, K = 1
 /// everywhere (geometry, obstruction layer, field).
-pub fn open_ground() -> (GridGeometry, Obstacles, QueryField) {
+pub(crate) fn open_ground() -> (GridGeometry, Obstacles, QueryField) {
     let g = geometry(40.0, 24.0);
     let o = Obstacles::new(g, vec![false; g.len()]);
     let f = field(&g, &o, &VehicleParams::default(), |_, _, _| 1.0);
@@ -31,7 +31,7 @@ pub fn open_ground() -> (GridGeometry, Obstacles, QueryField) {
 
 /// Obstruction layer: everything blocked except cells whose centre lies in one of
 /// the free rectangles (x0, y0, x1, y1), m.
-pub fn free_regions(g: &GridGeometry, free: &[(f64, f64, f64, f64)]) -> Vec<bool> {
+pub(crate) fn free_regions(g: &GridGeometry, free: &[(f64, f64, f64, f64)]) -> Vec<bool> {
     (0..g.len())
         .map(|c| {
             let (i, j) = g.cell_of(c);
@@ -44,7 +44,7 @@ pub fn free_regions(g: &GridGeometry, free: &[(f64, f64, f64, f64)]) -> Vec<bool
 }
 
 /// Obstruction layer with blocked rectangles.
-pub fn blocked_regions(g: &GridGeometry, blocked: &[(f64, f64, f64, f64)]) -> Vec<bool> {
+pub(crate) fn blocked_regions(g: &GridGeometry, blocked: &[(f64, f64, f64, f64)]) -> Vec<bool> {
     (0..g.len())
         .map(|c| {
             let (i, j) = g.cell_of(c);
@@ -59,7 +59,7 @@ pub fn blocked_regions(g: &GridGeometry, blocked: &[(f64, f64, f64, f64)]) -> Ve
 /// A field in the manner of costd on flat observed ground: K from `k(x, y, h)`,
 /// clearance from the obstruction layer (body + d_safe at the cell centre), and
 /// `outside` when a body corner leaves the domain of cell centres.
-pub fn field(
+pub(crate) fn field(
     g: &GridGeometry,
     obstacles: &Obstacles,
     vehicle: &VehicleParams,
@@ -102,7 +102,7 @@ pub fn field(
 }
 
 /// Cells whose field entries differ between two fields.
-pub fn changed_cells(a: &QueryField, b: &QueryField) -> Vec<u32> {
+pub(crate) fn changed_cells(a: &QueryField, b: &QueryField) -> Vec<u32> {
     a.cells()
         .iter()
         .zip(b.cells())
@@ -114,7 +114,7 @@ pub fn changed_cells(a: &QueryField, b: &QueryField) -> Vec<u32> {
 
 /// A terrain map on the scenario grid built from `incs` (a scenario's increments or
 /// a prefix of them).
-pub fn scenario_map(incs: &[terrain::Increment]) -> terrain::TerrainMap {
+pub(crate) fn scenario_map(incs: &[terrain::Increment]) -> terrain::TerrainMap {
     let mut map = terrain::TerrainMap::new(
         terrain::scenario::geometry(),
         incs[0].header.map_id,
@@ -129,7 +129,7 @@ pub fn scenario_map(incs: &[terrain::Increment]) -> terrain::TerrainMap {
 
 /// costd's compiler (VCTP method, default vehicle, built-in catalogue, 0.2 m) and
 /// the full field of `map` under `policy`.
-pub fn compile(
+pub(crate) fn compile(
     map: &terrain::TerrainMap,
     policy: &terrain::Policy,
 ) -> (costd::Compiler, QueryField) {
@@ -146,7 +146,7 @@ pub fn compile(
 }
 
 /// A planner for the default vehicle under `policy` with default parameters at 0.2 m.
-pub fn planner(policy: &terrain::Policy) -> plannerd::Planner {
+pub(crate) fn planner(policy: &terrain::Policy) -> plannerd::Planner {
     plannerd::Planner::new(
         VehicleParams::default(),
         policy.clone(),

@@ -153,7 +153,7 @@ impl RecordingError {
 
 /// The mcap reader's error in words (its I/O variant says nothing about reading
 /// from memory: there it means a compressed chunk does not decompress).
-pub fn describe_mcap(e: &mcap::McapError) -> String {
+pub(crate) fn describe_mcap(e: &mcap::McapError) -> String {
     match e {
         mcap::McapError::Io(cause) => {
             format!("a compressed chunk does not decompress (corrupt zstd/lz4 data: {cause})")

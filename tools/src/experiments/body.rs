@@ -59,7 +59,7 @@ fn settings() -> Vec<Setting> {
 }
 
 /// Runs the study and returns the report's Markdown.
-pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let cat = SurfaceCatalogue::builtin();
     let scen = bank_maps(args.variants)?;
     let budget = super::budget(args, 15.0);

@@ -18,13 +18,13 @@ use terrain::scenario::Family;
 use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 /// Pitch/roll allowances of the bank, degrees.
-pub const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0, 6.0)];
+pub(super) const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0, 6.0)];
 /// Surface weights of the bank.
-pub const SURFACE_WEIGHTS: [f64; 3] = [0.0, 4.0, 16.0];
+pub(super) const SURFACE_WEIGHTS: [f64; 3] = [0.0, 4.0, 16.0];
 const METHODS: [Method; 3] = [Method::CenterSurface, Method::HeadingAverage, Method::Vctp];
 
 /// Policy A with the given allowance and surface weight.
-pub fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
+pub(super) fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
     let mut p = Policy::builtin("A")?;
     p.pitch_max_deg = allowance.0;
     p.roll_max_deg = allowance.1;
@@ -34,19 +34,19 @@ pub fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
 }
 
 /// The allowance as a key, e.g. `20/15`.
-pub fn allowance_key(a: (f64, f64)) -> String {
+pub(super) fn allowance_key(a: (f64, f64)) -> String {
     format!("{:.0}/{:.0}", a.0, a.1)
 }
 
 /// The joint-bank maps.
-pub fn bank_maps(variants: u32) -> Result<Vec<ScenarioMap>> {
+pub(super) fn bank_maps(variants: u32) -> Result<Vec<ScenarioMap>> {
     (0..variants)
         .map(|v| maps::build(Family::JointBank, v))
         .collect()
 }
 
 /// Runs the study and returns the report's Markdown.
-pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let cat = SurfaceCatalogue::builtin();
     let scen = bank_maps(args.variants)?;
     let budget = super::budget(args, 15.0);

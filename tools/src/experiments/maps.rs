@@ -8,7 +8,7 @@ use terrain::scenario::{self, Family};
 use terrain::{MapParams, ScenarioInfo, TerrainMap};
 
 /// One scenario variant's final map with its obstacles and endpoints.
-pub struct ScenarioMap {
+pub(super) struct ScenarioMap {
     /// Family.
     pub family: Family,
     /// Variant.
@@ -23,18 +23,18 @@ pub struct ScenarioMap {
 
 impl ScenarioMap {
     /// The start pose.
-    pub fn start(&self) -> Pose {
+    pub(super) fn start(&self) -> Pose {
         start_pose(&self.info)
     }
 
     /// The goal, m.
-    pub fn goal(&self) -> (f64, f64) {
+    pub(super) fn goal(&self) -> (f64, f64) {
         (self.info.goal_x_m, self.info.goal_y_m)
     }
 }
 
 /// The start pose of a scenario.
-pub fn start_pose(info: &ScenarioInfo) -> Pose {
+pub(super) fn start_pose(info: &ScenarioInfo) -> Pose {
     Pose {
         x_m: info.start_x_m,
         y_m: info.start_y_m,
@@ -43,7 +43,7 @@ pub fn start_pose(info: &ScenarioInfo) -> Pose {
 }
 
 /// The scenario as a recording (increments + metadata).
-pub fn recording(family: Family, variant: u32) -> Result<Recording> {
+pub(super) fn recording(family: Family, variant: u32) -> Result<Recording> {
     let s = scenario::generate(family, variant)
         .with_context(|| format!("generating {family} variant {variant}"))?;
     Ok(Recording {
@@ -53,7 +53,7 @@ pub fn recording(family: Family, variant: u32) -> Result<Recording> {
 }
 
 /// The map after the first `upto` increments of a recording (all when `None`).
-pub fn replay_prefix(rec: &Recording, upto: Option<usize>) -> Result<TerrainMap> {
+pub(super) fn replay_prefix(rec: &Recording, upto: Option<usize>) -> Result<TerrainMap> {
     let n = upto.unwrap_or(rec.increments.len());
     let prefix = Recording {
         increments: rec.increments[..n.min(rec.increments.len())].to_vec(),
@@ -66,7 +66,7 @@ pub fn replay_prefix(rec: &Recording, upto: Option<usize>) -> Result<TerrainMap>
 }
 
 /// Builds a variant's final map.
-pub fn build(family: Family, variant: u32) -> Result<ScenarioMap> {
+pub(super) fn build(family: Family, variant: u32) -> Result<ScenarioMap> {
     let rec = recording(family, variant)?;
     let map = replay_prefix(&rec, None)?;
     let info = rec

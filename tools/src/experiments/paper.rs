@@ -6,7 +6,7 @@ use costd::Method;
 
 /// One row of the paper's table "Simulation policy comparisons".
 #[derive(Debug, Clone, Copy)]
-pub struct SimRow {
+pub(super) struct SimRow {
     /// Trials.
     pub n: u32,
     /// Goal attainment, %.
@@ -30,7 +30,7 @@ const fn row(length_m: f64, cost: f64, q: f64) -> Option<SimRow> {
 }
 
 /// The paper's row for `method` in a family (None: the paper prints no row).
-pub fn sim_row(family: terrain::scenario::Family, method: Method) -> Option<SimRow> {
+pub(super) fn sim_row(family: terrain::scenario::Family, method: Method) -> Option<SimRow> {
     use terrain::scenario::Family as F;
     match (family, method) {
         (F::SurfaceAvoidance, Method::Baseline) => row(31.77, 0.173, 0.1100),

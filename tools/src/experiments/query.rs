@@ -14,7 +14,7 @@ use terrain::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Everything one query needs besides the map.
 #[derive(Debug, Clone)]
-pub struct QuerySpec {
+pub(super) struct QuerySpec {
     /// Unique id within the study (file name of its JSON).
     pub id: String,
     /// The study's key columns (family, variant, method, policy, settings…).
@@ -37,7 +37,7 @@ pub struct QuerySpec {
 
 /// The measured result of one query (one CSV row; the JSON file adds the route).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct PlanRow {
+pub(super) struct PlanRow {
     /// Query id.
     pub id: String,
     /// Study key columns.
@@ -87,7 +87,7 @@ pub struct PlanRow {
 
 /// A row plus the route's poses `(x_m, y_m, psi_rad)`, as stored per query.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct PlanRecord {
+pub(super) struct PlanRecord {
     /// The measured row.
     pub row: PlanRow,
     /// Route poses (empty without a route).
@@ -95,7 +95,11 @@ pub struct PlanRecord {
 }
 
 /// Compiles the field of `spec` on `map`.
-pub fn compile(map: &TerrainMap, spec: &QuerySpec, cat: &SurfaceCatalogue) -> Result<QueryField> {
+pub(super) fn compile(
+    map: &TerrainMap,
+    spec: &QuerySpec,
+    cat: &SurfaceCatalogue,
+) -> Result<QueryField> {
     let setup = FieldSetup {
         vehicle: &spec.vehicle,
         policy: &spec.policy,
@@ -108,7 +112,7 @@ pub fn compile(map: &TerrainMap, spec: &QuerySpec, cat: &SurfaceCatalogue) -> Re
 
 /// Planner parameters of a study query: the defaults (2 M coarse / 750 k lattice
 /// expansions, 1 m goal tolerance) with the study's wall-time budget.
-pub fn planner_params(budget: Duration) -> PlannerParams {
+pub(super) fn planner_params(budget: Duration) -> PlannerParams {
     PlannerParams {
         time_budget: budget,
         ..PlannerParams::default()
@@ -117,7 +121,7 @@ pub fn planner_params(budget: Duration) -> PlannerParams {
 
 /// Assesses `route` with the planner's own primitives, vehicle, policy and checker
 /// settings (the §7 metrics and the independent fine checker).
-pub fn assess_route(
+pub(super) fn assess_route(
     route: &plannerd::Route,
     map: &TerrainMap,
     field: &QueryField,
@@ -136,7 +140,7 @@ pub fn assess_route(
 }
 
 /// Plans and assesses one query on `map` with an already compiled `field`.
-pub fn plan_on(
+pub(super) fn plan_on(
     map: &TerrainMap,
     field: &QueryField,
     obstacles: &Obstacles,
@@ -218,7 +222,7 @@ pub fn plan_on(
 }
 
 /// Compiles, plans and assesses one query.
-pub fn run_query(
+pub(super) fn run_query(
     map: &TerrainMap,
     obstacles: &Obstacles,
     spec: &QuerySpec,
@@ -232,7 +236,7 @@ pub fn run_query(
 
 /// Runs planning queries `(map index, spec)` over `maps` with the shared runner and
 /// writes every row to `DIR/results.csv`.
-pub fn run_plans(
+pub(super) fn run_plans(
     opts: &super::runner::RunOptions,
     label: &str,
     specs: &[(usize, QuerySpec)],

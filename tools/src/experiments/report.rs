@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 /// Which family cost a summary uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum CostKind {
+pub(super) enum CostKind {
     /// T̄_known (surface tests).
     Surface,
     /// F̄ (cross-slope routing).
@@ -16,7 +16,7 @@ pub enum CostKind {
 
 impl CostKind {
     /// The cost of a record.
-    pub fn of(self, r: &PlanRecord) -> Option<f64> {
+    pub(super) fn of(self, r: &PlanRecord) -> Option<f64> {
         match self {
             CostKind::Surface => r.row.t_known,
             CostKind::Attitude => r.row.f_bar,
@@ -24,7 +24,7 @@ impl CostKind {
     }
 
     /// The accumulated cost (cost × L) of a record, cost-metres.
-    pub fn acc(self, r: &PlanRecord) -> Option<f64> {
+    pub(super) fn acc(self, r: &PlanRecord) -> Option<f64> {
         match self {
             CostKind::Surface => r.row.t_acc,
             CostKind::Attitude => r.row.f_acc,
@@ -32,7 +32,7 @@ impl CostKind {
     }
 
     /// Symbol for tables.
-    pub fn symbol(self) -> &'static str {
+    pub(super) fn symbol(self) -> &'static str {
         match self {
             CostKind::Surface => "T̄_known",
             CostKind::Attitude => "F̄",
@@ -41,7 +41,7 @@ impl CostKind {
 }
 
 /// Mean of the values (NaN when empty).
-pub fn mean(v: impl IntoIterator<Item = f64>) -> f64 {
+pub(super) fn mean(v: impl IntoIterator<Item = f64>) -> f64 {
     let (s, n) = v
         .into_iter()
         .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
@@ -53,16 +53,16 @@ pub fn mean(v: impl IntoIterator<Item = f64>) -> f64 {
 }
 
 /// Median of the values (NaN when empty); the same helper as the benchmarks.
-pub use crate::bench::median_ms as median;
+pub(super) use crate::bench::median_ms as median;
 
 /// Relative change of `new` against `old`, percent.
-pub fn pct(new: f64, old: f64) -> f64 {
+pub(super) fn pct(new: f64, old: f64) -> f64 {
     100.0 * (new - old) / old
 }
 
 /// Summary of one method over a set of trials.
 #[derive(Debug, Clone)]
-pub struct Summary {
+pub(super) struct Summary {
     /// Trials.
     pub n: usize,
     /// Goal attainment, percent.
@@ -93,7 +93,7 @@ pub struct Summary {
 
 /// Summarises `records` (one method's trials), averaging over the trials whose
 /// index is in `common` (the trials every compared method reached).
-pub fn summarise(records: &[&PlanRecord], common: &[usize], kind: CostKind) -> Summary {
+pub(super) fn summarise(records: &[&PlanRecord], common: &[usize], kind: CostKind) -> Summary {
     let sel: Vec<&PlanRecord> = common
         .iter()
         .filter_map(|&i| records.get(i).copied())
@@ -127,7 +127,7 @@ pub fn summarise(records: &[&PlanRecord], common: &[usize], kind: CostKind) -> S
 }
 
 /// Indices reached by every one of the method record lists (same trial order).
-pub fn common_reached(lists: &[Vec<&PlanRecord>]) -> Vec<usize> {
+pub(super) fn common_reached(lists: &[Vec<&PlanRecord>]) -> Vec<usize> {
     let n = lists.iter().map(Vec::len).min().unwrap_or(0);
     (0..n)
         .filter(|&i| lists.iter().all(|l| l[i].row.reached))
@@ -136,7 +136,7 @@ pub fn common_reached(lists: &[Vec<&PlanRecord>]) -> Vec<usize> {
 
 /// Two routes are the same path: equal length of pose lists and every position
 /// within 1 mm.
-pub fn same_path(a: &PlanRecord, b: &PlanRecord) -> bool {
+pub(super) fn same_path(a: &PlanRecord, b: &PlanRecord) -> bool {
     a.route.len() == b.route.len()
         && !a.route.is_empty()
         && a.route
@@ -147,7 +147,7 @@ pub fn same_path(a: &PlanRecord, b: &PlanRecord) -> bool {
 
 /// Paired comparison of method `a` against comparator `b` over common trials.
 #[derive(Debug, Clone, Default)]
-pub struct Paired {
+pub(super) struct Paired {
     /// Maps where a's cost is lower by more than the tie tolerance.
     pub improved: usize,
     /// Maps within the tie tolerance.
@@ -161,23 +161,28 @@ pub struct Paired {
 }
 
 /// Costs within this are a tie.
-pub const TIE_TOLERANCE: f64 = 1e-4;
+pub(super) const TIE_TOLERANCE: f64 = 1e-4;
 
 /// Lengths within this are equal, m.
-pub const LENGTH_TOLERANCE_M: f64 = 0.01;
+pub(super) const LENGTH_TOLERANCE_M: f64 = 0.01;
 
 /// `a` is lower than `b` by more than the cost tie tolerance.
-pub fn lower(a: f64, b: f64) -> bool {
+pub(super) fn lower(a: f64, b: f64) -> bool {
     a < b - TIE_TOLERANCE
 }
 
 /// `a` is shorter than `b` by more than the length tolerance.
-pub fn shorter(a: f64, b: f64) -> bool {
+pub(super) fn shorter(a: f64, b: f64) -> bool {
     a < b - LENGTH_TOLERANCE_M
 }
 
 /// Compares a against b trial by trial over `common`.
-pub fn paired(a: &[&PlanRecord], b: &[&PlanRecord], common: &[usize], kind: CostKind) -> Paired {
+pub(super) fn paired(
+    a: &[&PlanRecord],
+    b: &[&PlanRecord],
+    common: &[usize],
+    kind: CostKind,
+) -> Paired {
     let mut p = Paired::default();
     for &i in common {
         let (Some(ra), Some(rb)) = (a.get(i), b.get(i)) else {
@@ -197,7 +202,7 @@ pub fn paired(a: &[&PlanRecord], b: &[&PlanRecord], common: &[usize], kind: Cost
 }
 
 /// Formats a number or "n/a" for NaN.
-pub fn f(x: f64, digits: usize) -> String {
+pub(super) fn f(x: f64, digits: usize) -> String {
     if x.is_finite() {
         format!("{x:.digits$}")
     } else {
@@ -206,7 +211,7 @@ pub fn f(x: f64, digits: usize) -> String {
 }
 
 /// A signed percentage, e.g. "−28.3 %".
-pub fn sp(x: f64) -> String {
+pub(super) fn sp(x: f64) -> String {
     if !x.is_finite() {
         return "n/a".to_string();
     }
@@ -219,7 +224,7 @@ pub fn sp(x: f64) -> String {
 }
 
 /// A signed number with unit, e.g. "+0.58 m".
-pub fn sm(x: f64, unit: &str) -> String {
+pub(super) fn sm(x: f64, unit: &str) -> String {
     if !x.is_finite() {
         return "n/a".to_string();
     }
@@ -232,14 +237,14 @@ pub fn sm(x: f64, unit: &str) -> String {
 }
 
 /// A Markdown table.
-pub struct Table {
+pub(super) struct Table {
     header: Vec<String>,
     rows: Vec<Vec<String>>,
 }
 
 impl Table {
     /// A table with these column titles.
-    pub fn new(header: &[&str]) -> Self {
+    pub(super) fn new(header: &[&str]) -> Self {
         Self {
             header: header.iter().map(|s| (*s).to_string()).collect(),
             rows: Vec::new(),
@@ -247,12 +252,12 @@ impl Table {
     }
 
     /// Adds a row.
-    pub fn row(&mut self, cells: Vec<String>) {
+    pub(super) fn row(&mut self, cells: Vec<String>) {
         self.rows.push(cells);
     }
 
     /// The Markdown text.
-    pub fn render(&self) -> String {
+    pub(super) fn render(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "| {} |", self.header.join(" | "));
         let _ = writeln!(
@@ -272,7 +277,7 @@ impl Table {
 }
 
 /// A verdict line: "holds: …" or "does not hold: …".
-pub fn verdict(holds: bool, finding: &str, detail: &str) -> String {
+pub(super) fn verdict(holds: bool, finding: &str, detail: &str) -> String {
     format!(
         "- **{finding}** — {}: {detail}",
         if holds { "holds" } else { "does not hold" }

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 /// Where and how a study runs.
 #[derive(Debug, Clone)]
-pub struct RunOptions {
+pub(super) struct RunOptions {
     /// Output directory.
     pub out: PathBuf,
     /// Worker threads (0: rayon's default, one per core).
@@ -23,18 +23,18 @@ pub struct RunOptions {
 
 impl RunOptions {
     /// The per-query JSON directory.
-    pub fn queries_dir(&self) -> PathBuf {
+    pub(super) fn queries_dir(&self) -> PathBuf {
         self.out.join("queries")
     }
 
     /// Creates the output directories.
-    pub fn prepare(&self) -> Result<()> {
+    pub(super) fn prepare(&self) -> Result<()> {
         std::fs::create_dir_all(self.queries_dir())
             .with_context(|| format!("creating {}", self.queries_dir().display()))
     }
 
     /// Runs `f` inside a pool of `jobs` threads.
-    pub fn in_pool<T: Send>(&self, f: impl FnOnce() -> T + Send) -> Result<T> {
+    pub(super) fn in_pool<T: Send>(&self, f: impl FnOnce() -> T + Send) -> Result<T> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(self.jobs)
             .build()
@@ -76,7 +76,7 @@ fn write_record<R: Serialize>(path: &Path, r: &R) -> Result<()> {
 }
 
 /// Outcome of [`run_all`].
-pub struct Ran<R> {
+pub(super) struct Ran<R> {
     /// Every record, in query order.
     pub records: Vec<R>,
     /// How many were loaded from an earlier run (`--resume`).
@@ -85,7 +85,7 @@ pub struct Ran<R> {
 
 /// Runs `work` for every item (ids from `id`), in parallel, storing each record as
 /// JSON; with `--resume`, items whose record already parses are loaded instead.
-pub fn run_all<Q, R>(
+pub(super) fn run_all<Q, R>(
     opts: &RunOptions,
     label: &str,
     items: &[Q],
@@ -156,7 +156,7 @@ fn csv_field(v: &serde_json::Value) -> String {
 
 /// Writes rows (serialised as flat JSON objects) as CSV; the header is the union of
 /// the keys in first-seen order.
-pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
+pub(super) fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
     let values: Vec<serde_json::Map<String, serde_json::Value>> = rows
         .iter()
         .map(|r| match serde_json::to_value(r) {
@@ -189,6 +189,6 @@ pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> Result<()> {
 }
 
 /// Writes a text file, naming it in the error.
-pub fn write_text(path: &Path, text: &str) -> Result<()> {
+pub(super) fn write_text(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }

@@ -61,7 +61,7 @@ const FAMILIES: [FamilyCase; 3] = [
 ];
 
 /// Runs the study and returns the report's Markdown.
-pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let methods: Vec<Method> = args.methods.clone().unwrap_or_else(|| Method::ALL.to_vec());
     let cat = SurfaceCatalogue::builtin();
     let vehicle = VehicleParams::default();

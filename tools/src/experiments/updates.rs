@@ -24,7 +24,7 @@ use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 /// The selective-vs-full result of one (variant, method, policy).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct SelectiveRecord {
+pub(super) struct SelectiveRecord {
     /// Query id.
     pub id: String,
     /// Variant.
@@ -51,7 +51,7 @@ pub struct SelectiveRecord {
 
 /// One controlled-reveal case.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct RevealRecord {
+pub(super) struct RevealRecord {
     /// Case id.
     pub id: String,
     /// Lateral start offset, m.
@@ -86,14 +86,14 @@ const CONFIGS: [(Method, &str); 3] = [
     (Method::HeadingAverage, "E"),
 ];
 /// Pitch limits of the reveal and width studies, degrees.
-pub const PITCH_LIMITS: [f64; 6] = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0];
+pub(super) const PITCH_LIMITS: [f64; 6] = [5.0, 10.0, 15.0, 20.0, 25.0, 30.0];
 const START_OFFSETS_M: [f64; 3] = [-1.0, 0.0, 1.0];
 const REVEAL_S_M: [f64; 3] = [2.0, 5.0, 8.0];
 /// The hidden-object variant of the controlled reveal and the width sweep.
-pub const REVEAL_VARIANT: u32 = 0;
+pub(super) const REVEAL_VARIANT: u32 = 0;
 
 /// Policy E with a pitch limit.
-pub fn policy_e(pitch_max_deg: f64) -> Result<Policy> {
+pub(super) fn policy_e(pitch_max_deg: f64) -> Result<Policy> {
     let mut p = Policy::builtin("E")?;
     p.pitch_max_deg = pitch_max_deg;
     p.name = format!("E[pitch {pitch_max_deg:.0}°]");
@@ -135,7 +135,7 @@ fn selective(
 
 /// The controlled-reveal scenario (hidden-object variant [`REVEAL_VARIANT`]) as a
 /// recording, with its metadata.
-pub fn reveal_recording() -> Result<(terrain::recording::Recording, terrain::ScenarioInfo)> {
+pub(super) fn reveal_recording() -> Result<(terrain::recording::Recording, terrain::ScenarioInfo)> {
     let rec = maps::recording(Family::HiddenObject, REVEAL_VARIANT)?;
     let info = rec
         .scenario
@@ -247,7 +247,7 @@ fn reveal_case(
 }
 
 /// Runs the study and returns the report's Markdown.
-pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let cat = SurfaceCatalogue::builtin();
     let items: Vec<(u32, Method, &str)> = (0..args.variants)
         .flat_map(|v| CONFIGS.iter().map(move |&(m, p)| (v, m, p)))

@@ -20,7 +20,7 @@ const WIDTHS_M: [f64; 5] = [1.4, 1.8, 2.2, 2.6, 3.0];
 const NOMINAL_PITCH_DEG: f64 = 20.0;
 
 /// Runs the study and returns the report's Markdown.
-pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let cat = SurfaceCatalogue::builtin();
     let (rec, info) = reveal_recording()?;
     let n = rec.increments.len();

@@ -14,7 +14,7 @@ use terrain::scenario::rough::{self, RoughParams};
 use terrain::{MapParams, ScenarioInfo, TerrainMap};
 
 /// The built-in base map.
-pub fn builtin() -> Result<Base> {
+pub(super) fn builtin() -> Result<Base> {
     let (map, info) = builtin_base()?;
     Ok(Base {
         label: "builtin".into(),
@@ -26,7 +26,11 @@ pub fn builtin() -> Result<Base> {
 /// The final map of the recording at `path`; the route from `start`
 /// (x, y, heading in degrees) to `goal` (x, y), each defaulting to the recording's
 /// scenario record.
-pub fn recording(path: &Path, start: Option<[f64; 3]>, goal: Option<[f64; 2]>) -> Result<Base> {
+pub(super) fn recording(
+    path: &Path,
+    start: Option<[f64; 3]>,
+    goal: Option<[f64; 2]>,
+) -> Result<Base> {
     let (map, record) = final_map(path)?;
     let observed = map.geometry().len()
         - map
@@ -71,7 +75,7 @@ pub fn recording(path: &Path, start: Option<[f64; 3]>, goal: Option<[f64; 2]>) -
 }
 
 /// The rough-terrain map of edge `size_m` (0.2 m cells, seed 1), corner to corner.
-pub fn rough(size_m: f64) -> Result<Base> {
+pub(super) fn rough(size_m: f64) -> Result<Base> {
     let r = rough::generate(&RoughParams {
         size_m,
         ..RoughParams::default()

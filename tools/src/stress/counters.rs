@@ -9,7 +9,7 @@ use std::path::Path;
 /// The counters a stress run reports (0 where a daemon printed none, e.g. it was
 /// killed; `present` says whether each was read).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct DaemonCounters {
+pub(super) struct DaemonCounters {
     /// costd's and plannerd's lines were read.
     pub present: (bool, bool),
     /// costd: increments applied in order.
@@ -45,12 +45,12 @@ fn last_json(path: &Path) -> Option<Value> {
 
 impl DaemonCounters {
     /// Reads costd's and plannerd's exit lines.
-    pub fn read(costd: &Path, plannerd: &Path) -> Self {
+    pub(super) fn read(costd: &Path, plannerd: &Path) -> Self {
         Self::from_values(last_json(costd).as_ref(), last_json(plannerd).as_ref())
     }
 
     /// From the two parsed lines.
-    pub fn from_values(costd: Option<&Value>, plannerd: Option<&Value>) -> Self {
+    pub(super) fn from_values(costd: Option<&Value>, plannerd: Option<&Value>) -> Self {
         let get = |v: Option<&Value>, k: &str| v.and_then(|v| v[k].as_u64()).unwrap_or(0);
         Self {
             present: (costd.is_some(), plannerd.is_some()),
@@ -68,13 +68,13 @@ impl DaemonCounters {
     }
 
     /// Resyncs of either daemon.
-    pub fn resyncs(&self) -> u64 {
+    pub(super) fn resyncs(&self) -> u64 {
         self.costd_resyncs + self.plannerd_cost_resyncs + self.plannerd_map_resyncs
     }
 
     /// Increments costd never applied in order (`published` includes the base map)
     /// plus cost updates plannerd never applied: what overflowed a buffer.
-    pub fn dropped(&self, published: u64) -> u64 {
+    pub(super) fn dropped(&self, published: u64) -> u64 {
         published.saturating_sub(self.costd_increments)
             + self
                 .costd_updates

@@ -18,7 +18,7 @@ use terrain::{ScenarioInfo, TerrainMap};
 
 /// The verdict of the final-state check.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FinalCheck {
+pub(super) struct FinalCheck {
     /// costd's snapshot reflects the last increment published.
     pub field_at_last_increment: bool,
     /// costd's field is bit-identical to the offline full field.
@@ -37,7 +37,7 @@ pub struct FinalCheck {
 
 impl FinalCheck {
     /// Everything equal.
-    pub fn passed(&self) -> bool {
+    pub(super) fn passed(&self) -> bool {
         self.field_at_last_increment
             && self.field_equal
             && self.route_at_last_increment
@@ -45,7 +45,7 @@ impl FinalCheck {
     }
 
     /// One line of text.
-    pub fn text(&self) -> String {
+    pub(super) fn text(&self) -> String {
         let yes = |b: bool| if b { "yes" } else { "NO" };
         format!(
             "{}: field at the last increment {}, field == Compiler::full {}, fresh route at the last increment {}, route == offline plan {} ({} / {} samples)",
@@ -75,7 +75,7 @@ fn same_samples(a: &[RouteSample], b: &[RouteSample]) -> bool {
 }
 
 /// Compares what the live pipeline ended with against an offline run on `map`.
-pub fn compare(
+pub(super) fn compare(
     live: &Live,
     map: &TerrainMap,
     step: &Step,

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 
 /// One reading of a process's memory, KiB (as `/proc/<pid>/status` gives it).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct MemoryKib {
+pub(super) struct MemoryKib {
     /// Resident set size.
     pub vm_rss_kib: u64,
     /// Resident anonymous memory (heap, stacks).
@@ -31,7 +31,7 @@ pub struct MemoryKib {
 
 /// Parses the `Rss*` lines of a `/proc/<pid>/status` text; `None` without `VmRSS`
 /// (a kernel thread, a zombie).
-pub fn parse_status(text: &str) -> Option<MemoryKib> {
+pub(super) fn parse_status(text: &str) -> Option<MemoryKib> {
     let mut m = MemoryKib::default();
     let mut seen_rss = false;
     for line in text.lines() {
@@ -58,14 +58,14 @@ pub fn parse_status(text: &str) -> Option<MemoryKib> {
 }
 
 /// Reads the memory of process `pid` now (`None` if it is gone).
-pub fn read(pid: u32) -> Option<MemoryKib> {
+pub(super) fn read(pid: u32) -> Option<MemoryKib> {
     let text = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     parse_status(&text)
 }
 
 /// One sample: seconds since the sampler started, and the reading.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Sample {
+pub(super) struct Sample {
     /// Time since the sampler started, s.
     pub t_s: f64,
     /// The reading.
@@ -74,7 +74,7 @@ pub struct Sample {
 
 /// A process to watch.
 #[derive(Debug, Clone)]
-pub struct Watched {
+pub(super) struct Watched {
     /// Stage name.
     pub name: String,
     /// Process id.
@@ -83,7 +83,7 @@ pub struct Watched {
 
 /// The samples of one process.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct Series {
+pub(super) struct Series {
     /// Stage name.
     pub name: String,
     /// Samples in time order.
@@ -92,10 +92,10 @@ pub struct Series {
 
 /// At most this many samples are kept per process (the interval is chosen so that
 /// a run fits; memory stays bounded whatever `--duration` is).
-pub const MAX_SAMPLES: usize = 4096;
+pub(super) const MAX_SAMPLES: usize = 4096;
 
 /// A thread that samples the watched processes until stopped.
-pub struct Sampler {
+pub(super) struct Sampler {
     stop: Arc<AtomicBool>,
     handle: Option<JoinHandle<Vec<Series>>>,
     started: Instant,
@@ -103,7 +103,7 @@ pub struct Sampler {
 
 impl Sampler {
     /// Starts sampling `procs` every `interval`.
-    pub fn start(procs: Vec<Watched>, interval: Duration) -> anyhow::Result<Self> {
+    pub(super) fn start(procs: Vec<Watched>, interval: Duration) -> anyhow::Result<Self> {
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);
         let started = Instant::now();
@@ -142,12 +142,12 @@ impl Sampler {
     }
 
     /// Seconds since the sampler started (to mark phases of the run).
-    pub fn now_s(&self) -> f64 {
+    pub(super) fn now_s(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
     }
 
     /// Takes a last sample, stops the thread and returns the series.
-    pub fn finish(mut self) -> Vec<Series> {
+    pub(super) fn finish(mut self) -> Vec<Series> {
         self.stop.store(true, Ordering::Relaxed);
         self.handle
             .take()
@@ -167,7 +167,7 @@ impl Drop for Sampler {
 
 /// The sampling interval for a measured phase of `duration_s`: 100 ms for short
 /// runs, longer so that a run of any length keeps within [`MAX_SAMPLES`].
-pub fn interval_for(duration_s: f64) -> Duration {
+pub(super) fn interval_for(duration_s: f64) -> Duration {
     let warm_up_s = 120.0;
     let s = ((duration_s + warm_up_s) / (MAX_SAMPLES as f64 * 0.8)).max(0.1);
     Duration::from_secs_f64(s.min(10.0))
@@ -176,7 +176,7 @@ pub fn interval_for(duration_s: f64) -> Duration {
 /// Start (first sample at or after `from_s`), peak and end of one process's memory
 /// over the measured phase, MiB.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct MemoryReport {
+pub(super) struct MemoryReport {
     /// Stage name.
     pub name: String,
     /// Samples in the measured phase.
@@ -197,7 +197,7 @@ fn mib(kib: u64) -> f64 {
 
 impl MemoryReport {
     /// The report of `series` over the samples at or after `from_s`.
-    pub fn of(series: &Series, from_s: f64) -> Self {
+    pub(super) fn of(series: &Series, from_s: f64) -> Self {
         let phase: Vec<&Sample> = series.samples.iter().filter(|s| s.t_s >= from_s).collect();
         let (Some(first), Some(last)) = (phase.first(), phase.last()) else {
             return Self {
@@ -221,7 +221,7 @@ impl MemoryReport {
     }
 
     /// One line of text.
-    pub fn text(&self) -> String {
+    pub(super) fn text(&self) -> String {
         if self.samples == 0 {
             return format!("{}: no samples", self.name);
         }
@@ -239,7 +239,7 @@ impl MemoryReport {
 
 /// Writes every sample of `series` as CSV (`stage,t_s,vm_rss_kib,rss_anon_kib,
 /// rss_shmem_kib,rss_file_kib`) to `path`.
-pub fn write_csv(path: &std::path::Path, series: &[Series]) -> anyhow::Result<()> {
+pub(super) fn write_csv(path: &std::path::Path, series: &[Series]) -> anyhow::Result<()> {
     use anyhow::Context;
     let mut out = String::from("stage,t_s,vm_rss_kib,rss_anon_kib,rss_shmem_kib,rss_file_kib\n");
     for s in series {

@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use std::path::Path;
 
 /// Draws `rows` into a PNG at `path`.
-pub fn draw(path: &Path, rows: &[SweepRow], p99_bar_ms: f64) -> Result<()> {
+pub(super) fn draw(path: &Path, rows: &[SweepRow], p99_bar_ms: f64) -> Result<()> {
     register_font();
     let mut maps: Vec<(String, usize)> = Vec::new();
     for r in rows {

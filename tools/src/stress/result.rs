@@ -12,14 +12,14 @@ use std::collections::{HashMap, HashSet};
 
 /// docs/design.md §10, end to end (increment published → route status published):
 /// p99 bar, ms.
-pub const P99_BAR_MS: f64 = 10.0;
+pub(super) const P99_BAR_MS: f64 = 10.0;
 
 /// The publisher kept the rate if it published at least this fraction of it.
-pub const SUSTAINED_FRACTION: f64 = 0.95;
+pub(super) const SUSTAINED_FRACTION: f64 = 0.95;
 
 /// The verdict of one step.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Verdict {
+pub(super) struct Verdict {
     /// Nothing dropped: every increment applied by costd in order and every cost
     /// update applied by plannerd (no buffer overflow, no resync).
     pub nothing_dropped: bool,
@@ -34,7 +34,7 @@ pub struct Verdict {
 
 /// The figures of one step.
 #[derive(Debug, Clone)]
-pub struct StepReport {
+pub(super) struct StepReport {
     /// The step's JSON object (every figure).
     pub json: Value,
     /// End to end.
@@ -50,7 +50,7 @@ fn count_events(obs: &Observed, e: RouteEvent) -> usize {
 }
 
 /// Computes the figures of `obs`.
-pub fn report(base: &Base, step: &Step, obs: &Observed, p99_bar_ms: f64) -> StepReport {
+pub(super) fn report(base: &Base, step: &Step, obs: &Observed, p99_bar_ms: f64) -> StepReport {
     let costs = &obs.costs;
     let routes = &obs.routes;
     let cost_sent: HashMap<u64, u64> = costs

@@ -31,7 +31,7 @@ const SETTLE_TIMEOUT: Duration = Duration::from_secs(30);
 
 /// The map the bumps are laid on, with the route's start and goal.
 #[derive(Debug, Clone)]
-pub struct Base {
+pub(super) struct Base {
     /// Name for reports (`builtin`, the recording's file name).
     pub label: String,
     /// The fully observed base map.
@@ -42,14 +42,14 @@ pub struct Base {
 
 impl Base {
     /// Cells of the base map.
-    pub fn cells(&self) -> usize {
+    pub(super) fn cells(&self) -> usize {
         self.map.geometry().len()
     }
 }
 
 /// What one step does.
 #[derive(Debug, Clone)]
-pub struct Step {
+pub(super) struct Step {
     /// Increments per second.
     pub rate_hz: f64,
     /// Bump patch edge, m.
@@ -73,11 +73,11 @@ pub struct Step {
 
 /// A route message as kept by the stress run: its header (the samples only of
 /// the fresh plan that the final check waits for; a long run keeps no others).
-pub type RouteKept = RouteHeader;
+pub(super) type RouteKept = RouteHeader;
 
 /// What one step saw.
 #[derive(Debug, Clone)]
-pub struct Observed {
+pub(super) struct Observed {
     /// Cost updates after the warm-up.
     pub costs: Vec<CostSeen>,
     /// Route messages after the warm-up.
@@ -180,7 +180,12 @@ impl Drop for CounterDir {
 
 /// Runs one step under `prefix`. `bar` (hidden when not wanted) advances once
 /// per bump published.
-pub fn run_step(base: &Base, step: &Step, prefix: &str, bar: &ProgressBar) -> Result<Observed> {
+pub(super) fn run_step(
+    base: &Base,
+    step: &Step,
+    prefix: &str,
+    bar: &ProgressBar,
+) -> Result<Observed> {
     let mut bumps = BumpSource::on_map(
         base.map.clone(),
         BumpParams {
@@ -411,7 +416,7 @@ impl Io {
 
 /// What the live pipeline ended with.
 #[derive(Debug, Clone)]
-pub struct Live {
+pub(super) struct Live {
     /// `map_seq` of costd's snapshot.
     pub snapshot_map_seq: u64,
     /// `seq` of the last increment published.

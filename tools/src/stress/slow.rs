@@ -37,7 +37,7 @@ pub struct SlowConsumer {
 }
 
 /// The largest delay accepted, ms (the daemons' `--slow-ms` bound).
-pub const MAX_SLOW_MS: u64 = 60_000;
+pub(super) const MAX_SLOW_MS: u64 = 60_000;
 
 impl FromStr for SlowConsumer {
     type Err = String;

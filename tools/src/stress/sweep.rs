@@ -22,13 +22,13 @@ use serde::Serialize;
 use serde_json::{json, Value};
 
 /// Default rates, increments per second.
-pub const DEFAULT_RATES: &str = "10,20,50,100,200,500,1000";
+pub(super) const DEFAULT_RATES: &str = "10,20,50,100,200,500,1000";
 /// Default patch edges, m.
-pub const DEFAULT_PATCHES: &str = "1,2,5,10";
+pub(super) const DEFAULT_PATCHES: &str = "1,2,5,10";
 
 /// What a sweep runs.
 #[derive(Debug, Clone)]
-pub struct SweepPlan {
+pub(super) struct SweepPlan {
     /// Rates, ascending, Hz.
     pub rates_hz: Vec<f64>,
     /// Patch edges, m.
@@ -46,7 +46,7 @@ pub struct SweepPlan {
 
 /// One measured step of a sweep.
 #[derive(Debug, Clone, Serialize)]
-pub struct SweepRow {
+pub(super) struct SweepRow {
     /// Map label.
     pub map: String,
     /// Map cells.
@@ -70,7 +70,7 @@ pub struct SweepRow {
 
 /// p50 / p90 / p99 / max, ms (serialisable).
 #[derive(Debug, Clone, Copy, Serialize)]
-pub struct PercentilesRow {
+pub(super) struct PercentilesRow {
     /// Samples.
     pub n: usize,
     /// Median, ms.
@@ -97,7 +97,7 @@ impl From<Percentiles> for PercentilesRow {
 
 /// The saturation point of one (map, patch).
 #[derive(Debug, Clone, Serialize)]
-pub struct Saturation {
+pub(super) struct Saturation {
     /// Map label.
     pub map: String,
     /// Map cells.
@@ -133,7 +133,7 @@ fn failure_reason(v: &Verdict) -> String {
 }
 
 /// Runs the sweep over `maps`; `template` gives policy, method, amplitude.
-pub fn run_sweep(
+pub(super) fn run_sweep(
     maps: &[Base],
     plan: &SweepPlan,
     template: &Step,
@@ -218,7 +218,7 @@ pub fn run_sweep(
 }
 
 /// The sweep as one JSON object.
-pub fn to_json(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Value {
+pub(super) fn to_json(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Value {
     let steps: Vec<Value> = rows
         .iter()
         .map(|r| {
@@ -238,7 +238,7 @@ pub fn to_json(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Valu
 }
 
 /// The sweep as text: one line per step, then the saturation table.
-pub fn text(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Vec<String> {
+pub(super) fn text(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Vec<String> {
     let mut out = vec![format!(
         "vctp stress --sweep: {} s per step, bar: end-to-end p99 ≤ {} ms, nothing dropped, rate sustained",
         plan.step_duration_s, plan.p99_bar_ms
@@ -297,7 +297,7 @@ pub fn text(plan: &SweepPlan, rows: &[SweepRow], sats: &[Saturation]) -> Vec<Str
 
 /// Parses a comma-separated list of numbers in `[min, max]` (ascending order kept
 /// as given, duplicates refused).
-pub fn parse_list(s: &str, min: f64, max: f64, unit: &str, what: &str) -> Result<Vec<f64>> {
+pub(super) fn parse_list(s: &str, min: f64, max: f64, unit: &str, what: &str) -> Result<Vec<f64>> {
     let mut v = Vec::new();
     for part in s.split(',') {
         let x = ipc_types::bounds::parse_f64_in(part, min, max, unit)

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use terrain::TerrainMap;
 
 /// How far ahead of the vehicle along the route a block is dropped, m.
-pub const BLOCK_AHEAD_M: f64 = 8.0;
+pub(super) const BLOCK_AHEAD_M: f64 = 8.0;
 /// How often a block replaces a bump.
 const BLOCK_EVERY: Duration = Duration::from_secs(1);
 /// Block edge, cells (1 m at 0.2 m; at least one cell).
@@ -21,14 +21,14 @@ const BLOCK_M: f64 = 1.0;
 
 /// The vehicle's options of a stress step.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StressVehicle {
+pub(super) struct StressVehicle {
     /// Simulated seconds per wall second.
     pub time_scale: f64,
 }
 
 /// Drops blocks ahead of the vehicle.
 #[derive(Debug)]
-pub struct Blocker {
+pub(super) struct Blocker {
     poses: PoseSubscriber,
     xy_m: Option<(f64, f64)>,
     last_block: Option<Instant>,
@@ -37,7 +37,11 @@ pub struct Blocker {
 }
 
 /// The point `ahead_m` along `samples` beyond the sample nearest to `xy_m`.
-pub fn point_ahead(samples: &[RouteSample], xy_m: (f64, f64), ahead_m: f64) -> Option<(f64, f64)> {
+pub(super) fn point_ahead(
+    samples: &[RouteSample],
+    xy_m: (f64, f64),
+    ahead_m: f64,
+) -> Option<(f64, f64)> {
     let d = |s: &RouteSample| (s.x_m - xy_m.0).hypot(s.y_m - xy_m.1);
     let nearest = samples.iter().min_by(|a, b| d(a).total_cmp(&d(b)))?;
     let target = nearest.s_m + ahead_m;
@@ -49,7 +53,7 @@ pub fn point_ahead(samples: &[RouteSample], xy_m: (f64, f64), ahead_m: f64) -> O
 
 impl Blocker {
     /// Subscribes to the vehicle's poses on `node`.
-    pub fn create(
+    pub(super) fn create(
         node: &iceoryx2::node::Node<iceoryx2::service::ipc::Service>,
     ) -> anyhow::Result<Self> {
         Ok(Self {
@@ -62,7 +66,7 @@ impl Blocker {
 
     /// A block increment on `map`'s grid ahead of the vehicle on `route`, when one
     /// is due (once per second, with a pose and a route).
-    pub fn due_block(
+    pub(super) fn due_block(
         &mut self,
         map: &TerrainMap,
         route: Option<&[RouteSample]>,
@@ -121,7 +125,7 @@ impl Blocker {
 
 /// Latencies, ms, from a blocking increment (the `Withdrawn`'s `source_sent_ns`)
 /// to the `Repaired` that follows it.
-pub fn block_to_repair_ms(routes: &[RouteHeader]) -> Vec<f64> {
+pub(super) fn block_to_repair_ms(routes: &[RouteHeader]) -> Vec<f64> {
     let mut out = Vec::new();
     let mut source: Option<u64> = None;
     for r in routes {
@@ -139,7 +143,7 @@ pub fn block_to_repair_ms(routes: &[RouteHeader]) -> Vec<f64> {
 }
 
 /// The report lines and JSON of the vehicle part of a step.
-pub fn report(routes: &[RouteHeader], blocks: u64) -> (Vec<String>, Value) {
+pub(super) fn report(routes: &[RouteHeader], blocks: u64) -> (Vec<String>, Value) {
     let p = Percentiles::of(&block_to_repair_ms(routes));
     let text = vec![
         format!("  vehicle: blocks dropped ahead of it  {blocks}"),
