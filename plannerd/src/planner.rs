@@ -82,6 +82,38 @@ pub enum RetainDecision {
 
 /// Planner state kept across queries: primitives, the D* Lite graph towards the
 /// current goal, the lattice workspace and the retained route.
+///
+/// # Example
+///
+/// A route across open flat ground (K = 1 at every cell and heading, nothing
+/// obstructed) from a pose facing the goal, 14 m due east:
+///
+/// ```
+/// use ipc_types::{CellCost, HeadingCost};
+/// use plannerd::{check::Obstacles, Outcome, Planner, PlannerParams, Pose};
+/// use std::sync::atomic::AtomicBool;
+/// use terrain::{GridGeometry, Policy, QueryField, VehicleParams};
+///
+/// let geometry = GridGeometry::new(0.0, 0.0, 0.2, 100, 50).unwrap(); // 20 × 10 m
+/// let flat = CellCost {
+///     headings: [HeadingCost { k: 1.0, reasons: 0, ..Default::default() }; 8],
+/// };
+/// let field = QueryField::from_cells(geometry, vec![flat; geometry.len()]).unwrap();
+/// let obstacles = Obstacles::new(geometry, vec![false; geometry.len()]);
+///
+/// let params = PlannerParams::default();
+/// let mut planner = Planner::new(VehicleParams::default(), Policy::default(), params, 0.2)?;
+/// let start = Pose { x_m: 3.0, y_m: 5.0, psi_rad: 0.0 };
+/// let result = planner.plan(&field, &obstacles, start, (17.0, 5.0), &AtomicBool::new(false))?;
+///
+/// assert_eq!(result.outcome, Outcome::Reached);
+/// let route = result.route.expect("a reached goal has a route");
+/// assert!((route.length_m - 14.0).abs() < 0.05, "{} m", route.length_m);
+/// let end = route.samples.last().expect("samples");
+/// assert!((end.x_m - 17.0).abs() < 0.05 && (end.y_m - 5.0).abs() < 0.05);
+/// assert!(planner.route().is_some()); // retained for later field updates
+/// # Ok::<(), plannerd::PlanError>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct Planner {
     vehicle: VehicleParams,

@@ -117,6 +117,45 @@ pub enum DStarStop {
 }
 
 /// Incremental D* Lite state over one grid and one goal.
+///
+/// # Example
+///
+/// The cost-to-go on a 5 × 3 grid of unit cost per metre, before and after the
+/// middle cell is blocked (only the changed cell is notified):
+///
+/// ```
+/// use plannerd::{DStarLite, EdgeCosts};
+/// use terrain::{GridGeometry, Heading};
+///
+/// struct Grid {
+///     width: i64,
+///     blocked: Vec<bool>,
+/// }
+///
+/// impl EdgeCosts for Grid {
+///     fn cost(&self, u: usize, h: Heading) -> f64 {
+///         let (di, dj) = h.grid_step();
+///         let v = u as i64 + i64::from(dj) * self.width + i64::from(di);
+///         if self.blocked[u] || self.blocked[v as usize] {
+///             f64::INFINITY
+///         } else {
+///             f64::from(di * di + dj * dj).sqrt()
+///         }
+///     }
+/// }
+///
+/// let geometry = GridGeometry::new(0.0, 0.0, 1.0, 5, 3).unwrap();
+/// let (start, goal, middle) = (geometry.index(0, 1), geometry.index(4, 1), geometry.index(2, 1));
+/// let mut grid = Grid { width: 5, blocked: vec![false; geometry.len()] };
+/// let mut dstar = DStarLite::new(&geometry, &[goal], start, &grid);
+/// assert_eq!(dstar.cost_to_go(start, &grid, u64::MAX), Ok(4.0));
+/// assert_eq!(dstar.next_on_path(start, &grid, u64::MAX), Ok(Some(geometry.index(1, 1))));
+///
+/// grid.blocked[middle] = true;
+/// dstar.update_cells(&[middle as u32], &grid);
+/// let detour = dstar.cost_to_go(start, &grid, u64::MAX).unwrap();
+/// assert!((detour - (2.0 + 2.0 * std::f64::consts::SQRT_2)).abs() < 1e-12);
+/// ```
 #[derive(Debug, Clone)]
 pub struct DStarLite {
     width: i64,
