@@ -144,13 +144,23 @@ pub fn bar_full_ms(cells: usize) -> f64 {
 /// The map of `vctp bench field`: a recording's final map or a scenario's variant 0,
 /// with its description.
 fn bench_map(args: &FieldArgs) -> Result<(TerrainMap, String)> {
-    if let Some(path) = &args.map {
-        let (map, _) = offline::common::final_map(path)?;
+    let (map, _, name) = load_map(args.map.as_deref(), &args.family)?;
+    Ok((map, name))
+}
+
+/// A benchmark's map: `map`'s final map, else variant 0 of `family`; with the
+/// scenario record and a name for the report.
+pub(crate) fn load_map(
+    map: Option<&std::path::Path>,
+    family: &str,
+) -> Result<(TerrainMap, Option<terrain::ScenarioInfo>, String)> {
+    if let Some(path) = map {
+        let (map, info) = offline::common::final_map(path)?;
         let g = map.geometry();
         let name = format!("{} ({}×{} cells)", path.display(), g.width, g.height);
-        return Ok((map, name));
+        return Ok((map, info, name));
     }
-    let family: Family = args.family.parse()?;
+    let family: Family = family.parse()?;
     let sc = scenario::generate(family, 0)?;
     let g = scenario::geometry();
     let mut map = TerrainMap::new(g, family.map_id(0), MapParams::default())?;
@@ -158,7 +168,7 @@ fn bench_map(args: &FieldArgs) -> Result<(TerrainMap, String)> {
         map.apply(&inc.header, &inc.cells)?;
     }
     let name = format!("{} variant 0 ({}×{} cells)", family, g.width, g.height);
-    Ok((map, name))
+    Ok((map, Some(sc.info), name))
 }
 
 fn field(args: &FieldArgs) -> Result<()> {

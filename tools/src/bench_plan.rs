@@ -20,10 +20,7 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
-use terrain::scenario::{self, Family};
-use terrain::{
-    Heading, MapParams, Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams,
-};
+use terrain::{Heading, Policy, ScenarioInfo, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Arguments of `vctp bench plan`.
 #[derive(ClapArgs)]
@@ -468,21 +465,7 @@ fn ok_word(b: bool) -> &'static str {
 /// The benchmark map: `--map`'s final map, else variant 0 of `--family`; with the
 /// scenario record and a name for the report.
 fn load_map(args: &Args) -> Result<(TerrainMap, Option<ScenarioInfo>, String)> {
-    if let Some(path) = &args.map {
-        let (map, info) = offline::common::final_map(path)?;
-        let g = map.geometry();
-        let name = format!("{} ({}×{} cells)", path.display(), g.width, g.height);
-        return Ok((map, info, name));
-    }
-    let family: Family = args.family.parse()?;
-    let sc = scenario::generate(family, 0)?;
-    let g = scenario::geometry();
-    let mut map = TerrainMap::new(g, family.map_id(0), MapParams::default())?;
-    for inc in &sc.increments {
-        map.apply(&inc.header, &inc.cells)?;
-    }
-    let name = format!("{} variant 0 ({}×{} cells)", family, g.width, g.height);
-    Ok((map, Some(sc.info), name))
+    super::bench::load_map(args.map.as_deref(), &args.family)
 }
 
 /// Start and goal: the flags, else the scenario record, else the corner defaults

@@ -87,6 +87,33 @@ where
     notifier: Notifier<ipc::Service>,
 }
 
+/// A snapshot service's event service, with one side's listener and notifier.
+type EventPorts = (
+    event::PortFactory<ipc::Service>,
+    Listener<ipc::Service>,
+    Notifier<ipc::Service>,
+);
+
+/// The event service of a snapshot service `name` with this side's listener and a
+/// notifier announcing `notify` (a server answers RESPONSE, a client SAMPLE).
+fn event_ports(
+    node: &Node<ipc::Service>,
+    name: &'static str,
+    notify: usize,
+) -> Result<EventPorts, TransportError> {
+    let event = open_event(node, name)?;
+    let listener = event
+        .listener_builder()
+        .create()
+        .map_err(|e| port_err(name, "listener", e))?;
+    let notifier = event
+        .notifier_builder()
+        .default_event_id(EventId::new(notify))
+        .create()
+        .map_err(|e| port_err(name, "notifier", e))?;
+    Ok((event, listener, notifier))
+}
+
 impl<T, H> SnapshotServer<T, H>
 where
     T: Debug + ZeroCopySend + 'static,
@@ -105,16 +132,7 @@ where
             .max_loaned_responses_per_request(1)
             .create()
             .map_err(|e| port_err(settings.name, "server", e))?;
-        let event = open_event(node, settings.name)?;
-        let listener = event
-            .listener_builder()
-            .create()
-            .map_err(|e| port_err(settings.name, "listener", e))?;
-        let notifier = event
-            .notifier_builder()
-            .default_event_id(EventId::new(event_ids::RESPONSE))
-            .create()
-            .map_err(|e| port_err(settings.name, "notifier", e))?;
+        let (event, listener, notifier) = event_ports(node, settings.name, event_ids::RESPONSE)?;
         Ok(Self {
             name: settings.name,
             service,
@@ -212,16 +230,7 @@ where
             .client_builder()
             .create()
             .map_err(|e| port_err(settings.name, "client", e))?;
-        let event = open_event(node, settings.name)?;
-        let listener = event
-            .listener_builder()
-            .create()
-            .map_err(|e| port_err(settings.name, "listener", e))?;
-        let notifier = event
-            .notifier_builder()
-            .default_event_id(EventId::new(event_ids::SAMPLE))
-            .create()
-            .map_err(|e| port_err(settings.name, "notifier", e))?;
+        let (event, listener, notifier) = event_ports(node, settings.name, event_ids::SAMPLE)?;
         Ok(Self {
             name: settings.name,
             _service: service,

@@ -4,7 +4,7 @@
 //! contacts and with its center-sampling control: (9 + 9 + 9) × 3 × 8 = 648 queries.
 
 use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
-use super::query::{run_plans, PlanRecord, QuerySpec};
+use super::query::{self, run_plans, PlanRecord, QuerySpec};
 use super::report::{common_reached, f, lower, paired, summarise, verdict, CostKind, Table};
 use super::runner::RunOptions;
 use super::Args;
@@ -79,25 +79,26 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                 specs.push((
                     mi,
                     QuerySpec {
-                        id: format!(
-                            "body-v{}-{:.0}_{:.0}-{}-{}",
-                            sm.variant,
-                            a.0,
-                            a.1,
-                            s.method.name(),
-                            s.label.replace([' ', ','], "")
-                        ),
-                        keys,
-                        method: s.method,
-                        policy,
-                        vehicle: VehicleParams::default(),
                         compiler: CompilerParams {
                             body: s.body,
                             ..CompilerParams::default()
                         },
-                        start: sm.start(),
-                        goal_xy_m: sm.goal(),
-                        budget,
+                        ..QuerySpec::on_map(
+                            sm,
+                            format!(
+                                "body-v{}-{:.0}_{:.0}-{}-{}",
+                                sm.variant,
+                                a.0,
+                                a.1,
+                                s.method.name(),
+                                s.label.replace([' ', ','], "")
+                            ),
+                            keys,
+                            s.method,
+                            policy,
+                            VehicleParams::default(),
+                            budget,
+                        )
                     },
                 ));
             }
@@ -106,22 +107,11 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
     let ran = run_plans(opts, "body", &specs, &mlist, &cat)?;
     let select = |a: (f64, f64), m: Method, label: &str| -> Vec<&PlanRecord> {
-        let mut v: Vec<&PlanRecord> = ran
-            .records
-            .iter()
-            .filter(|r| {
-                r.row.keys.get("allowance") == Some(&allowance_key(a))
-                    && r.row.keys.get("method").map(String::as_str) == Some(m.name())
-                    && r.row.keys.get("setting").map(String::as_str) == Some(label)
-            })
-            .collect();
-        v.sort_by_key(|r| {
-            r.row
-                .keys
-                .get("variant")
-                .and_then(|s| s.parse::<u32>().ok())
-        });
-        v
+        let a = allowance_key(a);
+        query::select(
+            &ran.records,
+            &[("allowance", &a), ("method", m.name()), ("setting", label)],
+        )
     };
     let mut md = String::new();
     let _ = writeln!(

@@ -4,14 +4,14 @@
 //! and 6°/6°, and at nominal angles with weight 16.
 
 use super::maps::{self, ScenarioMap};
-use super::query::{run_plans, PlanRecord, QuerySpec};
+use super::query::{self, run_plans, PlanRecord, QuerySpec};
 use super::report::{
     common_reached, f, lower, paired, shorter, summarise, verdict, CostKind, Table,
 };
 use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
-use costd::{CompilerParams, Method};
+use costd::Method;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::scenario::Family;
@@ -64,8 +64,9 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                     ]);
                     specs.push((
                         mi,
-                        QuerySpec {
-                            id: format!(
+                        QuerySpec::on_map(
+                            sm,
+                            format!(
                                 "joint-v{}-ws{w}-{:.0}_{:.0}-{}",
                                 sm.variant,
                                 a.0,
@@ -73,14 +74,11 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                                 m.name()
                             ),
                             keys,
-                            method: m,
-                            policy: policy.clone(),
-                            vehicle: VehicleParams::default(),
-                            compiler: CompilerParams::default(),
-                            start: sm.start(),
-                            goal_xy_m: sm.goal(),
+                            m,
+                            policy.clone(),
+                            VehicleParams::default(),
                             budget,
-                        },
+                        ),
                     ));
                 }
             }
@@ -98,22 +96,13 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         budget.as_secs_f64()
     );
     let select = |w: f64, a: (f64, f64), m: Method| -> Vec<&PlanRecord> {
-        let mut v: Vec<&PlanRecord> = ran
-            .records
-            .iter()
-            .filter(|r| {
-                r.row.keys.get("surface_weight") == Some(&format!("{w}"))
-                    && r.row.keys.get("allowance") == Some(&allowance_key(a))
-                    && r.row.keys.get("method").map(String::as_str) == Some(m.name())
-            })
-            .collect();
-        v.sort_by_key(|r| {
-            r.row
-                .keys
-                .get("variant")
-                .and_then(|s| s.parse::<u32>().ok())
-        });
-        v
+        let (w, a) = (format!("{w}"), allowance_key(a));
+        let want = [
+            ("surface_weight", w.as_str()),
+            ("allowance", &a),
+            ("method", m.name()),
+        ];
+        query::select(&ran.records, &want)
     };
     let mut t = Table::new(&[
         "w_s",

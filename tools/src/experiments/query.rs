@@ -2,6 +2,7 @@
 //! policy and method, plan from the start pose to the goal, assess the route, and
 //! return a flat result row (plus the route's poses for the figures).
 
+use super::maps::ScenarioMap;
 use anyhow::Result;
 use costd::{CompilerParams, Method, QueryField};
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
@@ -33,6 +34,32 @@ pub(super) struct QuerySpec {
     pub goal_xy_m: (f64, f64),
     /// Wall-time budget per plan.
     pub budget: Duration,
+}
+
+impl QuerySpec {
+    /// A query from `map`'s start pose to its goal with the default compiler
+    /// parameters.
+    pub(super) fn on_map(
+        map: &ScenarioMap,
+        id: String,
+        keys: BTreeMap<String, String>,
+        method: Method,
+        policy: Policy,
+        vehicle: VehicleParams,
+        budget: Duration,
+    ) -> Self {
+        Self {
+            id,
+            keys,
+            method,
+            policy,
+            vehicle,
+            compiler: CompilerParams::default(),
+            start: map.start(),
+            goal_xy_m: map.goal(),
+            budget,
+        }
+    }
 }
 
 /// The measured result of one query (one CSV row; the JSON file adds the route).
@@ -232,6 +259,25 @@ pub(super) fn run_query(
     let field = compile(map, spec, cat)?;
     let field_ms = t0.elapsed().as_secs_f64() * 1e3;
     plan_on(map, &field, obstacles, spec, cat, field_ms)
+}
+
+/// The records whose study keys have every `(key, value)` of `want`, by variant
+/// (a stable sort: records of one variant keep their query order).
+pub(super) fn select<'a>(records: &'a [PlanRecord], want: &[(&str, &str)]) -> Vec<&'a PlanRecord> {
+    let mut v: Vec<&PlanRecord> = records
+        .iter()
+        .filter(|r| {
+            want.iter()
+                .all(|&(k, value)| r.row.keys.get(k).map(String::as_str) == Some(value))
+        })
+        .collect();
+    v.sort_by_key(|r| {
+        r.row
+            .keys
+            .get("variant")
+            .and_then(|s| s.parse::<u32>().ok())
+    });
+    v
 }
 
 /// Runs planning queries `(map index, spec)` over `maps` with the shared runner and

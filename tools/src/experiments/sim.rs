@@ -6,7 +6,7 @@
 
 use super::maps::{self, ScenarioMap};
 use super::paper;
-use super::query::{run_plans, PlanRecord, QuerySpec};
+use super::query::{run_plans, select, PlanRecord, QuerySpec};
 use super::report::{
     common_reached, f, lower, paired, pct, shorter, sm, sp, summarise, verdict, CostKind, Table,
 };
@@ -14,7 +14,7 @@ use super::runner::RunOptions;
 use super::Args;
 use crate::plot::{self, Background, RouteLayer};
 use anyhow::Result;
-use costd::{CompilerParams, Method};
+use costd::Method;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::scenario::Family;
@@ -87,17 +87,15 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             ]);
             specs.push((
                 mi,
-                QuerySpec {
-                    id: format!("{}-v{}-{}", sm.family.name(), sm.variant, m.name()),
+                QuerySpec::on_map(
+                    sm,
+                    format!("{}-v{}-{}", sm.family.name(), sm.variant, m.name()),
                     keys,
-                    method: m,
-                    policy: policy.clone(),
-                    vehicle: vehicle.clone(),
-                    compiler: CompilerParams::default(),
-                    start: sm.start(),
-                    goal_xy_m: sm.goal(),
+                    m,
+                    policy.clone(),
+                    vehicle.clone(),
                     budget,
-                },
+                ),
             ));
         }
     }
@@ -115,21 +113,10 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         budget.as_secs_f64()
     );
     let by = |fam: Family, m: Method| -> Vec<&PlanRecord> {
-        let mut v: Vec<&PlanRecord> = ran
-            .records
-            .iter()
-            .filter(|r| {
-                r.row.keys.get("family").map(String::as_str) == Some(fam.name())
-                    && r.row.keys.get("method").map(String::as_str) == Some(m.name())
-            })
-            .collect();
-        v.sort_by_key(|r| {
-            r.row
-                .keys
-                .get("variant")
-                .and_then(|s| s.parse::<u32>().ok())
-        });
-        v
+        select(
+            &ran.records,
+            &[("family", fam.name()), ("method", m.name())],
+        )
     };
     let mut all_reached = true;
     let mut total_viol = 0;
