@@ -158,18 +158,7 @@ fn to_text(r: &Report) -> String {
     for n in &r.notes {
         let _ = writeln!(s, "             note: {n}");
     }
-    let g = &r.map.geometry;
-    let _ = writeln!(
-        s,
-        "grid         {} × {} cells @ {} m ({:.1} × {:.1} m), origin ({:.3}, {:.3}) m",
-        g.width,
-        g.height,
-        g.resolution_m,
-        f64::from(g.width) * f64::from(g.resolution_m),
-        f64::from(g.height) * f64::from(g.resolution_m),
-        g.origin_x_m,
-        g.origin_y_m
-    );
+    let _ = writeln!(s, "{}", r.map.geometry.grid_line(1));
     if let (Some(lo), Some(hi)) = (r.z_min_m, r.z_max_m) {
         let _ = writeln!(s, "heights      {lo:.2} .. {hi:.2} m");
     }

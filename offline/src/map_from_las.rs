@@ -370,18 +370,7 @@ fn to_text(r: &Report) -> String {
         .collect();
     let _ = writeln!(s, "classes      {}", classes.join(", "));
     let m = &r.map;
-    let g = &m.geometry;
-    let _ = writeln!(
-        s,
-        "grid         {} × {} cells @ {} m ({:.2} × {:.2} m), origin ({:.3}, {:.3}) m",
-        g.width,
-        g.height,
-        g.resolution_m,
-        f64::from(g.width) * f64::from(g.resolution_m),
-        f64::from(g.height) * f64::from(g.resolution_m),
-        g.origin_x_m,
-        g.origin_y_m
-    );
+    let _ = writeln!(s, "{}", m.geometry.grid_line(2));
     if let (Some(lo), Some(hi)) = (r.z_min_m, r.z_max_m) {
         let _ = writeln!(
             s,

@@ -83,6 +83,25 @@ pub struct GeometrySummary {
     pub height: u32,
 }
 
+impl GeometrySummary {
+    /// The import reports' `grid` line: cells, resolution, extent (with `decimals`
+    /// decimals) and origin.
+    pub(crate) fn grid_line(&self, decimals: usize) -> String {
+        format!(
+            "grid         {} × {} cells @ {} m ({:.*} × {:.*} m), origin ({:.3}, {:.3}) m",
+            self.width,
+            self.height,
+            self.resolution_m,
+            decimals,
+            f64::from(self.width) * f64::from(self.resolution_m),
+            decimals,
+            f64::from(self.height) * f64::from(self.resolution_m),
+            self.origin_x_m,
+            self.origin_y_m
+        )
+    }
+}
+
 /// One surface histogram bin.
 #[derive(Debug, Serialize, PartialEq)]
 pub struct SurfaceBin {
