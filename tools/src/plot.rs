@@ -15,7 +15,7 @@ use terrain::{TerrainMap, VehicleParams};
 
 /// What is drawn under the routes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Background {
+pub(crate) enum Background {
     /// Surface IDs in categorical colours.
     Surface,
     /// Support elevation as a colour ramp.
@@ -23,7 +23,7 @@ pub enum Background {
 }
 
 /// One route of a figure.
-pub struct RouteLayer<'a> {
+pub(crate) struct RouteLayer<'a> {
     /// Legend label.
     pub label: String,
     /// Poses `(x_m, y_m, psi_rad)` along the route.
@@ -33,7 +33,7 @@ pub struct RouteLayer<'a> {
 }
 
 /// Spacing of the drawn vehicle footprints along a route, m.
-pub const FOOTPRINT_SPACING_M: f64 = 3.0;
+pub(crate) const FOOTPRINT_SPACING_M: f64 = 3.0;
 
 static FONT: Once = Once::new();
 
@@ -190,7 +190,7 @@ const MAX_PLOT_PX: f64 = 1400.0;
 
 /// Draws `routes` over `map` into a PNG at `path`.
 #[allow(clippy::too_many_arguments)]
-pub fn draw_routes(
+pub(crate) fn draw_routes(
     path: &Path,
     map: &TerrainMap,
     background: Background,
@@ -551,7 +551,7 @@ pub const PLAN_MARGIN_M: f64 = 10.0;
 /// cropped to the route's bounding box plus [`PLAN_MARGIN_M`] unless `full_map`,
 /// with observed ground as shaded relief.
 #[allow(clippy::too_many_arguments)]
-pub fn draw_plan(
+pub(crate) fn draw_plan(
     path: &Path,
     map: &TerrainMap,
     route: Option<&plannerd::Route>,

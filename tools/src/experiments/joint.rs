@@ -4,27 +4,27 @@
 //! and 6°/6°, and at nominal angles with weight 16.
 
 use super::maps::{self, ScenarioMap};
-use super::query::{run_plans, PlanRecord, QuerySpec};
+use super::query::{self, run_plans, PlanRecord, QuerySpec};
 use super::report::{
     common_reached, f, lower, paired, shorter, summarise, verdict, CostKind, Table,
 };
 use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
-use costd::{CompilerParams, Method};
+use costd::Method;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::scenario::Family;
 use terrain::{Policy, SurfaceCatalogue, VehicleParams};
 
 /// Pitch/roll allowances of the bank, degrees.
-pub const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0, 6.0)];
+pub(super) const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0, 6.0)];
 /// Surface weights of the bank.
-pub const SURFACE_WEIGHTS: [f64; 3] = [0.0, 4.0, 16.0];
+pub(super) const SURFACE_WEIGHTS: [f64; 3] = [0.0, 4.0, 16.0];
 const METHODS: [Method; 3] = [Method::CenterSurface, Method::HeadingAverage, Method::Vctp];
 
 /// Policy A with the given allowance and surface weight.
-pub fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
+pub(super) fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
     let mut p = Policy::builtin("A")?;
     p.pitch_max_deg = allowance.0;
     p.roll_max_deg = allowance.1;
@@ -34,19 +34,19 @@ pub fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
 }
 
 /// The allowance as a key, e.g. `20/15`.
-pub fn allowance_key(a: (f64, f64)) -> String {
+pub(super) fn allowance_key(a: (f64, f64)) -> String {
     format!("{:.0}/{:.0}", a.0, a.1)
 }
 
 /// The joint-bank maps.
-pub fn bank_maps(variants: u32) -> Result<Vec<ScenarioMap>> {
+pub(super) fn bank_maps(variants: u32) -> Result<Vec<ScenarioMap>> {
     (0..variants)
         .map(|v| maps::build(Family::JointBank, v))
         .collect()
 }
 
 /// Runs the study and returns the report's Markdown.
-pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
+pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let cat = SurfaceCatalogue::builtin();
     let scen = bank_maps(args.variants)?;
     let budget = super::budget(args, 15.0);
@@ -64,8 +64,9 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                     ]);
                     specs.push((
                         mi,
-                        QuerySpec {
-                            id: format!(
+                        QuerySpec::on_map(
+                            sm,
+                            format!(
                                 "joint-v{}-ws{w}-{:.0}_{:.0}-{}",
                                 sm.variant,
                                 a.0,
@@ -73,14 +74,11 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                                 m.name()
                             ),
                             keys,
-                            method: m,
-                            policy: policy.clone(),
-                            vehicle: VehicleParams::default(),
-                            compiler: CompilerParams::default(),
-                            start: sm.start(),
-                            goal_xy_m: sm.goal(),
+                            m,
+                            policy.clone(),
+                            VehicleParams::default(),
                             budget,
-                        },
+                        ),
                     ));
                 }
             }
@@ -98,22 +96,13 @@ pub fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         budget.as_secs_f64()
     );
     let select = |w: f64, a: (f64, f64), m: Method| -> Vec<&PlanRecord> {
-        let mut v: Vec<&PlanRecord> = ran
-            .records
-            .iter()
-            .filter(|r| {
-                r.row.keys.get("surface_weight") == Some(&format!("{w}"))
-                    && r.row.keys.get("allowance") == Some(&allowance_key(a))
-                    && r.row.keys.get("method").map(String::as_str) == Some(m.name())
-            })
-            .collect();
-        v.sort_by_key(|r| {
-            r.row
-                .keys
-                .get("variant")
-                .and_then(|s| s.parse::<u32>().ok())
-        });
-        v
+        let (w, a) = (format!("{w}"), allowance_key(a));
+        let want = [
+            ("surface_weight", w.as_str()),
+            ("allowance", &a),
+            ("method", m.name()),
+        ];
+        query::select(&ran.records, &want)
     };
     let mut t = Table::new(&[
         "w_s",

@@ -2,6 +2,7 @@
 //! policy and method, plan from the start pose to the goal, assess the route, and
 //! return a flat result row (plus the route's poses for the figures).
 
+use super::maps::ScenarioMap;
 use anyhow::Result;
 use costd::{CompilerParams, Method, QueryField};
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
@@ -14,7 +15,7 @@ use terrain::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Everything one query needs besides the map.
 #[derive(Debug, Clone)]
-pub struct QuerySpec {
+pub(super) struct QuerySpec {
     /// Unique id within the study (file name of its JSON).
     pub id: String,
     /// The study's key columns (family, variant, method, policy, settings…).
@@ -35,9 +36,35 @@ pub struct QuerySpec {
     pub budget: Duration,
 }
 
+impl QuerySpec {
+    /// A query from `map`'s start pose to its goal with the default compiler
+    /// parameters.
+    pub(super) fn on_map(
+        map: &ScenarioMap,
+        id: String,
+        keys: BTreeMap<String, String>,
+        method: Method,
+        policy: Policy,
+        vehicle: VehicleParams,
+        budget: Duration,
+    ) -> Self {
+        Self {
+            id,
+            keys,
+            method,
+            policy,
+            vehicle,
+            compiler: CompilerParams::default(),
+            start: map.start(),
+            goal_xy_m: map.goal(),
+            budget,
+        }
+    }
+}
+
 /// The measured result of one query (one CSV row; the JSON file adds the route).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct PlanRow {
+pub(super) struct PlanRow {
     /// Query id.
     pub id: String,
     /// Study key columns.
@@ -87,7 +114,7 @@ pub struct PlanRow {
 
 /// A row plus the route's poses `(x_m, y_m, psi_rad)`, as stored per query.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct PlanRecord {
+pub(super) struct PlanRecord {
     /// The measured row.
     pub row: PlanRow,
     /// Route poses (empty without a route).
@@ -95,7 +122,11 @@ pub struct PlanRecord {
 }
 
 /// Compiles the field of `spec` on `map`.
-pub fn compile(map: &TerrainMap, spec: &QuerySpec, cat: &SurfaceCatalogue) -> Result<QueryField> {
+pub(super) fn compile(
+    map: &TerrainMap,
+    spec: &QuerySpec,
+    cat: &SurfaceCatalogue,
+) -> Result<QueryField> {
     let setup = FieldSetup {
         vehicle: &spec.vehicle,
         policy: &spec.policy,
@@ -108,7 +139,7 @@ pub fn compile(map: &TerrainMap, spec: &QuerySpec, cat: &SurfaceCatalogue) -> Re
 
 /// Planner parameters of a study query: the defaults (2 M coarse / 750 k lattice
 /// expansions, 1 m goal tolerance) with the study's wall-time budget.
-pub fn planner_params(budget: Duration) -> PlannerParams {
+pub(super) fn planner_params(budget: Duration) -> PlannerParams {
     PlannerParams {
         time_budget: budget,
         ..PlannerParams::default()
@@ -117,7 +148,7 @@ pub fn planner_params(budget: Duration) -> PlannerParams {
 
 /// Assesses `route` with the planner's own primitives, vehicle, policy and checker
 /// settings (the §7 metrics and the independent fine checker).
-pub fn assess_route(
+pub(super) fn assess_route(
     route: &plannerd::Route,
     map: &TerrainMap,
     field: &QueryField,
@@ -136,7 +167,7 @@ pub fn assess_route(
 }
 
 /// Plans and assesses one query on `map` with an already compiled `field`.
-pub fn plan_on(
+pub(super) fn plan_on(
     map: &TerrainMap,
     field: &QueryField,
     obstacles: &Obstacles,
@@ -218,7 +249,7 @@ pub fn plan_on(
 }
 
 /// Compiles, plans and assesses one query.
-pub fn run_query(
+pub(super) fn run_query(
     map: &TerrainMap,
     obstacles: &Obstacles,
     spec: &QuerySpec,
@@ -230,9 +261,28 @@ pub fn run_query(
     plan_on(map, &field, obstacles, spec, cat, field_ms)
 }
 
+/// The records whose study keys have every `(key, value)` of `want`, by variant
+/// (a stable sort: records of one variant keep their query order).
+pub(super) fn select<'a>(records: &'a [PlanRecord], want: &[(&str, &str)]) -> Vec<&'a PlanRecord> {
+    let mut v: Vec<&PlanRecord> = records
+        .iter()
+        .filter(|r| {
+            want.iter()
+                .all(|&(k, value)| r.row.keys.get(k).map(String::as_str) == Some(value))
+        })
+        .collect();
+    v.sort_by_key(|r| {
+        r.row
+            .keys
+            .get("variant")
+            .and_then(|s| s.parse::<u32>().ok())
+    });
+    v
+}
+
 /// Runs planning queries `(map index, spec)` over `maps` with the shared runner and
 /// writes every row to `DIR/results.csv`.
-pub fn run_plans(
+pub(super) fn run_plans(
     opts: &super::runner::RunOptions,
     label: &str,
     specs: &[(usize, QuerySpec)],
