@@ -142,7 +142,7 @@ fn star(x: f64, y: f64, r: f64) -> Vec<(f64, f64)> {
 /// What part of the map a figure shows, and how (`vctp plan --png`; the
 /// experiments' figures use the default: the whole map, blank where no surface).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct PlotView {
+pub(crate) struct PlotView {
     /// The window, map metres `[x0, y0, x1, y1]` (`None`: the whole map).
     pub window_m: Option<[f64; 4]>,
     /// Observed ground without a surface class drawn as shaded relief of its
@@ -153,7 +153,7 @@ pub struct PlotView {
 impl PlotView {
     /// The view of a plan: the bounding box of the route, start and goal plus
     /// `margin_m`, within the map; shaded relief.
-    pub fn around(
+    pub(crate) fn around(
         map: &TerrainMap,
         poses: &[[f64; 3]],
         start: Pose,
@@ -214,7 +214,7 @@ pub(crate) fn draw_routes(
 
 /// [`draw_routes`] in a [`PlotView`].
 #[allow(clippy::too_many_arguments)]
-pub fn draw_routes_in(
+pub(crate) fn draw_routes_in(
     path: &Path,
     map: &TerrainMap,
     (background, view): (Background, PlotView),
@@ -545,7 +545,7 @@ pub fn draw_routes_in(
 }
 
 /// The margin around route, start and goal of a `vctp plan --png` figure, m.
-pub const PLAN_MARGIN_M: f64 = 10.0;
+pub(crate) const PLAN_MARGIN_M: f64 = 10.0;
 
 /// Draws one planned route (or none) over the surface map: `vctp plan --png`,
 /// cropped to the route's bounding box plus [`PLAN_MARGIN_M`] unless `full_map`,
