@@ -27,6 +27,9 @@ enum Command {
     /// Run replayer, costd and plannerd as separate processes on a recording, with a
     /// live timeline and a final summary.
     Run(launcher::cli::run::Args),
+    /// Send a goal to the plannerd of a running pipeline (`--prefix`), optionally
+    /// waiting for its answer (`--wait`; exit code per outcome class).
+    Goal(launcher::cli::goal::Args),
     /// Demo: the hidden-object scenario planned, withdrawn when the obstruction
     /// appears, and repaired (exit 0 only if that happened).
     Demo(launcher::cli::demo::Args),
@@ -120,6 +123,11 @@ fn main() -> ExitCode {
     let result: anyhow::Result<()> = match cli.command {
         Command::Run(args) => launcher::cli::run::run(args),
         Command::Demo(args) => launcher::cli::demo::run(args),
+        // `vctp goal --wait` has its own exit codes per outcome class.
+        Command::Goal(args) => match launcher::cli::goal::run(&args) {
+            Ok(code) => return std::process::ExitCode::from(code),
+            Err(e) => Err(e),
+        },
         Command::Stress(args) => tools::stress::run(args),
         Command::Map { command } => offline::map_info::run(command),
         Command::Catalogue(args) => offline::catalogue::run(args),

@@ -111,6 +111,19 @@ impl RouteOutcome {
     pub fn from_code(code: u32) -> Option<Self> {
         Self::ALL.into_iter().find(|o| o.code() == code)
     }
+
+    /// Lower-case name (`reached`, `no_route`, …), as `vctp plan` prints outcomes.
+    pub fn name(self) -> &'static str {
+        match self {
+            RouteOutcome::Reached => "reached",
+            RouteOutcome::Partial => "partial",
+            RouteOutcome::NoRoute => "no_route",
+            RouteOutcome::StartInadmissible => "start_inadmissible",
+            RouteOutcome::GoalOutsideMap => "goal_outside_map",
+            RouteOutcome::BudgetExhausted => "budget_exhausted",
+            RouteOutcome::Cancelled => "cancelled",
+        }
+    }
 }
 
 /// User header of `vctp/plan/routes` (216 bytes, little-endian). The first 68 bytes

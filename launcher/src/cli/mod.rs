@@ -2,5 +2,6 @@
 //! `run`), and the Foxglove flags they share.
 
 pub mod demo;
+pub mod goal;
 pub mod run;
 pub mod viewer_args;

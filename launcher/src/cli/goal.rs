@@ -1,0 +1,142 @@
+//! `vctp goal --prefix P --start X,Y,PSI --goal X,Y [--wait] [--json]`: the
+//! documented goal client (docs/ipc.md `vctp/plan/goals`, `vctp/plan/routes`). It
+//! sends one goal to whatever plannerd runs under the prefix (ours or another
+//! implementation) and, with `--wait`, prints the route events of that goal until
+//! the first answer to it (a plan, or why there is none). Exit code with `--wait`:
+//! 0 reached, 3 no route (no_route, start_inadmissible, goal_outside_map), 4 any
+//! other answer (partial, budget_exhausted, cancelled), 1 on errors or timeout.
+
+use super::run::{parse_pose, parse_xy};
+use anyhow::{bail, Context, Result};
+use clap::Args as ClapArgs;
+use ipc_types::transport::{create_node, goal_request, GoalPublisher, Observer};
+use ipc_types::{RouteEvent, RouteOutcome};
+use std::time::{Duration, Instant};
+
+/// Arguments of `vctp goal`.
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// iceoryx2 prefix of the pipeline (as given to its stages).
+    #[arg(long, env = "VCTP_PREFIX")]
+    pub prefix: Option<String>,
+    /// Start pose `X,Y,PSI` (metres, degrees).
+    #[arg(long, value_parser = parse_pose, allow_hyphen_values = true)]
+    pub start: (f64, f64, f64),
+    /// Goal position `X,Y` (metres).
+    #[arg(long, value_parser = parse_xy, allow_hyphen_values = true)]
+    pub goal: (f64, f64),
+    /// Goal ID (a new goal replaces the planner's current one; default: the wall
+    /// clock in ms, new on every call, so route events of an earlier goal are not
+    /// taken for this one's).
+    #[arg(long)]
+    pub goal_id: Option<u64>,
+    /// Wait for the planner's answer to this goal and print its route events.
+    #[arg(long)]
+    pub wait: bool,
+    /// How long to wait for a planner to subscribe, and with `--wait` for its
+    /// answer, s.
+    #[arg(long, default_value_t = 30.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
+    pub timeout_s: f64,
+    /// Print JSON lines (one per route event) instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `vctp goal`; returns the process exit code.
+pub fn run(args: &Args) -> Result<u8> {
+    let timeout = Duration::from_secs_f64(args.timeout_s);
+    let goal_id = args.goal_id.unwrap_or_else(|| {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(1, |d| d.as_millis() as u64)
+    });
+    let node = create_node("vctp-goal", args.prefix.as_deref())?;
+    let mut goals = GoalPublisher::create(&node)?;
+    let observer = if args.wait {
+        Some(Observer::create(&node)?)
+    } else {
+        None
+    };
+    let end = Instant::now() + timeout;
+    while goals.subscriber_count() == 0 {
+        if Instant::now() >= end {
+            bail!(
+                "no planner subscribed to vctp/plan/goals within {:.1} s (prefix {})",
+                args.timeout_s,
+                args.prefix.as_deref().unwrap_or("none")
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+        goals.update_connections()?;
+    }
+    let (x, y, psi_deg) = args.start;
+    let seq = goals
+        .send(goal_request(
+            goal_id,
+            (x, y, psi_deg.to_radians()),
+            args.goal,
+        ))
+        .context("sending the goal")?;
+    if !args.json {
+        println!(
+            "sent goal {} (seq {seq}): start ({x:.2}, {y:.2}, {psi_deg:.1}°) → goal ({:.2}, {:.2})",
+            goal_id, args.goal.0, args.goal.1
+        );
+    }
+    let Some(observer) = observer else {
+        return Ok(0);
+    };
+    while Instant::now() < end {
+        let seen = observer.wait(Duration::from_millis(100))?;
+        for r in seen.routes.iter().filter(|r| r.header.goal_id == goal_id) {
+            let h = &r.header;
+            let event = RouteEvent::from_code(h.event).map_or("unknown", RouteEvent::name);
+            let outcome = RouteOutcome::from_code(h.outcome);
+            let outcome_name = outcome.map_or("unknown", RouteOutcome::name);
+            if args.json {
+                println!(
+                    "{}",
+                    serde_json::json!({
+                        "goal_id": h.goal_id,
+                        "event": event,
+                        "outcome": outcome_name,
+                        "length_m": h.length_m,
+                        "samples": r.samples.len(),
+                        "map_seq": h.map_seq,
+                        "cost_seq": h.cost_seq,
+                    })
+                );
+            } else {
+                println!(
+                    "route      {event}: {outcome_name}, L {:.2} m, {} samples (map seq {})",
+                    h.length_m,
+                    r.samples.len(),
+                    h.map_seq
+                );
+            }
+            // The answer to a new goal: a plan, or why there is none.
+            if matches!(
+                RouteEvent::from_code(h.event),
+                Some(RouteEvent::Planned | RouteEvent::Failed)
+            ) {
+                return Ok(match outcome {
+                    Some(RouteOutcome::Reached) => 0,
+                    Some(
+                        RouteOutcome::NoRoute
+                        | RouteOutcome::StartInadmissible
+                        | RouteOutcome::GoalOutsideMap,
+                    ) => 3,
+                    _ => 4,
+                });
+            }
+        }
+        if seen.terminate {
+            bail!("interrupted before the planner answered");
+        }
+    }
+    bail!(
+        "no answer to goal {} within {:.1} s",
+        goal_id,
+        args.timeout_s
+    )
+}
