@@ -10,7 +10,8 @@ use std::collections::BTreeMap;
 use terrain::recording::{
     decode_recording, decode_recording_with, encode_recording, encode_recording_with,
     read_messages, read_raw_recording, read_recording, validate, write_recording, ChunkCompression,
-    ReadLimits, Recording, RecordingError, WriteParams, MESSAGE_ENCODING, SCHEMA_NAME, TOPIC,
+    FramingError, ReadLimits, Recording, RecordingError, WriteParams, MESSAGE_ENCODING,
+    SCHEMA_NAME, TOPIC,
 };
 use terrain::{Increment, ScenarioInfo};
 
@@ -211,10 +212,16 @@ fn file_round_trip_and_errors_name_the_file() {
     bytes.truncate(bytes.len() / 2);
     let cut = temp_path("cut.mcap");
     std::fs::write(&cut, &bytes).unwrap();
+    // Cut inside a record: the framing pre-pass names the record and its length.
+    let cut_named = |e: &str| {
+        e.contains("cut.mcap")
+            && e.contains("MCAP framing")
+            && (e.contains("overflows the input") || e.contains("truncated record"))
+    };
     let e = read_recording(&cut).unwrap_err().to_string();
-    assert!(e.contains("cut.mcap") && e.contains("MCAP record"), "{e}");
+    assert!(cut_named(&e), "{e}");
     let e = read_raw_recording(&cut).unwrap_err().to_string();
-    assert!(e.contains("cut.mcap") && e.contains("MCAP record"), "{e}");
+    assert!(cut_named(&e), "{e}");
     std::fs::remove_file(&path).ok();
     std::fs::remove_file(&cut).ok();
 }
@@ -597,7 +604,16 @@ fn huge_length_fields_are_refused() {
         b[9..17].copy_from_slice(&u64::MAX.to_le_bytes());
         let e = decode_recording(&b).unwrap_err();
         assert!(
-            matches!(e, RecordingError::Container { record: 0, .. }),
+            matches!(
+                e,
+                RecordingError::Framing {
+                    cause: FramingError::RecordOverflows {
+                        offset: 8,
+                        len: u64::MAX,
+                        ..
+                    }
+                }
+            ),
             "{c:?}: {e}"
         );
         // A chunk claiming 1 TiB uncompressed (and, separately, compressed) data.
@@ -613,10 +629,22 @@ fn huge_length_fields_are_refused() {
             };
             b[at..at + 8].copy_from_slice(&(1u64 << 40).to_le_bytes());
             let e = decode_recording(&b).unwrap_err();
-            assert!(
-                matches!(e, RecordingError::Container { .. }),
-                "{c:?} field {field}: {e}"
-            );
+            // The uncompressed size is the reader's to check; a records section
+            // longer than its chunk is the framing pre-pass's.
+            let ok = if field == 16 {
+                matches!(e, RecordingError::Container { .. })
+            } else {
+                matches!(
+                    e,
+                    RecordingError::Framing {
+                        cause: FramingError::ChunkRecords {
+                            records_len: 1_099_511_627_776,
+                            ..
+                        }
+                    }
+                )
+            };
+            assert!(ok, "{c:?} field {field}: {e}");
         }
     }
 }
@@ -624,8 +652,8 @@ fn huge_length_fields_are_refused() {
 /// Fuzz regression (`fuzz/` target `read_recording`, docs/fuzzing.md): an
 /// uncompressed chunk without CRC whose records section (4 bytes) is shorter than
 /// one record header (9 bytes). mcap 0.26's LinearReader subtracts the record size
-/// from the chunk's remaining bytes unchecked (a panic with overflow checks, which
-/// the workspace therefore turns off for mcap); the read must fail cleanly.
+/// from the chunk's remaining bytes unchecked (a panic with overflow checks); the
+/// framing pre-pass refuses the file before the reader sees it, naming the chunk.
 #[test]
 fn chunk_shorter_than_its_first_record_is_an_error() {
     let mut chunk = Vec::new();
@@ -641,9 +669,20 @@ fn chunk_shorter_than_its_first_record_is_an_error() {
         file.push(0x06);
         file.extend_from_slice(&record_len.to_le_bytes());
         file.extend_from_slice(&chunk);
-        assert!(
-            decode_recording(&file).is_err(),
-            "chunk record length {record_len}"
-        );
+        let e = decode_recording(&file).unwrap_err();
+        let named = match &e {
+            // The chunk record says 1051 bytes, the file holds 57 after its header.
+            RecordingError::Framing {
+                cause: FramingError::RecordOverflows { offset: 8, len, .. },
+            } => *len == 1051,
+            RecordingError::Framing {
+                cause:
+                    FramingError::ChunkTruncatedHeader {
+                        chunk: 8, have: 4, ..
+                    },
+            } => record_len != 1051,
+            _ => false,
+        };
+        assert!(named, "chunk record length {record_len}: {e}");
     }
 }

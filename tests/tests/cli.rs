@@ -608,9 +608,9 @@ fn bad_policy_and_vehicle_name_the_problem() {
 }
 
 /// Fuzz regression (docs/fuzzing.md): a 66-byte file whose uncompressed chunk is
-/// shorter than its first record header. mcap 0.26 underflows on it; with the
-/// workspace's `overflow-checks = false` for mcap the debug binary must fail
-/// cleanly like the release one instead of panicking.
+/// shorter than its first record header. mcap 0.26 underflows on it (a panic with
+/// overflow checks, which the debug binary has); the framing pre-pass of the
+/// recording reader refuses it first, so the binary fails cleanly.
 #[test]
 fn fuzzed_short_chunk_recording_is_rejected() {
     let dir = ScratchDir::new(&unique_prefix("cli_fuzzchunk"));

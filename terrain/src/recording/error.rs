@@ -40,6 +40,13 @@ pub enum RecordingError {
         /// The mcap reader's error.
         cause: mcap::McapError,
     },
+    /// The record or chunk framing is inconsistent (a record or chunk longer than
+    /// what holds it): found by the pre-pass before the mcap reader runs.
+    #[error("MCAP framing: {cause}")]
+    Framing {
+        /// What is wrong, and where.
+        cause: super::FramingError,
+    },
     /// A record's body is malformed.
     #[error("MCAP record {record} ({kind}): {problem}")]
     Record {

@@ -1,5 +1,6 @@
 //! The hardened record loop shared by every MCAP reader of the crate (recordings,
-//! ROS 2 bags): the sans-io `LinearReader` with a record length limit, chunk CRCs
+//! ROS 2 bags): a pre-pass over record and chunk framing ([`super::check_framing`]),
+//! then the sans-io `LinearReader` with a record length limit, chunk CRCs
 //! validated before any record of a chunk is used, data and summary section CRCs
 //! validated, a budget on the decompressed size of all records, and no bytes
 //! allowed after the end magic.
@@ -24,6 +25,9 @@ pub fn for_each_record<E: From<RecordingError>>(
         }
         .into());
     }
+    // Before the reader sees a byte: mcap 0.26 trusts an uncompressed chunk's inner
+    // record lengths (docs/fuzzing.md), the pre-pass does not.
+    super::check_framing(bytes).map_err(|cause| RecordingError::Framing { cause })?;
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_record_length_limit(limits.max_record_bytes)

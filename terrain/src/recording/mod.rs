@@ -6,7 +6,9 @@
 //! data is a JSON description of that layout; and optionally a metadata record
 //! [`SCENARIO_METADATA`] with the scenario's start, goal, family and variant.
 //!
-//! Reading is hardened for untrusted files: the sans-io `LinearReader` with a record
+//! Reading is hardened for untrusted files: a pre-pass over record and chunk framing
+//! ([`check_framing`], so that mcap's unchecked chunk arithmetic is never reached),
+//! then the sans-io `LinearReader` with a record
 //! length limit, chunk CRCs validated before any record of a chunk is used, data and
 //! summary section CRCs validated, our own bounds-checked parsers for the few record
 //! kinds we use, and caps on total message bytes and message count ([`ReadLimits`]).
@@ -22,6 +24,7 @@
 //! This is the only module of the crate that does file I/O.
 
 mod error;
+mod framing;
 mod linear;
 mod reader;
 pub mod records;
@@ -31,6 +34,7 @@ mod validate;
 mod writer;
 
 pub use error::RecordingError;
+pub use framing::{check_framing, FramingError};
 pub use linear::for_each_record;
 pub use reader::read_file;
 pub use reader::{
