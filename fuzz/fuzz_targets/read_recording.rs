@@ -1,13 +1,15 @@
 //! Fuzz target: `terrain::recording::decode_recording` on arbitrary bytes (the MCAP
 //! reader with default limits). A decoded recording must survive an encode/decode
-//! round trip unchanged, and `terrain::recording::validate` must never panic on it.
+//! round trip unchanged, and `terrain::recording::validate` must never panic on it;
+//! an input the framing pre-pass refuses is refused by the decoder with that error;
+//! errors have text.
 #![no_main]
 
 use ipc_types::codec::encode_increment;
 use libfuzzer_sys::fuzz_target;
-use terrain::recording::{decode_recording, encode_recording, validate};
-use terrain::Recording;
-use vctp_fuzz::too_big;
+use terrain::recording::{check_framing, decode_recording, encode_recording, validate};
+use terrain::{Recording, RecordingError};
+use vctp_fuzz::{assert_error_text, too_big};
 
 /// Wire bytes of every increment, for a NaN-safe comparison.
 fn wire(rec: &Recording) -> Vec<Vec<u8>> {
@@ -18,9 +20,22 @@ fn wire(rec: &Recording) -> Vec<Vec<u8>> {
 }
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(rec) = decode_recording(data) else {
-        return;
+    let framing = check_framing(data);
+    let rec = match decode_recording(data) {
+        Ok(rec) => rec,
+        Err(e) => {
+            assert_error_text(&e);
+            if let Err(cause) = framing {
+                assert!(
+                    matches!(&e, RecordingError::Framing { cause: c } if *c == cause)
+                        || matches!(e, RecordingError::TooLarge { .. }),
+                    "framing error {cause} not reported: {e}"
+                );
+            }
+            return;
+        }
     };
+    assert!(framing.is_ok(), "a recording with bad framing decoded");
     if let Ok(bytes) = encode_recording(&rec) {
         let again = decode_recording(&bytes);
         assert!(

@@ -1,7 +1,10 @@
 //! Writes small seed inputs for the fuzz targets: `make_seeds DIR` creates
 //! `DIR/decode_increment/*.bin` (increment messages on the harness's 16 × 12 grid,
 //! cells cut from the scenario generators) and `DIR/read_recording/*.mcap` (those
-//! increments as recordings in every chunk compression, with a scenario record).
+//! increments as recordings in every chunk compression, with a scenario record),
+//! and the seeds of every other target (`seed_formats`).
+
+mod seed_formats;
 
 use ipc_types::codec::encode_increment;
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
@@ -116,5 +119,6 @@ fn write_seeds(dir: &Path) -> Result<usize, Box<dyn std::error::Error>> {
             n += 1;
         }
     }
+    n += seed_formats::write(dir)?;
     Ok(n)
 }

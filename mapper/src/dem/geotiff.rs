@@ -49,6 +49,59 @@ pub fn parse_geokey_directory(dir: &[u16]) -> Result<Vec<(u16, u16)>, DemError> 
         .collect())
 }
 
+/// The `GeoKeyDirectoryTag` values of `keys` (key, short value) stored in the
+/// directory itself: the inverse of [`parse_geokey_directory`] (LAS files carry
+/// the same directory in their GeoTIFF VLR).
+pub fn geokey_directory(keys: &[(u16, u16)]) -> Vec<u16> {
+    let mut dir = vec![1u16, 1, 0, keys.len() as u16];
+    for &(k, v) in keys {
+        dir.extend_from_slice(&[k, 0, 1, v]);
+    }
+    dir
+}
+
+/// Writes a one-band GeoTIFF of `values` (row 0 north, `w × h` samples of the
+/// colour type `C`) in strips of `rows_per_strip` rows, georeferenced by
+/// `ModelPixelScaleTag` `scale` and `ModelTiepointTag` `tie`, with the GeoKeys
+/// `keys` (none if empty) and the GDAL NODATA text `nodata`; for tests, seeds
+/// and tools (the reader is [`parse_geotiff`]).
+#[allow(clippy::too_many_arguments)] // one argument per tag of the file
+pub fn write_geotiff<C: tiff::encoder::colortype::ColorType>(
+    w: u32,
+    h: u32,
+    values: &[C::Inner],
+    scale: [f64; 3],
+    tie: [f64; 6],
+    keys: &[(u16, u16)],
+    nodata: Option<&str>,
+    rows_per_strip: u32,
+) -> Result<Vec<u8>, DemError>
+where
+    [C::Inner]: tiff::encoder::TiffValue,
+{
+    let mut buf = std::io::Cursor::new(Vec::new());
+    {
+        let mut enc = tiff::encoder::TiffEncoder::new(&mut buf).map_err(tiff_err)?;
+        let mut img = enc.new_image::<C>(w, h).map_err(tiff_err)?;
+        img.rows_per_strip(rows_per_strip).map_err(tiff_err)?;
+        let e = img.encoder();
+        e.write_tag(Tag::ModelPixelScaleTag, &scale[..])
+            .map_err(tiff_err)?;
+        e.write_tag(Tag::ModelTiepointTag, &tie[..])
+            .map_err(tiff_err)?;
+        if !keys.is_empty() {
+            e.write_tag(Tag::GeoKeyDirectoryTag, &geokey_directory(keys)[..])
+                .map_err(tiff_err)?;
+        }
+        if let Some(n) = nodata {
+            e.write_tag(Tag::Unknown(GDAL_NODATA), n)
+                .map_err(tiff_err)?;
+        }
+        img.write_data(values).map_err(tiff_err)?;
+    }
+    Ok(buf.into_inner())
+}
+
 /// The CRS GeoKeys state.
 pub fn crs_from_geokeys(keys: &[(u16, u16)]) -> Result<DemCrs, DemError> {
     let get = |id: u16| keys.iter().find(|k| k.0 == id).map(|k| k.1);
@@ -270,45 +323,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use std::io::Cursor;
-    use tiff::encoder::{colortype, TiffEncoder};
-
-    /// A GeoTIFF of `values` (row 0 north) with the given georeference and keys.
-    #[allow(clippy::too_many_arguments)] // one argument per tag of the file
-    fn write_geotiff<C: colortype::ColorType>(
-        w: u32,
-        h: u32,
-        values: &[C::Inner],
-        scale: [f64; 3],
-        tie: [f64; 6],
-        keys: &[(u16, u16)],
-        nodata: Option<&str>,
-        rows_per_strip: u32,
-    ) -> Vec<u8>
-    where
-        [C::Inner]: tiff::encoder::TiffValue,
-    {
-        let mut buf = Cursor::new(Vec::new());
-        {
-            let mut enc = TiffEncoder::new(&mut buf).unwrap();
-            let mut img = enc.new_image::<C>(w, h).unwrap();
-            img.rows_per_strip(rows_per_strip).unwrap();
-            let e = img.encoder();
-            e.write_tag(Tag::ModelPixelScaleTag, &scale[..]).unwrap();
-            e.write_tag(Tag::ModelTiepointTag, &tie[..]).unwrap();
-            if !keys.is_empty() {
-                let mut dir = vec![1u16, 1, 0, keys.len() as u16];
-                for &(k, v) in keys {
-                    dir.extend_from_slice(&[k, 0, 1, v]);
-                }
-                e.write_tag(Tag::GeoKeyDirectoryTag, &dir[..]).unwrap();
-            }
-            if let Some(n) = nodata {
-                e.write_tag(Tag::Unknown(GDAL_NODATA), n).unwrap();
-            }
-            img.write_data(values).unwrap();
-        }
-        buf.into_inner()
-    }
+    use tiff::encoder::colortype;
 
     #[test]
     fn int16_geographic_with_nodata() {
@@ -323,7 +338,8 @@ mod tests {
             &[(1024, 2), (1025, 1), (2048, 4326), (2054, 9102)],
             Some("-32768"),
             1,
-        );
+        )
+        .unwrap();
         let g = parse_geotiff(Cursor::new(bytes)).unwrap();
         assert_eq!((g.ncols, g.nrows), (3, 2));
         assert!((g.x_first - (-97.5 + s / 2.0)).abs() < 1e-12);
@@ -348,7 +364,8 @@ mod tests {
             &[(1024, 1), (1025, 2), (3072, 32613)],
             None,
             2,
-        );
+        )
+        .unwrap();
         let g = parse_geotiff(Cursor::new(bytes)).unwrap();
         // Pixel is point: the tiepoint is the first post's centre.
         assert_eq!((g.x_first, g.y_first), (500_000.0, 4_000_000.0));
@@ -368,7 +385,8 @@ mod tests {
             &[(3072, 2154)],
             None,
             1,
-        );
+        )
+        .unwrap();
         let g = parse_geotiff(Cursor::new(bytes)).unwrap();
         assert_eq!(g.post(0, 0), 1.25);
         assert!(g.post(1, 0).is_nan());
@@ -381,7 +399,8 @@ mod tests {
             &[(3072, 2154)],
             None,
             1,
-        );
+        )
+        .unwrap();
         assert_eq!(
             parse_geotiff(Cursor::new(bytes)).unwrap().z,
             vec![-5.0, 7.0]
@@ -396,7 +415,8 @@ mod tests {
             &[(1024, 1), (3072, 2263)],
             None,
             1,
-        );
+        )
+        .unwrap();
         let e = parse_geotiff(Cursor::new(bad_units))
             .unwrap_err()
             .to_string();
@@ -410,7 +430,8 @@ mod tests {
             &[],
             None,
             1,
-        );
+        )
+        .unwrap();
         let e = parse_geotiff(Cursor::new(south_up))
             .unwrap_err()
             .to_string();
@@ -424,7 +445,8 @@ mod tests {
             &[],
             None,
             8,
-        );
+        )
+        .unwrap();
         let e = parse_geotiff(Cursor::new(good[..good.len() / 2].to_vec()));
         assert!(e.is_err());
         assert!(parse_geotiff(Cursor::new(b"hello".to_vec())).is_err());
@@ -440,7 +462,8 @@ mod tests {
             &[],
             None,
             1,
-        );
+        )
+        .unwrap();
         let ifd = u32::from_le_bytes(huge[4..8].try_into().unwrap()) as usize;
         let n = usize::from(u16::from_le_bytes([huge[ifd], huge[ifd + 1]]));
         let mut patched = 0;
