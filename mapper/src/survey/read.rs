@@ -75,6 +75,10 @@ pub enum LasErrorKind {
     /// (the `las` crate's message).
     #[error("not a readable LAS/LAZ file: {0}")]
     Open(las::Error),
+    /// A header number the `las`/`laz` crates would trust is impossible (point
+    /// records ending beyond 2⁶⁴ bytes, a LAZ chunk table larger than the file).
+    #[error("not a readable LAS/LAZ file: {0}")]
+    Header(String),
     /// Reading point records failed.
     #[error("reading point {index} of {declared} failed: {cause}")]
     Read {
@@ -228,6 +232,11 @@ fn file_units(header: &las::Header) -> Result<(CrsUnits, String), LasErrorKind> 
 }
 
 fn open(path: &Path) -> Result<las::Reader, LasError> {
+    // Header numbers that las/laz trust (point extent, LAZ chunk table size).
+    if let Ok(mut f) = std::fs::File::open(path) {
+        let len = f.metadata().map_or(0, |m| m.len());
+        super::precheck::check(&mut f, len).map_err(|e| err(path, LasErrorKind::Header(e)))?;
+    }
     las::Reader::from_path(path).map_err(|e| err(path, LasErrorKind::Open(e)))
 }
 

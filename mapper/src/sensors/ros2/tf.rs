@@ -99,7 +99,13 @@ pub fn isometry(t: &cdr::Transform) -> Result<Isometry3<f64>, String> {
     {
         return Err("translation or rotation is not finite".to_string());
     }
-    let rotation = UnitQuaternion::try_new(Quaternion::new(q.w, q.x, q.y, q.z), 1e-9)
+    let q = Quaternion::new(q.w, q.x, q.y, q.z);
+    // Finite components can still have an infinite norm (≥ 1.3e154): normalising
+    // would then give the zero quaternion, not a rotation (found by fuzzing).
+    if !q.norm().is_finite() {
+        return Err("rotation quaternion's norm overflows (components too large)".to_string());
+    }
+    let rotation = UnitQuaternion::try_new(q, 1e-9)
         .ok_or_else(|| "rotation quaternion has (near) zero norm".to_string())?;
     Ok(Isometry3::from_parts(
         Translation3::new(v.x, v.y, v.z),

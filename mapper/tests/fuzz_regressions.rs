@@ -1,0 +1,129 @@
+//! Regressions of the crashes the fuzz targets found (`fuzz/`, docs/fuzzing.md),
+//! one test each, named after the target that found it.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use mapper::sensors::ros2::cdr::{Header, Quaternion, Time, Transform, TransformStamped, Vector3};
+use mapper::sensors::ros2::tf::isometry;
+use mapper::sensors::ros2::TfBuffer;
+use mapper::survey::LengthUnit;
+
+fn transform(rotation: Quaternion) -> Transform {
+    Transform {
+        translation: Vector3 {
+            x: 0.0,
+            y: 138.0,
+            z: -42.25,
+        },
+        rotation,
+    }
+}
+
+/// `ros2_tf`: a quaternion with finite but huge components (its norm overflows to
+/// ∞) normalised to the zero quaternion, and lookups through the edge returned a
+/// "rotation" of norm 0. It is refused when the transform is added.
+#[test]
+fn ros2_tf_quaternion_whose_norm_overflows_is_refused() {
+    let huge = Quaternion {
+        x: f64::MAX,
+        y: 1.0,
+        z: 0.0,
+        w: 1e200,
+    };
+    let e = isometry(&transform(huge)).unwrap_err();
+    assert!(e.contains("norm overflows"), "{e}");
+    let t = TransformStamped {
+        header: Header {
+            stamp: Time { sec: 1, nanosec: 0 },
+            frame_id: "map".into(),
+        },
+        child_frame_id: "lidar".into(),
+        transform: transform(huge),
+    };
+    let mut tf = TfBuffer::new();
+    let e = tf.add(&t, true).unwrap_err().to_string();
+    assert!(
+        e.contains("map -> lidar") && e.contains("norm overflows"),
+        "{e}"
+    );
+    // Large but representable components are still a rotation.
+    let big = Quaternion {
+        x: 0.0,
+        y: 0.0,
+        z: 1e150,
+        w: 1e150,
+    };
+    let r = isometry(&transform(big)).unwrap().rotation;
+    assert!(
+        (r.norm() - 1.0).abs() < 1e-12 && (r.angle() - std::f64::consts::FRAC_PI_2).abs() < 1e-12
+    );
+}
+
+/// A one-point file at `dir/name` (LAZ if it ends `.laz`) of LAS `version`, read
+/// back once (it must be accepted) and returned as bytes to break.
+fn las_bytes(
+    dir: &std::path::Path,
+    name: &str,
+    version: (u8, u8),
+) -> (std::path::PathBuf, Vec<u8>) {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join(name);
+    let header = las::Builder::from(version).into_header().unwrap();
+    let mut w = las::Writer::from_path(&path, header).unwrap();
+    w.write_point(las::Point::default()).unwrap();
+    w.close().unwrap();
+    drop(w);
+    assert!(mapper::survey::inspect_las(&path, Some(&LengthUnit::metre())).is_ok());
+    let bytes = std::fs::read(&path).unwrap();
+    (path, bytes)
+}
+
+/// `inspect_las` of `bytes` written to `path`: its error text.
+fn las_error(path: &std::path::Path, bytes: &[u8]) -> String {
+    std::fs::write(path, bytes).unwrap();
+    mapper::survey::inspect_las(path, Some(&LengthUnit::metre()))
+        .unwrap_err()
+        .to_string()
+}
+
+fn scratch(test: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("vctp-fuzz-regr-{test}-{}", std::process::id()))
+}
+
+/// `las_file`: a LAZ file whose chunk table claims 1.5 × 10⁹ chunks made laz
+/// allocate 25 GB for the table before reading it (an abort, not an error). The
+/// reader now refuses a chunk count the file cannot hold, naming it.
+#[test]
+fn las_file_laz_chunk_table_larger_than_the_file_is_refused() {
+    let dir = scratch("laz");
+    let (path, mut bytes) = las_bytes(&dir, "huge-chunk-table.laz", (1, 2));
+    // The chunk table's offset is the first 8 bytes of the point data; its chunk
+    // count follows a 4-byte version.
+    let data = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+    let table = i64::from_le_bytes(bytes[data..data + 8].try_into().unwrap()) as usize;
+    bytes[table + 4..table + 8].copy_from_slice(&1_566_399_837u32.to_le_bytes());
+    let e = las_error(&path, &bytes);
+    assert!(
+        e.contains("huge-chunk-table.laz")
+            && e.contains("not a readable LAS/LAZ file")
+            && e.contains("lists 1566399837 chunks"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `las_file`: a LAS 1.4 header declaring 3.6 × 10¹⁸ point records (legacy count
+/// 0) overflowed las's `offset_to_end_of_points` (a panic in builds with overflow
+/// checks). The reader now refuses the header, naming the numbers.
+#[test]
+fn las_file_point_records_beyond_2_64_bytes_are_refused() {
+    let dir = scratch("extent");
+    let (path, mut bytes) = las_bytes(&dir, "huge-count.las", (1, 4));
+    bytes[107..111].copy_from_slice(&0u32.to_le_bytes());
+    bytes[247..255].copy_from_slice(&3_617_008_663_429_000_760u64.to_le_bytes());
+    let e = las_error(&path, &bytes);
+    assert!(
+        e.contains("huge-count.las") && e.contains("3617008663429000760 point records"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
