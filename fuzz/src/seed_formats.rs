@@ -193,16 +193,7 @@ fn db3_bag(path: &Path, messages: &[Msg]) -> Result<Vec<u8>> {
     let _ = std::fs::remove_file(path);
     {
         let conn = rusqlite::Connection::open(path)?;
-        conn.execute_batch(
-            "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
-             INSERT INTO schema VALUES (4, 'humble');
-             CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, metadata TEXT NOT NULL);
-             CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
-                 serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
-             CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
-                 timestamp INTEGER NOT NULL, data BLOB NOT NULL);
-             CREATE INDEX timestamp_idx ON messages (timestamp ASC);",
-        )?;
+        conn.execute_batch(mapper::sensors::ros2::db3::ROSBAG2_SCHEMA_SQL)?;
         let mut ids: BTreeMap<&str, i64> = BTreeMap::new();
         for (topic, ty, ns, data) in messages {
             let id = match ids.get(topic) {

@@ -13,6 +13,17 @@ use rusqlite::{limits::Limit, Connection, OpenFlags};
 use super::bag::{BagBuilder, Role};
 use super::BagError;
 
+/// The tables `ros2 bag record -s sqlite3` creates (rosbag2 metadata version 4,
+/// Humble), as SQL: what this reader expects; for writing test bags and fuzz seeds.
+pub const ROSBAG2_SCHEMA_SQL: &str = "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+INSERT INTO schema VALUES (4, 'humble');
+CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, metadata TEXT NOT NULL);
+CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+    serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL);
+CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+    timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+CREATE INDEX timestamp_idx ON messages (timestamp ASC);";
+
 /// Most rows of the `topics` table read.
 const MAX_TOPICS: i64 = 10_000;
 
