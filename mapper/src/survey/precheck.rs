@@ -92,7 +92,7 @@ fn check_point_extent(f: &mut (impl Read + Seek)) -> Result<(), String> {
 /// Refuses a header whose point records could not fit in any file, and a LAZ
 /// file (`len` bytes) whose chunk table states more chunks than the file can
 /// hold; other files pass.
-pub fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
+pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
     check_point_extent(f)?;
     match chunk_count(f, len) {
         Some((table, count)) if u64::from(count) > len / MIN_CHUNK_BYTES => Err(format!(
