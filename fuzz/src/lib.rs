@@ -275,7 +275,7 @@ pub fn interesting_f64(u: &mut Unstructured<'_>) -> f64 {
 }
 
 /// Bag options chosen by one input byte: the points topic, a label field, a
-/// requested map frame.
+/// requested map frame, a 10 s `--tf-tolerance` (held transforms).
 pub fn bag_options(selector: u8) -> mapper::sensors::ros2::BagOptions {
     mapper::sensors::ros2::BagOptions {
         topic: if selector & 1 == 0 {
@@ -286,6 +286,7 @@ pub fn bag_options(selector: u8) -> mapper::sensors::ros2::BagOptions {
         .to_string(),
         frame: (selector & 2 != 0).then(|| "map".to_string()),
         label_field: (selector & 4 != 0).then(|| "label".to_string()),
+        tf_tolerance_ns: if selector & 8 != 0 { 10_000_000_000 } else { 0 },
         ..Default::default()
     }
 }
