@@ -4,48 +4,15 @@
 //! ```text
 //!  y=24 ┌──────────────────────────────────────────┐
 //!       │ gravel     V2 ════════════════ V3        │  two-track: two compacted strips
-//!       │           ╱╱                    ╲╲       │  0.5 m wide, 1.2 m apart (the
-//!  y=12 │ S ══ V1 ╱╱ ─ ─ ─ direct line ─ ─ ╲╲ V4 ══ G│  track), bulging D = 2.6–4.0 m
-//!       │                                          │
-//!       │▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒ paved road ▒▒▒▒▒▒▒▒▒▒▒▒▒▒│  near edge E = 4–5 m off the
-//!  y=0  └──────────────────────────────────────────┘  line, 4 m wide, full length
+//!       │           ╱╱                    ╲╲       │  0.5 m wide, 1.2 m apart, bulging
+//!  y=12 │ S ══ V1 ╱╱ ─ ─ ─ direct line ─ ─ ╲╲ V4 ══ G│  D = 2.6–4.0 m off the line
+//!       │▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒ paved road ▒▒▒▒▒▒▒▒▒▒▒▒▒▒│  road 4 m wide, 4–5 m off it
+//!  y=0  └──────────────────────────────────────────┘
 //! ```
-//!
-//! Parameters and why (docs/scenarios.md has the calibration):
-//! - **Field: gravel** (calibrated c = 0.147), flat (z = 0), fully observed.
-//! - **The two-track follows the eight heading bins.** Its centreline is a polyline
-//!   of runs at 0° and ±45° — (5, y₀) → V1 (6.5, y₀) → V2 (6.5 + D, y₀ + D) →
-//!   V3 (33.5 − D, y₀ + D) → V4 (33.5, y₀) → (35, y₀), y₀ = 12.1 m — with every corner
-//!   rounded by an arc of the vehicle's 3 m turning radius. All runs pass through
-//!   cell centres and D is a multiple of the 0.2 m cell, so each rounded corner is
-//!   exactly the lattice's 45° turn primitive (tangent, 3 m arc, tangent) between two
-//!   lattice poses: a lattice path of straight and turn primitives drives the
-//!   centreline exactly, and on every run the contacts placed at that run's heading
-//!   bin (±0.60 m lateral, ±0.96 m longitudinal) lie on the strips. Only inside the
-//!   arcs, where the body heading is between bins, do bin-placed contacts drift
-//!   ≤ 0.4 m off the strip lines. (A smooth curve, e.g. a sine bend, changes direction
-//!   continuously, so contacts at the 8 bins leave 0.5 m strips wherever its direction
-//!   is more than ~10° from a bin.)
-//! - **Strips: compacted two-track** (ID 8, c = 0.012), cells whose centre lies within
-//!   0.25 m of the two lines ±0.60 m from the centreline (three 0.2 m cells on the
-//!   axis-aligned runs). The centre line of the track stays gravel: a surface read at
-//!   the body centre sees gravel all along it, one read at the contacts sees the
-//!   strips.
-//! - **Bulge D = 2.6–4.0 m (seeded, 0.2 m steps), to the left or right (seeded).** The
-//!   track leaves the direct line right after the start and rejoins it just before the
-//!   goal, so the straight Baseline route is on gravel except for ~1.5 m of strip
-//!   near each end: 92 % gravel, 8 % two-track, Baseline T̄ = 0.923 · 0.147 + 0.077 ·
-//!   0.012 ≈ 0.137 (paper: 0.137), the row gravel's c was calibrated against. Following the track adds 1.1 + 0.83·(D − 2) m.
-//! - **Paved road (c = 0) on the other side**, parallel to the line over the whole
-//!   map, 4 m wide (more than twice the track, so a vehicle on it has all four wheels
-//!   on pavement with margin), its near edge E = 4.0–5.0 m from the line (seeded).
-//!   Reaching it costs a lateral shift of ≥ E: it is the preferred surface for a
-//!   centre-sampled cost, which sees no benefit in the two-track. The road lies
-//!   farther out than the two-track; this choice of scene, not the method, decides
-//!   which detour is shorter (paper: Center-cell's paved detour is the longer one,
-//!   33.08 m vs VCTP's 32.20 m).
-//!
-//! Sent as four row bands.
+//! Every parameter, why it has its value, and the calibration (Baseline T̄ 0.137):
+//! docs/scenarios.md "Contact placement". The track is runs at 0° and ±45° joined by
+//! the lattice's own 45° turn primitive, so contacts placed at a run's heading bin
+//! stand on the strips. Sent as four row bands.
 
 use super::canvas::{ground_cell, surface_ids as sid, Canvas, Sequencer};
 use super::rng::SplitMix64;

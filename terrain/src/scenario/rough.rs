@@ -1,42 +1,16 @@
-//! Rough terrain at scale (issue 12): a square, fully observed map of `size_m` × `size_m`
-//! (40, 100 or 200 m; any 4–400 m accepted) on cells of `resolution_m` (0.1, 0.2 or
-//! 0.4 m; default 0.2 m), rolling ground with scattered rocks and boxes. Seeded and
-//! deterministic: the same (size, resolution, seed) always gives the same bytes.
+//! Rough terrain at scale (issue 12; docs/scenarios.md "Rough terrain at scale"): a
+//! square, fully observed map of `size_m` × `size_m` on cells of `resolution_m`,
+//! rolling dirt with scattered rocks and boxes. Seeded and deterministic: the same
+//! (size, resolution, seed) always gives the same bytes.
 //!
-//! ```text
-//!  y=size ┌────────────────────────────────────┐
-//!         │  ▪      •        ▪   •        G    │  G = (size − 5, size − 5) m
-//!         │     •       ▪ rolling dirt  •      │  ▪ box, • rock (OBSTRUCTION,
-//!         │ •      ▪         •       ▪     •   │    z_upper 0.4–1.2 m above ground)
-//!         │    S                  •            │  S = (5, 5) m, ψ = 45°
-//!  y=0    └────────────────────────────────────┘
-//! ```
-//!
-//! **Ground** (dirt): the sum of four octaves of smooth value noise,
-//! z(x, y) = Σₖ aₖ · n((x, y) / λₖ), with n a lattice noise in [−1, 1] (one seeded
-//! value per integer lattice point, blended with the C¹ smoothstep 3u² − 2u³):
-//!
-//! | octave | wavelength λ, m | amplitude a, m | steepest slope 3·a/λ |
-//! |---|---|---|---|
-//! | 1 | 24.0 | 0.50 | 0.063 (3.6°) |
-//! | 2 | 10.0 | 0.20 | 0.060 |
-//! | 3 | 4.0 | 0.06 | 0.045 |
-//! | 4 | 1.6 | 0.015 | 0.028 |
-//!
-//! (3·a/λ: neighbouring lattice values differ by at most 2, the smoothstep's slope is at
-//! most 1.5.) Relief up to ±0.775 m; the slopes (typically 2–5°, ≤ 11° where all
-//! octaves' steepest parts coincide) stay inside the vehicle's pitch/roll limits and the short-wavelength octaves give a
-//! plane-fit residual of a few centimetres — rough, but mostly admissible, so the cost
-//! field is non-uniform everywhere and routes bend around the obstacles.
-//!
-//! **Obstacles**: one per [`OBSTACLE_AREA_M2`] m² of map on average (a 100 × 100 m map
-//! has 125), each a rock (disc, diameter 0.4–1.6 m) or a box (axis-aligned,
-//! sides 0.4–2.0 m) with equal probability, at a uniform position; the cells keep their
-//! support and get z_upper 0.4–1.2 m above it and the OBSTRUCTION flag (as the
-//! hidden-object block). No obstacle centre lies within [`CLEAR_RADIUS_M`] of the start
-//! or the goal.
-//!
-//! The map goes out as row bands of ≤ 64k cells each (new map first).
+//! Ground: z(x, y) = Σₖ aₖ · n((x, y) / λₖ) over four octaves (λ 24 / 10 / 4 / 1.6 m,
+//! a 0.50 / 0.20 / 0.06 / 0.015 m; steepest slope 3·a/λ ≤ 0.063, 3.6°, per octave), n
+//! a seeded lattice noise in [−1, 1] blended with the C¹ smoothstep 3u² − 2u³: relief
+//! ≤ ±0.775 m, slopes typically 2–5° (≤ 11°), a residual of a few centimetres.
+//! Obstacles: one per [`OBSTACLE_AREA_M2`] m² on average, rocks (Ø 0.4–1.6 m) or boxes
+//! (sides 0.4–2.0 m), z_upper 0.4–1.2 m above the ground and the OBSTRUCTION flag, none
+//! centred within [`CLEAR_RADIUS_M`] of the start (5, 5) m (ψ = 45°) or the goal
+//! (size − 5, size − 5) m. Sent as row bands of ≤ 64k cells (new map first).
 
 use super::canvas::{ground_cell, surface_ids as sid, Canvas, Rect, Sequencer};
 use super::rng::SplitMix64;

@@ -10,31 +10,9 @@
 //!       │                │snow│                    │  odd variants ("tie"): it stops
 //!  y=0  └────────────────┴────┴────────────────────┘  g = 1.5–3 m short of the line
 //! ```
-//!
-//! Parameters and why (docs/scenarios.md has the calibration):
-//! - **Field: dirt** (Wong's sandy loam, c = 0.119 for the Table II vehicle), flat
-//!   (z = 0) and fully observed, so only the surface term differs between routes.
-//! - **Strip: snow** (c = 0.897), the only catalogued surface clearly costlier than
-//!   dirt for this vehicle: dry sand (0.172) is within the cost of a detour and mud
-//!   (0.069) is *cheaper* than dirt, so neither is unfavourable here.
-//! - **Strip length along the line 3.5–5.0 m** (x₀ = 14–20 m): a short strip. It is
-//!   the one geometric input calibrated against a Baseline row: a straight Baseline
-//!   crossing costs T̄ = 0.119 + (ℓ/30 m)·(0.897 − 0.119), so with half the variants
-//!   tying at 0.119 the family's Baseline mean is ≈ 0.174 (paper: 0.173).
-//! - **The strip reaches from one map edge** (bottom or top, seeded) to its end, so the
-//!   only way round is past its end, over open dirt that stays ≥ 10 m wide up to the
-//!   other edge: a bypass far wider than the vehicle (1.4 m, track 1.2 m).
-//! - **Crossing variants (even): the end lies p = 0.8–1.1 m past the line.** p > 0.7 m
-//!   puts both wheel pairs of the straight Baseline route on snow. The smallest lateral
-//!   shift the lattice can make (two 45° turns of the 3 m radius) is 2.0 m, which
-//!   leaves the inner wheels ≥ 0.3 m clear of the strip: centre-sampled and
-//!   contact-sampled surface costs see the same detour, so contact placement does not
-//!   decide it (paper: Center-cell and VCTP give identical paths here).
-//! - **Tie variants (odd): the end stops g = 1.5–3.0 m short of the line**, so the
-//!   direct line, the contacts and the body stay on dirt and every method drives
-//!   straight (paper: four maps improve, four tie).
-//!
-//! Sent as four row bands.
+//! Every parameter, why it has its value, and the calibration (strip length 3.5–5.0 m
+//! against the Baseline mean T̄ 0.173): docs/scenarios.md "Surface avoidance". Flat,
+//! fully observed dirt (c 0.119) and snow (c 0.897); sent as four row bands.
 
 use super::canvas::{ground_cell, surface_ids as sid, Canvas, Sequencer};
 use super::rng::SplitMix64;
