@@ -64,58 +64,24 @@ pub fn fit_plane(
     if pts.len() < fill.min_fit_cells.max(3) {
         return None;
     }
-    let n = pts.len() as f64;
-    let zm = pts.iter().map(|q| q.2).sum::<f64>() / n;
-    let (mut su, mut sv, mut suu, mut suv, mut svv, mut sz, mut suz, mut svz) =
-        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for &(u, v, z) in &pts {
-        let z = z - zm;
-        su += u;
-        sv += v;
-        suu += u * u;
-        suv += u * v;
-        svv += v * v;
-        sz += z;
-        suz += u * z;
-        svz += v * z;
-    }
-    // Normal equations [n su sv; su suu suv; sv suv svv]·[a gx gy] = [sz suz svz].
-    let m = [[n, su, sv], [su, suu, suv], [sv, suv, svv]];
-    let rhs = [sz, suz, svz];
-    let det = det3(&m);
     // Collinear or degenerate windows (or a NaN) give no plane.
-    if det.is_nan() || det.abs() <= 1e-9 * n.powi(3).max(1.0) {
-        return None;
-    }
-    let solve = |col: usize| {
-        let mut mm = m;
-        for (row, r) in mm.iter_mut().enumerate() {
-            r[col] = rhs[row];
-        }
-        det3(&mm) / det
-    };
-    let (a, gx, gy) = (solve(0), solve(1), solve(2));
+    let (a, gx, gy) = super::plane::fit(&pts, (0.0, 0.0))?;
+    let n = pts.len() as f64;
     let rms = (pts
         .iter()
-        .map(|&(u, v, z)| (z - zm - (a + gx * u + gy * v)).powi(2))
+        .map(|&(u, v, z)| (z - (a + gx * u + gy * v)).powi(2))
         .sum::<f64>()
         / n)
         .sqrt();
     let slope_deg = gx.hypot(gy).atan().to_degrees();
     let plane = Plane {
-        z0_m: zm + a,
+        z0_m: a,
         gx,
         gy,
         rms_m: rms,
         cells: pts.len(),
     };
     (rms.is_finite() && rms <= fill.max_rms_m && slope_deg <= fill.max_slope_deg).then_some(plane)
-}
-
-fn det3(m: &[[f64; 3]; 3]) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
 /// The inferred cells of the start patch now: every patch cell without observed

@@ -35,6 +35,7 @@ pub mod cell;
 mod error;
 pub mod fill;
 pub mod params;
+mod plane;
 pub mod point;
 pub mod surface;
 

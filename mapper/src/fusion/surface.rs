@@ -221,7 +221,7 @@ impl Surface {
                 let (i, j) = g.cell_of(k);
                 let (cx, cy) = g.cell_center(i, j);
                 let near = window(&accepted, w, h, local, 2);
-                match plane_at(&near, cx, cy) {
+                match super::plane::fit(&near, (cx, cy)) {
                     Some((z, gx, gy)) => {
                         self.z_m[k] = z as f32;
                         self.gx[k] = gx as f32;
@@ -377,38 +377,4 @@ fn window(
         }
     }
     out
-}
-
-/// Least-squares plane through `pts` read at (x0, y0): (z, gx, gy); `None` for
-/// fewer than three points or a degenerate (collinear) set.
-fn plane_at(pts: &[(f64, f64, f64)], x0: f64, y0: f64) -> Option<(f64, f64, f64)> {
-    if pts.len() < 3 {
-        return None;
-    }
-    let n = pts.len() as f64;
-    let (mut su, mut sv, mut suu, mut suv, mut svv, mut sz, mut suz, mut svz) =
-        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    for &(x, y, z) in pts {
-        let (u, v) = (x - x0, y - y0);
-        su += u;
-        sv += v;
-        suu += u * u;
-        suv += u * v;
-        svv += v * v;
-        sz += z;
-        suz += u * z;
-        svz += v * z;
-    }
-    // Centred normal equations for the gradient, then the height at (x0, y0).
-    let (mu, mv, mz) = (su / n, sv / n, sz / n);
-    let (cuu, cuv, cvv) = (suu / n - mu * mu, suv / n - mu * mv, svv / n - mv * mv);
-    let (cuz, cvz) = (suz / n - mu * mz, svz / n - mv * mz);
-    let det = cuu * cvv - cuv * cuv;
-    let scale = (cuu + cvv).max(1e-12);
-    if det.is_nan() || det.abs() <= 1e-6 * scale * scale {
-        return None;
-    }
-    let gx = (cuz * cvv - cvz * cuv) / det;
-    let gy = (cvz * cuu - cuz * cuv) / det;
-    Some((mz - gx * mu - gy * mv, gx, gy))
 }
