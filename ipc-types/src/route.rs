@@ -8,8 +8,32 @@ use iceoryx2::prelude::ZeroCopySend;
 pub mod route_flags {
     /// The route enters cell-heading pairs with unknown support (provisional).
     pub const UNKNOWN_SUPPORT: u32 = 1 << 0;
+    /// Failure explanation (outcomes `Partial`, `NoRoute`, `BudgetExhausted`):
+    /// start and goal are disconnected on the guidance grid and the start's region
+    /// is the smaller side.
+    pub const START_ENCLOSED: u32 = 1 << 1;
+    /// Failure explanation: disconnected, and the goal's region is the smaller side.
+    pub const GOAL_ENCLOSED: u32 = 1 << 2;
+    /// Failure explanation: the grid connects start and goal; the vehicle's
+    /// manoeuvres (turning radius, swept body) do not.
+    pub const MANOEUVRE: u32 = 1 << 3;
+    /// Bits 8–15: the `reasons` bits (cost.rs) of the pairs blocking the enclosed
+    /// side's frontier, shifted left by this.
+    pub const BLOCKED_REASONS_SHIFT: u32 = 8;
+    /// The `reasons` bits field, in place.
+    pub const BLOCKED_REASONS: u32 = 0xff << BLOCKED_REASONS_SHIFT;
+    /// Unknown-support pairs block part of the enclosed side's frontier.
+    pub const BLOCKED_UNKNOWN: u32 = 1 << 16;
+    /// The enclosed side's frontier includes the map's edge.
+    pub const BLOCKED_MAP_EDGE: u32 = 1 << 17;
     /// All bits defined by protocol v1.
-    pub const ALL: u32 = UNKNOWN_SUPPORT;
+    pub const ALL: u32 = UNKNOWN_SUPPORT
+        | START_ENCLOSED
+        | GOAL_ENCLOSED
+        | MANOEUVRE
+        | ((crate::cost::reasons::ALL as u32) << BLOCKED_REASONS_SHIFT)
+        | BLOCKED_UNKNOWN
+        | BLOCKED_MAP_EDGE;
 }
 
 /// What happened to the route ([`RouteHeader::event`]). Codes are stable (u32).

@@ -361,6 +361,13 @@ fn flag_bits_are_stable() {
     assert_eq!(cost_flags::SNAPSHOT_DUE, 16);
     assert_eq!(cost_flags::ALL, 31);
     assert_eq!(route_flags::UNKNOWN_SUPPORT, 1);
+    assert_eq!(route_flags::START_ENCLOSED, 2);
+    assert_eq!(route_flags::GOAL_ENCLOSED, 4);
+    assert_eq!(route_flags::MANOEUVRE, 8);
+    assert_eq!(route_flags::BLOCKED_REASONS, 0xff00);
+    assert_eq!(route_flags::BLOCKED_UNKNOWN, 0x1_0000);
+    assert_eq!(route_flags::BLOCKED_MAP_EDGE, 0x2_0000);
+    assert_eq!(route_flags::ALL, 0x3_3f0f);
     assert_eq!(goal_flags::CANCEL, 1);
     use ipc_types::transport::event_ids;
     assert_eq!(event_ids::SAMPLE, 1);

@@ -58,6 +58,7 @@ pub mod dstar;
 pub mod edt;
 pub mod error;
 pub mod evidence;
+pub mod explain;
 pub mod field;
 pub mod guidance;
 pub mod lattice;

@@ -193,6 +193,19 @@ EVENTS = {1: "planned", 2: "retained", 3: "withdrawn", 4: "repaired", 5: "no_con
           7: "arrived"}
 OUTCOMES = {1: "reached", 2: "partial", 3: "no_route", 4: "start_inadmissible",
             5: "goal_outside_map", 6: "budget_exhausted", 7: "cancelled"}
+# RouteHeader.flags (docs/ipc.md §4.5): bit 0 provisional route; bits 1-3 the
+# failure cause; bits 8-15 the blocking `reasons`; 16 unknown support; 17 map edge.
+ROUTE_FLAGS = {"unknown_support": 1 << 0, "start_enclosed": 1 << 1, "goal_enclosed": 1 << 2,
+               "manoeuvre": 1 << 3, "blocked_unknown": 1 << 16, "blocked_map_edge": 1 << 17}
+REASONS = {"pitch": 1, "roll": 2, "residual": 4, "departure": 8, "clearance": 16, "outside": 32}
+
+
+def route_flag_names(flags):
+    names = [k for k, b in ROUTE_FLAGS.items() if flags & b]
+    blocked = (flags >> 8) & 0xFF
+    return names + ["blocked_" + k for k, b in REASONS.items() if blocked & b]
+
+
 SAMPLE_EVENT = 1
 # CostUpdateHeader.flags (docs/ipc.md §4.3); SNAPSHOT_DUE: header only, fetch
 # vctp/cost/snapshot (costd resynced).
@@ -315,6 +328,7 @@ def main():
                 "cost_seq": h.cost_seq, "length_m": h.length_m, "sample_count": h.sample_count,
                 "elements": n, "first": pts[0] if pts else None, "last": pts[-1] if pts else None,
                 "latency_ms": (monotonic_ns() - h.sent_ns) / 1e6,
+                "flags": route_flag_names(h.flags),
             }
             print(json.dumps(rec), flush=True)
             done = (ev in ("planned", "retained", "repaired")) if a.until == "route" else ev == a.until

@@ -38,3 +38,30 @@ pub fn whole_map(map: &TerrainMap, cells: Vec<MapCell>, stamp_ns: u64) -> Increm
     };
     Increment { header, cells }
 }
+
+/// Writes a one-increment recording of a hand-built map: `cell(x_m, y_m)` gives the
+/// cell at each cell centre of `geometry`; surface catalogue 21 (the built-in one);
+/// `info` names the scenario's start and goal.
+pub fn write_map(
+    path: &std::path::Path,
+    geometry: terrain::GridGeometry,
+    cell: impl Fn(f64, f64) -> MapCell,
+    info: terrain::ScenarioInfo,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let map = TerrainMap::new(geometry, 21, terrain::MapParams::default())?;
+    let cells: Vec<_> = (0..geometry.len())
+        .map(|k| {
+            let (i, j) = geometry.cell_of(k);
+            let (x, y) = geometry.cell_center(i, j);
+            cell(x, y)
+        })
+        .collect();
+    terrain::recording::write_recording(
+        path,
+        &terrain::recording::Recording {
+            increments: vec![whole_map(&map, cells, 1_000_000)],
+            scenario: Some(info),
+        },
+    )?;
+    Ok(())
+}

@@ -51,8 +51,8 @@ fn write_corridor(path: &Path) {
     .unwrap();
 }
 
-/// The outcomes of the route events `vctp run` printed.
-fn run(map: &Path, vehicle: Option<&Path>) -> Vec<String> {
+/// The outcomes of the route events `vctp run` printed, each with its `why`.
+fn run(map: &Path, vehicle: Option<&Path>) -> Vec<(String, String)> {
     let mut b = ProcBuilder::new("vctp run", bin("vctp"))
         .arg("run")
         .arg("--map")
@@ -68,7 +68,10 @@ fn run(map: &Path, vehicle: Option<&Path>) -> Vec<String> {
         .iter()
         .filter_map(|l| serde_json::from_str::<Value>(l).ok())
         .filter(|v| v["type"] == "route")
-        .filter_map(|v| v["outcome"].as_str().map(str::to_string))
+        .filter_map(|v| {
+            let why = v["why"].as_str().unwrap_or_default().to_string();
+            v["outcome"].as_str().map(|o| (o.to_string(), why))
+        })
         .collect()
 }
 
@@ -83,8 +86,16 @@ fn vctp_run_plans_for_the_vehicle_it_is_given() {
     let small = run(&map, Some(&robot));
     println!("built-in vehicle: {default:?}; small robot: {small:?}");
     assert!(
-        !default.is_empty() && !default.iter().any(|o| o == "reached"),
+        !default.is_empty() && !default.iter().any(|(o, _)| o == "reached"),
         "{default:?}"
     );
-    assert!(small.iter().any(|o| o == "reached"), "{small:?}");
+    // The failure is explained as `vctp plan` explains it: one side is walled in,
+    // by the corridor's walls (clearance).
+    assert!(
+        default
+            .iter()
+            .any(|(_, why)| why.contains("enclosed") && why.contains("clearance")),
+        "{default:?}"
+    );
+    assert!(small.iter().any(|(o, _)| o == "reached"), "{small:?}");
 }

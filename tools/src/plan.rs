@@ -158,6 +158,9 @@ struct JsonPlan {
     /// Distance from the route's last sample to the goal, m.
     goal_distance_m: Option<f64>,
     start_diagnosis: Option<JsonStartDiagnosis>,
+    /// Where and why a search ended short of the goal (`partial`, `no_route`,
+    /// `budget_exhausted`).
+    explanation: Option<plannerd::explain::Explanation>,
     samples: Vec<JsonSample>,
     /// The assessment metrics as `plannerd::assess::Metrics` serialises them.
     metrics: Option<plannerd::assess::Metrics>,
@@ -373,6 +376,20 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
     } else {
         None
     };
+    let explanation = matches!(
+        result.outcome,
+        Outcome::Partial | Outcome::NoRoute | Outcome::BudgetExhausted
+    )
+    .then(|| {
+        plannerd::explain::explain(
+            &field,
+            start,
+            goal,
+            planner.params().goal_tolerance_m,
+            planner.params().reverse_multiplier,
+            planner.vehicle().turning_radius_m,
+        )
+    });
     let evidence = match (&assessment, result.outcome) {
         (Some(a), Outcome::Reached) => Some(judge(
             a.metrics.support_checked,
@@ -405,6 +422,17 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
     if let Some(d) = &diagnosis {
         print_diagnosis(d);
     }
+    if let Some(x) = &explanation {
+        let mut lines = x
+            .lines(result.outcome != Outcome::BudgetExhausted)
+            .into_iter();
+        if let Some(first) = lines.next() {
+            println!("why        {first}");
+        }
+        for l in lines {
+            println!("{l}");
+        }
+    }
     let code = if verified {
         exit_code(result.outcome)
     } else {
@@ -422,6 +450,7 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         );
         j.outcome = shown;
         j.evidence = evidence;
+        j.explanation = explanation;
         let text = serde_json::to_string_pretty(&j)?;
         std::fs::write(out, text).with_context(|| format!("writing {}", out.display()))?;
         eprintln!("wrote {}", out.display());
@@ -618,6 +647,7 @@ fn to_json(
             nearest_same_heading: d.nearest_same_heading.map(pose),
             nearest_any_heading: d.nearest_any_heading.map(pose),
         }),
+        explanation: None,
         samples,
         metrics: a.map(|a| a.metrics),
         expansions: JsonExpansions {

@@ -104,6 +104,7 @@ pub fn run(args: &Args) -> Result<u8> {
                         "samples": r.samples.len(),
                         "map_seq": h.map_seq,
                         "cost_seq": h.cost_seq,
+                        "why": crate::timeline::why(h.flags),
                     })
                 );
             } else {
@@ -113,6 +114,9 @@ pub fn run(args: &Args) -> Result<u8> {
                     r.samples.len(),
                     h.map_seq
                 );
+                if let Some(w) = crate::timeline::why(h.flags) {
+                    println!("why        {w}");
+                }
             }
             // The answer to a new goal: a plan, or why there is none.
             if matches!(

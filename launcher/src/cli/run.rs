@@ -232,8 +232,11 @@ pub fn run(args: Args) -> Result<()> {
                     )
                 ) =>
         {
+            let why = crate::timeline::why(r.header.flags)
+                .map(|w| format!(": {w}"))
+                .unwrap_or_default();
             bail!(
-                "the route failed: the last route event is {} with outcome {}",
+                "the route failed: the last route event is {} with outcome {}{why}",
                 crate::timeline::event_name(r.header.event),
                 crate::timeline::outcome_name(r.header.outcome)
             )

@@ -30,6 +30,9 @@ pub(super) struct Emission {
     pub expansions_grid: u64,
     /// Lattice expansions.
     pub expansions_lattice: u64,
+    /// Why a search ended short of the goal (`Partial`, `NoRoute`,
+    /// `BudgetExhausted`): its route flags go into the header.
+    pub explanation: Option<crate::explain::Explanation>,
 }
 
 /// The active goal.
@@ -156,6 +159,7 @@ fn from_result(event: RouteEvent, r: PlanResult) -> Emission {
         plan_ns: ns(r.elapsed),
         expansions_grid: r.grid_expansions,
         expansions_lattice: r.lattice_expansions,
+        explanation: None,
     }
 }
 
@@ -367,6 +371,7 @@ impl Engine {
                 plan_ns: 0,
                 expansions_grid: 0,
                 expansions_lattice: 0,
+                explanation: None,
             }];
         }
         if self.plan_due || self.job.is_some() {
@@ -404,6 +409,7 @@ impl Engine {
             plan_ns: ns(t0.elapsed()),
             expansions_grid: 0,
             expansions_lattice: 0,
+            explanation: None,
         }]
     }
 
@@ -459,6 +465,7 @@ impl Engine {
                     plan_ns: 0,
                     expansions_grid: 0,
                     expansions_lattice: 0,
+                    explanation: None,
                 },
             )
         };
@@ -599,6 +606,7 @@ impl Engine {
                 plan_ns: check_ns,
                 expansions_grid: 0,
                 expansions_lattice: 0,
+                explanation: None,
             }]),
             RetainDecision::Withdraw => {
                 // The withdrawal is out before the repair starts (docs/design.md §6).
@@ -614,6 +622,7 @@ impl Engine {
                     plan_ns: check_ns,
                     expansions_grid: 0,
                     expansions_lattice: 0,
+                    explanation: None,
                 }])
             }
             RetainDecision::Idle => {
@@ -653,6 +662,10 @@ impl Engine {
         self.progress_s_m = 0.0;
         self.forget_checks();
         let planner = self.planner_for(field)?;
+        let job_start = match &job {
+            Job::Repair { from } => Some(*from),
+            Job::Plan { .. } => None,
+        };
         let mut emission = match job {
             Job::Plan { changed } => {
                 planner.on_field_update(field, obstacles, &changed)?;
@@ -695,10 +708,33 @@ impl Engine {
                         plan_ns: 0,
                         expansions_grid: 0,
                         expansions_lattice: 0,
+                        explanation: None,
                     }
                 }
             },
         };
+        if matches!(
+            emission.outcome,
+            RouteOutcome::Partial | RouteOutcome::NoRoute | RouteOutcome::BudgetExhausted
+        ) {
+            let from = job_start.unwrap_or(goal.start);
+            let e = crate::explain::explain(
+                field,
+                from,
+                goal.goal_xy_m,
+                self.params.goal_tolerance_m,
+                self.params.reverse_multiplier,
+                self.vehicle.turning_radius_m,
+            );
+            tracing::warn!(
+                goal_id = goal.id,
+                outcome = emission.outcome.name(),
+                "the search ended short of the goal: {}",
+                e.lines(emission.outcome != RouteOutcome::BudgetExhausted)
+                    .join("; ")
+            );
+            emission.explanation = Some(e);
+        }
         if emission.plan_ns != 0 {
             emission.plan_ns = ns(started.elapsed());
         }

@@ -96,6 +96,7 @@ pub(super) fn route_header<F: CostView + ?Sized>(
         plan_ns: e.plan_ns,
         expansions_grid: e.expansions_grid,
         expansions_lattice: e.expansions_lattice,
+        flags: e.explanation.as_ref().map_or(0, |x| x.route_flags()),
         ..RouteHeader::default()
     };
     if let Some(r) = &e.route {
