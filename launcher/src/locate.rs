@@ -226,6 +226,7 @@ pub fn start_daemons_and_send_goal(
     let (mut costd, mut plannerd) = (stages.costd(policy, method), stages.plannerd(policy));
     costd.args.extend(config.flags());
     plannerd.args.extend(config.flags());
+    plannerd.args.extend(config.limits.flags());
     let specs = (costd, plannerd);
     start_specs_and_send_goal(sup, specs, goals, goal, ready).map(|_| ())
 }

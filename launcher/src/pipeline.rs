@@ -55,13 +55,17 @@ pub struct PipelineOptions {
     pub vehicle: Option<VehicleOptions>,
 }
 
-/// The configuration files every planning stage is started with.
+/// The configuration files every planning stage is started with, and plannerd's
+/// budgets and goal tolerance.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StageConfig {
     /// Vehicle TOML (`--vehicle`).
     pub vehicle: Option<PathBuf>,
     /// Surface catalogue TOML (`--surfaces`).
     pub surfaces: Option<PathBuf>,
+    /// plannerd's `--goal-tolerance`, `--time-budget-s`, `--max-expansions`,
+    /// `--max-grid-expansions`.
+    pub limits: plannerd::cli::LimitArgs,
 }
 
 impl StageConfig {

@@ -95,7 +95,7 @@ pub struct SupportArgs {
     pub fill_edge: f64,
     /// Vehicle TOML whose body height sets the body band (returns more than body
     /// height + 0.3 m above the support do not obstruct; default: the built-in
-    /// vehicle, 2.3 m).
+    /// vehicle, 2.3 m); in `vctp run` also the vehicle costd and plannerd plan for.
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Body band, m, overriding the vehicle's.

@@ -23,33 +23,98 @@ pub struct Args {
     /// `--surfaces` (for the assessment).
     #[command(flatten)]
     pub config: ConfigArgs,
-    /// Wall-time budget per planning query, s.
-    #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
-    pub time_budget_s: f64,
-    /// Expansion budget of the lattice search per planning query.
-    #[arg(long, default_value_t = PlannerParams::default().lattice_expansions,
-          value_parser = ipc_types::bounds::bounded_u64(1, 10_000_000_000, "expansions"))]
-    pub lattice_expansions: u64,
+    /// The search budgets and the goal tolerance.
+    #[command(flatten)]
+    pub limits: LimitArgs,
     /// Test only: sleep this many ms after each applied cost update (a slow
     /// consumer: its subscriber buffers overflow and it must resync).
     #[arg(long, hide = true, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 60_000, "ms"))]
     pub slow_ms: u64,
 }
 
+/// The search budgets and the goal tolerance of a planning query, shared by
+/// `plannerd`, `vctp plan` and `vctp run` (which passes them to plannerd).
+#[derive(clap::Args, Debug, Clone, PartialEq)]
+pub struct LimitArgs {
+    /// Goal tolerance, m: the fallback when no exact final connection to the goal
+    /// position is admissible (routes otherwise end at the goal itself), and the
+    /// arrival radius.
+    #[arg(long, default_value_t = PlannerParams::default().goal_tolerance_m,
+          value_parser = ipc_types::bounds::bounded_f64(0.01, 100.0, "m"))]
+    pub goal_tolerance: f64,
+    /// Wall-time budget per planning query, s.
+    #[arg(long, default_value_t = DEFAULT_TIME_BUDGET_S, value_parser = ipc_types::bounds::duration_s(3600.0))]
+    pub time_budget_s: f64,
+    /// Vehicle-state (lattice) expansion budget per plan; a search that spends it
+    /// ends `budget_exhausted` (raise it for large surveys).
+    #[arg(long, alias = "lattice-expansions",
+          default_value_t = PlannerParams::default().lattice_expansions,
+          value_parser = ipc_types::bounds::bounded_u64(1, 10_000_000_000, "expansions"))]
+    pub max_expansions: u64,
+    /// Grid (D* Lite guidance) expansion budget per plan.
+    #[arg(long, default_value_t = PlannerParams::default().coarse_expansions,
+          value_parser = ipc_types::bounds::bounded_u64(1, 10_000_000_000, "expansions"))]
+    pub max_grid_expansions: u64,
+}
+
+/// Default wall-time budget per planning query, s.
+pub const DEFAULT_TIME_BUDGET_S: f64 = 45.0;
+
+impl Default for LimitArgs {
+    fn default() -> Self {
+        let p = PlannerParams::default();
+        Self {
+            goal_tolerance: p.goal_tolerance_m,
+            time_budget_s: DEFAULT_TIME_BUDGET_S,
+            max_expansions: p.lattice_expansions,
+            max_grid_expansions: p.coarse_expansions,
+        }
+    }
+}
+
+impl LimitArgs {
+    /// `params` with these budgets and tolerance (checked again here, for callers
+    /// that did not parse them from flags).
+    pub fn apply(
+        &self,
+        params: PlannerParams,
+    ) -> Result<PlannerParams, ipc_types::bounds::BoundsError> {
+        Ok(PlannerParams {
+            time_budget: ipc_types::bounds::duration("--time-budget-s", self.time_budget_s)?,
+            goal_tolerance_m: ipc_types::bounds::check_f64(
+                "--goal-tolerance",
+                self.goal_tolerance,
+                0.01,
+                100.0,
+                "m",
+            )?,
+            lattice_expansions: self.max_expansions.max(1),
+            coarse_expansions: self.max_grid_expansions.max(1),
+            ..params
+        })
+    }
+
+    /// The flags that pass these values to `plannerd` (all four, explicit).
+    pub fn flags(&self) -> Vec<std::ffi::OsString> {
+        [
+            ("--goal-tolerance", self.goal_tolerance.to_string()),
+            ("--time-budget-s", self.time_budget_s.to_string()),
+            ("--max-expansions", self.max_expansions.to_string()),
+            (
+                "--max-grid-expansions",
+                self.max_grid_expansions.to_string(),
+            ),
+        ]
+        .into_iter()
+        .flat_map(|(f, v)| [f.into(), v.into()])
+        .collect()
+    }
+}
+
 /// The daemon configuration the flags describe (files loaded and checked).
 pub fn config(args: &Args) -> anyhow::Result<DaemonConfig> {
     let files = args.config.load()?;
-    if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
-        anyhow::bail!("--time-budget-s must be a positive number of seconds");
-    }
-    if args.lattice_expansions == 0 {
-        anyhow::bail!("--lattice-expansions must be at least 1");
-    }
-    let planner = PlannerParams {
-        time_budget: ipc_types::bounds::duration("--time-budget-s", args.time_budget_s)?,
-        lattice_expansions: args.lattice_expansions,
-        ..PlannerParams::default()
-    };
+    let planner = args.limits.apply(PlannerParams::default())?;
     Ok(DaemonConfig {
         prefix: args.prefix.clone(),
         vehicle: files.vehicle,

@@ -51,17 +51,16 @@ fn write_corridor(path: &Path) {
     .unwrap();
 }
 
-/// The outcomes of the route events `vctp run` printed, each with its `why`.
-fn run(map: &Path, vehicle: Option<&Path>) -> Vec<(String, String)> {
-    let mut b = ProcBuilder::new("vctp run", bin("vctp"))
+/// The outcomes of the route events `vctp run --map MAP EXTRA…` printed, each with
+/// its `why`.
+fn run(map: &Path, extra: &[&std::ffi::OsStr]) -> Vec<(String, String)> {
+    let mut p = ProcBuilder::new("vctp run", bin("vctp"))
         .arg("run")
         .arg("--map")
         .arg(map.as_os_str())
-        .args(["--rate", "0", "--json", "--timeout-s", "60"]);
-    if let Some(v) = vehicle {
-        b = b.arg("--vehicle").arg(v.as_os_str());
-    }
-    let mut p = b.spawn();
+        .args(["--rate", "0", "--json", "--timeout-s", "60"])
+        .args(extra.iter().copied())
+        .spawn();
     let status = p.wait_timeout(Duration::from_secs(120));
     assert!(status.is_some(), "vctp run did not finish");
     p.all_lines(Duration::from_secs(5))
@@ -75,15 +74,21 @@ fn run(map: &Path, vehicle: Option<&Path>) -> Vec<(String, String)> {
         .collect()
 }
 
-#[test]
-fn vctp_run_plans_for_the_vehicle_it_is_given() {
-    let _wd = Watchdog::new("run --vehicle", Duration::from_secs(300));
-    let dir = ScratchDir::new(&unique_prefix("run-vehicle"));
+/// A watchdog, a scratch folder with the corridor map, and the small robot's file.
+fn corridor(name: &str) -> (Watchdog, ScratchDir, PathBuf, PathBuf) {
+    let wd = Watchdog::new(name, Duration::from_secs(300));
+    let dir = ScratchDir::new(&unique_prefix(name));
     let map = dir.join("corridor.mcap");
     write_corridor(&map);
-    let robot: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/small_robot.toml");
-    let default = run(&map, None);
-    let small = run(&map, Some(&robot));
+    let robot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/small_robot.toml");
+    (wd, dir, map, robot)
+}
+
+#[test]
+fn vctp_run_plans_for_the_vehicle_it_is_given() {
+    let (_wd, _dir, map, robot) = corridor("run-vehicle");
+    let default = run(&map, &[]);
+    let small = run(&map, &["--vehicle".as_ref(), robot.as_os_str()]);
     println!("built-in vehicle: {default:?}; small robot: {small:?}");
     assert!(
         !default.is_empty() && !default.iter().any(|(o, _)| o == "reached"),
@@ -98,4 +103,38 @@ fn vctp_run_plans_for_the_vehicle_it_is_given() {
         "{default:?}"
     );
     assert!(small.iter().any(|(o, _)| o == "reached"), "{small:?}");
+}
+
+#[test]
+fn vctp_run_passes_the_policy_file_and_budgets_to_the_stages() {
+    let (_wd, dir, map, robot) = corridor("run-limits");
+    // A single-policy file (policy A's values under another name).
+    let policy = dir.join("mine.toml");
+    std::fs::write(
+        &policy,
+        "description = \"A, from a file\"\npitch_max_deg = 20.0\nroll_max_deg = 15.0\n\
+         w_a = 4.0\nw_s = 4.0\nw_u = 0.5\nw_t = 1.0\n",
+    )
+    .unwrap();
+    let outcomes = |extra: &[&str]| {
+        let mut args = vec![
+            "--vehicle".as_ref(),
+            robot.as_os_str(),
+            "--policy".as_ref(),
+            policy.as_os_str(),
+        ];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        run(&map, &args)
+            .into_iter()
+            .map(|(o, _)| o)
+            .collect::<Vec<_>>()
+    };
+    let reached = outcomes(&[]);
+    assert!(reached.iter().any(|o| o == "reached"), "{reached:?}");
+    // A lattice budget of 3 states reaches plannerd: the search ends on it.
+    let starved = outcomes(&["--max-expansions", "3"]);
+    assert!(
+        !starved.is_empty() && starved.iter().all(|o| o == "budget_exhausted"),
+        "{starved:?}"
+    );
 }

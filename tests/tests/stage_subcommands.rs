@@ -45,7 +45,7 @@ fn stage_subcommands_take_the_stage_flags() {
     for (stage, flag) in [
         ("replayer", "--wait-subscribers"),
         ("costd", "--verify-every"),
-        ("plannerd", "--lattice-expansions"),
+        ("plannerd", "--max-expansions"),
     ] {
         let out = Command::new(bin("vctp"))
             .args([stage, "--help"])

@@ -66,20 +66,10 @@ pub struct Args {
     /// sweeps 1, 2, 4). Default 1.
     #[arg(long, value_parser = ipc_types::bounds::bounded_f64(1e-6, 1e6, ""))]
     pub lateral_priority: Option<f64>,
-    /// Goal tolerance, m: the fallback when no exact final connection to the goal
-    /// position is admissible (routes otherwise end at the goal itself).
-    #[arg(long, default_value_t = 1.0, value_parser = ipc_types::bounds::bounded_f64(0.01, 100.0, "m"))]
-    pub goal_tolerance: f64,
-    /// Wall-time budget, s.
-    #[arg(long, default_value_t = 45.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
-    pub time_budget_s: f64,
-    /// Vehicle-state (lattice) expansion budget per plan; a search that spends it
-    /// ends `budget_exhausted` (raise it for large surveys).
-    #[arg(long, default_value_t = PlannerParams::default().lattice_expansions, value_parser = ipc_types::bounds::bounded_u64(1, 1_000_000_000, "expansions"))]
-    pub max_expansions: u64,
-    /// Grid (D* Lite guidance) expansion budget per plan.
-    #[arg(long, default_value_t = PlannerParams::default().coarse_expansions, value_parser = ipc_types::bounds::bounded_u64(1, 1_000_000_000, "expansions"))]
-    pub max_grid_expansions: u64,
+    /// `--goal-tolerance`, `--time-budget-s`, `--max-expansions`,
+    /// `--max-grid-expansions` (as plannerd's).
+    #[command(flatten)]
+    pub limits: plannerd::cli::LimitArgs,
     /// Smallest share of a reached route whose attitude was checked (support
     /// fitted on observed or inferred cells) for it to count as verified; below it
     /// the outcome is `unverified` (exit code 4). docs/design.md §7.
@@ -257,15 +247,7 @@ fn prepare(args: &Args) -> Result<Prepared> {
             args.map.display()
         ),
     };
-    if !(args.time_budget_s.is_finite() && args.time_budget_s > 0.0) {
-        bail!("--time-budget-s must be > 0, got {}", args.time_budget_s);
-    }
-    if !(args.goal_tolerance.is_finite() && args.goal_tolerance > 0.0) {
-        bail!(
-            "--goal-tolerance must be a positive number of metres, got {}",
-            args.goal_tolerance
-        );
-    }
+    args.limits.apply(PlannerParams::default())?;
     if (args.body_weight.is_some() || args.lateral_priority.is_some()) && !args.method.body_cost() {
         bail!(
             "--body-weight and --lateral-priority apply to the body-center and body-contacts \
@@ -315,18 +297,11 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
     } = p;
     // The budget covers the set-up (field, primitives) as well as the search; the
     // reported plan time includes the set-up.
-    let budget = ipc_types::bounds::duration("--time-budget-s", args.time_budget_s)?;
+    let params = args.limits.apply(PlannerParams::default())?;
     let t0 = Instant::now();
     let field = compiler.full(&map)?;
     let field_ms = t0.elapsed().as_secs_f64() * 1e3;
     let obstacles = Obstacles::from_map(&map);
-    let params = PlannerParams {
-        time_budget: budget,
-        goal_tolerance_m: args.goal_tolerance,
-        lattice_expansions: args.max_expansions,
-        coarse_expansions: args.max_grid_expansions,
-        ..PlannerParams::default()
-    };
     // A set-up that used the whole budget leaves none for the search, which then
     // ends budget_exhausted.
     let Planned {
@@ -445,7 +420,7 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
             diagnosis.as_ref(),
             start,
             goal,
-            args.goal_tolerance,
+            args.limits.goal_tolerance,
             code,
         );
         j.outcome = shown;

@@ -107,13 +107,22 @@ pub struct Args {
     /// The simulated vehicle (`--vehicle-sim`, `--time-scale`, `--sensor-range-m`).
     #[command(flatten)]
     pub vehicle: crate::vehicle::VehicleArgs,
-    /// Vehicle TOML for costd and plannerd (and the body band of a bag's map),
-    /// e.g. config/small_robot.toml (default: the built-in Table II vehicle).
-    #[arg(long = "vehicle", value_name = "FILE")]
-    pub vehicle_file: Option<PathBuf>,
     /// Surface catalogue TOML for costd and plannerd (default: built in).
     #[arg(long, value_name = "FILE")]
     pub surfaces: Option<PathBuf>,
+    /// `--vehicle FILE` (for costd and plannerd, and the body band of a bag's map)
+    /// and the support model of a bag's map (`--support`, `--fill-edge`,
+    /// `--body-band`), as `vctp map from-bag`.
+    #[command(flatten)]
+    pub support: mapper::cli::SupportArgs,
+    /// Which returns of a bag are kept, and the start-patch fill, as `vctp map
+    /// from-bag` (`--min-range`, `--max-range`, `--self-box`, `--crop`,
+    /// `--start-fill`, `--tf-tolerance`).
+    #[command(flatten)]
+    pub hygiene: mapper::cli::HygieneArgs,
+    /// plannerd's budgets and goal tolerance, as `vctp plan`.
+    #[command(flatten)]
+    pub limits: plannerd::cli::LimitArgs,
 }
 
 impl Args {
@@ -134,15 +143,11 @@ impl Args {
                     self.resolution,
                     self.bag_config.clone(),
                     None,
-                    &mapper::cli::HygieneArgs::default(),
+                    &self.hygiene,
                 );
-                // The mapper stage's default support model, as `vctp map from-bag`,
-                // with the body band of the vehicle that plans.
-                config.fuse.fusion.surface = mapper::cli::SupportArgs {
-                    vehicle: self.vehicle_file.clone(),
-                    ..mapper::cli::SupportArgs::default()
-                }
-                .surface()?;
+                // The support model of `vctp map from-bag`, with the body band of
+                // the vehicle that plans.
+                config.fuse.fusion.surface = self.support.surface()?;
                 Some(config)
             }
             None => None,
@@ -163,8 +168,9 @@ impl Args {
             rate: self.rate,
             policy: self.policy.clone(),
             stage_config: crate::pipeline::StageConfig {
-                vehicle: self.vehicle_file.clone(),
+                vehicle: self.support.vehicle.clone(),
                 surfaces: self.surfaces.clone(),
+                limits: self.limits.clone(),
             },
             method: self.method,
             prefix: self.prefix.clone().unwrap_or_else(run_prefix),
