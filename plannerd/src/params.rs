@@ -75,6 +75,11 @@ pub struct PlannerParams {
     /// before the probe runs (a query settled sooner is not probed) (16,384; 0
     /// disables the probe).
     pub reach_probe_cells: usize,
+    /// Connections a reached route's shortcuts may try (`lattice::shortcut`: a final
+    /// connection to the goal from its earliest state, then a start connection to its
+    /// farthest state, each kept only if checked and cheaper in J), half each (64;
+    /// 0 disables them).
+    pub shortcut_checks: u32,
 }
 
 impl Default for PlannerParams {
@@ -102,6 +107,7 @@ impl Default for PlannerParams {
             scaled_guidance_heuristic: true,
             repair_rejoin: true,
             reach_probe_cells: 16_384,
+            shortcut_checks: 64,
         }
     }
 }

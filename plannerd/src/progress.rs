@@ -158,6 +158,13 @@ pub fn remaining(route: &Route, prims: &PrimitiveSet, s_m: f64) -> Route {
         .position(|&(_, end)| end > s_m)
         .unwrap_or(spans.len().saturating_sub(1));
     let s0 = spans.get(first).map_or(0.0, |&(begin, _)| begin);
+    // On a connection (a start or final connection, or a shortcut: up to the
+    // whole route long) the part behind the vehicle is cut off.
+    let on_head = first == 0 && route.head.is_some();
+    let on_tail = first + 1 == spans.len() && first >= n_head + n_steps && route.tail.is_some();
+    if (on_head || on_tail) && s_m > s0 {
+        return cut_connection(route, prims, s_m, on_head);
+    }
     let head = if first == 0 { route.head.clone() } else { None };
     let steps_from = first.saturating_sub(n_head).min(n_steps);
     let steps = route.steps.get(steps_from..).unwrap_or_default().to_vec();
@@ -173,6 +180,65 @@ pub fn remaining(route: &Route, prims: &PrimitiveSet, s_m: f64) -> Route {
         })
         .collect();
     let length_m = (route.length_m - s0).max(0.0);
+    part_of(route, head, steps, tail, samples, length_m)
+}
+
+/// [`remaining`] for a vehicle at arc length `s_m` on the route's start connection
+/// (`on_head`) or final connection: that connection from `s_m` on (sampled as
+/// connections are, speeds of the nearest route sample), then the rest.
+fn cut_connection(route: &Route, prims: &PrimitiveSet, s_m: f64, on_head: bool) -> Route {
+    let Some(c) = (if on_head { &route.head } else { &route.tail }) else {
+        return route.clone();
+    };
+    let begin = if on_head {
+        0.0
+    } else {
+        route.length_m - c.length_m()
+    };
+    let cut = c.after(s_m - begin);
+    let pp = prims.params();
+    let speed_at = |s: f64| {
+        let k = route.samples.partition_point(|x| x.s_m < s);
+        route
+            .samples
+            .get(k.min(route.samples.len().saturating_sub(1)))
+            .map_or(0.0, |x| x.v_mps)
+    };
+    let mut samples: Vec<RouteSample> = cut
+        .samples(pp.straight_spacing_m, pp.arc_spacing_m)
+        .iter()
+        .enumerate()
+        .map(|(k, q)| RouteSample {
+            x_m: q.pose.x_m,
+            y_m: q.pose.y_m,
+            psi_rad: q.pose.psi_rad,
+            dir: cut.dir,
+            v_mps: speed_at(s_m + q.s_m),
+            kappa: if k == 0 { 0.0 } else { q.pose.kappa },
+            s_m: q.s_m,
+        })
+        .collect();
+    let cut_len = cut.length_m();
+    let end = s_m + cut_len;
+    if on_head {
+        // The steps and the final connection follow as they were.
+        samples.extend(
+            route
+                .samples
+                .iter()
+                .filter(|x| x.s_m > end + 1e-9 || (x.s_m > end - 1e-9 && x.dir != cut.dir))
+                .map(|x| RouteSample {
+                    s_m: x.s_m - s_m,
+                    ..*x
+                }),
+        );
+    }
+    let length_m = (route.length_m - s_m).max(0.0);
+    let (head, steps, tail) = if on_head {
+        (Some(cut), route.steps.clone(), route.tail.clone())
+    } else {
+        (None, Vec::new(), Some(cut))
+    };
     part_of(route, head, steps, tail, samples, length_m)
 }
 

@@ -18,11 +18,16 @@ const START: Pose = Pose {
     psi_rad: 0.0,
 };
 
-/// A planner and a checked, turning route with speeds on open ground.
+/// A planner and a checked, turning route with speeds on open ground, made of
+/// lattice steps (no shortcuts: the tests break the step chain).
 fn setup() -> (Planner, QueryField, Obstacles, Route) {
     let (_, o, f) = open_ground();
     let v = VehicleParams::default();
-    let mut p = Planner::new(v, Policy::default(), PlannerParams::default(), 0.2).unwrap();
+    let params = PlannerParams {
+        shortcut_checks: 0,
+        ..PlannerParams::default()
+    };
+    let mut p = Planner::new(v, Policy::default(), params, 0.2).unwrap();
     let r = p
         .plan(&f, &o, START, (35.0, 19.0), &AtomicBool::new(false))
         .unwrap();

@@ -104,6 +104,22 @@ fn every_variant_of_every_family_reaches_the_goal_without_violations() {
 
 #[test]
 fn hidden_object_route_is_withdrawn_and_repaired_identically() {
+    // Lattice routes (no shortcuts): a repair rejoins the withdrawn route at one of
+    // its lattice states, and a shortcut route to the goal has none left to join
+    // (docs/design.md §6 "Shortcuts"). Shortcut routes are covered by the
+    // retained-vs-fresh equality below in `shortcut_routes_repair_identically`.
+    hidden_object_repairs(PlannerParams {
+        shortcut_checks: 0,
+        ..PlannerParams::default()
+    });
+}
+
+#[test]
+fn shortcut_routes_repair_identically() {
+    hidden_object_repairs(PlannerParams::default());
+}
+
+fn hidden_object_repairs(params: PlannerParams) {
     let policy = Policy::builtin("A").unwrap();
     let mut rejoined = 0;
     for variant in 0..VARIANTS {
@@ -120,13 +136,7 @@ fn hidden_object_route_is_withdrawn_and_repaired_identically() {
         };
         let goal = (info.goal_x_m, info.goal_y_m);
         let c = AtomicBool::new(false);
-        let mut p = Planner::new(
-            VehicleParams::default(),
-            policy.clone(),
-            PlannerParams::default(),
-            0.2,
-        )
-        .unwrap();
+        let mut p = Planner::new(VehicleParams::default(), policy.clone(), params, 0.2).unwrap();
         let r = p.plan(&f, &o, start, goal, &c).unwrap();
         assert_eq!(r.outcome, Outcome::Reached, "variant {variant}");
         // Drive a little along the route, then the object is revealed.
@@ -170,13 +180,8 @@ fn hidden_object_route_is_withdrawn_and_repaired_identically() {
         let rr = rep.route.unwrap();
         let a = assess(&rr, &inputs(&map, &f, &o2, &p, &cat, goal)).unwrap();
         assert_eq!(a.violations.count(), 0);
-        let mut fresh = Planner::new(
-            VehicleParams::default(),
-            policy.clone(),
-            PlannerParams::default(),
-            0.2,
-        )
-        .unwrap();
+        let mut fresh =
+            Planner::new(VehicleParams::default(), policy.clone(), params, 0.2).unwrap();
         let rf = fresh.plan(&f, &o2, here, goal, &c).unwrap();
         assert_eq!(rf.outcome, Outcome::Reached);
         let rf = rf.route.unwrap();
@@ -186,5 +191,7 @@ fn hidden_object_route_is_withdrawn_and_repaired_identically() {
         );
     }
     eprintln!("hidden object: {rejoined} of {VARIANTS} repairs rejoined the withdrawn route");
-    assert!(rejoined > 0, "no repair rejoined the withdrawn route");
+    if params.shortcut_checks == 0 {
+        assert!(rejoined > 0, "no repair rejoined the withdrawn route");
+    }
 }

@@ -144,6 +144,32 @@ impl Connector {
         }
     }
 
+    /// The part of the connection from arc length `s_m` on (clamped to [0, length]),
+    /// as a connection of its own starting at the pose there.
+    pub fn after(&self, s_m: f64) -> Connector {
+        let q = self.pose_at(s_m);
+        let mut left = s_m.clamp(0.0, self.length_m());
+        let mut pieces = Vec::with_capacity(self.pieces.len());
+        for p in &self.pieces {
+            if left >= p.length_m {
+                left -= p.length_m;
+                continue;
+            }
+            pieces.push(Piece {
+                kappa: p.kappa,
+                length_m: p.length_m - left,
+            });
+            left = 0.0;
+        }
+        Connector {
+            x_m: q.x_m,
+            y_m: q.y_m,
+            psi_rad: q.psi_rad,
+            dir: self.dir,
+            pieces,
+        }
+    }
+
     /// End pose (x, y, body ψ).
     pub fn end_pose(&self) -> (f64, f64, f64) {
         let q = self.pose_at(self.length_m());

@@ -5,6 +5,7 @@ pub mod connect;
 pub mod primitives;
 pub mod rejoin;
 pub mod search;
+mod shortcut;
 
 pub use connect::{connect_point, connect_pose, ConnPose, ConnSample, Connector, Piece};
 pub use primitives::{Direction, Primitive, PrimitiveParams, PrimitiveSet, Shape};

@@ -549,6 +549,14 @@ pub fn search<E: EdgeCosts, F: CostView + ?Sized>(
         coarse_budget,
         &checked,
     );
+    if r.stop == SearchStop::Reached && !r.rejoined {
+        if let Some(route) = r.route.take() {
+            let t0 = Instant::now();
+            let (route, _tries) = super::shortcut::shortcut(inp, goal_xy_m, route);
+            checked.set(checked.get() + t0.elapsed());
+            r.route = Some(route);
+        }
+    }
     r.check_elapsed = checked.get();
     r
 }
