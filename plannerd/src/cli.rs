@@ -55,6 +55,11 @@ pub struct LimitArgs {
     #[arg(long, default_value_t = PlannerParams::default().coarse_expansions,
           value_parser = ipc_types::bounds::bounded_u64(1, 10_000_000_000, "expansions"))]
     pub max_grid_expansions: u64,
+    /// Connections a reached route's shortcuts may try (docs/design.md §6
+    /// "Shortcuts"; 0: lattice routes as searched).
+    #[arg(long, default_value_t = PlannerParams::default().shortcut_checks,
+          value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub shortcut_checks: u32,
 }
 
 /// Default wall-time budget per planning query, s.
@@ -68,6 +73,7 @@ impl Default for LimitArgs {
             time_budget_s: DEFAULT_TIME_BUDGET_S,
             max_expansions: p.lattice_expansions,
             max_grid_expansions: p.coarse_expansions,
+            shortcut_checks: p.shortcut_checks,
         }
     }
 }
@@ -90,11 +96,12 @@ impl LimitArgs {
             )?,
             lattice_expansions: self.max_expansions.max(1),
             coarse_expansions: self.max_grid_expansions.max(1),
+            shortcut_checks: self.shortcut_checks,
             ..params
         })
     }
 
-    /// The flags that pass these values to `plannerd` (all four, explicit).
+    /// The flags that pass these values to `plannerd` (all of them, explicit).
     pub fn flags(&self) -> Vec<std::ffi::OsString> {
         [
             ("--goal-tolerance", self.goal_tolerance.to_string()),

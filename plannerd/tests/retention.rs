@@ -68,7 +68,13 @@ fn forbid(f: &QueryField, cell: usize, h: u8) -> QueryField {
 fn a_pair_only_the_fine_checker_sees_withdraws_the_route() {
     let (g, o, f) = open_ground();
     let v = VehicleParams::default();
-    let mut p = Planner::new(v.clone(), Policy::default(), PlannerParams::default(), 0.2).unwrap();
+    // A route of lattice steps (no shortcuts): the test compares the steps' K
+    // samples with the fine checker's.
+    let params = PlannerParams {
+        shortcut_checks: 0,
+        ..PlannerParams::default()
+    };
+    let mut p = Planner::new(v.clone(), Policy::default(), params, 0.2).unwrap();
     let start = Pose {
         x_m: 4.1,
         y_m: 4.1,

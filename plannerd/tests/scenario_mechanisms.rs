@@ -45,6 +45,17 @@ fn field(map: &TerrainMap, policy: &Policy, method: Method) -> QueryField {
 }
 
 fn plan(s: &Scenario, map: &TerrainMap, policy: &Policy, method: Method) -> (Route, QueryField) {
+    plan_with(s, map, policy, method, planner(policy))
+}
+
+/// [`plan`] with a given planner.
+fn plan_with(
+    s: &Scenario,
+    map: &TerrainMap,
+    policy: &Policy,
+    method: Method,
+    mut p: plannerd::Planner,
+) -> (Route, QueryField) {
     let f = field(map, policy, method);
     let o = Obstacles::from_map(map);
     let info = &s.info;
@@ -53,7 +64,7 @@ fn plan(s: &Scenario, map: &TerrainMap, policy: &Policy, method: Method) -> (Rou
         y_m: info.start_y_m,
         psi_rad: info.start_psi_deg.to_radians(),
     };
-    let r = planner(policy)
+    let r = p
         .plan(
             &f,
             &o,
@@ -312,8 +323,26 @@ fn surface_avoidance_strip_is_costly_and_the_bypass_is_broad() {
         let from_bottom = snow.iter().any(|&y| y < 0.2);
         let side = if from_bottom { 1.0 } else { -1.0 };
         let mut routes = Vec::new();
+        // Lattice routes (no shortcuts): with them, VCTP's route on variant 4 cuts
+        // the strip's corner with its inner wheels, because that shorter line is
+        // cheaper in J at w_s = 4 (T̄ 0.143 vs 0.119, EXPERIMENTS.md) — the
+        // objective's trade, not a sampling miss; the mechanism tested here is the
+        // contact sampling that lets a route keep every wheel off the strip.
+        let lattice = plannerd::Planner::new(
+            VehicleParams::default(),
+            policy.clone(),
+            plannerd::PlannerParams {
+                shortcut_checks: 0,
+                ..plannerd::PlannerParams::default()
+            },
+            0.2,
+        )
+        .unwrap();
         for method in [Method::Baseline, Method::CenterCell, Method::Vctp] {
-            routes.push((method, plan(&s, &map, &policy, method).0));
+            routes.push((
+                method,
+                plan_with(&s, &map, &policy, method, lattice.clone()).0,
+            ));
         }
         let crossing = variant % 2 == 0;
         for (method, route) in &routes {
