@@ -155,6 +155,47 @@ impl Compiler {
         Ok(field)
     }
 
+    /// The full query field of `map`, handed to `sink` in bands of at most
+    /// `band_rows` rows (`sink(j0, cells)`: the row-major cells of rows j0, j0 + 1, …),
+    /// so that a map too large to hold at 288 bytes per cell can be stored in another
+    /// form (e.g. the planner's 56-byte compact field). Bit-identical to [`Self::full`].
+    pub fn full_in_bands(
+        &self,
+        map: &TerrainMap,
+        band_rows: u32,
+        sink: &mut dyn FnMut(u32, &[CellCost]),
+    ) -> Result<(), CostError> {
+        self.check(map)?;
+        let g = *map.geometry();
+        let _span = tracing::debug_span!("costd.full_in_bands", cells = g.len()).entered();
+        let mut table = ObstructionTable::default();
+        table.rebuild(map);
+        let view = View::new(&self.kernel, map, &table);
+        let w = view.width();
+        let band_rows = band_rows.clamp(1, g.height.max(1));
+        let mut buf = vec![CellCost::default(); band_rows as usize * w];
+        let mut j0 = 0u32;
+        while j0 < g.height {
+            let rows = band_rows.min(g.height - j0);
+            let band = &mut buf[..rows as usize * w];
+            band.fill(CellCost::default());
+            band.par_chunks_mut(w).enumerate().for_each(|(dj, row)| {
+                let job = RunJob::new(
+                    &self.kernel,
+                    &view,
+                    (0, j0 + dj as u32),
+                    row,
+                    |_| 0xFF,
+                    |c| c,
+                );
+                simd::run(self.simd, job);
+            });
+            sink(j0, band);
+            j0 += rows;
+        }
+        Ok(())
+    }
+
     /// Rebuilds `field` fully from `map` (reusing its storage when the geometry fits).
     pub fn rebuild(
         &mut self,

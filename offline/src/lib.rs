@@ -22,4 +22,5 @@ pub mod map_from_las;
 pub mod map_info;
 pub mod map_output;
 pub mod pipeline;
+pub mod plan_field;
 pub mod scenario;

@@ -11,6 +11,7 @@
 use costd::{Compiler, CompilerParams, CostError, Method, QueryField};
 use plannerd::assess::{assess, AssessInputs, Assessment};
 use plannerd::check::Obstacles;
+use plannerd::field::CostView;
 use plannerd::{AssessError, PlanError, PlanResult, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -84,17 +85,24 @@ impl<'a> FieldSetup<'a> {
 
 /// What a plan reads: the map, its field and obstruction layer, the catalogue (for
 /// the assessment).
-#[derive(Clone, Copy)]
-pub struct PlanInputs<'a> {
+pub struct PlanInputs<'a, F: ?Sized = QueryField> {
     /// The map.
     pub map: &'a TerrainMap,
-    /// Its query field.
-    pub field: &'a QueryField,
+    /// Its query field (costd's, or plannerd's compact form of it).
+    pub field: &'a F,
     /// Its obstruction layer (`Obstacles::from_map`).
     pub obstacles: &'a Obstacles,
     /// The surface catalogue.
     pub catalogue: &'a SurfaceCatalogue,
 }
+
+impl<F: ?Sized> Clone for PlanInputs<'_, F> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<F: ?Sized> Copy for PlanInputs<'_, F> {}
 
 /// A planned and assessed query.
 pub struct Planned {
@@ -110,9 +118,9 @@ pub struct Planned {
 
 /// Assesses `route` with `planner`'s own primitives, vehicle, policy and checker
 /// settings (the §7 metrics and the independent fine checker).
-pub fn assess_route(
+pub fn assess_route<F: CostView + ?Sized>(
     route: &Route,
-    inputs: PlanInputs<'_>,
+    inputs: PlanInputs<'_, F>,
     planner: &Planner,
     goal_xy_m: (f64, f64),
 ) -> Result<Assessment, AssessError> {
@@ -137,8 +145,8 @@ pub fn assess_route(
 /// that instant (e.g. the field's compilation) to the end of the planner's
 /// construction: the search gets what is left, and the set-up is added to the
 /// result's `elapsed` (`vctp plan`).
-pub fn plan_and_assess(
-    inputs: PlanInputs<'_>,
+pub fn plan_and_assess<F: CostView + ?Sized>(
+    inputs: PlanInputs<'_, F>,
     (vehicle, policy): (&VehicleParams, &Policy),
     params: PlannerParams,
     (start, goal_xy_m): (Pose, (f64, f64)),

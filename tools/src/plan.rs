@@ -8,8 +8,10 @@ use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method};
 use offline::common::final_map;
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
+use offline::plan_field::PlanField;
 use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
+use plannerd::field::AttitudeLimits;
 use plannerd::Outcome;
 use std::process::ExitCode;
 
@@ -299,7 +301,8 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
     // reported plan time includes the set-up.
     let params = args.limits.apply(PlannerParams::default())?;
     let t0 = Instant::now();
-    let field = compiler.full(&map)?;
+    // Full for maps up to 256 MiB of field, else compact (offline::plan_field).
+    let field = PlanField::compile(&compiler, &map, AttitudeLimits::of(&policy))?;
     let field_ms = t0.elapsed().as_secs_f64() * 1e3;
     let obstacles = Obstacles::from_map(&map);
     // A set-up that used the whole budget leaves none for the search, which then
@@ -340,8 +343,9 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
                 .plan(&field, &obstacles, pose, goal, &never)
                 .is_ok_and(|r| !matches!(r.outcome, Outcome::NoRoute | Outcome::StartInadmissible))
         };
+        let full = field.full(&compiler, &map)?;
         Some(diagnose_start(
-            &field,
+            &full,
             start,
             planner.vehicle(),
             planner.policy(),

@@ -72,6 +72,33 @@ impl CompactField {
         (cells.len() == geometry.len()).then(|| Self::build(geometry, cells, limits))
     }
 
+    /// The compact form of a field produced in bands of rows
+    /// (`costd::Compiler::full_in_bands`): `fill` is handed a sink `(j0, cells)`
+    /// for the row-major cells of rows j0, j0 + 1, …; rows never filled stay
+    /// inadmissible. Peak memory: this field and one band.
+    pub fn from_bands<E>(
+        geometry: GridGeometry,
+        limits: AttitudeLimits,
+        fill: impl FnOnce(&mut dyn FnMut(u32, &[CellCost])) -> Result<(), E>,
+    ) -> Result<Self, E> {
+        let n = geometry.len();
+        let mut out = Self {
+            geometry,
+            limits,
+            k: vec![[f32::INFINITY; 8]; n],
+            bits: vec![[reasons::OUTSIDE; 8]; n],
+            f: vec![[0; 8]; n],
+        };
+        let w = geometry.width as usize;
+        fill(&mut |j0: u32, cells: &[CellCost]| {
+            let base = j0 as usize * w;
+            for (k, c) in cells.iter().enumerate() {
+                out.set(base + k, c);
+            }
+        })?;
+        Ok(out)
+    }
+
     /// The compact form of a costd field.
     pub fn from_query_field(field: &terrain::QueryField, limits: AttitudeLimits) -> Self {
         Self::build(*field.geometry(), field.cells(), limits)
