@@ -63,7 +63,7 @@ pub(crate) const ROUTE_COLOURS: [RGBColor; 8] = [
 ];
 
 /// The surface colour and name of an ID.
-fn surface_style(id: u8) -> (RGBColor, &'static str) {
+pub(crate) fn surface_style(id: u8) -> (RGBColor, &'static str) {
     match id {
         sid::PAVEMENT => (RGBColor(150, 150, 150), "pavement"),
         sid::GRAVEL => (RGBColor(196, 178, 140), "gravel"),
@@ -78,7 +78,7 @@ fn surface_style(id: u8) -> (RGBColor, &'static str) {
 }
 
 /// A blue→yellow ramp for t in [0, 1].
-fn ramp(t: f64) -> RGBColor {
+pub(crate) fn ramp(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
     let stops = [
         (68.0, 1.0, 84.0),
@@ -95,8 +95,35 @@ fn ramp(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// The series legend of a route chart: upper left, on a translucent white box.
+pub(crate) fn series_legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>) -> Result<()>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(pe)
+}
+
+/// The lowest finite elevation and the span above it (1 m when flat or empty).
+pub(crate) fn z_range(z: &[f32]) -> (f64, f64) {
+    let (zmin, zmax) = z
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(f64::from(v)), b.max(f64::from(v)))
+        });
+    (zmin, if zmax > zmin { zmax - zmin } else { 1.0 })
+}
+
 /// Footprint corners of the body at a pose.
-fn footprint(p: [f64; 3], length_m: f64, width_m: f64) -> Vec<(f64, f64)> {
+pub(crate) fn footprint(p: [f64; 3], length_m: f64, width_m: f64) -> Vec<(f64, f64)> {
     let (c, s) = (p[2].cos(), p[2].sin());
     let (hl, hw) = (0.5 * length_m, 0.5 * width_m);
     [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw), (hl, hw)]
@@ -106,7 +133,7 @@ fn footprint(p: [f64; 3], length_m: f64, width_m: f64) -> Vec<(f64, f64)> {
 }
 
 /// Poses every `spacing_m` along the route (first and last included).
-fn footprint_poses(poses: &[[f64; 3]], spacing_m: f64) -> Vec<[f64; 3]> {
+pub(crate) fn footprint_poses(poses: &[[f64; 3]], spacing_m: f64) -> Vec<[f64; 3]> {
     let mut out = Vec::new();
     let mut next = 0.0;
     let mut s = 0.0;
@@ -129,7 +156,7 @@ fn footprint_poses(poses: &[[f64; 3]], spacing_m: f64) -> Vec<[f64; 3]> {
 }
 
 /// A five-pointed star centred at (x, y), outer radius r (m).
-fn star(x: f64, y: f64, r: f64) -> Vec<(f64, f64)> {
+pub(crate) fn star(x: f64, y: f64, r: f64) -> Vec<(f64, f64)> {
     (0..10)
         .map(|k| {
             let a = std::f64::consts::FRAC_PI_2 + k as f64 * std::f64::consts::PI / 5.0;
@@ -280,13 +307,7 @@ pub(crate) fn draw_routes_in(
     let r = f64::from(g.resolution_m);
     let n = (g.width * g.height) as usize;
     let z = map.z_support();
-    let (zmin, zmax) = z
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(f64::from(v)), b.max(f64::from(v)))
-        });
-    let zspan = if zmax > zmin { zmax - zmin } else { 1.0 };
+    let (zmin, zspan) = z_range(z);
     let mut present: Vec<u8> = Vec::new();
     let obstruction = map.obstruction();
     // The cells inside the window, one in `stride` along each axis when cells are
@@ -423,14 +444,7 @@ pub(crate) fn draw_routes_in(
             BLACK.stroke_width(1),
         )))
         .map_err(pe)?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(pe)?;
+    series_legend(&mut chart)?;
 
     // Side legend: surfaces or the elevation scale.
     let font = ("sans-serif", 14).into_font();

@@ -3,9 +3,9 @@
 //!
 //! ```text
 //!  y=24 ┌──────────────────────────────────────────┐
-//!       │ gravel     V2 ════════════════ V3        │  two-track: two compacted strips
+//!       │ gravel     V2 ════════════════ V3        │  two-track: two compacted strips,
 //!       │           ╱╱                    ╲╲       │  0.5 m wide, 1.2 m apart, bulging
-//!  y=12 │ S ══ V1 ╱╱ ─ ─ ─ direct line ─ ─ ╲╲ V4 ══ G│  D = 2.6–4.0 m off the line
+//!  y=12 │ S ══ V1 ╱╱ ─ ─ ─ direct line ─ ─ ╲╲ V4 ══ G│  D = 2.6 + 0.2·v m off the line
 //!       │▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒▒ paved road ▒▒▒▒▒▒▒▒▒▒▒▒▒▒│  road 4 m wide, 4–5 m off it
 //!  y=0  └──────────────────────────────────────────┘
 //! ```
@@ -54,12 +54,21 @@ pub(crate) fn centreline(d_m: f64) -> FilletedPath {
     )
 }
 
-pub(crate) fn build(g: &GridGeometry, map_id: u64, _variant: u32, rng: &mut SplitMix64) -> Layout {
+/// The bulge (m) and side (+1: the track bulges towards +y) of a variant: every
+/// variant its own bulge step (2.6 + 0.2·v m, each step of the range once) and the
+/// sides alternating, so no two variants draw the same map (seeded draws had made
+/// variants 0 and 1 identical but for the road, which no method uses).
+pub(crate) fn bulge_and_side(variant: u32) -> (f64, f64) {
+    let span = BULGE_STEPS.1 - BULGE_STEPS.0;
+    let steps = BULGE_STEPS.0 + variant % (span + 1);
+    let side = if variant % 2 == 0 { 1.0 } else { -1.0 };
+    (2.0 + 0.2 * f64::from(steps), side)
+}
+
+pub(crate) fn build(g: &GridGeometry, map_id: u64, variant: u32, rng: &mut SplitMix64) -> Layout {
     let line_y = START.1;
     // `side` = +1: the track bulges towards +y and the road lies towards −y.
-    let side = rng.sign();
-    let steps = rng.uniform(f64::from(BULGE_STEPS.0), f64::from(BULGE_STEPS.1 + 1));
-    let bulge_m = 2.0 + 0.2 * steps.floor();
+    let (bulge_m, side) = bulge_and_side(variant);
     let road_edge_m = rng.uniform(ROAD_EDGE_M.0, ROAD_EDGE_M.1);
     let track = centreline(bulge_m);
     let mut canvas = Canvas::new(*g);

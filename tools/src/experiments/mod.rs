@@ -10,6 +10,9 @@
 //! `report` (aggregation and tables) and `maps` are shared.
 
 mod body;
+mod claims;
+mod figures;
+mod grade;
 mod joint;
 mod maps;
 mod paper;
@@ -17,6 +20,7 @@ mod query;
 mod report;
 mod runner;
 mod sim;
+mod spread;
 mod updates;
 mod width;
 

@@ -1,18 +1,19 @@
 //! `vctp experiments sim`: the table "Simulation policy comparisons" — surface
 //! avoidance (policy A), cross-slope routing (policy B) and contact placement
 //! (policy A), every variant × the compared methods, 45 s budget, 2 M coarse /
-//! 750 k vehicle-state expansions; our rows beside the paper's and a verdict per
-//! claim of the text after the table.
+//! 750 k vehicle-state expansions; our rows beside the paper's, a graded verdict per
+//! claim of the text after the table (`claims`, `grade`), the identities that hold by
+//! construction, the calibration table, the per-map spread and leave-one-out.
 
+use super::claims::{self, BaselineCheck, FamilyRows, CLAIMS};
+use super::grade;
 use super::maps::{self, ScenarioMap};
 use super::paper;
 use super::query::{run_plans, select, PlanRecord, QuerySpec};
-use super::report::{
-    common_reached, f, lower, paired, pct, shorter, sm, sp, summarise, verdict, CostKind, Table,
-};
+use super::report::{common_reached, f, paired, pct, sm, sp, summarise, verdict, CostKind, Table};
 use super::runner::RunOptions;
+use super::spread::SPREAD_HEADER;
 use super::Args;
-use crate::plot::{self, Background, RouteLayer};
 use anyhow::Result;
 use costd::Method;
 use std::collections::BTreeMap;
@@ -60,6 +61,10 @@ const FAMILIES: [FamilyCase; 3] = [
     },
 ];
 
+/// The joint-bank setting the grass calibration was fitted on: Center surface,
+/// w_s 4, 6°/6° (the paper: surface cost 0.0830 over 24.00 m).
+const GRASS_ROW: (Method, (f64, f64), f64, f64) = (Method::CenterSurface, (6.0, 6.0), 4.0, 0.0830);
+
 /// Runs the study and returns the report's Markdown.
 pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let methods: Vec<Method> = args.methods.clone().unwrap_or_else(|| Method::ALL.to_vec());
@@ -71,19 +76,26 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             scen.push(maps::build(fc.family, v)?);
         }
     }
+    let bank_from = scen.len();
+    scen.extend(super::joint::bank_maps(args.variants)?);
     let budget = super::budget(args, 45.0);
     let mut specs: Vec<(usize, QuerySpec)> = Vec::new();
+    let grass_policy = super::joint::bank_policy(GRASS_ROW.1, GRASS_ROW.2)?;
     for (mi, sm) in scen.iter().enumerate() {
-        let Some(fc) = FAMILIES.iter().find(|c| c.family == sm.family) else {
-            continue;
+        let (policy, pname, ms): (Policy, &str, Vec<Method>) = if mi >= bank_from {
+            (grass_policy.clone(), "A[6/6, w_s 4]", vec![GRASS_ROW.0])
+        } else {
+            let Some(fc) = FAMILIES.iter().find(|c| c.family == sm.family) else {
+                continue;
+            };
+            (Policy::builtin(fc.policy)?, fc.policy, methods.clone())
         };
-        let policy = Policy::builtin(fc.policy)?;
-        for &m in &methods {
+        for m in ms {
             let keys = BTreeMap::from([
                 ("family".to_string(), sm.family.name().to_string()),
                 ("variant".to_string(), sm.variant.to_string()),
                 ("method".to_string(), m.name().to_string()),
-                ("policy".to_string(), fc.policy.to_string()),
+                ("policy".to_string(), pname.to_string()),
             ]);
             specs.push((
                 mi,
@@ -101,33 +113,97 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     }
     let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
     let ran = run_plans(opts, "sim", &specs, &mlist, &cat)?;
-
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "# Simulation policy comparisons (`vctp experiments sim`)\n\n{} queries ({} loaded by --resume); {} variants per family; methods: {}; budget {:.0} s, 2 M coarse / 750 k vehicle-state expansions. Paper values quoted from its table \"Simulation policy comparisons\" and the text after it; \"—\" where the paper prints no row. Means of L, cost and Q_Θ are over the variants every listed method reached.\n",
-        ran.records.len(),
-        ran.resumed,
-        args.variants,
-        methods.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
-        budget.as_secs_f64()
-    );
     let by = |fam: Family, m: Method| -> Vec<&PlanRecord> {
         select(
             &ran.records,
             &[("family", fam.name()), ("method", m.name())],
         )
     };
+
+    let mut graded = Vec::new();
+    let mut bc = Vec::new();
+    let mut calib = Vec::new();
+    let mut spread_t = Table::new(&SPREAD_HEADER);
+    let mut detail = String::new();
+    let mut per_map = String::new();
     let mut all_reached = true;
     let mut total_viol = 0;
     let mut max_start = 0.0_f64;
     let mut max_goal = 0.0_f64;
     for fc in &FAMILIES {
         let lists: Vec<Vec<&PlanRecord>> = methods.iter().map(|&m| by(fc.family, m)).collect();
+        let fam_maps: Vec<&ScenarioMap> = scen.iter().filter(|s| s.family == fc.family).collect();
+        let bc_tie = match methods.iter().position(|&m| m == Method::Baseline) {
+            Some(i) => claims::bc_ties(&lists[i], &fam_maps, fc.kind, &cat, &vehicle),
+            None => Vec::new(),
+        };
+        let fam = FamilyRows {
+            family: fc.family,
+            kind: fc.kind,
+            lists: methods.iter().copied().zip(lists.iter().cloned()).collect(),
+            bc_tie,
+        };
+        for c in CLAIMS.iter().filter(|c| c.family == fc.family) {
+            if let Some(g) = claims::grade_claim(c, &fam) {
+                graded.push(g);
+            }
+        }
+        let policy = Policy::builtin(fc.policy)?;
+        let uniform_of = |m: Method| -> Result<Vec<(f32, bool)>> {
+            fam_maps
+                .iter()
+                .map(|sm| {
+                    let spec = QuerySpec::on_map(
+                        sm,
+                        String::new(),
+                        BTreeMap::new(),
+                        m,
+                        policy.clone(),
+                        vehicle.clone(),
+                        budget,
+                    );
+                    Ok(claims::field_uniform(&super::query::compile(
+                        &sm.map, &spec, &cat,
+                    )?))
+                })
+                .collect()
+        };
+        bc.extend(claims::by_construction(&fam, &uniform_of)?);
+        for r in claims::spread_rows(&fam) {
+            spread_t.row(r);
+        }
+        if let Some(base) = fam.of(Method::Baseline) {
+            let common = common_reached(&[base.to_vec()]);
+            let s = summarise(base, &common, fc.kind);
+            if let Some(p) = paper::sim_row(fc.family, Method::Baseline) {
+                let input = match fc.family {
+                    Family::SurfaceAvoidance => "snow strip length along the line 3.5–5.0 m",
+                    Family::CrossSlope => "side-slope angle θ 11.5–12.5°",
+                    _ => "gravel c = 0.147 (k_φ 1420)",
+                };
+                calib.extend(
+                    BaselineCheck {
+                        ours: (s.length_m, s.cost, s.q),
+                        paper: (p.length_m, p.cost, p.q),
+                    }
+                    .rows(input, fc.family, fc.kind.symbol()),
+                );
+            }
+        }
+        let _ = writeln!(per_map, "### {}\n", fc.family.name());
+        let _ = writeln!(per_map, "{}", per_map_table(&fam, fc.figure));
+        if !args.no_figures {
+            if let Some(line) =
+                super::figures::small_multiples(opts, &fam, fc.figure, &scen, fc.policy)?
+            {
+                let _ = writeln!(per_map, "{line}\n");
+            }
+        }
+
         let common = common_reached(&lists);
         let _ = writeln!(
-            md,
-            "## {} (policy {}): cost = {}\n",
+            detail,
+            "### {} (policy {}): cost = {}\n",
             fc.family.name(),
             fc.policy,
             fc.kind.symbol()
@@ -177,8 +253,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                 pc(&|r| format!("{:.4}", r.q)),
             ]);
         }
-        let _ = writeln!(md, "{}", t.render());
-        // Paired comparisons.
+        let _ = writeln!(detail, "{}", t.render());
         let mut pt = Table::new(&[
             "method vs comparator",
             "improved / tied / worsened",
@@ -186,32 +261,17 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             "Δ cost",
             "Δ L",
         ]);
-        let get = |m: Method| methods.iter().position(|&x| x == m).map(|i| &lists[i]);
-        let pairs: &[(Method, Method)] = match fc.family {
-            Family::SurfaceAvoidance => &[
-                (Method::Vctp, Method::Baseline),
-                (Method::CenterCell, Method::Baseline),
-                (Method::Vctp, Method::CenterCell),
-                (Method::NoSurface, Method::Baseline),
-            ],
-            Family::CrossSlope => &[
-                (Method::Vctp, Method::HeadingAverage),
-                (Method::Vctp, Method::SlopeMagnitude),
-                (Method::Vctp, Method::Baseline),
-                (Method::HeadingAverage, Method::Baseline),
-                (Method::SlopeMagnitude, Method::Baseline),
-            ],
-            _ => &[
-                (Method::Vctp, Method::CenterCell),
-                (Method::Vctp, Method::Baseline),
-                (Method::CenterCell, Method::Baseline),
-            ],
-        };
-        for &(a, b) in pairs {
-            let (Some(la), Some(lb)) = (get(a), get(b)) else {
+        let mut pairs: Vec<(Method, Method)> = Vec::new();
+        for c in CLAIMS.iter().filter(|c| c.family == fc.family) {
+            if !pairs.contains(&(c.a, c.b)) {
+                pairs.push((c.a, c.b));
+            }
+        }
+        for (a, b) in pairs {
+            let (Some(la), Some(lb)) = (fam.of(a), fam.of(b)) else {
                 continue;
             };
-            let c2 = common_reached(&[la.clone(), lb.clone()]);
+            let c2 = common_reached(&[la.to_vec(), lb.to_vec()]);
             let p = paired(la, lb, &c2, fc.kind);
             let (sa, sb) = (summarise(la, &c2, fc.kind), summarise(lb, &c2, fc.kind));
             pt.row(vec![
@@ -222,18 +282,87 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                 sm(sa.length_m - sb.length_m, "m"),
             ]);
         }
-        let _ = writeln!(md, "{}", pt.render());
-        let _ = writeln!(md, "Verdicts:\n");
-        for line in verdicts(fc, &methods, &lists) {
-            let _ = writeln!(md, "{line}");
-        }
-        let _ = writeln!(md);
+        let _ = writeln!(detail, "{}", pt.render());
         if !args.no_figures {
             if let Some(line) = figure(opts, fc, &methods, &lists, &scen)? {
-                let _ = writeln!(md, "{line}\n");
+                let _ = writeln!(detail, "{line}\n");
             }
         }
     }
+    // Grass: the joint bank's Center-surface row (not a Baseline row).
+    let grass = select(
+        &ran.records,
+        &[
+            ("family", Family::JointBank.name()),
+            ("method", GRASS_ROW.0.name()),
+        ],
+    );
+    let gs = summarise(
+        &grass,
+        &common_reached(std::slice::from_ref(&grass)),
+        CostKind::Surface,
+    );
+    calib.push(grade::Calibration {
+        input: "grass c = 0.083 (Wong sandy loam 23 %, moduli × 0.40)".to_string(),
+        fitted_on: "joint-bank **Center surface** row, w_s 4, 6°/6° (not a Baseline row)".to_string(),
+        paper: format!("{:.4}, L 24.00", GRASS_ROW.3),
+        ours: format!("{}, L {}", f(gs.cost, 4), f(gs.length_m, 2)),
+        matches: Some((gs.cost - GRASS_ROW.3).abs() <= 0.10 * GRASS_ROW.3),
+        note: "fitted on the cost (within 10 %); L is not fitted (the paper's 24.00 m is the straight run along the band)".to_string(),
+    });
+    calib.push(grade::Calibration {
+        input: "compacted two-track c = 0.012 (k_φ 60000)".to_string(),
+        fitted_on: "none: an uncalibrated placeholder (no paper row fixes it)".to_string(),
+        paper: "—".to_string(),
+        ours: "—".to_string(),
+        matches: None,
+        note: "decides contact placement: see `vctp experiments sensitivity` (strip cost c)"
+            .to_string(),
+    });
+
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Simulation policy comparisons (`vctp experiments sim`)\n\n{} queries ({} loaded by --resume); {} variants per family; methods: {}; budget {:.0} s, 2 M coarse / 750 k vehicle-state expansions; plus {} joint-bank queries for the grass calibration check. Paper values quoted from its table \"Simulation policy comparisons\" and the text after it; \"—\" where the paper prints no row. Means of L, cost and Q_Θ are over the variants every compared method reached.\n",
+        ran.records.len(),
+        ran.resumed,
+        args.variants,
+        methods.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
+        budget.as_secs_f64(),
+        grass.len()
+    );
+    let _ = writeln!(
+        md,
+        "## Rule (declared before the numbers)\n\n{}",
+        grade::rule_text()
+    );
+    let (r, d, n) = grade::tally(&graded);
+    let _ = writeln!(
+        md,
+        "## Graded verdicts\n\n{r} reproduced, {d} direction only, {n} not reproduced (of {}); {} by construction and {} calibration rows are listed apart and not counted.\n\n{}",
+        graded.len(),
+        bc.len(),
+        calib.len(),
+        grade::render_graded(&graded)
+    );
+    let _ = writeln!(
+        md,
+        "## By construction (not counted)\n\n{}",
+        grade::render_by_construction(&bc)
+    );
+    let _ = writeln!(
+        md,
+        "## Calibration (not counted)\n\nEvery calibrated input, the row it was fitted on, and a check of each family's Baseline row (cost within 10 %, L within 0.05 m, Q_Θ within 10 %).\n\n{}",
+        grade::render_calibration(&calib)
+    );
+    let _ = writeln!(
+        md,
+        "## Spread over the maps\n\nPer-map values of each cost and length claim (per map: that map's own change), the exact two-sided sign test over the maps that are not tied, a 95 % percentile bootstrap interval of the all-maps statistic ({} resamples, fixed seed) and the statistic with each map left out. The eight maps of a family come from one generator: they are configurations, not independent sites.\n\n{}",
+        super::spread::BOOTSTRAP_REPS,
+        spread_t.render()
+    );
+    let _ = writeln!(md, "## Per-map results\n\n{per_map}");
+    let _ = writeln!(md, "## Tables\n\n{detail}");
     let _ = writeln!(md, "## Endpoints and checks\n");
     let _ = writeln!(
         md,
@@ -249,201 +378,42 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     Ok(md)
 }
 
-/// Means of one method against a comparator over their common trials.
-struct Versus {
-    p: super::report::Paired,
-    a: super::report::Summary,
-    b: super::report::Summary,
-}
-
-impl Versus {
-    /// The verdict "`finding`" on a lower mean cost of `a` than of `b`, detailed
-    /// as the measured change against the paper's (`paper`, e.g. `−39.3 %`).
-    fn cost_verdict(&self, finding: &str, paper: &str) -> String {
-        verdict(
-            lower(self.a.cost, self.b.cost),
-            finding,
-            &format!(
-                "{} vs {paper} ({} vs {})",
-                sp(pct(self.a.cost, self.b.cost)),
-                f(self.a.cost, 3),
-                f(self.b.cost, 3)
-            ),
-        )
+/// The per-map table of a family: per variant, each shown method's cost and L, and
+/// whether the map's ties are by construction.
+fn per_map_table(fam: &FamilyRows<'_>, shown: &[Method]) -> String {
+    let shown: Vec<Method> = shown
+        .iter()
+        .copied()
+        .filter(|&m| fam.of(m).is_some())
+        .collect();
+    let mut head = vec!["variant".to_string()];
+    for m in &shown {
+        head.push(format!("{m} cost"));
+        head.push(format!("{m} L (m)"));
     }
-
-    /// The verdict "`finding`" (`holds` or not) on the mean length difference
-    /// L(a) − L(b), detailed against the paper's (`paper`, e.g. `−0.88 m`).
-    fn length_verdict(&self, holds: bool, finding: &str, paper: &str) -> String {
-        let dl = self.a.length_m - self.b.length_m;
-        verdict(holds, finding, &format!("{} vs {paper}", sm(dl, "m")))
-    }
-
-    /// How many trials improve, tie and worsen, in words.
-    fn counts(&self) -> String {
-        format!(
-            "{} improve, {} tie, {} worsen of {}",
-            self.p.improved, self.p.tied, self.p.worsened, self.p.n
-        )
-    }
-}
-
-fn versus(
-    methods: &[Method],
-    lists: &[Vec<&PlanRecord>],
-    a: Method,
-    b: Method,
-    kind: CostKind,
-) -> Option<Versus> {
-    let ia = methods.iter().position(|&m| m == a)?;
-    let ib = methods.iter().position(|&m| m == b)?;
-    let c = common_reached(&[lists[ia].clone(), lists[ib].clone()]);
-    Some(Versus {
-        p: paired(&lists[ia], &lists[ib], &c, kind),
-        a: summarise(&lists[ia], &c, kind),
-        b: summarise(&lists[ib], &c, kind),
-    })
-}
-
-fn verdicts(fc: &FamilyCase, methods: &[Method], lists: &[Vec<&PlanRecord>]) -> Vec<String> {
-    let k = fc.kind;
-    let mut out = Vec::new();
-    let missing = |what: &str| format!("- **{what}** — not measured (a method was left out)");
-    match fc.family {
-        Family::ContactPlacement => {
-            match versus(methods, lists, Method::Vctp, Method::CenterCell, k) {
-                Some(v) => {
-                    out.push(v.cost_verdict(
-                        "VCTP lowers T̄_known vs Center-cell cost by 39.3 %",
-                        "−39.3 %",
-                    ));
-                    out.push(v.length_verdict(
-                        shorter(v.a.length_m, v.b.length_m),
-                        "VCTP's routes are 0.88 m shorter than Center-cell cost's",
-                        "−0.88 m",
-                    ));
-                    out.push(verdict(
-                        v.p.improved + 1 >= 7 && v.p.improved > v.p.worsened,
-                        "seven maps improve and one worsens",
-                        &v.counts(),
-                    ));
-                    out.push(verdict(
-                        lower(v.a.acc, v.b.acc),
-                        "accumulated surface cost falls from 2.764 to 1.634 cost-metres",
-                        &format!("{} → {}", f(v.b.acc, 3), f(v.a.acc, 3)),
-                    ));
-                }
-                None => out.push(missing("VCTP vs Center-cell cost")),
-            }
-            if let Some(v) = versus(methods, lists, Method::Vctp, Method::Baseline, k) {
-                out.push(verdict(
-                    lower(v.b.q, v.a.q) && lower(v.a.cost, v.b.cost),
-                    "against Baseline, turning raises Q_Θ from 0.0670 to 0.0808 despite lower surface exposure",
-                    &format!(
-                        "Q_Θ {} → {}, T̄_known {} → {}",
-                        f(v.b.q, 4),
-                        f(v.a.q, 4),
-                        f(v.b.cost, 3),
-                        f(v.a.cost, 3)
-                    ),
-                ));
-                out.push(verdict(
-                    (v.b.length_m - 30.0).abs() < 0.05 && (v.b.cost - 0.137).abs() <= 0.0137,
-                    "Baseline drives the 30.00 m straight crossing (T̄_known 0.137)",
-                    &format!("L {} m, T̄_known {}", f(v.b.length_m, 2), f(v.b.cost, 3)),
-                ));
+    head.push("tie by construction".to_string());
+    let refs: Vec<&str> = head.iter().map(String::as_str).collect();
+    let mut t = Table::new(&refs);
+    let n = shown
+        .iter()
+        .filter_map(|&m| fam.of(m).map(<[_]>::len))
+        .min()
+        .unwrap_or(0);
+    for i in 0..n {
+        let mut row = Vec::new();
+        let mut v = 0;
+        for &m in &shown {
+            if let Some(r) = fam.of(m).and_then(|l| l.get(i)) {
+                v = claims::variant_of(r);
+                row.push(fam.kind.of(r).map_or("—".to_string(), |c| f(c, 3)));
+                row.push(f(r.row.length_m, 2));
             }
         }
-        Family::CrossSlope => {
-            for c in [Method::HeadingAverage, Method::SlopeMagnitude] {
-                match versus(methods, lists, Method::Vctp, c, k) {
-                    Some(v) => {
-                        out.push(
-                            v.cost_verdict(&format!("VCTP lowers F̄ vs {c} by 31.9 %"), "−31.9 %"),
-                        );
-                        out.push(verdict(
-                            v.p.improved == v.p.n && v.p.n > 0,
-                            &format!("every map improves vs {c}"),
-                            &v.counts(),
-                        ));
-                        let dl = v.a.length_m - v.b.length_m;
-                        out.push(verdict(
-                            shorter(v.b.length_m, v.a.length_m),
-                            &format!("VCTP adds 14.31 m vs {c}"),
-                            &format!("{} vs +14.31 m", sm(dl, "m")),
-                        ));
-                    }
-                    None => out.push(missing(&format!("VCTP vs {c}"))),
-                }
-                if let Some(v) = versus(methods, lists, c, Method::Baseline, k) {
-                    out.push(verdict(
-                        v.p.identical == v.p.n && v.p.n > 0,
-                        &format!("{c} takes Baseline's direct path"),
-                        &format!("identical on {}/{} maps", v.p.identical, v.p.n),
-                    ));
-                }
-            }
-            if let Some(v) = versus(methods, lists, Method::Vctp, Method::HeadingAverage, k) {
-                let d = pct(v.a.acc, v.b.acc);
-                out.push(verdict(
-                    d.abs() < 5.0,
-                    "accumulated attitude cost almost unchanged (19.01 vs 19.10 cost-metres)",
-                    &format!(
-                        "VCTP {} vs Heading average {} ({})",
-                        f(v.a.acc, 2),
-                        f(v.b.acc, 2),
-                        sp(d)
-                    ),
-                ));
-            }
-            if let Some(v) = versus(methods, lists, Method::Baseline, Method::Baseline, k) {
-                out.push(verdict(
-                    (v.a.length_m - 30.0).abs() < 0.05 && (v.a.cost - 0.637).abs() < 0.064,
-                    "Baseline: L 30.00 m, F̄ 0.637",
-                    &format!("L {} m, F̄ {}", f(v.a.length_m, 2), f(v.a.cost, 3)),
-                ));
-            }
-        }
-        _ => {
-            match versus(methods, lists, Method::Vctp, Method::CenterCell, k) {
-                Some(v) => out.push(verdict(
-                    v.p.identical == v.p.n && v.p.n > 0,
-                    "Center-cell cost and VCTP give identical paths",
-                    &format!("identical on {}/{} maps", v.p.identical, v.p.n),
-                )),
-                None => out.push(missing("Center-cell vs VCTP")),
-            }
-            match versus(methods, lists, Method::Vctp, Method::Baseline, k) {
-                Some(v) => {
-                    out.push(v.cost_verdict(
-                        "VCTP reduces surface cost by 28.3 % vs Baseline",
-                        "−28.3 %",
-                    ));
-                    out.push(v.length_verdict(
-                        shorter(v.b.length_m, v.a.length_m),
-                        "for 0.58 m of additional travel",
-                        "+0.58 m",
-                    ));
-                    out.push(verdict(
-                        v.p.improved.abs_diff(4) <= 1
-                            && v.p.tied.abs_diff(4) <= 1
-                            && v.p.worsened == 0,
-                        "four maps improve and four tie",
-                        &v.counts(),
-                    ));
-                }
-                None => out.push(missing("VCTP vs Baseline")),
-            }
-            if let Some(v) = versus(methods, lists, Method::NoSurface, Method::Baseline, k) {
-                out.push(verdict(
-                    v.p.identical == v.p.n && v.p.n > 0,
-                    "No surface cost matches Baseline",
-                    &format!("identical on {}/{} maps", v.p.identical, v.p.n),
-                ));
-            }
-        }
+        row.insert(0, v.to_string());
+        row.push(if fam.is_bc_tie(v) { "yes" } else { "" }.to_string());
+        t.row(row);
     }
-    out
+    t.render()
 }
 
 /// Draws the family's figure: the first variant where all figure methods reach the
@@ -492,36 +462,28 @@ fn figure(
     else {
         return Ok(None);
     };
-    let layers: Vec<RouteLayer<'_>> = shown
+    let drawn: Vec<super::figures::Drawn<'_>> = shown
         .iter()
-        .map(|(m, l)| RouteLayer {
-            label: m.name().to_string(),
+        .map(|(m, l)| super::figures::Drawn {
+            method: *m,
             poses: &l[i].route,
-            body_m: None,
+            label: super::figures::label(*m, fc.kind, l[i]),
         })
         .collect();
     let name = format!("fig-{}.png", fc.family.name());
-    let bg = if fc.kind == CostKind::Attitude {
-        Background::Elevation
-    } else {
-        Background::Surface
-    };
-    plot::draw_routes(
+    super::figures::route_figure(
         &opts.out.join(&name),
-        &sc.map,
-        bg,
+        sc,
+        fc.kind == CostKind::Attitude,
         &format!(
             "{} variant {variant} (policy {})",
             fc.family.name(),
             fc.policy
         ),
-        &layers,
-        sc.start(),
-        sc.goal(),
-        &VehicleParams::default(),
+        &drawn,
     )?;
     Ok(Some(format!(
-        "![{fam}]({name})\n\n*{fam}, variant {variant}: {}; circle = start, star = goal, vehicle footprint every 3 m.*",
+        "![{fam}]({name})\n\n*{fam}, variant {variant}: {}; circle = start, star = goal, line style per method, cost and length in the legend; contours every 0.5 m on slopes.*",
         if differs {
             "the first variant where all shown methods reach the goal and their paths differ"
         } else {

@@ -1,0 +1,354 @@
+//! Figures of the graded studies (issue 23): a fixed colour *and* line style per
+//! method (so overlapping routes stay distinguishable), costs in the legends,
+//! surface colours or an elevation ramp with 0.5 m contours under the routes;
+//! per-map small multiples (one panel per variant); sensitivity curves.
+
+use super::claims::{variant_of, FamilyRows};
+use super::maps::ScenarioMap;
+use super::report::{f, CostKind};
+use super::runner::RunOptions;
+use crate::plot::{self, pe};
+use anyhow::Result;
+use costd::Method;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use std::path::Path;
+use terrain::TerrainMap;
+
+/// How a method's route is drawn: colour, dash (None: solid), width.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Style {
+    /// Colour.
+    pub colour: RGBColor,
+    /// Dash and gap lengths, px (None: solid).
+    pub dash: Option<(i32, i32)>,
+    /// Stroke width, px.
+    pub width: u32,
+}
+
+/// The style of a method (Okabe–Ito colours; later methods are drawn thinner).
+pub(crate) fn style(m: Method) -> Style {
+    let s = |r, g, b, dash, width| Style {
+        colour: RGBColor(r, g, b),
+        dash,
+        width,
+    };
+    match m {
+        Method::Baseline => s(0, 0, 0, None, 6),
+        Method::NoSurface => s(120, 120, 120, Some((3, 5)), 3),
+        Method::SlopeMagnitude => s(0, 158, 115, Some((14, 6)), 5),
+        Method::HeadingAverage => s(204, 121, 167, Some((4, 4)), 4),
+        Method::CenterCell => s(230, 159, 0, Some((12, 6)), 4),
+        Method::CenterSurface => s(86, 180, 233, Some((8, 4)), 4),
+        Method::BodyCenter => s(213, 94, 0, Some((6, 6)), 3),
+        Method::BodyContacts => s(240, 228, 66, Some((2, 4)), 3),
+        Method::Vctp => s(0, 114, 178, None, 3),
+    }
+}
+
+/// One route to draw.
+pub(crate) struct Drawn<'a> {
+    /// Method (style).
+    pub method: Method,
+    /// Poses.
+    pub poses: &'a [[f64; 3]],
+    /// Legend text (method and cost).
+    pub label: String,
+}
+
+/// Contour interval of elevation backgrounds, m.
+const CONTOUR_M: f64 = 0.5;
+
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the map's cells: surface colours, or for `elevation` a ramp with dark
+/// contour lines every [`CONTOUR_M`].
+fn background<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    map: &TerrainMap,
+    elevation: bool,
+) -> Result<()> {
+    let g = *map.geometry();
+    let r = f64::from(g.resolution_m);
+    let z = map.z_support();
+    let (zmin, span) = plot::z_range(z);
+    let band = |k: usize| (f64::from(z[k]) / CONTOUR_M).floor();
+    let cells = (0..g.height).flat_map(|j| (0..g.width).map(move |i| (i, j)));
+    chart
+        .draw_series(cells.map(|(i, j)| {
+            let k = g.index(i, j);
+            let colour = if elevation && z[k].is_finite() {
+                let contour = (i + 1 < g.width && band(g.index(i + 1, j)) != band(k))
+                    || (j + 1 < g.height && band(g.index(i, j + 1)) != band(k));
+                if contour {
+                    RGBColor(40, 40, 40)
+                } else {
+                    plot::ramp((f64::from(z[k]) - zmin) / span)
+                }
+            } else if map.surface_observed(k) {
+                plot::surface_style(map.surface()[k]).0
+            } else {
+                WHITE
+            };
+            let (x, y) = (
+                g.origin_x_m + f64::from(i) * r,
+                g.origin_y_m + f64::from(j) * r,
+            );
+            Rectangle::new([(x, y), (x + r, y + r)], colour.filled())
+        }))
+        .map_err(pe)?;
+    Ok(())
+}
+
+/// Draws the routes (footprints for the first only), start and goal; labels the
+/// routes when `legend`.
+fn routes<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    drawn: &[Drawn<'_>],
+    start: (f64, f64),
+    goal: (f64, f64),
+    scale: f64,
+) -> Result<()> {
+    for d in drawn {
+        let st = style(d.method);
+        let w = ((f64::from(st.width) * scale).round() as u32).max(2);
+        let pts: Vec<(f64, f64)> = d.poses.iter().map(|p| (p[0], p[1])).collect();
+        let line = st.colour.stroke_width(w);
+        let anno = match st.dash {
+            None => chart.draw_series(LineSeries::new(pts, line)).map_err(pe)?,
+            Some((on, off)) => chart
+                .draw_series(DashedLineSeries::new(
+                    pts,
+                    (f64::from(on) * scale).round() as i32,
+                    (f64::from(off) * scale).round() as i32,
+                    line,
+                ))
+                .map_err(pe)?,
+        };
+        let (on, off) = st.dash.unwrap_or((10, 0));
+        anno.label(d.label.clone()).legend(move |(x, y)| {
+            // Three dashes (contiguous when solid) as the legend sample.
+            let seg = |k: i32| {
+                let a = (k * (on + off)).min(28);
+                PathElement::new(vec![(a, 0), ((a + on).min(28), 0)], line)
+            };
+            EmptyElement::at((x, y)) + seg(0) + seg(1) + seg(2)
+        });
+    }
+    chart
+        .draw_series(std::iter::once(Circle::new(
+            start,
+            (7.0 * scale).round() as i32,
+            ShapeStyle::from(&BLACK).stroke_width(2),
+        )))
+        .map_err(pe)?;
+    chart
+        .draw_series(std::iter::once(Polygon::new(
+            plot::star(goal.0, goal.1, 0.7),
+            RGBColor(255, 215, 0).filled(),
+        )))
+        .map_err(pe)?;
+    Ok(())
+}
+
+/// One route panel (a whole map) in `area`.
+#[allow(clippy::too_many_arguments)]
+fn panel(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    map: &TerrainMap,
+    elevation: bool,
+    title: &str,
+    drawn: &[Drawn<'_>],
+    (start, goal): ((f64, f64), (f64, f64)),
+    (font, scale): (u32, f64),
+    legend: bool,
+) -> Result<()> {
+    let g = *map.geometry();
+    let (w, h) = g.extent_m();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", font))
+        .margin(6)
+        .x_label_area_size(24)
+        .y_label_area_size(30)
+        .build_cartesian_2d(
+            g.origin_x_m..g.origin_x_m + w,
+            g.origin_y_m..g.origin_y_m + h,
+        )
+        .map_err(pe)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style(("sans-serif", 11))
+        .draw()
+        .map_err(pe)?;
+    background(&mut chart, map, elevation)?;
+    routes(&mut chart, drawn, start, goal, scale)?;
+    if legend {
+        plot::series_legend(&mut chart)?;
+    }
+    Ok(())
+}
+
+/// The route figure of one map (large, with a legend carrying the costs).
+pub(crate) fn route_figure(
+    path: &Path,
+    sm: &ScenarioMap,
+    elevation: bool,
+    title: &str,
+    drawn: &[Drawn<'_>],
+) -> Result<()> {
+    plot::register_font();
+    let root = BitMapBackend::new(path, (1100, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(pe)?;
+    let s = sm.start();
+    panel(
+        &root,
+        &sm.map,
+        elevation,
+        title,
+        drawn,
+        ((s.x_m, s.y_m), sm.goal()),
+        (20, 1.0),
+        true,
+    )?;
+    root.present().map_err(pe)?;
+    Ok(())
+}
+
+/// The legend label of a method's route: its name, cost and length.
+pub(crate) fn label(m: Method, kind: CostKind, r: &super::query::PlanRecord) -> String {
+    format!(
+        "{m}: {} {}, L {} m",
+        kind.symbol(),
+        kind.of(r).map_or("—".to_string(), |c| f(c, 3)),
+        f(r.row.length_m, 2)
+    )
+}
+
+/// Per-map small multiples of a family: one panel per variant with every shown
+/// method's route; the panel title gives each method's cost.
+pub(crate) fn small_multiples(
+    opts: &RunOptions,
+    fam: &FamilyRows<'_>,
+    shown: &[Method],
+    scen: &[ScenarioMap],
+    policy: &str,
+) -> Result<Option<String>> {
+    let shown: Vec<(Method, &[&super::query::PlanRecord])> = shown
+        .iter()
+        .filter_map(|&m| fam.of(m).map(|l| (m, l)))
+        .collect();
+    let n = shown.iter().map(|(_, l)| l.len()).min().unwrap_or(0);
+    if n == 0 {
+        return Ok(None);
+    }
+    plot::register_font();
+    let name = format!("fig-{}-per-map.png", fam.family.name());
+    let cols = 4.min(n);
+    let rows = n.div_ceil(cols);
+    let (pw, ph) = (430u32, 300u32);
+    let path = opts.out.join(&name);
+    let root =
+        BitMapBackend::new(&path, (pw * cols as u32, ph * rows as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE).map_err(pe)?;
+    let (top, body) = root.split_vertically(40);
+    // The style key across the top.
+    let mut x = 10;
+    for (m, _) in &shown {
+        let st = style(*m);
+        let seg = |a: i32, b: i32| {
+            PathElement::new(
+                vec![(a, 20), (b, 20)],
+                st.colour.stroke_width(st.width.max(2)),
+            )
+        };
+        match st.dash {
+            None => top.draw(&seg(x, x + 40)).map_err(pe)?,
+            Some((on, off)) => {
+                let mut s = 0;
+                while s < 40 {
+                    top.draw(&seg(x + s, x + (s + on).min(40))).map_err(pe)?;
+                    s += on + off;
+                }
+            }
+        }
+        top.draw(&Text::new(
+            m.name().to_string(),
+            (x + 46, 13),
+            ("sans-serif", 15),
+        ))
+        .map_err(pe)?;
+        x += 60 + 9 * m.name().len() as i32;
+    }
+    top.draw(&Text::new(
+        format!(
+            "{} (policy {policy}), every variant; cost {} per method in each title",
+            fam.family.name(),
+            fam.kind.symbol()
+        ),
+        (x + 10, 13),
+        ("sans-serif", 15),
+    ))
+    .map_err(pe)?;
+    let areas = body.split_evenly((rows, cols));
+    for (i, area) in areas.iter().enumerate().take(n) {
+        let v = variant_of(shown[0].1[i]);
+        let Some(sm) = scen
+            .iter()
+            .find(|s| s.family == fam.family && s.variant == v)
+        else {
+            continue;
+        };
+        let drawn: Vec<Drawn<'_>> = shown
+            .iter()
+            .map(|(m, l)| Drawn {
+                method: *m,
+                poses: &l[i].route,
+                label: String::new(),
+            })
+            .collect();
+        let costs: Vec<String> = shown
+            .iter()
+            .map(|(m, l)| {
+                format!(
+                    "{} {}",
+                    short(*m),
+                    fam.kind.of(l[i]).map_or("—".to_string(), |c| f(c, 3))
+                )
+            })
+            .collect();
+        let s = sm.start();
+        panel(
+            area,
+            &sm.map,
+            fam.kind == CostKind::Attitude,
+            &format!("v{v}: {}", costs.join(" · ")),
+            &drawn,
+            ((s.x_m, s.y_m), sm.goal()),
+            (13, 0.7),
+            false,
+        )?;
+    }
+    root.present().map_err(pe)?;
+    Ok(Some(format!(
+        "![{fam} per map]({name})\n\n*{fam}: every variant, one panel each; line style per method as in the key; {} per method in each panel's title.*",
+        fam.kind.symbol(),
+        fam = fam.family.name()
+    )))
+}
+
+/// A short name for panel titles.
+fn short(m: Method) -> &'static str {
+    match m {
+        Method::Baseline => "BL",
+        Method::NoSurface => "NS",
+        Method::SlopeMagnitude => "SM",
+        Method::HeadingAverage => "HA",
+        Method::CenterCell => "CC",
+        Method::CenterSurface => "CS",
+        Method::BodyCenter => "BC",
+        Method::BodyContacts => "BK",
+        Method::Vctp => "VCTP",
+    }
+}
