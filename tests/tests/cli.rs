@@ -848,13 +848,19 @@ fn experiments_sim_writes_results_and_resumes() {
     let exp = dir.path().join("exp");
     let report = std::fs::read_to_string(exp.join("report.md")).unwrap();
     assert!(report.contains("| baseline |"), "{report}");
-    // The report's fixed content: one section per family with its method table and
-    // its comparison table, and the paper's findings as verdict lines (on one variant
-    // the surface-cost finding holds, the "four maps improve" one cannot).
+    // The report's fixed content: the declared rule, the graded verdicts, the
+    // by-construction, calibration and spread tables, one section per family with its
+    // method and comparison tables.
     for fam in [
-        "## surface-avoidance (policy A): cost = T̄_known",
-        "## cross-slope (policy B): cost = F̄",
-        "## contact-placement (policy A): cost = T̄_known",
+        "## Rule (declared before the numbers)",
+        "## Graded verdicts",
+        "## By construction (not counted)",
+        "## Calibration (not counted)",
+        "## Spread over the maps",
+        "## Per-map results",
+        "### surface-avoidance (policy A): cost = T̄_known",
+        "### cross-slope (policy B): cost = F̄",
+        "### contact-placement (policy A): cost = T̄_known",
         "## Endpoints and checks",
     ] {
         assert!(report.contains(fam), "no `{fam}`:\n{report}");
@@ -868,45 +874,38 @@ fn experiments_sim_writes_results_and_resumes() {
         3,
         "{report}"
     );
-    let verdict = |finding: &str| {
+    let grade = |id: &str| {
         report
             .lines()
-            .find_map(|l| l.strip_prefix(&format!("- **{finding}** — ")))
-            .map(|rest| rest.split(':').next().unwrap_or("").to_string())
+            .find(|l| l.starts_with(&format!("| {id} |")))
+            .and_then(|l| l.split("**").nth(1))
+            .map(str::to_string)
     };
-    assert_eq!(
-        verdict("VCTP reduces surface cost by 28.3 % vs Baseline").as_deref(),
-        Some("holds"),
-        "{report}"
-    );
-    assert_eq!(
-        verdict("four maps improve and four tie").as_deref(),
-        Some("does not hold"),
-        "{report}"
-    );
-    assert_eq!(
-        verdict("Center-cell vs VCTP").as_deref(),
-        Some("not measured (a method was left out)"),
-        "{report}"
-    );
-    // One JSON per query (3 families × 2 methods), each with its row and route.
+    // Variant 0 crosses the strip: VCTP's reduction vs Baseline there (≈ −48 %) is
+    // outside the ±35 % band of the paper's −28.3 %; claims against a method left out
+    // are not graded at all.
+    assert_eq!(grade("SA1").as_deref(), Some("direction only"), "{report}");
+    assert_eq!(grade("SA2"), None, "{report}");
+    assert_eq!(grade("CS1"), None, "{report}");
+    // One JSON per query (3 families × 2 methods, and the grass calibration check's
+    // joint-bank Center-surface query), each with its row and route.
     let mut jsons: Vec<_> = std::fs::read_dir(exp.join("queries"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
     jsons.sort();
-    assert_eq!(jsons.len(), 6, "{jsons:?}");
+    assert_eq!(jsons.len(), 7, "{jsons:?}");
     for p in &jsons {
         let v: Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
         assert!(v["row"]["id"].is_string(), "{}", p.display());
         assert!(v["row"]["length_m"].is_number());
         assert!(v["route"].is_array());
     }
-    // The CSV: a header and six rows with the same number of fields.
+    // The CSV: a header and seven rows with the same number of fields.
     let csv = std::fs::read_to_string(exp.join("results.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 7, "{csv}");
+    assert_eq!(lines.len(), 8, "{csv}");
     let cols = lines[0].split(',').count();
     assert!(lines[0].split(',').any(|c| c == "t_known"), "{}", lines[0]);
     for l in &lines[1..] {
@@ -925,7 +924,7 @@ fn experiments_sim_writes_results_and_resumes() {
     let mut resumed = args.to_vec();
     resumed.push("--resume");
     let stdout = run_ok(&dir, &resumed);
-    assert!(stdout.contains("6 loaded by --resume"), "{stdout}");
+    assert!(stdout.contains("7 loaded by --resume"), "{stdout}");
     let v: Value = serde_json::from_str(&std::fs::read_to_string(marked).unwrap()).unwrap();
     assert_eq!(v["row"]["plan_ms"], -1.0);
     let csv = std::fs::read_to_string(exp.join("results.csv")).unwrap();

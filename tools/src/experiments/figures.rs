@@ -352,3 +352,115 @@ fn short(m: Method) -> &'static str {
         Method::Vctp => "VCTP",
     }
 }
+/// One curve of a sensitivity figure: the statistic at each swept value, and the
+/// grade there (colour of the marker).
+pub(crate) struct Curve {
+    /// Panel title (the swept input).
+    pub title: String,
+    /// x label.
+    pub x_label: String,
+    /// Points (x, statistic, grade index 0 reproduced / 1 direction / 2 not).
+    pub points: Vec<(f64, f64, usize)>,
+    /// The scene's (calibrated or declared) value of the input.
+    pub nominal: f64,
+}
+
+/// A sensitivity figure: one panel per swept input, the finding's statistic
+/// against the input, zero and the paper's value with its band shaded, the
+/// nominal input as a dashed vertical line, markers coloured by grade.
+pub(crate) fn sensitivity_figure(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    (paper, band): (f64, (f64, f64)),
+    curves: &[Curve],
+) -> Result<()> {
+    plot::register_font();
+    let cols = curves.len().clamp(1, 3);
+    let rows = curves.len().div_ceil(cols).max(1);
+    let root =
+        BitMapBackend::new(path, (420 * cols as u32, 320 * rows as u32 + 40)).into_drawing_area();
+    root.fill(&WHITE).map_err(pe)?;
+    let (top, body) = root.split_vertically(40);
+    top.draw(&Text::new(title.to_string(), (10, 10), ("sans-serif", 18)))
+        .map_err(pe)?;
+    let grade_colour = [
+        RGBColor(0, 158, 115),
+        RGBColor(230, 159, 0),
+        RGBColor(200, 30, 30),
+    ];
+    for (c, area) in curves.iter().zip(body.split_evenly((rows, cols))) {
+        let xs = c.points.iter().map(|p| p.0).chain([c.nominal]);
+        let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+        let ys = c
+            .points
+            .iter()
+            .map(|p| p.1)
+            .filter(|y| y.is_finite())
+            .chain([0.0, paper, band.0, band.1]);
+        let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+        let (dx, dy) = (((x1 - x0) * 0.05).max(1e-6), ((y1 - y0) * 0.08).max(1e-6));
+        let mut chart = ChartBuilder::on(&area)
+            .caption(&c.title, ("sans-serif", 15))
+            .margin(8)
+            .x_label_area_size(34)
+            .y_label_area_size(52)
+            .build_cartesian_2d(x0 - dx..x1 + dx, y0 - dy..y1 + dy)
+            .map_err(pe)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(c.x_label.as_str())
+            .y_desc(y_label)
+            .label_style(("sans-serif", 11))
+            .draw()
+            .map_err(pe)?;
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x0 - dx, band.0), (x1 + dx, band.1)],
+                RGBColor(0, 158, 115).mix(0.15).filled(),
+            )))
+            .map_err(pe)?;
+        let hline = |y: f64, st: ShapeStyle| PathElement::new(vec![(x0 - dx, y), (x1 + dx, y)], st);
+        chart
+            .draw_series(std::iter::once(hline(0.0, BLACK.stroke_width(1))))
+            .map_err(pe)?;
+        chart
+            .draw_series(std::iter::once(hline(
+                paper,
+                RGBColor(0, 158, 115).stroke_width(2),
+            )))
+            .map_err(pe)?;
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(c.nominal, y0 - dy), (c.nominal, y1 + dy)],
+                6,
+                4,
+                RGBColor(100, 100, 100).stroke_width(1),
+            ))
+            .map_err(pe)?;
+        let pts: Vec<(f64, f64)> = c
+            .points
+            .iter()
+            .filter(|p| p.1.is_finite())
+            .map(|p| (p.0, p.1))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts, RGBColor(0, 114, 178).stroke_width(2)))
+            .map_err(pe)?;
+        chart
+            .draw_series(
+                c.points
+                    .iter()
+                    .filter(|p| p.1.is_finite())
+                    .map(|p| Circle::new((p.0, p.1), 5, grade_colour[p.2.min(2)].filled())),
+            )
+            .map_err(pe)?;
+    }
+    root.present().map_err(pe)?;
+    Ok(())
+}

@@ -67,7 +67,32 @@ pub(super) fn replay_prefix(rec: &Recording, upto: Option<usize>) -> Result<Terr
 
 /// Builds a variant's final map.
 pub(super) fn build(family: Family, variant: u32) -> Result<ScenarioMap> {
-    let rec = recording(family, variant)?;
+    build_with(family, variant, &|_, _, _| {})
+}
+
+/// Builds a variant's final map with every cell first passed through `edit` (its
+/// centre x, y in m): the sensitivity study's scaled slopes and moved roads.
+pub(super) fn build_with(
+    family: Family,
+    variant: u32,
+    edit: &dyn Fn(f64, f64, &mut ipc_types::increment::MapCell),
+) -> Result<ScenarioMap> {
+    let mut rec = recording(family, variant)?;
+    for inc in &mut rec.increments {
+        let h = inc.header;
+        let r = f64::from(h.resolution_m);
+        for (k, c) in inc.cells.iter_mut().enumerate() {
+            let (i, j) = (
+                h.patch_i0 as usize + k % h.patch_w.max(1) as usize,
+                h.patch_j0 as usize + k / h.patch_w.max(1) as usize,
+            );
+            edit(
+                h.origin_x_m + (i as f64 + 0.5) * r,
+                h.origin_y_m + (j as f64 + 0.5) * r,
+                c,
+            );
+        }
+    }
     let map = replay_prefix(&rec, None)?;
     let info = rec
         .scenario

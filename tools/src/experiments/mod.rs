@@ -19,6 +19,7 @@ mod paper;
 mod query;
 mod report;
 mod runner;
+mod sensitivity;
 mod sim;
 mod spread;
 mod updates;
@@ -44,6 +45,8 @@ pub enum Study {
     Updates,
     /// Vehicle widths × pitch limits before/after the hidden-object reveal.
     Width,
+    /// One-at-a-time sweeps of the inputs that decide each `sim` finding.
+    Sensitivity,
 }
 
 /// Arguments of `vctp experiments`.
@@ -73,6 +76,10 @@ pub struct Args {
     /// Do not draw figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Restrict the sweeps (comma-separated: strip-cost, road-edge, slope, w-a, roll,
+    /// pitch, w-s; `sensitivity` only).
+    #[arg(long, value_delimiter = ',')]
+    pub sweeps: Option<Vec<String>>,
 }
 
 /// Runs `vctp experiments`.
@@ -102,10 +109,18 @@ pub fn run(args: Args) -> Result<()> {
         Study::Body => body::run(&args, &opts)?,
         Study::Updates => updates::run(&args, &opts)?,
         Study::Width => width::run(&args, &opts)?,
+        Study::Sensitivity => sensitivity::run(&args, &opts)?,
     };
     let secs = t0.elapsed().as_secs_f64();
+    let rule = match args.study {
+        Study::Sim | Study::Sensitivity => {
+            "Grades: see \"Rule\" above (declared in `tools/src/experiments/grade.rs`)."
+        }
+        _ => VERDICT_RULE,
+    };
     let text = format!(
-        "{report}\n{VERDICT_RULE}\n\n---\nWall time of this run: {secs:.1} s ({} worker threads{}).\n",
+        "{report}\n{}\n\n---\nWall time of this run: {secs:.1} s ({} worker threads{}).\n",
+        rule,
         if args.jobs == 0 {
             rayon::current_num_threads()
         } else {
@@ -125,7 +140,7 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// How the verdict lines are decided (printed under every report).
-const VERDICT_RULE: &str = "Verdict rule: a finding *holds* when our measurement has the paper's sign, ordering or identity (the lower cost, the longer route, the same path); map counts hold within one map of the paper's; calibration checks (Baseline L, cost) within 0.05 m and 10 %. Magnitudes are printed beside the paper's and are not part of the rule.";
+const VERDICT_RULE: &str = "Verdict rule (sign only; `sim` and `sensitivity` are graded instead): a finding *holds* when our measurement has the paper's sign, ordering or identity (the lower cost, the longer route, the same path); map counts hold within one map of the paper's; calibration checks (Baseline L, cost) within 0.05 m and 10 %. Magnitudes are printed beside the paper's and are not part of the rule.";
 
 /// The per-plan budget of a study.
 fn budget(args: &Args, default_s: f64) -> std::time::Duration {

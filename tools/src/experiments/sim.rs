@@ -83,7 +83,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let grass_policy = super::joint::bank_policy(GRASS_ROW.1, GRASS_ROW.2)?;
     for (mi, sm) in scen.iter().enumerate() {
         let (policy, pname, ms): (Policy, &str, Vec<Method>) = if mi >= bank_from {
-            (grass_policy.clone(), "A[6/6, w_s 4]", vec![GRASS_ROW.0])
+            (grass_policy.clone(), "A[6/6; w_s 4]", vec![GRASS_ROW.0])
         } else {
             let Some(fc) = FAMILIES.iter().find(|c| c.family == sm.family) else {
                 continue;
@@ -262,9 +262,15 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             "Δ L",
         ]);
         let mut pairs: Vec<(Method, Method)> = Vec::new();
-        for c in CLAIMS.iter().filter(|c| c.family == fc.family) {
-            if !pairs.contains(&(c.a, c.b)) {
-                pairs.push((c.a, c.b));
+        let vs_baseline = (Method::Vctp, Method::Baseline);
+        for ab in CLAIMS
+            .iter()
+            .filter(|c| c.family == fc.family)
+            .map(|c| (c.a, c.b))
+            .chain([vs_baseline])
+        {
+            if !pairs.contains(&ab) {
+                pairs.push(ab);
             }
         }
         for (a, b) in pairs {

@@ -1,0 +1,97 @@
+//! `vctp experiments sensitivity` on a tiny sweep (one variant, two sweeps): the
+//! report names the flip points and grades every swept value, one figure per
+//! finding, one CSV row per query; an unknown sweep name fails naming the flag.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use vctp_tests::{unique_prefix, ScratchDir};
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+#[test]
+fn sensitivity_tiny_sweep_reports_flips_and_figures() {
+    let dir = ScratchDir::new(&unique_prefix("exp_sensitivity"));
+    let args = [
+        "experiments",
+        "sensitivity",
+        "--variants",
+        "1",
+        "--sweeps",
+        "strip-cost,w-a",
+        "--out",
+        "sens",
+    ];
+    let out = dir.vctp(&args);
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    let sens = dir.path().join("sens");
+    let report = std::fs::read_to_string(sens.join("report.md")).unwrap();
+    for want in [
+        "# Sensitivity of the simulation findings",
+        "## Rule",
+        "## Flip points",
+        "| finding | input | nominal | flips (grade or sign change) |",
+        "| CP1 | compacted strip cost c | 0.012 |",
+        "| CP2 | compacted strip cost c | 0.012 |",
+        "| CS1 | attitude weight w_a | 4.000 |",
+        "| CS5 | attitude weight w_a | 4.000 |",
+        "| compacted strip cost c | value | grade | detail |",
+        "| attitude weight w_a | value | grade | detail |",
+        "![CP1](fig-sensitivity-CP1.png)",
+        "![CS1](fig-sensitivity-CS1.png)",
+    ] {
+        assert!(report.contains(want), "no `{want}`:\n{report}");
+    }
+    // Every swept value has a row; the strip costs are the ones the catalogue gives.
+    for c in ["0.000", "0.012", "0.030", "0.060", "0.090", "0.120"] {
+        assert!(
+            report.contains(&format!("\n| {c} | ")),
+            "no c = {c}:\n{report}"
+        );
+    }
+    // Cross-slope, variant 0: at w_a = 1 VCTP keeps the direct line (no effect, not
+    // reproduced); at the nominal w_a = 4 it bends away and the reduction reproduces.
+    assert!(
+        report.contains("\n| 1.000 | 0.00 | not reproduced | 0 improve |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("\n| 4.000 | -3") && report.contains("| reproduced | 1 improve |"),
+        "{report}"
+    );
+    assert!(
+        report.contains(
+            "CS1 | attitude weight w_a | 4.000 | between 2.000 and 4.000: not reproduced"
+        ),
+        "{report}"
+    );
+    // Surface avoidance was not swept.
+    assert!(!report.contains("## SA1"), "{report}");
+    for id in ["CP1", "CP2", "CS1", "CS5"] {
+        let png = std::fs::read(sens.join(format!("fig-sensitivity-{id}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{id}");
+    }
+    // 6 strip costs × 2 methods + 5 weights × 2 methods, one variant: 22 rows.
+    let csv = std::fs::read_to_string(sens.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 23, "{csv}");
+    // An unknown sweep fails cleanly, naming the flag.
+    let bad = dir.vctp(&[
+        "experiments",
+        "sensitivity",
+        "--sweeps",
+        "nope",
+        "--out",
+        "x",
+    ]);
+    assert!(!bad.status.success());
+    assert!(
+        text(&bad.stderr).contains("--sweeps"),
+        "{}",
+        text(&bad.stderr)
+    );
+}
