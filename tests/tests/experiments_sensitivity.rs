@@ -48,7 +48,9 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
         assert!(report.contains(want), "no `{want}`:\n{report}");
     }
     // Every swept value has a row; the strip costs are the ones the catalogue gives.
-    for c in ["0.000", "0.012", "0.030", "0.060", "0.090", "0.120"] {
+    for c in [
+        "0.000", "0.012", "0.030", "0.045", "0.060", "0.075", "0.090", "0.120",
+    ] {
         assert!(
             report.contains(&format!("\n| {c} | ")),
             "no c = {c}:\n{report}"
@@ -66,7 +68,7 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
     );
     assert!(
         report.contains(
-            "CS1 | attitude weight w_a | 4.000 | between 2.000 and 4.000: not reproduced"
+            "CS1 | attitude weight w_a | 4.000 | between 2.000 and 2.500: not reproduced"
         ),
         "{report}"
     );
@@ -76,9 +78,9 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
         let png = std::fs::read(sens.join(format!("fig-sensitivity-{id}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{id}");
     }
-    // 6 strip costs × 2 methods + 5 weights × 2 methods, one variant: 22 rows.
+    // 8 strip costs × 2 methods + 7 weights × 2 methods, one variant: 30 rows.
     let csv = std::fs::read_to_string(sens.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 23, "{csv}");
+    assert_eq!(csv.lines().count(), 31, "{csv}");
     // An unknown sweep fails cleanly, naming the flag.
     let bad = dir.vctp(&[
         "experiments",

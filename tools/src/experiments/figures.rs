@@ -379,11 +379,17 @@ pub(crate) fn sensitivity_figure(
     let cols = curves.len().clamp(1, 3);
     let rows = curves.len().div_ceil(cols).max(1);
     let root =
-        BitMapBackend::new(path, (420 * cols as u32, 320 * rows as u32 + 40)).into_drawing_area();
+        BitMapBackend::new(path, (440 * cols as u32, 320 * rows as u32 + 58)).into_drawing_area();
     root.fill(&WHITE).map_err(pe)?;
-    let (top, body) = root.split_vertically(40);
-    top.draw(&Text::new(title.to_string(), (10, 10), ("sans-serif", 18)))
+    let (top, body) = root.split_vertically(58);
+    top.draw(&Text::new(title.to_string(), (10, 8), ("sans-serif", 17)))
         .map_err(pe)?;
+    top.draw(&Text::new(
+        "green line: the paper's value, shaded: its band; dashed: the value sim uses; markers: green reproduced, orange direction only, red not reproduced",
+        (10, 34),
+        ("sans-serif", 12),
+    ))
+    .map_err(pe)?;
     let grade_colour = [
         RGBColor(0, 158, 115),
         RGBColor(230, 159, 0),

@@ -77,7 +77,7 @@ pub struct Args {
     #[arg(long)]
     pub no_figures: bool,
     /// Restrict the sweeps (comma-separated: strip-cost, road-edge, slope, w-a, roll,
-    /// pitch, w-s; `sensitivity` only).
+    /// pitch, w-s, strip-reach; `sensitivity` only).
     #[arg(long, value_delimiter = ',')]
     pub sweeps: Option<Vec<String>>,
 }

@@ -3,7 +3,7 @@
 //! road's distance (contact placement), the side-slope angle, w_a and the roll and
 //! pitch limits (cross-slope), the surface weight (surface avoidance) — each finding's
 //! statistic and grade at every swept value, where it flips, and a figure per
-//! finding. Coarse sweeps (5–6 values each) to keep the run to a minute or so; the
+//! finding. Coarse sweeps (5–9 values each) to keep the run to a minute or so; the
 //! flip points are bracketed by neighbouring values, not located exactly. Reported,
 //! never tuned to: the scenes and `sim` keep their declared inputs.
 
@@ -42,6 +42,9 @@ enum Knob {
     PitchDeg,
     /// Surface weight w_s.
     SurfaceWeight,
+    /// How far the snow strip reaches past the line on the crossing maps, m (the
+    /// lateral detour a bypass needs; the tie maps are left as they are).
+    StripReach,
 }
 
 /// One sweep: a knob over values on one family.
@@ -55,13 +58,13 @@ struct Sweep {
     nominal: f64,
 }
 
-const SWEEPS: [Sweep; 7] = [
+const SWEEPS: [Sweep; 8] = [
     Sweep {
         name: "strip-cost",
         family: Family::ContactPlacement,
         knob: Knob::StripCost,
         label: "compacted strip cost c",
-        values: &[0.0, 0.012, 0.03, 0.06, 0.09, 0.12],
+        values: &[0.0, 0.012, 0.03, 0.045, 0.06, 0.075, 0.09, 0.12],
         nominal: 0.012,
     },
     Sweep {
@@ -77,7 +80,7 @@ const SWEEPS: [Sweep; 7] = [
         family: Family::CrossSlope,
         knob: Knob::SlopeDeg,
         label: "side-slope angle (°, variants ±0.5°)",
-        values: &[4.0, 6.0, 8.0, 10.0, 12.0, 14.0],
+        values: &[4.0, 6.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0, 14.0],
         nominal: 12.0,
     },
     Sweep {
@@ -85,7 +88,7 @@ const SWEEPS: [Sweep; 7] = [
         family: Family::CrossSlope,
         knob: Knob::AttitudeWeight,
         label: "attitude weight w_a",
-        values: &[1.0, 2.0, 4.0, 8.0, 16.0],
+        values: &[1.0, 2.0, 2.5, 3.0, 4.0, 8.0, 16.0],
         nominal: 4.0,
     },
     Sweep {
@@ -93,7 +96,7 @@ const SWEEPS: [Sweep; 7] = [
         family: Family::CrossSlope,
         knob: Knob::RollDeg,
         label: "roll limit (°)",
-        values: &[13.0, 15.0, 18.0, 22.0, 30.0],
+        values: &[13.0, 15.0, 18.0, 20.0, 22.0, 30.0],
         nominal: 15.0,
     },
     Sweep {
@@ -101,7 +104,7 @@ const SWEEPS: [Sweep; 7] = [
         family: Family::CrossSlope,
         knob: Knob::PitchDeg,
         label: "pitch limit (°)",
-        values: &[10.0, 15.0, 20.0, 30.0],
+        values: &[10.0, 12.5, 15.0, 20.0, 30.0],
         nominal: 20.0,
     },
     Sweep {
@@ -111,6 +114,14 @@ const SWEEPS: [Sweep; 7] = [
         label: "surface weight w_s",
         values: &[1.0, 2.0, 4.0, 8.0, 16.0],
         nominal: 4.0,
+    },
+    Sweep {
+        name: "strip-reach",
+        family: Family::SurfaceAvoidance,
+        knob: Knob::StripReach,
+        label: "snow strip reach past the line (m)",
+        values: &[0.3, 0.6, 0.95, 1.3, 1.7, 2.5, 4.0],
+        nominal: 0.95,
     },
 ];
 
@@ -135,7 +146,7 @@ enum What {
     Identical,
 }
 
-const FINDINGS: [Finding; 6] = [
+const FINDINGS: [Finding; 7] = [
     Finding {
         id: "CP1",
         family: Family::ContactPlacement,
@@ -180,6 +191,15 @@ const FINDINGS: [Finding; 6] = [
         what: What::Cost,
         paper: -28.3,
         text: "surface avoidance: VCTP vs Baseline Δ T̄_known (%)",
+    },
+    Finding {
+        id: "SA3",
+        family: Family::SurfaceAvoidance,
+        a: Method::Vctp,
+        b: Method::Baseline,
+        what: What::Length,
+        paper: 0.58,
+        text: "surface avoidance: VCTP vs Baseline ΔL (m)",
     },
     Finding {
         id: "SA5",
@@ -288,8 +308,57 @@ fn maps_at(sw: &Sweep, x: f64, variants: u32) -> Result<Option<Vec<ScenarioMap>>
             })
             .collect::<Result<_>>()
             .map(Some),
+        Knob::StripReach => (0..variants)
+            .map(|v| {
+                let nominal = maps::build(sw.family, v)?;
+                match strip_of(&nominal) {
+                    Some((x0, x1, side)) => {
+                        let end = terrain::scenario::START.1 + side * x;
+                        let edit = move |cx: f64, y: f64, c: &mut MapCell| {
+                            if (x0..=x1).contains(&cx) {
+                                c.surface = if side * (y - end) < 0.0 {
+                                    sid::SNOW
+                                } else {
+                                    sid::DIRT
+                                };
+                            }
+                        };
+                        maps::build_with(sw.family, v, &edit)
+                    }
+                    None => Ok(nominal),
+                }
+            })
+            .collect::<Result<_>>()
+            .map(Some),
         _ => Ok(None),
     }
+}
+
+/// The snow strip of a crossing surface-avoidance map: its cell-centre x range and
+/// side (+1: it comes up from the bottom edge); None when it does not reach the line.
+fn strip_of(sm: &ScenarioMap) -> Option<(f64, f64, f64)> {
+    let g = *sm.map.geometry();
+    let snow: Vec<(f64, f64)> = (0..g.height)
+        .flat_map(|j| (0..g.width).map(move |i| (i, j)))
+        .filter(|&(i, j)| sm.map.surface()[g.index(i, j)] == sid::SNOW)
+        .map(|(i, j)| g.cell_center(i, j))
+        .collect();
+    let line = terrain::scenario::START.1;
+    let (ylo, yhi) = snow
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    if !(ylo < line && line < yhi) {
+        return None;
+    }
+    let (x0, x1) = snow
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let side = if ylo < 1.0 { 1.0 } else { -1.0 };
+    Some((x0, x1, side))
 }
 
 /// One query of the study.
@@ -552,7 +621,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             let name = format!("fig-sensitivity-{}.png", fd.id);
             figures::sensitivity_figure(
                 &opts.out.join(&name),
-                &format!("{} {} — paper {} (line), band shaded; dashed: the value sim uses; markers: green reproduced, orange direction only, red not reproduced", fd.id, fd.text, f(fd.paper, 2)),
+                &format!("{} {} — paper {}", fd.id, fd.text, f(fd.paper, 2)),
                 fd.text,
                 (fd.paper, band_lohi),
                 &curves,
