@@ -59,11 +59,11 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
     // Cross-slope, variant 0: at w_a = 1 VCTP keeps the direct line (no effect, not
     // reproduced); at the nominal w_a = 4 it bends away and the reduction reproduces.
     assert!(
-        report.contains("\n| 1.000 | 0.00 | not reproduced | 0 improve |"),
+        report.contains("\n| 1.000 | 0.00 | not reproduced | 0 improve; "),
         "{report}"
     );
     assert!(
-        report.contains("\n| 4.000 | -3") && report.contains("| reproduced | 1 improve |"),
+        report.contains("\n| 4.000 | -3") && report.contains("| reproduced | 1 improve; "),
         "{report}"
     );
     assert!(

@@ -377,13 +377,31 @@ struct Point {
 }
 
 fn evaluate(fd: &Finding, p: &PairMaps, floors: &[bool]) -> (f64, Band, String) {
+    let means = |v: &[(f64, f64)]| {
+        (
+            super::report::mean(v.iter().map(|x| x.0)),
+            super::report::mean(v.iter().map(|x| x.1)),
+        )
+    };
     match fd.what {
         What::Cost => {
             let v = Stat::RelChange.of(&p.cost);
             let k = p.cost.iter().filter(|c| c.0 < c.1 - TIE_TOLERANCE).count();
-            (v, COST_BAND, format!("{} improve", k))
+            let (a, b) = means(&p.cost);
+            (
+                v,
+                COST_BAND,
+                format!("{k} improve; {} vs {}", f(a, 3), f(b, 3)),
+            )
         }
-        What::Length => (Stat::Diff.of(&p.length), LENGTH_BAND, String::new()),
+        What::Length => {
+            let (a, b) = means(&p.length);
+            (
+                Stat::Diff.of(&p.length),
+                LENGTH_BAND,
+                format!("{} vs {} m", f(a, 2), f(b, 2)),
+            )
+        }
         What::Identical => {
             let eff: Vec<usize> = (0..p.identical.len())
                 .filter(|&i| !floors.get(i).copied().unwrap_or(false))
