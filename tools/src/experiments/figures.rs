@@ -56,6 +56,9 @@ pub(crate) struct Drawn<'a> {
     pub label: String,
 }
 
+/// The key of elevation backgrounds.
+const RELIEF_KEY: &str = "contours every 0.5 m, purple low, yellow high";
+
 /// Contour interval of elevation backgrounds, m.
 const CONTOUR_M: f64 = 0.5;
 
@@ -202,17 +205,56 @@ pub(crate) fn route_figure(
     let root = BitMapBackend::new(path, (1100, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(pe)?;
     let s = sm.start();
+    let title = if elevation {
+        format!("{title}; {RELIEF_KEY}")
+    } else {
+        title.to_string()
+    };
     panel(
         &root,
         &sm.map,
         elevation,
-        title,
+        &title,
         drawn,
         ((s.x_m, s.y_m), sm.goal()),
         (20, 1.0),
         true,
     )?;
+    if !elevation {
+        surface_key(&root, &sm.map, 1090)?;
+    }
     root.present().map_err(pe)?;
+    Ok(())
+}
+
+/// Swatches of the surfaces present on `map`, right-aligned at `right` px along the
+/// top edge.
+fn surface_key(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    map: &TerrainMap,
+    right: i32,
+) -> Result<()> {
+    let mut ids: Vec<u8> = map.surface().to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    let mut x = right;
+    for id in ids.iter().rev() {
+        let (colour, name) = plot::surface_style(*id);
+        x -= 30 + 8 * name.len() as i32;
+        area.draw(&Rectangle::new([(x, 6), (x + 16, 20)], colour.filled()))
+            .map_err(pe)?;
+        area.draw(&Rectangle::new(
+            [(x, 6), (x + 16, 20)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(pe)?;
+        area.draw(&Text::new(
+            name.to_string(),
+            (x + 20, 6),
+            ("sans-serif", 13),
+        ))
+        .map_err(pe)?;
+    }
     Ok(())
 }
 
@@ -283,9 +325,14 @@ pub(crate) fn small_multiples(
     }
     top.draw(&Text::new(
         format!(
-            "{} (policy {policy}), every variant; cost {} per method in each title",
+            "{} (policy {policy}), every variant; cost {} per method in each title{}",
             fam.family.name(),
-            fam.kind.symbol()
+            fam.kind.symbol(),
+            if fam.kind == CostKind::Attitude {
+                format!("; {RELIEF_KEY}")
+            } else {
+                String::new()
+            }
         ),
         (x + 10, 13),
         ("sans-serif", 15),
