@@ -142,7 +142,7 @@ pub(crate) fn band_words(band: Band) -> String {
                 frac * 100.0
             )
         }
-        Band::Near { tol } => format!("within {tol} of the paper's"),
+        Band::Near { tol } => format!("within ±{tol} percentage points of the paper's"),
         Band::Count { n, within } => format!("within {within} of the paper's (of {n})"),
     }
 }

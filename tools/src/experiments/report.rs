@@ -270,7 +270,9 @@ impl Table {
                 .join("|")
         );
         for r in &self.rows {
-            let _ = writeln!(s, "| {} |", r.join(" | "));
+            // A `|` inside a cell would end it: escape it.
+            let cells: Vec<String> = r.iter().map(|c| c.replace('|', "\\|")).collect();
+            let _ = writeln!(s, "| {} |", cells.join(" | "));
         }
         s
     }
@@ -413,6 +415,9 @@ mod tests {
             "| method | L (m) |\n|---|---|\n| vctp | 30.00 |\n| baseline | 31.50 |\n"
         );
         assert_eq!(Table::new(&["a"]).render(), "| a |\n|---|\n");
+        let mut t = Table::new(&["band"]);
+        t.row(vec!["|Δ| ≤ 0.1".into()]);
+        assert_eq!(t.render(), "| band |\n|---|\n| \\|Δ\\| ≤ 0.1 |\n");
         assert_eq!(verdict(true, "F1", "x"), "- **F1** — holds: x");
         assert_eq!(verdict(false, "F2", "y"), "- **F2** — does not hold: y");
     }
