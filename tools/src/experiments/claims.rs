@@ -4,7 +4,7 @@
 //! guarantee (`ByConstruction`), the calibration table and the per-finding spread.
 
 use super::grade::{
-    self, count_band, Band, ByConstruction, Calibration, Grade, Graded, COST_BAND, FLOOR_TOL,
+    self, count_band_for, Band, ByConstruction, Calibration, Grade, Graded, COST_BAND, FLOOR_TOL,
     LENGTH_BAND, NEAR_BAND,
 };
 use super::maps::ScenarioMap;
@@ -429,7 +429,7 @@ pub(crate) fn grade_claim(c: &Claim, fam: &FamilyRows<'_>) -> Option<Graded> {
             (
                 pv,
                 k as f64,
-                count_band(n),
+                count_band_for(pv, n),
                 format!("{pv:.0}"),
                 format!(
                     "{k} of {n}{}{bc_note}",

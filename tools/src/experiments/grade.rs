@@ -79,6 +79,16 @@ pub(crate) const fn count_band(n: usize) -> Band {
     Band::Count { n, within: 1 }
 }
 
+/// The band of a count claim `paper` of `n` maps: within one map, except a claim
+/// about every map ("every map improves", "any one map omitted"), which needs all.
+pub(crate) fn count_band_for(paper: f64, n: usize) -> Band {
+    if paper >= n as f64 {
+        Band::Count { n, within: 0 }
+    } else {
+        count_band(n)
+    }
+}
+
 /// Floating-point slack at the band edges (a value printed at the edge is inside).
 const EDGE_EPS: f64 = 1e-9;
 
@@ -282,7 +292,7 @@ pub(crate) fn rule_text() -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Grades (declared in `tools/src/experiments/grade.rs` before any run): **reproduced** — the paper's sign and a magnitude within the band; **direction only** — the sign (or, for map counts, the majority) right, the magnitude outside the band; **not reproduced** — otherwise. Bands: cost changes {}; length changes {}; \"almost unchanged\" {} (percentage points); map counts within {} map. **By construction** — identities the scene guarantees, detected from the measured field (a uniform K: the method prices distance only) or route (Baseline's route within {} of the map's cost floor, the cheapest surface present): listed apart, never counted. Calibration rows are in their own table and never counted.",
+        "Grades (declared in `tools/src/experiments/grade.rs` before any run): **reproduced** — the paper's sign and a magnitude within the band; **direction only** — the sign (or, for map counts, the majority) right, the magnitude outside the band; **not reproduced** — otherwise. Bands: cost changes {}; length changes {}; \"almost unchanged\" {}; map counts within {} map, but a claim about every map (\"every map improves\") needs every map. **By construction** — identities the scene guarantees, detected from the measured field (a uniform K: the method prices distance only) or route (Baseline's route within {} of the map's cost floor, the cheapest surface present): listed apart, never counted. Calibration rows are in their own table and never counted.",
         band_words(COST_BAND),
         band_words(LENGTH_BAND),
         band_words(NEAR_BAND),
@@ -345,6 +355,19 @@ mod tests {
         assert_eq!(grade(4.0, 4.0, count_band(4)), Grade::Reproduced);
         assert_eq!(grade(4.0, 2.0, count_band(4)), Grade::NotReproduced);
         assert_eq!(grade(0.0, 0.0, count_band(4)), Grade::Reproduced);
+        // A claim about every map needs every map; one of eight short is direction only.
+        assert_eq!(count_band_for(8.0, 8), Band::Count { n: 8, within: 0 });
+        assert_eq!(count_band_for(7.0, 8), count_band(8));
+        assert_eq!(
+            grade(8.0, 7.0, count_band_for(8.0, 8)),
+            Grade::DirectionOnly
+        );
+        assert_eq!(grade(8.0, 8.0, count_band_for(8.0, 8)), Grade::Reproduced);
+        assert_eq!(grade(7.0, 8.0, count_band_for(7.0, 8)), Grade::Reproduced);
+        assert_eq!(
+            grade(4.0, 3.0, count_band_for(4.0, 4)),
+            Grade::DirectionOnly
+        );
     }
 
     #[test]

@@ -409,7 +409,7 @@ fn evaluate(fd: &Finding, p: &PairMaps, floors: &[bool]) -> (f64, Band, String) 
             let k = eff.iter().filter(|&&i| p.identical[i]).count();
             (
                 k as f64,
-                grade::count_band(eff.len()),
+                grade::count_band_for(eff.len() as f64, eff.len()),
                 format!("of {}", eff.len()),
             )
         }
