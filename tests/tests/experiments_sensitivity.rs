@@ -57,18 +57,20 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
         );
     }
     // Cross-slope, variant 0: at w_a = 1 VCTP keeps the direct line (no effect, not
-    // reproduced); at the nominal w_a = 4 it bends away and the reduction reproduces.
+    // reproduced); at the nominal w_a = 4 it bends away (F̄ falls on the one map:
+    // −45 % with the shortcuts, outside the band, so "direction only" on this one
+    // map), and the flip from no effect lies between two swept w_a below 4.
     assert!(
         report.contains("\n| 1.000 | 0.00 | not reproduced | 0 improve; "),
         "{report}"
     );
     assert!(
-        report.contains("\n| 4.000 | -3") && report.contains("| reproduced | 1 improve; "),
+        report.contains("\n| 4.000 | -4") && report.contains(" | 1 improve; 0.333 vs 0.610"),
         "{report}"
     );
     assert!(
         report.contains(
-            "CS1 | attitude weight w_a | 4.000 | between 2.000 and 2.500: not reproduced"
+            "CS1 | attitude weight w_a | 4.000 | between 3.000 and 4.000: not reproduced (0.00) → "
         ),
         "{report}"
     );
