@@ -5,6 +5,8 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::header::wire_header;
+
 /// Bits of [`CostUpdateHeader::flags`].
 pub mod cost_flags {
     /// The rectangle covers the whole grid (a full field, e.g. after a resync).
@@ -27,56 +29,38 @@ pub mod cost_flags {
     pub const ALL: u32 = FULL | RESET | RESYNC | SNAPSHOT | SNAPSHOT_DUE;
 }
 
-/// User header of `vctp/cost/updates` and of `vctp/cost/snapshot` responses
-/// (120 bytes, little-endian). The first 68 bytes are the common header prefix
-/// shared with [`crate::MapIncrementHeader`].
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vctp.CostUpdateHeader.v1")]
-#[repr(C)]
-pub struct CostUpdateHeader {
-    /// Contract version, = [`crate::PROTOCOL_VERSION`]. Offset 0.
-    pub schema_version: u32,
-    /// [`cost_flags`]. Offset 4.
-    pub flags: u32,
-    /// Cost sequence number (`cost_seq`): per publisher, +1 per sample, from 1.
-    /// In a snapshot response: the `seq` of the last published update it reflects. Offset 8.
-    pub seq: u64,
-    /// Map time of the newest increment reflected, ns. Offset 16.
-    pub stamp_ns: u64,
-    /// CLOCK_MONOTONIC at send, ns. Offset 24.
-    pub sent_ns: u64,
-    /// Identity of the map the field belongs to. Offset 32.
-    pub map_id: u64,
-    /// x of the grid's lower-left corner, m. Offset 40.
-    pub origin_x_m: f64,
-    /// y of the grid's lower-left corner, m. Offset 48.
-    pub origin_y_m: f64,
-    /// Cell edge length, m. Offset 56.
-    pub resolution_m: f32,
-    /// Grid width in cells. Offset 60.
-    pub width: u32,
-    /// Grid height in cells. Offset 64.
-    pub height: u32,
-    /// Recomputed rectangle: lower-left column. Offset 68.
-    pub rect_i0: u32,
-    /// Recomputed rectangle: lower-left row. Offset 72.
-    pub rect_j0: u32,
-    /// Recomputed rectangle width in cells (0 = nothing changed). Offset 76.
-    pub rect_w: u32,
-    /// Recomputed rectangle height in cells. Offset 80.
-    pub rect_h: u32,
-    /// Reserved, 0. Offset 84.
-    pub reserved: u32,
-    /// `seq` of the newest map increment this field reflects (`map_seq`). Offset 88.
-    pub map_seq: u64,
-    /// Cell-heading pairs recomputed for this update. Offset 96.
-    pub recomputed_pairs: u64,
-    /// `sent_ns` of the increment that triggered this update (0 if none); for
-    /// end-to-end latency. Offset 104.
-    pub source_sent_ns: u64,
-    /// Time costd spent applying the increment and updating the field, ns. Offset 112.
-    pub compute_ns: u64,
-}
+wire_header!(
+    grid,
+    /// User header of `vctp/cost/updates` and of `vctp/cost/snapshot` responses
+    /// (120 bytes, little-endian): the grid prefix ([`crate::header`], as in
+    /// [`crate::MapIncrementHeader`]) with `flags` = [`cost_flags`], `seq` the cost
+    /// sequence number (`cost_seq`; in a snapshot response the `seq` of the last
+    /// published update it reflects), `stamp_ns` the map time of the newest
+    /// increment reflected and `map_id` the map the field belongs to.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+    #[type_name("vctp.CostUpdateHeader.v1")]
+    pub struct CostUpdateHeader {
+        /// Recomputed rectangle: lower-left column. Offset 68.
+        pub rect_i0: u32,
+        /// Recomputed rectangle: lower-left row. Offset 72.
+        pub rect_j0: u32,
+        /// Recomputed rectangle width in cells (0 = nothing changed). Offset 76.
+        pub rect_w: u32,
+        /// Recomputed rectangle height in cells. Offset 80.
+        pub rect_h: u32,
+        /// Reserved, 0. Offset 84.
+        pub reserved: u32,
+        /// `seq` of the newest map increment this field reflects (`map_seq`). Offset 88.
+        pub map_seq: u64,
+        /// Cell-heading pairs recomputed for this update. Offset 96.
+        pub recomputed_pairs: u64,
+        /// `sent_ns` of the increment that triggered this update (0 if none); for
+        /// end-to-end latency. Offset 104.
+        pub source_sent_ns: u64,
+        /// Time costd spent applying the increment and updating the field, ns. Offset 112.
+        pub compute_ns: u64,
+    }
+);
 
 impl CostUpdateHeader {
     /// Encoded size in bytes.

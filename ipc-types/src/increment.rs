@@ -6,6 +6,8 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::header::wire_header;
+
 /// Bits of [`MapIncrementHeader::flags`].
 pub mod increment_flags {
     /// This increment starts a new map (new `map_id` and/or geometry): the
@@ -29,44 +31,27 @@ pub mod cell_flags {
     pub const ALL: u8 = GEOMETRY_OBSERVED | SURFACE_OBSERVED | OBSTRUCTION | INFERRED;
 }
 
-/// User header of `vctp/map/increments` (88 bytes, little-endian).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vctp.MapIncrementHeader.v1")]
-#[repr(C)]
-pub struct MapIncrementHeader {
-    /// Contract version, = [`crate::PROTOCOL_VERSION`]. Offset 0.
-    pub schema_version: u32,
-    /// [`increment_flags`]. Offset 4.
-    pub flags: u32,
-    /// Per-publisher sequence number, +1 per sample, from 1. Offset 8.
-    pub seq: u64,
-    /// Map time of the observation, ns. Offset 16.
-    pub stamp_ns: u64,
-    /// CLOCK_MONOTONIC at send, ns (0 in recordings). Offset 24.
-    pub sent_ns: u64,
-    /// Identity of the map this patch belongs to. Offset 32.
-    pub map_id: u64,
-    /// x of the grid's lower-left corner, m (map frame, east). Offset 40.
-    pub origin_x_m: f64,
-    /// y of the grid's lower-left corner, m (map frame, north). Offset 48.
-    pub origin_y_m: f64,
-    /// Cell edge length, m. Offset 56.
-    pub resolution_m: f32,
-    /// Grid width in cells (x). Offset 60.
-    pub width: u32,
-    /// Grid height in cells (y). Offset 64.
-    pub height: u32,
-    /// Patch lower-left cell column. Offset 68.
-    pub patch_i0: u32,
-    /// Patch lower-left cell row. Offset 72.
-    pub patch_j0: u32,
-    /// Patch width in cells. Offset 76.
-    pub patch_w: u32,
-    /// Patch height in cells. Offset 80.
-    pub patch_h: u32,
-    /// Reserved, 0. Offset 84.
-    pub reserved: u32,
-}
+wire_header!(
+    grid,
+    /// User header of `vctp/map/increments` (88 bytes, little-endian): the grid
+    /// prefix ([`crate::header`]) with `flags` = [`increment_flags`], `stamp_ns` the
+    /// map time of the observation and `map_id` the map this patch belongs to;
+    /// then the patch.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+    #[type_name("vctp.MapIncrementHeader.v1")]
+    pub struct MapIncrementHeader {
+        /// Patch lower-left cell column. Offset 68.
+        pub patch_i0: u32,
+        /// Patch lower-left cell row. Offset 72.
+        pub patch_j0: u32,
+        /// Patch width in cells. Offset 76.
+        pub patch_w: u32,
+        /// Patch height in cells. Offset 80.
+        pub patch_h: u32,
+        /// Reserved, 0. Offset 84.
+        pub reserved: u32,
+    }
+);
 
 impl MapIncrementHeader {
     /// Encoded size in bytes.

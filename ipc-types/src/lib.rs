@@ -18,6 +18,7 @@ pub mod codec;
 pub mod cost;
 pub mod cost_update;
 pub mod goal;
+pub mod header;
 pub mod increment;
 pub mod points;
 pub mod pose;

@@ -4,6 +4,7 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::header::wire_header;
 use crate::PROTOCOL_VERSION;
 
 /// Largest number of points one sample may carry (an OS1-128 scan is 131,072):
@@ -49,41 +50,35 @@ impl Point {
     pub const SIZE: usize = 16;
 }
 
-/// User header of one point sample (96 bytes, little-endian). The pose maps the
-/// sensor frame into the map frame: p_map = t + q · p_sensor.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vctp.PointsHeader.v1")]
-#[repr(C)]
-pub struct PointsHeader {
-    /// Contract version, = [`crate::PROTOCOL_VERSION`]. Offset 0.
-    pub schema_version: u32,
-    /// [`points_flags`]. Offset 4.
-    pub flags: u32,
-    /// Per publisher, +1 per sample, from 1. Offset 8.
-    pub seq: u64,
-    /// Acquisition time of the scan, ns (the increment's stamp). Offset 16.
-    pub stamp_ns: u64,
-    /// CLOCK_MONOTONIC at send, ns. Offset 24.
-    pub sent_ns: u64,
-    /// Points in the payload (≤ [`MAX_POINTS_PER_SAMPLE`]). Offset 32.
-    pub point_count: u32,
-    /// Zero. Offset 36.
-    pub reserved: u32,
-    /// Sensor origin x in the map frame, m. Offset 40.
-    pub pose_x_m: f64,
-    /// Sensor origin y in the map frame, m. Offset 48.
-    pub pose_y_m: f64,
-    /// Sensor origin z in the map frame, m. Offset 56.
-    pub pose_z_m: f64,
-    /// Rotation sensor → map, quaternion x. Offset 64.
-    pub qx: f64,
-    /// Quaternion y. Offset 72.
-    pub qy: f64,
-    /// Quaternion z. Offset 80.
-    pub qz: f64,
-    /// Quaternion w. Offset 88.
-    pub qw: f64,
-}
+wire_header!(
+    stamp,
+    /// User header of one point sample (96 bytes, little-endian): the stamp prefix
+    /// ([`crate::header`]) with `flags` = [`points_flags`] and `stamp_ns` the
+    /// acquisition time of the scan (the increment's stamp). The pose maps the sensor
+    /// frame into the map frame: p_map = t + q · p_sensor.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+    #[type_name("vctp.PointsHeader.v1")]
+    pub struct PointsHeader {
+        /// Points in the payload (≤ [`MAX_POINTS_PER_SAMPLE`]). Offset 32.
+        pub point_count: u32,
+        /// Zero. Offset 36.
+        pub reserved: u32,
+        /// Sensor origin x in the map frame, m. Offset 40.
+        pub pose_x_m: f64,
+        /// Sensor origin y in the map frame, m. Offset 48.
+        pub pose_y_m: f64,
+        /// Sensor origin z in the map frame, m. Offset 56.
+        pub pose_z_m: f64,
+        /// Rotation sensor → map, quaternion x. Offset 64.
+        pub qx: f64,
+        /// Quaternion y. Offset 72.
+        pub qy: f64,
+        /// Quaternion z. Offset 80.
+        pub qz: f64,
+        /// Quaternion w. Offset 88.
+        pub qw: f64,
+    }
+);
 
 impl PointsHeader {
     /// Encoded size in bytes.

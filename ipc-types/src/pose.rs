@@ -6,6 +6,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::check::HeaderError;
+use crate::header::wire_header;
 use crate::PROTOCOL_VERSION;
 
 /// Bits of [`VehiclePose::flags`]. None are defined in protocol v1 (must be 0).
@@ -73,43 +74,38 @@ impl PoseQuality {
     }
 }
 
-/// The vehicle's pose in the map frame (80 bytes, little-endian).
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vctp.VehiclePose.v1")]
-#[repr(C)]
-pub struct VehiclePose {
-    /// Contract version, = [`crate::PROTOCOL_VERSION`]. Offset 0.
-    pub schema_version: u32,
-    /// [`pose_flags`] (0 in v1). Offset 4.
-    pub flags: u32,
-    /// Per publisher, +1 per sample, from 1. Offset 8.
-    pub seq: u64,
-    /// Time of the pose measurement in map time, ns. Offset 16.
-    pub stamp_ns: u64,
-    /// CLOCK_MONOTONIC at send, ns (plannerd judges a pose's age by it). Offset 24.
-    pub sent_ns: u64,
-    /// Map the pose refers to; 0 = the current map. Offset 32.
-    pub map_id: u64,
-    /// x of the body centre (the vehicle model's body-frame origin, the point
-    /// routes are planned for), m (map frame, east). Offset 40.
-    pub x_m: f64,
-    /// y, m (map frame, north). Offset 48.
-    pub y_m: f64,
-    /// Body heading ψ, rad (0 = +x, counter-clockwise). Offset 56.
-    pub psi_rad: f64,
-    /// Speed magnitude, m/s (≥ 0). Offset 64.
-    pub speed_mps: f32,
-    /// [`Direction`] code: +1 forward, −1 reverse, 0 stopped. Offset 68.
-    pub direction: i8,
-    /// [`PoseQuality`] code. Offset 69.
-    pub quality: u8,
-    /// Reserved, 0. Offset 70.
-    pub reserved: u16,
-    /// Position standard deviation (1σ, isotropic), m; 0 = not given. Offset 72.
-    pub sigma_xy_m: f32,
-    /// Heading standard deviation (1σ), rad; 0 = not given. Offset 76.
-    pub sigma_psi_rad: f32,
-}
+wire_header!(
+    stamp,
+    /// The vehicle's pose in the map frame (80 bytes, little-endian): the stamp prefix
+    /// ([`crate::header`]) with `flags` = [`pose_flags`] (0 in v1), `stamp_ns` the time
+    /// of the pose measurement in map time and `sent_ns` the send time plannerd judges
+    /// a pose's age by.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+    #[type_name("vctp.VehiclePose.v1")]
+    pub struct VehiclePose {
+        /// Map the pose refers to; 0 = the current map. Offset 32.
+        pub map_id: u64,
+        /// x of the body centre (the vehicle model's body-frame origin, the point
+        /// routes are planned for), m (map frame, east). Offset 40.
+        pub x_m: f64,
+        /// y, m (map frame, north). Offset 48.
+        pub y_m: f64,
+        /// Body heading ψ, rad (0 = +x, counter-clockwise). Offset 56.
+        pub psi_rad: f64,
+        /// Speed magnitude, m/s (≥ 0). Offset 64.
+        pub speed_mps: f32,
+        /// [`Direction`] code: +1 forward, −1 reverse, 0 stopped. Offset 68.
+        pub direction: i8,
+        /// [`PoseQuality`] code. Offset 69.
+        pub quality: u8,
+        /// Reserved, 0. Offset 70.
+        pub reserved: u16,
+        /// Position standard deviation (1σ, isotropic), m; 0 = not given. Offset 72.
+        pub sigma_xy_m: f32,
+        /// Heading standard deviation (1σ), rad; 0 = not given. Offset 76.
+        pub sigma_psi_rad: f32,
+    }
+);
 
 impl VehiclePose {
     /// Encoded size in bytes.

@@ -4,6 +4,8 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::header::wire_header;
+
 /// Bits of [`RouteHeader::flags`].
 pub mod route_flags {
     /// The route enters cell-heading pairs with unknown support (provisional).
@@ -126,77 +128,59 @@ impl RouteOutcome {
     }
 }
 
-/// User header of `vctp/plan/routes` (216 bytes, little-endian). The first 68 bytes
-/// are the common header prefix; metrics follow docs/design.md §7.
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("vctp.RouteHeader.v1")]
-#[repr(C)]
-pub struct RouteHeader {
-    /// Contract version, = [`crate::PROTOCOL_VERSION`]. Offset 0.
-    pub schema_version: u32,
-    /// [`route_flags`]. Offset 4.
-    pub flags: u32,
-    /// Per publisher, +1 per sample, from 1. Offset 8.
-    pub seq: u64,
-    /// Map time of the newest increment reflected, ns. Offset 16.
-    pub stamp_ns: u64,
-    /// CLOCK_MONOTONIC at send, ns. Offset 24.
-    pub sent_ns: u64,
-    /// Identity of the map planned on. Offset 32.
-    pub map_id: u64,
-    /// x of the grid's lower-left corner, m. Offset 40.
-    pub origin_x_m: f64,
-    /// y of the grid's lower-left corner, m. Offset 48.
-    pub origin_y_m: f64,
-    /// Cell edge length, m. Offset 56.
-    pub resolution_m: f32,
-    /// Grid width in cells. Offset 60.
-    pub width: u32,
-    /// Grid height in cells. Offset 64.
-    pub height: u32,
-    /// [`RouteEvent`] code. Offset 68.
-    pub event: u32,
-    /// [`RouteOutcome`] code. Offset 72.
-    pub outcome: u32,
-    /// Number of gear changes along the route. Offset 76.
-    pub gear_changes: u32,
-    /// The goal this message answers ([`crate::GoalRequest::goal_id`]). Offset 80.
-    pub goal_id: u64,
-    /// `seq` of the newest map increment reflected. Offset 88.
-    pub map_seq: u64,
-    /// `seq` of the newest cost update reflected. Offset 96.
-    pub cost_seq: u64,
-    /// `sent_ns` of the increment that triggered this message (0 if none). Offset 104.
-    pub source_sent_ns: u64,
-    /// Planning (or check/repair) wall time, ns. Offset 112.
-    pub plan_ns: u64,
-    /// Grid-guidance (D* Lite) expansions. Offset 120.
-    pub expansions_grid: u64,
-    /// Vehicle-state lattice expansions. Offset 128.
-    pub expansions_lattice: u64,
-    /// Route length L, m. Offset 136.
-    pub length_m: f64,
-    /// T̄_known: mean sinkage term over identified contacts. Offset 144.
-    pub t_known: f64,
-    /// F̄: mean attitude term over observed support. Offset 152.
-    pub f_bar: f64,
-    /// C_S: load-weighted fraction of tire travel on accepted surface IDs ∈ [0, 1]. Offset 160.
-    pub c_s: f64,
-    /// C_Z: route fraction with observed body and support heights ∈ [0, 1]. Offset 168.
-    pub c_z: f64,
-    /// Ū: mean unknown-evidence term. Offset 176.
-    pub u_bar: f64,
-    /// Ḡ: mean turning-demand term. Offset 184.
-    pub g_bar: f64,
-    /// Q_Θ (paper Eq. 6). Offset 192.
-    pub q: f64,
-    /// J: the route's search cost (paper Eq. 4). Offset 200.
-    pub j: f64,
-    /// Violations reported by the independent checker. Offset 208.
-    pub violations: u32,
-    /// Number of [`RouteSample`]s in the payload. Offset 212.
-    pub sample_count: u32,
-}
+wire_header!(
+    grid,
+    /// User header of `vctp/plan/routes` (216 bytes, little-endian): the grid prefix
+    /// ([`crate::header`]) with `flags` = [`route_flags`], `stamp_ns` the map time of the
+    /// newest increment reflected and `map_id` the map planned on; metrics follow
+    /// docs/design.md §7.
+    #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
+    #[type_name("vctp.RouteHeader.v1")]
+    pub struct RouteHeader {
+        /// [`RouteEvent`] code. Offset 68.
+        pub event: u32,
+        /// [`RouteOutcome`] code. Offset 72.
+        pub outcome: u32,
+        /// Number of gear changes along the route. Offset 76.
+        pub gear_changes: u32,
+        /// The goal this message answers ([`crate::GoalRequest::goal_id`]). Offset 80.
+        pub goal_id: u64,
+        /// `seq` of the newest map increment reflected. Offset 88.
+        pub map_seq: u64,
+        /// `seq` of the newest cost update reflected. Offset 96.
+        pub cost_seq: u64,
+        /// `sent_ns` of the increment that triggered this message (0 if none). Offset 104.
+        pub source_sent_ns: u64,
+        /// Planning (or check/repair) wall time, ns. Offset 112.
+        pub plan_ns: u64,
+        /// Grid-guidance (D* Lite) expansions. Offset 120.
+        pub expansions_grid: u64,
+        /// Vehicle-state lattice expansions. Offset 128.
+        pub expansions_lattice: u64,
+        /// Route length L, m. Offset 136.
+        pub length_m: f64,
+        /// T̄_known: mean sinkage term over identified contacts. Offset 144.
+        pub t_known: f64,
+        /// F̄: mean attitude term over observed support. Offset 152.
+        pub f_bar: f64,
+        /// C_S: load-weighted fraction of tire travel on accepted surface IDs ∈ [0, 1]. Offset 160.
+        pub c_s: f64,
+        /// C_Z: route fraction with observed body and support heights ∈ [0, 1]. Offset 168.
+        pub c_z: f64,
+        /// Ū: mean unknown-evidence term. Offset 176.
+        pub u_bar: f64,
+        /// Ḡ: mean turning-demand term. Offset 184.
+        pub g_bar: f64,
+        /// Q_Θ (paper Eq. 6). Offset 192.
+        pub q: f64,
+        /// J: the route's search cost (paper Eq. 4). Offset 200.
+        pub j: f64,
+        /// Violations reported by the independent checker. Offset 208.
+        pub violations: u32,
+        /// Number of [`RouteSample`]s in the payload. Offset 212.
+        pub sample_count: u32,
+    }
+);
 
 impl RouteHeader {
     /// Encoded size in bytes.

@@ -50,6 +50,26 @@ fn services_carry_the_versioned_type_names() {
     let d = routes.static_config().message_type_details();
     assert_eq!(d.user_header.type_name().to_string(), "vctp.RouteHeader.v1");
     assert_eq!(d.payload.type_name().to_string(), "vctp.RouteSample.v1");
+    // The other users of the header prefix macro keep their names and sizes too.
+    let points = ipc_types::transport::open_stream::<ipc_types::Point, ipc_types::PointsHeader>(
+        &node,
+        &settings::SENSOR_POINTS,
+    )
+    .unwrap();
+    let d = points.static_config().message_type_details();
+    assert_eq!(
+        d.user_header.type_name().to_string(),
+        "vctp.PointsHeader.v1"
+    );
+    assert_eq!(d.user_header.size(), 96);
+    let goals = ipc_types::transport::open_goal_service(&node).unwrap();
+    let d = goals.static_config().message_type_details();
+    assert_eq!(d.payload.type_name().to_string(), "vctp.GoalRequest.v1");
+    assert_eq!(d.payload.size(), 88);
+    let poses = ipc_types::transport::open_fixed_service::<ipc_types::VehiclePose>(&node).unwrap();
+    let d = poses.static_config().message_type_details();
+    assert_eq!(d.payload.type_name().to_string(), "vctp.VehiclePose.v1");
+    assert_eq!(d.payload.size(), 80);
     // A mismatching payload type on an existing service is refused.
     assert!(
         ipc_types::transport::open_stream::<CellCost, MapIncrementHeader>(

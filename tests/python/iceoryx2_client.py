@@ -29,15 +29,29 @@ except ImportError:  # pragma: no cover - reported to the test
     sys.exit(2)
 
 
+# The common header prefix (docs/ipc.md §3; `ipc_types::header` in Rust), once:
+# bytes 0-31 of every header, and bytes 0-67 of the three stream headers.
+STAMP_FIELDS = [
+    ("schema_version", ctypes.c_uint32),
+    ("flags", ctypes.c_uint32),
+    ("seq", ctypes.c_uint64),
+    ("stamp_ns", ctypes.c_uint64),
+    ("sent_ns", ctypes.c_uint64),
+]
+GRID_PREFIX_FIELDS = STAMP_FIELDS + [
+    ("map_id", ctypes.c_uint64),
+    ("origin_x_m", ctypes.c_double),
+    ("origin_y_m", ctypes.c_double),
+    ("resolution_m", ctypes.c_float),
+    ("width", ctypes.c_uint32),
+    ("height", ctypes.c_uint32),
+]
+
+
 class GoalRequest(ctypes.Structure):
     """docs/ipc.md §4.7, 88 bytes."""
 
-    _fields_ = [
-        ("schema_version", ctypes.c_uint32),
-        ("flags", ctypes.c_uint32),
-        ("seq", ctypes.c_uint64),
-        ("stamp_ns", ctypes.c_uint64),
-        ("sent_ns", ctypes.c_uint64),
+    _fields_ = STAMP_FIELDS + [
         ("map_id", ctypes.c_uint64),
         ("goal_id", ctypes.c_uint64),
         ("start_x_m", ctypes.c_double),
@@ -55,12 +69,7 @@ class GoalRequest(ctypes.Structure):
 class VehiclePose(ctypes.Structure):
     """docs/ipc.md §4.9, 80 bytes."""
 
-    _fields_ = [
-        ("schema_version", ctypes.c_uint32),
-        ("flags", ctypes.c_uint32),
-        ("seq", ctypes.c_uint64),
-        ("stamp_ns", ctypes.c_uint64),
-        ("sent_ns", ctypes.c_uint64),
+    _fields_ = STAMP_FIELDS + [
         ("map_id", ctypes.c_uint64),
         ("x_m", ctypes.c_double),
         ("y_m", ctypes.c_double),
@@ -81,18 +90,7 @@ class VehiclePose(ctypes.Structure):
 class RouteHeader(ctypes.Structure):
     """docs/ipc.md §4.5, 216 bytes."""
 
-    _fields_ = [
-        ("schema_version", ctypes.c_uint32),
-        ("flags", ctypes.c_uint32),
-        ("seq", ctypes.c_uint64),
-        ("stamp_ns", ctypes.c_uint64),
-        ("sent_ns", ctypes.c_uint64),
-        ("map_id", ctypes.c_uint64),
-        ("origin_x_m", ctypes.c_double),
-        ("origin_y_m", ctypes.c_double),
-        ("resolution_m", ctypes.c_float),
-        ("width", ctypes.c_uint32),
-        ("height", ctypes.c_uint32),
+    _fields_ = GRID_PREFIX_FIELDS + [
         ("event", ctypes.c_uint32),
         ("outcome", ctypes.c_uint32),
         ("gear_changes", ctypes.c_uint32),
@@ -143,12 +141,7 @@ class RouteSample(ctypes.Structure):
 class PointsHeader(ctypes.Structure):
     """docs/ipc.md §9.1, 96 bytes (user header of vctp/sensor/points)."""
 
-    _fields_ = [
-        ("schema_version", ctypes.c_uint32),
-        ("flags", ctypes.c_uint32),
-        ("seq", ctypes.c_uint64),
-        ("stamp_ns", ctypes.c_uint64),
-        ("sent_ns", ctypes.c_uint64),
+    _fields_ = STAMP_FIELDS + [
         ("point_count", ctypes.c_uint32),
         ("reserved", ctypes.c_uint32),
         ("pose_x_m", ctypes.c_double),
@@ -186,7 +179,7 @@ assert ctypes.sizeof(VehiclePose) == 80
 assert ctypes.sizeof(PointsHeader) == 96
 assert PointsHeader.qw.offset == 88 and PointsHeader.pose_x_m.offset == 40
 assert ctypes.sizeof(Point) == 16 and Point.label.offset == 12
-assert ctypes.sizeof(RouteHeader) == 216
+assert ctypes.sizeof(RouteHeader) == 216 and RouteHeader.event.offset == 68
 assert ctypes.sizeof(RouteSample) == 40
 
 EVENTS = {1: "planned", 2: "retained", 3: "withdrawn", 4: "repaired", 5: "no_continuation", 6: "failed",
