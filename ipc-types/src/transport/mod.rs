@@ -33,7 +33,9 @@ pub use stream::{
     drain_listener, open_event, open_stream, EventSummary, Stamped, StreamPublisher,
     StreamSubscriber,
 };
-pub use waiting::{attach_error, create_waitset, wait_once, Wake};
+pub use waiting::{
+    attach_error, create_waitset, wait_once, wakeup_pair, Wake, WakeupListener, WakeupNotifier,
+};
 
 /// Increments stream: `[MapCell]` + [`crate::MapIncrementHeader`].
 pub type IncrementPublisher = StreamPublisher<crate::MapCell, crate::MapIncrementHeader>;

@@ -2,9 +2,12 @@
 //! worker thread while the loop keeps waiting on its WaitSet: a new goal or a
 //! termination signal raises the run's cancel flag (the lattice search looks at it
 //! every 256 expansions), so neither waits for a plan of up to the time budget.
-//! Cost updates and increments that arrive during a run stay queued in their
-//! subscribers and are applied in order after it, exactly as if the loop had
-//! blocked: the route stream does not depend on how long a plan took.
+//! The worker wakes the loop when it ends (a process-private socket pair on the
+//! same WaitSet: no polling, no iceoryx2 service others could see). Cost updates
+//! and increments that arrive during a run stay queued in their subscribers and are
+//! applied in order after it, as if the loop had blocked, as long as the buffers
+//! hold them (16 cost updates ≈ 320 ms at 50 Hz); a longer run ends in a gap and
+//! a resync from the cost snapshot (docs/ipc.md §8, the plannerd paragraph).
 
 use super::engine::{goal_problem, supersedes, Emission, Engine, Job};
 use super::error::DaemonError;
@@ -21,17 +24,20 @@ use ipc_types::transport::settings::{
     COST_SNAPSHOT, COST_UPDATES, LIVENESS_INTERVAL, MAP_INCREMENTS, MAP_SNAPSHOT, PLAN_ROUTES,
 };
 use ipc_types::transport::{
-    attach_error, create_node, create_waitset, wait_once, CostSnapshotClient, CostSubscriber,
-    IncrementSubscriber, MapSnapshotClient, RoutePublisher, Wake,
+    attach_error, create_node, create_waitset, wait_once, wakeup_pair, CostSnapshotClient,
+    CostSubscriber, IncrementSubscriber, MapSnapshotClient, RoutePublisher, Wake, WakeupListener,
+    WakeupNotifier,
 };
 use ipc_types::transport::{GoalSubscriber, PoseSubscriber};
 use ipc_types::{cost_flags, GoalRequest, RouteEvent, SeqEvent};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-/// How often the event loop looks whether the worker has finished while a
-/// planning run is in flight (it wakes earlier on any event).
-const WORKER_POLL: Duration = Duration::from_millis(1);
+/// Longest wait of the event loop while a planning run is in flight. The worker
+/// wakes the loop itself when it finishes (`worker_done`, a process-private
+/// wake-up socket attached to the WaitSet), and goals and signals wake it too, so
+/// this is only a backstop should that notification fail; it is not a poll.
+const WORKER_WAIT_BACKSTOP: Duration = LIVENESS_INTERVAL;
 
 /// Cost updates between two returns of free pages to the kernel (and periodic memory marks, debug log).
 const MEMORY_MARK_EVERY: u64 = 1000;
@@ -100,6 +106,10 @@ struct Inbox<'c> {
     costs: &'c CostSubscriber,
     increments: &'c IncrementSubscriber,
     poses: &'c PoseSubscriber,
+    /// Woken by the worker thread when a planning run ends (attached to `waitset`).
+    worker_done: &'c WakeupListener,
+    /// The worker's end of `worker_done`.
+    worker_notifier: &'c WakeupNotifier,
     shutdown: &'c AtomicBool,
     /// Goals received while a planning run was in flight, oldest first.
     pending_goals: Vec<GoalRequest>,
@@ -122,6 +132,8 @@ impl Inbox<'_> {
         if self.shutdown.load(Ordering::Relaxed) {
             self.terminate = true;
         }
+        // Whether a run finished is told by `RunEnd`'s flag; the bytes only wake.
+        self.worker_done.drain();
         // Pose samples stay queued (the loop takes the newest); their events are
         // drained here so the WaitSet does not wake for them again.
         match ipc_types::transport::drain_listener(
@@ -173,6 +185,24 @@ impl Inbox<'_> {
             self.pending_goals.push(g);
         }
         superseded
+    }
+}
+
+/// Marks a planning run as ended and wakes the event loop, when the worker's
+/// closure returns or unwinds.
+struct RunEnd<'a> {
+    finished: &'a AtomicBool,
+    notifier: &'a WakeupNotifier,
+}
+
+impl Drop for RunEnd<'_> {
+    fn drop(&mut self) {
+        self.finished.store(true, Ordering::Release);
+        if let Err(e) = self.notifier.notify() {
+            tracing::warn!(
+                "{e} (the event loop notices the run's end within {WORKER_WAIT_BACKSTOP:?})"
+            );
+        }
     }
 }
 
@@ -490,21 +520,32 @@ impl Daemon<'_> {
             return None;
         };
         let cancel = AtomicBool::new(false);
+        let finished = AtomicBool::new(false);
         let active = self.engine.active_goal();
         let started = Instant::now();
         let engine = &mut self.engine;
         let inbox = &mut self.inbox;
         let stats = &mut self.stats;
+        let notifier = inbox.worker_notifier;
         let outcome = std::thread::scope(|scope| {
             let worker = std::thread::Builder::new()
                 .name("plannerd-plan".into())
-                .spawn_scoped(scope, || engine.run_job(job, field, obstacles, &cancel));
+                .spawn_scoped(scope, || {
+                    let _end = RunEnd {
+                        finished: &finished,
+                        notifier,
+                    };
+                    engine.run_job(job, field, obstacles, &cancel)
+                });
             let worker = match worker {
                 Ok(w) => w,
                 Err(e) => return Err(format!("the planning thread could not start: {e}")),
             };
-            while !worker.is_finished() {
-                inbox.wait(WORKER_POLL, stats);
+            // Sleeps in the WaitSet until the worker's wake-up, a goal, a signal
+            // (or the backstop); `finished` is set before the wake-up is sent, so
+            // a run that ends before the wait starts is not missed.
+            while !finished.load(Ordering::Acquire) {
+                inbox.wait(WORKER_WAIT_BACKSTOP, stats);
                 let superseded = inbox.collect_goals(active, stats);
                 if (superseded || inbox.terminate) && !cancel.load(Ordering::Relaxed) {
                     tracing::info!(
@@ -712,6 +753,10 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
     let _g_pose = waitset
         .attach_notification(poses.listener())
         .map_err(attach_error)?;
+    let (worker_notifier, worker_done) = wakeup_pair()?;
+    let _g_worker = waitset
+        .attach_notification(&worker_done)
+        .map_err(attach_error)?;
     let mut d = Daemon {
         config,
         field: FieldMirror::with_config(AttitudeLimits::of(&config.policy)),
@@ -732,6 +777,8 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             costs: &costs,
             increments: &increments,
             poses: &poses,
+            worker_done: &worker_done,
+            worker_notifier: &worker_notifier,
             shutdown,
             pending_goals: Vec::new(),
             terminate: false,
