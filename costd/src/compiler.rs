@@ -60,6 +60,27 @@ struct Scratch {
 }
 
 /// Compiles the eight-heading query field of one vehicle, policy and method.
+///
+/// ```
+/// use costd::{Compiler, Method};
+/// use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
+/// use terrain::{GridGeometry, Heading, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
+///
+/// let g = GridGeometry::new(0.0, 0.0, 0.2, 40, 30).unwrap();
+/// let mut map = TerrainMap::new(g, 1, MapParams::default()).unwrap();
+/// let flat = MapCell { z_support_m: 0.0, z_upper_m: 0.0, confidence: 1.0, surface: 1,
+///     flags: cell_flags::GEOMETRY_OBSERVED | cell_flags::SURFACE_OBSERVED, reserved: 0 };
+/// let header = MapIncrementHeader { flags: increment_flags::NEW_MAP, patch_w: 40, patch_h: 30,
+///     ..map.header_template() };
+/// let changes = map.apply(&header, &vec![flat; 1200]).unwrap();
+/// let mut compiler = Compiler::new(&VehicleParams::default(), &Policy::default(), Method::Vctp,
+///     &SurfaceCatalogue::builtin(), 0.2).unwrap();
+/// let mut field = compiler.full(&map).unwrap();
+/// assert_eq!(field.k(g.index(20, 15), Heading::new(0)), Some(1.0)); // flat pavement
+/// // Later increments: recompute only the affected pairs.
+/// let stats = compiler.update(&map, &changes, &mut field).unwrap();
+/// assert!(stats.full_rebuild); // a NEW_MAP increment rebuilds everything
+/// ```
 #[derive(Debug)]
 pub struct Compiler {
     kernel: Kernel,

@@ -1,21 +1,18 @@
 //! Runtime-dispatched instruction sets of the query kernel (**ours**, issue 12;
-//! docs/decisions.md "Kernel SIMD").
+//! docs/decisions.md "Kernel SIMD"; docs/design.md §4).
 //!
-//! The kernel is written once, as plain Rust over fixed-size lane arrays
-//! (`[f32; 8]`), and compiled twice: for the baseline target (x86-64: SSE2) and,
-//! through [`pulp`]'s safe `V3::vectorize`, for x86-64-v3 (AVX2, FMA, BMI2), where
-//! the eight lanes of a row block fill one 256-bit register. The CPU is probed once
-//! at run time; no `unsafe` in this crate.
+//! The kernel is written once, as plain Rust over fixed-size lane arrays (`[f32; 8]`),
+//! and compiled twice: for the baseline target (x86-64: SSE2) and, through [`pulp`]'s
+//! safe `V3::vectorize`, for x86-64-v3 (AVX2, FMA, BMI2), where a row block's eight
+//! lanes fill one 256-bit register. The CPU is probed once at run time; no `unsafe`.
 //!
-//! **Bit-identical across levels, by construction.** Enabling target features only
-//! changes which instructions LLVM may pick, never the IEEE operations the source
-//! asks for: Rust does not contract `a * b + c` into a fused multiply-add (no
-//! `fp-contract`), does not reassociate float sums, and `atan`/`sqrt` are the same
-//! correctly specified calls at every level. So the kernel uses no `mul_add` at all
-//! — a fused multiply-add rounds once instead of twice, and using it only on the
-//! AVX2 path would change bits; using it everywhere would make the SSE2 path call
-//! the (slow) software `fmaf`. The test `tests/simd_levels.rs` compiles every
-//! method's field at each available level and compares them bit for bit.
+//! **Bit-identical across levels, by construction**: target features change which
+//! instructions LLVM may pick, never the IEEE operations asked for (Rust neither
+//! contracts `a * b + c` into a fused multiply-add nor reassociates float sums;
+//! `atan`/`sqrt` are the same calls at every level). So the kernel uses no `mul_add`:
+//! only on AVX2 it would change bits, everywhere it would make SSE2 call the slow
+//! software `fmaf`. `costd/tests/selective.rs` (`every_simd_level_gives_the_scalar_bits`)
+//! compares every method's field at each available level bit for bit.
 
 use crate::CostError;
 

@@ -1,22 +1,16 @@
 //! A quick, exact answer to "is the goal cut off?" before a repair's D* Lite search
-//! (docs/design.md §6, ours).
+//! (ours, docs/design.md §6 "A goal cut off by an update").
 //!
-//! When a field update cuts the goal region off from the start (a block closing the
-//! only way into a pocket), D* Lite proves it by raising every vertex it had settled
-//! to +∞: at 250k cells that is tens of thousands of expansions (≈ 130 ms) for an
-//! answer a flood of the small side gives in microseconds. [`ReachScratch::probe`]
-//! floods the guidance graph breadth-first from both ends in turn — forward along
-//! finite edges from the start, backward along finite edges into the goal region —
-//! at most `limit` cells each:
-//! - one side runs out of cells without meeting the other: the start cannot reach
-//!   the goal, exactly the conclusion D* Lite would reach (its cost-to-go of the start
-//!   is +∞ iff no finite path exists); [`Reach::CutOff`];
-//! - the two floods meet: a finite path exists; [`Reach::Connected`];
-//! - both reach `limit`: not decided; [`Reach::Unknown`].
-//!
-//! Only finiteness of edges is read, never their prices, so the answer does not
-//! depend on D* Lite's state. The two visited sets are bitsets of the grid (1 bit
-//! per cell and side), kept between calls and cleared only where they were set.
+//! [`ReachScratch::probe`] floods the guidance graph breadth-first from both ends in
+//! turn — forward along finite edges from the start, backward along finite edges into
+//! the goal region — at most `limit` cells each. One side runs out of cells without
+//! meeting the other: the start cannot reach the goal, exactly D* Lite's conclusion
+//! (its start's cost-to-go is +∞ iff no finite path exists, which it proves only by
+//! raising every settled vertex: ≈ 130 ms at 250k cells), [`Reach::CutOff`]; the two
+//! floods meet: [`Reach::Connected`]; both reach `limit`: [`Reach::Unknown`]. Only
+//! finiteness of edges is read, never their prices, so the answer does not depend on
+//! D* Lite's state. The visited sets are bitsets of the grid (1 bit per cell and
+//! side), kept between calls and cleared only where they were set.
 
 use crate::dstar::EdgeCosts;
 use terrain::{GridGeometry, Heading};

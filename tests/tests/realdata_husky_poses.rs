@@ -1,20 +1,17 @@
 //! The path a real robot drove, checked against the map made from its own scan
 //! (issue 20, docs/design.md §13): the monoforce Husky bag (`$VCTP_REALDATA/bags/
 //! monoforce_husky`, never copied into the repository) holds one Ouster scan and
-//! eight minutes of SLAM poses (`/tf` map -> base_link at ≈ 1 Hz) of the robot
-//! driving through a forest. The scan is stamped 7 s before the first pose, over
-//! which the robot stands still (the poses move 0.01 m in their first 7 s), so it is
-//! placed in `map` with `--tf-tolerance 7.1`.
+//! eight minutes of SLAM poses (`/tf` map -> base_link at ≈ 1 Hz) of the robot driving
+//! through a forest. The scan is stamped 7 s before the first pose, over which the
+//! robot stands still (0.01 m), so it is placed in `map` with `--tf-tolerance 7.1`.
 //!
-//! Along the driven path (the poses, interpolated every 0.25 s) the field of
-//! config/husky.toml must find the cells admissible at the recorded heading's bin,
-//! and its fitted pitch and roll must match the robot's own recorded attitude. Only
-//! poses *registered* with the scan are judged: the height of base_link above the
-//! scan's ground there is that of the first pose within [`REGISTRATION_M`] — later
-//! in the run the SLAM poses drift against the scan (base_link ends 0.2–0.26 m
-//! higher above the scan's ground than at the start), and a pose that is not where
-//! the scan's ground says it is cannot judge the map. Without `VCTP_REALDATA` the
-//! test prints "skipped: VCTP_REALDATA is unset" and passes.
+//! Along the driven path (poses interpolated every 0.25 s) the field of
+//! config/husky.toml must find the cells admissible at the recorded heading's bin, and
+//! its fitted pitch and roll must match the robot's recorded attitude, at the poses
+//! *registered* with the scan: base_link's height above the scan's ground within
+//! [`REGISTRATION_M`] of the first pose's (later the SLAM poses drift: base_link ends
+//! 0.2–0.26 m higher). Without `VCTP_REALDATA` the test prints "skipped:
+//! VCTP_REALDATA is unset" and passes.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use mapper::sensors::hygiene::{Hygiene, SelfBox};

@@ -1,19 +1,17 @@
-//! Stages die with their launcher, and leave nothing behind in `/dev/shm`.
+//! Stages die with their launcher, and leave nothing behind in `/dev/shm`
+//! (docs/design.md §11 "Launcher faults").
 //!
 //! The launcher (`vctp run`, `vctp stress`) starts each stage with
-//! [`EXIT_WITH_PARENT_ENV`] set. A stage calls [`exit_with_parent`] at start-up:
-//! a watchdog thread polls the parent PID (`getppid`, through the safe
-//! `std::os::unix::process::parent_id`) and, when it changes (the launcher died,
-//! even by `kill -9`, and the stage was re-parented), sends SIGTERM to its own
-//! process, so the stage's normal shutdown path runs (iceoryx2 turns SIGTERM into a
-//! termination request) and its node and services are removed. The stage then
-//! calls [`parent_died`] and, if so, [`remove_dead_nodes`] for the launcher's own
-//! node. If the clean shutdown does not finish within [`PARENT_DEATH_GRACE`], the
-//! watchdog exits the process.
-//!
-//! This was chosen over `PR_SET_PDEATHSIG` in a `pre_exec` hook, which needs
-//! `unsafe` code in the launcher (the workspace denies it) and would kill the
-//! stage without a clean shutdown.
+//! [`EXIT_WITH_PARENT_ENV`] set. A stage calls [`exit_with_parent`] at start-up: a
+//! watchdog thread polls the parent PID (`getppid`, through the safe
+//! `std::os::unix::process::parent_id`) and, when it changes (the launcher died, even
+//! by `kill -9`, and the stage was re-parented), sends SIGTERM to its own process, so
+//! the stage's normal shutdown path runs (iceoryx2 turns SIGTERM into a termination
+//! request) and its node and services are removed. The stage then calls
+//! [`parent_died`] and, if so, [`remove_dead_nodes`] for the launcher's own node. If
+//! the clean shutdown does not finish within [`PARENT_DEATH_GRACE`], the watchdog
+//! exits the process. Chosen over `PR_SET_PDEATHSIG` in a `pre_exec` hook, which needs
+//! `unsafe` code (the workspace denies it) and kills without a clean shutdown.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;

@@ -1,34 +1,16 @@
 //! Point-cloud fusion (docs/design.md §12): registered points with an optional
 //! class label → the map's cells at its resolution, and per batch of points the one
-//! increment that covers exactly the cells it changed.
+//! increment that covers exactly the cells it changed (an example is on [`Fusion`]).
 //!
 //! Pure: no I/O, no IPC (the LAS reader is [`crate::sensors::las`]; the ROS 2 bag
 //! reader and the `mapper` process feed the same API).
 //!
-//! Per cell (bounded, [`cell::CellAccumulator`]): `z_support` is a low quantile of
-//! the returns (nearest rank, capped at the 8th-lowest: the lower support, not the
-//! maximum), `z_upper` the highest return, the surface the label with most votes
-//! and γ = c_win / (n_labelled + k); a cell with fewer than `min_points` returns stays
-//! unobserved. Obstructions come from the map's own stamping rule (span or support
-//! step above 0.30 m, `terrain::stamping`) plus the source flag from obstruction-labelled
-//! returns. Optionally a gated local plane fills a small start patch, flagged
-//! *inferred* ([`StartFill`]).
-//!
-//! Use:
-//! ```
-//! use mapper::fusion::{Fusion, FusionParams, Point};
-//! use terrain::GridGeometry;
-//! let g = GridGeometry::new(0.0, 0.0, 0.2, 50, 50).unwrap();
-//! let mut f = Fusion::new(g, 7, FusionParams::default()).unwrap();
-//! // 400 returns at z = 0.5 m in the cell [1.0, 1.2) × [1.0, 1.2).
-//! let pts: Vec<Point> = (0..400).map(|k| Point::new(1.05 + 0.005 * (k % 20) as f64,
-//!     1.05 + 0.005 * (k / 20) as f64, 0.5)).collect();
-//! let out = f.add_batch(&pts, 1_000).unwrap();
-//! let inc = out.increment.unwrap(); // the first increment carries NEW_MAP
-//! assert_eq!(out.changes.cells.len(), 1);
-//! assert_eq!(f.map().z_support()[out.changes.cells[0] as usize], 0.5);
-//! # let _ = inc;
-//! ```
+//! Per cell ([`cell::CellAccumulator`], docs/design.md §12 "Per cell"): `z_support` is
+//! a low quantile of the returns (capped at the 8th-lowest), `z_upper` the highest,
+//! the surface the label with most votes and γ = c_win / (n_labelled + k); fewer than
+//! `min_points` returns stay unobserved. Obstructions: the map's stamping rule
+//! (`terrain::stamping`) plus obstruction-labelled returns. Optionally a gated local
+//! plane fills a small start patch, flagged *inferred* ([`StartFill`]).
 
 pub mod bins;
 pub mod cell;
@@ -91,6 +73,21 @@ pub struct BatchStats {
 }
 
 /// Incremental fusion onto one fixed grid.
+///
+/// ```
+/// use mapper::fusion::{Fusion, FusionParams, Point};
+/// use terrain::GridGeometry;
+/// let g = GridGeometry::new(0.0, 0.0, 0.2, 50, 50).unwrap();
+/// let mut f = Fusion::new(g, 7, FusionParams::default()).unwrap();
+/// // 400 returns at z = 0.5 m in the cell [1.0, 1.2) × [1.0, 1.2).
+/// let pts: Vec<Point> = (0..400).map(|k| Point::new(1.05 + 0.005 * (k % 20) as f64,
+///     1.05 + 0.005 * (k / 20) as f64, 0.5)).collect();
+/// let out = f.add_batch(&pts, 1_000).unwrap();
+/// let inc = out.increment.unwrap(); // the first increment carries NEW_MAP
+/// assert_eq!(out.changes.cells.len(), 1);
+/// assert_eq!(f.map().z_support()[out.changes.cells[0] as usize], 0.5);
+/// # let _ = inc;
+/// ```
 #[derive(Debug, Clone)]
 pub struct Fusion {
     params: FusionParams,

@@ -1,32 +1,17 @@
-//! Sensor hygiene (docs/design.md §13): which returns of a scan are kept, one rule
-//! for ROS 2 bags ([`super::ros2`]) and live points ([`super::live`]). Pure: no I/O.
+//! Sensor hygiene (docs/design.md §13 "Sensor hygiene"): which returns of a scan are
+//! kept, one rule for ROS 2 bags ([`super::ros2`]) and live points ([`super::live`]).
+//! Pure: no I/O.
 //!
 //! Every return is judged in the **sensor frame**, before its transform, and gets
-//! exactly one verdict, tried in this order:
-//!
-//! 1. **non-finite** — x, y or z NaN or infinite;
-//! 2. **zero** — x = y = z = 0 exactly: organized clouds (Ouster, Velodyne drivers)
-//!    mark a missing return with zeros, even with `is_dense = true`;
-//! 3. **self box** — inside an axis-aligned box around the vehicle's own body,
-//!    given in the sensor frame or in a body frame (e.g. `base_link`; the caller
-//!    supplies the sensor → box-frame transform: the bag's tf or the file's
-//!    `sensor_pose`);
-//! 4. **min range** / 5. **max range** — the distance from the sensor origin below
-//!    `min_range_m` or above `max_range_m`.
-//!
-//! A crop rectangle in map metres ([`Crop`]) is judged after the transform.
-//! Dropped returns are counted per cause ([`DropCounts`]), never an error.
-//!
-//! The self-box file (`--self-box FILE`, `config/self_box_husky.toml`):
-//! ```toml
-//! frame = "base_link"           # or "sensor": the cloud's own frame
-//! min_m = [-0.60, -0.45, -0.25] # box corners in that frame, m
-//! max_m = [0.60, 0.45, 0.90]
-//! min_range_m = 1.0             # optional: the default --min-range with this box
-//! [sensor_pose]                 # optional: the sensor in `frame`, where no tf says it
-//! xyz_m = [-0.01, -0.01, 0.542]
-//! rpy_deg = [0.0, 0.0, 0.0]
-//! ```
+//! exactly one verdict, tried in this order: **non-finite** (x, y or z); **zero**
+//! (x = y = z = 0 exactly: organized clouds mark a missing return so, even with
+//! `is_dense = true`); **self box** (inside an axis-aligned box around the vehicle's
+//! body, in the sensor frame or a body frame such as `base_link`, the caller supplying
+//! the sensor → box-frame transform: the bag's tf or the file's `sensor_pose`);
+//! **min range** / **max range** from the sensor origin. A crop rectangle in map
+//! metres ([`Crop`]) is judged after the transform. Dropped returns are counted per
+//! cause ([`DropCounts`]), never an error. The self-box file, field by field:
+//! `config/self_box_husky.toml`.
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 

@@ -1,23 +1,17 @@
 //! Plausibility checks of a survey file (pure): does the header's CRS agree with
-//! the coordinates, and is z an elevation or a height above ground?
+//! the coordinates, and is z an elevation or a height above ground? Both are
+//! decisions of ours (docs/design.md §12, "A CRS that contradicts the coordinates",
+//! "Height-normalised tiles"):
 //!
-//! **CRS vs coordinates [decision, ours].** A geographic CRS (degrees) whose
-//! header bounds leave ±180° / ±90° is contradicted: the numbers are projected
-//! lengths and the CRS record is wrong (often a default an exporter wrote);
-//! `--units` says what they are. A projected CRS whose header bounds lie within
-//! ±180 / ±90 and span less than 1 unit on both axes (yet more than 0) reads as
-//! longitude/latitude degrees: a sub-metre "tile" at the false origin is far
-//! less likely than a geographic file labelled projected; `--units` overrides.
-//!
-//! **Height-normalised tiles [decision, ours].** Some tools subtract the ground
-//! from every return (z = height above ground, for forestry). Mapped as it is,
-//! the ground lies at 0 m everywhere and every slope is lost. A tile is taken for
-//! normalised when it spans at least [`NORMALISED_MIN_SPAN_M`] on both axes and
-//! either its ground class (2; at least [`NORMALISED_MIN_GROUND`] points) has
-//! |mean| ≤ 0.5 m with standard deviation ≤ 0.5 m, or the lowest returns of its
-//! 10 m blocks (blocks with at least 3 points, at least 9 blocks) have |median| ≤
-//! 0.5 m and a 10–90 % spread ≤ 1 m. Real terrain that flat at sea level (a polder,
-//! a beach) also matches: `--allow-normalised` maps it anyway.
+//! - a geographic CRS whose header bounds leave ±180° / ±90° is contradicted (the
+//!   numbers are projected lengths; often a default an exporter wrote); a projected
+//!   CRS whose bounds lie within ±180 / ±90 and span less than 1 unit on both axes
+//!   (yet more than 0) reads as degrees; `--units` overrides either;
+//! - a tile is taken for height-normalised when it spans at least
+//!   [`NORMALISED_MIN_SPAN_M`] on both axes and either its ground class (2; at least
+//!   [`NORMALISED_MIN_GROUND`] points) has |mean| ≤ 0.5 m and σ ≤ 0.5 m, or the lowest
+//!   returns of its 10 m blocks (≥ 3 points each, ≥ 9 blocks) have |median| ≤ 0.5 m and
+//!   a 10–90 % spread ≤ 1 m; `--allow-normalised` maps it anyway (a polder, a beach).
 
 use crate::fusion::Point;
 use std::collections::HashMap;

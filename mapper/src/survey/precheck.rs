@@ -1,20 +1,18 @@
-//! Checks of a LAS/LAZ header's numbers that the `las` and `laz` crates trust,
-//! run before they open the file (found by fuzzing, docs/fuzzing.md):
+//! Checks of a LAS/LAZ header's numbers that the `las` and `laz` crates trust, run
+//! before they open the file (found by fuzzing: docs/fuzzing.md crashes 2 and 3):
 //!
 //! - **point extent**: las 0.10 computes the end of the point records as
-//!   `offset_to_point_data + points × record_length` unchecked
-//!   (`raw/header.rs:359`): a LAS 1.4 header declaring 3.6 × 10¹⁸ points of 41
-//!   bytes overflows (a panic with overflow checks, a wrapped offset without).
-//!   Such a header is refused with its numbers.
-//! - **LAZ chunk table**: laz 0.12 allocates the chunk table from the chunk
-//!   count the file states (`Vec::with_capacity(number_of_chunks)`, 16 bytes an
-//!   entry) before reading any entry: a 1 KB file claiming 1.5 × 10⁹ chunks asks
-//!   for 25 GB and aborts the process. Every chunk holds at least the 4 initial
-//!   bytes of its arithmetic-coded stream, so a file of N bytes cannot have more
-//!   than N / 4 chunks; a larger count is refused, with the file's numbers.
+//!   `offset_to_point_data + points × record_length` unchecked (`raw/header.rs:359`:
+//!   3.6 × 10¹⁸ points of 41 bytes overflow), so a header whose records would end
+//!   beyond 2⁶⁴ bytes is refused with its numbers;
+//! - **LAZ chunk table**: laz 0.12 allocates the table from the stated chunk count
+//!   (`Vec::with_capacity`, 16 bytes an entry) before reading any entry (1.5 × 10⁹
+//!   chunks in a 1 KB file ask for 25 GB); every chunk holds at least the 4 initial
+//!   bytes of its arithmetic-coded stream, so more than N / 4 chunks in a file of N
+//!   bytes is refused, with the file's numbers.
 //!
-//! Anything these checks cannot read (a short header, an offset outside the file)
-//! is left to the `las`/`laz` readers, which report it themselves.
+//! Anything else (a short header, an offset outside the file) is left to the
+//! `las`/`laz` readers, which report it themselves (docs/design.md §11.1).
 
 use std::io::{Read, Seek, SeekFrom};
 

@@ -1,27 +1,11 @@
-//! The bounded retained-route check (ours, docs/design.md §6 "Retained route"): after
-//! a cost update only the stretch of the held route whose checked footprint can
-//! touch a changed cell is re-checked, with the planner's own checks
-//! ([`Planner::route_feasible`]) on that stretch.
-//!
-//! Why it gives the full check's verdict on a route that passed the full check on
-//! the previous inputs: every check of [`Planner::route_feasible`] is a conjunction
-//! over the route's segments (start connection, primitive steps, final connection)
-//! of tests that read the field and the obstruction layer only inside the segment's
-//! footprint — the cells nearest its samples (∫K ds, admissibility, attitude), the
-//! obstruction centres inside the body + d_safe rectangle at each fine sample
-//! (clearance; the distance-transform early-outs are sound, so they never change an
-//! answer), the primitive's swept cells, and a connector's grown swept rectangles —
-//! plus tests of the geometry alone (joins, the requested start, turning). A
-//! segment whose footprint holds no changed cell therefore keeps its verdict, and
-//! the route's verdict is that of the touched segments. Each run of consecutive
-//! touched segments is checked as its own route (its joins included, the joins to
-//! untouched neighbours being geometry that did not change), with the route's
-//! samples re-based to the run's start so the turning check reads the same speeds.
-//!
-//! The footprint box of a segment is deliberately generous: the disc around its
-//! middle pose of radius half its length (no point of a segment is farther along
-//! it) plus the largest rectangle half-diagonal any check uses plus two cells, and
-//! the bounding box of a primitive's swept and sample cells. Pure: no IPC.
+//! The bounded retained-route check (ours, docs/design.md §6 "Retained route and
+//! repair", §6.2): after a cost update only the stretch of the held route whose
+//! checked footprint can touch a changed cell is re-checked, with the planner's own
+//! checks ([`Planner::route_feasible`]) on that stretch. Each run of consecutive
+//! touched segments is checked as its own route (its joins included), with the
+//! route's samples re-based to the run's start so the turning check reads the same
+//! speeds. Why this gives the full check's verdict, and how generous a segment's
+//! footprint box is: docs/design.md §6.2. Pure: no IPC.
 
 use crate::check::Obstacles;
 use crate::field::CostView;

@@ -1,24 +1,16 @@
 //! A pre-pass over MCAP record and chunk framing, run on the whole input before the
-//! mcap `LinearReader` sees any byte ([`super::for_each_record`]).
+//! mcap `LinearReader` sees any byte ([`super::for_each_record`]). Why: docs/fuzzing.md
+//! "The MCAP framing pre-pass" (mcap 0.26's reader subtracts an inner record's length
+//! from an uncompressed chunk's remaining size unchecked, `sans_io/linear_reader.rs:745`).
 //!
-//! mcap 0.26's `LinearReader` subtracts an inner record's length from an
-//! uncompressed chunk's remaining size without checking that the record fits
-//! (`sans_io/linear_reader.rs:745`): with overflow checks a crafted file panics
-//! the reader, without them the subtraction wraps (docs/fuzzing.md). This pass
-//! walks the framing the reader will walk and refuses what it cannot handle:
-//!
-//! - every top-level record (opcode, u64 length, body) fits in the input;
-//! - every Chunk record's header (40 fixed bytes + its compression name) fits in
-//!   the chunk record, and so does its records section (`compressed_size`);
-//! - inside an **uncompressed** chunk, every record fits in the records section
-//!   and the records fill it exactly. (The records of a compressed chunk are only
-//!   seen after decompression, where the reader checks them against the
-//!   decompressed size itself.)
-//!
-//! The walk stops at the Footer record (the end magic and anything after it are
-//! the reader's to check), and leaves a missing start magic and a truncation on a
-//! record boundary to the reader too, so those keep the reader's own error texts.
-//! It allocates nothing and reads each framing byte once.
+//! It refuses: a top-level record (opcode, u64 length, body) that does not fit the
+//! input; a Chunk whose header (40 fixed bytes + its compression name) or records
+//! section (`compressed_size`) does not fit the chunk record; inside an
+//! **uncompressed** chunk, a record that does not fit the records section, or records
+//! that do not fill it exactly (a compressed chunk's records are checked by the reader
+//! against the decompressed size). It stops at the Footer, leaves a missing start
+//! magic and a truncation on a record boundary to the reader (its own error texts),
+//! allocates nothing and reads each framing byte once.
 
 use mcap::records::op;
 

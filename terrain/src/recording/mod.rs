@@ -1,27 +1,18 @@
-//! MCAP recordings of map increments (docs/design.md §8, `docs/recording.md`).
+//! MCAP recordings of map increments (docs/design.md §8 and §11.1 "Recordings";
+//! `docs/recording.md` the format; docs/fuzzing.md the hardening).
 //!
-//! A recording has one channel [`TOPIC`] whose messages are the increment bytes
-//! exactly as in shared memory (88-byte header + `patch_w × patch_h` 16-byte cells,
-//! `docs/ipc.md`), with `log_time = stamp_ns`; a schema record [`SCHEMA_NAME`] whose
-//! data is a JSON description of that layout; and optionally a metadata record
-//! [`SCENARIO_METADATA`] with the scenario's start, goal, family and variant.
+//! One channel [`TOPIC`] of increment bytes exactly as in shared memory (`log_time =
+//! stamp_ns`), a schema record [`SCHEMA_NAME`] (JSON of the layout) and optionally a
+//! [`SCENARIO_METADATA`] record. Reading is hardened for untrusted files: the framing
+//! pre-pass [`check_framing`], then the sans-io `LinearReader` with a record length
+//! limit, chunk and section CRCs validated before use, bounds-checked parsers of the
+//! few record kinds used, and caps on message bytes and count ([`ReadLimits`]).
 //!
-//! Reading is hardened for untrusted files: a pre-pass over record and chunk framing
-//! ([`check_framing`], so that mcap's unchecked chunk arithmetic is never reached),
-//! then the sans-io `LinearReader` with a record
-//! length limit, chunk CRCs validated before any record of a chunk is used, data and
-//! summary section CRCs validated, our own bounds-checked parsers for the few record
-//! kinds we use, and caps on total message bytes and message count ([`ReadLimits`]).
-//! [`validate`] additionally replays the increments into a [`crate::TerrainMap`].
-//!
-//! API: [`encode_recording`] / [`write_recording`] write; [`decode_recording`] /
-//! [`read_recording`] read and decode; [`read_raw`] / [`read_raw_recording`] /
-//! [`read_messages`] read the message bytes unchanged for a replayer (each checked
-//! to decode); [`validate`] replays into a map and names the first bad increment.
-//! [`read_file`], [`for_each_record`] and [`records`] are the hardened MCAP layer
-//! underneath, shared with the mapper's ROS 2 bag reader.
-//!
-//! This is the only module of the crate that does file I/O.
+//! Write: [`encode_recording`], [`write_recording`]. Read and decode:
+//! [`decode_recording`], [`read_recording`]; bytes unchanged for a replayer (each
+//! checked to decode): [`read_raw`], [`read_raw_recording`], [`read_messages`];
+//! [`validate`] replays into a [`crate::TerrainMap`]. The hardened MCAP layer, shared
+//! with the mapper's bag reader: [`read_file`], [`for_each_record`], [`records`].
 
 mod error;
 mod framing;

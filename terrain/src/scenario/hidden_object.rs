@@ -9,16 +9,9 @@
 //!       │ x < 9 m│  │  │  │  └──┘ │  │  │  │  │  │  (z_upper +1.5 m, OBSTRUCTION)
 //!  y=0  └────────┴──┴──┴──┴──┴──┴──┴──┴──┴──┴──┴──┘
 //! ```
-//!
-//! The ground is dirt with a gentle undulation z = a·sin(2πx/λx + φx)·sin(2πy/λy + φy)
-//! (a = 3–6 cm, λ = 8–14 m: slopes ≤ 2.7°). Increment 1 (new map) observes x < 9 m,
-//! the start area; increments 2–17 each observe the next 2 m band over the full
-//! height, unrevealed cells staying unobserved. The final increment re-sends the cells
-//! of a 2 × 4 m block centred on the direct line at x = 18–23 m (lateral offset
-//! ≤ 0.6 m; its long side across the line in even variants, along it in odd ones):
-//! support unchanged, z_upper 1.5 m above it and the source's OBSTRUCTION flag, so
-//! cells that were free ground flip to obstructions. Detours pass on either side
-//! (≥ 7 m of free ground between the block and the map edges).
+//! Every parameter and why: docs/scenarios.md "Hidden object". Gently undulating dirt;
+//! increment 1 (new map) observes x < 9 m, increments 2–17 the next 2 m bands, the
+//! final one turns a 2 × 4 m block on the line at x = 18–23 m into obstructions.
 
 use super::canvas::{ground_cell, surface_ids as sid, Canvas, Rect, Sequencer};
 use super::rng::SplitMix64;

@@ -8,12 +8,9 @@
 //!       │▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓▓│  paved shoulder, 3–4 m, banked β₂
 //!  y=0  └──────────────────────────────────────────┘  dirt, flat at the shoulder top
 //! ```
-//!
-//! Each shoulder rises away from the grass at its own angle β (4–9°, seeded per side),
-//! joined to the grass and to the flat dirt beyond by 0.6 m C¹ blends: driving on a
-//! shoulder means rigid pavement but roll ≈ β; the grass is level but yields. Under
-//! 20°/15° limits every shoulder is admissible; under 6°/6° only the flatter ones.
-//! Fully observed, four row bands.
+//! Every parameter and why: docs/scenarios.md "Joint-policy bank". Each shoulder is
+//! banked at its own angle β (4–9°, seeded per side): rigid pavement but roll ≈ β;
+//! the grass is level but yields. Fully observed, four row bands.
 
 use super::canvas::{ground_cell, soft_ramp, surface_ids as sid, Canvas, Sequencer};
 use super::rng::SplitMix64;

@@ -1,27 +1,18 @@
 //! ROS 2 bags as sensor input (docs/design.md §13): `sensor_msgs/msg/PointCloud2`
 //! scans on one topic, transformed into the map frame with the bag's `/tf` and
-//! `/tf_static` (`tf2_msgs/msg/TFMessage`), in time order, one [`Scan`] each.
+//! `/tf_static` (`tf2_msgs/msg/TFMessage`), in time order, one [`Scan`] each. Modules:
+//! [`storage`] (a bag directory or one storage file, by magic bytes); [`bag`] (MCAP
+//! through [`terrain::recording`]'s hardened record loop, sqlite3 through [`db3`]);
+//! [`cdr`] (the two messages); [`cloud`] (points by the message's own `fields`);
+//! [`tf`] (interpolated at each scan's stamp, never extrapolated); [`labels`] (the bag
+//! config); [`fuse`] (increments, one batch per scan).
 //!
-//! - [`storage`]: a bag directory (`metadata.yaml`: storage plugin and files) or
-//!   one storage file, told apart by magic bytes;
-//! - [`bag`]: reading MCAP files with the hardened record loop of
-//!   [`terrain::recording`] and, through [`db3`], sqlite3 files into one
-//!   [`bag::BagBuilder`];
-//! - [`cdr`]: CDR decoding of the two messages (the `cdr-encoding` crate, serde);
-//! - [`cloud`]: point bytes decoded by the message's own `fields` (any order,
-//!   offset, datatype, point step, row step and byte order);
-//! - [`tf`]: the transform tree, interpolated at each scan's stamp (lerp of the
-//!   translation, slerp of the rotation), never extrapolated;
-//! - [`labels`]: the bag config (label field, label → surface table);
-//! - [`fuse`]: a bag fused into increments, one batch per scan.
-//!
-//! The map frame is the root of the tf tree unless [`BagOptions::frame`] names
-//! another. A malformed message (CDR, a field layout that does not fit its bytes,
-//! a non-finite transform, a frame with two parents) is an error naming the topic,
-//! the message index and the field; a scan whose transform is missing at its stamp
-//! is dropped ([`ScanOutcome::Dropped`], with a [`ScanDropCause`]) and the caller
-//! counts it; returns are judged by [`crate::sensors::hygiene`] (non-finite, zero,
-//! self box, range, crop) and the dropped ones counted per cause ([`Scan::drops`]).
+//! The map frame is the tf root unless [`BagOptions::frame`] names another. A
+//! malformed message (CDR, a field layout that does not fit its bytes, a non-finite
+//! transform, a frame with two parents) is an error naming topic, message index and
+//! field; a scan without a transform at its stamp is dropped ([`ScanOutcome::Dropped`],
+//! [`ScanDropCause`]) and counted; returns are judged by [`crate::sensors::hygiene`]
+//! and the dropped ones counted per cause ([`Scan::drops`]).
 
 pub mod bag;
 pub mod cdr;
