@@ -5,7 +5,7 @@ use crate::dstar::EdgeCosts;
 use terrain::{GridGeometry, Heading};
 
 /// Cost units per cost metre of the integer A* (pathfinding needs `Ord` costs).
-pub const MICRO: f64 = 1e6;
+pub(crate) const MICRO: f64 = 1e6;
 
 /// Cost (cost metres) of the cheapest grid path from `start` to any cell of `goals`
 /// with a fresh A* (octile heuristic), or `None` when unreachable.

@@ -65,7 +65,7 @@ pub fn primitive_work(
 
 /// Refuses a vehicle/resolution whose primitive set would exceed
 /// [`MAX_SWEPT_ENTRIES`] or [`MAX_SWEPT_VISITS`], naming the inputs.
-pub fn check_primitive_work(
+pub(crate) fn check_primitive_work(
     vehicle: &VehicleParams,
     params: &PlannerParams,
     resolution_m: f64,

@@ -60,7 +60,7 @@ fn dt1(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 
 /// Distance (m) from every cell centre to the nearest cell with `site[c] == true`
 /// (∞ when there is none).
-pub fn distance_m(geometry: &GridGeometry, site: &[bool]) -> Vec<f32> {
+pub(crate) fn distance_m(geometry: &GridGeometry, site: &[bool]) -> Vec<f32> {
     let w = geometry.width as usize;
     let h = geometry.height as usize;
     let n = w.max(h);

@@ -5,10 +5,10 @@
 //! that explain it, never as a silent reach.
 //!
 //! ```
-//! use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
+//! use plannerd::{judge_support, EvidencePolicy, SupportEvidence};
 //! let policy = EvidencePolicy::default();
 //! // Support fitted over 40 % of the route: unverified.
-//! let e = judge(0.4, 0.1, 0.3, &policy);
+//! let e = judge_support(0.4, 0.1, 0.3, &policy);
 //! assert!(matches!(e, SupportEvidence::Insufficient { .. }));
 //! assert!(e.explain().contains("40.0 %"));
 //! ```

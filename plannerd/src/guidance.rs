@@ -1,14 +1,10 @@
-//! Grid guidance (docs/design.md §6): D* Lite edge prices from the query field, the guidance
-//! path Π_g and its distance field for the w_g term of Eq. 4.
+//! Grid guidance (docs/design.md §6): D* Lite edge prices from the query field and the
+//! guidance path Π_g (its distance for the w_g term of Eq. 4: `crate::path_distance`).
 
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
-use crate::edt;
 use crate::field::CostView;
 use terrain::Heading;
 use terrain::QueryField;
-
-/// Reverse travel multiplier m(reverse) of Eq. 4.
-pub const REVERSE_MULTIPLIER: f64 = 1.25;
 
 /// Edge prices of docs/design.md §6 read from a query field: the edge c → c′ in grid
 /// direction h costs its length × mean(K(c), K(c′)) at the cheaper admissible choice
@@ -67,22 +63,12 @@ impl<F: CostView + ?Sized> EdgeCosts for FieldEdges<'_, F> {
     }
 }
 
-/// The guidance path Π_g (cell indices from start to goal) by following settled
-/// g-values; `None` when the goal is unreachable. At most `max_cells` cells.
-pub fn guidance_path<E: EdgeCosts>(
-    dstar: &mut DStarLite,
-    edges: &E,
-    budget: u64,
-    max_cells: usize,
-) -> Result<Option<Vec<usize>>, DStarStop> {
-    let start = dstar.start();
-    guidance_path_from(dstar, start, edges, budget, max_cells)
-}
-
-/// [`guidance_path`] from cell `start`, which need not be the graph's own start
+/// The guidance path Π_g (cell indices from cell `start` to the goal) by following
+/// settled g-values; `None` when the goal is unreachable. At most `max_cells` cells.
+/// `start` need not be the graph's own start
 /// (its heuristic's focus, see [`crate::lattice::search::seed_focus`]): the
 /// settled cost-to-go is exact for any cell, only the expansion order differs.
-pub fn guidance_path_from<E: EdgeCosts>(
+pub(crate) fn guidance_path_from<E: EdgeCosts>(
     dstar: &mut DStarLite,
     start: usize,
     edges: &E,
@@ -107,9 +93,9 @@ pub fn guidance_path_from<E: EdgeCosts>(
 }
 
 /// Edge costs that also report a cancel flag, so that the backward search of
-/// [`guidance_path`] stops when a new goal or SIGTERM cancels the query.
+/// [`guidance_path_from`] stops when a new goal or SIGTERM cancels the query.
 #[derive(Debug, Clone, Copy)]
-pub struct Cancellable<'a, E> {
+pub(crate) struct Cancellable<'a, E> {
     /// The edge costs.
     pub edges: &'a E,
     /// Raised by the caller to cancel.
@@ -129,17 +115,6 @@ impl<E: EdgeCosts> EdgeCosts for Cancellable<'_, E> {
     fn cancelled(&self) -> bool {
         self.cancel.load(std::sync::atomic::Ordering::Relaxed)
     }
-}
-
-/// Distance (m) from each cell centre to the nearest cell of `path`.
-pub fn path_distance_m(geometry: &terrain::GridGeometry, path: &[usize]) -> Vec<f32> {
-    let mut site = vec![false; geometry.len()];
-    for &c in path {
-        if let Some(s) = site.get_mut(c) {
-            *s = true;
-        }
-    }
-    edt::distance_m(geometry, &site)
 }
 
 /// The goal region: the cell containing the goal first, then every cell whose

@@ -13,36 +13,50 @@
 //! The planner's decisions beyond the paper (goal region, heuristic, tie-breaking,
 //! exact endpoints, swept check, retention, outcomes): docs/design.md §6.1.
 
+// Public modules: the runtime layers (`cli`, `daemon`, `sim`, as costd's `cli` and
+// `daemon`), and for now `lattice` and `diagnose` (being reworked on another
+// branch) and `check` and `assess` (the tools' experiments, also being reworked,
+// name `check::Obstacles` and `assess::Assessment`): once those land they can be
+// private too, their items in the list below. Everything else is private; the
+// list is what the other crates, the tests and the tools use.
 pub mod assess;
-pub mod baseline;
-pub mod bounds;
+mod baseline;
+mod bounds;
 pub mod check;
 pub mod cli;
 pub mod daemon;
 pub mod diagnose;
-pub mod dstar;
-pub mod edt;
-pub mod error;
-pub mod evidence;
-pub mod field;
-pub mod guidance;
+mod dstar;
+mod edt;
+mod error;
+mod evidence;
+mod field;
+mod guidance;
 pub mod lattice;
-pub mod obstacles;
-pub mod outcome;
-pub mod params;
-pub mod path_distance;
-pub mod planner;
-pub mod pose_watch;
-pub mod progress;
-pub mod reach;
-pub mod route;
+mod obstacles;
+mod outcome;
+mod params;
+mod path_distance;
+mod planner;
+mod pose_watch;
+mod progress;
+mod reach;
+mod route;
 pub mod sim;
-pub mod speed;
+mod speed;
 
-pub use dstar::{DStarLite, EdgeCosts};
+pub use assess::{assess, AssessInputs, Assessment, Metrics};
+pub use baseline::astar_cost;
+pub use bounds::{primitive_work, MAX_SWEPT_ENTRIES, MAX_SWEPT_VISITS};
+pub use check::{fine_check, Obstacles, Violations};
+pub use dstar::{DStarLite, EdgeCosts, CANCEL_CHECK_EVERY};
 pub use error::{AssessError, PlanError};
-pub use guidance::{EdgeTable, FieldEdges};
+pub use evidence::{judge as judge_support, EvidencePolicy, SupportEvidence};
+pub use field::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
+pub use guidance::{goal_cells, EdgeTable, FieldEdges};
 pub use outcome::Outcome;
 pub use params::PlannerParams;
 pub use planner::{PlanResult, Planner, Pose, RetainDecision};
+pub use reach::{Reach, ReachScratch};
 pub use route::{Route, RouteSample, RouteStep};
+pub use speed::{profile as speed_profile, SpeedLimits};

@@ -9,11 +9,11 @@ use ipc_types::VehiclePose;
 
 /// Default largest age of a current pose, ns (500 ms: ten periods of a 20 Hz
 /// localiser).
-pub const DEFAULT_MAX_POSE_AGE_NS: u64 = 500_000_000;
+pub(crate) const DEFAULT_MAX_POSE_AGE_NS: u64 = 500_000_000;
 
 /// A change of the current pose's availability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PoseTransition {
+pub(crate) enum PoseTransition {
     /// Nothing changed.
     None,
     /// A current pose exists again (or for the first time).
@@ -24,7 +24,7 @@ pub enum PoseTransition {
 
 /// Tracks the newest pose and whether it is current.
 #[derive(Debug, Clone, Default)]
-pub struct PoseWatch {
+pub(crate) struct PoseWatch {
     newest: Option<VehiclePose>,
     max_age_ns: u64,
     was_current: bool,
@@ -32,7 +32,7 @@ pub struct PoseWatch {
 
 impl PoseWatch {
     /// A watch that considers a pose current for `max_age_ns` after its `sent_ns`.
-    pub fn new(max_age_ns: u64) -> Self {
+    pub(crate) fn new(max_age_ns: u64) -> Self {
         Self {
             newest: None,
             max_age_ns,
@@ -41,13 +41,13 @@ impl PoseWatch {
     }
 
     /// Takes a pose that passed [`VehiclePose::check`] (the newest received wins).
-    pub fn observe(&mut self, pose: VehiclePose) {
+    pub(crate) fn observe(&mut self, pose: VehiclePose) {
         self.newest = Some(pose);
     }
 
     /// The current pose at monotonic time `now_ns`, and how availability changed
     /// since the last call.
-    pub fn current(&mut self, now_ns: u64) -> (Option<Pose>, PoseTransition) {
+    pub(crate) fn current(&mut self, now_ns: u64) -> (Option<Pose>, PoseTransition) {
         let current = self
             .newest
             .filter(|p| p.is_usable() && now_ns.saturating_sub(p.sent_ns) <= self.max_age_ns)
@@ -66,7 +66,7 @@ impl PoseWatch {
     }
 
     /// The newest pose received (current or not).
-    pub fn newest(&self) -> Option<&VehiclePose> {
+    pub(crate) fn newest(&self) -> Option<&VehiclePose> {
         self.newest.as_ref()
     }
 }

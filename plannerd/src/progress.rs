@@ -9,7 +9,7 @@ use crate::route::{Route, RouteSample};
 
 /// Thresholds of the progress rules, with their units.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ProgressParams {
+pub(crate) struct ProgressParams {
     /// A pose farther than this from the route (lateral error) is off the route, m.
     pub off_route_m: f64,
     /// A pose whose heading differs from the route's there by more than this is off
@@ -33,7 +33,7 @@ impl Default for ProgressParams {
 
 /// Where a pose lies relative to a route.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Projection {
+pub(crate) struct Projection {
     /// Arc length of the nearest route point, m (route's `s_m`).
     pub s_m: f64,
     /// Distance from the pose to that point, m (≥ 0).
@@ -45,7 +45,7 @@ pub struct Projection {
 }
 
 /// Wraps an angle to (−π, π].
-pub fn wrap_rad(a: f64) -> f64 {
+pub(crate) fn wrap_rad(a: f64) -> f64 {
     a.sin().atan2(a.cos())
 }
 
@@ -54,7 +54,7 @@ pub fn wrap_rad(a: f64) -> f64 {
 /// to that window). Distances are weighed with the heading error (1 m per rad) so
 /// that where a route passes the same place twice (a gear change, a loop) the pass
 /// the vehicle is driving wins. `None` for an empty route or a non-finite pose.
-pub fn project(
+pub(crate) fn project(
     samples: &[RouteSample],
     pose: Pose,
     from_s_m: f64,
@@ -107,12 +107,12 @@ pub fn project(
 }
 
 /// Whether a projection puts the pose off the route.
-pub fn is_off_route(p: &Projection, params: &ProgressParams) -> bool {
+pub(crate) fn is_off_route(p: &Projection, params: &ProgressParams) -> bool {
     p.lateral_m > params.off_route_m || p.heading_err_rad.abs() > params.off_heading_rad
 }
 
 /// Whether `pose` lies within `tolerance_m` of the goal position.
-pub fn has_arrived(pose: Pose, goal_xy_m: (f64, f64), tolerance_m: f64) -> bool {
+pub(crate) fn has_arrived(pose: Pose, goal_xy_m: (f64, f64), tolerance_m: f64) -> bool {
     (pose.x_m - goal_xy_m.0).hypot(pose.y_m - goal_xy_m.1) <= tolerance_m
 }
 
@@ -148,7 +148,7 @@ pub(crate) fn segment_spans(route: &Route, prims: &PrimitiveSet) -> Vec<(f64, f6
 /// a whole route ([`crate::Planner::route_feasible`]); its requested start is not
 /// checked (the vehicle is somewhere on its first segment). `s_m ≤ 0` gives the
 /// whole route (without the requested start).
-pub fn remaining(route: &Route, prims: &PrimitiveSet, s_m: f64) -> Route {
+pub(crate) fn remaining(route: &Route, prims: &PrimitiveSet, s_m: f64) -> Route {
     let spans = segment_spans(route, prims);
     let n_head = usize::from(route.head.is_some());
     let n_steps = route.steps.len();

@@ -68,7 +68,7 @@ pub fn profile(len_m: &[f64], kappa: &[f64], stop: &[bool], lim: &SpeedLimits) -
 
 /// Fills `v_mps` of every route sample; a gear change (direction differs between
 /// consecutive samples) stops on both sides.
-pub fn apply(route: &mut Route, lim: &SpeedLimits) {
+pub(crate) fn apply(route: &mut Route, lim: &SpeedLimits) {
     let n = route.samples.len();
     if n == 0 {
         return;

@@ -1,4 +1,4 @@
-//! plannerd's compact field (`plannerd::field::CompactField`, 7 B per pair) answers
+//! plannerd's compact field (`plannerd::CompactField`, 7 B per pair) answers
 //! every question the planner, its checkers and the assessment ask exactly as the
 //! whole 36-byte field does — except the attitude use F, rounded to 1/65535 — so
 //! plans, retention decisions and repairs on it are the same to the bit, on every
@@ -8,7 +8,7 @@
 use common::{compile, planner};
 use plannerd::assess::{assess, AssessInputs};
 use plannerd::check::Obstacles;
-use plannerd::field::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
+use plannerd::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
 use plannerd::{Planner, Pose};
 use std::sync::atomic::AtomicBool;
 use terrain::scenario::{self, Family};

@@ -1,8 +1,8 @@
 //! D* Lite equals a fresh Dijkstra after random edge-cost changes and start moves.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plannerd::reach::{Reach, ReachScratch};
 use plannerd::{DStarLite, EdgeCosts};
+use plannerd::{Reach, ReachScratch};
 use proptest::prelude::*;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;

@@ -11,9 +11,9 @@
 mod common;
 
 use common::*;
-use plannerd::baseline::astar_cost;
+use plannerd::astar_cost;
 use plannerd::check::Obstacles;
-use plannerd::guidance::goal_cells;
+use plannerd::goal_cells;
 use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
 use std::sync::atomic::AtomicBool;

@@ -5,8 +5,8 @@
 //! is allocated, with a message naming the inputs and the limit.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plannerd::bounds::{primitive_work, MAX_SWEPT_ENTRIES, MAX_SWEPT_VISITS};
-use plannerd::error::PlanError;
+use plannerd::PlanError;
+use plannerd::{primitive_work, MAX_SWEPT_ENTRIES, MAX_SWEPT_VISITS};
 use plannerd::{Planner, PlannerParams};
 use terrain::{Policy, VehicleParams};
 

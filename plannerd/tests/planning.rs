@@ -185,7 +185,7 @@ fn outcomes_for_bad_queries() {
     let r = p.plan(&f2, &o2, far, (17.0, 9.0), &cancelled).unwrap();
     assert_eq!(r.outcome, Outcome::Cancelled);
     // The grid guidance itself stops at its next cancel check, before the lattice.
-    assert!(r.grid_expansions <= plannerd::dstar::CANCEL_CHECK_EVERY);
+    assert!(r.grid_expansions <= plannerd::CANCEL_CHECK_EVERY);
     assert_eq!(r.lattice_expansions, 0);
     let no_time = PlannerParams {
         time_budget: std::time::Duration::ZERO,

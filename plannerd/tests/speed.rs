@@ -1,7 +1,7 @@
 //! Speed profile (Eq. 5): curvature caps, acceleration bounds, required stops.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plannerd::speed::{profile, SpeedLimits};
+use plannerd::{speed_profile, SpeedLimits};
 use proptest::prelude::*;
 
 fn lim() -> SpeedLimits {
@@ -55,7 +55,7 @@ fn straight_then_arc_then_gear_change() {
     let mut stop = vec![false; len.len() + 1];
     stop[n_gear] = true;
     stop[n_gear + 1] = true;
-    let v = profile(&len, &kap, &stop, &lim());
+    let v = speed_profile(&len, &kap, &stop, &lim());
     check(&len, &kap, &stop, &v);
     // The straight reaches v_nom (5 m ≫ v²/(2a) = 1.25 m); the arc peak equals √3 ≈ 1.73.
     let straight_peak = v[..50].iter().cloned().fold(0.0, f64::max);
@@ -73,7 +73,7 @@ proptest! {
         let len: Vec<f64> = segs.iter().map(|s| s.0).collect();
         let kap: Vec<f64> = segs.iter().map(|s| s.1).collect();
         let stop: Vec<bool> = stops[..=len.len()].to_vec();
-        let v = profile(&len, &kap, &stop, &lim());
+        let v = speed_profile(&len, &kap, &stop, &lim());
         check(&len, &kap, &stop, &v);
     }
 }

@@ -7,8 +7,8 @@
 use costd::{Compiler, Method};
 use ipc_types::{RouteEvent, RouteOutcome};
 use plannerd::check::Obstacles;
-use plannerd::planner::{Planner, Pose};
 use plannerd::{Outcome, PlannerParams};
+use plannerd::{Planner, Pose};
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 use terrain::{GridGeometry, MapParams, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};

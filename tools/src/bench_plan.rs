@@ -11,10 +11,10 @@ use clap::Args as ClapArgs;
 use costd::{Compiler, Method, QueryField};
 use ipc_types::MapCell;
 use offline::pipeline::FieldSetup;
-use plannerd::baseline::astar_cost;
+use plannerd::astar_cost;
 use plannerd::check::Obstacles;
-use plannerd::field::{AttitudeLimits, CompactField, CostView};
-use plannerd::guidance::goal_cells;
+use plannerd::goal_cells;
+use plannerd::{AttitudeLimits, CompactField, CostView};
 use plannerd::{DStarLite, EdgeTable, Outcome, PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -75,7 +75,7 @@ pub struct Args {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum View {
-    /// plannerd's compact mirror (`plannerd::field::CompactField`).
+    /// plannerd's compact mirror (`plannerd::CompactField`).
     Compact,
     /// costd's whole query field.
     Full,

@@ -17,7 +17,7 @@ use anyhow::{Context, Result};
 use costd::{Compiler, QueryField};
 use ipc_types::{cell_flags, MapCell, MapIncrementHeader};
 use plannerd::check::Obstacles;
-use plannerd::field::CostView;
+use plannerd::CostView;
 use plannerd::{Outcome, Planner, Pose, RetainDecision, Route};
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;

@@ -9,8 +9,8 @@ use costd::{BodyCostParams, Compiler, CompilerParams, Method};
 use offline::common::final_map;
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
 use plannerd::diagnose::{diagnose_start, StartDiagnosis};
-use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
 use plannerd::Outcome;
+use plannerd::{judge_support, EvidencePolicy, SupportEvidence};
 use std::process::ExitCode;
 
 use plannerd::assess::Assessment;
@@ -374,7 +374,7 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         None
     };
     let evidence = match (&assessment, result.outcome) {
-        (Some(a), Outcome::Reached) => Some(judge(
+        (Some(a), Outcome::Reached) => Some(judge_support(
             a.metrics.support_checked,
             a.metrics.inferred_share,
             a.metrics.c_z,
