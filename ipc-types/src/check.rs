@@ -151,18 +151,26 @@ fn length(len: usize, need: usize) -> Result<(), HeaderError> {
     }
 }
 
+/// Version, flags (against `known`) and geometry: the checks of the grid prefix
+/// (bytes 0–67, [`crate::header`]) that the map and cost headers share.
+macro_rules! check_grid_prefix {
+    ($h:expr, $known:expr) => {
+        version($h.schema_version)?;
+        flags($h.flags, $known)?;
+        check_geometry(
+            $h.origin_x_m,
+            $h.origin_y_m,
+            $h.resolution_m,
+            $h.width,
+            $h.height,
+        )?;
+    };
+}
+
 /// Checks a map increment (or map snapshot response) header against its payload
 /// length in cells.
 pub fn check_increment(h: &MapIncrementHeader, payload_len: usize) -> Result<(), HeaderError> {
-    version(h.schema_version)?;
-    flags(h.flags, increment_flags::ALL)?;
-    check_geometry(
-        h.origin_x_m,
-        h.origin_y_m,
-        h.resolution_m,
-        h.width,
-        h.height,
-    )?;
+    check_grid_prefix!(h, increment_flags::ALL);
     let need = rect(
         h.patch_i0, h.patch_j0, h.patch_w, h.patch_h, h.width, h.height,
     )?;
@@ -172,15 +180,7 @@ pub fn check_increment(h: &MapIncrementHeader, payload_len: usize) -> Result<(),
 /// Checks a cost update (or cost snapshot response) header against its payload
 /// length in cells. A FULL update must cover the whole grid.
 pub fn check_cost_update(h: &CostUpdateHeader, payload_len: usize) -> Result<(), HeaderError> {
-    version(h.schema_version)?;
-    flags(h.flags, cost_flags::ALL)?;
-    check_geometry(
-        h.origin_x_m,
-        h.origin_y_m,
-        h.resolution_m,
-        h.width,
-        h.height,
-    )?;
+    check_grid_prefix!(h, cost_flags::ALL);
     let need = rect(h.rect_i0, h.rect_j0, h.rect_w, h.rect_h, h.width, h.height)?;
     let whole = h.rect_i0 == 0 && h.rect_j0 == 0 && h.rect_w == h.width && h.rect_h == h.height;
     if h.flags & cost_flags::FULL != 0 && !whole {

@@ -15,6 +15,7 @@
 pub mod bounds;
 pub mod check;
 pub mod codec;
+mod codes;
 pub mod cost;
 pub mod cost_update;
 pub mod goal;

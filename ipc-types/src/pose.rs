@@ -6,6 +6,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::check::HeaderError;
+use crate::codes::wire_enum;
 use crate::header::wire_header;
 use crate::PROTOCOL_VERSION;
 
@@ -15,62 +16,30 @@ pub mod pose_flags {
     pub const ALL: u32 = 0;
 }
 
-/// Direction of travel ([`VehiclePose::direction`]). Codes are stable (i8).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(i8)]
-pub enum Direction {
-    /// Driving backwards (the body's −x).
-    Reverse = -1,
-    /// Standing still (speed 0).
-    Stopped = 0,
-    /// Driving forwards (the body's +x).
-    Forward = 1,
-}
-
-impl Direction {
-    /// All directions, in code order.
-    pub const ALL: [Direction; 3] = [Direction::Reverse, Direction::Stopped, Direction::Forward];
-
-    /// The wire code.
-    pub fn code(self) -> i8 {
-        self as i8
-    }
-
-    /// Decodes a wire code; `None` for unknown codes.
-    pub fn from_code(code: i8) -> Option<Self> {
-        Self::ALL.into_iter().find(|d| d.code() == code)
+wire_enum! {
+    /// Direction of travel ([`VehiclePose::direction`]). Codes are stable (i8).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum Direction: i8 {
+        /// Driving backwards (the body's −x).
+        Reverse = -1,
+        /// Standing still (speed 0).
+        Stopped = 0,
+        /// Driving forwards (the body's +x).
+        Forward = 1,
     }
 }
 
-/// How far the localiser trusts the pose ([`VehiclePose::quality`]). Codes are stable (u8).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[repr(u8)]
-pub enum PoseQuality {
-    /// The localiser has no fix: consumers must not use the pose (plannerd treats it
-    /// like no pose at all).
-    Invalid = 0,
-    /// Usable but degraded (e.g. dead reckoning); `sigma_xy_m` says how much.
-    Degraded = 1,
-    /// A good fix.
-    Good = 2,
-}
-
-impl PoseQuality {
-    /// All qualities, in code order.
-    pub const ALL: [PoseQuality; 3] = [
-        PoseQuality::Invalid,
-        PoseQuality::Degraded,
-        PoseQuality::Good,
-    ];
-
-    /// The wire code.
-    pub fn code(self) -> u8 {
-        self as u8
-    }
-
-    /// Decodes a wire code; `None` for unknown codes.
-    pub fn from_code(code: u8) -> Option<Self> {
-        Self::ALL.into_iter().find(|q| q.code() == code)
+wire_enum! {
+    /// How far the localiser trusts the pose ([`VehiclePose::quality`]). Codes are stable (u8).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+    pub enum PoseQuality: u8 {
+        /// The localiser has no fix: consumers must not use the pose (plannerd treats it
+        /// like no pose at all).
+        Invalid = 0,
+        /// Usable but degraded (e.g. dead reckoning); `sigma_xy_m` says how much.
+        Degraded = 1,
+        /// A good fix.
+        Good = 2,
     }
 }
 

@@ -4,6 +4,7 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
+use crate::codes::wire_enum;
 use crate::header::wire_header;
 
 /// Bits of [`RouteHeader::flags`].
@@ -14,117 +15,47 @@ pub mod route_flags {
     pub const ALL: u32 = UNKNOWN_SUPPORT;
 }
 
-/// What happened to the route ([`RouteHeader::event`]). Codes are stable (u32).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum RouteEvent {
-    /// A fresh plan for a new goal; payload = the route.
-    Planned = 1,
-    /// After a cost update the current route is still feasible; payload = the route.
-    Retained = 2,
-    /// The current route now crosses an inadmissible pair or obstruction; empty payload.
-    Withdrawn = 3,
-    /// A replan from the current pose after a withdrawal; payload = the new route.
-    Repaired = 4,
-    /// A repair failed: there is no continuation; empty payload.
-    NoContinuation = 5,
-    /// Planning for a new goal failed (see the outcome); empty payload.
-    Failed = 6,
-    /// The vehicle's pose (`vctp/vehicle/pose`) came within the goal tolerance;
-    /// published once per goal; empty payload.
-    Arrived = 7,
-}
-
-impl RouteEvent {
-    /// All events, in code order.
-    pub const ALL: [RouteEvent; 7] = [
-        RouteEvent::Planned,
-        RouteEvent::Retained,
-        RouteEvent::Withdrawn,
-        RouteEvent::Repaired,
-        RouteEvent::NoContinuation,
-        RouteEvent::Failed,
-        RouteEvent::Arrived,
-    ];
-
-    /// The wire code.
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    /// Decodes a wire code; `None` for unknown codes.
-    pub fn from_code(code: u32) -> Option<Self> {
-        Self::ALL.into_iter().find(|e| e.code() == code)
-    }
-
-    /// Lower-case name (`planned`, …, `no_continuation`, `arrived`), as tools print it.
-    pub fn name(self) -> &'static str {
-        match self {
-            RouteEvent::Planned => "planned",
-            RouteEvent::Retained => "retained",
-            RouteEvent::Withdrawn => "withdrawn",
-            RouteEvent::Repaired => "repaired",
-            RouteEvent::NoContinuation => "no_continuation",
-            RouteEvent::Failed => "failed",
-            RouteEvent::Arrived => "arrived",
-        }
+wire_enum! {
+    /// What happened to the route ([`RouteHeader::event`]). Codes are stable (u32).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum RouteEvent: u32 {
+        /// A fresh plan for a new goal; payload = the route.
+        Planned = 1 => "planned",
+        /// After a cost update the current route is still feasible; payload = the route.
+        Retained = 2 => "retained",
+        /// The current route now crosses an inadmissible pair or obstruction; empty payload.
+        Withdrawn = 3 => "withdrawn",
+        /// A replan from the current pose after a withdrawal; payload = the new route.
+        Repaired = 4 => "repaired",
+        /// A repair failed: there is no continuation; empty payload.
+        NoContinuation = 5 => "no_continuation",
+        /// Planning for a new goal failed (see the outcome); empty payload.
+        Failed = 6 => "failed",
+        /// The vehicle's pose (`vctp/vehicle/pose`) came within the goal tolerance;
+        /// published once per goal; empty payload.
+        Arrived = 7 => "arrived",
     }
 }
 
-/// Outcome of the planning run behind a route message ([`RouteHeader::outcome`]),
-/// the closed set of docs/design.md §6. Codes are stable (u32).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum RouteOutcome {
-    /// The goal tolerance was reached.
-    Reached = 1,
-    /// Best state found, outside the goal tolerance.
-    Partial = 2,
-    /// The search space was exhausted without reaching the goal.
-    NoRoute = 3,
-    /// The start pose is inadmissible.
-    StartInadmissible = 4,
-    /// The goal lies outside the map.
-    GoalOutsideMap = 5,
-    /// An expansion or wall-time budget ran out.
-    BudgetExhausted = 6,
-    /// The goal was cancelled or superseded.
-    Cancelled = 7,
-}
-
-impl RouteOutcome {
-    /// All outcomes, in code order.
-    pub const ALL: [RouteOutcome; 7] = [
-        RouteOutcome::Reached,
-        RouteOutcome::Partial,
-        RouteOutcome::NoRoute,
-        RouteOutcome::StartInadmissible,
-        RouteOutcome::GoalOutsideMap,
-        RouteOutcome::BudgetExhausted,
-        RouteOutcome::Cancelled,
-    ];
-
-    /// The wire code.
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
-    /// Decodes a wire code; `None` for unknown codes.
-    pub fn from_code(code: u32) -> Option<Self> {
-        Self::ALL.into_iter().find(|o| o.code() == code)
-    }
-
-    /// Lower-case name (`reached`, `no_route`, …), as `vctp plan` prints outcomes.
-    pub fn name(self) -> &'static str {
-        match self {
-            RouteOutcome::Reached => "reached",
-            RouteOutcome::Partial => "partial",
-            RouteOutcome::NoRoute => "no_route",
-            RouteOutcome::StartInadmissible => "start_inadmissible",
-            RouteOutcome::GoalOutsideMap => "goal_outside_map",
-            RouteOutcome::BudgetExhausted => "budget_exhausted",
-            RouteOutcome::Cancelled => "cancelled",
-        }
+wire_enum! {
+    /// Outcome of the planning run behind a route message ([`RouteHeader::outcome`]),
+    /// the closed set of docs/design.md §6. Codes are stable (u32).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum RouteOutcome: u32 {
+        /// The goal tolerance was reached.
+        Reached = 1 => "reached",
+        /// Best state found, outside the goal tolerance.
+        Partial = 2 => "partial",
+        /// The search space was exhausted without reaching the goal.
+        NoRoute = 3 => "no_route",
+        /// The start pose is inadmissible.
+        StartInadmissible = 4 => "start_inadmissible",
+        /// The goal lies outside the map.
+        GoalOutsideMap = 5 => "goal_outside_map",
+        /// An expansion or wall-time budget ran out.
+        BudgetExhausted = 6 => "budget_exhausted",
+        /// The goal was cancelled or superseded.
+        Cancelled = 7 => "cancelled",
     }
 }
 

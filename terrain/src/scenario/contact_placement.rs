@@ -14,7 +14,7 @@
 //! the lattice's own 45° turn primitive, so contacts placed at a run's heading bin
 //! stand on the strips. Sent as four row bands.
 
-use super::canvas::{ground_cell, surface_ids as sid, Canvas, Sequencer};
+use super::canvas::{ground_cell, surface_ids as sid, Canvas};
 use super::rng::SplitMix64;
 use super::track::FilletedPath;
 use super::{Layout, GOAL, START};
@@ -79,11 +79,5 @@ pub(crate) fn build(g: &GridGeometry, map_id: u64, _variant: u32, rng: &mut Spli
         };
         ground_cell(0.0, surface)
     });
-    let mut seq = Sequencer::new(g, map_id);
-    seq.push_row_bands(&canvas, 4);
-    Layout {
-        start: START,
-        goal: GOAL,
-        increments: seq.finish(),
-    }
+    Layout::fully_observed(START, GOAL, map_id, &canvas)
 }

@@ -14,7 +14,7 @@
 //! independent attitude costs see no reason to leave the line. Grass, inert under
 //! policy B; fully observed, sent as four row bands.
 
-use super::canvas::{ground_cell, surface_ids as sid, Canvas, Sequencer};
+use super::canvas::{ground_cell, surface_ids as sid, Canvas};
 use super::rng::SplitMix64;
 use super::{Layout, GOAL, START};
 use crate::grid::GridGeometry;
@@ -28,11 +28,5 @@ pub(crate) fn build(g: &GridGeometry, map_id: u64, _variant: u32, rng: &mut Spli
     let uphill = rng.sign();
     let mut canvas = Canvas::new(*g);
     canvas.paint(|_x, y| ground_cell(tan * uphill * (y - line_y), sid::GRASS));
-    let mut seq = Sequencer::new(g, map_id);
-    seq.push_row_bands(&canvas, 4);
-    Layout {
-        start: START,
-        goal: GOAL,
-        increments: seq.finish(),
-    }
+    Layout::fully_observed(START, GOAL, map_id, &canvas)
 }

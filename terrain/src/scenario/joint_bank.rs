@@ -12,7 +12,7 @@
 //! banked at its own angle β (4–9°, seeded per side): rigid pavement but roll ≈ β;
 //! the grass is level but yields. Fully observed, four row bands.
 
-use super::canvas::{ground_cell, soft_ramp, surface_ids as sid, Canvas, Sequencer};
+use super::canvas::{ground_cell, soft_ramp, surface_ids as sid, Canvas};
 use super::rng::SplitMix64;
 use super::Layout;
 use crate::grid::GridGeometry;
@@ -45,11 +45,5 @@ pub(crate) fn build(g: &GridGeometry, map_id: u64, _variant: u32, rng: &mut Spli
         };
         ground_cell(z, surface)
     });
-    let mut seq = Sequencer::new(g, map_id);
-    seq.push_row_bands(&canvas, 4);
-    Layout {
-        start,
-        goal,
-        increments: seq.finish(),
-    }
+    Layout::fully_observed(start, goal, map_id, &canvas)
 }

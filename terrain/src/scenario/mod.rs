@@ -158,6 +158,24 @@ pub(crate) struct Layout {
     pub(crate) increments: Vec<Increment>,
 }
 
+impl Layout {
+    /// A fully observed map: the whole canvas, sent as four row bands.
+    pub(crate) fn fully_observed(
+        start: (f64, f64, f64),
+        goal: (f64, f64),
+        map_id: u64,
+        canvas: &canvas::Canvas,
+    ) -> Self {
+        let mut seq = canvas::Sequencer::new(canvas.geometry(), map_id);
+        seq.push_row_bands(canvas, 4);
+        Layout {
+            start,
+            goal,
+            increments: seq.finish(),
+        }
+    }
+}
+
 /// Generates `variant` (0..8) of `family`.
 pub fn generate(family: Family, variant: u32) -> Result<Scenario, ScenarioError> {
     if variant >= VARIANTS {

@@ -14,7 +14,7 @@
 //! against the Baseline mean T̄ 0.173): docs/scenarios.md "Surface avoidance". Flat,
 //! fully observed dirt (c 0.119) and snow (c 0.897); sent as four row bands.
 
-use super::canvas::{ground_cell, surface_ids as sid, Canvas, Sequencer};
+use super::canvas::{ground_cell, surface_ids as sid, Canvas};
 use super::rng::SplitMix64;
 use super::{Layout, GOAL, START};
 use crate::grid::GridGeometry;
@@ -51,11 +51,5 @@ pub(crate) fn build(g: &GridGeometry, map_id: u64, variant: u32, rng: &mut Split
         let on_strip = (x0..x1).contains(&x) && side * (y - end) < 0.0;
         ground_cell(0.0, if on_strip { sid::SNOW } else { sid::DIRT })
     });
-    let mut seq = Sequencer::new(g, map_id);
-    seq.push_row_bands(&canvas, 4);
-    Layout {
-        start: START,
-        goal: GOAL,
-        increments: seq.finish(),
-    }
+    Layout::fully_observed(START, GOAL, map_id, &canvas)
 }
