@@ -741,18 +741,20 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
     let goals = GoalSubscriber::create(&node)?;
     let poses = PoseSubscriber::create(&node)?;
     let waitset = create_waitset()?;
-    let _g_inc = waitset
-        .attach_notification(increments.listener())
-        .map_err(attach_error)?;
-    let _g_cost = waitset
-        .attach_notification(costs.listener())
-        .map_err(attach_error)?;
-    let _g_goal = waitset
-        .attach_notification(goals.listener())
-        .map_err(attach_error)?;
-    let _g_pose = waitset
-        .attach_notification(poses.listener())
-        .map_err(attach_error)?;
+    // The guards keep the attachments for the daemon's lifetime.
+    let mut guards = Vec::new();
+    for listener in [
+        increments.listener(),
+        costs.listener(),
+        goals.listener(),
+        poses.listener(),
+    ] {
+        guards.push(
+            waitset
+                .attach_notification(listener)
+                .map_err(attach_error)?,
+        );
+    }
     let (worker_notifier, worker_done) = wakeup_pair()?;
     let _g_worker = waitset
         .attach_notification(&worker_done)
