@@ -129,10 +129,10 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         Command::Stress(args) => tools::stress::run(args),
-        Command::Map { command } => offline::map_info::run(command),
-        Command::Catalogue(args) => offline::catalogue::run(args),
+        Command::Map { command } => offline::map_info::run(command).map_err(Into::into),
+        Command::Catalogue(args) => offline::catalogue::run(args).map_err(Into::into),
         Command::Scenario(args) => offline::scenario::run(args),
-        Command::Field(args) => offline::field::run(args),
+        Command::Field(args) => offline::field::run(args).map_err(Into::into),
         // `vctp plan` has its own exit codes per outcome class.
         Command::Plan(args) => return tools::plan::main(args),
         Command::Experiments(args) => tools::experiments::run(args),

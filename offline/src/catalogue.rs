@@ -2,7 +2,6 @@
 //! source and what it means for the configured vehicle — sinkage z and the
 //! normalised sinkage cost c = clip(z/R, 0, 1) of Eq. 3 (docs/design.md §9).
 
-use anyhow::Result;
 use clap::Args as ClapArgs;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -118,7 +117,7 @@ pub fn to_text(rows: &[Row], vehicle: &VehicleParams) -> String {
 }
 
 /// Prints the catalogue for the configured vehicle.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<(), crate::CommandError> {
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
     let cat = load_catalogue(args.surfaces.as_deref())?;
     let rows = rows(&cat, &vehicle);

@@ -1,9 +1,9 @@
 //! Pieces shared by the subcommands: loading configuration files and replaying a
 //! recording into its final map. Errors name the file.
 
-use anyhow::{Context, Result};
-use std::path::Path;
-use terrain::recording::{read_recording, Recording};
+use std::convert::Infallible;
+use std::path::{Path, PathBuf};
+use terrain::recording::{read_recording, Recording, RecordingError};
 use terrain::{ChangeSet, MapParams, ScenarioInfo, TerrainMap};
 
 /// Whether two paths name the same existing file (same device and inode).
@@ -15,40 +15,91 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// An output path that is one of the inputs ([`refuse_overwriting_inputs`]).
+#[derive(Debug, thiserror::Error)]
+#[error("{flag} {} is the input file {}: refusing to overwrite an input", out.display(), input.display())]
+pub struct OverwriteError {
+    /// The output flag (`--json`, `--out`, …).
+    pub flag: String,
+    /// The output path as given.
+    pub out: PathBuf,
+    /// The input it names.
+    pub input: PathBuf,
+}
+
 /// Refuses an output path (`--json`, `--out`) that is one of the inputs (same
 /// file by inode, whatever the spelling or links), so an input is never
 /// overwritten.
-pub fn refuse_overwriting_inputs(flag: &str, out: &Path, inputs: &[&Path]) -> Result<()> {
-    if let Some(input) = inputs.iter().find(|i| same_file(out, i)) {
-        anyhow::bail!(
-            "{flag} {} is the input file {}: refusing to overwrite an input",
-            out.display(),
-            input.display()
-        );
+pub fn refuse_overwriting_inputs(
+    flag: &str,
+    out: &Path,
+    inputs: &[&Path],
+) -> Result<(), OverwriteError> {
+    match inputs.iter().find(|i| same_file(out, i)) {
+        Some(input) => Err(OverwriteError {
+            flag: flag.to_string(),
+            out: out.to_path_buf(),
+            input: input.to_path_buf(),
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 pub use terrain::config_files::load_policy;
 
+/// What stopped a replay: the recording, or the caller's step `E`.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayStepError<E: std::error::Error + 'static> {
+    /// An increment does not apply (the error names it).
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    /// The caller's step failed.
+    #[error(transparent)]
+    Step(E),
+}
+
+/// A recording that could not be replayed ([`replay`]), naming the file.
+#[derive(Debug, thiserror::Error)]
+#[error("replaying recording {}", path.display())]
+pub struct ReplayError<E: std::error::Error + 'static> {
+    /// The recording.
+    pub path: PathBuf,
+    /// Why.
+    #[source]
+    pub source: ReplayStepError<E>,
+}
+
 /// Applies every increment of `rec` (read from `path`) to a fresh map, calling
 /// `each(map, changes)` after each; errors name the file and the increment.
-pub fn replay(
+pub fn replay<E: std::error::Error + 'static>(
     rec: &Recording,
     path: &Path,
-    mut each: impl FnMut(&TerrainMap, &ChangeSet) -> Result<()>,
-) -> Result<TerrainMap> {
+    mut each: impl FnMut(&TerrainMap, &ChangeSet) -> Result<(), E>,
+) -> Result<TerrainMap, ReplayError<E>> {
     terrain::recording::replay(rec, MapParams::default(), |_, map, changes| {
-        each(map, changes)
+        each(map, changes).map_err(ReplayStepError::Step)
     })
-    .with_context(|| format!("replaying recording {}", path.display()))
+    .map_err(|source| ReplayError {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Why [`final_map`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FinalMapError {
+    /// The file is not a readable recording (the error names the file).
+    #[error(transparent)]
+    Read(#[from] RecordingError),
+    /// It does not replay.
+    #[error(transparent)]
+    Replay(#[from] ReplayError<Infallible>),
 }
 
 /// Reads a recording and applies every increment to a fresh map.
-pub fn final_map(path: &Path) -> Result<(TerrainMap, Option<ScenarioInfo>)> {
-    // RecordingError already names the file.
+pub fn final_map(path: &Path) -> Result<(TerrainMap, Option<ScenarioInfo>), FinalMapError> {
     let rec = read_recording(path)?;
-    let map = replay(&rec, path, |_, _| Ok(()))?;
+    let map = replay(&rec, path, |_, _| Ok::<(), Infallible>(()))?;
     Ok((map, rec.scenario))
 }
 

@@ -2,16 +2,50 @@
 //! (`--json OUT.json`), or check selective updates against full rebuilds increment
 //! by increment (`--check-selective`).
 
-use crate::common::replay;
-use anyhow::{bail, Context, Result};
+use crate::common::{replay, ReplayError};
+use crate::CommandError;
 use clap::Args as ClapArgs;
-use costd::{BodyCostParams, Compiler, CompilerParams, Method, QueryField};
+use costd::{BodyCostParams, Compiler, CompilerParams, CostError, Method, QueryField};
 use serde::Serialize;
 use stage::{ConfigArgs, Configs};
+use std::convert::Infallible;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use terrain::recording::{read_recording, Recording};
 use terrain::{Heading, TerrainMap};
+
+/// Why one increment of `--check-selective` could not be checked.
+#[derive(Debug, thiserror::Error)]
+pub enum SelectiveStepError {
+    /// Compiling or updating the field failed.
+    #[error(transparent)]
+    Cost(#[from] CostError),
+    /// A bug: the selective field is missing after the first increment.
+    #[error("internal: no field after the first increment")]
+    NoField,
+}
+
+/// Why [`check_selective`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SelectiveError {
+    /// The replay (or one increment's check) failed.
+    #[error(transparent)]
+    Replay(#[from] ReplayError<SelectiveStepError>),
+    /// The final full rebuild failed.
+    #[error(transparent)]
+    Cost(#[from] CostError),
+}
+
+/// Why [`write_json`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteJsonError {
+    /// Creating or writing the file.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// Serialising the field.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+}
 
 /// Arguments of `vctp field`.
 #[derive(ClapArgs)]
@@ -42,9 +76,9 @@ pub struct Args {
 }
 
 /// Runs `vctp field`.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<(), CommandError> {
     if args.json.is_none() && !args.check_selective {
-        bail!("nothing to do: give --json OUT.json and/or --check-selective");
+        return Err(CommandError::NothingToDo);
     }
     if let Some(out) = &args.json {
         let mut inputs = vec![args.map.as_path()];
@@ -61,7 +95,7 @@ pub fn run(args: Args) -> Result<()> {
     let first = rec
         .increments
         .first()
-        .with_context(|| format!("{}: the recording has no increments", args.map.display()))?;
+        .ok_or_else(|| CommandError::Empty(args.map.clone()))?;
     let params = CompilerParams {
         body: BodyCostParams {
             weight: args.body_weight,
@@ -90,20 +124,21 @@ pub fn run(args: Args) -> Result<()> {
             policy.name
         );
         if report.equal != report.increments {
-            bail!(
-                "selective update differs from the full rebuild at increment(s) {:?}",
-                report.differing
-            );
+            return Err(CommandError::Differs(report.differing));
         }
         (map, field)
     } else {
-        let map = replay(&rec, &args.map, |_, _| Ok(()))?;
+        let map = replay(&rec, &args.map, |_, _| Ok::<(), Infallible>(()))?;
         let field = compiler.full(&map)?;
         (map, field)
     };
     if let Some(out) = &args.json {
-        write_json(out, &field, args.method, &policy.name)
-            .with_context(|| format!("writing {}", out.display()))?;
+        write_json(out, &field, args.method, &policy.name).map_err(|source| {
+            CommandError::WriteJson {
+                path: out.clone(),
+                source,
+            }
+        })?;
         eprintln!(
             "wrote {} ({}×{} cells × 8 headings)",
             out.display(),
@@ -148,7 +183,7 @@ pub fn check_selective(
     compiler: &mut Compiler,
     rec: &Recording,
     path: &Path,
-) -> Result<(TerrainMap, QueryField, SelectiveReport)> {
+) -> Result<(TerrainMap, QueryField, SelectiveReport), SelectiveError> {
     let mut field: Option<QueryField> = None;
     let mut report = SelectiveReport {
         increments: 0,
@@ -167,7 +202,7 @@ pub fn check_selective(
             None => compiler.rebuild(map, field.insert(QueryField::new(*map.geometry())))?,
         };
         let Some(f) = field.as_mut() else {
-            bail!("internal: no field after the first increment");
+            return Err(SelectiveStepError::NoField);
         };
         let selective_s = t0.elapsed().as_secs_f64();
         fraction_sum += stats.fraction();
@@ -230,7 +265,12 @@ struct FieldJson<'a> {
 }
 
 /// Writes the field in the `vctp field --json` format (K null when inadmissible).
-pub fn write_json(path: &Path, field: &QueryField, method: Method, policy: &str) -> Result<()> {
+pub fn write_json(
+    path: &Path,
+    field: &QueryField,
+    method: Method,
+    policy: &str,
+) -> Result<(), WriteJsonError> {
     let g = field.geometry();
     let doc = FieldJson {
         grid: GridJson {

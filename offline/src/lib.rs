@@ -9,12 +9,14 @@
 //! command is its clap `Args` and a `run`; `vctp` parses and calls them.
 //!
 //! It may depend on the libraries (`terrain`, `mapper`, `costd`, `plannerd`), the
-//! contract and `stage` (shared flags), clap and anyhow (command bodies report
-//! errors to a user, as the stages' `cli` modules do); not on the launcher, the
-//! tools or any process supervision. The tools and the launcher depend on it.
+//! contract and `stage` (shared flags), clap and thiserror: each command returns
+//! a typed [`CommandError`] whose messages name the
+//! input (`scenario` still uses anyhow); not on the launcher, the tools or any
+//! process supervision. The tools and the launcher depend on it.
 
 pub mod catalogue;
 pub mod common;
+mod error;
 pub mod field;
 pub mod map_from_bag;
 pub mod map_from_dem;
@@ -23,3 +25,5 @@ pub mod map_info;
 pub mod map_output;
 pub mod pipeline;
 pub mod scenario;
+
+pub use error::CommandError;

@@ -6,7 +6,6 @@
 //! plays through the replayer and plans with `vctp plan` like any scenario (give
 //! `--start`/`--goal`: a bag has no scenario).
 
-use anyhow::Result;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mapper::cli::{HygieneArgs, SupportArgs};
@@ -84,7 +83,7 @@ pub fn mapper_config(
 }
 
 /// Runs `vctp map from-bag`.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<(), crate::CommandError> {
     let mut config = mapper_config(
         args.bag.clone(),
         args.topic.clone(),

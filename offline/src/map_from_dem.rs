@@ -5,7 +5,6 @@
 
 use crate::common::refuse_overwriting_inputs;
 use crate::map_output::write_new_map;
-use anyhow::Result;
 use clap::Args as ClapArgs;
 use mapper::crop::Crop;
 use mapper::dem::{build_map, read_dem, DemOptions, DemUnits};
@@ -71,7 +70,7 @@ struct Report {
 }
 
 /// Runs `vctp map from-dem`.
-pub fn run(args: &Args) -> Result<()> {
+pub fn run(args: &Args) -> Result<(), crate::CommandError> {
     let prj = args.file.with_extension("prj");
     refuse_overwriting_inputs(
         "--out",

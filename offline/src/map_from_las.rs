@@ -5,7 +5,7 @@
 
 use crate::common::{refuse_overwriting_inputs, MetresOrAuto};
 use crate::map_output::write_new_map;
-use anyhow::{bail, Context, Result};
+use crate::CommandError;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressStyle};
 use mapper::fusion::{FusionParams, StartFill, SurfaceParams};
@@ -131,39 +131,50 @@ struct ClassCount {
     points: u64,
 }
 
-fn parse_xy(s: &str) -> Result<(f64, f64)> {
+fn parse_xy(s: &str) -> Result<(f64, f64), CommandError> {
+    let bad = |source| CommandError::StartFill {
+        value: s.to_string(),
+        source,
+    };
     let v: Vec<f64> = s
         .split(',')
         .map(|x| x.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .with_context(|| format!("--start-fill `{s}`: expected X,Y in metres"))?;
+        .map_err(|e| bad(Some(e)))?;
     let [x, y] = v[..] else {
-        bail!("--start-fill `{s}`: expected X,Y in metres");
+        return Err(bad(None));
     };
     ipc_types::bounds::coord_m("--start-fill", x)?;
     ipc_types::bounds::coord_m("--start-fill", y)?;
     Ok((x, y))
 }
 
-fn load_classes(path: Option<&Path>, cat: &terrain::SurfaceCatalogue) -> Result<ClassTable> {
+fn load_classes(
+    path: Option<&Path>,
+    cat: &terrain::SurfaceCatalogue,
+) -> Result<ClassTable, CommandError> {
     let Some(path) = path else {
         return Ok(ClassTable::builtin(cat)?);
     };
-    let meta = std::fs::metadata(path)
-        .with_context(|| format!("cannot read class table {}", path.display()))?;
+    let unreadable = |source| CommandError::ClassTableRead {
+        path: path.to_path_buf(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(unreadable)?;
     if !meta.is_file() || meta.len() > MAX_CONFIG_BYTES {
-        bail!(
-            "class table {}: not a regular file of at most {MAX_CONFIG_BYTES} bytes",
-            path.display()
-        );
+        return Err(CommandError::ClassTableFile {
+            path: path.to_path_buf(),
+        });
     }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read class table {}", path.display()))?;
-    ClassTable::from_toml(&text, cat).with_context(|| format!("{}", path.display()))
+    let text = std::fs::read_to_string(path).map_err(unreadable)?;
+    ClassTable::from_toml(&text, cat).map_err(|source| CommandError::ClassTableParse {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Runs `vctp map from-las`.
-pub fn run(args: &Args) -> Result<()> {
+pub fn run(args: &Args) -> Result<(), CommandError> {
     refuse_overwriting_inputs(
         "--out",
         &args.out,

@@ -1,14 +1,13 @@
 //! `vctp map info FILE.mcap`: what a recording contains, after validating it by
 //! replaying every increment into a terrain map.
 
-use anyhow::Result;
 use clap::{Args, Subcommand};
 use ipc_types::cell_flags;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use terrain::catalogue::vehicle_sinkage;
 use terrain::config_files::{load_catalogue, load_vehicle};
-use terrain::recording::{read_recording, validate, Recording};
+use terrain::recording::{read_recording, validate, Recording, RecordingError};
 use terrain::{SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Subcommands of `vctp map`.
@@ -47,16 +46,17 @@ pub struct InfoArgs {
 }
 
 /// Runs a `vctp map` subcommand.
-pub fn run(cmd: MapCommand) -> Result<()> {
+pub fn run(cmd: MapCommand) -> Result<(), crate::CommandError> {
     match cmd {
-        MapCommand::Info(args) => info(&args),
-        MapCommand::FromLas(args) => crate::map_from_las::run(&args),
-        MapCommand::FromDem(args) => crate::map_from_dem::run(&args),
-        MapCommand::FromBag(args) => crate::map_from_bag::run(args),
+        MapCommand::Info(args) => info(&args)?,
+        MapCommand::FromLas(args) => crate::map_from_las::run(&args)?,
+        MapCommand::FromDem(args) => crate::map_from_dem::run(&args)?,
+        MapCommand::FromBag(args) => crate::map_from_bag::run(args)?,
     }
+    Ok(())
 }
 
-fn info(args: &InfoArgs) -> Result<()> {
+fn info(args: &InfoArgs) -> Result<(), crate::CommandError> {
     let vehicle = load_vehicle(args.vehicle.as_deref())?;
     let cat = load_catalogue(args.surfaces.as_deref())?;
     let summary = summarize_file(&args.file, &cat, &vehicle)?;
@@ -167,7 +167,7 @@ pub fn summarize_file(
     path: &Path,
     cat: &SurfaceCatalogue,
     vehicle: &VehicleParams,
-) -> Result<MapSummary> {
+) -> Result<MapSummary, RecordingError> {
     let rec = read_recording(path)?;
     let map = validate(&rec).map_err(|e| e.in_file(path))?;
     Ok(summarize(

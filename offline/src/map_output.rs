@@ -3,10 +3,9 @@
 //! would print of it.
 
 use crate::map_info::{summarize, MapSummary};
-use anyhow::{Context, Result};
 use std::path::Path;
-use terrain::config_files::load_vehicle;
-use terrain::recording::{write_recording, Recording};
+use terrain::config_files::{load_vehicle, ConfigFileError};
+use terrain::recording::{write_recording, Recording, RecordingError};
 use terrain::{Increment, SurfaceCatalogue, TerrainMap};
 
 /// What was written.
@@ -19,6 +18,17 @@ pub struct Written {
     pub z_max_m: Option<f32>,
 }
 
+/// Why [`write_new_map`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum WriteMapError {
+    /// The recording could not be written.
+    #[error("cannot write the recording")]
+    Write(#[source] RecordingError),
+    /// The default vehicle (for the summary) could not be loaded.
+    #[error(transparent)]
+    Vehicle(#[from] ConfigFileError),
+}
+
 /// Writes `increment` (the whole of `map` as one `NEW_MAP` patch) to `out` and
 /// summarises it.
 pub fn write_new_map(
@@ -26,12 +36,12 @@ pub fn write_new_map(
     increment: Increment,
     map: &TerrainMap,
     cat: &SurfaceCatalogue,
-) -> Result<Written> {
+) -> Result<Written, WriteMapError> {
     let rec = Recording {
         increments: vec![increment],
         scenario: None,
     };
-    write_recording(out, &rec).context("cannot write the recording")?;
+    write_recording(out, &rec).map_err(WriteMapError::Write)?;
     let vehicle = load_vehicle(None)?;
     let summary = summarize(&out.display().to_string(), &rec, map, cat, &vehicle);
     let observed = |k: &usize| map.geometry_observed(*k);
