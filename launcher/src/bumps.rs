@@ -2,6 +2,7 @@
 //! final map) and random M × M m terrain bumps on it. Each bump patch rewrites the
 //! base cells plus a smooth bump, so the map never drifts away from the base.
 
+use crate::LaunchError;
 use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
 use terrain::scenario::{self, Family};
 use terrain::{MapParams, ScenarioInfo, TerrainMap};
@@ -53,7 +54,7 @@ impl Default for BumpParams {
 /// The built-in base map of `vctp stress`: the final map of the surface-avoidance
 /// scenario (variant 0, 200 × 120 cells at 0.2 m, fully observed), with its start
 /// and goal.
-pub fn builtin_base() -> anyhow::Result<(TerrainMap, ScenarioInfo)> {
+pub fn builtin_base() -> Result<(TerrainMap, ScenarioInfo), LaunchError> {
     let s = scenario::generate(Family::SurfaceAvoidance, 0)?;
     let g = scenario::geometry();
     let mut base = TerrainMap::new(g, Family::SurfaceAvoidance.map_id(0), MapParams::default())?;
@@ -74,14 +75,14 @@ pub struct BumpSource {
 
 impl BumpSource {
     /// Bumps on `base` (any map, e.g. a recording's final map).
-    pub fn on_map(base: TerrainMap, params: BumpParams) -> anyhow::Result<Self> {
+    pub fn on_map(base: TerrainMap, params: BumpParams) -> Result<Self, LaunchError> {
         let g = *base.geometry();
         let res = f64::from(g.resolution_m);
         if !(params.patch_m.is_finite() && params.patch_m >= res) {
-            anyhow::bail!(
-                "--patch {} m must be at least one cell ({res} m)",
-                params.patch_m
-            );
+            return Err(LaunchError::Patch {
+                patch_m: params.patch_m,
+                resolution_m: res,
+            });
         }
         let patch_cells = ((params.patch_m / res).round() as u32).min(g.width.min(g.height));
         Ok(Self {

@@ -7,13 +7,15 @@
 //! It may depend on the contract (iceoryx2 ports, prefixes, the parent watchdog),
 //! the libraries whose configurations it passes on (`terrain`, `mapper`, `plannerd`,
 //! `viewer`), `offline` (the bag mapper configuration of `vctp run --bag`), `stage`,
-//! clap and anyhow; it starts the stages as processes (`vctp <stage>`), never links
-//! their loops into its own. The tools (`vctp stress`, `bench fusion --live`) and
-//! the `vctp` binary depend on it.
+//! clap and thiserror (starting stages fails with a [`LaunchError`]; the command
+//! bodies in [`cli`] and `pipeline` still use anyhow); it starts the stages as
+//! processes (`vctp <stage>`), never links their loops into its own. The tools
+//! (`vctp stress`, `bench fusion --live`) and the `vctp` binary depend on it.
 
 pub mod bumps;
 pub mod cleanup;
 pub mod cli;
+mod error;
 pub mod locate;
 pub mod pipeline;
 pub mod summary;
@@ -21,6 +23,8 @@ pub mod supervisor;
 pub mod timeline;
 pub mod vehicle;
 pub mod viewer;
+
+pub use error::LaunchError;
 
 pub use pipeline::{run_pipeline, LiveInput, PipelineOptions};
 pub use timeline::Timeline;

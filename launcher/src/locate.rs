@@ -6,7 +6,7 @@
 //! subscribed, then the goal.
 
 use super::supervisor::{StageSpec, Supervisor};
-use anyhow::{bail, Context, Result};
+use crate::LaunchError;
 use costd::Method;
 use ipc_types::transport::GoalPublisher;
 use ipc_types::GoalRequest;
@@ -31,8 +31,8 @@ pub struct Stages {
 
 impl Stages {
     /// Stages run by this `vctp` executable under `prefix`.
-    pub fn new(prefix: &str) -> Result<Self> {
-        let exe = std::env::current_exe().context("cannot determine the path of vctp itself")?;
+    pub fn new(prefix: &str) -> Result<Self, LaunchError> {
+        let exe = std::env::current_exe().map_err(LaunchError::CurrentExe)?;
         Ok(Self {
             exe,
             prefix: prefix.to_string(),
@@ -222,7 +222,7 @@ pub fn start_daemons_and_send_goal(
     goals: &mut GoalPublisher,
     goal: GoalRequest,
     ready: impl Fn() -> bool,
-) -> Result<()> {
+) -> Result<(), LaunchError> {
     let (mut costd, mut plannerd) = (stages.costd(policy, method), stages.plannerd(policy));
     costd.args.extend(config.flags());
     plannerd.args.extend(config.flags());
@@ -238,19 +238,16 @@ pub fn start_specs_and_send_goal(
     goals: &mut GoalPublisher,
     goal: GoalRequest,
     ready: impl Fn() -> bool,
-) -> Result<(u32, u32)> {
+) -> Result<(u32, u32), LaunchError> {
     let costd_pid = sup.start(costd)?;
     let plannerd_pid = sup.start(plannerd)?;
     let deadline = Instant::now() + START_TIMEOUT;
     while goals.subscriber_count() == 0 || !ready() {
         if Instant::now() > deadline {
-            bail!(
-                "costd and plannerd did not subscribe within {} s",
-                START_TIMEOUT.as_secs()
-            );
+            return Err(LaunchError::NotSubscribed(START_TIMEOUT.as_secs()));
         }
         if let Some(e) = sup.poll().into_iter().next() {
-            bail!("a stage failed while starting: {e}");
+            return Err(LaunchError::StageFailed(e.to_string()));
         }
         std::thread::sleep(Duration::from_millis(10));
     }

@@ -10,7 +10,7 @@
 //! [`ipc_types::transport::parent::EXIT_WITH_PARENT_ENV`] so that they shut down
 //! when the launcher dies.
 
-use anyhow::{Context, Result};
+use crate::LaunchError;
 use iceoryx2_bb_posix::process::{Process, ProcessId};
 use iceoryx2_bb_posix::signal::Signal;
 use std::ffi::OsString;
@@ -138,15 +138,17 @@ fn describe(status: ExitStatus) -> String {
 
 /// Starts the stage; its stderr is forwarded line by line to ours, and the last
 /// non-empty line is kept in `last_line` (control characters escaped).
-fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child> {
+fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child, LaunchError> {
     let stdout = match &spec.stdout {
-        Some(path) => Stdio::from(std::fs::File::create(path).with_context(|| {
-            format!(
-                "cannot create {} for {}'s output",
-                path.display(),
-                spec.name
+        Some(path) => {
+            Stdio::from(
+                std::fs::File::create(path).map_err(|source| LaunchError::Output {
+                    path: path.clone(),
+                    stage: spec.name.to_string(),
+                    source,
+                })?,
             )
-        })?),
+        }
         None => Stdio::null(),
     };
     let mut child = Command::new(&spec.program)
@@ -157,7 +159,11 @@ fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child> {
         .env("VCTP_LOG", &spec.log)
         .env(ipc_types::transport::parent::EXIT_WITH_PARENT_ENV, "1")
         .spawn()
-        .with_context(|| format!("cannot start {} ({})", spec.name, spec.program.display()))?;
+        .map_err(|source| LaunchError::Spawn {
+            stage: spec.name.to_string(),
+            program: spec.program.clone(),
+            source,
+        })?;
     if let Some(err) = child.stderr.take() {
         let keep = Arc::clone(last_line);
         let forwarded = std::thread::Builder::new()
@@ -188,14 +194,14 @@ fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child> {
 /// be joined, not started). Only then are dead nodes left by a killed run cleaned:
 /// cleaning first could take a node of a pipeline that is still starting (not yet
 /// reported alive) for a dead one and remove its resources.
-pub fn refuse_prefix_in_use(prefix: &str) -> Result<()> {
+pub fn refuse_prefix_in_use(prefix: &str) -> Result<(), LaunchError> {
     use ipc_types::transport::parent::{alive_nodes, remove_dead_nodes};
     let n = alive_nodes(Some(prefix))?;
     if n > 0 {
-        anyhow::bail!(
-            "prefix {prefix} is in use by {n} running iceoryx2 node(s) (another vctp run \
-             or stress?): choose another --prefix or stop that run"
-        );
+        return Err(LaunchError::PrefixInUse {
+            prefix: prefix.to_string(),
+            nodes: n,
+        });
     }
     let _ = remove_dead_nodes(Some(prefix));
     Ok(())
@@ -216,7 +222,7 @@ impl Supervisor {
     }
 
     /// Starts a stage.
-    pub fn start(&mut self, spec: StageSpec) -> Result<u32> {
+    pub fn start(&mut self, spec: StageSpec) -> Result<u32, LaunchError> {
         let last_line = Arc::new(Mutex::new(String::new()));
         let child = spawn(&spec, &last_line)?;
         let pid = child.id();

@@ -4,9 +4,8 @@
 //! repair began at the vehicle's own pose).
 
 use super::timeline::Timeline;
-use anyhow::Result;
 use iceoryx2::prelude::*;
-use ipc_types::transport::{PoseSubscriber, RouteSeen};
+use ipc_types::transport::{PoseSubscriber, RouteSeen, TransportError};
 use ipc_types::{RouteEvent, VehiclePose};
 use serde_json::{json, Value};
 
@@ -87,7 +86,7 @@ const MAX_POSES: usize = 200_000;
 
 impl VehicleWatch {
     /// Subscribes on `node`.
-    pub fn create(node: &Node<ipc::Service>) -> Result<Self> {
+    pub fn create(node: &Node<ipc::Service>) -> Result<Self, TransportError> {
         Ok(Self {
             sub: PoseSubscriber::create(node)?,
             poses: Vec::new(),
@@ -99,7 +98,7 @@ impl VehicleWatch {
 
     /// Takes the poses received since the last call; notes on `timeline` when
     /// the vehicle starts and stops and every few metres.
-    pub fn poll(&mut self, timeline: &Timeline) -> Result<()> {
+    pub fn poll(&mut self, timeline: &Timeline) -> Result<(), TransportError> {
         let now = ipc_types::monotonic_ns();
         for p in self.sub.take_all()? {
             if p.check().is_err() {
