@@ -13,17 +13,24 @@ use terrain::scenario::{generate, Family};
 
 use super::{run, CostdConfig};
 
-#[test]
-fn hostile_increments_are_counted_and_a_new_map_still_works() {
-    let prefix = unique_prefix("hostile");
-    let _ipc = IpcCleanup::new(&prefix);
-    let shutdown = AtomicBool::new(false);
+/// A unique prefix (removed again on drop) and a daemon configuration on it that
+/// ticks every 20 ms.
+fn daemon_under_test(name: &str) -> (String, IpcCleanup, CostdConfig) {
+    let prefix = unique_prefix(name);
+    let cleanup = IpcCleanup::new(&prefix);
     let config = CostdConfig {
         prefix: Some(prefix.clone()),
-        snapshot_timeout: Duration::from_millis(100),
         tick: Duration::from_millis(20),
         ..CostdConfig::default()
     };
+    (prefix, cleanup, config)
+}
+
+#[test]
+fn hostile_increments_are_counted_and_a_new_map_still_works() {
+    let (prefix, _ipc, mut config) = daemon_under_test("hostile");
+    config.snapshot_timeout = Duration::from_millis(100);
+    let shutdown = AtomicBool::new(false);
     let scene = generate(Family::CrossSlope, 0).unwrap();
     let first = scene.increments[0].clone();
     std::thread::scope(|scope| {
@@ -84,14 +91,8 @@ fn hostile_increments_are_counted_and_a_new_map_still_works() {
 
 #[test]
 fn shutdown_flag_stops_an_idle_daemon() {
-    let prefix = unique_prefix("idle");
-    let _ipc = IpcCleanup::new(&prefix);
+    let (_prefix, _ipc, config) = daemon_under_test("idle");
     let shutdown = AtomicBool::new(false);
-    let config = CostdConfig {
-        prefix: Some(prefix.clone()),
-        tick: Duration::from_millis(20),
-        ..CostdConfig::default()
-    };
     std::thread::scope(|scope| {
         let daemon = scope.spawn(|| run(config, &shutdown));
         std::thread::sleep(Duration::from_millis(200));

@@ -53,29 +53,30 @@ fn allocator_note() -> String {
 
 /// Logs `RssAnon` at the point `what` (only when debug logging is on).
 pub(crate) fn mark(what: &str) {
-    if !tracing::enabled!(tracing::Level::DEBUG) {
-        return;
-    }
-    if let Some(kib) = rss_anon_kib() {
-        tracing::debug!(
-            "memory mark {what}: RssAnon {:.1} MiB{}",
-            kib as f64 / 1024.0,
-            allocator_note()
-        );
-    }
+    mark_noting(what, String::new);
 }
 
 /// Logs `RssAnon` with the cost updates applied so far and the planner's heap
 /// bytes (its own count), so growth can be told apart from the allocator's.
 pub(crate) fn mark_with(what: &str, cost_updates: u64, planner_heap_bytes: usize) {
+    mark_noting(what, || {
+        format!(
+            " after {cost_updates} cost updates; planner heap {:.1} MiB",
+            planner_heap_bytes as f64 / (1024.0 * 1024.0)
+        )
+    });
+}
+
+/// Logs `RssAnon` at `what` followed by `note()` (only when debug logging is on).
+fn mark_noting(what: &str, note: impl FnOnce() -> String) {
     if !tracing::enabled!(tracing::Level::DEBUG) {
         return;
     }
     if let Some(kib) = rss_anon_kib() {
         tracing::debug!(
-            "memory mark {what}: RssAnon {:.1} MiB after {cost_updates} cost updates; planner heap {:.1} MiB{}",
+            "memory mark {what}: RssAnon {:.1} MiB{}{}",
             kib as f64 / 1024.0,
-            planner_heap_bytes as f64 / (1024.0 * 1024.0),
+            note(),
             allocator_note()
         );
     }
