@@ -19,6 +19,38 @@ pub const ABOUT: &str = "Fuses a ROS 2 bag's point clouds (PointCloud2 + tf), or
 /// Default log filter of the stage.
 pub const DEFAULT_LOG: &str = "info";
 
+/// The publishing flags of a map source, shared by the mapper and the replayer.
+#[derive(clap::Args, Debug, Clone)]
+pub struct PlaybackArgs {
+    /// Wait until this many subscribers are connected before publishing (bounded
+    /// by `--wait-timeout-ms`).
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_usize(0, 64, "subscribers"))]
+    pub wait_subscribers: usize,
+    /// Bound of the subscriber wait, ms.
+    #[arg(long, default_value_t = 10_000, value_parser = ipc_types::bounds::bounded_u64(0, 3_600_000, "ms"))]
+    pub wait_timeout_ms: u64,
+    /// Exit this many seconds after the last increment (default: serve snapshots
+    /// until SIGINT/SIGTERM).
+    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.0, ipc_types::bounds::MAX_DURATION_S, "s"))]
+    pub exit_after_done: Option<f64>,
+}
+
+impl PlaybackArgs {
+    /// `base` with these flags' wait and exit settings.
+    pub fn params(&self, base: PlayParams) -> Result<PlayParams, ipc_types::bounds::BoundsError> {
+        let exit_after_done = match self.exit_after_done {
+            Some(s) => Some(ipc_types::bounds::duration("--exit-after-done", s)?),
+            None => None,
+        };
+        Ok(PlayParams {
+            wait_subscribers: self.wait_subscribers,
+            wait_timeout: Duration::from_millis(self.wait_timeout_ms),
+            exit_after_done,
+            ..base
+        })
+    }
+}
+
 /// The mapper's flags.
 #[derive(clap::Args, Debug, Clone)]
 pub struct Args {
@@ -58,17 +90,9 @@ pub struct Args {
     /// fast as possible).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = ipc_types::bounds::replay_rate)]
     pub rate: f64,
-    /// Wait until this many subscribers are connected before publishing (bounded
-    /// by `--wait-timeout-ms`).
-    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_usize(0, 64, "subscribers"))]
-    pub wait_subscribers: usize,
-    /// Bound of the subscriber wait, ms.
-    #[arg(long, default_value_t = 10_000, value_parser = ipc_types::bounds::bounded_u64(0, 3_600_000, "ms"))]
-    pub wait_timeout_ms: u64,
-    /// Exit this many seconds after the last increment (default: serve snapshots
-    /// until SIGINT/SIGTERM).
-    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.0, ipc_types::bounds::MAX_DURATION_S, "s"))]
-    pub exit_after_done: Option<f64>,
+    /// `--wait-subscribers`, `--wait-timeout-ms`, `--exit-after-done`.
+    #[command(flatten)]
+    pub playback: PlaybackArgs,
     /// iceoryx2 node name.
     #[arg(long, default_value = "mapper")]
     pub node_name: String,
@@ -269,10 +293,6 @@ pub fn live_config(args: &Args) -> anyhow::Result<LiveConfig> {
 
 /// The mapper configuration the flags describe.
 pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
-    let exit_after_done = match args.exit_after_done {
-        Some(s) => Some(ipc_types::bounds::duration("--exit-after-done", s)?),
-        None => None,
-    };
     let Some(bag) = args.bag else {
         anyhow::bail!("--bag BAG.mcap or --points is required");
     };
@@ -292,15 +312,12 @@ pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
         self_box: args.hygiene.self_box.clone(),
         fuse,
         tf_tolerance_ns: args.hygiene.tf_tolerance_ns(),
-        play: PlayParams {
+        play: args.playback.params(PlayParams {
             prefix: args.prefix,
             node_name: args.node_name,
             rate: args.rate,
-            wait_subscribers: args.wait_subscribers,
-            wait_timeout: Duration::from_millis(args.wait_timeout_ms),
-            exit_after_done,
             ..PlayParams::default()
-        },
+        })?,
     })
 }
 

@@ -2,6 +2,7 @@
 //! `vctp replayer`, and the run behind both.
 
 use crate::ReplayerConfig;
+use mapper::cli::PlaybackArgs;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
@@ -31,17 +32,9 @@ pub struct Args {
     /// Delay before the first increment, ms.
     #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_u64(0, 3_600_000, "ms"))]
     pub start_delay_ms: u64,
-    /// Wait until this many subscribers are connected before playing (bounded by
-    /// `--wait-timeout-ms`).
-    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_usize(0, 64, "subscribers"))]
-    pub wait_subscribers: usize,
-    /// Bound of the subscriber wait, ms.
-    #[arg(long, default_value_t = 10_000, value_parser = ipc_types::bounds::bounded_u64(0, 3_600_000, "ms"))]
-    pub wait_timeout_ms: u64,
-    /// Exit this many seconds after the last increment (default: serve snapshots
-    /// until SIGINT/SIGTERM).
-    #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.0, ipc_types::bounds::MAX_DURATION_S, "s"))]
-    pub exit_after_done: Option<f64>,
+    /// `--wait-subscribers`, `--wait-timeout-ms`, `--exit-after-done`.
+    #[command(flatten)]
+    pub playback: PlaybackArgs,
     /// iceoryx2 node name.
     #[arg(long, default_value = "replayer")]
     pub node_name: String,
@@ -54,24 +47,17 @@ pub struct Args {
 
 /// The replayer configuration the flags describe.
 pub fn config(args: Args) -> anyhow::Result<ReplayerConfig> {
-    let exit_after_done = match args.exit_after_done {
-        Some(s) => Some(ipc_types::bounds::duration("--exit-after-done", s)?),
-        None => None,
-    };
     let defaults = ReplayerConfig::default();
     Ok(ReplayerConfig {
         map_path: args.map,
-        play: mapper::daemon::PlayParams {
+        play: args.playback.params(mapper::daemon::PlayParams {
             prefix: args.prefix,
             node_name: args.node_name,
             rate: if args.fast { 0.0 } else { args.rate },
             start_delay: Duration::from_millis(args.start_delay_ms),
-            wait_subscribers: args.wait_subscribers,
-            wait_timeout: Duration::from_millis(args.wait_timeout_ms),
-            exit_after_done,
             sensor_range_m: args.sensor_range_m,
             ..defaults.play
-        },
+        })?,
     })
 }
 
