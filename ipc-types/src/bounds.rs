@@ -85,10 +85,15 @@ pub fn check_f64(name: &str, v: f64, min: f64, max: f64, unit: &str) -> Result<f
 
 /// Parses a finite `f64` in `[min, max]`; the error says why, in words.
 pub fn parse_f64_in(s: &str, min: f64, max: f64, unit: &str) -> Result<f64, String> {
+    parse_number_in(s, "a number", min, max, unit)
+}
+
+/// [`parse_f64_in`] whose parse error says `` `s` is not {what} ``.
+fn parse_number_in(s: &str, what: &str, min: f64, max: f64, unit: &str) -> Result<f64, String> {
     let v: f64 = s
         .trim()
         .parse()
-        .map_err(|_| format!("`{s}` is not a number"))?;
+        .map_err(|_| format!("`{s}` is not {what}"))?;
     if v.is_finite() && v >= min && v <= max {
         Ok(v)
     } else {
@@ -166,17 +171,7 @@ pub fn duration_s(
     max_s: f64,
 ) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
     let max_s = max_s.min(MAX_DURATION_S);
-    move |s| {
-        let v: f64 = s
-            .trim()
-            .parse()
-            .map_err(|_| format!("`{s}` is not a number of seconds"))?;
-        if v.is_finite() && v >= MIN_DURATION_S && v <= max_s {
-            Ok(v)
-        } else {
-            Err(range_reason(MIN_DURATION_S, max_s, "s"))
-        }
-    }
+    move |s| parse_number_in(s, "a number of seconds", MIN_DURATION_S, max_s, "s")
 }
 
 /// A clap value parser for a replay rate: 0 (as fast as possible) or between

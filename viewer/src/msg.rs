@@ -13,6 +13,19 @@
 use base64::Engine;
 use serde::{Serialize, Serializer};
 
+/// Serialises field-less enums as their `u8` code (Foxglove's JSON enum values).
+macro_rules! serialize_as_u8 {
+    ($($t:ty),+) => {
+        $(impl Serialize for $t {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_u8(*self as u8)
+            }
+        })+
+    };
+}
+
+serialize_as_u8!(NumericType, LineType, DeletionType);
+
 /// A time, seconds and nanoseconds since the Unix epoch (`time` in the schemas).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
 pub struct Timestamp {
@@ -162,12 +175,6 @@ impl NumericType {
     }
 }
 
-impl Serialize for NumericType {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_u8(*self as u8)
-    }
-}
-
 /// `foxglove.PackedElementField`: one field of each grid cell.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PackedElementField {
@@ -215,12 +222,6 @@ pub enum LineType {
     Strip = 0,
     /// 1: closed polygon.
     Loop = 1,
-}
-
-impl Serialize for LineType {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_u8(*self as u8)
-    }
 }
 
 /// `foxglove.LinePrimitive`.
@@ -379,12 +380,6 @@ impl SceneEntity {
 pub enum DeletionType {
     /// 0: the entity with the given id.
     MatchingId = 0,
-}
-
-impl Serialize for DeletionType {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_u8(*self as u8)
-    }
 }
 
 /// `foxglove.SceneEntityDeletion`.

@@ -66,36 +66,40 @@ pub fn parent_died() -> bool {
 /// Removes the resources of dead nodes under `prefix` (e.g. the killed launcher's
 /// own node). Returns how many dead nodes were cleaned.
 pub fn remove_dead_nodes(prefix: Option<&str>) -> Result<usize, TransportError> {
-    let config = super::config_with_prefix(prefix)?;
     let mut cleaned = 0usize;
-    Node::<ipc::Service>::list(&config, |state| {
+    for_each_node(prefix, |state| {
         if let NodeState::Dead(view) = state {
             if view.try_remove_stale_resources().is_ok() {
                 cleaned += 1;
             }
         }
-        CallbackProgression::Continue
-    })
-    .map_err(|e| TransportError::Node {
-        name: "(listing nodes)".into(),
-        reason: reason(e),
     })?;
     Ok(cleaned)
 }
 
-/// The number of live nodes under `prefix` (another pipeline using it).
-pub fn alive_nodes(prefix: Option<&str>) -> Result<usize, TransportError> {
+/// Calls `f` with the state of every node under `prefix`.
+fn for_each_node(
+    prefix: Option<&str>,
+    mut f: impl FnMut(NodeState<ipc::Service>),
+) -> Result<(), TransportError> {
     let config = super::config_with_prefix(prefix)?;
-    let mut alive = 0usize;
     Node::<ipc::Service>::list(&config, |state| {
-        if let NodeState::Alive(_) = state {
-            alive += 1;
-        }
+        f(state);
         CallbackProgression::Continue
     })
     .map_err(|e| TransportError::Node {
         name: "(listing nodes)".into(),
         reason: reason(e),
+    })
+}
+
+/// The number of live nodes under `prefix` (another pipeline using it).
+pub fn alive_nodes(prefix: Option<&str>) -> Result<usize, TransportError> {
+    let mut alive = 0usize;
+    for_each_node(prefix, |state| {
+        if let NodeState::Alive(_) = state {
+            alive += 1;
+        }
     })?;
     Ok(alive)
 }
