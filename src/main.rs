@@ -126,7 +126,7 @@ fn main() -> ExitCode {
         // `vctp goal --wait` has its own exit codes per outcome class.
         Command::Goal(args) => match launcher::cli::goal::run(&args) {
             Ok(code) => return std::process::ExitCode::from(code),
-            Err(e) => Err(e),
+            Err(e) => Err(e.into()),
         },
         Command::Stress(args) => tools::stress::run(args),
         Command::Map { command } => offline::map_info::run(command).map_err(Into::into),

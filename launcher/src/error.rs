@@ -1,12 +1,12 @@
 //! The launcher's typed error: starting stages ([`crate::supervisor`],
-//! [`crate::locate`]) and the stress base map ([`crate::bumps`]); each message
-//! names the stage, the file, the prefix or the flag.
+//! [`crate::locate`]), the stress base map ([`crate::bumps`]) and `vctp goal`;
+//! each message names the stage, the file, the prefix, the flag or the goal.
 
 use ipc_types::transport::TransportError;
 use std::path::PathBuf;
 
-/// Why a stage could not be started, the pipeline not brought up, or the bump
-/// source not set up.
+/// Why a stage could not be started, the pipeline not brought up, the bump
+/// source not set up, or `vctp goal` not answered.
 #[derive(Debug, thiserror::Error)]
 pub enum LaunchError {
     /// The path of the running `vctp` is unknown.
@@ -54,6 +54,28 @@ pub enum LaunchError {
     /// iceoryx2 (looking up nodes, sending the goal).
     #[error(transparent)]
     Transport(#[from] TransportError),
+    /// `vctp goal`: no planner subscribed to the goals in time.
+    #[error("no planner subscribed to vctp/plan/goals within {timeout_s:.1} s (prefix {prefix})")]
+    NoPlanner {
+        /// The wait, s.
+        timeout_s: f64,
+        /// The prefix (`none` for the default).
+        prefix: String,
+    },
+    /// `vctp goal`: the goal could not be sent.
+    #[error("sending the goal")]
+    SendGoal(#[source] TransportError),
+    /// `vctp goal --wait`: SIGINT/SIGTERM before the answer.
+    #[error("interrupted before the planner answered")]
+    Interrupted,
+    /// `vctp goal --wait`: no answer in time.
+    #[error("no answer to goal {goal_id} within {timeout_s:.1} s")]
+    NoAnswer {
+        /// The goal.
+        goal_id: u64,
+        /// The wait, s.
+        timeout_s: f64,
+    },
     /// The built-in scenario of the bump source cannot be generated.
     #[error(transparent)]
     Scenario(#[from] terrain::scenario::ScenarioError),

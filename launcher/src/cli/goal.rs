@@ -7,7 +7,7 @@
 //! other answer (partial, budget_exhausted, cancelled), 1 on errors or timeout.
 
 use super::run::{parse_pose, parse_xy};
-use anyhow::{bail, Context, Result};
+use crate::LaunchError;
 use clap::Args as ClapArgs;
 use ipc_types::transport::{create_node, goal_request, GoalPublisher, Observer};
 use ipc_types::{RouteEvent, RouteOutcome};
@@ -43,7 +43,7 @@ pub struct Args {
 }
 
 /// Runs `vctp goal`; returns the process exit code.
-pub fn run(args: &Args) -> Result<u8> {
+pub fn run(args: &Args) -> Result<u8, LaunchError> {
     let timeout = Duration::from_secs_f64(args.timeout_s);
     let goal_id = args.goal_id.unwrap_or_else(|| {
         std::time::SystemTime::now()
@@ -60,11 +60,10 @@ pub fn run(args: &Args) -> Result<u8> {
     let end = Instant::now() + timeout;
     while goals.subscriber_count() == 0 {
         if Instant::now() >= end {
-            bail!(
-                "no planner subscribed to vctp/plan/goals within {:.1} s (prefix {})",
-                args.timeout_s,
-                args.prefix.as_deref().unwrap_or("none")
-            );
+            return Err(LaunchError::NoPlanner {
+                timeout_s: args.timeout_s,
+                prefix: args.prefix.as_deref().unwrap_or("none").to_string(),
+            });
         }
         std::thread::sleep(Duration::from_millis(10));
         goals.update_connections()?;
@@ -76,7 +75,7 @@ pub fn run(args: &Args) -> Result<u8> {
             (x, y, psi_deg.to_radians()),
             args.goal,
         ))
-        .context("sending the goal")?;
+        .map_err(LaunchError::SendGoal)?;
     if !args.json {
         println!(
             "sent goal {} (seq {seq}): start ({x:.2}, {y:.2}, {psi_deg:.1}°) → goal ({:.2}, {:.2})",
@@ -131,12 +130,11 @@ pub fn run(args: &Args) -> Result<u8> {
             }
         }
         if seen.terminate {
-            bail!("interrupted before the planner answered");
+            return Err(LaunchError::Interrupted);
         }
     }
-    bail!(
-        "no answer to goal {} within {:.1} s",
+    Err(LaunchError::NoAnswer {
         goal_id,
-        args.timeout_s
-    )
+        timeout_s: args.timeout_s,
+    })
 }
