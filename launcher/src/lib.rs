@@ -7,9 +7,9 @@
 //! It may depend on the contract (iceoryx2 ports, prefixes, the parent watchdog),
 //! the libraries whose configurations it passes on (`terrain`, `mapper`, `plannerd`,
 //! `viewer`), `offline` (the bag mapper configuration of `vctp run --bag`), `stage`,
-//! clap and thiserror (starting stages fails with a [`LaunchError`]; the command
-//! bodies in [`cli`] and `pipeline` still use anyhow); it starts the stages as
-//! processes (`vctp <stage>`), never links their loops into its own. The tools
+//! clap and thiserror (starting stages and `vctp goal` fail with a [`LaunchError`];
+//! `vctp run`, `vctp demo` and `pipeline` still use anyhow); it starts the stages
+//! as processes (`vctp <stage>`), never links their loops into its own. The tools
 //! (`vctp stress`, `bench fusion --live`) and the `vctp` binary depend on it.
 
 pub mod bumps;
