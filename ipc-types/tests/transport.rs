@@ -10,6 +10,16 @@ use ipc_types::transport::{
 };
 use ipc_types::{CellCost, CostUpdateHeader, MapCell, MapIncrementHeader, SeqEvent, SeqTracker};
 
+/// "type name size" of a service's user header and of its payload (element).
+fn layout(
+    d: &iceoryx2::service::static_config::message_type_details::MessageTypeDetails,
+) -> [String; 2] {
+    [
+        format!("{} {}", d.user_header.type_name(), d.user_header.size()),
+        format!("{} {}", d.payload.type_name(), d.payload.size()),
+    ]
+}
+
 #[test]
 fn services_carry_the_versioned_type_names() {
     use iceoryx2::prelude::PortFactory;
@@ -21,55 +31,48 @@ fn services_carry_the_versioned_type_names() {
         &settings::MAP_INCREMENTS,
     )
     .unwrap();
-    let d = inc.static_config().message_type_details();
     assert_eq!(
-        d.user_header.type_name().to_string(),
-        "vctp.MapIncrementHeader.v1"
+        layout(inc.static_config().message_type_details()),
+        ["vctp.MapIncrementHeader.v1 88", "vctp.MapCell.v1 16"]
     );
-    assert_eq!(d.user_header.size(), 88);
-    assert_eq!(d.payload.type_name().to_string(), "vctp.MapCell.v1");
-    assert_eq!(d.payload.size(), 16);
     let cost = ipc_types::transport::open_stream::<CellCost, CostUpdateHeader>(
         &node,
         &settings::COST_UPDATES,
     )
     .unwrap();
-    let d = cost.static_config().message_type_details();
     assert_eq!(
-        d.user_header.type_name().to_string(),
-        "vctp.CostUpdateHeader.v1"
+        layout(cost.static_config().message_type_details()),
+        ["vctp.CostUpdateHeader.v1 120", "vctp.CellCost.v1 288"]
     );
-    assert_eq!(d.payload.type_name().to_string(), "vctp.CellCost.v1");
-    assert_eq!(d.payload.size(), 288);
     let routes =
         ipc_types::transport::open_stream::<ipc_types::RouteSample, ipc_types::RouteHeader>(
             &node,
             &settings::PLAN_ROUTES,
         )
         .unwrap();
-    let d = routes.static_config().message_type_details();
-    assert_eq!(d.user_header.type_name().to_string(), "vctp.RouteHeader.v1");
-    assert_eq!(d.payload.type_name().to_string(), "vctp.RouteSample.v1");
+    assert_eq!(
+        layout(routes.static_config().message_type_details()),
+        ["vctp.RouteHeader.v1 216", "vctp.RouteSample.v1 40"]
+    );
     // The other users of the header prefix macro keep their names and sizes too.
     let points = ipc_types::transport::open_stream::<ipc_types::Point, ipc_types::PointsHeader>(
         &node,
         &settings::SENSOR_POINTS,
     )
     .unwrap();
-    let d = points.static_config().message_type_details();
     assert_eq!(
-        d.user_header.type_name().to_string(),
-        "vctp.PointsHeader.v1"
+        layout(points.static_config().message_type_details()),
+        ["vctp.PointsHeader.v1 96", "vctp.Point.v1 16"]
     );
-    assert_eq!(d.user_header.size(), 96);
     let goals = ipc_types::transport::open_goal_service(&node).unwrap();
-    let d = goals.static_config().message_type_details();
-    assert_eq!(d.payload.type_name().to_string(), "vctp.GoalRequest.v1");
-    assert_eq!(d.payload.size(), 88);
     let poses = ipc_types::transport::open_fixed_service::<ipc_types::VehiclePose>(&node).unwrap();
-    let d = poses.static_config().message_type_details();
-    assert_eq!(d.payload.type_name().to_string(), "vctp.VehiclePose.v1");
-    assert_eq!(d.payload.size(), 80);
+    assert_eq!(
+        [
+            layout(goals.static_config().message_type_details())[1].clone(),
+            layout(poses.static_config().message_type_details())[1].clone(),
+        ],
+        ["vctp.GoalRequest.v1 88", "vctp.VehiclePose.v1 80"]
+    );
     // A mismatching payload type on an existing service is refused.
     assert!(
         ipc_types::transport::open_stream::<CellCost, MapIncrementHeader>(
