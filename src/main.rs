@@ -126,13 +126,13 @@ fn main() -> ExitCode {
         // `vctp goal --wait` has its own exit codes per outcome class.
         Command::Goal(args) => match launcher::cli::goal::run(&args) {
             Ok(code) => return std::process::ExitCode::from(code),
-            Err(e) => Err(e),
+            Err(e) => Err(e.into()),
         },
         Command::Stress(args) => tools::stress::run(args),
-        Command::Map { command } => offline::map_info::run(command),
-        Command::Catalogue(args) => offline::catalogue::run(args),
+        Command::Map { command } => offline::map_info::run(command).map_err(Into::into),
+        Command::Catalogue(args) => offline::catalogue::run(args).map_err(Into::into),
         Command::Scenario(args) => offline::scenario::run(args),
-        Command::Field(args) => offline::field::run(args),
+        Command::Field(args) => offline::field::run(args).map_err(Into::into),
         // `vctp plan` has its own exit codes per outcome class.
         Command::Plan(args) => return tools::plan::main(args),
         Command::Experiments(args) => tools::experiments::run(args),

@@ -15,9 +15,11 @@
 pub mod bounds;
 pub mod check;
 pub mod codec;
+mod codes;
 pub mod cost;
 pub mod cost_update;
 pub mod goal;
+pub mod header;
 pub mod increment;
 pub mod points;
 pub mod pose;

@@ -11,7 +11,7 @@
 use costd::{Compiler, CompilerParams, CostError, Method, QueryField};
 use plannerd::assess::{assess, AssessInputs, Assessment};
 use plannerd::check::Obstacles;
-use plannerd::field::CostView;
+use plannerd::CostView;
 use plannerd::{AssessError, PlanError, PlanResult, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;

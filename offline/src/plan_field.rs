@@ -7,7 +7,7 @@
 //! test) and rounds F to 1/65535 in the metrics.
 
 use costd::{Compiler, CostError, QueryField};
-use plannerd::field::{AttitudeLimits, CompactField, CostView};
+use plannerd::{AttitudeLimits, CompactField, CostView};
 use terrain::{GridGeometry, Heading, TerrainMap};
 
 /// Largest full field an offline plan holds, bytes (256 MiB: about 930 k cells).

@@ -10,9 +10,9 @@ use offline::common::final_map;
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
 use offline::plan_field::PlanField;
 use plannerd::diagnose::{diagnose_start, StartDiagnosis};
-use plannerd::evidence::{judge, EvidencePolicy, SupportEvidence};
-use plannerd::field::AttitudeLimits;
+use plannerd::AttitudeLimits;
 use plannerd::Outcome;
+use plannerd::{judge_support, EvidencePolicy, SupportEvidence};
 use std::process::ExitCode;
 
 use plannerd::assess::Assessment;
@@ -152,7 +152,7 @@ struct JsonPlan {
     start_diagnosis: Option<JsonStartDiagnosis>,
     /// Where and why a search ended short of the goal (`partial`, `no_route`,
     /// `budget_exhausted`).
-    explanation: Option<plannerd::explain::Explanation>,
+    explanation: Option<plannerd::Explanation>,
     samples: Vec<JsonSample>,
     /// The assessment metrics as `plannerd::assess::Metrics` serialises them.
     metrics: Option<plannerd::assess::Metrics>,
@@ -360,7 +360,7 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         Outcome::Partial | Outcome::NoRoute | Outcome::BudgetExhausted
     )
     .then(|| {
-        plannerd::explain::explain(
+        plannerd::explain(
             &field,
             start,
             goal,
@@ -370,7 +370,7 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
         )
     });
     let evidence = match (&assessment, result.outcome) {
-        (Some(a), Outcome::Reached) => Some(judge(
+        (Some(a), Outcome::Reached) => Some(judge_support(
             a.metrics.support_checked,
             a.metrics.inferred_share,
             a.metrics.c_z,

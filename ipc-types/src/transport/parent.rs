@@ -1,19 +1,17 @@
-//! Stages die with their launcher, and leave nothing behind in `/dev/shm`.
+//! Stages die with their launcher, and leave nothing behind in `/dev/shm`
+//! (docs/design.md §11 "Launcher faults").
 //!
 //! The launcher (`vctp run`, `vctp stress`) starts each stage with
-//! [`EXIT_WITH_PARENT_ENV`] set. A stage calls [`exit_with_parent`] at start-up:
-//! a watchdog thread polls the parent PID (`getppid`, through the safe
-//! `std::os::unix::process::parent_id`) and, when it changes (the launcher died,
-//! even by `kill -9`, and the stage was re-parented), sends SIGTERM to its own
-//! process, so the stage's normal shutdown path runs (iceoryx2 turns SIGTERM into a
-//! termination request) and its node and services are removed. The stage then
-//! calls [`parent_died`] and, if so, [`remove_dead_nodes`] for the launcher's own
-//! node. If the clean shutdown does not finish within [`PARENT_DEATH_GRACE`], the
-//! watchdog exits the process.
-//!
-//! This was chosen over `PR_SET_PDEATHSIG` in a `pre_exec` hook, which needs
-//! `unsafe` code in the launcher (the workspace denies it) and would kill the
-//! stage without a clean shutdown.
+//! [`EXIT_WITH_PARENT_ENV`] set. A stage calls [`exit_with_parent`] at start-up: a
+//! watchdog thread polls the parent PID (`getppid`, through the safe
+//! `std::os::unix::process::parent_id`) and, when it changes (the launcher died, even
+//! by `kill -9`, and the stage was re-parented), sends SIGTERM to its own process, so
+//! the stage's normal shutdown path runs (iceoryx2 turns SIGTERM into a termination
+//! request) and its node and services are removed. The stage then calls
+//! [`parent_died`] and, if so, [`remove_dead_nodes`] for the launcher's own node. If
+//! the clean shutdown does not finish within [`PARENT_DEATH_GRACE`], the watchdog
+//! exits the process. Chosen over `PR_SET_PDEATHSIG` in a `pre_exec` hook, which needs
+//! `unsafe` code (the workspace denies it) and kills without a clean shutdown.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -68,36 +66,40 @@ pub fn parent_died() -> bool {
 /// Removes the resources of dead nodes under `prefix` (e.g. the killed launcher's
 /// own node). Returns how many dead nodes were cleaned.
 pub fn remove_dead_nodes(prefix: Option<&str>) -> Result<usize, TransportError> {
-    let config = super::config_with_prefix(prefix)?;
     let mut cleaned = 0usize;
-    Node::<ipc::Service>::list(&config, |state| {
+    for_each_node(prefix, |state| {
         if let NodeState::Dead(view) = state {
             if view.try_remove_stale_resources().is_ok() {
                 cleaned += 1;
             }
         }
-        CallbackProgression::Continue
-    })
-    .map_err(|e| TransportError::Node {
-        name: "(listing nodes)".into(),
-        reason: reason(e),
     })?;
     Ok(cleaned)
 }
 
-/// The number of live nodes under `prefix` (another pipeline using it).
-pub fn alive_nodes(prefix: Option<&str>) -> Result<usize, TransportError> {
+/// Calls `f` with the state of every node under `prefix`.
+fn for_each_node(
+    prefix: Option<&str>,
+    mut f: impl FnMut(NodeState<ipc::Service>),
+) -> Result<(), TransportError> {
     let config = super::config_with_prefix(prefix)?;
-    let mut alive = 0usize;
     Node::<ipc::Service>::list(&config, |state| {
-        if let NodeState::Alive(_) = state {
-            alive += 1;
-        }
+        f(state);
         CallbackProgression::Continue
     })
     .map_err(|e| TransportError::Node {
         name: "(listing nodes)".into(),
         reason: reason(e),
+    })
+}
+
+/// The number of live nodes under `prefix` (another pipeline using it).
+pub fn alive_nodes(prefix: Option<&str>) -> Result<usize, TransportError> {
+    let mut alive = 0usize;
+    for_each_node(prefix, |state| {
+        if let NodeState::Alive(_) = state {
+            alive += 1;
+        }
     })?;
     Ok(alive)
 }

@@ -1,19 +1,12 @@
-//! Shortcuts after the search (issue 21 item 3; docs/design.md §6 "Shortcuts").
+//! Shortcuts after the search (docs/design.md §6 "Shortcuts", issue 21 item 3).
 //!
-//! An 8-heading lattice can only approximate a straight line at any other bearing by
-//! alternating headings (up to 8 % longer), and small K differences of real terrain
-//! make it weave even along a lattice heading. A reached route is therefore offered
-//! two continuous replacements, each checked exactly like the search's own
-//! connections (admissible pairs along the K samples, the swept rectangle, then
-//! the fine checker on the whole route) and accepted only if it lowers J (Eq. 4):
-//! - a **final connection** (arc of at most `analytic_max_turn_rad` + straight, the
-//!   search's analytic expansion, same direction) to the goal from the requested
-//!   start pose, else from the earliest lattice state of the route that has one;
-//! - then a **start connection** (Dubins CSC, the search's start manoeuvre) from the
-//!   requested start pose to the farthest lattice state of what is left.
-//!
-//! J of a prefix is re-priced exactly as the search priced it: m(d)·∫K ds of each
-//! segment, L_g per gear change and w_g × the segment end's distance from Π_g.
+//! A reached route is offered two continuous replacements, each checked like the
+//! search's own connections (admissible pairs at the K samples, the swept
+//! rectangle, then the fine checker on the whole route) and kept only if J (Eq. 4)
+//! drops: a final connection to the goal from the requested start pose, else from
+//! the earliest lattice state that has a cheaper one; then a start connection (Dubins
+//! CSC) from the start pose to the farthest lattice state left. J of a prefix is
+//! re-priced as the search priced it (m(d)·∫K ds, L_g, w_g × distance from Π_g).
 //! At most `shortcut_checks` connections are tried per route (0: off).
 
 use super::search::{travel_m, SearchInputs};
