@@ -176,42 +176,51 @@ impl Compiler {
         Ok(field)
     }
 
-    /// The full query field of `map`, handed to `sink` in bands of at most
-    /// `band_rows` rows (`sink(j0, cells)`: the row-major cells of rows j0, j0 + 1, …),
-    /// so that a map too large to hold at 288 bytes per cell can be stored in another
-    /// form (e.g. the planner's 56-byte compact field). Bit-identical to [`Self::full`].
-    pub fn full_in_bands(
+    /// The query field of `map` in bands of at most `band_rows` rows: of each row j
+    /// the cells `span(j)` = `[i0, i1)` (`None`: none of the row), handed to
+    /// `sink(j, i0, cells)`, so that a map too large to hold at 288 bytes per cell can
+    /// be stored in another form (e.g. the planner's 56-byte compact field) or only
+    /// in part (a corridor). Each pair is bit-identical to [`Self::full`]'s.
+    pub fn field_in_bands(
         &self,
         map: &TerrainMap,
         band_rows: u32,
-        sink: &mut dyn FnMut(u32, &[CellCost]),
+        span: &(dyn Fn(u32) -> Option<(u32, u32)> + Sync),
+        sink: &mut dyn FnMut(u32, u32, &[CellCost]),
     ) -> Result<(), CostError> {
         self.check(map)?;
         let g = *map.geometry();
-        let _span = tracing::debug_span!("costd.full_in_bands", cells = g.len()).entered();
+        let _span = tracing::debug_span!("costd.field_in_bands", cells = g.len()).entered();
         let mut table = ObstructionTable::default();
         table.rebuild(map);
         let view = View::new(&self.kernel, map, &table);
         let w = view.width();
         let band_rows = band_rows.clamp(1, g.height.max(1));
         let mut buf = vec![CellCost::default(); band_rows as usize * w];
+        let clip = |j: u32| {
+            span(j)
+                .map(|(i0, i1)| (i0.min(g.width), i1.min(g.width)))
+                .filter(|(i0, i1)| i0 < i1)
+        };
         let mut j0 = 0u32;
         while j0 < g.height {
             let rows = band_rows.min(g.height - j0);
             let band = &mut buf[..rows as usize * w];
-            band.fill(CellCost::default());
             band.par_chunks_mut(w).enumerate().for_each(|(dj, row)| {
-                let job = RunJob::new(
-                    &self.kernel,
-                    &view,
-                    (0, j0 + dj as u32),
-                    row,
-                    |_| 0xFF,
-                    |c| c,
-                );
+                let j = j0 + dj as u32;
+                let Some((i0, i1)) = clip(j) else { return };
+                let cells = &mut row[i0 as usize..i1 as usize];
+                cells.fill(CellCost::default());
+                let job = RunJob::new(&self.kernel, &view, (i0, j), cells, |_| 0xFF, |c| c);
                 simd::run(self.simd, job);
             });
-            sink(j0, band);
+            for dj in 0..rows {
+                let j = j0 + dj;
+                if let Some((i0, i1)) = clip(j) {
+                    let row = &band[dj as usize * w..(dj as usize + 1) * w];
+                    sink(j, i0, &row[i0 as usize..i1 as usize]);
+                }
+            }
             j0 += rows;
         }
         Ok(())

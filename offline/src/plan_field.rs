@@ -4,7 +4,8 @@
 //! (issue 21 item 4: a 3.2 M-cell survey tile's full field alone is 936 MB). The
 //! planner and the assessment read either through [`CostView`]: the compact field
 //! plans the same routes to the bit (docs/design.md §6, plannerd's compact-field
-//! test) and rounds F to 1/65535 in the metrics.
+//! test) and rounds F to 1/65535 in the metrics. On such maps a plan is tried first
+//! in a [`Corridor`] around the start–goal line (the whole map only if that fails).
 
 use costd::{Compiler, CostError, QueryField};
 use plannerd::{AttitudeLimits, CompactField, CostView};
@@ -25,21 +26,96 @@ pub enum PlanField {
     Compact(CompactField),
 }
 
+/// The cells within `half_width_m` of the segment from `a_m` to `b_m` (their centres),
+/// the window a plan on a large map is tried in first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Corridor {
+    /// One end (the start), m.
+    pub a_m: (f64, f64),
+    /// The other end (the goal), m.
+    pub b_m: (f64, f64),
+    /// Half width, m.
+    pub half_width_m: f64,
+}
+
+impl Corridor {
+    /// Smallest half width of [`Corridor::around`], m.
+    pub const MIN_HALF_WIDTH_M: f64 = 30.0;
+    /// Half width of [`Corridor::around`] as a share of the start–goal distance.
+    pub const HALF_WIDTH_SHARE: f64 = 0.15;
+
+    /// The corridor from `start` to `goal` of half width max(30 m, 15 % of their
+    /// distance).
+    pub fn around(start: (f64, f64), goal: (f64, f64)) -> Self {
+        let d = (goal.0 - start.0).hypot(goal.1 - start.1);
+        Self {
+            a_m: start,
+            b_m: goal,
+            half_width_m: (Self::HALF_WIDTH_SHARE * d).max(Self::MIN_HALF_WIDTH_M),
+        }
+    }
+
+    fn contains(&self, x: f64, y: f64) -> bool {
+        let (dx, dy) = (self.b_m.0 - self.a_m.0, self.b_m.1 - self.a_m.1);
+        let len2 = dx * dx + dy * dy;
+        let t = if len2 > 0.0 {
+            (((x - self.a_m.0) * dx + (y - self.a_m.1) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let (px, py) = (self.a_m.0 + t * dx, self.a_m.1 + t * dy);
+        (x - px).hypot(y - py) <= self.half_width_m
+    }
+
+    /// The cells `[i0, i1)` of row `j` inside (the corridor is convex: one run).
+    pub fn row_span(&self, g: &GridGeometry, j: u32) -> Option<(u32, u32)> {
+        let inside = |i: u32| {
+            let (x, y) = g.cell_center(i, j);
+            self.contains(x, y)
+        };
+        let i0 = (0..g.width).find(|&i| inside(i))?;
+        let i1 = (i0..g.width).rev().find(|&i| inside(i)).map_or(i0, |i| i);
+        Some((i0, i1 + 1))
+    }
+
+    /// Cells of `g` inside.
+    pub fn cells(&self, g: &GridGeometry) -> usize {
+        (0..g.height)
+            .filter_map(|j| self.row_span(g, j))
+            .map(|(i0, i1)| (i1 - i0) as usize)
+            .sum()
+    }
+}
+
 impl PlanField {
+    /// Whether `map`'s full field exceeds [`FULL_FIELD_MAX_BYTES`].
+    pub fn too_large_for_full(map: &TerrainMap) -> bool {
+        map.geometry()
+            .len()
+            .saturating_mul(ipc_types::CellCost::SIZE)
+            > FULL_FIELD_MAX_BYTES
+    }
+
     /// Compiles `map`'s field with `compiler`: in full when it fits in
-    /// [`FULL_FIELD_MAX_BYTES`], else compactly for the attitude `limits` (the
-    /// policy's) in bands of rows.
+    /// [`FULL_FIELD_MAX_BYTES`] and no `corridor` is given, else compactly for the
+    /// attitude `limits` (the policy's) in bands of rows — only the cells inside
+    /// `corridor` when one is given (every other pair inadmissible, reason `OUTSIDE`).
     pub fn compile(
         compiler: &Compiler,
         map: &TerrainMap,
         limits: AttitudeLimits,
+        corridor: Option<Corridor>,
     ) -> Result<Self, CostError> {
         let g = *map.geometry();
-        if g.len().saturating_mul(ipc_types::CellCost::SIZE) <= FULL_FIELD_MAX_BYTES {
+        if corridor.is_none() && !Self::too_large_for_full(map) {
             return compiler.full(map).map(Self::Full);
         }
-        CompactField::from_bands(g, limits, |sink| {
-            compiler.full_in_bands(map, BAND_ROWS, sink)
+        let span = |j: u32| match &corridor {
+            Some(c) => c.row_span(&g, j),
+            None => Some((0, g.width)),
+        };
+        CompactField::from_rows(g, limits, |sink| {
+            compiler.field_in_bands(map, BAND_ROWS, &span, sink)
         })
         .map(Self::Compact)
     }
@@ -146,11 +222,44 @@ mod tests {
         let limits = AttitudeLimits::of(&policy);
         let full = c.full(&map).unwrap();
         // Bands of 7 rows: the last band is partial.
-        let banded = CompactField::from_bands(*map.geometry(), limits, |sink| {
-            c.full_in_bands(&map, 7, sink)
+        let all = |_: u32| Some((0, map.geometry().width));
+        let banded = CompactField::from_rows(*map.geometry(), limits, |sink| {
+            c.field_in_bands(&map, 7, &all, sink)
         })
         .unwrap();
         assert_eq!(banded, CompactField::from_query_field(&full, limits));
         assert!(banded.heap_bytes() * 5 < full.cells().len() * ipc_types::CellCost::SIZE);
+        // A corridor: the pairs inside equal the full field's, the others are
+        // inadmissible (outside).
+        let corridor = Corridor {
+            a_m: (5.0, 5.0),
+            b_m: (25.0, 20.0),
+            half_width_m: 4.0,
+        };
+        let g = *map.geometry();
+        let part = match PlanField::compile(&c, &map, limits, Some(corridor)).unwrap() {
+            PlanField::Compact(f) => f,
+            PlanField::Full(_) => panic!("a corridor is compiled compactly"),
+        };
+        let whole = CompactField::from_query_field(&full, limits);
+        let mut inside = 0;
+        for k in 0..g.len() {
+            let (i, j) = g.cell_of(k);
+            let (x, y) = g.cell_center(i, j);
+            for h in Heading::ALL {
+                if corridor.contains(x, y) {
+                    assert_eq!(
+                        part.k(k, h).map(f32::to_bits),
+                        whole.k(k, h).map(f32::to_bits)
+                    );
+                    assert_eq!(part.reasons(k, h), whole.reasons(k, h));
+                    inside += 1;
+                } else {
+                    assert_eq!(part.k(k, h), None);
+                }
+            }
+        }
+        assert_eq!(inside, corridor.cells(&g) * 8);
+        assert!(inside > 0 && inside < g.len() * 8);
     }
 }

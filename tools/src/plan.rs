@@ -8,7 +8,7 @@ use clap::Args as ClapArgs;
 use costd::{BodyCostParams, Compiler, CompilerParams, Method};
 use offline::common::final_map;
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
-use offline::plan_field::PlanField;
+use offline::plan_field::{self, PlanField};
 use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::AttitudeLimits;
 use plannerd::Outcome;
@@ -301,29 +301,58 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
     // reported plan time includes the set-up.
     let params = args.limits.apply(PlannerParams::default())?;
     let t0 = Instant::now();
-    // Full for maps up to 256 MiB of field, else compact (offline::plan_field).
-    let field = PlanField::compile(&compiler, &map, AttitudeLimits::of(&policy))?;
-    let field_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let limits = AttitudeLimits::of(&policy);
     let obstacles = Obstacles::from_map(&map);
-    // A set-up that used the whole budget leaves none for the search, which then
-    // ends budget_exhausted.
+    // Full for maps up to 256 MiB of field; a larger map is compiled compactly, first
+    // only in a corridor around the start–goal line, then whole if the plan there
+    // does not reach (offline::plan_field).
+    let mut corridor = PlanField::too_large_for_full(&map)
+        .then(|| plan_field::Corridor::around((start.x_m, start.y_m), goal));
+    let (field, field_ms, planned) = loop {
+        let field = PlanField::compile(&compiler, &map, limits, corridor)?;
+        let field_ms = t0.elapsed().as_secs_f64() * 1e3;
+        // A set-up that used the whole budget leaves none for the search, which
+        // then ends budget_exhausted.
+        let planned = pipeline::plan_and_assess(
+            PlanInputs {
+                map: &map,
+                field: &field,
+                obstacles: &obstacles,
+                catalogue: &catalogue,
+            },
+            (&vehicle, &policy),
+            params,
+            (start, goal),
+            Some(t0),
+        )?;
+        match corridor.take() {
+            Some(c) if planned.result.outcome != Outcome::Reached => {
+                eprintln!(
+                    "field      the corridor {:.0} m either side of the start–goal line gave {}: \
+                     planning on the whole map",
+                    c.half_width_m,
+                    planned.result.outcome.as_str()
+                );
+            }
+            used => {
+                if let Some(c) = used {
+                    let g = map.geometry();
+                    println!(
+                        "field      compact, compiled in a corridor {:.0} m either side of the start–goal line ({:.0} % of the cells)",
+                        c.half_width_m,
+                        100.0 * c.cells(g) as f64 / g.len() as f64
+                    );
+                }
+                break (field, field_ms, planned);
+            }
+        }
+    };
     let Planned {
         planner,
         result,
         assessment,
         ..
-    } = pipeline::plan_and_assess(
-        PlanInputs {
-            map: &map,
-            field: &field,
-            obstacles: &obstacles,
-            catalogue: &catalogue,
-        },
-        (&vehicle, &policy),
-        params,
-        (start, goal),
-        Some(t0),
-    )?;
+    } = planned;
     let diagnosis = if result.outcome == Outcome::StartInadmissible {
         // A suggestion must lead somewhere: a short search from it towards the goal
         // leaves it (it does not end no_route, boxed in, within PROBE_EXPANSIONS).

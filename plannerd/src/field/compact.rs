@@ -72,14 +72,14 @@ impl CompactField {
         (cells.len() == geometry.len()).then(|| Self::build(geometry, cells, limits))
     }
 
-    /// The compact form of a field produced in bands of rows
-    /// (`costd::Compiler::full_in_bands`): `fill` is handed a sink `(j0, cells)`
-    /// for the row-major cells of rows j0, j0 + 1, …; rows never filled stay
-    /// inadmissible. Peak memory: this field and one band.
-    pub fn from_bands<E>(
+    /// The compact form of a field produced row by row
+    /// (`costd::Compiler::field_in_bands`): `fill` is handed a sink `(j, i0, cells)`
+    /// for the cells i0, i0 + 1, … of row j; cells never filled stay inadmissible
+    /// (reason `OUTSIDE`). Peak memory: this field and what `fill` holds.
+    pub fn from_rows<E>(
         geometry: GridGeometry,
         limits: AttitudeLimits,
-        fill: impl FnOnce(&mut dyn FnMut(u32, &[CellCost])) -> Result<(), E>,
+        fill: impl FnOnce(&mut dyn FnMut(u32, u32, &[CellCost])) -> Result<(), E>,
     ) -> Result<Self, E> {
         let n = geometry.len();
         let mut out = Self {
@@ -90,8 +90,8 @@ impl CompactField {
             f: vec![[0; 8]; n],
         };
         let w = geometry.width as usize;
-        fill(&mut |j0: u32, cells: &[CellCost]| {
-            let base = j0 as usize * w;
+        fill(&mut |j: u32, i0: u32, cells: &[CellCost]| {
+            let base = j as usize * w + i0 as usize;
             for (k, c) in cells.iter().enumerate() {
                 out.set(base + k, c);
             }
