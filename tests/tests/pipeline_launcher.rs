@@ -34,7 +34,17 @@ fn demo_shows_planned_withdrawn_repaired() {
     };
     assert!(a < b && b < c, "events out of order: {events:?}");
     let summary = v.iter().find(|x| x["type"] == "summary").expect("summary");
-    assert_eq!(summary["route_events"]["repaired"], 1);
+    // Every withdrawal is repaired. Usually once; the repair starts from the
+    // simulated vehicle's pose at the withdrawal, which depends on the machine's load,
+    // and a repaired route that passes close to the object may be withdrawn again
+    // when a later increment reveals more of it (seen once under CI load).
+    let repaired = summary["route_events"]["repaired"].as_u64().unwrap_or(0);
+    assert!(repaired >= 1, "{summary}");
+    assert_eq!(
+        summary["route_events"]["withdrawn"].as_u64(),
+        Some(repaired),
+        "{summary}"
+    );
     assert_eq!(summary["stage_crashes"], 0);
     // The simulated vehicle drove, repaired from its own pose and ended at the goal.
     let d = pos("arrived").expect("arrived");
