@@ -146,3 +146,30 @@ fn routes_are_straight_where_the_straight_line_is_admissible_and_cheapest() {
         failures.join("\n")
     );
 }
+
+#[test]
+fn any_shortcut_budget_plans_a_checked_route() {
+    // Budgets 1 and 2 leave less than one try per shortcut kind by halving.
+    let (_, o, f) = common::open_ground();
+    for checks in [1, 2, 3, 64] {
+        let mut p = Planner::new(
+            VehicleParams::default(),
+            Policy::default(),
+            PlannerParams {
+                shortcut_checks: checks,
+                ..PlannerParams::default()
+            },
+            0.2,
+        )
+        .unwrap();
+        let start = Pose {
+            x_m: 4.1,
+            y_m: 4.1,
+            psi_rad: 0.0,
+        };
+        let r = p
+            .plan(&f, &o, start, (35.0, 19.0), &AtomicBool::new(false))
+            .unwrap();
+        assert_eq!(r.outcome, Outcome::Reached, "{checks}");
+    }
+}

@@ -158,7 +158,9 @@ pub(super) fn shortcut<E: EdgeCosts, F: CostView + ?Sized>(
     // The final connection from the earliest state that has a cheaper one. States
     // are tried in an even spread when there are more than the check budget.
     let n = knots.len();
-    let stride = n.div_ceil(p.shortcut_checks as usize / 2).max(1);
+    // Half the budget for each of the two shortcuts (at least one try each).
+    let per_kind = (p.shortcut_checks as usize / 2).max(1);
+    let stride = n.div_ceil(per_kind).max(1);
     let mut end_at = n - 1;
     for k in (0..n).step_by(stride) {
         let kn = knots[k];
@@ -191,7 +193,7 @@ pub(super) fn shortcut<E: EdgeCosts, F: CostView + ?Sized>(
     }
     // The start connection to the farthest state of what is left that has a
     // cheaper one (the J after a state is unchanged by what comes before it).
-    let stride = end_at.div_ceil(p.shortcut_checks as usize / 2).max(1);
+    let stride = end_at.div_ceil(per_kind).max(1);
     let mut m = end_at;
     while m >= 1 {
         let kn = knots[m];
