@@ -163,7 +163,7 @@ pub(crate) fn remaining(route: &Route, prims: &PrimitiveSet, s_m: f64) -> Route 
     let on_head = first == 0 && route.head.is_some();
     let on_tail = first + 1 == spans.len() && first >= n_head + n_steps && route.tail.is_some();
     if (on_head || on_tail) && s_m > s0 {
-        return cut_connection(route, prims, s_m, on_head);
+        return cut_connection(route, s_m, on_head);
     }
     let head = if first == 0 { route.head.clone() } else { None };
     let steps_from = first.saturating_sub(n_head).min(n_steps);
@@ -184,9 +184,12 @@ pub(crate) fn remaining(route: &Route, prims: &PrimitiveSet, s_m: f64) -> Route 
 }
 
 /// [`remaining`] for a vehicle at arc length `s_m` on the route's start connection
-/// (`on_head`) or final connection: that connection from `s_m` on (sampled as
-/// connections are, speeds of the nearest route sample), then the rest.
-fn cut_connection(route: &Route, prims: &PrimitiveSet, s_m: f64, on_head: bool) -> Route {
+/// (`on_head`) or final connection: that connection from `s_m` on, then the rest.
+/// Its samples are the route's own from `s_m` on behind one at the cut (the
+/// speed interpolated there), so it reads the same reference speeds at every arc
+/// length as the whole route does: a cut route passes the fine check's turning test
+/// wherever the whole route did (speeds taken from other arc lengths would not).
+fn cut_connection(route: &Route, s_m: f64, on_head: bool) -> Route {
     let Some(c) = (if on_head { &route.head } else { &route.tail }) else {
         return route.clone();
     };
@@ -196,43 +199,40 @@ fn cut_connection(route: &Route, prims: &PrimitiveSet, s_m: f64, on_head: bool) 
         route.length_m - c.length_m()
     };
     let cut = c.after(s_m - begin);
-    let pp = prims.params();
-    let speed_at = |s: f64| {
-        let k = route.samples.partition_point(|x| x.s_m < s);
+    let k = route.samples.partition_point(|x| x.s_m <= s_m + 1e-9);
+    let v_mps = match (
+        k.checked_sub(1).and_then(|i| route.samples.get(i)),
+        route.samples.get(k),
+    ) {
+        (Some(a), Some(b)) if b.s_m > a.s_m => {
+            let t = ((s_m - a.s_m) / (b.s_m - a.s_m)).clamp(0.0, 1.0);
+            a.v_mps + (b.v_mps - a.v_mps) * t
+        }
+        (Some(x), _) | (None, Some(x)) => x.v_mps,
+        (None, None) => 0.0,
+    };
+    let first = cut.pose_at(0.0);
+    let samples: Vec<RouteSample> = std::iter::once(RouteSample {
+        x_m: first.x_m,
+        y_m: first.y_m,
+        psi_rad: first.psi_rad,
+        dir: cut.dir,
+        v_mps,
+        kappa: 0.0,
+        s_m: 0.0,
+    })
+    .chain(
         route
             .samples
-            .get(k.min(route.samples.len().saturating_sub(1)))
-            .map_or(0.0, |x| x.v_mps)
-    };
-    let mut samples: Vec<RouteSample> = cut
-        .samples(pp.straight_spacing_m, pp.arc_spacing_m)
-        .iter()
-        .enumerate()
-        .map(|(k, q)| RouteSample {
-            x_m: q.pose.x_m,
-            y_m: q.pose.y_m,
-            psi_rad: q.pose.psi_rad,
-            dir: cut.dir,
-            v_mps: speed_at(s_m + q.s_m),
-            kappa: if k == 0 { 0.0 } else { q.pose.kappa },
-            s_m: q.s_m,
-        })
-        .collect();
-    let cut_len = cut.length_m();
-    let end = s_m + cut_len;
-    if on_head {
-        // The steps and the final connection follow as they were.
-        samples.extend(
-            route
-                .samples
-                .iter()
-                .filter(|x| x.s_m > end + 1e-9 || (x.s_m > end - 1e-9 && x.dir != cut.dir))
-                .map(|x| RouteSample {
-                    s_m: x.s_m - s_m,
-                    ..*x
-                }),
-        );
-    }
+            .get(k..)
+            .unwrap_or_default()
+            .iter()
+            .map(|x| RouteSample {
+                s_m: x.s_m - s_m,
+                ..*x
+            }),
+    )
+    .collect();
     let length_m = (route.length_m - s_m).max(0.0);
     let (head, steps, tail) = if on_head {
         (Some(cut), route.steps.clone(), route.tail.clone())

@@ -341,6 +341,7 @@ mod tests {
         vehicle: VehicleParams,
         field: QueryField,
         obstruction: Vec<bool>,
+        obstacles: Obstacles,
         routes: Vec<Route>,
     }
 
@@ -395,6 +396,7 @@ mod tests {
             vehicle,
             field,
             obstruction: map.obstruction().to_vec(),
+            obstacles,
             routes,
         }
     }
@@ -499,6 +501,12 @@ mod tests {
                         c.at * whole.length_m,
                     )
                 };
+                // The check's premise: what is left of a clear route is clear.
+                prop_assert!(
+                    f.planner.route_feasible(&route, &f.field, &f.obstacles),
+                    "{:?}",
+                    c
+                );
                 let (field, obstacles, changed) = apply(&f, &route, &c);
                 let full = f.planner.route_feasible(&route, &field, &obstacles);
                 let (bounded, st) = route_feasible_after(
@@ -516,6 +524,25 @@ mod tests {
         let v = verdicts.get();
         assert!(v[0] > 10 && v[1] > 10, "{v:?}");
         assert!(skipped.get() > 0);
+    }
+
+    /// What is left of a clear route wherever the vehicle is on it (on a start or
+    /// final connection too) is clear: the bounded check's premise. A cut connection
+    /// once took its speeds from later samples and failed the turning test.
+    #[test]
+    fn every_remainder_of_a_clear_route_is_clear() {
+        let f = fixture();
+        for (n, whole) in f.routes.iter().enumerate() {
+            for k in 0..=400 {
+                let s_m = whole.length_m * f64::from(k) / 400.0;
+                let rest = crate::progress::remaining(whole, f.planner.primitive_set(), s_m);
+                assert!(
+                    f.planner.route_feasible(&rest, &f.field, &f.obstacles),
+                    "route {n} cut at {s_m:.3} of {:.3} m",
+                    whole.length_m
+                );
+            }
+        }
     }
 
     #[test]
