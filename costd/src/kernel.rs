@@ -510,11 +510,15 @@ impl Kernel {
             .blocked_run::<LANES>(&self.stencils.headings[h], i0, j);
         for (l, p) in out.iter_mut().enumerate() {
             let i = i0 + l as u32;
+            *p = Self::interior_probe_with(v, i, j, h, blocked[l]);
             if ff.usable(l) {
-                *p = Self::interior_probe_with(v, i, j, h, blocked[l]);
                 self.finish(p, &ff, l);
             } else {
-                *p = self.probe(v, i, j, h);
+                // What `probe` does with an unusable fast fit, on the samples
+                // already gathered (a lane's samples and fast fit are the same
+                // bits in a block as alone): the general fit.
+                let zl: [f32; SAMPLES] = std::array::from_fn(|k| z[k][l]);
+                self.fit_general(&zl, p);
             }
         }
     }
