@@ -67,15 +67,79 @@ impl Corridor {
         (x - px).hypot(y - py) <= self.half_width_m
     }
 
-    /// The cells `[i0, i1)` of row `j` inside (the corridor is convex: one run).
+    /// The x extent of the corridor on the line y = `y_m` (`None`: it misses the
+    /// line): the hull of the line's chords through the two end discs and through
+    /// the band along the segment (the corridor is convex), m.
+    fn x_extent(&self, y_m: f64) -> Option<(f64, f64)> {
+        let r = self.half_width_m;
+        let ((ax, ay), (bx, by)) = (self.a_m, self.b_m);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (px, py) in [self.a_m, self.b_m] {
+            let e = r * r - (y_m - py) * (y_m - py);
+            if e >= 0.0 {
+                lo = lo.min(px - e.sqrt());
+                hi = hi.max(px + e.sqrt());
+            }
+        }
+        let (dx, dy) = (bx - ax, by - ay);
+        let len = dx.hypot(dy);
+        if len > 0.0 {
+            // Within r of the segment's line: |(x − ax)·dy − (y − ay)·dx| ≤ r·len.
+            let band = if dy == 0.0 {
+                ((y_m - ay).abs() <= r).then_some((f64::NEG_INFINITY, f64::INFINITY))
+            } else {
+                let u = ax + ((y_m - ay) * dx - r * len) / dy;
+                let v = ax + ((y_m - ay) * dx + r * len) / dy;
+                Some((u.min(v), u.max(v)))
+            };
+            // Projecting inside the segment: 0 ≤ (x − ax)·dx + (y − ay)·dy ≤ len².
+            let along = if dx == 0.0 {
+                let t = (y_m - ay) * dy;
+                (0.0..=len * len)
+                    .contains(&t)
+                    .then_some((f64::NEG_INFINITY, f64::INFINITY))
+            } else {
+                let u = ax - (y_m - ay) * dy / dx;
+                let v = ax + (len * len - (y_m - ay) * dy) / dx;
+                Some((u.min(v), u.max(v)))
+            };
+            if let (Some(b), Some(t)) = (band, along) {
+                let (l, h) = (b.0.max(t.0), b.1.min(t.1));
+                if l <= h {
+                    lo = lo.min(l);
+                    hi = hi.max(h);
+                }
+            }
+        }
+        (lo <= hi).then_some((lo, hi))
+    }
+
+    /// The cells `[i0, i1)` of row `j` inside (the corridor is convex: one run),
+    /// found from [`Corridor::x_extent`] and settled with the cell-centre test at
+    /// its two ends.
     pub fn row_span(&self, g: &GridGeometry, j: u32) -> Option<(u32, u32)> {
         let inside = |i: u32| {
             let (x, y) = g.cell_center(i, j);
             self.contains(x, y)
         };
-        let i0 = (0..g.width).find(|&i| inside(i))?;
-        let i1 = (i0..g.width).rev().find(|&i| inside(i)).map_or(i0, |i| i);
-        Some((i0, i1 + 1))
+        let (_, y) = g.cell_center(0, j);
+        let (lo, hi) = self.x_extent(y)?;
+        let r = f64::from(g.resolution_m);
+        let col = |x: f64| ((x - g.origin_x_m) / r - 0.5).clamp(0.0, f64::from(g.width - 1));
+        let (mut i0, mut i1) = (col(lo).floor() as u32, col(hi).ceil() as u32);
+        while i0 > 0 && inside(i0 - 1) {
+            i0 -= 1;
+        }
+        while i0 < i1 && !inside(i0) {
+            i0 += 1;
+        }
+        while i1 + 1 < g.width && inside(i1 + 1) {
+            i1 += 1;
+        }
+        while i1 > i0 && !inside(i1) {
+            i1 -= 1;
+        }
+        inside(i0).then_some((i0, i1 + 1))
     }
 
     /// Cells of `g` inside.
@@ -193,6 +257,44 @@ mod tests {
     use super::*;
     use costd::Method;
     use terrain::{Policy, SurfaceCatalogue, VehicleParams};
+
+    /// The analytic row spans are the cell-centre test's, on corridors of every
+    /// direction (axis-parallel and degenerate ones included) and grids they cross,
+    /// touch or miss.
+    #[test]
+    fn row_spans_are_those_of_the_cell_centre_test() {
+        let g = GridGeometry::new(-3.0, 2.0, 0.5, 61, 47).unwrap();
+        let ends = [
+            ((0.0, 10.0), (25.0, 20.0)),
+            ((5.0, 5.0), (5.0, 20.0)),
+            ((2.0, 12.0), (30.0, 12.0)),
+            ((10.0, 10.0), (10.0, 10.0)),
+            ((-20.0, -5.0), (40.0, 40.0)),
+            ((24.0, 3.0), (1.0, 24.0)),
+            ((100.0, 100.0), (120.0, 90.0)),
+        ];
+        for (a_m, b_m) in ends {
+            for half_width_m in [0.2, 1.0, 3.7, 12.0] {
+                let c = Corridor {
+                    a_m,
+                    b_m,
+                    half_width_m,
+                };
+                for j in 0..g.height {
+                    let scan = (0..g.width).filter(|&i| {
+                        let (x, y) = g.cell_center(i, j);
+                        c.contains(x, y)
+                    });
+                    let cells: Vec<u32> = scan.collect();
+                    let want = cells.first().map(|&i0| (i0, cells[cells.len() - 1] + 1));
+                    assert_eq!(c.row_span(&g, j), want, "{c:?} row {j}");
+                    if let Some((i0, i1)) = want {
+                        assert_eq!(cells.len() as u32, i1 - i0, "{c:?} row {j}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn banded_compact_field_equals_the_compact_form_of_the_full_field() {
