@@ -26,7 +26,7 @@ struct Cli {
 enum Command {
     /// Run replayer, costd and plannerd as separate processes on a recording, with a
     /// live timeline and a final summary.
-    Run(launcher::cli::run::Args),
+    Run(Box<launcher::cli::run::Args>),
     /// Send a goal to the plannerd of a running pipeline (`--prefix`), optionally
     /// waiting for its answer (`--wait`; exit code per outcome class).
     Goal(launcher::cli::goal::Args),
@@ -121,7 +121,7 @@ fn main() -> ExitCode {
         std::env::set_var(stage::LOG_ENV, log);
     }
     let result: anyhow::Result<()> = match cli.command {
-        Command::Run(args) => launcher::cli::run::run(args),
+        Command::Run(args) => launcher::cli::run::run(*args),
         Command::Demo(args) => launcher::cli::demo::run(args),
         // `vctp goal --wait` has its own exit codes per outcome class.
         Command::Goal(args) => match launcher::cli::goal::run(&args) {

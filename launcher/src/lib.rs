@@ -20,6 +20,7 @@ pub mod locate;
 pub mod pipeline;
 pub mod summary;
 pub mod supervisor;
+pub mod swap;
 pub mod timeline;
 pub mod vehicle;
 pub mod viewer;

@@ -6,6 +6,7 @@
 //! subscribed, then the goal.
 
 use super::supervisor::{StageSpec, Supervisor};
+use crate::swap::{StageOverride, PREFIX_ENV};
 use crate::LaunchError;
 use costd::Method;
 use ipc_types::transport::GoalPublisher;
@@ -27,6 +28,7 @@ pub fn stage_log() -> String {
 pub struct Stages {
     exe: PathBuf,
     prefix: String,
+    overrides: Vec<StageOverride>,
 }
 
 impl Stages {
@@ -36,10 +38,37 @@ impl Stages {
         Ok(Self {
             exe,
             prefix: prefix.to_string(),
+            overrides: Vec::new(),
         })
     }
 
+    /// The same stages with these commands in place of the launcher's own
+    /// (`vctp run --stage NAME=COMMAND`, [`crate::swap`]).
+    pub fn with_overrides(mut self, overrides: &[StageOverride]) -> Self {
+        self.overrides = overrides.to_vec();
+        self
+    }
+
     fn spec(&self, name: &str, extra: Vec<OsString>, may_finish: bool) -> StageSpec {
+        let env = vec![(PREFIX_ENV.into(), (&self.prefix).into())];
+        let own = self
+            .overrides
+            .iter()
+            .find(|o| o.name == crate::swap::stage_name(name));
+        if let Some((program, rest)) = own.and_then(|o| o.argv.split_first()) {
+            let mut args = rest.to_vec();
+            args.extend(["--prefix".into(), (&self.prefix).into()]);
+            return StageSpec {
+                name: name.into(),
+                program: program.into(),
+                args,
+                may_finish,
+                log: stage_log(),
+                stdout: None,
+                env,
+                foreign: true,
+            };
+        }
         let mut args: Vec<OsString> = vec![name.into(), "--prefix".into(), (&self.prefix).into()];
         args.extend(extra);
         StageSpec {
@@ -49,6 +78,8 @@ impl Stages {
             may_finish,
             log: stage_log(),
             stdout: None,
+            env,
+            foreign: false,
         }
     }
 
@@ -224,9 +255,9 @@ pub fn start_daemons_and_send_goal(
     ready: impl Fn() -> bool,
 ) -> Result<(), LaunchError> {
     let (mut costd, mut plannerd) = (stages.costd(policy, method), stages.plannerd(policy));
-    costd.args.extend(config.flags());
-    plannerd.args.extend(config.flags());
-    plannerd.args.extend(config.limits.flags());
+    costd.push_args(config.flags());
+    plannerd.push_args(config.flags());
+    plannerd.push_args(config.limits.flags());
     let specs = (costd, plannerd);
     start_specs_and_send_goal(sup, specs, goals, goal, ready).map(|_| ())
 }
@@ -254,4 +285,44 @@ pub fn start_specs_and_send_goal(
     }
     goals.send(goal)?;
     Ok((costd_pid, plannerd_pid))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::swap::parse_stage_override;
+
+    #[test]
+    fn a_foreign_command_runs_as_written_with_the_prefix_and_nothing_else() {
+        let o = parse_stage_override("costd=python3 my_costd.py --fast").unwrap();
+        let stages = Stages::new("p_").unwrap().with_overrides(&[o]);
+        let mut c = stages.costd("A", Method::Vctp);
+        assert!(c.foreign);
+        assert_eq!(c.program, PathBuf::from("python3"));
+        assert_eq!(c.args, ["my_costd.py", "--fast", "--prefix", "p_"]);
+        c.push_args(["--vehicle".into(), "v.toml".into()]);
+        assert_eq!(c.args.len(), 4, "nothing is added to a foreign command");
+        assert!(c.env.contains(&(PREFIX_ENV.into(), "p_".into())));
+        // The other stages are still vctp's own, with the prefix in their
+        // environment too.
+        let mut p = stages.plannerd("A");
+        assert!(!p.foreign);
+        assert_eq!(p.args[..3], ["plannerd", "--prefix", "p_"]);
+        p.push_args(["--vehicle".into(), "v.toml".into()]);
+        assert_eq!(p.args.last().unwrap(), "v.toml");
+        assert!(p.env.contains(&(PREFIX_ENV.into(), "p_".into())));
+        // The view stage is replaced under its `--stage` name.
+        let v = parse_stage_override("viewer=./view").unwrap();
+        let view =
+            Stages::new("p_")
+                .unwrap()
+                .with_overrides(&[v])
+                .viewer(&crate::viewer::ViewerOptions {
+                    listen: None,
+                    record: None,
+                    heading: terrain::Heading::new(0),
+                });
+        assert_eq!(view.program, PathBuf::from("./view"));
+    }
 }

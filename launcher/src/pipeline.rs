@@ -53,6 +53,27 @@ pub struct PipelineOptions {
     /// Run a simulated vehicle (`vctp sim-vehicle`) that drives the route; the run
     /// then ends when it has arrived (docs/design.md "Vehicle progress").
     pub vehicle: Option<VehicleOptions>,
+    /// Commands run in place of the launcher's own stages (`--stage`).
+    pub stage_overrides: Vec<crate::swap::StageOverride>,
+}
+
+impl PipelineOptions {
+    /// The stages a run with these options starts, by their `--stage` names.
+    pub fn stage_names(&self) -> Vec<&'static str> {
+        let mut v = vec!["costd", "plannerd"];
+        v.push(if self.bag.is_some() || self.live.is_some() {
+            "mapper"
+        } else {
+            "replayer"
+        });
+        if self.vehicle.is_some() {
+            v.push("sim-vehicle");
+        }
+        if self.viewer.is_some() {
+            v.push("viewer");
+        }
+        v
+    }
 }
 
 /// The configuration files every planning stage is started with, and plannerd's
@@ -178,7 +199,17 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             opts.method
         ),
     );
-    let stages = Stages::new(&prefix)?;
+    crate::swap::check_overrides(&opts.stage_overrides, &opts.stage_names())
+        .map_err(anyhow::Error::msg)?;
+    let stages = Stages::new(&prefix)?.with_overrides(&opts.stage_overrides);
+    for o in &opts.stage_overrides {
+        let words: Vec<_> = o.argv.iter().map(|w| w.to_string_lossy()).collect();
+        timeline.note(
+            monotonic_ns(),
+            "stage",
+            &format!("{}: `{}` in place of vctp's own", o.name, words.join(" ")),
+        );
+    }
     if let Some(v) = &opts.viewer {
         // First, so that it sees the map from its first increment.
         sup.start(stages.viewer(v))?;

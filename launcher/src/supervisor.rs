@@ -42,13 +42,28 @@ pub struct StageSpec {
     /// Where the stage's stdout goes (its exit counters, docs/ipc.md §8): a file,
     /// or nowhere (`None`).
     pub stdout: Option<PathBuf>,
+    /// Environment set for the stage besides `VCTP_LOG` and the parent watch (the
+    /// run's prefix as [`crate::swap::PREFIX_ENV`]).
+    pub env: Vec<(OsString, OsString)>,
+    /// A user's command in place of the launcher's own stage (`vctp run --stage`):
+    /// it is run exactly as given plus `--prefix P`; [`StageSpec::push_args`] adds
+    /// nothing to it.
+    pub foreign: bool,
 }
 
 impl StageSpec {
-    /// The same stage with `extra` arguments appended.
+    /// The same stage with `extra` arguments appended ([`StageSpec::push_args`]).
     pub fn with_args<I: IntoIterator<Item = OsString>>(mut self, extra: I) -> Self {
-        self.args.extend(extra);
+        self.push_args(extra);
         self
+    }
+
+    /// Appends `extra` to the arguments of the launcher's own stage; a foreign
+    /// command keeps the arguments its user wrote.
+    pub fn push_args<I: IntoIterator<Item = OsString>>(&mut self, extra: I) {
+        if !self.foreign {
+            self.args.extend(extra);
+        }
     }
 
     /// The same stage with its stdout written to `path` (created or truncated at
@@ -157,6 +172,7 @@ fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child, Laun
         .stdout(stdout)
         .stderr(Stdio::piped())
         .env("VCTP_LOG", &spec.log)
+        .envs(spec.env.iter().map(|(k, v)| (k, v)))
         .env(ipc_types::transport::parent::EXIT_WITH_PARENT_ENV, "1")
         .spawn()
         .map_err(|source| LaunchError::Spawn {

@@ -38,3 +38,12 @@ pub fn realdata() -> Option<std::path::PathBuf> {
         }
     }
 }
+
+/// The lines of a `--json` output that parse as JSON objects (others, e.g. progress
+/// text, are skipped).
+pub fn json_lines(lines: &[String]) -> Vec<serde_json::Value> {
+    lines
+        .iter()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .collect()
+}

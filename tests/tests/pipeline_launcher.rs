@@ -2,18 +2,10 @@
 //! `vctp stress` start the stage processes themselves (siblings of `vctp`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use serde_json::Value;
 use std::time::Duration;
 use terrain::scenario::Family;
 use vctp_tests::pipeline::write_scenario;
-use vctp_tests::{bin, unique_prefix, IpcCleanup, ProcBuilder, ScratchDir, Watchdog};
-
-fn json_lines(lines: &[String]) -> Vec<Value> {
-    lines
-        .iter()
-        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
-        .collect()
-}
+use vctp_tests::{bin, json_lines, unique_prefix, IpcCleanup, ProcBuilder, ScratchDir, Watchdog};
 
 #[test]
 fn demo_shows_planned_withdrawn_repaired() {

@@ -18,7 +18,7 @@ use std::path::Path;
 use std::time::Duration;
 use terrain::{MapParams, SurfaceCatalogue, TerrainMap};
 use vctp_tests::ros2_bag::{write_bag, World};
-use vctp_tests::{bin, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
+use vctp_tests::{bin, json_lines, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
 
 fn config() -> BagConfig {
     BagConfig::from_toml(DEFAULT_BAG_TOML, &SurfaceCatalogue::builtin()).unwrap()
@@ -193,13 +193,6 @@ fn python_bag_gives_the_map_of_the_world_points_fed_directly() {
     // Unobserved cells stay unobserved (never 0-filled): the grid corners far from the path.
     assert!(map.z_support().iter().any(|z| z.is_nan()));
     let _ = PointLabel::Unlabelled;
-}
-
-fn json_lines(lines: &[String]) -> Vec<Value> {
-    lines
-        .iter()
-        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
-        .collect()
 }
 
 #[test]

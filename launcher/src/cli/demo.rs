@@ -32,6 +32,9 @@ pub struct Args {
     #[arg(long, default_value_t = 1.0,
           value_parser = ipc_types::bounds::bounded_f64(0.01, plannerd::sim::run::MAX_TIME_SCALE, ""))]
     pub time_scale: f64,
+    /// Run COMMAND in place of the stage NAME, as `vctp run --stage` (repeatable).
+    #[arg(long = "stage", value_name = "NAME=COMMAND", value_parser = crate::swap::parse_stage_override)]
+    pub stages: Vec<crate::swap::StageOverride>,
 }
 
 /// Removes the demo's temporary recording on drop.
@@ -89,6 +92,7 @@ pub fn run(args: Args) -> Result<()> {
             time_scale: args.time_scale,
             sensor_range_m: Some(DEMO_SENSOR_RANGE_M),
         }),
+        stage_overrides: args.stages.clone(),
     };
     let timeline = Timeline::new(ipc_types::monotonic_ns(), args.json);
     let report = run_pipeline(&opts, &timeline);

@@ -123,6 +123,12 @@ pub struct Args {
     /// plannerd's budgets and goal tolerance, as `vctp plan`.
     #[command(flatten)]
     pub limits: plannerd::cli::LimitArgs,
+    /// Run COMMAND in place of the stage NAME (replayer, mapper, costd, plannerd,
+    /// sim-vehicle, viewer); repeatable. The command (split into words as a shell
+    /// would, no expansion) gets `--prefix P` appended and `VCTP_PREFIX=P` in its
+    /// environment, and is supervised like the stage it replaces (docs/deploy.md).
+    #[arg(long = "stage", value_name = "NAME=COMMAND", value_parser = crate::swap::parse_stage_override)]
+    pub stages: Vec<crate::swap::StageOverride>,
 }
 
 impl Args {
@@ -180,6 +186,7 @@ impl Args {
             max_restarts: 3,
             viewer: self.viewer.options(),
             vehicle: self.vehicle.options(),
+            stage_overrides: self.stages.clone(),
         })
     }
 }
