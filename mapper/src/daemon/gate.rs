@@ -6,7 +6,10 @@
 //!
 //! The rule for the recorded increment k (not yet published): it is **ready** when
 //! (a) its recorded time has come, (b) the vehicle's position lies within R of its
-//! patch (the nearest point of the patch rectangle), and (c) every earlier
+//! patch (the nearest point of the patch rectangle) — or, before the vehicle's
+//! first pose, k starts a new map (the vehicle cannot be placed yet, and a planner
+//! needs a map to give it its first route: a vehicle that waits for that route
+//! before publishing poses would otherwise wait for ever) — and (c) every earlier
 //! increment whose patch overlaps k's, or that starts a new map, is published, and
 //! k itself starts a new map only when everything before it is published (so the
 //! map each consumer builds is the recorded one wherever patches overlap). Ready
@@ -120,11 +123,12 @@ impl Gate {
             .is_some_and(|d| d <= self.range_m)
     }
 
-    /// The first ready increment (see the module docs), if any; `due(k)` says
-    /// whether increment k's recorded time has come.
+    /// The first ready increment (see the module docs), if any, with the vehicle
+    /// at `vehicle_xy_m` (`None`: no pose yet); `due(k)` says whether increment k's
+    /// recorded time has come.
     pub fn next_ready(
         &self,
-        vehicle_xy_m: (f64, f64),
+        vehicle_xy_m: Option<(f64, f64)>,
         due: impl Fn(usize) -> bool,
     ) -> Option<usize> {
         for (k, e) in self.entries.iter().enumerate() {
@@ -134,7 +138,11 @@ impl Gate {
             let blocked = self.entries[..k]
                 .iter()
                 .any(|p| !p.published && (p.new_map || e.new_map || p.cells.overlaps(&e.cells)));
-            if !blocked && due(k) && self.in_range(k, vehicle_xy_m) {
+            let seen = match vehicle_xy_m {
+                Some(xy) => self.in_range(k, xy),
+                None => e.new_map,
+            };
+            if !blocked && due(k) && seen {
                 return Some(k);
             }
         }
@@ -181,23 +189,23 @@ mod tests {
         ];
         let mut g = Gate::new(hs.iter(), 8.0);
         let always = |_| true;
-        assert_eq!(g.next_ready((2.0, 5.0), always), Some(0));
+        assert_eq!(g.next_ready(Some((2.0, 5.0)), always), Some(0));
         g.mark_published(0);
         // At x = 5 m: band 1 (10–20 m) is 5 m away; nothing else within 8 m.
-        assert_eq!(g.next_ready((5.0, 5.0), always), Some(1));
+        assert_eq!(g.next_ready(Some((5.0, 5.0)), always), Some(1));
         g.mark_published(1);
-        assert_eq!(g.next_ready((5.0, 5.0), always), None);
+        assert_eq!(g.next_ready(Some((5.0, 5.0)), always), None);
         // At x = 15 m: band 2 (20–30 m) is in range; the block (22–24 m) too, but
         // it overlaps band 2, which goes first.
-        assert_eq!(g.next_ready((15.0, 5.0), always), Some(2));
+        assert_eq!(g.next_ready(Some((15.0, 5.0)), always), Some(2));
         g.mark_published(2);
-        assert_eq!(g.next_ready((15.0, 5.0), always), Some(5));
+        assert_eq!(g.next_ready(Some((15.0, 5.0)), always), Some(5));
         g.mark_published(5);
         // The far bands follow as the vehicle drives on; not before.
-        assert_eq!(g.next_ready((15.0, 5.0), always), None);
-        assert_eq!(g.next_ready((25.0, 5.0), always), Some(3));
+        assert_eq!(g.next_ready(Some((15.0, 5.0)), always), None);
+        assert_eq!(g.next_ready(Some((25.0, 5.0)), always), Some(3));
         g.mark_published(3);
-        assert_eq!(g.next_ready((35.0, 5.0), always), Some(4));
+        assert_eq!(g.next_ready(Some((35.0, 5.0)), always), Some(4));
         g.mark_published(4);
         assert!(g.done());
     }
@@ -206,7 +214,30 @@ mod tests {
     fn nothing_before_the_new_map_and_nothing_before_its_time() {
         let hs = [header(0, 20, true), header(20, 20, false)];
         let g = Gate::new(hs.iter(), 100.0);
-        assert_eq!(g.next_ready((0.0, 0.0), |k| k == 1), None);
-        assert_eq!(g.next_ready((0.0, 0.0), |_| true), Some(0));
+        assert_eq!(g.next_ready(Some((0.0, 0.0)), |k| k == 1), None);
+        assert_eq!(g.next_ready(Some((0.0, 0.0)), |_| true), Some(0));
+    }
+
+    /// Before the first pose only what starts a new map goes out (and only at its
+    /// time), so a vehicle waiting for its first route gets one; everything else
+    /// waits for the vehicle.
+    #[test]
+    fn before_the_first_pose_only_the_new_map_is_ready() {
+        let hs = [
+            header(0, 20, true),
+            header(0, 4, false),
+            header(20, 20, false),
+            header(0, 100, true),
+        ];
+        let mut g = Gate::new(hs.iter(), 100.0);
+        assert_eq!(g.next_ready(None, |k| k != 0), None);
+        assert_eq!(g.next_ready(None, |_| true), Some(0));
+        g.mark_published(0);
+        assert_eq!(g.next_ready(None, |_| true), None);
+        assert_eq!(g.next_ready(Some((1.0, 1.0)), |_| true), Some(1));
+        g.mark_published(1);
+        g.mark_published(2);
+        // A later new map starts a new map: ready without a pose too.
+        assert_eq!(g.next_ready(None, |_| true), Some(3));
     }
 }

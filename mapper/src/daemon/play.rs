@@ -229,9 +229,7 @@ impl Player<'_> {
         info!(range_m, "increments gated by the vehicle's sensor range");
         while !gate.done() {
             let now = Instant::now();
-            let ready = self
-                .vehicle_xy_m
-                .and_then(|xy| gate.next_ready(xy, |k| due_at(k) <= now));
+            let ready = gate.next_ready(self.vehicle_xy_m, |k| due_at(k) <= now);
             let Some(k) = ready else {
                 // Note the first increment that waits for the vehicle, once.
                 if let Some(xy) = self.vehicle_xy_m {
