@@ -30,6 +30,9 @@ enum Command {
     /// Send a goal to the plannerd of a running pipeline (`--prefix`), optionally
     /// waiting for its answer (`--wait`; exit code per outcome class).
     Goal(launcher::cli::goal::Args),
+    /// What runs under a prefix: nodes (alive or dead), services, and the rate and
+    /// newest message of each output stream.
+    Status(launcher::cli::status::Args),
     /// Demo: the hidden-object scenario planned, withdrawn when the obstruction
     /// appears, and repaired (exit 0 only if that happened).
     Demo(launcher::cli::demo::Args),
@@ -125,6 +128,10 @@ fn main() -> ExitCode {
         Command::Demo(args) => launcher::cli::demo::run(args),
         // `vctp goal --wait` has its own exit codes per outcome class.
         Command::Goal(args) => match launcher::cli::goal::run(&args) {
+            Ok(code) => return std::process::ExitCode::from(code),
+            Err(e) => Err(e.into()),
+        },
+        Command::Status(args) => match launcher::cli::status::run(&args) {
             Ok(code) => return std::process::ExitCode::from(code),
             Err(e) => Err(e.into()),
         },

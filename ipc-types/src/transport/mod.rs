@@ -8,6 +8,7 @@ pub mod cleanup;
 pub mod error;
 pub mod fixed;
 pub mod goals;
+pub mod inventory;
 pub mod node;
 pub mod observer;
 pub mod parent;
@@ -21,6 +22,7 @@ pub use cleanup::{remove_prefix_files, IpcCleanup};
 pub use error::TransportError;
 pub use fixed::{open_fixed_service, FixedMessage, FixedPublisher, FixedService, FixedSubscriber};
 pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};
+pub use inventory::{list_nodes, list_services, NodeInfo, NodeLife, ServiceInfo};
 pub use node::{
     config_with_prefix, create_node, prefix_tag, service_name, unique_prefix, DEFAULT_PREFIX,
     MAX_PREFIX_LEN, PREFIX_TAG_ENV,
