@@ -33,6 +33,9 @@ enum Command {
     /// What runs under a prefix: nodes (alive or dead), services, and the rate and
     /// newest message of each output stream.
     Status(launcher::cli::status::Args),
+    /// Check a foreign implementation of a stage against the contract:
+    /// `vctp conform costd -- COMMAND …` (exit 0 only when every check passes).
+    Conform(tools::conform::Args),
     /// Demo: the hidden-object scenario planned, withdrawn when the obstruction
     /// appears, and repaired (exit 0 only if that happened).
     Demo(launcher::cli::demo::Args),
@@ -132,6 +135,10 @@ fn main() -> ExitCode {
             Err(e) => Err(e.into()),
         },
         Command::Status(args) => match launcher::cli::status::run(&args) {
+            Ok(code) => return std::process::ExitCode::from(code),
+            Err(e) => Err(e.into()),
+        },
+        Command::Conform(args) => match tools::conform::run(&args) {
             Ok(code) => return std::process::ExitCode::from(code),
             Err(e) => Err(e.into()),
         },

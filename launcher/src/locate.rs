@@ -115,13 +115,25 @@ impl Stages {
     /// with `--sensor-range-m R` when `sensor_range_m` is set (increments wait for
     /// the vehicle, docs/design.md "Vehicle progress").
     pub fn replayer(&self, map: &Path, rate: f64, sensor_range_m: Option<f64>) -> StageSpec {
+        self.replayer_for(map, rate, sensor_range_m, 2)
+    }
+
+    /// [`Stages::replayer`] waiting for `subscribers` increment subscribers
+    /// (`vctp conform costd`: the candidate alone).
+    pub fn replayer_for(
+        &self,
+        map: &Path,
+        rate: f64,
+        sensor_range_m: Option<f64>,
+        subscribers: u32,
+    ) -> StageSpec {
         let mut extra: Vec<OsString> = vec![
             "--map".into(),
             map.as_os_str().to_owned(),
             "--rate".into(),
             rate.to_string().into(),
             "--wait-subscribers".into(),
-            "2".into(),
+            subscribers.to_string().into(),
         ];
         if let Some(r) = sensor_range_m {
             extra.push(format!("--sensor-range-m={r}").into());

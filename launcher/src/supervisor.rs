@@ -228,6 +228,12 @@ fn send(child: &Child, signal: Signal) {
     let _ = Process::from_pid(pid).send_signal(signal);
 }
 
+/// SIGKILL to the stage process `pid` (a fault injected on purpose, e.g. by
+/// `vctp conform`); the supervisor then sees it die and restarts it.
+pub fn kill9(pid: u32) {
+    let _ = Process::from_pid(ProcessId::new(pid as _)).send_signal(Signal::Kill);
+}
+
 impl Supervisor {
     /// An empty supervisor that restarts a crashed stage up to `max_restarts` times.
     pub fn new(max_restarts: u32) -> Self {

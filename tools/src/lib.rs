@@ -17,6 +17,7 @@ mod bench_fusion_live;
 mod bench_plan;
 mod bench_plan_bank;
 mod bench_scale;
+pub mod conform;
 pub mod experiments;
 pub mod plan;
 mod plot;

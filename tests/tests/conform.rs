@@ -1,0 +1,76 @@
+//! `vctp conform costd -- COMMAND`: the project's own costd passes every check; a
+//! candidate computing another method fails the field check, one that never
+//! publishes fails `connect` (the rest not run), one that does not come back after
+//! kill -9 fails `restart`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use serde_json::Value;
+use std::time::Duration;
+use vctp_tests::{bin, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
+
+/// `vctp conform costd --json [extra…] -- command…`: (exit code, report).
+fn conform(extra: &[&str], command: &[&str]) -> (Option<i32>, Value) {
+    let mut p = ProcBuilder::new("vctp conform", bin("vctp"))
+        .args(["conform", "costd", "--json"])
+        .args(extra.iter().copied())
+        .arg("--")
+        .args(command.iter().copied())
+        .spawn();
+    let code = p
+        .wait_timeout(Duration::from_secs(120))
+        .expect("exits")
+        .code();
+    let out = p.all_lines(Duration::from_secs(2)).join("\n");
+    let v: Value = serde_json::from_str(&out)
+        .unwrap_or_else(|e| panic!("{e}: {out}\nstderr: {}", p.stderr_text()));
+    (code, v)
+}
+
+fn verdict<'a>(v: &'a Value, id: &str) -> &'a Value {
+    let c = v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .unwrap_or_else(|| panic!("no check {id}: {v}"));
+    &c["passed"]
+}
+
+#[test]
+fn the_reference_costd_conforms() {
+    let _wd = Watchdog::new("conform costd", Duration::from_secs(150));
+    let costd = bin("costd").display().to_string();
+    let (code, v) = conform(&[], &[&costd, "--policy", "A", "--method", "vctp"]);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["passed"], true);
+    assert_eq!(v["checks"].as_array().unwrap().len(), 8, "{v}");
+}
+
+#[test]
+fn broken_candidates_fail_the_checks_they_break() {
+    let _wd = Watchdog::new("conform broken", Duration::from_secs(240));
+    let costd = bin("costd").display().to_string();
+    // Another cost method: the protocol holds, the field does not.
+    let (code, v) = conform(&[], &[&costd, "--policy", "A", "--method", "baseline"]);
+    assert_eq!(code, Some(1), "{v}");
+    for ok in ["connect", "seq", "complete", "snapshot", "restart"] {
+        assert_eq!(verdict(&v, ok), true, "{ok}: {v}");
+    }
+    assert_eq!(verdict(&v, "field"), false, "{v}");
+    // Publishes nothing: `connect` fails, nothing else runs.
+    let (code, v) = conform(&["--timeout-s", "3"], &["sh", "-c", "sleep 30"]);
+    assert_eq!(code, Some(1), "{v}");
+    assert_eq!(verdict(&v, "connect"), false, "{v}");
+    assert!(verdict(&v, "field").is_null(), "{v}");
+    // Does not come back after kill -9 (its second start exits at once).
+    let dir = ScratchDir::new(&unique_prefix("conform"));
+    let mark = dir.join("started");
+    let script = format!(
+        "if [ -e '{m}' ]; then exit 0; fi; touch '{m}'; exec \"$0\" --policy A --method vctp \"$@\"",
+        m = mark.display()
+    );
+    let (code, v) = conform(&["--timeout-s", "5"], &["sh", "-c", &script, &costd]);
+    assert_eq!(code, Some(1), "{v}");
+    assert_eq!(verdict(&v, "field"), true, "{v}");
+    assert_eq!(verdict(&v, "restart"), false, "{v}");
+}

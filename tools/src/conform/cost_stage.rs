@@ -1,0 +1,419 @@
+//! `vctp conform costd`: the candidate between the reference replayer (the
+//! hidden-object scenario, variant 0: a base map and its reveals) and the harness,
+//! which watches `vctp/cost/updates`, asks `vctp/cost/snapshot` and compares the
+//! field with the reference compiler's; then kills the candidate with SIGKILL,
+//! lets the supervisor restart it, and checks that it comes back from the map
+//! snapshot with the same field.
+
+use super::{Args, ConformError, Report};
+use ipc_types::transport::{create_node, CostSeen, CostSnapshotClient, Observer};
+use ipc_types::{cost_flags, CostUpdateHeader};
+use launcher::locate::Stages;
+use launcher::supervisor::{StageEvent, Supervisor};
+use launcher::swap::StageOverride;
+use std::time::{Duration, Instant};
+use terrain::recording::{write_recording, Recording};
+use terrain::scenario::{self, Family};
+use terrain::{Heading, QueryField, SurfaceCatalogue, TerrainMap, VehicleParams};
+
+/// Default relative tolerance of K against the reference field.
+pub(super) const K_TOLERANCE: f64 = 1e-3;
+
+type Id = (&'static str, &'static str, &'static str);
+const CONNECT: Id = (
+    "connect",
+    "ipc §2, §4.3",
+    "publishes vctp/cost/updates with the contract's types",
+);
+const FIRST: Id = (
+    "first-full",
+    "ipc §4.3",
+    "its first update is FULL | RESET (or SNAPSHOT_DUE)",
+);
+const SEQ: Id = (
+    "seq",
+    "ipc §5.2",
+    "updates numbered 1, 2, 3, …; map_seq never decreases",
+);
+const COMPLETE: Id = (
+    "complete",
+    "ipc §5.1",
+    "an update reflects the last increment",
+);
+const SNAPSHOT: Id = (
+    "snapshot",
+    "ipc §5.4",
+    "vctp/cost/snapshot answers: the whole grid, map_seq of the last increment",
+);
+const FIELD: Id = (
+    "field",
+    "ipc §4.4",
+    "the field equals the reference (reasons exact, K within tolerance)",
+);
+const RESTART: Id = (
+    "restart",
+    "ipc §5.2, §5.3",
+    "after kill -9 and a restart: publishes again from seq 1, from the map snapshot",
+);
+const RESTART_FIELD: Id = (
+    "restart-field",
+    "ipc §5.4",
+    "after the restart its snapshot equals the reference",
+);
+
+/// Removes the conformance map on drop.
+struct TempFile(std::path::PathBuf);
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+/// Waits up to `timeout` for cost updates until `done(seen)`; returns whether it
+/// held. Stage events are collected.
+fn pump(
+    observer: &Observer,
+    sup: &mut Supervisor,
+    seen: &mut Vec<CostSeen>,
+    events: &mut Vec<StageEvent>,
+    timeout: Duration,
+    done: impl Fn(&[CostSeen]) -> bool,
+) -> Result<bool, ConformError> {
+    let end = Instant::now() + timeout;
+    while !done(seen) {
+        if Instant::now() >= end {
+            return Ok(false);
+        }
+        let obs = observer.wait(Duration::from_millis(50))?;
+        seen.extend(obs.costs);
+        events.extend(sup.poll());
+        observer.cleanup_dead();
+        if obs.terminate {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
+/// The differences between `got` and `want`: (pairs whose reasons differ, pairs
+/// whose K differs beyond `tol`, first difference in words).
+fn compare(got: &QueryField, want: &QueryField, tol: f64) -> (usize, usize, Option<String>) {
+    let (mut reasons, mut k, mut first) = (0usize, 0usize, None);
+    for cell in 0..want.geometry().len() {
+        for h in Heading::ALL {
+            let (a, b) = (got.get(cell, h), want.get(cell, h));
+            let (i, j) = want.geometry().cell_of(cell);
+            if a.reasons != b.reasons {
+                reasons += 1;
+                first.get_or_insert_with(|| {
+                    format!(
+                        "cell ({i}, {j}) heading {}: reasons {:#04x}, reference {:#04x}",
+                        h.bin(),
+                        a.reasons,
+                        b.reasons
+                    )
+                });
+            } else if b.reasons == 0 {
+                let (x, y) = (f64::from(a.k), f64::from(b.k));
+                // NaN is never within.
+                let within = (x - y).abs() <= tol * y.abs().max(1.0);
+                if !within {
+                    k += 1;
+                    first.get_or_insert_with(|| {
+                        format!("cell ({i}, {j}) heading {}: K {x}, reference {y}", h.bin())
+                    });
+                }
+            }
+        }
+    }
+    (reasons, k, first)
+}
+
+/// Asks the candidate's snapshot; the field it holds, or why not.
+fn snapshot(
+    client: &mut CostSnapshotClient,
+    timeout: Duration,
+) -> Result<(CostUpdateHeader, QueryField), String> {
+    let (h, cells) = client.request(timeout).map_err(|e| e.to_string())?;
+    let g = terrain::GridGeometry::of_header(&h);
+    let n = cells.len();
+    QueryField::from_cells(g, cells)
+        .map(|f| (h, f))
+        .ok_or_else(|| format!("{n} cells for a {} × {} grid", g.width, g.height))
+}
+
+/// The checks of a costd candidate.
+pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
+    let timeout = Duration::from_secs_f64(args.timeout_s);
+    let mut report = Report {
+        stage: "costd".into(),
+        ..Report::default()
+    };
+    // The map: the hidden-object scenario's recording, and its final map.
+    let s = scenario::generate(Family::HiddenObject, 0)
+        .map_err(|e| ConformError::Scenario(e.to_string()))?;
+    let n = s.increments.len() as u64;
+    let prefix = launcher::run_prefix();
+    let file = TempFile(std::env::temp_dir().join(format!("{prefix}conform.mcap")));
+    let rec = Recording {
+        increments: s.increments,
+        scenario: Some(s.info),
+    };
+    write_recording(&file.0, &rec).map_err(|source| ConformError::Write {
+        path: file.0.clone(),
+        source,
+    })?;
+    let map: TerrainMap =
+        terrain::recording::validate(&rec).map_err(|e| ConformError::Scenario(e.to_string()))?;
+    let policy = terrain::config_files::load_policy(&args.policy)
+        .map_err(|e| ConformError::Scenario(e.to_string()))?;
+    let reference = ::costd::Compiler::new(
+        &VehicleParams::default(),
+        &policy,
+        args.method,
+        &SurfaceCatalogue::builtin(),
+        map.geometry().resolution_m,
+    )?
+    .full(&map)?;
+
+    let node = create_node("vctp-conform", Some(&prefix))?;
+    let observer = Observer::create(&node)?;
+    let mut snapshots =
+        CostSnapshotClient::create(&node, &ipc_types::transport::settings::COST_SNAPSHOT)?;
+    let overrides = [StageOverride {
+        name: "costd".into(),
+        argv: args.command.clone(),
+    }];
+    let stages = Stages::new(&prefix)?.with_overrides(&overrides);
+    let mut sup = Supervisor::new(1);
+    let candidate = stages.costd(&args.policy, args.method);
+    let pid = sup.start(candidate)?;
+    let (mut seen, mut events) = (Vec::new(), Vec::new());
+
+    // connect
+    let end = Instant::now() + timeout;
+    while observer.cost_publishers() == 0 && Instant::now() < end {
+        events.extend(sup.poll());
+        if events
+            .iter()
+            .any(|e| matches!(e, StageEvent::Crashed { gave_up: true, .. }))
+        {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let connected = observer.cost_publishers() > 0;
+    report.add(
+        CONNECT,
+        Some(connected),
+        if connected {
+            String::new()
+        } else {
+            let died = events.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("; ");
+            format!(
+                "no publisher with vctp.CostUpdateHeader.v1 / [vctp.CellCost.v1] connected within {:.0} s (a different layout or type name cannot connect){}",
+                timeout.as_secs_f64(),
+                if died.is_empty() { String::new() } else { format!("; {died}") }
+            )
+        },
+    );
+    let skip = |r: &mut Report, ids: &[Id]| {
+        for id in ids {
+            r.add(*id, None, "not run: the candidate never connected");
+        }
+    };
+    if !connected {
+        skip(
+            &mut report,
+            &[
+                FIRST,
+                SEQ,
+                COMPLETE,
+                SNAPSHOT,
+                FIELD,
+                RESTART,
+                RESTART_FIELD,
+            ],
+        );
+        sup.shutdown(Duration::from_secs(3));
+        return Ok(report);
+    }
+    // The reference replayer, as fast as possible, once the candidate subscribed.
+    sup.start(stages.replayer_for(&file.0, 0.0, None, 1))?;
+    let complete = pump(&observer, &mut sup, &mut seen, &mut events, timeout, |s| {
+        s.iter().any(|c| c.header.map_seq >= n)
+    })?;
+    // Let the stream settle (updates after the last increment, if any).
+    pump(
+        &observer,
+        &mut sup,
+        &mut seen,
+        &mut events,
+        Duration::from_millis(300),
+        |_| false,
+    )?;
+    let first = seen.first().map(|c| c.header.flags);
+    let first_ok = first.is_some_and(|f| {
+        f & (cost_flags::FULL | cost_flags::RESET) == cost_flags::FULL | cost_flags::RESET
+            || f & cost_flags::SNAPSHOT_DUE != 0
+    });
+    report.add(
+        FIRST,
+        Some(first_ok),
+        match first {
+            None => "no update".to_string(),
+            Some(f) if !first_ok => format!("first update's flags {f:#x}"),
+            Some(_) => String::new(),
+        },
+    );
+    let mut seq_problem = None;
+    for (k, w) in seen.windows(2).enumerate() {
+        let (a, b) = (&w[0].header, &w[1].header);
+        if b.seq != a.seq + 1 || b.map_seq < a.map_seq {
+            seq_problem.get_or_insert(format!(
+                "update {}: seq {} map_seq {} after seq {} map_seq {}",
+                k + 2,
+                b.seq,
+                b.map_seq,
+                a.seq,
+                a.map_seq
+            ));
+        }
+    }
+    if let Some(c) = seen.first() {
+        if c.header.seq != 1 {
+            seq_problem.get_or_insert(format!("the first update has seq {}", c.header.seq));
+        }
+    }
+    report.add(
+        SEQ,
+        Some(!seen.is_empty() && seq_problem.is_none()),
+        seq_problem.unwrap_or_else(|| format!("{} updates", seen.len())),
+    );
+    report.add(
+        COMPLETE,
+        Some(complete),
+        if complete {
+            String::new()
+        } else {
+            format!(
+                "newest map_seq {} of {n} after {:.0} s",
+                seen.iter().map(|c| c.header.map_seq).max().unwrap_or(0),
+                timeout.as_secs_f64()
+            )
+        },
+    );
+    let field_check = |report: &mut Report,
+                       snap_id: Id,
+                       field_id: Id,
+                       got: Result<(CostUpdateHeader, QueryField), String>| {
+        match got {
+            Ok((h, f)) => {
+                let whole = f.geometry() == reference.geometry();
+                let ok = whole && h.map_seq == n;
+                report.add(
+                    snap_id,
+                    Some(ok),
+                    if ok {
+                        String::new()
+                    } else {
+                        format!(
+                            "map_seq {} (want {n}), grid {} × {} (want {} × {})",
+                            h.map_seq,
+                            f.geometry().width,
+                            f.geometry().height,
+                            reference.geometry().width,
+                            reference.geometry().height
+                        )
+                    },
+                );
+                if !whole {
+                    report.add(field_id, Some(false), "a different grid");
+                    return;
+                }
+                let (reasons, k, first) = compare(&f, &reference, args.k_tolerance);
+                report.add(
+                    field_id,
+                    Some(reasons == 0 && k == 0),
+                    match first {
+                        Some(d) => format!("{reasons} pairs with other reasons, {k} with K beyond {} (relative); first: {d}", args.k_tolerance),
+                        None => format!("{} pairs equal", reference.geometry().len() * Heading::COUNT),
+                    },
+                );
+            }
+            Err(e) => {
+                report.add(snap_id, Some(false), e);
+                report.add(field_id, None, "not run: no snapshot");
+            }
+        }
+    };
+    let got = snapshot(&mut snapshots, timeout);
+    field_check(&mut report, SNAPSHOT, FIELD, got);
+
+    // kill -9; the supervisor restarts it; it must come back from the map snapshot.
+    launcher::supervisor::kill9(pid);
+    let before = seen.len();
+    let back = pump(&observer, &mut sup, &mut seen, &mut events, timeout, |s| {
+        s.len() > before
+    })?;
+    let restarted = events.iter().any(|e| {
+        matches!(
+            e,
+            StageEvent::Crashed {
+                restarted: true,
+                ..
+            }
+        )
+    });
+    let again = seen.get(before).map(|c| c.header);
+    let restart_ok = back
+        && restarted
+        && again.is_some_and(|h| {
+            h.seq == 1
+                && (h.flags & cost_flags::SNAPSHOT_DUE != 0
+                    || h.flags & (cost_flags::FULL | cost_flags::RESET)
+                        == cost_flags::FULL | cost_flags::RESET)
+        });
+    report.add(
+        RESTART,
+        Some(restart_ok),
+        match again {
+            _ if !restarted => "the candidate was not restarted".to_string(),
+            None => format!(
+                "no update within {:.0} s of the restart",
+                timeout.as_secs_f64()
+            ),
+            Some(h) if !restart_ok => format!(
+                "first update after the restart: seq {} flags {:#x}",
+                h.seq, h.flags
+            ),
+            Some(_) => String::new(),
+        },
+    );
+    if restart_ok {
+        // Its snapshot once it holds the whole map again.
+        let end = Instant::now() + timeout;
+        let got = loop {
+            let got = snapshot(&mut snapshots, timeout);
+            let done = matches!(&got, Ok((h, _)) if h.map_seq >= n);
+            if done || Instant::now() >= end {
+                break got;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        };
+        let mut tmp = Report::default();
+        field_check(&mut tmp, SNAPSHOT, RESTART_FIELD, got);
+        if let Some(c) = tmp.checks.into_iter().find(|c| c.id == RESTART_FIELD.0) {
+            report.checks.push(c);
+        }
+    } else {
+        report.add(
+            RESTART_FIELD,
+            None,
+            "not run: the candidate did not come back",
+        );
+    }
+    sup.shutdown(Duration::from_secs(3));
+    Ok(report)
+}
