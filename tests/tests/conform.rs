@@ -1,4 +1,4 @@
-//! `vctp conform costd -- COMMAND`: the project's own costd passes every check; a
+//! `vctp conform costd|plannerd -- COMMAND`: the project's own costd passes every check; a
 //! candidate computing another method fails the field check, one that never
 //! publishes fails `connect` (the rest not run), one that does not come back after
 //! kill -9 fails `restart`.
@@ -8,10 +8,10 @@ use serde_json::Value;
 use std::time::Duration;
 use vctp_tests::{bin, unique_prefix, ProcBuilder, ScratchDir, Watchdog};
 
-/// `vctp conform costd --json [extra…] -- command…`: (exit code, report).
-fn conform(extra: &[&str], command: &[&str]) -> (Option<i32>, Value) {
+/// `vctp conform STAGE --json [extra…] -- command…`: (exit code, report).
+fn conform_stage(stage: &str, extra: &[&str], command: &[&str]) -> (Option<i32>, Value) {
     let mut p = ProcBuilder::new("vctp conform", bin("vctp"))
-        .args(["conform", "costd", "--json"])
+        .args(["conform", stage, "--json"])
         .args(extra.iter().copied())
         .arg("--")
         .args(command.iter().copied())
@@ -24,6 +24,10 @@ fn conform(extra: &[&str], command: &[&str]) -> (Option<i32>, Value) {
     let v: Value = serde_json::from_str(&out)
         .unwrap_or_else(|e| panic!("{e}: {out}\nstderr: {}", p.stderr_text()));
     (code, v)
+}
+
+fn conform(extra: &[&str], command: &[&str]) -> (Option<i32>, Value) {
+    conform_stage("costd", extra, command)
 }
 
 fn verdict<'a>(v: &'a Value, id: &str) -> &'a Value {
@@ -73,4 +77,26 @@ fn broken_candidates_fail_the_checks_they_break() {
     assert_eq!(code, Some(1), "{v}");
     assert_eq!(verdict(&v, "field"), true, "{v}");
     assert_eq!(verdict(&v, "restart"), false, "{v}");
+}
+
+/// `vctp conform plannerd -- COMMAND`: the project's plannerd passes every check;
+/// one that answers but never with a route fails `answer`.
+#[test]
+fn the_reference_plannerd_conforms_and_a_silent_one_does_not() {
+    let _wd = Watchdog::new("conform plannerd", Duration::from_secs(240));
+    let plannerd = bin("plannerd").display().to_string();
+    let run = |extra: &[&str], command: &[&str]| conform_stage("plannerd", extra, command);
+    let (code, v) = run(&[], &[&plannerd, "--policy", "A"]);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["checks"].as_array().unwrap().len(), 7, "{v}");
+    // A plannerd with a lattice budget of one expansion answers, but never with a
+    // route: `answer` and `valid` fail, the stream rules still hold.
+    let (code, v) = run(
+        &["--timeout-s", "8"],
+        &[&plannerd, "--policy", "A", "--max-expansions", "1"],
+    );
+    assert_eq!(code, Some(1), "{v}");
+    assert_eq!(verdict(&v, "connect"), true, "{v}");
+    assert_eq!(verdict(&v, "seq"), true, "{v}");
+    assert_eq!(verdict(&v, "answer"), false, "{v}");
 }

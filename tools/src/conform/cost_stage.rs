@@ -8,13 +8,9 @@
 use super::{Args, ConformError, Report};
 use ipc_types::transport::{create_node, CostSeen, CostSnapshotClient, Observer};
 use ipc_types::{cost_flags, CostUpdateHeader};
-use launcher::locate::Stages;
 use launcher::supervisor::{StageEvent, Supervisor};
-use launcher::swap::StageOverride;
 use std::time::{Duration, Instant};
-use terrain::recording::{write_recording, Recording};
-use terrain::scenario::{self, Family};
-use terrain::{Heading, QueryField, SurfaceCatalogue, TerrainMap, VehicleParams};
+use terrain::{Heading, QueryField};
 
 /// Default relative tolerance of K against the reference field.
 pub(super) const K_TOLERANCE: f64 = 1e-3;
@@ -60,15 +56,6 @@ const RESTART_FIELD: Id = (
     "ipc §5.4",
     "after the restart its snapshot equals the reference",
 );
-
-/// Removes the conformance map on drop.
-struct TempFile(std::path::PathBuf);
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-    }
-}
 
 /// Waits up to `timeout` for cost updates until `done(seen)`; returns whether it
 /// held. Stage events are collected.
@@ -150,60 +137,19 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
         stage: "costd".into(),
         ..Report::default()
     };
-    // The map: the hidden-object scenario's recording, and its final map.
-    let s = scenario::generate(Family::HiddenObject, 0)
-        .map_err(|e| ConformError::Scenario(e.to_string()))?;
-    let n = s.increments.len() as u64;
-    let prefix = launcher::run_prefix();
-    let file = TempFile(std::env::temp_dir().join(format!("{prefix}conform.mcap")));
-    let rec = Recording {
-        increments: s.increments,
-        scenario: Some(s.info),
-    };
-    write_recording(&file.0, &rec).map_err(|source| ConformError::Write {
-        path: file.0.clone(),
-        source,
-    })?;
-    let map: TerrainMap =
-        terrain::recording::validate(&rec).map_err(|e| ConformError::Scenario(e.to_string()))?;
-    let policy = terrain::config_files::load_policy(&args.policy)
-        .map_err(|e| ConformError::Scenario(e.to_string()))?;
-    let reference = ::costd::Compiler::new(
-        &VehicleParams::default(),
-        &policy,
-        args.method,
-        &SurfaceCatalogue::builtin(),
-        map.geometry().resolution_m,
-    )?
-    .full(&map)?;
-
-    let node = create_node("vctp-conform", Some(&prefix))?;
+    let scene = super::scene::Scene::new(args)?;
+    let (n, prefix, reference) = (scene.increments, &scene.prefix, &scene.field);
+    let node = create_node("vctp-conform", Some(prefix))?;
     let observer = Observer::create(&node)?;
     let mut snapshots =
         CostSnapshotClient::create(&node, &ipc_types::transport::settings::COST_SNAPSHOT)?;
-    let overrides = [StageOverride {
-        name: "costd".into(),
-        argv: args.command.clone(),
-    }];
-    let stages = Stages::new(&prefix)?.with_overrides(&overrides);
+    let stages = scene.stages("costd", args)?;
     let mut sup = Supervisor::new(1);
-    let candidate = stages.costd(&args.policy, args.method);
-    let pid = sup.start(candidate)?;
+    let pid = sup.start(stages.costd(&args.policy, args.method))?;
     let (mut seen, mut events) = (Vec::new(), Vec::new());
-
-    // connect
-    let end = Instant::now() + timeout;
-    while observer.cost_publishers() == 0 && Instant::now() < end {
-        events.extend(sup.poll());
-        if events
-            .iter()
-            .any(|e| matches!(e, StageEvent::Crashed { gave_up: true, .. }))
-        {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let connected = observer.cost_publishers() > 0;
+    let connected = super::scene::wait_connected(&mut sup, &mut events, timeout, || {
+        observer.cost_publishers() > 0
+    });
     report.add(
         CONNECT,
         Some(connected),
@@ -240,7 +186,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
         return Ok(report);
     }
     // The reference replayer, as fast as possible, once the candidate subscribed.
-    sup.start(stages.replayer_for(&file.0, 0.0, None, 1))?;
+    sup.start(stages.replayer_for(scene.recording(), 0.0, None, 1))?;
     let complete = pump(&observer, &mut sup, &mut seen, &mut events, timeout, |s| {
         s.iter().any(|c| c.header.map_seq >= n)
     })?;
@@ -332,7 +278,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
                     report.add(field_id, Some(false), "a different grid");
                     return;
                 }
-                let (reasons, k, first) = compare(&f, &reference, args.k_tolerance);
+                let (reasons, k, first) = compare(&f, reference, args.k_tolerance);
                 report.add(
                     field_id,
                     Some(reasons == 0 && k == 0),

@@ -3,10 +3,12 @@
 //! contract (docs/ipc.md), one check per rule with the section it tests; exit 0
 //! only when every check passes (docs/deploy.md §5). The candidate is started as
 //! `vctp run --stage` starts one: its words, `--prefix P` appended, `VCTP_PREFIX`.
-//! So far: `costd` ([`cost_stage`]).
+//! Stages: `costd` ([`cost_stage`]) and `plannerd` ([`plan_stage`]).
 
 mod cost_stage;
+mod plan_stage;
 mod report;
+mod scene;
 
 pub use report::{Check, Report};
 
@@ -50,6 +52,8 @@ pub enum ConformError {
 pub enum Stage {
     /// The cost stage: map increments in, cost updates and snapshots out.
     Costd,
+    /// The planning stage: goals and cost updates in, routes out.
+    Plannerd,
 }
 
 /// Arguments of `vctp conform`.
@@ -57,8 +61,8 @@ pub enum Stage {
 pub struct Args {
     /// The stage the candidate implements.
     pub stage: Stage,
-    /// The cost method the candidate claims to compute (its field is compared with
-    /// the reference field of this method).
+    /// The cost method: a costd candidate's field is compared with the reference
+    /// field of this method; a plannerd candidate reads the reference costd's.
     #[arg(long, default_value = "vctp")]
     pub method: ::costd::Method,
     /// Policy the candidate runs under (give it the same in its command).
@@ -83,8 +87,12 @@ pub fn check(args: &Args) -> Result<Report, ConformError> {
     if args.command.is_empty() {
         return Err(ConformError::NoCommand);
     }
+    // The harness kills the candidate on purpose: iceoryx2's warnings about the dead
+    // node it leaves are expected, not news.
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
     match args.stage {
         Stage::Costd => cost_stage::check(args),
+        Stage::Plannerd => plan_stage::check(args),
     }
 }
 
