@@ -111,11 +111,23 @@ impl Stages {
         self.spec("foxglove", extra, false)
     }
 
-    /// `vctp replayer --map F --rate R --wait-subscribers 2` (it finishes on its own),
+    /// `vctp replayer --map F --rate R --wait-subscribers N` (N: [`Stages::map_subscribers`];
+    /// it finishes on its own),
     /// with `--sensor-range-m R` when `sensor_range_m` is set (increments wait for
     /// the vehicle, docs/design.md "Vehicle progress").
     pub fn replayer(&self, map: &Path, rate: f64, sensor_range_m: Option<f64>) -> StageSpec {
-        self.replayer_for(map, rate, sensor_range_m, 2)
+        self.replayer_for(map, rate, sensor_range_m, self.map_subscribers())
+    }
+
+    /// How many subscribers of `vctp/map/increments` a map source waits for:
+    /// costd and plannerd, or only costd when plannerd is a foreign command (a
+    /// plannerd need not subscribe to increments, docs/deploy.md §2).
+    fn map_subscribers(&self) -> u32 {
+        if self.overrides.iter().any(|o| o.name == "plannerd") {
+            1
+        } else {
+            2
+        }
     }
 
     /// [`Stages::replayer`] waiting for `subscribers` increment subscribers
@@ -175,7 +187,7 @@ impl Stages {
             "--rate".into(),
             rate.to_string().into(),
             "--wait-subscribers".into(),
-            "2".into(),
+            self.map_subscribers().to_string().into(),
         ];
         let optional = [
             ("--frame", bag.frame.as_ref().map(OsString::from)),

@@ -100,3 +100,17 @@ fn the_reference_plannerd_conforms_and_a_silent_one_does_not() {
     assert_eq!(verdict(&v, "seq"), true, "{v}");
     assert_eq!(verdict(&v, "answer"), false, "{v}");
 }
+
+/// The reference foreign plannerd (tests/python/ref_plannerd.py: grid A* written
+/// from docs/ipc.md) passes `vctp conform plannerd`: the contract is enough to
+/// replace the planning stage. The same script's routes, run through `vctp run
+/// --stage plannerd=…`, reach the hidden object's goal.
+#[test]
+fn the_python_reference_plannerd_conforms() {
+    let _wd = Watchdog::new("conform python plannerd", Duration::from_secs(240));
+    let python = vctp_tests::python_env::python().display().to_string();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/python/ref_plannerd.py");
+    let (code, v) = conform_stage("plannerd", &[], &[&python, script]);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["passed"], true, "{v}");
+}

@@ -90,3 +90,45 @@ fn a_failing_or_misnamed_foreign_stage_is_reported() {
     assert_eq!(status.code(), Some(2), "{err}");
     assert!(err.contains("no stage is called `planner`"), "{err}");
 }
+
+/// The reference foreign plannerd (tests/python/ref_plannerd.py, grid A* written
+/// from docs/ipc.md) in place of plannerd: `vctp run` ends with a reached route on
+/// the final map (exit 0), and the replayer does not wait for the foreign planner
+/// to subscribe to increments.
+#[test]
+fn the_python_plannerd_swapped_in_reaches_the_goal() {
+    let _wd = Watchdog::new("stage swap python", Duration::from_secs(240));
+    let dir = ScratchDir::new(&unique_prefix("swappy"));
+    let map = dir.join("hidden-object-0.mcap");
+    write_scenario(Family::HiddenObject, 0, &map);
+    let n = terrain::recording::read_recording(&map)
+        .expect("recording")
+        .increments
+        .len();
+    let python = vctp_tests::python_env::python();
+    let plannerd = format!(
+        "plannerd={} {}/python/ref_plannerd.py",
+        python.display(),
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut p = ProcBuilder::new("vctp run --stage python", bin("vctp"))
+        .arg("run")
+        .arg("--map")
+        .arg(map.as_os_str())
+        .args(["--rate", "4", "--json", "--stage", &plannerd])
+        .spawn();
+    p.expect_success(Duration::from_secs(200));
+    let v = json_lines(&p.all_lines(Duration::from_secs(5)));
+    let summary = v.iter().find(|x| x["type"] == "summary").expect("summary");
+    assert!(
+        summary["route_events"]["planned"].as_u64().unwrap_or(0) >= 1,
+        "{summary}"
+    );
+    let last = v
+        .iter()
+        .filter(|x| x["type"] == "route")
+        .last()
+        .expect("a route event");
+    assert_eq!(last["outcome"], "reached", "{last}");
+    assert_eq!(last["map_seq"], n, "{last}");
+}

@@ -179,7 +179,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
             String::new()
         } else {
             format!(
-                "route publishers {}, goal subscribers {} after {:.0} s (a different layout or type name cannot connect){}",
+                "route publishers {}, goal subscribers {} (waited up to {:.0} s; a different layout or type name cannot connect){}",
                 observer.route_publishers(),
                 goals.subscriber_count(),
                 timeout.as_secs_f64(),
