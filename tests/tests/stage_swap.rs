@@ -126,8 +126,8 @@ fn the_python_plannerd_swapped_in_reaches_the_goal() {
     );
     let last = v
         .iter()
-        .filter(|x| x["type"] == "route")
-        .last()
+        .rev()
+        .find(|x| x["type"] == "route")
         .expect("a route event");
     assert_eq!(last["outcome"], "reached", "{last}");
     assert_eq!(last["map_seq"], n, "{last}");
