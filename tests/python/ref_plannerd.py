@@ -34,66 +34,16 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from iceoryx2_client import (GRID_PREFIX_FIELDS, STAMP_FIELDS, GoalRequest,  # noqa: E402
-                             RouteHeader, RouteSample, monotonic_ns, open_event)
+from iceoryx2_client import GoalRequest, RouteHeader, RouteSample, monotonic_ns, open_event  # noqa: E402
+from ref_common import (FULL, RESET, SNAPSHOT_DUE, CellCost, CostUpdateHeader,  # noqa: E402
+                        SnapshotRequest, cells_of)
 
 import iceoryx2 as iox2  # noqa: E402
 
 
-class CostUpdateHeader(ctypes.Structure):
-    """docs/ipc.md §4.3, 120 bytes."""
-    _fields_ = GRID_PREFIX_FIELDS + [
-        ("rect_i0", ctypes.c_uint32), ("rect_j0", ctypes.c_uint32),
-        ("rect_w", ctypes.c_uint32), ("rect_h", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32), ("map_seq", ctypes.c_uint64),
-        ("recomputed_pairs", ctypes.c_uint64), ("source_sent_ns", ctypes.c_uint64),
-        ("compute_ns", ctypes.c_uint64),
-    ]
-
-    @staticmethod
-    def type_name():
-        return "vctp.CostUpdateHeader.v1"
-
-
-class CellCost(ctypes.Structure):
-    """docs/ipc.md §4.4, 288 bytes: 8 HeadingCost of 36 bytes (only read via numpy)."""
-    _fields_ = [("raw", ctypes.c_uint32 * 72)]
-
-    @staticmethod
-    def type_name():
-        return "vctp.CellCost.v1"
-
-
-class SnapshotRequest(ctypes.Structure):
-    """docs/ipc.md §4.8, 24 bytes."""
-    _fields_ = [("schema_version", ctypes.c_uint32), ("flags", ctypes.c_uint32),
-                ("seq", ctypes.c_uint64), ("sent_ns", ctypes.c_uint64)]
-
-    @staticmethod
-    def type_name():
-        return "vctp.SnapshotRequest.v1"
-
-
-assert ctypes.sizeof(CostUpdateHeader) == 120 and CostUpdateHeader.map_seq.offset == 88
-assert ctypes.sizeof(CellCost) == 288 and ctypes.alignment(CellCost) == 4
-assert ctypes.sizeof(SnapshotRequest) == 24
-assert "prefix" not in [f for f, _ in STAMP_FIELDS]
-
-HEADING = np.dtype([("k", "<f4"), ("f", "<f4"), ("t", "<f4"), ("u", "<f4"),
-                    ("pitch", "<f4"), ("roll", "<f4"), ("rho", "<f4"), ("delta", "<f4"),
-                    ("reasons", "u1"), ("unknown", "u1"), ("reserved", "<u2")])
-assert HEADING.itemsize == 36
-CELL = np.dtype((HEADING, 8))
-FULL, RESET, SNAPSHOT_DUE = 1, 2, 16
 EV_PLANNED, EV_RETAINED, EV_WITHDRAWN, EV_REPAIRED = 1, 2, 3, 4
 OUT_REACHED, OUT_NO_ROUTE, OUT_GOAL_OUTSIDE = 1, 3, 5
 STEPS = [(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)]
-
-
-def cells_of(ptr, n):
-    """The n CellCosts at address ptr as a numpy array (copied out of shared memory)."""
-    buf = (ctypes.c_uint8 * (n * 288)).from_address(ptr)
-    return np.frombuffer(buf, dtype=CELL, count=n).copy()
 
 
 class Field:
