@@ -114,3 +114,40 @@ fn the_python_reference_plannerd_conforms() {
     assert_eq!(code, Some(0), "{v}");
     assert_eq!(v["passed"], true, "{v}");
 }
+
+/// The reference foreign costd (tests/python/ref_costd.py: a numpy cost model of its
+/// own, written from docs/ipc.md) keeps every rule of the protocol (`--no-field`:
+/// its field is its own); broken on purpose it fails exactly the rule it breaks.
+#[test]
+fn the_python_reference_costd_conforms_and_its_broken_variants_do_not() {
+    let _wd = Watchdog::new("conform python costd", Duration::from_secs(400));
+    let python = vctp_tests::python_env::python().display().to_string();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/python/ref_costd.py");
+    let (code, v) = conform(&["--no-field"], &[&python, script]);
+    assert_eq!(code, Some(0), "{v}");
+    assert_eq!(v["checks"].as_array().unwrap().len(), 7, "{v}");
+    // Each broken variant: the check it breaks fails, the others that can run pass.
+    for (broken, fails, passes) in [
+        ("layout", "connect", &[][..]),
+        (
+            "seq",
+            "seq",
+            &["connect", "complete", "snapshot", "restart"][..],
+        ),
+        (
+            "resync",
+            "restart",
+            &["connect", "seq", "complete", "snapshot"][..],
+        ),
+    ] {
+        let (code, v) = conform(
+            &["--no-field", "--timeout-s", "8"],
+            &[&python, script, "--break", broken],
+        );
+        assert_eq!(code, Some(1), "{broken}: {v}");
+        assert_eq!(verdict(&v, fails), false, "{broken}: {v}");
+        for ok in passes {
+            assert_eq!(verdict(&v, ok), true, "{broken}, {ok}: {v}");
+        }
+    }
+}

@@ -56,6 +56,76 @@ const RESTART_FIELD: Id = (
     "ipc §5.4",
     "after the restart its snapshot equals the reference",
 );
+const RESTART_SELF: Id = (
+    "restart-field",
+    "ipc §5.4",
+    "after the restart its snapshot equals its snapshot before the kill",
+);
+
+/// Judges a snapshot answer: `ids.0` the snapshot check (the whole grid of
+/// `reference`, at map_seq `n`), `ids.1` the field check against `target` (reason
+/// bits exact, K within `tol`; not run without a target). Returns the snapshot's
+/// field.
+fn judge(
+    report: &mut Report,
+    ids: (Option<Id>, Option<Id>),
+    reference: &QueryField,
+    target: Option<&QueryField>,
+    got: Result<(CostUpdateHeader, QueryField), String>,
+    n: u64,
+    tol: f64,
+) -> Option<QueryField> {
+    let (snap_id, field_id) = ids;
+    let (h, f) = match got {
+        Ok(x) => x,
+        Err(e) => {
+            if let Some(id) = snap_id {
+                report.add(id, Some(false), e);
+            }
+            if let Some(id) = field_id {
+                report.add(id, None, "not run: no snapshot");
+            }
+            return None;
+        }
+    };
+    let whole = f.geometry() == reference.geometry();
+    if let Some(id) = snap_id {
+        let ok = whole && h.map_seq == n;
+        let g = (f.geometry(), reference.geometry());
+        report.add(
+            id,
+            Some(ok),
+            if ok {
+                String::new()
+            } else {
+                format!(
+                    "map_seq {} (want {n}), grid {} × {} (want {} × {})",
+                    h.map_seq, g.0.width, g.0.height, g.1.width, g.1.height
+                )
+            },
+        );
+    }
+    if let Some(id) = field_id {
+        match target {
+            None => report.add(id, None, "not run: nothing to compare with"),
+            Some(_) if !whole => report.add(id, Some(false), "a different grid"),
+            Some(t) => {
+                let (reasons, k, first) = compare(&f, t, tol);
+                report.add(
+                    id,
+                    Some(reasons == 0 && k == 0),
+                    match first {
+                        Some(d) => format!(
+                            "{reasons} pairs with other reasons, {k} with K beyond {tol} (relative); first: {d}"
+                        ),
+                        None => format!("{} pairs equal", t.geometry().len() * Heading::COUNT),
+                    },
+                );
+            }
+        }
+    }
+    Some(f)
+}
 
 /// Waits up to `timeout` for cost updates until `done(seen)`; returns whether it
 /// held. Stage events are collected.
@@ -170,18 +240,20 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
         }
     };
     if !connected {
-        skip(
-            &mut report,
-            &[
-                FIRST,
-                SEQ,
-                COMPLETE,
-                SNAPSHOT,
-                FIELD,
-                RESTART,
-                RESTART_FIELD,
-            ],
-        );
+        let rest = [
+            FIRST,
+            SEQ,
+            COMPLETE,
+            SNAPSHOT,
+            FIELD,
+            RESTART,
+            RESTART_FIELD,
+        ];
+        let rest: Vec<Id> = rest
+            .into_iter()
+            .filter(|id| !(args.no_field && id.0 == FIELD.0))
+            .collect();
+        skip(&mut report, &rest);
         sup.shutdown(Duration::from_secs(3));
         return Ok(report);
     }
@@ -250,52 +322,17 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
             )
         },
     );
-    let field_check = |report: &mut Report,
-                       snap_id: Id,
-                       field_id: Id,
-                       got: Result<(CostUpdateHeader, QueryField), String>| {
-        match got {
-            Ok((h, f)) => {
-                let whole = f.geometry() == reference.geometry();
-                let ok = whole && h.map_seq == n;
-                report.add(
-                    snap_id,
-                    Some(ok),
-                    if ok {
-                        String::new()
-                    } else {
-                        format!(
-                            "map_seq {} (want {n}), grid {} × {} (want {} × {})",
-                            h.map_seq,
-                            f.geometry().width,
-                            f.geometry().height,
-                            reference.geometry().width,
-                            reference.geometry().height
-                        )
-                    },
-                );
-                if !whole {
-                    report.add(field_id, Some(false), "a different grid");
-                    return;
-                }
-                let (reasons, k, first) = compare(&f, reference, args.k_tolerance);
-                report.add(
-                    field_id,
-                    Some(reasons == 0 && k == 0),
-                    match first {
-                        Some(d) => format!("{reasons} pairs with other reasons, {k} with K beyond {} (relative); first: {d}", args.k_tolerance),
-                        None => format!("{} pairs equal", reference.geometry().len() * Heading::COUNT),
-                    },
-                );
-            }
-            Err(e) => {
-                report.add(snap_id, Some(false), e);
-                report.add(field_id, None, "not run: no snapshot");
-            }
-        }
-    };
     let got = snapshot(&mut snapshots, timeout);
-    field_check(&mut report, SNAPSHOT, FIELD, got);
+    let field_id = (!args.no_field).then_some(FIELD);
+    let own = judge(
+        &mut report,
+        (Some(SNAPSHOT), field_id),
+        reference,
+        Some(reference),
+        got,
+        n,
+        args.k_tolerance,
+    );
 
     // kill -9; the supervisor restarts it; it must come back from the map snapshot.
     launcher::supervisor::kill9(pid);
@@ -348,11 +385,20 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
             }
             std::thread::sleep(Duration::from_millis(100));
         };
-        let mut tmp = Report::default();
-        field_check(&mut tmp, SNAPSHOT, RESTART_FIELD, got);
-        if let Some(c) = tmp.checks.into_iter().find(|c| c.id == RESTART_FIELD.0) {
-            report.checks.push(c);
-        }
+        let (id, target) = if args.no_field {
+            (RESTART_SELF, own.as_ref())
+        } else {
+            (RESTART_FIELD, Some(reference))
+        };
+        judge(
+            &mut report,
+            (None, Some(id)),
+            reference,
+            target,
+            got,
+            n,
+            args.k_tolerance,
+        );
     } else {
         report.add(
             RESTART_FIELD,

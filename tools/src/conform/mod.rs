@@ -71,6 +71,11 @@ pub struct Args {
     /// Relative tolerance of K against the reference (reason bits are exact).
     #[arg(long, default_value_t = cost_stage::K_TOLERANCE, value_parser = ipc_types::bounds::bounded_f64(0.0, 1.0, ""))]
     pub k_tolerance: f64,
+    /// costd: do not compare the field with the reference (a candidate with a cost
+    /// model of its own); the snapshot after the restart is compared with its
+    /// snapshot before the kill instead.
+    #[arg(long)]
+    pub no_field: bool,
     /// How long to wait for each step (the candidate connecting, answering), s.
     #[arg(long, default_value_t = 30.0, value_parser = ipc_types::bounds::duration_s(600.0))]
     pub timeout_s: f64,
