@@ -155,6 +155,8 @@ pub struct IncrementCheck {
     pub equal: bool,
     /// Fraction of (cell, heading) pairs the selective path recomputed.
     pub fraction: f64,
+    /// Fraction of cells with at least one recomputed heading (the paper's measure).
+    pub cell_fraction: f64,
     /// The selective path itself chose a full rebuild (new map, large change).
     pub full_rebuild: bool,
     /// Wall time of the selective update, s.
@@ -213,6 +215,7 @@ pub fn check_selective(
         report.per_increment.push(IncrementCheck {
             equal,
             fraction: stats.fraction(),
+            cell_fraction: stats.recomputed_cells.len() as f64 / map.geometry().len().max(1) as f64,
             full_rebuild: stats.full_rebuild,
             selective_s,
             full_s,

@@ -3,9 +3,11 @@
 //! body-cost formulation at weights {1, 4, 16} × lateral priorities {1, 2, 4}, with
 //! contacts and with its center-sampling control: (9 + 9 + 9) × 3 × 8 = 648 queries.
 
+use super::declared::{self, Measured};
+use super::grade;
 use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
 use super::query::{self, run_plans, PlanRecord, QuerySpec};
-use super::report::{common_reached, f, lower, paired, summarise, verdict, CostKind, Table};
+use super::report::{common_reached, f, lower, paired, summarise, CostKind, Table};
 use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
@@ -13,6 +15,9 @@ use costd::{BodyCostParams, CompilerParams, Method};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::{SurfaceCatalogue, VehicleParams};
+
+/// Why B3 misses (EXPERIMENTS.md): the two formulations price the same roll.
+const RELAT_WHY: &str = "at 6°/6° the body cost's lateral-inclination term re-prices the roll that the shared directional attitude term (w_a 4) already prices, so it changes little of the route";
 
 /// VCTP attitude weights.
 const ATTITUDE_WEIGHTS: [f64; 9] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0];
@@ -153,7 +158,6 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     }
     let _ = writeln!(md, "{}", t.render());
 
-    let reached = ran.records.iter().filter(|r| r.row.reached).count();
     let viol: u32 = ran.records.iter().map(|r| r.row.violations).sum();
     let tight = (6.0, 6.0);
     let nominal = (20.0, 15.0);
@@ -249,83 +253,93 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         let b_all = b.0 <= v.0 && b.1 <= v.1 && b.2 <= v.2;
         dominated.push((a, v_all || b_all, v, b));
     }
-    let (_, _, pnom) = both(nominal, Method::BodyContacts, b11, Method::BodyCenter, b11);
-    let _ = writeln!(md, "Verdicts:\n");
-    let fall_text = falls
+    let (nc, ne, pnom) = both(nominal, Method::BodyContacts, b11, Method::BodyCenter, b11);
+    let exact = ran
+        .records
         .iter()
-        .map(|(a, fa, ti, ri)| format!("{}: {fa} fall / {ti} tie / {ri} rise", allowance_key(*a)))
+        .filter(|r| r.row.reached && r.row.goal_distance_m.is_some_and(|d| d <= 0.05))
+        .count();
+    let free = dominated.iter().filter(|d| !d.1).count();
+    let dom_text = dominated
+        .iter()
+        .map(|(a, d, v, b)| {
+            format!(
+                "{}: best (L, T̄, F̄) vctp ({}, {}, {}) vs body-contacts ({}, {}, {}){}",
+                allowance_key(*a),
+                f(v.0, 2),
+                f(v.1, 4),
+                f(v.2, 5),
+                f(b.0, 2),
+                f(b.1, 4),
+                f(b.2, 5),
+                if *d { " — one dominates" } else { "" }
+            )
+        })
         .collect::<Vec<_>>()
         .join("; ");
-    let lines = [
-        verdict(
-            reached == ran.records.len(),
-            &format!("all {} body-aware queries reach exact goals", ran.records.len()),
-            &format!("{reached}/{} reached; {viol} fine-check violations", ran.records.len()),
-        ),
-        verdict(
-            lower(vc.t_known, bc.t_known) && lower(bc.f_bar, vc.f_bar),
-            "tight angles, body (1, 1) vs VCTP w_a 4: body-contacts has slightly higher surface cost (0.0591 vs 0.0576) and much lower attitude cost (0.00146 vs 0.01294)",
+    let rises: usize = falls.iter().map(|x| x.3).sum();
+    let fall = |i: usize| {
+        let (_, fa, ti, ri) = falls[i];
+        Measured::count(fa, 9, &format!(" fall, {ti} tie, {ri} rise"))
+    };
+    let per_map = |p: &super::report::Paired, k: usize, what: &str| {
+        Measured::count(
+            k,
+            p.n,
             &format!(
-                "T̄_known {} vs {}, F̄ {} vs {}, L {} vs {} m",
-                f(bc.t_known, 4),
-                f(vc.t_known, 4),
-                f(bc.f_bar, 5),
-                f(vc.f_bar, 5),
-                f(bc.length_m, 2),
-                f(vc.length_m, 2)
+                " {what} ({} improve / {} tie / {} worsen)",
+                p.improved, p.tied, p.worsened
             ),
-        ),
-        verdict(
-            dominated.iter().all(|d| !d.1),
-            "across the settings neither formulation dominates mean length, surface cost and attitude cost",
-            &dominated
-                .iter()
-                .map(|(a, d, v, b)| {
+        )
+    };
+    let graded = declared::grade_all(&declared::BODY, |id| {
+        Some(match id {
+            "B1" => (
+                Measured::count(
+                    exact,
+                    ran.records.len(),
+                    &format!(" within 0.05 m ({viol} fine-check violations)"),
+                ),
+                String::new(),
+            ),
+            "B2" => (Measured::change(bc.t_known, vc.t_known, 4), String::new()),
+            "B3" => (Measured::change(bc.f_bar, vc.f_bar, 5), RELAT_WHY.into()),
+            "B4" => (Measured::diff(bc.length_m, vc.length_m), String::new()),
+            "B5" => (
+                Measured::count(free, dominated.len(), &format!(" ({dom_text})")),
+                String::new(),
+            ),
+            "B6" => (fall(0), String::new()),
+            "B7" => (fall(1), String::new()),
+            "B8" => (fall(2), String::new()),
+            "B9" => (Measured::count(rises, 27, ""), String::new()),
+            "B10" => (per_map(&pce, pce.improved, "improve"), String::new()),
+            "B11" => (Measured::diff(bct.length_m, bce.length_m), String::new()),
+            "B12" => (per_map(&pnom, pnom.improved, "improve"), String::new()),
+            "B13" => (per_map(&pnom, pnom.worsened, "worsen"), String::new()),
+            "B14" => (
+                Measured::holds(
+                    lower(nc.t_known, ne.t_known),
                     format!(
-                        "{}: best (L, T̄, F̄) vctp ({}, {}, {}) vs body-contacts ({}, {}, {}){}",
-                        allowance_key(*a),
-                        f(v.0, 2),
-                        f(v.1, 4),
-                        f(v.2, 5),
-                        f(b.0, 2),
-                        f(b.1, 4),
-                        f(b.2, 5),
-                        if *d { " — one dominates" } else { "" }
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("; "),
-        ),
-        verdict(
-            falls[0].1.abs_diff(6) <= 1
-                && falls[1].1.abs_diff(4) <= 1
-                && falls[2].1.abs_diff(4) <= 1
-                && falls.iter().all(|x| x.3 == 0),
-            "contact sampling lowers the body-cost formulation's mean surface cost at 6/9 settings (nominal) and 4/9 (each tighter policy); the rest tie",
-            &fall_text,
-        ),
-        verdict(
-            pce.improved + 1 >= 7 && pce.worsened == 0 && bct.length_m > bce.length_m,
-            "tight angles, body (1, 1): contacts improve seven maps and tie one vs center sampling (0.0830 over 24 m), adding 3.68 m",
-            &format!(
-                "{} improve / {} tie / {} worsen; center {} over {} m; contacts add {} m",
-                pce.improved,
-                pce.tied,
-                pce.worsened,
-                f(bce.t_known, 4),
-                f(bce.length_m, 2),
-                f(bct.length_m - bce.length_m, 2)
+                        "contacts {} vs center {}",
+                        f(nc.t_known, 4),
+                        f(ne.t_known, 4)
+                    ),
+                ),
+                String::new(),
             ),
-        ),
-        verdict(
-            pnom.improved.abs_diff(3) <= 1 && pnom.worsened.abs_diff(5) <= 1,
-            "nominal angles, body (1, 1): three maps improve and five worsen with contacts",
-            &format!("{} improve / {} tie / {} worsen", pnom.improved, pnom.tied, pnom.worsened),
-        ),
-    ];
-    for l in lines {
-        let _ = writeln!(md, "{l}");
-    }
+            _ => return None,
+        })
+    });
+    let calib = [grade::Calibration {
+        input: "grass c = 0.083 (fitted in `sim` on the joint bank's Center-surface row)".to_string(),
+        fitted_on: "check: Body cost + center (1, 1), 6°/6° (the paper: center sampling costs 0.0830 over 24 m)".to_string(),
+        paper: "0.0830, L 24.00".to_string(),
+        ours: format!("{}, L {}", f(bce.t_known, 4), f(bce.length_m, 2)),
+        matches: Some((bce.t_known - 0.0830).abs() <= 0.10 * 0.0830),
+        note: "the straight run along the grass band: the grass calibration, not a finding; B10 and B11 are relative to it".to_string(),
+    }];
+    let _ = writeln!(md, "{}", declared::section(&graded, &[], &calib));
     Ok(md)
 }
 

@@ -58,6 +58,16 @@ pub(crate) enum Band {
         /// Allowed deviation, maps.
         within: usize,
     },
+    /// A count of outcomes with no direction to get right (how many of the paper's
+    /// reveal cases had no initial route): reproduced within `within`, else not.
+    Tally {
+        /// Allowed deviation.
+        within: usize,
+    },
+    /// A qualitative claim the paper gives no number for (an ordering: "turn cost is
+    /// higher"): reproduced when it holds (ours = 1), not reproduced otherwise (0).
+    /// There is no magnitude, so never direction only.
+    Holds,
 }
 
 /// Cost changes, percent: ±35 % of the paper's change; |Δ| < 0.1 % is no change.
@@ -140,6 +150,20 @@ pub(crate) fn grade(paper: f64, ours: f64, band: Band) -> Grade {
                 }
             }
         }
+        Band::Tally { within } => {
+            if (ours - paper).abs() <= within as f64 + EDGE_EPS {
+                Grade::Reproduced
+            } else {
+                Grade::NotReproduced
+            }
+        }
+        Band::Holds => {
+            if ours >= 0.5 {
+                Grade::Reproduced
+            } else {
+                Grade::NotReproduced
+            }
+        }
     }
 }
 
@@ -154,6 +178,10 @@ pub(crate) fn band_words(band: Band) -> String {
         }
         Band::Near { tol } => format!("within ±{tol} percentage points of the paper's"),
         Band::Count { n, within } => format!("within {within} of the paper's (of {n})"),
+        Band::Tally { within } => {
+            format!("within {within} of the paper's (a count with no direction)")
+        }
+        Band::Holds => "qualitative (the paper gives no number): holds or not".to_string(),
     }
 }
 
@@ -368,6 +396,23 @@ mod tests {
             grade(4.0, 3.0, count_band_for(4.0, 4)),
             Grade::DirectionOnly
         );
+    }
+
+    #[test]
+    fn tally_and_holds_have_no_direction() {
+        let t = Band::Tally { within: 1 };
+        assert_eq!(grade(3.0, 3.0, t), Grade::Reproduced);
+        assert_eq!(grade(3.0, 4.0, t), Grade::Reproduced);
+        assert_eq!(grade(3.0, 2.0, t), Grade::Reproduced);
+        // Out of the band is not reproduced, whichever side: no majority rule.
+        assert_eq!(grade(3.0, 0.0, t), Grade::NotReproduced);
+        assert_eq!(grade(36.0, 0.0, t), Grade::NotReproduced);
+        assert_eq!(grade(15.0, 54.0, t), Grade::NotReproduced);
+        assert_eq!(grade(1.0, 1.0, Band::Holds), Grade::Reproduced);
+        assert_eq!(grade(1.0, 0.0, Band::Holds), Grade::NotReproduced);
+        assert_eq!(grade(1.0, f64::NAN, Band::Holds), Grade::NotReproduced);
+        assert!(band_words(t).contains("no direction"));
+        assert!(band_words(Band::Holds).contains("no number"));
     }
 
     #[test]

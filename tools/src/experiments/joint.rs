@@ -3,11 +3,11 @@
 //! average, VCTP} = 216 queries, 15 s budget — with the paper's numbers at weight 4
 //! and 6°/6°, and at nominal angles with weight 16.
 
+use super::declared::{self, Measured};
+use super::grade;
 use super::maps::{self, ScenarioMap};
 use super::query::{self, run_plans, PlanRecord, QuerySpec};
-use super::report::{
-    common_reached, f, lower, paired, shorter, summarise, verdict, CostKind, Table,
-};
+use super::report::{common_reached, f, lower, paired, summarise, CostKind, Table};
 use super::runner::RunOptions;
 use super::Args;
 use anyhow::Result;
@@ -22,6 +22,9 @@ pub(super) const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0,
 /// Surface weights of the bank.
 pub(super) const SURFACE_WEIGHTS: [f64; 3] = [0.0, 4.0, 16.0];
 const METHODS: [Method; 3] = [Method::CenterSurface, Method::HeadingAverage, Method::Vctp];
+
+/// Why the claims that rank Heading average miss (the mechanism, EXPERIMENTS.md).
+const HA_WHY: &str = "Heading average prices a banked shoulder by the mean of its eight headings' F, below the along-bank F it incurs at 6° limits, so it drives more of the rigid shoulders (lowest T̄, longest route, F̄ 8× VCTP's)";
 
 /// Policy A with the given allowance and surface weight.
 pub(super) fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
@@ -117,12 +120,6 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         "C_S / C_Z",
         "viol.",
     ]);
-    let reached = ran.records.iter().filter(|r| r.row.reached).count();
-    let full_cov = ran
-        .records
-        .iter()
-        .filter(|r| r.row.reached)
-        .all(|r| r.row.c_s > 0.999 && r.row.c_z > 0.999);
     let viol: u32 = ran.records.iter().map(|r| r.row.violations).sum();
     for &w in &SURFACE_WEIGHTS {
         for &a in &ALLOWANCES {
@@ -209,50 +206,76 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         "0.0465".into(),
     ]);
     let _ = writeln!(md, "{}", qt.render());
-    let _ = writeln!(md, "Verdicts:\n");
-    let lines = [
-        verdict(
-            reached == ran.records.len() && full_cov,
-            &format!("all {} joint-policy queries reach their goals with complete coverage", ran.records.len()),
-            &format!("{reached}/{} reached; complete coverage on every reached route: {full_cov}; {viol} fine-check violations", ran.records.len()),
-        ),
-        verdict(
-            lower(s[2].t_known, s[1].t_known) && lower(s[1].t_known, s[0].t_known),
-            "at w_s 4 and 6°/6°, surface cost VCTP < Heading average < Center surface (0.0576 < 0.0706 < 0.0830)",
-            &format!("{} < {} < {}", f(s[2].t_known, 4), f(s[1].t_known, 4), f(s[0].t_known, 4)),
-        ),
-        verdict(
-            shorter(s[1].length_m, s[2].length_m) && shorter(s[0].length_m, s[1].length_m),
-            "lengths VCTP > Heading average > Center surface (27.60 > 25.46 > 24.00 m)",
-            &format!("{} / {} / {} m", f(s[2].length_m, 2), f(s[1].length_m, 2), f(s[0].length_m, 2)),
-        ),
-        verdict(
-            p_cs.improved + 1 >= 8 && p_ha.improved.abs_diff(6) <= 1,
-            "VCTP improves all eight maps against center sampling and six against heading averaging",
-            &format!(
-                "vs center-surface {} improve / {} tie / {} worsen; vs heading-average {} / {} / {}",
-                p_cs.improved, p_cs.tied, p_cs.worsened, p_ha.improved, p_ha.tied, p_ha.worsened
+    let exact = ran
+        .records
+        .iter()
+        .filter(|r| {
+            r.row.reached
+                && r.row.c_s > 0.999
+                && r.row.c_z > 0.999
+                && r.row.goal_distance_m.is_some_and(|d| d <= 0.05)
+        })
+        .count();
+    let pc = |p: &super::report::Paired| format!(", {} tie, {} worsen", p.tied, p.worsened);
+    let turn = |a: f64, b: f64, name: &str| {
+        Measured::holds(
+            lower(b, a),
+            format!("Ḡ {} vs {} ({name})", f(a, 4), f(b, 4)),
+        )
+    };
+    let graded = declared::grade_all(&declared::JOINT, |id| {
+        let surf = |a: usize, b: usize| Measured::change(s[a].t_known, s[b].t_known, 4);
+        let len = |a: usize, b: usize| Measured::diff(s[a].length_m, s[b].length_m);
+        Some(match id {
+            "J1" => (
+                Measured::count(
+                    exact,
+                    ran.records.len(),
+                    &format!(" ({viol} fine-check violations)"),
+                ),
+                String::new(),
             ),
-        ),
-        verdict(
-            lower(s[0].g_bar, s[2].g_bar) && lower(s[1].g_bar, s[2].g_bar),
-            "VCTP's turn cost is higher",
-            &format!("Ḡ {} vs {} (center-surface), {} (heading-average)", f(s[2].g_bar, 4), f(s[0].g_bar, 4), f(s[1].g_bar, 4)),
-        ),
-        verdict(
-            lower(s16[1].t_known, s16[2].t_known) && lower(s16[2].f_bar, s16[1].f_bar),
-            "at nominal angles and w_s 16, Heading average has lower surface cost (0.0393 vs 0.0474) but higher attitude cost (0.0685 vs 0.0465)",
-            &format!(
-                "T̄_known {} vs {}, F̄ {} vs {}",
-                f(s16[1].t_known, 4),
-                f(s16[2].t_known, 4),
-                f(s16[1].f_bar, 4),
-                f(s16[2].f_bar, 4)
+            "J2" => (surf(2, 0), String::new()),
+            "J3" => (surf(2, 1), HA_WHY.into()),
+            "J4" => (surf(1, 0), HA_WHY.into()),
+            "J5" => (len(2, 0), String::new()),
+            "J6" => (len(2, 1), HA_WHY.into()),
+            "J7" => (len(1, 0), HA_WHY.into()),
+            "J8" => (
+                Measured::count(p_cs.improved, p_cs.n, &pc(&p_cs)),
+                String::new(),
             ),
-        ),
-    ];
-    for l in lines {
-        let _ = writeln!(md, "{l}");
-    }
+            "J9" => (
+                Measured::count(p_ha.improved, p_ha.n, &pc(&p_ha)),
+                HA_WHY.into(),
+            ),
+            "J10" => (
+                turn(s[2].g_bar, s[0].g_bar, "center-surface"),
+                String::new(),
+            ),
+            "J11" => (
+                turn(s[2].g_bar, s[1].g_bar, "heading-average"),
+                HA_WHY.into(),
+            ),
+            "J12" => (
+                Measured::change(s16[1].t_known, s16[2].t_known, 4),
+                String::new(),
+            ),
+            "J13" => (
+                Measured::change(s16[1].f_bar, s16[2].f_bar, 4),
+                String::new(),
+            ),
+            _ => return None,
+        })
+    });
+    let calib = [grade::Calibration {
+        input: "grass c = 0.083 (Wong sandy loam 23 %, moduli × 0.40)".to_string(),
+        fitted_on: "this row: Center surface, w_s 4, 6°/6° (not a Baseline row)".to_string(),
+        paper: "0.0830, L 24.00".to_string(),
+        ours: format!("{}, L {}", f(s[0].t_known, 4), f(s[0].length_m, 2)),
+        matches: Some((s[0].t_known - 0.0830).abs() <= 0.10 * 0.0830),
+        note: "fitted on the cost (within 10 %), the same check as `sim`'s; J2 and J4 are relative to it".to_string(),
+    }];
+    let _ = writeln!(md, "{}", declared::section(&graded, &[], &calib));
     Ok(md)
 }

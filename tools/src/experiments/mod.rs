@@ -11,6 +11,7 @@
 
 mod body;
 mod claims;
+mod declared;
 mod figures;
 mod grade;
 mod joint;

@@ -163,17 +163,9 @@ pub(super) struct Paired {
 /// Costs within this are a tie.
 pub(super) const TIE_TOLERANCE: f64 = 1e-4;
 
-/// Lengths within this are equal, m.
-pub(super) const LENGTH_TOLERANCE_M: f64 = 0.01;
-
 /// `a` is lower than `b` by more than the cost tie tolerance.
 pub(super) fn lower(a: f64, b: f64) -> bool {
     a < b - TIE_TOLERANCE
-}
-
-/// `a` is shorter than `b` by more than the length tolerance.
-pub(super) fn shorter(a: f64, b: f64) -> bool {
-    a < b - LENGTH_TOLERANCE_M
 }
 
 /// Compares a against b trial by trial over `common`.
@@ -391,7 +383,6 @@ mod tests {
         };
         assert!(!same_path(&no_route, &no_route));
         assert!(lower(1.0, 1.0 + 2.0 * TIE_TOLERANCE) && !lower(1.0, 1.0 + TIE_TOLERANCE / 2.0));
-        assert!(shorter(9.0, 9.02) && !shorter(9.0, 9.005));
     }
 
     #[test]

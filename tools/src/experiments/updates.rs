@@ -6,8 +6,9 @@
 //! route, reveal it, and compare the retained graph's repair with a fresh graph's
 //! plan from the same pose (3 start offsets × 6 pitch limits × 3 reveal positions).
 
+use super::declared::{self, Measured};
 use super::maps::{self, start_pose};
-use super::report::{f, median, verdict, Table};
+use super::report::{f, median, Table};
 use super::runner::{run_all, write_csv, RunOptions};
 use super::Args;
 use anyhow::{Context, Result};
@@ -43,8 +44,11 @@ pub(super) struct SelectiveRecord {
     pub selective_s: Vec<f64>,
     /// Per-update full-rebuild times, s.
     pub full_s: Vec<f64>,
-    /// Per-update recomputed fractions.
+    /// Per-update recomputed fractions (of pairs).
     pub fractions: Vec<f64>,
+    /// Per-update fractions of cells with a recomputed heading (the paper's measure).
+    #[serde(default)]
+    pub cell_fractions: Vec<f64>,
     /// Updates the selective path did as a full rebuild (large change).
     pub full_rebuilds: usize,
 }
@@ -129,6 +133,7 @@ fn selective(
         selective_s: upd.iter().map(|c| c.selective_s).collect(),
         full_s: upd.iter().map(|c| c.full_s).collect(),
         fractions: upd.iter().map(|c| c.fraction).collect(),
+        cell_fractions: upd.iter().map(|c| c.cell_fraction).collect(),
         full_rebuilds: upd.iter().filter(|c| c.full_rebuild).count(),
     })
 }
@@ -300,13 +305,13 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         "maps",
         "updates",
         "equal",
-        "recomputed (%)",
+        "recomputed cells (%)",
+        "recomputed pairs (%)",
         "median selective (s)",
         "median full (s)",
         "paper",
     ]);
-    let mut all_equal = true;
-    let mut e_frac = f64::NAN;
+    let mut e_cells = f64::NAN;
     let mut e_times = (f64::NAN, f64::NAN);
     for (m, p) in CONFIGS {
         let rs: Vec<_> = sel
@@ -316,13 +321,14 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             .collect();
         let updates: usize = rs.iter().map(|r| r.updates).sum();
         let equal: usize = rs.iter().map(|r| r.equal).sum();
-        all_equal &= updates == equal;
         let fr: Vec<f64> = rs.iter().flat_map(|r| r.fractions.clone()).collect();
         let frac = 100.0 * super::report::mean(fr);
+        let cf: Vec<f64> = rs.iter().flat_map(|r| r.cell_fractions.clone()).collect();
+        let cells = 100.0 * super::report::mean(cf);
         let ms = median(rs.iter().flat_map(|r| r.selective_s.clone()).collect());
         let mf = median(rs.iter().flat_map(|r| r.full_s.clone()).collect());
         if m == Method::Vctp && p == "E" {
-            e_frac = frac;
+            e_cells = cells;
             e_times = (ms, mf);
         }
         t.row(vec![
@@ -330,6 +336,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             rs.len().to_string(),
             updates.to_string(),
             format!("{equal}/{updates}"),
+            f(cells, 1),
             f(frac, 1),
             f(ms, 4),
             f(mf, 4),
@@ -342,29 +349,6 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         ]);
     }
     let _ = writeln!(md, "{}", t.render());
-    let _ = writeln!(
-        md,
-        "Verdicts:\n\n{}\n{}\n{}\n",
-        verdict(
-            all_equal,
-            "selective and full evaluation agree on every update (paper: 474/474 comparisons)",
-            &format!(
-                "{}/{} equal",
-                sel.records.iter().map(|r| r.equal).sum::<usize>(),
-                sel.records.iter().map(|r| r.updates).sum::<usize>()
-            )
-        ),
-        verdict(
-            e_frac < 100.0,
-            "selective evaluation recomputes fewer cells (paper: 66.1 % fewer under E, i.e. 33.9 %)",
-            &format!("{} % of pairs recomputed (VCTP, E), i.e. {} % fewer", f(e_frac, 1), f(100.0 - e_frac, 1))
-        ),
-        verdict(
-            e_times.0 < e_times.1,
-            "median selective compilation is faster than the full rebuild (paper: 0.118 vs 0.194 s)",
-            &format!("{} vs {} s", f(e_times.0, 4), f(e_times.1, 4))
-        ),
-    );
 
     let _ = writeln!(
         md,
@@ -391,6 +375,10 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let exact = repaired
         .iter()
         .filter(|r| r.repair_goal_distance_m.is_some_and(|d| d <= 0.05))
+        .count();
+    let clean = repaired
+        .iter()
+        .filter(|r| r.repair_violations == Some(0))
         .count();
     let viol: u32 = rev.records.iter().filter_map(|r| r.repair_violations).sum();
     let sel_eq = rev.records.iter().filter(|r| r.selective_equal).count();
@@ -427,22 +415,76 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         "0".into(),
     ]);
     let _ = writeln!(md, "{}", rt.render());
-    let _ = writeln!(
-        md,
-        "Verdicts:\n\n{}\n{}\n",
-        verdict(
-            compared > 0 && identical == compared,
-            "retained and fresh graphs give identical repairs",
-            &format!("{identical}/{compared} identical")
-        ),
-        verdict(
-            exact == repaired.len() && viol == 0 && !repaired.is_empty(),
-            "all repairs reach the exact goal with no violations",
-            &format!(
-                "{exact}/{} within 0.05 m; {viol} violations",
-                repaired.len()
-            )
-        ),
-    );
+
+    let (binds, steepest) = pitch_binding(&VehicleParams::default(), &cat)?;
+    let scene = if binds == 0 {
+        format!("our scene guarantees it: no (cell, heading) pair of the reveal map exceeds the tightest pitch limit, {:.0}° (steepest predicted |pitch| {steepest:.1}°), and the start is on open ground, so every pitch policy admits a route", PITCH_LIMITS[0])
+    } else {
+        format!(
+            "{binds} pairs exceed the {:.0}° limit (steepest |pitch| {steepest:.1}°)",
+            PITCH_LIMITS[0]
+        )
+    };
+    let total_updates: usize = sel.records.iter().map(|r| r.updates).sum();
+    let total_equal: usize = sel.records.iter().map(|r| r.equal).sum();
+    let n_rev = rev.records.len();
+    let graded = declared::grade_all(&declared::UPDATES, |id| {
+        Some(match id {
+            "U1" => (Measured::count(total_equal, total_updates, " (VCTP E and F, Heading average E; 8 maps)"), String::new()),
+            "U2" => (
+                Measured::change(e_cells, 100.0, 1),
+                "a hidden-object increment reveals a 2 m band of a 40 m map: its stencil margin is a smaller part of the grid than the paper's recorded patches".into(),
+            ),
+            "U3" => (
+                Measured::change(e_times.0, e_times.1, 4),
+                "wall times on other hardware and maps, under the study's own load; the ratio follows the recomputed fraction".into(),
+            ),
+            "U4" => (Measured::count(none, n_rev, ""), scene.clone()),
+            "U5" => (
+                Measured::count(kept, n_rev, ""),
+                "the block always sits on the direct line and every reveal position (2, 5, 8 m) is before it".into(),
+            ),
+            "U6" => (Measured::count(withdrawn, n_rev, ""), "every case has an initial route across the block (U4, U5)".into()),
+            "U7" => (Measured::count(exact, withdrawn, " within 0.05 m"), String::new()),
+            "U8" => (Measured::count(identical, withdrawn, ""), String::new()),
+            "U9" => (Measured::count(sel_eq, n_rev, ""), String::new()),
+            "U10" => (Measured::count(clean, withdrawn, &format!(" ({viol} violations)")), String::new()),
+            _ => return None,
+        })
+    });
+    let _ = writeln!(md, "{}", declared::section(&graded, &[], &[]));
     Ok(md)
+}
+
+/// Whether the tightest pitch limit binds on the reveal map before and after the
+/// reveal: the (cell, heading) pairs whose reasons include pitch at 5°, and the
+/// steepest predicted |pitch| over both maps, degrees.
+pub(super) fn pitch_binding(
+    vehicle: &VehicleParams,
+    cat: &SurfaceCatalogue,
+) -> Result<(usize, f64)> {
+    let (rec, _) = reveal_recording()?;
+    let n = rec.increments.len();
+    let policy = policy_e(PITCH_LIMITS[0])?;
+    let (mut binds, mut steepest) = (0usize, 0.0f64);
+    for prefix in [Some(n - 1), None] {
+        let map = maps::replay_prefix(&rec, prefix)?;
+        let c = Compiler::new(
+            vehicle,
+            &policy,
+            Method::Vctp,
+            cat,
+            map.geometry().resolution_m,
+        )?;
+        let field = c.full(&map)?;
+        for h in field.cells().iter().flat_map(|c| c.headings.iter()) {
+            if h.reasons & ipc_types::reasons::PITCH != 0 {
+                binds += 1;
+            }
+            if h.pitch_rad.is_finite() {
+                steepest = steepest.max(f64::from(h.pitch_rad.abs()).to_degrees());
+            }
+        }
+    }
+    Ok((binds, steepest))
 }

@@ -2,11 +2,13 @@
 //! before/after the hidden-object reveal, VCTP under policy E: which widths reach
 //! the goal, post-reveal length at nominal pitch, starts rejected.
 
+use super::declared::{self, Measured};
+use super::grade;
 use super::maps;
 use super::query::{run_plans, PlanRecord, QuerySpec};
-use super::report::{f, verdict, Table};
+use super::report::{f, Table};
 use super::runner::RunOptions;
-use super::updates::{policy_e, reveal_recording, PITCH_LIMITS, REVEAL_VARIANT};
+use super::updates::{pitch_binding, policy_e, reveal_recording, PITCH_LIMITS, REVEAL_VARIANT};
 use super::Args;
 use crate::plot::{self, Background, RouteLayer};
 use anyhow::Result;
@@ -124,42 +126,74 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let _ = writeln!(md, "{}", t.render());
     let _ = writeln!(md, "Paper (RGator detour map): widths 1.4–2.6 m reach the goal under all six pitch policies before and after the reveal; post-reveal length at nominal pitch grows from 33.38 m (1.4 m) to 37.17 m (2.6 m); the 3.0 m envelope rejects the fixed start in all twelve queries.\n");
     let small: Vec<_> = summary.iter().filter(|s| s.0 <= 2.6 + 1e-9).collect();
-    let all_small = small.iter().all(|s| s.1 == 6 && s.2 == 6);
+    let small_reached: usize = small.iter().map(|s| s.1 + s.2).sum();
     let l14 = summary.first().and_then(|s| s.4);
     let l26 = summary
         .iter()
         .find(|s| (s.0 - 2.6).abs() < 1e-9)
         .and_then(|s| s.4);
     let w30 = summary.iter().find(|s| (s.0 - 3.0).abs() < 1e-9);
-    let lines = [
-        verdict(
-            all_small,
-            "widths 1.4–2.6 m reach the goal under all six pitch limits before and after the reveal",
-            &small
-                .iter()
-                .map(|s| format!("{:.1} m: {}/6 before, {}/6 after", s.0, s.1, s.2))
-                .collect::<Vec<_>>()
-                .join("; "),
-        ),
-        verdict(
-            matches!((l14, l26), (Some(a), Some(b)) if b > a),
-            "post-reveal length at nominal pitch grows with width (33.38 → 37.17 m, 1.4 → 2.6 m)",
-            &format!(
-                "{} → {} m",
-                l14.map_or("—".into(), |x| f(x, 2)),
-                l26.map_or("—".into(), |x| f(x, 2))
+    let (binds, steepest) = pitch_binding(&VehicleParams::default(), &cat)?;
+    let loosest = PITCH_LIMITS[PITCH_LIMITS.len() - 1];
+    let same_reach = WIDTHS_M
+        .iter()
+        .flat_map(|&w| ["before", "after"].map(move |s| (w, s)))
+        .filter(|&(w, s)| {
+            let r = |p| get(w, p, s).is_some_and(|r| r.row.reached);
+            r(PITCH_LIMITS[0]) == r(loosest)
+        })
+        .count();
+    let mut bc = Vec::new();
+    if binds == 0 {
+        bc.push(grade::ByConstruction {
+            claim: "W1's \"under all six pitch policies\": the pitch limit does not decide reachability".to_string(),
+            reason: format!(
+                "no (cell, heading) pair of either map exceeds the tightest limit, {:.0}° (steepest predicted |pitch| {steepest:.1}°): every pitch policy admits the same pairs",
+                PITCH_LIMITS[0]
             ),
-        ),
-        verdict(
-            w30.is_some_and(|s| s.3 == 12),
-            "the 3.0 m envelope rejects the fixed start in all twelve queries",
-            &w30.map_or("not run".into(), |s| format!("{}/12 starts rejected, {}/6 + {}/6 reached", s.3, s.1, s.2)),
-        ),
-    ];
-    let _ = writeln!(md, "Verdicts:\n");
-    for l in lines {
-        let _ = writeln!(md, "{l}");
+            measured: format!(
+                "reached at {:.0}° ⇔ reached at {loosest:.0}° for {same_reach}/{} (width, reveal state)",
+                PITCH_LIMITS[0],
+                2 * WIDTHS_M.len()
+            ),
+        });
     }
+    let graded = declared::grade_all(&declared::WIDTH, |id| {
+        Some(match id {
+            "W1" => (
+                Measured::count(
+                    small_reached,
+                    12 * small.len(),
+                    &format!(
+                        " ({})",
+                        small
+                            .iter()
+                            .map(|s| format!("{:.1} m: {}/6 before, {}/6 after", s.0, s.1, s.2))
+                            .collect::<Vec<_>>()
+                            .join("; ")
+                    ),
+                ),
+                String::new(),
+            ),
+            "W2" => (
+                match (l26, l14) {
+                    (Some(b), Some(a)) => Measured::diff(b, a),
+                    _ => return None,
+                },
+                "the block leaves ≥ 7 m of open ground either side, so the detour grows only by the extra half-width; the paper's recorded site is confined".into(),
+            ),
+            "W3" => (
+                Measured::count(
+                    w30.map_or(0, |s| s.3),
+                    12,
+                    &w30.map_or(String::new(), |s| format!(" rejected; {}/6 + {}/6 reached", s.1, s.2)),
+                ),
+                "our start lies on open ground, where a 3.0 m body fits; the paper's is a start-clearance property of its recorded map".into(),
+            ),
+            _ => return None,
+        })
+    });
+    let _ = writeln!(md, "{}", declared::section(&graded, &bc, &[]));
     if !args.no_figures {
         let layers: Vec<RouteLayer<'_>> = WIDTHS_M
             .iter()
