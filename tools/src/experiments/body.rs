@@ -9,6 +9,7 @@ use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
 use super::query::{self, run_plans, PlanRecord, QuerySpec};
 use super::report::{common_reached, f, lower, paired, summarise, CostKind, Table};
 use super::runner::RunOptions;
+use super::spread;
 use super::Args;
 use anyhow::Result;
 use costd::{BodyCostParams, CompilerParams, Method};
@@ -340,6 +341,48 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         note: "the straight run along the grass band: the grass calibration, not a finding; B10 and B11 are relative to it".to_string(),
     }];
     let _ = writeln!(md, "{}", declared::section(&graded, &[], &calib));
+    let contacts = select(tight, Method::BodyContacts, b11);
+    let vctp4 = select(tight, Method::Vctp, "w_a 4");
+    let center = select(tight, Method::BodyCenter, b11);
+    let (sf, at) = (CostKind::Surface, CostKind::Attitude);
+    let rows = vec![
+        spread::pair_row(
+            "B2 body-contacts (1, 1) vs vctp w_a 4, T̄",
+            &contacts,
+            &vctp4,
+            sf,
+            false,
+        ),
+        spread::pair_row(
+            "B3 body-contacts (1, 1) vs vctp w_a 4, F̄",
+            &contacts,
+            &vctp4,
+            at,
+            false,
+        ),
+        spread::pair_row(
+            "B4 body-contacts (1, 1) vs vctp w_a 4, L",
+            &contacts,
+            &vctp4,
+            sf,
+            true,
+        ),
+        spread::pair_row(
+            "B10 body-contacts vs body-center (1, 1), T̄",
+            &contacts,
+            &center,
+            sf,
+            false,
+        ),
+        spread::pair_row(
+            "B11 body-contacts vs body-center (1, 1), L",
+            &contacts,
+            &center,
+            sf,
+            true,
+        ),
+    ];
+    let _ = writeln!(md, "{}", spread::section(rows));
     Ok(md)
 }
 

@@ -9,6 +9,7 @@ use super::maps::{self, ScenarioMap};
 use super::query::{self, run_plans, PlanRecord, QuerySpec};
 use super::report::{common_reached, f, lower, paired, summarise, CostKind, Table};
 use super::runner::RunOptions;
+use super::spread;
 use super::Args;
 use anyhow::Result;
 use costd::Method;
@@ -277,5 +278,51 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         note: "fitted on the cost (within 10 %), the same check as `sim`'s; J2 and J4 are relative to it".to_string(),
     }];
     let _ = writeln!(md, "{}", declared::section(&graded, &[], &calib));
+    let l4: Vec<Vec<&PlanRecord>> = METHODS
+        .iter()
+        .map(|&m| select(4.0, (6.0, 6.0), m))
+        .collect();
+    let l16: Vec<Vec<&PlanRecord>> = METHODS
+        .iter()
+        .map(|&m| select(16.0, (20.0, 15.0), m))
+        .collect();
+    let (sf, at) = (CostKind::Surface, CostKind::Attitude);
+    let row =
+        |l: &str, a: &[&PlanRecord], b: &[&PlanRecord], k, len| spread::pair_row(l, a, b, k, len);
+    let rows = vec![
+        row("J2 vctp vs center-surface, T̄", &l4[2], &l4[0], sf, false),
+        row("J3 vctp vs heading-average, T̄", &l4[2], &l4[1], sf, false),
+        row(
+            "J4 heading-average vs center-surface, T̄",
+            &l4[1],
+            &l4[0],
+            sf,
+            false,
+        ),
+        row("J5 vctp vs center-surface, L", &l4[2], &l4[0], sf, true),
+        row("J6 vctp vs heading-average, L", &l4[2], &l4[1], sf, true),
+        row(
+            "J7 heading-average vs center-surface, L",
+            &l4[1],
+            &l4[0],
+            sf,
+            true,
+        ),
+        row(
+            "J12 heading-average vs vctp, T̄ (w_s 16, 20°/15°)",
+            &l16[1],
+            &l16[2],
+            sf,
+            false,
+        ),
+        row(
+            "J13 heading-average vs vctp, F̄ (w_s 16, 20°/15°)",
+            &l16[1],
+            &l16[2],
+            at,
+            false,
+        ),
+    ];
+    let _ = writeln!(md, "{}", spread::section(rows));
     Ok(md)
 }

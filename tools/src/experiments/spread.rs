@@ -7,7 +7,8 @@
 //! independent sites (the paper says the same), so the p-values and intervals
 //! describe the spread over these eight variants, not a population.
 
-use super::report::{f, mean, median, pct};
+use super::query::PlanRecord;
+use super::report::{f, mean, median, pct, CostKind};
 use terrain::scenario::SplitMix64;
 
 /// How a pair of per-map values (method a, comparator b) becomes the statistic.
@@ -186,6 +187,36 @@ impl Spread {
             ),
         ]
     }
+}
+
+/// The spread row of method a against comparator b over the maps both reached:
+/// the family cost `kind` as a relative change, or (`length`) the length difference.
+pub(crate) fn pair_row(
+    label: &str,
+    a: &[&PlanRecord],
+    b: &[&PlanRecord],
+    kind: CostKind,
+    length: bool,
+) -> Vec<String> {
+    let p = super::claims::pair_maps(a, b, kind);
+    let (pairs, stat, zero) = if length {
+        (&p.length, Stat::Diff, 0.01)
+    } else {
+        (&p.cost, Stat::RelChange, 0.1)
+    };
+    Spread::of(pairs, stat, zero).row(label, stat)
+}
+
+/// The spread section of a study's report (rows of [`pair_row`]).
+pub(crate) fn section(rows: Vec<Vec<String>>) -> String {
+    let mut t = super::report::Table::new(&SPREAD_HEADER);
+    for r in rows {
+        t.row(r);
+    }
+    format!(
+        "## Spread over the maps\n\nPer-map values of each cost and length claim (per map: that map's own change), the exact two-sided sign test over the maps that are not tied, a 95 % percentile bootstrap interval of the all-maps statistic ({BOOTSTRAP_REPS} resamples, fixed seed) and the statistic with each map left out. The eight joint-bank maps come from one generator: configurations, not independent sites.\n\n{}",
+        t.render()
+    )
 }
 
 /// Column titles of [`Spread::row`].
