@@ -17,9 +17,6 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::{SurfaceCatalogue, VehicleParams};
 
-/// Why B3 misses (EXPERIMENTS.md): the two formulations price the same roll.
-const RELAT_WHY: &str = "at 6°/6° the body cost's lateral-inclination term re-prices the roll that the shared directional attitude term (w_a 4) already prices, so it changes little of the route";
-
 /// VCTP attitude weights.
 const ATTITUDE_WEIGHTS: [f64; 9] = [0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0];
 /// Body-cost weights × lateral priorities.
@@ -173,7 +170,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         )
     };
     let b11 = "body 1, lateral 1";
-    let (bc, vc, _) = both(tight, Method::BodyContacts, b11, Method::Vctp, "w_a 4");
+    let (bc, vc, pbv) = both(tight, Method::BodyContacts, b11, Method::Vctp, "w_a 4");
     let mut pt = Table::new(&[
         "6°/6°",
         "T̄_known (ours)",
@@ -293,6 +290,12 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             ),
         )
     };
+    let same = |p: &super::report::Paired, what: &str| {
+        format!("same paths: {what} on {}/{} maps", p.identical, p.n)
+    };
+    let s_bv = same(&pbv, "body-contacts (1, 1) = VCTP w_a 4");
+    let s_ce = same(&pce, "contacts = center, 6°/6°");
+    let s_nom = same(&pnom, "contacts = center, 20°/15°");
     let graded = declared::grade_all(&declared::BODY, |id| {
         Some(match id {
             "B1" => (
@@ -303,9 +306,9 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                 ),
                 String::new(),
             ),
-            "B2" => (Measured::change(bc.t_known, vc.t_known, 4), String::new()),
-            "B3" => (Measured::change(bc.f_bar, vc.f_bar, 5), RELAT_WHY.into()),
-            "B4" => (Measured::diff(bc.length_m, vc.length_m), String::new()),
+            "B2" => (Measured::change(bc.t_known, vc.t_known, 4), s_bv.clone()),
+            "B3" => (Measured::change(bc.f_bar, vc.f_bar, 5), s_bv.clone()),
+            "B4" => (Measured::diff(bc.length_m, vc.length_m), s_bv.clone()),
             "B5" => (
                 Measured::count(free, dominated.len(), &format!(" ({dom_text})")),
                 String::new(),
@@ -314,10 +317,10 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             "B7" => (fall(1), String::new()),
             "B8" => (fall(2), String::new()),
             "B9" => (Measured::count(rises, 27, ""), String::new()),
-            "B10" => (per_map(&pce, pce.improved, "improve"), String::new()),
-            "B11" => (Measured::diff(bct.length_m, bce.length_m), String::new()),
-            "B12" => (per_map(&pnom, pnom.improved, "improve"), String::new()),
-            "B13" => (per_map(&pnom, pnom.worsened, "worsen"), String::new()),
+            "B10" => (per_map(&pce, pce.improved, "improve"), s_ce.clone()),
+            "B11" => (Measured::diff(bct.length_m, bce.length_m), s_ce.clone()),
+            "B12" => (per_map(&pnom, pnom.improved, "improve"), s_nom.clone()),
+            "B13" => (per_map(&pnom, pnom.worsened, "worsen"), s_nom.clone()),
             "B14" => (
                 Measured::holds(
                     lower(nc.t_known, ne.t_known),
@@ -327,7 +330,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                         f(ne.t_known, 4)
                     ),
                 ),
-                String::new(),
+                s_nom.clone(),
             ),
             _ => return None,
         })

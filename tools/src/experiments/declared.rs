@@ -388,7 +388,7 @@ pub(crate) fn section(
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "## Graded verdicts\n\n{r} reproduced, {d} direction only, {n} not reproduced (of {}); {} by construction and {} calibration rows are listed apart and not counted. Bands as in `sim` (declared in `tools/src/experiments/grade.rs` and, with the paper's numbers, `declared.rs`): changes {}; lengths {}; counts within one (a claim about every case needs every case); counts with no direction {}; orderings the paper gives no number for: {}.\n\n{}",
+        "## Graded verdicts\n\n{r} reproduced, {d} direction only, {n} not reproduced (of {}); {} by construction and {} calibration rows are listed apart and not counted. Bands as in `sim` (declared in `tools/src/experiments/grade.rs` and, with the paper's numbers, `declared.rs`): changes {}; lengths {}; counts within one (a claim about every case needs every case); tallies {}; orderings {}.\n\n{}",
         graded.len(),
         bc.len(),
         calib.len(),
@@ -468,7 +468,7 @@ mod tests {
     fn every_case_claims_and_counts() {
         use Grade::{DirectionOnly as D, NotReproduced as N, Reproduced as R};
         // (study, id, ours k of n, grade)
-        let cases: [(&[Declared], &str, usize, usize, Grade); 15] = [
+        let cases: [(&[Declared], &str, usize, usize, Grade); 17] = [
             // Every case needs every case: 215 of 216 is direction only, half not.
             (&JOINT, "J1", 216, 216, R),
             (&JOINT, "J1", 215, 216, D),
@@ -484,9 +484,11 @@ mod tests {
             (&BODY, "B7", 5, 9, R),
             (&BODY, "B7", 7, 9, N),
             (&BODY, "B7", 2, 9, D),
+            (&BODY, "B7", 0, 9, N),
+            (&JOINT, "J9", 0, 8, N),
             // "The rest tie": one rise of 27 is within one.
             (&BODY, "B9", 1, 27, R),
-            (&BODY, "B9", 3, 27, D),
+            (&BODY, "B9", 3, 27, N),
             // A tally has no side: 0 retained against the paper's 3 is not reproduced.
             (&UPDATES, "U5", 0, 54, N),
             (&UPDATES, "U5", 2, 54, R),

@@ -51,7 +51,8 @@ pub(crate) enum Band {
         tol: f64,
     },
     /// A count of maps out of `n`: reproduced within `within` maps of the paper's;
-    /// direction only when on the paper's side of n/2 (a majority either way).
+    /// direction only when on the paper's side of n/2 (a majority either way) and
+    /// zero only where the paper's is (none is not the direction of a minority).
     Count {
         /// Maps the count is out of.
         n: usize,
@@ -141,9 +142,12 @@ pub(crate) fn grade(paper: f64, ours: f64, band: Band) -> Grade {
             if (ours - paper).abs() <= within as f64 + EDGE_EPS {
                 Grade::Reproduced
             } else {
+                // Direction: on the paper's side of half the maps, and a count only
+                // where the paper has one (0 of 9 is not the direction of 4 of 9).
                 let half = n as f64 / 2.0;
                 let side = |v: f64| sign(v - half, EDGE_EPS);
-                if side(paper) != 0 && side(ours) == side(paper) {
+                let some = |v: f64| sign(v, EDGE_EPS);
+                if side(paper) != 0 && side(ours) == side(paper) && some(ours) == some(paper) {
                     Grade::DirectionOnly
                 } else {
                     Grade::NotReproduced
@@ -320,7 +324,7 @@ pub(crate) fn rule_text() -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Grades (declared in `tools/src/experiments/grade.rs` before any run): **reproduced** — the paper's sign and a magnitude within the band; **direction only** — the sign (or, for map counts, the majority) right, the magnitude outside the band; **not reproduced** — otherwise. Bands: cost changes {}; length changes {}; \"almost unchanged\" {}; map counts within {} map, but a claim about every map (\"every map improves\") needs every map. **By construction** — identities the scene guarantees, detected from the measured field (a uniform K: the method prices distance only) or route (Baseline's route within {} of the map's cost floor, the cheapest surface present): listed apart, never counted. Calibration rows are in their own table and never counted.",
+        "Grades (declared in `tools/src/experiments/grade.rs` before any run): **reproduced** — the paper's sign and a magnitude within the band; **direction only** — the sign (or, for map counts, the paper's side of half the maps, and a count only where the paper has one) right, the magnitude outside the band; **not reproduced** — otherwise. Bands: cost changes {}; length changes {}; \"almost unchanged\" {}; map counts within {} map, but a claim about every map (\"every map improves\") needs every map. **By construction** — identities the scene guarantees, detected from the measured field (a uniform K: the method prices distance only) or route (Baseline's route within {} of the map's cost floor, the cheapest surface present): listed apart, never counted. Calibration rows are in their own table and never counted.",
         band_words(COST_BAND),
         band_words(LENGTH_BAND),
         band_words(NEAR_BAND),
@@ -396,6 +400,12 @@ mod tests {
             grade(4.0, 3.0, count_band_for(4.0, 4)),
             Grade::DirectionOnly
         );
+        // A minority count: 1 of 8 against 3 is direction only, none is not, and
+        // some against the paper's none is not either.
+        assert_eq!(grade(3.0, 1.0, b), Grade::DirectionOnly);
+        assert_eq!(grade(3.0, 0.0, b), Grade::NotReproduced);
+        assert_eq!(grade(0.0, 3.0, b), Grade::NotReproduced);
+        assert_eq!(grade(0.0, 1.0, b), Grade::Reproduced);
     }
 
     #[test]

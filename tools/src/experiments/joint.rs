@@ -24,9 +24,6 @@ pub(super) const ALLOWANCES: [(f64, f64); 3] = [(20.0, 15.0), (20.0, 6.0), (6.0,
 pub(super) const SURFACE_WEIGHTS: [f64; 3] = [0.0, 4.0, 16.0];
 const METHODS: [Method; 3] = [Method::CenterSurface, Method::HeadingAverage, Method::Vctp];
 
-/// Why the claims that rank Heading average miss (the mechanism, EXPERIMENTS.md).
-const HA_WHY: &str = "Heading average prices a banked shoulder by the mean of its eight headings' F, below the along-bank F it incurs at 6° limits, so it drives more of the rigid shoulders (lowest T̄, longest route, F̄ 8× VCTP's)";
-
 /// Policy A with the given allowance and surface weight.
 pub(super) fn bank_policy(allowance: (f64, f64), w_s: f64) -> Result<Policy> {
     let mut p = Policy::builtin("A")?;
@@ -224,6 +221,15 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             format!("Ḡ {} vs {} ({name})", f(a, 4), f(b, 4)),
         )
     };
+    let l4: Vec<Vec<&PlanRecord>> = METHODS
+        .iter()
+        .map(|&m| select(4.0, (6.0, 6.0), m))
+        .collect();
+    let ha_cs = paired(&l4[1], &l4[0], &common_reached(&l4), CostKind::Surface);
+    let same = format!(
+        "same paths: VCTP = Center surface on {}/{} maps, VCTP = Heading average on {}/{}, Heading average = Center surface on {}/{}",
+        p_cs.identical, p_cs.n, p_ha.identical, p_ha.n, ha_cs.identical, ha_cs.n
+    );
     let graded = declared::grade_all(&declared::JOINT, |id| {
         let surf = |a: usize, b: usize| Measured::change(s[a].t_known, s[b].t_known, 4);
         let len = |a: usize, b: usize| Measured::diff(s[a].length_m, s[b].length_m);
@@ -236,27 +242,24 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                 ),
                 String::new(),
             ),
-            "J2" => (surf(2, 0), String::new()),
-            "J3" => (surf(2, 1), HA_WHY.into()),
-            "J4" => (surf(1, 0), HA_WHY.into()),
-            "J5" => (len(2, 0), String::new()),
-            "J6" => (len(2, 1), HA_WHY.into()),
-            "J7" => (len(1, 0), HA_WHY.into()),
+            "J2" => (surf(2, 0), same.clone()),
+            "J3" => (surf(2, 1), same.clone()),
+            "J4" => (surf(1, 0), same.clone()),
+            "J5" => (len(2, 0), same.clone()),
+            "J6" => (len(2, 1), same.clone()),
+            "J7" => (len(1, 0), same.clone()),
             "J8" => (
                 Measured::count(p_cs.improved, p_cs.n, &pc(&p_cs)),
-                String::new(),
+                same.clone(),
             ),
             "J9" => (
                 Measured::count(p_ha.improved, p_ha.n, &pc(&p_ha)),
-                HA_WHY.into(),
+                same.clone(),
             ),
-            "J10" => (
-                turn(s[2].g_bar, s[0].g_bar, "center-surface"),
-                String::new(),
-            ),
+            "J10" => (turn(s[2].g_bar, s[0].g_bar, "center-surface"), same.clone()),
             "J11" => (
                 turn(s[2].g_bar, s[1].g_bar, "heading-average"),
-                HA_WHY.into(),
+                same.clone(),
             ),
             "J12" => (
                 Measured::change(s16[1].t_known, s16[2].t_known, 4),
@@ -278,10 +281,6 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         note: "fitted on the cost (within 10 %), the same check as `sim`'s; J2 and J4 are relative to it".to_string(),
     }];
     let _ = writeln!(md, "{}", declared::section(&graded, &[], &calib));
-    let l4: Vec<Vec<&PlanRecord>> = METHODS
-        .iter()
-        .map(|&m| select(4.0, (6.0, 6.0), m))
-        .collect();
     let l16: Vec<Vec<&PlanRecord>> = METHODS
         .iter()
         .map(|&m| select(16.0, (20.0, 15.0), m))

@@ -117,7 +117,7 @@ pub fn run(args: Args) -> Result<()> {
         Study::Sim | Study::Sensitivity => {
             "Grades: see \"Rule\" above (declared in `tools/src/experiments/grade.rs`)."
         }
-        _ => VERDICT_RULE,
+        _ => GRADED_RULE,
     };
     let text = format!(
         "{report}\n{}\n\n---\nWall time of this run: {secs:.1} s ({} worker threads{}).\n",
@@ -140,8 +140,9 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// How the verdict lines are decided (printed under every report).
-const VERDICT_RULE: &str = "Verdict rule (sign only; `sim` and `sensitivity` are graded instead): a finding *holds* when our measurement has the paper's sign, ordering or identity (the lower cost, the longer route, the same path); map counts hold within one map of the paper's; calibration checks (Baseline L, cost) within 0.05 m and 10 %. Magnitudes are printed beside the paper's and are not part of the rule.";
+/// Where the grades of the joint, body, updates and width studies are declared
+/// (printed under their reports).
+const GRADED_RULE: &str = "Grades: see \"Graded verdicts\" above (bands declared in `tools/src/experiments/grade.rs`, the paper's numbers and the claims in `declared.rs`).";
 
 /// The per-plan budget of a study.
 fn budget(args: &Args, default_s: f64) -> std::time::Duration {

@@ -297,7 +297,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Map updates (`vctp experiments updates`)\n\n## Selective vs full evaluation\n\nHidden-object variants 0..{}; every increment after the first is an update; equality is bit-for-bit over K, F, T, U, pitch, roll, ρ, δ, reasons and the unknown flag (`vctp field --check-selective`). Fractions are of (cell, heading) pairs. Times are wall times of the field compilation alone, measured while the study's other worker threads run.\n",
+        "# Map updates (`vctp experiments updates`)\n\n## Selective vs full evaluation\n\nHidden-object variants 0..{}; every increment after the first is an update; equality is bit-for-bit over K, F, T, U, pitch, roll, ρ, δ, reasons and the unknown flag (`vctp field --check-selective`). Recomputed fractions are of cells (a cell with any heading recomputed: the paper's measure) and of (cell, heading) pairs. Times are wall times of the field compilation alone, measured while the study's other worker threads run.\n",
         args.variants
     );
     let mut t = Table::new(&[
@@ -418,7 +418,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
 
     let (binds, steepest) = pitch_binding(&VehicleParams::default(), &cat)?;
     let scene = if binds == 0 {
-        format!("our scene guarantees it: no (cell, heading) pair of the reveal map exceeds the tightest pitch limit, {:.0}° (steepest predicted |pitch| {steepest:.1}°), and the start is on open ground, so every pitch policy admits a route", PITCH_LIMITS[0])
+        format!("our scene rules it out: no (cell, heading) pair of the reveal map exceeds the tightest pitch limit, {:.0}° (steepest predicted |pitch| {steepest:.1}°), and the start is on open ground, so every pitch policy admits a route", PITCH_LIMITS[0])
     } else {
         format!(
             "{binds} pairs exceed the {:.0}° limit (steepest |pitch| {steepest:.1}°)",
