@@ -1,13 +1,15 @@
 //! `vctp experiments <study> --out DIR`: the paper's simulation studies (Sec. III-E,
 //! IV) run as batches of planning queries, with our numbers beside the paper's, a
-//! one-line verdict per finding, CSV/JSON per query, `DIR/report.md` and figures.
+//! graded verdict per claim, CSV/JSON per query, `DIR/report.md` and figures.
 //!
 //! Studies: `sim` (Table "Simulation policy comparisons"), `joint` (216-query
 //! joint-policy bank), `body` (648-query body-aware comparison), `updates`
 //! (selective vs full over every hidden-object increment, and the controlled
 //! reveal), `width` (vehicle widths × pitch limits before/after the reveal).
-//! One file per study; `runner` (parallel, resumable execution), `query` (one plan),
-//! `report` (aggregation and tables) and `maps` are shared.
+//! One file per study; `grade` (the bands), `claims` / `declared` (the paper's claims
+//! of `sim` / of the other studies), `spread`, `runner` (parallel, resumable
+//! execution), `query` (one plan), `report` (aggregation and tables) and `maps` are
+//! shared.
 
 mod body;
 mod claims;
