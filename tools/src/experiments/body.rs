@@ -3,10 +3,13 @@
 //! body-cost formulation at weights {1, 4, 16} × lateral priorities {1, 2, 4}, with
 //! contacts and with its center-sampling control: (9 + 9 + 9) × 3 × 8 = 648 queries.
 
+use super::declared::{self, Measured};
+use super::grade;
 use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
 use super::query::{self, run_plans, PlanRecord, QuerySpec};
-use super::report::{common_reached, f, lower, paired, summarise, verdict, CostKind, Table};
+use super::report::{common_reached, f, lower, paired, summarise, CostKind, Table};
 use super::runner::RunOptions;
+use super::spread;
 use super::Args;
 use anyhow::Result;
 use costd::{BodyCostParams, CompilerParams, Method};
@@ -153,7 +156,6 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     }
     let _ = writeln!(md, "{}", t.render());
 
-    let reached = ran.records.iter().filter(|r| r.row.reached).count();
     let viol: u32 = ran.records.iter().map(|r| r.row.violations).sum();
     let tight = (6.0, 6.0);
     let nominal = (20.0, 15.0);
@@ -168,7 +170,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         )
     };
     let b11 = "body 1, lateral 1";
-    let (bc, vc, _) = both(tight, Method::BodyContacts, b11, Method::Vctp, "w_a 4");
+    let (bc, vc, pbv) = both(tight, Method::BodyContacts, b11, Method::Vctp, "w_a 4");
     let mut pt = Table::new(&[
         "6°/6°",
         "T̄_known (ours)",
@@ -249,83 +251,141 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         let b_all = b.0 <= v.0 && b.1 <= v.1 && b.2 <= v.2;
         dominated.push((a, v_all || b_all, v, b));
     }
-    let (_, _, pnom) = both(nominal, Method::BodyContacts, b11, Method::BodyCenter, b11);
-    let _ = writeln!(md, "Verdicts:\n");
-    let fall_text = falls
+    let (nc, ne, pnom) = both(nominal, Method::BodyContacts, b11, Method::BodyCenter, b11);
+    let exact = ran
+        .records
         .iter()
-        .map(|(a, fa, ti, ri)| format!("{}: {fa} fall / {ti} tie / {ri} rise", allowance_key(*a)))
+        .filter(|r| r.row.reached && r.row.goal_distance_m.is_some_and(|d| d <= 0.05))
+        .count();
+    let free = dominated.iter().filter(|d| !d.1).count();
+    let dom_text = dominated
+        .iter()
+        .map(|(a, d, v, b)| {
+            format!(
+                "{}: best (L, T̄, F̄) vctp ({}, {}, {}) vs body-contacts ({}, {}, {}){}",
+                allowance_key(*a),
+                f(v.0, 2),
+                f(v.1, 4),
+                f(v.2, 5),
+                f(b.0, 2),
+                f(b.1, 4),
+                f(b.2, 5),
+                if *d { " — one dominates" } else { "" }
+            )
+        })
         .collect::<Vec<_>>()
         .join("; ");
-    let lines = [
-        verdict(
-            reached == ran.records.len(),
-            &format!("all {} body-aware queries reach exact goals", ran.records.len()),
-            &format!("{reached}/{} reached; {viol} fine-check violations", ran.records.len()),
-        ),
-        verdict(
-            lower(vc.t_known, bc.t_known) && lower(bc.f_bar, vc.f_bar),
-            "tight angles, body (1, 1) vs VCTP w_a 4: body-contacts has slightly higher surface cost (0.0591 vs 0.0576) and much lower attitude cost (0.00146 vs 0.01294)",
+    let rises: usize = falls.iter().map(|x| x.3).sum();
+    let fall = |i: usize| {
+        let (_, fa, ti, ri) = falls[i];
+        Measured::count(fa, 9, &format!(" fall, {ti} tie, {ri} rise"))
+    };
+    let per_map = |p: &super::report::Paired, k: usize, what: &str| {
+        Measured::count(
+            k,
+            p.n,
             &format!(
-                "T̄_known {} vs {}, F̄ {} vs {}, L {} vs {} m",
-                f(bc.t_known, 4),
-                f(vc.t_known, 4),
-                f(bc.f_bar, 5),
-                f(vc.f_bar, 5),
-                f(bc.length_m, 2),
-                f(vc.length_m, 2)
+                " {what} ({} improve / {} tie / {} worsen)",
+                p.improved, p.tied, p.worsened
             ),
-        ),
-        verdict(
-            dominated.iter().all(|d| !d.1),
-            "across the settings neither formulation dominates mean length, surface cost and attitude cost",
-            &dominated
-                .iter()
-                .map(|(a, d, v, b)| {
+        )
+    };
+    let same = |p: &super::report::Paired, what: &str| {
+        format!("same paths: {what} on {}/{} maps", p.identical, p.n)
+    };
+    let s_bv = same(&pbv, "body-contacts (1, 1) = VCTP w_a 4");
+    let s_ce = same(&pce, "contacts = center, 6°/6°");
+    let s_nom = same(&pnom, "contacts = center, 20°/15°");
+    let graded = declared::grade_all(&declared::BODY, |id| {
+        Some(match id {
+            "B1" => (
+                Measured::count(
+                    exact,
+                    ran.records.len(),
+                    &format!(" within 0.05 m ({viol} fine-check violations)"),
+                ),
+                String::new(),
+            ),
+            "B2" => (Measured::change(bc.t_known, vc.t_known, 4), s_bv.clone()),
+            "B3" => (Measured::change(bc.f_bar, vc.f_bar, 5), s_bv.clone()),
+            "B4" => (Measured::diff(bc.length_m, vc.length_m), s_bv.clone()),
+            "B5" => (
+                Measured::count(free, dominated.len(), &format!(" ({dom_text})")),
+                String::new(),
+            ),
+            "B6" => (fall(0), String::new()),
+            "B7" => (fall(1), String::new()),
+            "B8" => (fall(2), String::new()),
+            "B9" => (Measured::count(rises, 27, ""), String::new()),
+            "B10" => (per_map(&pce, pce.improved, "improve"), s_ce.clone()),
+            "B11" => (Measured::diff(bct.length_m, bce.length_m), s_ce.clone()),
+            "B12" => (per_map(&pnom, pnom.improved, "improve"), s_nom.clone()),
+            "B13" => (per_map(&pnom, pnom.worsened, "worsen"), s_nom.clone()),
+            "B14" => (
+                Measured::holds(
+                    lower(nc.t_known, ne.t_known),
                     format!(
-                        "{}: best (L, T̄, F̄) vctp ({}, {}, {}) vs body-contacts ({}, {}, {}){}",
-                        allowance_key(*a),
-                        f(v.0, 2),
-                        f(v.1, 4),
-                        f(v.2, 5),
-                        f(b.0, 2),
-                        f(b.1, 4),
-                        f(b.2, 5),
-                        if *d { " — one dominates" } else { "" }
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("; "),
-        ),
-        verdict(
-            falls[0].1.abs_diff(6) <= 1
-                && falls[1].1.abs_diff(4) <= 1
-                && falls[2].1.abs_diff(4) <= 1
-                && falls.iter().all(|x| x.3 == 0),
-            "contact sampling lowers the body-cost formulation's mean surface cost at 6/9 settings (nominal) and 4/9 (each tighter policy); the rest tie",
-            &fall_text,
-        ),
-        verdict(
-            pce.improved + 1 >= 7 && pce.worsened == 0 && bct.length_m > bce.length_m,
-            "tight angles, body (1, 1): contacts improve seven maps and tie one vs center sampling (0.0830 over 24 m), adding 3.68 m",
-            &format!(
-                "{} improve / {} tie / {} worsen; center {} over {} m; contacts add {} m",
-                pce.improved,
-                pce.tied,
-                pce.worsened,
-                f(bce.t_known, 4),
-                f(bce.length_m, 2),
-                f(bct.length_m - bce.length_m, 2)
+                        "contacts {} vs center {}",
+                        f(nc.t_known, 4),
+                        f(ne.t_known, 4)
+                    ),
+                ),
+                s_nom.clone(),
             ),
+            _ => return None,
+        })
+    });
+    let calib = [grade::Calibration {
+        input: "grass c = 0.083 (fitted in `sim` on the joint bank's Center-surface row)".to_string(),
+        fitted_on: "check: Body cost + center (1, 1), 6°/6° (the paper: center sampling costs 0.0830 over 24 m)".to_string(),
+        paper: "0.0830, L 24.00".to_string(),
+        ours: format!("{}, L {}", f(bce.t_known, 4), f(bce.length_m, 2)),
+        matches: Some((bce.t_known - 0.0830).abs() <= 0.10 * 0.0830),
+        note: "the straight run along the grass band: the grass calibration, not a finding; B10 and B11 are relative to it".to_string(),
+    }];
+    let _ = writeln!(md, "{}", declared::section(&graded, &[], &calib));
+    let contacts = select(tight, Method::BodyContacts, b11);
+    let vctp4 = select(tight, Method::Vctp, "w_a 4");
+    let center = select(tight, Method::BodyCenter, b11);
+    let (sf, at) = (CostKind::Surface, CostKind::Attitude);
+    let rows = vec![
+        spread::pair_row(
+            "B2 body-contacts (1, 1) vs vctp w_a 4, T̄",
+            &contacts,
+            &vctp4,
+            sf,
+            false,
         ),
-        verdict(
-            pnom.improved.abs_diff(3) <= 1 && pnom.worsened.abs_diff(5) <= 1,
-            "nominal angles, body (1, 1): three maps improve and five worsen with contacts",
-            &format!("{} improve / {} tie / {} worsen", pnom.improved, pnom.tied, pnom.worsened),
+        spread::pair_row(
+            "B3 body-contacts (1, 1) vs vctp w_a 4, F̄",
+            &contacts,
+            &vctp4,
+            at,
+            false,
+        ),
+        spread::pair_row(
+            "B4 body-contacts (1, 1) vs vctp w_a 4, L",
+            &contacts,
+            &vctp4,
+            sf,
+            true,
+        ),
+        spread::pair_row(
+            "B10 body-contacts vs body-center (1, 1), T̄",
+            &contacts,
+            &center,
+            sf,
+            false,
+        ),
+        spread::pair_row(
+            "B11 body-contacts vs body-center (1, 1), L",
+            &contacts,
+            &center,
+            sf,
+            true,
         ),
     ];
-    for l in lines {
-        let _ = writeln!(md, "{l}");
-    }
+    let _ = writeln!(md, "{}", spread::section(rows));
     Ok(md)
 }
 

@@ -51,13 +51,24 @@ pub(crate) enum Band {
         tol: f64,
     },
     /// A count of maps out of `n`: reproduced within `within` maps of the paper's;
-    /// direction only when on the paper's side of n/2 (a majority either way).
+    /// direction only when on the paper's side of n/2 (a majority either way) and
+    /// zero only where the paper's is (none is not the direction of a minority).
     Count {
         /// Maps the count is out of.
         n: usize,
         /// Allowed deviation, maps.
         within: usize,
     },
+    /// A count of outcomes with no direction to get right (how many of the paper's
+    /// reveal cases had no initial route): reproduced within `within`, else not.
+    Tally {
+        /// Allowed deviation.
+        within: usize,
+    },
+    /// A qualitative claim the paper gives no number for (an ordering: "turn cost is
+    /// higher"): reproduced when it holds (ours = 1), not reproduced otherwise (0).
+    /// There is no magnitude, so never direction only.
+    Holds,
 }
 
 /// Cost changes, percent: ±35 % of the paper's change; |Δ| < 0.1 % is no change.
@@ -131,13 +142,30 @@ pub(crate) fn grade(paper: f64, ours: f64, band: Band) -> Grade {
             if (ours - paper).abs() <= within as f64 + EDGE_EPS {
                 Grade::Reproduced
             } else {
+                // Direction: on the paper's side of half the maps, and a count only
+                // where the paper has one (0 of 9 is not the direction of 4 of 9).
                 let half = n as f64 / 2.0;
                 let side = |v: f64| sign(v - half, EDGE_EPS);
-                if side(paper) != 0 && side(ours) == side(paper) {
+                let some = |v: f64| sign(v, EDGE_EPS);
+                if side(paper) != 0 && side(ours) == side(paper) && some(ours) == some(paper) {
                     Grade::DirectionOnly
                 } else {
                     Grade::NotReproduced
                 }
+            }
+        }
+        Band::Tally { within } => {
+            if (ours - paper).abs() <= within as f64 + EDGE_EPS {
+                Grade::Reproduced
+            } else {
+                Grade::NotReproduced
+            }
+        }
+        Band::Holds => {
+            if ours >= 0.5 {
+                Grade::Reproduced
+            } else {
+                Grade::NotReproduced
             }
         }
     }
@@ -154,6 +182,10 @@ pub(crate) fn band_words(band: Band) -> String {
         }
         Band::Near { tol } => format!("within ±{tol} percentage points of the paper's"),
         Band::Count { n, within } => format!("within {within} of the paper's (of {n})"),
+        Band::Tally { within } => {
+            format!("within {within} of the paper's (a count with no direction)")
+        }
+        Band::Holds => "qualitative (the paper gives no number): holds or not".to_string(),
     }
 }
 
@@ -292,7 +324,7 @@ pub(crate) fn rule_text() -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Grades (declared in `tools/src/experiments/grade.rs` before any run): **reproduced** — the paper's sign and a magnitude within the band; **direction only** — the sign (or, for map counts, the majority) right, the magnitude outside the band; **not reproduced** — otherwise. Bands: cost changes {}; length changes {}; \"almost unchanged\" {}; map counts within {} map, but a claim about every map (\"every map improves\") needs every map. **By construction** — identities the scene guarantees, detected from the measured field (a uniform K: the method prices distance only) or route (Baseline's route within {} of the map's cost floor, the cheapest surface present): listed apart, never counted. Calibration rows are in their own table and never counted.",
+        "Grades (declared in `tools/src/experiments/grade.rs` before any run): **reproduced** — the paper's sign and a magnitude within the band; **direction only** — the sign (or, for map counts, the paper's side of half the maps, and a count only where the paper has one) right, the magnitude outside the band; **not reproduced** — otherwise. Bands: cost changes {}; length changes {}; \"almost unchanged\" {}; map counts within {} map, but a claim about every map (\"every map improves\") needs every map. **By construction** — identities the scene guarantees, detected from the measured field (a uniform K: the method prices distance only) or route (Baseline's route within {} of the map's cost floor, the cheapest surface present): listed apart, never counted. Calibration rows are in their own table and never counted.",
         band_words(COST_BAND),
         band_words(LENGTH_BAND),
         band_words(NEAR_BAND),
@@ -368,6 +400,29 @@ mod tests {
             grade(4.0, 3.0, count_band_for(4.0, 4)),
             Grade::DirectionOnly
         );
+        // A minority count: 1 of 8 against 3 is direction only, none is not, and
+        // some against the paper's none is not either.
+        assert_eq!(grade(3.0, 1.0, b), Grade::DirectionOnly);
+        assert_eq!(grade(3.0, 0.0, b), Grade::NotReproduced);
+        assert_eq!(grade(0.0, 3.0, b), Grade::NotReproduced);
+        assert_eq!(grade(0.0, 1.0, b), Grade::Reproduced);
+    }
+
+    #[test]
+    fn tally_and_holds_have_no_direction() {
+        let t = Band::Tally { within: 1 };
+        assert_eq!(grade(3.0, 3.0, t), Grade::Reproduced);
+        assert_eq!(grade(3.0, 4.0, t), Grade::Reproduced);
+        assert_eq!(grade(3.0, 2.0, t), Grade::Reproduced);
+        // Out of the band is not reproduced, whichever side: no majority rule.
+        assert_eq!(grade(3.0, 0.0, t), Grade::NotReproduced);
+        assert_eq!(grade(36.0, 0.0, t), Grade::NotReproduced);
+        assert_eq!(grade(15.0, 54.0, t), Grade::NotReproduced);
+        assert_eq!(grade(1.0, 1.0, Band::Holds), Grade::Reproduced);
+        assert_eq!(grade(1.0, 0.0, Band::Holds), Grade::NotReproduced);
+        assert_eq!(grade(1.0, f64::NAN, Band::Holds), Grade::NotReproduced);
+        assert!(band_words(t).contains("no direction"));
+        assert!(band_words(Band::Holds).contains("no number"));
     }
 
     #[test]

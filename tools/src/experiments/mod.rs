@@ -1,16 +1,19 @@
 //! `vctp experiments <study> --out DIR`: the paper's simulation studies (Sec. III-E,
 //! IV) run as batches of planning queries, with our numbers beside the paper's, a
-//! one-line verdict per finding, CSV/JSON per query, `DIR/report.md` and figures.
+//! graded verdict per claim, CSV/JSON per query, `DIR/report.md` and figures.
 //!
 //! Studies: `sim` (Table "Simulation policy comparisons"), `joint` (216-query
 //! joint-policy bank), `body` (648-query body-aware comparison), `updates`
 //! (selective vs full over every hidden-object increment, and the controlled
 //! reveal), `width` (vehicle widths × pitch limits before/after the reveal).
-//! One file per study; `runner` (parallel, resumable execution), `query` (one plan),
-//! `report` (aggregation and tables) and `maps` are shared.
+//! One file per study; `grade` (the bands), `claims` / `declared` (the paper's claims
+//! of `sim` / of the other studies), `spread`, `runner` (parallel, resumable
+//! execution), `query` (one plan), `report` (aggregation and tables) and `maps` are
+//! shared.
 
 mod body;
 mod claims;
+mod declared;
 mod figures;
 mod grade;
 mod joint;
@@ -116,7 +119,7 @@ pub fn run(args: Args) -> Result<()> {
         Study::Sim | Study::Sensitivity => {
             "Grades: see \"Rule\" above (declared in `tools/src/experiments/grade.rs`)."
         }
-        _ => VERDICT_RULE,
+        _ => GRADED_RULE,
     };
     let text = format!(
         "{report}\n{}\n\n---\nWall time of this run: {secs:.1} s ({} worker threads{}).\n",
@@ -139,8 +142,9 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// How the verdict lines are decided (printed under every report).
-const VERDICT_RULE: &str = "Verdict rule (sign only; `sim` and `sensitivity` are graded instead): a finding *holds* when our measurement has the paper's sign, ordering or identity (the lower cost, the longer route, the same path); map counts hold within one map of the paper's; calibration checks (Baseline L, cost) within 0.05 m and 10 %. Magnitudes are printed beside the paper's and are not part of the rule.";
+/// Where the grades of the joint, body, updates and width studies are declared
+/// (printed under their reports).
+const GRADED_RULE: &str = "Grades: see \"Graded verdicts\" above (bands declared in `tools/src/experiments/grade.rs`, the paper's numbers and the claims in `declared.rs`).";
 
 /// The per-plan budget of a study.
 fn budget(args: &Args, default_s: f64) -> std::time::Duration {
