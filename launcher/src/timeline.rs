@@ -24,49 +24,6 @@ pub fn outcome_name(code: u32) -> &'static str {
     RouteOutcome::from_code(code).map_or("unknown", RouteOutcome::name)
 }
 
-/// The failure explanation a route header's flags carry (docs/ipc.md §4.5), in
-/// words; `None` when it carries none.
-pub fn why(flags: u32) -> Option<String> {
-    use ipc_types::{reasons, route_flags as f};
-    let side = if flags & f::START_ENCLOSED != 0 {
-        "the start is enclosed"
-    } else if flags & f::GOAL_ENCLOSED != 0 {
-        "the goal is enclosed"
-    } else if flags & f::MANOEUVRE != 0 {
-        return Some(
-            "the grid connects start and goal; the vehicle's manoeuvres (turning radius, \
-             swept body) do not, or the search ran out of budget"
-                .to_string(),
-        );
-    } else {
-        return None;
-    };
-    let bits = ((flags & f::BLOCKED_REASONS) >> f::BLOCKED_REASONS_SHIFT) as u8;
-    let mut by: Vec<&str> = [
-        (reasons::CLEARANCE, "obstruction within d_safe (clearance)"),
-        (reasons::ROLL, "roll"),
-        (reasons::PITCH, "pitch"),
-        (reasons::RESIDUAL, "support residual"),
-        (reasons::DEPARTURE, "height departure"),
-        (reasons::OUTSIDE, "footprint outside the map"),
-    ]
-    .into_iter()
-    .filter(|&(b, _)| bits & b != 0)
-    .map(|(_, name)| name)
-    .collect();
-    if flags & f::BLOCKED_UNKNOWN != 0 {
-        by.push("unknown support");
-    }
-    if flags & f::BLOCKED_MAP_EDGE != 0 {
-        by.push("the map edge");
-    }
-    Some(if by.is_empty() {
-        side.to_string()
-    } else {
-        format!("{side}, walled in by {}", by.join(", "))
-    })
-}
-
 /// Prints events as they arrive, either as text or as JSON lines.
 #[derive(Debug)]
 pub struct Timeline {
@@ -152,7 +109,7 @@ impl Timeline {
                     "gear_changes": h.gear_changes, "j": h.j,
                     "plan_ms": h.plan_ns as f64 / 1e6,
                     "increment_to_route_ms": lat,
-                    "why": why(h.flags),
+                    "why": plannerd::flags_in_words(h.flags),
                 })
             );
         } else {
@@ -176,30 +133,9 @@ impl Timeline {
                 h.plan_ns as f64 / 1e6,
                 fmt_ms(lat)
             );
-            if let Some(w) = why(h.flags) {
+            if let Some(w) = plannerd::flags_in_words(h.flags) {
                 println!("{:>9}     why      {w}", "");
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use ipc_types::{reasons, route_flags as f};
-
-    #[test]
-    fn explanation_flags_in_words() {
-        assert_eq!(why(0), None);
-        assert_eq!(why(f::UNKNOWN_SUPPORT), None);
-        let w = why(f::GOAL_ENCLOSED
-            | u32::from(reasons::CLEARANCE | reasons::ROLL) << f::BLOCKED_REASONS_SHIFT
-            | f::BLOCKED_MAP_EDGE)
-        .unwrap_or_default();
-        assert_eq!(
-            w,
-            "the goal is enclosed, walled in by obstruction within d_safe (clearance), roll, the map edge"
-        );
-        assert!(why(f::MANOEUVRE).is_some_and(|w| w.contains("turning radius")));
     }
 }

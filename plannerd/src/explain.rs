@@ -55,24 +55,33 @@ pub struct FrontierMix {
 }
 
 impl FrontierMix {
-    /// `(name, count)` of every cause present, most frequent first (ties: the order
-    /// of the fields).
+    /// `(words, count)` of every cause present, most frequent first (ties: the order
+    /// of [`blocked_by`]).
     pub fn ranked(&self) -> Vec<(&'static str, usize)> {
-        let mut v: Vec<(&'static str, usize)> = [
-            ("obstruction within d_safe (clearance)", self.clearance),
-            ("roll", self.roll),
-            ("pitch", self.pitch),
-            ("support residual", self.residual),
-            ("height departure", self.departure),
-            ("unknown support", self.unknown_support),
-            ("footprint outside the map", self.outside),
-            ("map edge", self.map_edge),
-        ]
-        .into_iter()
-        .filter(|&(_, n)| n > 0)
-        .collect();
+        let mut v: Vec<(&'static str, usize)> = self
+            .by_flag()
+            .into_iter()
+            .filter(|&(_, n)| n > 0)
+            .flat_map(|(bit, n)| blocked_by(bit).map(move |words| (words, n)))
+            .collect();
         v.sort_by_key(|&(_, n)| std::cmp::Reverse(n));
         v
+    }
+
+    /// The count of each cause against its route-flag bit, in the order of
+    /// [`BLOCKING`].
+    fn by_flag(&self) -> [(u32, usize); 8] {
+        let reason = |bit: u8| u32::from(bit) << route_flags::BLOCKED_REASONS_SHIFT;
+        [
+            (reason(reasons::CLEARANCE), self.clearance),
+            (reason(reasons::ROLL), self.roll),
+            (reason(reasons::PITCH), self.pitch),
+            (reason(reasons::RESIDUAL), self.residual),
+            (reason(reasons::DEPARTURE), self.departure),
+            (reason(reasons::OUTSIDE), self.outside),
+            (route_flags::BLOCKED_UNKNOWN, self.unknown_support),
+            (route_flags::BLOCKED_MAP_EDGE, self.map_edge),
+        ]
     }
 
     fn add(&mut self, bits: u8, unknown: bool) {
@@ -96,28 +105,72 @@ impl FrontierMix {
 
     /// The route-flag bits of this mix (docs/ipc.md §4.5).
     fn flags(&self) -> u32 {
-        let mut bits = 0u8;
-        for (n, bit) in [
-            (self.pitch, reasons::PITCH),
-            (self.roll, reasons::ROLL),
-            (self.residual, reasons::RESIDUAL),
-            (self.departure, reasons::DEPARTURE),
-            (self.clearance, reasons::CLEARANCE),
-            (self.outside, reasons::OUTSIDE),
-        ] {
-            if n > 0 {
-                bits |= bit;
-            }
-        }
-        let mut f = u32::from(bits) << route_flags::BLOCKED_REASONS_SHIFT;
-        if self.unknown_support > 0 {
-            f |= route_flags::BLOCKED_UNKNOWN;
-        }
-        if self.map_edge > 0 {
-            f |= route_flags::BLOCKED_MAP_EDGE;
-        }
-        f
+        self.by_flag()
+            .into_iter()
+            .filter(|&(_, n)| n > 0)
+            .fold(0, |f, (bit, _)| f | bit)
     }
+}
+
+/// The blocking causes a route's flags can carry (docs/ipc.md §4.5): the route-flag
+/// bit and its words, in the order they are named.
+const BLOCKING: [(u32, &str); 8] = {
+    const fn reason(bit: u8) -> u32 {
+        (bit as u32) << route_flags::BLOCKED_REASONS_SHIFT
+    }
+    [
+        (
+            reason(reasons::CLEARANCE),
+            "obstruction within d_safe (clearance)",
+        ),
+        (reason(reasons::ROLL), "roll"),
+        (reason(reasons::PITCH), "pitch"),
+        (reason(reasons::RESIDUAL), "support residual"),
+        (reason(reasons::DEPARTURE), "height departure"),
+        (reason(reasons::OUTSIDE), "footprint outside the map"),
+        (route_flags::BLOCKED_UNKNOWN, "unknown support"),
+        (route_flags::BLOCKED_MAP_EDGE, "the map edge"),
+    ]
+};
+
+/// The words for each blocking cause whose bit is set in `flags` (route-flag bits,
+/// docs/ipc.md §4.5), in a fixed order.
+fn blocked_by(flags: u32) -> impl Iterator<Item = &'static str> {
+    BLOCKING
+        .into_iter()
+        .filter(move |&(bit, _)| flags & bit != 0)
+        .map(|(_, words)| words)
+}
+
+/// A route's failure flags in words (docs/ipc.md §4.5): which side is enclosed and by
+/// what, or that the manoeuvres fail; `None` when the flags carry no failure cause.
+///
+/// ```
+/// use ipc_types::route_flags as f;
+/// assert_eq!(plannerd::flags_in_words(0), None);
+/// let w = plannerd::flags_in_words(f::START_ENCLOSED | f::BLOCKED_MAP_EDGE);
+/// assert_eq!(w.as_deref(), Some("the start is enclosed, walled in by the map edge"));
+/// ```
+pub fn flags_in_words(flags: u32) -> Option<String> {
+    let side = if flags & route_flags::START_ENCLOSED != 0 {
+        "the start is enclosed"
+    } else if flags & route_flags::GOAL_ENCLOSED != 0 {
+        "the goal is enclosed"
+    } else if flags & route_flags::MANOEUVRE != 0 {
+        return Some(
+            "the grid connects start and goal; the vehicle's manoeuvres (turning radius, \
+             swept body) do not, or the search ran out of budget"
+                .to_string(),
+        );
+    } else {
+        return None;
+    };
+    let by: Vec<&str> = blocked_by(flags).collect();
+    Some(if by.is_empty() {
+        side.to_string()
+    } else {
+        format!("{side}, walled in by {}", by.join(", "))
+    })
 }
 
 /// Which side the guidance graph cuts off, or that it does not.
@@ -565,5 +618,44 @@ mod tests {
         let e = explain(&f, pose(-5.0, 2.0), (5.5, 5.5), 1.0, 1.25, 4.0);
         assert_eq!(e.cause, Cause::NoStartCell);
         assert!(e.start_region.is_none() && e.goal_region.is_some());
+    }
+
+    #[test]
+    fn route_flags_in_words() {
+        use route_flags as f;
+        assert_eq!(flags_in_words(0), None);
+        assert_eq!(flags_in_words(f::UNKNOWN_SUPPORT), None);
+        let w = flags_in_words(
+            f::GOAL_ENCLOSED
+                | u32::from(reasons::CLEARANCE | reasons::ROLL) << f::BLOCKED_REASONS_SHIFT
+                | f::BLOCKED_MAP_EDGE,
+        )
+        .unwrap_or_default();
+        assert_eq!(
+            w,
+            "the goal is enclosed, walled in by obstruction within d_safe (clearance), roll, the map edge"
+        );
+        assert!(flags_in_words(f::MANOEUVRE).is_some_and(|w| w.contains("turning radius")));
+    }
+
+    #[test]
+    fn the_mix_and_its_flags_name_the_same_causes() {
+        let mix = FrontierMix {
+            moves: 9,
+            roll: 2,
+            outside: 3,
+            map_edge: 4,
+            ..FrontierMix::default()
+        };
+        let ranked: Vec<&str> = mix.ranked().into_iter().map(|(w, _)| w).collect();
+        assert_eq!(
+            ranked,
+            ["the map edge", "footprint outside the map", "roll"]
+        );
+        let mut from_flags: Vec<&str> = blocked_by(mix.flags()).collect();
+        from_flags.sort_unstable();
+        let mut sorted = ranked.clone();
+        sorted.sort_unstable();
+        assert_eq!(from_flags, sorted);
     }
 }

@@ -53,7 +53,7 @@ pub use check::{fine_check, Obstacles, Violations};
 pub use dstar::{DStarLite, EdgeCosts, CANCEL_CHECK_EVERY};
 pub use error::{AssessError, PlanError};
 pub use evidence::{judge as judge_support, EvidencePolicy, SupportEvidence};
-pub use explain::{explain, Cause, Explanation, FrontierMix, NearestPoint, Region};
+pub use explain::{explain, flags_in_words, Cause, Explanation, FrontierMix, NearestPoint, Region};
 pub use field::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
 pub use guidance::{goal_cells, EdgeTable, FieldEdges};
 pub use outcome::Outcome;

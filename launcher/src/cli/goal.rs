@@ -103,7 +103,7 @@ pub fn run(args: &Args) -> Result<u8, LaunchError> {
                         "samples": r.samples.len(),
                         "map_seq": h.map_seq,
                         "cost_seq": h.cost_seq,
-                        "why": crate::timeline::why(h.flags),
+                        "why": plannerd::flags_in_words(h.flags),
                     })
                 );
             } else {
@@ -113,7 +113,7 @@ pub fn run(args: &Args) -> Result<u8, LaunchError> {
                     r.samples.len(),
                     h.map_seq
                 );
-                if let Some(w) = crate::timeline::why(h.flags) {
+                if let Some(w) = plannerd::flags_in_words(h.flags) {
                     println!("why        {w}");
                 }
             }

@@ -238,7 +238,7 @@ pub fn run(args: Args) -> Result<()> {
                     )
                 ) =>
         {
-            let why = crate::timeline::why(r.header.flags)
+            let why = plannerd::flags_in_words(r.header.flags)
                 .map(|w| format!(": {w}"))
                 .unwrap_or_default();
             bail!(
