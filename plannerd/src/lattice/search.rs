@@ -1,46 +1,13 @@
 //! Vehicle-state lattice search over (x, y, ψ, d) (docs/design.md §6, paper Eq. 4).
 //!
-//! Weighted A* (ε = `heuristic_weight`, default 1) with the D* Lite cost-to-go of the
-//! state's cell as heuristic, settled on demand, in the phases of the flood schedule
-//! (docs/design.md §6): after `flood_after_expansions` the open list is re-keyed with
-//! ε = `flood_heuristic_weight`; after `flood_expansions` more the search starts
-//! again from the start at ε (the plain search, within the remaining budget). The D* Lite edge price (length × mean
-//! endpoint K, cheapest admissible direction) is close to, but not a strict lower
-//! bound on, the lattice's ∫K ds along a primitive (a lattice arc may cross cells and
-//! heading bins the grid edge does not, and the goal is reached within a tolerance),
-//! so the heuristic is treated as near-admissible: the search keeps a closed set
-//! without re-opening and does not claim optimality (the paper makes no such claim
-//! either). Ties are broken by state index, so the search is deterministic.
-//!
-//! Successors: the six primitives of the state's body heading; a primitive whose
-//! direction differs from the state's adds the gear change penalty L_g. A primitive
-//! is rejected if any K sample leaves the grid or enters an inadmissible pair, or if
-//! the conservative swept-rectangle check finds an obstruction.
-//!
-//! Exact endpoints (docs/design.md §6; decision recorded in docs/decisions.md):
-//! - **Start**: the search is seeded, not at the snapped start cell, but at the
-//!   lattice states reached by a start connection from the exact requested pose: a
-//!   shortest Dubins CSC curve of the turning radius, forward or reverse, to the
-//!   start cell's neighbours along the nearest heading bin (up to
-//!   `start_connect_m`, at the nearest bin's heading). Each connection is sampled
-//!   and checked like a primitive (admissible cell–heading pairs, swept rectangle)
-//!   and its m(d)·∫K ds is the seed's g. A start that is already a lattice pose is
-//!   seeded directly. Only when no connection is admissible does the search start
-//!   from the snap (cell centre, nearest bin; the route then begins up to 0.14 m
-//!   and 22.5° away, reported as the start offset).
-//! - **Goal** (Hybrid-A*-style analytic expansion): every expanded state within
-//!   `analytic_radius_m` of the goal tries a final connection to the goal
-//!   *position* (any heading): an arc of the turning radius of at most
-//!   `analytic_max_turn_rad` then a straight, in the state's direction and then the
-//!   other (gear change). The first that passes the primitive checks and whose whole
-//!   route passes the fine checker is returned (`Reached`, exact). States within the
-//!   goal tolerance are expanded like any other; the first one whose route passes the
-//!   fine checker becomes the fallback (replaced by a later one at least a cell
-//!   closer to the goal), returned as `Reached` when no exact connection is found
-//!   within `exact_goal_expansions` further expansions or the search ends.
-//!
-//! A candidate route is checked as a whole by the fine checker; if it fails, it is
-//! discarded and the search resumes within its budget.
+//! Weighted A* with the D* Lite cost-to-go of the state's cell as heuristic, in the
+//! phases of the flood schedule; near-admissible, so a closed set without re-opening
+//! and no claim of optimality; ties broken by state index (deterministic). Successors
+//! are the six primitives of the state's body heading. The search is seeded by start
+//! connections from the exact pose and ends by analytic goal connections, with the
+//! goal tolerance as fallback; a candidate route is accepted only when the fine
+//! checker passes it whole, else the search resumes within its budget. The rules in
+//! full: docs/design.md §6, "The lattice search's rules".
 
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
