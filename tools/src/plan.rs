@@ -196,9 +196,7 @@ pub fn main(args: Args) -> ExitCode {
 
 /// Everything read and validated before planning.
 struct Prepared {
-    policy: terrain::Policy,
-    vehicle: terrain::VehicleParams,
-    catalogue: terrain::SurfaceCatalogue,
+    configs: Configs,
     map: terrain::TerrainMap,
     start: Pose,
     goal: (f64, f64),
@@ -213,11 +211,7 @@ fn prepare(args: &Args) -> Result<Prepared> {
             offline::common::refuse_overwriting_inputs(flag, out, &inputs)?;
         }
     }
-    let Configs {
-        policy,
-        vehicle,
-        catalogue,
-    } = args.config.load()?;
+    let configs = args.config.load()?;
     let (map, info) = final_map(&args.map)?;
     let start = match (&args.start, &info) {
         (Some(s), _) => {
@@ -266,9 +260,9 @@ fn prepare(args: &Args) -> Result<Prepared> {
     body.validate()
         .context("--body-weight must be finite and >= 0, --lateral-priority finite and > 0")?;
     let compiler = FieldSetup {
-        vehicle: &vehicle,
-        policy: &policy,
-        catalogue: &catalogue,
+        vehicle: &configs.vehicle,
+        policy: &configs.policy,
+        catalogue: &configs.catalogue,
         method: args.method,
         params: CompilerParams {
             body,
@@ -277,9 +271,7 @@ fn prepare(args: &Args) -> Result<Prepared> {
     }
     .compiler(&map)?;
     Ok(Prepared {
-        policy,
-        vehicle,
-        catalogue,
+        configs,
         map,
         start,
         goal,
@@ -289,9 +281,11 @@ fn prepare(args: &Args) -> Result<Prepared> {
 
 fn run(args: &Args, p: Prepared) -> Result<u8> {
     let Prepared {
-        policy,
-        vehicle,
-        catalogue,
+        configs: Configs {
+            policy,
+            vehicle,
+            catalogue,
+        },
         map,
         start,
         goal,

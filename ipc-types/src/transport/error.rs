@@ -79,6 +79,35 @@ pub enum TransportError {
     },
 }
 
+impl TransportError {
+    /// A service `service` of messaging `pattern` could not be opened or created.
+    pub(crate) fn service(service: &str, pattern: &'static str, e: impl core::fmt::Debug) -> Self {
+        Self::Service {
+            service: service.to_string(),
+            pattern,
+            reason: reason(e),
+        }
+    }
+
+    /// A `port` on `service` could not be created.
+    pub(crate) fn port(service: &str, port: &'static str, e: impl core::fmt::Debug) -> Self {
+        Self::Port {
+            service: service.to_string(),
+            port,
+            reason: reason(e),
+        }
+    }
+
+    /// The operation `op` on `service` failed.
+    pub(crate) fn io(service: &str, op: &'static str, e: impl core::fmt::Debug) -> Self {
+        Self::Io {
+            service: service.to_string(),
+            op,
+            reason: reason(e),
+        }
+    }
+}
+
 /// Formats an iceoryx2 error value for [`TransportError`] in words: iceoryx2's
 /// errors are enums whose innermost variant names the cause (e.g.
 /// `ExceedsMaxSupportedPublishers`), which becomes "exceeds max supported

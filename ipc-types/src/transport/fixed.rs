@@ -44,11 +44,7 @@ impl FixedMessage for crate::VehiclePose {
 pub type FixedService<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>;
 
 fn err<T: FixedMessage>(port: &'static str, e: impl Debug) -> TransportError {
-    TransportError::Port {
-        service: T::SETTINGS.name.to_string(),
-        port,
-        reason: super::error::reason(e),
-    }
+    TransportError::port(T::SETTINGS.name, port, e)
 }
 
 /// Opens (or creates) the service of `T` with its contract settings.
@@ -64,11 +60,7 @@ pub fn open_fixed_service<T: FixedMessage>(
         .max_subscribers(s.max_subscribers)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(|e| TransportError::Service {
-            service: s.name.to_string(),
-            pattern: "publish-subscribe",
-            reason: super::error::reason(e),
-        })
+        .map_err(|e| TransportError::service(s.name, "publish-subscribe", e))
 }
 
 /// A consumer's side: subscriber (requesting the service's history) + listener.

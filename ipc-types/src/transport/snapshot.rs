@@ -16,7 +16,7 @@ use iceoryx2::port::server::Server;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::{event, request_response};
 
-use super::error::{reason, TransportError};
+use super::error::TransportError;
 use super::node::service_name;
 use super::settings::{event_ids, SnapshotSettings};
 use super::stream::{drain_listener, open_event, EventSummary};
@@ -49,27 +49,7 @@ where
         .enable_safe_overflow_for_requests(true)
         .enable_safe_overflow_for_responses(true)
         .open_or_create()
-        .map_err(|e| TransportError::Service {
-            service: settings.name.to_string(),
-            pattern: "request-response",
-            reason: reason(e),
-        })
-}
-
-fn port_err(service: &str, port: &'static str, e: impl Debug) -> TransportError {
-    TransportError::Port {
-        service: service.to_string(),
-        port,
-        reason: reason(e),
-    }
-}
-
-fn io_err(service: &str, op: &'static str, e: impl Debug) -> TransportError {
-    TransportError::Io {
-        service: service.to_string(),
-        op,
-        reason: reason(e),
-    }
+        .map_err(|e| TransportError::service(settings.name, "request-response", e))
 }
 
 /// Serves snapshots: answers every pending request with the current state.
@@ -82,36 +62,49 @@ where
     name: &'static str,
     service: SnapshotService<T, H>,
     server: Server<ipc::Service, SnapshotRequest, (), [T], H>,
+    events: EventPorts,
+}
+
+/// A snapshot service's event service, with one side's listener and a notifier.
+#[derive(Debug)]
+struct EventPorts {
     _event: event::PortFactory<ipc::Service>,
     listener: Listener<ipc::Service>,
     notifier: Notifier<ipc::Service>,
 }
 
-/// A snapshot service's event service, with one side's listener and notifier.
-type EventPorts = (
-    event::PortFactory<ipc::Service>,
-    Listener<ipc::Service>,
-    Notifier<ipc::Service>,
-);
+impl EventPorts {
+    /// The event service of a snapshot service `name` with this side's listener and
+    /// a notifier announcing `notify` (a server answers RESPONSE, a client SAMPLE).
+    fn open(
+        node: &Node<ipc::Service>,
+        name: &'static str,
+        notify: usize,
+    ) -> Result<Self, TransportError> {
+        let event = open_event(node, name)?;
+        let listener = event
+            .listener_builder()
+            .create()
+            .map_err(|e| TransportError::port(name, "listener", e))?;
+        let notifier = event
+            .notifier_builder()
+            .default_event_id(EventId::new(notify))
+            .create()
+            .map_err(|e| TransportError::port(name, "notifier", e))?;
+        Ok(Self {
+            _event: event,
+            listener,
+            notifier,
+        })
+    }
 
-/// The event service of a snapshot service `name` with this side's listener and a
-/// notifier announcing `notify` (a server answers RESPONSE, a client SAMPLE).
-fn event_ports(
-    node: &Node<ipc::Service>,
-    name: &'static str,
-    notify: usize,
-) -> Result<EventPorts, TransportError> {
-    let event = open_event(node, name)?;
-    let listener = event
-        .listener_builder()
-        .create()
-        .map_err(|e| port_err(name, "listener", e))?;
-    let notifier = event
-        .notifier_builder()
-        .default_event_id(EventId::new(notify))
-        .create()
-        .map_err(|e| port_err(name, "notifier", e))?;
-    Ok((event, listener, notifier))
+    /// Announces a request (client) or the answers (server).
+    fn notify(&self, name: &str) -> Result<(), TransportError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| TransportError::io(name, "notify", e))
+    }
 }
 
 impl<T, H> SnapshotServer<T, H>
@@ -131,26 +124,24 @@ where
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .max_loaned_responses_per_request(1)
             .create()
-            .map_err(|e| port_err(settings.name, "server", e))?;
-        let (event, listener, notifier) = event_ports(node, settings.name, event_ids::RESPONSE)?;
+            .map_err(|e| TransportError::port(settings.name, "server", e))?;
+        let events = EventPorts::open(node, settings.name, event_ids::RESPONSE)?;
         Ok(Self {
             name: settings.name,
             service,
             server,
-            _event: event,
-            listener,
-            notifier,
+            events,
         })
     }
 
     /// The listener (request notifications) to attach to a WaitSet.
     pub fn listener(&self) -> &Listener<ipc::Service> {
-        &self.listener
+        &self.events.listener
     }
 
     /// Reads pending events without blocking.
     pub fn drain_events(&self) -> Result<EventSummary, TransportError> {
-        drain_listener(&self.listener, self.name)
+        drain_listener(&self.events.listener, self.name)
     }
 
     /// Answers every pending request with `header` and `len` elements `fill(k)`.
@@ -166,22 +157,20 @@ where
         while let Some(request) = self
             .server
             .receive()
-            .map_err(|e| io_err(self.name, "receive request", e))?
+            .map_err(|e| TransportError::io(self.name, "receive request", e))?
         {
             let mut response = request
                 .loan_slice_uninit(len)
-                .map_err(|e| io_err(self.name, "loan response", e))?;
+                .map_err(|e| TransportError::io(self.name, "loan response", e))?;
             *response.user_header_mut() = *header;
             let response = response.write_from_fn(&mut fill);
             response
                 .send()
-                .map_err(|e| io_err(self.name, "send response", e))?;
+                .map_err(|e| TransportError::io(self.name, "send response", e))?;
             answered += 1;
         }
         if answered > 0 {
-            self.notifier
-                .notify()
-                .map_err(|e| io_err(self.name, "notify", e))?;
+            self.events.notify(self.name)?;
         }
         Ok(answered)
     }
@@ -190,7 +179,7 @@ where
     pub fn has_requests(&self) -> Result<bool, TransportError> {
         self.server
             .has_requests()
-            .map_err(|e| io_err(self.name, "has_requests", e))
+            .map_err(|e| TransportError::io(self.name, "has_requests", e))
     }
 
     /// Removes resources of dead nodes on this service.
@@ -209,9 +198,7 @@ where
     name: &'static str,
     _service: SnapshotService<T, H>,
     client: Client<ipc::Service, SnapshotRequest, (), [T], H>,
-    _event: event::PortFactory<ipc::Service>,
-    listener: Listener<ipc::Service>,
-    notifier: Notifier<ipc::Service>,
+    events: EventPorts,
     seq: SeqCounter,
 }
 
@@ -229,15 +216,13 @@ where
         let client = service
             .client_builder()
             .create()
-            .map_err(|e| port_err(settings.name, "client", e))?;
-        let (event, listener, notifier) = event_ports(node, settings.name, event_ids::SAMPLE)?;
+            .map_err(|e| TransportError::port(settings.name, "client", e))?;
+        let events = EventPorts::open(node, settings.name, event_ids::SAMPLE)?;
         Ok(Self {
             name: settings.name,
             _service: service,
             client,
-            _event: event,
-            listener,
-            notifier,
+            events,
             seq: SeqCounter::new(),
         })
     }
@@ -266,15 +251,13 @@ where
         let pending = self
             .client
             .send_copy(request)
-            .map_err(|e| io_err(self.name, "send request", e))?;
-        self.notifier
-            .notify()
-            .map_err(|e| io_err(self.name, "notify", e))?;
+            .map_err(|e| TransportError::io(self.name, "send request", e))?;
+        self.events.notify(self.name)?;
         let start = Instant::now();
         loop {
             if let Some(response) = pending
                 .receive()
-                .map_err(|e| io_err(self.name, "receive response", e))?
+                .map_err(|e| TransportError::io(self.name, "receive response", e))?
             {
                 return Ok(read(response.user_header(), response.payload()));
             }
@@ -287,9 +270,10 @@ where
             }
             // Bounded slices: a notification lost to a server restart still ends in time.
             let slice = (timeout - elapsed).min(Duration::from_millis(50));
-            self.listener
+            self.events
+                .listener
                 .timed_wait(|_| {}, slice)
-                .map_err(|e| io_err(self.name, "listener wait", e))?;
+                .map_err(|e| TransportError::io(self.name, "listener wait", e))?;
         }
     }
 }

@@ -13,7 +13,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
-use super::error::{reason, TransportError};
+use super::error::TransportError;
 use super::node::service_name;
 use super::settings::{event_ids, StreamSettings};
 use crate::seq::SeqCounter;
@@ -69,11 +69,7 @@ where
         .max_subscribers(settings.max_subscribers)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(|e| TransportError::Service {
-            service: settings.name.to_string(),
-            pattern: "publish-subscribe",
-            reason: reason(e),
-        })
+        .map_err(|e| TransportError::service(settings.name, "publish-subscribe", e))
 }
 
 /// Opens (or creates) the event service named `name` with the contract's event ids
@@ -91,11 +87,7 @@ pub fn open_event(
         .notifier_created_event(EventId::new(event_ids::NOTIFIER_CREATED))
         .notifier_dropped_event(EventId::new(event_ids::NOTIFIER_DROPPED))
         .open_or_create()
-        .map_err(|e| TransportError::Service {
-            service: name.to_string(),
-            pattern: "event",
-            reason: reason(e),
-        })
+        .map_err(|e| TransportError::service(name, "event", e))
 }
 
 /// What a listener reported since the last drain.
@@ -131,11 +123,7 @@ pub fn drain_listener(
                 _ => {}
             }
         })
-        .map_err(|e| TransportError::Io {
-            service: service.to_string(),
-            op: "listener wait",
-            reason: reason(e),
-        })?;
+        .map_err(|e| TransportError::io(service, "listener wait", e))?;
     Ok(s)
 }
 
@@ -171,21 +159,13 @@ where
             .initial_max_slice_len(settings.initial_max_slice_len.max(1))
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(|e| TransportError::Port {
-                service: settings.name.to_string(),
-                port: "publisher",
-                reason: reason(e),
-            })?;
+            .map_err(|e| TransportError::port(settings.name, "publisher", e))?;
         let event = open_event(node, settings.name)?;
         let notifier = event
             .notifier_builder()
             .default_event_id(EventId::new(event_ids::SAMPLE))
             .create()
-            .map_err(|e| TransportError::Port {
-                service: settings.name.to_string(),
-                port: "notifier",
-                reason: reason(e),
-            })?;
+            .map_err(|e| TransportError::port(settings.name, "notifier", e))?;
         Ok(Self {
             name: settings.name,
             service,
@@ -197,11 +177,7 @@ where
     }
 
     fn io(&self, op: &'static str, e: impl Debug) -> TransportError {
-        TransportError::Io {
-            service: self.name.to_string(),
-            op,
-            reason: reason(e),
-        }
+        TransportError::io(self.name, op, e)
     }
 
     /// Loans `len` elements, fills element k with `fill(k)`, sets the header's `seq`
@@ -287,20 +263,12 @@ where
             .subscriber_builder()
             .buffer_size(settings.subscriber_buffer_size)
             .create()
-            .map_err(|e| TransportError::Port {
-                service: settings.name.to_string(),
-                port: "subscriber",
-                reason: reason(e),
-            })?;
+            .map_err(|e| TransportError::port(settings.name, "subscriber", e))?;
         let event = open_event(node, settings.name)?;
         let listener = event
             .listener_builder()
             .create()
-            .map_err(|e| TransportError::Port {
-                service: settings.name.to_string(),
-                port: "listener",
-                reason: reason(e),
-            })?;
+            .map_err(|e| TransportError::port(settings.name, "listener", e))?;
         Ok(Self {
             name: settings.name,
             service,
@@ -323,11 +291,9 @@ where
     /// The next received sample, if any (never blocks).
     #[allow(clippy::type_complexity)]
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, [T], H>>, TransportError> {
-        self.subscriber.receive().map_err(|e| TransportError::Io {
-            service: self.name.to_string(),
-            op: "receive",
-            reason: reason(e),
-        })
+        self.subscriber
+            .receive()
+            .map_err(|e| TransportError::io(self.name, "receive", e))
     }
 
     /// Removes resources of dead nodes on this service; returns how many were

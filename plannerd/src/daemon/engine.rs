@@ -35,6 +35,22 @@ pub(super) struct Emission {
     pub explanation: Option<crate::explain::Explanation>,
 }
 
+impl Emission {
+    /// A message without a route (arrived, withdrawn, failed, no continuation) after
+    /// `plan_ns` of checking and no search.
+    fn bare(event: RouteEvent, outcome: RouteOutcome, plan_ns: u64) -> Self {
+        Self {
+            event,
+            outcome,
+            route: None,
+            plan_ns,
+            expansions_grid: 0,
+            expansions_lattice: 0,
+            explanation: None,
+        }
+    }
+}
+
 /// The active goal.
 #[derive(Debug, Clone, Copy)]
 struct Goal {
@@ -364,15 +380,11 @@ impl Engine {
         if progress::has_arrived(p, goal.goal_xy_m, self.params.goal_tolerance_m) {
             self.goal = None;
             self.nothing_held();
-            return vec![Emission {
-                event: RouteEvent::Arrived,
-                outcome: RouteOutcome::Reached,
-                route: None,
-                plan_ns: 0,
-                expansions_grid: 0,
-                expansions_lattice: 0,
-                explanation: None,
-            }];
+            return vec![Emission::bare(
+                RouteEvent::Arrived,
+                RouteOutcome::Reached,
+                0,
+            )];
         }
         if self.plan_due || self.job.is_some() {
             return Vec::new();
@@ -402,15 +414,11 @@ impl Engine {
         self.verified = Verified::default();
         self.counts.pose_replans += 1;
         self.job = Some(Job::Repair { from: p });
-        vec![Emission {
-            event: RouteEvent::Withdrawn,
-            outcome: RouteOutcome::NoRoute,
-            route: None,
-            plan_ns: ns(t0.elapsed()),
-            expansions_grid: 0,
-            expansions_lattice: 0,
-            explanation: None,
-        }]
+        vec![Emission::bare(
+            RouteEvent::Withdrawn,
+            RouteOutcome::NoRoute,
+            ns(t0.elapsed()),
+        )]
     }
 
     /// Assesses a route (docs/design.md §7) on the current field and map, with the independent
@@ -458,15 +466,7 @@ impl Engine {
         let cancelled = |id: u64| {
             (
                 id,
-                Emission {
-                    event: RouteEvent::Failed,
-                    outcome: RouteOutcome::Cancelled,
-                    route: None,
-                    plan_ns: 0,
-                    expansions_grid: 0,
-                    expansions_lattice: 0,
-                    explanation: None,
-                },
+                Emission::bare(RouteEvent::Failed, RouteOutcome::Cancelled, 0),
             )
         };
         if g.flags & ipc_types::goal_flags::CANCEL != 0 {
@@ -615,15 +615,11 @@ impl Engine {
                         from: self.repair_from(&goal),
                     });
                 }
-                Ok(vec![Emission {
-                    event: RouteEvent::Withdrawn,
-                    outcome: RouteOutcome::NoRoute,
-                    route: None,
-                    plan_ns: check_ns,
-                    expansions_grid: 0,
-                    expansions_lattice: 0,
-                    explanation: None,
-                }])
+                Ok(vec![Emission::bare(
+                    RouteEvent::Withdrawn,
+                    RouteOutcome::NoRoute,
+                    check_ns,
+                )])
             }
             RetainDecision::Idle => {
                 if let (true, Some(goal)) = (self.stranded, self.goal) {
@@ -701,15 +697,7 @@ impl Engine {
                 }
                 None => {
                     self.stranded = true;
-                    Emission {
-                        event: RouteEvent::NoContinuation,
-                        outcome: RouteOutcome::Cancelled,
-                        route: None,
-                        plan_ns: 0,
-                        expansions_grid: 0,
-                        expansions_lattice: 0,
-                        explanation: None,
-                    }
+                    Emission::bare(RouteEvent::NoContinuation, RouteOutcome::Cancelled, 0)
                 }
             },
         };

@@ -149,6 +149,16 @@ pub enum RecordingError {
 }
 
 impl RecordingError {
+    /// The error of a malformed `kind` record at index `record`, given the problem in
+    /// words (for `map_err` on a record decoder).
+    pub fn bad_record(record: usize, kind: &'static str) -> impl Fn(String) -> Self {
+        move |problem| RecordingError::Record {
+            record,
+            kind,
+            problem,
+        }
+    }
+
     /// Wraps `self` with the file it concerns.
     pub fn in_file(self, path: &std::path::Path) -> Self {
         RecordingError::File {

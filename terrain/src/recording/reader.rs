@@ -160,13 +160,7 @@ fn read_inner(
         bytes,
         limits,
         |record, opcode, body| -> Result<(), RecordingError> {
-            let bad = |kind: &'static str| {
-                move |problem: String| RecordingError::Record {
-                    record,
-                    kind,
-                    problem,
-                }
-            };
+            let bad = |kind| RecordingError::bad_record(record, kind);
             match opcode {
                 op::SCHEMA => {
                     let s = records::schema(body).map_err(bad("schema"))?;

@@ -232,15 +232,7 @@ impl<'o> BagBuilder<'o> {
         let mut channels: BTreeMap<u16, Role> = BTreeMap::new();
         let limits = self.options.limits;
         for_each_record(bytes, &limits, |record, opcode, body| {
-            let bad = |kind: &'static str| {
-                move |problem: String| {
-                    BagError::Container(RecordingError::Record {
-                        record,
-                        kind,
-                        problem,
-                    })
-                }
-            };
+            let bad = |kind| RecordingError::bad_record(record, kind);
             match opcode {
                 op::SCHEMA => {
                     let s = records::schema(body).map_err(bad("schema"))?;
