@@ -121,8 +121,8 @@ fn main() -> ExitCode {
         std::env::set_var(stage::LOG_ENV, log);
     }
     let result: anyhow::Result<()> = match cli.command {
-        Command::Run(args) => launcher::cli::run::run(args),
-        Command::Demo(args) => launcher::cli::demo::run(args),
+        Command::Run(args) => launcher::cli::run::run(args).map_err(Into::into),
+        Command::Demo(args) => launcher::cli::demo::run(args).map_err(Into::into),
         // `vctp goal --wait` has its own exit codes per outcome class.
         Command::Goal(args) => match launcher::cli::goal::run(&args) {
             Ok(code) => return std::process::ExitCode::from(code),
@@ -131,7 +131,7 @@ fn main() -> ExitCode {
         Command::Stress(args) => tools::stress::run(args),
         Command::Map { command } => offline::map_info::run(command).map_err(Into::into),
         Command::Catalogue(args) => offline::catalogue::run(args).map_err(Into::into),
-        Command::Scenario(args) => offline::scenario::run(args),
+        Command::Scenario(args) => offline::scenario::run(args).map_err(Into::into),
         Command::Field(args) => offline::field::run(args).map_err(Into::into),
         // `vctp plan` has its own exit codes per outcome class.
         Command::Plan(args) => return tools::plan::main(args),

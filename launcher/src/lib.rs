@@ -7,8 +7,8 @@
 //! It may depend on the contract (iceoryx2 ports, prefixes, the parent watchdog),
 //! the libraries whose configurations it passes on (`terrain`, `mapper`, `plannerd`,
 //! `viewer`), `offline` (the bag mapper configuration of `vctp run --bag`), `stage`,
-//! clap and thiserror (starting stages and `vctp goal` fail with a [`LaunchError`];
-//! `vctp run`, `vctp demo` and `pipeline` still use anyhow); it starts the stages
+//! clap and thiserror (starting stages and `vctp goal` fail with a [`LaunchError`],
+//! a run with a [`RunError`]); it starts the stages
 //! as processes (`vctp <stage>`), never links their loops into its own. The tools
 //! (`vctp stress`, `bench fusion --live`) and the `vctp` binary depend on it.
 
@@ -24,7 +24,7 @@ pub mod timeline;
 pub mod vehicle;
 pub mod viewer;
 
-pub use error::LaunchError;
+pub use error::{LaunchError, RunError};
 
 pub use pipeline::{run_pipeline, LiveInput, PipelineOptions};
 pub use timeline::Timeline;

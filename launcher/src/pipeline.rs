@@ -6,7 +6,7 @@ use super::locate::{start_daemons_and_send_goal, Stages};
 use super::supervisor::{StageEvent, Supervisor};
 use super::timeline::Timeline;
 use super::vehicle::{PoseSeen, VehicleOptions, VehicleWatch};
-use anyhow::{bail, Result};
+use crate::RunError;
 use costd::Method;
 use ipc_types::monotonic_ns;
 use ipc_types::transport::create_node;
@@ -116,7 +116,7 @@ pub struct RunReport {
 pub const GOAL_ID: u64 = 1;
 
 /// Runs the pipeline, printing the timeline as events arrive.
-pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunReport> {
+pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunReport, RunError> {
     // Only regular files, bounded reads; the error names the file. A bag is fused
     // here too (the same code as the mapper stage): a malformed bag is refused
     // before any process starts, and its increment count tells when the run is done.
@@ -143,18 +143,22 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
     let start = match (opts.start, &scenario) {
         (Some(s), _) => s,
         (None, Some(sc)) => (sc.start_x_m, sc.start_y_m, sc.start_psi_deg),
-        (None, None) => bail!(
-            "{} has no vctp.scenario metadata: give --start X,Y,PSI_DEG and --goal X,Y",
-            input.display()
-        ),
+        (None, None) => {
+            return Err(RunError::NoEndpoints {
+                input,
+                give: "--start X,Y,PSI_DEG and --goal X,Y",
+            })
+        }
     };
     let goal = match (opts.goal, &scenario) {
         (Some(g), _) => g,
         (None, Some(sc)) => (sc.goal_x_m, sc.goal_y_m),
-        (None, None) => bail!(
-            "{} has no vctp.scenario metadata: give --goal X,Y",
-            input.display()
-        ),
+        (None, None) => {
+            return Err(RunError::NoEndpoints {
+                input,
+                give: "--goal X,Y",
+            })
+        }
     };
     let prefix = opts.prefix.clone();
     let node = create_node("vctp-run", Some(&prefix))?;
@@ -268,7 +272,7 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
             report.stage_events.push(e.clone());
             if fatal {
                 sup.shutdown(Duration::from_secs(3));
-                bail!("the run cannot go on: {e}");
+                return Err(RunError::StageGaveUp(e.to_string()));
             }
         }
         if let Err(e) = goals.update_connections() {

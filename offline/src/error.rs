@@ -102,4 +102,24 @@ pub enum CommandError {
     /// The built-in class table.
     #[error(transparent)]
     Classes(#[from] mapper::survey::ClassTableError),
+    /// `vctp scenario FAMILY`: the family is neither a scenario family nor `rough`.
+    #[error("{0}, or rough (terrain at scale)")]
+    Family(terrain::scenario::ScenarioError),
+    /// `vctp scenario FAMILY --variant N` cannot be generated.
+    #[error("cannot generate {family} variant {variant}")]
+    Scenario {
+        /// The family.
+        family: terrain::scenario::Family,
+        /// The variant asked for.
+        variant: u32,
+        /// Why.
+        #[source]
+        source: terrain::scenario::ScenarioError,
+    },
+    /// `vctp scenario rough` cannot generate its map (its flags are out of range).
+    #[error("cannot generate the rough map")]
+    Rough(#[source] terrain::scenario::rough::RoughError),
+    /// `vctp scenario --out FILE` cannot be written (the error names the file).
+    #[error("cannot write the scenario recording")]
+    WriteScenario(#[source] RecordingError),
 }

@@ -10,8 +10,7 @@
 //!
 //! It may depend on the libraries (`terrain`, `mapper`, `costd`, `plannerd`), the
 //! contract and `stage` (shared flags), clap and thiserror: each command returns
-//! a typed [`CommandError`] whose messages name the
-//! input (`scenario` still uses anyhow); not on the launcher, the tools or any
+//! a typed [`CommandError`] whose messages name the input; not on the launcher, the tools or any
 //! process supervision. The tools and the launcher depend on it.
 
 pub mod catalogue;

@@ -4,7 +4,7 @@
 //! --resolution 0.2 --seed 1 --out F.mcap` writes the rough-terrain map at scale
 //! (`terrain::scenario::rough`).
 
-use anyhow::{Context, Result};
+use crate::CommandError;
 use clap::Args as ClapArgs;
 use std::path::PathBuf;
 use terrain::recording::{write_recording, Recording};
@@ -42,7 +42,7 @@ pub struct Args {
 }
 
 /// Generates the scenario, writes it and prints a summary.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<(), CommandError> {
     let (g, info, increments, extra) = if args.family == "rough" {
         let p = RoughParams {
             size_m: args.size_m,
@@ -50,16 +50,17 @@ pub fn run(args: Args) -> Result<()> {
             seed: args.seed,
             obstacle_area_m2: args.obstacle_area_m2,
         };
-        let m = rough::generate(&p).context("cannot generate the rough map")?;
+        let m = rough::generate(&p).map_err(CommandError::Rough)?;
         let extra = format!("obstacles   {}", m.obstacles);
         (m.geometry, m.info, m.increments, Some(extra))
     } else {
-        let family: Family = args
-            .family
-            .parse()
-            .map_err(|e| anyhow::anyhow!("{e}, or rough (terrain at scale)"))?;
-        let s = scenario::generate(family, args.variant)
-            .with_context(|| format!("cannot generate {family} variant {}", args.variant))?;
+        let family: Family = args.family.parse().map_err(CommandError::Family)?;
+        let s =
+            scenario::generate(family, args.variant).map_err(|source| CommandError::Scenario {
+                family,
+                variant: args.variant,
+                source,
+            })?;
         (scenario::geometry(), s.info, s.increments, None)
     };
     write_and_report(&args.out, g, info, increments)?;
@@ -74,7 +75,7 @@ fn write_and_report(
     g: GridGeometry,
     info: ScenarioInfo,
     increments: Vec<Increment>,
-) -> Result<()> {
+) -> Result<(), CommandError> {
     let (w_m, h_m) = g.extent_m();
     let count = increments.len();
     let cells: usize = increments.iter().map(|i| i.cells.len()).sum();
@@ -85,7 +86,7 @@ fn write_and_report(
             scenario: Some(info.clone()),
         },
     )
-    .context("cannot write the scenario recording")?;
+    .map_err(CommandError::WriteScenario)?;
     println!("wrote {}", out.display());
     println!("family      {} (variant {})", info.family, info.variant);
     println!(

@@ -8,8 +8,8 @@
 use crate::summary::{repair_sequence, summarize};
 use crate::timeline::span_ms;
 use crate::vehicle::{report_vehicle, VehicleOptions, DEMO_SENSOR_RANGE_M};
+use crate::RunError;
 use crate::{run_pipeline, run_prefix, PipelineOptions, Timeline};
-use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use std::time::Duration;
 use terrain::recording::{write_recording, Recording};
@@ -48,12 +48,15 @@ fn ms(v: Option<f64>) -> String {
 }
 
 /// Runs the demo.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<(), RunError> {
     if !(args.rate.is_finite() && args.rate >= 0.0) {
-        bail!("--rate {} must be finite and >= 0", args.rate);
+        return Err(RunError::Flag {
+            flag: "--rate",
+            value: args.rate,
+            must: "finite and >= 0",
+        });
     }
-    let s = scenario::generate(Family::HiddenObject, 0)
-        .context("cannot generate the hidden-object scenario")?;
+    let s = scenario::generate(Family::HiddenObject, 0).map_err(RunError::DemoScenario)?;
     let prefix = run_prefix();
     let file = TempFile(std::env::temp_dir().join(format!("{prefix}hidden-object-0.mcap")));
     write_recording(
@@ -63,7 +66,10 @@ pub fn run(args: Args) -> Result<()> {
             scenario: Some(s.info),
         },
     )
-    .with_context(|| format!("cannot write {}", file.0.display()))?;
+    .map_err(|source| RunError::DemoRecording {
+        path: file.0.clone(),
+        source,
+    })?;
     if !args.json {
         println!(
             "vctp demo: hidden-object scenario, variant 0 — a simulated vehicle drives the planned route; a parked vehicle is revealed ahead of it ({DEMO_SENSOR_RANGE_M} m sensor range)\n"
@@ -100,17 +106,16 @@ pub fn run(args: Args) -> Result<()> {
     summarize(&report).print(args.json);
     let vehicle = report_vehicle(&report, args.json);
     if report.interrupted {
-        bail!("interrupted");
+        return Err(RunError::Interrupted);
     }
     let Some(seq) = repair_sequence(&report.routes) else {
-        bail!(
-            "the demo did not show planned → withdrawn → repaired (route events: {:?})",
+        return Err(RunError::NoRepair(
             report
                 .routes
                 .iter()
                 .map(|r| crate::timeline::event_name(r.header.event))
-                .collect::<Vec<_>>()
-        );
+                .collect(),
+        ));
     };
     if !args.json {
         println!("\ndemo sequence");
@@ -136,19 +141,17 @@ pub fn run(args: Args) -> Result<()> {
     }
     let tolerance_m = plannerd::PlannerParams::default().goal_tolerance_m;
     if !vehicle.arrived_after_repair_from_pose(tolerance_m) {
-        bail!(
-            "the vehicle did not reach the goal having repaired from its own pose \
-             (arrived {}×, {} from the goal, repairs from the vehicle: {:?})",
-            vehicle.arrived,
-            vehicle
+        return Err(RunError::NoArrivalAfterRepair {
+            arrived: vehicle.arrived,
+            goal_distance: vehicle
                 .final_goal_distance_m
                 .map_or_else(|| "—".to_string(), |d| format!("{d:.2} m")),
-            vehicle
+            repairs_from_vehicle: vehicle
                 .repairs
                 .iter()
                 .map(|r| r.began_at_vehicle())
-                .collect::<Vec<_>>()
-        );
+                .collect(),
+        });
     }
     if !args.json {
         println!(

@@ -8,8 +8,8 @@
 //! `vctp/vehicle/pose`), on Ctrl-C / SIGTERM, or at `--timeout-s`.
 
 use crate::summary::summarize;
+use crate::RunError;
 use crate::{run_pipeline, run_prefix, PipelineOptions, Timeline};
-use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -127,12 +127,20 @@ pub struct Args {
 
 impl Args {
     /// The pipeline options these arguments describe.
-    pub fn options(&self) -> Result<PipelineOptions> {
+    pub fn options(&self) -> Result<PipelineOptions, RunError> {
         if !(self.rate.is_finite() && self.rate >= 0.0) {
-            bail!("--rate {} must be finite and >= 0", self.rate);
+            return Err(RunError::Flag {
+                flag: "--rate",
+                value: self.rate,
+                must: "finite and >= 0",
+            });
         }
         if !(self.timeout_s.is_finite() && self.timeout_s > 0.0) {
-            bail!("--timeout-s {} must be a positive number", self.timeout_s);
+            return Err(RunError::Flag {
+                flag: "--timeout-s",
+                value: self.timeout_s,
+                must: "a positive number",
+            });
         }
         let bag = match self.bag.clone() {
             Some(bag) => {
@@ -185,7 +193,7 @@ impl Args {
 }
 
 /// Runs the pipeline and prints the summary.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<(), RunError> {
     let opts = args.options()?;
     if let Some(p) = &args.prefix {
         crate::supervisor::refuse_prefix_in_use(p)?;
@@ -207,26 +215,25 @@ pub fn run(args: Args) -> Result<()> {
             // Stopping a live run is how it normally ends.
             return Ok(());
         }
-        bail!("interrupted");
+        return Err(RunError::Interrupted);
     }
     if report.timed_out {
-        bail!(
-            "the replay did not finish within {} s",
-            opts.timeout.as_secs_f64()
-        );
+        return Err(RunError::TimedOut {
+            timeout_s: opts.timeout.as_secs_f64(),
+        });
     }
     if opts.vehicle.is_some() || opts.live.is_some() {
         // With a vehicle the run succeeds when it has arrived at the goal.
         let v = crate::vehicle::report_vehicle(&report, opts.json);
         if v.arrived == 0 {
-            bail!("the vehicle did not arrive at the goal");
+            return Err(RunError::NotArrived);
         }
         return Ok(());
     }
     // The exit code reflects the route outcome: the last route event must carry a
     // reached route.
     match report.routes.last() {
-        None => bail!("plannerd published no route event"),
+        None => Err(RunError::NoRouteEvent),
         Some(r)
             if r.header.outcome != ipc_types::RouteOutcome::Reached.code()
                 || !matches!(
@@ -241,11 +248,11 @@ pub fn run(args: Args) -> Result<()> {
             let why = plannerd::flags_in_words(r.header.flags)
                 .map(|w| format!(": {w}"))
                 .unwrap_or_default();
-            bail!(
-                "the route failed: the last route event is {} with outcome {}{why}",
-                crate::timeline::event_name(r.header.event),
-                crate::timeline::outcome_name(r.header.outcome)
-            )
+            Err(RunError::RouteFailed {
+                event: crate::timeline::event_name(r.header.event),
+                outcome: crate::timeline::outcome_name(r.header.outcome),
+                why,
+            })
         }
         Some(_) => Ok(()),
     }
