@@ -5,12 +5,12 @@
 //! timeline and summary of `vctp run` / `vctp demo`, whose commands are [`cli`].
 //!
 //! It may depend on the contract (iceoryx2 ports, prefixes, the parent watchdog),
-//! the libraries whose configurations it passes on (`terrain`, `mapper`, `plannerd`,
-//! `viewer`), `offline` (the bag mapper configuration of `vctp run --bag`), `stage`,
-//! clap and thiserror (starting stages and `vctp goal` fail with a [`LaunchError`],
-//! a run with a [`RunError`]); it starts the stages
-//! as processes (`vctp <stage>`), never links their loops into its own. The tools
-//! (`vctp stress`, `bench fusion --live`) and the `vctp` binary depend on it.
+//! the libraries whose configurations it passes on (`terrain`, `mapper` — whose
+//! `cli::BagReadArgs` makes the bag mapper configuration of `vctp run --bag` —,
+//! `plannerd`, `viewer`), `stage`, clap and thiserror (starting stages and `vctp
+//! goal` fail with a [`LaunchError`], a run with a [`RunError`]); it starts the
+//! stages as processes (`vctp <stage>`), never links their loops into its own. The
+//! tools (`vctp stress`, `bench fusion --live`) and the `vctp` binary depend on it.
 
 pub mod bumps;
 pub mod cleanup;

@@ -67,7 +67,33 @@ pub struct Args {
     /// counted.
     #[arg(long, value_parser = parse_grid, allow_hyphen_values = true)]
     pub grid: Option<[f64; 4]>,
-    /// Topic of the point clouds.
+    /// `--topic`, `--frame`, `--config`, `--surfaces`, `--resolution` and the
+    /// hygiene flags (`--resolution` and the hygiene also in live mode).
+    #[command(flatten)]
+    pub read: BagReadArgs,
+    /// iceoryx2 prefix (all processes of one pipeline use the same).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Playback speed of the scans (1 = their own pace, 2 = twice as fast, 0 = as
+    /// fast as possible).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = ipc_types::bounds::replay_rate)]
+    pub rate: f64,
+    /// `--wait-subscribers`, `--wait-timeout-ms`, `--exit-after-done`.
+    #[command(flatten)]
+    pub playback: PlaybackArgs,
+    /// iceoryx2 node name.
+    #[arg(long, default_value = "mapper")]
+    pub node_name: String,
+    /// The support model (bag and live mode).
+    #[command(flatten)]
+    pub support: SupportArgs,
+}
+
+/// How a bag is read into a map: the flags `mapper`, `vctp mapper` and `vctp map
+/// from-bag` share (`vctp run --bag` builds one from its own `--bag-config`).
+#[derive(clap::Args, Debug, Clone, PartialEq)]
+pub struct BagReadArgs {
+    /// Topic of the point clouds (sensor_msgs/msg/PointCloud2).
     #[arg(long, default_value = "/points")]
     pub topic: String,
     /// The map frame (default: the root of the bag's tf tree).
@@ -83,25 +109,34 @@ pub struct Args {
     /// Grid resolution, m.
     #[arg(long, default_value_t = 0.2, value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
     pub resolution: f64,
-    /// iceoryx2 prefix (all processes of one pipeline use the same).
-    #[arg(long)]
-    pub prefix: Option<String>,
-    /// Playback speed of the scans (1 = their own pace, 2 = twice as fast, 0 = as
-    /// fast as possible).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = ipc_types::bounds::replay_rate)]
-    pub rate: f64,
-    /// `--wait-subscribers`, `--wait-timeout-ms`, `--exit-after-done`.
-    #[command(flatten)]
-    pub playback: PlaybackArgs,
-    /// iceoryx2 node name.
-    #[arg(long, default_value = "mapper")]
-    pub node_name: String,
-    /// Which returns are kept, and the start-patch fill (bag and live mode).
+    /// Which returns are kept, and the start-patch fill.
     #[command(flatten)]
     pub hygiene: HygieneArgs,
-    /// The support model (bag and live mode).
-    #[command(flatten)]
-    pub support: SupportArgs,
+}
+
+impl BagReadArgs {
+    /// The mapper configuration that reads `bag` this way, with the default playback
+    /// and without the support model (the caller sets `fuse.fusion.surface` from its
+    /// [`SupportArgs::surface`]).
+    pub fn mapper_config(&self, bag: PathBuf) -> MapperConfig {
+        let mut fuse = BagFuseParams {
+            resolution_m: self.resolution as f32,
+            hygiene: self.hygiene.hygiene(),
+            ..BagFuseParams::default()
+        };
+        fuse.fusion.start_fill = self.hygiene.start_fill();
+        MapperConfig {
+            bag,
+            topic: self.topic.clone(),
+            frame: self.frame.clone(),
+            bag_config: self.config.clone(),
+            surfaces: self.surfaces.clone(),
+            self_box: self.hygiene.self_box.clone(),
+            fuse,
+            tf_tolerance_ns: self.hygiene.tf_tolerance_ns(),
+            ..MapperConfig::default()
+        }
+    }
 }
 
 /// The support-model flags (docs/design.md §12.2), shared by `mapper`, `vctp
@@ -263,7 +298,7 @@ pub fn live_config(args: &Args) -> anyhow::Result<LiveConfig> {
     let Some([x0, y0, w, h]) = args.grid else {
         anyhow::bail!("--points needs --grid X0,Y0,WIDTH_M,HEIGHT_M");
     };
-    let r = args.resolution;
+    let r = args.read.resolution;
     let (width, height) = ((w / r).ceil(), (h / r).ceil());
     let too_big = |n: f64| n > f64::from(u32::MAX);
     if too_big(width) || too_big(height) {
@@ -271,14 +306,14 @@ pub fn live_config(args: &Args) -> anyhow::Result<LiveConfig> {
     }
     let geometry = GridGeometry::new(x0, y0, r as f32, width as u32, height as u32)
         .map_err(|e| anyhow::anyhow!("--grid {x0},{y0},{w},{h} at --resolution {r}: {e}"))?;
-    let mut hygiene = args.hygiene.hygiene();
-    if let Some(path) = &args.hygiene.self_box {
+    let mut hygiene = args.read.hygiene.hygiene();
+    if let Some(path) = &args.read.hygiene.self_box {
         hygiene.self_box = Some(load_self_box(path)?);
     }
     let filters = hygiene.resolve()?;
     crate::sensors::live::live_box_pose(&filters)?;
     let mut fusion = BagFuseParams::default().fusion;
-    fusion.start_fill = args.hygiene.start_fill();
+    fusion.start_fill = args.read.hygiene.start_fill();
     fusion.surface = args.support.surface()?;
     Ok(LiveConfig {
         geometry,
@@ -296,29 +331,15 @@ pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
     let Some(bag) = args.bag else {
         anyhow::bail!("--bag BAG.mcap or --points is required");
     };
-    let mut fuse = BagFuseParams {
-        resolution_m: args.resolution as f32,
-        hygiene: args.hygiene.hygiene(),
-        ..BagFuseParams::default()
-    };
-    fuse.fusion.start_fill = args.hygiene.start_fill();
-    fuse.fusion.surface = args.support.surface()?;
-    Ok(MapperConfig {
-        bag,
-        topic: args.topic,
-        frame: args.frame,
-        bag_config: args.config,
-        surfaces: args.surfaces,
-        self_box: args.hygiene.self_box.clone(),
-        fuse,
-        tf_tolerance_ns: args.hygiene.tf_tolerance_ns(),
-        play: args.playback.params(PlayParams {
-            prefix: args.prefix,
-            node_name: args.node_name,
-            rate: args.rate,
-            ..PlayParams::default()
-        })?,
-    })
+    let mut config = args.read.mapper_config(bag);
+    config.fuse.fusion.surface = args.support.surface()?;
+    config.play = args.playback.params(PlayParams {
+        prefix: args.prefix,
+        node_name: args.node_name,
+        rate: args.rate,
+        ..PlayParams::default()
+    })?;
+    Ok(config)
 }
 
 /// Fuses the bag and publishes it, then serves snapshots until SIGINT/SIGTERM

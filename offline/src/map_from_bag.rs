@@ -8,9 +8,9 @@
 
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use mapper::cli::{HygieneArgs, SupportArgs};
-use mapper::daemon::{fuse_bag_file, MapperConfig};
-use mapper::sensors::ros2::{BagFuseParams, BagSummary};
+use mapper::cli::{BagReadArgs, SupportArgs};
+use mapper::daemon::fuse_bag_file;
+use mapper::sensors::ros2::BagSummary;
 use serde_json::json;
 use std::path::PathBuf;
 use terrain::recording::{write_recording, Recording};
@@ -21,28 +21,13 @@ pub struct Args {
     /// The ROS 2 bag: a bag directory (metadata.yaml + .mcap or .db3 files, as
     /// `ros2 bag record` writes it) or one .mcap / .db3 file.
     pub bag: PathBuf,
-    /// Topic of its sensor_msgs/msg/PointCloud2 scans.
-    #[arg(long, default_value = "/points")]
-    pub topic: String,
     /// The output recording.
     #[arg(long)]
     pub out: PathBuf,
-    /// The map frame (default: the root of the bag's tf tree).
-    #[arg(long)]
-    pub frame: Option<String>,
-    /// Grid resolution, m.
-    #[arg(long, default_value_t = 0.2, value_parser = ipc_types::bounds::bounded_f64(0.01, 10.0, "m"))]
-    pub resolution: f64,
-    /// Bag config: label field and label → surface table (config/bag.toml
-    /// format; default: geometry only).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Surface catalogue the config's surface names refer to (default: built in).
-    #[arg(long)]
-    pub surfaces: Option<PathBuf>,
-    /// Which returns are kept, and the start-patch fill.
+    /// `--topic`, `--frame`, `--config`, `--surfaces`, `--resolution` and which
+    /// returns are kept, and the start-patch fill.
     #[command(flatten)]
-    pub hygiene: HygieneArgs,
+    pub read: BagReadArgs,
     /// The support model (`--support`, `--fill-edge`, `--vehicle`, `--body-band`).
     #[command(flatten)]
     pub support: SupportArgs,
@@ -51,48 +36,9 @@ pub struct Args {
     pub json: bool,
 }
 
-/// The mapper configuration of these arguments (shared with `vctp run --bag`),
-/// without the support model (the caller sets `fuse.fusion.surface` from its
-/// [`SupportArgs::surface`]).
-pub fn mapper_config(
-    bag: PathBuf,
-    topic: String,
-    frame: Option<String>,
-    resolution: f64,
-    config: Option<PathBuf>,
-    surfaces: Option<PathBuf>,
-    hygiene: &HygieneArgs,
-) -> MapperConfig {
-    let mut fuse = BagFuseParams {
-        resolution_m: resolution as f32,
-        hygiene: hygiene.hygiene(),
-        ..BagFuseParams::default()
-    };
-    fuse.fusion.start_fill = hygiene.start_fill();
-    MapperConfig {
-        bag,
-        topic,
-        frame,
-        bag_config: config,
-        surfaces,
-        self_box: hygiene.self_box.clone(),
-        fuse,
-        tf_tolerance_ns: hygiene.tf_tolerance_ns(),
-        ..MapperConfig::default()
-    }
-}
-
 /// Runs `vctp map from-bag`.
 pub fn run(args: Args) -> Result<(), crate::CommandError> {
-    let mut config = mapper_config(
-        args.bag.clone(),
-        args.topic.clone(),
-        args.frame.clone(),
-        args.resolution,
-        args.config.clone(),
-        args.surfaces.clone(),
-        &args.hygiene,
-    );
+    let mut config = args.read.mapper_config(args.bag.clone());
     config.fuse.fusion.surface = args.support.surface()?;
     let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
     bar.set_style(
@@ -123,7 +69,7 @@ fn print_summary(args: &Args, s: &BagSummary) {
         let v = json!({
             "bag": args.bag.display().to_string(),
             "out": args.out.display().to_string(),
-            "topic": args.topic,
+            "topic": args.read.topic,
             "frame": s.frame,
             "scans_read": s.scans_read,
             "scans_dropped": s.scans_dropped,
@@ -165,7 +111,7 @@ fn print_summary(args: &Args, s: &BagSummary) {
     }
     // The dropped scans were logged as warnings (tracing) while fusing.
     println!("{} → {}", args.bag.display(), args.out.display());
-    println!("  topic {}, map frame {}", args.topic, s.frame);
+    println!("  topic {}, map frame {}", args.read.topic, s.frame);
     let causes: Vec<String> = s
         .scan_drop_causes
         .iter()

@@ -144,15 +144,15 @@ impl Args {
         }
         let bag = match self.bag.clone() {
             Some(bag) => {
-                let mut config = offline::map_from_bag::mapper_config(
-                    bag,
-                    self.topic.clone(),
-                    self.frame.clone(),
-                    self.resolution,
-                    self.bag_config.clone(),
-                    None,
-                    &self.hygiene,
-                );
+                let mut config = mapper::cli::BagReadArgs {
+                    topic: self.topic.clone(),
+                    frame: self.frame.clone(),
+                    config: self.bag_config.clone(),
+                    surfaces: None,
+                    resolution: self.resolution,
+                    hygiene: self.hygiene.clone(),
+                }
+                .mapper_config(bag);
                 // The support model of `vctp map from-bag`, with the body band of
                 // the vehicle that plans.
                 config.fuse.fusion.surface = self.support.surface()?;
