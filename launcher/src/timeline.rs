@@ -49,93 +49,113 @@ impl Timeline {
         ns.saturating_sub(self.t0_ns.get()) as f64 / 1e6
     }
 
+    /// One line: a JSON object (`fields` and `t_ms`) or, as text, the time, `label`
+    /// and `text`.
+    fn line(
+        &self,
+        t_ns: u64,
+        label: &str,
+        fields: impl FnOnce() -> serde_json::Value,
+        text: impl FnOnce() -> String,
+    ) {
+        if self.json {
+            let mut v = fields();
+            v["t_ms"] = self.t(t_ns).into();
+            println!("{v}");
+        } else {
+            println!("{:>9.1} ms  {label:<8} {}", self.t(t_ns), text());
+        }
+    }
+
     /// A line about the pipeline itself (stage started, crashed, ...).
     pub fn note(&self, now_ns: u64, kind: &str, text: &str) {
-        if self.json {
-            println!(
-                "{}",
-                json!({"type": "note", "t_ms": self.t(now_ns), "kind": kind, "text": text})
-            );
-        } else {
-            println!("{:>9.1} ms  {kind:<8} {text}", self.t(now_ns));
-        }
+        self.line(
+            now_ns,
+            kind,
+            || json!({"type": "note", "kind": kind, "text": text}),
+            || text.to_string(),
+        );
     }
 
     /// A cost update ("increment applied, pairs recomputed").
     pub fn cost(&self, c: &CostSeen) {
         let h = &c.header;
         let lat = span_ms(h.source_sent_ns, h.sent_ns);
-        if self.json {
-            println!(
-                "{}",
+        self.line(
+            h.sent_ns,
+            "cost",
+            || {
                 json!({
-                    "type": "cost", "t_ms": self.t(h.sent_ns), "cost_seq": h.seq,
+                    "type": "cost", "cost_seq": h.seq,
                     "map_seq": h.map_seq, "flags": h.flags,
                     "rect": [h.rect_i0, h.rect_j0, h.rect_w, h.rect_h],
                     "recomputed_pairs": h.recomputed_pairs,
                     "compute_ms": h.compute_ns as f64 / 1e6,
                     "increment_to_cost_ms": lat,
                 })
-            );
-        } else {
-            println!(
-                "{:>9.1} ms  cost     #{:<4} increment {:<4} rect {}×{} at ({},{})  {} pairs recomputed  compute {:.2} ms  increment→cost {}",
-                self.t(h.sent_ns),
-                h.seq,
-                h.map_seq,
-                h.rect_w,
-                h.rect_h,
-                h.rect_i0,
-                h.rect_j0,
-                h.recomputed_pairs,
-                h.compute_ns as f64 / 1e6,
-                fmt_ms(lat)
-            );
-        }
+            },
+            || {
+                format!(
+                    "#{:<4} increment {:<4} rect {}×{} at ({},{})  {} pairs recomputed  compute {:.2} ms  increment→cost {}",
+                    h.seq,
+                    h.map_seq,
+                    h.rect_w,
+                    h.rect_h,
+                    h.rect_i0,
+                    h.rect_j0,
+                    h.recomputed_pairs,
+                    h.compute_ns as f64 / 1e6,
+                    fmt_ms(lat)
+                )
+            },
+        );
     }
 
-    /// A route event.
+    /// A route event (and, as text, a second line with its failure in words).
     pub fn route(&self, r: &RouteSeen) {
         let h = &r.header;
         let lat = span_ms(h.source_sent_ns, h.sent_ns);
-        if self.json {
-            println!(
-                "{}",
+        let why = plannerd::flags_in_words(h.flags);
+        self.line(
+            h.sent_ns,
+            "route",
+            || {
                 json!({
-                    "type": "route", "t_ms": self.t(h.sent_ns), "route_seq": h.seq,
+                    "type": "route", "route_seq": h.seq,
                     "event": event_name(h.event), "outcome": outcome_name(h.outcome),
                     "goal_id": h.goal_id, "map_seq": h.map_seq, "cost_seq": h.cost_seq,
                     "length_m": h.length_m, "samples": r.samples.len(),
                     "gear_changes": h.gear_changes, "j": h.j,
                     "plan_ms": h.plan_ns as f64 / 1e6,
                     "increment_to_route_ms": lat,
-                    "why": plannerd::flags_in_words(h.flags),
+                    "why": why,
                 })
-            );
-        } else {
-            let route = if r.samples.is_empty() {
-                String::new()
-            } else {
+            },
+            || {
+                let route = if r.samples.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "  L {:.1} m  {} samples  {} gear changes",
+                        h.length_m,
+                        r.samples.len(),
+                        h.gear_changes
+                    )
+                };
+                let why = why
+                    .as_deref()
+                    .map(|w| format!("\n{:>9}     why      {w}", ""))
+                    .unwrap_or_default();
                 format!(
-                    "  L {:.1} m  {} samples  {} gear changes",
-                    h.length_m,
-                    r.samples.len(),
-                    h.gear_changes
+                    "#{:<4} {:<15} {:<12} cost #{}{route}  plan {:.2} ms  increment→route {}{why}",
+                    h.seq,
+                    event_name(h.event).to_uppercase(),
+                    outcome_name(h.outcome),
+                    h.cost_seq,
+                    h.plan_ns as f64 / 1e6,
+                    fmt_ms(lat)
                 )
-            };
-            println!(
-                "{:>9.1} ms  route    #{:<4} {:<15} {:<12} cost #{}{route}  plan {:.2} ms  increment→route {}",
-                self.t(h.sent_ns),
-                h.seq,
-                event_name(h.event).to_uppercase(),
-                outcome_name(h.outcome),
-                h.cost_seq,
-                h.plan_ns as f64 / 1e6,
-                fmt_ms(lat)
-            );
-            if let Some(w) = plannerd::flags_in_words(h.flags) {
-                println!("{:>9}     why      {w}", "");
-            }
-        }
+            },
+        );
     }
 }

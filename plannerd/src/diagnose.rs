@@ -38,29 +38,22 @@ pub struct StartDiagnosis {
 pub fn reason_phrases(h: &HeadingCost, vehicle: &VehicleParams, policy: &Policy) -> Vec<String> {
     let mut out = Vec::new();
     let deg = |r: f32| f64::from(r).to_degrees();
-    if h.reasons & reasons::PITCH != 0 {
-        out.push(format!(
-            "pitch {}",
-            beyond(
-                deg(h.pitch_rad).abs(),
-                policy.pitch_max_rad().to_degrees(),
-                "°",
-                1,
-                "the policy limit "
-            )
-        ));
-    }
-    if h.reasons & reasons::ROLL != 0 {
-        out.push(format!(
-            "roll {}",
-            beyond(
-                deg(h.roll_rad).abs(),
-                policy.roll_max_rad().to_degrees(),
-                "°",
-                1,
-                "the policy limit "
-            )
-        ));
+    for (bit, name, angle_rad, limit_rad) in [
+        (reasons::PITCH, "pitch", h.pitch_rad, policy.pitch_max_rad()),
+        (reasons::ROLL, "roll", h.roll_rad, policy.roll_max_rad()),
+    ] {
+        if h.reasons & bit != 0 {
+            out.push(format!(
+                "{name} {}",
+                beyond(
+                    deg(angle_rad).abs(),
+                    limit_rad.to_degrees(),
+                    "°",
+                    1,
+                    "the policy limit "
+                )
+            ));
+        }
     }
     if h.reasons & reasons::RESIDUAL != 0 {
         out.push(format!(
