@@ -17,13 +17,14 @@ use crate::scene::{
 };
 use crate::sink::FoxgloveSink;
 use crate::state::{Counters, ViewState};
+use iceoryx2::prelude::ZeroCopySend;
 use ipc_types::monotonic_ns;
 use ipc_types::transport::settings::{
     COST_SNAPSHOT, COST_UPDATES, LIVENESS_INTERVAL, MAP_INCREMENTS, MAP_SNAPSHOT, PLAN_ROUTES,
 };
 use ipc_types::transport::{
     attach_error, create_node, create_waitset, wait_once, CostSnapshotClient, CostSubscriber,
-    IncrementSubscriber, MapSnapshotClient, PoseSubscriber, RouteSubscriber, Wake,
+    IncrementSubscriber, MapSnapshotClient, PoseSubscriber, RouteSubscriber, SnapshotClient, Wake,
 };
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -235,25 +236,36 @@ impl Resync {
     fn run(&mut self, streams: &Streams, state: &mut ViewState) {
         let now = monotonic_ns();
         let want_map = state.map().is_none() || state.needs_map_resync();
-        if want_map && streams.increments.publisher_count() > 0 && self.map_resync.ready(now) {
-            let _span = tracing::debug_span!("map snapshot").entered();
-            match self.map_snapshot.request(SNAPSHOT_TIMEOUT) {
-                Ok((h, cells)) => {
-                    state.on_map_snapshot(&h, &cells);
-                }
-                Err(e) => tracing::debug!("map snapshot: {e}"),
-            }
+        let publishers = streams.increments.publisher_count();
+        if want_map && publishers > 0 && self.map_resync.ready(now) {
+            request_snapshot(&mut self.map_snapshot, "map snapshot", |h, cells| {
+                state.on_map_snapshot(h, cells);
+            });
         }
         let want_cost = state.cost().is_none() || state.needs_cost_resync();
-        if want_cost && streams.costs.publisher_count() > 0 && self.cost_resync.ready(now) {
-            let _span = tracing::debug_span!("cost snapshot").entered();
-            match self.cost_snapshot.request(SNAPSHOT_TIMEOUT) {
-                Ok((h, cells)) => {
-                    state.on_cost_snapshot(&h, &cells);
-                }
-                Err(e) => tracing::debug!("cost snapshot: {e}"),
-            }
+        let publishers = streams.costs.publisher_count();
+        if want_cost && publishers > 0 && self.cost_resync.ready(now) {
+            request_snapshot(&mut self.cost_snapshot, "cost snapshot", |h, cells| {
+                state.on_cost_snapshot(h, cells);
+            });
         }
+    }
+}
+
+/// Requests one snapshot and hands it to `apply`; a failure is logged only (the
+/// next resync retries).
+fn request_snapshot<T, H>(
+    client: &mut SnapshotClient<T, H>,
+    what: &'static str,
+    apply: impl FnOnce(&H, &[T]),
+) where
+    T: std::fmt::Debug + ZeroCopySend + Copy + 'static,
+    H: std::fmt::Debug + ZeroCopySend + Copy + Default + 'static,
+{
+    let _span = tracing::debug_span!("snapshot", what).entered();
+    match client.request(SNAPSHOT_TIMEOUT) {
+        Ok((h, cells)) => apply(&h, &cells),
+        Err(e) => tracing::debug!("{what}: {e}"),
     }
 }
 

@@ -206,18 +206,33 @@ impl CellAccumulator {
         } else {
             0.0
         };
+        acc.observed_cell(
+            (s.z_m, s.z_m + rise),
+            (acc.band_obstruction_votes, acc.in_band),
+            p,
+        )
+    }
+
+    /// An observed cell at heights `(z_support, z_upper)`, with this cell's winning
+    /// surface, an obstruction when `(votes, of)` returns are obstruction evidence.
+    fn observed_cell(
+        &self,
+        (z_support_m, z_upper_m): (f32, f32),
+        (votes, of): (u16, u32),
+        p: &FusionParams,
+    ) -> MapCell {
         let mut cell = MapCell {
-            z_support_m: s.z_m,
-            z_upper_m: s.z_m + rise,
+            z_support_m,
+            z_upper_m,
             flags: cell_flags::GEOMETRY_OBSERVED,
             ..MapCell::UNOBSERVED
         };
-        if let Some((id, gamma)) = acc.surface(p.confidence_prior) {
+        if let Some((id, gamma)) = self.surface(p.confidence_prior) {
             cell.surface = id;
             cell.confidence = gamma;
             cell.flags |= cell_flags::SURFACE_OBSERVED;
         }
-        if obstruction_evidence(acc.band_obstruction_votes, acc.in_band, p) {
+        if obstruction_evidence(votes, of, p) {
             cell.flags |= cell_flags::OBSTRUCTION;
         }
         cell
@@ -253,21 +268,7 @@ impl CellAccumulator {
         let Some(z_support) = self.support_m(p.support_quantile) else {
             return MapCell::UNOBSERVED;
         };
-        let mut cell = MapCell {
-            z_support_m: z_support,
-            z_upper_m: self.z_max,
-            flags: cell_flags::GEOMETRY_OBSERVED,
-            ..MapCell::UNOBSERVED
-        };
-        if let Some((id, gamma)) = self.surface(p.confidence_prior) {
-            cell.surface = id;
-            cell.confidence = gamma;
-            cell.flags |= cell_flags::SURFACE_OBSERVED;
-        }
-        if obstruction_evidence(self.obstruction_votes, self.n, p) {
-            cell.flags |= cell_flags::OBSTRUCTION;
-        }
-        cell
+        self.observed_cell((z_support, self.z_max), (self.obstruction_votes, self.n), p)
     }
 }
 
