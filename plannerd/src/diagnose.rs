@@ -35,7 +35,11 @@ pub struct StartDiagnosis {
 }
 
 /// The reasons of a (cell, heading) pair in words, with the values that violate.
-pub fn reason_phrases(h: &HeadingCost, vehicle: &VehicleParams, policy: &Policy) -> Vec<String> {
+pub(crate) fn reason_phrases(
+    h: &HeadingCost,
+    vehicle: &VehicleParams,
+    policy: &Policy,
+) -> Vec<String> {
     let mut out = Vec::new();
     let deg = |r: f32| f64::from(r).to_degrees();
     for (bit, name, angle_rad, limit_rad) in [
@@ -85,7 +89,7 @@ pub fn reason_phrases(h: &HeadingCost, vehicle: &VehicleParams, policy: &Policy)
 
 /// How many candidate start poses [`diagnose_start`] puts to its `leads` check
 /// before it gives up (each check is a short, budgeted search).
-pub const MAX_START_PROBES: usize = 32;
+pub(crate) const MAX_START_PROBES: usize = 32;
 
 /// Diagnoses `start` on `field`, searching admissible lattice poses within
 /// `radius_m` of the start position, nearest first; a candidate is suggested only

@@ -14,18 +14,17 @@
 //! exact endpoints, swept check, retention, outcomes): docs/design.md §6.1.
 
 // Public modules: the runtime layers (`cli`, `daemon`, `sim`, as costd's `cli` and
-// `daemon`), and for now `lattice` and `diagnose` (being reworked on another
-// branch) and `check` and `assess` (the tools' experiments, also being reworked,
-// name `check::Obstacles` and `assess::Assessment`): once those land they can be
-// private too, their items in the list below. Everything else is private; the
-// list is what the other crates, the tests and the tools use.
+// `daemon`), and for now `check` and `assess` (the tools' experiments and the
+// offline pipeline name `check::Obstacles` and `assess::Assessment`; their items are
+// in the list below too, so those paths can go once their users move). Everything
+// else is private; the list is what the other crates, the tests and the tools use.
 pub mod assess;
 mod baseline;
 mod bounds;
 pub mod check;
 pub mod cli;
 pub mod daemon;
-pub mod diagnose;
+mod diagnose;
 mod dstar;
 mod edt;
 mod error;
@@ -33,7 +32,7 @@ mod evidence;
 mod explain;
 mod field;
 mod guidance;
-pub mod lattice;
+mod lattice;
 mod obstacles;
 mod outcome;
 mod params;
@@ -50,12 +49,15 @@ pub use assess::{assess, AssessInputs, Assessment, Metrics};
 pub use baseline::astar_cost;
 pub use bounds::{primitive_work, MAX_SWEPT_ENTRIES, MAX_SWEPT_VISITS};
 pub use check::{fine_check, Obstacles, Violations};
+pub use diagnose::{diagnose_start, NearbyStart, StartDiagnosis};
 pub use dstar::{DStarLite, EdgeCosts, CANCEL_CHECK_EVERY};
 pub use error::{AssessError, PlanError};
 pub use evidence::{judge as judge_support, EvidencePolicy, SupportEvidence};
 pub use explain::{explain, flags_in_words, Cause, Explanation, FrontierMix, NearestPoint, Region};
 pub use field::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
 pub use guidance::{goal_cells, EdgeTable, FieldEdges};
+pub use lattice::search::EXACT_GOAL_M;
+pub use lattice::{Connector, Direction, Piece, Primitive, PrimitiveParams, PrimitiveSet, Shape};
 pub use outcome::Outcome;
 pub use params::PlannerParams;
 pub use planner::{PlanResult, Planner, Pose, RetainDecision};

@@ -13,7 +13,7 @@ const BUCKET: u32 = 16;
 
 /// The path cells of Π_g, bucketed for nearest-cell queries.
 #[derive(Debug, Clone)]
-pub struct PathDistance {
+pub(crate) struct PathDistance {
     width: u32,
     resolution_m: f64,
     /// Buckets per row and column.
@@ -27,7 +27,7 @@ pub struct PathDistance {
 
 impl PathDistance {
     /// Buckets the cells of `path` (cell indices; out-of-grid ones ignored).
-    pub fn new(geometry: &GridGeometry, path: &[usize]) -> Self {
+    pub(crate) fn new(geometry: &GridGeometry, path: &[usize]) -> Self {
         let (w, h) = (geometry.width, geometry.height);
         let (bw, bh) = (w.div_ceil(BUCKET), h.div_ceil(BUCKET));
         let nb = (bw * bh) as usize;
@@ -60,7 +60,7 @@ impl PathDistance {
 
     /// Distance (m) from the centre of cell `c` to the nearest path cell centre;
     /// ∞ when the path is empty.
-    pub fn at(&self, c: usize) -> f32 {
+    pub(crate) fn at(&self, c: usize) -> f32 {
         if self.cells.is_empty() {
             return f32::INFINITY;
         }
@@ -98,11 +98,6 @@ impl PathDistance {
             }
         }
         ((best as f64).sqrt() * self.resolution_m) as f32
-    }
-
-    /// Heap bytes held.
-    pub fn heap_bytes(&self) -> usize {
-        self.start.capacity() * 4 + self.cells.capacity() * 8
     }
 }
 

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use plannerd::check::{fine_check, Obstacles, Violations};
-use plannerd::lattice::Shape;
+use plannerd::Shape;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
 use terrain::QueryField;

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use plannerd::check::{fine_check, Obstacles};
-use plannerd::lattice::Direction;
+use plannerd::Direction;
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
 use std::sync::atomic::AtomicBool;
 use terrain::{Policy, VehicleParams};

@@ -1,7 +1,7 @@
 //! Motion primitive geometry: lattice endpoints, curvature bound, forward/reverse symmetry.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use plannerd::lattice::{Direction, PrimitiveParams, PrimitiveSet, Shape};
+use plannerd::{Direction, PrimitiveParams, PrimitiveSet, Shape};
 use std::f64::consts::FRAC_PI_4;
 use terrain::{Heading, VehicleParams};
 

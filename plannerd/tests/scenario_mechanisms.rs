@@ -7,8 +7,8 @@
 use common::planner;
 use costd::{Compiler, Method, QueryField};
 use plannerd::check::{primitive_k_integral, Obstacles};
-use plannerd::lattice::{Direction, Primitive, Shape};
 use plannerd::Route;
+use plannerd::{Direction, Primitive, Shape};
 use plannerd::{Outcome, Planner, Pose};
 use std::sync::atomic::AtomicBool;
 use terrain::catalogue::vehicle_sinkage;

@@ -14,7 +14,7 @@
 mod common;
 
 use plannerd::check::{connector_accepted, Obstacles};
-use plannerd::lattice::{Connector, Direction, Piece};
+use plannerd::{Connector, Direction, Piece};
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use std::sync::atomic::AtomicBool;
 use terrain::scenario::rough::{generate, RoughParams};

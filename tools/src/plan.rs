@@ -9,15 +9,15 @@ use costd::{BodyCostParams, Compiler, CompilerParams, Method};
 use offline::common::final_map;
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
 use offline::plan_field::{self, PlanField};
-use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::AttitudeLimits;
 use plannerd::Outcome;
+use plannerd::{diagnose_start, StartDiagnosis};
 use plannerd::{judge_support, EvidencePolicy, SupportEvidence};
 use std::process::ExitCode;
 
 use plannerd::assess::Assessment;
 use plannerd::check::Obstacles;
-use plannerd::lattice::Direction;
+use plannerd::Direction;
 use plannerd::{PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
 use stage::{ConfigArgs, Configs};
@@ -489,7 +489,7 @@ fn print_diagnosis(d: &StartDiagnosis) {
         });
     }
     println!("why        start pair inadmissible: {why}");
-    let show = |what: &str, n: Option<plannerd::diagnose::NearbyStart>| match n {
+    let show = |what: &str, n: Option<plannerd::NearbyStart>| match n {
         Some(n) => println!(
             "{what} --start {:.2},{:.2},{:.1}  ({:.2} m away)",
             n.pose.x_m,
@@ -531,7 +531,7 @@ fn print_summary(
     );
     println!("outcome    {shown_outcome}");
     if let (Some(so), Some(gd)) = (r.start_offset_m, r.goal_distance_m) {
-        let end = if gd <= plannerd::lattice::search::EXACT_GOAL_M {
+        let end = if gd <= plannerd::EXACT_GOAL_M {
             "at the goal"
         } else if gd <= planner.params().goal_tolerance_m {
             "within the goal tolerance: no exact final connection"
@@ -613,7 +613,7 @@ fn to_json(
     goal_tolerance_m: f64,
     exit_code: u8,
 ) -> JsonPlan {
-    let pose = |n: plannerd::diagnose::NearbyStart| [n.pose.x_m, n.pose.y_m, n.pose.psi_rad];
+    let pose = |n: plannerd::NearbyStart| [n.pose.x_m, n.pose.y_m, n.pose.psi_rad];
     let samples = r
         .route
         .as_ref()

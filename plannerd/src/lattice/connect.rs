@@ -257,7 +257,7 @@ fn dubins_csc(a: (f64, f64, f64), b: (f64, f64, f64), r: f64) -> Option<Vec<Piec
 
 /// The shortest CSC connection driven in `dir` from body pose `from` (x, y, ψ) to
 /// body pose `to`, arcs of radius `radius_m`; `None` when none verifies.
-pub fn connect_pose(
+pub(crate) fn connect_pose(
     from: (f64, f64, f64),
     to: (f64, f64, f64),
     dir: Direction,
@@ -282,7 +282,7 @@ pub fn connect_pose(
 /// point `to` (any final heading), the arc of radius `radius_m` turning at most
 /// `max_turn_rad`; `None` when the point is inside both turning circles or needs a
 /// larger turn. A point straight ahead (within 1e-6 m) gives a single straight.
-pub fn connect_point(
+pub(crate) fn connect_point(
     from: (f64, f64, f64),
     to: (f64, f64),
     dir: Direction,

@@ -296,13 +296,15 @@ fn sample_s(g: &Geometry, p: &PrimitiveParams) -> Vec<f64> {
     s
 }
 
-/// Whether a point lies in the rectangle of half extents (hl, hw) at pose (x, y, ψ).
-#[inline]
-pub fn in_rect(px: f64, py: f64, x: f64, y: f64, psi: f64, hl: f64, hw: f64) -> bool {
+/// Whether a point lies in the rectangle of half extents (hl, hw) at pose (x, y, ψ)
+/// (the tests' reference for [`in_rect_cs`]).
+#[cfg(test)]
+pub(crate) fn in_rect(px: f64, py: f64, x: f64, y: f64, psi: f64, hl: f64, hw: f64) -> bool {
     in_rect_cs(px, py, x, y, (psi.cos(), psi.sin()), hl, hw)
 }
 
-/// [`in_rect`] with (cos ψ, sin ψ) given (the same arithmetic, so the same answer).
+/// Whether a point lies in the rectangle of half extents (hl, hw) at pose (x, y, ψ),
+/// with (cos ψ, sin ψ) given.
 #[inline]
 fn in_rect_cs(px: f64, py: f64, x: f64, y: f64, (c, s): (f64, f64), hl: f64, hw: f64) -> bool {
     let (dx, dy) = (px - x, py - y);

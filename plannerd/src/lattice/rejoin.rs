@@ -23,7 +23,7 @@ use terrain::Heading;
 
 /// Rejoining the old route at one of its steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Join {
+pub(crate) struct Join {
     /// Index of the old route's step that starts at the joined state.
     pub step: usize,
     /// Travel direction of that step.
@@ -36,7 +36,7 @@ pub struct Join {
 impl Join {
     /// The continuation's cost for a state last driven in `d` (a gear change onto
     /// the joined step is charged like any other).
-    pub fn cost_from(&self, d: Direction, p: &PlannerParams) -> f64 {
+    pub(crate) fn cost_from(&self, d: Direction, p: &PlannerParams) -> f64 {
         let gear = if d == self.first_dir {
             0.0
         } else {
@@ -48,7 +48,7 @@ impl Join {
 
 /// The joinable states of a withdrawn route, by `cell · 8 + heading bin`.
 #[derive(Debug, Clone, Default)]
-pub struct RejoinTable {
+pub(crate) struct RejoinTable {
     joins: HashMap<u32, Join>,
 }
 
@@ -57,7 +57,7 @@ impl RejoinTable {
     /// before the one whose start cell is nearest `from_xy_m` (the repair's start)
     /// are behind the vehicle and never joined. Empty when the final connection is
     /// no longer accepted.
-    pub fn new<E: EdgeCosts, F: CostView + ?Sized>(
+    pub(crate) fn new<E: EdgeCosts, F: CostView + ?Sized>(
         old: &Route,
         inp: &SearchInputs<'_, E, F>,
         from_xy_m: (f64, f64),
@@ -124,7 +124,7 @@ impl RejoinTable {
     }
 
     /// The join at state (`cell`, `heading`), if any.
-    pub fn at(&self, cell: usize, heading: Heading) -> Option<Join> {
+    pub(crate) fn at(&self, cell: usize, heading: Heading) -> Option<Join> {
         self.joins.get(&key(cell, heading)?).copied()
     }
 }

@@ -28,7 +28,7 @@ use terrain::{Heading, Policy, VehicleParams};
 
 /// Why the lattice search stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SearchStop {
+pub(crate) enum SearchStop {
     /// A checked route reached the goal tolerance.
     Reached,
     /// The open list ran empty.
@@ -54,7 +54,7 @@ impl From<DStarStop> for SearchStop {
 
 /// Result of one lattice search.
 #[derive(Debug, Clone)]
-pub struct SearchResult {
+pub(crate) struct SearchResult {
     /// Why it stopped.
     pub stop: SearchStop,
     /// The route: to the goal when reached, else to the best state (if not the start).
@@ -91,7 +91,7 @@ fn rekey(ws: &mut Workspace, eps: f64) {
 }
 
 /// Everything the search reads.
-pub struct SearchInputs<'a, E: EdgeCosts, F: CostView + ?Sized = QueryField> {
+pub(crate) struct SearchInputs<'a, E: EdgeCosts, F: CostView + ?Sized = QueryField> {
     /// Query field.
     pub field: &'a F,
     /// Obstruction layer.
@@ -167,7 +167,7 @@ type KeyMap<V> = HashMap<u32, V, BuildHasherDefault<KeyHasher>>;
 /// arrays — 288 bytes per cell — would dominate the planner's memory). Cleared, not
 /// freed, between queries.
 #[derive(Debug, Clone, Default)]
-pub struct Workspace {
+pub(crate) struct Workspace {
     recs: KeyMap<Rec>,
     h: KeyMap<f64>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
@@ -195,7 +195,7 @@ impl Workspace {
 
     /// Heap bytes held (approximate for the hash maps: entries plus one control
     /// byte per bucket).
-    pub fn heap_bytes(&self) -> usize {
+    pub(crate) fn heap_bytes(&self) -> usize {
         self.recs.capacity() * (std::mem::size_of::<(u32, Rec)>() + 1)
             + self.h.capacity() * (std::mem::size_of::<(u32, f64)>() + 1)
             + self.heap.capacity() * std::mem::size_of::<Reverse<(u64, u32)>>()
@@ -367,7 +367,7 @@ impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
 /// at the focus costs none, and the cells ahead of it (the start, the forward seeds,
 /// the route) lie inside the settled region anyway. Only the expansion order
 /// changes: the settled cost-to-go, hence Π_g and the routes, are the same.
-pub fn seed_focus(
+pub(crate) fn seed_focus(
     geo: &GridGeometry,
     start_cell: usize,
     start_heading: Heading,
@@ -497,7 +497,7 @@ fn push_seeds<E: EdgeCosts>(
 
 /// Runs the search from the exact start pose `inp.start` (whose cell and nearest
 /// heading bin are `start_cell`, `start_heading`) towards `goal_xy_m`.
-pub fn search<E: EdgeCosts, F: CostView + ?Sized>(
+pub(crate) fn search<E: EdgeCosts, F: CostView + ?Sized>(
     inp: &SearchInputs<'_, E, F>,
     dstar: &mut DStarLite,
     ws: &mut Workspace,
