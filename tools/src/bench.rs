@@ -2,12 +2,13 @@
 //! and one machine-readable JSON line). Each benchmark is a subcommand of
 //! [`BenchCmd`]; this file holds the field benchmark.
 
+use super::bench_field::{measure_run, RebuildRun};
 use anyhow::Result;
 use clap::{Args, Subcommand};
-use costd::{Compiler, Method};
+use costd::Method;
 use serde::Serialize;
 use terrain::scenario::{self, Family};
-use terrain::{MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
+use terrain::{MapParams, TerrainMap};
 
 /// Benchmarks of `vctp bench`.
 #[derive(Subcommand)]
@@ -103,18 +104,8 @@ struct FieldReport {
     machine: Machine,
     map: String,
     cells: usize,
-    method: String,
-    policy: String,
-    /// Instruction set of the kernel (`scalar`, `avx2`).
-    simd: &'static str,
-    threads: usize,
-    reps: usize,
-    full_ms: f64,
-    full_ms_min: f64,
-    /// Process CPU per full rebuild (all threads), ms.
-    full_cpu_ms: f64,
-    selective_ms: f64,
-    selective_ms_min: f64,
+    #[serde(flatten)]
+    run: RebuildRun,
     selective_over_full: f64,
     recomputed_fraction: f64,
     recomputed_pairs: u64,
@@ -172,20 +163,10 @@ pub(crate) fn load_map(
 }
 
 fn field(args: &FieldArgs) -> Result<()> {
-    let threads = worker_threads();
     let (mut map, map_name) = bench_map(args)?;
     let g = *map.geometry();
     let policy = offline::common::load_policy(&args.policy)?;
-    let mut compiler = Compiler::new(
-        &VehicleParams::default(),
-        &policy,
-        args.method,
-        &SurfaceCatalogue::builtin(),
-        g.resolution_m,
-    )?
-    .with_simd(args.simd)?;
-    let reps = args.reps.max(1);
-    let fig = super::bench_field::measure(&mut compiler, &mut map, reps)?;
+    let (_, run, fig) = measure_run(&mut map, &policy, args.method, args.simd, args.reps)?;
     let (full_ms, selective_ms) = (fig.full_ms, fig.selective_ms);
     let (full_ms_min, selective_ms_min) = (fig.full_ms_min, fig.selective_ms_min);
     let (pairs, fraction, equal) = (
@@ -200,16 +181,7 @@ fn field(args: &FieldArgs) -> Result<()> {
         machine: Machine::detect(),
         map: map_name,
         cells: g.len(),
-        method: args.method.to_string(),
-        policy: policy.name.clone(),
-        simd: compiler.simd_level().name(),
-        threads,
-        reps,
-        full_ms,
-        full_ms_min,
-        full_cpu_ms: fig.full_cpu_ms,
-        selective_ms,
-        selective_ms_min,
+        run,
         selective_over_full: ratio,
         recomputed_fraction: fraction,
         recomputed_pairs: pairs,
@@ -224,11 +196,11 @@ fn field(args: &FieldArgs) -> Result<()> {
         println!(
             "field benchmark: {}, method {}, policy {}, kernel {}, {} threads, median of {} ({} × {})",
             report.map,
-            report.method,
-            report.policy,
-            report.simd,
-            threads,
-            reps,
+            report.run.method,
+            report.run.policy,
+            report.run.simd,
+            report.run.threads,
+            report.run.reps,
             report.machine.nproc,
             report.machine.cpu
         );
@@ -246,7 +218,7 @@ fn field(args: &FieldArgs) -> Result<()> {
         );
         println!(
             "{:<34} {:>7.3} ms",
-            "full field, process CPU (all thr.)", report.full_cpu_ms
+            "full field, process CPU (all thr.)", report.run.full_cpu_ms
         );
         println!(
             "{:<34} {:>7.3} ms {:>7.3} ms {:>7.1} ms  {}",

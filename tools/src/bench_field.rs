@@ -3,10 +3,11 @@
 //! patch at the map centre, then a bit-identity check against a full rebuild.
 
 use anyhow::Result;
-use costd::Compiler;
+use costd::{Compiler, Method, SimdLevel};
 use ipc_types::{MapCell, MapIncrementHeader};
+use serde::Serialize;
 use std::time::Instant;
-use terrain::TerrainMap;
+use terrain::{Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
 
 /// Edge of the selective-update patch, m.
 pub(crate) const PATCH_M: f32 = 2.0;
@@ -33,6 +34,59 @@ pub(crate) struct FieldFigures {
     pub recomputed_fraction: f64,
     /// After the last update the field equals a full rebuild bit for bit.
     pub selective_equals_full: bool,
+}
+
+/// What a field benchmark ran and its timings: the part of the `bench field` and
+/// `bench scale` reports they share.
+#[derive(Debug, Serialize)]
+pub(crate) struct RebuildRun {
+    pub method: String,
+    pub policy: String,
+    /// Instruction set of the kernel (`scalar`, `avx2`).
+    pub simd: &'static str,
+    pub threads: usize,
+    pub reps: usize,
+    pub full_ms: f64,
+    pub full_ms_min: f64,
+    /// Process CPU per full rebuild (all threads), ms.
+    pub full_cpu_ms: f64,
+    pub selective_ms: f64,
+    pub selective_ms_min: f64,
+}
+
+/// Builds the benchmark's compiler (built-in vehicle and catalogue, `policy`,
+/// `method`, kernel `simd`, at `map`'s resolution) and [`measure`]s it `reps` times;
+/// returns the compiler, the run for the report and all the figures.
+pub(crate) fn measure_run(
+    map: &mut TerrainMap,
+    policy: &Policy,
+    method: Method,
+    simd: SimdLevel,
+    reps: usize,
+) -> Result<(Compiler, RebuildRun, FieldFigures)> {
+    let reps = reps.max(1);
+    let mut compiler = Compiler::new(
+        &VehicleParams::default(),
+        policy,
+        method,
+        &SurfaceCatalogue::builtin(),
+        map.geometry().resolution_m,
+    )?
+    .with_simd(simd)?;
+    let fig = measure(&mut compiler, map, reps)?;
+    let run = RebuildRun {
+        method: method.to_string(),
+        policy: policy.name.clone(),
+        simd: compiler.simd_level().name(),
+        threads: super::bench::worker_threads(),
+        reps,
+        full_ms: fig.full_ms,
+        full_ms_min: fig.full_ms_min,
+        full_cpu_ms: fig.full_cpu_ms,
+        selective_ms: fig.selective_ms,
+        selective_ms_min: fig.selective_ms_min,
+    };
+    Ok((compiler, run, fig))
 }
 
 /// CPU time of all threads of this process so far, ns (from

@@ -7,14 +7,14 @@
 //! and the field. One table and one JSON line per map.
 
 use super::bench::{bar_full_ms, worker_threads, Machine};
-use super::bench_field::{measure, FieldFigures};
+use super::bench_field::{measure_run, RebuildRun};
 use crate::alloc_count::live_bytes;
 use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
-use costd::{Compiler, Method, SimdLevel};
+use costd::{Method, SimdLevel};
 use serde::Serialize;
 use terrain::scenario::rough::{self, RoughParams};
-use terrain::{Heading, MapParams, SurfaceCatalogue, TerrainMap, VehicleParams};
+use terrain::{Heading, MapParams, TerrainMap};
 
 /// Arguments of `vctp bench scale`.
 #[derive(ClapArgs)]
@@ -80,17 +80,8 @@ struct ScaleReport {
     cells: usize,
     pairs: usize,
     obstacles: usize,
-    method: String,
-    policy: String,
-    simd: &'static str,
-    threads: usize,
-    reps: usize,
-    full_ms: f64,
-    full_ms_min: f64,
-    /// Process CPU per full rebuild (all threads), ms.
-    full_cpu_ms: f64,
-    selective_ms: f64,
-    selective_ms_min: f64,
+    #[serde(flatten)]
+    run: RebuildRun,
     /// Full rebuild time per pair (median), ns.
     full_ns_per_pair: f64,
     recomputed_pairs: u64,
@@ -133,15 +124,7 @@ fn one(args: &Args, p: &RoughParams, policy: &terrain::Policy) -> Result<ScaleRe
     let map_bytes = live_bytes().saturating_sub(before_map);
     drop(gen.increments);
     let live_map = live_bytes();
-    let mut compiler = Compiler::new(
-        &VehicleParams::default(),
-        policy,
-        args.method,
-        &SurfaceCatalogue::builtin(),
-        g.resolution_m,
-    )?
-    .with_simd(args.simd)?;
-    let fig: FieldFigures = measure(&mut compiler, &mut map, args.reps)?;
+    let (compiler, run, fig) = measure_run(&mut map, policy, args.method, args.simd, args.reps)?;
     let live_compiler = live_bytes();
     let field = compiler.full(&map)?;
     let live_field = live_bytes();
@@ -166,16 +149,7 @@ fn one(args: &Args, p: &RoughParams, policy: &terrain::Policy) -> Result<ScaleRe
         cells: g.len(),
         pairs,
         obstacles: gen.obstacles,
-        method: args.method.to_string(),
-        policy: policy.name.clone(),
-        simd: compiler.simd_level().name(),
-        threads: worker_threads(),
-        reps: args.reps,
-        full_ms: fig.full_ms,
-        full_ms_min: fig.full_ms_min,
-        full_cpu_ms: fig.full_cpu_ms,
-        selective_ms: fig.selective_ms,
-        selective_ms_min: fig.selective_ms_min,
+        run,
         full_ns_per_pair: fig.full_ms * 1e6 / pairs as f64,
         recomputed_pairs: fig.recomputed_pairs,
         recomputed_fraction: fig.recomputed_fraction,
@@ -233,10 +207,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 r.size_m,
                 r.resolution_m,
                 r.cells,
-                r.full_ms,
+                r.run.full_ms,
                 r.bar_full_ms,
                 r.full_ns_per_pair,
-                r.selective_ms,
+                r.run.selective_ms,
                 r.heap.bytes_per_pair,
                 per(r.heap.map_bytes),
                 per(r.heap.field_bytes),

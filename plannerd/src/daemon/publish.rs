@@ -1,6 +1,7 @@
 //! Building `vctp/plan/routes` messages from the engine's emissions.
 
 use super::engine::Emission;
+use crate::assess::Assessment;
 use crate::field::CostView;
 use ipc_types::{RouteHeader, RouteSample, PROTOCOL_VERSION};
 
@@ -19,55 +20,19 @@ pub(super) struct StreamPosition {
     pub source_sent_ns: u64,
 }
 
-/// Route metrics as carried in the header (docs/design.md §7); NaN where a metric is
-/// unavailable (e.g. F̄ without observed support).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct WireMetrics {
-    /// T̄_known.
-    pub t_known: f64,
-    /// F̄.
-    pub f_bar: f64,
-    /// C_S.
-    pub c_s: f64,
-    /// C_Z.
-    pub c_z: f64,
-    /// Ū.
-    pub u_bar: f64,
-    /// Ḡ.
-    pub g_bar: f64,
-    /// Q_Θ.
-    pub q: f64,
-    /// Violations found by the independent checker.
-    pub violations: u32,
-}
-
-impl WireMetrics {
-    /// From an assessment.
-    pub(super) fn from_assessment(a: &crate::assess::Assessment) -> Self {
-        let m = &a.metrics;
-        Self {
-            t_known: m.t_known.unwrap_or(f64::NAN),
-            f_bar: m.f_bar.unwrap_or(f64::NAN),
-            c_s: m.c_s,
-            c_z: m.c_z,
-            u_bar: m.u_bar,
-            g_bar: m.g_bar,
-            q: m.q.unwrap_or(f64::NAN),
-            violations: a.violations.count(),
-        }
-    }
-
-    /// Writes the metrics into a header.
-    pub(super) fn write(&self, h: &mut RouteHeader) {
-        h.t_known = self.t_known;
-        h.f_bar = self.f_bar;
-        h.c_s = self.c_s;
-        h.c_z = self.c_z;
-        h.u_bar = self.u_bar;
-        h.g_bar = self.g_bar;
-        h.q = self.q;
-        h.violations = self.violations;
-    }
+/// Writes an assessment's metrics into a route header (docs/design.md §7): NaN where
+/// a metric is unavailable (e.g. F̄ without observed support), and the violations the
+/// independent checker found.
+pub(super) fn write_metrics(a: &Assessment, h: &mut RouteHeader) {
+    let m = &a.metrics;
+    h.t_known = m.t_known.unwrap_or(f64::NAN);
+    h.f_bar = m.f_bar.unwrap_or(f64::NAN);
+    h.c_s = m.c_s;
+    h.c_z = m.c_z;
+    h.u_bar = m.u_bar;
+    h.g_bar = m.g_bar;
+    h.q = m.q.unwrap_or(f64::NAN);
+    h.violations = a.violations.count();
 }
 
 /// The header of one route message (`seq` and `sent_ns` are set when sending).

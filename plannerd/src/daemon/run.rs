@@ -13,7 +13,7 @@ use super::engine::{goal_problem, supersedes, Emission, Engine, Job};
 use super::error::DaemonError;
 use super::field_mirror::{FieldChange, FieldMirror};
 use super::map_mirror::MapMirror;
-use super::publish::{route_header, route_samples, StreamPosition, WireMetrics};
+use super::publish::{route_header, route_samples, write_metrics, StreamPosition};
 use super::DaemonConfig;
 use crate::check::Obstacles;
 use crate::field::{AttitudeLimits, CompactField, CostView};
@@ -226,7 +226,7 @@ struct Daemon<'c> {
     /// Metrics of the held route, assessed when it was planned or repaired
     /// (retained messages repeat them: re-assessing on every update would cost
     /// the fine check each time).
-    metrics: Option<WireMetrics>,
+    metrics: Option<crate::assess::Assessment>,
     /// When each snapshot was last requested (requests are rate-limited, so a
     /// missing server costs at most one timeout per liveness interval).
     last_map_request: Option<Instant>,
@@ -599,13 +599,12 @@ impl Daemon<'_> {
         {
             self.metrics = self
                 .engine
-                .assess(route, field, map, obstacles, &self.config.catalogue)
-                .map(|a| WireMetrics::from_assessment(&a));
+                .assess(route, field, map, obstacles, &self.config.catalogue);
         }
         if e.route.is_none() {
             self.metrics = None;
-        } else if let Some(m) = &self.metrics {
-            m.write(&mut header);
+        } else if let Some(a) = &self.metrics {
+            write_metrics(a, &mut header);
         }
         let samples = route_samples(e);
         match self.routes.publish_slice(header, &samples) {
