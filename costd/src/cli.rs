@@ -59,13 +59,13 @@ pub fn config(args: Args) -> anyhow::Result<CostdConfig> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Started by the launcher: exit (cleanly) when it dies, leave no files.
     let prefix = args.prefix.clone();
-    ipc_types::transport::parent::run_stage(prefix.as_deref(), || run_daemon(args))
+    ipc_types::transport::parent::run_stage(prefix.as_deref(), |shutdown| {
+        run_daemon(args, shutdown)
+    })
 }
 
-fn run_daemon(args: Args) -> anyhow::Result<()> {
-    let config = config(args)?;
-    let shutdown = AtomicBool::new(false);
-    let summary = crate::daemon::run(config, &shutdown)?;
+fn run_daemon(args: Args, shutdown: &AtomicBool) -> anyhow::Result<()> {
+    let summary = crate::daemon::run(config(args)?, shutdown)?;
     println!("{}", summary.to_json());
     Ok(())
 }

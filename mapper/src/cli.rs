@@ -347,13 +347,14 @@ pub fn config(args: Args) -> anyhow::Result<MapperConfig> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Started by the launcher: exit (cleanly) when it dies, leave no files.
     let prefix = args.prefix.clone();
-    ipc_types::transport::parent::run_stage(prefix.as_deref(), || run_daemon(args))
+    ipc_types::transport::parent::run_stage(prefix.as_deref(), |shutdown| {
+        run_daemon(args, shutdown)
+    })
 }
 
-fn run_daemon(args: Args) -> anyhow::Result<()> {
-    let shutdown = AtomicBool::new(false);
+fn run_daemon(args: Args, shutdown: &AtomicBool) -> anyhow::Result<()> {
     if args.points {
-        let s = crate::daemon::run_live(&live_config(&args)?, &shutdown)?;
+        let s = crate::daemon::run_live(&live_config(&args)?, shutdown)?;
         tracing::info!(
             samples = s.samples,
             bad_samples = s.bad_samples,
@@ -365,7 +366,7 @@ fn run_daemon(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let config = config(args)?;
-    let summary = crate::daemon::run(config, &shutdown)?;
+    let summary = crate::daemon::run(config, shutdown)?;
     tracing::info!(
         scans = summary.bag.scans_read,
         scans_dropped = summary.bag.scans_dropped,

@@ -137,13 +137,13 @@ pub fn config(args: &Args) -> anyhow::Result<DaemonConfig> {
 /// stdout when it stops (docs/ipc.md §8).
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Started by the launcher: exit (cleanly) when it dies, leave no files.
-    ipc_types::transport::parent::run_stage(args.prefix.as_deref(), || run_daemon(&args))
+    ipc_types::transport::parent::run_stage(args.prefix.as_deref(), |shutdown| {
+        run_daemon(&args, shutdown)
+    })
 }
 
-fn run_daemon(args: &Args) -> anyhow::Result<()> {
-    let config = config(args)?;
-    let shutdown = AtomicBool::new(false);
-    let stats = daemon::run(&config, &shutdown)?;
+fn run_daemon(args: &Args, shutdown: &AtomicBool) -> anyhow::Result<()> {
+    let stats = daemon::run(&config(args)?, shutdown)?;
     println!("{}", stats.to_json());
     Ok(())
 }

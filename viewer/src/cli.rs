@@ -4,7 +4,6 @@
 use crate::daemon::{self, ViewerConfig};
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::atomic::AtomicBool;
 use terrain::Heading;
 
 /// One line of what the stage does (`--help`).
@@ -91,10 +90,8 @@ pub fn config(args: &Args) -> anyhow::Result<ViewerConfig> {
 /// Runs the stage until SIGINT/SIGTERM; prints its counters as one JSON line on
 /// stdout when it stops.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    ipc_types::transport::parent::run_stage(args.prefix.as_deref(), || {
-        let config = config(&args)?;
-        let shutdown = AtomicBool::new(false);
-        let counters = daemon::run(&config, &shutdown)?;
+    ipc_types::transport::parent::run_stage(args.prefix.as_deref(), |shutdown| {
+        let counters = daemon::run(&config(&args)?, shutdown)?;
         println!("{}", serde_json::to_string(&counters)?);
         Ok(())
     })

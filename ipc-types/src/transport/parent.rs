@@ -125,11 +125,18 @@ pub fn cleanup_after_exit(prefix: Option<&str>) {
 
 /// Runs a stage's body between the launcher watchdog ([`exit_with_parent`]) and
 /// the clean-up after its exit ([`cleanup_after_exit`]): the one wrapper of every
-/// stage's `run` (replayer, costd, plannerd), whether started as its own program
-/// or as `vctp <stage>`.
-pub fn run_stage<T, E>(prefix: Option<&str>, body: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
+/// stage's `run` (replayer, mapper, costd, plannerd, the Foxglove view, the simulated
+/// vehicle), whether started as its own program or as `vctp <stage>`. The body gets
+/// the stage's shutdown flag for its loop; nothing sets it here (a stage program
+/// stops on SIGINT/SIGTERM, which its loop handles), in-process callers such as
+/// tests call the loop with a flag of their own.
+pub fn run_stage<T, E>(
+    prefix: Option<&str>,
+    body: impl FnOnce(&AtomicBool) -> Result<T, E>,
+) -> Result<T, E> {
     exit_with_parent();
-    let result = body();
+    let shutdown = AtomicBool::new(false);
+    let result = body(&shutdown);
     cleanup_after_exit(prefix);
     result
 }

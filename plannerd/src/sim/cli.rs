@@ -3,7 +3,6 @@
 use super::run::{self as sim_run, SimConfig, MAX_RATE_HZ, MAX_TIME_SCALE, MIN_RATE_HZ};
 use super::tracker::TrackerParams;
 use crate::planner::Pose;
-use std::sync::atomic::AtomicBool;
 
 /// One line of what the stage does (`--help`).
 pub const ABOUT: &str = "A simulated vehicle: follows the newest route on vctp/plan/routes with \
@@ -78,10 +77,8 @@ pub fn config(args: &Args) -> anyhow::Result<SimConfig> {
 /// Runs the simulated vehicle until SIGINT/SIGTERM (or `--exit-after-arrival-s`);
 /// prints its counters as one JSON line on stdout when it stops.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    ipc_types::transport::parent::run_stage(args.prefix.as_deref(), || {
-        let config = config(&args)?;
-        let shutdown = AtomicBool::new(false);
-        let stats = sim_run::run(&config, &shutdown)?;
+    ipc_types::transport::parent::run_stage(args.prefix.as_deref(), |shutdown| {
+        let stats = sim_run::run(&config(&args)?, shutdown)?;
         println!("{}", stats.to_json());
         Ok(())
     })
