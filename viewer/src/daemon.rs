@@ -305,19 +305,14 @@ pub fn run(config: &ViewerConfig, shutdown: &AtomicBool) -> Result<Counters, Vie
     let mut rates = Rates::new(config);
     let waitset = create_waitset()?;
     let _guards = [
-        waitset
-            .attach_notification(inputs.increments.listener())
-            .map_err(attach_error)?,
-        waitset
-            .attach_notification(inputs.costs.listener())
-            .map_err(attach_error)?,
-        waitset
-            .attach_notification(inputs.routes.listener())
-            .map_err(attach_error)?,
-        waitset
-            .attach_notification(inputs.poses.listener())
-            .map_err(attach_error)?,
-    ];
+        inputs.increments.listener(),
+        inputs.costs.listener(),
+        inputs.routes.listener(),
+        inputs.poses.listener(),
+    ]
+    .into_iter()
+    .map(|l| waitset.attach_notification(l).map_err(attach_error))
+    .collect::<Result<Vec<_>, _>>()?;
     let mut liveness = Throttle::new(duration_ns(LIVENESS_INTERVAL));
     let result = (|| -> Result<(), ViewerError> {
         while !shutdown.load(Ordering::Relaxed) {

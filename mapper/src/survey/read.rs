@@ -554,6 +554,22 @@ pub fn auto_fill_edge_m(density_per_m2: f64, resolution_m: f64) -> f64 {
     (3.0 * spacing).max(3.0 * resolution_m).min(100.0)
 }
 
+/// The progress of pass `pass` (0-based) of `passes` over a file of `declared`
+/// points, as points read of all passes and points to read in all.
+fn pass_progress<'a>(
+    progress: &'a mut dyn FnMut(u64, u64),
+    declared: u64,
+    pass: u64,
+    passes: u64,
+) -> impl FnMut(u64, u64) + 'a {
+    move |done, _| {
+        progress(
+            declared.saturating_mul(pass).saturating_add(done),
+            declared.saturating_mul(passes),
+        )
+    }
+}
+
 /// Reads `path` into a fusion over the grid of its kept points' extent (or of
 /// `options.crop`): a first pass measures the extent and checks the heights
 /// ([`checks::normalised`]), a second fuses. `progress` is called with (points
@@ -578,7 +594,7 @@ pub fn fuse_las(
         &info,
         keep,
         options.batch_points,
-        &mut |done, _| progress(done, declared.saturating_mul(2)),
+        &mut pass_progress(progress, declared, 0, 2),
         &mut |points, codes| {
             low.add(points, codes);
             Ok(())
@@ -644,12 +660,7 @@ pub fn fuse_las(
         &info,
         keep,
         options.batch_points,
-        &mut |done, _| {
-            progress(
-                declared.saturating_add(done),
-                declared.saturating_mul(passes),
-            )
-        },
+        &mut pass_progress(progress, declared, 1, passes),
         &mut |points, _| {
             let stats = if surface_model {
                 fusion.bin_pass(points)
@@ -675,12 +686,7 @@ pub fn fuse_las(
             &info,
             keep,
             options.batch_points,
-            &mut |done, _| {
-                progress(
-                    declared.saturating_mul(2).saturating_add(done),
-                    declared.saturating_mul(3),
-                )
-            },
+            &mut pass_progress(progress, declared, 2, 3),
             &mut |points, _| {
                 overhead += fusion.classify_pass(points) as u64;
                 Ok(())
