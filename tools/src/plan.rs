@@ -473,7 +473,8 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
             goal,
             planner.vehicle(),
             args.full_map,
-        )?;
+        )
+        .with_context(|| format!("cannot write the figure {}", out.display()))?;
         eprintln!("wrote {}", out.display());
     }
     Ok(code)

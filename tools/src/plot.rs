@@ -4,7 +4,6 @@
 //! vehicle footprint every few metres. Drawn with `plotters` (bitmap backend) and an
 //! embedded font, so no system fonts are needed.
 
-use anyhow::{anyhow, Result};
 use plannerd::Pose;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -46,8 +45,19 @@ pub(crate) fn register_font() {
     });
 }
 
-pub(crate) fn pe<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("drawing the figure: {e}")
+/// Why a figure was not drawn: plotters' error in words (the bitmap backend writes
+/// the PNG when the figure is presented, so a file that cannot be written shows
+/// here too; the caller names the file).
+#[derive(Debug, thiserror::Error)]
+#[error("drawing the figure: {0}")]
+pub(crate) struct PlotError(String);
+
+/// What a figure's results return.
+type Result<T, E = PlotError> = std::result::Result<T, E>;
+
+/// A plotters error as a [`PlotError`].
+pub(crate) fn pe<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError(e.to_string())
 }
 
 /// Route colours (distinct, colour-blind friendly order).
