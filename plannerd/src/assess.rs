@@ -33,7 +33,7 @@ pub struct Metrics {
     pub c_f: f64,
     /// Route fraction whose attitude was checked: the support under the vehicle
     /// fitted, on observed or inferred cells (the evidence of
-    /// [`crate::evidence`]).
+    /// [`crate::judge_support`]).
     pub support_checked: f64,
     /// Route fraction with fitted support where a contact stands on an inferred
     /// (interpolated) cell: `support_checked − c_f`.

@@ -89,7 +89,7 @@ pub(crate) fn reason_phrases(
 
 /// How many candidate start poses [`diagnose_start`] puts to its `leads` check
 /// before it gives up (each check is a short, budgeted search).
-pub(crate) const MAX_START_PROBES: usize = 32;
+pub const MAX_START_PROBES: usize = 32;
 
 /// Diagnoses `start` on `field`, searching admissible lattice poses within
 /// `radius_m` of the start position, nearest first; a candidate is suggested only

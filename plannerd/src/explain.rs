@@ -56,7 +56,7 @@ pub struct FrontierMix {
 
 impl FrontierMix {
     /// `(words, count)` of every cause present, most frequent first (ties: the order
-    /// of [`blocked_by`]).
+    /// of the route-flag bits, as [`flags_in_words`] names them).
     pub fn ranked(&self) -> Vec<(&'static str, usize)> {
         let mut v: Vec<(&'static str, usize)> = self
             .by_flag()

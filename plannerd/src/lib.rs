@@ -49,7 +49,7 @@ pub use assess::{assess, AssessInputs, Assessment, Metrics};
 pub use baseline::astar_cost;
 pub use bounds::{primitive_work, MAX_SWEPT_ENTRIES, MAX_SWEPT_VISITS};
 pub use check::{fine_check, Obstacles, Violations};
-pub use diagnose::{diagnose_start, NearbyStart, StartDiagnosis};
+pub use diagnose::{diagnose_start, NearbyStart, StartDiagnosis, MAX_START_PROBES};
 pub use dstar::{DStarLite, EdgeCosts, CANCEL_CHECK_EVERY};
 pub use error::{AssessError, PlanError};
 pub use evidence::{judge as judge_support, EvidencePolicy, SupportEvidence};

@@ -36,7 +36,7 @@ pub struct RouteSample {
 
 /// A checked route: an optional start connection from the exact requested pose into
 /// the lattice, the primitive sequence, and an optional final connection to the exact
-/// goal position (see [`crate::lattice::connect`]).
+/// goal position (see `plannerd/src/lattice/connect.rs`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Route {
     /// Start connection (exact start pose → first lattice state); `None` when the
@@ -65,7 +65,7 @@ pub struct Route {
 }
 
 impl Route {
-    /// Builds samples from primitive steps (speeds left at 0; see [`crate::speed`]).
+    /// Builds samples from primitive steps (speeds left at 0; see [`crate::speed_profile`]).
     pub fn from_steps(
         steps: Vec<RouteStep>,
         prims: &PrimitiveSet,

@@ -30,7 +30,7 @@ pub struct Args {
     /// Simulated seconds per wall second of the vehicle (e.g. 4: it drives four
     /// times as fast).
     #[arg(long, default_value_t = 1.0,
-          value_parser = ipc_types::bounds::bounded_f64(0.01, plannerd::sim::run::MAX_TIME_SCALE, ""))]
+          value_parser = ipc_types::bounds::bounded_f64(0.01, plannerd::sim::MAX_TIME_SCALE, ""))]
     pub time_scale: f64,
 }
 

@@ -6,12 +6,12 @@
 //! clock (tests).
 //!
 //! It lives in plannerd because it drives plannerd's routes with plannerd's
-//! progress rules ([`crate::progress`]); it is a separate process all the same.
-//! The motion is pure ([`tracker`]); the IPC loop is [`run`].
+//! progress rules (`plannerd/src/progress.rs`); it is a separate process all the same.
+//! The motion is pure ([`Tracker`]); the IPC loop is [`run`].
 
 pub mod cli;
-pub mod run;
-pub mod tracker;
+mod run;
+mod tracker;
 
-pub use run::{run, SimConfig, SimError, SimStats};
+pub use run::{run, SimConfig, SimError, SimStats, MAX_RATE_HZ, MAX_TIME_SCALE, MIN_RATE_HZ};
 pub use tracker::{Tracker, TrackerMode, TrackerParams, VehicleState};
