@@ -267,30 +267,11 @@ impl HygieneArgs {
     }
 }
 
-/// Parses `X0,Y0,WIDTH_M,HEIGHT_M` (finite; extent > 0 and ≤ 100 km).
+/// Parses `X0,Y0,WIDTH_M,HEIGHT_M` (finite; extent > 0 and ≤ 100 km): the rectangle
+/// of `--crop` ([`Crop::parse`]), named `--grid`.
 pub fn parse_grid(s: &str) -> Result<[f64; 4], String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f64>()
-                .map_err(|e| format!("--grid {s:?}: {p:?}: {e}"))
-        })
-        .collect::<Result<_, _>>()?;
-    let [x0, y0, w, h] = v[..] else {
-        return Err(format!("--grid {s:?}: expected X0,Y0,WIDTH_M,HEIGHT_M"));
-    };
-    if !v.iter().all(|x| x.is_finite() && x.abs() <= 1e7) {
-        return Err(format!(
-            "--grid {s:?}: values must be finite and |v| <= 1e7 m"
-        ));
-    }
-    if !(w > 0.0 && h > 0.0 && w <= 1e5 && h <= 1e5) {
-        return Err(format!(
-            "--grid {s:?}: WIDTH_M and HEIGHT_M must be in (0, 100000]"
-        ));
-    }
-    Ok([x0, y0, w, h])
+    let r = Crop::parse("--grid", s).map_err(|e| e.0)?;
+    Ok([r.x0_m, r.y0_m, r.width_m, r.height_m])
 }
 
 /// The live configuration the flags describe (`--points --grid …`).
