@@ -9,15 +9,15 @@ use costd::{BodyCostParams, Compiler, CompilerParams, Method};
 use offline::common::final_map;
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
 use offline::plan_field::{self, PlanField};
-use plannerd::diagnose::{diagnose_start, StartDiagnosis};
 use plannerd::AttitudeLimits;
 use plannerd::Outcome;
+use plannerd::{diagnose_start, StartDiagnosis};
 use plannerd::{judge_support, EvidencePolicy, SupportEvidence};
 use std::process::ExitCode;
 
 use plannerd::assess::Assessment;
 use plannerd::check::Obstacles;
-use plannerd::lattice::Direction;
+use plannerd::Direction;
 use plannerd::{PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
 use stage::{ConfigArgs, Configs};
@@ -196,9 +196,7 @@ pub fn main(args: Args) -> ExitCode {
 
 /// Everything read and validated before planning.
 struct Prepared {
-    policy: terrain::Policy,
-    vehicle: terrain::VehicleParams,
-    catalogue: terrain::SurfaceCatalogue,
+    configs: Configs,
     map: terrain::TerrainMap,
     start: Pose,
     goal: (f64, f64),
@@ -213,11 +211,7 @@ fn prepare(args: &Args) -> Result<Prepared> {
             offline::common::refuse_overwriting_inputs(flag, out, &inputs)?;
         }
     }
-    let Configs {
-        policy,
-        vehicle,
-        catalogue,
-    } = args.config.load()?;
+    let configs = args.config.load()?;
     let (map, info) = final_map(&args.map)?;
     let start = match (&args.start, &info) {
         (Some(s), _) => {
@@ -266,9 +260,9 @@ fn prepare(args: &Args) -> Result<Prepared> {
     body.validate()
         .context("--body-weight must be finite and >= 0, --lateral-priority finite and > 0")?;
     let compiler = FieldSetup {
-        vehicle: &vehicle,
-        policy: &policy,
-        catalogue: &catalogue,
+        vehicle: &configs.vehicle,
+        policy: &configs.policy,
+        catalogue: &configs.catalogue,
         method: args.method,
         params: CompilerParams {
             body,
@@ -277,9 +271,7 @@ fn prepare(args: &Args) -> Result<Prepared> {
     }
     .compiler(&map)?;
     Ok(Prepared {
-        policy,
-        vehicle,
-        catalogue,
+        configs,
         map,
         start,
         goal,
@@ -289,9 +281,11 @@ fn prepare(args: &Args) -> Result<Prepared> {
 
 fn run(args: &Args, p: Prepared) -> Result<u8> {
     let Prepared {
-        policy,
-        vehicle,
-        catalogue,
+        configs: Configs {
+            policy,
+            vehicle,
+            catalogue,
+        },
         map,
         start,
         goal,
@@ -479,7 +473,8 @@ fn run(args: &Args, p: Prepared) -> Result<u8> {
             goal,
             planner.vehicle(),
             args.full_map,
-        )?;
+        )
+        .with_context(|| format!("cannot write the figure {}", out.display()))?;
         eprintln!("wrote {}", out.display());
     }
     Ok(code)
@@ -495,7 +490,7 @@ fn print_diagnosis(d: &StartDiagnosis) {
         });
     }
     println!("why        start pair inadmissible: {why}");
-    let show = |what: &str, n: Option<plannerd::diagnose::NearbyStart>| match n {
+    let show = |what: &str, n: Option<plannerd::NearbyStart>| match n {
         Some(n) => println!(
             "{what} --start {:.2},{:.2},{:.1}  ({:.2} m away)",
             n.pose.x_m,
@@ -537,7 +532,7 @@ fn print_summary(
     );
     println!("outcome    {shown_outcome}");
     if let (Some(so), Some(gd)) = (r.start_offset_m, r.goal_distance_m) {
-        let end = if gd <= plannerd::lattice::search::EXACT_GOAL_M {
+        let end = if gd <= plannerd::EXACT_GOAL_M {
             "at the goal"
         } else if gd <= planner.params().goal_tolerance_m {
             "within the goal tolerance: no exact final connection"
@@ -619,7 +614,7 @@ fn to_json(
     goal_tolerance_m: f64,
     exit_code: u8,
 ) -> JsonPlan {
-    let pose = |n: plannerd::diagnose::NearbyStart| [n.pose.x_m, n.pose.y_m, n.pose.psi_rad];
+    let pose = |n: plannerd::NearbyStart| [n.pose.x_m, n.pose.y_m, n.pose.psi_rad];
     let samples = r
         .route
         .as_ref()

@@ -8,8 +8,8 @@
 //! `vctp/vehicle/pose`), on Ctrl-C / SIGTERM, or at `--timeout-s`.
 
 use crate::summary::summarize;
+use crate::RunError;
 use crate::{run_pipeline, run_prefix, PipelineOptions, Timeline};
-use anyhow::{bail, Result};
 use clap::Args as ClapArgs;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -133,24 +133,32 @@ pub struct Args {
 
 impl Args {
     /// The pipeline options these arguments describe.
-    pub fn options(&self) -> Result<PipelineOptions> {
+    pub fn options(&self) -> Result<PipelineOptions, RunError> {
         if !(self.rate.is_finite() && self.rate >= 0.0) {
-            bail!("--rate {} must be finite and >= 0", self.rate);
+            return Err(RunError::Flag {
+                flag: "--rate",
+                value: self.rate,
+                must: "finite and >= 0",
+            });
         }
         if !(self.timeout_s.is_finite() && self.timeout_s > 0.0) {
-            bail!("--timeout-s {} must be a positive number", self.timeout_s);
+            return Err(RunError::Flag {
+                flag: "--timeout-s",
+                value: self.timeout_s,
+                must: "a positive number",
+            });
         }
         let bag = match self.bag.clone() {
             Some(bag) => {
-                let mut config = offline::map_from_bag::mapper_config(
-                    bag,
-                    self.topic.clone(),
-                    self.frame.clone(),
-                    self.resolution,
-                    self.bag_config.clone(),
-                    None,
-                    &self.hygiene,
-                );
+                let mut config = mapper::cli::BagReadArgs {
+                    topic: self.topic.clone(),
+                    frame: self.frame.clone(),
+                    config: self.bag_config.clone(),
+                    surfaces: None,
+                    resolution: self.resolution,
+                    hygiene: self.hygiene.clone(),
+                }
+                .mapper_config(bag);
                 // The support model of `vctp map from-bag`, with the body band of
                 // the vehicle that plans.
                 config.fuse.fusion.surface = self.support.surface()?;
@@ -192,7 +200,7 @@ impl Args {
 }
 
 /// Runs the pipeline and prints the summary.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<(), RunError> {
     let opts = args.options()?;
     if let Some(p) = &args.prefix {
         crate::supervisor::refuse_prefix_in_use(p)?;
@@ -214,26 +222,25 @@ pub fn run(args: Args) -> Result<()> {
             // Stopping a live run is how it normally ends.
             return Ok(());
         }
-        bail!("interrupted");
+        return Err(RunError::Interrupted);
     }
     if report.timed_out {
-        bail!(
-            "the replay did not finish within {} s",
-            opts.timeout.as_secs_f64()
-        );
+        return Err(RunError::TimedOut {
+            timeout_s: opts.timeout.as_secs_f64(),
+        });
     }
     if opts.vehicle.is_some() || opts.live.is_some() {
         // With a vehicle the run succeeds when it has arrived at the goal.
         let v = crate::vehicle::report_vehicle(&report, opts.json);
         if v.arrived == 0 {
-            bail!("the vehicle did not arrive at the goal");
+            return Err(RunError::NotArrived);
         }
         return Ok(());
     }
     // The exit code reflects the route outcome: the last route event must carry a
     // reached route.
     match report.routes.last() {
-        None => bail!("plannerd published no route event"),
+        None => Err(RunError::NoRouteEvent),
         Some(r)
             if r.header.outcome != ipc_types::RouteOutcome::Reached.code()
                 || !matches!(
@@ -245,14 +252,14 @@ pub fn run(args: Args) -> Result<()> {
                     )
                 ) =>
         {
-            let why = crate::timeline::why(r.header.flags)
+            let why = plannerd::flags_in_words(r.header.flags)
                 .map(|w| format!(": {w}"))
                 .unwrap_or_default();
-            bail!(
-                "the route failed: the last route event is {} with outcome {}{why}",
-                crate::timeline::event_name(r.header.event),
-                crate::timeline::outcome_name(r.header.outcome)
-            )
+            Err(RunError::RouteFailed {
+                event: crate::timeline::event_name(r.header.event),
+                outcome: crate::timeline::outcome_name(r.header.outcome),
+                why,
+            })
         }
         Some(_) => Ok(()),
     }

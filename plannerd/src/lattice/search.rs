@@ -1,46 +1,13 @@
 //! Vehicle-state lattice search over (x, y, ψ, d) (docs/design.md §6, paper Eq. 4).
 //!
-//! Weighted A* (ε = `heuristic_weight`, default 1) with the D* Lite cost-to-go of the
-//! state's cell as heuristic, settled on demand, in the phases of the flood schedule
-//! (docs/design.md §6): after `flood_after_expansions` the open list is re-keyed with
-//! ε = `flood_heuristic_weight`; after `flood_expansions` more the search starts
-//! again from the start at ε (the plain search, within the remaining budget). The D* Lite edge price (length × mean
-//! endpoint K, cheapest admissible direction) is close to, but not a strict lower
-//! bound on, the lattice's ∫K ds along a primitive (a lattice arc may cross cells and
-//! heading bins the grid edge does not, and the goal is reached within a tolerance),
-//! so the heuristic is treated as near-admissible: the search keeps a closed set
-//! without re-opening and does not claim optimality (the paper makes no such claim
-//! either). Ties are broken by state index, so the search is deterministic.
-//!
-//! Successors: the six primitives of the state's body heading; a primitive whose
-//! direction differs from the state's adds the gear change penalty L_g. A primitive
-//! is rejected if any K sample leaves the grid or enters an inadmissible pair, or if
-//! the conservative swept-rectangle check finds an obstruction.
-//!
-//! Exact endpoints (docs/design.md §6; decision recorded in docs/decisions.md):
-//! - **Start**: the search is seeded, not at the snapped start cell, but at the
-//!   lattice states reached by a start connection from the exact requested pose: a
-//!   shortest Dubins CSC curve of the turning radius, forward or reverse, to the
-//!   start cell's neighbours along the nearest heading bin (up to
-//!   `start_connect_m`, at the nearest bin's heading). Each connection is sampled
-//!   and checked like a primitive (admissible cell–heading pairs, swept rectangle)
-//!   and its m(d)·∫K ds is the seed's g. A start that is already a lattice pose is
-//!   seeded directly. Only when no connection is admissible does the search start
-//!   from the snap (cell centre, nearest bin; the route then begins up to 0.14 m
-//!   and 22.5° away, reported as the start offset).
-//! - **Goal** (Hybrid-A*-style analytic expansion): every expanded state within
-//!   `analytic_radius_m` of the goal tries a final connection to the goal
-//!   *position* (any heading): an arc of the turning radius of at most
-//!   `analytic_max_turn_rad` then a straight, in the state's direction and then the
-//!   other (gear change). The first that passes the primitive checks and whose whole
-//!   route passes the fine checker is returned (`Reached`, exact). States within the
-//!   goal tolerance are expanded like any other; the first one whose route passes the
-//!   fine checker becomes the fallback (replaced by a later one at least a cell
-//!   closer to the goal), returned as `Reached` when no exact connection is found
-//!   within `exact_goal_expansions` further expansions or the search ends.
-//!
-//! A candidate route is checked as a whole by the fine checker; if it fails, it is
-//! discarded and the search resumes within its budget.
+//! Weighted A* with the D* Lite cost-to-go of the state's cell as heuristic, in the
+//! phases of the flood schedule; near-admissible, so a closed set without re-opening
+//! and no claim of optimality; ties broken by state index (deterministic). Successors
+//! are the six primitives of the state's body heading. The search is seeded by start
+//! connections from the exact pose and ends by analytic goal connections, with the
+//! goal tolerance as fallback; a candidate route is accepted only when the fine
+//! checker passes it whole, else the search resumes within its budget. The rules in
+//! full: docs/design.md §6, "The lattice search's rules".
 
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
@@ -61,7 +28,7 @@ use terrain::{Heading, Policy, VehicleParams};
 
 /// Why the lattice search stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SearchStop {
+pub(crate) enum SearchStop {
     /// A checked route reached the goal tolerance.
     Reached,
     /// The open list ran empty.
@@ -87,7 +54,7 @@ impl From<DStarStop> for SearchStop {
 
 /// Result of one lattice search.
 #[derive(Debug, Clone)]
-pub struct SearchResult {
+pub(crate) struct SearchResult {
     /// Why it stopped.
     pub stop: SearchStop,
     /// The route: to the goal when reached, else to the best state (if not the start).
@@ -124,7 +91,7 @@ fn rekey(ws: &mut Workspace, eps: f64) {
 }
 
 /// Everything the search reads.
-pub struct SearchInputs<'a, E: EdgeCosts, F: CostView + ?Sized = QueryField> {
+pub(crate) struct SearchInputs<'a, E: EdgeCosts, F: CostView + ?Sized = QueryField> {
     /// Query field.
     pub field: &'a F,
     /// Obstruction layer.
@@ -200,7 +167,7 @@ type KeyMap<V> = HashMap<u32, V, BuildHasherDefault<KeyHasher>>;
 /// arrays — 288 bytes per cell — would dominate the planner's memory). Cleared, not
 /// freed, between queries.
 #[derive(Debug, Clone, Default)]
-pub struct Workspace {
+pub(crate) struct Workspace {
     recs: KeyMap<Rec>,
     h: KeyMap<f64>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
@@ -228,7 +195,7 @@ impl Workspace {
 
     /// Heap bytes held (approximate for the hash maps: entries plus one control
     /// byte per bucket).
-    pub fn heap_bytes(&self) -> usize {
+    pub(crate) fn heap_bytes(&self) -> usize {
         self.recs.capacity() * (std::mem::size_of::<(u32, Rec)>() + 1)
             + self.h.capacity() * (std::mem::size_of::<(u32, f64)>() + 1)
             + self.heap.capacity() * std::mem::size_of::<Reverse<(u64, u32)>>()
@@ -400,7 +367,7 @@ impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
 /// at the focus costs none, and the cells ahead of it (the start, the forward seeds,
 /// the route) lie inside the settled region anyway. Only the expansion order
 /// changes: the settled cost-to-go, hence Π_g and the routes, are the same.
-pub fn seed_focus(
+pub(crate) fn seed_focus(
     geo: &GridGeometry,
     start_cell: usize,
     start_heading: Heading,
@@ -530,7 +497,7 @@ fn push_seeds<E: EdgeCosts>(
 
 /// Runs the search from the exact start pose `inp.start` (whose cell and nearest
 /// heading bin are `start_cell`, `start_heading`) towards `goal_xy_m`.
-pub fn search<E: EdgeCosts, F: CostView + ?Sized>(
+pub(crate) fn search<E: EdgeCosts, F: CostView + ?Sized>(
     inp: &SearchInputs<'_, E, F>,
     dstar: &mut DStarLite,
     ws: &mut Workspace,
