@@ -319,6 +319,18 @@ mod tests {
         h.rect_w = 4;
         h.rect_h = 3;
         assert!(check_cost_update(&h, 12).is_err());
+        // docs/ipc.md §4.3: the marker carries the map's geometry; an all-zero
+        // geometry (as in "no field yet") is invalid, and an empty rectangle is
+        // valid at any position.
+        let zero = CostUpdateHeader {
+            schema_version: 1,
+            flags: cost_flags::RESYNC | cost_flags::SNAPSHOT_DUE,
+            ..Default::default()
+        };
+        assert!(check_cost_update(&zero, 0).is_err());
+        h.flags = cost_flags::RESYNC | cost_flags::SNAPSHOT_DUE;
+        (h.rect_i0, h.rect_j0, h.rect_w, h.rect_h) = (9, 9, 0, 0);
+        assert_eq!(check_cost_update(&h, 0), Ok(()));
     }
 
     #[test]

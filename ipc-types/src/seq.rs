@@ -261,6 +261,45 @@ mod tests {
         assert_eq!(t.observe(A, 2), SeqEvent::InOrder);
     }
 
+    /// docs/ipc.md §5.2: the rules apply in their listed order, and a snapshot does
+    /// not change the known publisher id.
+    #[test]
+    fn rule_order_and_publisher_id_across_a_resync() {
+        // Publisher id known: a queued seq 1 after a resync is a restart (rule 5
+        // before rule 6), not stale.
+        let mut t = SeqTracker::new();
+        assert_eq!(t.observe(A, 4), SeqEvent::LateJoin { got: 4 });
+        t.resync_to(9);
+        assert_eq!(t.observe(A, 1), SeqEvent::Restart { got: 1 });
+        assert_eq!(t.observe(A, 2), SeqEvent::InOrder);
+        // No publisher id known (snapshot before any sample): seq 1 is stale, and
+        // its id is learnt from it.
+        let mut t = SeqTracker::new();
+        t.resync_to(9);
+        assert_eq!(t.observe(A, 1), SeqEvent::Stale { last: 9, got: 1 });
+        assert_eq!(
+            t.observe(B, 10),
+            SeqEvent::Restart { got: 10 },
+            "A was learnt"
+        );
+        // The id kept after a snapshot is the one of the sample that caused it.
+        let mut t = SeqTracker::new();
+        t.observe(A, 1);
+        assert!(t.observe(A, 5).needs_resync());
+        t.resync_to(7);
+        assert_eq!(t.observe(A, 8), SeqEvent::InOrder);
+        t.resync_to(20);
+        assert_eq!(t.observe(B, 21), SeqEvent::Restart { got: 21 });
+        // A new publisher is a restart even with the expected seq (rule 2 before 3).
+        let mut t = SeqTracker::new();
+        t.observe(A, 1);
+        assert_eq!(t.observe(B, 2), SeqEvent::Restart { got: 2 });
+        // After a "no map yet" snapshot (resync to 0) seq 1 is simply next.
+        let mut t = SeqTracker::new();
+        t.resync_to(0);
+        assert_eq!(t.observe(A, 1), SeqEvent::InOrder, "resync to 0: 1 is next");
+    }
+
     #[test]
     fn counter_starts_at_one() {
         let mut c = SeqCounter::new();
