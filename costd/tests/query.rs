@@ -405,3 +405,84 @@ fn missing_or_uncatalogued_labels_count_as_unknown_evidence() {
     let q = at(&compile(&map, Method::Vctp, "A"), CI, CJ, 5);
     assert!((q.t - 0.5 * 0.90).abs() < 0.006 && q.u == 0.5, "{q:?}");
 }
+
+/// docs/ipc.md §4.4 "Values of a pair", over every pair of a map with rough
+/// ground, holes, an obstruction, steep parts and the map edge, for every method:
+/// no NaN anywhere, K = +inf exactly when reasons != 0 (finite K >= 1 otherwise),
+/// and an unknown pair has F = T = 0, U = 1 (surface methods) or 0, zero
+/// attitude/residual/departure and none of reason bits 0-3.
+#[test]
+fn pair_values_follow_the_contract() {
+    let map = map_from(W, H, |i, j| {
+        let hole = (8..=11).contains(&i) && (10..=14).contains(&j);
+        let hole2 = (i + 2 * j) % 17 == 0;
+        if hole || hole2 {
+            return ipc_types::MapCell::UNOBSERVED;
+        }
+        // Rough, with a steep band (pitch/roll exclusions) and a step (residual).
+        let mut z = 0.02 * ((i * 7 + j * 13) % 5) as f32;
+        if i > 28 {
+            z += 0.3 * (i - 28) as f32;
+        }
+        if j > 22 && i < 10 {
+            z += 0.5;
+        }
+        let sid = ((i + j) % 9) as u8; // 0 and 8 included: unlabelled and catalogued
+        let mut c = cell(z, sid, 0.25 + 0.05 * ((i * j) % 10) as f32);
+        if (i, j) == (20, 5) {
+            c.flags |= cell_flags::OBSTRUCTION;
+        }
+        c
+    });
+    let mut seen = (0u32, 0u32, 0u32, 0u32); // admissible, inadmissible, unknown, unknown + reasons
+    for method in Method::ALL {
+        let f = compile(&map, method, "A");
+        for j in 0..H {
+            for i in 0..W {
+                for h in 0..8u8 {
+                    let q = at(&f, i, j, h);
+                    let vals = [q.f, q.t, q.u, q.pitch_rad, q.roll_rad, q.rho_m, q.delta_m];
+                    assert!(
+                        vals.iter().all(|v| v.is_finite()),
+                        "{method} ({i},{j},{h}) {q:?}"
+                    );
+                    assert!(!q.k.is_nan(), "{method} ({i},{j},{h}) {q:?}");
+                    assert_eq!(
+                        q.k.is_infinite(),
+                        q.reasons != 0,
+                        "{method} ({i},{j},{h}) {q:?}"
+                    );
+                    if q.reasons == 0 {
+                        assert!(q.k >= 1.0, "{method} ({i},{j},{h}) {q:?}");
+                        seen.0 += 1;
+                    } else {
+                        seen.1 += 1;
+                    }
+                    if q.unknown == 1 {
+                        let u = if method.surface() == costd::SurfaceQuery::None {
+                            0.0
+                        } else {
+                            1.0
+                        };
+                        assert_eq!((q.f, q.t, q.u), (0.0, 0.0, u), "{method} ({i},{j},{h})");
+                        assert_eq!(
+                            (q.pitch_rad, q.roll_rad, q.rho_m, q.delta_m),
+                            (0.0, 0.0, 0.0, 0.0),
+                            "{method} ({i},{j},{h})"
+                        );
+                        assert_eq!(q.reasons & 0x0f, 0, "{method} ({i},{j},{h})");
+                        seen.2 += 1;
+                        if q.reasons != 0 {
+                            seen.3 += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The map exercises every case.
+    assert!(
+        seen.0 > 0 && seen.1 > 0 && seen.2 > 0 && seen.3 > 0,
+        "{seen:?}"
+    );
+}

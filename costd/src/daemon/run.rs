@@ -417,7 +417,7 @@ impl Daemon<'_> {
                 return Ok(());
             }
         };
-        if header.seq == 0 {
+        if ipc_types::snapshot::is_no_map_yet(&header, cells.len()) {
             info!(why, "upstream has no map yet");
             self.tracker.resync_to(0);
             self.needs_resync = false;

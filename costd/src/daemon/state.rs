@@ -234,6 +234,13 @@ impl CostState {
                 "a map snapshot must be a NEW_MAP patch covering the whole grid".into(),
             )));
         }
+        // `seq` 0 means "no map yet" (docs/ipc.md §4.8), which has no cells: a map
+        // with cells and `seq` 0 would leave the stream position undefined.
+        if header.seq == 0 {
+            return Err(StateError::Header(ipc_types::HeaderError::Geometry(
+                "a map snapshot with cells must have seq >= 1 (seq 0 is \"no map yet\")".into(),
+            )));
+        }
         self.compiler_for(header.resolution_m)?;
         let t_apply = Instant::now();
         let mut map = TerrainMap::new(geometry_of(header), header.map_id, MapParams::default())?;
@@ -421,6 +428,11 @@ mod tests {
         assert!(applied.reset);
         assert_eq!(st.map_seq(), 42);
         assert!(st.field().unwrap().bit_equal(&full_of(&map)));
+        // Cells with seq 0 are neither a map nor "no map yet" (docs/ipc.md §4.8).
+        h.seq = 0;
+        assert!(st.load_snapshot(&h, &cells).is_err());
+        assert_eq!(st.map_seq(), 42, "a refused snapshot changes nothing");
+        h.seq = 42;
         // A partial patch is not a snapshot.
         h.patch_w -= 1;
         assert!(st
