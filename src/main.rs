@@ -33,6 +33,9 @@ enum Command {
     /// What runs under a prefix: nodes (alive or dead), services, and the rate and
     /// newest message of each output stream.
     Status(launcher::cli::status::Args),
+    /// Print the cost updates and route events of a running pipeline as they
+    /// arrive (the `vctp run` timeline of any pipeline).
+    Watch(launcher::cli::watch::Args),
     /// Check a foreign implementation of a stage against the contract:
     /// `vctp conform costd -- COMMAND …` (exit 0 only when every check passes).
     Conform(tools::conform::Args),
@@ -138,6 +141,9 @@ fn main() -> ExitCode {
             Ok(code) => return std::process::ExitCode::from(code),
             Err(e) => Err(e.into()),
         },
+        Command::Watch(args) => launcher::cli::watch::run(&args)
+            .map(|_| ())
+            .map_err(Into::into),
         Command::Conform(args) => match tools::conform::run(&args) {
             Ok(code) => return std::process::ExitCode::from(code),
             Err(e) => Err(e.into()),

@@ -16,8 +16,9 @@ of the protocol is kept:
   field yet" (`SNAPSHOT`, map_seq 0, empty) before the first map.
 Model, per cell and heading bin h: the support slope along h from the neighbours
 (central difference) is the pitch, across h the roll; inadmissible (reasons) where
-|pitch| > 25°, |roll| > 15°, the cell or a neighbour is unobserved-outside the grid
-(outside), or an obstruction lies within 1.5 m (clearance); K = 1 + 2·F with
+|pitch| > 25°, |roll| > 15°, the cell lies on the grid's border (outside), or an
+obstruction lies within 1.5 m (clearance); an unobserved neighbour leaves the
+support unknown (not excluded, U = 1); K = 1 + 2·F + U with
 F = max(|pitch|/25°, |roll|/15°)².
 
 `--break layout|seq|resync` makes it wrong on purpose (tests of `vctp conform`):
@@ -76,7 +77,7 @@ class Map:
         self.obstruction[rows, cols] = (c["flags"] & OBSTRUCTION != 0) | step
 
     def field(self):
-        """(K, reasons, pitch, roll) arrays of shape (h, w, 8)."""
+        """(K, reasons, pitch, roll, unknown) arrays of shape (h, w, 8)."""
         H, W = self.h, self.w
         zp = np.pad(self.z, 1, constant_values=np.nan)
         reach = int(math.ceil(CLEARANCE_M / self.res))
@@ -90,24 +91,29 @@ class Map:
         reasons = np.zeros((H, W, 8), dtype=np.uint8)
         pitch = np.zeros((H, W, 8), dtype=np.float32)
         roll = np.zeros((H, W, 8), dtype=np.float32)
+        unk = np.zeros((H, W, 8), dtype=np.uint8)
         gx = (zp[1:-1, 2:] - zp[1:-1, :-2]) / (2 * self.res)
         gy = (zp[2:, 1:-1] - zp[:-2, 1:-1]) / (2 * self.res)
+        # A cell on the grid's border has a neighbour outside the map (reason
+        # outside); elsewhere an unobserved neighbour only leaves the support
+        # unknown: not excluded, priced by U = 1 (docs/ipc.md §4.4).
+        border = np.zeros((H, W), dtype=bool)
+        border[0, :] = border[-1, :] = border[:, 0] = border[:, -1] = True
+        unknown = (np.isnan(gx) | np.isnan(gy)) & ~border
         for b in range(8):
             psi = 2 * math.pi * b / 8
-            along = gx * math.cos(psi) + gy * math.sin(psi)
-            across = -gx * math.sin(psi) + gy * math.cos(psi)
+            along = np.nan_to_num(gx * math.cos(psi) + gy * math.sin(psi))
+            across = np.nan_to_num(-gx * math.sin(psi) + gy * math.cos(psi))
             p, r = np.arctan(along), np.arctan(across)
-            outside = np.isnan(along) | np.isnan(across)
-            bad = (np.abs(np.nan_to_num(p)) > PITCH_MAX) * R_PITCH \
-                + (np.abs(np.nan_to_num(r)) > ROLL_MAX) * R_ROLL \
-                + near * R_CLEARANCE + outside * R_OUTSIDE
-            f = np.maximum(np.abs(np.nan_to_num(p)) / PITCH_MAX,
-                           np.abs(np.nan_to_num(r)) / ROLL_MAX) ** 2
-            kk = (1.0 + 2.0 * np.minimum(f, 1.0)).astype(np.float32)
+            bad = (np.abs(p) > PITCH_MAX) * R_PITCH + (np.abs(r) > ROLL_MAX) * R_ROLL \
+                + near * R_CLEARANCE + border * R_OUTSIDE
+            f = np.maximum(np.abs(p) / PITCH_MAX, np.abs(r) / ROLL_MAX) ** 2
+            kk = (1.0 + 2.0 * np.minimum(f, 1.0) + 1.0 * unknown).astype(np.float32)
             kk[bad != 0] = np.inf
             k[:, :, b], reasons[:, :, b] = kk, bad.astype(np.uint8)
-            pitch[:, :, b], roll[:, :, b] = np.nan_to_num(p), np.nan_to_num(r)
-        return k, reasons, pitch, roll
+            pitch[:, :, b], roll[:, :, b] = p, r
+            unk[:, :, b] = unknown
+        return k, reasons, pitch, roll, unk
 
 
 def main():
@@ -163,13 +169,15 @@ def main():
              "requests": 0}
 
     def field_cells(i0, j0, w, h):
-        k, reasons, pitch, roll = state["field"]
+        k, reasons, pitch, roll, unknown = state["field"]
         out = np.zeros(w * h, dtype=CELL)
         sl = (slice(j0, j0 + h), slice(i0, i0 + w))
         out["k"] = k[sl].reshape(-1, 8)
         out["reasons"] = reasons[sl].reshape(-1, 8)
         out["pitch"] = pitch[sl].reshape(-1, 8)
         out["roll"] = roll[sl].reshape(-1, 8)
+        out["unknown"] = unknown[sl].reshape(-1, 8)
+        out["u"] = unknown[sl].reshape(-1, 8)
         return out
 
     def header(flags, i0, j0, w, h, source_sent_ns=0):

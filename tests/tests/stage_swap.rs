@@ -132,3 +132,34 @@ fn the_python_plannerd_swapped_in_reaches_the_goal() {
     assert_eq!(last["outcome"], "reached", "{last}");
     assert_eq!(last["map_seq"], n, "{last}");
 }
+
+/// The reference foreign costd (tests/python/ref_costd.py, a numpy cost model of
+/// its own written from docs/ipc.md) in place of costd, with the project's plannerd
+/// and a simulated vehicle whose sensors reveal the parked vehicle: planned,
+/// withdrawn, repaired from the vehicle's pose, arrived.
+#[test]
+fn the_python_costd_swapped_in_reaches_and_repairs() {
+    let _wd = Watchdog::new("stage swap python costd", Duration::from_secs(240));
+    let dir = ScratchDir::new(&unique_prefix("swappyc"));
+    let map = dir.join("hidden-object-0.mcap");
+    write_scenario(Family::HiddenObject, 0, &map);
+    let costd = format!(
+        "costd={} {}/python/ref_costd.py",
+        vctp_tests::python_env::python().display(),
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut p = ProcBuilder::new("vctp run --stage python costd", bin("vctp"))
+        .arg("run")
+        .arg("--map")
+        .arg(map.as_os_str())
+        .args(["--rate", "4", "--vehicle-sim", "--time-scale", "5"])
+        .args(["--sensor-range-m", "8", "--json", "--stage", &costd])
+        .spawn();
+    p.expect_success(Duration::from_secs(200));
+    let v = json_lines(&p.all_lines(Duration::from_secs(5)));
+    let summary = v.iter().find(|x| x["type"] == "summary").expect("summary");
+    let events = &summary["route_events"];
+    assert!(events["withdrawn"].as_u64().unwrap_or(0) >= 1, "{summary}");
+    assert_eq!(events["repaired"], events["withdrawn"], "{summary}");
+    assert_eq!(events["arrived"], 1, "{summary}");
+}

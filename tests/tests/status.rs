@@ -97,3 +97,35 @@ fn status_of_an_empty_prefix_says_so_and_fails() {
         p.stderr_text()
     );
 }
+
+/// `vctp watch`: the cost updates and route events of a hand-started pipeline, one
+/// JSON line each, until `--count` messages.
+#[test]
+fn watch_prints_the_streams_of_a_pipeline() {
+    use terrain::scenario::Family;
+    use vctp_tests::pipeline::{replayer, write_scenario, Client};
+    let _wd = Watchdog::new("watch", Duration::from_secs(120));
+    let prefix = unique_prefix("watch");
+    let _ipc = IpcCleanup::new(&prefix);
+    let dir = vctp_tests::ScratchDir::new(&prefix);
+    let map = dir.join("hidden-object-0.mcap");
+    let info = write_scenario(Family::HiddenObject, 0, &map);
+    let (_costd, _plannerd) = start_daemons(&prefix, &[]);
+    let mut watch = ProcBuilder::new("vctp watch", bin("vctp"))
+        .args(["watch", "--prefix", &prefix, "--count", "5", "--json"])
+        .args(["--timeout-s", "60"])
+        .spawn();
+    let mut client = Client::new(&prefix);
+    client.send_goal(1, &info);
+    let _replayer = replayer(&prefix, &map, 0.0).spawn();
+    watch.expect_success(Duration::from_secs(90));
+    let lines = vctp_tests::json_lines(&watch.all_lines(Duration::from_secs(2)));
+    assert!(lines.len() >= 5, "{lines:?}");
+    assert!(lines.iter().any(|l| l["type"] == "cost"), "{lines:?}");
+    assert!(
+        lines
+            .iter()
+            .all(|l| l["type"] == "cost" || l["type"] == "route"),
+        "{lines:?}"
+    );
+}
