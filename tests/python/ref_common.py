@@ -2,7 +2,9 @@
 ref_plannerd.py), from docs/ipc.md §4.1-§4.4 and §4.8."""
 
 import ctypes
+import sys
 
+import iceoryx2 as iox2
 import numpy as np
 
 from iceoryx2_client import GRID_PREFIX_FIELDS
@@ -95,3 +97,34 @@ def map_cells_of(ptr, n):
     """The n MapCells at address ptr as a numpy array (copied)."""
     buf = (ctypes.c_uint8 * (n * 16)).from_address(ptr)
     return np.frombuffer(buf, dtype=MAP_CELL, count=n).copy()
+
+
+def stage_node(prefix, name):
+    """The stage's node under `prefix` (iceoryx2's own log at Error), or exits 2
+    with a message when no prefix is given (neither --prefix nor VCTP_PREFIX)."""
+    if not prefix:
+        print(f"{name}: give --prefix or VCTP_PREFIX", file=sys.stderr)
+        sys.exit(2)
+    iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
+    config = iox2.config.default()
+    config.global_cfg.prefix = iox2.FileName.new(prefix)
+    return (iox2.NodeBuilder.new().name(iox2.NodeName.new(name))
+            .config(config).create(iox2.ServiceType.Ipc))
+
+
+def stream(node, name, payload, header, buffer, publishers):
+    """A stream service with the settings of docs/ipc.md §2.1 (history 1, safe
+    overflow, 8 subscribers); `header` None for a fixed payload without one."""
+    b = node.service_builder(iox2.ServiceName.new(name)).publish_subscribe(payload)
+    if header is not None:
+        b = b.user_header(header)
+    return (b.enable_safe_overflow(True).history_size(1).subscriber_max_buffer_size(buffer)
+            .max_publishers(publishers).max_subscribers(8).open_or_create())
+
+
+def snapshot_service(node, name, payload, header):
+    """A snapshot service (request-response, docs/ipc.md §2.1, §5.4): requests
+    `SnapshotRequest`, responses `header` + [`payload`]."""
+    return (node.service_builder(iox2.ServiceName.new(name))
+            .request_response(SnapshotRequest, iox2.Slice[payload]).response_header(header)
+            .max_clients(8).max_active_requests_per_client(1).open_or_create())

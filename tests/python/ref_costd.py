@@ -40,7 +40,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from iceoryx2_client import monotonic_ns, open_event  # noqa: E402
 from ref_common import (CELL, FULL, NEW_MAP, RESET, SNAPSHOT, CellCost,  # noqa: E402
                         CostUpdateHeader, MapCell, MapIncrementHeader, SnapshotRequest,
-                        map_cells_of)
+                        map_cells_of, snapshot_service, stage_node, stream)
 
 import iceoryx2 as iox2  # noqa: E402
 
@@ -124,41 +124,22 @@ def main():
     ap.add_argument("--break", dest="broken", choices=["none", "layout", "seq", "resync"],
                     default="none", help="break one rule on purpose (tests)")
     a = ap.parse_args()
-    if not a.prefix:
-        print("ref_costd: give --prefix or VCTP_PREFIX", file=sys.stderr)
-        return 2
+    node = stage_node(a.prefix, "py_costd")
 
-    iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
-    config = iox2.config.default()
-    config.global_cfg.prefix = iox2.FileName.new(a.prefix)
-    node = (iox2.NodeBuilder.new().name(iox2.NodeName.new("py_costd"))
-            .config(config).create(iox2.ServiceType.Ipc))
-
-    def stream(name, payload, header, buffer):
-        return (node.service_builder(iox2.ServiceName.new(name)).publish_subscribe(payload)
-                .user_header(header).enable_safe_overflow(True).history_size(1)
-                .subscriber_max_buffer_size(buffer).max_publishers(1).max_subscribers(8)
-                .open_or_create())
-
-    def snapshot_service(name, payload, header):
-        return (node.service_builder(iox2.ServiceName.new(name))
-                .request_response(SnapshotRequest, iox2.Slice[payload]).response_header(header)
-                .max_clients(8).max_active_requests_per_client(1).open_or_create())
-
-    inc_svc = stream("vctp/map/increments", iox2.Slice[MapCell], MapIncrementHeader, 32)
+    inc_svc = stream(node, "vctp/map/increments", iox2.Slice[MapCell], MapIncrementHeader, 32, 1)
     increments = inc_svc.subscriber_builder().buffer_size(32).create()
     inc_listener = open_event(node, "vctp/map/increments").listener_builder().create()
-    map_snap = snapshot_service("vctp/map/snapshot", MapCell, MapIncrementHeader)
+    map_snap = snapshot_service(node, "vctp/map/snapshot", MapCell, MapIncrementHeader)
     map_client = map_snap.client_builder().create()
     map_snap_notifier = (open_event(node, "vctp/map/snapshot").notifier_builder()
                          .default_event_id(iox2.EventId.new(1)).create())
     cell_type = WrongCellCost if a.broken == "layout" else CellCost
-    cost_svc = stream("vctp/cost/updates", iox2.Slice[cell_type], CostUpdateHeader, 16)
+    cost_svc = stream(node, "vctp/cost/updates", iox2.Slice[cell_type], CostUpdateHeader, 16, 1)
     costs = (cost_svc.publisher_builder().initial_max_slice_len(4096)
              .allocation_strategy(iox2.AllocationStrategy.PowerOfTwo).create())
     cost_notifier = (open_event(node, "vctp/cost/updates").notifier_builder()
                      .default_event_id(iox2.EventId.new(1)).create())
-    cost_snap = snapshot_service("vctp/cost/snapshot", CellCost, CostUpdateHeader)
+    cost_snap = snapshot_service(node, "vctp/cost/snapshot", CellCost, CostUpdateHeader)
     server = (cost_snap.server_builder().initial_max_slice_len(32 * 1024)
               .allocation_strategy(iox2.AllocationStrategy.PowerOfTwo).create())
     snap_listener = open_event(node, "vctp/cost/snapshot").listener_builder().create()

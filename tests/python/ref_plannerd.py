@@ -36,7 +36,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from iceoryx2_client import GoalRequest, RouteHeader, RouteSample, monotonic_ns, open_event  # noqa: E402
 from ref_common import (FULL, RESET, SNAPSHOT_DUE, CellCost, CostUpdateHeader,  # noqa: E402
-                        SnapshotRequest, cells_of)
+                        SnapshotRequest, cells_of, snapshot_service, stage_node, stream)
 
 import iceoryx2 as iox2  # noqa: E402
 
@@ -128,39 +128,20 @@ def main():
     ap.add_argument("--prefix", default=os.environ.get("VCTP_PREFIX"), help="iceoryx2 prefix")
     ap.add_argument("--policy", default="A", help="accepted for the launcher; unused")
     a = ap.parse_args()
-    if not a.prefix:
-        print("ref_plannerd: give --prefix or VCTP_PREFIX", file=sys.stderr)
-        return 2
+    node = stage_node(a.prefix, "py_plannerd")
 
-    iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
-    config = iox2.config.default()
-    config.global_cfg.prefix = iox2.FileName.new(a.prefix)
-    node = (iox2.NodeBuilder.new().name(iox2.NodeName.new("py_plannerd"))
-            .config(config).create(iox2.ServiceType.Ipc))
-
-    def stream(name, payload, header, buffer, publishers):
-        """A stream service with the settings of docs/ipc.md §2.1 (history 1)."""
-        b = node.service_builder(iox2.ServiceName.new(name)).publish_subscribe(payload)
-        if header is not None:
-            b = b.user_header(header)
-        return (b.enable_safe_overflow(True).history_size(1).subscriber_max_buffer_size(buffer)
-                .max_publishers(publishers).max_subscribers(8).open_or_create())
-
-    costs_svc = stream("vctp/cost/updates", iox2.Slice[CellCost], CostUpdateHeader, 16, 1)
+    costs_svc = stream(node, "vctp/cost/updates", iox2.Slice[CellCost], CostUpdateHeader, 16, 1)
     costs = costs_svc.subscriber_builder().buffer_size(16).create()
     cost_listener = open_event(node, "vctp/cost/updates").listener_builder().create()
-    goals_svc = stream("vctp/plan/goals", GoalRequest, None, 16, 8)
+    goals_svc = stream(node, "vctp/plan/goals", GoalRequest, None, 16, 8)
     goals = goals_svc.subscriber_builder().buffer_size(16).create()
     goal_listener = open_event(node, "vctp/plan/goals").listener_builder().create()
-    routes_svc = stream("vctp/plan/routes", iox2.Slice[RouteSample], RouteHeader, 32, 1)
+    routes_svc = stream(node, "vctp/plan/routes", iox2.Slice[RouteSample], RouteHeader, 32, 1)
     routes = (routes_svc.publisher_builder().initial_max_slice_len(2048)
               .allocation_strategy(iox2.AllocationStrategy.PowerOfTwo).create())
     route_notifier = (open_event(node, "vctp/plan/routes").notifier_builder()
                       .default_event_id(iox2.EventId.new(1)).create())
-    snap_svc = (node.service_builder(iox2.ServiceName.new("vctp/cost/snapshot"))
-                .request_response(SnapshotRequest, iox2.Slice[CellCost])
-                .response_header(CostUpdateHeader)
-                .max_clients(8).max_active_requests_per_client(1).open_or_create())
+    snap_svc = snapshot_service(node, "vctp/cost/snapshot", CellCost, CostUpdateHeader)
     snap_client = snap_svc.client_builder().create()
     snap_notifier = (open_event(node, "vctp/cost/snapshot").notifier_builder()
                      .default_event_id(iox2.EventId.new(1)).create())
