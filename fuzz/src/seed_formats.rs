@@ -1,7 +1,7 @@
 //! Seeds of the decoder targets other than the increment and recording ones: small
 //! valid inputs built with the formats' own writers (CDR, MCAP, sqlite3, LAS/LAZ,
 //! GeoTIFF, ESRI ASCII, TOML, the live payloads), plus slices of the real files
-//! of `VCTP_REALDATA` (or `/work/shared/realdata`) when that folder exists. Every
+//! of the folder named by `VCTP_REALDATA` when it is set and exists. Every
 //! seed is written under the corpus directory only (git-ignored).
 
 use mapper::dem::geotiff::{geokey_directory, write_geotiff};
@@ -294,9 +294,7 @@ fn las_file(path: &Path, version: (u8, u8), format: u8, crs: &Crs) -> Result<Vec
 
 /// The real-data folder, if there is one.
 fn realdata() -> Option<PathBuf> {
-    let dir = std::env::var_os("VCTP_REALDATA")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/work/shared/realdata"));
+    let dir = PathBuf::from(std::env::var_os("VCTP_REALDATA")?);
     dir.is_dir().then_some(dir)
 }
 
