@@ -7,8 +7,8 @@
 //! would only repeat the refusal. Such a stage, or one that has used up its
 //! restarts, is reported with `gave_up` and the last line it logged, and the
 //! launcher ends the run. Stages are started with
-//! [`ipc_types::transport::parent::EXIT_WITH_PARENT_ENV`] so that they shut down
-//! when the launcher dies.
+//! [`ipc_types::transport::parent::EXIT_WITH_PARENT_ENV`] and a stdin pipe whose
+//! end-of-file tells them at once that the launcher died.
 
 use crate::LaunchError;
 use iceoryx2_bb_posix::process::{Process, ProcessId};
@@ -168,12 +168,16 @@ fn spawn(spec: &StageSpec, last_line: &Arc<Mutex<String>>) -> Result<Child, Laun
     };
     let mut child = Command::new(&spec.program)
         .args(&spec.args)
-        .stdin(Stdio::null())
+        // The stage's stdin is a pipe whose write end only this process holds (in
+        // the `Child`, until it is reaped): when the launcher dies, even by
+        // `kill -9`, the stage reads end-of-file at once (`parent::exit_with_parent`).
+        .stdin(Stdio::piped())
         .stdout(stdout)
         .stderr(Stdio::piped())
         .env("VCTP_LOG", &spec.log)
         .envs(spec.env.iter().map(|(k, v)| (k, v)))
         .env(ipc_types::transport::parent::EXIT_WITH_PARENT_ENV, "1")
+        .env(ipc_types::transport::parent::PARENT_STDIN_ENV, "1")
         .spawn()
         .map_err(|source| LaunchError::Spawn {
             stage: spec.name.to_string(),

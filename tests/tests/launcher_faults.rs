@@ -1,6 +1,9 @@
-//! Launcher faults (issue 13): `kill -9` of `vctp run` leaves no stage process and
-//! no file of its prefix; a prefix already in use is refused; a recording the
-//! replayer refuses ends the run at once with a non-zero exit naming the stage.
+//! Launcher faults (issues 13, 24): `kill -9` of `vctp run` leaves no stage process
+//! and no file of its prefix, also while costd is busy with a large field (the
+//! time until every stage is gone is printed; docs/reliability.md records it);
+//! a prefix already in use is refused; a recording the replayer refuses ends the
+//! run at once with a non-zero exit naming the stage; processes started by hand
+//! with an explicit `--prefix` leave no file after a normal exit.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;
@@ -132,6 +135,146 @@ fn kill_9_of_the_launcher_leaves_no_stage_and_no_file() {
     assert!(
         files.is_empty(),
         "left in /dev/shm or /tmp/iceoryx2: {files:?}"
+    );
+}
+
+/// Kills `p` with SIGKILL and waits (at most 5 s, the watchdog of the check) until
+/// every pid of `stages` is gone; prints when each went. Returns the slowest time.
+fn kill_and_time_stages(p: &mut Proc, stages: &[u32]) -> Duration {
+    let names: Vec<String> = stages
+        .iter()
+        .map(|s| {
+            let cmd = std::fs::read(format!("/proc/{s}/cmdline")).unwrap_or_default();
+            let words: Vec<String> = cmd
+                .split(|&b| b == 0)
+                .map(|w| String::from_utf8_lossy(w).into_owned())
+                .collect();
+            words.get(1).cloned().unwrap_or_default()
+        })
+        .collect();
+    p.kill9();
+    let killed = Instant::now();
+    let end = killed + Duration::from_secs(5);
+    let mut gone: Vec<Option<Duration>> = vec![None; stages.len()];
+    while gone.iter().any(Option::is_none) && Instant::now() < end {
+        for (i, &s) in stages.iter().enumerate() {
+            if gone[i].is_none() && !alive(s) {
+                gone[i] = Some(killed.elapsed());
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let report: Vec<String> = names
+        .iter()
+        .zip(&gone)
+        .map(|(n, g)| format!("{n}: {g:?}"))
+        .collect();
+    eprintln!(
+        "after kill -9 of the launcher, stages gone: {}",
+        report.join(", ")
+    );
+    let left: Vec<&String> = names
+        .iter()
+        .zip(&gone)
+        .filter(|(_, g)| g.is_none())
+        .map(|(n, _)| n)
+        .collect();
+    assert!(
+        left.is_empty(),
+        "stages {left:?} outlived the launcher by 5 s"
+    );
+    gone.into_iter().flatten().max().unwrap_or_default()
+}
+
+#[test]
+fn kill_9_of_the_launcher_while_costd_is_busy_takes_every_stage_promptly() {
+    let _serial = serial();
+    let _wd = Watchdog::new("launcher kill -9, busy costd", Duration::from_secs(180));
+    let prefix = unique_prefix("kill9busy");
+    let _cleanup = IpcCleanup::new(&prefix);
+    let dir = ScratchDir::new(&prefix);
+    let map = dir.join("rough.mcap");
+    // 80 m at 0.2 m: 1.28 M pairs per increment, each a full rebuild (≈ 0.5 s in
+    // costd's debug build), so a kill lands while costd computes.
+    let mut scen = ProcBuilder::new("vctp scenario", bin("vctp"))
+        .args(["scenario", "rough", "--size-m", "80", "--resolution", "0.2"])
+        .args(["--seed", "3", "--out"])
+        .arg(map.as_os_str())
+        .spawn();
+    scen.expect_success(Duration::from_secs(120));
+    let mut p = run(&map, &prefix, "2");
+    let stages = wait_started(&mut p);
+    std::thread::sleep(Duration::from_millis(2500));
+    let slowest = kill_and_time_stages(&mut p, &stages);
+    eprintln!("slowest stage gone {slowest:?} after kill -9");
+    let end = Instant::now() + Duration::from_secs(5);
+    while !prefix_files(&prefix).is_empty() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let files = prefix_files(&prefix);
+    assert!(
+        files.is_empty(),
+        "left in /dev/shm or /tmp/iceoryx2: {files:?}"
+    );
+}
+
+/// SIGINT, then waits for a clean exit (code 0).
+fn interrupt(p: &mut Proc) {
+    let pid = iceoryx2_bb_posix::process::ProcessId::new(p.pid() as _);
+    let _ = iceoryx2_bb_posix::process::Process::from_pid(pid)
+        .send_signal(iceoryx2_bb_posix::signal::Signal::Interrupt);
+    let status = p.wait_timeout(Duration::from_secs(20)).expect("no exit");
+    assert!(
+        status.success(),
+        "{}: {status}\n{}",
+        p.name(),
+        p.stderr_text()
+    );
+}
+
+#[test]
+fn processes_started_by_hand_with_a_prefix_leave_no_file() {
+    let _serial = serial();
+    let _wd = Watchdog::new("explicit prefix, no file", Duration::from_secs(180));
+    let prefix = unique_prefix("byhand");
+    let _cleanup = IpcCleanup::new(&prefix);
+    let dir = ScratchDir::new(&prefix);
+    let map = dir.join("cross.mcap");
+    write_scenario(Family::CrossSlope, 0, &map);
+    // Stages by hand, stopped one after the other and both at once.
+    let (mut costd, mut plannerd) = vctp_tests::pipeline::start_daemons(&prefix, &[]);
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(!prefix_files(&prefix).is_empty(), "no files were created");
+    interrupt(&mut costd);
+    interrupt(&mut plannerd);
+    assert_eq!(
+        prefix_files(&prefix),
+        Vec::<String>::new(),
+        "stages by hand"
+    );
+    // The clients: a goal nobody answers, a watch that times out.
+    let mut goal = ProcBuilder::new("vctp goal", bin("vctp"))
+        .args([
+            "goal", "--prefix", &prefix, "--start", "1,1,0", "--goal", "5,5",
+        ])
+        .args(["--timeout-s", "0.5"])
+        .spawn();
+    let _ = goal
+        .wait_timeout(Duration::from_secs(30))
+        .expect("goal hung");
+    assert_eq!(prefix_files(&prefix), Vec::<String>::new(), "vctp goal");
+    let mut watch = ProcBuilder::new("vctp watch", bin("vctp"))
+        .args(["watch", "--prefix", &prefix, "--timeout-s", "0.5"])
+        .spawn();
+    watch.expect_success(Duration::from_secs(30));
+    assert_eq!(prefix_files(&prefix), Vec::<String>::new(), "vctp watch");
+    // A whole run under the explicit prefix.
+    let mut p = run(&map, &prefix, "0");
+    p.expect_success(Duration::from_secs(120));
+    assert_eq!(
+        prefix_files(&prefix),
+        Vec::<String>::new(),
+        "vctp run --prefix"
     );
 }
 

@@ -226,6 +226,10 @@ impl Daemon<'_> {
             // from `vctp/cost/snapshot` after a `SNAPSHOT_DUE` update. The field
             // here is the one of the last published update.
             self.serve_snapshots()?;
+            // A backlog of field updates must not delay a shutdown request.
+            if ipc_types::transport::parent::stop_requested() {
+                break;
+            }
             let Some(sample) = self.increments.receive()? else {
                 break;
             };

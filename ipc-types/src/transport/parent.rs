@@ -2,20 +2,24 @@
 //! (docs/design.md §11 "Launcher faults").
 //!
 //! The launcher (`vctp run`, `vctp stress`) starts each stage with
-//! [`EXIT_WITH_PARENT_ENV`] set. A stage calls [`exit_with_parent`] at start-up: a
-//! watchdog thread polls the parent PID (`getppid`, through the safe
-//! `std::os::unix::process::parent_id`) and, when it changes (the launcher died, even
-//! by `kill -9`, and the stage was re-parented), sends SIGTERM to its own process, so
-//! the stage's normal shutdown path runs (iceoryx2 turns SIGTERM into a termination
-//! request) and its node and services are removed. The stage then calls
-//! [`parent_died`] and, if so, [`remove_dead_nodes`] for the launcher's own node. If
-//! the clean shutdown does not finish within [`PARENT_DEATH_GRACE`], the watchdog
-//! exits the process. Chosen over `PR_SET_PDEATHSIG` in a `pre_exec` hook, which needs
-//! `unsafe` code (the workspace denies it) and kills without a clean shutdown.
+//! [`EXIT_WITH_PARENT_ENV`] and [`PARENT_STDIN_ENV`] set and the stage's stdin a pipe
+//! whose only write end the launcher holds. A stage calls [`exit_with_parent`] at
+//! start-up: a watchdog thread blocks reading stdin, and end-of-file means the
+//! launcher is gone (the kernel closes the write end when it dies, even by
+//! `kill -9`): no poll, it wakes at once. Without [`PARENT_STDIN_ENV`] (a launcher
+//! of someone else's that only sets [`EXIT_WITH_PARENT_ENV`]) it polls the parent
+//! PID every [`PARENT_POLL`] instead. Either way it then sends SIGTERM to its own
+//! process, so the stage's normal shutdown runs (iceoryx2 turns SIGTERM into a
+//! termination request that ends the WaitSet wait). A stage still busy after
+//! [`PARENT_CLEAN_GRACE`] (a long field update) leaves at once through
+//! [`leave_now`], which removes dead nodes and, as the last process out, the
+//! prefix's files. Chosen over `PR_SET_PDEATHSIG` and pidfds, which need `unsafe`
+//! (the workspace denies it), and over polling alone (up to one period late).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
+use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use iceoryx2_bb_posix::process::Process;
 use iceoryx2_bb_posix::signal::Signal;
@@ -25,37 +29,112 @@ use super::error::{reason, TransportError};
 /// Environment variable the launcher sets (to `1`) for its stages.
 pub const EXIT_WITH_PARENT_ENV: &str = "VCTP_EXIT_WITH_PARENT";
 
-/// How often the watchdog checks the parent PID.
-pub const PARENT_POLL: Duration = Duration::from_millis(50);
+/// Environment variable the launcher sets (to `1`) when the stage's stdin is a pipe
+/// whose write end only the launcher holds: end-of-file on it means the launcher died.
+pub const PARENT_STDIN_ENV: &str = "VCTP_PARENT_STDIN";
 
-/// How long a stage may take to shut down cleanly after its parent died.
-pub const PARENT_DEATH_GRACE: Duration = Duration::from_secs(3);
+/// How often the watchdog checks the parent PID (without [`PARENT_STDIN_ENV`]).
+pub const PARENT_POLL: Duration = Duration::from_millis(20);
+
+/// How long a stage may take to shut down cleanly after its parent died before it
+/// leaves at once ([`leave_now`]).
+pub const PARENT_CLEAN_GRACE: Duration = Duration::from_millis(100);
+
+/// How long the last process out waits for the others before it leaves anyway.
+const LAST_OUT_WAIT: Duration = Duration::from_secs(2);
 
 static PARENT_DIED: AtomicBool = AtomicBool::new(false);
 
 /// Starts the parent watchdog when [`EXIT_WITH_PARENT_ENV`] is `1` (a no-op
-/// otherwise, e.g. for a daemon started by hand).
-pub fn exit_with_parent() {
+/// otherwise, e.g. for a daemon started by hand). `prefix` is the stage's, for
+/// [`leave_now`].
+pub fn exit_with_parent(prefix: Option<&str>) {
     if std::env::var(EXIT_WITH_PARENT_ENV).as_deref() != Ok("1") {
         return;
     }
+    let by_stdin = std::env::var(PARENT_STDIN_ENV).as_deref() == Ok("1");
+    let prefix = prefix.map(str::to_string);
     let parent = std::os::unix::process::parent_id();
     let spawned = std::thread::Builder::new()
         .name("parent-watch".into())
         .spawn(move || {
-            while std::os::unix::process::parent_id() == parent {
-                std::thread::sleep(PARENT_POLL);
+            if by_stdin {
+                wait_for_eof(std::io::stdin().lock());
+            } else {
+                while std::os::unix::process::parent_id() == parent {
+                    std::thread::sleep(PARENT_POLL);
+                }
             }
             // Act first, log afterwards: the log goes to the dead launcher's pipe.
             PARENT_DIED.store(true, Ordering::SeqCst);
             let _ = Process::from_self().send_signal(Signal::Terminate);
             tracing::warn!("the launcher (pid {parent}) died: shutting down");
-            std::thread::sleep(PARENT_DEATH_GRACE);
-            std::process::exit(1);
+            std::thread::sleep(PARENT_CLEAN_GRACE);
+            leave_now(prefix.as_deref());
         });
     if let Err(e) = spawned {
         tracing::warn!("cannot start the parent watchdog: {e}");
     }
+}
+
+/// Blocks until `r` reaches end-of-file or fails (bytes read are ignored).
+fn wait_for_eof(mut r: impl std::io::Read) {
+    let mut buf = [0u8; 64];
+    loop {
+        match r.read(&mut buf) {
+            Ok(0) => return,
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(_) => return,
+        }
+    }
+}
+
+/// Whether this process should stop: its launcher died or SIGINT/SIGTERM arrived.
+/// For loops that do long work between waits (costd's backlog of increments).
+pub fn stop_requested() -> bool {
+    parent_died() || iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+}
+
+/// Exits the process now (code 1), for a stage whose clean shutdown takes too long
+/// after its launcher died. Nothing of the prefix is left behind: the dead nodes
+/// (the launcher's, stages that left before) are removed, and the process with the
+/// smallest PID among the live nodes of the prefix stays until it is the only
+/// one (at most [`LAST_OUT_WAIT`]), then removes the prefix's files: any process
+/// that leaves after it found it alive, so one of the two sweeps last.
+pub fn leave_now(prefix: Option<&str>) -> ! {
+    let me = std::process::id();
+    let end = std::time::Instant::now() + LAST_OUT_WAIT;
+    loop {
+        let _ = remove_dead_nodes(prefix);
+        let mut others = Vec::new();
+        let listed = for_each_node(prefix, |state| {
+            if let NodeState::Alive(view) = state {
+                // An unknown PID counts as larger: wait for it.
+                let pid = view
+                    .id()
+                    .pid::<ipc::Service>()
+                    .map_or(u32::MAX, |p| u32::try_from(p.value()).unwrap_or(u32::MAX));
+                if pid != me {
+                    others.push(pid);
+                }
+            }
+        });
+        if listed.is_err() || others.iter().any(|&p| p < me) {
+            break;
+        }
+        if others.is_empty() {
+            if let Some(p) = prefix {
+                super::cleanup::remove_prefix_files(p);
+            }
+            break;
+        }
+        if std::time::Instant::now() >= end {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::process::exit(1)
 }
 
 /// Whether the watchdog saw the launcher die.
@@ -134,7 +213,7 @@ pub fn run_stage<T, E>(
     prefix: Option<&str>,
     body: impl FnOnce(&AtomicBool) -> Result<T, E>,
 ) -> Result<T, E> {
-    exit_with_parent();
+    exit_with_parent(prefix);
     let shutdown = AtomicBool::new(false);
     let result = body(&shutdown);
     cleanup_after_exit(prefix);

@@ -44,6 +44,14 @@ pub struct Args {
 
 /// Runs `vctp goal`; returns the process exit code.
 pub fn run(args: &Args) -> Result<u8, LaunchError> {
+    let result = run_client(args);
+    // Its node is gone: as the last process out of an explicit prefix, leave no
+    // file of it (iceoryx2's per-prefix `…global_mgmt` segment).
+    ipc_types::transport::parent::cleanup_after_exit(args.prefix.as_deref());
+    result
+}
+
+fn run_client(args: &Args) -> Result<u8, LaunchError> {
     let timeout = Duration::from_secs_f64(args.timeout_s);
     let goal_id = args.goal_id.unwrap_or_else(|| {
         std::time::SystemTime::now()

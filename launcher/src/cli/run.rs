@@ -209,6 +209,10 @@ pub fn run(args: Args) -> Result<(), RunError> {
     let report = run_pipeline(&opts, &timeline);
     if args.prefix.is_none() {
         crate::cleanup::remove_prefix_files(&opts.prefix);
+    } else {
+        // An explicit prefix may be shared with processes of someone else's:
+        // its files go only when no live node is left under it.
+        ipc_types::transport::parent::cleanup_after_exit(Some(&opts.prefix));
     }
     let report = report?;
     summarize(&report).print(opts.json);

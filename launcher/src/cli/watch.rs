@@ -28,6 +28,14 @@ pub struct Args {
 
 /// Runs `vctp watch`; returns how many messages it printed.
 pub fn run(args: &Args) -> Result<u64, LaunchError> {
+    let result = run_client(args);
+    // Its node is gone: as the last process out of an explicit prefix, leave no
+    // file of it (iceoryx2's per-prefix `…global_mgmt` segment).
+    ipc_types::transport::parent::cleanup_after_exit(args.prefix.as_deref());
+    result
+}
+
+fn run_client(args: &Args) -> Result<u64, LaunchError> {
     let node = create_node("vctp-watch", args.prefix.as_deref())?;
     let observer = Observer::create(&node)?;
     let timeline = Timeline::new(ipc_types::monotonic_ns(), args.json);
