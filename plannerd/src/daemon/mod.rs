@@ -12,6 +12,7 @@
 //! Clients (goal publishers, observers of the output streams) live in
 //! `ipc_types::transport`, not here.
 
+mod cost_queue;
 mod engine;
 mod error;
 mod field_mirror;

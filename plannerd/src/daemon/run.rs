@@ -4,11 +4,14 @@
 //! every 256 expansions), so neither waits for a plan of up to the time budget.
 //! The worker wakes the loop when it ends (a process-private socket pair on the
 //! same WaitSet: no polling, no iceoryx2 service others could see). Cost updates
-//! and increments that arrive during a run stay queued in their subscribers and are
-//! applied in order after it, as if the loop had blocked, as long as the buffers
-//! hold them (16 cost updates ≈ 320 ms at 50 Hz); a longer run ends in a gap and
-//! a resync from the cost snapshot (docs/ipc.md §8, the plannerd paragraph).
+//! that arrive during a run are moved on each wake into a queue of the loop's own
+//! (`cost_queue`: up to 32 updates beyond the subscriber's 16) and increments stay
+//! queued in their subscriber; both are applied in order after the run, as if the
+//! loop had blocked, so the route stream does not depend on timing. A longer
+//! backlog ends in a gap and a resync from the cost snapshot (docs/ipc.md §8, the
+//! plannerd paragraph).
 
+use super::cost_queue::CostQueue;
 use super::engine::{goal_problem, supersedes, Emission, Engine, Job};
 use super::error::DaemonError;
 use super::field_mirror::{FieldChange, FieldMirror};
@@ -113,6 +116,9 @@ struct Inbox<'c> {
     shutdown: &'c AtomicBool,
     /// Goals received while a planning run was in flight, oldest first.
     pending_goals: Vec<GoalRequest>,
+    /// Cost updates taken from `costs` as they arrive (also during a planning
+    /// run), answered in order by `handle_costs`.
+    cost_queue: CostQueue,
     /// A termination signal arrived or `shutdown` was set.
     terminate: bool,
 }
@@ -134,6 +140,8 @@ impl Inbox<'_> {
         }
         // Whether a run finished is told by `RunEnd`'s flag; the bytes only wake.
         self.worker_done.drain();
+        // Out of the 16-update buffer before it can overflow (docs/ipc.md §8).
+        self.cost_queue.top_up(self.costs);
         // Pose samples stay queued (the loop takes the newest); their events are
         // drained here so the WaitSet does not wake for them again.
         match ipc_types::transport::drain_listener(
@@ -665,16 +673,12 @@ impl Daemon<'_> {
             if self.inbox.terminate {
                 return;
             }
-            let sample = match costs.receive() {
-                Ok(Some(s)) => s,
-                Ok(None) => break,
-                Err(e) => {
-                    tracing::warn!("{e}");
-                    break;
-                }
+            self.inbox.cost_queue.top_up(costs);
+            let Some(sample) = self.inbox.cost_queue.pop() else {
+                break;
             };
-            let h = *sample.user_header();
-            let event = self.field.observe(sample.origin().value(), h.seq);
+            let h = sample.header;
+            let event = self.field.observe(sample.origin, h.seq);
             let full_reset = h.flags & cost_flags::FULL != 0 && h.flags & cost_flags::RESET != 0;
             let full = h.flags & cost_flags::FULL != 0;
             if h.flags & cost_flags::SNAPSHOT_DUE != 0 && !matches!(event, SeqEvent::Stale { .. }) {
@@ -702,7 +706,7 @@ impl Daemon<'_> {
             if !apply {
                 continue;
             }
-            match self.field.apply_update(&h, sample.payload()) {
+            match self.field.apply_update(&h, &sample.cells) {
                 Ok(change) => {
                     drop(sample);
                     if full {
@@ -782,6 +786,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             worker_notifier: &worker_notifier,
             shutdown,
             pending_goals: Vec::new(),
+            cost_queue: CostQueue::default(),
             terminate: false,
         },
         cost_snap: CostSnapshotClient::create(&node, &COST_SNAPSHOT)?,
