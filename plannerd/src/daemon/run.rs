@@ -70,6 +70,9 @@ pub struct DaemonStats {
     pub map_resyncs: u64,
     /// Messages rejected as invalid (goals, cost updates, snapshots).
     pub rejected: u64,
+    /// Goals refused because they name a map other than the current one (also
+    /// counted in `rejected`).
+    pub goals_other_map: u64,
     /// Dead peers noticed.
     pub dead_peers: u64,
     /// Vehicle poses accepted (docs/ipc.md §4.9).
@@ -171,7 +174,10 @@ impl Inbox<'_> {
 
     /// Moves newly received goals to `pending_goals` (refused ones are counted and
     /// logged); whether one of them supersedes the goal `active`.
-    fn collect_goals(&mut self, active: Option<u64>, stats: &mut DaemonStats) -> bool {
+    /// `map_id` is the current field's (0: none yet): a goal naming another map is
+    /// refused (docs/ipc.md §4.7), so a client of a different map cannot supersede
+    /// the active goal.
+    fn collect_goals(&mut self, active: Option<u64>, map_id: u64, stats: &mut DaemonStats) -> bool {
         let list = match self.goals.take_all() {
             Ok(l) => l,
             Err(e) => {
@@ -184,6 +190,16 @@ impl Inbox<'_> {
             if let Some(problem) = goal_problem(&g) {
                 stats.rejected += 1;
                 tracing::warn!("{problem}");
+                continue;
+            }
+            if g.map_id != 0 && map_id != 0 && g.map_id != map_id {
+                stats.rejected += 1;
+                stats.goals_other_map += 1;
+                tracing::debug!(
+                    "goal {} for map {:#x} refused (the current map is {map_id:#x})",
+                    g.goal_id,
+                    g.map_id
+                );
                 continue;
             }
             superseded |= supersedes(active, &g);
@@ -530,6 +546,7 @@ impl Daemon<'_> {
         let cancel = AtomicBool::new(false);
         let finished = AtomicBool::new(false);
         let active = self.engine.active_goal();
+        let map_id = self.field.map_id();
         let started = Instant::now();
         let engine = &mut self.engine;
         let inbox = &mut self.inbox;
@@ -554,7 +571,7 @@ impl Daemon<'_> {
             // a run that ends before the wait starts is not missed.
             while !finished.load(Ordering::Acquire) {
                 inbox.wait(WORKER_WAIT_BACKSTOP, stats);
-                let superseded = inbox.collect_goals(active, stats);
+                let superseded = inbox.collect_goals(active, map_id, stats);
                 if (superseded || inbox.terminate) && !cancel.load(Ordering::Relaxed) {
                     tracing::info!(
                         "cancelling the planning run ({})",
@@ -629,8 +646,11 @@ impl Daemon<'_> {
 
     /// Takes the goals received (during a planning run and since), then plans.
     fn handle_goals(&mut self) {
-        self.inbox
-            .collect_goals(self.engine.active_goal(), &mut self.stats);
+        self.inbox.collect_goals(
+            self.engine.active_goal(),
+            self.field.map_id(),
+            &mut self.stats,
+        );
         let pending = std::mem::take(&mut self.inbox.pending_goals);
         if !pending.is_empty() {
             self.apply_goals(pending);
