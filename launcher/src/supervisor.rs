@@ -262,6 +262,14 @@ impl Supervisor {
         Ok(pid)
     }
 
+    /// The running stages: name and pid, in start order.
+    pub fn running(&self) -> Vec<(String, u32)> {
+        self.stages
+            .iter()
+            .filter_map(|s| Some((s.spec.name.clone(), s.child.as_ref()?.id())))
+            .collect()
+    }
+
     /// Reaps exited stages and restarts crashed ones (within the restart budget).
     pub fn poll(&mut self) -> Vec<StageEvent> {
         let mut events = Vec::new();

@@ -185,3 +185,29 @@ fn map_flag_stresses_a_recordings_final_map() {
     }
     assert_final_equal(&v);
 }
+
+#[test]
+fn chaos_kills_stages_and_loses_and_leaks_nothing() {
+    let _wd = Watchdog::new("stress_chaos", Duration::from_secs(400));
+    // 10 s at 50 Hz, a kill every 2–4 s (seeded): ≈ 3 kills of costd or plannerd.
+    let v = stress(
+        &[
+            "--chaos",
+            "--duration",
+            "10",
+            "--kill-every",
+            "3",
+            "--seed",
+            "1",
+            "--json",
+        ],
+        Duration::from_secs(380),
+    );
+    let c = &v["chaos"];
+    assert_eq!(c["pass"], true, "{c}");
+    let kills = c["total_kills"].as_u64().unwrap();
+    assert!(kills >= 2, "{c}");
+    assert_eq!(c["recoveries"].as_u64(), Some(kills), "{c}");
+    assert_eq!(c["files_left"].as_array().map(Vec::len), Some(0), "{c}");
+    assert_final_equal(&v);
+}

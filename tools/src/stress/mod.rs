@@ -8,6 +8,8 @@
 //!
 //! - `--sweep` steps the rate and the patch size per map and finds the saturation
 //!   point (`sweep`), with a table, JSON and a PNG (`--png`, `plot`);
+//! - `--chaos` SIGKILLs random stages while the increments stream and checks that
+//!   nothing was lost or leaked (`chaos`, docs/reliability.md §4);
 //! - `--slow-consumer costd:MS|plannerd:MS` slows one daemon down and checks that
 //!   the final field and a fresh route equal an offline run (`slow`,
 //!   `final_check`; `--check-final` does that check without a slow daemon).
@@ -15,6 +17,7 @@
 //! One step is `session::run_step`; its figures are `result::report`.
 
 mod base;
+mod chaos;
 mod counters;
 mod final_check;
 mod memory;
@@ -123,6 +126,17 @@ pub struct Args {
     #[arg(long, default_value_t = 1.0,
           value_parser = ipc_types::bounds::bounded_f64(0.01, plannerd::sim::MAX_TIME_SCALE, ""))]
     pub time_scale: f64,
+    /// Chaos: SIGKILL a random stage (costd, plannerd, the simulated vehicle) every
+    /// --kill-every s on average and let the supervisor restart it; implies
+    /// --check-final, and fails if anything was lost or leaked.
+    #[arg(long)]
+    pub chaos: bool,
+    /// Mean time between kills, s (with --chaos; each interval is uniform in 0.5–1.5 × this).
+    #[arg(long, default_value_t = 2.0, value_parser = ipc_types::bounds::bounded_f64(0.05, 3600.0, "s"))]
+    pub kill_every: f64,
+    /// Seed of the victims and intervals (with --chaos).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 fn coords<const N: usize>(s: &Option<String>, what: &str) -> Result<Option<[f64; N]>> {
@@ -173,9 +187,13 @@ pub fn run(args: Args) -> Result<()> {
         policy: args.policy.clone(),
         method: args.method,
         slow: args.slow_consumer,
-        check_final: args.check_final || args.slow_consumer.is_some(),
+        check_final: args.check_final || args.slow_consumer.is_some() || args.chaos,
         vehicle: args.vehicle_sim.then_some(vehicle::StressVehicle {
             time_scale: args.time_scale,
+        }),
+        chaos: args.chaos.then_some(chaos::ChaosParams {
+            kill_every_s: args.kill_every,
+            seed: args.seed,
         }),
     };
     let run_prefix = run_prefix();
@@ -189,6 +207,9 @@ pub fn run(args: Args) -> Result<()> {
             launcher::cleanup::remove_prefix_files(p);
         }
     };
+    if args.sweep && args.chaos {
+        bail!("--chaos is a single run: not with --sweep");
+    }
     if args.sweep {
         return run_sweep(&args, &template, &prefix_of, &cleanup);
     }
@@ -212,6 +233,15 @@ pub fn run(args: Args) -> Result<()> {
     let p = args.prefix.clone().unwrap_or(run_prefix);
     let obs = session::run_step(&base, &template, &p, &bar);
     bar.finish_and_clear();
+    // Every process of the run has stopped: the files of the nodes killed by the
+    // chaos are removed as a supervisor does (dead nodes), and nothing else of the
+    // prefix may be left.
+    let left = if args.chaos {
+        let _ = ipc_types::transport::parent::remove_dead_nodes(Some(&p));
+        chaos::prefix_files(&p)
+    } else {
+        Vec::new()
+    };
     cleanup(&p);
     let obs = obs?;
     if let Some(csv) = &args.memory_csv {
@@ -223,12 +253,20 @@ pub fn run(args: Args) -> Result<()> {
         r.text.extend(lines);
         r.json["vehicle"] = j;
     }
+    let chaos_failures = obs
+        .chaos
+        .as_ref()
+        .map(|c| chaos::report(c, &obs, &left, &mut r.text, &mut r.json))
+        .unwrap_or_default();
     if args.json {
         println!("{}", r.json);
     } else {
         for line in &r.text {
             println!("{line}");
         }
+    }
+    if !chaos_failures.is_empty() {
+        bail!("chaos: {}", chaos_failures.join("; "));
     }
     if !obs.stage_exits.is_empty() {
         bail!("a stage exited during the stress run");

@@ -69,6 +69,8 @@ pub(super) struct Step {
     /// A simulated vehicle drives the route; blocks are dropped ahead of it
     /// (`super::vehicle`).
     pub vehicle: Option<super::vehicle::StressVehicle>,
+    /// Kill random stages while the increments stream (`super::chaos`).
+    pub chaos: Option<super::chaos::ChaosParams>,
 }
 
 /// A route message as kept by the stress run: its header (the samples only of
@@ -104,6 +106,8 @@ pub(super) struct Observed {
     pub stage_exits: Vec<String>,
     /// Blocks dropped ahead of the vehicle (`--vehicle-sim`).
     pub vehicle_blocks: u64,
+    /// Kills, recoveries and memory of `--chaos`.
+    pub chaos: Option<super::chaos::Chaos>,
 }
 
 /// The stress process's side of the pipeline: publisher, observer, goals.
@@ -144,6 +148,11 @@ impl Io {
             self.routes.push(r.header);
         }
         self.source.serve(&self.server)?;
+        // A restarted plannerd gets the goal from the service's history only when
+        // the publisher updates its connections (as the launcher does).
+        if let Err(e) = self.goals.update_connections() {
+            tracing::debug!("{e}");
+        }
         Ok(obs.terminate)
     }
 
@@ -239,7 +248,8 @@ pub(super) fn run_step(
         info.start_psi_deg.to_radians(),
     );
     let goal_xy = (info.goal_x_m, info.goal_y_m);
-    let mut sup = Supervisor::new(0);
+    // Under --chaos every kill is restarted.
+    let mut sup = Supervisor::new(if step.chaos.is_some() { u32::MAX } else { 0 });
     let (costd_pid, plannerd_pid) = {
         let source = &io.source;
         start_specs_and_send_goal(
@@ -287,6 +297,10 @@ pub(super) fn run_step(
     }
     io.costs.clear();
     io.routes.clear();
+    let mut chaos = step.chaos.map(super::chaos::Chaos::new);
+    if let Some(c) = chaos.as_mut() {
+        c.sample_memory(&sup);
+    }
     let measured_from_s = sampler.now_s();
     let period = ipc_types::bounds::duration("--rate", 1.0 / step.rate_hz)?;
     let total = (step.duration_s * step.rate_hz).round().max(1.0) as u64;
@@ -318,18 +332,36 @@ pub(super) fn run_step(
         t_last = Instant::now();
         bump_seqs.push(io.publish(h, &cells)?);
         bar.inc(1);
-        // A crashed stage ends the run early (the report says so).
-        if k % 64 == 0 && !sup.poll().is_empty() {
-            bail!("a stage exited during the stress run");
+        match chaos.as_mut() {
+            Some(c) => c.tick(&mut sup)?,
+            // A crashed stage ends the run early (the report says so).
+            None if k % 64 == 0 && !sup.poll().is_empty() => {
+                bail!("a stage exited during the stress run")
+            }
+            None => {}
         }
     }
     let publish_span_s = (t_last - t_start).as_secs_f64();
+    // Under --chaos the last victim comes back and resyncs before the pipeline
+    // counts as settled (a restarted costd's cost seqs start again at 1).
+    if let Some(c) = chaos.as_mut() {
+        let quiet_end = Instant::now() + super::chaos::QUIET;
+        while Instant::now() < quiet_end {
+            if io.pump(Duration::from_millis(50))? {
+                bail!("interrupted");
+            }
+            c.poll(&mut sup)?;
+        }
+    }
     let last = bump_seqs.last().copied().unwrap_or(base_seq);
     let settle_end = Instant::now() + SETTLE_TIMEOUT;
     let mut settled = io.answered(last);
     while !settled && Instant::now() < settle_end {
         if io.pump(Duration::from_millis(50))? {
             bail!("interrupted");
+        }
+        if let Some(c) = chaos.as_mut() {
+            c.poll(&mut sup)?;
         }
         settled = io.answered(last);
     }
@@ -340,6 +372,10 @@ pub(super) fn run_step(
         }
         _ => None,
     };
+    if let Some(c) = chaos.as_mut() {
+        c.poll(&mut sup)?;
+        c.sample_memory(&sup);
+    }
     let memory = sampler.finish();
     let stage_exits: Vec<String> = sup.poll().into_iter().map(|e| e.to_string()).collect();
     sup.shutdown(Duration::from_secs(5));
@@ -358,6 +394,7 @@ pub(super) fn run_step(
         final_check,
         stage_exits,
         vehicle_blocks: blocker.map_or(0, |b| b.blocks),
+        chaos,
     })
 }
 
