@@ -18,6 +18,7 @@ pub mod codec;
 mod codes;
 pub mod cost;
 pub mod cost_update;
+pub mod counters;
 pub mod goal;
 pub mod header;
 pub mod increment;
@@ -35,6 +36,7 @@ pub use check::HeaderError;
 pub use codec::DecodeError;
 pub use cost::{reasons, CellCost, HeadingCost};
 pub use cost_update::{cost_flags, CostUpdateHeader};
+pub use counters::{counters_flags, CounterSource, StageCounters};
 pub use goal::{goal_flags, GoalRequest};
 pub use increment::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
 pub use points::{

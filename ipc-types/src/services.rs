@@ -13,6 +13,8 @@ pub const PLAN_GOALS: &str = "vctp/plan/goals";
 pub const VEHICLE_POSE: &str = "vctp/vehicle/pose";
 /// Live point clouds: a sensor driver → the mapper (`mapper --points`).
 pub const SENSOR_POINTS: &str = "vctp/sensor/points";
+/// Every stage's own counters (docs/ipc.md §4.10): each stage → `vctp status`, monitors.
+pub const STAGE_COUNTERS: &str = "vctp/stage/counters";
 /// Request-response: the whole current map, served by the map publisher.
 pub const MAP_SNAPSHOT: &str = "vctp/map/snapshot";
 /// Request-response: the whole current cost field, served by costd.

@@ -456,3 +456,37 @@ fn points_check_refuses_bad_samples() {
         Err(PointsError::TooMany { .. })
     ));
 }
+
+#[test]
+fn stage_counters_layout() {
+    use ipc_types::counters::Counter as C;
+    use ipc_types::StageCounters as S;
+    assert_eq!(size_of::<C>(), 32);
+    assert_eq!(offset_of!(C, name), 0);
+    assert_eq!(offset_of!(C, value), 24);
+    assert_eq!(size_of::<S>(), 1096);
+    assert_eq!(size_of::<S>(), S::SIZE);
+    assert_eq!(align_of::<S>(), 8);
+    assert_eq!(offset_of!(S, schema_version), 0);
+    assert_eq!(offset_of!(S, flags), 4);
+    assert_eq!(offset_of!(S, seq), 8);
+    assert_eq!(offset_of!(S, stamp_ns), 16);
+    assert_eq!(offset_of!(S, sent_ns), 24);
+    assert_eq!(offset_of!(S, stage), 32);
+    assert_eq!(offset_of!(S, pid), 64);
+    assert_eq!(offset_of!(S, count), 68);
+    assert_eq!(offset_of!(S, counters), 72);
+    assert_eq!(ipc_types::counters::MAX_COUNTERS, 32);
+    assert_eq!(ipc_types::counters_flags::FINAL, 1);
+    assert_eq!(ipc_types::services::STAGE_COUNTERS, "vctp/stage/counters");
+    let s = ipc_types::transport::STAGE_COUNTERS;
+    assert_eq!(
+        (
+            s.history_size,
+            s.subscriber_max_buffer_size,
+            s.max_publishers,
+            s.max_subscribers
+        ),
+        (1, 32, 16, 8)
+    );
+}

@@ -73,6 +73,12 @@ fn services_carry_the_versioned_type_names() {
         ],
         ["vctp.GoalRequest.v1 88", "vctp.VehiclePose.v1 80"]
     );
+    let counters =
+        ipc_types::transport::open_fixed_service::<ipc_types::StageCounters>(&node).unwrap();
+    assert_eq!(
+        layout(counters.static_config().message_type_details())[1],
+        "vctp.StageCounters.v1 1096"
+    );
     // A mismatching payload type on an existing service is refused.
     assert!(
         ipc_types::transport::open_stream::<CellCost, MapIncrementHeader>(
@@ -242,4 +248,47 @@ fn the_cleanup_guard_leaves_no_file_of_its_prefix() {
         assert!(files_named(&prefix) > 0, "the test must create files");
     }
     assert_eq!(files_named(&prefix), 0);
+}
+
+#[test]
+fn counters_reach_a_late_monitor_rate_limited_and_final() {
+    use ipc_types::transport::{CountersPublisher, CountersSubscriber};
+    struct Summary {
+        updates: u64,
+        gaps: u64,
+    }
+    ipc_types::counter_source!(Summary { updates, gaps });
+    let prefix = unique_prefix("counters");
+    let _ipc = IpcCleanup::new(&prefix);
+    let node = create_node("t_counters", Some(&prefix)).unwrap();
+    let mut publisher = CountersPublisher::create(&node, "costd").unwrap();
+    let s = Summary {
+        updates: 4,
+        gaps: 1,
+    };
+    assert!(publisher.publish_due(&s));
+    // Within the interval nothing more is sent.
+    assert!(!publisher.publish_due(&s));
+    // A monitor that joins later gets the newest sample from the history.
+    let monitor = CountersSubscriber::create(&node).unwrap();
+    let mut got = Vec::new();
+    for _ in 0..50 {
+        got = monitor.take_all().unwrap();
+        if !got.is_empty() {
+            break;
+        }
+        // History is delivered when the publisher next sends or updates connections.
+        assert!(publisher.publish_final(&s));
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let last = got.last().expect("the monitor received the counters");
+    last.check().unwrap();
+    assert_eq!(last.stage_name(), "costd");
+    assert_eq!(last.pid, std::process::id());
+    assert_eq!(
+        last.entries().collect::<Vec<_>>(),
+        [("updates".to_string(), 4), ("gaps".to_string(), 1)]
+    );
+    assert!(got.iter().any(|c| c.is_final()));
+    assert_eq!(publisher.send_errors(), 0);
 }

@@ -193,6 +193,44 @@ ROUTE_FLAGS = {"unknown_support": 1 << 0, "start_enclosed": 1 << 1, "goal_enclos
 REASONS = {"pitch": 1, "roll": 2, "residual": 4, "departure": 8, "clearance": 16, "outside": 32}
 
 
+class Counter(ctypes.Structure):
+    """docs/ipc.md §4.10, one entry, 32 bytes."""
+
+    _fields_ = [("name", ctypes.c_char * 24), ("value", ctypes.c_uint64)]
+
+
+class StageCounters(ctypes.Structure):
+    """docs/ipc.md §4.10, 1096 bytes (fixed payload on vctp/stage/counters)."""
+
+    _fields_ = STAMP_FIELDS + [
+        ("stage", ctypes.c_char * 32),
+        ("pid", ctypes.c_uint32),
+        ("count", ctypes.c_uint32),
+        ("counters", Counter * 32),
+    ]
+
+    @staticmethod
+    def type_name():
+        return "vctp.StageCounters.v1"
+
+
+COUNTER_NAME_CHARS = set(b"abcdefghijklmnopqrstuvwxyz0123456789_")
+
+
+def counters_record(c):
+    """A received StageCounters as a JSON-able dict, or None if it fails §4.10's checks."""
+    if c.schema_version != 1 or c.flags & ~1 or c.count > 32:
+        return None
+    values = {}
+    for k in range(c.count):
+        name = bytes(c.counters[k].name)  # c_char arrays stop at the first NUL
+        if not name or not set(name) <= COUNTER_NAME_CHARS:
+            return None
+        values[name.decode()] = c.counters[k].value
+    return {"type": "counters", "stage": bytes(c.stage).decode("utf-8", "replace"),
+            "pid": c.pid, "seq": c.seq, "final": bool(c.flags & 1), "values": values}
+
+
 def route_flag_names(flags):
     names = [k for k, b in ROUTE_FLAGS.items() if flags & b]
     blocked = (flags >> 8) & 0xFF
@@ -230,6 +268,8 @@ def main():
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds")
     ap.add_argument("--until", default="route",
                     help="event name to wait for, or 'route' for any event carrying a route")
+    ap.add_argument("--min-counter-stages", type=int, default=0,
+                    help="also wait until counters (vctp/stage/counters) of this many stages arrived")
     a = ap.parse_args()
     sx, sy, spsi = (float(v) for v in a.start.split(","))
     gx, gy = (float(v) for v in a.goal.split(","))
@@ -256,6 +296,15 @@ def main():
     publisher = goals_svc.publisher_builder().create()
     notifier = (open_event(node, "vctp/plan/goals").notifier_builder()
                 .default_event_id(iox2.EventId.new(SAMPLE_EVENT)).create())
+
+    counters_svc = (node.service_builder(iox2.ServiceName.new("vctp/stage/counters"))
+                    .publish_subscribe(StageCounters)
+                    .enable_safe_overflow(True).history_size(1).subscriber_max_buffer_size(32)
+                    .max_publishers(16).max_subscribers(8)
+                    .open_or_create())
+    counters_sub = counters_svc.subscriber_builder().buffer_size(32).create()
+    counter_stages = set()
+    answered = False
 
     pose_pub = pose_notifier = None
     pose_seq = 0
@@ -307,6 +356,18 @@ def main():
         publisher.update_connections()
         send_pose()
         while True:
+            cs = counters_sub.receive()
+            if cs is None:
+                break
+            rec = counters_record(cs.payload().contents)
+            if rec is None:
+                print(json.dumps({"type": "counters_refused"}), flush=True)
+                continue
+            counter_stages.add(rec["stage"])
+            print(json.dumps(rec), flush=True)
+        if answered and len(counter_stages) >= a.min_counter_stages:
+            return 0
+        while True:
             s = subscriber.receive()
             if s is None:
                 break
@@ -326,7 +387,9 @@ def main():
             print(json.dumps(rec), flush=True)
             done = (ev in ("planned", "retained", "repaired")) if a.until == "route" else ev == a.until
             if done and h.goal_id == a.goal_id:
-                return 0
+                answered = True
+        if answered and len(counter_stages) >= a.min_counter_stages:
+            return 0
     print(json.dumps({"type": "timeout", "seconds": a.timeout}), flush=True)
     return 1
 

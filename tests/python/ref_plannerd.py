@@ -127,6 +127,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--prefix", default=os.environ.get("VCTP_PREFIX"), help="iceoryx2 prefix")
     ap.add_argument("--policy", default="A", help="accepted for the launcher; unused")
+    ap.add_argument("--break", dest="broken", choices=["flags"], default=None,
+                    help="break the contract on purpose (tests of vctp conform): "
+                         "flags = mark every route START_ENCLOSED, a failure flag (§4.5)")
     a = ap.parse_args()
     node = stage_node(a.prefix, "py_plannerd")
 
@@ -196,8 +199,8 @@ def main():
         nan = float("nan")
         # Kept in a name while it is copied (a temporary's memory is freed at once).
         value = RouteHeader(
-            schema_version=1, flags=0, seq=route_seq, stamp_ns=0, sent_ns=monotonic_ns(),
-            map_id=field.map_id if field else 0,
+            schema_version=1, flags=0x2 if a.broken == "flags" else 0, seq=route_seq,
+            stamp_ns=0, sent_ns=monotonic_ns(), map_id=field.map_id if field else 0,
             origin_x_m=field.ox if field else 0.0, origin_y_m=field.oy if field else 0.0,
             resolution_m=field.res if field else 0.0, width=field.w if field else 0,
             height=field.h if field else 0, event=event, outcome=outcome, gear_changes=0,

@@ -104,7 +104,8 @@ fn the_reference_plannerd_conforms_and_a_silent_one_does_not() {
 /// The reference foreign plannerd (tests/python/ref_plannerd.py: grid A* written
 /// from docs/ipc.md) passes `vctp conform plannerd`: the contract is enough to
 /// replace the planning stage. The same script's routes, run through `vctp run
-/// --stage plannerd=…`, reach the hidden object's goal.
+/// --stage plannerd=…`, reach the hidden object's goal. Broken on purpose (failure
+/// flags on reached routes) it fails the header check.
 #[test]
 fn the_python_reference_plannerd_conforms() {
     let _wd = Watchdog::new("conform python plannerd", Duration::from_secs(240));
@@ -113,6 +114,13 @@ fn the_python_reference_plannerd_conforms() {
     let (code, v) = conform_stage("plannerd", &[], &[&python, script]);
     assert_eq!(code, Some(0), "{v}");
     assert_eq!(v["passed"], true, "{v}");
+    // Failure-explanation flags on a reached route break §4.5: `header` fails, the
+    // route itself still answers and is valid.
+    let (code, v) = conform_stage("plannerd", &[], &[&python, script, "--break", "flags"]);
+    assert_eq!(code, Some(1), "{v}");
+    assert_eq!(verdict(&v, "header"), false, "{v}");
+    assert_eq!(verdict(&v, "answer"), true, "{v}");
+    assert_eq!(verdict(&v, "valid"), true, "{v}");
 }
 
 /// The reference foreign costd (tests/python/ref_costd.py: a numpy cost model of its

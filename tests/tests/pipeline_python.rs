@@ -62,18 +62,27 @@ fn run_client(tag: &str, extra: &[&str]) -> (Vec<serde_json::Value>, terrain::Sc
     let _replay = replayer(&prefix, &path, 4.0).spawn();
     client.expect_success(Duration::from_secs(120));
     let lines = client.all_lines(Duration::from_secs(5));
-    let routes = lines
+    let records = lines
         .iter()
         .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter(|v| v["type"] == "route")
         .collect();
-    (routes, info)
+    (records, info)
+}
+
+/// The route records among the client's output.
+fn routes_of(records: &[serde_json::Value]) -> Vec<serde_json::Value> {
+    records
+        .iter()
+        .filter(|v| v["type"] == "route")
+        .cloned()
+        .collect()
 }
 
 #[test]
 fn python_client_gets_its_goal_planned() {
     let _wd = Watchdog::new("python_client", Duration::from_secs(180));
-    let (routes, info) = run_client("py", &[]);
+    let (records, info) = run_client("py", &["--min-counter-stages", "3"]);
+    let routes = routes_of(&records);
     let planned = routes
         .iter()
         .find(|v| v["goal_id"] == 7 && v["event"] == "planned")
@@ -89,6 +98,24 @@ fn python_client_gets_its_goal_planned() {
         (x - info.goal_x_m).hypot(y - info.goal_y_m) <= 1.0 + 1e-9,
         "route ends at ({x}, {y}), not within 1 m of the goal"
     );
+    // The stages' counters (docs/ipc.md §4.10), decoded by the Python mirror.
+    assert!(
+        !records.iter().any(|v| v["type"] == "counters_refused"),
+        "{records:?}"
+    );
+    for (stage, key) in [("costd", "increments"), ("plannerd", "goals")] {
+        let c = records
+            .iter()
+            .find(|v| v["type"] == "counters" && v["stage"] == stage)
+            .unwrap_or_else(|| panic!("no counters of {stage} reached Python: {records:?}"));
+        assert!(c["pid"].as_u64().unwrap() > 0, "{c}");
+        let values = c["values"].as_object().unwrap();
+        assert!(values.contains_key(key), "{c}");
+        assert!(
+            values.contains_key("rejected") || values.contains_key("invalid"),
+            "{c}"
+        );
+    }
 }
 
 /// The client also publishes a vehicle pose (docs/ipc.md §4.9) 3.5 m beside the
@@ -96,7 +123,8 @@ fn python_client_gets_its_goal_planned() {
 #[test]
 fn python_client_publishes_a_pose_and_the_repair_starts_there() {
     let _wd = Watchdog::new("python_pose", Duration::from_secs(180));
-    let (routes, _) = run_client("pypose", &["--pose", "8,8.5,0", "--until", "repaired"]);
+    let (records, _) = run_client("pypose", &["--pose", "8,8.5,0", "--until", "repaired"]);
+    let routes = routes_of(&records);
     let events: Vec<&str> = routes.iter().filter_map(|v| v["event"].as_str()).collect();
     let w = events.iter().position(|e| *e == "withdrawn");
     let r = events.iter().position(|e| *e == "repaired");

@@ -77,6 +77,36 @@ fn status_lists_the_stages_services_and_rates_of_a_pipeline() {
         "{v}"
     );
     assert_eq!(v["streams"]["routes"]["messages"], 0, "{v}");
+    // Each daemon's own counters (vctp/stage/counters), from the daemon's process.
+    let pid_of = |name: &str| {
+        v["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|n| n["name"] == name && n["state"] == "alive")
+            .map(|n| n["pid"].clone())
+            .unwrap()
+    };
+    let counters = v["counters"].as_array().unwrap();
+    for (stage, names) in [
+        ("costd", ["increments", "updates", "gaps", "resyncs"]),
+        (
+            "plannerd",
+            ["goals", "cost_updates", "routes_published", "rejected"],
+        ),
+    ] {
+        let c = counters
+            .iter()
+            .find(|c| c["stage"] == stage)
+            .unwrap_or_else(|| panic!("no counters of {stage}: {v}"));
+        assert_eq!(c["pid"], pid_of(stage), "{v}");
+        assert_eq!(c["final"], false, "{v}");
+        assert!(c["uptime_s"].as_f64().unwrap() > 0.0, "{v}");
+        for n in names {
+            assert_eq!(c["values"][n], 0, "{stage}.{n} (nothing was sent yet): {v}");
+        }
+    }
+    assert_eq!(v["counters_refused"], 0, "{v}");
 }
 
 #[test]
@@ -98,26 +128,61 @@ fn status_of_an_empty_prefix_says_so_and_fails() {
     );
 }
 
+/// A hand-started pipeline on the hidden-object scenario (costd, plannerd, and a
+/// replayer started after `before_replay` ran), with a goal sent to plannerd.
+/// (Fields drop in order: the processes first, the prefix's files last.)
+struct HiddenObjectRun {
+    _replayer: vctp_tests::Proc,
+    _daemons: (vctp_tests::Proc, vctp_tests::Proc),
+    _dir: vctp_tests::ScratchDir,
+    _ipc: IpcCleanup,
+    /// The recording's increments.
+    increments: u64,
+}
+
+impl HiddenObjectRun {
+    fn start(prefix: &str, before_replay: impl FnOnce()) -> Self {
+        use terrain::scenario::Family;
+        use vctp_tests::pipeline::{replayer, write_scenario, Client};
+        let ipc = IpcCleanup::new(prefix);
+        let dir = vctp_tests::ScratchDir::new(prefix);
+        let map = dir.join("hidden-object-0.mcap");
+        let info = write_scenario(Family::HiddenObject, 0, &map);
+        let increments = terrain::recording::read_recording(&map)
+            .unwrap()
+            .increments
+            .len() as u64;
+        let daemons = start_daemons(prefix, &[]);
+        before_replay();
+        let mut client = Client::new(prefix);
+        client.send_goal(1, &info);
+        let replayer = replayer(prefix, &map, 0.0).spawn();
+        Self {
+            _replayer: replayer,
+            _daemons: daemons,
+            _dir: dir,
+            _ipc: ipc,
+            increments,
+        }
+    }
+}
+
 /// `vctp watch`: the cost updates and route events of a hand-started pipeline, one
 /// JSON line each, until `--count` messages.
 #[test]
 fn watch_prints_the_streams_of_a_pipeline() {
-    use terrain::scenario::Family;
-    use vctp_tests::pipeline::{replayer, write_scenario, Client};
     let _wd = Watchdog::new("watch", Duration::from_secs(120));
     let prefix = unique_prefix("watch");
-    let _ipc = IpcCleanup::new(&prefix);
-    let dir = vctp_tests::ScratchDir::new(&prefix);
-    let map = dir.join("hidden-object-0.mcap");
-    let info = write_scenario(Family::HiddenObject, 0, &map);
-    let (_costd, _plannerd) = start_daemons(&prefix, &[]);
-    let mut watch = ProcBuilder::new("vctp watch", bin("vctp"))
-        .args(["watch", "--prefix", &prefix, "--count", "5", "--json"])
-        .args(["--timeout-s", "60"])
-        .spawn();
-    let mut client = Client::new(&prefix);
-    client.send_goal(1, &info);
-    let _replayer = replayer(&prefix, &map, 0.0).spawn();
+    let mut watch = None;
+    let _run = HiddenObjectRun::start(&prefix, || {
+        watch = Some(
+            ProcBuilder::new("vctp watch", bin("vctp"))
+                .args(["watch", "--prefix", &prefix, "--count", "5", "--json"])
+                .args(["--timeout-s", "60"])
+                .spawn(),
+        );
+    });
+    let mut watch = watch.unwrap();
     watch.expect_success(Duration::from_secs(90));
     let lines = vctp_tests::json_lines(&watch.all_lines(Duration::from_secs(2)));
     assert!(lines.len() >= 5, "{lines:?}");
@@ -128,4 +193,53 @@ fn watch_prints_the_streams_of_a_pipeline() {
             .all(|l| l["type"] == "cost" || l["type"] == "route"),
         "{lines:?}"
     );
+}
+
+/// Counters of a running pipeline through `vctp status --json`: the replayer's
+/// published increments reach costd's applied ones, and plannerd counts its goal,
+/// all while the stages keep running (the counters are live, not only at exit).
+#[test]
+fn status_shows_the_live_counters_of_each_stage() {
+    let _wd = Watchdog::new("status_counters", Duration::from_secs(120));
+    let prefix = unique_prefix("status_counters");
+    let run = HiddenObjectRun::start(&prefix, || {});
+    let total = run.increments;
+    let value = |v: &serde_json::Value, stage: &str, name: &str| {
+        v["counters"]
+            .as_array()
+            .and_then(|a| a.iter().find(|c| c["stage"] == stage))
+            .and_then(|c| c["values"][name].as_u64())
+    };
+    let end = Instant::now() + Duration::from_secs(60);
+    let last = loop {
+        let mut status = ProcBuilder::new("vctp status", bin("vctp"))
+            .args(["status", "--prefix", &prefix, "--window-s", "0.2", "--json"])
+            .spawn();
+        status.expect_success(Duration::from_secs(30));
+        let v: serde_json::Value =
+            serde_json::from_str(&status.all_lines(Duration::from_secs(2)).join("\n")).unwrap();
+        let done = value(&v, "replayer", "published") == Some(total)
+            && value(&v, "costd", "increments") == Some(total)
+            && value(&v, "plannerd", "goals") == Some(1)
+            && value(&v, "plannerd", "routes_published").is_some_and(|n| n >= 1);
+        if done || Instant::now() > end {
+            break v;
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert_eq!(value(&last, "replayer", "published"), Some(total), "{last}");
+    assert_eq!(value(&last, "replayer", "total"), Some(total), "{last}");
+    assert_eq!(value(&last, "costd", "increments"), Some(total), "{last}");
+    assert_eq!(value(&last, "costd", "gaps"), Some(0), "{last}");
+    assert_eq!(value(&last, "costd", "invalid"), Some(0), "{last}");
+    assert_eq!(value(&last, "plannerd", "goals"), Some(1), "{last}");
+    assert!(
+        value(&last, "plannerd", "routes_published").is_some_and(|n| n >= 1),
+        "{last}"
+    );
+    assert!(last["counters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|c| c["final"] == false));
 }

@@ -314,6 +314,7 @@ pub fn run(config: &ViewerConfig, shutdown: &AtomicBool) -> Result<Counters, Vie
     .map(|l| waitset.attach_notification(l).map_err(attach_error))
     .collect::<Result<Vec<_>, _>>()?;
     let mut liveness = Throttle::new(duration_ns(LIVENESS_INTERVAL));
+    let mut counters = ipc_types::transport::CountersPublisher::create(&node, &config.node_name)?;
     let result = (|| -> Result<(), ViewerError> {
         while !shutdown.load(Ordering::Relaxed) {
             let wake = wait_once(&waitset, TICK)?;
@@ -324,12 +325,14 @@ pub fn run(config: &ViewerConfig, shutdown: &AtomicBool) -> Result<Counters, Vie
             if liveness.ready(monotonic_ns()) {
                 inputs.cleanup_dead();
             }
+            counters.publish_due(&state.counters);
             if wake == Wake::Terminate {
                 break;
             }
         }
         Ok(())
     })();
+    counters.publish_final(&state.counters);
     // Finish the recording whatever ended the loop.
     let closed = sink.close();
     result?;

@@ -52,6 +52,18 @@ pub struct Counters {
     pub scenes_published: u64,
 }
 
+ipc_types::counter_source!(Counters {
+    increments,
+    map_resyncs,
+    cost_updates,
+    cost_resyncs,
+    routes,
+    poses,
+    invalid,
+    grids_published,
+    scenes_published,
+});
+
 /// The view's state.
 #[derive(Debug)]
 pub struct ViewState {

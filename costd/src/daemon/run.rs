@@ -6,7 +6,7 @@ use std::time::Instant;
 use iceoryx2::prelude::*;
 use ipc_types::transport::{
     attach_error, create_node, create_waitset, settings, wait_once, CostPublisher,
-    CostSnapshotServer, IncrementSubscriber, MapSnapshotClient, Wake,
+    CostSnapshotServer, CountersPublisher, IncrementSubscriber, MapSnapshotClient, Wake,
 };
 use ipc_types::{check, cost_flags, increment_flags, SeqEvent, SeqTracker};
 use tracing::{debug, debug_span, error, info, warn};
@@ -88,6 +88,27 @@ impl CostdSummary {
     }
 }
 
+ipc_types::counter_source!(CostdSummary {
+    increments,
+    updates,
+    resyncs,
+    failed_resyncs,
+    gaps,
+    late_joins,
+    restarts,
+    stale,
+    invalid,
+    unsynced,
+    snapshots_served,
+    publisher_deaths,
+    verified,
+    verify_mismatches,
+    recomputed_pairs,
+    apply_ns,
+    update_ns,
+    publish_ns,
+});
+
 /// Minimum time between two resync attempts.
 const RESYNC_MIN_INTERVAL: std::time::Duration = std::time::Duration::from_millis(250);
 
@@ -123,6 +144,7 @@ pub fn run(config: CostdConfig, shutdown: &AtomicBool) -> Result<CostdSummary, D
     let map_client = MapSnapshotClient::create(&node, &settings::MAP_SNAPSHOT)?;
     let publisher = CostPublisher::create(&node, &settings::COST_UPDATES)?;
     let server = CostSnapshotServer::create(&node, &settings::COST_SNAPSHOT)?;
+    let mut counters = CountersPublisher::create(&node, &config.node_name)?;
     let waitset = create_waitset()?;
     // Increment events wake the loop; the deadline also wakes it when the publisher
     // stays silent (then `liveness` logs it once).
@@ -174,7 +196,9 @@ pub fn run(config: CostdConfig, shutdown: &AtomicBool) -> Result<CostdSummary, D
         if let Err(e) = daemon.on_wake() {
             warn!(error = %e, "costd: error while handling events (continuing)");
         }
+        counters.publish_due(&daemon.summary);
     }
+    counters.publish_final(&daemon.summary);
     info!(summary = %daemon.summary.to_json(), "costd stopped");
     Ok(daemon.summary)
 }

@@ -5,6 +5,7 @@
 //! error. `docs/ipc.md` describes the protocol.
 
 pub mod cleanup;
+pub mod counters;
 pub mod error;
 pub mod fixed;
 pub mod goals;
@@ -19,6 +20,7 @@ pub mod stream;
 pub mod waiting;
 
 pub use cleanup::{remove_prefix_files, IpcCleanup};
+pub use counters::{CountersPublisher, CountersSendError, CountersSubscriber, STAGE_COUNTERS};
 pub use error::TransportError;
 pub use fixed::{open_fixed_service, FixedMessage, FixedPublisher, FixedService, FixedSubscriber};
 pub use goals::{goal_request, open_goal_service, GoalPublisher, GoalService, GoalSubscriber};

@@ -47,7 +47,8 @@ stamped!(
     crate::RouteHeader,
     crate::GoalRequest,
     crate::VehiclePose,
-    crate::PointsHeader
+    crate::PointsHeader,
+    crate::StageCounters
 );
 
 /// Opens (or creates) the slice publish-subscribe service `settings.name` with

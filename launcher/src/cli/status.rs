@@ -1,16 +1,18 @@
 //! `vctp status [--prefix P] [--window-s S] [--json]`: what runs under a prefix —
 //! its iceoryx2 nodes (name, process, alive or dead), its services (messaging
 //! pattern, nodes attached) and, watched for `--window-s`, the message rate and the
-//! newest header of each output stream (cost updates, routes, vehicle poses).
+//! newest header of each output stream (cost updates, routes, vehicle poses), and
+//! each stage's own counters from `vctp/stage/counters` (docs/ipc.md §4.10).
 //! Like `iox2 node list` / `iox2 service list`, plus the pipeline's own streams.
 //! Exit 0 when at least one node is alive under the prefix, 1 otherwise.
 
 use crate::LaunchError;
 use clap::Args as ClapArgs;
 use ipc_types::transport::{
-    create_node, list_nodes, list_services, NodeInfo, NodeLife, Observer, PoseSubscriber,
-    ServiceInfo,
+    create_node, list_nodes, list_services, CountersSubscriber, NodeInfo, NodeLife, Observer,
+    PoseSubscriber, ServiceInfo,
 };
+use ipc_types::StageCounters;
 use serde_json::json;
 use std::time::{Duration, Instant};
 
@@ -44,14 +46,67 @@ impl StreamSeen {
     }
 }
 
-/// Watches cost updates, routes and poses for `window`.
-fn watch(prefix: Option<&str>, window: Duration) -> Result<[StreamSeen; 3], LaunchError> {
-    let node = create_node("vctp-status", prefix)?;
+/// The newest counters sample of each stage process (by stage name and pid, in
+/// the order first seen), and the samples refused by their check.
+#[derive(Debug, Default)]
+struct CountersSeen {
+    stages: Vec<StageCounters>,
+    refused: u64,
+}
+
+impl CountersSeen {
+    fn take(&mut self, subscriber: &CountersSubscriber) -> Result<(), LaunchError> {
+        for c in subscriber.take_all()? {
+            if c.check().is_err() {
+                self.refused += 1;
+                continue;
+            }
+            match self
+                .stages
+                .iter_mut()
+                .find(|s| s.pid == c.pid && s.stage == c.stage)
+            {
+                Some(s) if s.seq <= c.seq || s.stamp_ns != c.stamp_ns => *s = c,
+                Some(_) => {}
+                None => self.stages.push(c),
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether every alive node (other than this command's) has shown counters.
+    fn covers(&self, nodes: &[NodeInfo]) -> bool {
+        nodes
+            .iter()
+            .filter(|n| n.state == NodeLife::Alive && n.name != STATUS_NODE)
+            .all(|n| self.stages.iter().any(|s| s.stage_name() == n.name))
+    }
+}
+
+/// This command's node name.
+const STATUS_NODE: &str = "vctp-status";
+
+/// How long `watch` waits at most for counters beyond the window: stages publish
+/// them once per second.
+const COUNTERS_WAIT: Duration = Duration::from_millis(1500);
+
+/// Watches cost updates, routes and poses for `window`, and the stages' counters
+/// (up to [`COUNTERS_WAIT`] if the window is shorter and some are still missing).
+fn watch(
+    prefix: Option<&str>,
+    window: Duration,
+    nodes: &[NodeInfo],
+) -> Result<([StreamSeen; 3], CountersSeen), LaunchError> {
+    let node = create_node(STATUS_NODE, prefix)?;
     let observer = Observer::create(&node)?;
     let poses = PoseSubscriber::create(&node)?;
+    let counters_sub = CountersSubscriber::create(&node)?;
+    let mut counters = CountersSeen::default();
     let mut seen: [StreamSeen; 3] = Default::default();
-    let end = Instant::now() + window;
+    let start = Instant::now();
+    let end = start + window;
     while Instant::now() < end {
+        counters.take(&counters_sub)?;
         let left = end.saturating_duration_since(Instant::now());
         let obs = observer.wait(left.min(Duration::from_millis(100)))?;
         seen[0].messages += obs.costs.len() as u64;
@@ -86,7 +141,42 @@ fn watch(prefix: Option<&str>, window: Duration) -> Result<[StreamSeen; 3], Laun
             break;
         }
     }
-    Ok(seen)
+    let counters_end = start + window.max(COUNTERS_WAIT);
+    loop {
+        counters.take(&counters_sub)?;
+        if counters.covers(nodes) || Instant::now() >= counters_end {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Ok((seen, counters))
+}
+
+/// Seconds since the stage started (its `stamp_ns`, CLOCK_MONOTONIC of this host).
+fn uptime_s(c: &StageCounters) -> f64 {
+    ipc_types::monotonic_ns().saturating_sub(c.stamp_ns) as f64 * 1e-9
+}
+
+fn counters_text(c: &StageCounters) -> String {
+    c.entries()
+        .map(|(name, value)| format!("{name} {value}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn counters_json(c: &StageCounters) -> serde_json::Value {
+    let values: serde_json::Map<String, serde_json::Value> = c
+        .entries()
+        .map(|(name, value)| (name, json!(value)))
+        .collect();
+    json!({
+        "stage": c.stage_name(),
+        "pid": c.pid,
+        "uptime_s": uptime_s(c),
+        "final": c.is_final(),
+        "seq": c.seq,
+        "values": values,
+    })
 }
 
 fn print_text(
@@ -94,6 +184,7 @@ fn print_text(
     nodes: &[NodeInfo],
     services: &[ServiceInfo],
     streams: &[StreamSeen; 3],
+    counters: &CountersSeen,
     window_s: f64,
 ) {
     let alive = nodes.iter().filter(|n| n.state == NodeLife::Alive).count();
@@ -131,6 +222,23 @@ fn print_text(
             s.newest.as_deref().unwrap_or("—")
         );
     }
+    println!("\ncounters (vctp/stage/counters)");
+    if counters.stages.is_empty() {
+        println!("  none received (stages publish them once per second)");
+    }
+    for c in &counters.stages {
+        println!(
+            "{:<14} pid {:>7}, up {:.1} s{}: {}",
+            c.stage_name(),
+            c.pid,
+            uptime_s(c),
+            if c.is_final() { " (stopped)" } else { "" },
+            counters_text(c)
+        );
+    }
+    if counters.refused > 0 {
+        println!("  {} invalid counters sample(s) refused", counters.refused);
+    }
 }
 
 /// Runs `vctp status`; returns the process exit code.
@@ -154,7 +262,7 @@ pub fn run(args: &Args) -> Result<u8, LaunchError> {
         );
         return Ok(1);
     }
-    let streams = watch(prefix, Duration::from_secs_f64(args.window_s))?;
+    let (streams, counters) = watch(prefix, Duration::from_secs_f64(args.window_s), &nodes)?;
     if args.json {
         let nodes_json: Vec<_> = nodes
             .iter()
@@ -178,10 +286,12 @@ pub fn run(args: &Args) -> Result<u8, LaunchError> {
                     "routes": stream_json(&streams[1]),
                     "vehicle_poses": stream_json(&streams[2]),
                 },
+                "counters": counters.stages.iter().map(counters_json).collect::<Vec<_>>(),
+                "counters_refused": counters.refused,
             })
         );
     } else {
-        print_text(shown, &nodes, &services, &streams, args.window_s);
+        print_text(shown, &nodes, &services, &streams, &counters, args.window_s);
     }
     Ok(0)
 }

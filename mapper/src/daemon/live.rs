@@ -7,7 +7,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use ipc_types::transport::{
-    attach_error, create_node, create_waitset, settings, wait_once, PointsSubscriber, Wake,
+    attach_error, create_node, create_waitset, settings, wait_once, CountersPublisher,
+    PointsSubscriber, Wake,
 };
 use tracing::{debug, info, warn};
 
@@ -62,6 +63,35 @@ pub struct LiveSummary {
     pub snapshots_served: u64,
 }
 
+/// Live counters (`vctp/stage/counters`); the drops per cause as `drop_…`.
+impl ipc_types::CounterSource for LiveSummary {
+    fn write_counters(
+        &self,
+        out: &mut ipc_types::StageCounters,
+    ) -> Result<(), ipc_types::counters::CountersError> {
+        let d = &self.drops;
+        for (name, value) in [
+            ("samples", self.samples),
+            ("bad_samples", self.bad_samples),
+            ("points_used", self.points_used),
+            ("points_outside", self.points_outside),
+            ("points_invalid", self.points_invalid),
+            ("drop_non_finite", d.non_finite),
+            ("drop_zero", d.zero),
+            ("drop_self_box", d.self_box),
+            ("drop_min_range", d.min_range),
+            ("drop_max_range", d.max_range),
+            ("drop_crop", d.crop),
+            ("bad_labels", self.bad_labels),
+            ("published", self.published),
+            ("snapshots_served", self.snapshots_served),
+        ] {
+            out.push(name, value)?;
+        }
+        Ok(())
+    }
+}
+
 /// Why the live mapper stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum LiveError {
@@ -89,6 +119,7 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
     let node = create_node(&config.node_name, config.prefix.as_deref())?;
     let (mut source, server) = MapSource::create(&node)?;
     let points = PointsSubscriber::create(&node, &settings::SENSOR_POINTS)?;
+    let mut counters = CountersPublisher::create(&node, &config.node_name)?;
     let waitset = create_waitset()?;
     let _request_guard = waitset
         .attach_notification(server.listener())
@@ -102,6 +133,8 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
     let mut batch: Vec<Point> = Vec::new();
     while !shutdown.load(Ordering::Relaxed) {
         source.serve(&server)?;
+        summary.snapshots_served = source.served();
+        counters.publish_due(&summary);
         points.drain_events()?;
         while let Some(sample) = points.receive()? {
             summary.samples += 1;
@@ -148,6 +181,7 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
         }
     }
     summary.snapshots_served = source.served();
+    counters.publish_final(&summary);
     info!(?summary, "live mapper done");
     Ok(summary)
 }

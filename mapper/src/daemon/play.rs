@@ -9,7 +9,8 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use ipc_types::transport::{
-    attach_error, create_node, create_waitset, wait_once, MapSnapshotServer, PoseSubscriber, Wake,
+    attach_error, create_node, create_waitset, wait_once, CountersPublisher, MapSnapshotServer,
+    PoseSubscriber, Wake,
 };
 use tracing::{debug, info, warn};
 
@@ -64,7 +65,7 @@ impl Default for PlayParams {
 }
 
 /// What a playback did.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PlaySummary {
     /// Increments published.
     pub published: u64,
@@ -77,6 +78,14 @@ pub struct PlaySummary {
     /// Whether shutdown was requested before every increment was published.
     pub stopped_early: bool,
 }
+
+ipc_types::counter_source!(PlaySummary {
+    published,
+    total,
+    last_seq,
+    snapshots_served,
+    stopped_early,
+});
 
 /// Checks the parameters [`play`] needs.
 pub fn check_params(params: &PlayParams) -> Result<(), SourceError> {
@@ -135,8 +144,14 @@ pub fn play(
         server: &server,
         poses: poses.as_ref(),
         vehicle_xy_m: None,
+        summary: PlaySummary {
+            total: increments.len() as u64,
+            ..PlaySummary::default()
+        },
+        counters: CountersPublisher::create(&node, &params.node_name)?,
     };
     let summary = player.play(increments)?;
+    player.counters.publish_final(&summary);
     info!(?summary, "playback done");
     Ok(summary)
 }
@@ -151,72 +166,69 @@ struct Player<'a> {
     poses: Option<&'a PoseSubscriber>,
     /// The vehicle's newest position, m.
     vehicle_xy_m: Option<(f64, f64)>,
+    /// What was played so far (published live on `vctp/stage/counters`).
+    summary: PlaySummary,
+    counters: CountersPublisher,
 }
 
 impl Player<'_> {
     fn play(&mut self, increments: &[Increment]) -> Result<PlaySummary, SourceError> {
-        let mut summary = PlaySummary {
-            total: increments.len() as u64,
-            ..PlaySummary::default()
-        };
         if !self.wait_for_subscribers()?
             || !self.idle_until(Some(Instant::now() + self.params.start_delay))?
         {
-            summary.stopped_early = true;
-            summary.snapshots_served = self.source.served();
-            return Ok(summary);
+            self.summary.stopped_early = true;
+            self.summary.snapshots_served = self.source.served();
+            return Ok(self.summary);
         }
         let t0 = Instant::now();
         let first_ns = increments.first().map_or(0, |i| i.header.stamp_ns);
         if let Some(range_m) = self.params.sensor_range_m {
-            self.play_gated(increments, range_m, t0, first_ns, &mut summary)?;
+            self.play_gated(increments, range_m, t0, first_ns)?;
         } else {
-            self.play_timed(increments, t0, first_ns, &mut summary)?;
+            self.play_timed(increments, t0, first_ns)?;
         }
-        if !summary.stopped_early {
+        if !self.summary.stopped_early {
             info!(
-                published = summary.published,
+                published = self.summary.published,
                 "all increments published; serving snapshots"
             );
             let until = self.params.exit_after_done.map(|d| Instant::now() + d);
             self.idle_until(until)?;
         }
-        summary.snapshots_served = self.source.served();
-        Ok(summary)
+        self.summary.snapshots_served = self.source.served();
+        Ok(self.summary)
     }
 
     /// Publishes every increment at its recorded time (scaled by the rate); sets
-    /// `summary.stopped_early` on shutdown.
+    /// `self.summary.stopped_early` on shutdown.
     fn play_timed(
         &mut self,
         increments: &[Increment],
         t0: Instant,
         first_ns: u64,
-        summary: &mut PlaySummary,
     ) -> Result<(), SourceError> {
         for (index, inc) in increments.iter().enumerate() {
             let due = t0 + due_offset(first_ns, inc.header.stamp_ns, self.params.rate);
             if !self.idle_until(Some(due))? {
-                summary.stopped_early = true;
+                self.summary.stopped_early = true;
                 break;
             }
             let seq = self.source.publish(index, &inc.header, &inc.cells)?;
-            summary.published += 1;
-            summary.last_seq = seq;
+            self.summary.published += 1;
+            self.summary.last_seq = seq;
             debug!(index, seq, cells = inc.cells.len(), "increment published");
         }
         Ok(())
     }
 
     /// Publishes the increments as the gate lets them (sensor range, docs in
-    /// `super::gate`); sets `summary.stopped_early` on shutdown.
+    /// `super::gate`); sets `self.summary.stopped_early` on shutdown.
     fn play_gated(
         &mut self,
         increments: &[Increment],
         range_m: f64,
         t0: Instant,
         first_ns: u64,
-        summary: &mut PlaySummary,
     ) -> Result<(), SourceError> {
         let mut gate = Gate::new(increments.iter().map(|i| &i.header), range_m);
         let rate = self.params.rate;
@@ -248,7 +260,7 @@ impl Player<'_> {
                     }
                 }
                 if !self.idle_until(Some(Instant::now() + self.params.tick))? {
-                    summary.stopped_early = true;
+                    self.summary.stopped_early = true;
                     return Ok(());
                 }
                 continue;
@@ -256,8 +268,8 @@ impl Player<'_> {
             let inc = &increments[k];
             let seq = self.source.publish(k, &inc.header, &inc.cells)?;
             gate.mark_published(k);
-            summary.published += 1;
-            summary.last_seq = seq;
+            self.summary.published += 1;
+            self.summary.last_seq = seq;
             info!(index = k, seq, "increment published (vehicle in range)");
         }
         Ok(())
@@ -297,6 +309,8 @@ impl Player<'_> {
                 return Ok(false);
             }
             self.source.serve(self.server)?;
+            self.summary.snapshots_served = self.source.served();
+            self.counters.publish_due(&self.summary);
             let now = Instant::now();
             let timeout = match deadline {
                 Some(d) if d <= now => return Ok(true),

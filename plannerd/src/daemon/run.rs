@@ -28,7 +28,7 @@ use ipc_types::transport::{
     CostSubscriber, IncrementSubscriber, MapSnapshotClient, RoutePublisher, Wake, WakeupListener,
     WakeupNotifier,
 };
-use ipc_types::transport::{GoalSubscriber, PoseSubscriber};
+use ipc_types::transport::{CountersPublisher, GoalSubscriber, PoseSubscriber};
 use ipc_types::{cost_flags, GoalRequest, RouteEvent, SeqEvent};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -90,6 +90,29 @@ pub struct DaemonStats {
     /// Route segments the bounded checks skipped, total.
     pub recheck_segments_skipped: u64,
 }
+
+ipc_types::counter_source!(DaemonStats {
+    goals,
+    cost_updates,
+    routes_published,
+    planning_runs,
+    runs_cancelled,
+    planning_ns,
+    cost_resyncs,
+    map_resyncs,
+    rejected,
+    dead_peers,
+    poses,
+    pose_rejected,
+    pose_stale,
+    pose_replans,
+    behind_blocks,
+    arrived,
+    recheck_bounded,
+    recheck_full,
+    recheck_segments_checked,
+    recheck_segments_skipped,
+});
 
 impl DaemonStats {
     /// The counters as one line of JSON (printed by `plannerd` on exit).
@@ -268,6 +291,18 @@ fn may_request(last: &mut Option<Instant>) -> bool {
 }
 
 impl Daemon<'_> {
+    /// Copies the engine's own counts into the daemon's counters.
+    fn sync_engine_counts(&mut self) {
+        let counts = self.engine.counts();
+        self.stats.pose_replans = counts.pose_replans;
+        self.stats.behind_blocks = counts.behind_blocks;
+        let rc = self.engine.recheck_counts();
+        self.stats.recheck_bounded = rc.bounded;
+        self.stats.recheck_full = rc.full;
+        self.stats.recheck_segments_checked = rc.segments_checked;
+        self.stats.recheck_segments_skipped = rc.segments_skipped;
+    }
+
     fn obstacles(&mut self) -> Option<&Obstacles> {
         let map = self.map.map()?;
         let version = self.map.obstruction_version();
@@ -793,6 +828,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         last_cost_request: None,
         pose_watch: PoseWatch::new(DEFAULT_MAX_POSE_AGE_NS),
     };
+    let mut counters = CountersPublisher::create(&node, "plannerd")?;
     tracing::info!("plannerd running");
     super::memory::mark("running");
     let mut next_tick = Instant::now() + LIVENESS_INTERVAL;
@@ -812,6 +848,8 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         }
         if Instant::now() >= next_tick {
             next_tick = Instant::now() + LIVENESS_INTERVAL;
+            d.sync_engine_counts();
+            counters.publish_due(&d.stats);
             increments.try_cleanup_dead_nodes();
             costs.try_cleanup_dead_nodes();
             if let Err(e) = d.routes.update_connections() {
@@ -834,14 +872,8 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             }
         }
     }
-    let counts = d.engine.counts();
-    d.stats.pose_replans = counts.pose_replans;
-    d.stats.behind_blocks = counts.behind_blocks;
-    let rc = d.engine.recheck_counts();
-    d.stats.recheck_bounded = rc.bounded;
-    d.stats.recheck_full = rc.full;
-    d.stats.recheck_segments_checked = rc.segments_checked;
-    d.stats.recheck_segments_skipped = rc.segments_skipped;
+    d.sync_engine_counts();
+    counters.publish_final(&d.stats);
     super::memory::mark("stopping");
     tracing::info!(counters = %d.stats.to_json(), "plannerd stopped");
     Ok(d.stats)

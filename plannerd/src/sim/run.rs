@@ -82,6 +82,23 @@ pub struct SimStats {
     pub arrived: bool,
 }
 
+/// Live counters (`vctp/stage/counters`): lengths and times in mm and ms, as
+/// counters are integers.
+impl ipc_types::CounterSource for SimStats {
+    fn write_counters(
+        &self,
+        out: &mut ipc_types::StageCounters,
+    ) -> Result<(), ipc_types::counters::CountersError> {
+        let milli = |v: f64| (v * 1e3).round().clamp(0.0, u64::MAX as f64) as u64;
+        out.push("poses", self.poses)?;
+        out.push("routes", self.routes)?;
+        out.push("holds", self.holds)?;
+        out.push("distance_mm", milli(self.distance_m))?;
+        out.push("time_to_goal_ms", milli(self.time_to_goal_s))?;
+        out.push("arrived", u64::from(self.arrived))
+    }
+}
+
 impl SimStats {
     /// One line of JSON.
     pub fn to_json(&self) -> String {
@@ -218,6 +235,7 @@ pub fn run(config: &SimConfig, shutdown: &AtomicBool) -> Result<SimStats, SimErr
     let node = create_node("sim-vehicle", config.prefix.as_deref())?;
     let routes = RouteSubscriber::create(&node, &PLAN_ROUTES)?;
     let mut poses = PosePublisher::create(&node)?;
+    let mut counters = ipc_types::transport::CountersPublisher::create(&node, "sim-vehicle")?;
     let waitset = create_waitset()?;
     let _g_routes = waitset
         .attach_notification(routes.listener())
@@ -260,6 +278,7 @@ pub fn run(config: &SimConfig, shutdown: &AtomicBool) -> Result<SimStats, SimErr
             if let Err(e) = poses.update_connections() {
                 tracing::debug!("{e}");
             }
+            counters.publish_due(&sim.stats);
         }
         if let (Some(t), Some(after)) = (sim.arrived_at, config.exit_after_arrival) {
             if t.elapsed() >= after {
@@ -283,6 +302,7 @@ pub fn run(config: &SimConfig, shutdown: &AtomicBool) -> Result<SimStats, SimErr
             sim.on_route(&h, s.payload());
         }
     }
+    counters.publish_final(&sim.stats);
     tracing::info!(counters = %sim.stats.to_json(), "sim-vehicle stopped");
     Ok(sim.stats)
 }

@@ -9,7 +9,7 @@
 
 use super::{Args, ConformError, Report};
 use ipc_types::transport::{create_node, goal_request, GoalPublisher, Observer, RouteSeen};
-use ipc_types::{RouteEvent, RouteOutcome};
+use ipc_types::{route_flags, RouteEvent, RouteOutcome};
 use launcher::supervisor::{StageEvent, Supervisor};
 use plannerd::Obstacles;
 use std::time::{Duration, Instant};
@@ -30,7 +30,7 @@ const SEQ: Id = ("seq", "ipc §5.2", "route messages numbered 1, 2, 3, …");
 const HEADER: Id = (
     "header",
     "ipc §4.5, §4.6",
-    "every header names the goal, counts its samples, and cost_seq never decreases",
+    "every header names the goal, counts its samples, cost_seq never decreases, and a reached route has no failure flags",
 );
 const FINAL: Id = (
     "final",
@@ -254,6 +254,14 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
                 k + 1,
                 r.header.sample_count,
                 r.samples.len()
+            ))
+        } else if r.header.outcome == RouteOutcome::Reached.code()
+            && r.header.flags & !route_flags::UNKNOWN_SUPPORT != 0
+        {
+            Some(format!(
+                "message {}: a reached route carries failure-explanation flags {:#x} (bits 1-17 are for Partial/NoRoute/BudgetExhausted only)",
+                k + 1,
+                r.header.flags
             ))
         } else if before.is_some_and(|b| b.header.cost_seq > r.header.cost_seq) {
             Some(format!("message {}: cost_seq went back", k + 1))
