@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 
-use super::fixed::{FixedMessage, FixedPublisher, FixedSubscriber};
+use super::fixed::{open_fixed_service, FixedMessage, FixedPublisher, FixedSubscriber};
 use super::{StreamSettings, TransportError};
 use crate::counters::{counters_flags, CounterSource, CountersError, COUNTERS_INTERVAL_NS};
 use crate::{monotonic_ns, StageCounters};
@@ -60,7 +60,15 @@ pub struct CountersPublisher {
 
 impl CountersPublisher {
     /// Creates the publisher for the stage named `stage` (this process, started now).
+    /// Dead stages' publishers are cleaned up first, so that repeated kills and
+    /// restarts never exhaust the service's 16 publisher slots.
     pub fn create(node: &Node<ipc::Service>, stage: &str) -> Result<Self, TransportError> {
+        let cleaned = open_fixed_service::<StageCounters>(node)?
+            .try_cleanup_dead_nodes()
+            .cleanups;
+        if cleaned > 0 {
+            tracing::debug!(cleaned, "cleaned up dead stages on vctp/stage/counters");
+        }
         Ok(Self {
             publisher: FixedPublisher::create(node)?,
             template: StageCounters::new(stage, std::process::id(), monotonic_ns()),
@@ -77,6 +85,7 @@ impl CountersPublisher {
             return false;
         }
         self.last_sent = Some(Instant::now());
+        self.publisher.cleanup_dead_nodes();
         self.send_logged(source, 0)
     }
 

@@ -183,4 +183,9 @@ impl<T: FixedMessage> FixedPublisher<T> {
             .update_connections()
             .map_err(|e| err::<T>("update_connections", e))
     }
+
+    /// Removes the resources of dead nodes on this service; returns how many.
+    pub fn cleanup_dead_nodes(&self) -> u64 {
+        self.service.try_cleanup_dead_nodes().cleanups
+    }
 }
