@@ -16,9 +16,18 @@ fn write_tile(path: &Path) {
     let mut b = las::Builder::from((1, 2));
     b.point_format = las::point::Format::new(0).unwrap();
     b.transforms = las::Vector {
-        x: las::Transform { scale: 0.01, offset: 0.0 },
-        y: las::Transform { scale: 0.01, offset: 0.0 },
-        z: las::Transform { scale: 0.01, offset: 0.0 },
+        x: las::Transform {
+            scale: 0.01,
+            offset: 0.0,
+        },
+        y: las::Transform {
+            scale: 0.01,
+            offset: 0.0,
+        },
+        z: las::Transform {
+            scale: 0.01,
+            offset: 0.0,
+        },
     };
     let header = b.into_header().unwrap();
     let mut w = las::Writer::from_path(path, header).unwrap();
