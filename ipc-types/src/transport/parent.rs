@@ -90,10 +90,22 @@ fn wait_for_eof(mut r: impl std::io::Read) {
     }
 }
 
+static TERMINATION_SEEN: AtomicBool = AtomicBool::new(false);
+
 /// Whether this process should stop: its launcher died or SIGINT/SIGTERM arrived.
 /// For loops that do long work between waits (costd's backlog of increments).
+/// iceoryx2's `SignalHandler::termination_requested` consumes the signal, so it is
+/// remembered here and [`super::waiting::wait_once`] reports it too.
 pub fn stop_requested() -> bool {
-    parent_died() || iceoryx2_bb_posix::signal::SignalHandler::termination_requested()
+    if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+        TERMINATION_SEEN.store(true, Ordering::SeqCst);
+    }
+    parent_died() || termination_seen()
+}
+
+/// Whether [`stop_requested`] took a termination signal from iceoryx2's handler.
+pub fn termination_seen() -> bool {
+    TERMINATION_SEEN.load(Ordering::SeqCst)
 }
 
 /// Exits the process now (code 1), for a stage whose clean shutdown takes too long

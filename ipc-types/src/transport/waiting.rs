@@ -36,6 +36,10 @@ pub fn wait_once(
     waitset: &WaitSet<ipc::Service>,
     timeout: Duration,
 ) -> Result<Wake, TransportError> {
+    // A signal already taken from iceoryx2's handler by `parent::stop_requested`.
+    if super::parent::termination_seen() {
+        return Ok(Wake::Terminate);
+    }
     match waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, timeout) {
         Ok(WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt) => {
             Ok(Wake::Terminate)
