@@ -255,6 +255,23 @@ impl Proc {
     }
 }
 
+/// Runs `vctp ARGS`, expects it to exit 0 within `timeout` and returns the first
+/// stdout line that parses as JSON (the report of a bench or stress command).
+///
+/// # Panics
+/// When it fails, times out or prints no JSON (with its stdout and stderr).
+pub fn vctp_json(args: &[&str], timeout: Duration) -> serde_json::Value {
+    let mut p = ProcBuilder::new("vctp", crate::bin("vctp"))
+        .args(args.iter().copied())
+        .spawn();
+    p.expect_success(timeout);
+    let lines = p.all_lines(Duration::from_secs(5));
+    lines
+        .iter()
+        .find_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .unwrap_or_else(|| panic!("no JSON report in {lines:?}\n{}", p.stderr_text()))
+}
+
 impl Drop for Proc {
     fn drop(&mut self) {
         let was_running = self.try_status().is_none();

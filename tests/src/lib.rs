@@ -22,7 +22,7 @@ pub mod slow_plan;
 pub mod watchdog;
 
 pub use bins::{bin, bin_dir};
-pub use child::{Proc, ProcBuilder};
+pub use child::{vctp_json, Proc, ProcBuilder};
 pub use prefix::{unique_prefix, IpcCleanup};
 pub use scratch::ScratchDir;
 pub use watchdog::Watchdog;

@@ -10,19 +10,10 @@ use std::time::Duration;
 use terrain::scenario::Family;
 use vctp_tests::pipeline::write_scenario;
 use vctp_tests::unique_prefix;
-use vctp_tests::{bin, ProcBuilder, ScratchDir, Watchdog};
+use vctp_tests::{ScratchDir, Watchdog};
 
 fn stress(args: &[&str], timeout: Duration) -> Value {
-    let mut p = ProcBuilder::new("vctp stress", bin("vctp"))
-        .arg("stress")
-        .args(args.iter().copied())
-        .spawn();
-    p.expect_success(timeout);
-    let lines = p.all_lines(Duration::from_secs(5));
-    lines
-        .iter()
-        .find_map(|l| serde_json::from_str::<Value>(l).ok())
-        .unwrap_or_else(|| panic!("no JSON report in {lines:?}\n{}", p.stderr_text()))
+    vctp_tests::vctp_json(&[&["stress"], args].concat(), timeout)
 }
 
 #[test]

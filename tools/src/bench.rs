@@ -25,6 +25,9 @@ pub enum BenchCmd {
     /// Point-cloud fusion: synthetic OS1-128 scans (131 072 returns) onto a 100 × 100 m
     /// grid; points/s against the 1.31 M points/s of an OS1-128 at 10 Hz.
     Fusion(super::bench_fusion::Args),
+    /// IPC latency per message, iceoryx2 against a copying Unix-socket transport
+    /// (`--compare uds`), per payload size (bar: ≤ 50 µs p99).
+    Ipc(super::bench_ipc::Args),
 }
 
 /// Runs a `vctp bench` subcommand.
@@ -34,6 +37,7 @@ pub fn run(cmd: BenchCmd) -> Result<()> {
         BenchCmd::Plan(args) => super::bench_plan::run(&args),
         BenchCmd::Scale(args) => super::bench_scale::run(&args),
         BenchCmd::Fusion(args) => super::bench_fusion::run(&args),
+        BenchCmd::Ipc(args) => super::bench_ipc::run(&args),
     }
 }
 

@@ -14,6 +14,7 @@ pub mod bench;
 mod bench_field;
 mod bench_fusion;
 mod bench_fusion_live;
+mod bench_ipc;
 mod bench_plan;
 mod bench_plan_bank;
 mod bench_scale;

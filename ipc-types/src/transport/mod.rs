@@ -13,6 +13,7 @@ pub mod node;
 pub mod observer;
 pub mod parent;
 pub mod pose;
+pub mod prefault;
 pub mod settings;
 pub mod snapshot;
 pub mod stream;

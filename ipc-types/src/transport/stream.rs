@@ -11,6 +11,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::sample_mut::SampleMut;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use super::error::TransportError;
@@ -194,7 +195,25 @@ where
             .loan_slice_uninit(len)
             .map_err(|e| self.io("loan", e))?;
         *sample.user_header_mut() = header;
-        let mut sample = sample.write_from_fn(fill);
+        self.send_stamped(sample.write_from_fn(fill))
+    }
+
+    /// Like [`StreamPublisher::publish_with`], copying `payload` once into the loan
+    /// (one `memcpy`: an element-wise fill of a 3 MB payload took ≈ 3 ms, issue 25).
+    pub fn publish_slice(&mut self, header: H, payload: &[T]) -> Result<u64, TransportError> {
+        let mut sample = self
+            .publisher
+            .loan_slice_uninit(payload.len())
+            .map_err(|e| self.io("loan", e))?;
+        *sample.user_header_mut() = header;
+        self.send_stamped(sample.write_from_slice(payload))
+    }
+
+    /// Stamps `seq` and `sent_ns` (just before sending), sends and notifies.
+    fn send_stamped(
+        &mut self,
+        mut sample: SampleMut<ipc::Service, [T], H>,
+    ) -> Result<u64, TransportError> {
         let seq = self.seq.next_seq();
         let h = sample.user_header_mut();
         h.set_seq(seq);
@@ -202,11 +221,6 @@ where
         sample.send().map_err(|e| self.io("send", e))?;
         self.notifier.notify().map_err(|e| self.io("notify", e))?;
         Ok(seq)
-    }
-
-    /// Like [`StreamPublisher::publish_with`], copying `payload` once into the loan.
-    pub fn publish_slice(&mut self, header: H, payload: &[T]) -> Result<u64, TransportError> {
-        self.publish_with(header, payload.len(), |k| payload[k])
     }
 
     /// Delivers history to late joiners and drops dead connections; call on an

@@ -570,6 +570,10 @@ fn pass_progress<'a>(
     }
 }
 
+/// Files of at most this many declared points are decompressed once and their kept
+/// points held in memory (≈ 33 B each) for the second and third pass.
+pub const CACHE_MAX_POINTS: u64 = 8_000_000;
+
 /// Reads `path` into a fusion over the grid of its kept points' extent (or of
 /// `options.crop`): a first pass measures the extent and checks the heights
 /// ([`checks::normalised`]), a second fuses. `progress` is called with (points
@@ -587,8 +591,11 @@ pub fn fuse_las(
         crop: options.crop,
     };
     let declared = info.points_declared;
-    // Pass 1: extent and lowest returns. Progress counts both passes.
+    // Pass 1: extent and lowest returns. Progress counts both passes. The kept
+    // points are held for the later passes when the file is small enough (no
+    // second and third decompression; the same batches, so the same map).
     let mut low = LowStats::default();
+    let mut cache = (declared <= CACHE_MAX_POINTS).then(Vec::new);
     let first = stream_points(
         path,
         &info,
@@ -597,9 +604,26 @@ pub fn fuse_las(
         &mut pass_progress(progress, declared, 0, 2),
         &mut |points, codes| {
             low.add(points, codes);
+            if let Some(c) = cache.as_mut() {
+                c.push((points.to_vec(), codes.to_vec()));
+            }
             Ok(())
         },
     )?;
+    let replay = |cache: &Option<Vec<(Vec<Point>, Vec<u8>)>>,
+                  progress: &mut dyn FnMut(u64, u64),
+                  each: &mut BatchSink<'_>| {
+        match cache {
+            Some(batches) => {
+                for (points, codes) in batches {
+                    each(points, codes)?;
+                }
+                progress(declared, declared);
+                Ok(first.clone())
+            }
+            None => stream_points(path, &info, keep, options.batch_points, progress, each),
+        }
+    };
     let mut notes = Vec::new();
     let Some(extent) = low.extent() else {
         let why = match options.crop {
@@ -655,11 +679,8 @@ pub fn fuse_las(
         density_per_m2: density,
         ..LasSummary::default()
     };
-    let second = stream_points(
-        path,
-        &info,
-        keep,
-        options.batch_points,
+    let second = replay(
+        &cache,
         &mut pass_progress(progress, declared, 1, passes),
         &mut |points, _| {
             let stats = if surface_model {
@@ -681,11 +702,8 @@ pub fn fuse_las(
     if surface_model {
         fusion.build_surface();
         let mut overhead = 0u64;
-        stream_points(
-            path,
-            &info,
-            keep,
-            options.batch_points,
+        replay(
+            &cache,
             &mut pass_progress(progress, declared, 2, 3),
             &mut |points, _| {
                 overhead += fusion.classify_pass(points) as u64;

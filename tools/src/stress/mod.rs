@@ -19,6 +19,7 @@ mod counters;
 mod final_check;
 mod memory;
 mod plot;
+mod points;
 mod result;
 mod session;
 mod slow;
@@ -123,6 +124,10 @@ pub struct Args {
     #[arg(long, default_value_t = 1.0,
           value_parser = ipc_types::bounds::bounded_f64(0.01, plannerd::sim::MAX_TIME_SCALE, ""))]
     pub time_scale: f64,
+    /// Sensor to route: synthetic 128 × 1024 scans at --rate scans/s into the live
+    /// mapper → costd → plannerd on a 250k-cell live map (`points`).
+    #[arg(long)]
+    pub points: bool,
 }
 
 fn coords<const N: usize>(s: &Option<String>, what: &str) -> Result<Option<[f64; N]>> {
@@ -165,6 +170,9 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     terrain::config_files::load_policy(&args.policy)?;
+    if args.points {
+        return points::run(&args);
+    }
     let template = Step {
         rate_hz: args.rate,
         patch_m: args.patch,
