@@ -86,8 +86,8 @@ impl Sender for IceSender {
 }
 
 /// Receives `expected` messages on `prefix` into `tally` (WaitSet wake-up, drain,
-/// receive all), with `prefault_pages` pre-faulting the mapped segments after each
-/// warm-up message.
+/// receive all), with `prefault_pages` pre-faulting the mapped segments after the
+/// first (warm-up) message.
 pub(crate) fn receive(
     prefix: &str,
     expected: usize,
@@ -104,6 +104,7 @@ pub(crate) fn receive(
     println!("READY");
     // Until every message or the end message (after lost ones) arrived.
     let end = Instant::now() + Duration::from_secs(600);
+    let mut prefaulted = false;
     while tally.total() < expected && Instant::now() < end {
         if wait_once(&ws, Duration::from_millis(100))? == Wake::Terminate {
             break;
@@ -123,8 +124,12 @@ pub(crate) fn receive(
                 now.saturating_sub(h.stamp_ns),
             );
             drop(s);
-            if warmup && prefault_pages {
+            // Once, after the first message (the segment is mapped by then): the
+            // call walks every page of the mapping (≈ ms for tens of MB), so a call
+            // per message made the receiver fall behind and lose samples.
+            if warmup && prefault_pages && !prefaulted {
                 prefault::populate_shm_mappings(prefix)?;
+                prefaulted = true;
             }
         }
     }
