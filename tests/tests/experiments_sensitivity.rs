@@ -18,7 +18,7 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
         "--variants",
         "1",
         "--sweeps",
-        "strip-cost,w-a",
+        "strip-cost,w-a,bank-angle",
         "--out",
         "sens",
     ];
@@ -74,15 +74,33 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
         ),
         "{report}"
     );
+    // The joint bank, variant 0: at the seeded bank angles both methods drive the
+    // straight 24 m grass run (no effect, not reproduced); at a quarter of them both
+    // leave the grass for the flattened shoulder alike (the same longer route).
+    assert!(
+        report.contains(
+            "| J2 | shoulder bank angle (× the seeded 4–9°) | 1.000 | none: not reproduced"
+        ),
+        "{report}"
+    );
+    assert!(
+        report.contains("\n| 1.000 | 0.00 | not reproduced | 0 improve; 0.083 vs 0.083 |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("\n| 0.250 | 0.00 | not reproduced | 24.66 vs 24.66 m |"),
+        "{report}"
+    );
     // Surface avoidance was not swept.
     assert!(!report.contains("## SA1"), "{report}");
-    for id in ["CP1", "CP2", "CS1", "CS5"] {
+    for id in ["CP1", "CP2", "CS1", "CS5", "J2", "J5"] {
         let png = std::fs::read(sens.join(format!("fig-sensitivity-{id}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{id}");
     }
-    // 8 strip costs × 2 methods + 7 weights × 2 methods, one variant: 30 rows.
+    // 8 strip costs × 2 methods + 7 weights × 2 methods + 6 bank angles × 2
+    // methods, one variant: 42 rows.
     let csv = std::fs::read_to_string(sens.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 31, "{csv}");
+    assert_eq!(csv.lines().count(), 43, "{csv}");
     // An unknown sweep fails cleanly, naming the flag.
     let bad = dir.vctp(&[
         "experiments",

@@ -1,7 +1,8 @@
 //! `vctp experiments sensitivity --out DIR`: one-at-a-time sweeps of the inputs that
 //! decide each finding of `sim` (issue 23) — the compacted strip cost c and the
 //! road's distance (contact placement), the side-slope angle, w_a and the roll and
-//! pitch limits (cross-slope), the surface weight (surface avoidance) — each finding's
+//! pitch limits (cross-slope), the surface weight (surface avoidance), and on the
+//! joint bank the surface weight, grass's cost and the shoulders' bank angle — each finding's
 //! statistic and grade at every swept value, where it flips, and a figure per
 //! finding. Coarse sweeps (5–9 values each) to keep the run to a minute or so; the
 //! flip points are bracketed by neighbouring values, not located exactly. Reported,
@@ -45,6 +46,11 @@ enum Knob {
     /// How far the snow strip reaches past the line on the crossing maps, m (the
     /// lateral detour a bypass needs; the tie maps are left as they are).
     StripReach,
+    /// Cost c of grass (catalogue ID 4; its Bekker moduli scaled together).
+    GrassCost,
+    /// The joint bank's shoulder heights scaled by this factor (bank angles ≈ ×
+    /// the factor: the seeded 4–9° become 1–4.5° at 0.5).
+    BankScale,
 }
 
 /// One sweep: a knob over values on one family.
@@ -58,7 +64,7 @@ struct Sweep {
     nominal: f64,
 }
 
-const SWEEPS: [Sweep; 8] = [
+const SWEEPS: [Sweep; 11] = [
     Sweep {
         name: "strip-cost",
         family: Family::ContactPlacement,
@@ -123,6 +129,30 @@ const SWEEPS: [Sweep; 8] = [
         values: &[0.3, 0.6, 0.95, 1.3, 1.7, 2.5, 4.0],
         nominal: 0.95,
     },
+    Sweep {
+        name: "bank-w-s",
+        family: Family::JointBank,
+        knob: Knob::SurfaceWeight,
+        label: "surface weight w_s (joint bank, 6°/6°)",
+        values: &[2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 16.0],
+        nominal: 4.0,
+    },
+    Sweep {
+        name: "grass-cost",
+        family: Family::JointBank,
+        knob: Knob::GrassCost,
+        label: "grass cost c",
+        values: &[0.04, 0.083, 0.12, 0.16, 0.2, 0.3],
+        nominal: 0.083,
+    },
+    Sweep {
+        name: "bank-angle",
+        family: Family::JointBank,
+        knob: Knob::BankScale,
+        label: "shoulder bank angle (× the seeded 4–9°)",
+        values: &[0.25, 0.5, 0.75, 1.0, 1.5, 2.0],
+        nominal: 1.0,
+    },
 ];
 
 /// A finding followed across sweeps: method a vs b, the statistic, the paper's value
@@ -146,7 +176,7 @@ enum What {
     Identical,
 }
 
-const FINDINGS: [Finding; 7] = [
+const FINDINGS: [Finding; 9] = [
     Finding {
         id: "CP1",
         family: Family::ContactPlacement,
@@ -210,6 +240,24 @@ const FINDINGS: [Finding; 7] = [
         paper: 4.0,
         text: "surface avoidance: crossing maps where Center-cell = VCTP",
     },
+    Finding {
+        id: "J2",
+        family: Family::JointBank,
+        a: Method::Vctp,
+        b: Method::CenterSurface,
+        what: What::Cost,
+        paper: -30.6,
+        text: "joint bank (6°/6°): VCTP vs Center surface Δ T̄_known (%)",
+    },
+    Finding {
+        id: "J5",
+        family: Family::JointBank,
+        a: Method::Vctp,
+        b: Method::CenterSurface,
+        what: What::Length,
+        paper: 3.60,
+        text: "joint bank (6°/6°): VCTP vs Center surface ΔL (m)",
+    },
 ];
 
 /// The methods a family's sweeps run.
@@ -228,11 +276,12 @@ fn methods(family: Family) -> Vec<Method> {
 
 /// The policy of a family's queries at a sweep value.
 fn policy(sw: &Sweep, x: f64) -> Result<Policy> {
-    let mut p = Policy::builtin(if sw.family == Family::CrossSlope {
-        "B"
-    } else {
-        "A"
-    })?;
+    let mut p = match sw.family {
+        Family::CrossSlope => Policy::builtin("B")?,
+        // The paper's headline setting of the bank: w_s 4 at 6°/6°.
+        Family::JointBank => super::joint::bank_policy((6.0, 6.0), 4.0)?,
+        _ => Policy::builtin("A")?,
+    };
     match sw.knob {
         Knob::AttitudeWeight => p.w_a = x,
         Knob::RollDeg => p.roll_max_deg = x,
@@ -246,16 +295,43 @@ fn policy(sw: &Sweep, x: f64) -> Result<Policy> {
 /// The built-in catalogue with the compacted two-track's k_φ set so that its cost
 /// for `vehicle` is `c` (rigid at c = 0); returns it with the cost it achieves.
 fn catalogue_with_strip_cost(c: f64, vehicle: &VehicleParams) -> Result<(SurfaceCatalogue, f64)> {
-    let base = SurfaceCatalogue::builtin();
     let load = vehicle.wheel_loads_kn().into_iter().fold(0.0, f64::max);
     let (r, b) = (vehicle.wheel_radius_m, vehicle.wheel_width_m);
+    catalogue_with(sid::COMPACTED, c, vehicle, |n, k_c, _k_phi| {
+        // c = z/R, z = [F / (k_φ b √(2R))]^(1/(n+½)) with k_c = 0.
+        (k_c, load / ((c * r).powf(n + 0.5) * b * (2.0 * r).sqrt()))
+    })
+}
+
+/// The built-in catalogue with grass's two Bekker moduli scaled by one factor so
+/// that its cost for `vehicle` is `c` (z ∝ (k_c/b + k_φ)^(−1/(n+½))); returns it
+/// with the cost it achieves.
+fn catalogue_with_grass_cost(c: f64, vehicle: &VehicleParams) -> Result<(SurfaceCatalogue, f64)> {
+    let base = SurfaceCatalogue::builtin();
+    let now = base
+        .get(sid::GRASS)
+        .map_or(f64::NAN, |s| vehicle_sinkage(s, vehicle).c);
+    catalogue_with(sid::GRASS, c, vehicle, |n, k_c, k_phi| {
+        let scale = (now / c).powf(n + 0.5);
+        (k_c * scale, k_phi * scale)
+    })
+}
+
+/// The built-in catalogue with surface `id` given the moduli `moduli(n, k_c, k_φ)`
+/// returns (rigid when `c` ≤ 0); returns it with the cost it achieves.
+fn catalogue_with(
+    id: u8,
+    c: f64,
+    vehicle: &VehicleParams,
+    moduli: impl Fn(f64, f64, f64) -> (f64, f64),
+) -> Result<(SurfaceCatalogue, f64)> {
+    let base = SurfaceCatalogue::builtin();
     let mut toml = String::new();
     for s in base.iter() {
-        let (rigid, n, k_c, mut k_phi) = (s.rigid, s.n, s.k_c, s.k_phi);
-        let rigid = rigid || (s.id == sid::COMPACTED && c <= 0.0);
-        if s.id == sid::COMPACTED && c > 0.0 {
-            // c = z/R, z = [F / (k_φ b √(2R))]^(1/(n+½)) with k_c = 0.
-            k_phi = load / ((c * r).powf(n + 0.5) * b * (2.0 * r).sqrt());
+        let (rigid, n, mut k_c, mut k_phi) = (s.rigid, s.n, s.k_c, s.k_phi);
+        let rigid = rigid || (s.id == id && c <= 0.0);
+        if s.id == id && c > 0.0 {
+            (k_c, k_phi) = moduli(n, k_c, k_phi);
         }
         let _ = writeln!(
             toml,
@@ -265,7 +341,7 @@ fn catalogue_with_strip_cost(c: f64, vehicle: &VehicleParams) -> Result<(Surface
     }
     let cat = SurfaceCatalogue::from_toml(&toml).context("internal: the swept catalogue")?;
     let got = cat
-        .get(sid::COMPACTED)
+        .get(id)
         .map_or(f64::NAN, |s| vehicle_sinkage(s, vehicle).c);
     Ok((cat, got))
 }
@@ -273,8 +349,13 @@ fn catalogue_with_strip_cost(c: f64, vehicle: &VehicleParams) -> Result<(Surface
 /// The family's maps at a sweep value (None: the nominal maps serve).
 fn maps_at(sw: &Sweep, x: f64, variants: u32) -> Result<Option<Vec<ScenarioMap>>> {
     match sw.knob {
-        Knob::SlopeDeg => {
-            let k = x.to_radians().tan() / 12f64.to_radians().tan();
+        // Elevations scaled: the side slope by tan θ / tan 12°, the banks by x.
+        Knob::SlopeDeg | Knob::BankScale => {
+            let k = if sw.knob == Knob::SlopeDeg {
+                x.to_radians().tan() / 12f64.to_radians().tan()
+            } else {
+                x
+            };
             let edit = move |_: f64, _: f64, c: &mut MapCell| {
                 c.z_support_m *= k as f32;
                 c.z_upper_m *= k as f32;
@@ -440,19 +521,29 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let mut items: Vec<Item> = Vec::new();
     // The x actually achieved (the strip cost the catalogue gives).
     let mut achieved: BTreeMap<(&str, usize), f64> = BTreeMap::new();
+    // The catalogue of each point (index into `cats`).
+    let mut cat_of: BTreeMap<(&str, usize), usize> = BTreeMap::new();
     // The first map of each point's variants.
     let mut bases: BTreeMap<(&str, usize), usize> = BTreeMap::new();
     for sw in &chosen {
         for (xi, &x) in sw.values.iter().enumerate() {
-            let cat = if sw.knob == Knob::StripCost {
-                let (c, got) = catalogue_with_strip_cost(x, &vehicle)?;
-                cats.push(c);
-                achieved.insert((sw.name, xi), got);
-                cats.len() - 1
-            } else {
-                achieved.insert((sw.name, xi), x);
-                0
+            let swept = match sw.knob {
+                Knob::StripCost => Some(catalogue_with_strip_cost(x, &vehicle)?),
+                Knob::GrassCost => Some(catalogue_with_grass_cost(x, &vehicle)?),
+                _ => None,
             };
+            let cat = match swept {
+                Some((c, got)) => {
+                    cats.push(c);
+                    achieved.insert((sw.name, xi), got);
+                    cats.len() - 1
+                }
+                None => {
+                    achieved.insert((sw.name, xi), x);
+                    0
+                }
+            };
+            cat_of.insert((sw.name, xi), cat);
             let base = match maps_at(sw, x, args.variants)? {
                 Some(m) => {
                     let b = scen.len();
@@ -572,11 +663,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                     .skip(base)
                     .take(args.variants as usize)
                     .collect();
-                let cat = cats.get(if sw.knob == Knob::StripCost {
-                    xi + 1
-                } else {
-                    0
-                });
+                let cat = cats.get(cat_of.get(&(sw.name, xi)).copied().unwrap_or(0));
                 let ties = match cat {
                     Some(cat) => super::claims::bc_ties(
                         &get(Method::Baseline),
@@ -695,6 +782,21 @@ mod tests {
         // The other surfaces are untouched.
         let gravel = |c: &SurfaceCatalogue| vehicle_sinkage(c.get(sid::GRAVEL).unwrap(), &v).c;
         assert_eq!(gravel(&cat), gravel(&SurfaceCatalogue::builtin()));
+    }
+
+    #[test]
+    fn swept_catalogue_hits_the_requested_grass_cost() {
+        let v = VehicleParams::default();
+        for c in [0.04, 0.083, 0.2, 0.3] {
+            let (cat, got) = catalogue_with_grass_cost(c, &v).unwrap();
+            assert!((got - c).abs() < 1e-9, "{c} → {got}");
+            let g = cat.get(sid::GRASS).unwrap();
+            let b = SurfaceCatalogue::builtin();
+            let g0 = b.get(sid::GRASS).unwrap();
+            // Both moduli scaled by the same factor; n kept.
+            assert_eq!(g.n, g0.n);
+            assert!((g.k_c / g0.k_c - g.k_phi / g0.k_phi).abs() < 1e-9);
+        }
     }
 
     #[test]
