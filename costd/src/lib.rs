@@ -8,6 +8,10 @@
 //! The field's decisions beyond docs/design.md §4 (stored terms, unknown support,
 //! inadmissible pairs, missing labels, δ and ρ, slope magnitude, bilinear samples),
 //! pinned by tests: docs/design.md §4.1.
+//!
+//! It may depend on the terrain model and the contract's cost layout (`ipc-types`);
+//! the `cli` feature adds clap, anyhow and `stage` for the `costd` program. Never on
+//! `mapper` or sensor formats (`.ci/run` checks it); plannerd does not depend on it.
 
 pub mod bounds;
 mod clearance;

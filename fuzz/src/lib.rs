@@ -3,6 +3,9 @@
 //! scratch file for the decoders that read from a path (LAS, sqlite3), little-endian
 //! views of the live payloads, interesting floats for structured inputs, and the
 //! check that an error names what was wrong.
+//!
+//! It may depend on the libraries whose decoders it fuzzes (`ipc-types`, `terrain`,
+//! `mapper`); nothing depends on it.
 
 use ipc_types::{increment_flags, MapIncrementHeader};
 use libfuzzer_sys::arbitrary::Unstructured;

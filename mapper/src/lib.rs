@@ -7,9 +7,12 @@
 //! [`sensors::live`] live point samples; [`dem`] resamples gridded elevation models
 //! (GeoTIFF, ESRI ASCII) onto a map. [`daemon`] is the map source on the
 //! pipeline's IPC (replayer, mapper process), [`cli`] the mapper process's flags.
-//!
 //! Everything except `survey::read`, `dem::file`, [`sensors::ros2::bag`] and
 //! [`daemon`] is pure: no IPC, no file I/O.
+//!
+//! It may depend on the terrain model, the contract (`ipc-types`), `stage` (only
+//! [`cli`]) and the sensor-format crates (las, cdr-encoding, rusqlite, tiff, mcap);
+//! not on costd, plannerd or the launcher. `replayer`, `offline` and the tools use it.
 
 pub mod cli;
 pub mod crop;

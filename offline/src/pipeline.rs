@@ -9,9 +9,9 @@
 //! one [`Obstacles`] per map); [`plan_offline`] chains them.
 
 use costd::{Compiler, CompilerParams, CostError, Method, QueryField};
-use plannerd::assess::{assess, AssessInputs, Assessment};
-use plannerd::check::Obstacles;
 use plannerd::CostView;
+use plannerd::Obstacles;
+use plannerd::{assess, AssessInputs, Assessment};
 use plannerd::{AssessError, PlanError, PlanResult, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;

@@ -62,7 +62,7 @@ pub fn primitive_clear(obstacles: &Obstacles, prim: &Primitive, i: i64, j: i64) 
 
 /// m(d)-free ∫K ds over connector samples; `None` when a sample leaves the grid or
 /// enters an inadmissible pair (cell containing the sample, nearest heading bin).
-pub fn connector_k_integral<F: CostView + ?Sized>(
+pub(crate) fn connector_k_integral<F: CostView + ?Sized>(
     field: &F,
     samples: &[ConnSample],
 ) -> Option<f64> {
@@ -79,7 +79,7 @@ pub fn connector_k_integral<F: CostView + ?Sized>(
 /// Conservative swept-rectangle check of connector samples (rectangle of half
 /// extents (`half_length_m`, `half_width_m`) grown by the largest displacement of
 /// any rectangle point between adjacent samples, as for primitives): true when clear.
-pub fn connector_clear(
+pub(crate) fn connector_clear(
     obstacles: &Obstacles,
     samples: &[ConnSample],
     half_length_m: f64,
@@ -112,12 +112,12 @@ pub fn connector_accepted<F: CostView + ?Sized>(
 
 /// Tolerance of a join between consecutive steps, m (numerical: lattice ends are
 /// exact up to rounding of the resolution; a real gap is at least one cell).
-pub const JOIN_TOLERANCE_M: f64 = 1e-4;
+pub(crate) const JOIN_TOLERANCE_M: f64 = 1e-4;
 /// Tolerance of a join between consecutive steps on body heading, rad.
-pub const JOIN_TOLERANCE_RAD: f64 = 1e-6;
+pub(crate) const JOIN_TOLERANCE_RAD: f64 = 1e-6;
 /// Relative tolerance of the turning checks: R_turn·|κ| and v²|κ|/a_safe may exceed 1
 /// by this much (a chord is shorter than its arc by ~Δψ²/24, and rounding).
-pub const TURN_TOLERANCE: f64 = 1e-3;
+pub(crate) const TURN_TOLERANCE: f64 = 1e-3;
 
 /// Violations found by the fine checker, as route lengths and sample counts.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

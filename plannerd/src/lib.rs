@@ -6,22 +6,22 @@
 //! Entry point: [`Planner`] — `plan(field, obstacles, start, goal, cancel)`, then per
 //! field update `on_field_update(field, obstacles, recomputed_cells)` →
 //! [`RetainDecision`], and on `Withdraw` publish the withdrawal and call
-//! `repair(field, obstacles, current_pose, cancel)`. [`check::Obstacles`] wraps the
-//! map's stamped obstruction layer; [`assess::assess`] computes the §7 metrics and
-//! runs the independent fine checker.
+//! `repair(field, obstacles, current_pose, cancel)`. [`Obstacles`] wraps the
+//! map's stamped obstruction layer; [`assess()`] computes the §7 metrics and
+//! runs the independent fine checker. The decisions beyond the paper (goal region,
+//! heuristic, tie-breaking, endpoints, swept check, retention): docs/design.md §6.1.
 //!
-//! The planner's decisions beyond the paper (goal region, heuristic, tie-breaking,
-//! exact endpoints, swept check, retention, outcomes): docs/design.md §6.1.
+//! It may depend on the terrain model and the contract (`ipc-types`; `stage` and clap
+//! only in [`cli`] and [`sim`]'s command line); never on costd or `mapper` (`.ci/run`
+//! checks it): the field arrives as `terrain::QueryField` or through [`CostView`].
 
-// Public modules: the runtime layers (`cli`, `daemon`, `sim`, as costd's `cli` and
-// `daemon`), and for now `check` and `assess` (the tools' experiments and the
-// offline pipeline name `check::Obstacles` and `assess::Assessment`; their items are
-// in the list below too, so those paths can go once their users move). Everything
-// else is private; the list is what the other crates, the tests and the tools use.
-pub mod assess;
+// Public modules: the runtime layers only (`cli`, `daemon`, `sim`, as costd's `cli`
+// and `daemon`). Everything else is private; the list below is what the other
+// crates, the tests and the tools use.
+mod assess;
 mod baseline;
 mod bounds;
-pub mod check;
+mod check;
 pub mod cli;
 pub mod daemon;
 mod diagnose;
@@ -48,7 +48,9 @@ mod speed;
 pub use assess::{assess, AssessInputs, Assessment, Metrics};
 pub use baseline::astar_cost;
 pub use bounds::{primitive_work, MAX_SWEPT_ENTRIES, MAX_SWEPT_VISITS};
-pub use check::{fine_check, Obstacles, Violations};
+pub use check::{
+    connector_accepted, fine_check, primitive_clear, primitive_k_integral, Obstacles, Violations,
+};
 pub use diagnose::{diagnose_start, NearbyStart, StartDiagnosis, MAX_START_PROBES};
 pub use dstar::{DStarLite, EdgeCosts, CANCEL_CHECK_EVERY};
 pub use error::{AssessError, PlanError};

@@ -90,7 +90,7 @@ pub enum RetainDecision {
 ///
 /// ```
 /// use ipc_types::{CellCost, HeadingCost};
-/// use plannerd::{check::Obstacles, Outcome, Planner, PlannerParams, Pose};
+/// use plannerd::{Obstacles, Outcome, Planner, PlannerParams, Pose};
 /// use std::sync::atomic::AtomicBool;
 /// use terrain::{GridGeometry, Policy, QueryField, VehicleParams};
 ///

@@ -3,8 +3,8 @@
 
 use costd::{Compiler, Method, QueryField};
 use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
-use plannerd::assess::{assess, AssessInputs};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
+use plannerd::{assess, AssessInputs};
 use plannerd::{AssessError, Outcome, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
 use terrain::catalogue::sinkage_cost;
@@ -87,7 +87,7 @@ fn inputs<'a>(
     }
 }
 
-fn run(m: &TerrainMap, start: Pose, goal: (f64, f64)) -> plannerd::assess::Assessment {
+fn run(m: &TerrainMap, start: Pose, goal: (f64, f64)) -> plannerd::Assessment {
     let (p, f, o, route) = plan(m, start, goal);
     let cat = SurfaceCatalogue::builtin();
     assess(&route, &inputs(m, &f, &o, &p, &cat, goal)).unwrap()

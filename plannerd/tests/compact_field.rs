@@ -6,8 +6,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use common::{compile, planner};
-use plannerd::assess::{assess, AssessInputs};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
+use plannerd::{assess, AssessInputs};
 use plannerd::{AttitudeLimits, CompactField, CostView, FieldStore, RectWrite};
 use plannerd::{Planner, Pose};
 use std::sync::atomic::AtomicBool;
@@ -24,7 +24,7 @@ fn assess_on<F: CostView + ?Sized>(
     obstacles: &Obstacles,
     p: &Planner,
     goal: (f64, f64),
-) -> plannerd::assess::Assessment {
+) -> plannerd::Assessment {
     let cat = SurfaceCatalogue::builtin();
     assess(
         route,

@@ -7,7 +7,7 @@
 mod common;
 
 use costd::{Compiler, Method, QueryField};
-use plannerd::check::{fine_check, Obstacles};
+use plannerd::{fine_check, Obstacles};
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
 use std::sync::atomic::AtomicBool;

@@ -5,8 +5,8 @@
 mod common;
 
 use common::*;
-use plannerd::check::{fine_check, Obstacles, Violations};
 use plannerd::Shape;
+use plannerd::{fine_check, Obstacles, Violations};
 use plannerd::{Outcome, Planner, PlannerParams, Pose, Route};
 use std::sync::atomic::AtomicBool;
 use terrain::QueryField;

@@ -3,8 +3,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use common::compile;
-use plannerd::assess::{assess, AssessInputs};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
+use plannerd::{assess, AssessInputs};
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
 use std::sync::atomic::AtomicBool;
 use terrain::scenario::{self, Family, VARIANTS};

@@ -12,8 +12,8 @@ mod common;
 
 use common::*;
 use plannerd::astar_cost;
-use plannerd::check::Obstacles;
 use plannerd::goal_cells;
+use plannerd::Obstacles;
 use plannerd::{DStarLite, EdgeTable, Outcome, Planner, PlannerParams, Pose};
 use proptest::prelude::*;
 use std::sync::atomic::AtomicBool;

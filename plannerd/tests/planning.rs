@@ -5,8 +5,8 @@
 mod common;
 
 use common::*;
-use plannerd::check::{fine_check, Obstacles};
 use plannerd::Direction;
+use plannerd::{fine_check, Obstacles};
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision};
 use std::sync::atomic::AtomicBool;
 use terrain::{Policy, VehicleParams};

@@ -6,8 +6,8 @@ mod common;
 
 use common::*;
 use ipc_types::reasons;
-use plannerd::check::{fine_check, primitive_clear, primitive_k_integral, Obstacles};
 use plannerd::PrimitiveSet;
+use plannerd::{fine_check, primitive_clear, primitive_k_integral, Obstacles};
 use plannerd::{Outcome, Planner, PlannerParams, Pose, RetainDecision, Route};
 use std::collections::BTreeSet;
 use std::sync::atomic::AtomicBool;

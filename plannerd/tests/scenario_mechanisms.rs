@@ -6,8 +6,8 @@
 
 use common::planner;
 use costd::{Compiler, Method, QueryField};
-use plannerd::check::{primitive_k_integral, Obstacles};
 use plannerd::Route;
+use plannerd::{primitive_k_integral, Obstacles};
 use plannerd::{Direction, Primitive, Shape};
 use plannerd::{Outcome, Planner, Pose};
 use std::sync::atomic::AtomicBool;

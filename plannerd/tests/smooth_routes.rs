@@ -13,7 +13,7 @@
 
 mod common;
 
-use plannerd::check::{connector_accepted, Obstacles};
+use plannerd::{connector_accepted, Obstacles};
 use plannerd::{Connector, Direction, Piece};
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use std::sync::atomic::AtomicBool;

@@ -10,6 +10,9 @@
 //! answers snapshot requests and runs the liveness interval (dead-node cleanup,
 //! `update_connections` for late joiners). Everything waits on a WaitSet. The
 //! publish/serve/playback code is `mapper::daemon`, shared with the mapper process.
+//!
+//! It may depend on the contract, the terrain model, `mapper` (its `daemon` module)
+//! and `stage` (the program's flags); nothing depends on it but `vctp` and the tests.
 
 pub mod cli;
 mod config;

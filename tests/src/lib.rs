@@ -5,6 +5,9 @@
 //! The test command is `cargo build --workspace --bins && cargo test --workspace`,
 //! so the binaries `vctp`, `replayer`, `costd` and `plannerd` exist next to the
 //! test executables' profile directory (`target/<profile>/`).
+//!
+//! It may depend on every library of the workspace (the offline reference pipeline
+//! is `offline::pipeline`); nothing but the workspace's tests depends on it.
 
 // This crate only runs inside tests: a failed precondition should abort the test
 // with a clear message, which is what panics are for here.

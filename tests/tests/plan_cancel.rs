@@ -6,7 +6,7 @@
 
 use costd::{Compiler, Method};
 use ipc_types::{RouteEvent, RouteOutcome};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use plannerd::{Outcome, PlannerParams};
 use plannerd::{Planner, Pose};
 use std::sync::atomic::AtomicBool;

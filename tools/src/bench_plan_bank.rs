@@ -16,8 +16,8 @@
 use anyhow::{Context, Result};
 use costd::{Compiler, QueryField};
 use ipc_types::{cell_flags, MapCell, MapIncrementHeader};
-use plannerd::check::Obstacles;
 use plannerd::CostView;
+use plannerd::Obstacles;
 use plannerd::{Outcome, Planner, Pose, RetainDecision, Route};
 use serde::Serialize;
 use std::sync::atomic::AtomicBool;

@@ -8,6 +8,10 @@
 //! and `bench fusion --live` start the stages) and `offline` (recordings, the
 //! field); nothing depends on it but the `vctp` binary. Linking it installs the
 //! counting global allocator of `alloc_count` (`vctp bench scale` reads it).
+//! Errors: each command's `run` is a command body called only by `vctp` and returns
+//! `anyhow::Result` (the binary prints the chain); [`conform::check`], the one entry
+//! point meant for other callers, returns the typed `ConformError`, the figures a
+//! typed `PlotError`, and the shared pipeline underneath is `offline::pipeline`'s.
 
 pub mod alloc_count;
 pub mod bench;

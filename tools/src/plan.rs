@@ -15,9 +15,9 @@ use plannerd::{diagnose_start, StartDiagnosis};
 use plannerd::{judge_support, EvidencePolicy, SupportEvidence};
 use std::process::ExitCode;
 
-use plannerd::assess::Assessment;
-use plannerd::check::Obstacles;
+use plannerd::Assessment;
 use plannerd::Direction;
+use plannerd::Obstacles;
 use plannerd::{PlanResult, Planner, PlannerParams, Pose};
 use serde::Serialize;
 use stage::{ConfigArgs, Configs};
@@ -154,8 +154,8 @@ struct JsonPlan {
     /// `budget_exhausted`).
     explanation: Option<plannerd::Explanation>,
     samples: Vec<JsonSample>,
-    /// The assessment metrics as `plannerd::assess::Metrics` serialises them.
-    metrics: Option<plannerd::assess::Metrics>,
+    /// The assessment metrics as `plannerd::Metrics` serialises them.
+    metrics: Option<plannerd::Metrics>,
     expansions: JsonExpansions,
     plan_ms: f64,
     violations: u32,

@@ -225,33 +225,9 @@ impl PlotView {
 /// The largest plot side, px: a figure stays a few MB at most whatever the map.
 const MAX_PLOT_PX: f64 = 1400.0;
 
-/// Draws `routes` over `map` into a PNG at `path`.
+/// Draws `routes` over `map` into a PNG at `path`, on `background` in `view`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn draw_routes(
-    path: &Path,
-    map: &TerrainMap,
-    background: Background,
-    title: &str,
-    routes: &[RouteLayer<'_>],
-    start: Pose,
-    goal: (f64, f64),
-    vehicle: &VehicleParams,
-) -> Result<()> {
-    draw_routes_in(
-        path,
-        map,
-        (background, PlotView::default()),
-        title,
-        routes,
-        start,
-        goal,
-        vehicle,
-    )
-}
-
-/// [`draw_routes`] in a [`PlotView`].
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn draw_routes_in(
     path: &Path,
     map: &TerrainMap,
     (background, view): (Background, PlotView),
@@ -606,7 +582,7 @@ pub(crate) fn draw_plan(
     if full_map {
         view.window_m = None;
     }
-    draw_routes_in(
+    draw_routes(
         path,
         map,
         (Background::Surface, view),

@@ -6,6 +6,9 @@
 //!
 //! Pure conversions (`layers`, `scene`, `footprint`, `rate`, `state`, `msg`) are
 //! separate from the I/O (`sink`: the Foxglove SDK; `daemon`: iceoryx2).
+//!
+//! It may depend on the contract, the terrain model and the Foxglove SDK; not on the
+//! algorithm crates (costd, plannerd, mapper). Only `vctp` and the launcher use it.
 
 pub mod cli;
 pub mod daemon;

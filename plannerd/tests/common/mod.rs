@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use ipc_types::{reasons, CellCost, HeadingCost};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use terrain::QueryField;
 use terrain::{GridGeometry, Heading, VehicleParams};
 

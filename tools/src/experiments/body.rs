@@ -116,12 +116,10 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             &[("allowance", &a), ("method", m.name()), ("setting", label)],
         )
     };
-    let mut md = String::new();
+    let mut md = ran.heading("Body-aware comparison (`vctp experiments body`)");
     let _ = writeln!(
         md,
-        "# Body-aware comparison (`vctp experiments body`)\n\n{} queries ({} loaded by --resume): joint-bank maps 0..{}, surface weight 4, allowances 20°/15°, 20°/6°, 6°/6°; VCTP at w_a ∈ {{0.25, …, 64}}; body cost (weights {{1, 4, 16}} × lateral priorities {{1, 2, 4}}) with contacts and with center sampling; budget {:.0} s. Means per setting over all goal-reaching maps of that setting.\n",
-        ran.records.len(),
-        ran.resumed,
+        ": joint-bank maps 0..{}, surface weight 4, allowances 20°/15°, 20°/6°, 6°/6°; VCTP at w_a ∈ {{0.25, …, 64}}; body cost (weights {{1, 4, 16}} × lateral priorities {{1, 2, 4}}) with contacts and with center sampling; budget {:.0} s. Means per setting over all goal-reaching maps of that setting.\n",
         args.variants,
         budget.as_secs_f64()
     );

@@ -87,12 +87,10 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     }
     let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
     let ran = run_plans(opts, "joint", &specs, &mlist, &cat)?;
-    let mut md = String::new();
+    let mut md = ran.heading("Joint-policy bank (`vctp experiments joint`)");
     let _ = writeln!(
         md,
-        "# Joint-policy bank (`vctp experiments joint`)\n\n{} queries ({} loaded by --resume): joint-bank maps 0..{} × surface weights {{0, 4, 16}} × allowances 20°/15°, 20°/6°, 6°/6° × {{center-surface, heading-average, vctp}}; policy A otherwise; budget {:.0} s. Means over the maps all three methods reached at that setting.\n",
-        ran.records.len(),
-        ran.resumed,
+        ": joint-bank maps 0..{} × surface weights {{0, 4, 16}} × allowances 20°/15°, 20°/6°, 6°/6° × {{center-surface, heading-average, vctp}}; policy A otherwise; budget {:.0} s. Means over the maps all three methods reached at that setting.\n",
         args.variants,
         budget.as_secs_f64()
     );

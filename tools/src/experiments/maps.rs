@@ -1,7 +1,7 @@
 //! Scenario maps for the studies, built in memory from `terrain::scenario`.
 
 use anyhow::{Context, Result};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use plannerd::Pose;
 use terrain::recording::Recording;
 use terrain::scenario::{self, Family};

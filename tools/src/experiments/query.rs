@@ -6,7 +6,7 @@ use super::maps::ScenarioMap;
 use anyhow::Result;
 use costd::{CompilerParams, Method, QueryField};
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -156,7 +156,7 @@ pub(super) fn assess_route(
     planner: &Planner,
     cat: &SurfaceCatalogue,
     goal_xy_m: (f64, f64),
-) -> Result<plannerd::assess::Assessment> {
+) -> Result<plannerd::Assessment> {
     let inputs = PlanInputs {
         map,
         field,

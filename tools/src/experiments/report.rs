@@ -204,27 +204,22 @@ pub(super) fn f(x: f64, digits: usize) -> String {
 
 /// A signed percentage, e.g. "−28.3 %".
 pub(super) fn sp(x: f64) -> String {
-    if !x.is_finite() {
-        return "n/a".to_string();
-    }
-    let s = format!("{:.1} %", x.abs());
-    if x < 0.0 {
-        format!("−{s}")
-    } else {
-        format!("+{s}")
-    }
+    signed(x, format!("{:.1} %", x.abs()))
 }
 
 /// A signed number with unit, e.g. "+0.58 m".
 pub(super) fn sm(x: f64, unit: &str) -> String {
+    signed(x, format!("{:.2} {unit}", x.abs()))
+}
+
+/// `magnitude` (the text of |x|) with x's sign ("−" or "+"); "n/a" when x is not finite.
+fn signed(x: f64, magnitude: String) -> String {
     if !x.is_finite() {
-        return "n/a".to_string();
-    }
-    let s = format!("{:.2} {unit}", x.abs());
-    if x < 0.0 {
-        format!("−{s}")
+        "n/a".to_string()
+    } else if x < 0.0 {
+        format!("−{magnitude}")
     } else {
-        format!("+{s}")
+        format!("+{magnitude}")
     }
 }
 

@@ -83,6 +83,18 @@ pub(super) struct Ran<R> {
     pub resumed: usize,
 }
 
+impl<R> Ran<R> {
+    /// A study report's opening: `# TITLE` and "N queries (M loaded by --resume)",
+    /// for the study to continue on the same line with its own description.
+    pub(super) fn heading(&self, title: &str) -> String {
+        format!(
+            "# {title}\n\n{} queries ({} loaded by --resume)",
+            self.records.len(),
+            self.resumed
+        )
+    }
+}
+
 /// Runs `work` for every item (ids from `id`), in parallel, storing each record as
 /// JSON; with `--resume`, items whose record already parses are loaded instead.
 pub(super) fn run_all<Q, R>(

@@ -515,12 +515,11 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let rows: Vec<&query::PlanRow> = ran.records.iter().map(|r| &r.row).collect();
     runner::write_csv(&opts.out.join("results.csv"), &rows)?;
 
-    let mut md = String::new();
+    let mut md =
+        ran.heading("Sensitivity of the simulation findings (`vctp experiments sensitivity`)");
     let _ = writeln!(
         md,
-        "# Sensitivity of the simulation findings (`vctp experiments sensitivity`)\n\n{} queries ({} loaded by --resume); {} variants per point; budget {:.0} s per plan. One input at a time, the others at the values `sim` uses; coarse sweeps, so a flip is bracketed by the two neighbouring values, not located. Grades as in `sim` (bands declared in `grade.rs`). These are reported, not tuned to: no scene or `sim` input was changed after them.\n",
-        ran.records.len(),
-        ran.resumed,
+        "; {} variants per point; budget {:.0} s per plan. One input at a time, the others at the values `sim` uses; coarse sweeps, so a flip is bracketed by the two neighbouring values, not located. Grades as in `sim` (bands declared in `grade.rs`). These are reported, not tuned to: no scene or `sim` input was changed after them.\n",
         args.variants,
         budget.as_secs_f64()
     );

@@ -328,12 +328,10 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             .to_string(),
     });
 
-    let mut md = String::new();
+    let mut md = ran.heading("Simulation policy comparisons (`vctp experiments sim`)");
     let _ = writeln!(
         md,
-        "# Simulation policy comparisons (`vctp experiments sim`)\n\n{} queries ({} loaded by --resume); {} variants per family; methods: {}; budget {:.0} s, 2 M coarse / 750 k vehicle-state expansions; plus {} joint-bank queries for the grass calibration check. Paper values quoted from its table \"Simulation policy comparisons\" and the text after it; \"—\" where the paper prints no row. Means of L, cost and Q_Θ are over the variants every compared method reached.\n",
-        ran.records.len(),
-        ran.resumed,
+        "; {} variants per family; methods: {}; budget {:.0} s, 2 M coarse / 750 k vehicle-state expansions; plus {} joint-bank queries for the grass calibration check. Paper values quoted from its table \"Simulation policy comparisons\" and the text after it; \"—\" where the paper prints no row. Means of L, cost and Q_Θ are over the variants every compared method reached.\n",
         args.variants,
         methods.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
         budget.as_secs_f64(),

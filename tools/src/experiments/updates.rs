@@ -14,7 +14,7 @@ use super::Args;
 use anyhow::{Context, Result};
 use costd::{Compiler, Method, QueryField};
 use offline::field::check_selective;
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use plannerd::{Outcome, Planner, Pose, RetainDecision};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;

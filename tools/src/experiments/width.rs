@@ -10,10 +10,10 @@ use super::report::{f, Table};
 use super::runner::RunOptions;
 use super::updates::{pitch_binding, policy_e, reveal_recording, PITCH_LIMITS, REVEAL_VARIANT};
 use super::Args;
-use crate::plot::{self, Background, RouteLayer};
+use crate::plot::{self, Background, PlotView, RouteLayer};
 use anyhow::Result;
 use costd::{CompilerParams, Method};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::{SurfaceCatalogue, TerrainMap, VehicleParams};
@@ -211,7 +211,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             plot::draw_routes(
                 &opts.out.join("fig-width.png"),
                 &states[1].1,
-                Background::Elevation,
+                (Background::Elevation, PlotView::default()),
                 "hidden object after the reveal: routes per vehicle width (pitch 20°)",
                 &layers,
                 maps::start_pose(&info),

@@ -10,7 +10,7 @@ use super::session::{Live, Step};
 use anyhow::{Context, Result};
 use ipc_types::RouteSample;
 use offline::pipeline::{self, FieldSetup, PlanInputs};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use plannerd::{PlannerParams, Pose};
 use serde::Serialize;
 use stage::ConfigArgs;
