@@ -6,14 +6,13 @@
 use super::declared::{self, Measured};
 use super::grade;
 use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
-use super::query::{self, run_plans, PlanRecord, QuerySpec};
+use super::query::{self, PlanRecord, QuerySpec};
 use super::report::{common_reached, f, lower, paired, summarise, CostKind, Table};
 use super::runner::RunOptions;
 use super::spread;
 use super::Args;
 use anyhow::Result;
 use costd::{BodyCostParams, CompilerParams, Method};
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::{SurfaceCatalogue, VehicleParams};
 
@@ -67,48 +66,44 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let scen = bank_maps(args.variants)?;
     let budget = super::budget(args, 15.0);
     let sets = settings();
-    let mut specs = Vec::new();
-    for (mi, sm) in scen.iter().enumerate() {
+    let ran = query::run_on_maps(opts, "body", &scen, &cat, |_, sm| {
+        let mut specs = Vec::new();
         for &a in &ALLOWANCES {
             for s in &sets {
                 let mut policy = bank_policy(a, 4.0)?;
                 policy.w_a = s.w_a;
-                let keys = BTreeMap::from([
-                    ("variant".to_string(), sm.variant.to_string()),
-                    ("allowance".to_string(), allowance_key(a)),
-                    ("method".to_string(), s.method.name().to_string()),
-                    ("setting".to_string(), s.label.clone()),
+                let keys = query::keys([
+                    ("variant", sm.variant.to_string()),
+                    ("allowance", allowance_key(a)),
+                    ("method", s.method.name().to_string()),
+                    ("setting", s.label.clone()),
                 ]);
-                specs.push((
-                    mi,
-                    QuerySpec {
-                        compiler: CompilerParams {
-                            body: s.body,
-                            ..CompilerParams::default()
-                        },
-                        ..QuerySpec::on_map(
-                            sm,
-                            format!(
-                                "body-v{}-{:.0}_{:.0}-{}-{}",
-                                sm.variant,
-                                a.0,
-                                a.1,
-                                s.method.name(),
-                                s.label.replace([' ', ','], "")
-                            ),
-                            keys,
-                            s.method,
-                            policy,
-                            VehicleParams::default(),
-                            budget,
-                        )
+                specs.push(QuerySpec {
+                    compiler: CompilerParams {
+                        body: s.body,
+                        ..CompilerParams::default()
                     },
-                ));
+                    ..QuerySpec::on_map(
+                        sm,
+                        format!(
+                            "body-v{}-{:.0}_{:.0}-{}-{}",
+                            sm.variant,
+                            a.0,
+                            a.1,
+                            s.method.name(),
+                            s.label.replace([' ', ','], "")
+                        ),
+                        keys,
+                        s.method,
+                        policy,
+                        VehicleParams::default(),
+                        budget,
+                    )
+                });
             }
         }
-    }
-    let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
-    let ran = run_plans(opts, "body", &specs, &mlist, &cat)?;
+        Ok(specs)
+    })?;
     let select = |a: (f64, f64), m: Method, label: &str| -> Vec<&PlanRecord> {
         let a = allowance_key(a);
         query::select(

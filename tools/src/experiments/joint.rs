@@ -6,14 +6,13 @@
 use super::declared::{self, Measured};
 use super::grade;
 use super::maps::{self, ScenarioMap};
-use super::query::{self, run_plans, PlanRecord, QuerySpec};
+use super::query::{self, PlanRecord, QuerySpec};
 use super::report::{common_reached, f, lower, paired, summarise, CostKind, Table};
 use super::runner::RunOptions;
 use super::spread;
 use super::Args;
 use anyhow::Result;
 use costd::Method;
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::scenario::Family;
 use terrain::{Policy, SurfaceCatalogue, VehicleParams};
@@ -51,42 +50,38 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let cat = SurfaceCatalogue::builtin();
     let scen = bank_maps(args.variants)?;
     let budget = super::budget(args, 15.0);
-    let mut specs = Vec::new();
-    for (mi, sm) in scen.iter().enumerate() {
+    let ran = query::run_on_maps(opts, "joint", &scen, &cat, |_, sm| {
+        let mut specs = Vec::new();
         for &w in &SURFACE_WEIGHTS {
             for &a in &ALLOWANCES {
                 let policy = bank_policy(a, w)?;
                 for m in METHODS {
-                    let keys = BTreeMap::from([
-                        ("variant".to_string(), sm.variant.to_string()),
-                        ("surface_weight".to_string(), format!("{w}")),
-                        ("allowance".to_string(), allowance_key(a)),
-                        ("method".to_string(), m.name().to_string()),
+                    let keys = query::keys([
+                        ("variant", sm.variant.to_string()),
+                        ("surface_weight", format!("{w}")),
+                        ("allowance", allowance_key(a)),
+                        ("method", m.name().to_string()),
                     ]);
-                    specs.push((
-                        mi,
-                        QuerySpec::on_map(
-                            sm,
-                            format!(
-                                "joint-v{}-ws{w}-{:.0}_{:.0}-{}",
-                                sm.variant,
-                                a.0,
-                                a.1,
-                                m.name()
-                            ),
-                            keys,
-                            m,
-                            policy.clone(),
-                            VehicleParams::default(),
-                            budget,
+                    specs.push(QuerySpec::on_map(
+                        sm,
+                        format!(
+                            "joint-v{}-ws{w}-{:.0}_{:.0}-{}",
+                            sm.variant,
+                            a.0,
+                            a.1,
+                            m.name()
                         ),
+                        keys,
+                        m,
+                        policy.clone(),
+                        VehicleParams::default(),
+                        budget,
                     ));
                 }
             }
         }
-    }
-    let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
-    let ran = run_plans(opts, "joint", &specs, &mlist, &cat)?;
+        Ok(specs)
+    })?;
     let mut md = ran.heading("Joint-policy bank (`vctp experiments joint`)");
     let _ = writeln!(
         md,

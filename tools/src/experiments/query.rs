@@ -305,3 +305,25 @@ pub(super) fn run_plans(
     super::runner::write_csv(&opts.out.join("results.csv"), &rows)?;
     Ok(ran)
 }
+
+/// Runs the queries `specs_of(map index, map)` gives for each scenario map of `scen`,
+/// in map order, with [`run_plans`]: the skeleton of the studies on scenario maps.
+pub(super) fn run_on_maps(
+    opts: &super::runner::RunOptions,
+    label: &str,
+    scen: &[ScenarioMap],
+    cat: &SurfaceCatalogue,
+    mut specs_of: impl FnMut(usize, &ScenarioMap) -> Result<Vec<QuerySpec>>,
+) -> Result<super::runner::Ran<PlanRecord>> {
+    let mut specs = Vec::new();
+    for (mi, sm) in scen.iter().enumerate() {
+        specs.extend(specs_of(mi, sm)?.into_iter().map(|s| (mi, s)));
+    }
+    let maps: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
+    run_plans(opts, label, &specs, &maps, cat)
+}
+
+/// A query's study key columns from `(column, value)` pairs.
+pub(super) fn keys<const N: usize>(pairs: [(&str, String); N]) -> BTreeMap<String, String> {
+    pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
+}

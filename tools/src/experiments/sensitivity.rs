@@ -476,12 +476,12 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
             for v in 0..args.variants as usize {
                 let sm = &scen[base + v];
                 for m in methods(sw.family) {
-                    let keys = BTreeMap::from([
-                        ("sweep".to_string(), sw.name.to_string()),
-                        ("x".to_string(), format!("{x}")),
-                        ("family".to_string(), sw.family.name().to_string()),
-                        ("variant".to_string(), sm.variant.to_string()),
-                        ("method".to_string(), m.name().to_string()),
+                    let keys = query::keys([
+                        ("sweep", sw.name.to_string()),
+                        ("x", format!("{x}")),
+                        ("family", sw.family.name().to_string()),
+                        ("variant", sm.variant.to_string()),
+                        ("method", m.name().to_string()),
                     ]);
                     let id = format!("{}-{x}-v{}-{}", sw.name, sm.variant, m.name());
                     items.push(Item {

@@ -9,7 +9,7 @@ use super::claims::{self, BaselineCheck, FamilyRows, CLAIMS};
 use super::grade;
 use super::maps::{self, ScenarioMap};
 use super::paper;
-use super::query::{run_plans, select, PlanRecord, QuerySpec};
+use super::query::{self, select, PlanRecord, QuerySpec};
 use super::report::{common_reached, f, paired, pct, sm, sp, summarise, verdict, CostKind, Table};
 use super::runner::RunOptions;
 use super::spread::SPREAD_HEADER;
@@ -79,40 +79,35 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     let bank_from = scen.len();
     scen.extend(super::joint::bank_maps(args.variants)?);
     let budget = super::budget(args, 45.0);
-    let mut specs: Vec<(usize, QuerySpec)> = Vec::new();
     let grass_policy = super::joint::bank_policy(GRASS_ROW.1, GRASS_ROW.2)?;
-    for (mi, sm) in scen.iter().enumerate() {
+    let ran = query::run_on_maps(opts, "sim", &scen, &cat, |mi, sm| {
         let (policy, pname, ms): (Policy, &str, Vec<Method>) = if mi >= bank_from {
             (grass_policy.clone(), "A[6/6; w_s 4]", vec![GRASS_ROW.0])
         } else {
             let Some(fc) = FAMILIES.iter().find(|c| c.family == sm.family) else {
-                continue;
+                return Ok(Vec::new());
             };
             (Policy::builtin(fc.policy)?, fc.policy, methods.clone())
         };
-        for m in ms {
-            let keys = BTreeMap::from([
-                ("family".to_string(), sm.family.name().to_string()),
-                ("variant".to_string(), sm.variant.to_string()),
-                ("method".to_string(), m.name().to_string()),
-                ("policy".to_string(), pname.to_string()),
+        let specs = ms.into_iter().map(|m| {
+            let keys = query::keys([
+                ("family", sm.family.name().to_string()),
+                ("variant", sm.variant.to_string()),
+                ("method", m.name().to_string()),
+                ("policy", pname.to_string()),
             ]);
-            specs.push((
-                mi,
-                QuerySpec::on_map(
-                    sm,
-                    format!("{}-v{}-{}", sm.family.name(), sm.variant, m.name()),
-                    keys,
-                    m,
-                    policy.clone(),
-                    vehicle.clone(),
-                    budget,
-                ),
-            ));
-        }
-    }
-    let mlist: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
-    let ran = run_plans(opts, "sim", &specs, &mlist, &cat)?;
+            QuerySpec::on_map(
+                sm,
+                format!("{}-v{}-{}", sm.family.name(), sm.variant, m.name()),
+                keys,
+                m,
+                policy.clone(),
+                vehicle.clone(),
+                budget,
+            )
+        });
+        Ok(specs.collect())
+    })?;
     let by = |fam: Family, m: Method| -> Vec<&PlanRecord> {
         select(
             &ran.records,

@@ -5,7 +5,7 @@
 use super::declared::{self, Measured};
 use super::grade;
 use super::maps;
-use super::query::{run_plans, PlanRecord, QuerySpec};
+use super::query::{self, run_plans, PlanRecord, QuerySpec};
 use super::report::{f, Table};
 use super::runner::RunOptions;
 use super::updates::{pitch_binding, policy_e, reveal_recording, PITCH_LIMITS, REVEAL_VARIANT};
@@ -14,7 +14,6 @@ use crate::plot::{self, Background, PlotView, RouteLayer};
 use anyhow::Result;
 use costd::{CompilerParams, Method};
 use plannerd::Obstacles;
-use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use terrain::{SurfaceCatalogue, TerrainMap, VehicleParams};
 
@@ -44,10 +43,10 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
                     si,
                     QuerySpec {
                         id: format!("width-{w}-p{p:.0}-{state}"),
-                        keys: BTreeMap::from([
-                            ("width_m".to_string(), format!("{w}")),
-                            ("pitch_max_deg".to_string(), format!("{p}")),
-                            ("reveal".to_string(), (*state).to_string()),
+                        keys: query::keys([
+                            ("width_m", format!("{w}")),
+                            ("pitch_max_deg", format!("{p}")),
+                            ("reveal", (*state).to_string()),
                         ]),
                         method: Method::Vctp,
                         policy: policy_e(p)?,
