@@ -11,9 +11,8 @@
 //! runs the independent fine checker. The decisions beyond the paper (goal region,
 //! heuristic, tie-breaking, endpoints, swept check, retention): docs/design.md §6.1.
 //!
-//! It may depend on the terrain model and the contract (`ipc-types`; `stage` and clap
-//! only in [`cli`] and [`sim`]'s command line); never on costd or `mapper` (`.ci/run`
-//! checks it): the field arrives as `terrain::QueryField` or through [`CostView`].
+//! It may depend on the terrain model and the contract (`stage`, clap only in [`cli`],
+//! [`sim`]); never on costd or `mapper` (`.ci/run` checks it): the field is a [`CostView`].
 
 // Public modules: the runtime layers only (`cli`, `daemon`, `sim`, as costd's `cli`
 // and `daemon`). Everything else is private; the list below is what the other

@@ -182,20 +182,19 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         "F̄ (ours)",
         "F̄ (paper)",
     ]);
-    qt.row(vec![
-        "heading-average".into(),
-        f(s16[1].t_known, 4),
-        "0.0393".into(),
-        f(s16[1].f_bar, 4),
-        "0.0685".into(),
-    ]);
-    qt.row(vec![
-        "vctp".into(),
-        f(s16[2].t_known, 4),
-        "0.0474".into(),
-        f(s16[2].f_bar, 4),
-        "0.0465".into(),
-    ]);
+    // (method index, name, the paper's T̄_known and F̄)
+    for (k, name, pt_paper, pf_paper) in [
+        (1, "heading-average", 0.0393, 0.0685),
+        (2, "vctp", 0.0474, 0.0465),
+    ] {
+        qt.row(vec![
+            name.to_string(),
+            f(s16[k].t_known, 4),
+            format!("{pt_paper:.4}"),
+            f(s16[k].f_bar, 4),
+            format!("{pf_paper:.4}"),
+        ]);
+    }
     let _ = writeln!(md, "{}", qt.render());
     let exact = ran
         .records
