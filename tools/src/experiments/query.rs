@@ -6,7 +6,7 @@ use super::maps::ScenarioMap;
 use anyhow::Result;
 use costd::{CompilerParams, Method, QueryField};
 use offline::pipeline::{self, FieldSetup, PlanInputs, Planned};
-use plannerd::check::Obstacles;
+use plannerd::Obstacles;
 use plannerd::{Outcome, Planner, PlannerParams, Pose};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -156,7 +156,7 @@ pub(super) fn assess_route(
     planner: &Planner,
     cat: &SurfaceCatalogue,
     goal_xy_m: (f64, f64),
-) -> Result<plannerd::assess::Assessment> {
+) -> Result<plannerd::Assessment> {
     let inputs = PlanInputs {
         map,
         field,
@@ -304,4 +304,26 @@ pub(super) fn run_plans(
     let rows: Vec<&PlanRow> = ran.records.iter().map(|r| &r.row).collect();
     super::runner::write_csv(&opts.out.join("results.csv"), &rows)?;
     Ok(ran)
+}
+
+/// Runs the queries `specs_of(map index, map)` gives for each scenario map of `scen`,
+/// in map order, with [`run_plans`]: the skeleton of the studies on scenario maps.
+pub(super) fn run_on_maps(
+    opts: &super::runner::RunOptions,
+    label: &str,
+    scen: &[ScenarioMap],
+    cat: &SurfaceCatalogue,
+    mut specs_of: impl FnMut(usize, &ScenarioMap) -> Result<Vec<QuerySpec>>,
+) -> Result<super::runner::Ran<PlanRecord>> {
+    let mut specs = Vec::new();
+    for (mi, sm) in scen.iter().enumerate() {
+        specs.extend(specs_of(mi, sm)?.into_iter().map(|s| (mi, s)));
+    }
+    let maps: Vec<_> = scen.iter().map(|s| (&s.map, &s.obstacles)).collect();
+    run_plans(opts, label, &specs, &maps, cat)
+}
+
+/// A query's study key columns from `(column, value)` pairs.
+pub(super) fn keys<const N: usize>(pairs: [(&str, String); N]) -> BTreeMap<String, String> {
+    pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()
 }
