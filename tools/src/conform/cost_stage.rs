@@ -6,7 +6,7 @@
 //! snapshot with the same field.
 
 use super::{Args, ConformError, Report};
-use ipc_types::transport::{create_node, CostSeen, CostSnapshotClient, Observer};
+use ipc_types::transport::{CostSeen, CostSnapshotClient, Observer};
 use ipc_types::{cost_flags, CostUpdateHeader};
 use launcher::supervisor::{StageEvent, Supervisor};
 use std::time::{Duration, Instant};
@@ -202,17 +202,12 @@ fn snapshot(
 
 /// The checks of a costd candidate.
 pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
-    let timeout = Duration::from_secs_f64(args.timeout_s);
-    let mut report = Report {
-        stage: "costd".into(),
-        ..Report::default()
-    };
-    let scene = super::scene::Scene::new(args)?;
-    let (n, prefix, reference) = (scene.increments, &scene.prefix, &scene.field);
-    let node = create_node("vctp-conform", Some(prefix))?;
-    let observer = Observer::create(&node)?;
+    let h = super::scene::Harness::open(args)?;
+    let (timeout, scene, node, observer) = (h.timeout, &h.scene, &h.node, &h.observer);
+    let mut report = Report::new("costd");
+    let (n, reference) = (scene.increments, &scene.field);
     let mut snapshots =
-        CostSnapshotClient::create(&node, &ipc_types::transport::settings::COST_SNAPSHOT)?;
+        CostSnapshotClient::create(node, &ipc_types::transport::settings::COST_SNAPSHOT)?;
     let stages = scene.stages("costd", args)?;
     let mut sup = Supervisor::new(1);
     let pid = sup.start(stages.costd(&args.policy, args.method))?;
@@ -234,11 +229,6 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
             )
         },
     );
-    let skip = |r: &mut Report, ids: &[Id]| {
-        for id in ids {
-            r.add(*id, None, "not run: the candidate never connected");
-        }
-    };
     if !connected {
         let rest = [
             FIRST,
@@ -253,18 +243,18 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
             .into_iter()
             .filter(|id| !(args.no_field && id.0 == FIELD.0))
             .collect();
-        skip(&mut report, &rest);
+        report.not_run(rest, "not run: the candidate never connected");
         sup.shutdown(Duration::from_secs(3));
         return Ok(report);
     }
     // The reference replayer, as fast as possible, once the candidate subscribed.
     sup.start(stages.replayer_for(scene.recording(), 0.0, None, 1))?;
-    let complete = pump(&observer, &mut sup, &mut seen, &mut events, timeout, |s| {
+    let complete = pump(observer, &mut sup, &mut seen, &mut events, timeout, |s| {
         s.iter().any(|c| c.header.map_seq >= n)
     })?;
     // Let the stream settle (updates after the last increment, if any).
     pump(
-        &observer,
+        observer,
         &mut sup,
         &mut seen,
         &mut events,
@@ -337,7 +327,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
     // kill -9; the supervisor restarts it; it must come back from the map snapshot.
     launcher::supervisor::kill9(pid);
     let before = seen.len();
-    let back = pump(&observer, &mut sup, &mut seen, &mut events, timeout, |s| {
+    let back = pump(observer, &mut sup, &mut seen, &mut events, timeout, |s| {
         s.len() > before
     })?;
     let restarted = events.iter().any(|e| {

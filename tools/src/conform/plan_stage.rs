@@ -8,7 +8,7 @@
 //! service's history).
 
 use super::{Args, ConformError, Report};
-use ipc_types::transport::{create_node, goal_request, GoalPublisher, Observer, RouteSeen};
+use ipc_types::transport::{goal_request, GoalPublisher, Observer, RouteSeen};
 use ipc_types::{route_flags, RouteEvent, RouteOutcome};
 use launcher::supervisor::{StageEvent, Supervisor};
 use plannerd::Obstacles;
@@ -147,13 +147,10 @@ fn invalid(
 
 /// The checks of a plannerd candidate.
 pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
-    let timeout = Duration::from_secs_f64(args.timeout_s);
-    let mut report = Report {
-        stage: "plannerd".into(),
-        ..Report::default()
-    };
-    let scene = super::scene::Scene::new(args)?;
-    let (n, prefix, info) = (scene.increments, &scene.prefix, &scene.info);
+    let h = super::scene::Harness::open(args)?;
+    let (timeout, scene, node, observer) = (h.timeout, &h.scene, &h.node, &h.observer);
+    let mut report = Report::new("plannerd");
+    let (n, info) = (scene.increments, &scene.info);
     let (field, vehicle) = (&scene.field, &scene.vehicle);
     let obstacles = Obstacles::from_map(&scene.map);
     let (start, goal) = (
@@ -161,9 +158,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
         (info.goal_x_m, info.goal_y_m),
     );
 
-    let node = create_node("vctp-conform", Some(prefix))?;
-    let observer = Observer::create(&node)?;
-    let mut goals = GoalPublisher::create(&node)?;
+    let mut goals = GoalPublisher::create(node)?;
     let stages = scene.stages("plannerd", args)?;
     let mut sup = Supervisor::new(1);
     sup.start(stages.costd(&args.policy, args.method))?;
@@ -188,9 +183,10 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
         },
     );
     if !connected {
-        for id in [ANSWER, SEQ, HEADER, FINAL, VALID, RESTART] {
-            report.add(id, None, "not run: the candidate never connected");
-        }
+        report.not_run(
+            [ANSWER, SEQ, HEADER, FINAL, VALID, RESTART],
+            "not run: the candidate never connected",
+        );
         sup.shutdown(Duration::from_secs(3));
         return Ok(report);
     }
@@ -202,7 +198,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
     ))?;
     sup.start(stages.replayer_for(scene.recording(), 4.0, None, 2))?;
     // The whole recording costed, and the candidate's answer to that field.
-    let answered = pump(&observer, &mut goals, &mut sup, &mut seen, timeout, |s| {
+    let answered = pump(observer, &mut goals, &mut sup, &mut seen, timeout, |s| {
         s.last_cost_map_seq >= n
             && s.last_cost_seq.is_some_and(|c| {
                 s.routes
@@ -211,7 +207,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
             })
     })?;
     pump(
-        &observer,
+        observer,
         &mut goals,
         &mut sup,
         &mut seen,
@@ -309,7 +305,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
 
     // kill -9; the supervisor restarts it; the goal returns from the history.
     launcher::supervisor::kill9(pid);
-    let back = pump(&observer, &mut goals, &mut sup, &mut seen, timeout, |s| {
+    let back = pump(observer, &mut goals, &mut sup, &mut seen, timeout, |s| {
         s.routes.iter().any(carries_route)
     })?;
     let restarted = seen.events.iter().any(|e| {

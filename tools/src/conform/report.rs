@@ -29,6 +29,25 @@ pub struct Report {
 }
 
 impl Report {
+    /// An empty report for `stage`.
+    pub fn new(stage: &str) -> Self {
+        Self {
+            stage: stage.to_string(),
+            checks: Vec::new(),
+        }
+    }
+
+    /// Records each of `ids` as not run, saying why.
+    pub fn not_run(
+        &mut self,
+        ids: impl IntoIterator<Item = (&'static str, &'static str, &'static str)>,
+        why: &str,
+    ) {
+        for id in ids {
+            self.add(id, None, why);
+        }
+    }
+
     /// Records a check.
     pub fn add(
         &mut self,

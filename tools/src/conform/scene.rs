@@ -22,6 +22,34 @@ impl Drop for TempFile {
     }
 }
 
+/// What every check starts from: the scene, the harness's own node under the
+/// run's prefix with an observer of the output streams, and the timeout.
+pub(super) struct Harness {
+    /// Bound of each wait, from `--timeout-s`.
+    pub timeout: Duration,
+    /// The scenario.
+    pub scene: Scene,
+    /// The harness's node.
+    pub node: iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
+    /// Observer of cost updates and routes.
+    pub observer: ipc_types::transport::Observer,
+}
+
+impl Harness {
+    /// Builds the scene and opens the harness's node and observer.
+    pub(super) fn open(args: &Args) -> Result<Self, ConformError> {
+        let scene = Scene::new(args)?;
+        let node = ipc_types::transport::create_node("vctp-conform", Some(&scene.prefix))?;
+        let observer = ipc_types::transport::Observer::create(&node)?;
+        Ok(Self {
+            timeout: Duration::from_secs_f64(args.timeout_s),
+            scene,
+            node,
+            observer,
+        })
+    }
+}
+
 /// The scenario of a run.
 pub(super) struct Scene {
     file: TempFile,
