@@ -1,19 +1,17 @@
-//! Sensor-range gating (the replayer's and the mapper's `--sensor-range-m R`, docs/design.md "Vehicle progress"):
-//! with a vehicle on `vctp/vehicle/pose`, an increment stands for what the vehicle's
-//! sensors see, so it is published only once the vehicle is within R of its patch —
-//! a hidden object is revealed when the vehicle comes near it, not at a recorded
-//! time. Pure: the caller supplies the vehicle's position and the schedule.
+//! Sensor-range gating (the replayer's and the mapper's `--sensor-range-m R`,
+//! docs/design.md "Vehicle progress"): with a vehicle on `vctp/vehicle/pose`, an
+//! increment stands for what the vehicle's sensors see, so it is published only once
+//! the vehicle is within R of its patch. Pure: the caller supplies the vehicle's
+//! position and the schedule.
 //!
-//! The rule for the recorded increment k (not yet published): it is **ready** when
-//! (a) its recorded time has come, (b) the vehicle's position lies within R of its
-//! patch (the nearest point of the patch rectangle) — or, before the vehicle's
-//! first pose, k starts a new map (the vehicle cannot be placed yet, and a planner
-//! needs a map to give it its first route: a vehicle that waits for that route
-//! before publishing poses would otherwise wait for ever) — and (c) every earlier
-//! increment whose patch overlaps k's, or that starts a new map, is published, and
-//! k itself starts a new map only when everything before it is published (so the
-//! map each consumer builds is the recorded one wherever patches overlap). Ready
-//! increments are published in recorded order; each gets the next `seq`.
+//! Recorded increment k (not yet published) is **ready** when (a) its recorded time
+//! has come, (b) the vehicle lies within R of its patch rectangle — or, before the
+//! first pose, k starts a new map (a planner needs a map to give the vehicle its
+//! first route, else both wait for ever) — and (c) every earlier increment whose
+//! patch overlaps k's, or that starts a new map, is published, and k starts a new
+//! map only when everything before it is published (so each consumer builds the
+//! recorded map wherever patches overlap). Ready increments go out in recorded
+//! order; each gets the next `seq`.
 
 use ipc_types::{increment_flags, MapIncrementHeader};
 
