@@ -22,6 +22,7 @@ mod counters;
 mod final_check;
 mod memory;
 mod plot;
+mod points;
 mod result;
 mod session;
 mod slow;
@@ -137,6 +138,10 @@ pub struct Args {
     /// Seed of the victims and intervals (with --chaos).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Sensor to route: synthetic 128 × 1024 scans at --rate scans/s into the live
+    /// mapper → costd → plannerd on a 250k-cell live map (`points`).
+    #[arg(long)]
+    pub points: bool,
 }
 
 fn coords<const N: usize>(s: &Option<String>, what: &str) -> Result<Option<[f64; N]>> {
@@ -179,6 +184,12 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     terrain::config_files::load_policy(&args.policy)?;
+    if args.points && args.chaos {
+        bail!("--chaos drives the recording-map run: not with --points");
+    }
+    if args.points {
+        return points::run(&args);
+    }
     let template = Step {
         rate_hz: args.rate,
         patch_m: args.patch,
