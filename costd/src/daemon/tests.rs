@@ -101,3 +101,21 @@ fn shutdown_flag_stops_an_idle_daemon() {
         assert_eq!(summary.updates, 0);
     });
 }
+
+/// Every key of the exit JSON goes out on `vctp/stage/counters` too, in the same order.
+#[test]
+fn the_live_counters_are_the_exit_counters() {
+    use ipc_types::{CounterSource, StageCounters};
+    let summary = super::CostdSummary::default();
+    let mut out = StageCounters::new("costd", 1, 0);
+    summary.write_counters(&mut out).unwrap();
+    let live: Vec<String> = out.entries().map(|(n, _)| n).collect();
+    let json = summary.to_json();
+    let exit: Vec<String> = json
+        .split('"')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
+        .collect();
+    assert_eq!(live, exit);
+}

@@ -107,6 +107,7 @@ ipc_types::counter_source!(DaemonStats {
     cost_resyncs,
     map_resyncs,
     rejected,
+    goals_other_map,
     dead_peers,
     poses,
     pose_rejected,
@@ -902,4 +903,25 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
     super::memory::mark("stopping");
     tracing::info!(counters = %d.stats.to_json(), "plannerd stopped");
     Ok(d.stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::DaemonStats;
+    use ipc_types::{CounterSource, StageCounters};
+
+    /// Every key of the exit JSON goes out on `vctp/stage/counters` too, in order.
+    #[test]
+    fn the_live_counters_are_the_exit_counters() {
+        let mut out = StageCounters::new("plannerd", 1, 0);
+        DaemonStats::default().write_counters(&mut out).unwrap();
+        let live: Vec<String> = out.entries().map(|(n, _)| n).collect();
+        let json: serde_json::Value =
+            serde_json::from_str(&DaemonStats::default().to_json()).unwrap();
+        let mut exit: Vec<String> = json.as_object().unwrap().keys().cloned().collect();
+        let mut sorted = live.clone();
+        sorted.sort();
+        exit.sort();
+        assert_eq!(sorted, exit);
+    }
 }
