@@ -570,9 +570,11 @@ fn pass_progress<'a>(
     }
 }
 
-/// Files of at most this many declared points are decompressed once and their kept
-/// points held in memory (≈ 33 B each) for the second and third pass.
-pub const CACHE_MAX_POINTS: u64 = 8_000_000;
+/// Files of at most this many declared points (one batch, 2²⁰) are decompressed
+/// once and their kept points held in memory (≈ 33 B each, ≤ 35 MB) for the second
+/// and third pass; larger files are decompressed again per pass, so the reader's
+/// memory stays bounded whatever the file's size (docs/reliability.md §5).
+pub const CACHE_MAX_POINTS: u64 = 1 << 20;
 
 /// Reads `path` into a fusion over the grid of its kept points' extent (or of
 /// `options.crop`): a first pass measures the extent and checks the heights
