@@ -132,6 +132,9 @@ fn status_of_an_empty_prefix_says_so_and_fails() {
 /// replayer started after `before_replay` ran), with a goal sent to plannerd.
 /// (Fields drop in order: the processes first, the prefix's files last.)
 struct HiddenObjectRun {
+    /// The goal's client, kept for the run: its publisher holds the goal's history
+    /// (delivered to a plannerd it reached late when pumped).
+    client: vctp_tests::pipeline::Client,
     _replayer: vctp_tests::Proc,
     _daemons: (vctp_tests::Proc, vctp_tests::Proc),
     _dir: vctp_tests::ScratchDir,
@@ -158,6 +161,7 @@ impl HiddenObjectRun {
         client.send_goal(1, &info);
         let replayer = replayer(prefix, &map, 0.0).spawn();
         Self {
+            client,
             _replayer: replayer,
             _daemons: daemons,
             _dir: dir,
@@ -202,7 +206,7 @@ fn watch_prints_the_streams_of_a_pipeline() {
 fn status_shows_the_live_counters_of_each_stage() {
     let _wd = Watchdog::new("status_counters", Duration::from_secs(120));
     let prefix = unique_prefix("status_counters");
-    let run = HiddenObjectRun::start(&prefix, || {});
+    let mut run = HiddenObjectRun::start(&prefix, || {});
     let total = run.increments;
     let value = |v: &serde_json::Value, stage: &str, name: &str| {
         v["counters"]
@@ -225,7 +229,8 @@ fn status_shows_the_live_counters_of_each_stage() {
         if done || Instant::now() > end {
             break v;
         }
-        std::thread::sleep(Duration::from_millis(200));
+        // Pumping updates the goal publisher's connections, as every client does.
+        run.client.pump(Duration::from_millis(200));
     };
     assert_eq!(value(&last, "replayer", "published"), Some(total), "{last}");
     assert_eq!(value(&last, "replayer", "total"), Some(total), "{last}");
