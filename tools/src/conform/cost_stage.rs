@@ -5,6 +5,7 @@
 //! lets the supervisor restart it, and checks that it comes back from the map
 //! snapshot with the same field.
 
+use super::report::Id;
 use super::{Args, ConformError, Report};
 use ipc_types::transport::{CostSeen, CostSnapshotClient, Observer};
 use ipc_types::{cost_flags, CostUpdateHeader};
@@ -15,7 +16,6 @@ use terrain::{Heading, QueryField};
 /// Default relative tolerance of K against the reference field.
 pub(super) const K_TOLERANCE: f64 = 1e-3;
 
-type Id = (&'static str, &'static str, &'static str);
 const CONNECT: Id = (
     "connect",
     "ipc §2, §4.3",

@@ -7,6 +7,7 @@
 //! obstructions), then a restart after SIGKILL (the goal comes back from the goal
 //! service's history).
 
+use super::report::Id;
 use super::{Args, ConformError, Report};
 use ipc_types::transport::{goal_request, GoalPublisher, Observer, RouteSeen};
 use ipc_types::{route_flags, RouteEvent, RouteOutcome};
@@ -15,7 +16,6 @@ use plannerd::Obstacles;
 use std::time::{Duration, Instant};
 use terrain::{Heading, QueryField, VehicleParams};
 
-type Id = (&'static str, &'static str, &'static str);
 const CONNECT: Id = (
     "connect",
     "ipc §2, §4.5",

@@ -3,6 +3,9 @@
 
 use serde_json::json;
 
+/// A check's identity: short name, the contract section it tests, what it checks.
+pub(crate) type Id = (&'static str, &'static str, &'static str);
+
 /// One check of the contract.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Check {
@@ -38,11 +41,7 @@ impl Report {
     }
 
     /// Records each of `ids` as not run, saying why.
-    pub fn not_run(
-        &mut self,
-        ids: impl IntoIterator<Item = (&'static str, &'static str, &'static str)>,
-        why: &str,
-    ) {
+    pub fn not_run(&mut self, ids: impl IntoIterator<Item = Id>, why: &str) {
         for id in ids {
             self.add(id, None, why);
         }
@@ -51,7 +50,7 @@ impl Report {
     /// Records a check.
     pub fn add(
         &mut self,
-        (id, section, what): (&'static str, &'static str, &'static str),
+        (id, section, what): Id,
         passed: Option<bool>,
         detail: impl Into<String>,
     ) {
