@@ -4,16 +4,21 @@
 //! tf, fused into a recording of increments, one per scan (docs/design.md §13),
 //! with a progress bar and a summary of what was dropped and why. The recording
 //! plays through the replayer and plans with `vctp plan` like any scenario (give
-//! `--start`/`--goal`: a bag has no scenario).
+//! `--start`/`--goal`: a bag has no scenario). The bag's scans are streamed and the
+//! increments written as they are made, to a temporary file beside `--out`
+//! renamed over it at the end (removed on an error): memory does not grow with the
+//! bag (docs/reliability.md §5).
 
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use mapper::cli::{BagReadArgs, SupportArgs};
-use mapper::daemon::fuse_bag_file;
-use mapper::sensors::ros2::BagSummary;
+use mapper::daemon::fuse_bag_file_into;
+use mapper::sensors::ros2::{BagFuseError, BagSummary};
 use serde_json::json;
-use std::path::PathBuf;
-use terrain::recording::{write_recording, Recording};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use terrain::recording::{RecordingError, RecordingWriter, WriteParams};
 
 /// Arguments of `vctp map from-bag`.
 #[derive(ClapArgs, Debug)]
@@ -46,21 +51,52 @@ pub fn run(args: Args) -> Result<(), crate::CommandError> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let fused = fuse_bag_file(&config, &mut |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    });
-    bar.finish_and_clear();
-    let (increments, summary) = fused?;
-    write_recording(
-        &args.out,
-        &Recording {
-            increments,
-            scenario: None,
-        },
-    )?;
+    let partial = partial_path(&args.out);
+    let io = |op: &'static str, path: &Path| {
+        let path = path.to_path_buf();
+        move |cause: std::io::Error| RecordingError::Io { op, cause }.in_file(&path)
+    };
+    let file = File::options()
+        .write(true)
+        .create_new(true)
+        .open(&partial)
+        .map_err(io("create", &partial))?;
+    let written = (|| -> Result<BagSummary, crate::CommandError> {
+        let out = BufWriter::with_capacity(1 << 20, file);
+        let mut writer = RecordingWriter::new(out, None, &WriteParams::default())?;
+        let summary = fuse_bag_file_into(
+            &config,
+            &mut |done, total| {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            },
+            &mut |inc| writer.add(&inc).map_err(BagFuseError::Write),
+        );
+        bar.finish_and_clear();
+        let summary = summary?;
+        let out = writer.finish()?;
+        out.into_inner()
+            .map_err(|e| io("write", &partial)(e.into_error()))?;
+        std::fs::rename(&partial, &args.out).map_err(io("rename to", &args.out))?;
+        Ok(summary)
+    })();
+    let summary = match written {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = std::fs::remove_file(&partial);
+            return Err(e);
+        }
+    };
     print_summary(&args, &summary);
     Ok(())
+}
+
+/// The temporary file beside `out` the recording is written to.
+fn partial_path(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map_or_else(|| "recording".into(), |n| n.to_string_lossy().into_owned());
+    out.with_file_name(format!(".{name}.partial-{}", std::process::id()))
 }
 
 fn print_summary(args: &Args, s: &BagSummary) {

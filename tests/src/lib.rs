@@ -13,6 +13,7 @@
 // with a clear message, which is what panics are for here.
 #![allow(clippy::panic, clippy::expect_used, clippy::unwrap_used)]
 
+pub mod bag_tile;
 pub mod bins;
 pub mod child;
 pub mod map_cells;

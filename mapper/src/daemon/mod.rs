@@ -19,7 +19,9 @@ mod source;
 pub use error::SourceError;
 pub use live::{run_live, LiveConfig, LiveError, LiveSummary};
 pub use play::{check_params, play, PlayParams, PlaySummary};
-pub use run::{fuse_bag_file, load_self_box, run, MapperConfig, MapperError, MapperSummary};
+pub use run::{
+    fuse_bag_file, fuse_bag_file_into, load_self_box, run, MapperConfig, MapperError, MapperSummary,
+};
 pub use schedule::due_offset;
 pub use snapshot::map_snapshot_header;
 pub use source::MapSource;

@@ -10,7 +10,8 @@ use super::error::SourceError;
 use super::play::{check_params, play, PlayParams, PlaySummary};
 use crate::sensors::hygiene::SelfBox;
 use crate::sensors::ros2::{
-    fuse_bag, read_bag, BagConfig, BagError, BagFuseError, BagFuseParams, BagOptions, BagSummary,
+    fuse_bag_into, read_bag, BagConfig, BagError, BagFuseError, BagFuseParams, BagOptions,
+    BagSummary,
 };
 use terrain::config_files::{self, load_catalogue, ConfigFileError};
 use terrain::{Increment, SurfaceCatalogue};
@@ -121,12 +122,27 @@ fn load_bag_config(
 }
 
 /// Reads and fuses the bag of `config` (no IPC): the increments in publication
-/// order and the summary. Shared by the mapper process, `vctp map from-bag` and
-/// the launcher. `progress` gets (scans done, scans).
+/// order and the summary. Shared by the mapper process and the launcher.
+/// `progress` gets (scans done, scans).
 pub fn fuse_bag_file(
     config: &MapperConfig,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(Vec<Increment>, BagSummary), MapperError> {
+    let mut increments = Vec::new();
+    let summary = fuse_bag_file_into(config, progress, &mut |inc| {
+        increments.push(inc);
+        Ok(())
+    })?;
+    Ok((increments, summary))
+}
+
+/// [`fuse_bag_file`] handing each increment to `sink` as it is made instead of
+/// holding them (`vctp map from-bag`: memory does not grow with the bag).
+pub fn fuse_bag_file_into(
+    config: &MapperConfig,
+    progress: &mut dyn FnMut(usize, usize),
+    sink: &mut dyn FnMut(Increment) -> Result<(), BagFuseError>,
+) -> Result<BagSummary, MapperError> {
     let catalogue = load_catalogue(config.surfaces.as_deref())?;
     let labels = load_bag_config(config.bag_config.as_deref(), &catalogue)?;
     let mut fuse = config.fuse.clone();
@@ -149,10 +165,10 @@ pub fn fuse_bag_file(
         BagError::File { cause, .. } => bag_error(&config.bag, BagFuseError::Bag(*cause)),
         other => bag_error(&config.bag, BagFuseError::Bag(other)),
     })?;
-    let (increments, summary, _fusion) =
-        fuse_bag(&mut bag, labels.classes.as_ref(), &fuse, progress)
+    let (summary, _fusion) =
+        fuse_bag_into(&mut bag, labels.classes.as_ref(), &fuse, progress, sink)
             .map_err(|e| bag_error(&config.bag, e))?;
-    Ok((increments, summary))
+    Ok(summary)
 }
 
 /// Fuses the bag, then publishes its increments and serves snapshots until

@@ -115,29 +115,39 @@ pub enum FramingError {
     },
 }
 
-/// Little-endian u64 at `at`, if the input holds it.
-fn u64_at(bytes: &[u8], at: u64) -> Option<u64> {
-    let at = usize::try_from(at).ok()?;
-    let b: [u8; 8] = bytes.get(at..at.checked_add(8)?)?.try_into().ok()?;
-    Some(u64::from_le_bytes(b))
+/// Input bytes starting at file offset `base` (the whole input: 0; one record read
+/// from a file: its offset), read at file offsets.
+#[derive(Clone, Copy)]
+struct View<'a> {
+    bytes: &'a [u8],
+    base: u64,
 }
 
-/// Little-endian u32 at `at`, if the input holds it.
-fn u32_at(bytes: &[u8], at: u64) -> Option<u32> {
-    let at = usize::try_from(at).ok()?;
-    let b: [u8; 4] = bytes.get(at..at.checked_add(4)?)?.try_into().ok()?;
-    Some(u32::from_le_bytes(b))
-}
-
-/// Byte `at`, if the input holds it.
-fn byte_at(bytes: &[u8], at: u64) -> Option<u8> {
-    bytes.get(usize::try_from(at).ok()?).copied()
+impl View<'_> {
+    /// The bytes `at..at + n` (file offsets), if the view holds them.
+    fn get(&self, at: u64, n: usize) -> Option<&[u8]> {
+        let at = usize::try_from(at.checked_sub(self.base)?).ok()?;
+        self.bytes.get(at..at.checked_add(n)?)
+    }
+    /// Little-endian u64 at `at`, if the view holds it.
+    fn u64_at(&self, at: u64) -> Option<u64> {
+        Some(u64::from_le_bytes(self.get(at, 8)?.try_into().ok()?))
+    }
+    /// Little-endian u32 at `at`, if the view holds it.
+    fn u32_at(&self, at: u64) -> Option<u32> {
+        Some(u32::from_le_bytes(self.get(at, 4)?.try_into().ok()?))
+    }
+    /// Byte `at`, if the view holds it.
+    fn byte_at(&self, at: u64) -> Option<u8> {
+        self.get(at, 1).map(|b| b[0])
+    }
 }
 
 /// Checks the record and chunk framing of a whole MCAP input (see the module
 /// docs). An input that does not start with the MCAP magic passes: the reader
 /// rejects it with its own error.
 pub fn check_framing(bytes: &[u8]) -> Result<(), FramingError> {
+    let view = View { bytes, base: 0 };
     if !bytes.starts_with(mcap::MAGIC) {
         return Ok(());
     }
@@ -149,7 +159,7 @@ pub fn check_framing(bytes: &[u8]) -> Result<(), FramingError> {
         if left == mcap::MAGIC.len() as u64 && bytes.ends_with(mcap::MAGIC) {
             return Ok(());
         }
-        let (Some(opcode), Some(len)) = (byte_at(bytes, at), u64_at(bytes, at + 1)) else {
+        let (Some(opcode), Some(len)) = (view.byte_at(at), view.u64_at(at + 1)) else {
             return Err(FramingError::TruncatedHeader {
                 offset: at,
                 have: left,
@@ -166,7 +176,7 @@ pub fn check_framing(bytes: &[u8]) -> Result<(), FramingError> {
         }
         let body = at + RECORD_HEADER;
         if opcode == op::CHUNK {
-            check_chunk(bytes, at, body, len)?;
+            check_chunk(view, at, body, len)?;
         }
         if opcode == op::FOOTER {
             return Ok(());
@@ -176,9 +186,38 @@ pub fn check_framing(bytes: &[u8]) -> Result<(), FramingError> {
     Ok(())
 }
 
+/// Checks the framing of one whole top-level record read on its own (opcode, u64
+/// length, body: `record` holds exactly that) that starts at file offset `offset`,
+/// as [`check_framing`] checks each record of a whole input: a Chunk's header and,
+/// uncompressed, its inner records. For readers that stream a file record by
+/// record, so that the reader sees only checked bytes (no check-then-reread race).
+pub fn check_record(record: &[u8], offset: u64) -> Result<(), FramingError> {
+    let view = View {
+        bytes: record,
+        base: offset,
+    };
+    let have = record.len() as u64;
+    let (Some(opcode), Some(len)) = (view.byte_at(offset), view.u64_at(offset + 1)) else {
+        return Err(FramingError::TruncatedHeader { offset, have });
+    };
+    let available = have - RECORD_HEADER;
+    if len != available {
+        return Err(FramingError::RecordOverflows {
+            offset,
+            opcode,
+            len,
+            available,
+        });
+    }
+    if opcode == op::CHUNK {
+        check_chunk(view, offset, offset + RECORD_HEADER, len)?;
+    }
+    Ok(())
+}
+
 /// Checks one Chunk record at `offset` whose body (of `len` bytes, inside the
-/// input) starts at `body`.
-fn check_chunk(bytes: &[u8], offset: u64, body: u64, len: u64) -> Result<(), FramingError> {
+/// view) starts at `body`.
+fn check_chunk(view: View<'_>, offset: u64, body: u64, len: u64) -> Result<(), FramingError> {
     let header_error = |compression_len: u32| FramingError::ChunkHeader {
         offset,
         len,
@@ -189,18 +228,18 @@ fn check_chunk(bytes: &[u8], offset: u64, body: u64, len: u64) -> Result<(), Fra
         // Too short even for an empty compression name; report the name length the
         // chunk has, when its field is there.
         let compression_len = if len >= CHUNK_FIXED {
-            u32_at(bytes, body + CHUNK_FIXED - 4).unwrap_or(0)
+            view.u32_at(body + CHUNK_FIXED - 4).unwrap_or(0)
         } else {
             0
         };
         return Err(header_error(compression_len));
     }
-    let compression_len = u32_at(bytes, body + CHUNK_FIXED - 4).unwrap_or(0);
+    let compression_len = view.u32_at(body + CHUNK_FIXED - 4).unwrap_or(0);
     let header = CHUNK_FIXED + u64::from(compression_len) + CHUNK_RECORDS_LEN;
     if header > len {
         return Err(header_error(compression_len));
     }
-    let records_len = u64_at(bytes, body + header - CHUNK_RECORDS_LEN).unwrap_or(0);
+    let records_len = view.u64_at(body + header - CHUNK_RECORDS_LEN).unwrap_or(0);
     let available = len - header;
     if records_len > available {
         return Err(FramingError::ChunkRecords {
@@ -224,8 +263,8 @@ fn check_chunk(bytes: &[u8], offset: u64, body: u64, len: u64) -> Result<(), Fra
                 have: left,
             });
         }
-        let opcode = byte_at(bytes, at).unwrap_or(0);
-        let inner_len = u64_at(bytes, at + 1).unwrap_or(0);
+        let opcode = view.byte_at(at).unwrap_or(0);
+        let inner_len = view.u64_at(at + 1).unwrap_or(0);
         let available = left - RECORD_HEADER;
         if inner_len > available {
             return Err(FramingError::ChunkRecordOverflows {

@@ -28,14 +28,7 @@ pub fn for_each_record<E: From<RecordingError>>(
     // Before the reader sees a byte: mcap 0.26 trusts an uncompressed chunk's inner
     // record lengths (docs/fuzzing.md), the pre-pass does not.
     super::check_framing(bytes).map_err(|cause| RecordingError::Framing { cause })?;
-    let mut reader = LinearReader::new_with_options(
-        LinearReaderOptions::default()
-            .with_record_length_limit(limits.max_record_bytes)
-            .with_prevalidate_chunk_crcs(true)
-            .with_validate_data_section_crc(true)
-            .with_validate_summary_section_crc(true)
-            .with_check_finishes_after_end_magic(true),
-    );
+    let mut reader = hardened_reader(limits);
     let mut fed = 0usize;
     let mut record = 0usize;
     let mut decompressed = 0u64;
@@ -58,17 +51,7 @@ pub fn for_each_record<E: From<RecordingError>>(
             }
             LinearReadEvent::Record { opcode, data } => (opcode, data),
         };
-        // Every record body is counted (after decompression), so a small file of
-        // highly compressible chunks cannot demand unbounded time and memory.
-        decompressed += body.len() as u64;
-        if decompressed > limits.max_decompressed_bytes {
-            return Err(RecordingError::TooLarge {
-                what: "total decompressed record size",
-                size: decompressed,
-                limit: limits.max_decompressed_bytes,
-            }
-            .into());
-        }
+        count_decompressed(&mut decompressed, body, limits)?;
         on_record(record, opcode, body)?;
         record += 1;
     }
@@ -79,6 +62,37 @@ pub fn for_each_record<E: From<RecordingError>>(
             cause: mcap::McapError::BytesAfterEndMagic,
         }
         .into());
+    }
+    Ok(())
+}
+
+/// The `LinearReader` with the hardened options (see the module docs).
+pub(super) fn hardened_reader(limits: &ReadLimits) -> LinearReader {
+    LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_record_length_limit(limits.max_record_bytes)
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
+            .with_check_finishes_after_end_magic(true),
+    )
+}
+
+/// Adds a record body to the decompressed total: every record body is counted
+/// (after decompression), so a small file of highly compressible chunks cannot
+/// demand unbounded time and memory.
+pub(super) fn count_decompressed(
+    total: &mut u64,
+    body: &[u8],
+    limits: &ReadLimits,
+) -> Result<(), RecordingError> {
+    *total += body.len() as u64;
+    if *total > limits.max_decompressed_bytes {
+        return Err(RecordingError::TooLarge {
+            what: "total decompressed record size",
+            size: *total,
+            limit: limits.max_decompressed_bytes,
+        });
     }
     Ok(())
 }

@@ -12,7 +12,8 @@
 //! [`decode_recording`], [`read_recording`]; bytes unchanged for a replayer (each
 //! checked to decode): [`read_raw`], [`read_raw_recording`], [`read_messages`];
 //! [`validate`] replays into a [`crate::TerrainMap`]. The hardened MCAP layer, shared
-//! with the mapper's bag reader: [`read_file`], [`for_each_record`], [`records`].
+//! with the mapper's bag reader: [`read_file`], [`for_each_record`], [`records`]; for
+//! inputs too big to hold, [`open_regular`] and [`for_each_record_in`].
 
 mod error;
 mod framing;
@@ -21,20 +22,22 @@ mod reader;
 pub mod records;
 mod scenario;
 mod schema;
+mod stream;
 mod validate;
 mod writer;
 
 pub use error::RecordingError;
-pub use framing::{check_framing, FramingError};
+pub use framing::{check_framing, check_record, FramingError};
 pub use linear::for_each_record;
-pub use reader::read_file;
 pub use reader::{
     decode_recording, decode_recording_with, read_messages, read_raw, read_raw_recording,
     read_recording,
 };
+pub use reader::{open_regular, read_file};
 pub use schema::SCHEMA_DATA_JSON;
+pub use stream::for_each_record_in;
 pub use validate::{replay, validate, validate_with};
-pub use writer::{encode_recording, encode_recording_with, write_recording};
+pub use writer::{encode_recording, encode_recording_with, write_recording, RecordingWriter};
 
 use crate::{Increment, ScenarioInfo};
 

@@ -78,10 +78,38 @@ pub fn read_messages(bytes: &[u8]) -> Result<Vec<RawMessage>, RecordingError> {
 
 /// Reads a whole file after checking its size against the limits; errors name it.
 pub fn read_file(path: &Path, limits: &ReadLimits) -> Result<Vec<u8>, RecordingError> {
+    use std::io::Read;
+    let (file, len) = open_regular(path, limits)?;
+    // The read is bounded too, in case the file grows while it is read.
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(limits.max_file_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|cause| RecordingError::Io { op: "read", cause }.in_file(path))?;
+    if bytes.len() as u64 > limits.max_file_bytes {
+        return Err(file_too_large(bytes.len() as u64, limits).in_file(path));
+    }
+    Ok(bytes)
+}
+
+/// The error for a file of `size` bytes over the limit.
+pub(crate) fn file_too_large(size: u64, limits: &ReadLimits) -> RecordingError {
+    RecordingError::TooLarge {
+        what: "file",
+        size,
+        limit: limits.max_file_bytes,
+    }
+}
+
+/// Opens `path` for reading if it is a regular file within the size limit: the
+/// file and its length at opening. FIFOs, devices, directories and sockets are
+/// refused (checked before opening and again on the opened file); errors name it.
+pub fn open_regular(
+    path: &Path,
+    limits: &ReadLimits,
+) -> Result<(std::fs::File, u64), RecordingError> {
     let io = |op: &'static str| {
         move |cause: std::io::Error| RecordingError::Io { op, cause }.in_file(path)
     };
-    use std::io::Read;
     use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
     let not_regular = |t: std::fs::FileType| {
         let kind = if t.is_fifo() {
@@ -115,26 +143,10 @@ pub fn read_file(path: &Path, limits: &ReadLimits) -> Result<Vec<u8>, RecordingE
     if !meta.is_file() {
         return Err(not_regular(meta.file_type()));
     }
-    let too_large = |size: u64| {
-        RecordingError::TooLarge {
-            what: "file",
-            size,
-            limit: limits.max_file_bytes,
-        }
-        .in_file(path)
-    };
     if meta.len() > limits.max_file_bytes {
-        return Err(too_large(meta.len()));
+        return Err(file_too_large(meta.len(), limits).in_file(path));
     }
-    // The read is bounded too, in case the file grows while it is read.
-    let mut bytes = Vec::with_capacity(meta.len() as usize);
-    file.take(limits.max_file_bytes.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(io("read"))?;
-    if bytes.len() as u64 > limits.max_file_bytes {
-        return Err(too_large(bytes.len() as u64));
-    }
-    Ok(bytes)
+    Ok((file, meta.len()))
 }
 
 struct ChannelInfo {

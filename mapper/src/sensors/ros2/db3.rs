@@ -2,7 +2,7 @@
 //! `rusqlite` (bundled SQLite), read-only and immutable: the `topics` table
 //! (`id, name, type, serialization_format, …`) gives each topic's role, the
 //! `messages` table (`id, topic_id, timestamp, data`) the CDR messages, read in
-//! timestamp order into the same [`BagBuilder`] as MCAP files. Counts and sizes are
+//! timestamp order into the same [`Visitor`] as MCAP files. Counts and sizes are
 //! checked with SQL before any message is loaded; SQLite's own length limit bounds
 //! a single value.
 
@@ -10,7 +10,7 @@ use std::path::Path;
 
 use rusqlite::{limits::Limit, Connection, OpenFlags};
 
-use super::bag::{BagBuilder, Role};
+use super::bag::{Role, Topic, Visitor};
 use super::BagError;
 
 /// The tables `ros2 bag record -s sqlite3` creates (rosbag2 metadata version 4,
@@ -31,9 +31,10 @@ fn sql(what: &'static str) -> impl Fn(rusqlite::Error) -> BagError {
     move |e| BagError::Storage(format!("sqlite3: {what}: {e}"))
 }
 
-/// Adds the messages of the sqlite3 bag file `path` to `builder`.
-pub fn read_db3(path: &Path, builder: &mut BagBuilder<'_>) -> Result<(), BagError> {
-    let limits = *builder.limits();
+/// Hands the topics and messages of the sqlite3 bag file `path` to `visitor`
+/// (a [`super::bag::BagBuilder`] for the first pass), until it says stop.
+pub fn read_db3(path: &Path, visitor: &mut dyn Visitor) -> Result<(), BagError> {
+    let limits = *visitor.limits();
     let meta =
         std::fs::metadata(path).map_err(|e| BagError::Storage(format!("cannot open: {e}")))?;
     if !meta.is_file() {
@@ -78,8 +79,13 @@ pub fn read_db3(path: &Path, builder: &mut BagBuilder<'_>) -> Result<(), BagErro
     }
     let mut read: Vec<(i64, Role)> = Vec::new();
     for (id, name, type_name, format) in &rows {
-        let role = builder.topic(*id, name, type_name, format)?;
-        if role != Role::Other {
+        let role = visitor.topic(&Topic {
+            channel: *id,
+            name,
+            type_name,
+            encoding: format,
+        })?;
+        if visitor.wants(role) {
             read.push((*id, role));
         }
     }
@@ -99,7 +105,7 @@ pub fn read_db3(path: &Path, builder: &mut BagBuilder<'_>) -> Result<(), BagErro
             )));
         }
         if *role == Role::Points {
-            builder.reserve_clouds(count.max(0) as u64, bytes.max(0) as u64)?;
+            visitor.reserve_clouds(count.max(0) as u64, bytes.max(0) as u64)?;
         } else if count as u64 > limits.max_messages as u64
             || bytes as u64 > limits.max_total_message_bytes
         {
@@ -122,7 +128,9 @@ pub fn read_db3(path: &Path, builder: &mut BagBuilder<'_>) -> Result<(), BagErro
                 .map_err(sql("a message"))?
                 .as_blob()
                 .map_err(|e| BagError::Storage(format!("sqlite3: a message's data: {e}")))?;
-            builder.message(*role, data)?;
+            if !visitor.message(*role, data)? {
+                return Ok(());
+            }
         }
     }
     Ok(())

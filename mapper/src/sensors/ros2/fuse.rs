@@ -1,7 +1,7 @@
 //! A read [`Bag`] fused into map increments (docs/design.md §13): one fusion
 //! batch, hence at most one increment, per scan in time order, on the grid that
-//! covers every kept point (after the hygiene filters and the label table). Pure
-//! (the bag is already in memory).
+//! covers every kept point (after the hygiene filters and the label table). Each
+//! pass streams the bag's scans from its storage ([`Bag::for_each_scan`]).
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -147,6 +147,9 @@ pub enum BagFuseError {
     /// Fusion refused.
     #[error(transparent)]
     Fusion(#[from] FusionError),
+    /// The increments could not be written.
+    #[error("cannot write the increments")]
+    Write(#[source] terrain::recording::RecordingError),
 }
 
 /// A cloud point with its label mapped through `classes` (`None`: dropped).
@@ -224,15 +227,33 @@ fn hold_span(bag: &Bag, parent: &str, child: &str, before_first: bool, gap_ns: u
     format!("{parent} -> {child} {gap_s:.3} s {side} its {end} sample{moves}")
 }
 
-/// Fuses every scan of `bag` (see the module docs). `classes` maps label values
-/// (when the bag was read with a label field); `progress` gets (scans done, scans)
-/// after each scan of the second pass.
+/// Fuses every scan of `bag` (see the module docs) into increments held in
+/// memory; [`fuse_bag_into`] hands them over one at a time instead.
 pub fn fuse_bag(
     bag: &mut Bag,
     classes: Option<&ClassTable>,
     params: &BagFuseParams,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(Vec<Increment>, BagSummary, Fusion), BagFuseError> {
+    let mut increments = Vec::new();
+    let (summary, fusion) = fuse_bag_into(bag, classes, params, progress, &mut |inc| {
+        increments.push(inc);
+        Ok(())
+    })?;
+    Ok((increments, summary, fusion))
+}
+
+/// Fuses every scan of `bag` (see the module docs), each increment to `sink` as
+/// it is made (its error ends the fusion). `classes` maps label values (when the
+/// bag was read with a label field); `progress` gets (scans done, scans) after
+/// each scan of the second pass.
+pub fn fuse_bag_into(
+    bag: &mut Bag,
+    classes: Option<&ClassTable>,
+    params: &BagFuseParams,
+    progress: &mut dyn FnMut(usize, usize),
+    sink: &mut dyn FnMut(Increment) -> Result<(), BagFuseError>,
+) -> Result<(BagSummary, Fusion), BagFuseError> {
     let _span = tracing::info_span!("fuse_bag", topic = bag.topic(), scans = bag.len()).entered();
     let started = Instant::now();
     let filters: Filters = params.hygiene.resolve()?;
@@ -258,8 +279,8 @@ pub fn fuse_bag(
     let (mut placed, mut placed_points) = (0usize, 0u64);
     let mut pass1_drops = DropCounts::default();
     let mut pass1_label = 0u64;
-    for k in 0..n {
-        match bag.scan_with(k, &filters)? {
+    bag.for_each_scan(&filters, &mut |bag, _, outcome| {
+        match outcome {
             ScanOutcome::Scan(s) => {
                 placed += 1;
                 placed_points += s.total as u64;
@@ -329,7 +350,8 @@ pub fn fuse_bag(
                 first_cause.get_or_insert(cause);
             }
         }
-    }
+        Ok::<(), BagFuseError>(())
+    })?;
     if placed == 0 {
         let first = first_cause.map_or_else(String::new, |c| c.to_string());
         let causes = if summary.scans_dropped > 1 {
@@ -372,10 +394,10 @@ pub fn fuse_bag(
     );
     let mut fusion = Fusion::new(geometry, params.map_id, params.fusion)?;
     // Pass 2: one batch per scan.
-    let mut increments = Vec::new();
+    let mut increments = 0usize;
     let mut batch: Vec<Point> = Vec::new();
-    for k in 0..n {
-        match bag.scan_with(k, &filters)? {
+    bag.for_each_scan(&filters, &mut |bag, k, outcome| {
+        match outcome {
             ScanOutcome::Dropped { points, .. } => {
                 summary.points_read += points as u64;
                 summary.points_in_dropped_scans += points as u64;
@@ -397,22 +419,24 @@ pub fn fuse_bag(
                 summary.cells_inferred = out.stats.cells_inferred;
                 summary.overhead_returns += out.stats.overhead as u64;
                 if let Some(inc) = out.increment {
-                    increments.push(inc);
+                    increments += 1;
+                    sink(inc)?;
                 }
             }
         }
         progress(k + 1, n);
-    }
+        Ok(())
+    })?;
     summary.points_dropped = summary.points_in_dropped_scans
         + summary.point_drops.total()
         + summary.points_dropped_label
         + summary.points_dropped_fusion;
     let map = fusion.map();
-    summary.increments = increments.len();
+    summary.increments = increments;
     summary.cells_observed = (0..map.geometry().len())
         .filter(|&k| map.geometry_observed(k))
         .count();
     summary.cells_obstructed = map.obstruction().iter().filter(|&&o| o).count();
     summary.elapsed = started.elapsed();
-    Ok((increments, summary, fusion))
+    Ok((summary, fusion))
 }

@@ -2,7 +2,8 @@
 //! scans on one topic, transformed into the map frame with the bag's `/tf` and
 //! `/tf_static` (`tf2_msgs/msg/TFMessage`), in time order, one [`Scan`] each. Modules:
 //! [`storage`] (a bag directory or one storage file, by magic bytes); [`bag`] (MCAP
-//! through [`terrain::recording`]'s hardened record loop, sqlite3 through [`db3`]);
+//! through [`terrain::recording`]'s hardened record loop, sqlite3 through [`db3`];
+//! an index of the clouds, which [`stream`] reads again scan by scan);
 //! [`cdr`] (the two messages); [`cloud`] (points by the message's own `fields`);
 //! [`tf`] (interpolated at each scan's stamp, never extrapolated); [`labels`] (the bag
 //! config); [`fuse`] (increments, one batch per scan).
@@ -22,12 +23,13 @@ mod error;
 pub mod fuse;
 pub mod labels;
 pub mod storage;
+pub mod stream;
 pub mod tf;
 
 pub use bag::{decode_bag, read_bag};
 pub use cloud::CloudPoint;
 pub use error::BagError;
-pub use fuse::{fuse_bag, BagFuseError, BagFuseParams, BagSummary};
+pub use fuse::{fuse_bag, fuse_bag_into, BagFuseError, BagFuseParams, BagSummary};
 pub use labels::{BagConfig, DEFAULT_BAG_TOML};
 pub use tf::{Held, TfBuffer, TfError};
 
@@ -64,7 +66,8 @@ impl Default for BagOptions {
     }
 }
 
-/// One point-cloud message as stored (checked to decode when the bag was read).
+/// One point-cloud message of the index (checked to decode when the bag was read;
+/// its bytes are read again from the storage when scanned).
 #[derive(Debug, Clone, PartialEq)]
 struct CloudMessage {
     /// Index on the topic, file order.
@@ -73,20 +76,21 @@ struct CloudMessage {
     stamp_ns: u64,
     /// Header frame.
     frame_id: String,
-    /// The CDR message.
-    bytes: Vec<u8>,
+    /// Size of the CDR message, bytes.
+    bytes: u64,
 }
 
-/// A read bag: its scans (time order) and transforms.
+/// A read bag: the index of its scans (time order), its transforms, and where the
+/// scans are read from.
 #[derive(Debug, Clone)]
 pub struct Bag {
     topic: String,
     frame: String,
-    label_field: Option<String>,
+    options: BagOptions,
     clouds: Vec<CloudMessage>,
+    source: stream::CloudSource,
     tf: TfBuffer,
     tf_messages: usize,
-    tf_tolerance_ns: u64,
 }
 
 /// One scan in the map frame.
@@ -278,44 +282,99 @@ impl Bag {
     }
 
     /// Scan `k` in time order (`k < len()`), in the map frame, its returns judged
-    /// by `filters` (docs of [`crate::sensors::hygiene`]).
+    /// by `filters` (docs of [`crate::sensors::hygiene`]). Reads the storage up to
+    /// that scan; for all scans use [`Self::for_each_scan`].
     pub fn scan_with(&mut self, k: usize, filters: &Filters) -> Result<ScanOutcome, BagError> {
-        let Some(c) = self.clouds.get(k) else {
+        if k >= self.clouds.len() {
             return Err(BagError::Frame(format!(
                 "scan {k} does not exist (the bag has {})",
                 self.clouds.len()
             )));
+        }
+        let mut out = None;
+        self.scans_in(k..k + 1, filters, &mut |_, _, o| {
+            out = Some(o);
+            Ok::<(), BagError>(())
+        })?;
+        out.ok_or_else(|| stream::changed("a point cloud of the first pass is missing"))
+    }
+
+    /// Every scan in time order to `f` (the bag, time-order position, outcome),
+    /// streamed from the storage with bounded memory ([`stream`]).
+    pub fn for_each_scan<E: From<BagError>>(
+        &mut self,
+        filters: &Filters,
+        f: &mut dyn FnMut(&mut Bag, usize, ScanOutcome) -> Result<(), E>,
+    ) -> Result<(), E> {
+        self.scans_in(0..self.clouds.len(), filters, f)
+    }
+
+    fn scans_in<E: From<BagError>>(
+        &mut self,
+        wanted: std::ops::Range<usize>,
+        filters: &Filters,
+        f: &mut dyn FnMut(&mut Bag, usize, ScanOutcome) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let source = std::mem::take(&mut self.source);
+        let options = self.options.clone();
+        let order = stream::Order::new(&self.clouds);
+        let r = stream::stream(&source, &options, &order, wanted, |k, data| {
+            let outcome = self.scan_bytes(k, data, filters)?;
+            f(self, k, outcome)
+        });
+        self.source = source;
+        r
+    }
+
+    /// Scan `k` (time order) from its CDR bytes `data`.
+    fn scan_bytes(
+        &mut self,
+        k: usize,
+        data: &[u8],
+        filters: &Filters,
+    ) -> Result<ScanOutcome, BagError> {
+        let Some(c) = self.clouds.get(k) else {
+            return Err(stream::changed("more point clouds than at the first pass"));
         };
         let topic = &self.topic;
-        let cloud: cdr::PointCloud2<'_> = cdr::decode(&c.bytes).map_err(|cause| BagError::Cdr {
+        let cloud: cdr::PointCloud2<'_> = cdr::decode(data).map_err(|cause| BagError::Cdr {
             topic: topic.clone(),
             index: c.index,
             cause,
         })?;
+        let same = cloud.header.stamp.ns().ok() == Some(c.stamp_ns)
+            && cloud.header.frame_id.trim_start_matches('/') == c.frame_id;
+        if !same || data.len() as u64 != c.bytes {
+            return Err(stream::changed(&format!(
+                "{topic} message {} is not the one read first",
+                c.index
+            )));
+        }
         let decoded =
-            cloud::decode_points(&cloud, self.label_field.as_deref()).map_err(|cause| {
+            cloud::decode_points(&cloud, self.options.label_field.as_deref()).map_err(|cause| {
                 BagError::Cloud {
                     topic: topic.clone(),
                     index: c.index,
                     cause,
                 }
             })?;
-        let pose =
-            match self
-                .tf
-                .lookup_within(&self.frame, &c.frame_id, c.stamp_ns, self.tf_tolerance_ns)
-            {
-                Ok(pose) => pose,
-                Err(cause) => {
-                    return Ok(ScanOutcome::Dropped {
-                        index: c.index,
-                        stamp_ns: c.stamp_ns,
-                        frame_id: c.frame_id.clone(),
-                        points: decoded.total,
-                        cause: ScanDropCause::of(&cause),
-                    })
-                }
-            };
+        let pose = match self.tf.lookup_within(
+            &self.frame,
+            &c.frame_id,
+            c.stamp_ns,
+            self.options.tf_tolerance_ns,
+        ) {
+            Ok(pose) => pose,
+            Err(cause) => {
+                return Ok(ScanOutcome::Dropped {
+                    index: c.index,
+                    stamp_ns: c.stamp_ns,
+                    frame_id: c.frame_id.clone(),
+                    points: decoded.total,
+                    cause: ScanDropCause::of(&cause),
+                })
+            }
+        };
         let box_pose = match &filters.self_box {
             None => None,
             Some(b) => Some((b, sensor_to_box(&mut self.tf, c, b)?)),
