@@ -12,8 +12,8 @@
 //! [`decode_recording`], [`read_recording`]; bytes unchanged for a replayer (each
 //! checked to decode): [`read_raw`], [`read_raw_recording`], [`read_messages`];
 //! [`validate`] replays into a [`crate::TerrainMap`]. The hardened MCAP layer, shared
-//! with the mapper's bag reader: [`read_file`], [`for_each_record`], [`records`]; for
-//! inputs too big to hold, [`open_regular`] and [`for_each_record_in`].
+//! with the bag reader: [`read_file`], [`for_each_record`], [`records`], streamed
+//! [`open_regular`], [`for_each_record_in`].
 
 mod error;
 mod framing;

@@ -2,11 +2,10 @@
 //! scans on one topic, transformed into the map frame with the bag's `/tf` and
 //! `/tf_static` (`tf2_msgs/msg/TFMessage`), in time order, one [`Scan`] each. Modules:
 //! [`storage`] (a bag directory or one storage file, by magic bytes); [`bag`] (MCAP
-//! through [`terrain::recording`]'s hardened record loop, sqlite3 through [`db3`];
-//! an index of the clouds, which [`stream`] reads again scan by scan);
-//! [`cdr`] (the two messages); [`cloud`] (points by the message's own `fields`);
-//! [`tf`] (interpolated at each scan's stamp, never extrapolated); [`labels`] (the bag
-//! config); [`fuse`] (increments, one batch per scan).
+//! through [`terrain::recording`]'s hardened record loop, sqlite3 through [`db3`]; an
+//! index of the clouds, read again by [`stream`]); [`cdr`] (the two messages);
+//! [`cloud`] (points by the message's own `fields`); [`tf`] (interpolated at each
+//! scan's stamp, never extrapolated); [`labels`]; [`fuse`] (one batch per scan).
 //!
 //! The map frame is the tf root unless [`BagOptions::frame`] names another. A
 //! malformed message (CDR, a field layout that does not fit its bytes, a non-finite
