@@ -8,12 +8,11 @@
 //! limit, chunk and section CRCs validated before use, bounds-checked parsers of the
 //! few record kinds used, and caps on message bytes and count ([`ReadLimits`]).
 //!
-//! Write: [`encode_recording`], [`write_recording`]. Read and decode:
-//! [`decode_recording`], [`read_recording`]; bytes unchanged for a replayer (each
-//! checked to decode): [`read_raw`], [`read_raw_recording`], [`read_messages`];
-//! [`validate`] replays into a [`crate::TerrainMap`]. The hardened MCAP layer, shared
-//! with the bag reader: [`read_file`], [`for_each_record`], [`records`], streamed
-//! [`open_regular`], [`for_each_record_in`].
+//! Write: [`encode_recording`], [`write_recording`], [`RecordingWriter`]. Read:
+//! [`decode_recording`], [`read_recording`]; raw for a replayer (each checked to
+//! decode): [`read_raw`], [`read_raw_recording`], [`read_messages`]; [`validate`]
+//! replays into a [`crate::TerrainMap`]. The MCAP layer, shared with the bag reader:
+//! [`read_file`], [`for_each_record`], [`records`]; streamed: [`for_each_record_in`].
 
 mod error;
 mod framing;
