@@ -33,6 +33,11 @@ pub struct PlaybackArgs {
     /// until SIGINT/SIGTERM).
     #[arg(long, value_parser = ipc_types::bounds::bounded_f64(0.0, ipc_types::bounds::MAX_DURATION_S, "s"))]
     pub exit_after_done: Option<f64>,
+    /// Progress file: after each increment its index is written here, and a start
+    /// that finds one resumes after it (the map as of then as one NEW_MAP
+    /// increment, then the rest): a restarted source loses nothing.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
 }
 
 impl PlaybackArgs {
@@ -46,6 +51,7 @@ impl PlaybackArgs {
             wait_subscribers: self.wait_subscribers,
             wait_timeout: Duration::from_millis(self.wait_timeout_ms),
             exit_after_done,
+            resume: self.resume.clone(),
             ..base
         })
     }

@@ -12,7 +12,8 @@ What it does, per docs/ipc.md:
   in; a first update with seq != 1, a gap, a restart of costd or SNAPSHOT_DUE makes it
   fetch `vctp/cost/snapshot`, §5.2 / §5.4);
 - takes the newest goal of `vctp/plan/goals` (the service history gives a restarted
-  planner the goal again);
+  planner the goal again); a goal naming another map (non-zero `map_id` that is not
+  the field's) is refused and counted and leaves the active goal as it is (§4.7);
 - after each applied update or goal, plans from the start's cell to the goal's cell
   and publishes on `vctp/plan/routes` (seq 1, 2, ...): `planned` first, then
   `retained` while the same path stays admissible, `repaired` when it changed;
@@ -127,9 +128,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--prefix", default=os.environ.get("VCTP_PREFIX"), help="iceoryx2 prefix")
     ap.add_argument("--policy", default="A", help="accepted for the launcher; unused")
-    ap.add_argument("--break", dest="broken", choices=["flags"], default=None,
+    ap.add_argument("--break", dest="broken", choices=["flags", "map-id"], default=None,
                     help="break the contract on purpose (tests of vctp conform): "
-                         "flags = mark every route START_ENCLOSED, a failure flag (§4.5)")
+                         "flags = mark every route START_ENCLOSED, a failure flag (§4.5); "
+                         "map-id = take goals naming another map (§4.7)")
     a = ap.parse_args()
     node = stage_node(a.prefix, "py_plannerd")
 
@@ -253,9 +255,12 @@ def main():
     g_goal = waitset.attach_notification(goal_listener)
     waitset.attach_interval(iox2.Duration.from_millis(100))
     publisher_id = None
+    rejected = goals_other_map = 0
     while True:
         attachments, result = waitset.wait_and_process_with_timeout(iox2.Duration.from_millis(100))
         if result in (iox2.WaitSetRunResult.TerminationRequest, iox2.WaitSetRunResult.Interrupt):
+            print(f"py_plannerd: rejected {rejected}, goals_other_map {goals_other_map}",
+                  file=sys.stderr)
             return 0
         for att in attachments:
             if att.has_event_from(g_cost):
@@ -268,6 +273,12 @@ def main():
             if gs is None:
                 break
             g = GoalRequest.from_buffer_copy(gs.payload().contents)
+            current = field.map_id if field is not None else 0
+            if (a.broken != "map-id" and g.map_id != 0 and current != 0
+                    and g.map_id != current):
+                rejected += 1
+                goals_other_map += 1
+                continue      # another map's goal: refused, the active goal stays
             if goal is None or g.goal_id != goal.goal_id or g.seq != goal.seq:
                 goal, path, changed = g, None, True
         while True:

@@ -88,7 +88,7 @@ fn the_reference_plannerd_conforms_and_a_silent_one_does_not() {
     let run = |extra: &[&str], command: &[&str]| conform_stage("plannerd", extra, command);
     let (code, v) = run(&[], &[&plannerd, "--policy", "A"]);
     assert_eq!(code, Some(0), "{v}");
-    assert_eq!(v["checks"].as_array().unwrap().len(), 7, "{v}");
+    assert_eq!(v["checks"].as_array().unwrap().len(), 8, "{v}");
     // A plannerd with a lattice budget of one expansion answers, but never with a
     // route: `answer` and `valid` fail, the stream rules still hold.
     let (code, v) = run(
@@ -104,8 +104,9 @@ fn the_reference_plannerd_conforms_and_a_silent_one_does_not() {
 /// The reference foreign plannerd (tests/python/ref_plannerd.py: grid A* written
 /// from docs/ipc.md) passes `vctp conform plannerd`: the contract is enough to
 /// replace the planning stage. The same script's routes, run through `vctp run
-/// --stage plannerd=…`, reach the hidden object's goal. Broken on purpose (failure
-/// flags on reached routes) it fails the header check.
+/// --stage plannerd=…`, reach the hidden object's goal. Broken on purpose it fails
+/// exactly the rule it breaks: failure flags on reached routes the header check, a
+/// goal for another map taken the other-map check.
 #[test]
 fn the_python_reference_plannerd_conforms() {
     let _wd = Watchdog::new("conform python plannerd", Duration::from_secs(240));
@@ -121,6 +122,16 @@ fn the_python_reference_plannerd_conforms() {
     assert_eq!(verdict(&v, "header"), false, "{v}");
     assert_eq!(verdict(&v, "answer"), true, "{v}");
     assert_eq!(verdict(&v, "valid"), true, "{v}");
+    assert_eq!(verdict(&v, "other-map"), true, "{v}");
+    // Taking a goal that names another map breaks §4.7: only `other-map` fails.
+    let (code, v) = conform_stage("plannerd", &[], &[&python, script, "--break", "map-id"]);
+    assert_eq!(code, Some(1), "{v}");
+    assert_eq!(verdict(&v, "other-map"), false, "{v}");
+    for ok in [
+        "connect", "answer", "seq", "header", "final", "valid", "restart",
+    ] {
+        assert_eq!(verdict(&v, ok), true, "{ok}: {v}");
+    }
 }
 
 /// The reference foreign costd (tests/python/ref_costd.py: a numpy cost model of its

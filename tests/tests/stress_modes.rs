@@ -202,3 +202,39 @@ fn chaos_kills_stages_and_loses_and_leaks_nothing() {
     assert_eq!(c["files_left"].as_array().map(Vec::len), Some(0), "{c}");
     assert_final_equal(&v);
 }
+
+#[test]
+fn chaos_with_a_replayer_source_kills_every_kind_of_stage_and_loses_nothing() {
+    let _wd = Watchdog::new("stress_chaos_replayer", Duration::from_secs(500));
+    // 20 s at 50 Hz from a replayer stage (restarts resume, `--resume`), the viewer
+    // and a simulated vehicle running, a kill every 0.5–1.5 s: every kind of stage
+    // is killed once before any twice, so each of the five is killed.
+    let v = stress(
+        &[
+            "--chaos",
+            "--source",
+            "replayer",
+            "--vehicle-sim",
+            "--duration",
+            "20",
+            "--kill-every",
+            "1",
+            "--seed",
+            "2",
+            "--json",
+        ],
+        Duration::from_secs(480),
+    );
+    let c = &v["chaos"];
+    assert_eq!(c["pass"], true, "{c}");
+    for stage in ["costd", "plannerd", "replayer", "foxglove", "sim-vehicle"] {
+        assert!(
+            c["kills"][stage].as_u64() >= Some(1),
+            "{stage} never killed: {c}"
+        );
+    }
+    let kills = c["total_kills"].as_u64().unwrap();
+    assert_eq!(c["recoveries"].as_u64(), Some(kills), "{c}");
+    assert_eq!(c["files_left"].as_array().map(Vec::len), Some(0), "{c}");
+    assert_final_equal(&v);
+}

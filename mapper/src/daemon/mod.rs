@@ -11,6 +11,7 @@ mod error;
 pub mod gate;
 mod live;
 mod play;
+pub mod resume;
 mod run;
 mod schedule;
 mod snapshot;

@@ -46,6 +46,9 @@ pub struct PlayParams {
     /// vehicle is within this range of its patch, m ([`super::gate`]); `None` =
     /// recorded times only.
     pub sensor_range_m: Option<f64>,
+    /// Progress file: resume after the increment an earlier incarnation published
+    /// last ([`super::resume`]); `None` = always play from the first.
+    pub resume: Option<std::path::PathBuf>,
 }
 
 impl Default for PlayParams {
@@ -60,6 +63,7 @@ impl Default for PlayParams {
             exit_after_done: None,
             tick: Duration::from_millis(100),
             sensor_range_m: None,
+            resume: None,
         }
     }
 }
@@ -97,6 +101,11 @@ pub fn check_params(params: &PlayParams) -> Result<(), SourceError> {
     }
     if params.tick.is_zero() {
         return Err(SourceError::Params("tick must be > 0".into()));
+    }
+    if params.resume.is_some() && params.sensor_range_m.is_some() {
+        return Err(SourceError::Params(
+            "resume is for timed playback, not with a sensor range".into(),
+        ));
     }
     if let Some(r) = params.sensor_range_m {
         if !(r.is_finite() && r > 0.0) {
@@ -207,7 +216,22 @@ impl Player<'_> {
         t0: Instant,
         first_ns: u64,
     ) -> Result<(), SourceError> {
-        for (index, inc) in increments.iter().enumerate() {
+        let resume = self.params.resume.as_deref();
+        let done = resume.and_then(super::resume::read_progress);
+        let (skip, first_ns) = match done.filter(|&k| k < increments.len()) {
+            Some(last) => {
+                // An earlier incarnation published up to `last`: the map as of then
+                // in one NEW_MAP increment, the rest timed from it.
+                let inc = super::resume::resume_increment(increments, last)?;
+                let seq = self.source.publish(last, &inc.header, &inc.cells)?;
+                self.summary.published += 1;
+                self.summary.last_seq = seq;
+                info!(last, seq, "resumed: the map as of that increment published");
+                (last + 1, inc.header.stamp_ns)
+            }
+            None => (0, first_ns),
+        };
+        for (index, inc) in increments.iter().enumerate().skip(skip) {
             let due = t0 + due_offset(first_ns, inc.header.stamp_ns, self.params.rate);
             if !self.idle_until(Some(due))? {
                 self.summary.stopped_early = true;
@@ -216,6 +240,9 @@ impl Player<'_> {
             let seq = self.source.publish(index, &inc.header, &inc.cells)?;
             self.summary.published += 1;
             self.summary.last_seq = seq;
+            if let Some(path) = resume {
+                super::resume::write_progress(path, index)?;
+            }
             debug!(index, seq, cells = inc.cells.len(), "increment published");
         }
         Ok(())

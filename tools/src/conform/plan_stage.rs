@@ -38,6 +38,11 @@ const FINAL: Id = (
     "the newest route answers the final field (cost_seq of the last cost update)",
 );
 const VALID: Id = ("valid", "design §6, ipc §4.6", "the final route: starts at the start, ends within the goal tolerance, every sample admissible and clear");
+const OTHER_MAP: Id = (
+    "other-map",
+    "ipc §4.7",
+    "a goal naming another map is refused: no route for it, and the active goal is neither cancelled nor replaced",
+);
 const RESTART: Id = ("restart", "ipc §5.2, §5.3", "after kill -9 and a restart: routes from seq 1 again, a valid route for the goal from the goal history");
 
 /// Goal tolerance the final route must end within, m (plannerd's default).
@@ -145,6 +150,62 @@ fn invalid(
     None
 }
 
+/// The `other-map` check: a goal (id 2, the goal and start swapped) naming a map
+/// that is not the current one must give no route message for it and none that
+/// withdraws goal 1. Then goal 1 is sent again (the goal history must hold it for
+/// the restart check) and answered.
+fn other_map(
+    report: &mut Report,
+    (observer, goals, sup, seen): (&Observer, &mut GoalPublisher, &mut Supervisor, &mut Seen),
+    map_id: u64,
+    start: (f64, f64, f64),
+    goal: (f64, f64),
+    timeout: Duration,
+) -> Result<(), ConformError> {
+    const OTHER_GOAL: u64 = 2;
+    seen.routes.clear();
+    let mut wrong = goal_request(OTHER_GOAL, (goal.0, goal.1, start.2), (start.0, start.1));
+    wrong.map_id = map_id ^ 0x5a5a_0000_0000_0001;
+    goals.send(wrong)?;
+    pump(observer, goals, sup, seen, Duration::from_secs(2), |_| {
+        false
+    })?;
+    let answered_other = seen.routes.iter().find(|r| r.header.goal_id == OTHER_GOAL);
+    let withdrawn = seen
+        .routes
+        .iter()
+        .find(|r| r.header.goal_id == 1 && r.header.event == RouteEvent::Withdrawn.code());
+    report.add(
+        OTHER_MAP,
+        Some(answered_other.is_none() && withdrawn.is_none()),
+        match (answered_other, withdrawn) {
+            (Some(r), _) => format!(
+                "goal {OTHER_GOAL} for map {:#x} (the map is {map_id:#x}) was answered: {} {}",
+                wrong.map_id,
+                launcher::timeline::event_name(r.header.event),
+                launcher::timeline::outcome_name(r.header.outcome)
+            ),
+            (None, Some(_)) => "goal 1 was withdrawn after a goal for another map".to_string(),
+            (None, None) => String::new(),
+        },
+    );
+    // Goal 1 again, so that the goal history holds it for the restart.
+    seen.routes.clear();
+    goals.send(goal_request(1, start, goal))?;
+    pump(observer, goals, sup, seen, timeout, |s| {
+        s.routes.iter().any(|r| r.header.goal_id == 1)
+    })?;
+    pump(
+        observer,
+        goals,
+        sup,
+        seen,
+        Duration::from_millis(300),
+        |_| false,
+    )?;
+    Ok(())
+}
+
 /// The checks of a plannerd candidate.
 pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
     let h = super::scene::Harness::open(args)?;
@@ -184,7 +245,7 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
     );
     if !connected {
         report.not_run(
-            [ANSWER, SEQ, HEADER, FINAL, VALID, RESTART],
+            [ANSWER, SEQ, HEADER, FINAL, VALID, OTHER_MAP, RESTART],
             "not run: the candidate never connected",
         );
         sup.shutdown(Duration::from_secs(3));
@@ -303,7 +364,17 @@ pub(super) fn check(args: &Args) -> Result<Report, ConformError> {
         None => report.add(VALID, None, "not run: no route"),
     }
 
+    other_map(
+        &mut report,
+        (observer, &mut goals, &mut sup, &mut seen),
+        scene.map.map_id(),
+        (start.0, start.1, info.start_psi_deg.to_radians()),
+        goal,
+        timeout,
+    )?;
+
     // kill -9; the supervisor restarts it; the goal returns from the history.
+    seen.routes.clear();
     launcher::supervisor::kill9(pid);
     let back = pump(observer, &mut goals, &mut sup, &mut seen, timeout, |s| {
         s.routes.iter().any(carries_route)

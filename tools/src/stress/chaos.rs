@@ -1,11 +1,12 @@
-//! `vctp stress --chaos [--kill-every S] [--seed N]`: while the increments stream,
-//! SIGKILL a random stage (costd, plannerd, the simulated vehicle with
-//! `--vehicle-sim`) at random intervals (uniform in 0.5–1.5 × `--kill-every`,
-//! seeded) and let the supervisor restart it; count kills and recoveries and
-//! watch each stage's anonymous memory (docs/reliability.md §4). The verdict
-//! (final field and fresh route equal to the offline run, every increment
-//! answered, no file of the prefix left, memory bounded) is made in `super::run`.
-//! The map source is the stress process itself, so it is not among the victims.
+//! `vctp stress --chaos [--kill-every S] [--seed N] [--source replayer]`: while the
+//! increments stream, SIGKILL a random running stage (costd, plannerd, the
+//! simulated vehicle with `--vehicle-sim`; with `--source replayer` also the
+//! replayer and the viewer, `super::source`; each kind once before any twice) at
+//! random intervals (uniform in 0.5–1.5 × `--kill-every`, seeded) and let the
+//! supervisor restart it; count kills and recoveries and watch each stage's
+//! anonymous memory (docs/reliability.md §4). The verdict (final field and fresh
+//! route equal to the offline run, every increment answered, no file of the prefix
+//! left, memory bounded) is made in `super::run`.
 
 use anyhow::{bail, Result};
 use launcher::supervisor::{kill9, StageEvent, Supervisor};
@@ -135,9 +136,20 @@ impl Chaos {
         }
         self.sample_memory(sup);
         let running = sup.running();
-        if !running.is_empty() {
-            let k = (next_u64(&mut self.rng) % running.len() as u64) as usize;
-            let (name, pid) = &running[k];
+        // Every kind of stage is killed once before any is killed twice (so a
+        // short run covers them all), then the victims are random.
+        let fresh: Vec<&(String, u32)> = running
+            .iter()
+            .filter(|(n, _)| !self.kills.contains_key(n))
+            .collect();
+        let pool: Vec<&(String, u32)> = if fresh.is_empty() {
+            running.iter().collect()
+        } else {
+            fresh
+        };
+        if !pool.is_empty() {
+            let k = (next_u64(&mut self.rng) % pool.len() as u64) as usize;
+            let (name, pid) = pool[k];
             tracing::info!("chaos: SIGKILL {name} (pid {pid})");
             kill9(*pid);
             *self.kills.entry(name.clone()).or_insert(0) += 1;
@@ -203,6 +215,9 @@ pub(super) fn report(
     }
     if !obs.settled {
         failures.push("the last increment was not answered".to_string());
+    }
+    if obs.source_final_equal == Some(false) {
+        failures.push("the replayer's final map differs from the recording's".to_string());
     }
     match &obs.final_check {
         Some(f) if f.passed() => {}

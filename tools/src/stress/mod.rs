@@ -26,6 +26,7 @@ mod points;
 mod result;
 mod session;
 mod slow;
+mod source;
 mod sweep;
 mod vehicle;
 
@@ -138,6 +139,11 @@ pub struct Args {
     /// Seed of the victims and intervals (with --chaos).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Where the increments come from (with --chaos): `stress` (this process) or
+    /// `replayer` (a replayer stage playing them from a recording, with the viewer
+    /// running: both are victims too; docs/reliability.md §4).
+    #[arg(long, value_enum, default_value_t)]
+    pub source: source::SourceKind,
     /// Sensor to route: synthetic 128 × 1024 scans at --rate scans/s into the live
     /// mapper → costd → plannerd on a 250k-cell live map (`points`).
     #[arg(long)]
@@ -206,7 +212,11 @@ pub fn run(args: Args) -> Result<()> {
             kill_every_s: args.kill_every,
             seed: args.seed,
         }),
+        source: args.source,
     };
+    if args.source == source::SourceKind::Replayer && !args.chaos {
+        bail!("--source replayer is a --chaos mode");
+    }
     let run_prefix = run_prefix();
     let own_prefix = args.prefix.is_none();
     let prefix_of = |k: usize| match &args.prefix {

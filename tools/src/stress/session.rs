@@ -8,10 +8,12 @@ use super::counters::DaemonCounters;
 use super::final_check::{self, FinalCheck};
 use super::memory::{self, Sampler, Series, Watched};
 use super::slow::SlowConsumer;
+use super::source::{Recorded, SourceKind};
 use anyhow::{bail, Context, Result};
 use indicatif::ProgressBar;
-use ipc_types::transport::settings::COST_SNAPSHOT;
-use ipc_types::transport::{create_node, goal_request, CostSnapshotClient, MapSnapshotServer};
+use ipc_types::transport::settings::{COST_SNAPSHOT, MAP_SNAPSHOT};
+use ipc_types::transport::MapSnapshotServer;
+use ipc_types::transport::{create_node, goal_request, CostSnapshotClient, MapSnapshotClient};
 use ipc_types::transport::{CostSeen, GoalPublisher, Observer};
 use ipc_types::{monotonic_ns, RouteHeader, RouteSample};
 use launcher::bumps::{BumpParams, BumpSource};
@@ -71,6 +73,8 @@ pub(super) struct Step {
     pub vehicle: Option<super::vehicle::StressVehicle>,
     /// Kill random stages while the increments stream (`super::chaos`).
     pub chaos: Option<super::chaos::ChaosParams>,
+    /// Where the increments come from (`super::source`).
+    pub source: SourceKind,
 }
 
 /// A route message as kept by the stress run: its header (the samples only of
@@ -108,13 +112,16 @@ pub(super) struct Observed {
     pub vehicle_blocks: u64,
     /// Kills, recoveries and memory of `--chaos`.
     pub chaos: Option<super::chaos::Chaos>,
+    /// With a replayer as the source: whether its final map snapshot is bit-equal
+    /// to the recording's final map (`None`: the stress process was the source).
+    pub source_final_equal: Option<bool>,
 }
 
 /// The stress process's side of the pipeline: publisher, observer, goals.
 struct Io {
     _node: iceoryx2::node::Node<iceoryx2::service::ipc::Service>,
-    source: MapSource,
-    server: MapSnapshotServer,
+    /// The map source and its snapshot server (`None`: a replayer stage is it).
+    source: Option<(MapSource, MapSnapshotServer)>,
     observer: Observer,
     goals: GoalPublisher,
     snapshots: CostSnapshotClient,
@@ -131,7 +138,8 @@ impl Io {
         h: ipc_types::MapIncrementHeader,
         cells: &[ipc_types::MapCell],
     ) -> Result<u64> {
-        let seq = self.source.publish(self.published, &h, cells)?;
+        let (source, _) = self.source.as_mut().context("no map source of its own")?;
+        let seq = source.publish(self.published, &h, cells)?;
         self.published += 1;
         Ok(seq)
     }
@@ -147,13 +155,23 @@ impl Io {
             }
             self.routes.push(r.header);
         }
-        self.source.serve(&self.server)?;
+        if let Some((source, server)) = self.source.as_mut() {
+            source.serve(server)?;
+        }
         // A restarted plannerd gets the goal from the service's history only when
         // the publisher updates its connections (as the launcher does).
         if let Err(e) = self.goals.update_connections() {
             tracing::debug!("{e}");
         }
         Ok(obs.terminate)
+    }
+
+    /// Whether costd's field (its snapshot) reflects map seq `last`.
+    fn field_at(&mut self, last: u64) -> Result<bool> {
+        let seq = self
+            .snapshots
+            .request_with(Duration::from_secs(5), |h, _| h.map_seq);
+        Ok(seq.is_ok_and(|s| s == last))
     }
 
     /// Whether the pipeline has answered increment `last`: a cost update
@@ -206,10 +224,21 @@ pub(super) fn run_step(
     // The map the daemons should end on (only kept for the final check).
     let mut final_map = step.check_final.then(|| base.map.clone());
     let node = create_node("vctp-stress", Some(prefix))?;
-    let (source, server) = MapSource::create(&node)?;
+    let replayed = step.source == SourceKind::Replayer;
+    let source = if replayed {
+        None
+    } else {
+        Some(MapSource::create(&node)?)
+    };
+    let mut map_client = if replayed {
+        Some(MapSnapshotClient::create(&node, &MAP_SNAPSHOT)?)
+    } else {
+        None
+    };
+    // Blocks ahead of the vehicle depend on the live route: only from stress itself.
     let mut blocker = match step.vehicle {
-        Some(_) => Some(super::vehicle::Blocker::create(&node)?),
-        None => None,
+        Some(_) if !replayed => Some(super::vehicle::Blocker::create(&node)?),
+        _ => None,
     };
     let mut io = Io {
         observer: Observer::create(&node)?,
@@ -217,7 +246,6 @@ pub(super) fn run_step(
         snapshots: CostSnapshotClient::create(&node, &COST_SNAPSHOT)?,
         _node: node,
         source,
-        server,
         published: 0,
         costs: Vec::new(),
         routes: Vec::new(),
@@ -225,6 +253,13 @@ pub(super) fn run_step(
     };
     let dir = CounterDir::new(prefix)?;
     let stages = Stages::new(prefix)?;
+    let period = ipc_types::bounds::duration("--rate", 1.0 / step.rate_hz)?;
+    let total = (step.duration_s * step.rate_hz).round().max(1.0) as u64;
+    let recorded = match (replayed, final_map.as_mut()) {
+        (true, Some(m)) => Some(Recorded::write(&dir.0, &mut bumps, total, period, m)?),
+        (true, None) => bail!("a replayer source needs the final check"),
+        (false, _) => None,
+    };
     let slow = |stage: &str| -> Vec<std::ffi::OsString> {
         step.slow
             .filter(|s| s.stage.name() == stage)
@@ -251,15 +286,25 @@ pub(super) fn run_step(
     // Under --chaos every kill is restarted.
     let mut sup = Supervisor::new(if step.chaos.is_some() { u32::MAX } else { 0 });
     let (costd_pid, plannerd_pid) = {
-        let source = &io.source;
+        let source = io.source.as_ref().map(|(s, _)| s);
         start_specs_and_send_goal(
             &mut sup,
             specs,
             &mut io.goals,
             goal_request(1, start, goal_xy),
-            || source.subscriber_count() >= 2,
+            // A replayer stage waits for its two subscribers itself.
+            || source.is_none_or(|s| s.subscriber_count() >= 2),
         )?
     };
+    if let Some(rec) = &recorded {
+        let resume: [std::ffi::OsString; 2] = ["--resume".into(), rec.progress.clone().into()];
+        sup.start(stages.replayer(&rec.recording, 1.0, None).with_args(resume))?;
+        sup.start(stages.viewer(&launcher::viewer::ViewerOptions {
+            listen: "127.0.0.1:0".parse().ok(),
+            record: None,
+            heading: terrain::Heading::new(0),
+        }))?;
+    }
     if let Some(v) = step.vehicle {
         let start_deg = (info.start_x_m, info.start_y_m, info.start_psi_deg);
         sup.start(stages.sim_vehicle(start_deg, v.time_scale))?;
@@ -277,8 +322,13 @@ pub(super) fn run_step(
         ],
         memory::interval_for(step.duration_s),
     )?;
-    let (h, cells) = bumps.base_increment();
-    let base_seq = io.publish(h, &cells)?;
+    let base_seq = match &recorded {
+        Some(_) => 1,
+        None => {
+            let (h, cells) = bumps.base_increment();
+            io.publish(h, &cells)?
+        }
+    };
     // Warm-up: the base map is compiled and the first route planned.
     let deadline = Instant::now() + WARM_UP_TIMEOUT;
     while !io.routes.iter().any(|r| r.map_seq >= base_seq) {
@@ -302,12 +352,26 @@ pub(super) fn run_step(
         c.sample_memory(&sup);
     }
     let measured_from_s = sampler.now_s();
-    let period = ipc_types::bounds::duration("--rate", 1.0 / step.rate_hz)?;
-    let total = (step.duration_s * step.rate_hz).round().max(1.0) as u64;
     let mut bump_seqs = Vec::with_capacity(total as usize);
     let t_start = Instant::now();
     let mut t_last = t_start;
-    for k in 0..total {
+    if let (Some(rec), Some(c)) = (&recorded, chaos.as_mut()) {
+        // The replayer plays (and resumes) on its own; kill while it does.
+        let deadline = t_start + Duration::from_secs_f64(step.duration_s * 3.0) + SETTLE_TIMEOUT;
+        while !rec.done() {
+            if Instant::now() > deadline {
+                bail!("the replayer did not publish every increment in time");
+            }
+            if io.pump(Duration::from_millis(20))? {
+                bail!("interrupted");
+            }
+            bar.set_position(rec.published().saturating_sub(1) as u64);
+            c.tick(&mut sup)?;
+        }
+        t_last = Instant::now();
+        bump_seqs.extend(2..=rec.count as u64);
+    }
+    for k in 0..if recorded.is_some() { 0 } else { total } {
         let due = t_start + period.mul_f64(k as f64);
         loop {
             let now = Instant::now();
@@ -353,9 +417,20 @@ pub(super) fn run_step(
             c.poll(&mut sup)?;
         }
     }
-    let last = bump_seqs.last().copied().unwrap_or(base_seq);
+    let mut last = bump_seqs.last().copied().unwrap_or(base_seq);
     let settle_end = Instant::now() + SETTLE_TIMEOUT;
-    let mut settled = io.answered(last);
+    let mut source_final_equal = None;
+    if let (Some(client), Some(m)) = (map_client.as_mut(), final_map.as_ref()) {
+        // The replayer's last incarnation numbers its own seqs: the final seq is
+        // its snapshot's, and costd has settled when its field reflects it.
+        let (seq, equal) = super::source::source_final(client, m, SETTLE_TIMEOUT)?;
+        last = seq;
+        source_final_equal = Some(equal);
+    }
+    let mut settled = match map_client {
+        Some(_) => io.field_at(last)?,
+        None => io.answered(last),
+    };
     while !settled && Instant::now() < settle_end {
         if io.pump(Duration::from_millis(50))? {
             bail!("interrupted");
@@ -363,7 +438,10 @@ pub(super) fn run_step(
         if let Some(c) = chaos.as_mut() {
             c.poll(&mut sup)?;
         }
-        settled = io.answered(last);
+        settled = match map_client {
+            Some(_) => io.field_at(last)?,
+            None => io.answered(last),
+        };
     }
     let final_check = match final_map {
         Some(map) if settled => {
@@ -385,7 +463,7 @@ pub(super) fn run_step(
         routes: std::mem::take(&mut io.routes),
         bump_seqs,
         publish_span_s,
-        map_snapshots_served: io.source.served(),
+        map_snapshots_served: io.source.as_ref().map_or(0, |(s, _)| s.served()),
         patch_cells: bumps.patch_cells(),
         settled,
         memory,
@@ -395,6 +473,7 @@ pub(super) fn run_step(
         stage_exits,
         vehicle_blocks: blocker.map_or(0, |b| b.blocks),
         chaos,
+        source_final_equal,
     })
 }
 
