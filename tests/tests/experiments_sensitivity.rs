@@ -35,7 +35,7 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
         "# Sensitivity of the simulation findings",
         "## Rule",
         "## Flip points",
-        "| finding | input | nominal | flips (grade or sign change) |",
+        "| finding | input | nominal | flips (grade or sign change, or an effect appearing) |",
         "| CP1 | compacted strip cost c | 0.012 |",
         "| CP2 | compacted strip cost c | 0.012 |",
         "| CS1 | attitude weight w_a | 4.000 |",
@@ -91,16 +91,30 @@ fn sensitivity_tiny_sweep_reports_flips_and_figures() {
         report.contains("\n| 0.250 | 0.00 | not reproduced | 24.66 vs 24.66 m |"),
         "{report}"
     );
+    // The body study's contacts-vs-center pair follows the same sweeps: at a quarter
+    // of the bank angles the center-sampling control leaves the grass for the
+    // flattened shoulder while contacts keep the straight run (variant 0).
+    assert!(
+        report.contains(
+            "| B10 | shoulder bank angle (× the seeded 4–9°) | 1.000 | between 0.250 and 0.500: "
+        ),
+        "{report}"
+    );
+    assert!(
+        report.contains("| B11 | shoulder bank angle (× the seeded 4–9°) | 1.000 |"),
+        "{report}"
+    );
     // Surface avoidance was not swept.
     assert!(!report.contains("## SA1"), "{report}");
-    for id in ["CP1", "CP2", "CS1", "CS5", "J2", "J5"] {
+    for id in ["CP1", "CP2", "CS1", "CS5", "J2", "J5", "B10", "B11"] {
         let png = std::fs::read(sens.join(format!("fig-sensitivity-{id}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{id}");
     }
-    // 8 strip costs × 2 methods + 7 weights × 2 methods + 6 bank angles × 2
-    // methods, one variant: 42 rows.
+    // 8 strip costs × 2 methods + 7 weights × 2 methods + 6 bank angles × 4
+    // methods (VCTP, Center surface, body cost with contacts and center), one
+    // variant: 54 rows.
     let csv = std::fs::read_to_string(sens.join("results.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 43, "{csv}");
+    assert_eq!(csv.lines().count(), 55, "{csv}");
     // An unknown sweep fails cleanly, naming the flag.
     let bad = dir.vctp(&[
         "experiments",

@@ -4,6 +4,7 @@
 //! contacts and with its center-sampling control: (9 + 9 + 9) × 3 × 8 = 648 queries.
 
 use super::declared::{self, Measured};
+use super::figures;
 use super::grade;
 use super::joint::{allowance_key, bank_maps, bank_policy, ALLOWANCES};
 use super::query::{self, PlanRecord, QuerySpec};
@@ -379,6 +380,21 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         ),
     ];
     let _ = writeln!(md, "{}", spread::section(rows));
+    let at = |a: (f64, f64)| {
+        vec![
+            (Method::BodyContacts, select(a, Method::BodyContacts, b11)),
+            (Method::BodyCenter, select(a, Method::BodyCenter, b11)),
+            (Method::Vctp, select(a, Method::Vctp, "w_a 4")),
+        ]
+    };
+    let what = "body (1, 1) with contacts and center, VCTP w_a 4";
+    let (tight_s, nominal_s) = (format!("6°/6°: {what}"), format!("20°/15°: {what}"));
+    let sets = vec![
+        ("6_6", tight_s.as_str(), at(tight)),
+        ("20_15", nominal_s.as_str(), at(nominal)),
+    ];
+    let per_map = figures::per_map_section(opts, args.no_figures, &scen, sets)?;
+    let _ = writeln!(md, "{per_map}");
     Ok(md)
 }
 

@@ -26,7 +26,8 @@ pub(crate) struct Style {
     pub width: u32,
 }
 
-/// The style of a method (Okabe–Ito colours; later methods are drawn thinner).
+/// The style of a method (Okabe–Ito colours; solid lines are drawn first, then the
+/// dashed ones, wider under narrower, so that overlapping routes stay visible).
 pub(crate) fn style(m: Method) -> Style {
     let s = |r, g, b, dash, width| Style {
         colour: RGBColor(r, g, b),
@@ -40,7 +41,7 @@ pub(crate) fn style(m: Method) -> Style {
         Method::HeadingAverage => s(204, 121, 167, Some((4, 4)), 4),
         Method::CenterCell => s(230, 159, 0, Some((12, 6)), 4),
         Method::CenterSurface => s(86, 180, 233, Some((8, 4)), 4),
-        Method::BodyCenter => s(213, 94, 0, Some((6, 6)), 3),
+        Method::BodyCenter => s(213, 94, 0, Some((6, 6)), 5),
         Method::BodyContacts => s(240, 228, 66, Some((2, 4)), 3),
         Method::Vctp => s(0, 114, 178, None, 3),
     }
@@ -113,7 +114,13 @@ fn routes<'a, 'b: 'a>(
     goal: (f64, f64),
     scale: f64,
 ) -> Result<()> {
-    for d in drawn {
+    let mut order: Vec<&Drawn<'_>> = drawn.iter().collect();
+    // Stable: methods of equal rank keep the caller's order.
+    order.sort_by_key(|d| {
+        let st = style(d.method);
+        (st.dash.is_some(), std::cmp::Reverse(st.width))
+    });
+    for d in order {
         let st = style(d.method);
         let w = ((f64::from(st.width) * scale).round() as u32).max(2);
         let pts: Vec<(f64, f64)> = d.poses.iter().map(|p| (p[0], p[1])).collect();
@@ -268,6 +275,15 @@ pub(crate) fn label(m: Method, kind: CostKind, r: &super::query::PlanRecord) -> 
     )
 }
 
+/// Which per-map figure: its file stem (`fig-{stem}-per-map.png`) and the setting
+/// named in its title (e.g. `policy A` or `w_s 4, 6°/6°`).
+pub(crate) struct PerMap<'a> {
+    /// File stem.
+    pub stem: &'a str,
+    /// The setting shown.
+    pub setting: &'a str,
+}
+
 /// Per-map small multiples of a family: one panel per variant with every shown
 /// method's route; the panel title gives each method's cost.
 pub(crate) fn small_multiples(
@@ -275,7 +291,7 @@ pub(crate) fn small_multiples(
     fam: &FamilyRows<'_>,
     shown: &[Method],
     scen: &[ScenarioMap],
-    policy: &str,
+    which: &PerMap<'_>,
 ) -> Result<Option<String>> {
     let shown: Vec<(Method, &[&super::query::PlanRecord])> = shown
         .iter()
@@ -286,7 +302,7 @@ pub(crate) fn small_multiples(
         return Ok(None);
     }
     plot::register_font();
-    let name = format!("fig-{}-per-map.png", fam.family.name());
+    let name = format!("fig-{}-per-map.png", which.stem);
     let cols = 4.min(n);
     let rows = n.div_ceil(cols);
     let (pw, ph) = (430u32, 300u32);
@@ -325,8 +341,9 @@ pub(crate) fn small_multiples(
     }
     top.draw(&Text::new(
         format!(
-            "{} (policy {policy}), every variant; cost {} per method in each title{}",
+            "{} ({}), every variant; cost {} per method in each title{}",
             fam.family.name(),
+            which.setting,
             fam.kind.symbol(),
             if fam.kind == CostKind::Attitude {
                 format!("; {RELIEF_KEY}")
@@ -379,10 +396,45 @@ pub(crate) fn small_multiples(
     }
     root.present().map_err(pe)?;
     Ok(Some(format!(
-        "![{fam} per map]({name})\n\n*{fam}: every variant, one panel each; line style per method as in the key; {} per method in each panel's title.*",
+        "![{fam} per map]({name})\n\n*{fam} ({}): every variant, one panel each; line style per method as in the key; {} per method in each panel's title.*",
+        which.setting,
         fam.kind.symbol(),
         fam = fam.family.name()
     )))
+}
+
+/// Methods with their records (map order).
+pub(crate) type MethodRecords<'a> = Vec<(Method, Vec<&'a super::query::PlanRecord>)>;
+
+/// A "Per-map routes" section of the joint-bank studies: one small-multiples figure
+/// per (file stem, setting, the methods' records of that setting in map order), or a
+/// note that figures were not drawn.
+pub(crate) fn per_map_section(
+    opts: &RunOptions,
+    no_figures: bool,
+    scen: &[ScenarioMap],
+    sets: Vec<(&str, &str, MethodRecords<'_>)>,
+) -> Result<String> {
+    let mut md = String::from("## Per-map routes\n\n");
+    if no_figures {
+        md.push_str("(figures not drawn: `--no-figures`)\n");
+        return Ok(md);
+    }
+    for (stem, setting, lists) in sets {
+        let which = PerMap { stem, setting };
+        let shown: Vec<Method> = lists.iter().map(|(m, _)| *m).collect();
+        let fam = FamilyRows {
+            family: terrain::scenario::Family::JointBank,
+            kind: CostKind::Surface,
+            lists,
+            bc_tie: Vec::new(),
+        };
+        if let Some(line) = small_multiples(opts, &fam, &shown, scen, &which)? {
+            md.push_str(&line);
+            md.push_str("\n\n");
+        }
+    }
+    Ok(md)
 }
 
 /// A short name for panel titles.

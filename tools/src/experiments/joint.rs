@@ -4,6 +4,7 @@
 //! and 6°/6°, and at nominal angles with weight 16.
 
 use super::declared::{self, Measured};
+use super::figures;
 use super::grade;
 use super::maps::{self, ScenarioMap};
 use super::query::{self, PlanRecord, QuerySpec};
@@ -315,5 +316,19 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         ),
     ];
     let _ = writeln!(md, "{}", spread::section(rows));
+    let sets = vec![
+        (
+            "ws4-6_6",
+            "w_s 4, 6°/6°",
+            METHODS.iter().copied().zip(l4.clone()).collect(),
+        ),
+        (
+            "ws16-20_15",
+            "w_s 16, 20°/15°",
+            METHODS.iter().copied().zip(l16.clone()).collect(),
+        ),
+    ];
+    let per_map = figures::per_map_section(opts, args.no_figures, &scen, sets)?;
+    let _ = writeln!(md, "{per_map}");
     Ok(md)
 }

@@ -80,7 +80,7 @@ pub struct Args {
     #[arg(long)]
     pub no_figures: bool,
     /// Restrict the sweeps (comma-separated: strip-cost, road-edge, slope, w-a, roll,
-    /// pitch, w-s, strip-reach; `sensitivity` only).
+    /// pitch, w-s, strip-reach, bank-w-s, grass-cost, bank-angle; `sensitivity` only).
     #[arg(long, value_delimiter = ',')]
     pub sweeps: Option<Vec<String>>,
 }

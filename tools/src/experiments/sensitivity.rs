@@ -2,7 +2,8 @@
 //! decide each finding of `sim` (issue 23) — the compacted strip cost c and the
 //! road's distance (contact placement), the side-slope angle, w_a and the roll and
 //! pitch limits (cross-slope), the surface weight (surface avoidance), and on the
-//! joint bank the surface weight, grass's cost and the shoulders' bank angle — each finding's
+//! joint bank the surface weight, grass's cost and the shoulders' bank angle (for the joint
+//! study's J2/J5 and the body study's B10/B11, body cost (1, 1)) — each finding's
 //! statistic and grade at every swept value, where it flips, and a figure per
 //! finding. Coarse sweeps (5–9 values each) to keep the run to a minute or so; the
 //! flip points are bracketed by neighbouring values, not located exactly. Reported,
@@ -176,7 +177,7 @@ enum What {
     Identical,
 }
 
-const FINDINGS: [Finding; 9] = [
+const FINDINGS: [Finding; 11] = [
     Finding {
         id: "CP1",
         family: Family::ContactPlacement,
@@ -257,6 +258,26 @@ const FINDINGS: [Finding; 9] = [
         what: What::Length,
         paper: 3.60,
         text: "joint bank (6°/6°): VCTP vs Center surface ΔL (m)",
+    },
+    // The body study's contacts-vs-center comparison at (1, 1), 6°/6°: the paper's
+    // change of means 0.0591 vs 0.0830 (its B10 counts the maps), and B11's length.
+    Finding {
+        id: "B10",
+        family: Family::JointBank,
+        a: Method::BodyContacts,
+        b: Method::BodyCenter,
+        what: What::Cost,
+        paper: -28.8,
+        text: "body (1, 1), 6°/6°: contacts vs center Δ T̄_known (%)",
+    },
+    Finding {
+        id: "B11",
+        family: Family::JointBank,
+        a: Method::BodyContacts,
+        b: Method::BodyCenter,
+        what: What::Length,
+        paper: 3.68,
+        text: "body (1, 1), 6°/6°: contacts vs center ΔL (m)",
     },
 ];
 
@@ -619,7 +640,7 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         "finding",
         "input",
         "nominal",
-        "flips (grade or sign change)",
+        "flips (grade or sign change, or an effect appearing)",
     ]);
     let mut body = String::new();
     for fd in &FINDINGS {
@@ -737,13 +758,18 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
     Ok(md)
 }
 
-/// The flips along a sweep: consecutive values whose grade or sign differ.
+/// Below this magnitude a finding's value prints as 0.00: no effect.
+const NO_EFFECT: f64 = 0.005;
+
+/// The flips along a sweep: consecutive values whose grade or sign differ, or where
+/// an effect appears or vanishes (a value of 0.00 next to a non-zero one).
 fn flips(pts: &[Point]) -> String {
     let mut out = Vec::new();
     for w in pts.windows(2) {
         let (a, b) = (&w[0], &w[1]);
-        let sign_change = a.value.signum() != b.value.signum() && a.value != 0.0 && b.value != 0.0;
-        if a.grade != b.grade || sign_change {
+        let none = |v: f64| v.abs() < NO_EFFECT;
+        let sign_change = a.value.signum() != b.value.signum() && !none(a.value) && !none(b.value);
+        if a.grade != b.grade || sign_change || none(a.value) != none(b.value) {
             out.push(format!(
                 "between {} and {}: {} ({}) → {} ({})",
                 f(a.x, 3),
@@ -817,5 +843,15 @@ mod tests {
         assert!(s.contains("between 3.000 and 4.000"));
         assert!(!s.contains("between 1.000"));
         assert_eq!(flips(&pts[..2]), "none: reproduced over the whole sweep");
+        // An effect that appears (0.00 → +110 %) is a flip even within one grade.
+        let pts = [
+            p(0.25, 110.5, Grade::NotReproduced),
+            p(0.5, 0.0, Grade::NotReproduced),
+            p(1.0, 0.001, Grade::NotReproduced),
+        ];
+        assert_eq!(
+            flips(&pts),
+            "between 0.250 and 0.500: not reproduced (110.50) → not reproduced (0.00)"
+        );
     }
 }

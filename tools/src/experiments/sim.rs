@@ -188,9 +188,16 @@ pub(super) fn run(args: &Args, opts: &RunOptions) -> Result<String> {
         let _ = writeln!(per_map, "### {}\n", fc.family.name());
         let _ = writeln!(per_map, "{}", per_map_table(&fam, fc.figure));
         if !args.no_figures {
-            if let Some(line) =
-                super::figures::small_multiples(opts, &fam, fc.figure, &scen, fc.policy)?
-            {
+            if let Some(line) = super::figures::small_multiples(
+                opts,
+                &fam,
+                fc.figure,
+                &scen,
+                &super::figures::PerMap {
+                    stem: fc.family.name(),
+                    setting: &format!("policy {}", fc.policy),
+                },
+            )? {
                 let _ = writeln!(per_map, "{line}\n");
             }
         }
