@@ -56,3 +56,38 @@ fn vctp_goal_drives_a_standalone_plannerd() {
     assert_eq!(code, Some(3), "{events:?}");
     assert_eq!(events.last().unwrap()["outcome"], "goal_outside_map");
 }
+
+/// Without `--wait`, `vctp goal` must not leave before plannerd has taken the goal:
+/// iceoryx2 drops a sample whose publisher left before the subscriber connected to
+/// it (`ipc-types/tests/goal_delivery.rs`). Here the "plannerd" is this test's own
+/// goal subscriber, which looks only 500 ms after the client sent (a busy planner)
+/// and never answers: the client lingers (`--linger-s`) and the goal arrives. (The
+/// client used to leave at once; a real plannerd then took 1 of 10 goals sent
+/// 0.5 s apart.)
+#[test]
+fn vctp_goal_without_wait_stays_until_the_goal_is_taken() {
+    use ipc_types::transport::{create_node, GoalSubscriber};
+    let _wd = Watchdog::new("vctp goal, no wait", Duration::from_secs(120));
+    let prefix = unique_prefix("goalnw");
+    let _ipc = IpcCleanup::new(&prefix);
+    let node = create_node("fake_plannerd", Some(&prefix)).unwrap();
+    let goals = GoalSubscriber::create(&node).unwrap();
+    let mut client = ProcBuilder::new("vctp goal", bin("vctp"))
+        .args([
+            "goal", "--prefix", &prefix, "--start", "1,2,0", "--goal", "9,2",
+        ])
+        .args(["--goal-id", "41", "--linger-s", "3", "--timeout-s", "60"])
+        .spawn();
+    // Wait for the send (its line on stdout), then look only 500 ms later.
+    let (lines, sent) =
+        client.lines_until(Duration::from_secs(60), |l| l.starts_with("sent goal 41"));
+    assert!(sent, "vctp goal did not send: {lines:?}");
+    std::thread::sleep(Duration::from_millis(500));
+    let got = goals.take_all().unwrap();
+    let status = client
+        .wait_timeout(Duration::from_secs(30))
+        .expect("vctp goal left");
+    assert!(status.success(), "{status}");
+    assert_eq!(got.len(), 1, "the goal was lost: {got:?}");
+    assert_eq!(got[0].goal_id, 41);
+}

@@ -2,7 +2,8 @@
 //! documented goal client (docs/ipc.md `vctp/plan/goals`, `vctp/plan/routes`). It
 //! sends one goal to whatever plannerd runs under the prefix (ours or another
 //! implementation) and, with `--wait`, prints the route events of that goal until
-//! the first answer to it (a plan, or why there is none). Exit code with `--wait`:
+//! the first answer to it (a plan, or why there is none); without, it stays until
+//! plannerd's first route event for the goal (docs/ipc.md §2.1). Exit code with `--wait`:
 //! 0 reached, 3 no route (no_route, start_inadmissible, goal_outside_map), 4 any
 //! other answer (partial, budget_exhausted, cancelled), 1 on errors or timeout.
 
@@ -40,6 +41,13 @@ pub struct Args {
     /// Print JSON lines (one per route event) instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Without `--wait`: how long at most to keep the goal's publisher alive after
+    /// sending, s. The client leaves as soon as plannerd answers the goal (proof it
+    /// was taken); it must not leave at once, because iceoryx2 drops a sample whose
+    /// publisher is gone before the subscriber has connected to it
+    /// (docs/ipc.md §2.1).
+    #[arg(long, default_value_t = 5.0, value_parser = ipc_types::bounds::duration_s(3600.0))]
+    pub linger_s: f64,
 }
 
 /// Runs `vctp goal`; returns the process exit code.
@@ -60,11 +68,9 @@ fn run_client(args: &Args) -> Result<u8, LaunchError> {
     });
     let node = create_node("vctp-goal", args.prefix.as_deref())?;
     let mut goals = GoalPublisher::create(&node)?;
-    let observer = if args.wait {
-        Some(Observer::create(&node)?)
-    } else {
-        None
-    };
+    // Also without --wait: its first route event for this goal tells the client
+    // that plannerd has taken the goal, so the publisher may go.
+    let observer = Observer::create(&node)?;
     let end = Instant::now() + timeout;
     while goals.subscriber_count() == 0 {
         if Instant::now() >= end {
@@ -90,9 +96,9 @@ fn run_client(args: &Args) -> Result<u8, LaunchError> {
             goal_id, args.goal.0, args.goal.1
         );
     }
-    let Some(observer) = observer else {
-        return Ok(0);
-    };
+    if !args.wait {
+        return linger(&observer, goal_id, Duration::from_secs_f64(args.linger_s));
+    }
     while Instant::now() < end {
         let seen = observer.wait(Duration::from_millis(100))?;
         for r in seen.routes.iter().filter(|r| r.header.goal_id == goal_id) {
@@ -149,4 +155,23 @@ fn run_client(args: &Args) -> Result<u8, LaunchError> {
         goal_id,
         timeout_s: args.timeout_s,
     })
+}
+
+/// Without `--wait`: keeps the goal's publisher alive until plannerd's first route
+/// event for `goal_id` (it has taken the goal) or `linger` has passed (a plannerd
+/// still planning a large map: it has the goal by then, as it receives goals within
+/// milliseconds even while planning). Exit code 0 either way.
+fn linger(observer: &Observer, goal_id: u64, linger: Duration) -> Result<u8, LaunchError> {
+    let end = Instant::now() + linger;
+    while Instant::now() < end {
+        let seen = observer.wait(Duration::from_millis(20))?;
+        if seen.routes.iter().any(|r| r.header.goal_id == goal_id) {
+            return Ok(0);
+        }
+        if seen.terminate {
+            return Err(LaunchError::Interrupted);
+        }
+    }
+    tracing::info!("no route event for goal {goal_id} within {linger:?}; leaving");
+    Ok(0)
 }
