@@ -10,6 +10,7 @@
 
 pub mod checks;
 pub mod classes;
+mod laz_layers;
 mod precheck;
 pub mod read;
 pub mod units;

@@ -9,7 +9,8 @@
 //!   (`Vec::with_capacity`, 16 bytes an entry) before reading any entry (1.5 × 10⁹
 //!   chunks in a 1 KB file ask for 25 GB); every chunk holds at least the 4 initial
 //!   bytes of its arithmetic-coded stream, so more than N / 4 chunks in a file of N
-//!   bytes is refused, with the file's numbers.
+//!   bytes is refused, with the file's numbers;
+//! - **LAZ 1.4 layer sizes** ([`super::laz_layers`], crash 4).
 //!
 //! Anything else (a short header, an offset outside the file) is left to the
 //! `las`/`laz` readers, which report it themselves (docs/design.md §11.1).
@@ -98,7 +99,7 @@ pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> 
              file can hold (at most {} of {MIN_CHUNK_BYTES} bytes or more)",
             len / MIN_CHUNK_BYTES
         )),
-        _ => Ok(()),
+        _ => super::laz_layers::check(f, len),
     }
 }
 

@@ -1,0 +1,122 @@
+//! LAZ 1.4 layered chunks (point formats 6–10): laz 0.12 allocates each layer's
+//! buffer from the size the chunk states before reading it (`las/utils.rs:177`
+//! `copy_bytes_into_decoder`; a 15 KB file asked for 2.2 GB, docs/fuzzing.md crash
+//! 4). Walks the chunks as laz reads them — the raw first point, the chunk's point
+//! count, one u32 size per layer of every item, the layers — and refuses a layer
+//! that would run past the end of the file, naming the chunk and the numbers.
+//! Anything it cannot read (no LASzip VLR, a short chunk) is left to laz, which
+//! reports it itself; files that are not layered pass untouched.
+
+use laz::laszip::{LazItem, LazItemType, LazVlr};
+use std::io::{Read, Seek, SeekFrom};
+
+/// Offsets in the LAS header (every version).
+const HEADER_SIZE: u64 = 94;
+const OFFSET_TO_POINT_DATA: u64 = 96;
+const NUMBER_OF_VLRS: u64 = 100;
+const POINT_FORMAT: u64 = 104;
+const LEGACY_POINTS: u64 = 107;
+const POINTS_1_4: u64 = 247;
+/// A VLR's header: reserved u16, user id [16], record id u16, length u16, text [32].
+const VLR_HEADER: u64 = 54;
+
+fn read_at<const N: usize>(f: &mut (impl Read + Seek), at: u64) -> Option<[u8; N]> {
+    let mut b = [0u8; N];
+    f.seek(SeekFrom::Start(at)).ok()?;
+    f.read_exact(&mut b).ok()?;
+    Some(b)
+}
+
+fn u32_at(f: &mut (impl Read + Seek), at: u64) -> Option<u32> {
+    read_at::<4>(f, at).map(u32::from_le_bytes)
+}
+
+/// The LASzip VLR of a LAZ file (`None`: not LAZ, or no readable LASzip VLR).
+fn laszip_vlr(f: &mut (impl Read + Seek), len: u64) -> Option<LazVlr> {
+    if read_at::<1>(f, POINT_FORMAT)?[0] & 0x80 == 0 {
+        return None;
+    }
+    let mut at = u64::from(u16::from_le_bytes(read_at(f, HEADER_SIZE)?));
+    let vlrs = u32_at(f, NUMBER_OF_VLRS)?;
+    for _ in 0..vlrs {
+        let head = read_at::<{ VLR_HEADER as usize }>(f, at)?;
+        let data_len = u64::from(u16::from_le_bytes([head[20], head[21]]));
+        let user_id = head[2..18].split(|&b| b == 0).next().unwrap_or(&[]);
+        let record_id = u16::from_le_bytes([head[18], head[19]]);
+        if user_id == LazVlr::USER_ID.as_bytes() && record_id == LazVlr::RECORD_ID {
+            if at + VLR_HEADER + data_len > len {
+                return None;
+            }
+            let mut data = vec![0u8; data_len as usize];
+            f.seek(SeekFrom::Start(at + VLR_HEADER)).ok()?;
+            f.read_exact(&mut data).ok()?;
+            return LazVlr::read_from(data.as_slice()).ok();
+        }
+        at += VLR_HEADER + data_len;
+    }
+    None
+}
+
+/// Layers an item of the layered format has (`None`: not a layered item).
+fn layers(item: &LazItem) -> Option<u64> {
+    match item.item_type() {
+        LazItemType::Point14 => Some(9),
+        LazItemType::RGB14 | LazItemType::WavePacket14 => Some(1),
+        LazItemType::RGBNIR14 => Some(2),
+        LazItemType::Byte14(n) => Some(u64::from(n)),
+        _ => None,
+    }
+}
+
+/// Refuses a layered LAZ file (`len` bytes) with a chunk whose layers would end
+/// past the file; other files pass.
+pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
+    let Some(vlr) = laszip_vlr(f, len) else {
+        return Ok(());
+    };
+    let items = vlr.items();
+    let Some(per_item) = items.iter().map(layers).collect::<Option<Vec<u64>>>() else {
+        return Ok(());
+    };
+    let first_point: u64 = items.iter().map(|i| u64::from(i.size())).sum();
+    let n_layers: u64 = per_item.iter().sum();
+    let Some(start) = u32_at(f, OFFSET_TO_POINT_DATA) else {
+        return Ok(());
+    };
+    let legacy = u64::from(u32_at(f, LEGACY_POINTS).unwrap_or(0));
+    let mut left = match legacy {
+        0 => read_at::<8>(f, POINTS_1_4).map_or(0, u64::from_le_bytes),
+        n => n,
+    };
+    // After the 8-byte chunk table offset; each chunk takes at least its first
+    // point and count, which bounds the walk.
+    let mut at = u64::from(start) + 8;
+    let mut chunk = 0u64;
+    while left > 0 && chunk <= len / (first_point + 4).max(1) {
+        let Some(count) = u32_at(f, at + first_point) else {
+            return Ok(());
+        };
+        let chunk_at = at;
+        at += first_point + 4;
+        let sizes_end = at + 4 * n_layers;
+        let mut total = 0u64;
+        for k in 0..n_layers {
+            let Some(size) = u32_at(f, at + 4 * k) else {
+                return Ok(());
+            };
+            total += u64::from(size);
+            // The layers follow the sizes, one after the other.
+            if sizes_end.saturating_add(total) > len {
+                return Err(format!(
+                    "LAZ chunk {chunk} at byte {chunk_at}: its layer {k} of {size} bytes would \
+                     end at byte {}, past the end of the {len}-byte file",
+                    sizes_end.saturating_add(total)
+                ));
+            }
+        }
+        at = sizes_end + total;
+        left = left.saturating_sub(u64::from(count).max(1));
+        chunk += 1;
+    }
+    Ok(())
+}
