@@ -127,3 +127,41 @@ fn las_file_point_records_beyond_2_64_bytes_are_refused() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `las_file`: a LAZ 1.4 (layered, point format 6) chunk stating a layer of
+/// 2.2 GB in a 15 KB file made laz allocate the layer's buffer before reading it
+/// (docs/fuzzing.md crash 4). The reader now walks the chunks' layer sizes first
+/// and refuses a layer that would run past the file, naming the chunk.
+#[test]
+fn las_file_laz_layer_larger_than_the_file_is_refused() {
+    let dir = scratch("layers");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("huge-layer.laz");
+    let mut b = las::Builder::from((1, 4));
+    b.point_format = las::point::Format::new(6).unwrap();
+    b.point_format.is_compressed = true;
+    let mut w = las::Writer::from_path(&path, b.into_header().unwrap()).unwrap();
+    for i in 0..50 {
+        w.write_point(las::Point {
+            x: f64::from(i),
+            gps_time: Some(f64::from(i)),
+            ..las::Point::default()
+        })
+        .unwrap();
+    }
+    w.close().unwrap();
+    drop(w);
+    assert!(mapper::survey::inspect_las(&path, Some(&LengthUnit::metre())).is_ok());
+    let mut bytes = std::fs::read(&path).unwrap();
+    // The first layer size: after the chunk table offset (8 bytes), the raw first
+    // point (30 bytes) and the chunk's point count.
+    let data = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+    let at = data + 8 + 30 + 4;
+    bytes[at..at + 4].copy_from_slice(&2_225_864_704u32.to_le_bytes());
+    let e = las_error(&path, &bytes);
+    assert!(
+        e.contains("huge-layer.laz") && e.contains("LAZ chunk 0") && e.contains("2225864704"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

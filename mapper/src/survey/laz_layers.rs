@@ -7,6 +7,7 @@
 //! Anything it cannot read (no LASzip VLR, a short chunk) is left to laz, which
 //! reports it itself; files that are not layered pass untouched.
 
+use super::precheck::read_at;
 use laz::laszip::{LazItem, LazItemType, LazVlr};
 use std::io::{Read, Seek, SeekFrom};
 
@@ -19,13 +20,6 @@ const LEGACY_POINTS: u64 = 107;
 const POINTS_1_4: u64 = 247;
 /// A VLR's header: reserved u16, user id [16], record id u16, length u16, text [32].
 const VLR_HEADER: u64 = 54;
-
-fn read_at<const N: usize>(f: &mut (impl Read + Seek), at: u64) -> Option<[u8; N]> {
-    let mut b = [0u8; N];
-    f.seek(SeekFrom::Start(at)).ok()?;
-    f.read_exact(&mut b).ok()?;
-    Some(b)
-}
 
 fn u32_at(f: &mut (impl Read + Seek), at: u64) -> Option<u32> {
     read_at::<4>(f, at).map(u32::from_le_bytes)
@@ -71,17 +65,22 @@ fn layers(item: &LazItem) -> Option<u64> {
 /// Refuses a layered LAZ file (`len` bytes) with a chunk whose layers would end
 /// past the file; other files pass.
 pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
+    walk(f, len).map(|_| ())
+}
+
+/// The check; returns how many chunks it walked (0: not a layered LAZ file).
+fn walk(f: &mut (impl Read + Seek), len: u64) -> Result<u64, String> {
     let Some(vlr) = laszip_vlr(f, len) else {
-        return Ok(());
+        return Ok(0);
     };
     let items = vlr.items();
     let Some(per_item) = items.iter().map(layers).collect::<Option<Vec<u64>>>() else {
-        return Ok(());
+        return Ok(0);
     };
     let first_point: u64 = items.iter().map(|i| u64::from(i.size())).sum();
     let n_layers: u64 = per_item.iter().sum();
     let Some(start) = u32_at(f, OFFSET_TO_POINT_DATA) else {
-        return Ok(());
+        return Ok(0);
     };
     let legacy = u64::from(u32_at(f, LEGACY_POINTS).unwrap_or(0));
     let mut left = match legacy {
@@ -94,7 +93,7 @@ pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> 
     let mut chunk = 0u64;
     while left > 0 && chunk <= len / (first_point + 4).max(1) {
         let Some(count) = u32_at(f, at + first_point) else {
-            return Ok(());
+            return Ok(chunk);
         };
         let chunk_at = at;
         at += first_point + 4;
@@ -102,7 +101,7 @@ pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> 
         let mut total = 0u64;
         for k in 0..n_layers {
             let Some(size) = u32_at(f, at + 4 * k) else {
-                return Ok(());
+                return Ok(chunk);
             };
             total += u64::from(size);
             // The layers follow the sizes, one after the other.
@@ -118,5 +117,91 @@ pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> 
         left = left.saturating_sub(u64::from(count).max(1));
         chunk += 1;
     }
-    Ok(())
+    Ok(chunk)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use std::io::Cursor;
+
+    /// A LAZ 1.4 file of point format 6 (layered), `n` points, written by las.
+    fn layered_laz(n: u32) -> Vec<u8> {
+        let mut b = las::Builder::from((1, 4));
+        b.point_format = las::point::Format::new(6).unwrap();
+        b.point_format.is_compressed = true;
+        let header = b.into_header().unwrap();
+        let mut w = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
+        {
+            for i in 0..n {
+                let p = las::Point {
+                    x: f64::from(i),
+                    y: f64::from(i % 7),
+                    z: f64::from(i % 3),
+                    gps_time: Some(f64::from(i)),
+                    ..las::Point::default()
+                };
+                w.write_point(p).unwrap();
+            }
+        }
+        w.into_inner().unwrap().into_inner()
+    }
+
+    fn walk(f: &[u8]) -> Result<u64, String> {
+        super::walk(&mut Cursor::new(f), f.len() as u64)
+    }
+
+    #[test]
+    fn a_layered_file_passes_and_a_layer_past_the_end_is_refused() {
+        let f = layered_laz(200);
+        assert_eq!(walk(&f), Ok(1));
+        // The first chunk's first layer size: after the point data offset's 8-byte
+        // chunk table offset, the raw first point (30 bytes) and the count.
+        let start = u32::from_le_bytes(f[96..100].try_into().unwrap()) as usize;
+        let at = start + 8 + 30 + 4;
+        let mut bad = f.clone();
+        bad[at..at + 4].copy_from_slice(&2_225_864_704u32.to_le_bytes());
+        let e = walk(&bad).unwrap_err();
+        assert!(
+            e.contains("LAZ chunk 0") && e.contains("layer 0 of 2225864704 bytes"),
+            "{e}"
+        );
+        // las opens it without complaint: only reading the points would allocate.
+        assert!(las::Reader::new(Cursor::new(bad)).is_ok());
+        // A later layer whose size alone fits but not after the others.
+        let mut bad = f.clone();
+        let k = at + 4 * 8;
+        bad[k..k + 4].copy_from_slice(&(f.len() as u32).to_le_bytes());
+        let e = walk(&bad).unwrap_err();
+        assert!(e.contains("layer 8 of"), "{e}");
+    }
+
+    #[test]
+    fn files_that_are_not_layered_pass_without_a_walk() {
+        let mut b = las::Builder::from((1, 2));
+        b.point_format = las::point::Format::new(1).unwrap();
+        b.point_format.is_compressed = true;
+        let mut w = las::Writer::new(Cursor::new(Vec::new()), b.into_header().unwrap()).unwrap();
+        w.write_point(las::Point {
+            gps_time: Some(0.0),
+            ..las::Point::default()
+        })
+        .unwrap();
+        let f = w.into_inner().unwrap().into_inner();
+        assert_eq!(walk(&f), Ok(0));
+        assert_eq!(walk(b"LASF"), Ok(0));
+    }
+
+    #[test]
+    fn real_layered_tiles_pass() {
+        let Some(dir) = std::env::var_os("VCTP_REALDATA") else {
+            eprintln!("skipped: VCTP_REALDATA is not set");
+            return;
+        };
+        let path = std::path::Path::new(&dir).join("las/pdal_ign_lidarhd_tile.laz");
+        let f = std::fs::read(&path).unwrap();
+        let chunks = walk(&f).unwrap();
+        println!("{}: {chunks} chunks walked", path.display());
+        assert!(chunks >= 1);
+    }
 }

@@ -31,7 +31,8 @@ const POINTS_1_4: u64 = 247;
 /// Fewest bytes a compressed chunk takes in the file.
 const MIN_CHUNK_BYTES: u64 = 4;
 
-fn read_at<const N: usize>(f: &mut (impl Read + Seek), at: u64) -> Option<[u8; N]> {
+/// `N` bytes at byte `at` (`None`: past the end or unreadable).
+pub(super) fn read_at<const N: usize>(f: &mut (impl Read + Seek), at: u64) -> Option<[u8; N]> {
     let mut b = [0u8; N];
     f.seek(SeekFrom::Start(at)).ok()?;
     f.read_exact(&mut b).ok()?;
