@@ -68,6 +68,66 @@ pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> 
     walk(f, len).map(|_| ())
 }
 
+/// The layout of a layered file's chunks: bytes of the raw first point, layers.
+#[derive(Clone, Copy)]
+struct Layout {
+    first_point: u64,
+    layers: u64,
+}
+
+/// Checks the head of the chunk at `at` (numbered `chunk`): its layers must end
+/// within the file. Returns its point count and where its layers end (`None`: the
+/// head cannot be read; laz reports that).
+fn chunk_head(
+    f: &mut (impl Read + Seek),
+    len: u64,
+    l: Layout,
+    (chunk, at): (u64, u64),
+) -> Result<Option<(u32, u64)>, String> {
+    let Some(count) = u32_at(f, at + l.first_point) else {
+        return Ok(None);
+    };
+    let sizes = at + l.first_point + 4;
+    let sizes_end = sizes + 4 * l.layers;
+    let mut total = 0u64;
+    for k in 0..l.layers {
+        let Some(size) = u32_at(f, sizes + 4 * k) else {
+            return Ok(None);
+        };
+        total += u64::from(size);
+        // The layers follow the sizes, one after the other.
+        if sizes_end.saturating_add(total) > len {
+            return Err(format!(
+                "LAZ chunk {chunk} at byte {at}: its layer {k} of {size} bytes would end at \
+                 byte {}, past the end of the {len}-byte file",
+                sizes_end.saturating_add(total)
+            ));
+        }
+    }
+    Ok(Some((count, sizes_end + total)))
+}
+
+/// The chunk starts the chunk table states (laz's parallel reader seeks to them);
+/// empty when there is no readable table (the count was checked before).
+fn table_starts(f: &mut (impl Read + Seek), vlr: &LazVlr, start: u64, len: u64) -> Vec<u64> {
+    if f.seek(SeekFrom::Start(start)).is_err() {
+        return Vec::new();
+    }
+    let Ok(table) = laz::laszip::ChunkTable::read_from(&mut *f, vlr) else {
+        return Vec::new();
+    };
+    let mut at = start + 8;
+    let mut out = Vec::with_capacity(table.len());
+    for e in table.as_ref() {
+        if at >= len {
+            break;
+        }
+        out.push(at);
+        at = at.saturating_add(e.byte_count);
+    }
+    out
+}
+
 /// The check; returns how many chunks it walked (0: not a layered LAZ file).
 fn walk(f: &mut (impl Read + Seek), len: u64) -> Result<u64, String> {
     let Some(vlr) = laszip_vlr(f, len) else {
@@ -77,43 +137,32 @@ fn walk(f: &mut (impl Read + Seek), len: u64) -> Result<u64, String> {
     let Some(per_item) = items.iter().map(layers).collect::<Option<Vec<u64>>>() else {
         return Ok(0);
     };
-    let first_point: u64 = items.iter().map(|i| u64::from(i.size())).sum();
-    let n_layers: u64 = per_item.iter().sum();
-    let Some(start) = u32_at(f, OFFSET_TO_POINT_DATA) else {
+    let l = Layout {
+        first_point: items.iter().map(|i| u64::from(i.size())).sum(),
+        layers: per_item.iter().sum(),
+    };
+    let Some(start) = u32_at(f, OFFSET_TO_POINT_DATA).map(u64::from) else {
         return Ok(0);
     };
+    // Where the parallel reader goes: the table's chunk starts.
+    for (k, at) in table_starts(f, &vlr, start, len).into_iter().enumerate() {
+        chunk_head(f, len, l, (k as u64, at))?;
+    }
+    // Where the sequential reader goes: each chunk after the previous one's layers,
+    // from after the 8-byte chunk table offset, until the declared points are
+    // covered; each chunk takes at least its first point and count.
     let legacy = u64::from(u32_at(f, LEGACY_POINTS).unwrap_or(0));
     let mut left = match legacy {
         0 => read_at::<8>(f, POINTS_1_4).map_or(0, u64::from_le_bytes),
         n => n,
     };
-    // After the 8-byte chunk table offset; each chunk takes at least its first
-    // point and count, which bounds the walk.
-    let mut at = u64::from(start) + 8;
+    let mut at = start + 8;
     let mut chunk = 0u64;
-    while left > 0 && chunk <= len / (first_point + 4).max(1) {
-        let Some(count) = u32_at(f, at + first_point) else {
-            return Ok(chunk);
+    while left > 0 && chunk <= len / (l.first_point + 4) {
+        let Some((count, end)) = chunk_head(f, len, l, (chunk, at))? else {
+            break;
         };
-        let chunk_at = at;
-        at += first_point + 4;
-        let sizes_end = at + 4 * n_layers;
-        let mut total = 0u64;
-        for k in 0..n_layers {
-            let Some(size) = u32_at(f, at + 4 * k) else {
-                return Ok(chunk);
-            };
-            total += u64::from(size);
-            // The layers follow the sizes, one after the other.
-            if sizes_end.saturating_add(total) > len {
-                return Err(format!(
-                    "LAZ chunk {chunk} at byte {chunk_at}: its layer {k} of {size} bytes would \
-                     end at byte {}, past the end of the {len}-byte file",
-                    sizes_end.saturating_add(total)
-                ));
-            }
-        }
-        at = sizes_end + total;
+        at = end;
         left = left.saturating_sub(u64::from(count).max(1));
         chunk += 1;
     }
@@ -155,6 +204,10 @@ mod tests {
     fn a_layered_file_passes_and_a_layer_past_the_end_is_refused() {
         let f = layered_laz(200);
         assert_eq!(walk(&f), Ok(1));
+        let vlr = super::laszip_vlr(&mut Cursor::new(&f[..]), f.len() as u64).unwrap();
+        let start = u64::from(u32::from_le_bytes(f[96..100].try_into().unwrap()));
+        let starts = super::table_starts(&mut Cursor::new(&f[..]), &vlr, start, f.len() as u64);
+        assert_eq!(starts, vec![start + 8]);
         // The first chunk's first layer size: after the point data offset's 8-byte
         // chunk table offset, the raw first point (30 bytes) and the count.
         let start = u32::from_le_bytes(f[96..100].try_into().unwrap()) as usize;
@@ -203,5 +256,11 @@ mod tests {
         let chunks = walk(&f).unwrap();
         println!("{}: {chunks} chunks walked", path.display());
         assert!(chunks >= 1);
+        // The chunk table names the same chunks the sequential walk found.
+        let mut c = Cursor::new(&f[..]);
+        let vlr = super::laszip_vlr(&mut c, f.len() as u64).unwrap();
+        let start = u64::from(u32::from_le_bytes(f[96..100].try_into().unwrap()));
+        let starts = super::table_starts(&mut c, &vlr, start, f.len() as u64);
+        assert_eq!(starts.len() as u64, chunks);
     }
 }
