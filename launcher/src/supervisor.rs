@@ -238,6 +238,12 @@ pub fn kill9(pid: u32) {
     let _ = Process::from_pid(ProcessId::new(pid as _)).send_signal(Signal::Kill);
 }
 
+/// SIGTERM to the stage process `pid`: it stops cleanly and the supervisor sees
+/// a stage that was asked to stop (not restarted).
+pub fn terminate(pid: u32) {
+    let _ = Process::from_pid(ProcessId::new(pid as _)).send_signal(Signal::Terminate);
+}
+
 impl Supervisor {
     /// An empty supervisor that restarts a crashed stage up to `max_restarts` times.
     pub fn new(max_restarts: u32) -> Self {

@@ -443,8 +443,15 @@ pub(super) fn run_step(
             None => io.answered(last),
         };
     }
+    let mut early_exits = Vec::new();
     let final_check = match final_map {
         Some(map) if settled => {
+            if step.vehicle.is_some() {
+                // A vehicle standing at the goal would answer the check goal with
+                // `arrived`: stop it, and plan from the goal's start once plannerd
+                // has no fresh pose (500 ms).
+                early_exits = stop_vehicle(&mut io, &mut sup, chaos.as_mut())?;
+            }
             let live = io.live_final(last, start, goal_xy)?;
             Some(final_check::compare(&live, &map, step, info)?)
         }
@@ -455,7 +462,11 @@ pub(super) fn run_step(
         c.sample_memory(&sup);
     }
     let memory = sampler.finish();
-    let stage_exits: Vec<String> = sup.poll().into_iter().map(|e| e.to_string()).collect();
+    let stage_exits: Vec<String> = early_exits
+        .into_iter()
+        .chain(sup.poll())
+        .map(|e| e.to_string())
+        .collect();
     sup.shutdown(Duration::from_secs(5));
     let counters = DaemonCounters::read(&dir.0.join("costd.json"), &dir.0.join("plannerd.json"));
     Ok(Observed {
@@ -475,6 +486,35 @@ pub(super) fn run_step(
         chaos,
         source_final_equal,
     })
+}
+
+/// Stops the simulated vehicle (SIGTERM: not restarted) and waits 1.5 s, so that
+/// plannerd's newest pose is stale; the other stages' exit events meanwhile (none
+/// are consumed by `chaos`, which sees them itself).
+fn stop_vehicle(
+    io: &mut Io,
+    sup: &mut Supervisor,
+    mut chaos: Option<&mut super::chaos::Chaos>,
+) -> Result<Vec<launcher::supervisor::StageEvent>> {
+    for (name, pid) in sup.running() {
+        if name == "sim-vehicle" {
+            launcher::supervisor::terminate(pid);
+        }
+    }
+    let mut others = Vec::new();
+    let end = Instant::now() + Duration::from_millis(1500);
+    while Instant::now() < end {
+        if io.pump(Duration::from_millis(50))? {
+            bail!("interrupted");
+        }
+        match chaos.as_deref_mut() {
+            Some(c) => c.poll(sup)?,
+            None => others.extend(sup.poll().into_iter().filter(|e| {
+                !matches!(e, launcher::supervisor::StageEvent::Crashed { name, .. } if name == "sim-vehicle")
+            })),
+        }
+    }
+    Ok(others)
 }
 
 /// How long the fresh plan of the final check may take.
