@@ -296,6 +296,9 @@ pub fn live_config(args: &Args) -> anyhow::Result<LiveConfig> {
     let mut fusion = BagFuseParams::default().fusion;
     fusion.start_fill = args.read.hygiene.start_fill();
     fusion.surface = args.support.surface()?;
+    // A live sensor re-observes most cells every scan: publish a cell only when
+    // its values moved beyond the deadband (docs/design.md §12, "Publishing").
+    fusion.publish_deadband = crate::fusion::PublishDeadband::LIVE;
     Ok(LiveConfig {
         geometry,
         map_id: 0x5643_5450_4c49_5645, // "VCTPLIVE"

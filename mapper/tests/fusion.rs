@@ -519,3 +519,97 @@ proptest! {
         prop_assert!(same_maps(one.map(), inc_f.map()));
     }
 }
+
+// ------------------------------------------------------------ the publish deadband
+
+/// 50 returns per cell at one height on a 2 × 2 m patch, one surface.
+fn dense_flat_patch() -> Vec<Point> {
+    let mut pts = Vec::new();
+    for j in 0..10 {
+        for i in 0..10 {
+            for k in 0..50 {
+                let (dx, dy) = (0.01 + 0.0036 * f64::from(k % 50), 0.1);
+                pts.push(Point::labelled(
+                    0.2 * f64::from(i) + dx,
+                    0.2 * f64::from(j) + dy,
+                    0.75,
+                    PointLabel::Surface(GRASS),
+                ));
+            }
+        }
+    }
+    pts
+}
+
+/// Seeing the same cells again with nothing new (their γ moves by < 0.02) publishes
+/// no cell under the live deadband; without it, every cell is published again.
+#[test]
+fn an_unchanged_re_observation_publishes_no_cells() {
+    let g = GridGeometry::new(0.0, 0.0, 0.2, 10, 10).unwrap();
+    let pts = dense_flat_patch();
+    for (band, republished) in [
+        (mapper::fusion::PublishDeadband::LIVE, 0),
+        (mapper::fusion::PublishDeadband::default(), 100),
+    ] {
+        let params = FusionParams {
+            publish_deadband: band,
+            ..FusionParams::default()
+        };
+        let mut f = Fusion::new(g, 1, params).unwrap();
+        let first = f.add_batch(&pts, 1).unwrap();
+        assert_eq!(first.changes.cells.len(), 100);
+        let again = f.add_batch(&pts, 2).unwrap();
+        assert_eq!(again.changes.cells.len(), republished, "{band:?}");
+        assert_eq!(again.increment.is_some(), republished > 0, "{band:?}");
+    }
+}
+
+/// Whether `published` is `exact` up to the deadband (plus the map's tolerance):
+/// flags and surface equal, heights and γ within the band.
+fn within_band(
+    published: &MapCell,
+    exact: &MapCell,
+    band: mapper::fusion::PublishDeadband,
+) -> bool {
+    let near = |a: f32, b: f32, d: f32| (a.is_nan() && b.is_nan()) || (a - b).abs() <= d + 1e-4;
+    published.flags == exact.flags
+        && published.surface == exact.surface
+        && near(published.z_support_m, exact.z_support_m, band.z_m)
+        && near(published.z_upper_m, exact.z_upper_m, band.z_m)
+        && near(published.confidence, exact.confidence, band.confidence)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Under the live deadband the receiver of the increments still holds exactly
+    /// fusion's published map (each increment changes there exactly the cells
+    /// fusion reported), and that map is the one-batch map up to the band.
+    #[test]
+    fn under_the_deadband_the_receiver_holds_the_published_map(
+        batches in prop::collection::vec(prop::collection::vec(point(), 0..40), 1..8),
+        min_points in 1u32..4,
+    ) {
+        let g = GridGeometry::new(0.0, 0.0, 0.5, 6, 4).unwrap();
+        let band = mapper::fusion::PublishDeadband { z_m: 0.05, confidence: 0.1 };
+        let params = FusionParams { min_points, publish_deadband: band, ..FusionParams::default() };
+        let mut live = Fusion::new(g, 9, params).unwrap();
+        let mut receiver = TerrainMap::new(g, 0, MapParams::default()).unwrap();
+        for (b, batch) in batches.iter().enumerate() {
+            let out = live.add_batch(batch, b as u64).unwrap();
+            if let Some(inc) = &out.increment {
+                let ch = receiver.apply(&inc.header, &inc.cells).unwrap();
+                prop_assert_eq!(&ch.cells, &out.changes.cells);
+                prop_assert!(same_maps(&receiver, live.map()));
+            } else {
+                prop_assert!(out.changes.cells.is_empty());
+            }
+        }
+        let mut one = Fusion::new(g, 9, FusionParams { min_points, ..FusionParams::default() }).unwrap();
+        one.add_batch(&batches.concat(), 0).unwrap();
+        for k in 0..g.len() {
+            prop_assert!(within_band(&live.map().cell(k), &one.map().cell(k), band),
+                "cell {}: {:?} vs {:?}", k, live.map().cell(k), one.map().cell(k));
+        }
+    }
+}

@@ -83,19 +83,20 @@ fn label(l: u16) -> PointLabel {
     }
 }
 
-/// Requests map snapshots until one has `seq >= min_seq` (panics at `end` or if
-/// the mapper exits).
-fn snapshot_with_seq(
+/// Requests map snapshots until one reflects the sample stamped `min_stamp_ns`
+/// (the mapper fuses the samples queued at a wake-up as one batch, so the count of
+/// increments is not known; panics at `end` or if the mapper exits).
+fn snapshot_with_stamp(
     node: &iceoryx2::prelude::Node<iceoryx2::prelude::ipc::Service>,
     mapper: &mut vctp_tests::Proc,
-    min_seq: u64,
+    min_stamp_ns: u64,
     end: Instant,
 ) -> (ipc_types::MapIncrementHeader, Vec<ipc_types::MapCell>) {
     let mut client = MapSnapshotClient::create(node, &MAP_SNAPSHOT).unwrap();
     loop {
         assert!(
             Instant::now() < end,
-            "the mapper never served map seq {min_seq}"
+            "the mapper never served a map stamped {min_stamp_ns}"
         );
         assert!(
             mapper.is_running(),
@@ -103,7 +104,7 @@ fn snapshot_with_seq(
             mapper.stderr_text()
         );
         if let Ok((h, cells)) = client.request(Duration::from_secs(2)) {
-            if h.seq >= min_seq {
+            if h.seq >= 1 && h.stamp_ns >= min_stamp_ns {
                 return (h, cells);
             }
         }
@@ -174,10 +175,11 @@ fn live_points_give_the_map_of_the_world_points_fused_directly() {
         }
     }
 
-    let (header, cells) = snapshot_with_seq(&node, &mut mapper, 2, end);
-    assert_eq!(
-        header.seq, 2,
-        "the malformed sample must not give an increment"
+    let (header, cells) = snapshot_with_stamp(&node, &mut mapper, 2_000_000_000, end);
+    assert!(
+        (1..=2).contains(&header.seq),
+        "two good samples give one or two increments: seq {}",
+        header.seq
     );
     let mut live = TerrainMap::new(
         GridGeometry::of_increment(&header),
@@ -231,7 +233,7 @@ fn python_driver_points_become_the_plane() {
     driver.expect_success(Duration::from_secs(120));
     let node = create_node("live-points-py-test", Some(&prefix)).unwrap();
     let end = Instant::now() + Duration::from_secs(30);
-    let (header, cells) = snapshot_with_seq(&node, &mut mapper, 1, end);
+    let (header, cells) = snapshot_with_stamp(&node, &mut mapper, 1_000_000_000, end);
     assert_eq!(
         header.seq, 1,
         "the NaN-pose sample must not give an increment"

@@ -1,6 +1,7 @@
 //! The mapper's live mode (`mapper --points`, docs/ipc.md §9): subscribes to
-//! `vctp/sensor/points`, fuses each valid sample as one batch onto a grid given
-//! up front and publishes the increment on `vctp/map/increments` while serving
+//! `vctp/sensor/points`, fuses the valid samples queued at each wake-up as one
+//! batch onto a grid given up front (publish deadband: docs/design.md §12) and
+//! publishes the increment on `vctp/map/increments` while serving
 //! `vctp/map/snapshot` — the same [`MapSource`] as the bag mode and the replayer.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -130,12 +131,19 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
     let _tick_guard = waitset.attach_interval(config.tick).map_err(attach_error)?;
     info!(geometry = ?config.geometry, "live mapper up; waiting for vctp/sensor/points");
     let mut summary = LiveSummary::default();
-    let mut batch: Vec<Point> = Vec::new();
+    let (mut batch, mut scan): (Vec<Point>, Vec<Point>) = (Vec::new(), Vec::new());
     while !shutdown.load(Ordering::Relaxed) {
         source.serve(&server)?;
         summary.snapshots_served = source.served();
         counters.publish_due(&summary);
         points.drain_events()?;
+        // Every sample queued now is fused as one batch (the accumulators do not
+        // depend on how returns are cut into batches): a mapper that fell behind
+        // catches up with one surface rebuild and one increment, stamped with the
+        // newest sample's time, instead of publishing stale increments one by one.
+        let mut newest_stamp_ns = None;
+        let mut merged = 0u32;
+        batch.clear();
         while let Some(sample) = points.receive()? {
             summary.samples += 1;
             let header = *sample.user_header();
@@ -144,7 +152,7 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
                 sample.payload(),
                 &config.filters,
                 box_pose,
-                &mut batch,
+                &mut scan,
             ) {
                 Ok(c) => c,
                 Err(e) => {
@@ -160,7 +168,13 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
             drop(sample);
             summary.bad_labels += counts.bad_labels as u64;
             summary.drops.add(&counts.drops);
-            let outcome = fusion.add_batch(&batch, header.stamp_ns)?;
+            batch.extend_from_slice(&scan);
+            newest_stamp_ns =
+                Some(newest_stamp_ns.map_or(header.stamp_ns, |t: u64| t.max(header.stamp_ns)));
+            merged += 1;
+        }
+        if let Some(stamp_ns) = newest_stamp_ns {
+            let outcome = fusion.add_batch(&batch, stamp_ns)?;
             let s = outcome.stats;
             summary.points_used += s.used as u64;
             summary.points_outside += s.outside as u64;
@@ -172,7 +186,12 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
                 let index = summary.published as usize;
                 let seq = source.publish(index, &inc.header, &inc.cells)?;
                 summary.published += 1;
-                debug!(seq, cells = inc.cells.len(), "increment published");
+                debug!(
+                    seq,
+                    samples = merged,
+                    cells = s.cells_changed,
+                    "increment published"
+                );
             }
         }
         if wait_once(&waitset, config.tick)? == Wake::Terminate {

@@ -14,6 +14,7 @@
 
 pub mod bins;
 pub mod cell;
+pub mod deadband;
 mod error;
 pub mod fill;
 pub mod params;
@@ -23,6 +24,7 @@ pub mod surface;
 
 pub use bins::BinCounts;
 pub use cell::CellAccumulator;
+pub use deadband::PublishDeadband;
 pub use error::FusionError;
 pub use params::{FusionParams, StartFill, LOWEST_KEPT};
 pub use point::{Point, PointLabel};
@@ -322,7 +324,20 @@ impl Fusion {
 
     /// Applies new cell values (sorted by index) to the published map through
     /// `TerrainMap::apply` on their bounding rectangle; returns its change set.
+    /// Values within the publish deadband of the published ones are left out.
     fn apply_updates(&mut self, updates: &[(u32, MapCell)]) -> Result<ChangeSet, FusionError> {
+        let band = self.params.publish_deadband;
+        let kept: Vec<(u32, MapCell)>;
+        let updates = if band.is_exact() {
+            updates
+        } else {
+            kept = updates
+                .iter()
+                .filter(|(c, new)| band.exceeds(&self.map.cell(*c as usize), new))
+                .copied()
+                .collect();
+            &kept
+        };
         let Some(rect) = bounding_rect(self.map.geometry(), updates.iter().map(|u| u.0)) else {
             return Ok(ChangeSet::default());
         };

@@ -1,5 +1,6 @@
 //! Parameters of point-cloud fusion (docs/design.md §12), with documented units.
 
+use super::deadband::PublishDeadband;
 use super::surface::SurfaceParams;
 use super::FusionError;
 
@@ -42,6 +43,10 @@ pub struct FusionParams {
     /// quantile and `z_upper` its highest return. The `vctp map` commands and the
     /// mapper stage turn it on.
     pub surface: Option<SurfaceParams>,
+    /// How far a cell's fused values may move before it is published again
+    /// ([`PublishDeadband`]); the default (0) publishes every change beyond the
+    /// map's own tolerance. The live mapper sets [`PublishDeadband::LIVE`].
+    pub publish_deadband: PublishDeadband,
 }
 
 impl Default for FusionParams {
@@ -56,6 +61,7 @@ impl Default for FusionParams {
             parallel_min_points: 32_768,
             start_fill: None,
             surface: None,
+            publish_deadband: PublishDeadband::default(),
         }
     }
 }
@@ -139,6 +145,14 @@ impl FusionParams {
         let zmax = f64::from(terrain::map::MAX_ELEVATION_M);
         if !(self.max_abs_z_m > 0.0 && self.max_abs_z_m <= zmax) {
             return bad("max_abs_z_m", self.max_abs_z_m.to_string(), "m in (0, 1e5]");
+        }
+        let d = &self.publish_deadband;
+        if !((0.0..=1.0).contains(&d.z_m) && (0.0..=1.0).contains(&d.confidence)) {
+            return bad(
+                "publish_deadband",
+                format!("z {} m, confidence {}", d.z_m, d.confidence),
+                "z in [0, 1] m and confidence in [0, 1]",
+            );
         }
         if let Some(sp) = &self.surface {
             if !(sp.max_edge_m.is_finite() && sp.max_edge_m >= 0.0 && sp.max_edge_m <= 1000.0) {
