@@ -239,11 +239,35 @@ pub fn fine_check<F: CostView + ?Sized>(
     spacing_m: f64,
     angle_rad: f64,
 ) -> Violations {
+    let inp = FineInputs {
+        prims,
+        field,
+        obstacles,
+        vehicle,
+        policy,
+        spacing_m,
+        angle_rad,
+    };
+    fine_walk(route, &inp, false)
+}
+
+/// Whether [`fine_check`] finds `route` clear, stopping at the first violation
+/// (the same verdict: the counts only grow along the walk).
+pub(crate) fn fine_clear<F: CostView + ?Sized>(route: &Route, inp: &FineInputs<'_, F>) -> bool {
+    fine_walk(route, inp, true).is_clear()
+}
+
+/// The walk of [`fine_check`]; with `first_only`, it returns at the first sample
+/// or join that makes the route not clear.
+fn fine_walk<F: CostView + ?Sized>(
+    route: &Route,
+    inp: &FineInputs<'_, F>,
+    first_only: bool,
+) -> Violations {
+    let (prims, field, vehicle) = (inp.prims, inp.field, inp.vehicle);
     let g = *field.geometry();
     let r = f64::from(g.resolution_m);
-    let hl = 0.5 * vehicle.body_length_m + vehicle.d_safe_m;
-    let hw = 0.5 * vehicle.body_width_m + vehicle.d_safe_m;
-    let limits = AttitudeLimits::of(policy);
+    let local = LocalCheck::new(field, inp.obstacles, vehicle, inp.policy);
     let umax = 1.0 + TURN_TOLERANCE;
     let mut v = Violations::default();
     // A route whose first segment is a primitive begins at the lattice snap of the
@@ -277,8 +301,10 @@ pub fn fine_check<F: CostView + ?Sized>(
         next: 0,
     };
     for (n_seg, seg) in segments.iter().enumerate() {
+        if first_only && !v.is_clear() {
+            return v;
+        }
         // (pose at s, length, smallest radius, start tolerance)
-        type PoseFn<'b> = Box<dyn Fn(f64) -> (f64, f64, f64) + 'b>;
         let (pose, len, radius, tol): (PoseFn<'_>, f64, f64, (f64, f64)) = match seg {
             Segment::Connection(c) => {
                 let pose: PoseFn<'_> = Box::new(move |s: f64| {
@@ -292,29 +318,20 @@ pub fn fine_check<F: CostView + ?Sized>(
                     (JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD),
                 )
             }
-            Segment::Step(st) => {
-                let Some(p) = prims.from_heading(st.start).get(usize::from(st.prim)) else {
+            Segment::Step(st) => match step_shape(st, prims, &g) {
+                StepShape::Unknown => {
                     v.discontinuities += 1;
                     prev = None;
-                    continue;
-                };
-                if st.cell as usize >= g.len() {
-                    v.discontinuities += 1;
-                    prev = None;
-                    s_base += p.length_m;
                     continue;
                 }
-                let geo = prims.geometry(p);
-                let (ci, cj) = g.cell_of(st.cell as usize);
-                let (cx, cy) = g.cell_center(ci, cj);
-                let pose: PoseFn<'_> = Box::new(move |s: f64| prims.body_pose_at(p, cx, cy, s));
-                let radius = if geo.sigma == 0.0 {
-                    f64::INFINITY
-                } else {
-                    geo.radius_m
-                };
-                (pose, geo.length_m(), radius, snap)
-            }
+                StepShape::OffGrid(len) => {
+                    v.discontinuities += 1;
+                    prev = None;
+                    s_base += len;
+                    continue;
+                }
+                StepShape::Shape(pose, len, radius) => (pose, len, radius, snap),
+            },
         };
         let begin = pose(0.0);
         if n_seg == 0 {
@@ -324,8 +341,7 @@ pub fn fine_check<F: CostView + ?Sized>(
         } else if prev.is_some_and(|e| apart(e, begin, JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD)) {
             v.discontinuities += 1;
         }
-        let step = spacing_m.min(angle_rad * radius).max(1e-4);
-        let n = (len / step).ceil().max(1.0) as usize;
+        let n = sample_intervals(len, radius, inp.spacing_m, inp.angle_rad);
         let ds = len / n as f64;
         let mut last: Option<(f64, f64, f64, f64)> = None;
         for k in 0..=n {
@@ -333,11 +349,7 @@ pub fn fine_check<F: CostView + ?Sized>(
             let (x, y, psi) = pose(s);
             // Each sample stands for ds of route (endpoints for half).
             let wlen = if k == 0 || k == n { 0.5 * ds } else { ds };
-            v.samples += 1;
-            if obstacles.rect_hits(x, y, psi, hl, hw) {
-                v.clearance += 1;
-                v.clearance_m += wlen;
-            }
+            local.sample(&mut v, (x, y, psi), wlen);
             if let Some((x0, y0, psi0, s0)) = last {
                 let chord = (x - x0).hypot(y - y0);
                 let dpsi = wrap(psi - psi0).abs();
@@ -353,26 +365,180 @@ pub fn fine_check<F: CostView + ?Sized>(
                 }
             }
             last = Some((x, y, psi, s));
-            let fi = ((x - g.origin_x_m) / r - 0.5).round() as i64;
-            let fj = ((y - g.origin_y_m) / r - 0.5).round() as i64;
-            if !g.contains(fi, fj) {
-                v.inadmissible += 1;
-                continue;
-            }
-            let cell = fi as usize + fj as usize * g.width as usize;
-            let hb = Heading::nearest(psi);
-            if field.reasons(cell, hb) != 0 {
-                v.inadmissible += 1;
-            }
-            if field.attitude_exceeded(cell, hb, &limits) {
-                v.attitude += 1;
-                v.attitude_m += wlen;
+            if first_only && !v.is_clear() {
+                return v;
             }
         }
         prev = Some(pose(len));
         s_base += len;
     }
     v
+}
+
+/// What the fine checker reads besides the route ([`local_failures_from`]).
+pub(crate) struct FineInputs<'a, F: ?Sized> {
+    /// The primitives the route's steps name.
+    pub prims: &'a PrimitiveSet,
+    /// The query field.
+    pub field: &'a F,
+    /// The obstruction centres.
+    pub obstacles: &'a Obstacles,
+    /// The vehicle (body rectangle, d_safe).
+    pub vehicle: &'a VehicleParams,
+    /// The policy (attitude limits).
+    pub policy: &'a Policy,
+    /// Largest fine sample spacing, m.
+    pub spacing_m: f64,
+    /// Largest fine sample heading step, rad.
+    pub angle_rad: f64,
+}
+
+impl<F: ?Sized> Clone for FineInputs<'_, F> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<F: ?Sized> Copy for FineInputs<'_, F> {}
+
+/// A fine-check pose function: body pose (x, y, ψ) at arc length s of a segment.
+type PoseFn<'b> = Box<dyn Fn(f64) -> (f64, f64, f64) + 'b>;
+
+/// A primitive step as the fine checker samples it.
+enum StepShape<'b> {
+    /// It names no primitive.
+    Unknown,
+    /// Its cell is not on the grid; the primitive's length, m.
+    OffGrid(f64),
+    /// Pose function, length (m) and smallest radius (m; ∞ for a straight).
+    Shape(PoseFn<'b>, f64, f64),
+}
+
+fn step_shape<'b>(
+    st: &crate::route::RouteStep,
+    prims: &'b PrimitiveSet,
+    g: &terrain::GridGeometry,
+) -> StepShape<'b> {
+    let Some(p) = prims.from_heading(st.start).get(usize::from(st.prim)) else {
+        return StepShape::Unknown;
+    };
+    if st.cell as usize >= g.len() {
+        return StepShape::OffGrid(p.length_m);
+    }
+    let geo = prims.geometry(p);
+    let (ci, cj) = g.cell_of(st.cell as usize);
+    let (cx, cy) = g.cell_center(ci, cj);
+    let pose: PoseFn<'b> = Box::new(move |s: f64| prims.body_pose_at(p, cx, cy, s));
+    let radius = if geo.sigma == 0.0 {
+        f64::INFINITY
+    } else {
+        geo.radius_m
+    };
+    StepShape::Shape(pose, geo.length_m(), radius)
+}
+
+/// Fine sample intervals of a segment of `len` m whose smallest radius is `radius`.
+fn sample_intervals(len: f64, radius: f64, spacing_m: f64, angle_rad: f64) -> usize {
+    let step = spacing_m.min(angle_rad * radius).max(1e-4);
+    (len / step).ceil().max(1.0) as usize
+}
+
+/// The checks of one fine sample that depend on the sample alone: clearance (body
+/// + d_safe rectangle), admissibility and observed attitude at its nearest pair.
+struct LocalCheck<'a, F: ?Sized> {
+    field: &'a F,
+    obstacles: &'a Obstacles,
+    limits: AttitudeLimits,
+    half_length_m: f64,
+    half_width_m: f64,
+}
+
+impl<'a, F: CostView + ?Sized> LocalCheck<'a, F> {
+    fn new(
+        field: &'a F,
+        obstacles: &'a Obstacles,
+        vehicle: &VehicleParams,
+        policy: &Policy,
+    ) -> Self {
+        Self {
+            field,
+            obstacles,
+            limits: AttitudeLimits::of(policy),
+            half_length_m: 0.5 * vehicle.body_length_m + vehicle.d_safe_m,
+            half_width_m: 0.5 * vehicle.body_width_m + vehicle.d_safe_m,
+        }
+    }
+
+    /// Counts the sample at `(x, y, ψ)`, standing for `wlen` m of route, into `v`.
+    #[inline]
+    fn sample(&self, v: &mut Violations, (x, y, psi): (f64, f64, f64), wlen: f64) {
+        v.samples += 1;
+        if self
+            .obstacles
+            .rect_hits(x, y, psi, self.half_length_m, self.half_width_m)
+        {
+            v.clearance += 1;
+            v.clearance_m += wlen;
+        }
+        let g = self.field.geometry();
+        let r = f64::from(g.resolution_m);
+        let fi = ((x - g.origin_x_m) / r - 0.5).round() as i64;
+        let fj = ((y - g.origin_y_m) / r - 0.5).round() as i64;
+        if !g.contains(fi, fj) {
+            v.inadmissible += 1;
+            return;
+        }
+        let cell = fi as usize + fj as usize * g.width as usize;
+        let hb = Heading::nearest(psi);
+        if self.field.reasons(cell, hb) != 0 {
+            v.inadmissible += 1;
+        }
+        if self.field.attitude_exceeded(cell, hb, &self.limits) {
+            v.attitude += 1;
+            v.attitude_m += wlen;
+        }
+    }
+}
+
+/// For each step k of `route` (k = `steps.len()`: the final connection alone),
+/// whether a step from k on or the final connection fails a check of
+/// [`fine_check`] that depends on the segment alone — a sample's clearance,
+/// admissibility or attitude, or a step naming no primitive or cell. A route that
+/// contains those segments unchanged is rejected by [`fine_check`] whatever comes
+/// before them (their samples are the same), so a repair tries a rejoin there
+/// without checking the whole route (`lattice::search`).
+pub(crate) fn local_failures_from<F: CostView + ?Sized>(
+    route: &Route,
+    inp: &FineInputs<'_, F>,
+) -> Vec<bool> {
+    let g = *inp.field.geometry();
+    let local = LocalCheck::new(inp.field, inp.obstacles, inp.vehicle, inp.policy);
+    let (spacing_m, angle_rad) = (inp.spacing_m, inp.angle_rad);
+    let fails = |pose: &dyn Fn(f64) -> (f64, f64, f64), len: f64, radius: f64| {
+        let n = sample_intervals(len, radius, spacing_m, angle_rad);
+        let ds = len / n as f64;
+        let mut v = Violations::default();
+        for k in 0..=n {
+            let wlen = if k == 0 || k == n { 0.5 * ds } else { ds };
+            local.sample(&mut v, pose(len * k as f64 / n as f64), wlen);
+        }
+        !v.is_clear()
+    };
+    let mut out = vec![false; route.steps.len() + 1];
+    if let Some(c) = &route.tail {
+        let pose = |s: f64| {
+            let q = c.pose_at(s);
+            (q.x_m, q.y_m, q.psi_rad)
+        };
+        out[route.steps.len()] = fails(&pose, c.length_m(), c.min_radius_m());
+    }
+    for (k, st) in route.steps.iter().enumerate().rev() {
+        let bad = match step_shape(st, inp.prims, &g) {
+            StepShape::Unknown | StepShape::OffGrid(_) => true,
+            StepShape::Shape(pose, len, radius) => fails(&pose, len, radius),
+        };
+        out[k] = bad || out[k + 1];
+    }
+    out
 }
 
 #[cfg(test)]

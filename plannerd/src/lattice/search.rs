@@ -310,19 +310,30 @@ impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
         clear
     }
 
+    /// [`check::local_failures_from`] of `route` on the search's inputs, timed as a
+    /// check.
+    fn local_failures_from(&self, route: &Route) -> Vec<bool> {
+        let t0 = Instant::now();
+        let out = check::local_failures_from(route, &self.fine_inputs());
+        self.checked.set(self.checked.get() + t0.elapsed());
+        out
+    }
+
     fn fine_check(&self, route: &Route) -> bool {
+        check::fine_clear(route, &self.fine_inputs())
+    }
+
+    fn fine_inputs(&self) -> check::FineInputs<'_, F> {
         let i = self.inp;
-        check::fine_check(
-            route,
-            i.prims,
-            i.field,
-            i.obstacles,
-            i.vehicle,
-            i.policy,
-            i.params.check_spacing_m,
-            i.params.check_angle_rad,
-        )
-        .is_clear()
+        check::FineInputs {
+            prims: i.prims,
+            field: i.field,
+            obstacles: i.obstacles,
+            vehicle: i.vehicle,
+            policy: i.policy,
+            spacing_m: i.params.check_spacing_m,
+            angle_rad: i.params.check_angle_rad,
+        }
     }
 
     /// Final connections from body pose `from` (driven last in `dir`, if any) to the
@@ -623,6 +634,7 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
         .rejoin
         .map(|old| super::rejoin::RejoinTable::new(old, inp, (st.x_m, st.y_m)))
         .unwrap_or_default();
+    let mut old_fails: Option<Vec<bool>> = None;
     let mut best = (d_start, NONE as usize);
     while let Some(Reverse((_, s32))) = ws.heap.pop() {
         let s = s32 as usize;
@@ -633,13 +645,18 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
         r.closed = true;
         let (cell, h, d) = unpack(s);
         if let (Some(old), Some(join)) = (inp.rejoin, rejoin.at(cell, h)) {
+            // The old route's own failures are found once, not by checking the
+            // whole route again at every join state (same verdicts).
+            let old_fails = old_fails.get_or_insert_with(|| ctx.local_failures_from(old));
             let extra = join.cost_from(d, p);
-            let route = ctx.route_via(ws, s, &old.steps[join.step..], old.tail.clone(), extra);
-            if ctx.clear(&route) {
-                result.stop = SearchStop::Reached;
-                result.route = Some(route);
-                result.rejoined = true;
-                return result;
+            if !old_fails[join.step] {
+                let route = ctx.route_via(ws, s, &old.steps[join.step..], old.tail.clone(), extra);
+                if ctx.clear(&route) {
+                    result.stop = SearchStop::Reached;
+                    result.route = Some(route);
+                    result.rejoined = true;
+                    return result;
+                }
             }
             result.rejected_candidates += 1;
         }
