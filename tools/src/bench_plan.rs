@@ -153,9 +153,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     if let Some(n) = args.flood_after {
         params.flood_after_expansions = n;
     }
+    let bank_run = BankRun {
+        reps: args.reps,
+        blocks: args.blocks,
+        seed: args.seed,
+    };
     let planned = match args.view {
         View::Full => plan_and_bank(
-            args,
+            &bank_run,
             (&map, &field, &obstacles),
             &mut compiler,
             (&vehicle, &policy, params),
@@ -165,7 +170,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         View::Compact => {
             let limits = AttitudeLimits::of(&policy);
             plan_and_bank(
-                args,
+                &bank_run,
                 (&map, &field, &obstacles),
                 &mut compiler,
                 (&vehicle, &policy, params),
@@ -506,20 +511,36 @@ fn endpoints(
 }
 
 /// The full plans and the repair banks of one run.
-struct Planned {
-    plan_ms: Vec<f64>,
-    plan_cpu: Vec<f64>,
-    last: PlanResult,
-    planner_bytes: usize,
-    dist: Distribution,
-    dist_from_start: Distribution,
+pub(crate) struct Planned {
+    /// Wall time of each full plan, ms.
+    pub plan_ms: Vec<f64>,
+    /// CPU time of each full plan, ms.
+    pub plan_cpu: Vec<f64>,
+    /// The last full plan.
+    pub last: PlanResult,
+    /// Planner heap after the plan, bytes.
+    pub planner_bytes: usize,
+    /// The bank repaired from [`bank::REPAIR_LEAD_M`] before each block.
+    pub dist: Distribution,
+    /// The bank repaired from the plan's start.
+    pub dist_from_start: Distribution,
+}
+
+/// How many plans and blocks [`plan_and_bank`] runs.
+pub(crate) struct BankRun {
+    /// Full plans (the median is reported).
+    pub reps: usize,
+    /// Blocking placements of the bank.
+    pub blocks: usize,
+    /// Seed of the placements.
+    pub seed: u64,
 }
 
 /// Full plans (a fresh planner, hence a fresh D* Lite graph, per repetition) and the
 /// two repair banks, the planner reading the field through `view` (built once, not
 /// timed).
-fn plan_and_bank<V: CostView>(
-    args: &Args,
+pub(crate) fn plan_and_bank<V: CostView>(
+    args: &BankRun,
     (map, field, obstacles): (&TerrainMap, &QueryField, &Obstacles),
     compiler: &mut Compiler,
     (vehicle, policy, params): (&VehicleParams, &Policy, PlannerParams),

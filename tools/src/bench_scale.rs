@@ -4,10 +4,13 @@
 //! bit-identity) and costd's heap per cell-heading pair, measured with the `vctp`
 //! binary's counting allocator (`crate::alloc_count`): live heap bytes before and
 //! after building the map, the compiler (stencils + the update path's scratch, warm)
-//! and the field. One table and one JSON line per map.
+//! and the field. With `--blocks N`, also the full plan across (the generated
+//! start → goal) and the repair bank of `vctp bench plan` on plannerd's compact
+//! field. One table and one JSON line per map.
 
-use super::bench::{bar_full_ms, worker_threads, Machine};
+use super::bench::{bar_full_ms, median_ms, worker_threads, Machine};
 use super::bench_field::{measure_run, RebuildRun};
+use super::bench_plan::{plan_and_bank, BankRun};
 use crate::alloc_count::live_bytes;
 use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
@@ -52,6 +55,84 @@ pub struct Args {
     /// Repetitions per figure (the median is reported).
     #[arg(long, default_value_t = 7, value_parser = ipc_types::bounds::bounded_usize(1, 1000, "repetitions"))]
     pub reps: usize,
+    /// Blocking placements of a repair bank per map; more than 0 also plans across
+    /// each map (`--reps` full plans) and repairs each block as `vctp bench plan`
+    /// does (0: no planning).
+    #[arg(long, default_value_t = 0, value_parser = ipc_types::bounds::bounded_usize(0, 10_000, "placements"))]
+    pub blocks: usize,
+}
+
+/// The planner's figures on one map (`--blocks`).
+#[derive(Debug, Serialize)]
+struct PlanFigures {
+    /// Full plan across, median wall time, ms.
+    plan_ms: f64,
+    /// Its median CPU time, ms.
+    plan_cpu_ms: f64,
+    /// Route length, m.
+    length_m: f64,
+    /// Repair bank, from 15 m before each block: placements, reached, wall p50 /
+    /// p99 and CPU p99, ms.
+    repairs: usize,
+    reached: usize,
+    repair_p50_ms: f64,
+    repair_p99_ms: f64,
+    repair_cpu_p99_ms: f64,
+    /// Planner heap after the plan, bytes per cell-heading pair.
+    planner_bytes_per_pair: f64,
+    /// Issue 25's bars: plan ≤ 200 ms, repair p99 ≤ 50 ms.
+    bar_plan_ms: f64,
+    bar_repair_p99_ms: f64,
+    pass: bool,
+}
+
+/// The full plans and the repair bank on `map` (its field `field`) from the
+/// generated start to the goal.
+fn plan_figures(
+    args: &Args,
+    (map, field): (&TerrainMap, &costd::QueryField),
+    compiler: &mut costd::Compiler,
+    info: &terrain::ScenarioInfo,
+    policy: &terrain::Policy,
+) -> Result<PlanFigures> {
+    use plannerd::{AttitudeLimits, CompactField, Pose};
+    let vehicle = terrain::VehicleParams::default();
+    let obstacles = plannerd::Obstacles::from_map(map);
+    let start = Pose {
+        x_m: info.start_x_m,
+        y_m: info.start_y_m,
+        psi_rad: ipc_types::bounds::normalize_angle_rad(info.start_psi_deg.to_radians()),
+    };
+    let limits = AttitudeLimits::of(policy);
+    let run = BankRun {
+        reps: args.reps,
+        blocks: args.blocks,
+        seed: u64::from(args.seed),
+    };
+    let p = plan_and_bank(
+        &run,
+        (map, field, &obstacles),
+        compiler,
+        (&vehicle, policy, plannerd::PlannerParams::default()),
+        (start, (info.goal_x_m, info.goal_y_m)),
+        &|f: costd::QueryField| CompactField::from_query_field(&f, limits),
+    )?;
+    let pairs = (map.geometry().len() * Heading::COUNT) as f64;
+    let (plan_ms, d) = (median_ms(p.plan_ms), &p.dist);
+    Ok(PlanFigures {
+        plan_ms,
+        plan_cpu_ms: median_ms(p.plan_cpu),
+        length_m: p.last.route.as_ref().map_or(0.0, |r| r.length_m),
+        repairs: d.n,
+        reached: d.reached,
+        repair_p50_ms: d.p50_ms,
+        repair_p99_ms: d.p99_ms,
+        repair_cpu_p99_ms: d.cpu_p99_ms,
+        planner_bytes_per_pair: p.planner_bytes as f64 / pairs,
+        bar_plan_ms: 200.0,
+        bar_repair_p99_ms: 50.0,
+        pass: plan_ms <= 200.0 && d.p99_ms <= 50.0,
+    })
 }
 
 /// Live heap bytes costd holds for one map, by part.
@@ -90,6 +171,9 @@ struct ScaleReport {
     heap: Heap,
     bar_full_ms: f64,
     pass_full: bool,
+    /// Full plan and repair bank (`--blocks`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    planning: Option<PlanFigures>,
 }
 
 /// The (size, resolution) pairs to run, in order, without repeats.
@@ -124,7 +208,8 @@ fn one(args: &Args, p: &RoughParams, policy: &terrain::Policy) -> Result<ScaleRe
     let map_bytes = live_bytes().saturating_sub(before_map);
     drop(gen.increments);
     let live_map = live_bytes();
-    let (compiler, run, fig) = measure_run(&mut map, policy, args.method, args.simd, args.reps)?;
+    let (mut compiler, run, fig) =
+        measure_run(&mut map, policy, args.method, args.simd, args.reps)?;
     let live_compiler = live_bytes();
     let field = compiler.full(&map)?;
     let live_field = live_bytes();
@@ -138,6 +223,9 @@ fn one(args: &Args, p: &RoughParams, policy: &terrain::Policy) -> Result<ScaleRe
         costd_bytes,
         bytes_per_pair: costd_bytes as f64 / pairs as f64,
     };
+    let planning = (args.blocks > 0)
+        .then(|| plan_figures(args, (&map, &field), &mut compiler, &gen.info, policy))
+        .transpose()?;
     drop(field);
     let bar = bar_full_ms(g.len());
     Ok(ScaleReport {
@@ -157,6 +245,7 @@ fn one(args: &Args, p: &RoughParams, policy: &terrain::Policy) -> Result<ScaleRe
         heap,
         bar_full_ms: bar,
         pass_full: fig.full_ms <= bar,
+        planning,
     })
 }
 
@@ -216,6 +305,22 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 per(r.heap.field_bytes),
                 per(r.heap.compiler_bytes),
                 if r.selective_equals_full { "yes" } else { "NO" }
+            );
+        }
+        if let (false, Some(p)) = (args.json, &r.planning) {
+            println!(
+                "{:>6} plan {:.1} ms (CPU {:.1} ms, {:.0} m), repair bank of {} ({} reached) p50 {:.1} / p99 {:.1} ms (CPU p99 {:.1} ms), planner {:.1} B/pair: {}",
+                "",
+                p.plan_ms,
+                p.plan_cpu_ms,
+                p.length_m,
+                p.repairs,
+                p.reached,
+                p.repair_p50_ms,
+                p.repair_p99_ms,
+                p.repair_cpu_p99_ms,
+                p.planner_bytes_per_pair,
+                if p.pass { "bars met" } else { "bars NOT met" }
             );
         }
         reports.push(r);
