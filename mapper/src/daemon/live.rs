@@ -113,6 +113,14 @@ impl From<ipc_types::TransportError> for LiveError {
     }
 }
 
+/// Most samples fused as one catch-up batch: the subscriber's buffer depth, so a
+/// batch is what was queued, never what a faster publisher adds while it drains.
+const BATCH_MAX_SAMPLES: u32 = 8;
+/// Most points in one catch-up batch (one maximum-size sample; a batch stops after
+/// the sample that reaches it): memory stays bounded whatever the publisher sends
+/// (`tests/tests/hostile_publishers.rs`).
+const BATCH_MAX_POINTS: usize = ipc_types::points::MAX_POINTS_PER_SAMPLE;
+
 /// Runs the live mapper until `shutdown` is set or SIGINT/SIGTERM arrives.
 pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummary, LiveError> {
     let box_pose = live_box_pose(&config.filters)?;
@@ -144,7 +152,14 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
         let mut newest_stamp_ns = None;
         let mut merged = 0u32;
         batch.clear();
-        while let Some(sample) = points.receive()? {
+        // A full batch (good or bad samples alike count) leaves the rest queued and
+        // skips the wait below.
+        let mut taken = 0u32;
+        while taken < BATCH_MAX_SAMPLES && batch.len() < BATCH_MAX_POINTS {
+            let Some(sample) = points.receive()? else {
+                break;
+            };
+            taken += 1;
             summary.samples += 1;
             let header = *sample.user_header();
             let counts = match to_map_points(
@@ -173,6 +188,7 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
                 Some(newest_stamp_ns.map_or(header.stamp_ns, |t: u64| t.max(header.stamp_ns)));
             merged += 1;
         }
+        let full = taken >= BATCH_MAX_SAMPLES || batch.len() >= BATCH_MAX_POINTS;
         if let Some(stamp_ns) = newest_stamp_ns {
             let outcome = fusion.add_batch(&batch, stamp_ns)?;
             let s = outcome.stats;
@@ -193,6 +209,9 @@ pub fn run_live(config: &LiveConfig, shutdown: &AtomicBool) -> Result<LiveSummar
                     "increment published"
                 );
             }
+        }
+        if full {
+            continue;
         }
         if wait_once(&waitset, config.tick)? == Wake::Terminate {
             info!("termination signal received");
