@@ -4,7 +4,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use iceoryx2::prelude::*;
-use ipc_types::transport::prefault::PrefaultOnNewPublisher;
 use ipc_types::transport::{
     attach_error, create_node, create_waitset, settings, wait_once, CostPublisher,
     CostSnapshotServer, CountersPublisher, IncrementSubscriber, MapSnapshotClient, Wake,
@@ -176,7 +175,6 @@ pub fn run(config: CostdConfig, shutdown: &AtomicBool) -> Result<CostdSummary, D
         server: &server,
         state,
         tracker: SeqTracker::new(),
-        prefault: PrefaultOnNewPublisher::new(config.prefix.as_deref()),
         needs_resync: false,
         last_resync_attempt: None,
         last_liveness: Instant::now(),
@@ -213,8 +211,6 @@ struct Daemon<'a> {
     server: &'a CostSnapshotServer,
     state: CostState,
     tracker: SeqTracker,
-    /// Pre-faults a map source's segment per new publisher (not per sample).
-    prefault: PrefaultOnNewPublisher,
     needs_resync: bool,
     last_resync_attempt: Option<Instant>,
     last_liveness: Instant,
@@ -265,8 +261,6 @@ impl Daemon<'_> {
             self.silence_logged = false;
             let header = *sample.user_header();
             let cells = sample.payload();
-            self.prefault
-                .observe(sample.origin().value(), std::mem::size_of_val(cells));
             if let Err(e) = check::check_increment(&header, cells.len()) {
                 self.summary.invalid += 1;
                 warn!(error = %e, seq = header.seq, "invalid increment; resyncing");

@@ -69,75 +69,9 @@ pub fn populate_shm_mappings(prefix: &str) -> Result<Prefaulted, TransportError>
     Ok(out)
 }
 
-/// When a subscriber pre-faults ([`populate_shm_mappings`]): once per publisher it
-/// has not seen (its data segment was just mapped) and again when a sample is more
-/// than twice as large as the one at the last pre-fault (the segment may have grown:
-/// a new mapping). Never per sample: a call walks every page of the mappings.
-#[derive(Debug, Clone)]
-pub struct PrefaultOnNewPublisher {
-    prefix: String,
-    origins: Vec<u128>,
-    bytes_at_last: usize,
-}
-
-/// Publishers remembered by [`PrefaultOnNewPublisher`] (the oldest is forgotten).
-const REMEMBERED_PUBLISHERS: usize = 16;
-
-impl PrefaultOnNewPublisher {
-    /// For the mappings of iceoryx2 prefix `prefix` (`None`: the default prefix).
-    pub fn new(prefix: Option<&str>) -> Self {
-        Self {
-            prefix: prefix.unwrap_or(super::DEFAULT_PREFIX).to_string(),
-            origins: Vec::new(),
-            bytes_at_last: 0,
-        }
-    }
-
-    /// Whether a sample of `payload_bytes` from publisher `origin` calls for a
-    /// pre-fault; records it.
-    pub fn due(&mut self, origin: u128, payload_bytes: usize) -> bool {
-        let new = !self.origins.contains(&origin);
-        if new {
-            if self.origins.len() >= REMEMBERED_PUBLISHERS {
-                self.origins.remove(0);
-            }
-            self.origins.push(origin);
-        }
-        let grown = payload_bytes > self.bytes_at_last.saturating_mul(2);
-        if new || grown {
-            self.bytes_at_last = payload_bytes;
-        }
-        new || grown
-    }
-
-    /// Notes a received sample and pre-faults when [`Self::due`]; a failure is
-    /// logged, never fatal (the page faults simply stay).
-    pub fn observe(&mut self, origin: u128, payload_bytes: usize) {
-        if !self.due(origin, payload_bytes) {
-            return;
-        }
-        match populate_shm_mappings(&self.prefix) {
-            Ok(p) => tracing::debug!(?p, "shared memory pre-faulted"),
-            Err(e) => tracing::debug!("pre-faulting the shared memory failed: {e}"),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn pre_faults_per_new_publisher_and_on_growth_only() {
-        let mut p = PrefaultOnNewPublisher::new(Some("no_such_prefix_for_this_test_"));
-        assert!(p.due(1, 1000));
-        assert!(!p.due(1, 1000));
-        assert!(!p.due(1, 2000));
-        assert!(p.due(1, 2001));
-        assert!(p.due(2, 10));
-        assert!(!p.due(1, 20));
-        p.observe(3, 5);
-    }
 
     #[test]
     fn finds_only_the_prefix_mappings() {

@@ -11,7 +11,6 @@
 //! the 16 of the buffer). Beyond, updates stay in the buffer, it overflows and the
 //! gap is resynced from the snapshot as before.
 
-use ipc_types::transport::prefault::PrefaultOnNewPublisher;
 use ipc_types::transport::CostSubscriber;
 use ipc_types::{CellCost, CostUpdateHeader};
 use std::collections::VecDeque;
@@ -38,29 +37,15 @@ pub(super) struct QueuedCost {
 pub(super) struct CostQueue {
     queued: VecDeque<QueuedCost>,
     bytes: usize,
-    /// Pre-faults costd's segment before its first pages are copied (`None`: never).
-    prefault: Option<PrefaultOnNewPublisher>,
 }
 
 impl CostQueue {
-    /// An empty queue that pre-faults the mappings of iceoryx2 prefix `prefix` per
-    /// new costd (`ipc_types::transport::prefault`).
-    pub(super) fn with_prefault(prefix: Option<&str>) -> Self {
-        Self {
-            prefault: Some(PrefaultOnNewPublisher::new(prefix)),
-            ..Self::default()
-        }
-    }
-
     /// Moves updates from `costs`' buffer into the queue until it is empty or the
     /// queue is full.
     pub(super) fn top_up(&mut self, costs: &CostSubscriber) {
         while self.queued.len() < MAX_QUEUED && self.bytes < MAX_QUEUED_BYTES {
             match costs.receive() {
                 Ok(Some(s)) => {
-                    if let Some(p) = self.prefault.as_mut() {
-                        p.observe(s.origin().value(), std::mem::size_of_val(s.payload()));
-                    }
                     let cells = s.payload().to_vec();
                     self.bytes += std::mem::size_of_val(cells.as_slice());
                     self.queued.push_back(QueuedCost {

@@ -23,7 +23,6 @@ use crate::field::{AttitudeLimits, CompactField, CostView};
 use crate::planner::Pose;
 use crate::pose_watch::{PoseTransition, PoseWatch, DEFAULT_MAX_POSE_AGE_NS};
 use iceoryx2::prelude::*;
-use ipc_types::transport::prefault::PrefaultOnNewPublisher;
 use ipc_types::transport::settings::{
     COST_SNAPSHOT, COST_UPDATES, LIVENESS_INTERVAL, MAP_INCREMENTS, MAP_SNAPSHOT, PLAN_ROUTES,
 };
@@ -282,8 +281,6 @@ struct Daemon<'c> {
     last_cost_request: Option<Instant>,
     /// Which vehicle pose is current (docs/ipc.md §4.9).
     pose_watch: PoseWatch,
-    /// Pre-faults a map source's segment per new publisher (not per sample).
-    prefault_maps: PrefaultOnNewPublisher,
 }
 
 /// What a planning pass reacts to.
@@ -715,8 +712,6 @@ impl Daemon<'_> {
             match self.inbox.increments.receive() {
                 Ok(Some(s)) => {
                     let origin = s.origin().value();
-                    self.prefault_maps
-                        .observe(origin, std::mem::size_of_val(s.payload()));
                     self.map.receive(origin, s.user_header(), s.payload());
                 }
                 Ok(None) => break,
@@ -847,7 +842,7 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
             worker_notifier: &worker_notifier,
             shutdown,
             pending_goals: Vec::new(),
-            cost_queue: CostQueue::with_prefault(config.prefix.as_deref()),
+            cost_queue: CostQueue::default(),
             terminate: false,
         },
         cost_snap: CostSnapshotClient::create(&node, &COST_SNAPSHOT)?,
@@ -858,7 +853,6 @@ pub fn run(config: &DaemonConfig, shutdown: &AtomicBool) -> Result<DaemonStats, 
         last_map_request: None,
         last_cost_request: None,
         pose_watch: PoseWatch::new(DEFAULT_MAX_POSE_AGE_NS),
-        prefault_maps: PrefaultOnNewPublisher::new(config.prefix.as_deref()),
     };
     let mut counters = CountersPublisher::create(&node, "plannerd")?;
     tracing::info!("plannerd running");
