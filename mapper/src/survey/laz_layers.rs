@@ -7,17 +7,13 @@
 //! Anything it cannot read (no LASzip VLR, a short chunk) is left to laz, which
 //! reports it itself; files that are not layered pass untouched.
 
-use super::precheck::read_at;
+use super::precheck::{declared_points, read_at, OFFSET_TO_POINT_DATA, POINT_FORMAT};
 use laz::laszip::{LazItem, LazItemType, LazVlr};
 use std::io::{Read, Seek, SeekFrom};
 
-/// Offsets in the LAS header (every version).
+/// Offsets in the LAS header (every version): header size (u16), number of VLRs (u32).
 const HEADER_SIZE: u64 = 94;
-const OFFSET_TO_POINT_DATA: u64 = 96;
 const NUMBER_OF_VLRS: u64 = 100;
-const POINT_FORMAT: u64 = 104;
-const LEGACY_POINTS: u64 = 107;
-const POINTS_1_4: u64 = 247;
 /// A VLR's header: reserved u16, user id [16], record id u16, length u16, text [32].
 const VLR_HEADER: u64 = 54;
 
@@ -151,11 +147,7 @@ fn walk(f: &mut (impl Read + Seek), len: u64) -> Result<u64, String> {
     // Where the sequential reader goes: each chunk after the previous one's layers,
     // from after the 8-byte chunk table offset, until the declared points are
     // covered; each chunk takes at least its first point and count.
-    let legacy = u64::from(u32_at(f, LEGACY_POINTS).unwrap_or(0));
-    let mut left = match legacy {
-        0 => read_at::<8>(f, POINTS_1_4).map_or(0, u64::from_le_bytes),
-        n => n,
-    };
+    let mut left = declared_points(f).unwrap_or(0);
     let mut at = start + 8;
     let mut chunk = 0u64;
     while left > 0 && chunk <= len / (l.first_point + 4) {

@@ -18,9 +18,9 @@
 use std::io::{Read, Seek, SeekFrom};
 
 /// Offset of "offset to point data" (u32) in every LAS header version.
-const OFFSET_TO_POINT_DATA: u64 = 96;
+pub(super) const OFFSET_TO_POINT_DATA: u64 = 96;
 /// Offset of the point data format (u8; bit 7 set: LAZ-compressed).
-const POINT_FORMAT: u64 = 104;
+pub(super) const POINT_FORMAT: u64 = 104;
 /// Offset of the point data record length (u16).
 const RECORD_LENGTH: u64 = 105;
 /// Offset of the legacy number of point records (u32).
@@ -60,21 +60,25 @@ fn chunk_count(f: &mut (impl Read + Seek), len: u64) -> Option<(u64, u32)> {
     Some((table, count))
 }
 
+/// The number of point records the header declares, read as las does: the
+/// legacy u32, or the LAS 1.4 u64 when the legacy field is 0 (`None`: too short).
+pub(super) fn declared_points(f: &mut (impl Read + Seek)) -> Option<u64> {
+    let legacy = u64::from(u32::from_le_bytes(read_at(f, LEGACY_POINTS)?));
+    Some(match (legacy, read_at::<2>(f, 24)?) {
+        (0, [1, minor]) if minor >= 4 => read_at::<8>(f, POINTS_1_4).map_or(0, u64::from_le_bytes),
+        _ => legacy,
+    })
+}
+
 /// Refuses a header whose point records end beyond 2⁶⁴ bytes (a header too short
 /// to read here passes: the reader reports it).
 fn check_point_extent(f: &mut (impl Read + Seek)) -> Result<(), String> {
-    let (Some(offset), Some(record), Some(legacy), Some(version)) = (
+    let (Some(offset), Some(record), Some(points)) = (
         read_at::<4>(f, OFFSET_TO_POINT_DATA),
         read_at::<2>(f, RECORD_LENGTH),
-        read_at::<4>(f, LEGACY_POINTS),
-        read_at::<2>(f, 24),
+        declared_points(f),
     ) else {
         return Ok(());
-    };
-    let legacy = u64::from(u32::from_le_bytes(legacy));
-    let points = match (legacy, version) {
-        (0, [1, minor]) if minor >= 4 => read_at::<8>(f, POINTS_1_4).map_or(0, u64::from_le_bytes),
-        _ => legacy,
     };
     let (offset, record) = (u32::from_le_bytes(offset), u16::from_le_bytes(record));
     points
