@@ -216,8 +216,10 @@ impl SpeedCursor<'_> {
 }
 
 /// One segment of a route as the fine checker walks it.
-enum Segment<'a> {
+pub(crate) enum Segment<'a> {
+    /// A start or final connection.
     Connection(&'a Connector),
+    /// A primitive step.
     Step(&'a crate::route::RouteStep),
 }
 
@@ -264,18 +266,11 @@ fn fine_walk<F: CostView + ?Sized>(
     inp: &FineInputs<'_, F>,
     first_only: bool,
 ) -> Violations {
-    let (prims, field, vehicle) = (inp.prims, inp.field, inp.vehicle);
+    let (prims, field) = (inp.prims, inp.field);
     let g = *field.geometry();
     let r = f64::from(g.resolution_m);
-    let local = LocalCheck::new(field, inp.obstacles, vehicle, inp.policy);
-    let umax = 1.0 + TURN_TOLERANCE;
+    let local = LocalCheck::new(field, inp.obstacles, inp.vehicle, inp.policy);
     let mut v = Violations::default();
-    // A route whose first segment is a primitive begins at the lattice snap of the
-    // requested pose: its cell centre at the nearest heading bin.
-    let snap = (
-        r * std::f64::consts::FRAC_1_SQRT_2 + JOIN_TOLERANCE_M,
-        std::f64::consts::PI / 8.0 + JOIN_TOLERANCE_RAD,
-    );
     let requested = route.requested_start.map(|p| (p.x_m, p.y_m, p.psi_rad));
     let segments: Vec<Segment<'_>> = route
         .head
@@ -304,75 +299,164 @@ fn fine_walk<F: CostView + ?Sized>(
         if first_only && !v.is_clear() {
             return v;
         }
-        // (pose at s, length, smallest radius, start tolerance)
-        let (pose, len, radius, tol): (PoseFn<'_>, f64, f64, (f64, f64)) = match seg {
-            Segment::Connection(c) => {
-                let pose: PoseFn<'_> = Box::new(move |s: f64| {
-                    let q = c.pose_at(s);
-                    (q.x_m, q.y_m, q.psi_rad)
-                });
-                (
-                    pose,
-                    c.length_m(),
-                    c.min_radius_m(),
-                    (JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD),
-                )
+        let shape = match seg_shape(seg, prims, &g) {
+            Ok(shape) => shape,
+            Err(len) => {
+                v.discontinuities += 1;
+                prev = None;
+                s_base += len;
+                continue;
             }
-            Segment::Step(st) => match step_shape(st, prims, &g) {
-                StepShape::Unknown => {
-                    v.discontinuities += 1;
-                    prev = None;
-                    continue;
-                }
-                StepShape::OffGrid(len) => {
-                    v.discontinuities += 1;
-                    prev = None;
-                    s_base += len;
-                    continue;
-                }
-                StepShape::Shape(pose, len, radius) => (pose, len, radius, snap),
-            },
         };
-        let begin = pose(0.0);
+        let begin = (shape.pose)(0.0);
         if n_seg == 0 {
-            if requested.is_some_and(|b| apart(begin, b, tol.0, tol.1)) {
+            if requested.is_some_and(|b| starts_apart(&shape, begin, b, r)) {
                 v.discontinuities += 1;
             }
-        } else if prev.is_some_and(|e| apart(e, begin, JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD)) {
+        } else if prev.is_some_and(|e| !joins(e, begin)) {
             v.discontinuities += 1;
         }
-        let n = sample_intervals(len, radius, inp.spacing_m, inp.angle_rad);
-        let ds = len / n as f64;
-        let mut last: Option<(f64, f64, f64, f64)> = None;
-        for k in 0..=n {
-            let s = len * k as f64 / n as f64;
-            let (x, y, psi) = pose(s);
-            // Each sample stands for ds of route (endpoints for half).
-            let wlen = if k == 0 || k == n { 0.5 * ds } else { ds };
-            local.sample(&mut v, (x, y, psi), wlen);
-            if let Some((x0, y0, psi0, s0)) = last {
-                let chord = (x - x0).hypot(y - y0);
-                let dpsi = wrap(psi - psi0).abs();
-                if dpsi > 0.0 {
-                    let kappa = dpsi / chord;
-                    let vmax = speeds.at(s_base + s0).max(speeds.at(s_base + s));
-                    let u = (vehicle.turning_radius_m * kappa)
-                        .max(vmax * vmax * kappa / vehicle.a_safe_mps2);
-                    if u.is_nan() || u > umax {
-                        v.turning += 1;
-                        v.turning_m += chord;
-                    }
-                }
-            }
-            last = Some((x, y, psi, s));
-            if first_only && !v.is_clear() {
-                return v;
-            }
+        let base = s_base;
+        let speed = |s: f64| speeds.at(base + s);
+        if sample_segment(&shape, inp, &local, speed, &mut v, first_only) {
+            return v;
         }
-        prev = Some(pose(len));
-        s_base += len;
+        prev = Some((shape.pose)(shape.len));
+        s_base += shape.len;
     }
     v
+}
+
+/// Whether segment end pose `end` joins the next segment's begin pose `begin`
+/// (within [`JOIN_TOLERANCE_M`] and [`JOIN_TOLERANCE_RAD`]).
+pub(crate) fn joins(end: (f64, f64, f64), begin: (f64, f64, f64)) -> bool {
+    !apart(end, begin, JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD)
+}
+
+/// Whether a route whose first segment is `shape`, beginning at `begin`, starts too
+/// far from the requested pose `requested`: beyond the join tolerances for a
+/// connection, beyond the lattice snap (half a diagonal of a cell of `resolution_m`,
+/// half a heading bin) for a primitive step.
+fn starts_apart(
+    shape: &SegShape<'_>,
+    begin: (f64, f64, f64),
+    requested: (f64, f64, f64),
+    resolution_m: f64,
+) -> bool {
+    if shape.is_step {
+        apart(
+            begin,
+            requested,
+            resolution_m * std::f64::consts::FRAC_1_SQRT_2 + JOIN_TOLERANCE_M,
+            std::f64::consts::PI / 8.0 + JOIN_TOLERANCE_RAD,
+        )
+    } else {
+        apart(begin, requested, JOIN_TOLERANCE_M, JOIN_TOLERANCE_RAD)
+    }
+}
+
+/// Walks the fine samples of one segment into `v` (clearance, admissibility and
+/// attitude of each sample; turning of each interval at the reference speed
+/// `speed(s)`, s from the segment's start). With `first_only`, returns true at the
+/// first sample that makes `v` not clear.
+fn sample_segment<F: CostView + ?Sized>(
+    shape: &SegShape<'_>,
+    inp: &FineInputs<'_, F>,
+    local: &LocalCheck<'_, F>,
+    mut speed: impl FnMut(f64) -> f64,
+    v: &mut Violations,
+    first_only: bool,
+) -> bool {
+    let vehicle = inp.vehicle;
+    let umax = 1.0 + TURN_TOLERANCE;
+    let len = shape.len;
+    let n = sample_intervals(len, shape.radius, inp.spacing_m, inp.angle_rad);
+    let ds = len / n as f64;
+    let mut last: Option<(f64, f64, f64, f64)> = None;
+    for k in 0..=n {
+        let s = len * k as f64 / n as f64;
+        let (x, y, psi) = (shape.pose)(s);
+        // Each sample stands for ds of route (endpoints for half).
+        let wlen = if k == 0 || k == n { 0.5 * ds } else { ds };
+        local.sample(v, (x, y, psi), wlen);
+        if let Some((x0, y0, psi0, s0)) = last {
+            let chord = (x - x0).hypot(y - y0);
+            let dpsi = wrap(psi - psi0).abs();
+            if dpsi > 0.0 {
+                let kappa = dpsi / chord;
+                let vmax = speed(s0).max(speed(s));
+                let u = (vehicle.turning_radius_m * kappa)
+                    .max(vmax * vmax * kappa / vehicle.a_safe_mps2);
+                if u.is_nan() || u > umax {
+                    v.turning += 1;
+                    v.turning_m += chord;
+                }
+            }
+        }
+        last = Some((x, y, psi, s));
+        if first_only && !v.is_clear() {
+            return true;
+        }
+    }
+    false
+}
+
+/// A segment that passes the fine checker's checks of a segment alone at zero
+/// reference speed ([`segment_alone`]): where it begins and ends.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SegmentEnds {
+    /// Body pose (x, y, ψ) at the segment's start.
+    pub begin: (f64, f64, f64),
+    /// Body pose (x, y, ψ) at its end.
+    pub end: (f64, f64, f64),
+}
+
+/// The fine checker's verdict on `seg` alone for a route whose samples carry zero
+/// reference speed (the lattice search's candidates, built by
+/// [`Route::assemble`]): every sample's clearance, admissibility and attitude and
+/// every interval's turning (then R_turn·|κ| ≤ 1), and that it names a primitive and
+/// a cell. `Some` with its end poses when it passes. For such a route,
+/// [`fine_check`] is clear exactly when every segment passes alone, each joins the
+/// next ([`joins`]) and the first starts at the requested pose ([`starts_at`]): no
+/// other check reads more than one segment.
+pub(crate) fn segment_alone<F: CostView + ?Sized>(
+    seg: &Segment<'_>,
+    inp: &FineInputs<'_, F>,
+) -> Option<SegmentEnds> {
+    let g = *inp.field.geometry();
+    let shape = seg_shape(seg, inp.prims, &g).ok()?;
+    let local = LocalCheck::new(inp.field, inp.obstacles, inp.vehicle, inp.policy);
+    let mut v = Violations::default();
+    if sample_segment(&shape, inp, &local, |_| 0.0, &mut v, true) || !v.is_clear() {
+        return None;
+    }
+    Some(SegmentEnds {
+        begin: (shape.pose)(0.0),
+        end: (shape.pose)(shape.len),
+    })
+}
+
+/// Whether a route whose first segment is `seg` (passing alone, with `ends`) starts
+/// where the fine checker requires for the requested pose `requested` (`None`: not
+/// checked).
+pub(crate) fn starts_at<F: CostView + ?Sized>(
+    seg: &Segment<'_>,
+    ends: &SegmentEnds,
+    requested: Option<crate::planner::Pose>,
+    inp: &FineInputs<'_, F>,
+) -> bool {
+    let g = *inp.field.geometry();
+    let Ok(shape) = seg_shape(seg, inp.prims, &g) else {
+        return false;
+    };
+    requested.is_none_or(|p| {
+        !starts_apart(
+            &shape,
+            ends.begin,
+            (p.x_m, p.y_m, p.psi_rad),
+            f64::from(g.resolution_m),
+        )
+    })
 }
 
 /// What the fine checker reads besides the route ([`local_failures_from`]).
@@ -403,37 +487,60 @@ impl<F: ?Sized> Copy for FineInputs<'_, F> {}
 /// A fine-check pose function: body pose (x, y, ψ) at arc length s of a segment.
 type PoseFn<'b> = Box<dyn Fn(f64) -> (f64, f64, f64) + 'b>;
 
-/// A primitive step as the fine checker samples it.
-enum StepShape<'b> {
-    /// It names no primitive.
-    Unknown,
-    /// Its cell is not on the grid; the primitive's length, m.
-    OffGrid(f64),
-    /// Pose function, length (m) and smallest radius (m; ∞ for a straight).
-    Shape(PoseFn<'b>, f64, f64),
+/// A segment as the fine checker samples it.
+struct SegShape<'b> {
+    /// Body pose (x, y, ψ) at arc length s.
+    pose: PoseFn<'b>,
+    /// Length, m.
+    len: f64,
+    /// Smallest radius, m (∞ for a straight).
+    radius: f64,
+    /// Whether it is a primitive step (a connection otherwise).
+    is_step: bool,
 }
 
-fn step_shape<'b>(
-    st: &crate::route::RouteStep,
+/// The shape of `seg`; `Err` with the length to skip (the primitive's; 0 when it
+/// names none) when it names no primitive or no cell of the grid.
+fn seg_shape<'b>(
+    seg: &Segment<'b>,
     prims: &'b PrimitiveSet,
     g: &terrain::GridGeometry,
-) -> StepShape<'b> {
+) -> Result<SegShape<'b>, f64> {
+    let st = match seg {
+        Segment::Connection(c) => {
+            let c: &'b Connector = c;
+            return Ok(SegShape {
+                pose: Box::new(move |s: f64| {
+                    let q = c.pose_at(s);
+                    (q.x_m, q.y_m, q.psi_rad)
+                }),
+                len: c.length_m(),
+                radius: c.min_radius_m(),
+                is_step: false,
+            });
+        }
+        Segment::Step(st) => st,
+    };
     let Some(p) = prims.from_heading(st.start).get(usize::from(st.prim)) else {
-        return StepShape::Unknown;
+        return Err(0.0);
     };
     if st.cell as usize >= g.len() {
-        return StepShape::OffGrid(p.length_m);
+        return Err(p.length_m);
     }
     let geo = prims.geometry(p);
     let (ci, cj) = g.cell_of(st.cell as usize);
     let (cx, cy) = g.cell_center(ci, cj);
-    let pose: PoseFn<'b> = Box::new(move |s: f64| prims.body_pose_at(p, cx, cy, s));
     let radius = if geo.sigma == 0.0 {
         f64::INFINITY
     } else {
         geo.radius_m
     };
-    StepShape::Shape(pose, geo.length_m(), radius)
+    Ok(SegShape {
+        pose: Box::new(move |s: f64| prims.body_pose_at(p, cx, cy, s)),
+        len: geo.length_m(),
+        radius,
+        is_step: true,
+    })
 }
 
 /// Fine sample intervals of a segment of `len` m whose smallest radius is `radius`.
@@ -497,48 +604,6 @@ impl<'a, F: CostView + ?Sized> LocalCheck<'a, F> {
             v.attitude_m += wlen;
         }
     }
-}
-
-/// For each step k of `route` (k = `steps.len()`: the final connection alone),
-/// whether a step from k on or the final connection fails a check of
-/// [`fine_check`] that depends on the segment alone — a sample's clearance,
-/// admissibility or attitude, or a step naming no primitive or cell. A route that
-/// contains those segments unchanged is rejected by [`fine_check`] whatever comes
-/// before them (their samples are the same), so a repair tries a rejoin there
-/// without checking the whole route (`lattice::search`).
-pub(crate) fn local_failures_from<F: CostView + ?Sized>(
-    route: &Route,
-    inp: &FineInputs<'_, F>,
-) -> Vec<bool> {
-    let g = *inp.field.geometry();
-    let local = LocalCheck::new(inp.field, inp.obstacles, inp.vehicle, inp.policy);
-    let (spacing_m, angle_rad) = (inp.spacing_m, inp.angle_rad);
-    let fails = |pose: &dyn Fn(f64) -> (f64, f64, f64), len: f64, radius: f64| {
-        let n = sample_intervals(len, radius, spacing_m, angle_rad);
-        let ds = len / n as f64;
-        let mut v = Violations::default();
-        for k in 0..=n {
-            let wlen = if k == 0 || k == n { 0.5 * ds } else { ds };
-            local.sample(&mut v, pose(len * k as f64 / n as f64), wlen);
-        }
-        !v.is_clear()
-    };
-    let mut out = vec![false; route.steps.len() + 1];
-    if let Some(c) = &route.tail {
-        let pose = |s: f64| {
-            let q = c.pose_at(s);
-            (q.x_m, q.y_m, q.psi_rad)
-        };
-        out[route.steps.len()] = fails(&pose, c.length_m(), c.min_radius_m());
-    }
-    for (k, st) in route.steps.iter().enumerate().rev() {
-        let bad = match step_shape(st, inp.prims, &g) {
-            StepShape::Unknown | StepShape::OffGrid(_) => true,
-            StepShape::Shape(pose, len, radius) => fails(&pose, len, radius),
-        };
-        out[k] = bad || out[k + 1];
-    }
-    out
 }
 
 #[cfg(test)]

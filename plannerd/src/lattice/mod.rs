@@ -1,6 +1,7 @@
 //! The vehicle-state lattice: motion primitives, the exact-endpoint connections and
 //! the (x, y, ψ, d) search.
 
+mod candidate;
 pub(crate) mod connect;
 pub(crate) mod primitives;
 pub(crate) mod rejoin;

@@ -9,6 +9,7 @@
 //! checker passes it whole, else the search resumes within its budget. The rules in
 //! full: docs/design.md §6, "The lattice search's rules".
 
+use super::candidate::{self, PrefixMemo, SuffixTable, Then};
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::field::CostView;
@@ -310,13 +311,56 @@ impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
         clear
     }
 
-    /// [`check::local_failures_from`] of `route` on the search's inputs, timed as a
-    /// check.
-    fn local_failures_from(&self, route: &Route) -> Vec<bool> {
+    /// `f`, timed as a check.
+    fn timed<T>(&self, f: impl FnOnce() -> T) -> T {
         let t0 = Instant::now();
-        let out = check::local_failures_from(route, &self.fine_inputs());
+        let out = f();
         self.checked.set(self.checked.get() + t0.elapsed());
         out
+    }
+
+    /// The candidate at closed state `s` followed by `then`: `build()` when the
+    /// memoised segment checks ([`candidate`](super::candidate)) and then the
+    /// whole-route fine checker pass it (the segment checks alone reject; the
+    /// verdicts are the whole-route checker's).
+    fn candidate(
+        &self,
+        ws: &Workspace,
+        memo: &mut PrefixMemo,
+        s: usize,
+        then: Then,
+        build: impl FnOnce() -> Route,
+    ) -> Option<Route> {
+        let prefix = self.timed(|| {
+            memo.prefix(
+                s as u32,
+                |t| {
+                    let r = ws.rec(t as usize);
+                    (r.parent != NONE).then(|| {
+                        let (cell, h, _) = unpack(r.parent as usize);
+                        let step = RouteStep {
+                            cell: cell as u32,
+                            start: h,
+                            prim: r.parent_prim,
+                        };
+                        (r.parent, step)
+                    })
+                },
+                |t| {
+                    ws.seeds
+                        .iter()
+                        .find(|(st, _)| *st == t)
+                        .and_then(|(_, c)| c.as_ref())
+                },
+                &self.fine_inputs(),
+                self.inp.start,
+            )
+        });
+        if candidate::verdict(prefix, then) == Some(false) {
+            return None;
+        }
+        let route = build();
+        self.clear(&route).then_some(route)
     }
 
     fn fine_check(&self, route: &Route) -> bool {
@@ -634,7 +678,8 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
         .rejoin
         .map(|old| super::rejoin::RejoinTable::new(old, inp, (st.x_m, st.y_m)))
         .unwrap_or_default();
-    let mut old_fails: Option<Vec<bool>> = None;
+    let mut suffix: Option<SuffixTable> = None;
+    let mut memo = PrefixMemo::default();
     let mut best = (d_start, NONE as usize);
     while let Some(Reverse((_, s32))) = ws.heap.pop() {
         let s = s32 as usize;
@@ -645,18 +690,18 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
         r.closed = true;
         let (cell, h, d) = unpack(s);
         if let (Some(old), Some(join)) = (inp.rejoin, rejoin.at(cell, h)) {
-            // The old route's own failures are found once, not by checking the
-            // whole route again at every join state (same verdicts).
-            let old_fails = old_fails.get_or_insert_with(|| ctx.local_failures_from(old));
+            // The old route's segments are checked once, not again at every join
+            // state (same verdicts).
+            let suffix = suffix
+                .get_or_insert_with(|| ctx.timed(|| SuffixTable::new(old, &ctx.fine_inputs())));
             let extra = join.cost_from(d, p);
-            if !old_fails[join.step] {
-                let route = ctx.route_via(ws, s, &old.steps[join.step..], old.tail.clone(), extra);
-                if ctx.clear(&route) {
-                    result.stop = SearchStop::Reached;
-                    result.route = Some(route);
-                    result.rejoined = true;
-                    return result;
-                }
+            let then = suffix.then(join.step);
+            let build = || ctx.route_via(ws, s, &old.steps[join.step..], old.tail.clone(), extra);
+            if let Some(route) = ctx.candidate(ws, &mut memo, s, then, build) {
+                result.stop = SearchStop::Reached;
+                result.route = Some(route);
+                result.rejoined = true;
+                return result;
             }
             result.rejected_candidates += 1;
         }
@@ -673,8 +718,12 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
             };
             for t in tails {
                 let (tail, cost) = t.map_or((None, 0.0), |(c, k)| (Some(c), k));
-                let route = ctx.route_to(ws, s, tail, cost);
-                if ctx.clear(&route) {
+                let then = match &tail {
+                    None => Then::Nothing,
+                    Some(c) => ctx.timed(|| Then::connection(c, &ctx.fine_inputs())),
+                };
+                let build = || ctx.route_to(ws, s, tail.clone(), cost);
+                if let Some(route) = ctx.candidate(ws, &mut memo, s, then, build) {
                     result.stop = SearchStop::Reached;
                     result.route = Some(route);
                     return result;
@@ -687,8 +736,8 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
                 .as_ref()
                 .is_none_or(|(fd, _)| dg <= fd - f64::from(geo.resolution_m))
         {
-            let route = ctx.route_to(ws, s, None, 0.0);
-            if ctx.clear(&route) {
+            let build = || ctx.route_to(ws, s, None, 0.0);
+            if let Some(route) = ctx.candidate(ws, &mut memo, s, Then::Nothing, build) {
                 if fallback.is_none() {
                     deadline = result.expansions.saturating_add(p.exact_goal_expansions);
                 }
@@ -729,6 +778,7 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
                 ws.recs.clear();
                 ws.heap.clear();
                 ws.seeds.clear();
+                memo.clear();
                 seed(&ctx, ws, start_cell, start_heading);
                 best = (d_start, NONE as usize);
                 result.expansions += 1;
