@@ -272,13 +272,7 @@ fn fine_walk<F: CostView + ?Sized>(
     let local = LocalCheck::new(field, inp.obstacles, inp.vehicle, inp.policy);
     let mut v = Violations::default();
     let requested = route.requested_start.map(|p| (p.x_m, p.y_m, p.psi_rad));
-    let segments: Vec<Segment<'_>> = route
-        .head
-        .iter()
-        .map(Segment::Connection)
-        .chain(route.steps.iter().map(Segment::Step))
-        .chain(route.tail.iter().map(Segment::Connection))
-        .collect();
+    let segments = segments(route);
     if segments.is_empty() {
         let first = route.samples.first().map(|s| (s.x_m, s.y_m, s.psi_rad));
         if let (Some(a), Some(b)) = (first, requested) {
@@ -325,6 +319,17 @@ fn fine_walk<F: CostView + ?Sized>(
         s_base += shape.len;
     }
     v
+}
+
+/// The segments of `route` in order: start connection, steps, final connection.
+pub(crate) fn segments(route: &Route) -> Vec<Segment<'_>> {
+    route
+        .head
+        .iter()
+        .map(Segment::Connection)
+        .chain(route.steps.iter().map(Segment::Step))
+        .chain(route.tail.iter().map(Segment::Connection))
+        .collect()
 }
 
 /// Whether segment end pose `end` joins the next segment's begin pose `begin`

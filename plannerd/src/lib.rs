@@ -43,6 +43,8 @@ mod reach;
 mod route;
 pub mod sim;
 mod speed;
+#[cfg(test)]
+mod test_map;
 
 pub use assess::{assess, AssessInputs, Assessment, Metrics};
 pub use baseline::astar_cost;

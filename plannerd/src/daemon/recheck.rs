@@ -292,49 +292,13 @@ pub(crate) fn route_feasible_after<F: CostView + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planner::Pose;
     use crate::PlannerParams;
-    use costd::{Compiler, Method};
-    use ipc_types::{cell_flags, increment_flags, MapCell, MapIncrementHeader};
     use proptest::prelude::*;
     use proptest::test_runner::{Config, TestRunner};
-    use std::sync::atomic::AtomicBool;
+    use terrain::Policy;
     use terrain::QueryField;
-    use terrain::{MapParams, Policy, SurfaceCatalogue, TerrainMap};
 
-    const W: u32 = 150;
-    const H: u32 = 80;
-
-    /// A 30 × 16 m map at 0.2 m: a gentle slope, and a few obstruction posts.
-    fn map() -> TerrainMap {
-        let g = GridGeometry::new(0.0, 0.0, 0.2, W, H).unwrap();
-        let mut m = TerrainMap::new(g, 1, MapParams::default()).unwrap();
-        let cells: Vec<MapCell> = (0..g.len())
-            .map(|k| {
-                let (i, j) = ((k as u32) % W, (k as u32) / W);
-                let post = (i % 37 == 20) && (j % 23 == 11);
-                let z = 0.01 * i as f32 + 0.004 * j as f32;
-                MapCell {
-                    z_support_m: z,
-                    z_upper_m: z + if post { 1.5 } else { 0.0 },
-                    confidence: 1.0,
-                    surface: 1,
-                    flags: cell_flags::GEOMETRY_OBSERVED
-                        | cell_flags::SURFACE_OBSERVED
-                        | if post { cell_flags::OBSTRUCTION } else { 0 },
-                    reserved: 0,
-                }
-            })
-            .collect();
-        let h = MapIncrementHeader {
-            flags: increment_flags::NEW_MAP,
-            patch_w: g.width,
-            patch_h: g.height,
-            ..m.header_template()
-        };
-        m.apply(&h, &cells).unwrap();
-        m
-    }
+    use crate::test_map::map;
 
     struct Fixture {
         planner: Planner,
@@ -348,16 +312,7 @@ mod tests {
     fn fixture() -> Fixture {
         let map = map();
         let vehicle = VehicleParams::default();
-        let field = Compiler::new(
-            &vehicle,
-            &Policy::default(),
-            Method::Vctp,
-            &SurfaceCatalogue::builtin(),
-            0.2,
-        )
-        .unwrap()
-        .full(&map)
-        .unwrap();
+        let field = crate::test_map::field(&map, &vehicle);
         let obstacles = Obstacles::from_map(&map);
         let mut planner = Planner::new(
             vehicle.clone(),
@@ -366,30 +321,11 @@ mod tests {
             0.2,
         )
         .unwrap();
-        let cancel = AtomicBool::new(false);
-        let mut routes = Vec::new();
-        let trips = [
-            ((7.8, 4.6, 0.0), (27.0, 13.0)),
-            ((7.8, 9.2, -0.4), (26.0, 3.0)),
-            ((15.0, 2.5, 1.2), (6.0, 13.0)),
-            ((22.6, 9.2, 3.1), (3.0, 4.6)),
-            ((15.2, 13.8, -1.5), (22.6, 4.6)),
-        ];
-        for ((x, y, psi), goal) in trips {
-            let start = Pose {
-                x_m: x,
-                y_m: y,
-                psi_rad: psi,
-            };
-            let r = planner
-                .plan(&field, &obstacles, start, goal, &cancel)
-                .unwrap();
-            if let Some(route) = r.route {
-                if planner.route_feasible(&route, &field, &obstacles) {
-                    routes.push(route);
-                }
-            }
-        }
+        let routes: Vec<Route> = crate::test_map::plan_trips(&mut planner, &field, &obstacles, 5)
+            .into_iter()
+            .map(|(_, route)| route)
+            .filter(|route| planner.route_feasible(route, &field, &obstacles))
+            .collect();
         assert!(routes.len() >= 3, "only {} clear routes", routes.len());
         Fixture {
             planner,

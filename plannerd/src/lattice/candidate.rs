@@ -16,7 +16,7 @@ use crate::field::CostView;
 use crate::lattice::Connector;
 use crate::planner::Pose;
 use crate::route::{Route, RouteStep};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 /// A body pose (x, y, ψ).
 type Pose3 = (f64, f64, f64);
@@ -62,16 +62,39 @@ pub(super) fn verdict(prefix: Prefix, then: Then) -> Option<bool> {
 }
 
 /// The memoised [`Prefix`] of the search's closed states (a closed state's parent no
-/// longer changes; cleared when the search restarts).
+/// longer changes; cleared when the search restarts), and the steps found failing
+/// the fine checker on their own.
 #[derive(Debug, Clone, Default)]
 pub(super) struct PrefixMemo {
     memo: HashMap<u32, Prefix>,
+    /// Steps that fail on their own, by `parent state · 8 + primitive index`: no
+    /// route through one passes (kept across a restart of the search).
+    bad_steps: HashSet<u64>,
+    /// Whether some state's path has failed (the search then checks every state it
+    /// expands: `lattice::search`).
+    failed: bool,
 }
 
 impl PrefixMemo {
-    /// Forgets every state (the search's records were cleared).
+    /// Forgets every state (the search's records were cleared); the failing steps
+    /// are kept.
     pub(super) fn clear(&mut self) {
         self.memo.clear();
+    }
+
+    /// Forgets state `t` (reopened: its path changes).
+    pub(super) fn forget(&mut self, t: u32) {
+        self.memo.remove(&t);
+    }
+
+    /// Whether some path has failed so far.
+    pub(super) fn any_failed(&self) -> bool {
+        self.failed
+    }
+
+    /// Whether the step of primitive `prim` from state `parent` fails on its own.
+    pub(super) fn bad_step(&self, parent: u32, prim: u8) -> bool {
+        !self.bad_steps.is_empty() && self.bad_steps.contains(&step_key(parent, prim))
     }
 
     /// The [`Prefix`] of closed state `s`, whose path is found through `parent`
@@ -93,7 +116,7 @@ impl PrefixMemo {
             }
             match parent(t) {
                 Some((p, step)) => {
-                    chain.push((t, step));
+                    chain.push((t, p, step));
                     t = p;
                 }
                 None => {
@@ -106,20 +129,38 @@ impl PrefixMemo {
                 }
             }
         };
-        for (t, step) in chain.into_iter().rev() {
+        for (t, p, step) in chain.into_iter().rev() {
             let seg = Segment::Step(&step);
             at = match at {
                 Prefix::Fail => Prefix::Fail,
-                Prefix::Empty => first(&seg, inp, start),
-                Prefix::Clear(end) => match check::segment_alone(&seg, inp) {
-                    Some(e) if check::joins(end, e.begin) => Prefix::Clear(e.end),
-                    _ => Prefix::Fail,
+                Prefix::Empty | Prefix::Clear(_) => match check::segment_alone(&seg, inp) {
+                    None => {
+                        self.bad_steps.insert(step_key(p, step.prim));
+                        Prefix::Fail
+                    }
+                    Some(e) => {
+                        let ok = match at {
+                            Prefix::Clear(end) => check::joins(end, e.begin),
+                            _ => check::starts_at(&seg, &e, Some(start), inp),
+                        };
+                        if ok {
+                            Prefix::Clear(e.end)
+                        } else {
+                            Prefix::Fail
+                        }
+                    }
                 },
             };
             self.memo.insert(t, at);
         }
+        self.failed |= at == Prefix::Fail;
         at
     }
+}
+
+/// The key of the step of primitive `prim` from state `parent`.
+fn step_key(parent: u32, prim: u8) -> u64 {
+    u64::from(parent) * 8 + u64::from(prim)
 }
 
 /// The [`Prefix`] of a path whose only segment is `seg`.
@@ -174,5 +215,153 @@ impl SuffixTable {
             return Then::Nothing;
         }
         Then::Chain(self.begin.get(k).copied().flatten())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check::Obstacles;
+    use crate::test_map::map;
+    use crate::{Planner, PlannerParams};
+    use terrain::{Policy, QueryField};
+
+    /// A planner, its field and obstacles, and planned routes rebuilt as the search
+    /// builds candidates (no speeds).
+    fn fixture() -> (Planner, QueryField, Obstacles, Vec<Route>) {
+        let map = map();
+        let vehicle = terrain::VehicleParams::default();
+        let field = crate::test_map::field(&map, &vehicle);
+        let obstacles = Obstacles::from_map(&map);
+        let params = PlannerParams {
+            shortcut_checks: 0,
+            ..PlannerParams::default()
+        };
+        let mut planner = Planner::new(vehicle, Policy::default(), params, 0.2).unwrap();
+        let g = *field.geometry();
+        let routes: Vec<Route> = crate::test_map::plan_trips(&mut planner, &field, &obstacles, 3)
+            .into_iter()
+            .map(|(start, r)| {
+                Route::assemble(r.head, r.steps, r.tail, planner.primitive_set(), &g, 0.0)
+                    .with_requested_start(start)
+            })
+            .collect();
+        assert!(routes.len() >= 2, "only {} routes", routes.len());
+        (planner, field, obstacles, routes)
+    }
+
+    fn inputs<'a>(
+        p: &'a Planner,
+        f: &'a QueryField,
+        o: &'a Obstacles,
+    ) -> FineInputs<'a, QueryField> {
+        FineInputs {
+            prims: p.primitive_set(),
+            field: f,
+            obstacles: o,
+            vehicle: p.vehicle(),
+            policy: p.policy(),
+            spacing_m: p.params().check_spacing_m,
+            angle_rad: p.params().check_angle_rad,
+        }
+    }
+
+    /// The verdict from the segments alone, their joins and the start.
+    fn by_segments(r: &Route, inp: &FineInputs<'_, QueryField>) -> bool {
+        let mut prev: Option<SegmentEnds> = None;
+        for seg in &check::segments(r) {
+            let Some(e) = check::segment_alone(seg, inp) else {
+                return false;
+            };
+            let ok = match prev {
+                None => check::starts_at(seg, &e, r.requested_start, inp),
+                Some(p) => check::joins(p.end, e.begin),
+            };
+            if !ok {
+                return false;
+            }
+            prev = Some(e);
+        }
+        true
+    }
+
+    #[test]
+    fn the_segment_verdicts_are_the_fine_checkers_on_routes_without_speeds() {
+        let (p, f, o, routes) = fixture();
+        let inp = inputs(&p, &f, &o);
+        let post = f.geometry().index(20, 11) as u32;
+        let (mut clear, mut failed) = (0, 0);
+        for r in &routes {
+            let mut variants = vec![r.clone()];
+            for k in [0, r.steps.len() / 2, r.steps.len().saturating_sub(1)] {
+                if k < r.steps.len() {
+                    let mut shifted = r.clone();
+                    shifted.steps[k].cell += 1;
+                    variants.push(shifted);
+                    let mut onto = r.clone();
+                    onto.steps[k].cell = post;
+                    variants.push(onto);
+                }
+            }
+            let mut moved = r.clone();
+            if let Some(s) = moved.requested_start.as_mut() {
+                s.x_m += 0.5;
+            }
+            variants.push(moved);
+            for v in &variants {
+                let whole = check::fine_clear(v, &inp);
+                assert_eq!(by_segments(v, &inp), whole);
+                if whole {
+                    clear += 1;
+                } else {
+                    failed += 1;
+                }
+            }
+        }
+        assert!(clear >= 2 && failed >= 4, "clear {clear}, failed {failed}");
+    }
+
+    #[test]
+    fn a_step_failing_alone_is_remembered_and_fails_every_path_below_it() {
+        let (p, f, o, routes) = fixture();
+        let inp = inputs(&p, &f, &o);
+        let r = routes.iter().find(|r| r.steps.len() >= 4).unwrap();
+        let start = r.requested_start.unwrap();
+        // States 100 + k: the path of k steps (state 100 is the seed).
+        let path = |steps: Vec<RouteStep>| {
+            move |t: u32| (t > 100).then(|| (t - 1, steps[(t - 101) as usize]))
+        };
+        let head = |_: u32| r.head.as_ref();
+        let n = r.steps.len() as u32;
+        let mut memo = PrefixMemo::default();
+        let end = memo.prefix(100 + n, path(r.steps.clone()), head, &inp, start);
+        assert!(matches!(end, Prefix::Clear(_)), "{end:?}");
+        assert!(!memo.any_failed());
+        // The third step moved onto a post: it fails alone.
+        let mut bad = r.steps.clone();
+        bad[2].cell = f.geometry().index(20, 11) as u32;
+        let mut memo = PrefixMemo::default();
+        assert_eq!(
+            memo.prefix(100 + n, path(bad.clone()), head, &inp, start),
+            Prefix::Fail
+        );
+        assert!(memo.any_failed());
+        assert!(memo.bad_step(102, bad[2].prim));
+        assert!(!memo.bad_step(101, bad[1].prim));
+        assert!(matches!(
+            memo.prefix(102, path(bad.clone()), head, &inp, start),
+            Prefix::Clear(_)
+        ));
+        assert_eq!(verdict(Prefix::Fail, Then::Nothing), Some(false));
+        // A reopened state is forgotten and judged again on its new path.
+        assert_eq!(
+            memo.prefix(103, path(r.steps.clone()), head, &inp, start),
+            Prefix::Fail
+        );
+        memo.forget(103);
+        assert!(matches!(
+            memo.prefix(103, path(r.steps.clone()), head, &inp, start),
+            Prefix::Clear(_)
+        ));
     }
 }

@@ -9,7 +9,7 @@
 //! checker passes it whole, else the search resumes within its budget. The rules in
 //! full: docs/design.md §6, "The lattice search's rules".
 
-use super::candidate::{self, PrefixMemo, SuffixTable, Then};
+use super::candidate::{self, Prefix, PrefixMemo, SuffixTable, Then};
 use crate::check::{self, Obstacles};
 use crate::dstar::{DStarLite, DStarStop, EdgeCosts};
 use crate::field::CostView;
@@ -331,7 +331,17 @@ impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
         then: Then,
         build: impl FnOnce() -> Route,
     ) -> Option<Route> {
-        let prefix = self.timed(|| {
+        let prefix = self.prefix(ws, memo, s);
+        if candidate::verdict(prefix, then) == Some(false) {
+            return None;
+        }
+        let route = build();
+        self.clear(&route).then_some(route)
+    }
+
+    /// The memoised verdict on the path to closed state `s`, timed as a check.
+    fn prefix(&self, ws: &Workspace, memo: &mut PrefixMemo, s: usize) -> Prefix {
+        self.timed(|| {
             memo.prefix(
                 s as u32,
                 |t| {
@@ -355,12 +365,7 @@ impl<E: EdgeCosts, F: CostView + ?Sized> Ctx<'_, '_, E, F> {
                 &self.fine_inputs(),
                 self.inp.start,
             )
-        });
-        if candidate::verdict(prefix, then) == Some(false) {
-            return None;
-        }
-        let route = build();
-        self.clear(&route).then_some(route)
+        })
     }
 
     fn fine_check(&self, route: &Route) -> bool {
@@ -795,6 +800,11 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
             result.phases += 1;
         }
         result.expansions += 1;
+        // Once a path has failed the fine checker, every expanded state's path is
+        // checked (memoised): a failing one has no passing route below it.
+        if memo.any_failed() && ctx.prefix(ws, &mut memo, s) == Prefix::Fail {
+            continue;
+        }
         let gs = ws.rec(s).g;
         let (ci, cj) = (cell as i64 % w, cell as i64 / w);
         for (k, prim) in inp.prims.from_heading(h).iter().enumerate() {
@@ -804,8 +814,17 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
             }
             let end_cell = (ej * w + ei) as usize;
             let t = state(end_cell, prim.end, prim.dir);
-            let rt = ws.rec(t);
+            let mut rt = ws.rec(t);
             if rt.closed {
+                // A state closed through a failing path is reopened.
+                if !memo.any_failed() || ctx.prefix(ws, &mut memo, t) != Prefix::Fail {
+                    continue;
+                }
+                memo.forget(t as u32);
+                *ws.rec_mut(t) = UNTOUCHED;
+                rt = UNTOUCHED;
+            }
+            if memo.bad_step(s as u32, k as u8) {
                 continue;
             }
             let Some(kint) = check::primitive_k_integral(inp.field, prim, ci, cj) else {
