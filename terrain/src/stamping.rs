@@ -5,6 +5,7 @@
 //! for every changed cell and the cells within two of it, never skipped by
 //! selective evaluation.
 
+use crate::grid::GridGeometry;
 use crate::map::TerrainMap;
 use ipc_types::cell_flags;
 
@@ -107,26 +108,73 @@ pub fn restamp_all(map: &mut TerrainMap) -> Vec<u32> {
 /// cells whose state flipped.
 pub fn restamp_around(map: &mut TerrainMap, changed: &[u32]) -> Vec<u32> {
     let g = *map.geometry();
-    let mut todo: Vec<u32> = Vec::with_capacity(changed.len() * 5);
+    let mut flipped = Vec::new();
+    for_cells_within_two(&g, changed, |i, j| restamp(map, i, j, &mut flipped));
+    flipped
+}
+
+/// Calls `f(i, j)` once for every cell within two (Chebyshev) of a cell of
+/// `changed`, in increasing index order. Dense sets (the neighbourhoods fill an
+/// eighth or more of their bounding box, e.g. a survey's whole-grid publish) are
+/// marked in a mask over that box; sparse ones are listed, sorted and deduplicated.
+/// Either way the same cells in the same order, without 25 entries per changed
+/// cell held at once for a dense set.
+fn for_cells_within_two(g: &GridGeometry, changed: &[u32], mut f: impl FnMut(u32, u32)) {
+    let Some((i0, j0, i1, j1)) = within_two_box(g, changed) else {
+        return;
+    };
+    let (w, h) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
+    let neighbourhoods = changed.len().saturating_mul(25);
+    if neighbourhoods.saturating_mul(8) >= w.saturating_mul(h) {
+        let mut mask = vec![false; w * h];
+        for &c in changed {
+            let (i, j) = g.cell_of(c as usize);
+            let (a0, a1) = (i.saturating_sub(2).max(i0), (i + 2).min(i1));
+            for jj in j.saturating_sub(2).max(j0)..=(j + 2).min(j1) {
+                let row = (jj - j0) as usize * w;
+                mask[row + (a0 - i0) as usize..=row + (a1 - i0) as usize].fill(true);
+            }
+        }
+        for (k, _) in mask.iter().enumerate().filter(|(_, m)| **m) {
+            f(i0 + (k % w) as u32, j0 + (k / w) as u32);
+        }
+        return;
+    }
+    let mut todo: Vec<u32> = Vec::with_capacity(neighbourhoods);
     for &c in changed {
         let (i, j) = g.cell_of(c as usize);
-        for dj in -2i64..=2 {
-            for di in -2i64..=2 {
-                let (ni, nj) = (i64::from(i) + di, i64::from(j) + dj);
-                if g.contains(ni, nj) {
-                    todo.push(g.index(ni as u32, nj as u32) as u32);
-                }
+        for jj in j.saturating_sub(2)..=(j + 2).min(j1) {
+            for ii in i.saturating_sub(2)..=(i + 2).min(i1) {
+                todo.push(g.index(ii, jj) as u32);
             }
         }
     }
     todo.sort_unstable();
     todo.dedup();
-    let mut flipped = Vec::new();
     for c in todo {
         let (i, j) = g.cell_of(c as usize);
-        restamp(map, i, j, &mut flipped);
+        f(i, j);
     }
-    flipped
+}
+
+/// The box (i0, j0, i1, j1), inclusive, of the cells within two of `changed`,
+/// clipped to the grid; `None` when `changed` is empty.
+fn within_two_box(g: &GridGeometry, changed: &[u32]) -> Option<(u32, u32, u32, u32)> {
+    let mut bb: Option<(u32, u32, u32, u32)> = None;
+    for &c in changed {
+        let (i, j) = g.cell_of(c as usize);
+        bb = Some(match bb {
+            None => (i, j, i, j),
+            Some((a, b, c2, d)) => (a.min(i), b.min(j), c2.max(i), d.max(j)),
+        });
+    }
+    let (i0, j0, i1, j1) = bb?;
+    Some((
+        i0.saturating_sub(2),
+        j0.saturating_sub(2),
+        (i1 + 2).min(g.width - 1),
+        (j1 + 2).min(g.height - 1),
+    ))
 }
 
 fn restamp(map: &mut TerrainMap, i: u32, j: u32, flipped: &mut Vec<u32>) {
@@ -135,5 +183,59 @@ fn restamp(map: &mut TerrainMap, i: u32, j: u32, flipped: &mut Vec<u32>) {
     if now != map.obstruction()[index] {
         map.set_obstruction(index, now);
         flipped.push(index as u32);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The cells within two of `changed`, by brute force over the grid.
+    fn naive(g: &GridGeometry, changed: &[u32]) -> Vec<(u32, u32)> {
+        let near: Vec<(u32, u32)> = changed.iter().map(|&c| g.cell_of(c as usize)).collect();
+        let mut out = Vec::new();
+        for j in 0..g.height {
+            for i in 0..g.width {
+                if near
+                    .iter()
+                    .any(|&(a, b)| a.abs_diff(i) <= 2 && b.abs_diff(j) <= 2)
+                {
+                    out.push((i, j));
+                }
+            }
+        }
+        out
+    }
+
+    proptest! {
+        /// Dense sets (the mask) and sparse ones (the sorted list) visit exactly
+        /// the cells within two of a changed cell, once each, in index order.
+        #[test]
+        fn within_two_visits_each_neighbour_once_in_order(
+            w in 1u32..40, h in 1u32..40,
+            picks in proptest::collection::vec(any::<u32>(), 0..60),
+        ) {
+            let g = GridGeometry::new(0.0, 0.0, 0.2, w, h).unwrap();
+            let mut changed: Vec<u32> = picks.iter().map(|p| p % (w * h)).collect();
+            changed.sort_unstable();
+            changed.dedup();
+            let mut seen = Vec::new();
+            for_cells_within_two(&g, &changed, |i, j| seen.push((i, j)));
+            prop_assert_eq!(seen, naive(&g, &changed));
+        }
+    }
+
+    #[test]
+    fn far_apart_cells_take_the_sparse_path_and_visit_their_neighbourhoods() {
+        let g = GridGeometry::new(0.0, 0.0, 0.2, 100, 100).unwrap();
+        let changed = [g.index(0, 0) as u32, g.index(99, 99) as u32];
+        let (i0, j0, i1, j1) = within_two_box(&g, &changed).unwrap();
+        let area = ((i1 - i0 + 1) * (j1 - j0 + 1)) as usize;
+        assert!(changed.len() * 25 * 8 < area, "the sparse path");
+        let mut seen = Vec::new();
+        for_cells_within_two(&g, &changed, |i, j| seen.push((i, j)));
+        assert_eq!(seen.len(), 18);
+        assert_eq!(seen, naive(&g, &changed));
     }
 }

@@ -21,6 +21,7 @@ pub mod params;
 mod plane;
 pub mod point;
 pub mod surface;
+mod tin;
 
 pub use bins::BinCounts;
 pub use cell::CellAccumulator;
@@ -32,6 +33,7 @@ pub use surface::{CellRect, CellSupport, Surface, SurfaceParams};
 
 use bins::Bins;
 use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
+use rayon::prelude::*;
 use terrain::grid::GridGeometry;
 use terrain::increment::Increment;
 use terrain::map::{ChangeSet, MapParams, TerrainMap};
@@ -284,11 +286,17 @@ impl Fusion {
     /// onto the map; the change set is that of the whole grid. No increment is
     /// produced (take [`Self::snapshot`]).
     pub fn publish_all(&mut self) -> Result<ChangeSet, FusionError> {
-        let g = *self.map.geometry();
-        let mut updates: Vec<(u32, MapCell)> = region_cells(&g, CellRect::all(&g))
-            .map(|c| (c, self.finalized(c as usize)))
-            .filter(|(_, cell)| cell.flags != 0)
-            .collect();
+        let cells = self.map.geometry().len() as u32;
+        let this = &*self;
+        let mut updates: Vec<(u32, MapCell)> = {
+            let _s = tracing::trace_span!("finalize").entered();
+            (0..cells)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map(|c| (c, this.finalized(c as usize)))
+                .filter(|(_, cell)| cell.flags != 0)
+                .collect()
+        };
         if let Some(fill) = self.params.start_fill {
             let filled =
                 fill::fill_start_patch(&fill, &self.params, &self.bins, self.map.geometry());

@@ -7,6 +7,7 @@
 
 use super::bins::Bins;
 use super::params::FusionParams;
+use super::tin;
 use terrain::GridGeometry;
 
 /// Parameters of the support-surface model. Units in the names.
@@ -178,19 +179,19 @@ impl Surface {
         let mut pts: Vec<delaunator::Point> = Vec::new();
         let mut zs: Vec<f64> = Vec::new();
         let mut own: Vec<(usize, usize)> = Vec::new();
-        // Accepted candidates by local cell: (x, y, z), m.
-        let mut accepted: Vec<Option<(f64, f64, f64)>> = vec![None; w * h];
-        for (local, c) in cand.iter().enumerate() {
-            let Some((z, dx, dy)) = *c else { continue };
+        // From here on `cand` holds the accepted candidates only.
+        for (local, c) in cand.iter_mut().enumerate() {
+            let Some((z, _, _)) = *c else { continue };
             if f64::from(z) > f64::from(cone[local]) + sp.body_band_m {
+                *c = None;
                 continue;
             }
             let (i, j) = (from.i0 + (local % w) as u32, from.j0 + (local / w) as u32);
-            let (cx, cy) = g.cell_center(i, j);
-            let (x, y) = (cx + f64::from(dx), cy + f64::from(dy));
+            let Some((x, y, z)) = candidate_xyz(*c, g, i, j) else {
+                continue;
+            };
             pts.push(delaunator::Point { x, y });
-            zs.push(f64::from(z));
-            accepted[local] = Some((x, y, f64::from(z)));
+            zs.push(z);
             if region.contains(i, j) {
                 own.push((g.index(i, j), local));
             }
@@ -206,11 +207,30 @@ impl Surface {
             }
         }
         if pts.len() >= 3 {
-            let tin = delaunator::triangulate(&pts);
-            for t in tin.triangles.chunks_exact(3) {
-                let v = [t[0], t[1], t[2]];
-                self.rasterize(g, region, sp.max_edge_m, &pts, &zs, v);
-            }
+            let tin = {
+                let _s = tracing::trace_span!("triangulate", points = pts.len()).entered();
+                delaunator::triangulate(&pts)
+            };
+            let rows = region.j0 as usize * g.width as usize..region.j1 as usize * g.width as usize;
+            let layers = tin::Layers {
+                z_m: &mut self.z_m[rows.clone()],
+                gx: &mut self.gx[rows.clone()],
+                gy: &mut self.gy[rows.clone()],
+                confidence: &mut self.confidence[rows],
+            };
+            let tin = tin::Tin {
+                pts: &pts,
+                zs: &zs,
+                triangles: &tin.triangles,
+            };
+            tin::rasterize(
+                g,
+                region,
+                sp.max_edge_m,
+                &tin,
+                layers,
+                tin::PARALLEL_MIN_CELLS,
+            );
         }
         // A cell's own candidate: full confidence. Outside every valid triangle
         // (the edge of the data) the support is a least-squares plane through the
@@ -220,7 +240,7 @@ impl Surface {
             if !self.z_m[k].is_finite() {
                 let (i, j) = g.cell_of(k);
                 let (cx, cy) = g.cell_center(i, j);
-                let near = window(&accepted, w, h, local, 2);
+                let near = window(&cand, g, from, local, 2);
                 match super::plane::fit(&near, (cx, cy)) {
                     Some((z, gx, gy)) => {
                         self.z_m[k] = z as f32;
@@ -228,76 +248,12 @@ impl Surface {
                         self.gy[k] = gy as f32;
                     }
                     None => {
-                        self.z_m[k] = accepted[local].map_or(f32::NAN, |c| c.2 as f32);
+                        self.z_m[k] = cand[local].map_or(f32::NAN, |c| c.0);
                     }
                 }
             }
             self.confidence[k] = 1.0;
             self.own[k] = true;
-        }
-    }
-
-    fn rasterize(
-        &mut self,
-        g: &GridGeometry,
-        region: CellRect,
-        max_edge_m: f64,
-        pts: &[delaunator::Point],
-        zs: &[f64],
-        v: [usize; 3],
-    ) {
-        let [a, b, c] = v.map(|k| (pts[k].x, pts[k].y, zs[k]));
-        let d2 = |p: (f64, f64, f64), q: (f64, f64, f64)| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2);
-        let e2 = max_edge_m * max_edge_m;
-        if d2(a, b) > e2 || d2(b, c) > e2 || d2(c, a) > e2 {
-            return;
-        }
-        // Plane through the three vertices: z = a.z + gx·(x − a.x) + gy·(y − a.y).
-        let (ux, uy, uz) = (b.0 - a.0, b.1 - a.1, b.2 - a.2);
-        let (vx, vy, vz) = (c.0 - a.0, c.1 - a.1, c.2 - a.2);
-        let det = ux * vy - uy * vx;
-        if det.abs() <= 1e-12 * (e2 + 1e-12) {
-            return; // degenerate (collinear)
-        }
-        let gx = (uz * vy - vz * uy) / det;
-        let gy = (ux * vz - vx * uz) / det;
-        let res = f64::from(g.resolution_m);
-        let cols = |lo: f64, hi: f64, origin: f64, n0: u32, n1: u32| {
-            let first = ((lo - origin) / res - 0.5).ceil().max(f64::from(n0));
-            let last = ((hi - origin) / res - 0.5).floor().min(f64::from(n1) - 1.0);
-            (first, last)
-        };
-        let (xlo, xhi) = (a.0.min(b.0).min(c.0), a.0.max(b.0).max(c.0));
-        let (ylo, yhi) = (a.1.min(b.1).min(c.1), a.1.max(b.1).max(c.1));
-        let (i_first, i_last) = cols(xlo, xhi, g.origin_x_m, region.i0, region.i1);
-        let (j_first, j_last) = cols(ylo, yhi, g.origin_y_m, region.j0, region.j1);
-        if i_first > i_last || j_first > j_last {
-            return;
-        }
-        let eps = 1e-9 * det.abs();
-        for j in (j_first as u32)..=(j_last as u32) {
-            for i in (i_first as u32)..=(i_last as u32) {
-                let (x, y) = g.cell_center(i, j);
-                // Barycentric coordinates (inclusive edges).
-                let (px, py) = (x - a.0, y - a.1);
-                let s = (px * vy - py * vx) / det;
-                let t = (ux * py - uy * px) / det;
-                if s < -eps || t < -eps || s + t > 1.0 + eps {
-                    continue;
-                }
-                let k = g.index(i, j);
-                if self.z_m[k].is_finite() {
-                    continue; // on a shared edge: the first triangle's value (the TIN is continuous)
-                }
-                let z = a.2 + gx * px + gy * py;
-                let near = d2((x, y, 0.0), a)
-                    .min(d2((x, y, 0.0), b))
-                    .min(d2((x, y, 0.0), c));
-                self.z_m[k] = z as f32;
-                self.gx[k] = gx as f32;
-                self.gy[k] = gy as f32;
-                self.confidence[k] = (1.0 - near.sqrt() / max_edge_m).clamp(0.0, 1.0) as f32;
-            }
         }
     }
 }
@@ -359,20 +315,35 @@ fn cone_floor(
     e
 }
 
-/// The accepted candidates of the cells within `r` cells of local cell `local`.
+/// The accepted candidate `c` of cell (i, j) as a point (x, y, z), m.
+fn candidate_xyz(
+    c: Option<(f32, f32, f32)>,
+    g: &GridGeometry,
+    i: u32,
+    j: u32,
+) -> Option<(f64, f64, f64)> {
+    let (z, dx, dy) = c?;
+    let (cx, cy) = g.cell_center(i, j);
+    Some((cx + f64::from(dx), cy + f64::from(dy), f64::from(z)))
+}
+
+/// The accepted candidates (`cand`, row-major over `from`) of the cells within
+/// `r` cells of local cell `local`, as points.
 fn window(
-    accepted: &[Option<(f64, f64, f64)>],
-    w: usize,
-    h: usize,
+    cand: &[Option<(f32, f32, f32)>],
+    g: &GridGeometry,
+    from: CellRect,
     local: usize,
     r: usize,
 ) -> Vec<(f64, f64, f64)> {
+    let (w, h) = ((from.i1 - from.i0) as usize, (from.j1 - from.j0) as usize);
     let (x, y) = (local % w, local / w);
     let mut out = Vec::new();
     for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
         for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
-            if let Some(c) = accepted[yy * w + xx] {
-                out.push(c);
+            let (i, j) = (from.i0 + xx as u32, from.j0 + yy as u32);
+            if let Some(p) = candidate_xyz(cand[yy * w + xx], g, i, j) {
+                out.push(p);
             }
         }
     }
