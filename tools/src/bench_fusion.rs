@@ -6,7 +6,7 @@
 use super::bench::{median_ms, Machine};
 use anyhow::Result;
 use clap::Args as ClapArgs;
-use mapper::fusion::{Fusion, FusionParams, Point, PointLabel};
+use mapper::fusion::{Fusion, FusionParams, Point, PointLabel, PublishDeadband, SurfaceParams};
 use serde::Serialize;
 use std::time::Instant;
 use terrain::scenario::{surface_ids, SplitMix64};
@@ -28,6 +28,11 @@ pub struct Args {
     /// `vctp/sensor/points`): scan → increment latency and lock-step points/s.
     #[arg(long)]
     pub live: bool,
+    /// Support model: `surface` (what the live mapper runs: the TIN support
+    /// surface, docs/design.md §12.2, and the live publish deadband) or `cell`
+    /// (per-cell support, exact publishing).
+    #[arg(long, default_value = "surface", value_parser = ["surface", "cell"])]
+    pub support: String,
 }
 
 #[derive(Serialize)]
@@ -35,6 +40,7 @@ struct Report {
     bench: &'static str,
     machine: Machine,
     threads: usize,
+    support: String,
     grid: String,
     scans: usize,
     points_per_scan: usize,
@@ -87,7 +93,12 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         return super::bench_fusion_live::run(args.scans, args.json);
     }
     let g = GridGeometry::new(0.0, 0.0, 0.2, 500, 500)?;
-    let mut fusion = Fusion::new(g, 1, FusionParams::default())?;
+    let mut params = FusionParams::default();
+    if args.support == "surface" {
+        params.surface = Some(SurfaceParams::default());
+        params.publish_deadband = PublishDeadband::LIVE;
+    }
+    let mut fusion = Fusion::new(g, 1, params)?;
     let mut rng = SplitMix64::new(42);
     // The sensor drives along y = 50 from x = 30 at 1 m per scan.
     let scans: Vec<Vec<Point>> = (0..args.scans)
@@ -109,6 +120,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         bench: "fusion",
         machine: Machine::detect(),
         threads: rayon::current_num_threads(),
+        support: args.support.clone(),
         grid: format!("{}×{} cells @ {} m", g.width, g.height, g.resolution_m),
         scans: args.scans,
         points_per_scan: per_scan,
@@ -122,8 +134,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     };
     if !args.json {
         println!(
-            "fusion benchmark ({} threads, {})",
-            report.threads, report.machine.cpu
+            "fusion benchmark ({} threads, {} support, {})",
+            report.threads, report.support, report.machine.cpu
         );
         println!(
             "  {} scans × {} returns onto {}",
