@@ -104,6 +104,54 @@ fn cells_over(map: &TerrainMap, x0: f64, y0: f64, side: f64) -> Vec<usize> {
 
 const RESOLUTIONS_M: [f64; 4] = [0.2, 0.5, 1.0, 2.0];
 
+/// Random batches on one grid: each a disc of returns (radius 0.5–4 m) at a
+/// random place over a bumpy slope with a 0.5 m box, noisy.
+fn disc_batches(seed: u64, batches: usize) -> Vec<Vec<Point>> {
+    let mut rng = Rng(seed | 1);
+    let ground = |x: f64, y: f64| {
+        let bump = 0.15 * (0.9 * x).sin() * (0.7 * y).cos();
+        let in_box = (5.0..6.5).contains(&x) && (4.0..5.0).contains(&y);
+        0.08 * x + 0.03 * y + bump + if in_box { 0.5 } else { 0.0 }
+    };
+    (0..batches)
+        .map(|_| {
+            let (cx, cy) = (1.0 + 10.0 * rng.unit(), 1.0 + 10.0 * rng.unit());
+            let r = 0.5 + 3.5 * rng.unit();
+            let n = 200 + (rng.unit() * 600.0) as usize;
+            (0..n)
+                .map(|_| {
+                    let (a, d) = (std::f64::consts::TAU * rng.unit(), r * rng.unit().sqrt());
+                    let (x, y) = (cx + d * a.cos(), cy + d * a.sin());
+                    Point::new(x, y, ground(x, y) + 0.01 * (rng.unit() - 0.5))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Live fusion re-finalizes only the cells whose returns or support changed;
+    /// after every batch the published map still holds, within the map's change
+    /// tolerance, what finalizing every cell afresh gives (exact publishing).
+    #[test]
+    fn the_published_map_is_every_cell_finalized_afresh(seed in any::<u64>()) {
+        let g = GridGeometry::new(0.0, 0.0, 0.25, 48, 48).unwrap();
+        let mut f = Fusion::new(g, 1, surface_params(0.25)).unwrap();
+        for (k, batch) in disc_batches(seed, 6).iter().enumerate() {
+            f.add_batch(batch, k as u64 + 1).unwrap();
+            let mut header = f.snapshot(0).header;
+            header.flags = 0;
+            let fresh: Vec<_> = (0..g.len()).map(|c| f.finalized(c)).collect();
+            let mut map = f.map().clone();
+            let changes = map.apply(&header, &fresh).unwrap();
+            prop_assert!(changes.cells.is_empty(), "batch {}: {} cells stale, e.g. {:?}",
+                k, changes.cells.len(), changes.cells.first());
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
 

@@ -181,8 +181,9 @@ impl Fusion {
                         stats,
                     });
                 };
+                let mut moved = Vec::new();
                 if let Some(surface) = self.surface.as_mut() {
-                    surface.rebuild(&self.bins, &self.params, &sp, &g, region);
+                    moved = surface.rebuild(&self.bins, &self.params, &sp, &g, region);
                     let _s = tracing::trace_span!("classify").entered();
                     stats.overhead = self.bins.classify(
                         points,
@@ -192,8 +193,12 @@ impl Fusion {
                         parallel,
                     );
                 }
+                // Only the cells whose inputs changed: the returns (touched) or
+                // the support (moved); any other cell of the region would
+                // finalize to the value it had, already published or within the
+                // deadband of it.
                 let _s = tracing::trace_span!("finalize").entered();
-                region_cells(&g, region)
+                merge_sorted(&touched, &moved)
                     .map(|c| (c, self.finalized(c as usize)))
                     .collect()
             }
@@ -219,8 +224,10 @@ impl Fusion {
     }
 
     /// The map cell of `index` from the accumulated returns (and the support
-    /// surface, in that model), without the start patch.
-    fn finalized(&self, index: usize) -> MapCell {
+    /// surface, in that model), without the start patch: what publishing would
+    /// send for it now. The published map holds it, within the map's change
+    /// tolerance (and the publish deadband, if any), for every cell.
+    pub fn finalized(&self, index: usize) -> MapCell {
         let acc = self.bins.get(index);
         match &self.surface {
             None => acc.map_or(MapCell::UNOBSERVED, |a| a.finalize(&self.params)),
@@ -262,7 +269,7 @@ impl Fusion {
     pub fn build_surface(&mut self) {
         let g = *self.map.geometry();
         if let (Some(sp), Some(surface)) = (self.params.surface, self.surface.as_mut()) {
-            surface.rebuild(&self.bins, &self.params, &sp, &g, CellRect::all(&g));
+            let _moved = surface.rebuild(&self.bins, &self.params, &sp, &g, CellRect::all(&g));
         }
     }
 
@@ -424,9 +431,20 @@ fn touched_region(g: &GridGeometry, touched: &[u32], max_edge_m: f64) -> Option<
     )
 }
 
-/// The cells of `r`, row-major (sorted).
-fn region_cells(g: &GridGeometry, r: CellRect) -> impl Iterator<Item = u32> + '_ {
-    (r.j0..r.j1).flat_map(move |j| (r.i0..r.i1).map(move |i| g.index(i, j) as u32))
+/// The union of two sorted, duplicate-free cell lists, sorted.
+fn merge_sorted<'a>(a: &'a [u32], b: &'a [u32]) -> impl Iterator<Item = u32> + 'a {
+    let (mut x, mut y) = (a.iter().peekable(), b.iter().peekable());
+    std::iter::from_fn(move || match (x.peek(), y.peek()) {
+        (Some(&&p), Some(&&q)) if p == q => {
+            x.next();
+            y.next()
+        }
+        (Some(&&p), Some(&&q)) if p < q => x.next(),
+        (Some(_), Some(_)) | (None, Some(_)) => y.next(),
+        (Some(_), None) => x.next(),
+        (None, None) => None,
+    })
+    .copied()
 }
 
 fn bounding_rect(g: &GridGeometry, cells: impl Iterator<Item = u32>) -> Option<Rect> {

@@ -99,6 +99,16 @@ pub struct Surface {
     gy: Vec<f32>,
     confidence: Vec<f32>,
     own: Vec<bool>,
+    /// The region's support before a rebuild (kept to reuse its allocation).
+    scratch: Vec<SupportBits>,
+}
+
+/// Height, gradient and confidence bits and ownership of one cell's support.
+type SupportBits = (u32, u32, u32, u32, bool);
+
+/// The cell indices of `r`, row-major (increasing).
+fn region_indices(g: &GridGeometry, r: CellRect) -> impl Iterator<Item = usize> + '_ {
+    (r.j0..r.j1).flat_map(move |j| (r.i0..r.i1).map(move |i| g.index(i, j)))
 }
 
 /// The support of one cell.
@@ -126,6 +136,7 @@ impl Surface {
             gy: vec![0.0; n],
             confidence: vec![0.0; n],
             own: vec![false; n],
+            scratch: Vec::new(),
         }
     }
 
@@ -150,7 +161,8 @@ impl Surface {
 
     /// Recomputes the support of the cells of `region` from the ground candidates
     /// of the cells within `max_edge_m` of it (the TIN there), leaving the other
-    /// cells as they are.
+    /// cells as they are; returns the cells of `region` whose support changed (any
+    /// bit of height, gradient, confidence or ownership), in index order.
     pub fn rebuild(
         &mut self,
         bins: &Bins,
@@ -158,8 +170,41 @@ impl Surface {
         sp: &SurfaceParams,
         g: &GridGeometry,
         region: CellRect,
-    ) {
+    ) -> Vec<u32> {
         let _span = tracing::trace_span!("support_surface").entered();
+        let mut before = std::mem::take(&mut self.scratch);
+        before.clear();
+        before.extend(region_indices(g, region).map(|k| self.bits(k)));
+        self.compute(bins, p, sp, g, region);
+        let changed = region_indices(g, region)
+            .zip(&before)
+            .filter(|(k, old)| self.bits(*k) != **old)
+            .map(|(k, _)| k as u32)
+            .collect();
+        self.scratch = before;
+        changed
+    }
+
+    /// The support of cell `k` as bits, to tell a change.
+    fn bits(&self, k: usize) -> SupportBits {
+        (
+            self.z_m[k].to_bits(),
+            self.gx[k].to_bits(),
+            self.gy[k].to_bits(),
+            self.confidence[k].to_bits(),
+            self.own[k],
+        )
+    }
+
+    /// [`Self::rebuild`] without the change list.
+    fn compute(
+        &mut self,
+        bins: &Bins,
+        p: &FusionParams,
+        sp: &SurfaceParams,
+        g: &GridGeometry,
+        region: CellRect,
+    ) {
         let res = f64::from(g.resolution_m);
         let from = region.grown(edge_margin_cells(sp.max_edge_m, g), g);
         // One ground candidate per cell with enough returns, row-major, unless it
