@@ -175,7 +175,7 @@ impl Surface {
         let mut before = std::mem::take(&mut self.scratch);
         before.clear();
         before.extend(region_indices(g, region).map(|k| self.bits(k)));
-        self.compute(bins, p, sp, g, region);
+        self.compute(bins, (p, sp), g, region);
         let changed = region_indices(g, region)
             .zip(&before)
             .filter(|(k, old)| self.bits(*k) != **old)
@@ -196,15 +196,16 @@ impl Surface {
         )
     }
 
-    /// [`Self::rebuild`] without the change list.
+    /// [`Self::rebuild`] without the change list (`params`: fusion's and the
+    /// surface model's).
     fn compute(
         &mut self,
         bins: &Bins,
-        p: &FusionParams,
-        sp: &SurfaceParams,
+        params: (&FusionParams, &SurfaceParams),
         g: &GridGeometry,
         region: CellRect,
     ) {
+        let (p, sp) = params;
         let res = f64::from(g.resolution_m);
         let from = region.grown(edge_margin_cells(sp.max_edge_m, g), g);
         // One ground candidate per cell with enough returns, row-major, unless it
