@@ -269,7 +269,7 @@ impl Fusion {
     pub fn build_surface(&mut self) {
         let g = *self.map.geometry();
         if let (Some(sp), Some(surface)) = (self.params.surface, self.surface.as_mut()) {
-            let _moved = surface.rebuild(&self.bins, &self.params, &sp, &g, CellRect::all(&g));
+            surface.build_all(&self.bins, &self.params, &sp, &g);
         }
     }
 

@@ -171,7 +171,6 @@ impl Surface {
         g: &GridGeometry,
         region: CellRect,
     ) -> Vec<u32> {
-        let _span = tracing::trace_span!("support_surface").entered();
         let mut before = std::mem::take(&mut self.scratch);
         before.clear();
         before.extend(region_indices(g, region).map(|k| self.bits(k)));
@@ -183,6 +182,18 @@ impl Surface {
             .collect();
         self.scratch = before;
         changed
+    }
+
+    /// The support of every cell from every ground candidate (an offline import's
+    /// surface): [`Self::rebuild`] of the whole grid without the change list.
+    pub fn build_all(
+        &mut self,
+        bins: &Bins,
+        p: &FusionParams,
+        sp: &SurfaceParams,
+        g: &GridGeometry,
+    ) {
+        self.compute(bins, (p, sp), g, CellRect::all(g));
     }
 
     /// The support of cell `k` as bits, to tell a change.
@@ -205,6 +216,7 @@ impl Surface {
         g: &GridGeometry,
         region: CellRect,
     ) {
+        let _span = tracing::trace_span!("support_surface").entered();
         let (p, sp) = params;
         let res = f64::from(g.resolution_m);
         let from = region.grown(edge_margin_cells(sp.max_edge_m, g), g);
