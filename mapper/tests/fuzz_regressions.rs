@@ -165,3 +165,39 @@ fn las_file_laz_layer_larger_than_the_file_is_refused() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `las_file`: a LAZ file whose header states a point record of other than the
+/// LASzip items' bytes (here 38 for format 7's 36) made laz's parallel reader
+/// panic on an assertion while decompressing (docs/fuzzing.md crash 5). The
+/// reader now refuses the file before opening it, with both sizes.
+#[test]
+fn las_file_laz_record_length_other_than_its_items_is_refused() {
+    let dir = scratch("items");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("odd-record.laz");
+    let mut b = las::Builder::from((1, 4));
+    b.point_format = las::point::Format::new(7).unwrap();
+    b.point_format.is_compressed = true;
+    let mut w = las::Writer::from_path(&path, b.into_header().unwrap()).unwrap();
+    for i in 0..50 {
+        w.write_point(las::Point {
+            x: f64::from(i),
+            gps_time: Some(f64::from(i)),
+            color: Some(las::Color::new(1, 2, 3)),
+            ..las::Point::default()
+        })
+        .unwrap();
+    }
+    w.close().unwrap();
+    drop(w);
+    assert!(mapper::survey::inspect_las(&path, Some(&LengthUnit::metre())).is_ok());
+    let mut bytes = std::fs::read(&path).unwrap();
+    assert_eq!(u16::from_le_bytes([bytes[105], bytes[106]]), 36);
+    bytes[105..107].copy_from_slice(&38u16.to_le_bytes());
+    let e = las_error(&path, &bytes);
+    assert!(
+        e.contains("odd-record.laz") && e.contains("take 36 bytes") && e.contains("are 38 bytes"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

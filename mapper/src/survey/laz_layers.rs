@@ -7,7 +7,9 @@
 //! Anything it cannot read (no LASzip VLR, a short chunk) is left to laz, which
 //! reports it itself; files that are not layered pass untouched.
 
-use super::precheck::{declared_points, read_at, OFFSET_TO_POINT_DATA, POINT_FORMAT};
+use super::precheck::{
+    declared_points, read_at, OFFSET_TO_POINT_DATA, POINT_FORMAT, RECORD_LENGTH,
+};
 use laz::laszip::{LazItem, LazItemType, LazVlr};
 use std::io::{Read, Seek, SeekFrom};
 
@@ -58,10 +60,38 @@ fn layers(item: &LazItem) -> Option<u64> {
     }
 }
 
-/// Refuses a layered LAZ file (`len` bytes) with a chunk whose layers would end
-/// past the file; other files pass.
+/// Refuses a LAZ file (`len` bytes) whose LASzip items do not fill the header's
+/// point record, and a layered one with a chunk whose layers would end past the
+/// file; other files pass.
 pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
+    check_item_sizes(f, len)?;
     walk(f, len).map(|_| ())
+}
+
+/// laz decompresses a point into the bytes of its LASzip items, and its parallel
+/// reader asserts that the records las asks for are a whole number of those
+/// (`laszip/parallel/decompression.rs:91`: a panic, docs/fuzzing.md crash 5). In
+/// a valid file the items (extra bytes included) are exactly the header's point
+/// record, so any other sum is refused with both numbers.
+fn check_item_sizes(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
+    let (Some(vlr), Some(record)) = (laszip_vlr(f, len), read_at::<2>(f, RECORD_LENGTH)) else {
+        return Ok(());
+    };
+    let record = u16::from_le_bytes(record);
+    let items: u64 = vlr.items().iter().map(|i| u64::from(i.size())).sum();
+    if items == u64::from(record) {
+        return Ok(());
+    }
+    let list: Vec<String> = vlr
+        .items()
+        .iter()
+        .map(|i| format!("{:?} {} B", i.item_type(), i.size()))
+        .collect();
+    Err(format!(
+        "the LASzip VLR's items take {items} bytes a point ({}), but the header's point \
+         records are {record} bytes",
+        list.join(", ")
+    ))
 }
 
 /// The layout of a layered file's chunks: bytes of the raw first point, layers.

@@ -10,7 +10,8 @@
 //!   chunks in a 1 KB file ask for 25 GB); every chunk holds at least the 4 initial
 //!   bytes of its arithmetic-coded stream, so more than N / 4 chunks in a file of N
 //!   bytes is refused, with the file's numbers;
-//! - **LAZ 1.4 layer sizes** ([`super::laz_layers`], crash 4).
+//! - **LAZ 1.4 layer sizes** and **LASzip item sizes** ([`super::laz_layers`],
+//!   crashes 4 and 5).
 //!
 //! Anything else (a short header, an offset outside the file) is left to the
 //! `las`/`laz` readers, which report it themselves (docs/design.md §11.1).
@@ -22,7 +23,7 @@ pub(super) const OFFSET_TO_POINT_DATA: u64 = 96;
 /// Offset of the point data format (u8; bit 7 set: LAZ-compressed).
 pub(super) const POINT_FORMAT: u64 = 104;
 /// Offset of the point data record length (u16).
-const RECORD_LENGTH: u64 = 105;
+pub(super) const RECORD_LENGTH: u64 = 105;
 /// Offset of the legacy number of point records (u32).
 const LEGACY_POINTS: u64 = 107;
 /// Offset of the LAS 1.4 number of point records (u64), used when the legacy
