@@ -128,6 +128,28 @@ fn las_file_point_records_beyond_2_64_bytes_are_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A valid LAZ 1.4 file of 50 points in (layered) point `format` 6 or 7 at
+/// `path`; returns its bytes.
+fn layered_laz(path: &std::path::Path, format: u8) -> Vec<u8> {
+    let mut b = las::Builder::from((1, 4));
+    b.point_format = las::point::Format::new(format).unwrap();
+    b.point_format.is_compressed = true;
+    let mut w = las::Writer::from_path(path, b.into_header().unwrap()).unwrap();
+    for i in 0..50 {
+        w.write_point(las::Point {
+            x: f64::from(i),
+            gps_time: Some(f64::from(i)),
+            color: (format == 7).then(|| las::Color::new(1, 2, 3)),
+            ..las::Point::default()
+        })
+        .unwrap();
+    }
+    w.close().unwrap();
+    drop(w);
+    assert!(mapper::survey::inspect_las(path, Some(&LengthUnit::metre())).is_ok());
+    std::fs::read(path).unwrap()
+}
+
 /// `las_file`: a LAZ 1.4 (layered, point format 6) chunk stating a layer of
 /// 2.2 GB in a 15 KB file made laz allocate the layer's buffer before reading it
 /// (docs/fuzzing.md crash 4). The reader now walks the chunks' layer sizes first
@@ -137,22 +159,7 @@ fn las_file_laz_layer_larger_than_the_file_is_refused() {
     let dir = scratch("layers");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("huge-layer.laz");
-    let mut b = las::Builder::from((1, 4));
-    b.point_format = las::point::Format::new(6).unwrap();
-    b.point_format.is_compressed = true;
-    let mut w = las::Writer::from_path(&path, b.into_header().unwrap()).unwrap();
-    for i in 0..50 {
-        w.write_point(las::Point {
-            x: f64::from(i),
-            gps_time: Some(f64::from(i)),
-            ..las::Point::default()
-        })
-        .unwrap();
-    }
-    w.close().unwrap();
-    drop(w);
-    assert!(mapper::survey::inspect_las(&path, Some(&LengthUnit::metre())).is_ok());
-    let mut bytes = std::fs::read(&path).unwrap();
+    let mut bytes = layered_laz(&path, 6);
     // The first layer size: after the chunk table offset (8 bytes), the raw first
     // point (30 bytes) and the chunk's point count.
     let data = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
@@ -175,23 +182,7 @@ fn las_file_laz_record_length_other_than_its_items_is_refused() {
     let dir = scratch("items");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("odd-record.laz");
-    let mut b = las::Builder::from((1, 4));
-    b.point_format = las::point::Format::new(7).unwrap();
-    b.point_format.is_compressed = true;
-    let mut w = las::Writer::from_path(&path, b.into_header().unwrap()).unwrap();
-    for i in 0..50 {
-        w.write_point(las::Point {
-            x: f64::from(i),
-            gps_time: Some(f64::from(i)),
-            color: Some(las::Color::new(1, 2, 3)),
-            ..las::Point::default()
-        })
-        .unwrap();
-    }
-    w.close().unwrap();
-    drop(w);
-    assert!(mapper::survey::inspect_las(&path, Some(&LengthUnit::metre())).is_ok());
-    let mut bytes = std::fs::read(&path).unwrap();
+    let mut bytes = layered_laz(&path, 7);
     assert_eq!(u16::from_le_bytes([bytes[105], bytes[106]]), 36);
     bytes[105..107].copy_from_slice(&38u16.to_le_bytes());
     let e = las_error(&path, &bytes);
