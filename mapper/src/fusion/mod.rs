@@ -21,6 +21,7 @@ pub mod params;
 mod plane;
 pub mod point;
 pub mod surface;
+mod tin;
 
 pub use bins::BinCounts;
 pub use cell::CellAccumulator;
@@ -32,6 +33,7 @@ pub use surface::{CellRect, CellSupport, Surface, SurfaceParams};
 
 use bins::Bins;
 use ipc_types::{increment_flags, MapCell, MapIncrementHeader};
+use rayon::prelude::*;
 use terrain::grid::GridGeometry;
 use terrain::increment::Increment;
 use terrain::map::{ChangeSet, MapParams, TerrainMap};
@@ -179,8 +181,9 @@ impl Fusion {
                         stats,
                     });
                 };
+                let mut moved = Vec::new();
                 if let Some(surface) = self.surface.as_mut() {
-                    surface.rebuild(&self.bins, &self.params, &sp, &g, region);
+                    moved = surface.rebuild(&self.bins, &self.params, &sp, &g, region);
                     let _s = tracing::trace_span!("classify").entered();
                     stats.overhead = self.bins.classify(
                         points,
@@ -190,8 +193,12 @@ impl Fusion {
                         parallel,
                     );
                 }
+                // Only the cells whose inputs changed: the returns (touched) or
+                // the support (moved); any other cell of the region would
+                // finalize to the value it had, already published or within the
+                // deadband of it.
                 let _s = tracing::trace_span!("finalize").entered();
-                region_cells(&g, region)
+                merge_sorted(&touched, &moved)
                     .map(|c| (c, self.finalized(c as usize)))
                     .collect()
             }
@@ -217,8 +224,10 @@ impl Fusion {
     }
 
     /// The map cell of `index` from the accumulated returns (and the support
-    /// surface, in that model), without the start patch.
-    fn finalized(&self, index: usize) -> MapCell {
+    /// surface, in that model), without the start patch: what publishing would
+    /// send for it now. The published map holds it, within the map's change
+    /// tolerance (and the publish deadband, if any), for every cell.
+    pub fn finalized(&self, index: usize) -> MapCell {
         let acc = self.bins.get(index);
         match &self.surface {
             None => acc.map_or(MapCell::UNOBSERVED, |a| a.finalize(&self.params)),
@@ -260,7 +269,7 @@ impl Fusion {
     pub fn build_surface(&mut self) {
         let g = *self.map.geometry();
         if let (Some(sp), Some(surface)) = (self.params.surface, self.surface.as_mut()) {
-            surface.rebuild(&self.bins, &self.params, &sp, &g, CellRect::all(&g));
+            surface.build_all(&self.bins, &self.params, &sp, &g);
         }
     }
 
@@ -284,11 +293,17 @@ impl Fusion {
     /// onto the map; the change set is that of the whole grid. No increment is
     /// produced (take [`Self::snapshot`]).
     pub fn publish_all(&mut self) -> Result<ChangeSet, FusionError> {
-        let g = *self.map.geometry();
-        let mut updates: Vec<(u32, MapCell)> = region_cells(&g, CellRect::all(&g))
-            .map(|c| (c, self.finalized(c as usize)))
-            .filter(|(_, cell)| cell.flags != 0)
-            .collect();
+        let cells = self.map.geometry().len() as u32;
+        let this = &*self;
+        let mut updates: Vec<(u32, MapCell)> = {
+            let _s = tracing::trace_span!("finalize").entered();
+            (0..cells)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map(|c| (c, this.finalized(c as usize)))
+                .filter(|(_, cell)| cell.flags != 0)
+                .collect()
+        };
         if let Some(fill) = self.params.start_fill {
             let filled =
                 fill::fill_start_patch(&fill, &self.params, &self.bins, self.map.geometry());
@@ -416,9 +431,20 @@ fn touched_region(g: &GridGeometry, touched: &[u32], max_edge_m: f64) -> Option<
     )
 }
 
-/// The cells of `r`, row-major (sorted).
-fn region_cells(g: &GridGeometry, r: CellRect) -> impl Iterator<Item = u32> + '_ {
-    (r.j0..r.j1).flat_map(move |j| (r.i0..r.i1).map(move |i| g.index(i, j) as u32))
+/// The union of two sorted, duplicate-free cell lists, sorted.
+fn merge_sorted<'a>(a: &'a [u32], b: &'a [u32]) -> impl Iterator<Item = u32> + 'a {
+    let (mut x, mut y) = (a.iter().peekable(), b.iter().peekable());
+    std::iter::from_fn(move || match (x.peek(), y.peek()) {
+        (Some(&&p), Some(&&q)) if p == q => {
+            x.next();
+            y.next()
+        }
+        (Some(&&p), Some(&&q)) if p < q => x.next(),
+        (Some(_), Some(_)) | (None, Some(_)) => y.next(),
+        (Some(_), None) => x.next(),
+        (None, None) => None,
+    })
+    .copied()
 }
 
 fn bounding_rect(g: &GridGeometry, cells: impl Iterator<Item = u32>) -> Option<Rect> {
