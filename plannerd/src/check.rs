@@ -464,7 +464,7 @@ pub(crate) fn starts_at<F: CostView + ?Sized>(
     })
 }
 
-/// What the fine checker reads besides the route ([`local_failures_from`]).
+/// What the fine checker reads besides the route ([`fine_clear`], [`segment_alone`]).
 pub(crate) struct FineInputs<'a, F: ?Sized> {
     /// The primitives the route's steps name.
     pub prims: &'a PrimitiveSet,
