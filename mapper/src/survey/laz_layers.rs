@@ -61,11 +61,64 @@ fn layers(item: &LazItem) -> Option<u64> {
 }
 
 /// Refuses a LAZ file (`len` bytes) whose LASzip items do not fill the header's
-/// point record, and a layered one with a chunk whose layers would end past the
+/// point record, whose chunk table states chunks the file cannot hold, and a layered one with a chunk whose layers would end past the
 /// file; other files pass.
 pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
-    check_item_sizes(f, len)?;
+    let Some(vlr) = laszip_vlr(f, len) else {
+        return Ok(());
+    };
+    check_item_sizes(f, &vlr)?;
+    check_chunk_table(f, len, &vlr)?;
     walk(f, len).map(|_| ())
+}
+
+/// Largest buffer a chunk may make laz allocate for its points beyond the
+/// header's own points (a fixed-size file's last chunk states the full chunk
+/// size), bytes.
+const CHUNK_BUFFER_SLACK_BYTES: u64 = 256 << 20;
+
+/// laz's parallel reader reads a run of chunks into one buffer of the sum of their
+/// stated byte counts, and the last one's points into a buffer of its stated
+/// point count (`laszip/parallel/decompression.rs:149` and `:190`); a count the
+/// table decodes as a negative i32 becomes ≈ 1.8 × 10¹⁹ (a capacity-overflow
+/// panic, docs/fuzzing.md crash 6). Refuses a chunk that would end past the file
+/// and one stating more points than the header declares (beyond
+/// [`CHUNK_BUFFER_SLACK_BYTES`] of records). A table laz cannot read is left to
+/// laz, which reports it.
+fn check_chunk_table(f: &mut (impl Read + Seek), len: u64, vlr: &LazVlr) -> Result<(), String> {
+    let (Some(start), Some(record)) = (
+        u32_at(f, OFFSET_TO_POINT_DATA).map(u64::from),
+        read_at::<2>(f, RECORD_LENGTH).map(|b| u64::from(u16::from_le_bytes(b)).max(1)),
+    ) else {
+        return Ok(());
+    };
+    if f.seek(SeekFrom::Start(start)).is_err() {
+        return Ok(());
+    }
+    let Ok(table) = laz::laszip::ChunkTable::read_from(&mut *f, vlr) else {
+        return Ok(());
+    };
+    let declared = declared_points(f).unwrap_or(0);
+    let max_points = declared.max(CHUNK_BUFFER_SLACK_BYTES / record);
+    let mut end = start.saturating_add(8);
+    for (k, e) in table.as_ref().iter().enumerate() {
+        end = end.saturating_add(e.byte_count);
+        if end > len {
+            return Err(format!(
+                "the LAZ chunk table's chunk {k} of {} bytes would end at byte {end}, past \
+                 the end of the {len}-byte file",
+                e.byte_count
+            ));
+        }
+        if e.point_count > max_points {
+            return Err(format!(
+                "the LAZ chunk table's chunk {k} states {} points; a file declaring \
+                 {declared} points of {record} bytes allows at most {max_points} a chunk",
+                e.point_count
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// laz decompresses a point into the bytes of its LASzip items, and its parallel
@@ -73,8 +126,8 @@ pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> 
 /// (`laszip/parallel/decompression.rs:91`: a panic, docs/fuzzing.md crash 5). In
 /// a valid file the items (extra bytes included) are exactly the header's point
 /// record, so any other sum is refused with both numbers.
-fn check_item_sizes(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
-    let (Some(vlr), Some(record)) = (laszip_vlr(f, len), read_at::<2>(f, RECORD_LENGTH)) else {
+fn check_item_sizes(f: &mut (impl Read + Seek), vlr: &LazVlr) -> Result<(), String> {
+    let Some(record) = read_at::<2>(f, RECORD_LENGTH) else {
         return Ok(());
     };
     let record = u16::from_le_bytes(record);
@@ -216,6 +269,35 @@ mod tests {
             }
         }
         w.into_inner().unwrap().into_inner()
+    }
+
+    /// A chunk table whose first chunk states `bytes` bytes (written with laz's own
+    /// encoder at the table's place) is refused, naming the chunk; the file as
+    /// written passes.
+    #[test]
+    fn a_chunk_past_the_end_of_the_file_is_refused() {
+        let mut f = layered_laz(200);
+        let len = f.len() as u64;
+        assert_eq!(super::check(&mut Cursor::new(&f[..]), len), Ok(()));
+        let vlr = super::laszip_vlr(&mut Cursor::new(&f[..]), len).unwrap();
+        let start = u32::from_le_bytes(f[96..100].try_into().unwrap()) as usize;
+        let mut src = Cursor::new(&f[..]);
+        src.set_position(start as u64);
+        let mut table = laz::laszip::ChunkTable::read_from(&mut src, &vlr).unwrap();
+        let at = i64::from_le_bytes(f[start..start + 8].try_into().unwrap()) as usize;
+        for bytes in [len, u64::MAX - 300] {
+            let mut entry = table[0];
+            entry.byte_count = bytes;
+            table.truncate(0);
+            table.push(entry);
+            f.truncate(at);
+            table.write_to(&mut f, &vlr).unwrap();
+            let e = super::check(&mut Cursor::new(&f[..]), f.len() as u64).unwrap_err();
+            assert!(
+                e.contains("chunk 0 of") && e.contains("past the end"),
+                "{e}"
+            );
+        }
     }
 
     fn walk(f: &[u8]) -> Result<u64, String> {

@@ -11,7 +11,7 @@
 //!   bytes of its arithmetic-coded stream, so more than N / 4 chunks in a file of N
 //!   bytes is refused, with the file's numbers;
 //! - **LAZ 1.4 layer sizes** and **LASzip item sizes** ([`super::laz_layers`],
-//!   crashes 4 and 5).
+//!   crashes 4, 5 and 6).
 //!
 //! Anything else (a short header, an offset outside the file) is left to the
 //! `las`/`laz` readers, which report it themselves (docs/design.md §11.1).
