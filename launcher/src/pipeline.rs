@@ -250,10 +250,27 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         );
     }
     let range = opts.vehicle.and_then(|v| v.sensor_range_m);
+    // A restarted replayer or bag mapper resumes after the last increment it
+    // published instead of replaying from the first (docs/reliability.md §4);
+    // not a replayer revealing the map around a moving vehicle (`--sensor-range`:
+    // what it publishes follows the vehicle, not the recording's order).
+    let progress = source_progress(&prefix);
+    let _ = std::fs::remove_file(&progress); // an earlier run's, under an explicit --prefix
+    let resume = [
+        std::ffi::OsString::from("--resume"),
+        progress.clone().into(),
+    ];
+    let mut last_map = LastMap::new(n as u64, (range.is_none()).then_some(progress));
     match (&opts.bag, &opts.live) {
         (_, Some(live)) => sup.start(stages.live_mapper(live))?,
-        (None, None) => sup.start(stages.replayer(&opts.map, opts.rate, range))?,
-        (Some(bag), None) => sup.start(stages.mapper(bag, opts.rate))?,
+        (None, None) => {
+            let replayer = stages.replayer(&opts.map, opts.rate, range);
+            sup.start(match range {
+                None => replayer.with_args(resume),
+                Some(_) => replayer,
+            })?
+        }
+        (Some(bag), None) => sup.start(stages.mapper(bag, opts.rate).with_args(resume))?,
     };
     let mut report = RunReport {
         increments: n,
@@ -270,7 +287,7 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         let got = !obs.costs.is_empty() || !obs.routes.is_empty();
         for c in obs.costs {
             timeline.cost(&c);
-            if c.header.map_seq >= n as u64 {
+            if last_map.is_answered_by(c.header.map_seq) {
                 final_cost_seq = Some(c.header.seq);
                 answered = false;
             }
@@ -299,6 +316,18 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         }
         for e in sup.poll() {
             timeline.note(monotonic_ns(), "stage", &e.to_string());
+            if let StageEvent::Crashed {
+                name,
+                restarted: true,
+                ..
+            } = &e
+            {
+                if name == "replayer" || (name == "mapper" && opts.live.is_none()) {
+                    last_map.source_restarted();
+                    final_cost_seq = None;
+                    answered = false;
+                }
+            }
             let fatal = matches!(e, StageEvent::Crashed { gave_up: true, .. });
             report.stage_events.push(e.clone());
             if fatal {
@@ -337,4 +366,83 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
         report.poses = v.into_poses();
     }
     Ok(report)
+}
+
+/// The map source's `--resume` progress file: in /dev/shm under the run's prefix,
+/// so that the run's cleanup (`remove_prefix_files`) removes it with the prefix's
+/// iceoryx2 files — and so does the last stage out after a kill -9 of the launcher.
+pub fn source_progress(prefix: &str) -> PathBuf {
+    std::path::Path::new("/dev/shm").join(format!("{prefix}source.progress"))
+}
+
+/// Which cost update answers the recording's last increment. The source numbers
+/// its increments from 1; a restarted one starts again from 1 — with `--resume`
+/// its first increment is the map as of the last one it had published (index k
+/// in the recording, read from the progress file when it restarts), so the last
+/// of n is then numbered n − k; without, it replays all n.
+#[derive(Debug)]
+struct LastMap {
+    increments: u64,
+    progress: Option<PathBuf>,
+    /// The map_seq that is the recording's last increment.
+    last_seq: u64,
+    /// After a restart, until the new source's first increment is seen: updates
+    /// of the dead source's numbering may still arrive.
+    awaiting_first: bool,
+}
+
+impl LastMap {
+    fn new(increments: u64, progress: Option<PathBuf>) -> Self {
+        Self {
+            increments,
+            progress,
+            last_seq: increments,
+            awaiting_first: false,
+        }
+    }
+
+    fn source_restarted(&mut self) {
+        let resumed_after = self
+            .progress
+            .as_deref()
+            .and_then(mapper::daemon::resume::read_progress)
+            .filter(|&k| (k as u64) < self.increments);
+        self.last_seq = resumed_after.map_or(self.increments, |k| self.increments - k as u64);
+        self.awaiting_first = true;
+    }
+
+    /// Whether a cost update for `map_seq` is for the recording's last increment.
+    fn is_answered_by(&mut self, map_seq: u64) -> bool {
+        if self.awaiting_first && map_seq == 1 {
+            self.awaiting_first = false;
+        }
+        !self.awaiting_first && map_seq >= self.last_seq
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::LastMap;
+
+    #[test]
+    fn the_last_increment_is_renumbered_after_a_resumed_restart() {
+        let progress = std::env::temp_dir().join(format!("vctp-lastmap-{}", std::process::id()));
+        let mut m = LastMap::new(18, Some(progress.clone()));
+        assert!(!m.is_answered_by(17) && m.is_answered_by(18));
+        // Killed after publishing index 3: the new source sends the map as of it
+        // as seq 1, then indices 4..=17 as seqs 2..=15.
+        mapper::daemon::resume::write_progress(&progress, 3).unwrap();
+        m.source_restarted();
+        assert!(!m.is_answered_by(16), "the dead source's numbering");
+        assert!(!m.is_answered_by(1) && !m.is_answered_by(14) && m.is_answered_by(15));
+        // Without a progress file (killed before its first increment, or no
+        // --resume) it replays all 18.
+        std::fs::remove_file(&progress).unwrap();
+        m.source_restarted();
+        assert!(!m.is_answered_by(1) && !m.is_answered_by(17) && m.is_answered_by(18));
+        let mut plain = LastMap::new(18, None);
+        plain.source_restarted();
+        assert!(!plain.is_answered_by(18) && !plain.is_answered_by(1) && plain.is_answered_by(18));
+    }
 }

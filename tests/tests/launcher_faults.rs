@@ -335,3 +335,65 @@ fn a_recording_the_replayer_refuses_ends_the_run() {
         "the last log line is missing: {err}"
     );
 }
+
+/// A replayer killed with SIGKILL mid-run is restarted by `vctp run` with
+/// `--resume` (docs/reliability.md §4): it publishes the map as of the last
+/// increment it had published and plays on; the run ends as usual and leaves no
+/// file of its prefix, the progress file in /dev/shm included.
+#[test]
+fn a_killed_replayer_is_restarted_and_resumes_after_its_last_increment() {
+    let _serial = serial();
+    let _wd = Watchdog::new("replayer resume", Duration::from_secs(240));
+    let prefix = unique_prefix("resume");
+    let _cleanup = IpcCleanup::new(&prefix);
+    let dir = ScratchDir::new(&prefix);
+    let map = dir.join("hidden.mcap");
+    // 18 increments over 1.7 s, played at a tenth of the speed.
+    write_scenario(Family::HiddenObject, 0, &map);
+    let mut p = run(&map, &prefix, "0.1");
+    let stages = wait_started(&mut p);
+    let replayer = stages
+        .iter()
+        .copied()
+        .find(|s| {
+            let cmd = std::fs::read(format!("/proc/{s}/cmdline")).unwrap_or_default();
+            String::from_utf8_lossy(&cmd).contains("replayer")
+        })
+        .expect("no replayer among the stages");
+    let progress = Path::new("/dev/shm").join(format!("{prefix}source.progress"));
+    let end = Instant::now() + Duration::from_secs(60);
+    let published = loop {
+        let k = std::fs::read_to_string(&progress)
+            .ok()
+            .and_then(|t| t.trim().parse::<usize>().ok());
+        match k {
+            Some(k) if k >= 3 => break k,
+            _ => {}
+        }
+        assert!(p.is_running(), "vctp run ended early:\n{}", p.stderr_text());
+        assert!(Instant::now() < end, "no progress written to {progress:?}");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let killed = std::process::Command::new("sh")
+        .args(["-c", &format!("kill -9 {replayer}")])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = p
+        .wait_timeout(Duration::from_secs(180))
+        .expect("vctp run did not end");
+    let err = p.stderr_text();
+    let out = p.all_lines(Duration::from_secs(2)).join("\n");
+    assert!(status.success(), "{out}\n{err}");
+    assert!(
+        out.contains("restarted (restart 1)"),
+        "no restart reported after increment {published}:\n{out}"
+    );
+    assert!(
+        err.contains("resumed"),
+        "the replayer did not resume:\n{err}"
+    );
+    assert!(!progress.exists(), "the progress file was left");
+    let files = prefix_files(&prefix);
+    assert!(files.is_empty(), "left: {files:?}");
+}
