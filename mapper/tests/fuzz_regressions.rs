@@ -192,3 +192,35 @@ fn las_file_laz_record_length_other_than_its_items_is_refused() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `las_file`: a LAS 1.4 file whose first extended VLR states 5 × 10¹⁸ bytes of
+/// data made las allocate them before reading (an allocation failure, an abort;
+/// docs/fuzzing.md crash 8). The reader now refuses it with the numbers.
+#[test]
+fn las_file_extended_vlr_longer_than_the_file_is_refused() {
+    let dir = scratch("evlr");
+    let (path, mut bytes) = las_bytes(&dir, "huge-evlr.las", (1, 4));
+    let start = bytes.len() as u64;
+    // An extended VLR header after the points: reserved, user id, record id, a
+    // length of 0x4974_4345_4a4f_5250 bytes, description; no data.
+    let mut evlr = vec![0u8; 60];
+    evlr[2..6].copy_from_slice(b"test");
+    evlr[20..28].copy_from_slice(&0x4974_4345_4a4f_5250u64.to_le_bytes());
+    bytes.extend_from_slice(&evlr);
+    bytes[235..243].copy_from_slice(&start.to_le_bytes());
+    bytes[243..247].copy_from_slice(&1u32.to_le_bytes());
+    let e = las_error(&path, &bytes);
+    assert!(
+        e.contains("huge-evlr.las")
+            && e.contains("extended VLR")
+            && e.contains(&format!("{}", 0x4974_4345_4a4f_5250u64)),
+        "{e}"
+    );
+    // The same record with its data in the file is read.
+    let mut ok = bytes[..start as usize + 60].to_vec();
+    ok[start as usize + 20..start as usize + 28].copy_from_slice(&4u64.to_le_bytes());
+    ok.extend_from_slice(b"data");
+    std::fs::write(&path, &ok).unwrap();
+    assert!(mapper::survey::inspect_las(&path, Some(&LengthUnit::metre())).is_ok());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

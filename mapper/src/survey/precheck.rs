@@ -10,8 +10,10 @@
 //!   chunks in a 1 KB file ask for 25 GB); every chunk holds at least the 4 initial
 //!   bytes of its arithmetic-coded stream, so more than N / 4 chunks in a file of N
 //!   bytes is refused, with the file's numbers;
-//! - **LAZ 1.4 layer sizes** and **LASzip item sizes** ([`super::laz_layers`],
-//!   crashes 4, 5 and 6).
+//! - **the first extended VLR's length** (LAS 1.4): las allocates it before
+//!   reading (crash 8);
+//! - **LAZ 1.4 layer sizes**, **LASzip item sizes** and the **chunk table's
+//!   entries** ([`super::laz_layers`], crashes 4, 5 and 6).
 //!
 //! Anything else (a short header, an offset outside the file) is left to the
 //! `las`/`laz` readers, which report it themselves (docs/design.md §11.1).
@@ -94,11 +96,54 @@ fn check_point_extent(f: &mut (impl Read + Seek)) -> Result<(), String> {
         })
 }
 
+/// Offset of the LAS 1.4 start of the first extended VLR (u64), then their number (u32).
+const START_OF_FIRST_EVLR: u64 = 235;
+const NUMBER_OF_EVLRS: u64 = 243;
+/// An extended VLR's header: reserved u16, user id [16], record id u16, then the
+/// data length (u64) and the description [32].
+const EVLR_LENGTH_AT: u64 = 20;
+const EVLR_HEADER: u64 = 60;
+
+/// las 0.10 reads the first extended VLR of a LAS 1.4 file into a buffer of the
+/// length it states (`raw/vlr.rs:86`, a u64) before reading any of it: 5 × 10¹⁸
+/// bytes in a 517-byte file (docs/fuzzing.md crash 8) is an allocation failure, an
+/// abort. Refuses an extended VLR whose data would end past the file.
+fn check_first_evlr(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
+    if !matches!(read_at::<2>(f, 24), Some([1, minor]) if minor >= 4) {
+        return Ok(());
+    }
+    let (Some(start), Some(count)) = (
+        read_at::<8>(f, START_OF_FIRST_EVLR).map(u64::from_le_bytes),
+        read_at::<4>(f, NUMBER_OF_EVLRS).map(u32::from_le_bytes),
+    ) else {
+        return Ok(());
+    };
+    if start == 0 || count == 0 {
+        return Ok(()); // no extended VLR: las reads none
+    }
+    let Some(length) = start
+        .checked_add(EVLR_LENGTH_AT)
+        .and_then(|at| read_at::<8>(f, at))
+        .map(u64::from_le_bytes)
+    else {
+        return Ok(()); // its header is not in the file: las reports that
+    };
+    let end = start.saturating_add(EVLR_HEADER).saturating_add(length);
+    if end > len {
+        return Err(format!(
+            "the first extended VLR at byte {start} states {length} bytes of data, ending at \
+             byte {end}, past the end of the {len}-byte file"
+        ));
+    }
+    Ok(())
+}
+
 /// Refuses a header whose point records could not fit in any file, and a LAZ
 /// file (`len` bytes) whose chunk table states more chunks than the file can
 /// hold; other files pass.
 pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
     check_point_extent(f)?;
+    check_first_evlr(f, len)?;
     match chunk_count(f, len) {
         Some((table, count)) if u64::from(count) > len / MIN_CHUNK_BYTES => Err(format!(
             "the chunk table at byte {table} lists {count} chunks, more than a {len}-byte \
