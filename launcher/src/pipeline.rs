@@ -254,22 +254,22 @@ pub fn run_pipeline(opts: &PipelineOptions, timeline: &Timeline) -> Result<RunRe
     // published instead of replaying from the first (docs/reliability.md §4);
     // not a replayer revealing the map around a moving vehicle (`--sensor-range`:
     // what it publishes follows the vehicle, not the recording's order).
-    let progress = source_progress(&prefix);
-    let _ = std::fs::remove_file(&progress); // an earlier run's, under an explicit --prefix
-    let resume = [
-        std::ffi::OsString::from("--resume"),
-        progress.clone().into(),
-    ];
-    let mut last_map = LastMap::new(n as u64, (range.is_none()).then_some(progress));
+    let progress = (opts.bag.is_some() || range.is_none()).then(|| source_progress(&prefix));
+    if let Some(p) = &progress {
+        let _ = std::fs::remove_file(p); // an earlier run's, under an explicit --prefix
+    }
+    let resume: Vec<std::ffi::OsString> = progress
+        .iter()
+        .flat_map(|p| ["--resume".into(), p.into()])
+        .collect();
+    let mut last_map = LastMap::new(n as u64, progress);
     match (&opts.bag, &opts.live) {
         (_, Some(live)) => sup.start(stages.live_mapper(live))?,
-        (None, None) => {
-            let replayer = stages.replayer(&opts.map, opts.rate, range);
-            sup.start(match range {
-                None => replayer.with_args(resume),
-                Some(_) => replayer,
-            })?
-        }
+        (None, None) => sup.start(
+            stages
+                .replayer(&opts.map, opts.rate, range)
+                .with_args(resume),
+        )?,
         (Some(bag), None) => sup.start(stages.mapper(bag, opts.rate).with_args(resume))?,
     };
     let mut report = RunReport {

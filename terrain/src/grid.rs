@@ -197,6 +197,21 @@ impl GridGeometry {
         ((index % w) as u32, (index / w) as u32)
     }
 
+    /// The smallest box (i0, j0, i1, j1), inclusive, holding every cell of
+    /// `cells` (row-major indices); `None` when there is none.
+    pub fn bounding_box(
+        &self,
+        cells: impl IntoIterator<Item = u32>,
+    ) -> Option<(u32, u32, u32, u32)> {
+        cells.into_iter().fold(None, |bb, c| {
+            let (i, j) = self.cell_of(c as usize);
+            Some(match bb {
+                None => (i, j, i, j),
+                Some((i0, j0, i1, j1)) => (i0.min(i), j0.min(j), i1.max(i), j1.max(j)),
+            })
+        })
+    }
+
     /// Whether signed cell coordinates are inside the grid.
     #[inline]
     pub fn contains(&self, i: i64, j: i64) -> bool {

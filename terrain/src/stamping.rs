@@ -160,15 +160,7 @@ fn for_cells_within_two(g: &GridGeometry, changed: &[u32], mut f: impl FnMut(u32
 /// The box (i0, j0, i1, j1), inclusive, of the cells within two of `changed`,
 /// clipped to the grid; `None` when `changed` is empty.
 fn within_two_box(g: &GridGeometry, changed: &[u32]) -> Option<(u32, u32, u32, u32)> {
-    let mut bb: Option<(u32, u32, u32, u32)> = None;
-    for &c in changed {
-        let (i, j) = g.cell_of(c as usize);
-        bb = Some(match bb {
-            None => (i, j, i, j),
-            Some((a, b, c2, d)) => (a.min(i), b.min(j), c2.max(i), d.max(j)),
-        });
-    }
-    let (i0, j0, i1, j1) = bb?;
+    let (i0, j0, i1, j1) = g.bounding_box(changed.iter().copied())?;
     Some((
         i0.saturating_sub(2),
         j0.saturating_sub(2),

@@ -448,15 +448,7 @@ fn merge_sorted<'a>(a: &'a [u32], b: &'a [u32]) -> impl Iterator<Item = u32> + '
 }
 
 fn bounding_rect(g: &GridGeometry, cells: impl Iterator<Item = u32>) -> Option<Rect> {
-    let mut bb: Option<(u32, u32, u32, u32)> = None;
-    for c in cells {
-        let (i, j) = g.cell_of(c as usize);
-        bb = Some(match bb {
-            None => (i, j, i, j),
-            Some((a, b, c2, d)) => (a.min(i), b.min(j), c2.max(i), d.max(j)),
-        });
-    }
-    let (i0, j0, i1, j1) = bb?;
+    let (i0, j0, i1, j1) = g.bounding_box(cells)?;
     Some(Rect {
         i0,
         j0,

@@ -285,7 +285,7 @@ impl Surface {
                 g,
                 region,
                 sp.max_edge_m,
-                &tin,
+                tin,
                 layers,
                 tin::PARALLEL_MIN_CELLS,
             );

@@ -155,12 +155,12 @@ pub(super) fn rasterize(
     g: &GridGeometry,
     region: CellRect,
     max_edge_m: f64,
-    tin: &Tin<'_>,
+    tin: Tin<'_>,
     mut layers: Layers<'_>,
     parallel_min_cells: usize,
 ) {
     let _span = tracing::trace_span!("rasterize_tin").entered();
-    let Tin { pts, zs, triangles } = *tin;
+    let Tin { pts, zs, triangles } = tin;
     let facet = |t: &[usize]| Facet::new(g, region, max_edge_m, pts, zs, [t[0], t[1], t[2]]);
     let cells = (region.i1 - region.i0) as usize * (region.j1 - region.j0) as usize;
     let threads = rayon::current_num_threads();
@@ -267,7 +267,7 @@ mod tests {
             zs: &zs,
             triangles: &tin.triangles,
         };
-        rasterize(g, region, 0.9, &tin, layers, parallel_min_cells);
+        rasterize(g, region, 0.9, tin, layers, parallel_min_cells);
         [z, gx, gy, conf]
             .iter()
             .flatten()

@@ -4,8 +4,10 @@
 //! 4). Walks the chunks as laz reads them — the raw first point, the chunk's point
 //! count, one u32 size per layer of every item, the layers — and refuses a layer
 //! that would run past the end of the file, naming the chunk and the numbers.
-//! Anything it cannot read (no LASzip VLR, a short chunk) is left to laz, which
-//! reports it itself; files that are not layered pass untouched.
+//! Also checks what laz's parallel reader trusts in every LAZ file: the LASzip
+//! items against the point record and the chunk table's entries against the
+//! file (crashes 5 and 6). Anything it cannot read (no LASzip VLR, a short
+//! chunk) is left to laz, which reports it itself.
 
 use super::precheck::{
     declared_points, read_at, OFFSET_TO_POINT_DATA, POINT_FORMAT, RECORD_LENGTH,
@@ -61,8 +63,9 @@ fn layers(item: &LazItem) -> Option<u64> {
 }
 
 /// Refuses a LAZ file (`len` bytes) whose LASzip items do not fill the header's
-/// point record, whose chunk table states chunks the file cannot hold, and a layered one with a chunk whose layers would end past the
-/// file; other files pass.
+/// point record, whose chunk table states chunks the file cannot hold, and a
+/// layered one with a chunk whose layers would end past the file; other files
+/// pass.
 pub(super) fn check(f: &mut (impl Read + Seek), len: u64) -> Result<(), String> {
     let Some(vlr) = laszip_vlr(f, len) else {
         return Ok(());
@@ -92,10 +95,7 @@ fn check_chunk_table(f: &mut (impl Read + Seek), len: u64, vlr: &LazVlr) -> Resu
     ) else {
         return Ok(());
     };
-    if f.seek(SeekFrom::Start(start)).is_err() {
-        return Ok(());
-    }
-    let Ok(table) = laz::laszip::ChunkTable::read_from(&mut *f, vlr) else {
+    let Some(table) = chunk_table(f, vlr, start) else {
         return Ok(());
     };
     let declared = declared_points(f).unwrap_or(0);
@@ -186,13 +186,21 @@ fn chunk_head(
     Ok(Some((count, sizes_end + total)))
 }
 
+/// The chunk table of a LAZ file whose point data starts at `start`, read with
+/// laz's own decoder as its readers find it (`None`: unreadable; laz reports it).
+fn chunk_table(
+    f: &mut (impl Read + Seek),
+    vlr: &LazVlr,
+    start: u64,
+) -> Option<laz::laszip::ChunkTable> {
+    f.seek(SeekFrom::Start(start)).ok()?;
+    laz::laszip::ChunkTable::read_from(&mut *f, vlr).ok()
+}
+
 /// The chunk starts the chunk table states (laz's parallel reader seeks to them);
 /// empty when there is no readable table (the count was checked before).
 fn table_starts(f: &mut (impl Read + Seek), vlr: &LazVlr, start: u64, len: u64) -> Vec<u64> {
-    if f.seek(SeekFrom::Start(start)).is_err() {
-        return Vec::new();
-    }
-    let Ok(table) = laz::laszip::ChunkTable::read_from(&mut *f, vlr) else {
+    let Some(table) = chunk_table(f, vlr, start) else {
         return Vec::new();
     };
     let mut at = start + 8;
