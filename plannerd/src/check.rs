@@ -46,12 +46,25 @@ pub fn primitive_k_integral<F: CostView + ?Sized>(
 /// Conservative swept-rectangle check of `prim` at cell (i, j): true when clear.
 #[inline]
 pub fn primitive_clear(obstacles: &Obstacles, prim: &Primitive, i: i64, j: i64) -> bool {
+    swept_clear(obstacles, prim, i, j, 1e-9)
+}
+
+/// [`primitive_clear`] whose distance early-out (no obstruction centre within the
+/// swept cells' disk) asks for `slack_m` beyond the disk's radius.
+#[inline]
+pub(crate) fn swept_clear(
+    obstacles: &Obstacles,
+    prim: &Primitive,
+    i: i64,
+    j: i64,
+    slack_m: f64,
+) -> bool {
     let (ci, cj) = (
         i + i64::from(prim.swept_centre.0),
         j + i64::from(prim.swept_centre.1),
     );
     if let Some(d) = obstacles.distance(ci, cj) {
-        if f64::from(d) > prim.swept_radius_m + 1e-9 {
+        if f64::from(d) > prim.swept_radius_m + slack_m {
             return true;
         }
     }
@@ -161,7 +174,8 @@ impl Violations {
     }
 }
 
-fn wrap(psi: f64) -> f64 {
+/// ψ wrapped to [−π, π].
+pub(crate) fn wrap(psi: f64) -> f64 {
     psi.sin().atan2(psi.cos())
 }
 
@@ -549,9 +563,17 @@ fn seg_shape<'b>(
 }
 
 /// Fine sample intervals of a segment of `len` m whose smallest radius is `radius`.
-fn sample_intervals(len: f64, radius: f64, spacing_m: f64, angle_rad: f64) -> usize {
+pub(crate) fn sample_intervals(len: f64, radius: f64, spacing_m: f64, angle_rad: f64) -> usize {
     let step = spacing_m.min(angle_rad * radius).max(1e-4);
     (len / step).ceil().max(1.0) as usize
+}
+
+/// Half extents (length, width) of the body + d_safe rectangle, m.
+pub(crate) fn body_half_extents(vehicle: &VehicleParams) -> (f64, f64) {
+    (
+        0.5 * vehicle.body_length_m + vehicle.d_safe_m,
+        0.5 * vehicle.body_width_m + vehicle.d_safe_m,
+    )
 }
 
 /// The checks of one fine sample that depend on the sample alone: clearance (body
@@ -575,8 +597,8 @@ impl<'a, F: CostView + ?Sized> LocalCheck<'a, F> {
             field,
             obstacles,
             limits: AttitudeLimits::of(policy),
-            half_length_m: 0.5 * vehicle.body_length_m + vehicle.d_safe_m,
-            half_width_m: 0.5 * vehicle.body_width_m + vehicle.d_safe_m,
+            half_length_m: body_half_extents(vehicle).0,
+            half_width_m: body_half_extents(vehicle).1,
         }
     }
 

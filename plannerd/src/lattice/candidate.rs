@@ -11,6 +11,7 @@
 //! segments, not a walk of the whole route. A candidate found clear is assembled
 //! and passes the whole-route fine checker before it is accepted.
 
+use super::fine_step::FineSteps;
 use crate::check::{self, FineInputs, Segment, SegmentEnds};
 use crate::field::CostView;
 use crate::lattice::Connector;
@@ -73,6 +74,8 @@ pub(super) struct PrefixMemo {
     /// Whether some state's path has failed (the search then checks every state it
     /// expands: `lattice::search`).
     failed: bool,
+    /// The steps' verdicts ([`FineSteps::alone`]).
+    steps: FineSteps,
 }
 
 impl PrefixMemo {
@@ -85,6 +88,11 @@ impl PrefixMemo {
     /// Forgets state `t` (reopened: its path changes).
     pub(super) fn forget(&mut self, t: u32) {
         self.memo.remove(&t);
+    }
+
+    /// The step verdicts (shared with the withdrawn route's [`SuffixTable`]).
+    pub(super) fn steps(&mut self) -> &mut FineSteps {
+        &mut self.steps
     }
 
     /// Whether some path has failed so far.
@@ -133,7 +141,7 @@ impl PrefixMemo {
             let seg = Segment::Step(&step);
             at = match at {
                 Prefix::Fail => Prefix::Fail,
-                Prefix::Empty | Prefix::Clear(_) => match check::segment_alone(&seg, inp) {
+                Prefix::Empty | Prefix::Clear(_) => match self.steps.alone(&step, inp) {
                     None => {
                         self.bad_steps.insert(step_key(p, step.prim));
                         Prefix::Fail
@@ -182,8 +190,12 @@ pub(super) struct SuffixTable {
 }
 
 impl SuffixTable {
-    /// The table of `old` on the search's inputs.
-    pub(super) fn new<F: CostView + ?Sized>(old: &Route, inp: &FineInputs<'_, F>) -> Self {
+    /// The table of `old` on the search's inputs (step verdicts from `steps`).
+    pub(super) fn new<F: CostView + ?Sized>(
+        old: &Route,
+        inp: &FineInputs<'_, F>,
+        steps: &mut FineSteps,
+    ) -> Self {
         let n = old.steps.len();
         let mut begin = vec![None; n + 1];
         // The begin pose of the (passing) rest from k + 1 on; `None` at the end.
@@ -194,7 +206,7 @@ impl SuffixTable {
             next = Some(e);
         }
         for k in (0..n).rev() {
-            let e = check::segment_alone(&Segment::Step(&old.steps[k]), inp);
+            let e = steps.alone(&old.steps[k], inp);
             let ok = match (e, next) {
                 (None, _) | (_, Some(None)) => None,
                 (Some(e), None) => Some(e),

@@ -3,6 +3,7 @@
 
 mod candidate;
 pub(crate) mod connect;
+mod fine_step;
 pub(crate) mod primitives;
 pub(crate) mod rejoin;
 pub(crate) mod search;

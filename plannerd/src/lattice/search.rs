@@ -697,8 +697,9 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
         if let (Some(old), Some(join)) = (inp.rejoin, rejoin.at(cell, h)) {
             // The old route's segments are checked once, not again at every join
             // state (same verdicts).
-            let suffix = suffix
-                .get_or_insert_with(|| ctx.timed(|| SuffixTable::new(old, &ctx.fine_inputs())));
+            let suffix = suffix.get_or_insert_with(|| {
+                ctx.timed(|| SuffixTable::new(old, &ctx.fine_inputs(), memo.steps()))
+            });
             let extra = join.cost_from(d, p);
             let then = suffix.then(join.step);
             let build = || ctx.route_via(ws, s, &old.steps[join.step..], old.tail.clone(), extra);
