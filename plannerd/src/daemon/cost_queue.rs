@@ -32,11 +32,18 @@ pub(super) struct QueuedCost {
     pub(super) cells: Vec<CellCost>,
 }
 
+/// Answered updates' cell buffers kept for reuse at most: a fresh multi-megabyte
+/// buffer per update cost more in page faults and unmapping than the copy itself
+/// (issue 25: 60 % of plannerd's CPU at 10 Hz lidar rate, 250k cells).
+const MAX_SPARE: usize = 2;
+
 /// The queue of updates not yet answered, oldest first.
 #[derive(Debug, Default)]
 pub(super) struct CostQueue {
     queued: VecDeque<QueuedCost>,
     bytes: usize,
+    /// Emptied buffers of answered updates, reused by [`Self::top_up`].
+    spare: Vec<Vec<CellCost>>,
 }
 
 impl CostQueue {
@@ -46,7 +53,9 @@ impl CostQueue {
         while self.queued.len() < MAX_QUEUED && self.bytes < MAX_QUEUED_BYTES {
             match costs.receive() {
                 Ok(Some(s)) => {
-                    let cells = s.payload().to_vec();
+                    let mut cells = self.spare.pop().unwrap_or_default();
+                    cells.clear();
+                    cells.extend_from_slice(s.payload());
                     self.bytes += std::mem::size_of_val(cells.as_slice());
                     self.queued.push_back(QueuedCost {
                         origin: s.origin().value(),
@@ -63,10 +72,37 @@ impl CostQueue {
         }
     }
 
+    /// Returns an answered update's cell buffer for reuse (at most [`MAX_SPARE`]
+    /// are kept; the queue's byte bound is unaffected: spares hold no update).
+    pub(super) fn recycle(&mut self, mut cells: Vec<CellCost>) {
+        if self.spare.len() < MAX_SPARE {
+            cells.clear();
+            self.spare.push(cells);
+        }
+    }
+
     /// The oldest queued update.
     pub(super) fn pop(&mut self) -> Option<QueuedCost> {
         let q = self.queued.pop_front()?;
         self.bytes -= std::mem::size_of_val(q.cells.as_slice());
         Some(q)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recycled_buffers_are_kept_emptied_and_bounded() {
+        let mut q = CostQueue::default();
+        for n in 1..=4 {
+            q.recycle(vec![CellCost::default(); n * 10]);
+        }
+        assert_eq!(q.spare.len(), MAX_SPARE);
+        assert!(q.spare.iter().all(|b| b.is_empty() && b.capacity() >= 10));
+        // Spares are not queued updates: nothing to pop, no bytes counted.
+        assert!(q.pop().is_none());
+        assert_eq!(q.bytes, 0);
     }
 }

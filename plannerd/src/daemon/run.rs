@@ -744,6 +744,7 @@ impl Daemon<'_> {
                 self.want_cost_resync = true;
                 self.snapshot_due = true;
                 self.last_cost_request = None;
+                self.inbox.cost_queue.recycle(sample.cells);
                 continue;
             }
             let apply = match event {
@@ -760,11 +761,13 @@ impl Daemon<'_> {
                 }
             };
             if !apply {
+                self.inbox.cost_queue.recycle(sample.cells);
                 continue;
             }
-            match self.field.apply_update(&h, &sample.cells) {
+            let applied = self.field.apply_update(&h, &sample.cells);
+            self.inbox.cost_queue.recycle(sample.cells);
+            match applied {
                 Ok(change) => {
-                    drop(sample);
                     if full {
                         // A whole field: nothing of the past is missing any more,
                         // and the held route gets the full check.

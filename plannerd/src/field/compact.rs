@@ -38,6 +38,15 @@ struct Pair {
     f: u16,
 }
 
+/// F ∈ [0, 1] (NaN → 0) to the nearest multiple of 1/[`F_SCALE`]. `+ 0.5` and a
+/// truncating cast rather than `f64::round`, which is a library call on the
+/// baseline x86-64 target (8 % of plannerd's CPU writing 100k-cell updates);
+/// equal to it for every F ∈ [0, 1] but the values a half-ulp below a half step.
+#[inline]
+fn quantise_use(use_: f64) -> u16 {
+    (use_ * F_SCALE + 0.5) as u16
+}
+
 fn encode(q: &HeadingCost, limits: &AttitudeLimits) -> Pair {
     // Reason bits beyond protocol v1 are refused by `check_cost_update`; should one
     // arrive anyway it still makes the pair inadmissible here.
@@ -53,7 +62,7 @@ fn encode(q: &HeadingCost, limits: &AttitudeLimits) -> Pair {
     if exceeded(q, limits) {
         bits |= OVER;
     }
-    let f = (limits.attitude_use(q.pitch_rad, q.roll_rad) * F_SCALE).round() as u16;
+    let f = quantise_use(limits.attitude_use(q.pitch_rad, q.roll_rad));
     Pair {
         k_bits: k.to_bits(),
         bits,
@@ -217,6 +226,29 @@ impl CostView for CompactField {
 mod tests {
     use super::*;
     use crate::field::{FieldStore, RectWrite};
+
+    #[test]
+    fn attitude_use_is_quantised_as_round_does() {
+        // Every step, both sides of every half step, the ends and out-of-range input.
+        let mut checked = 0;
+        for n in 0..=65_535u32 {
+            let step = f64::from(n) / F_SCALE;
+            for u in [
+                step,
+                step + 0.49 / F_SCALE,
+                step + 0.51 / F_SCALE,
+                step - 0.3 / F_SCALE,
+            ] {
+                if (0.0..=1.0).contains(&u) {
+                    assert_eq!(quantise_use(u), (u * F_SCALE).round() as u16, "F = {u}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 250_000);
+        assert_eq!(quantise_use(f64::NAN), 0);
+        assert_eq!(quantise_use(1.0), u16::MAX);
+    }
 
     fn geometry() -> GridGeometry {
         GridGeometry {
