@@ -41,8 +41,19 @@ fn bench_ipc_compares_both_transports_and_delivers_every_message_intact() {
             assert_eq!(f["received"].as_u64(), Some(7), "{t}: {s}");
             assert_eq!(f["intact"].as_u64(), Some(7), "{t}: {s}");
         }
-        for k in ["ratio_p50", "ratio_p99"] {
+        for k in ["ratio_p50", "ratio_p99", "ratio_in_loan_p50"] {
             assert!(s[k].as_f64().is_some_and(|x| x > 0.0), "{k}: {s}");
+        }
+        // The in-loan clock is stamped after the copy, message by message, so its
+        // figures can only be the same or lower (an ordering, not a timing).
+        let l = &s["iceoryx2_in_loan"];
+        assert_eq!(l["n"].as_u64(), Some(5), "{s}");
+        for k in ["p50_us", "p99_us", "max_us"] {
+            let (with_copy, in_loan) = (s["iceoryx2"][k].as_f64(), l[k].as_f64());
+            assert!(
+                in_loan.is_some_and(|x| x > 0.0 && Some(x) <= with_copy),
+                "{k}: {s}"
+            );
         }
     }
 }

@@ -17,6 +17,11 @@ pub(crate) struct Received {
     pub intact: usize,
     /// One-way latencies of the measured messages, ns, in arrival order.
     pub latency_ns: Vec<u64>,
+    /// iceoryx2 only: the same messages' latencies from the header's `sent_ns`,
+    /// stamped once the payload is in the loan, ns — what a producer that builds
+    /// its payload in the loan pays (costd's cost updates, `publish_with`).
+    #[serde(default)]
+    pub in_loan_ns: Vec<u64>,
 }
 
 /// Word-wise multiply-rotate hash of `bytes` (fast enough for 3 MB per message).
@@ -53,8 +58,14 @@ impl Tally {
     }
 
     /// Records one message: its payload, the expected checksum, whether it was a
-    /// warm-up and its latency.
-    pub(crate) fn record(&mut self, bytes: &[u8], expected: u64, warmup: bool, latency_ns: u64) {
+    /// warm-up, its latency and (iceoryx2) its latency once in the loan.
+    pub(crate) fn record(
+        &mut self,
+        bytes: &[u8],
+        expected: u64,
+        warmup: bool,
+        (latency_ns, in_loan_ns): (u64, Option<u64>),
+    ) {
         if let Some(r) = self.sizes.iter_mut().find(|r| r.bytes == bytes.len()) {
             r.received += 1;
             if checksum(bytes) == expected {
@@ -62,6 +73,7 @@ impl Tally {
             }
             if !warmup {
                 r.latency_ns.push(latency_ns);
+                r.in_loan_ns.extend(in_loan_ns);
             }
         }
     }
@@ -113,12 +125,13 @@ mod tests {
     fn tally_counts_intact_and_skips_warmup_latency() {
         let mut t = Tally::new(&[4, 8]);
         let m = [1u8, 2, 3, 4];
-        t.record(&m, checksum(&m), true, 5);
-        t.record(&m, checksum(&m), false, 6);
-        t.record(&m, 0, false, 7);
+        t.record(&m, checksum(&m), true, (5, Some(1)));
+        t.record(&m, checksum(&m), false, (6, Some(2)));
+        t.record(&m, 0, false, (7, None));
         assert_eq!(t.total(), 3);
         assert_eq!(t.sizes[0].intact, 2);
         assert_eq!(t.sizes[0].latency_ns, vec![6, 7]);
+        assert_eq!(t.sizes[0].in_loan_ns, vec![2]);
         assert_eq!(t.sizes[1].received, 0);
     }
 }

@@ -117,11 +117,16 @@ pub(crate) fn receive(
                 return Ok(());
             }
             let warmup = h.flags == 1;
+            // `stamp_ns`: before the copy into the loan; `sent_ns`: stamped by
+            // the publisher once the payload is in the loan, just before sending.
             tally.record(
                 s.payload(),
                 h.map_id,
                 warmup,
-                now.saturating_sub(h.stamp_ns),
+                (
+                    now.saturating_sub(h.stamp_ns),
+                    Some(now.saturating_sub(h.sent_ns)),
+                ),
             );
             drop(s);
             // Once, after the first message (the segment is mapped by then): the

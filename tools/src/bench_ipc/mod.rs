@@ -156,7 +156,15 @@ fn drive(args: &Args, senders: &mut [&mut dyn Sender]) -> Result<()> {
         for s in senders.iter_mut() {
             let mut next = Instant::now();
             for k in 0..args.warmup + args.messages {
-                // Each message differs (its index in the first 8 bytes).
+                if let Some(d) = next.checked_duration_since(Instant::now()) {
+                    std::thread::sleep(d);
+                }
+                next = Instant::now() + period;
+                // Each message differs (its index in the first 8 bytes). Its
+                // checksum is taken before the clock, and the sender sleeps right
+                // after sending: computed after the send (≈ 1 ms for 3 MB), it held
+                // a core while the receiver waited to be woken on the loaded
+                // 2-core machine, and that wait was counted as latency.
                 let n = buf.len().min(8);
                 buf[..n].copy_from_slice(&(k as u64).to_le_bytes()[..n]);
                 let m = Message {
@@ -164,10 +172,6 @@ fn drive(args: &Args, senders: &mut [&mut dyn Sender]) -> Result<()> {
                     checksum: checksum(&buf),
                     warmup: k < args.warmup,
                 };
-                if let Some(d) = next.checked_duration_since(Instant::now()) {
-                    std::thread::sleep(d);
-                }
-                next = Instant::now() + period;
                 s.send(&m, ipc_types::monotonic_ns())?;
             }
         }

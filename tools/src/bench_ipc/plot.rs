@@ -1,5 +1,6 @@
 //! The figure of `vctp bench ipc` (PNG): one-way latency against the payload size,
-//! log–log, p99 solid with points and p50 dashed per transport, the 50 µs p99 bar
+//! log–log, p99 solid with points and p50 dashed per transport (iceoryx2 also timed
+//! from the payload being in the loan), the 50 µs p99 bar
 //! of docs/design.md §10 as a red line. Drawn like the other figures (`crate::plot`).
 
 use super::report::{Figures, Report, SizeRow};
@@ -17,8 +18,11 @@ const P99_BAR_US: f64 = 50.0;
 /// Draws `rep` into a PNG at `path`.
 pub(super) fn draw(path: &Path, rep: &Report) -> Result<()> {
     register_font();
-    let series: [(&str, Pick); 2] = [
-        ("iceoryx2", |s| Some(&s.iceoryx2)),
+    let series: [(&str, Pick); 3] = [
+        ("iceoryx2 (copy into the loan)", |s| Some(&s.iceoryx2)),
+        ("iceoryx2, payload built in the loan", |s| {
+            s.iceoryx2_in_loan.as_ref()
+        }),
         ("uds (serialise + copy)", |s| s.uds.as_ref()),
     ];
     let (mut y0, mut y1) = (f64::INFINITY, P99_BAR_US);

@@ -1,6 +1,8 @@
 //! The figures of `vctp bench ipc`: p50/p99/max one-way latency per size and
 //! transport, the copying transport's ratio to iceoryx2, a table and one JSON object
-//! `{"sizes": [{"bytes", "iceoryx2": {…}, "uds": {…}, "ratio_p50", "ratio_p99"}, …]}`.
+//! `{"sizes": [{"bytes", "iceoryx2": {…}, "iceoryx2_in_loan": {…}, "uds": {…},
+//! "ratio_p50", "ratio_p99", "ratio_in_loan_p50"}, …]}` (`iceoryx2_in_loan`: the same
+//! messages timed from the publisher's `sent_ns`, once the payload is in the loan).
 
 use super::{Args, Received};
 use crate::bench::Machine;
@@ -30,7 +32,12 @@ pub(super) struct Figures {
 
 impl Figures {
     fn of(r: &Received) -> Self {
-        let mut us: Vec<f64> = r.latency_ns.iter().map(|&ns| ns as f64 / 1e3).collect();
+        Self::of_latencies(r, &r.latency_ns)
+    }
+
+    /// The figures of `latency_ns` (ns), counts from `r`.
+    fn of_latencies(r: &Received, latency_ns: &[u64]) -> Self {
+        let mut us: Vec<f64> = latency_ns.iter().map(|&ns| ns as f64 / 1e3).collect();
         us.sort_by(f64::total_cmp);
         let q = |p| ipc_types::stats::percentile_sorted(&us, p);
         Self {
@@ -49,12 +56,18 @@ impl Figures {
 pub(super) struct SizeRow {
     pub bytes: usize,
     pub iceoryx2: Figures,
+    /// iceoryx2 from the payload being in the loan (without the sender's copy).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub iceoryx2_in_loan: Option<Figures>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub uds: Option<Figures>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ratio_p50: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ratio_p99: Option<f64>,
+    /// uds p50 ÷ iceoryx2 in-loan p50.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ratio_in_loan_p50: Option<f64>,
 }
 
 /// The report of one run.
@@ -86,23 +99,31 @@ impl Report {
         let mut sizes = Vec::new();
         for &bytes in &args.sizes {
             let find = |v: &[Received]| v.iter().find(|r| r.bytes == bytes).map(Figures::of);
-            let Some(i) = find(ice) else {
+            let Some(rx) = ice.iter().find(|r| r.bytes == bytes) else {
                 bail!("the iceoryx2 receiver reported no {bytes}-byte messages");
             };
+            let i = Figures::of(rx);
+            let in_loan =
+                (!rx.in_loan_ns.is_empty()).then(|| Figures::of_latencies(rx, &rx.in_loan_ns));
             let u = uds.and_then(find);
             let ratio = |f: fn(&Figures) -> f64| u.as_ref().map(|u| f(u) / f(&i));
             sizes.push(SizeRow {
                 bytes,
                 ratio_p50: ratio(|f| f.p50_us),
                 ratio_p99: ratio(|f| f.p99_us),
+                ratio_in_loan_p50: u
+                    .as_ref()
+                    .zip(in_loan.as_ref())
+                    .map(|(u, l)| u.p50_us / l.p50_us),
                 iceoryx2: i,
+                iceoryx2_in_loan: in_loan,
                 uds: u,
             });
         }
         Ok(Self {
             bench: "ipc",
             machine: Machine::detect(),
-            clock: "one-way: sender CLOCK_MONOTONIC before the copy -> receiver CLOCK_MONOTONIC with the whole message",
+            clock: "one-way: sender CLOCK_MONOTONIC before the copy (iceoryx2_in_loan: once the payload is in the loan) -> receiver CLOCK_MONOTONIC with the whole message",
             load_1min_before: load_before,
             load_1min_after: load_1min(),
             messages: args.messages,
@@ -141,6 +162,9 @@ impl Report {
                     );
                 };
                 line("iceoryx2", &s.iceoryx2, (None, None));
+                if let Some(l) = &s.iceoryx2_in_loan {
+                    line("in loan", l, (s.ratio_in_loan_p50, None));
+                }
                 if let Some(u) = &s.uds {
                     line("uds", u, (s.ratio_p50, s.ratio_p99));
                 }

@@ -93,7 +93,7 @@ pub(crate) fn receive(
         stream.read_exact(&mut buf[..len])?;
         let now = ipc_types::monotonic_ns();
         let latency = now.saturating_sub(word(&h, 2));
-        tally.record(&buf[..len], word(&h, 3), word(&h, 4) == 1, latency);
+        tally.record(&buf[..len], word(&h, 3), word(&h, 4) == 1, (latency, None));
     }
     Ok(())
 }
