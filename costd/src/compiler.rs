@@ -39,14 +39,6 @@ impl UpdateStats {
     }
 }
 
-/// One touched cell of an update.
-#[derive(Debug, Clone, Copy)]
-struct Slot {
-    cell: u32,
-    mask: u8,
-    out: CellCost,
-}
-
 /// Reusable buffers of the update path (no allocation per update once warm).
 #[derive(Debug, Default)]
 struct Scratch {
@@ -55,8 +47,6 @@ struct Scratch {
     mask: Vec<u8>,
     /// Cells with a non-zero mask.
     touched: Vec<u32>,
-    /// The touched cells with their masks and results, in `touched` order.
-    results: Vec<Slot>,
 }
 
 /// Compiles the eight-heading query field of one vehicle, policy and method.
@@ -211,7 +201,7 @@ impl Compiler {
                 let Some((i0, i1)) = clip(j) else { return };
                 let cells = &mut row[i0 as usize..i1 as usize];
                 cells.fill(CellCost::default());
-                let job = RunJob::new(&self.kernel, &view, (i0, j), cells, |_| 0xFF, |c| c);
+                let job = RunJob::new(&self.kernel, &view, (i0, j), cells, |_| 0xFF);
                 simd::run(self.simd, job);
             });
             for dj in 0..rows {
@@ -299,35 +289,54 @@ impl Compiler {
         }
         s.obstructions.sync(map);
         let view = View::new(kernel, map, &s.obstructions);
-        s.results.clear();
-        s.results.extend(s.touched.iter().map(|&c| Slot {
-            cell: c,
-            mask: s.mask[c as usize],
-            out: field.cells()[c as usize],
-        }));
-        let width = g.width;
-        // Runs of consecutive cells within one row.
-        let same_run = |a: &Slot, b: &Slot| b.cell == a.cell + 1 && b.cell % width != 0;
-        let eval = |run: &mut [Slot]| -> u64 {
-            let (i0, j) = (run[0].cell % width, run[0].cell / width);
-            let job = RunJob::new(kernel, &view, (i0, j), run, |s| s.mask, |s| &mut s.out);
-            simd::run(level, job)
+        // In place, row by row: the runs of cells with a non-zero mask (the
+        // touched cells of the row, in order) are evaluated straight into the
+        // field, the unmasked headings of a run's cells left as they are.
+        let w = g.width as usize;
+        let (first, last) = match (s.touched.first(), s.touched.last()) {
+            (Some(&a), Some(&b)) => (a as usize / w, b as usize / w),
+            _ => (0, 0),
         };
+        let mask = &s.mask;
+        let eval_row = |(k, row): (usize, &mut [CellCost])| -> u64 {
+            let j = first + k;
+            let m = &mask[j * w..(j + 1) * w];
+            let mut n = 0;
+            let mut i = 0;
+            while i < w {
+                if m[i] == 0 {
+                    i += 1;
+                    continue;
+                }
+                let start = i;
+                while i < w && m[i] != 0 {
+                    i += 1;
+                }
+                let run = &m[start..i];
+                let job = RunJob::new(
+                    kernel,
+                    &view,
+                    (start as u32, j as u32),
+                    &mut row[start..i],
+                    |l| run[l],
+                );
+                n += simd::run(level, job);
+            }
+            n
+        };
+        let rows = &mut field.cells_mut()[first * w..(last + 1) * w];
         let recomputed_pairs: u64 = {
             let _e = tracing::trace_span!("fit", cells = s.touched.len()).entered();
             if s.touched.len() < PARALLEL_MIN_CELLS {
-                s.results.chunk_by_mut(same_run).map(eval).sum()
+                rows.chunks_mut(w).enumerate().map(eval_row).sum()
             } else {
-                s.results.par_chunk_by_mut(same_run).map(eval).sum()
+                rows.par_chunks_mut(w).enumerate().map(eval_row).sum()
             }
         };
-        let cells = field.cells_mut();
         let (mut i0, mut j0, mut i1, mut j1) = (u32::MAX, u32::MAX, 0u32, 0u32);
-        for slot in &s.results {
-            let c = slot.cell as usize;
-            cells[c] = slot.out;
-            s.mask[c] = 0;
-            let (i, j) = g.cell_of(c);
+        for &c in &s.touched {
+            s.mask[c as usize] = 0;
+            let (i, j) = g.cell_of(c as usize);
             i0 = i0.min(i);
             j0 = j0.min(j);
             i1 = i1.max(i);
@@ -367,7 +376,7 @@ fn compile_all(
         .par_chunks_mut(w)
         .enumerate()
         .for_each(|(j, row)| {
-            let job = RunJob::new(kernel, &view, (0, j as u32), row, |_| 0xFF, |c| c);
+            let job = RunJob::new(kernel, &view, (0, j as u32), row, |_| 0xFF);
             simd::run(level, job);
         });
 }

@@ -109,60 +109,49 @@ pub(crate) struct Kernel {
 /// One call of [`Kernel::eval_run`] as a value, for [`crate::simd::run`]: its
 /// `call` is `#[inline(always)]`, so the whole kernel is compiled into the
 /// dispatched (e.g. AVX2) function.
-pub(crate) struct RunJob<'a, 'v, T, M, O> {
+pub(crate) struct RunJob<'a, 'v, M> {
     kernel: &'a Kernel,
     view: &'a View<'v>,
     i0: u32,
     j: u32,
-    items: &'a mut [T],
+    cells: &'a mut [CellCost],
     mask_of: M,
-    out_of: O,
 }
 
-impl<'a, 'v, T, M, O> RunJob<'a, 'v, T, M, O>
+impl<'a, 'v, M> RunJob<'a, 'v, M>
 where
-    M: Fn(&T) -> u8,
-    O: Fn(&mut T) -> &mut CellCost,
+    M: Fn(usize) -> u8,
 {
-    /// The job of `kernel.eval_run(view, i0, j, items, mask_of, out_of)` (the bounds
-    /// here let closures passed in infer their signatures).
+    /// The job of `kernel.eval_run(view, i0, j, cells, mask_of)` (the bounds here
+    /// let closures passed in infer their signatures).
     pub(crate) fn new(
         kernel: &'a Kernel,
         view: &'a View<'v>,
         (i0, j): (u32, u32),
-        items: &'a mut [T],
+        cells: &'a mut [CellCost],
         mask_of: M,
-        out_of: O,
     ) -> Self {
         Self {
             kernel,
             view,
             i0,
             j,
-            items,
+            cells,
             mask_of,
-            out_of,
         }
     }
 }
 
-impl<T, M, O> pulp::NullaryFnOnce for RunJob<'_, '_, T, M, O>
+impl<M> pulp::NullaryFnOnce for RunJob<'_, '_, M>
 where
-    M: Fn(&T) -> u8,
-    O: Fn(&mut T) -> &mut CellCost,
+    M: Fn(usize) -> u8,
 {
     type Output = u64;
 
     #[inline(always)]
     fn call(self) -> u64 {
-        self.kernel.eval_run(
-            self.view,
-            self.i0,
-            self.j,
-            self.items,
-            self.mask_of,
-            self.out_of,
-        )
+        self.kernel
+            .eval_run(self.view, self.i0, self.j, self.cells, self.mask_of)
     }
 }
 
@@ -702,30 +691,33 @@ impl Kernel {
         }
     }
 
-    /// Evaluates a run of consecutive cells of row `j` starting at column `i0`:
-    /// item `l` is cell (i0 + l, j), `mask_of` gives its heading mask and `out_of`
-    /// its output. Headings wanted by several of `LANES` consecutive cells go through
-    /// the row-block fast path (same bits as single probes). Returns the number of
-    /// pairs evaluated (written).
+    /// Evaluates a run of consecutive cells of row `j` starting at column `i0`, in
+    /// place: `cells[l]` is cell (i0 + l, j), `mask_of(l)` its heading mask (only
+    /// those headings are written). Headings wanted by several of `LANES`
+    /// consecutive cells go through the row-block fast path (same bits as single
+    /// probes). Returns the number of pairs evaluated (written).
     #[inline(always)]
-    pub(crate) fn eval_run<T>(
+    pub(crate) fn eval_run(
         &self,
         v: &View<'_>,
         i0: u32,
         j: u32,
-        items: &mut [T],
-        mask_of: impl Fn(&T) -> u8,
-        out_of: impl Fn(&mut T) -> &mut CellCost,
+        cells: &mut [CellCost],
+        mask_of: impl Fn(usize) -> u8,
     ) -> u64 {
         let coupled = self.method.couples_headings();
         let mut n = 0u64;
         let mut probes = [[Probe::default(); LANES]; Heading::COUNT];
-        for (ci, chunk) in items.chunks_mut(LANES).enumerate() {
+        for (ci, chunk) in cells.chunks_mut(LANES).enumerate() {
             let bi = i0 + (ci * LANES) as u32;
             let len = chunk.len();
             let mut masks = [0u8; LANES];
-            for (m, item) in masks.iter_mut().zip(chunk.iter()) {
-                *m = if coupled { 0xFF } else { mask_of(item) };
+            for (l, m) in masks.iter_mut().enumerate().take(len) {
+                *m = if coupled {
+                    0xFF
+                } else {
+                    mask_of(ci * LANES + l)
+                };
             }
             for (h, ph) in probes.iter_mut().enumerate() {
                 let bit = 1u8 << h;
@@ -742,8 +734,7 @@ impl Kernel {
                     }
                 }
             }
-            for (l, item) in chunk.iter_mut().enumerate() {
-                let out = out_of(item);
+            for (l, out) in chunk.iter_mut().enumerate() {
                 n += u64::from(self.finish_cell(v, bi + l as u32, j, &probes, l, masks[l], out));
             }
         }
