@@ -73,20 +73,14 @@ pub(crate) fn swept_clear(
     })
 }
 
-/// m(d)-free ∫K ds over connector samples; `None` when a sample leaves the grid or
-/// enters an inadmissible pair (cell containing the sample, nearest heading bin).
-pub(crate) fn connector_k_integral<F: CostView + ?Sized>(
-    field: &F,
-    samples: &[ConnSample],
-) -> Option<f64> {
+/// A connector sample's term of ∫K ds (K of the cell containing it, nearest heading
+/// bin, × its weight); `None` off the grid or on an inadmissible pair.
+#[inline]
+fn connector_k_term<F: CostView + ?Sized>(field: &F, q: &ConnSample) -> Option<f64> {
     let g = field.geometry();
-    let mut sum = 0.0;
-    for q in samples {
-        let (i, j) = g.cell_at(q.pose.x_m, q.pose.y_m)?;
-        let k = field.k(g.index(i, j), Heading::nearest(q.pose.psi_rad))?;
-        sum += f64::from(k) * q.weight_m;
-    }
-    Some(sum)
+    let (i, j) = g.cell_at(q.pose.x_m, q.pose.y_m)?;
+    let k = field.k(g.index(i, j), Heading::nearest(q.pose.psi_rad))?;
+    Some(f64::from(k) * q.weight_m)
 }
 
 /// Conservative swept-rectangle check of connector samples (rectangle of half
@@ -118,8 +112,14 @@ pub fn connector_accepted<F: CostView + ?Sized>(
     c: &Connector,
 ) -> Option<f64> {
     let pp = prims.params();
-    let samples = c.samples(pp.straight_spacing_m, pp.arc_spacing_m);
-    let k = connector_k_integral(field, &samples)?;
+    // m(d)-free ∫K ds over the samples (cell containing each, nearest heading bin),
+    // sampling stopped at the first that leaves the grid or is inadmissible.
+    let mut samples = Vec::new();
+    let mut k = 0.0;
+    for q in c.sample_iter(pp.straight_spacing_m, pp.arc_spacing_m) {
+        k += connector_k_term(field, &q)?;
+        samples.push(q);
+    }
     connector_clear(obstacles, &samples, pp.half_length_m, pp.half_width_m).then_some(k)
 }
 

@@ -117,13 +117,43 @@ impl Connector {
 
     /// Pose at arc length `s_m` (clamped to [0, length]).
     pub fn pose_at(&self, s_m: f64) -> ConnPose {
-        let (mut x, mut y, mut th) = (self.x_m, self.y_m, self.psi_rad + flip(self.dir));
+        self.pose_via(s_m, |n| {
+            let mut at = self.travel_start();
+            for p in &self.pieces[..n] {
+                at = advance(at.0, at.1, at.2, p.kappa, p.length_m);
+            }
+            at
+        })
+    }
+
+    /// The travel pose (x, y, θ) at the start.
+    fn travel_start(&self) -> (f64, f64, f64) {
+        (self.x_m, self.y_m, self.psi_rad + flip(self.dir))
+    }
+
+    /// The travel pose at the start of every piece and at the end (what
+    /// [`Connector::pose_at`] advances to: the same calls on the same arguments).
+    fn piece_starts(&self) -> Vec<(f64, f64, f64)> {
+        let mut at = self.travel_start();
+        let mut out = Vec::with_capacity(self.pieces.len() + 1);
+        out.push(at);
+        for p in &self.pieces {
+            at = advance(at.0, at.1, at.2, p.kappa, p.length_m);
+            out.push(at);
+        }
+        out
+    }
+
+    /// [`Connector::pose_at`] given `start_of(n)`, the travel pose at the start of
+    /// piece n (n = the number of pieces: at the end).
+    fn pose_via(&self, s_m: f64, start_of: impl Fn(usize) -> (f64, f64, f64)) -> ConnPose {
         let mut left = s_m.max(0.0);
         let mut kappa = self.pieces.first().map_or(0.0, |p| p.kappa);
         for (n, p) in self.pieces.iter().enumerate() {
             let last = n + 1 == self.pieces.len();
             let t = if last { left.min(p.length_m) } else { left };
             if t <= p.length_m || last {
+                let (x, y, th) = start_of(n);
                 let (a, b, c) = advance(x, y, th, p.kappa, t);
                 return ConnPose {
                     x_m: a,
@@ -132,10 +162,10 @@ impl Connector {
                     kappa: p.kappa,
                 };
             }
-            (x, y, th) = advance(x, y, th, p.kappa, p.length_m);
             left -= p.length_m;
             kappa = p.kappa;
         }
+        let (x, y, th) = start_of(self.pieces.len());
         ConnPose {
             x_m: x,
             y_m: y,
@@ -179,6 +209,17 @@ impl Connector {
     /// Samples: piece boundaries plus interior points at ≤ `straight_spacing_m` on
     /// straights and ≤ `arc_spacing_m` on arcs, both ends included.
     pub fn samples(&self, straight_spacing_m: f64, arc_spacing_m: f64) -> Vec<ConnSample> {
+        self.sample_iter(straight_spacing_m, arc_spacing_m)
+            .collect()
+    }
+
+    /// The samples of [`Connector::samples`], one at a time (a check can stop at
+    /// the first it refuses), the piece starts advanced to once.
+    pub(crate) fn sample_iter(
+        &self,
+        straight_spacing_m: f64,
+        arc_spacing_m: f64,
+    ) -> impl Iterator<Item = ConnSample> + '_ {
         let mut s = vec![(0.0, self.pieces.first().map_or(0.0, |p| p.kappa))];
         let mut at = 0.0;
         for p in &self.pieces {
@@ -193,19 +234,19 @@ impl Connector {
             }
             at += p.length_m;
         }
-        let mut out = Vec::with_capacity(s.len());
-        for (k, &(sk, kappa)) in s.iter().enumerate() {
+        let starts = self.piece_starts();
+        (0..s.len()).map(move |k| {
+            let (sk, kappa) = s[k];
             let lo = if k == 0 { sk } else { s[k - 1].0 };
             let hi = s.get(k + 1).map_or(sk, |x| x.0);
-            let mut pose = self.pose_at(sk);
+            let mut pose = self.pose_via(sk, |n| starts[n]);
             pose.kappa = kappa;
-            out.push(ConnSample {
+            ConnSample {
                 pose,
                 s_m: sk,
                 weight_m: 0.5 * (hi - lo),
-            });
-        }
-        out
+            }
+        })
     }
 }
 
@@ -383,5 +424,29 @@ mod tests {
         }
         // Beside the vehicle within the turning circle: no connection.
         assert!(connect_point((0.0, 0.0, 0.0), (0.0, 1.0), Direction::Forward, 3.0, PI).is_none());
+    }
+
+    #[test]
+    fn samples_are_the_poses_at_their_arc_lengths_to_the_bit() {
+        let (mut pieces, mut tried) = (0, 0);
+        for dir in [Direction::Forward, Direction::Reverse] {
+            for to in [(9.0, 3.0, 1.2), (-4.0, 7.5, -2.0), (30.0, -2.0, 0.4)] {
+                let c = connect_pose((1.0, 2.0, 0.3), to, dir, 3.0);
+                let d = connect_point((1.0, 2.0, 0.3), (to.0, to.1), dir, 3.0, PI);
+                for c in [c, d].into_iter().flatten() {
+                    pieces = pieces.max(c.pieces.len());
+                    tried += 1;
+                    for q in c.samples(0.1, 0.05) {
+                        let p = c.pose_at(q.s_m);
+                        let bits = |p: &ConnPose| [p.x_m, p.y_m, p.psi_rad].map(f64::to_bits);
+                        assert_eq!(bits(&q.pose), bits(&p), "s = {}", q.s_m);
+                    }
+                }
+            }
+        }
+        assert!(
+            pieces == 3 && tried >= 9,
+            "{pieces} pieces, {tried} connections"
+        );
     }
 }
