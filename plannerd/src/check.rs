@@ -400,7 +400,12 @@ fn sample_segment<F: CostView + ?Sized>(
         local.sample(v, (x, y, psi), wlen);
         if let Some((x0, y0, psi0, s0)) = last {
             let chord = (x - x0).hypot(y - y0);
-            let dpsi = wrap(psi - psi0).abs();
+            // wrap(0) is 0: a straight's samples skip the trigonometry.
+            let dpsi = if psi == psi0 {
+                0.0
+            } else {
+                wrap(psi - psi0).abs()
+            };
             if dpsi > 0.0 {
                 let kappa = dpsi / chord;
                 let vmax = speed(s0).max(speed(s));
@@ -528,9 +533,10 @@ fn seg_shape<'b>(
     let st = match seg {
         Segment::Connection(c) => {
             let c: &'b Connector = c;
+            let pose = c.poser();
             return Ok(SegShape {
                 pose: Box::new(move |s: f64| {
-                    let q = c.pose_at(s);
+                    let q = pose(s);
                     (q.x_m, q.y_m, q.psi_rad)
                 }),
                 len: c.length_m(),
@@ -555,7 +561,7 @@ fn seg_shape<'b>(
         geo.radius_m
     };
     Ok(SegShape {
-        pose: Box::new(move |s: f64| prims.body_pose_at(p, cx, cy, s)),
+        pose: Box::new(prims.body_poser(p, cx, cy)),
         len: geo.length_m(),
         radius,
         is_step: true,

@@ -126,6 +126,14 @@ impl Connector {
         })
     }
 
+    /// [`Connector::pose_at`] as a function of the arc length, the pieces' start
+    /// poses advanced to once (the same calls on the same arguments: the same poses
+    /// to the bit).
+    pub(crate) fn poser(&self) -> impl Fn(f64) -> ConnPose + '_ {
+        let starts = self.piece_starts();
+        move |s_m: f64| self.pose_via(s_m, |n| starts[n])
+    }
+
     /// The travel pose (x, y, θ) at the start.
     fn travel_start(&self) -> (f64, f64, f64) {
         (self.x_m, self.y_m, self.psi_rad + flip(self.dir))
@@ -234,12 +242,12 @@ impl Connector {
             }
             at += p.length_m;
         }
-        let starts = self.piece_starts();
+        let pose_at = self.poser();
         (0..s.len()).map(move |k| {
             let (sk, kappa) = s[k];
             let lo = if k == 0 { sk } else { s[k - 1].0 };
             let hi = s.get(k + 1).map_or(sk, |x| x.0);
-            let mut pose = self.pose_via(sk, |n| starts[n]);
+            let mut pose = pose_at(sk);
             pose.kappa = kappa;
             ConnSample {
                 pose,

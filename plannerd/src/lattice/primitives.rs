@@ -177,38 +177,48 @@ impl Geometry {
 
     /// Pose at arc length s ∈ [0, length].
     pub fn pose_at(&self, s: f64) -> PathPose {
-        let (c0, s0) = (self.psi0_rad.cos(), self.psi0_rad.sin());
-        if self.sigma == 0.0 || s <= self.a_m {
-            let t = s.min(self.length_m());
-            return PathPose {
-                x_m: t * c0,
-                y_m: t * s0,
-                tangent_rad: self.psi0_rad,
-                kappa: 0.0,
-            };
-        }
-        let r = self.radius_m;
-        let sg = self.sigma;
-        let (ax, ay) = (self.a_m * c0, self.a_m * s0);
+        self.poser()(s)
+    }
+
+    /// [`Geometry::pose_at`] as a function of s whose parts that do not depend on s
+    /// (cos and sin of the initial heading, the arc's centre) are computed once: the
+    /// same operations on the same values, so the same poses to the bit.
+    pub fn poser(&self) -> impl Fn(f64) -> PathPose {
+        let g = *self;
+        let (c0, s0) = (g.psi0_rad.cos(), g.psi0_rad.sin());
+        let r = g.radius_m;
+        let sg = g.sigma;
+        let (ax, ay) = (g.a_m * c0, g.a_m * s0);
         let (cx, cy) = (ax - sg * r * s0, ay + sg * r * c0);
-        let arc = self.arc_m();
-        let phi = ((s - self.a_m) / r).min(FRAC_PI_4);
-        let psi = self.psi0_rad + sg * phi;
-        let (px, py) = (cx + sg * r * psi.sin(), cy - sg * r * psi.cos());
-        if s <= self.a_m + arc {
-            return PathPose {
-                x_m: px,
-                y_m: py,
+        let arc = g.arc_m();
+        move |s: f64| {
+            if g.sigma == 0.0 || s <= g.a_m {
+                let t = s.min(g.length_m());
+                return PathPose {
+                    x_m: t * c0,
+                    y_m: t * s0,
+                    tangent_rad: g.psi0_rad,
+                    kappa: 0.0,
+                };
+            }
+            let phi = ((s - g.a_m) / r).min(FRAC_PI_4);
+            let psi = g.psi0_rad + sg * phi;
+            let (px, py) = (cx + sg * r * psi.sin(), cy - sg * r * psi.cos());
+            if s <= g.a_m + arc {
+                return PathPose {
+                    x_m: px,
+                    y_m: py,
+                    tangent_rad: psi,
+                    kappa: sg / r,
+                };
+            }
+            let t = s - g.a_m - arc;
+            PathPose {
+                x_m: px + t * psi.cos(),
+                y_m: py + t * psi.sin(),
                 tangent_rad: psi,
-                kappa: sg / r,
-            };
-        }
-        let t = s - self.a_m - arc;
-        PathPose {
-            x_m: px + t * psi.cos(),
-            y_m: py + t * psi.sin(),
-            tangent_rad: psi,
-            kappa: 0.0,
+                kappa: 0.0,
+            }
         }
     }
 }
@@ -517,12 +527,28 @@ impl PrimitiveSet {
         cy_m: f64,
         s_m: f64,
     ) -> (f64, f64, f64) {
-        let q = self.geometry(prim).pose_at(s_m);
+        self.body_poser(prim, cx_m, cy_m)(s_m)
+    }
+
+    /// [`PrimitiveSet::body_pose_at`] as a function of the arc length, the parts
+    /// that do not depend on it computed once ([`Geometry::poser`]; the same poses
+    /// to the bit).
+    pub fn body_poser(
+        &self,
+        prim: &Primitive,
+        cx_m: f64,
+        cy_m: f64,
+    ) -> impl Fn(f64) -> (f64, f64, f64) {
+        let geo = self.geometry(prim);
         let flip = match prim.dir {
             Direction::Forward => 0.0,
             Direction::Reverse => std::f64::consts::PI,
         };
-        (cx_m + q.x_m, cy_m + q.y_m, q.tangent_rad + flip)
+        let pose = geo.poser();
+        move |s_m: f64| {
+            let q = pose(s_m);
+            (cx_m + q.x_m, cy_m + q.y_m, q.tangent_rad + flip)
+        }
     }
 
     /// The exact travel geometry of a primitive (for fine re-sampling).
