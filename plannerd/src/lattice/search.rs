@@ -171,6 +171,9 @@ type KeyMap<V> = HashMap<u32, V, BuildHasherDefault<KeyHasher>>;
 pub(crate) struct Workspace {
     recs: KeyMap<Rec>,
     h: KeyMap<f64>,
+    /// The distance from Π_g of the touched cells (`PathDistance::at`, asked for
+    /// every successor; a pure function of the cell within a query).
+    guide_m: KeyMap<f32>,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     /// Seed states with their start connection (`None`: the state is the start).
     seeds: Vec<(u32, Option<Connector>)>,
@@ -180,6 +183,7 @@ impl Workspace {
     fn reset(&mut self) {
         self.recs.clear();
         self.h.clear();
+        self.guide_m.clear();
         self.heap.clear();
         self.seeds.clear();
     }
@@ -199,6 +203,7 @@ impl Workspace {
     pub(crate) fn heap_bytes(&self) -> usize {
         self.recs.capacity() * (std::mem::size_of::<(u32, Rec)>() + 1)
             + self.h.capacity() * (std::mem::size_of::<(u32, f64)>() + 1)
+            + self.guide_m.capacity() * (std::mem::size_of::<(u32, f32)>() + 1)
             + self.heap.capacity() * std::mem::size_of::<Reverse<(u64, u32)>>()
             + self.seeds.capacity() * std::mem::size_of::<(u32, Option<Connector>)>()
     }
@@ -836,7 +841,11 @@ fn search_timed<E: EdgeCosts, F: CostView + ?Sized>(
             } else {
                 0.0
             };
-            let guide = p.guidance_weight * f64::from(inp.guidance_distance_m.at(end_cell));
+            let d_m = *ws
+                .guide_m
+                .entry(end_cell as u32)
+                .or_insert_with(|| inp.guidance_distance_m.at(end_cell));
+            let guide = p.guidance_weight * f64::from(d_m);
             let cost =
                 travel_m(p, prim.dir) * kint + gear + if guide.is_finite() { guide } else { 0.0 };
             let g_new = gs + cost;
