@@ -24,7 +24,7 @@ use ipc_types::{
 use terrain::recording::{validate, write_recording, Recording};
 use terrain::scenario::{generate, Family};
 use terrain::{GridGeometry, Increment, Policy, SurfaceCatalogue, TerrainMap, VehicleParams};
-use vctp_tests::{bin, unique_prefix, Proc, ProcBuilder, ScratchDir, Watchdog};
+use vctp_tests::{bin, unique_prefix, IpcCleanup, Proc, ProcBuilder, ScratchDir, Watchdog};
 
 /// The hidden-object scene plus `extra` small deterministic bumps (6 × 6 cells).
 fn recording(extra: usize) -> Recording {
@@ -220,6 +220,9 @@ fn costd_field_equals_a_full_rebuild_of_the_final_map() {
         Duration::from_secs(180),
     );
     let prefix = unique_prefix("pcostd");
+    // Dropped last: removes what killed or crashed processes left of the prefix
+    // (and iceoryx2's `*.global_mgmt`, which no node removes).
+    let _ipc = IpcCleanup::new(&prefix);
     let dir = ScratchDir::new(&prefix);
     let rec = recording(40);
     let path = dir.join("scene.mcap");
@@ -268,6 +271,9 @@ fn a_slow_costd_loses_increments_resyncs_and_still_matches() {
         Duration::from_secs(180),
     );
     let prefix = unique_prefix("pslow");
+    // Dropped last: removes what killed or crashed processes left of the prefix
+    // (and iceoryx2's `*.global_mgmt`, which no node removes).
+    let _ipc = IpcCleanup::new(&prefix);
     let dir = ScratchDir::new(&prefix);
     let rec = recording(150);
     let path = dir.join("scene.mcap");
@@ -313,6 +319,9 @@ fn killed_daemons_restart_and_resync() {
         Duration::from_secs(180),
     );
     let prefix = unique_prefix("pkill");
+    // Dropped last: removes what killed or crashed processes left of the prefix
+    // (and iceoryx2's `*.global_mgmt`, which no node removes).
+    let _ipc = IpcCleanup::new(&prefix);
     let dir = ScratchDir::new(&prefix);
     let rec = recording(20);
     let path = dir.join("scene.mcap");

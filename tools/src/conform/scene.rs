@@ -33,6 +33,10 @@ pub(super) struct Harness {
     pub node: iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
     /// Observer of cost updates and routes.
     pub observer: ipc_types::transport::Observer,
+    /// Removes the prefix's files when the harness goes, after its node and
+    /// observer (declared last, dropped last): stages the checks killed leave
+    /// theirs, and iceoryx2's `*.global_mgmt` is removed by no node.
+    _ipc: ipc_types::transport::IpcCleanup,
 }
 
 impl Harness {
@@ -43,6 +47,7 @@ impl Harness {
         let observer = ipc_types::transport::Observer::create(&node)?;
         Ok(Self {
             timeout: Duration::from_secs_f64(args.timeout_s),
+            _ipc: ipc_types::transport::IpcCleanup::new(&scene.prefix),
             scene,
             node,
             observer,
