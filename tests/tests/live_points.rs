@@ -124,9 +124,7 @@ fn spawn_mapper(prefix: &str, grid: &str) -> vctp_tests::Proc {
 fn live_points_give_the_map_of_the_world_points_fused_directly() {
     let _wd = Watchdog::new("live points", Duration::from_secs(120));
     let prefix = unique_prefix("live-points");
-    // Dropped last: removes what killed or crashed processes left of the prefix
-    // (and iceoryx2's `*.global_mgmt`, which no node removes).
-    let _ipc = IpcCleanup::new(&prefix);
+    let _cleanup = IpcCleanup::new(&prefix);
     let mut mapper = spawn_mapper(&prefix, "0,0,8,6");
     let node = create_node("live-points-test", Some(&prefix)).unwrap();
     let mut publisher = PointsPublisher::create(&node, &SENSOR_POINTS).unwrap();
@@ -226,9 +224,7 @@ fn python_driver_points_become_the_plane() {
     let _wd = Watchdog::new("python live points", Duration::from_secs(180));
     let python = vctp_tests::python_env::python();
     let prefix = unique_prefix("live-points-py");
-    // Dropped last: removes what killed or crashed processes left of the prefix
-    // (and iceoryx2's `*.global_mgmt`, which no node removes).
-    let _ipc = IpcCleanup::new(&prefix);
+    let _cleanup = IpcCleanup::new(&prefix);
     let mut mapper = spawn_mapper(&prefix, "0,0,4,4");
     let script =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("python/publish_points.py");

@@ -220,9 +220,7 @@ fn costd_field_equals_a_full_rebuild_of_the_final_map() {
         Duration::from_secs(180),
     );
     let prefix = unique_prefix("pcostd");
-    // Dropped last: removes what killed or crashed processes left of the prefix
-    // (and iceoryx2's `*.global_mgmt`, which no node removes).
-    let _ipc = IpcCleanup::new(&prefix);
+    let _cleanup = IpcCleanup::new(&prefix);
     let dir = ScratchDir::new(&prefix);
     let rec = recording(40);
     let path = dir.join("scene.mcap");
@@ -271,9 +269,7 @@ fn a_slow_costd_loses_increments_resyncs_and_still_matches() {
         Duration::from_secs(180),
     );
     let prefix = unique_prefix("pslow");
-    // Dropped last: removes what killed or crashed processes left of the prefix
-    // (and iceoryx2's `*.global_mgmt`, which no node removes).
-    let _ipc = IpcCleanup::new(&prefix);
+    let _cleanup = IpcCleanup::new(&prefix);
     let dir = ScratchDir::new(&prefix);
     let rec = recording(150);
     let path = dir.join("scene.mcap");
@@ -319,9 +315,7 @@ fn killed_daemons_restart_and_resync() {
         Duration::from_secs(180),
     );
     let prefix = unique_prefix("pkill");
-    // Dropped last: removes what killed or crashed processes left of the prefix
-    // (and iceoryx2's `*.global_mgmt`, which no node removes).
-    let _ipc = IpcCleanup::new(&prefix);
+    let _cleanup = IpcCleanup::new(&prefix);
     let dir = ScratchDir::new(&prefix);
     let rec = recording(20);
     let path = dir.join("scene.mcap");

@@ -32,10 +32,14 @@ pub(super) struct QueuedCost {
     pub(super) cells: Vec<CellCost>,
 }
 
-/// Answered updates' cell buffers kept for reuse at most: a fresh multi-megabyte
-/// buffer per update cost more in page faults and unmapping than the copy itself
-/// (issue 25: 60 % of plannerd's CPU at 10 Hz lidar rate, 250k cells).
-const MAX_SPARE: usize = 2;
+/// Capacity of the answered updates' cell buffers kept for reuse at most, bytes: a
+/// fresh multi-megabyte buffer per update cost more in page faults and unmapping
+/// than the copy itself (issue 25: 60 % of plannerd's CPU at 10 Hz lidar rate,
+/// 250k cells, updates of 28–48 MB). The queue's own bound: two such buffers fit
+/// (32 MiB held only 28 MB ones, and the plan stage fell back from 21–44 to 83 ms
+/// median); a whole field's (72 MB at 250k cells) is freed, not kept for the
+/// daemon's lifetime.
+const MAX_SPARE_BYTES: usize = MAX_QUEUED_BYTES;
 
 /// The queue of updates not yet answered, oldest first.
 #[derive(Debug, Default)]
@@ -54,7 +58,6 @@ impl CostQueue {
             match costs.receive() {
                 Ok(Some(s)) => {
                     let mut cells = self.spare.pop().unwrap_or_default();
-                    cells.clear();
                     cells.extend_from_slice(s.payload());
                     self.bytes += std::mem::size_of_val(cells.as_slice());
                     self.queued.push_back(QueuedCost {
@@ -72,10 +75,13 @@ impl CostQueue {
         }
     }
 
-    /// Returns an answered update's cell buffer for reuse (at most [`MAX_SPARE`]
-    /// are kept; the queue's byte bound is unaffected: spares hold no update).
+    /// Returns an answered update's cell buffer for reuse, emptied, while the
+    /// spares' capacity stays within [`MAX_SPARE_BYTES`] (else it is freed; the
+    /// queue's byte bound is unaffected: spares hold no update).
     pub(super) fn recycle(&mut self, mut cells: Vec<CellCost>) {
-        if self.spare.len() < MAX_SPARE {
+        let bytes = |v: &Vec<CellCost>| v.capacity() * std::mem::size_of::<CellCost>();
+        let kept: usize = self.spare.iter().map(bytes).sum();
+        if kept + bytes(&cells) <= MAX_SPARE_BYTES {
             cells.clear();
             self.spare.push(cells);
         }
@@ -95,12 +101,20 @@ mod tests {
 
     #[test]
     fn recycled_buffers_are_kept_emptied_and_bounded() {
+        let cells_in = |bytes: usize| bytes / std::mem::size_of::<CellCost>();
         let mut q = CostQueue::default();
-        for n in 1..=4 {
-            q.recycle(vec![CellCost::default(); n * 10]);
+        // Two of two fifths of the bound are kept, a third one no more.
+        for _ in 0..3 {
+            q.recycle(vec![CellCost::default(); cells_in(MAX_SPARE_BYTES / 5 * 2)]);
         }
-        assert_eq!(q.spare.len(), MAX_SPARE);
-        assert!(q.spare.iter().all(|b| b.is_empty() && b.capacity() >= 10));
+        assert_eq!(q.spare.len(), 2);
+        assert!(q.spare.iter().all(|b| b.is_empty() && b.capacity() > 0));
+        // A whole field's buffer, beyond the bound, is freed.
+        let mut q = CostQueue::default();
+        q.recycle(vec![CellCost::default(); cells_in(MAX_SPARE_BYTES) + 1]);
+        assert!(q.spare.is_empty());
+        q.recycle(vec![CellCost::default(); 10]);
+        assert_eq!(q.spare.len(), 1);
         // Spares are not queued updates: nothing to pop, no bytes counted.
         assert!(q.pop().is_none());
         assert_eq!(q.bytes, 0);
